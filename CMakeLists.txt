@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(sarad VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+# -O3 without -march=native; no FMA contraction: the simulator must round
+# every multiply and add as numpy does (spec/numpy-random.md s.4).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+add_compile_options(-ffp-contract=off -Wall -Wextra)
+
+find_program(CCACHE ccache)
+if(CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+
+include_directories(${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
+
+add_subdirectory(src/base)
+add_subdirectory(src/sim)
+add_subdirectory(apps/sarad)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)

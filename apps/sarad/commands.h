@@ -1,0 +1,19 @@
+// The sarad subcommands. Each registers itself on the CLI app; its callback
+// throws InputError on bad input (main prints it and exits with status 2).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "sim/config.h"
+
+namespace sarad::cli {
+
+void register_sim_command(CLI::App& app);
+void register_bench_command(CLI::App& app);
+
+// The preset overridden by `config_arg`: highway-env JSON text (starting
+// with '{') or the path of a JSON file holding it; "" leaves the preset.
+sim::EnvConfig make_env_config(const std::string& preset, const std::string& config_arg);
+
+}  // namespace sarad::cli

@@ -1,0 +1,224 @@
+// sarad sim: run the simulator, as a reference trajectory or as episodes.
+//
+// With --actions: JSON lines in the reference format of
+// tests/data/highway-env/README.md (header, reset, one line per policy step),
+// stopping at termination, truncation or the end of the actions.
+// Without: --episodes under --policy, then a summary with the speed.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
+
+#include "apps/sarad/commands.h"
+#include "base/error.h"
+#include "base/files.h"
+#include "sim/highway_env.h"
+
+namespace sarad::cli {
+namespace {
+
+using nlohmann::json;
+
+struct SimOptions {
+  std::string env = "highway-v0";
+  std::string config;
+  uint64_t seed = 0;
+  std::string init;
+  std::string actions;
+  bool frames = false;
+  std::string out;
+  std::string dump_scene;
+  std::string policy = "random";
+  int episodes = 20;
+};
+
+std::vector<int> parse_actions(const std::string& list) {
+  std::vector<int> actions;
+  std::stringstream in(list);
+  std::string token;
+  while (std::getline(in, token, ',')) {
+    if (token.empty()) throw InputError("--actions: empty action in '" + list + "'");
+    actions.push_back(sim::parse_action(token));
+  }
+  return actions;
+}
+
+json veh_rows(const sim::EnvState& state) {
+  json rows = json::array();
+  for (const sim::Vehicle& v : state.vehicles) {
+    rows.push_back({v.x, v.y, v.vx(), v.vy(), v.heading, v.speed, v.lane, v.target_lane, v.target_speed,
+                    v.crashed ? 1 : 0, v.is_ego ? json(nullptr) : json(v.timer)});
+  }
+  return rows;
+}
+
+json frame_rows(const sim::EnvState& state) {
+  json rows = json::array();
+  for (const sim::Vehicle& v : state.vehicles) {
+    rows.push_back({v.x, v.y, v.heading, v.speed, v.steering, v.acceleration, v.lane, v.crashed ? 1 : 0});
+  }
+  return rows;
+}
+
+json obs_rows(const sim::HighwayEnv& env) {
+  json rows = json::array();
+  const auto& obs = env.observation();
+  const int columns = env.observation_columns();
+  for (int r = 0; r < env.observation_rows(); ++r) {
+    json row = json::array();
+    for (int c = 0; c < columns; ++c) row.push_back(obs[static_cast<size_t>(r) * columns + c]);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+void reset_env(sim::HighwayEnv* env, const SimOptions& o) {
+  if (o.init.empty()) {
+    env->reset(o.seed);
+  } else {
+    env->reset(sim::load_scene(o.init));
+  }
+  if (!o.dump_scene.empty()) write_file_atomic(o.dump_scene, sim::scene_to_json(env->state()) + "\n");
+}
+
+void emit(const std::string& out_path, const std::string& text) {
+  if (out_path.empty()) {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+  } else {
+    write_file_atomic(out_path, text);
+  }
+}
+
+void run_trajectory(const SimOptions& o) {
+  const std::vector<int> actions = parse_actions(o.actions);
+  sim::HighwayEnv env(make_env_config(o.env, o.config));
+  reset_env(&env, o);
+  const sim::EnvState& state = env.state();
+
+  json names = json::array();
+  for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
+  json deltas = json::array();
+  for (const sim::Vehicle& v : state.vehicles) deltas.push_back(v.is_ego ? json(nullptr) : json(v.delta));
+  json header = {{"kind", "header"},
+                 {"env", o.env},
+                 {"seed", o.init.empty() ? json(o.seed) : json(nullptr)},
+                 {"init", o.init.empty() ? json(nullptr) : json(o.init)},
+                 {"actions", actions},
+                 {"action_names", names},
+                 {"veh_fields", {"x", "y", "vx", "vy", "heading", "speed", "lane", "target_lane", "target_speed",
+                                 "crashed", "timer"}},
+                 {"config", json::parse(sim::config_to_json(env.config()))},
+                 {"simulator", "sarad"},
+                 {"delta", deltas}};
+  if (o.frames) {
+    header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
+  }
+  std::string text = header.dump() + "\n";
+  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
+                {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
+  text += reset.dump() + "\n";
+
+  json frames = json::array();
+  if (o.frames) env.set_frame_observer([&](const sim::EnvState& s) { frames.push_back(frame_rows(s)); });
+  for (size_t t = 0; t < actions.size(); ++t) {
+    frames = json::array();
+    const sim::StepResult& r = env.step(actions[t]);
+    json available = json::array();
+    for (int a : env.available_actions()) available.push_back(a);
+    json line = {{"kind", "step"},
+                 {"t", t + 1},
+                 {"action", actions[t]},
+                 {"reward", r.reward},
+                 {"terminated", r.terminated},
+                 {"truncated", r.truncated},
+                 {"rewards",
+                  {{"collision_reward", r.rewards.collision},
+                   {"right_lane_reward", r.rewards.right_lane},
+                   {"high_speed_reward", r.rewards.high_speed},
+                   {"on_road_reward", r.rewards.on_road}}},
+                 {"speed_index", state.vehicles.front().speed_index},
+                 {"available", available}};
+    if (o.frames) line["frames"] = frames;
+    line["veh"] = veh_rows(state);
+    line["obs"] = obs_rows(env);
+    text += line.dump() + "\n";
+    if (r.terminated || r.truncated) break;
+  }
+  emit(o.out, text);
+}
+
+// Episodes under a simple policy: statistics and speed.
+void run_episodes(const SimOptions& o) {
+  if (o.policy != "random" && o.policy != "idle")
+    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: random, idle");
+  if (o.episodes < 1) throw InputError("--episodes: must be >= 1");
+  sim::HighwayEnv env(make_env_config(o.env, o.config));
+  std::mt19937_64 policy_rng(o.seed);
+  std::uniform_int_distribution<int> uniform_action(0, sim::kNumActions - 1);
+  int64_t steps = 0, crashes = 0;
+  double total_reward = 0, speed_sum = 0;
+  const auto start = std::chrono::steady_clock::now();
+  for (int e = 0; e < o.episodes; ++e) {
+    if (e == 0) {
+      reset_env(&env, o);
+    } else if (o.init.empty()) {
+      env.reset();
+    } else {
+      env.reset(sim::load_scene(o.init));
+    }
+    while (true) {
+      const int action = o.policy == "random" ? uniform_action(policy_rng) : sim::kIdle;
+      const sim::StepResult& r = env.step(action);
+      ++steps;
+      total_reward += r.reward;
+      speed_sum += r.speed;
+      if (r.terminated || r.truncated) {
+        crashes += r.crashed;
+        break;
+      }
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  json summary = {{"env", o.env},
+                  {"policy", o.policy},
+                  {"seed", o.seed},
+                  {"episodes", o.episodes},
+                  {"mean_steps", static_cast<double>(steps) / o.episodes},
+                  {"mean_total_reward", total_reward / o.episodes},
+                  {"mean_reward_per_step", total_reward / static_cast<double>(steps)},
+                  {"collision_rate", static_cast<double>(crashes) / o.episodes},
+                  {"mean_speed", speed_sum / static_cast<double>(steps)},
+                  {"steps", steps},
+                  {"seconds", seconds},
+                  {"steps_per_s", static_cast<double>(steps) / seconds}};
+  emit(o.out, summary.dump() + "\n");
+}
+
+}  // namespace
+
+void register_sim_command(CLI::App& app) {
+  auto options = std::make_shared<SimOptions>();
+  CLI::App* cmd = app.add_subcommand("sim", "Run the highway simulator: a reference trajectory or episodes");
+  cmd->add_option("--env", options->env, "Preset: highway-v0, highway-fast-v0, sarad")->capture_default_str();
+  cmd->add_option("--config", options->config, "highway-env config overrides: JSON text or a JSON file");
+  cmd->add_option("--seed", options->seed, "reset(seed=...) of the first episode")->capture_default_str();
+  cmd->add_option("--init", options->init, "Start from this scene file instead of a seeded scene");
+  cmd->add_option("--actions", options->actions,
+                  "Comma-separated actions (names or ids 0..4): write a reference trajectory");
+  cmd->add_flag("--frames", options->frames, "With --actions: record every simulation sub-step");
+  cmd->add_option("--out", options->out, "Write the output to this file instead of stdout");
+  cmd->add_option("--dump-scene", options->dump_scene, "Write the initial scene to this scene file");
+  cmd->add_option("--policy", options->policy, "Without --actions: random or idle")->capture_default_str();
+  cmd->add_option("--episodes", options->episodes, "Without --actions: episodes to run")->capture_default_str();
+  cmd->callback([options] {
+    if (options->actions.empty()) {
+      run_episodes(*options);
+    } else {
+      run_trajectory(*options);
+    }
+  });
+}
+
+}  // namespace sarad::cli

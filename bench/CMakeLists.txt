@@ -1,0 +1,3 @@
+find_package(benchmark REQUIRED)
+add_executable(sim_bench sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE sarad_sim benchmark::benchmark_main)

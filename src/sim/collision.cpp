@@ -1,0 +1,127 @@
+#include "sim/collision.h"
+
+#include <cmath>
+#include <limits>
+
+#include "sim/traffic.h"
+
+namespace sarad::sim {
+namespace {
+
+struct Point {
+  double x, y;
+};
+
+// Corners in upstream order, then the first corner again (5 points).
+struct Polygon {
+  Point p[5];
+};
+
+Polygon polygon_of(const Vehicle& v) {
+  constexpr double hl = Road::kVehicleLength / 2, hw = Road::kVehicleWidth / 2;
+  const double c = v.cos_heading, s = v.sin_heading;
+  const Point local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
+  Polygon poly;
+  for (int k = 0; k < 4; ++k) {
+    poly.p[k] = {c * local[k].x + (-s) * local[k].y + v.x, s * local[k].x + c * local[k].y + v.y};
+  }
+  poly.p[4] = poly.p[0];
+  return poly;
+}
+
+void project(const Polygon& poly, Point axis, double* lo, double* hi) {
+  *lo = *hi = poly.p[0].x * axis.x + poly.p[0].y * axis.y;
+  for (int k = 1; k < 5; ++k) {
+    const double q = poly.p[k].x * axis.x + poly.p[k].y * axis.y;
+    if (q < *lo) *lo = q;
+    if (q > *hi) *hi = q;
+  }
+}
+
+double interval_distance(double min_a, double max_a, double min_b, double max_b) {
+  return min_a < min_b ? min_b - max_a : min_a - max_b;
+}
+
+Point centre(const Polygon& poly) {
+  const double x = ((poly.p[0].x + poly.p[1].x) + poly.p[2].x) + poly.p[3].x;
+  const double y = ((poly.p[0].y + poly.p[1].y) + poly.p[2].y) + poly.p[3].y;
+  return {x / 4, y / 4};
+}
+
+struct Contact {
+  bool intersecting = true;
+  bool will_intersect = true;
+  Point translation{0, 0};
+};
+
+// utils.are_polygons_intersecting
+Contact polygons_intersecting(const Polygon& a, const Polygon& b, Point displacement_a, Point displacement_b) {
+  Contact out;
+  double min_distance = std::numeric_limits<double>::infinity();
+  Point axis_of_min{0, 0};
+  for (const Polygon* poly : {&a, &b}) {
+    for (int k = 0; k < 4; ++k) {
+      const Point p1 = poly->p[k], p2 = poly->p[k + 1];
+      Point normal{-p2.y + p1.y, p2.x - p1.x};
+      const double norm = std::sqrt(normal.x * normal.x + normal.y * normal.y);
+      normal = {normal.x / norm, normal.y / norm};
+      double min_a, max_a, min_b, max_b;
+      project(a, normal, &min_a, &max_a);
+      project(b, normal, &min_b, &max_b);
+      if (interval_distance(min_a, max_a, min_b, max_b) > 0) out.intersecting = false;
+      const double velocity_projection =
+          normal.x * (displacement_a.x - displacement_b.x) + normal.y * (displacement_a.y - displacement_b.y);
+      if (velocity_projection < 0) {
+        min_a += velocity_projection;
+      } else {
+        max_a += velocity_projection;
+      }
+      const double distance = interval_distance(min_a, max_a, min_b, max_b);
+      if (distance > 0) out.will_intersect = false;
+      if (!out.intersecting && !out.will_intersect) break;
+      if (std::fabs(distance) < min_distance) {
+        min_distance = std::fabs(distance);
+        const Point ca = centre(a), cb = centre(b);
+        const double along = (ca.x - cb.x) * normal.x + (ca.y - cb.y) * normal.y;
+        axis_of_min = along > 0 ? normal : Point{-normal.x, -normal.y};
+      }
+    }
+  }
+  if (out.will_intersect) out.translation = {min_distance * axis_of_min.x, min_distance * axis_of_min.y};
+  return out;
+}
+
+// RoadObject.handle_collisions(other, dt) for vehicle a against b.
+void handle_collision(double dt, Vehicle* a, Vehicle* b) {
+  constexpr double diagonal = 5.385164807134504;  // sqrt(5^2 + 2^2)
+  const double dx = b->x - a->x, dy = b->y - a->y;
+  const double reach = diagonal + a->speed * dt;
+  if (std::fabs(dx) > reach + 1 || std::fabs(dy) > reach + 1) return;  // far apart: cheap reject
+  if (std::sqrt(dx * dx + dy * dy) > reach) return;
+  const Contact c = polygons_intersecting(polygon_of(*a), polygon_of(*b), {a->vx() * dt, a->vy() * dt},
+                                          {b->vx() * dt, b->vy() * dt});
+  if (c.will_intersect) {
+    a->has_impact = b->has_impact = true;
+    a->impact_x = c.translation.x / 2;
+    a->impact_y = c.translation.y / 2;
+    b->impact_x = -c.translation.x / 2;
+    b->impact_y = -c.translation.y / 2;
+  }
+  if (c.intersecting) a->crashed = b->crashed = true;
+}
+
+}  // namespace
+
+void resolve_collisions(double dt, std::vector<Vehicle>* vehicles) {
+  const size_t n = vehicles->size();
+  for (size_t i = 0; i < n; ++i) {
+    Vehicle* a = &(*vehicles)[i];
+    for (size_t j = i + 1; j < n; ++j) {
+      Vehicle* b = &(*vehicles)[j];
+      if (!a->check_collisions && !b->check_collisions) continue;
+      handle_collision(dt, a, b);
+    }
+  }
+}
+
+}  // namespace sarad::sim

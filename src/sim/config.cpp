@@ -1,0 +1,309 @@
+#include "sim/config.h"
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "base/error.h"
+#include "base/suggest.h"
+
+namespace sarad::sim {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kIdmVehicleType = "highway_env.vehicle.behavior.IDMVehicle";
+
+const std::vector<std::pair<Feature, const char*>>& feature_table() {
+  static const std::vector<std::pair<Feature, const char*>> table = {
+      {Feature::kPresence, "presence"}, {Feature::kX, "x"},           {Feature::kY, "y"},
+      {Feature::kVx, "vx"},             {Feature::kVy, "vy"},         {Feature::kHeading, "heading"},
+      {Feature::kCosH, "cos_h"},        {Feature::kSinH, "sin_h"},    {Feature::kLongOff, "long_off"},
+      {Feature::kLatOff, "lat_off"},    {Feature::kAngOff, "ang_off"}};
+  return table;
+}
+
+// Reads typed values out of one JSON object, naming "source: key" in errors.
+class Reader {
+ public:
+  Reader(std::string_view source, std::string prefix) : source_(source), prefix_(std::move(prefix)) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InputError(std::string(source_) + ": " + prefix_ + key + ": " + what);
+  }
+  double number(const std::string& key, const json& v) const {
+    if (!v.is_number()) fail(key, "expected a number, got " + v.dump());
+    return v.get<double>();
+  }
+  double positive(const std::string& key, const json& v) const {
+    const double x = number(key, v);
+    if (!(x > 0) || !std::isfinite(x)) fail(key, "must be a finite number > 0, got " + v.dump());
+    return x;
+  }
+  int integer(const std::string& key, const json& v, int lo, int hi) const {
+    if (!v.is_number_integer() && !(v.is_number_float() && v.get<double>() == std::floor(v.get<double>())))
+      fail(key, "expected an integer, got " + v.dump());
+    const double x = v.get<double>();
+    if (x < lo || x > hi) {
+      fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + v.dump());
+    }
+    return static_cast<int>(x);
+  }
+  bool boolean(const std::string& key, const json& v) const {
+    if (!v.is_boolean()) fail(key, "expected true or false, got " + v.dump());
+    return v.get<bool>();
+  }
+  std::string string(const std::string& key, const json& v) const {
+    if (!v.is_string()) fail(key, "expected a string, got " + v.dump());
+    return v.get<std::string>();
+  }
+  std::vector<double> numbers(const std::string& key, const json& v, size_t size) const {
+    if (!v.is_array() || (size && v.size() != size))
+      fail(key, "expected a list of " + (size ? std::to_string(size) + " " : std::string()) +
+                    "numbers, got " + v.dump());
+    std::vector<double> out;
+    for (const auto& e : v) out.push_back(number(key, e));
+    return out;
+  }
+  // Applies every member of `object` through `setters`; unknown keys fail.
+  void apply(const json& object, const std::map<std::string, std::function<void(const json&)>>& setters) const {
+    if (!object.is_object()) throw InputError(std::string(source_) + ": " + prefix_ + "expected a JSON object");
+    std::vector<std::string> names;
+    for (const auto& [name, _] : setters) names.push_back(name);
+    for (const auto& [key, value] : object.items()) {
+      const auto it = setters.find(key);
+      if (it == setters.end()) fail(key, "unknown key" + did_you_mean(key, names));
+      it->second(value);
+    }
+  }
+
+ private:
+  std::string_view source_;
+  std::string prefix_;
+};
+
+void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
+  const Reader r(source, "observation.");
+  r.apply(object, {
+      {"type", [&](const json& v) {
+         if (r.string("type", v) != "Kinematics") r.fail("type", "only \"Kinematics\" is supported, got " + v.dump());
+       }},
+      {"vehicles_count", [&](const json& v) { obs->vehicles_count = r.integer("vehicles_count", v, 1, 1000); }},
+      {"features", [&](const json& v) {
+         if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
+         obs->features.clear();
+         std::vector<std::string> names;
+         for (const auto& [_, name] : feature_table()) names.push_back(name);
+         for (const auto& e : v) {
+           const std::string name = r.string("features", e);
+           const auto& table = feature_table();
+           const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+           if (it == table.end()) r.fail("features", "unknown feature '" + name + "'" + did_you_mean(name, names));
+           obs->features.push_back(it->first);
+         }
+       }},
+      {"absolute", [&](const json& v) { obs->absolute = r.boolean("absolute", v); }},
+      {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
+      {"clip", [&](const json& v) { obs->clip = r.boolean("clip", v); }},
+      {"see_behind", [&](const json& v) { obs->see_behind = r.boolean("see_behind", v); }},
+      {"order", [&](const json& v) {
+         if (r.string("order", v) != "sorted") r.fail("order", "only \"sorted\" is supported, got " + v.dump());
+       }},
+      {"observe_intentions", [&](const json& v) {
+         if (r.boolean("observe_intentions", v)) r.fail("observe_intentions", "only false is supported");
+       }},
+      {"include_obstacles", [&](const json& v) { r.boolean("include_obstacles", v); }},
+  });
+}
+
+void apply_action(EnvConfig* config, const json& object, std::string_view source) {
+  const Reader r(source, "action.");
+  r.apply(object, {
+      {"type", [&](const json& v) {
+         if (r.string("type", v) != "DiscreteMetaAction")
+           r.fail("type", "only \"DiscreteMetaAction\" is supported, got " + v.dump());
+       }},
+      {"target_speeds", [&](const json& v) {
+         config->target_speeds = r.numbers("target_speeds", v, 0);
+         if (config->target_speeds.size() < 2) r.fail("target_speeds", "needs at least 2 speeds");
+       }},
+      {"longitudinal", [&](const json& v) {
+         if (!r.boolean("longitudinal", v)) r.fail("longitudinal", "only true is supported");
+       }},
+      {"lateral", [&](const json& v) {
+         if (!r.boolean("lateral", v)) r.fail("lateral", "only true is supported");
+       }},
+  });
+}
+
+}  // namespace
+
+const char* feature_name(Feature f) {
+  for (const auto& [feature, name] : feature_table()) {
+    if (feature == f) return name;
+  }
+  return "?";
+}
+
+const std::vector<std::string>& preset_names() {
+  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad"};
+  return names;
+}
+
+EnvConfig make_preset(std::string_view name) {
+  EnvConfig c;
+  c.preset = std::string(name);
+  if (name == "highway-v0") return c;
+  if (name == "highway-fast-v0") {
+    c.simulation_frequency = 5;
+    c.lanes_count = 3;
+    c.vehicles_count = 20;
+    c.duration = 30;
+    c.ego_spacing = 1.5;
+    c.npc_collisions = false;
+    return c;
+  }
+  if (name == "sarad") {
+    c.lanes_count = 4;
+    c.vehicles_count = 9;
+    c.duration = 40;
+    c.observation.vehicles_count = 10;
+    c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy};
+    return c;
+  }
+  throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
+                   "; presets: highway-v0, highway-fast-v0, sarad");
+}
+
+void apply_config_json(EnvConfig* config, std::string_view json_text, std::string_view source) {
+  json object;
+  try {
+    object = json::parse(json_text);
+  } catch (const json::parse_error& e) {
+    throw InputError(std::string(source) + ": not valid JSON: " + e.what());
+  }
+  const Reader r(source, "");
+  EnvConfig& c = *config;
+  auto ignored_string = [&](const char* key) {
+    return [&r, key](const json& v) { r.string(key, v); };
+  };
+  auto ignored_bool = [&](const char* key) {
+    return [&r, key](const json& v) { r.boolean(key, v); };
+  };
+  r.apply(object, {
+      {"simulation_frequency", [&](const json& v) { c.simulation_frequency = r.integer("simulation_frequency", v, 1, 1000); }},
+      {"policy_frequency", [&](const json& v) { c.policy_frequency = r.integer("policy_frequency", v, 1, 1000); }},
+      {"lanes_count", [&](const json& v) { c.lanes_count = r.integer("lanes_count", v, 1, 100); }},
+      {"vehicles_count", [&](const json& v) { c.vehicles_count = r.integer("vehicles_count", v, 0, 10000); }},
+      {"controlled_vehicles", [&](const json& v) { r.integer("controlled_vehicles", v, 1, 1); }},
+      {"duration", [&](const json& v) { c.duration = r.positive("duration", v); }},
+      {"ego_spacing", [&](const json& v) { c.ego_spacing = r.positive("ego_spacing", v); }},
+      {"vehicles_density", [&](const json& v) { c.vehicles_density = r.positive("vehicles_density", v); }},
+      {"initial_lane_id", [&](const json& v) {
+         if (v.is_null()) c.initial_lane_id.reset();
+         else c.initial_lane_id = r.integer("initial_lane_id", v, 0, 99);
+       }},
+      {"npc_collisions", [&](const json& v) { c.npc_collisions = r.boolean("npc_collisions", v); }},
+      {"collision_reward", [&](const json& v) { c.collision_reward = r.number("collision_reward", v); }},
+      {"right_lane_reward", [&](const json& v) { c.right_lane_reward = r.number("right_lane_reward", v); }},
+      {"high_speed_reward", [&](const json& v) { c.high_speed_reward = r.number("high_speed_reward", v); }},
+      {"lane_change_reward", [&](const json& v) { c.lane_change_reward = r.number("lane_change_reward", v); }},
+      {"reward_speed_range", [&](const json& v) {
+         const auto range = r.numbers("reward_speed_range", v, 2);
+         if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
+         c.reward_speed_min = range[0];
+         c.reward_speed_max = range[1];
+       }},
+      {"normalize_reward", [&](const json& v) { c.normalize_reward = r.boolean("normalize_reward", v); }},
+      {"offroad_terminal", [&](const json& v) { c.offroad_terminal = r.boolean("offroad_terminal", v); }},
+      {"observation", [&](const json& v) {
+         // highway-env's configure() replaces the whole sub-config
+         c.observation = ObservationConfig{};
+         apply_observation(&c.observation, v, source);
+       }},
+      {"action", [&](const json& v) {
+         c.target_speeds = EnvConfig{}.target_speeds;
+         apply_action(&c, v, source);
+       }},
+      {"other_vehicles_type", [&](const json& v) {
+         if (r.string("other_vehicles_type", v) != kIdmVehicleType)
+           r.fail("other_vehicles_type", std::string("only \"") + kIdmVehicleType + "\" is supported, got " + v.dump());
+       }},
+      {"manual_control", [&](const json& v) {
+         if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
+       }},
+      {"neighbour_vehicles_connected_lanes", ignored_bool("neighbour_vehicles_connected_lanes")},
+      {"screen_width", [&](const json& v) { c.screen_width = r.integer("screen_width", v, 1, 100000); }},
+      {"screen_height", [&](const json& v) { c.screen_height = r.integer("screen_height", v, 1, 100000); }},
+      {"centering_position", [&](const json& v) {
+         const auto p = r.numbers("centering_position", v, 2);
+         c.centering_position[0] = p[0];
+         c.centering_position[1] = p[1];
+       }},
+      {"scaling", [&](const json& v) { c.scaling = r.positive("scaling", v); }},
+      {"show_trajectories", ignored_bool("show_trajectories")},
+      {"render_agent", ignored_bool("render_agent")},
+      {"offscreen_rendering", ignored_bool("offscreen_rendering")},
+      {"real_time_rendering", ignored_bool("real_time_rendering")},
+      {"render_mode", ignored_string("render_mode")},
+  });
+  try {
+    validate(c);
+  } catch (const InputError& e) {
+    throw InputError(std::string(source) + ": " + e.what());
+  }
+}
+
+void validate(const EnvConfig& c) {
+  if (c.simulation_frequency % c.policy_frequency != 0) {
+    throw InputError("simulation_frequency (" + std::to_string(c.simulation_frequency) +
+                     ") must be a multiple of policy_frequency (" + std::to_string(c.policy_frequency) + ")");
+  }
+  if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
+    throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
+                     std::to_string(c.lanes_count) + "-lane road");
+  }
+}
+
+std::string config_to_json(const EnvConfig& c) {
+  json features = json::array();
+  for (Feature f : c.observation.features) features.push_back(feature_name(f));
+  json out = {
+      {"observation",
+       {{"type", "Kinematics"},
+        {"vehicles_count", c.observation.vehicles_count},
+        {"features", features},
+        {"absolute", c.observation.absolute},
+        {"normalize", c.observation.normalize},
+        {"clip", c.observation.clip},
+        {"see_behind", c.observation.see_behind},
+        {"order", "sorted"}}},
+      {"action", {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}}},
+      {"simulation_frequency", c.simulation_frequency},
+      {"policy_frequency", c.policy_frequency},
+      {"other_vehicles_type", kIdmVehicleType},
+      {"screen_width", c.screen_width},
+      {"screen_height", c.screen_height},
+      {"centering_position", {c.centering_position[0], c.centering_position[1]}},
+      {"scaling", c.scaling},
+      {"lanes_count", c.lanes_count},
+      {"vehicles_count", c.vehicles_count},
+      {"controlled_vehicles", 1},
+      {"initial_lane_id", c.initial_lane_id ? json(*c.initial_lane_id) : json(nullptr)},
+      {"duration", c.duration},
+      {"ego_spacing", c.ego_spacing},
+      {"vehicles_density", c.vehicles_density},
+      {"npc_collisions", c.npc_collisions},
+      {"collision_reward", c.collision_reward},
+      {"right_lane_reward", c.right_lane_reward},
+      {"high_speed_reward", c.high_speed_reward},
+      {"lane_change_reward", c.lane_change_reward},
+      {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
+      {"normalize_reward", c.normalize_reward},
+      {"offroad_terminal", c.offroad_terminal},
+  };
+  return out.dump();
+}
+
+}  // namespace sarad::sim

@@ -1,0 +1,82 @@
+// Configuration of a highway environment, with highway-env's key names.
+//
+// An EnvConfig is built from a preset (highway-v0, highway-fast-v0, sarad)
+// and then overridden key by key with highway-env's own JSON config (nested
+// "observation" and "action" objects included). See spec/highway-env.md s.1.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sarad::sim {
+
+// Kinematics observation features (spec s.9).
+enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
+
+const char* feature_name(Feature f);
+
+struct ObservationConfig {
+  int vehicles_count = 5;  // rows, ego included
+  std::vector<Feature> features = {Feature::kPresence, Feature::kX, Feature::kY, Feature::kVx,
+                                   Feature::kVy};
+  bool absolute = false;    // other rows relative to the ego when false
+  bool normalize = true;    // x/200, y/(4 lanes), vx, vy /80 onto [-1, 1]
+  bool clip = true;         // clip normalised features to [-1, 1]
+  bool see_behind = false;  // when false, only vehicles with dx > -10 m
+};
+
+struct EnvConfig {
+  std::string preset = "highway-v0";
+  // behaviour
+  int simulation_frequency = 15;  // [Hz]
+  int policy_frequency = 1;       // [Hz]
+  int lanes_count = 4;
+  int vehicles_count = 50;  // other vehicles, the ego excluded
+  double duration = 40;     // [s] truncation time
+  double ego_spacing = 2;
+  double vehicles_density = 1;
+  std::optional<int> initial_lane_id;  // random lane when empty
+  // Collision checks between two non-ego vehicles. False in highway-fast-v0.
+  // (A sarad key; highway-env sets it per env class.)
+  bool npc_collisions = true;
+  // reward
+  double collision_reward = -1;
+  double right_lane_reward = 0.1;
+  double high_speed_reward = 0.4;
+  double lane_change_reward = 0;  // accepted for compatibility; highway-env never uses it
+  double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
+  double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
+  bool normalize_reward = true;
+  bool offroad_terminal = false;
+  // observation and action
+  ObservationConfig observation;
+  std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]
+  // rendering keys kept so a highway-env config round-trips (used by renderers)
+  int screen_width = 600;
+  int screen_height = 150;
+  double centering_position[2] = {0.3, 0.5};
+  double scaling = 5.5;
+
+  // Number of simulation sub-steps per policy step.
+  int frames_per_action() const { return simulation_frequency / policy_frequency; }
+};
+
+// The preset's config. Throws InputError naming the preset when unknown.
+EnvConfig make_preset(std::string_view name);
+const std::vector<std::string>& preset_names();
+
+// Overrides keys from a JSON object in highway-env's format. `source` names
+// where the text came from for error messages ("--config", a file name).
+// Throws InputError naming the key and value on an unknown key, a wrong type
+// or an out-of-range value. The config is checked as a whole afterwards.
+void apply_config_json(EnvConfig* config, std::string_view json_text, std::string_view source);
+
+// Checks cross-key constraints; throws InputError.
+void validate(const EnvConfig& config);
+
+// The config as highway-env's JSON object (every key written out).
+std::string config_to_json(const EnvConfig& config);
+
+}  // namespace sarad::sim

@@ -1,0 +1,279 @@
+#include "sim/highway_env.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "base/error.h"
+#include "sim/collision.h"
+#include "sim/traffic.h"
+
+namespace sarad::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kPerceptionDistance = 5 * 40.0;  // [m] 5 * MAX_SPEED
+constexpr double kInitialEgoSpeed = 25;           // [m/s]
+constexpr const char* kActionNames[kNumActions] = {"LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"};
+
+// utils.lmap
+double lmap(double v, double x0, double x1, double y0, double y1) { return y0 + (v - x0) * (y1 - y0) / (x1 - x0); }
+
+// IDMVehicle's initial timer: (sum(position) * pi) % LANE_CHANGE_DELAY
+double initial_timer(double x, double y) {
+  const double m = std::fmod((x + y) * kPi, IdmParams::kLaneChangeDelay);
+  return m < 0 ? m + IdmParams::kLaneChangeDelay : m;
+}
+
+Vehicle make_vehicle(const Road& road, double x, double y, double heading, double speed) {
+  Vehicle v;
+  v.x = x;
+  v.y = y;
+  v.heading = heading;
+  v.cos_heading = std::cos(heading);
+  v.sin_heading = std::sin(heading);
+  v.speed = speed;
+  v.lane = road.closest_lane(y);
+  v.target_lane = v.lane;
+  v.target_speed = speed;
+  return v;
+}
+
+}  // namespace
+
+const char* action_name(int action) {
+  return action >= 0 && action < kNumActions ? kActionNames[action] : "?";
+}
+
+int parse_action(std::string_view token) {
+  for (int a = 0; a < kNumActions; ++a) {
+    if (token == kActionNames[a] || token == std::to_string(a)) return a;
+  }
+  throw InputError("unknown action '" + std::string(token) +
+                   "'; actions: LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER or 0..4");
+}
+
+bool AvailableActions::contains(int action) const { return std::find(begin(), end(), action) != end(); }
+
+HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
+  validate(config_);
+  observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
+  result_.observation = &observation_;
+  state_.rng = NumpyGenerator::from_entropy();
+  reset();
+}
+
+const Observation& HighwayEnv::reset(uint64_t seed) {
+  state_.rng = NumpyGenerator(seed);
+  return reset();
+}
+
+const Observation& HighwayEnv::reset() {
+  create_random_scene();
+  state_.time = 0;
+  state_.steps = 0;
+  observe();
+  return observation_;
+}
+
+const Observation& HighwayEnv::reset(const Scene& scene) {
+  const Road road{config_.lanes_count};
+  std::vector<Vehicle> vehicles;
+  auto place = [&](const SceneVehicle& s, const std::string& name) {
+    const double y = s.y ? *s.y : Road::lane_centre(*s.lane);
+    if (s.lane && (*s.lane < 0 || *s.lane >= config_.lanes_count))
+      throw InputError(name + ": lane " + std::to_string(*s.lane) + " is not on a " +
+                       std::to_string(config_.lanes_count) + "-lane road");
+    Vehicle v = make_vehicle(road, s.x, y, s.heading, s.speed);
+    if (!Road::on_lane(s.x, y - Road::lane_centre(v.lane), 0))
+      throw InputError(name + ": vehicle at x=" + std::to_string(s.x) + ", y=" + std::to_string(y) + " is off the road");
+    if (s.target_lane) {
+      if (*s.target_lane < 0 || *s.target_lane >= config_.lanes_count)
+        throw InputError(name + ": target_lane " + std::to_string(*s.target_lane) + " is not a lane");
+      v.target_lane = *s.target_lane;
+    }
+    if (s.target_speed) v.target_speed = *s.target_speed;
+    return v;
+  };
+  Vehicle ego = place(scene.ego, "scene ego");
+  ego.is_ego = true;
+  ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
+  ego.target_speed = config_.target_speeds[ego.speed_index];
+  vehicles.push_back(ego);
+  for (size_t k = 0; k < scene.others.size(); ++k) {
+    const SceneVehicle& s = scene.others[k];
+    Vehicle v = place(s, "scene others[" + std::to_string(k) + "]");
+    v.delta = s.delta.value_or(4.0);
+    v.timer = s.timer ? *s.timer : initial_timer(v.x, v.y);
+    v.check_collisions = config_.npc_collisions;
+    vehicles.push_back(v);
+  }
+  state_.vehicles = std::move(vehicles);
+  state_.time = 0;
+  state_.steps = 0;
+  observe();
+  return observation_;
+}
+
+void HighwayEnv::restore(const EnvState& state) {
+  state_ = state;
+  observe();
+}
+
+// HighwayEnv._create_vehicles with Vehicle.create_random (spec s.3).
+void HighwayEnv::create_random_scene() {
+  const Road road{config_.lanes_count};
+  NumpyGenerator& rng = state_.rng;
+  std::vector<Vehicle>& vehicles = state_.vehicles;
+  vehicles.clear();
+  const double lane_factor = std::exp(-5.0 / 40 * config_.lanes_count);
+  auto front_x = [&](double offset) {
+    if (vehicles.empty()) return 3 * offset;
+    double x = vehicles.front().x;
+    for (const Vehicle& v : vehicles) x = std::max(x, v.x);
+    return x;
+  };
+  // ego
+  {
+    const int lane = config_.initial_lane_id ? *config_.initial_lane_id
+                                             : static_cast<int>(rng.choice(config_.lanes_count));
+    const double offset = config_.ego_spacing * (12 + 1.0 * kInitialEgoSpeed) * lane_factor;
+    double x0 = front_x(offset);
+    x0 += offset * rng.uniform(0.9, 1.1);
+    Vehicle ego = make_vehicle(road, x0, Road::lane_centre(lane), 0, kInitialEgoSpeed);
+    ego.is_ego = true;
+    ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
+    ego.target_speed = config_.target_speeds[ego.speed_index];
+    vehicles.push_back(ego);
+  }
+  // others
+  const double spacing = 1 / config_.vehicles_density;
+  for (int k = 0; k < config_.vehicles_count; ++k) {
+    const int lane = static_cast<int>(rng.choice(config_.lanes_count));
+    const double speed = rng.uniform(0.7 * Road::kSpeedLimit, 0.8 * Road::kSpeedLimit);
+    const double offset = spacing * (12 + 1.0 * speed) * lane_factor;
+    double x0 = front_x(offset);
+    x0 += offset * rng.uniform(0.9, 1.1);
+    Vehicle v = make_vehicle(road, x0, Road::lane_centre(lane), 0, speed);
+    v.delta = rng.uniform(3.5, 4.5);
+    v.timer = initial_timer(v.x, v.y);
+    v.check_collisions = config_.npc_collisions;
+    vehicles.push_back(v);
+  }
+}
+
+const StepResult& HighwayEnv::step(int action) {
+  if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
+  const Road road{config_.lanes_count};
+  const int frames = config_.frames_per_action();
+  const double dt = 1.0 / config_.simulation_frequency;
+  state_.time += 1.0 / config_.policy_frequency;
+  for (int frame = 0; frame < frames; ++frame) {
+    if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
+    act_all(road, &state_.vehicles);
+    integrate_all(road, dt, &state_.vehicles);
+    resolve_collisions(dt, &state_.vehicles);
+    ++state_.steps;
+    if (frame_observer_) frame_observer_(state_);
+  }
+  observe();
+  result_.action = action;
+  evaluate_step_outcome();
+  return result_;
+}
+
+// HighwayEnv._rewards / _reward / _is_terminated / _is_truncated / _info.
+void HighwayEnv::evaluate_step_outcome() {
+  const Vehicle& ego = state_.vehicles.front();
+  const EnvConfig& c = config_;
+  RewardTerms& terms = result_.rewards;
+  terms.collision = ego.crashed ? 1.0 : 0.0;
+  terms.right_lane = static_cast<double>(ego.target_lane) / std::max(c.lanes_count - 1, 1);
+  const double forward_speed = ego.speed * std::cos(ego.heading);
+  const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
+  terms.high_speed = std::min(std::max(scaled, 0.0), 1.0);
+  terms.on_road = Road::on_lane(ego.x, ego.y - Road::lane_centre(ego.lane), 0) ? 1.0 : 0.0;
+  double reward = c.collision_reward * terms.collision;
+  reward += c.right_lane_reward * terms.right_lane;
+  reward += c.high_speed_reward * terms.high_speed;
+  if (c.normalize_reward) {
+    reward = lmap(reward, c.collision_reward, c.high_speed_reward + c.right_lane_reward, 0, 1);
+  }
+  reward *= terms.on_road;
+  result_.reward = reward;
+  result_.terminated = ego.crashed || (c.offroad_terminal && terms.on_road == 0);
+  result_.truncated = state_.time >= c.duration;
+  result_.speed = ego.speed;
+  result_.crashed = ego.crashed;
+}
+
+AvailableActions HighwayEnv::available_actions() const {
+  const Vehicle& ego = state_.vehicles.front();
+  AvailableActions out;
+  out.ids[out.count++] = kIdle;
+  if (ego.lane > 0 && Road::reachable(ego.x, ego.y - Road::lane_centre(ego.lane - 1))) out.ids[out.count++] = kLaneLeft;
+  if (ego.lane < config_.lanes_count - 1 && Road::reachable(ego.x, ego.y - Road::lane_centre(ego.lane + 1)))
+    out.ids[out.count++] = kLaneRight;
+  if (ego.speed_index < static_cast<int>(config_.target_speeds.size()) - 1) out.ids[out.count++] = kFaster;
+  if (ego.speed_index > 0) out.ids[out.count++] = kSlower;
+  return out;
+}
+
+// KinematicObservation.observe (spec s.9).
+void HighwayEnv::observe() {
+  const ObservationConfig& oc = config_.observation;
+  const std::vector<Vehicle>& vehicles = state_.vehicles;
+  const Vehicle& ego = vehicles.front();
+  const int columns = observation_columns();
+  // candidates: within the perception distance and not too far behind, sorted by |dx|
+  scratch_.clear();
+  for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
+    const double dx = vehicles[k].x - ego.x, dy = vehicles[k].y - ego.y;
+    if (!(std::sqrt(dx * dx + dy * dy) < kPerceptionDistance)) continue;
+    if (!oc.see_behind && !(-2 * Road::kVehicleLength < dx)) continue;
+    scratch_.push_back(k);
+  }
+  std::stable_sort(scratch_.begin(), scratch_.end(), [&](int a, int b) {
+    return std::fabs(vehicles[a].x - ego.x) < std::fabs(vehicles[b].x - ego.x);
+  });
+  const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
+  const double y_range = Road::kLaneWidth * config_.lanes_count;
+  auto normalise = [&](double value, double range) {
+    double out = lmap(value, -range, range, -1, 1);
+    if (oc.clip) out = std::min(std::max(out, -1.0), 1.0);
+    return out;
+  };
+  std::fill(observation_.begin(), observation_.end(), 0.0f);
+  for (int row = 0; row < rows; ++row) {
+    const Vehicle& v = row == 0 ? ego : vehicles[scratch_[row - 1]];
+    const bool relative = row > 0 && !oc.absolute;
+    for (int col = 0; col < columns; ++col) {
+      double value = 0;
+      switch (oc.features[col]) {
+        case Feature::kPresence: value = 1; break;
+        case Feature::kX: value = relative ? v.x - ego.x : v.x; break;
+        case Feature::kY: value = relative ? v.y - ego.y : v.y; break;
+        case Feature::kVx: value = relative ? v.vx() - ego.vx() : v.vx(); break;
+        case Feature::kVy: value = relative ? v.vy() - ego.vy() : v.vy(); break;
+        case Feature::kHeading: value = v.heading; break;
+        case Feature::kCosH: value = v.cos_heading; break;
+        case Feature::kSinH: value = v.sin_heading; break;
+        case Feature::kLongOff: value = v.x; break;
+        case Feature::kLatOff: value = v.y - Road::lane_centre(v.lane); break;
+        case Feature::kAngOff: value = wrap_to_pi(v.heading); break;
+      }
+      if (oc.normalize) {
+        switch (oc.features[col]) {
+          case Feature::kX: value = normalise(value, kPerceptionDistance); break;
+          case Feature::kY: value = normalise(value, y_range); break;
+          case Feature::kVx:
+          case Feature::kVy: value = normalise(value, 80.0); break;
+          default: break;
+        }
+      }
+      observation_[static_cast<size_t>(row) * columns + col] = static_cast<float>(value);
+    }
+  }
+}
+
+}  // namespace sarad::sim

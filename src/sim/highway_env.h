@@ -1,0 +1,111 @@
+// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, step for step.
+//
+// Gym-style: reset(seed) draws the scene highway-env draws for
+// reset(seed=seed); step(action) runs the frames of one policy step and
+// returns observation, reward, terminated, truncated and info. The returned
+// references stay valid until the next reset/step/restore of the same env.
+// Not thread-safe; use one env per thread (see VecEnv).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sim/config.h"
+#include "sim/scene.h"
+#include "sim/vehicle.h"
+
+namespace sarad::sim {
+
+// DiscreteMetaAction ids.
+enum Action : int { kLaneLeft = 0, kIdle = 1, kLaneRight = 2, kFaster = 3, kSlower = 4 };
+constexpr int kNumActions = 5;
+
+const char* action_name(int action);
+// "LANE_LEFT".."SLOWER" or "0".."4"; throws InputError naming the token.
+int parse_action(std::string_view token);
+
+// The actions highway-env reports as available, in its order
+// (IDLE, LANE_LEFT, LANE_RIGHT, FASTER, SLOWER when they apply).
+struct AvailableActions {
+  std::array<int, kNumActions> ids{};
+  int count = 0;
+  bool contains(int action) const;
+  const int* begin() const { return ids.data(); }
+  const int* end() const { return ids.data() + count; }
+};
+
+// Raw reward terms (info["rewards"]).
+struct RewardTerms {
+  double collision = 0;   // 1 if the ego crashed
+  double right_lane = 0;  // target lane / (lanes - 1)
+  double high_speed = 0;  // forward speed mapped from reward_speed_range onto [0, 1]
+  double on_road = 0;     // 1 if the ego is on its lane
+};
+
+// Row-major observation: vehicles_count rows x features columns, float32.
+using Observation = std::vector<float>;
+
+struct StepResult {
+  const Observation* observation = nullptr;
+  double reward = 0;
+  bool terminated = false;  // the ego crashed (or left the road with offroad_terminal)
+  bool truncated = false;   // time >= duration
+  // info
+  double speed = 0;  // ego speed [m/s]
+  bool crashed = false;
+  int action = kIdle;
+  RewardTerms rewards;
+};
+
+class HighwayEnv {
+ public:
+  // Called after every simulation sub-step with the state after it.
+  using FrameObserver = std::function<void(const EnvState&)>;
+
+  // Validates the config (throws InputError). The env starts on a scene
+  // drawn from an OS-entropy generator, as highway-env's constructor does.
+  explicit HighwayEnv(EnvConfig config);
+
+  // A fresh generator from `seed`, then the scene.
+  const Observation& reset(uint64_t seed);
+  // Continues the current generator.
+  const Observation& reset();
+  // Starts from a given scene; the generator is left as it is.
+  // Throws InputError when a vehicle is off the road.
+  const Observation& reset(const Scene& scene);
+
+  // REQUIRES: 0 <= action < kNumActions (throws std::out_of_range otherwise).
+  const StepResult& step(int action);
+
+  AvailableActions available_actions() const;
+  const Observation& observation() const { return observation_; }
+  const StepResult& last_step() const { return result_; }
+
+  EnvState snapshot() const { return state_; }
+  void restore(const EnvState& state);
+  const EnvState& state() const { return state_; }
+  const EnvConfig& config() const { return config_; }
+
+  void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
+
+  int observation_rows() const { return config_.observation.vehicles_count; }
+  int observation_columns() const { return static_cast<int>(config_.observation.features.size()); }
+
+ private:
+  void create_random_scene();
+  void observe();
+  void evaluate_step_outcome();
+
+  const EnvConfig config_;
+  EnvState state_;
+  Observation observation_;
+  StepResult result_;
+  FrameObserver frame_observer_;
+  std::vector<int> scratch_;  // observation candidate indices
+};
+
+}  // namespace sarad::sim

@@ -1,0 +1,51 @@
+// Vehicle and environment state: plain, copyable data.
+//
+// The state is everything a step reads or writes, so a copy of EnvState is a
+// complete snapshot: restoring it makes the env continue exactly as before.
+// Units: m, s, m/s, rad. x runs along the road, y grows towards the right-hand
+// lanes; lane i is centred on y = 4 i (spec/highway-env.md s.2).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "sim/numpy_random.h"
+
+namespace sarad::sim {
+
+struct Vehicle {
+  // kinematic state
+  double x = 0, y = 0;  // [m] centre
+  double heading = 0;   // [rad], never wrapped
+  double speed = 0;     // [m/s]
+  double cos_heading = 1, sin_heading = 0;  // cached cos/sin of heading
+  // low-level command of the last act, as clipped and used by the last step
+  double steering = 0;      // [rad]
+  double acceleration = 0;  // [m/s^2]
+  // lanes and targets
+  int lane = 0;         // closest lane id
+  int target_lane = 0;  // lane the controller steers to
+  double target_speed = 0;  // [m/s]
+  int speed_index = 0;      // ego only: index into the target speeds
+  // collisions
+  bool crashed = false;
+  bool check_collisions = true;
+  bool has_impact = false;  // push applied (and crash set) at the next step
+  double impact_x = 0, impact_y = 0;  // [m]
+  // IDM / MOBIL parameters and state (other vehicles only)
+  double delta = 4;  // IDM acceleration exponent
+  double timer = 0;  // [s] since the last lane-change decision
+  bool is_ego = false;
+
+  double vx() const { return speed * cos_heading; }
+  double vy() const { return speed * sin_heading; }
+};
+
+struct EnvState {
+  std::vector<Vehicle> vehicles;  // [0] is the ego, then road order
+  double time = 0;                // [s] policy time since reset
+  int64_t steps = 0;              // simulation sub-steps since reset
+  NumpyGenerator rng{0};          // the scene generator (env.np_random)
+};
+
+}  // namespace sarad::sim

@@ -1,0 +1,89 @@
+// numpy's SeedSequence / PCG64 / Generator, against spec/numpy-random.md s.6.
+#include "sim/numpy_random.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace sarad::sim {
+namespace {
+
+TEST(SeedSequenceTest, PoolAndStateMatchNumpy) {
+  const SeedSequence s0(0);
+  EXPECT_EQ(s0.pool(), (std::array<uint32_t, 4>{0xfe40eb07, 0x4f363a36, 0x4eb2009d, 0xc89a7aa7}));
+  EXPECT_EQ(s0.generate_state_u32<4>(), (std::array<uint32_t, 4>{0xb0f478be, 0xdb2cd7e7, 0x2c71ba49, 0xabf4641a}));
+  EXPECT_EQ(SeedSequence(12345).generate_state_u64x4(),
+            (std::array<uint64_t, 4>{0xb5ae6482a03d837cULL, 0xbbe2996ffa1f7a2fULL, 0x64e39a9f37158f94ULL,
+                                     0x3ebb0f96a013fd73ULL}));
+  EXPECT_EQ(SeedSequence(42).pool(), (std::array<uint32_t, 4>{0x631d3606, 0x07ae90ae, 0x6fc4be28, 0x2ced5c75}));
+}
+
+TEST(Pcg64Test, SeededStateMatchesNumpy) {
+  const NumpyGenerator g(1);
+  const auto hex128 = [](unsigned __int128 v) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%016llx%016llx", static_cast<unsigned long long>(v >> 64),
+                  static_cast<unsigned long long>(v));
+    return std::string(buf);
+  };
+  EXPECT_EQ(hex128(g.state().state), "9c5b484bfedb756c2a6e7d6f320fbc7e");
+  EXPECT_EQ(hex128(g.state().inc), "922af2da2645f895a19857b95740937b");
+  EXPECT_FALSE(g.state().has_uint32);
+}
+
+TEST(Pcg64Test, SequenceIsPinned) {
+  NumpyGenerator g(42);
+  EXPECT_EQ(g.next_uint64(), 0xc621fbcd16d92688ULL);
+  EXPECT_EQ(g.next_uint64(), 0x705a5661a791ffc1ULL);
+  EXPECT_EQ(g.next_uint64(), 0xdbcd12c26eda1624ULL);
+  EXPECT_EQ(g.next_uint64(), 0xb286b60e1600888dULL);
+}
+
+TEST(GeneratorTest, RandomMatchesNumpy) {
+  NumpyGenerator g(0);
+  EXPECT_DOUBLE_EQ(g.random(), 0.63696168732145431);
+  EXPECT_EQ(g.random(), 0.26978671376387031);
+  EXPECT_EQ(g.random(), 0.040973523936194689);
+  EXPECT_EQ(g.random(), 0.016527635528529094);
+}
+
+TEST(GeneratorTest, ChoiceUsesBufferedHalves) {
+  const int expected[4][6] = {{3, 2, 2, 1, 1, 0}, {1, 2, 3, 3, 0, 0}, {0, 3, 2, 1, 1, 3}, {2, 0, 3, 1, 0, 3}};
+  const uint64_t seeds[4] = {0, 1, 42, 12345};
+  for (int s = 0; s < 4; ++s) {
+    NumpyGenerator g(seeds[s]);
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(g.choice(4), expected[s][k]) << "seed " << seeds[s] << " draw " << k;
+  }
+}
+
+TEST(GeneratorTest, ChoiceOfOneDrawsNothing) {
+  NumpyGenerator a(7), b(7);
+  EXPECT_EQ(a.choice(1), 0);
+  EXPECT_EQ(a.next_uint64(), b.next_uint64());
+}
+
+// The draw sequence of highway-v0's reset(seed=0), spec table s.6.
+TEST(GeneratorTest, HighwayResetDrawsMatchNumpy) {
+  NumpyGenerator g(0);
+  EXPECT_EQ(g.choice(4), 3);
+  EXPECT_EQ(g.uniform(0.9, 1.1), 0.95395734275277411);
+  EXPECT_EQ(g.choice(4), 2);
+  EXPECT_EQ(g.uniform(0.7 * 30, 0.8 * 30), 21.122920571808585);
+  EXPECT_EQ(g.uniform(0.9, 1.1), 0.90330552710570589);
+  EXPECT_EQ(g.uniform(3.5, 4.5), 4.3132702392002722);
+  EXPECT_EQ(g.choice(4), 2);
+  EXPECT_EQ(g.uniform(21, 24), 22.819907327301539);
+  EXPECT_EQ(g.uniform(0.9, 1.1), 1.0458993121967997);
+  EXPECT_EQ(g.uniform(3.5, 4.5), 4.043624991465423);
+  EXPECT_EQ(g.choice(4), 3);
+}
+
+TEST(GeneratorTest, ChoiceIsUniformForThreeLanes) {
+  NumpyGenerator g(3);
+  int counts[3] = {0, 0, 0};
+  for (int k = 0; k < 30000; ++k) ++counts[g.choice(3)];
+  for (int c : counts) EXPECT_NEAR(c, 10000, 400);
+}
+
+}  // namespace
+}  // namespace sarad::sim
