@@ -10,8 +10,8 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # -O3 without -march=native; no FMA contraction: the simulator must round
 # every multiply and add as numpy does (spec/numpy-random.md s.4).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
-add_compile_options(-ffp-contract=off -Wall -Wextra)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -g -DNDEBUG")
+add_compile_options(-ffp-contract=off -fno-math-errno -Wall -Wextra)
 
 find_program(CCACHE ccache)
 if(CCACHE)

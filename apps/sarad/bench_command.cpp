@@ -19,7 +19,7 @@ namespace {
 
 struct BenchSimOptions {
   std::string env = "highway-v0";
-  std::string config = R"({"vehicles_count": 10, "observation": {"type": "Kinematics", "vehicles_count": 10, "features": ["x", "y", "vx", "vy"]}})";
+  std::string config = R"({"lanes_count": 4, "vehicles_count": 10, "duration": 40, "observation": {"type": "Kinematics", "vehicles_count": 10, "features": ["x", "y", "vx", "vy"]}})";
   int64_t steps = 200000;
   int envs = 1;
   int threads = 1;

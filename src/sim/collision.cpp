@@ -1,5 +1,6 @@
 #include "sim/collision.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -7,6 +8,8 @@
 
 namespace sarad::sim {
 namespace {
+
+constexpr double kDiagonal = 5.385164807134504;  // [m] sqrt(LENGTH^2 + WIDTH^2)
 
 struct Point {
   double x, y;
@@ -93,11 +96,12 @@ Contact polygons_intersecting(const Polygon& a, const Polygon& b, Point displace
 
 // RoadObject.handle_collisions(other, dt) for vehicle a against b.
 void handle_collision(double dt, Vehicle* a, Vehicle* b) {
-  constexpr double diagonal = 5.385164807134504;  // sqrt(5^2 + 2^2)
   const double dx = b->x - a->x, dy = b->y - a->y;
-  const double reach = diagonal + a->speed * dt;
-  if (std::fabs(dx) > reach + 1 || std::fabs(dy) > reach + 1) return;  // far apart: cheap reject
-  if (std::sqrt(dx * dx + dy * dy) > reach) return;
+  if (std::sqrt(dx * dx + dy * dy) > kDiagonal + a->speed * dt) return;
+  // Both aligned with the road (heading exactly 0, so no lateral motion) and
+  // more than a car width apart sideways: the SAT's y axis separates the
+  // rectangles and their sweeps, so it reports nothing. Exact shortcut.
+  if (a->heading == 0 && b->heading == 0 && std::fabs(dy) > Road::kVehicleWidth + 1e-6) return;
   const Contact c = polygons_intersecting(polygon_of(*a), polygon_of(*b), {a->vx() * dt, a->vy() * dt},
                                           {b->vx() * dt, b->vy() * dt});
   if (c.will_intersect) {
@@ -112,16 +116,28 @@ void handle_collision(double dt, Vehicle* a, Vehicle* b) {
 
 }  // namespace
 
-void resolve_collisions(double dt, std::vector<Vehicle>* vehicles) {
-  const size_t n = vehicles->size();
-  for (size_t i = 0; i < n; ++i) {
-    Vehicle* a = &(*vehicles)[i];
-    for (size_t j = i + 1; j < n; ++j) {
-      Vehicle* b = &(*vehicles)[j];
-      if (!a->check_collisions && !b->check_collisions) continue;
-      handle_collision(dt, a, b);
+void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* road_order,
+                        std::vector<std::pair<int, int>>* pairs) {
+  // Sweep along x to find the pairs close enough for the pre-check, then
+  // handle them in upstream's (i, j) order.
+  const int n = static_cast<int>(vehicles->size());
+  Vehicle* v = vehicles->data();
+  road_order->sort(*vehicles);
+  const std::vector<int>& order = road_order->order();
+  double max_speed = 0;
+  for (int k = 0; k < n; ++k) max_speed = std::max(max_speed, v[k].speed);
+  const double reach = kDiagonal + max_speed * dt + 1;  // >= any pair's pre-check radius
+  pairs->clear();
+  for (int k = 0; k < n; ++k) {
+    const int i = order[k];
+    for (int m = k + 1; m < n && v[order[m]].x - v[i].x <= reach; ++m) {
+      const int j = order[m];
+      if (!v[i].check_collisions && !v[j].check_collisions) continue;
+      pairs->emplace_back(std::min(i, j), std::max(i, j));
     }
   }
+  std::sort(pairs->begin(), pairs->end());
+  for (const auto& [i, j] : *pairs) handle_collision(dt, &v[i], &v[j]);
 }
 
 }  // namespace sarad::sim

@@ -1,8 +1,10 @@
 // Swept separating-axis collisions between vehicles (spec/highway-env.md s.8).
 #pragma once
 
+#include <utility>
 #include <vector>
 
+#include "sim/traffic.h"
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
@@ -11,6 +13,9 @@ namespace sarad::sim {
 // i < j where either checks collisions, flags overlapping rectangles as
 // crashed now and sets the half-translation impact of rectangles that will
 // touch within dt (applied at their next step).
-void resolve_collisions(double dt, std::vector<Vehicle>* vehicles);
+// `order` and `pairs` are scratch reused between calls; they hold nothing
+// that affects results.
+void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* order,
+                        std::vector<std::pair<int, int>>* pairs);
 
 }  // namespace sarad::sim

@@ -170,9 +170,9 @@ const StepResult& HighwayEnv::step(int action) {
   state_.time += 1.0 / config_.policy_frequency;
   for (int frame = 0; frame < frames; ++frame) {
     if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
-    act_all(road, &state_.vehicles);
+    act_all(road, &state_.vehicles, &road_order_);
     integrate_all(road, dt, &state_.vehicles);
-    resolve_collisions(dt, &state_.vehicles);
+    resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
   }
@@ -233,9 +233,14 @@ void HighwayEnv::observe() {
     if (!oc.see_behind && !(-2 * Road::kVehicleLength < dx)) continue;
     scratch_.push_back(k);
   }
-  std::stable_sort(scratch_.begin(), scratch_.end(), [&](int a, int b) {
-    return std::fabs(vehicles[a].x - ego.x) < std::fabs(vehicles[b].x - ego.x);
-  });
+  // stable insertion sort: few candidates, and no allocation
+  for (size_t k = 1; k < scratch_.size(); ++k) {
+    const int item = scratch_[k];
+    const double key = std::fabs(vehicles[item].x - ego.x);
+    size_t at = k;
+    for (; at > 0 && key < std::fabs(vehicles[scratch_[at - 1]].x - ego.x); --at) scratch_[at] = scratch_[at - 1];
+    scratch_[at] = item;
+  }
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
   const double y_range = Road::kLaneWidth * config_.lanes_count;
   auto normalise = [&](double value, double range) {

@@ -14,8 +14,10 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/collision.h"
 #include "sim/config.h"
 #include "sim/scene.h"
+#include "sim/traffic.h"
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
@@ -106,6 +108,9 @@ class HighwayEnv {
   StepResult result_;
   FrameObserver frame_observer_;
   std::vector<int> scratch_;  // observation candidate indices
+  // scratch of the traffic step, no state: vehicles by x, collision candidates
+  RoadOrder road_order_;
+  std::vector<std::pair<int, int>> collision_pairs_;
 };
 
 }  // namespace sarad::sim

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace sarad::sim {
 namespace {
@@ -23,6 +24,7 @@ double not_zero(double x) {
 
 // Python's float modulo: the result takes the divisor's sign.
 double python_mod(double a, double b) {
+  if (0 <= a && a < b) return a;  // what fmod returns, without the call
   double m = std::fmod(a, b);
   if (m != 0) {
     if ((b < 0) != (m < 0)) m += b;
@@ -42,15 +44,56 @@ double desired_gap(const Vehicle& ego, const Vehicle& front) {
          ego.speed * dv / (2 * std::sqrt(ab));
 }
 
+// One NPC's view of the road during its act(): positions do not change while
+// vehicles act, so neighbours per lane and the NPC's own free-road IDM term
+// are computed once and reused by MOBIL and IDM.
+class DriverView {
+ public:
+  DriverView(const std::vector<Vehicle>& vehicles, const RoadOrder& occupancy, int self)
+      : vehicles_(vehicles),
+        occupancy_(occupancy),
+        self_(self),
+        me_(vehicles[self]),
+        free_term_(idm_free_term(me_, me_)) {}
+
+  const Vehicle& me() const { return me_; }
+  const Neighbours& neighbours(int lane) {
+    const int slot = lane - me_.lane + 1;  // lanes lane-1, lane, lane+1 are cached
+    if (slot < 0 || slot > 2) {
+      extra_ = occupancy_.neighbours(vehicles_, self_, lane);
+      return extra_;
+    }
+    if (!known_[slot]) {
+      cache_[slot] = occupancy_.neighbours(vehicles_, self_, lane);
+      known_[slot] = true;
+    }
+    return cache_[slot];
+  }
+  // idm_acceleration(me, &me, front)
+  double own_acceleration(const Vehicle* front) const {
+    return front ? free_term_ - idm_interaction_term(me_, *front) : free_term_;
+  }
+
+ private:
+  const std::vector<Vehicle>& vehicles_;
+  const RoadOrder& occupancy_;
+  const int self_;
+  const Vehicle& me_;
+  const double free_term_;
+  Neighbours cache_[3];
+  bool known_[3] = {false, false, false};
+  Neighbours extra_;
+};
+
 // IDMVehicle.mobil: does moving to `lane` gain enough without hurting the new follower?
-bool mobil(const std::vector<Vehicle>& vehicles, int self, int lane) {
-  const Vehicle& me = vehicles[self];
-  const Neighbours target = neighbour_vehicles(vehicles, self, lane);
+bool mobil(DriverView* view, int lane) {
+  const Vehicle& me = view->me();
+  const Neighbours target = view->neighbours(lane);
   const double new_following_pred_a = idm_acceleration(me, target.rear, &me);
   if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
-  const Neighbours current = neighbour_vehicles(vehicles, self, me.lane);
-  const double self_pred_a = idm_acceleration(me, &me, target.front);
-  const double self_a = idm_acceleration(me, &me, current.front);
+  const Neighbours current = view->neighbours(me.lane);
+  const double self_pred_a = view->own_acceleration(target.front);
+  const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
   if (IdmParams::kPoliteness != 0) {
     const double new_following_a = idm_acceleration(me, target.rear, target.front);
@@ -64,7 +107,7 @@ bool mobil(const std::vector<Vehicle>& vehicles, int self, int lane) {
 }
 
 // IDMVehicle.change_lane_policy.
-void change_lane_policy(const Road& road, std::vector<Vehicle>* vehicles, int self) {
+void change_lane_policy(const Road& road, std::vector<Vehicle>* vehicles, int self, DriverView* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
     // abort if another vehicle is already changing into the same lane close ahead
@@ -86,20 +129,18 @@ void change_lane_policy(const Road& road, std::vector<Vehicle>* vehicles, int se
     if (side < 0 || side >= road.lanes) continue;
     if (!Road::reachable(me.x, me.y - Road::lane_centre(side))) continue;
     if (std::fabs(me.speed) < 1) continue;
-    if (mobil(*vehicles, self, side)) me.target_lane = side;  // no break: right wins
+    if (mobil(view, side)) me.target_lane = side;  // no break: right wins
   }
 }
 
-void act_other(const Road& road, std::vector<Vehicle>* vehicles, int self) {
+void act_other(const Road& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles, int self) {
   Vehicle& me = (*vehicles)[self];
   if (me.crashed) return;
-  change_lane_policy(road, vehicles, self);
+  DriverView view(*vehicles, occupancy, self);
+  change_lane_policy(road, vehicles, self, &view);
   me.steering = clip(steering_control(me, me.target_lane), -kMaxSteering, kMaxSteering);
-  double a = idm_acceleration(me, &me, neighbour_vehicles(*vehicles, self, me.lane).front);
-  if (me.lane != me.target_lane) {
-    const double target_a = idm_acceleration(me, &me, neighbour_vehicles(*vehicles, self, me.target_lane).front);
-    a = std::min(a, target_a);
-  }
+  double a = view.own_acceleration(view.neighbours(me.lane).front);
+  if (me.lane != me.target_lane) a = std::min(a, view.own_acceleration(view.neighbours(me.target_lane).front));
   me.acceleration = clip(a, -IdmParams::kAccMax, IdmParams::kAccMax);
 }
 
@@ -116,6 +157,7 @@ void integrate(const Road& road, double dt, Vehicle* v) {
   } else if (v->speed < kMinSpeed) {
     v->acceleration = std::max(v->acceleration, 1.0 * (kMinSpeed - v->speed));
   }
+  const double y_before = v->y;
   if (v->steering == 0) {
     // beta = 0 exactly: cos/sin(heading + beta) are the cached ones, heading is unchanged
     v->x += v->speed * v->cos_heading * dt;
@@ -135,7 +177,7 @@ void integrate(const Road& road, double dt, Vehicle* v) {
     v->has_impact = false;
   }
   v->speed += v->acceleration * dt;
-  v->lane = road.closest_lane(v->y);
+  if (v->y != y_before) v->lane = road.closest_lane(v->y);
 }
 
 }  // namespace
@@ -198,17 +240,23 @@ void apply_meta_action(const Road& road, const std::vector<double>& target_speed
   }
 }
 
+double idm_free_term(const Vehicle& caller, const Vehicle& ego) {
+  const double v0 = clip(ego.target_speed, 0, Road::kSpeedLimit);
+  const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));
+  const double power = ratio == 1 ? 1 : std::pow(ratio, caller.delta);
+  return IdmParams::kComfortAccMax * (1 - power);
+}
+
+double idm_interaction_term(const Vehicle& ego, const Vehicle& front) {
+  const double d = front.x - ego.x;
+  const double ratio = desired_gap(ego, front) / not_zero(d);
+  return IdmParams::kComfortAccMax * (ratio * ratio);
+}
+
 double idm_acceleration(const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
   if (ego == nullptr) return 0;
-  const double v0 = clip(ego->target_speed, 0, Road::kSpeedLimit);
-  double a = IdmParams::kComfortAccMax *
-             (1 - std::pow(std::max(ego->speed, 0.0) / std::fabs(not_zero(v0)), caller.delta));
-  if (front != nullptr) {
-    const double d = front->x - ego->x;
-    const double ratio = desired_gap(*ego, *front) / not_zero(d);
-    a -= IdmParams::kComfortAccMax * (ratio * ratio);
-  }
-  return a;
+  const double free = idm_free_term(caller, *ego);
+  return front ? free - idm_interaction_term(*ego, *front) : free;
 }
 
 Neighbours neighbour_vehicles(const std::vector<Vehicle>& vehicles, int self, int lane) {
@@ -221,11 +269,11 @@ Neighbours neighbour_vehicles(const std::vector<Vehicle>& vehicles, int self, in
     const Vehicle& v = vehicles[k];
     const double s_v = v.x;
     if (!Road::on_lane(s_v, v.y - centre, 1)) continue;
-    if (s <= s_v && (n.front == nullptr || s_v <= s_front)) {
+    if (s <= s_v && (n.front == nullptr || s_v <= s_front)) {  // ties: the later vehicle
       s_front = s_v;
       n.front = &v;
     }
-    if (s_v < s && (n.rear == nullptr || s_v > s_rear)) {
+    if (s_v < s && (n.rear == nullptr || s_v > s_rear)) {  // ties: the earlier vehicle
       s_rear = s_v;
       n.rear = &v;
     }
@@ -233,14 +281,76 @@ Neighbours neighbour_vehicles(const std::vector<Vehicle>& vehicles, int self, in
   return n;
 }
 
-void act_all(const Road& road, std::vector<Vehicle>* vehicles) {
+void RoadOrder::sort(const std::vector<Vehicle>& vehicles) {
+  const int n = static_cast<int>(vehicles.size());
+  if (static_cast<int>(order_.size()) != n) {
+    order_.resize(n);
+    for (int k = 0; k < n; ++k) order_[k] = k;
+  }
+  auto before = [&](int a, int b) { return vehicles[a].x < vehicles[b].x || (vehicles[a].x == vehicles[b].x && a < b); };
+  for (int k = 1; k < n; ++k) {
+    const int item = order_[k];
+    int at = k;
+    for (; at > 0 && before(item, order_[at - 1]); --at) order_[at] = order_[at - 1];
+    order_[at] = item;
+  }
+}
+
+void RoadOrder::index_lanes(const Road& road, const std::vector<Vehicle>& vehicles) {
+  const int n = static_cast<int>(vehicles.size());
+  if (capacity_ < n || static_cast<int>(lane_size_.size()) != road.lanes) {
+    capacity_ = n;
+    lane_ids_.assign(static_cast<size_t>(road.lanes) * n, 0);
+  }
+  lane_size_.assign(road.lanes, 0);
+  for (const int k : order_) {
+    const Vehicle& v = vehicles[k];
+    // on_lane with margin 1 (|r| <= 3) can hold only for the closest lane
+    // and the next closest one
+    const int second = v.y > Road::lane_centre(v.lane) ? v.lane + 1 : v.lane - 1;
+    for (const int lane : {v.lane, second}) {
+      if (lane < 0 || lane >= road.lanes || !Road::on_lane(v.x, v.y - Road::lane_centre(lane), 1)) continue;
+      lane_ids_[static_cast<size_t>(lane) * capacity_ + lane_size_[lane]++] = k;
+    }
+  }
+}
+
+Neighbours RoadOrder::neighbours(const std::vector<Vehicle>& vehicles, int self, int lane) const {
+  const int* list = &lane_ids_[static_cast<size_t>(lane) * capacity_];
+  const int size = lane_size_[lane];
+  const double s = vehicles[self].x;
+  Neighbours n;
+  // rear: the largest x < s, the earliest in road order among equals
+  int at = 0;
+  while (at < size && vehicles[list[at]].x < s) ++at;
+  if (at > 0) {
+    int r = at - 1;
+    while (r > 0 && vehicles[list[r - 1]].x == vehicles[list[r]].x) --r;
+    n.rear = &vehicles[list[r]];
+  }
+  // front: the smallest x >= s (self excluded), the latest in road order among equals
+  while (at < size && list[at] == self) ++at;
+  if (at < size) {
+    const double x_front = vehicles[list[at]].x;
+    int f = at;
+    for (int k = at + 1; k < size && vehicles[list[k]].x == x_front; ++k) {
+      if (list[k] != self) f = k;
+    }
+    n.front = &vehicles[list[f]];
+  }
+  return n;
+}
+
+void act_all(const Road& road, std::vector<Vehicle>* vehicles, RoadOrder* order) {
+  order->sort(*vehicles);
+  order->index_lanes(road, *vehicles);
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_ego) {
       v.steering = clip(steering_control(v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
     } else {
-      act_other(road, vehicles, static_cast<int>(k));
+      act_other(road, *order, vehicles, static_cast<int>(k));
     }
   }
 }

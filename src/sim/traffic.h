@@ -56,8 +56,12 @@ void apply_meta_action(const Road& road, const std::vector<double>& target_speed
 int speed_to_index(const std::vector<double>& target_speeds, double speed);
 
 // IDM acceleration of `ego` behind `front` (may be null), with `caller`'s
-// exponent. Returns 0 when ego is null.
+// exponent: free-road term minus interaction term. Returns 0 when ego is null.
 double idm_acceleration(const Vehicle& caller, const Vehicle* ego, const Vehicle* front);
+// 3 (1 - (max(v, 0) / |v0|)^delta), v0 the target speed clipped to the limit [m/s^2].
+double idm_free_term(const Vehicle& caller, const Vehicle& ego);
+// 3 (d* / d)^2 with d* the desired gap and d the centre distance [m/s^2].
+double idm_interaction_term(const Vehicle& ego, const Vehicle& front);
 
 // Nearest vehicles ahead (s_v >= s) and behind (s_v < s) of vehicles[self] on `lane`.
 struct Neighbours {
@@ -66,8 +70,29 @@ struct Neighbours {
 };
 Neighbours neighbour_vehicles(const std::vector<Vehicle>& vehicles, int self, int lane);
 
+// The vehicles sorted by (x, road order), kept up to date by insertion sort
+// (the order barely changes between sub-steps), and each lane's share of
+// them (on_lane with margin 1, in the same order). Serves neighbour queries
+// and the collision sweep; valid until positions change.
+class RoadOrder {
+ public:
+  // Re-sorts by x; then index_lanes() for neighbour queries.
+  void sort(const std::vector<Vehicle>& vehicles);
+  void index_lanes(const Road& road, const std::vector<Vehicle>& vehicles);
+  const std::vector<int>& order() const { return order_; }  // [rank] -> vehicle id
+  // Same answer as neighbour_vehicles(vehicles, self, lane).
+  Neighbours neighbours(const std::vector<Vehicle>& vehicles, int self, int lane) const;
+
+ private:
+  std::vector<int> order_;
+  int capacity_ = 0;            // room per lane list
+  std::vector<int> lane_size_;  // [lane]
+  std::vector<int> lane_ids_;   // [lane * capacity_ + k]: vehicle ids by (x, road order)
+};
+
 // road.act(): every vehicle computes its command from the current state.
-void act_all(const Road& road, std::vector<Vehicle>* vehicles);
+// `order` is scratch space reused between calls.
+void act_all(const Road& road, std::vector<Vehicle>* vehicles, RoadOrder* order);
 
 // Vehicle.step(dt) for every vehicle (timer first for the others).
 void integrate_all(const Road& road, double dt, std::vector<Vehicle>* vehicles);
