@@ -118,22 +118,38 @@ void handle_collision(double dt, Vehicle* a, Vehicle* b) {
 
 void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* road_order,
                         std::vector<std::pair<int, int>>* pairs) {
-  // Sweep along x to find the pairs close enough for the pre-check, then
-  // handle them in upstream's (i, j) order.
+  // Find the pairs close enough along x for the pre-check, then handle them
+  // in upstream's (i, j) order.
   const int n = static_cast<int>(vehicles->size());
   Vehicle* v = vehicles->data();
   road_order->sort(*vehicles);
-  const std::vector<int>& order = road_order->order();
   double max_speed = 0;
-  for (int k = 0; k < n; ++k) max_speed = std::max(max_speed, v[k].speed);
+  int checking = 0;
+  for (int k = 0; k < n; ++k) {
+    max_speed = std::max(max_speed, v[k].speed);
+    checking += v[k].check_collisions;
+  }
   const double reach = kDiagonal + max_speed * dt + 1;  // >= any pair's pre-check radius
   pairs->clear();
-  for (int k = 0; k < n; ++k) {
-    const int i = order[k];
-    for (int m = k + 1; m < n && v[order[m]].x - v[i].x <= reach; ++m) {
-      const int j = order[m];
-      if (!v[i].check_collisions && !v[j].check_collisions) continue;
-      pairs->emplace_back(std::min(i, j), std::max(i, j));
+  if (2 * checking < n) {
+    // few vehicles check (highway-fast-v0: the ego only): pair each with all
+    for (int c = 0; c < n; ++c) {
+      if (!v[c].check_collisions) continue;
+      for (int j = 0; j < n; ++j) {
+        if (j == c || (v[j].check_collisions && j < c) || std::fabs(v[j].x - v[c].x) > reach) continue;
+        pairs->emplace_back(std::min(c, j), std::max(c, j));
+      }
+    }
+  } else {
+    // sweep over the vehicles sorted by x
+    const std::vector<int>& order = road_order->order();
+    for (int k = 0; k < n; ++k) {
+      const int i = order[k];
+      for (int m = k + 1; m < n && v[order[m]].x - v[i].x <= reach; ++m) {
+        const int j = order[m];
+        if (!v[i].check_collisions && !v[j].check_collisions) continue;
+        pairs->emplace_back(std::min(i, j), std::max(i, j));
+      }
     }
   }
   std::sort(pairs->begin(), pairs->end());

@@ -168,6 +168,7 @@ const StepResult& HighwayEnv::step(int action) {
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
+  road_order_.sort(state_.vehicles);  // cheap when already sorted; resets and restores move vehicles
   for (int frame = 0; frame < frames; ++frame) {
     if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
     act_all(road, &state_.vehicles, &road_order_);

@@ -199,9 +199,10 @@ bool Road::reachable(double x, double r) {
   return std::fabs(r) <= 2 * kLaneWidth && 0 <= x && x < kLength + kVehicleLength;
 }
 
-double steering_control(const Vehicle& v, int target_lane) {
-  const double r = v.y - Road::lane_centre(target_lane);
-  if (r == 0 && v.heading == 0) return 0;  // on the centre line, aligned: every term is 0
+namespace {
+
+// steering_control off the centre line or misaligned: the full law.
+[[gnu::noinline]] double steering_towards(const Vehicle& v, double r) {
   const double lateral_speed_command = -kKpLateral * r;
   const double heading_command = std::asin(clip(lateral_speed_command / not_zero(v.speed), -1, 1));
   const double heading_ref = 0 + clip(heading_command, -kPi / 4, kPi / 4);
@@ -210,6 +211,14 @@ double steering_control(const Vehicle& v, int target_lane) {
       std::asin(clip(Road::kVehicleLength / 2 / not_zero(v.speed) * heading_rate_command, -1, 1));
   const double steering = std::atan(2 * std::tan(slip_angle));
   return clip(steering, -kMaxSteering, kMaxSteering);
+}
+
+}  // namespace
+
+double steering_control(const Vehicle& v, int target_lane) {
+  const double r = v.y - Road::lane_centre(target_lane);
+  if (r == 0 && v.heading == 0) return 0;  // on the centre line, aligned: every term is 0
+  return steering_towards(v, r);
 }
 
 double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
@@ -306,11 +315,13 @@ void RoadOrder::index_lanes(const Road& road, const std::vector<Vehicle>& vehicl
   for (const int k : order_) {
     const Vehicle& v = vehicles[k];
     // on_lane with margin 1 (|r| <= 3) can hold only for the closest lane
-    // and the next closest one
-    const int second = v.y > Road::lane_centre(v.lane) ? v.lane + 1 : v.lane - 1;
-    for (const int lane : {v.lane, second}) {
-      if (lane < 0 || lane >= road.lanes || !Road::on_lane(v.x, v.y - Road::lane_centre(lane), 1)) continue;
-      lane_ids_[static_cast<size_t>(lane) * capacity_ + lane_size_[lane]++] = k;
+    // and, when |r| >= 1 there, the next closest one
+    const double r = v.y - Road::lane_centre(v.lane);
+    if (Road::on_lane(v.x, r, 1)) lane_ids_[static_cast<size_t>(v.lane) * capacity_ + lane_size_[v.lane]++] = k;
+    if (std::fabs(r) < 1) continue;
+    const int second = r > 0 ? v.lane + 1 : v.lane - 1;
+    if (second >= 0 && second < road.lanes && Road::on_lane(v.x, v.y - Road::lane_centre(second), 1)) {
+      lane_ids_[static_cast<size_t>(second) * capacity_ + lane_size_[second]++] = k;
     }
   }
 }
@@ -342,7 +353,6 @@ Neighbours RoadOrder::neighbours(const std::vector<Vehicle>& vehicles, int self,
 }
 
 void act_all(const Road& road, std::vector<Vehicle>* vehicles, RoadOrder* order) {
-  order->sort(*vehicles);
   order->index_lanes(road, *vehicles);
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];

@@ -91,7 +91,7 @@ class RoadOrder {
 };
 
 // road.act(): every vehicle computes its command from the current state.
-// `order` is scratch space reused between calls.
+// REQUIRES: `order` sorted for the current positions (it is then re-indexed).
 void act_all(const Road& road, std::vector<Vehicle>* vehicles, RoadOrder* order);
 
 // Vehicle.step(dt) for every vehicle (timer first for the others).
