@@ -1,1 +1,111 @@
+// `sarad sim` and `sarad bench sim` through the binary: bad input gets a
+// one-line error naming what is wrong, exit status 2, and nothing written.
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/test_util.h"
+
+namespace sarad {
+namespace {
+
+using testing::run_sarad;
+
+void expect_input_error(const std::vector<std::string>& args, const std::string& needle) {
+  const auto r = run_sarad(args);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+}
+
+TEST(SimCliTest, UnknownPresetIsNamed) {
+  expect_input_error({"sim", "--env", "highway-v9", "--actions", "IDLE"}, "'highway-v9' (did you mean 'highway-v0'?)");
+}
+
+TEST(SimCliTest, UnknownConfigKeySuggestsTheClosest) {
+  expect_input_error({"sim", "--config", R"({"vehicle_count": 9})", "--actions", "IDLE"},
+                     "vehicle_count: unknown key (did you mean 'vehicles_count'?)");
+  expect_input_error({"sim", "--config", R"({"observation": {"type": "Kinematics", "feature": ["x"]}})",
+                      "--actions", "IDLE"},
+                     "observation.feature: unknown key");
+}
+
+TEST(SimCliTest, WrongTypeAndRangeAreNamed) {
+  expect_input_error({"sim", "--config", R"({"lanes_count": "four"})", "--actions", "IDLE"},
+                     "lanes_count: expected an integer, got \"four\"");
+  expect_input_error({"sim", "--config", R"({"lanes_count": 0})", "--actions", "IDLE"}, "lanes_count: must be in [1, 100]");
+  expect_input_error({"sim", "--config", R"({"duration": -4})", "--actions", "IDLE"}, "duration: must be a finite number > 0");
+  expect_input_error({"sim", "--config", R"({"normalize_reward": 1})", "--actions", "IDLE"},
+                     "normalize_reward: expected true or false");
+  expect_input_error({"sim", "--config", R"({"observation": {"type": "Kinematics", "features": ["x", "speed"]}})",
+                      "--actions", "IDLE"},
+                     "unknown feature 'speed'");
+  expect_input_error({"sim", "--config", R"({"lanes_count": 4)", "--actions", "IDLE"}, "--config: not valid JSON");
+}
+
+TEST(SimCliTest, UnknownActionIsNamed) {
+  expect_input_error({"sim", "--actions", "IDLE,JUMP"}, "unknown action 'JUMP'");
+  expect_input_error({"sim", "--actions", "1,7"}, "unknown action '7'");
+}
+
+TEST(SimCliTest, BadSceneFilesAreNamed) {
+  testing::TempDir dir;
+  expect_input_error({"sim", "--init", dir.file("missing.json"), "--actions", "IDLE"}, "missing.json: cannot open");
+  std::ofstream(dir.file("broken.json")) << "{\"ego\": {\"x\": 10,";
+  expect_input_error({"sim", "--init", dir.file("broken.json"), "--actions", "IDLE"}, "broken.json: not valid JSON");
+  std::ofstream(dir.file("offroad.json")) << R"({"ego": {"x": 100, "y": 30, "speed": 25}})";
+  expect_input_error({"sim", "--init", dir.file("offroad.json"), "--actions", "IDLE"}, "is off the road");
+  std::ofstream(dir.file("nospeed.json")) << R"({"ego": {"x": 100, "lane": 1}})";
+  expect_input_error({"sim", "--init", dir.file("nospeed.json"), "--actions", "IDLE"}, "ego: missing \"speed\"");
+}
+
+TEST(SimCliTest, FailedRunLeavesTheOutputFileAlone) {
+  testing::TempDir dir;
+  std::ofstream(dir.file("out.jsonl")) << "keep me\n";
+  const auto r = run_sarad({"sim", "--actions", "IDLE,NOPE", "--out", dir.file("out.jsonl")});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(testing::read_text(dir.file("out.jsonl")), "keep me\n");
+}
+
+TEST(SimCliTest, ConfigFromAFile) {
+  testing::TempDir dir;
+  std::ofstream(dir.file("c.json")) << R"({"vehicles_count": 3, "lanes_count": 2})";
+  const auto r = run_sarad({"sim", "--config", dir.file("c.json"), "--seed", "5", "--actions", "IDLE"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto header = nlohmann::json::parse(r.out.substr(0, r.out.find('\n')));
+  EXPECT_EQ(header["config"]["vehicles_count"], 3);
+  EXPECT_EQ(header["delta"].size(), 4u);
+  expect_input_error({"sim", "--config", dir.file("nope.json"), "--actions", "IDLE"}, "nope.json: cannot open");
+}
+
+TEST(SimCliTest, EpisodesModePrintsStatistics) {
+  const auto r = run_sarad({"sim", "--env", "sarad", "--episodes", "5", "--policy", "idle", "--seed", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  EXPECT_EQ(summary["episodes"], 5);
+  EXPECT_GT(summary["mean_steps"].get<double>(), 1.0);
+  EXPECT_LE(summary["mean_steps"].get<double>(), 40.0);
+  EXPECT_GE(summary["collision_rate"].get<double>(), 0.0);
+  EXPECT_GT(summary["steps_per_s"].get<double>(), 0.0);
+  expect_input_error({"sim", "--policy", "greedy"}, "unknown policy 'greedy'");
+}
+
+TEST(BenchCliTest, SimBenchPrintsOneJsonLine) {
+  const auto r = run_sarad({"bench", "sim", "--env", "highway-fast-v0", "--steps", "2000", "--envs", "4", "--threads", "2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto line = nlohmann::json::parse(r.out);
+  EXPECT_EQ(line["bench"], "sim");
+  EXPECT_EQ(line["env"], "highway-fast-v0");
+  EXPECT_EQ(line["steps"], 2000);
+  EXPECT_GT(line["steps_per_s"].get<double>(), 0.0);
+  expect_input_error({"bench", "sim", "--steps", "0"}, "--steps: must be >= 1");
+}
+
+TEST(CliTest, UnknownOptionExitsWithTwo) {
+  const auto r = run_sarad({"sim", "--frobnicate"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("frobnicate"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sarad

@@ -1,1 +1,269 @@
+// Vehicle dynamics and driver models against spec/highway-env.md's checked
+// figures (s.6-8), on small hand-made scenes.
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/highway_env.h"
+#include "sim/traffic.h"
+
+namespace sarad::sim {
+namespace {
+
+EnvConfig config_for(const char* preset) {
+  EnvConfig c = make_preset(preset);
+  c.lanes_count = 4;
+  c.duration = 40;
+  return c;
+}
+
+SceneVehicle car(double x, int lane, double speed) {
+  SceneVehicle v;
+  v.x = x;
+  v.lane = lane;
+  v.speed = speed;
+  return v;
+}
+
+Scene ego_only(double speed, int lane = 1) {
+  Scene s;
+  s.ego = car(100, lane, speed);
+  return s;
+}
+
+TEST(EgoTest, FasterResponseAt15Hz) {
+  HighwayEnv env(config_for("highway-v0"));
+  env.reset(ego_only(25));
+  env.step(kFaster);
+  EXPECT_NEAR(env.state().vehicles[0].speed, 30 - 5 * std::pow(8.0 / 9, 15), 1e-9);
+  EXPECT_NEAR(env.state().vehicles[0].speed, 29.1456, 1e-4);
+  EXPECT_EQ(env.state().vehicles[0].speed_index, 2);
+}
+
+TEST(EgoTest, FasterResponseAt5Hz) {
+  HighwayEnv env(config_for("highway-fast-v0"));
+  env.reset(ego_only(25));
+  env.step(kFaster);
+  EXPECT_NEAR(env.state().vehicles[0].speed, 30 - 5 * std::pow(2.0 / 3, 5), 1e-9);
+}
+
+TEST(EgoTest, SlowerDerivesIndexFromActualSpeed) {
+  HighwayEnv env(config_for("highway-v0"));
+  Scene s = ego_only(24);
+  s.ego.target_speed = 30;  // target 30, actual 24 -> index of 24 is 1, minus 1 -> 20
+  env.reset(s);
+  env.step(kSlower);
+  EXPECT_EQ(env.state().vehicles[0].speed_index, 0);
+  EXPECT_EQ(env.state().vehicles[0].target_speed, 20);
+}
+
+TEST(EgoTest, SpeedIndexRoundsHalfToEven) {
+  const std::vector<double> speeds = {20, 25, 30};
+  EXPECT_EQ(speed_to_index(speeds, 22.5), 0);
+  EXPECT_EQ(speed_to_index(speeds, 27.5), 2);
+  EXPECT_EQ(speed_to_index(speeds, 22.6), 1);
+}
+
+TEST(EgoTest, LaneChangeFollowsCheckedCurveAt15Hz) {
+  HighwayEnv env(config_for("highway-v0"));
+  env.reset(ego_only(25, 1));
+  std::vector<Vehicle> frames;
+  env.set_frame_observer([&](const EnvState& s) { frames.push_back(s.vehicles[0]); });
+  env.step(kLaneRight);
+  ASSERT_EQ(frames.size(), 15u);
+  EXPECT_NEAR(frames.back().y, 7.408, 1e-3);  // 85 % of the 4 m in 1 s
+  int peak = 0;
+  for (int k = 0; k < 15; ++k) {
+    if (frames[k].heading > frames[peak].heading) peak = k;
+  }
+  EXPECT_EQ(peak, 4);  // after 5 sub-steps (0.33 s)
+  EXPECT_NEAR(frames[peak].heading, 0.189, 1e-3);
+  int switched = 0;
+  while (frames[switched].lane == 1) ++switched;
+  EXPECT_GT(frames[switched].y, 6.0);
+  EXPECT_NEAR((switched + 1) / 15.0, 0.47, 0.04);
+  env.step(kIdle);
+  EXPECT_NEAR((env.state().vehicles[0].y - 4) / 4, 0.989, 1e-3);
+}
+
+TEST(EgoTest, LaneChangeAt5Hz) {
+  HighwayEnv env(config_for("highway-fast-v0"));
+  env.reset(ego_only(25, 1));
+  env.step(kLaneRight);
+  EXPECT_NEAR((env.state().vehicles[0].y - 4) / 4, 0.915, 1e-3);
+}
+
+TEST(EgoTest, LaneChangeCandidateComesFromTargetLane) {
+  HighwayEnv env(config_for("highway-v0"));
+  env.reset(ego_only(25, 0));
+  env.step(kLaneLeft);  // already leftmost: the clip keeps lane 0
+  EXPECT_EQ(env.state().vehicles[0].target_lane, 0);
+  EXPECT_EQ(env.state().vehicles[0].y, 0);
+}
+
+TEST(IdmTest, FreeRoadAccelerationFormula) {
+  Vehicle v;
+  v.speed = 20;
+  v.target_speed = 25;
+  v.delta = 4;
+  EXPECT_NEAR(idm_acceleration(v, &v, nullptr), 3 * (1 - std::pow(20.0 / 25, 4)), 1e-12);
+  v.target_speed = 40;  // clipped to the 30 m/s limit
+  EXPECT_NEAR(idm_acceleration(v, &v, nullptr), 3 * (1 - std::pow(20.0 / 30, 4)), 1e-12);
+  EXPECT_EQ(idm_acceleration(v, nullptr, &v), 0);
+}
+
+TEST(IdmTest, FreeRoadVehicleReachesItsTargetSpeed) {
+  HighwayEnv env(config_for("highway-v0"));
+  Scene s = ego_only(25, 0);
+  SceneVehicle npc = car(300, 3, 18);
+  npc.target_speed = 24;
+  npc.timer = 0;
+  s.others.push_back(npc);
+  env.reset(s);
+  for (int t = 0; t < 20; ++t) env.step(kIdle);
+  const Vehicle& v = env.state().vehicles[1];
+  EXPECT_NEAR(v.speed, 24, 0.05);
+  EXPECT_LE(v.speed, 24);
+  EXPECT_EQ(v.lane, 3);  // nobody to overtake: it keeps its lane
+}
+
+TEST(IdmTest, FollowerSettlesBehindSlowerLeader) {
+  EnvConfig c = config_for("highway-v0");
+  c.lanes_count = 1;  // no lane to change to
+  HighwayEnv env(c);
+  Scene s = ego_only(25, 0);
+  s.ego.x = 1000;  // far ahead and faster than both: out of the way
+  SceneVehicle leader = car(300, 0, 20), follower = car(250, 0, 24);
+  leader.target_speed = 20;
+  follower.target_speed = 24;
+  s.others = {leader, follower};
+  env.reset(s);
+  double min_gap = 1e9;
+  for (int t = 0; t < 30; ++t) {
+    env.step(kIdle);
+    const auto& vs = env.state().vehicles;
+    min_gap = std::min(min_gap, vs[1].x - vs[2].x);
+  }
+  const auto& vs = env.state().vehicles;
+  EXPECT_FALSE(vs[1].crashed || vs[2].crashed);
+  EXPECT_GT(min_gap, Road::kVehicleLength + 10);
+  EXPECT_NEAR(vs[2].speed, vs[1].speed, 0.1);  // matched the leader's speed
+  // at equilibrium the IDM gap satisfies 3 (1 - (v/v0)^d) = 3 (d*/d)^2
+  const double v = vs[2].speed, d_star = 10 + v * 1.5, ratio = v / 24;
+  const double equilibrium = d_star / std::sqrt(1 - std::pow(ratio, vs[2].delta));
+  EXPECT_NEAR(vs[1].x - vs[2].x, equilibrium, 1.0);
+}
+
+TEST(MobilTest, RightWinsWhenBothSidesPass) {
+  HighwayEnv env(config_for("highway-v0"));
+  Scene s = ego_only(25, 0);
+  s.ego.x = 10;  // far behind, out of the way
+  SceneVehicle slow = car(230, 2, 15), blocked = car(200, 2, 24);
+  slow.target_speed = 15;
+  slow.timer = 0;
+  blocked.target_speed = 24;
+  blocked.timer = 1.01;  // > 1 s: decides in its first act
+  s.others = {slow, blocked};
+  env.reset(s);
+  std::vector<int> targets;
+  env.set_frame_observer([&](const EnvState& st) { targets.push_back(st.vehicles[2].target_lane); });
+  env.step(kIdle);
+  ASSERT_FALSE(targets.empty());
+  EXPECT_EQ(targets.front(), 3);  // both lanes 1 and 3 are free: the right one wins
+}
+
+TEST(CollisionTest, RearEndCrashFlaggedOneSubStepEarly) {
+  HighwayEnv env(config_for("highway-v0"));
+  Scene s;
+  s.ego = car(100, 1, 30);
+  s.ego.target_speed = 30;
+  SceneVehicle slow = car(115, 1, 15);  // bumper gap 10 m, closing at 15 m/s = 1 m per sub-step
+  slow.target_speed = 15;
+  slow.timer = 0;
+  s.others = {slow};
+  env.reset(s);
+  std::vector<std::pair<double, bool>> gaps;  // (bumper gap, ego crashed) per sub-step
+  env.set_frame_observer([&](const EnvState& st) {
+    gaps.emplace_back(st.vehicles[1].x - st.vehicles[0].x - Road::kVehicleLength, st.vehicles[0].crashed);
+  });
+  const StepResult& r = env.step(kIdle);
+  EXPECT_TRUE(r.terminated);
+  ASSERT_GE(gaps.size(), 10u);
+  EXPECT_NEAR(gaps[8].first, 1.0, 1e-9);  // after 9 sub-steps: gap = dv dt, the sweep touches
+  EXPECT_FALSE(gaps[8].second);
+  EXPECT_TRUE(gaps[9].second);  // crashed in the next sub-step, not when overlapping
+  EXPECT_NEAR(gaps[9].first, 0.0, 1e-9);
+  EXPECT_TRUE(env.state().vehicles[1].crashed);
+}
+
+TEST(CollisionTest, CrashedSpeedDecaysGeometrically) {
+  HighwayEnv env(config_for("highway-v0"));
+  Scene s;
+  s.ego = car(100, 1, 30);
+  s.ego.target_speed = 30;
+  SceneVehicle slow = car(110, 1, 15);
+  slow.target_speed = 15;
+  s.others = {slow};
+  env.reset(s);
+  env.step(kIdle);
+  ASSERT_TRUE(env.state().vehicles[0].crashed);
+  const double before = env.state().vehicles[0].speed;
+  env.step(kIdle);
+  EXPECT_NEAR(env.state().vehicles[0].speed, before * std::pow(14.0 / 15, 15), 1e-9);
+}
+
+TEST(CollisionTest, FastEnvIgnoresNpcPairs) {
+  EnvConfig c = config_for("highway-fast-v0");
+  HighwayEnv env(c);
+  Scene s = ego_only(25, 0);
+  SceneVehicle a = car(200, 2, 30), b = car(206, 2, 10);
+  a.target_speed = 30;
+  b.target_speed = 10;
+  s.others = {a, b};
+  env.reset(s);
+  env.step(kIdle);
+  EXPECT_FALSE(env.state().vehicles[1].crashed);
+  EXPECT_FALSE(env.state().vehicles[2].crashed);
+  c.npc_collisions = true;
+  HighwayEnv checked(c);
+  checked.reset(s);
+  checked.step(kIdle);
+  EXPECT_TRUE(checked.state().vehicles[1].crashed);
+}
+
+TEST(RoadTest, ClosestLaneTiesGoToTheLowerId) {
+  const Road road{4};
+  EXPECT_EQ(road.closest_lane(2.0), 0);
+  EXPECT_EQ(road.closest_lane(6.0), 1);
+  EXPECT_EQ(road.closest_lane(6.0001), 2);
+  EXPECT_EQ(road.closest_lane(-3), 0);
+  EXPECT_EQ(road.closest_lane(30), 3);
+}
+
+// The indexed neighbour search agrees with the plain scan (its oracle).
+TEST(NeighbourTest, IndexedSearchMatchesScan) {
+  NumpyGenerator g(11);
+  const Road road{4};
+  for (int trial = 0; trial < 300; ++trial) {
+    std::vector<Vehicle> vs(12);
+    for (auto& v : vs) {
+      v.x = std::floor(g.uniform(0, 60));  // integers: many exact ties
+      v.y = g.choice(4) * 4.0 + (g.random() < 0.3 ? g.uniform(-2, 2) : 0);
+      v.lane = road.closest_lane(v.y);
+    }
+    RoadOrder order;
+    order.sort(vs);
+    order.index_lanes(road, vs);
+    for (int self = 0; self < 12; ++self) {
+      for (int lane = 0; lane < 4; ++lane) {
+        const Neighbours want = neighbour_vehicles(vs, self, lane);
+        const Neighbours got = order.neighbours(vs, self, lane);
+        ASSERT_EQ(want.front, got.front) << trial << " " << self << " " << lane;
+        ASSERT_EQ(want.rear, got.rear) << trial << " " << self << " " << lane;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sarad::sim

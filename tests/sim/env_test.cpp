@@ -1,1 +1,238 @@
+// HighwayEnv and VecEnv contracts: determinism, seeding, snapshots,
+// observation options, reward variants, episode ends.
 #include <gtest/gtest.h>
+
+#include <random>
+
+#include "base/error.h"
+#include "sim/highway_env.h"
+#include "sim/vec_env.h"
+
+namespace sarad::sim {
+namespace {
+
+EnvConfig sarad_config() { return make_preset("sarad"); }
+
+struct Trace {
+  std::vector<float> observations;
+  std::vector<double> rewards;
+  bool operator==(const Trace&) const = default;
+};
+
+Trace run(HighwayEnv* env, int steps, uint64_t action_seed) {
+  std::mt19937 rng(action_seed);
+  Trace t;
+  for (int k = 0; k < steps; ++k) {
+    const StepResult& r = env->step(static_cast<int>(rng() % kNumActions));
+    t.observations.insert(t.observations.end(), r.observation->begin(), r.observation->end());
+    t.rewards.push_back(r.reward);
+    if (r.terminated || r.truncated) break;
+  }
+  return t;
+}
+
+TEST(WorldTest, SameSeedSameTrajectory) {
+  HighwayEnv a(sarad_config()), b(sarad_config());
+  a.reset(7);
+  b.reset(7);
+  EXPECT_EQ(run(&a, 40, 1), run(&b, 40, 1));
+}
+
+TEST(WorldTest, OtherSeedOtherTraffic) {
+  HighwayEnv a(sarad_config()), b(sarad_config());
+  EXPECT_NE(a.reset(7), b.reset(8));
+}
+
+TEST(WorldTest, SeedlessResetContinuesTheGenerator) {
+  HighwayEnv a(sarad_config()), b(sarad_config());
+  const Observation first = a.reset(3);
+  const Observation second = a.reset();
+  EXPECT_NE(first, second);
+  b.reset(3);
+  EXPECT_EQ(b.reset(), second);
+}
+
+TEST(WorldTest, ScenesStartWithEveryOtherCarAheadOfTheEgo) {
+  EnvConfig c = make_preset("highway-v0");
+  HighwayEnv env(c);
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    env.reset(seed);
+    const auto& vs = env.state().vehicles;
+    ASSERT_EQ(vs.size(), 51u);
+    for (size_t k = 1; k < vs.size(); ++k) EXPECT_GT(vs[k].x, vs[k - 1].x);
+    EXPECT_GE(vs[0].x, 175.0);
+    EXPECT_LE(vs[0].x, 184.0);
+  }
+}
+
+TEST(SnapshotTest, RestoredEnvContinuesExactly) {
+  HighwayEnv env(sarad_config());
+  env.reset(11);
+  for (int k = 0; k < 3; ++k) env.step(kIdle);
+  const EnvState snapshot = env.snapshot();
+  const Trace original = run(&env, 20, 5);
+  env.restore(snapshot);
+  EXPECT_EQ(run(&env, 20, 5), original);
+  HighwayEnv other(sarad_config());  // another instance, same config
+  other.restore(snapshot);
+  EXPECT_EQ(run(&other, 20, 5), original);
+  // the generator is part of the snapshot too
+  env.restore(snapshot);
+  other.restore(snapshot);
+  EXPECT_EQ(env.reset(), other.reset());
+}
+
+TEST(SceneTest, ScenesRoundTripThroughJson) {
+  HighwayEnv env(sarad_config());
+  env.reset(4);
+  env.step(kLaneLeft);
+  const Scene scene = parse_scene(scene_to_json(env.state()), "dump");
+  HighwayEnv copy(sarad_config());
+  copy.reset(scene);
+  ASSERT_EQ(copy.state().vehicles.size(), env.state().vehicles.size());
+  for (size_t k = 0; k < scene.others.size() + 1; ++k) {
+    const Vehicle &a = env.state().vehicles[k], &b = copy.state().vehicles[k];
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.y, b.y);
+    EXPECT_EQ(a.heading, b.heading);
+    EXPECT_EQ(a.speed, b.speed);
+    EXPECT_EQ(a.target_lane, b.target_lane);
+    EXPECT_EQ(a.timer, b.timer);
+    EXPECT_EQ(a.delta, b.delta);
+  }
+}
+
+TEST(SceneTest, OffRoadVehicleIsRejected) {
+  HighwayEnv env(sarad_config());
+  Scene s;
+  s.ego.x = 100;
+  s.ego.y = 40;  // 28 m right of the rightmost lane
+  s.ego.speed = 25;
+  EXPECT_THROW(env.reset(s), InputError);
+}
+
+TEST(ObservationTest, SaradRowsAreNormalisedRelativeKinematics) {
+  HighwayEnv env(sarad_config());
+  const Observation& obs = env.reset(0);
+  ASSERT_EQ(obs.size(), 40u);
+  const auto& vs = env.state().vehicles;
+  EXPECT_FLOAT_EQ(obs[1], static_cast<float>(vs[0].y / 16));
+  EXPECT_FLOAT_EQ(obs[2], static_cast<float>(25.0 / 80));
+  // row 1 is the nearest car ahead by |dx|
+  double nearest = 1e9;
+  for (size_t k = 1; k < vs.size(); ++k) nearest = std::min(nearest, std::fabs(vs[k].x - vs[0].x));
+  EXPECT_FLOAT_EQ(obs[4], static_cast<float>(nearest / 200));
+  for (float v : obs) {
+    EXPECT_GE(v, -1.0f);
+    EXPECT_LE(v, 1.0f);
+  }
+}
+
+TEST(ObservationTest, OptionsChangeTheRows) {
+  EnvConfig c = sarad_config();
+  c.observation.features = {Feature::kPresence, Feature::kX, Feature::kY, Feature::kVx, Feature::kVy};
+  c.observation.normalize = false;
+  c.observation.see_behind = true;
+  Scene s;
+  s.ego.x = 100;
+  s.ego.lane = 1;
+  s.ego.speed = 25;
+  SceneVehicle behind, ahead;
+  behind.x = 60;
+  behind.lane = 2;
+  behind.speed = 22;
+  ahead.x = 130;
+  ahead.lane = 0;
+  ahead.speed = 23;
+  s.others = {behind, ahead};
+  HighwayEnv env(c);
+  const Observation& obs = env.reset(s);
+  // rows: ego (absolute), ahead (|dx| 30), behind (|dx| 40), then empty rows
+  EXPECT_EQ(obs[0], 1.0f);
+  EXPECT_EQ(obs[1], 100.0f);
+  EXPECT_EQ(obs[6], 30.0f);
+  EXPECT_EQ(obs[7], -4.0f);
+  EXPECT_EQ(obs[8], -2.0f);
+  EXPECT_EQ(obs[11], -40.0f);
+  EXPECT_EQ(obs[15], 0.0f);  // presence of the first empty row
+  c.observation.see_behind = false;
+  c.observation.absolute = true;
+  HighwayEnv forward_only(c);
+  const Observation& fwd = forward_only.reset(s);
+  EXPECT_EQ(fwd[6], 130.0f);  // absolute x
+  EXPECT_EQ(fwd[10], 0.0f);   // the car 40 m behind is not seen
+}
+
+TEST(RewardTest, NormalisedAndRawVariants) {
+  EnvConfig c = sarad_config();
+  Scene s;
+  s.ego.x = 100;
+  s.ego.lane = 3;
+  s.ego.speed = 25;
+  HighwayEnv env(c);
+  env.reset(s);
+  const StepResult& r = env.step(kIdle);
+  EXPECT_EQ(r.rewards.right_lane, 1.0);
+  EXPECT_NEAR(r.rewards.high_speed, 0.5, 1e-12);
+  EXPECT_NEAR(r.reward, (1 + 0.4 * 0.5 + 0.1) / 1.5, 1e-12);
+  c.normalize_reward = false;
+  HighwayEnv raw(c);
+  raw.reset(s);
+  EXPECT_NEAR(raw.step(kIdle).reward, 0.4 * 0.5 + 0.1, 1e-12);
+}
+
+TEST(EpisodeTest, TruncatedAtDuration) {
+  EnvConfig c = sarad_config();
+  c.duration = 3;
+  Scene s;
+  s.ego.x = 100;
+  s.ego.lane = 0;
+  s.ego.speed = 25;
+  HighwayEnv env(c);
+  env.reset(s);
+  EXPECT_FALSE(env.step(kIdle).truncated);
+  EXPECT_FALSE(env.step(kIdle).truncated);
+  const StepResult& last = env.step(kIdle);
+  EXPECT_TRUE(last.truncated);
+  EXPECT_FALSE(last.terminated);
+}
+
+TEST(EpisodeTest, AvailableActionsFollowLaneAndSpeed) {
+  HighwayEnv env(sarad_config());
+  Scene s;
+  s.ego.x = 100;
+  s.ego.lane = 0;
+  s.ego.speed = 30;
+  env.reset(s);
+  const AvailableActions a = env.available_actions();
+  EXPECT_EQ(std::vector<int>(a.begin(), a.end()), (std::vector<int>{kIdle, kLaneRight, kSlower}));
+}
+
+TEST(VecEnvTest, EnvIIsSeededWithSeedPlusI) {
+  VecEnv vec(sarad_config(), 3, 100, 2);
+  const std::vector<float>& obs = vec.reset();
+  HighwayEnv single(sarad_config());
+  const Observation& want = single.reset(102);
+  EXPECT_TRUE(std::equal(want.begin(), want.end(), obs.begin() + 2 * 40));
+}
+
+TEST(VecEnvTest, ResultsDoNotDependOnThreads) {
+  VecEnv one(sarad_config(), 4, 9, 1), two(sarad_config(), 4, 9, 2);
+  one.reset();
+  two.reset();
+  std::mt19937 rng(3);
+  int finished = 0;
+  for (int t = 0; t < 60; ++t) {
+    std::vector<int> actions(4);
+    for (int& a : actions) a = static_cast<int>(rng() % kNumActions);
+    const VecStep& a = one.step(actions);
+    const VecStep& b = two.step(actions);
+    ASSERT_EQ(a.observation, b.observation);
+    ASSERT_EQ(a.reward, b.reward);
+    for (int i = 0; i < 4; ++i) finished += a.terminated[i] || a.truncated[i];
+  }
+  EXPECT_GT(finished, 0);  // episodes ended and were reset along the way
+}
+
+}  // namespace
+}  // namespace sarad::sim

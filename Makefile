@@ -1,0 +1,28 @@
+# Convenience wrapper: `make run` and `make test` install what is missing,
+# build, and run. Everything else is plain CMake in build/.
+BUILD ?= build
+JOBS ?= $(shell nproc)
+
+.PHONY: deps build run test bench clean
+
+deps:
+	./tools/install-deps.sh
+
+build: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(BUILD) -j $(JOBS)
+
+# The main job on its embedded defaults (no LLM server needed).
+run: build
+	$(BUILD)/sarad sim --env sarad --policy random --episodes 500 --seed 0
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	$(BUILD)/sarad bench sim --env highway-v0 --steps 500000
+	$(BUILD)/sarad bench sim --env highway-fast-v0 --steps 500000
+	$(BUILD)/sarad bench sim --env highway-v0 --steps 1000000 --envs 8 --threads 2
+
+clean:
+	rm -rf $(BUILD)
