@@ -1,11 +1,13 @@
 #include "base/thread_pool.h"
 
+#include <algorithm>
+
 namespace sarad {
 namespace {
 constexpr int kSpins = 20000;
 }
 
-ThreadPool::ThreadPool(int threads) {
+ThreadPool::ThreadPool(int threads) : cursors_(std::max(threads, 1)) {
   for (int slot = 1; slot < threads; ++slot) workers_.emplace_back([this, slot] { worker_loop(slot); });
 }
 
@@ -16,10 +18,18 @@ ThreadPool::~ThreadPool() {
   for (auto& t : workers_) t.join();
 }
 
-// Slot s takes items s, s + T, s + 2T, ...: a static split keeps each env on
-// one thread, so results do not depend on scheduling.
+// Slot s owns items s, s + T, s + 2T, ... and claims them in order; when its
+// own are done it steals the others' unclaimed ones. Items thus stay on one
+// thread (warm caches) unless the threads run unevenly.
 void ThreadPool::work_on(int slot) {
-  for (int i = slot; i < task_size_; i += threads()) (*task_)(i);
+  const int t = threads();
+  for (int k = 0; k < t; ++k) {
+    const int owner = (slot + k) % t;
+    for (int p = cursors_[owner].value.fetch_add(1); owner + p * t < task_size_;
+         p = cursors_[owner].value.fetch_add(1)) {
+      (*task_)(owner + p * t);
+    }
+  }
 }
 
 void ThreadPool::run(int n, const std::function<void(int)>& fn) {
@@ -29,6 +39,7 @@ void ThreadPool::run(int n, const std::function<void(int)>& fn) {
   }
   task_ = &fn;
   task_size_ = n;
+  for (auto& c : cursors_) c.value.store(0, std::memory_order_relaxed);
   pending_.store(static_cast<int>(workers_.size()));
   generation_.fetch_add(1, std::memory_order_release);
   generation_.notify_all();

@@ -1,7 +1,8 @@
 // A fixed pool of worker threads for fork-join loops.
 //
 // run(n, fn) calls fn(i) for i in [0, n), spread over the calling thread and
-// the workers, and returns when all calls are done. Built for short, frequent
+// the workers, and returns when all calls are done. The calls must be
+// independent of each other: an idle thread may take over another's. Built for short, frequent
 // batches (one VecEnv step): workers spin briefly before sleeping.
 // run() must not be called concurrently from two threads.
 #pragma once
@@ -32,7 +33,11 @@ class ThreadPool {
   const std::function<void(int)>* task_ = nullptr;
   int task_size_ = 0;
   std::atomic<uint64_t> generation_{0};
-  std::atomic<int> pending_{0};
+  struct alignas(64) Cursor {
+    std::atomic<int> value{0};  // next position to claim in a slot's share
+  };
+  std::vector<Cursor> cursors_;  // [slot]
+  std::atomic<int> pending_{0};  // workers still busy with this batch
   std::atomic<bool> stop_{false};
 };
 
