@@ -21,11 +21,15 @@ endif()
 find_package(Threads REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(Torch REQUIRED)
 
 include_directories(${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
 
 add_subdirectory(src/base)
 add_subdirectory(src/sim)
+add_subdirectory(src/rl)
+add_subdirectory(src/train)
 add_subdirectory(apps/sarad)
 
 enable_testing()

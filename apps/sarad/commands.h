@@ -11,6 +11,7 @@ namespace sarad::cli {
 
 void register_sim_command(CLI::App& app);
 void register_bench_command(CLI::App& app);
+void register_train_command(CLI::App& app);
 
 // The preset overridden by `config_arg`: highway-env JSON text (starting
 // with '{') or the path of a JSON file holding it; "" leaves the preset.

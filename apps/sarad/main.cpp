@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   CLI::App app{"sarad: safety-aware, LLM-assisted reinforcement learning for highway driving"};
   app.require_subcommand(1);
   sarad::cli::register_sim_command(app);
+  sarad::cli::register_train_command(app);
   sarad::cli::register_bench_command(app);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,132 @@
+// sarad train / sarad eval: the DQN baseline's training runs and their evaluation.
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <random>
+
+#include "apps/sarad/commands.h"
+#include "base/error.h"
+#include "base/files.h"
+#include "rl/dqn.h"
+#include "train/evaluate.h"
+#include "train/trainer.h"
+
+namespace sarad::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct TrainOptions {
+  std::string config;
+  int64_t steps = 0;  // 0: the config's total_timesteps
+  int64_t seed = -1;  // -1: the config's seed
+  std::string out;
+  std::string resume;
+  std::vector<std::string> sets;
+};
+
+extern "C" void on_sigint(int) { train::request_stop(); }
+
+void print_outcome(const train::TrainOutcome& o, const std::string& run_dir) {
+  std::printf("%s at step %lld: %.0f env steps/s, %.0f gradient steps/s; run directory %s\n",
+              o.interrupted ? "interrupted" : "finished", static_cast<long long>(o.steps), o.env_steps_per_s,
+              o.grad_steps_per_s, run_dir.c_str());
+  if (o.interrupted) std::printf("continue with: sarad train --resume %s\n", run_dir.c_str());
+}
+
+int run_train(const TrainOptions& o) {
+  std::signal(SIGINT, on_sigint);
+  if (!o.resume.empty()) {
+    if (!o.config.empty() || !o.sets.empty() || o.seed >= 0 || !o.out.empty())
+      throw InputError("--resume continues a run with its own config: drop --config, --set, --seed and --out");
+    const auto outcome = train::resume(o.resume, o.steps > 0 ? std::optional<int64_t>(o.steps) : std::nullopt);
+    print_outcome(outcome, o.resume);
+    return outcome.interrupted ? 130 : 0;
+  }
+  std::vector<std::string> sets = o.sets;
+  if (o.steps > 0) sets.push_back("run.total_timesteps=" + std::to_string(o.steps));
+  if (o.seed >= 0) sets.push_back("run.seed=" + std::to_string(o.seed));
+  const train::TrainConfig config =
+      o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
+  std::string out = o.out;
+  if (out.empty()) {
+    const std::string name = o.config.empty() ? "dqn" : fs::path(o.config).stem().string();
+    out = "runs/" + name + "-seed" + std::to_string(config.run.seed);
+  }
+  const auto outcome = train::train(config, out);
+  print_outcome(outcome, out);
+  return outcome.interrupted ? 130 : 0;
+}
+
+struct EvalOptions {
+  std::string run;
+  std::string checkpoint;
+  std::string policy = "greedy";
+  std::string env = "sarad";
+  int episodes = 100;
+  uint64_t seed = 1000000;
+  std::string out;
+};
+
+void run_eval(const EvalOptions& o) {
+  if (o.episodes < 1) throw InputError("--episodes: must be >= 1");
+  sim::EnvConfig env_config = sim::make_preset(o.env);
+  train::Policy policy;
+  std::shared_ptr<rl::DqnAgent> agent;
+  if (o.policy == "greedy") {
+    if (o.run.empty()) throw InputError("--policy greedy needs --run DIR (the trained agent)");
+    const std::string config_path = o.run + "/config.toml";
+    if (!fs::exists(config_path)) throw InputError(o.run + ": not a run directory (no config.toml)");
+    const train::TrainConfig config = train::load_train_config(config_path, {});
+    env_config = config.env;
+    rl::set_torch_threads(config.run.torch_threads);
+    agent = train::load_checkpoint_agent(o.checkpoint.empty() ? train::latest_checkpoint(o.run) : o.checkpoint, config);
+    policy = [agent](const sim::HighwayEnv& env) { return agent->greedy_action(env.observation().data()); };
+  } else if (o.policy == "random") {
+    auto rng = std::make_shared<std::mt19937_64>(o.seed);
+    policy = [rng](const sim::HighwayEnv&) { return static_cast<int>((*rng)() % sim::kNumActions); };
+  } else if (o.policy == "idle") {
+    policy = [](const sim::HighwayEnv&) { return sim::kIdle; };
+  } else {
+    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, random, idle");
+  }
+  if (!o.run.empty() && o.policy != "greedy") {
+    env_config = train::load_train_config(o.run + "/config.toml", {}).env;
+  }
+  const train::EvalResult result = train::evaluate(env_config, policy, o.policy, o.episodes, o.seed);
+  const std::string text = train::eval_json(result);
+  std::fputs(text.c_str(), stdout);
+  const std::string out = !o.out.empty() ? o.out : (!o.run.empty() ? o.run + "/eval.json" : "");
+  if (!out.empty()) write_file_atomic(out, text);
+}
+
+}  // namespace
+
+void register_train_command(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "Train a DQN agent (a run directory with checkpoints and metrics)");
+  cmd->add_option("--config", o->config, "TOML config (configs/dqn.toml); embedded defaults when omitted");
+  cmd->add_option("--steps", o->steps, "Env steps in all (overrides [run] total_timesteps)");
+  cmd->add_option("--seed", o->seed, "Run seed (overrides [run] seed)");
+  cmd->add_option("--out", o->out, "Run directory (default runs/<config>-seed<S>)");
+  cmd->add_option("--resume", o->resume, "Continue the run in this directory from its last checkpoint");
+  cmd->add_option("--set", o->sets, "Override a config key: table.key=value (repeatable)");
+  cmd->callback([o] {
+    const int status = run_train(*o);
+    if (status != 0) std::exit(status);
+  });
+
+  auto e = std::make_shared<EvalOptions>();
+  CLI::App* eval = app.add_subcommand("eval", "Evaluate a policy on fresh seeded episodes");
+  eval->add_option("--run", e->run, "Run directory of the trained agent");
+  eval->add_option("--checkpoint", e->checkpoint, "Checkpoint file (default: the run's latest)");
+  eval->add_option("--policy", e->policy, "greedy (the run's agent), random or idle")->capture_default_str();
+  eval->add_option("--env", e->env, "Env preset when no --run is given")->capture_default_str();
+  eval->add_option("--episodes", e->episodes, "Episodes")->capture_default_str();
+  eval->add_option("--seed", e->seed, "Episode i starts from reset(seed + i)")->capture_default_str();
+  eval->add_option("--out", e->out, "Write eval.json here (default: the run directory's eval.json)");
+  eval->callback([e] { run_eval(*e); });
+}
+
+}  // namespace sarad::cli

@@ -1,0 +1,117 @@
+#include "rl/replay_buffer.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "base/binary_io.h"
+
+namespace sarad::rl {
+
+const char* source_name(ActionSource s) {
+  switch (s) {
+    case ActionSource::kAgent: return "agent";
+    case ActionSource::kExpert: return "expert";
+    case ActionSource::kRandom: return "random";
+    case ActionSource::kShield: return "shield";
+  }
+  return "?";
+}
+
+ReplayBuffer::ReplayBuffer(int capacity, int obs_dim)
+    : capacity_(capacity),
+      obs_dim_(obs_dim),
+      obs_(static_cast<size_t>(capacity) * obs_dim),
+      next_obs_(static_cast<size_t>(capacity) * obs_dim),
+      reward_(capacity),
+      action_(capacity),
+      terminated_(capacity),
+      source_(capacity) {
+  if (capacity < 1 || obs_dim < 1) throw std::invalid_argument("ReplayBuffer: capacity and obs_dim must be >= 1");
+}
+
+void ReplayBuffer::add(const float* obs, int action, float reward, const float* next_obs, bool terminated,
+                       ActionSource source) {
+  const size_t at = static_cast<size_t>(next_) * obs_dim_;
+  std::copy(obs, obs + obs_dim_, obs_.begin() + at);
+  std::copy(next_obs, next_obs + obs_dim_, next_obs_.begin() + at);
+  action_[next_] = action;
+  reward_[next_] = reward;
+  terminated_[next_] = terminated;
+  source_[next_] = static_cast<uint8_t>(source);
+  next_ = (next_ + 1) % capacity_;
+  size_ = std::min(size_ + 1, capacity_);
+}
+
+void ReplayBuffer::fill(const std::vector<int>& indices, Batch* out) const {
+  const int n = static_cast<int>(indices.size());
+  out->size = n;
+  out->obs_dim = obs_dim_;
+  out->obs.resize(static_cast<size_t>(n) * obs_dim_);
+  out->next_obs.resize(static_cast<size_t>(n) * obs_dim_);
+  out->action.resize(n);
+  out->reward.resize(n);
+  out->terminated.resize(n);
+  for (int k = 0; k < n; ++k) {
+    const int i = indices[k];
+    const size_t from = static_cast<size_t>(i) * obs_dim_, to = static_cast<size_t>(k) * obs_dim_;
+    std::copy(obs_.begin() + from, obs_.begin() + from + obs_dim_, out->obs.begin() + to);
+    std::copy(next_obs_.begin() + from, next_obs_.begin() + from + obs_dim_, out->next_obs.begin() + to);
+    out->action[k] = action_[i];
+    out->reward[k] = reward_[i];
+    out->terminated[k] = terminated_[i];
+  }
+}
+
+void ReplayBuffer::sample(int batch_size, std::mt19937_64* rng, Batch* out) const {
+  std::uniform_int_distribution<int> pick(0, size_ - 1);
+  std::vector<int> indices(batch_size);
+  for (int& i : indices) i = pick(*rng);
+  fill(indices, out);
+}
+
+bool ReplayBuffer::sample_from(ActionSource source, int batch_size, std::mt19937_64* rng, Batch* out) const {
+  std::vector<int> pool;
+  for (int i = 0; i < size_; ++i) {
+    if (source_[i] == static_cast<uint8_t>(source)) pool.push_back(i);
+  }
+  if (pool.empty()) return false;
+  std::uniform_int_distribution<size_t> pick(0, pool.size() - 1);
+  std::vector<int> indices(batch_size);
+  for (int& i : indices) i = pool[pick(*rng)];
+  fill(indices, out);
+  return true;
+}
+
+void ReplayBuffer::save(std::ostream& out) const {
+  write_pod<int32_t>(out, capacity_);
+  write_pod<int32_t>(out, obs_dim_);
+  write_pod<int32_t>(out, size_);
+  write_pod<int32_t>(out, next_);
+  write_vector(out, obs_);
+  write_vector(out, next_obs_);
+  write_vector(out, reward_);
+  write_vector(out, action_);
+  write_vector(out, terminated_);
+  write_vector(out, source_);
+}
+
+void ReplayBuffer::load(std::istream& in) {
+  const int capacity = read_pod<int32_t>(in), obs_dim = read_pod<int32_t>(in);
+  if (capacity != capacity_ || obs_dim != obs_dim_) throw CorruptData("replay buffer of another shape");
+  size_ = read_pod<int32_t>(in);
+  next_ = read_pod<int32_t>(in);
+  if (size_ < 0 || size_ > capacity_ || next_ < 0 || next_ >= capacity_) throw CorruptData("replay buffer counters");
+  const uint64_t cells = static_cast<uint64_t>(capacity_) * obs_dim_;
+  obs_ = read_vector<float>(in, cells);
+  next_obs_ = read_vector<float>(in, cells);
+  reward_ = read_vector<float>(in, capacity_);
+  action_ = read_vector<int32_t>(in, capacity_);
+  terminated_ = read_vector<uint8_t>(in, capacity_);
+  source_ = read_vector<uint8_t>(in, capacity_);
+  if (obs_.size() != cells || next_obs_.size() != cells || reward_.size() != static_cast<size_t>(capacity_) ||
+      action_.size() != static_cast<size_t>(capacity_) || terminated_.size() != static_cast<size_t>(capacity_) ||
+      source_.size() != static_cast<size_t>(capacity_))
+    throw CorruptData("replay buffer arrays");
+}
+
+}  // namespace sarad::rl

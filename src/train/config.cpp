@@ -1,0 +1,283 @@
+#include "train/config.h"
+
+#include <cmath>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "base/error.h"
+#include "base/files.h"
+#include "base/suggest.h"
+
+namespace sarad::train {
+namespace {
+
+using nlohmann::json;
+
+json to_json(const toml::node& node) {
+  if (const auto* t = node.as_table()) {
+    json out = json::object();
+    for (const auto& [key, value] : *t) out[std::string(key.str())] = to_json(value);
+    return out;
+  }
+  if (const auto* a = node.as_array()) {
+    json out = json::array();
+    for (const auto& value : *a) out.push_back(to_json(value));
+    return out;
+  }
+  if (const auto* v = node.as_integer()) return v->get();
+  if (const auto* v = node.as_floating_point()) return v->get();
+  if (const auto* v = node.as_boolean()) return v->get();
+  if (const auto* v = node.as_string()) return v->get();
+  throw InputError("unsupported TOML value (dates are not config values)");
+}
+
+void insert_json(toml::table* table, const std::string& key, const json& value);
+
+toml::array to_toml_array(const json& value) {
+  toml::array out;
+  for (const auto& e : value) {
+    if (e.is_number_integer()) out.push_back(e.get<int64_t>());
+    else if (e.is_number()) out.push_back(e.get<double>());
+    else if (e.is_boolean()) out.push_back(e.get<bool>());
+    else out.push_back(e.get<std::string>());
+  }
+  return out;
+}
+
+void insert_json(toml::table* table, const std::string& key, const json& value) {
+  if (value.is_object()) {
+    toml::table sub;
+    for (const auto& [k, v] : value.items()) insert_json(&sub, k, v);
+    table->insert_or_assign(key, std::move(sub));
+  } else if (value.is_array()) {
+    table->insert_or_assign(key, to_toml_array(value));
+  } else if (value.is_number_integer()) {
+    table->insert_or_assign(key, value.get<int64_t>());
+  } else if (value.is_number()) {
+    table->insert_or_assign(key, value.get<double>());
+  } else if (value.is_boolean()) {
+    table->insert_or_assign(key, value.get<bool>());
+  } else if (value.is_string()) {
+    table->insert_or_assign(key, value.get<std::string>());
+  }
+  // null (e.g. initial_lane_id = None) has no TOML form: the key is omitted
+}
+
+// Typed access to one table's values, naming "source: [table] key" in errors.
+class TableReader {
+ public:
+  TableReader(std::string source, std::string table) : source_(std::move(source)), table_(std::move(table)) {}
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InputError(source_ + ": [" + table_ + "] " + key + ": " + what);
+  }
+  double number(const std::string& key, const toml::node& n) const {
+    if (const auto* v = n.as_floating_point()) return v->get();
+    if (const auto* v = n.as_integer()) return static_cast<double>(v->get());
+    fail(key, "expected a number");
+  }
+  double positive(const std::string& key, const toml::node& n) const {
+    const double x = number(key, n);
+    if (!(x > 0) || !std::isfinite(x)) fail(key, "must be > 0, got " + std::to_string(x));
+    return x;
+  }
+  double unit(const std::string& key, const toml::node& n) const {
+    const double x = number(key, n);
+    if (!(x >= 0 && x <= 1)) fail(key, "must be in [0, 1], got " + std::to_string(x));
+    return x;
+  }
+  int64_t integer(const std::string& key, const toml::node& n, int64_t lo, int64_t hi) const {
+    const auto* v = n.as_integer();
+    if (v == nullptr) fail(key, "expected an integer");
+    if (v->get() < lo || v->get() > hi)
+      fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v->get()));
+    return v->get();
+  }
+  bool boolean(const std::string& key, const toml::node& n) const {
+    const auto* v = n.as_boolean();
+    if (v == nullptr) fail(key, "expected true or false");
+    return v->get();
+  }
+  void apply(const toml::table& t, const std::map<std::string, std::function<void(const toml::node&)>>& setters) const {
+    std::vector<std::string> names;
+    for (const auto& [name, _] : setters) names.push_back(name);
+    for (const auto& [key, value] : t) {
+      const std::string k(key.str());
+      const auto it = setters.find(k);
+      if (it == setters.end()) fail(k, "unknown key" + did_you_mean(k, names));
+      it->second(value);
+    }
+  }
+
+ private:
+  std::string source_, table_;
+};
+
+void apply_agent(const toml::table& t, const std::string& source, AgentConfig* a) {
+  const TableReader r(source, "agent");
+  constexpr int64_t kMaxInt = 1 << 30;
+  r.apply(t, {
+      {"learning_rate", [&](const toml::node& n) { a->dqn.learning_rate = r.positive("learning_rate", n); }},
+      {"gamma", [&](const toml::node& n) { a->dqn.gamma = r.unit("gamma", n); }},
+      {"max_grad_norm", [&](const toml::node& n) { a->dqn.max_grad_norm = r.positive("max_grad_norm", n); }},
+      {"double_q", [&](const toml::node& n) { a->dqn.double_q = r.boolean("double_q", n); }},
+      {"net_arch", [&](const toml::node& n) {
+         const auto* arr = n.as_array();
+         if (arr == nullptr || arr->empty()) r.fail("net_arch", "expected a list of layer widths, e.g. [256, 256]");
+         a->dqn.net_arch.clear();
+         for (const auto& e : *arr) a->dqn.net_arch.push_back(static_cast<int>(r.integer("net_arch", e, 1, 1 << 16)));
+       }},
+      {"buffer_size", [&](const toml::node& n) { a->buffer_size = static_cast<int>(r.integer("buffer_size", n, 1, kMaxInt)); }},
+      {"learning_starts", [&](const toml::node& n) { a->learning_starts = static_cast<int>(r.integer("learning_starts", n, 0, kMaxInt)); }},
+      {"batch_size", [&](const toml::node& n) { a->batch_size = static_cast<int>(r.integer("batch_size", n, 1, 1 << 16)); }},
+      {"train_freq", [&](const toml::node& n) { a->train_freq = static_cast<int>(r.integer("train_freq", n, 1, kMaxInt)); }},
+      {"gradient_steps", [&](const toml::node& n) { a->gradient_steps = static_cast<int>(r.integer("gradient_steps", n, 0, 1024)); }},
+      {"target_update_interval", [&](const toml::node& n) { a->target_update_interval = static_cast<int>(r.integer("target_update_interval", n, 1, kMaxInt)); }},
+      {"exploration_fraction", [&](const toml::node& n) { a->exploration_fraction = r.unit("exploration_fraction", n); }},
+      {"exploration_initial_eps", [&](const toml::node& n) { a->exploration_initial_eps = r.unit("exploration_initial_eps", n); }},
+      {"exploration_final_eps", [&](const toml::node& n) { a->exploration_final_eps = r.unit("exploration_final_eps", n); }},
+  });
+}
+
+void apply_run(const toml::table& t, const std::string& source, RunConfig* run) {
+  const TableReader r(source, "run");
+  constexpr int64_t kMax = int64_t{1} << 40;
+  r.apply(t, {
+      {"total_timesteps", [&](const toml::node& n) { run->total_timesteps = r.integer("total_timesteps", n, 1, kMax); }},
+      {"seed", [&](const toml::node& n) { run->seed = static_cast<uint64_t>(r.integer("seed", n, 0, kMax)); }},
+      {"checkpoint_interval", [&](const toml::node& n) { run->checkpoint_interval = r.integer("checkpoint_interval", n, 1, kMax); }},
+      {"log_interval", [&](const toml::node& n) { run->log_interval = r.integer("log_interval", n, 1, kMax); }},
+      {"torch_threads", [&](const toml::node& n) { run->torch_threads = static_cast<int>(r.integer("torch_threads", n, 1, 64)); }},
+      {"summary_window", [&](const toml::node& n) { run->summary_window = r.integer("summary_window", n, 1, kMax); }},
+  });
+}
+
+const std::vector<std::string>& agent_keys() {
+  static const std::vector<std::string> keys = {
+      "learning_rate", "gamma", "max_grad_norm", "double_q", "net_arch", "buffer_size", "learning_starts",
+      "batch_size", "train_freq", "gradient_steps", "target_update_interval", "exploration_fraction",
+      "exploration_initial_eps", "exploration_final_eps"};
+  return keys;
+}
+const std::vector<std::string>& run_keys() {
+  static const std::vector<std::string> keys = {"total_timesteps", "seed", "checkpoint_interval", "log_interval",
+                                                "torch_threads", "summary_window"};
+  return keys;
+}
+
+// "agent.gamma=0.99" -> root["agent"]["gamma"] = 0.99 (TOML value syntax;
+// a bare word is taken as a string).
+void apply_set(toml::table* root, const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set " + assignment + ": expected key=value, e.g. agent.learning_rate=5e-4");
+  std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  if (key.find('.') == std::string::npos) {
+    const auto has = [&](const std::vector<std::string>& keys) { return std::find(keys.begin(), keys.end(), key) != keys.end(); };
+    key = (has(agent_keys()) ? "agent." : has(run_keys()) ? "run." : "env.") + key;
+  }
+  toml::table value_holder;
+  try {
+    value_holder = toml::parse("v = " + text);
+  } catch (const toml::parse_error&) {
+    value_holder = toml::table{{"v", text}};
+  }
+  toml::table* table = root;
+  std::stringstream path(key);
+  std::vector<std::string> parts;
+  for (std::string part; std::getline(path, part, '.');) parts.push_back(part);
+  for (size_t k = 0; k + 1 < parts.size(); ++k) {
+    if (!table->contains(parts[k])) table->insert(parts[k], toml::table{});
+    table = (*table)[parts[k]].as_table();
+    if (table == nullptr) throw InputError("--set " + assignment + ": " + parts[k] + " is not a table");
+  }
+  table->insert_or_assign(parts.back(), *value_holder["v"].node());
+}
+
+}  // namespace
+
+TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
+                               const std::vector<std::string>& sets) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(source + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " +
+                     std::string(e.description()));
+  }
+  for (const auto& s : sets) apply_set(&root, s);
+  TrainConfig c;
+  for (const auto& [key, node] : root) {
+    const std::string table(key.str());
+    if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
+    if (table != "env" && table != "agent" && table != "run")
+      throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, {"env", "agent", "run"}));
+  }
+  if (const auto* env = root["env"].as_table()) {
+    json overrides = to_json(*env);
+    if (overrides.contains("preset")) {
+      if (!overrides["preset"].is_string()) throw InputError(source + ": [env] preset: expected a string");
+      c.env_preset = overrides["preset"].get<std::string>();
+      overrides.erase("preset");
+    }
+    c.env_overrides_json = overrides.dump();
+  }
+  try {
+    c.env = sim::make_preset(c.env_preset);
+  } catch (const InputError& e) {
+    throw InputError(source + ": [env] preset: " + e.what());
+  }
+  sim::apply_config_json(&c.env, c.env_overrides_json, source + ": [env]");
+  if (const auto* agent = root["agent"].as_table()) apply_agent(*agent, source, &c.agent);
+  if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
+  if (c.agent.batch_size > c.agent.buffer_size)
+    throw InputError(source + ": [agent] batch_size (" + std::to_string(c.agent.batch_size) +
+                     ") must not exceed buffer_size (" + std::to_string(c.agent.buffer_size) + ")");
+  return c;
+}
+
+TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& sets) {
+  return parse_train_config(read_file(path), path, sets);
+}
+
+std::string to_toml(const TrainConfig& c) {
+  toml::table env;
+  env.insert("preset", c.env_preset);
+  const json resolved_env = json::parse(sim::config_to_json(c.env));
+  for (const auto& [key, value] : resolved_env.items()) insert_json(&env, key, value);
+  const auto& a = c.agent;
+  toml::array arch;
+  for (int w : a.dqn.net_arch) arch.push_back(w);
+  toml::table agent{{"learning_rate", a.dqn.learning_rate},
+                    {"gamma", a.dqn.gamma},
+                    {"max_grad_norm", a.dqn.max_grad_norm},
+                    {"double_q", a.dqn.double_q},
+                    {"net_arch", arch},
+                    {"buffer_size", a.buffer_size},
+                    {"learning_starts", a.learning_starts},
+                    {"batch_size", a.batch_size},
+                    {"train_freq", a.train_freq},
+                    {"gradient_steps", a.gradient_steps},
+                    {"target_update_interval", a.target_update_interval},
+                    {"exploration_fraction", a.exploration_fraction},
+                    {"exploration_initial_eps", a.exploration_initial_eps},
+                    {"exploration_final_eps", a.exploration_final_eps}};
+  const auto& r = c.run;
+  toml::table run{{"total_timesteps", r.total_timesteps},
+                  {"seed", static_cast<int64_t>(r.seed)},
+                  {"checkpoint_interval", r.checkpoint_interval},
+                  {"log_interval", r.log_interval},
+                  {"torch_threads", r.torch_threads},
+                  {"summary_window", r.summary_window}};
+  toml::table root{{"env", env}, {"agent", agent}, {"run", run}};
+  std::ostringstream out;
+  out << "# sarad run configuration, fully resolved (every default written out)\n"
+      << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)
+      << "\n";
+  return out.str();
+}
+
+}  // namespace sarad::train

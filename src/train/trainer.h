@@ -1,0 +1,59 @@
+// The training loop and its run directory.
+//
+// A run directory holds:
+//   config.toml    the fully resolved config
+//   episodes.csv   one row per finished episode (flushed as it ends)
+//   summary.json   the paper's metrics over the whole run and the last window
+//   train.log      progress and events
+//   checkpoints/latest.ckpt   everything needed to continue exactly
+// Single-threaded runs are deterministic given the seed; a resumed run
+// continues exactly as the uninterrupted one would have.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "train/config.h"
+
+namespace sarad::train {
+
+struct TrainOutcome {
+  int64_t steps = 0;         // env steps done in all
+  int64_t grad_steps = 0;
+  bool interrupted = false;  // stopped by request_stop() (SIGINT)
+  double env_steps_per_s = 0;
+  double grad_steps_per_s = 0;
+};
+
+// Starts a run in `run_dir`, which must not hold a run already. Throws
+// InputError (nothing in an existing directory is touched).
+TrainOutcome train(const TrainConfig& config, const std::string& run_dir);
+// Continues the run in `run_dir` from its last checkpoint, optionally with a
+// new step budget. Throws InputError when it is not a run or the checkpoint
+// is missing or corrupt.
+TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_timesteps);
+// Trains without a run directory (for benchmarks): no files, no checkpoints.
+TrainOutcome train_in_memory(const TrainConfig& config);
+
+// Asks running loops to stop after the current step with a final
+// checkpoint. Async-signal-safe.
+void request_stop();
+
+// Path of a run's latest checkpoint.
+std::string latest_checkpoint(const std::string& run_dir);
+
+}  // namespace sarad::train
+
+namespace sarad::rl {
+class DqnAgent;
+}
+
+namespace sarad::train {
+
+// The Q-network of a checkpoint, for evaluation. Throws InputError when the
+// file is missing, corrupt or of another agent shape.
+std::unique_ptr<rl::DqnAgent> load_checkpoint_agent(const std::string& path, const TrainConfig& config);
+
+}  // namespace sarad::train
