@@ -12,9 +12,12 @@ build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The main job on its embedded defaults (no LLM server needed).
+# The main job on its embedded defaults (no LLM server needed): a short DQN
+# training run of the paper's baseline, then its greedy evaluation.
+RUN_DIR ?= runs/quickstart-$(shell date +%Y%m%d-%H%M%S)
 run: build
-	$(BUILD)/sarad sim --env sarad --policy random --episodes 500 --seed 0
+	$(BUILD)/sarad train --config configs/dqn.toml --steps 20000 --out $(RUN_DIR)
+	$(BUILD)/sarad eval --run $(RUN_DIR) --episodes 200
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -23,6 +26,7 @@ bench: build
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 500000
 	$(BUILD)/sarad bench sim --env highway-fast-v0 --steps 500000
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 1000000 --envs 8 --threads 2
+	$(BUILD)/sarad bench train --config configs/dqn.toml --steps 20000
 
 clean:
 	rm -rf $(BUILD)

@@ -1,13 +1,22 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(sim_tests
+# Tests that run build/sarad know where it and the source tree are.
+function(sarad_test name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+    SARAD_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
+    SARAD_SOURCE="${CMAKE_SOURCE_DIR}"
+    SARAD_BINARY="$<TARGET_FILE:sarad>")
+  add_dependencies(${name} sarad)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+sarad_test(sim_tests
   sim/numpy_random_test.cpp sim/reference_replay_test.cpp sim/dynamics_test.cpp
   sim/env_test.cpp sim/cli_test.cpp)
-target_include_directories(sim_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(sim_tests PRIVATE sarad_sim GTest::gtest_main nlohmann_json::nlohmann_json)
-target_compile_definitions(sim_tests PRIVATE
-  SARAD_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
-  SARAD_BINARY="$<TARGET_FILE:sarad>")
-add_dependencies(sim_tests sarad)
-gtest_discover_tests(sim_tests)
+
+sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp)
+target_link_libraries(train_tests PRIVATE sarad_train GTest::gtest_main nlohmann_json::nlohmann_json)

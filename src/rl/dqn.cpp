@@ -130,7 +130,15 @@ void DqnAgent::sync_target() {
   for (size_t k = 0; k < from.size(); ++k) to[k].copy_(from[k]);
 }
 
+// The shape goes first: LibTorch would load weights of another shape silently.
+std::vector<int32_t> DqnAgent::shape() const {
+  std::vector<int32_t> shape = {obs_dim_, num_actions_};
+  shape.insert(shape.end(), impl_->options.net_arch.begin(), impl_->options.net_arch.end());
+  return shape;
+}
+
 void DqnAgent::save(std::ostream& out) const {
+  write_vector(out, shape());
   save_module(*impl_->online, out);
   save_module(*impl_->target, out);
   torch::serialize::OutputArchive archive;
@@ -141,6 +149,7 @@ void DqnAgent::save(std::ostream& out) const {
 }
 
 void DqnAgent::load(std::istream& in) {
+  if (read_vector<int32_t>(in, 1024) != shape()) throw CorruptData("network of another shape");
   load_module(*impl_->online, in);
   load_module(*impl_->target, in);
   std::istringstream bytes(read_string(in));

@@ -54,6 +54,8 @@ class DqnAgent {
   int num_actions() const { return num_actions_; }
 
  private:
+  std::vector<int32_t> shape() const;  // obs_dim, num_actions, hidden widths
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int obs_dim_, num_actions_;

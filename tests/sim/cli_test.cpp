@@ -4,7 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sim/test_util.h"
+#include "test_util.h"
 
 namespace sarad {
 namespace {

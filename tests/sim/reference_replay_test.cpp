@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "sim/test_util.h"
+#include "test_util.h"
 
 namespace sarad {
 namespace {

@@ -73,4 +73,38 @@ inline RunResult run_sarad(const std::vector<std::string>& args) {
   return r;
 }
 
+// Starts build/sarad in the background (output to files in `log_dir`).
+inline pid_t spawn_sarad(const std::vector<std::string>& args, const std::string& log_dir) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const std::string out = log_dir + "/spawn.out", err = log_dir + "/spawn.err";
+    if (!std::freopen(out.c_str(), "w", stdout) || !std::freopen(err.c_str(), "w", stderr)) ::_exit(127);
+    std::vector<char*> argv;
+    std::string binary = SARAD_BINARY;
+    argv.push_back(binary.data());
+    std::vector<std::string> copies = args;
+    for (auto& a : copies) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(binary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Exit status of a spawned process (128 + signal when killed).
+inline int wait_exit(pid_t pid) {
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// Polls until `path` exists or `seconds` pass.
+inline bool wait_for_file(const std::string& path, double seconds) {
+  for (int k = 0; k < static_cast<int>(seconds * 200); ++k) {
+    if (std::filesystem::exists(path)) return true;
+    ::usleep(5000);
+  }
+  return false;
+}
+
 }  // namespace sarad::testing

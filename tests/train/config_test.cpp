@@ -1,0 +1,83 @@
+// Training configs: the paper's defaults, bad keys and values, --set, and the
+// resolved config.toml round trip.
+#include <gtest/gtest.h>
+
+#include "base/error.h"
+#include "train/config.h"
+
+namespace sarad::train {
+namespace {
+
+TrainConfig parse(const std::string& text, const std::vector<std::string>& sets = {}) {
+  return parse_train_config(text, "test.toml", sets);
+}
+
+std::string error_of(const std::string& text, const std::vector<std::string>& sets = {}) {
+  try {
+    parse(text, sets);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(TrainConfigTest, DefaultsAreThePapers) {
+  const TrainConfig c = parse("");
+  EXPECT_EQ(c.env_preset, "sarad");
+  EXPECT_EQ(c.env.vehicles_count, 9);
+  EXPECT_EQ(c.agent.dqn.net_arch, (std::vector<int>{256, 256}));
+  EXPECT_EQ(c.agent.dqn.learning_rate, 1e-4);
+  EXPECT_EQ(c.agent.batch_size, 32);
+  EXPECT_EQ(c.agent.buffer_size, 15000);
+  EXPECT_EQ(c.agent.dqn.gamma, 0.9);
+  EXPECT_EQ(c.agent.learning_starts, 200);
+  EXPECT_EQ(c.agent.target_update_interval, 50);
+  EXPECT_EQ(c.agent.dqn.max_grad_norm, 10);
+  EXPECT_EQ(c.agent.exploration_fraction, 0.1);
+  EXPECT_EQ(c.agent.exploration_final_eps, 0.05);
+  EXPECT_FALSE(c.agent.dqn.double_q);
+  EXPECT_EQ(c.run.total_timesteps, 160000);
+}
+
+TEST(TrainConfigTest, MisspelledKeysAreNamedWithASuggestion) {
+  EXPECT_EQ(error_of("[agent]\nlearning_rat = 0.1\n"),
+            "test.toml: [agent] learning_rat: unknown key (did you mean 'learning_rate'?)");
+  EXPECT_EQ(error_of("[agnet]\n"), "test.toml: [agnet]: unknown table (did you mean 'agent'?)");
+  EXPECT_NE(error_of("[env]\nvehicle_count = 3\n").find("vehicle_count: unknown key (did you mean 'vehicles_count'?)"),
+            std::string::npos);
+}
+
+TEST(TrainConfigTest, WrongTypesAndRangesAreNamed) {
+  EXPECT_EQ(error_of("[agent]\nbatch_size = 'big'\n"), "test.toml: [agent] batch_size: expected an integer");
+  EXPECT_EQ(error_of("[agent]\ngamma = 1.5\n"), "test.toml: [agent] gamma: must be in [0, 1], got 1.500000");
+  EXPECT_EQ(error_of("[agent]\nbatch_size = 64\nbuffer_size = 10\n"),
+            "test.toml: [agent] batch_size (64) must not exceed buffer_size (10)");
+  EXPECT_NE(error_of("[env]\nlanes_count = 'x'\n").find("lanes_count: expected an integer"), std::string::npos);
+  EXPECT_NE(error_of("[run\n").find("test.toml:1: not valid TOML"), std::string::npos);
+}
+
+TEST(TrainConfigTest, SetOverridesDottedAndBareKeys) {
+  const TrainConfig c = parse("[agent]\ngamma = 0.8\n", {"agent.gamma=0.95", "batch_size=64", "seed=7", "lanes_count=3",
+                                                         "env.observation.vehicles_count=5"});
+  EXPECT_EQ(c.agent.dqn.gamma, 0.95);
+  EXPECT_EQ(c.agent.batch_size, 64);
+  EXPECT_EQ(c.run.seed, 7u);
+  EXPECT_EQ(c.env.lanes_count, 3);
+  EXPECT_EQ(c.env.observation.vehicles_count, 5);
+  EXPECT_EQ(error_of("", {"gamma"}), "--set gamma: expected key=value, e.g. agent.learning_rate=5e-4");
+}
+
+TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
+  const TrainConfig c = parse("[env]\npreset = 'highway-fast-v0'\nvehicles_count = 7\n[agent]\ndouble_q = true\n");
+  const std::string text = to_toml(c);
+  const TrainConfig again = parse(text);
+  EXPECT_EQ(to_toml(again), text);
+  EXPECT_EQ(again.env.simulation_frequency, 5);
+  EXPECT_FALSE(again.env.npc_collisions);
+  EXPECT_EQ(again.env.vehicles_count, 7);
+  EXPECT_TRUE(again.agent.dqn.double_q);
+  EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sarad::train

@@ -1,0 +1,141 @@
+// `sarad train` / `sarad eval` end to end: real learning, exact resume after
+// SIGKILL, clean SIGINT, and bad input that loses nothing.
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <nlohmann/json.hpp>
+
+#include "test_util.h"
+
+namespace sarad {
+namespace {
+
+using nlohmann::json;
+using testing::run_sarad;
+
+// episodes.csv without its wall-time column (the only one that may differ).
+std::vector<std::string> rows_without_wall_time(const std::string& path) {
+  std::vector<std::string> rows;
+  for (const std::string& line : testing::read_lines(path)) rows.push_back(line.substr(0, line.rfind(',')));
+  return rows;
+}
+
+void expect_input_error(const std::vector<std::string>& args, const std::string& needle) {
+  const auto r = run_sarad(args);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+}
+
+TEST(LearningTest, GreedyPolicyOutlastsRandomOnHeldOutSeeds) {
+  testing::TempDir dir;
+  const auto train = run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps",
+                                "10000", "--seed", "1", "--out", dir.file("run")});
+  ASSERT_EQ(train.exit_code, 0) << train.err;
+  const auto greedy = run_sarad({"eval", "--run", dir.file("run"), "--episodes", "100", "--seed", "5000"});
+  ASSERT_EQ(greedy.exit_code, 0) << greedy.err;
+  const auto random = run_sarad({"eval", "--policy", "random", "--episodes", "100", "--seed", "5000"});
+  ASSERT_EQ(random.exit_code, 0) << random.err;
+  const json g = json::parse(greedy.out), r = json::parse(random.out);
+  EXPECT_GT(g["mean_steps"]["mean"].get<double>(), r["mean_steps"]["mean"].get<double>() + 3)
+      << "greedy " << g.dump() << "\nrandom " << r.dump();
+  EXPECT_EQ(json::parse(testing::read_text(dir.file("run/eval.json")))["episodes"], 100);
+  const json summary = json::parse(testing::read_text(dir.file("run/summary.json")));
+  EXPECT_EQ(summary["steps"], 10000);
+  EXPECT_EQ(summary["grad_steps"], 10000 - 200);
+  EXPECT_EQ(summary["window_steps"], 5000);
+  EXPECT_GT(summary["whole_run"]["episodes"].get<int>(), 100);
+}
+
+TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
+  testing::TempDir dir;
+  const std::vector<std::string> common = {"train", "--steps", "6000", "--seed", "3", "--set",
+                                           "run.checkpoint_interval=1000", "--set", "agent.learning_starts=100"};
+  auto with_out = [&](const std::string& out) {
+    std::vector<std::string> a = common;
+    a.insert(a.end(), {"--out", out});
+    return a;
+  };
+  ASSERT_EQ(run_sarad(with_out(dir.file("straight"))).exit_code, 0);
+  const pid_t pid = testing::spawn_sarad(with_out(dir.file("killed")), dir.path());
+  ASSERT_TRUE(testing::wait_for_file(dir.file("killed/checkpoints/latest.ckpt"), 60));
+  ::kill(pid, SIGKILL);
+  EXPECT_EQ(testing::wait_exit(pid), 128 + SIGKILL);
+  ASSERT_FALSE(std::filesystem::exists(dir.file("killed/summary.json"))) << "the run finished before the kill";
+  const auto resumed = run_sarad({"train", "--resume", dir.file("killed")});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(rows_without_wall_time(dir.file("killed/episodes.csv")),
+            rows_without_wall_time(dir.file("straight/episodes.csv")));
+  EXPECT_EQ(json::parse(testing::read_text(dir.file("killed/summary.json")))["whole_run"],
+            json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
+}
+
+TEST(ResumeTest, SigintEndsCleanlyWithACheckpoint) {
+  testing::TempDir dir;
+  const pid_t pid = testing::spawn_sarad({"train", "--steps", "100000", "--set", "run.checkpoint_interval=500",
+                                          "--out", dir.file("run")},
+                                         dir.path());
+  ASSERT_TRUE(testing::wait_for_file(dir.file("run/checkpoints/latest.ckpt"), 60));
+  ::kill(pid, SIGINT);
+  EXPECT_EQ(testing::wait_exit(pid), 130);
+  const json summary = json::parse(testing::read_text(dir.file("run/summary.json")));
+  EXPECT_TRUE(summary["interrupted"].get<bool>());
+  const int64_t stopped = summary["steps"];
+  EXPECT_LT(stopped, 100000);
+  const auto resumed = run_sarad({"train", "--resume", dir.file("run"), "--steps", std::to_string(stopped + 300)});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(json::parse(testing::read_text(dir.file("run/summary.json")))["steps"], stopped + 300);
+}
+
+TEST(TrainCliTest, BadConfigsAreNamed) {
+  testing::TempDir dir;
+  std::ofstream(dir.file("typo.toml")) << "[agent]\nlearning_rat = 0.001\n";
+  expect_input_error({"train", "--config", dir.file("typo.toml"), "--out", dir.file("a")},
+                     "[agent] learning_rat: unknown key (did you mean 'learning_rate'?)");
+  std::ofstream(dir.file("type.toml")) << "[agent]\nbatch_size = 3.5\n";
+  expect_input_error({"train", "--config", dir.file("type.toml"), "--out", dir.file("b")},
+                     "[agent] batch_size: expected an integer");
+  expect_input_error({"train", "--config", dir.file("none.toml")}, "none.toml: cannot open");
+  expect_input_error({"train", "--set", "agent.gamma=2", "--out", dir.file("c")}, "[agent] gamma: must be in [0, 1]");
+  EXPECT_FALSE(std::filesystem::exists(dir.file("a")));
+}
+
+TEST(TrainCliTest, ExistingRunIsNeverOverwritten) {
+  testing::TempDir dir;
+  ASSERT_EQ(run_sarad({"train", "--steps", "300", "--out", dir.file("run")}).exit_code, 0);
+  const std::string before = testing::read_text(dir.file("run/episodes.csv"));
+  expect_input_error({"train", "--steps", "300", "--out", dir.file("run")}, "already holds a run; use --resume");
+  EXPECT_EQ(testing::read_text(dir.file("run/episodes.csv")), before);
+}
+
+TEST(TrainCliTest, BadResumeTargetsAreNamed) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir.file("empty"));
+  expect_input_error({"train", "--resume", dir.file("empty")}, "not a run directory");
+  ASSERT_EQ(run_sarad({"train", "--steps", "300", "--out", dir.file("run")}).exit_code, 0);
+  const std::string checkpoint = dir.file("run/checkpoints/latest.ckpt");
+  std::string bytes = testing::read_text(checkpoint);
+  bytes[bytes.size() / 2] ^= 0x5a;
+  std::ofstream(checkpoint, std::ios::binary) << bytes;
+  const std::string episodes = testing::read_text(dir.file("run/episodes.csv"));
+  expect_input_error({"train", "--resume", dir.file("run"), "--steps", "600"}, "latest.ckpt: corrupt");
+  EXPECT_EQ(testing::read_text(dir.file("run/episodes.csv")), episodes);
+  expect_input_error({"eval", "--run", dir.file("run")}, "latest.ckpt: corrupt");
+  std::filesystem::remove(checkpoint);
+  expect_input_error({"train", "--resume", dir.file("run")}, "latest.ckpt: missing");
+  expect_input_error({"eval", "--run", dir.file("empty")}, "not a run directory");
+  expect_input_error({"eval", "--policy", "sideways"}, "unknown policy 'sideways'");
+}
+
+TEST(BenchCliTest, TrainBenchPrintsOneJsonLine) {
+  const auto r = run_sarad({"bench", "train", "--steps", "400"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json line = json::parse(r.out);
+  EXPECT_EQ(line["bench"], "train");
+  EXPECT_EQ(line["steps"], 400);
+  EXPECT_EQ(line["grad_steps"], 200);
+  EXPECT_GT(line["steps_per_s"].get<double>(), 0);
+}
+
+}  // namespace
+}  // namespace sarad
