@@ -8,6 +8,7 @@
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
+#include "expert/rule_expert.h"
 #include "rl/dqn.h"
 #include "train/evaluate.h"
 #include "train/trainer.h"
@@ -86,10 +87,13 @@ void run_eval(const EvalOptions& o) {
   } else if (o.policy == "random") {
     auto rng = std::make_shared<std::mt19937_64>(o.seed);
     policy = [rng](const sim::HighwayEnv&) { return static_cast<int>((*rng)() % sim::kNumActions); };
+  } else if (o.policy == "rule") {
+    auto rule = std::make_shared<expert::RuleExpert>();
+    policy = [rule](const sim::HighwayEnv& env) { return rule->decide(expert::context_of(env, 0)).action; };
   } else if (o.policy == "idle") {
     policy = [](const sim::HighwayEnv&) { return sim::kIdle; };
   } else {
-    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, random, idle");
+    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, random, idle");
   }
   if (!o.run.empty() && o.policy != "greedy") {
     env_config = train::load_train_config(o.run + "/config.toml", {}).env;
@@ -121,7 +125,7 @@ void register_train_command(CLI::App& app) {
   CLI::App* eval = app.add_subcommand("eval", "Evaluate a policy on fresh seeded episodes");
   eval->add_option("--run", e->run, "Run directory of the trained agent");
   eval->add_option("--checkpoint", e->checkpoint, "Checkpoint file (default: the run's latest)");
-  eval->add_option("--policy", e->policy, "greedy (the run's agent), random or idle")->capture_default_str();
+  eval->add_option("--policy", e->policy, "greedy (the run's agent), rule (the embedded expert), random or idle")->capture_default_str();
   eval->add_option("--env", e->env, "Env preset when no --run is given")->capture_default_str();
   eval->add_option("--episodes", e->episodes, "Episodes")->capture_default_str();
   eval->add_option("--seed", e->seed, "Episode i starts from reset(seed + i)")->capture_default_str();

@@ -1,10 +1,14 @@
 #include "base/thread_pool.h"
 
 #include <algorithm>
+#include <chrono>
 
 namespace sarad {
 namespace {
-constexpr int kSpins = 20000;
+constexpr int kSpins = 20000;  // busy polls before yielding
+// An idle worker keeps polling (yielding the core) this long before it
+// sleeps, so batches that come every millisecond or two find it awake.
+constexpr auto kAwake = std::chrono::milliseconds(3);
 }
 
 ThreadPool::ThreadPool(int threads) : cursors_(std::max(threads, 1)) {
@@ -55,6 +59,11 @@ void ThreadPool::worker_loop(int slot) {
   while (true) {
     uint64_t now = generation_.load(std::memory_order_acquire);
     for (int spin = 0; now == seen && spin < kSpins; ++spin) now = generation_.load(std::memory_order_acquire);
+    for (const auto until = std::chrono::steady_clock::now() + kAwake;
+         now == seen && std::chrono::steady_clock::now() < until;) {
+      std::this_thread::yield();
+      now = generation_.load(std::memory_order_acquire);
+    }
     if (now == seen) {
       generation_.wait(seen, std::memory_order_acquire);
       continue;

@@ -3,9 +3,9 @@
 #include <dlfcn.h>
 #include <torch/torch.h>
 
-#include <sstream>
 
 #include "base/binary_io.h"
+#include "rl/torch_io.h"
 
 namespace sarad::rl {
 namespace {
@@ -26,25 +26,6 @@ struct MlpImpl : torch::nn::Module {
   std::vector<torch::nn::Linear> layers;
 };
 TORCH_MODULE(Mlp);
-
-void save_module(torch::nn::Module& m, std::ostream& out) {
-  torch::serialize::OutputArchive archive;
-  m.save(archive);
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  write_string(out, bytes.str());
-}
-
-void load_module(torch::nn::Module& m, std::istream& in) {
-  std::istringstream bytes(read_string(in));
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(bytes);
-    m.load(archive);
-  } catch (const c10::Error& e) {
-    throw CorruptData(std::string("network weights: ") + e.what_without_backtrace());
-  }
-}
 
 }  // namespace
 
@@ -141,25 +122,14 @@ void DqnAgent::save(std::ostream& out) const {
   write_vector(out, shape());
   save_module(*impl_->online, out);
   save_module(*impl_->target, out);
-  torch::serialize::OutputArchive archive;
-  impl_->optimizer.save(archive);
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  write_string(out, bytes.str());
+  save_optimizer(impl_->optimizer, out);
 }
 
 void DqnAgent::load(std::istream& in) {
   if (read_vector<int32_t>(in, 1024) != shape()) throw CorruptData("network of another shape");
   load_module(*impl_->online, in);
   load_module(*impl_->target, in);
-  std::istringstream bytes(read_string(in));
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(bytes);
-    impl_->optimizer.load(archive);
-  } catch (const c10::Error& e) {
-    throw CorruptData(std::string("optimizer state: ") + e.what_without_backtrace());
-  }
+  load_optimizer(impl_->optimizer, in);
 }
 
 }  // namespace sarad::rl

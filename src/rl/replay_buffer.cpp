@@ -70,14 +70,25 @@ void ReplayBuffer::sample(int batch_size, std::mt19937_64* rng, Batch* out) cons
 }
 
 bool ReplayBuffer::sample_from(ActionSource source, int batch_size, std::mt19937_64* rng, Batch* out) const {
-  std::vector<int> pool;
-  for (int i = 0; i < size_; ++i) {
-    if (source_[i] == static_cast<uint8_t>(source)) pool.push_back(i);
+  if (size_ == 0) return false;
+  const uint8_t wanted = static_cast<uint8_t>(source);
+  std::uniform_int_distribution<int> pick(0, size_ - 1);
+  std::vector<int> indices;
+  indices.reserve(batch_size);
+  // rejection sampling while the source is common; a scan when it is rare
+  for (int tries = 0; tries < 16 * batch_size && static_cast<int>(indices.size()) < batch_size; ++tries) {
+    const int i = pick(*rng);
+    if (source_[i] == wanted) indices.push_back(i);
   }
-  if (pool.empty()) return false;
-  std::uniform_int_distribution<size_t> pick(0, pool.size() - 1);
-  std::vector<int> indices(batch_size);
-  for (int& i : indices) i = pool[pick(*rng)];
+  if (static_cast<int>(indices.size()) < batch_size) {
+    std::vector<int> pool;
+    for (int i = 0; i < size_; ++i) {
+      if (source_[i] == wanted) pool.push_back(i);
+    }
+    if (pool.empty()) return false;
+    std::uniform_int_distribution<size_t> from_pool(0, pool.size() - 1);
+    while (static_cast<int>(indices.size()) < batch_size) indices.push_back(pool[from_pool(*rng)]);
+  }
   fill(indices, out);
   return true;
 }

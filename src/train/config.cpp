@@ -138,6 +138,40 @@ void apply_agent(const toml::table& t, const std::string& source, AgentConfig* a
       {"exploration_fraction", [&](const toml::node& n) { a->exploration_fraction = r.unit("exploration_fraction", n); }},
       {"exploration_initial_eps", [&](const toml::node& n) { a->exploration_initial_eps = r.unit("exploration_initial_eps", n); }},
       {"exploration_final_eps", [&](const toml::node& n) { a->exploration_final_eps = r.unit("exploration_final_eps", n); }},
+      {"exploration", [&](const toml::node& n) {
+         const auto* v = n.as_string();
+         if (v == nullptr || (v->get() != "random" && v->get() != "expert"))
+           r.fail("exploration", "expected \"random\" or \"expert\"");
+         a->expert_exploration = v->get() == "expert";
+       }},
+      {"expert_final_eps", [&](const toml::node& n) { a->expert_final_eps = r.unit("expert_final_eps", n); }},
+      {"discriminator", [&](const toml::node& n) { a->discriminator = r.boolean("discriminator", n); }},
+      {"beta", [&](const toml::node& n) { a->beta = r.number("beta", n); }},
+      {"eta", [&](const toml::node& n) { a->discriminator_options.eta = r.positive("eta", n); }},
+      {"discriminator_lr", [&](const toml::node& n) { a->discriminator_options.learning_rate = r.positive("discriminator_lr", n); }},
+  });
+}
+
+void apply_expert(const toml::table& t, const std::string& source, ExpertConfig* e) {
+  const TableReader r(source, "expert");
+  expert::RuleExpertOptions& o = e->rule;
+  r.apply(t, {
+      {"kind", [&](const toml::node& n) {
+         const auto* v = n.as_string();
+         if (v == nullptr || v->get() != "rule") r.fail("kind", "expected \"rule\" (the LLM expert comes with the llm module)");
+         e->kind = v->get();
+       }},
+      {"time_gap", [&](const toml::node& n) { o.time_gap = r.positive("time_gap", n); }},
+      {"min_gap", [&](const toml::node& n) { o.min_gap = r.positive("min_gap", n); }},
+      {"ttc_brake", [&](const toml::node& n) { o.ttc_brake = r.positive("ttc_brake", n); }},
+      {"side_gap_ahead", [&](const toml::node& n) { o.side_gap_ahead = r.positive("side_gap_ahead", n); }},
+      {"side_gap_behind", [&](const toml::node& n) { o.side_gap_behind = r.positive("side_gap_behind", n); }},
+      {"side_ttc_behind", [&](const toml::node& n) { o.side_ttc_behind = r.positive("side_ttc_behind", n); }},
+      {"overtake_gain", [&](const toml::node& n) { o.overtake_gain = r.number("overtake_gain", n); }},
+      {"return_right", [&](const toml::node& n) { o.return_right = r.boolean("return_right", n); }},
+      {"lookahead_steps", [&](const toml::node& n) { o.lookahead_steps = static_cast<int>(r.integer("lookahead_steps", n, 0, 10)); }},
+      {"reflect_depth", [&](const toml::node& n) { o.reflect_depth = static_cast<int>(r.integer("reflect_depth", n, 1, 4)); }},
+      {"reflect_horizon", [&](const toml::node& n) { o.reflect_horizon = static_cast<int>(r.integer("reflect_horizon", n, 0, 10)); }},
   });
 }
 
@@ -150,6 +184,7 @@ void apply_run(const toml::table& t, const std::string& source, RunConfig* run) 
       {"checkpoint_interval", [&](const toml::node& n) { run->checkpoint_interval = r.integer("checkpoint_interval", n, 1, kMax); }},
       {"log_interval", [&](const toml::node& n) { run->log_interval = r.integer("log_interval", n, 1, kMax); }},
       {"torch_threads", [&](const toml::node& n) { run->torch_threads = static_cast<int>(r.integer("torch_threads", n, 1, 64)); }},
+      {"learner_threads", [&](const toml::node& n) { run->learner_threads = static_cast<int>(r.integer("learner_threads", n, 1, 2)); }},
       {"summary_window", [&](const toml::node& n) { run->summary_window = r.integer("summary_window", n, 1, kMax); }},
   });
 }
@@ -158,12 +193,13 @@ const std::vector<std::string>& agent_keys() {
   static const std::vector<std::string> keys = {
       "learning_rate", "gamma", "max_grad_norm", "double_q", "net_arch", "buffer_size", "learning_starts",
       "batch_size", "train_freq", "gradient_steps", "target_update_interval", "exploration_fraction",
-      "exploration_initial_eps", "exploration_final_eps"};
+      "exploration_initial_eps", "exploration_final_eps", "exploration", "expert_final_eps", "discriminator", "beta",
+      "eta", "discriminator_lr"};
   return keys;
 }
 const std::vector<std::string>& run_keys() {
   static const std::vector<std::string> keys = {"total_timesteps", "seed", "checkpoint_interval", "log_interval",
-                                                "torch_threads", "summary_window"};
+                                                "torch_threads", "learner_threads", "summary_window"};
   return keys;
 }
 
@@ -213,8 +249,8 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   for (const auto& [key, node] : root) {
     const std::string table(key.str());
     if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
-    if (table != "env" && table != "agent" && table != "run")
-      throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, {"env", "agent", "run"}));
+    if (table != "env" && table != "agent" && table != "expert" && table != "run")
+      throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, {"env", "agent", "expert", "run"}));
   }
   if (const auto* env = root["env"].as_table()) {
     json overrides = to_json(*env);
@@ -232,7 +268,10 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   }
   sim::apply_config_json(&c.env, c.env_overrides_json, source + ": [env]");
   if (const auto* agent = root["agent"].as_table()) apply_agent(*agent, source, &c.agent);
+  if (const auto* expert = root["expert"].as_table()) apply_expert(*expert, source, &c.expert);
   if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
+  if (c.agent.discriminator && c.env.observation.vehicles_count < 5)
+    throw InputError(source + ": [agent] discriminator needs at least 5 observation rows ([env.observation] vehicles_count)");
   if (c.agent.batch_size > c.agent.buffer_size)
     throw InputError(source + ": [agent] batch_size (" + std::to_string(c.agent.batch_size) +
                      ") must not exceed buffer_size (" + std::to_string(c.agent.buffer_size) + ")");
@@ -264,15 +303,35 @@ std::string to_toml(const TrainConfig& c) {
                     {"target_update_interval", a.target_update_interval},
                     {"exploration_fraction", a.exploration_fraction},
                     {"exploration_initial_eps", a.exploration_initial_eps},
-                    {"exploration_final_eps", a.exploration_final_eps}};
+                    {"exploration_final_eps", a.exploration_final_eps},
+                    {"exploration", a.expert_exploration ? "expert" : "random"},
+                    {"discriminator", a.discriminator},
+                    {"beta", a.beta},
+                    {"eta", a.discriminator_options.eta},
+                    {"discriminator_lr", a.discriminator_options.learning_rate}};
+  if (a.expert_final_eps) agent.insert("expert_final_eps", *a.expert_final_eps);
+  const expert::RuleExpertOptions& o = c.expert.rule;
+  toml::table expert{{"kind", c.expert.kind},
+                     {"time_gap", o.time_gap},
+                     {"min_gap", o.min_gap},
+                     {"ttc_brake", o.ttc_brake},
+                     {"side_gap_ahead", o.side_gap_ahead},
+                     {"side_gap_behind", o.side_gap_behind},
+                     {"side_ttc_behind", o.side_ttc_behind},
+                     {"overtake_gain", o.overtake_gain},
+                     {"return_right", o.return_right},
+                     {"lookahead_steps", o.lookahead_steps},
+                     {"reflect_depth", o.reflect_depth},
+                     {"reflect_horizon", o.reflect_horizon}};
   const auto& r = c.run;
   toml::table run{{"total_timesteps", r.total_timesteps},
                   {"seed", static_cast<int64_t>(r.seed)},
                   {"checkpoint_interval", r.checkpoint_interval},
                   {"log_interval", r.log_interval},
                   {"torch_threads", r.torch_threads},
+                  {"learner_threads", r.learner_threads},
                   {"summary_window", r.summary_window}};
-  toml::table root{{"env", env}, {"agent", agent}, {"run", run}};
+  toml::table root{{"env", env}, {"agent", agent}, {"expert", expert}, {"run", run}};
   std::ostringstream out;
   out << "# sarad run configuration, fully resolved (every default written out)\n"
       << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)

@@ -2,7 +2,10 @@
 //
 //   [env]    highway-env's keys (preset = "sarad" | "highway-v0" | ...),
 //            nested [env.observation] / [env.action] as in highway-env.
-//   [agent]  stable-baselines3's DQN names (learning_rate, buffer_size, ...).
+//   [agent]  stable-baselines3's DQN names (learning_rate, buffer_size, ...),
+//            exploration = "random" | "expert", expert_final_eps, and the
+//            discriminator's keys (discriminator, beta, eta, discriminator_lr).
+//   [expert] kind = "rule" and the rule expert's parameters.
 //   [run]    total_timesteps, seed, checkpoint and log intervals, threads.
 //
 // Every key has the paper's default; unknown keys are errors.
@@ -12,6 +15,10 @@
 #include <string>
 #include <vector>
 
+#include <optional>
+
+#include "expert/rule_expert.h"
+#include "imitation/discriminator.h"
 #include "rl/dqn.h"
 #include "sim/config.h"
 
@@ -28,6 +35,19 @@ struct AgentConfig {
   double exploration_fraction = 0.1;  // share of the run over which epsilon decays
   double exploration_initial_eps = 1.0;
   double exploration_final_eps = 0.05;
+  // "random": epsilon-greedy; "expert": with probability epsilon the expert decides.
+  bool expert_exploration = false;
+  // The expert's share decays to this floor instead (the rest of epsilon stays random).
+  std::optional<double> expert_final_eps;
+  // Attention discriminator: R = R_origin + beta * (-log(1 - D(s, a) + eta)).
+  bool discriminator = false;
+  double beta = 0.2;
+  imitation::DiscriminatorOptions discriminator_options;  // learning_rate (discriminator_lr), eta
+};
+
+struct ExpertConfig {
+  std::string kind = "rule";  // the embedded RuleExpert
+  expert::RuleExpertOptions rule;
 };
 
 struct RunConfig {
@@ -35,7 +55,8 @@ struct RunConfig {
   uint64_t seed = 0;
   int64_t checkpoint_interval = 20000;  // env steps
   int64_t log_interval = 2000;          // env steps between plain log lines
-  int torch_threads = 1;                // LibTorch intra-op threads
+  int torch_threads = 1;                // LibTorch intra-op threads (per learner)
+  int learner_threads = 2;              // with the discriminator: train it beside the Q-network (1: in turn)
   int64_t summary_window = 80000;       // "last N steps" of summary.json (half the run when shorter)
 };
 
@@ -44,6 +65,7 @@ struct TrainConfig {
   std::string env_overrides_json = "{}";  // the [env] keys other than preset
   sim::EnvConfig env;                       // resolved
   AgentConfig agent;
+  ExpertConfig expert;
   RunConfig run;
 };
 

@@ -17,6 +17,9 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "base/rng.h"
+#include "base/thread_pool.h"
+#include "expert/rule_expert.h"
+#include "imitation/discriminator.h"
 #include "rl/dqn.h"
 #include "rl/replay_buffer.h"
 #include "sim/highway_env.h"
@@ -57,12 +60,33 @@ json summary_json(const Summary& s) {
           {"mean_speed", s.mean_speed}};
 }
 
-// Linear decay from initial to final over the first `fraction` of the run (SB3's schedule).
-double epsilon_at(const AgentConfig& a, int64_t step, int64_t total) {
+// Linear decay from the initial rate to `final_eps` over the first
+// `exploration_fraction` of the run (SB3's schedule).
+double decayed(const AgentConfig& a, double final_eps, int64_t step, int64_t total) {
   const double span = a.exploration_fraction * static_cast<double>(total);
   const double progress = span > 0 ? std::min(1.0, static_cast<double>(step) / span) : 1.0;
-  return a.exploration_initial_eps + progress * (a.exploration_final_eps - a.exploration_initial_eps);
+  return a.exploration_initial_eps + progress * (final_eps - a.exploration_initial_eps);
 }
+
+double epsilon_at(const AgentConfig& a, int64_t step, int64_t total) {
+  return decayed(a, a.exploration_final_eps, step, total);
+}
+
+// The imitation part of a run: the expert's pairs and the discriminator.
+struct Imitation {
+  Imitation(const TrainConfig& c, int obs_dim)
+      : pairs(c.agent.buffer_size, obs_dim),
+        discriminator(c.agent.discriminator_options, c.env.observation.vehicles_count,
+                      static_cast<int>(c.env.observation.features.size()), sim::kNumActions,
+                      stream_seed(c.run.seed, kStreamTorch) + 1) {}
+  rl::ReplayBuffer pairs;  // (state, expert action); next_obs unused
+  imitation::Discriminator discriminator;
+  rl::Batch expert_batch, agent_batch;
+  double reward_sum = 0;  // imitation rewards of the DQN batches
+  int64_t reward_count = 0;
+  double accuracy_sum = 0;  // discriminator accuracy per training step
+  int64_t steps = 0;
+};
 
 // One training run: env, agent, replay, random streams, counters.
 class Trainer {
@@ -73,9 +97,13 @@ class Trainer {
         env_(config.env),
         agent_(config.agent.dqn, obs_dim(), sim::kNumActions, stream_seed(config.run.seed, kStreamTorch)),
         replay_(config.agent.buffer_size, obs_dim()),
+        learners_(config.agent.discriminator ? config.run.learner_threads : 1),
         explore_rng_(stream_seed(config.run.seed, kStreamExploration)),
         replay_rng_(stream_seed(config.run.seed, kStreamReplay)) {
     rl::set_torch_threads(config.run.torch_threads);
+    if (config.agent.expert_exploration || config.agent.discriminator)
+      expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
+    if (config.agent.discriminator) imitation_ = std::make_unique<Imitation>(config, obs_dim());
   }
 
   void start_fresh() {
@@ -92,6 +120,9 @@ class Trainer {
   int obs_dim() const { return config_.env.observation.vehicles_count * static_cast<int>(config_.env.observation.features.size()); }
   bool has_files() const { return !run_dir_.empty(); }
   void choose_action(double epsilon, int* action, rl::ActionSource* source);
+  int expert_action();
+  std::vector<float> imitation_bonus(bool* train_discriminator);
+  void train_discriminator();
   void learn();
   void log(const std::string& line, bool progress_line) const;
   void append_episode(const EpisodeRecord& r) const;
@@ -102,6 +133,9 @@ class Trainer {
   sim::HighwayEnv env_;
   rl::DqnAgent agent_;
   rl::ReplayBuffer replay_;
+  std::unique_ptr<expert::Expert> expert_;
+  std::unique_ptr<Imitation> imitation_;
+  ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
   std::mt19937_64 explore_rng_, replay_rng_;
   rl::Batch batch_;
   EpisodeTracker tracker_;
@@ -112,9 +146,19 @@ class Trainer {
 };
 
 void Trainer::choose_action(double epsilon, int* action, rl::ActionSource* source) {
+  const AgentConfig& a = config_.agent;
   std::uniform_real_distribution<double> unit(0, 1);
   std::uniform_int_distribution<int> uniform_action(0, sim::kNumActions - 1);
-  if (step_ < config_.agent.learning_starts || unit(explore_rng_) < epsilon) {
+  const bool warmup = step_ < a.learning_starts;
+  const double u = unit(explore_rng_);
+  const double expert_share =
+      a.expert_exploration
+          ? (a.expert_final_eps ? decayed(a, *a.expert_final_eps, step_, config_.run.total_timesteps) : epsilon)
+          : 0;
+  if (a.expert_exploration && (warmup || u < expert_share)) {
+    *action = expert_action();
+    *source = rl::ActionSource::kExpert;
+  } else if (warmup || u < epsilon) {
     *action = uniform_action(explore_rng_);
     *source = rl::ActionSource::kRandom;
   } else {
@@ -123,12 +167,60 @@ void Trainer::choose_action(double epsilon, int* action, rl::ActionSource* sourc
   }
 }
 
+int Trainer::expert_action() {
+  const int action = expert_->decide(expert::context_of(env_, step_)).action;
+  if (imitation_) {
+    const float* obs = env_.observation().data();
+    imitation_->pairs.add(obs, action, 0, obs, false, rl::ActionSource::kExpert);
+  }
+  return action;
+}
+
+// beta * R_imit of the DQN batch under the current discriminator (empty
+// without one), and the pairs of its next training step.
+std::vector<float> Trainer::imitation_bonus(bool* train_discriminator) {
+  *train_discriminator = false;
+  if (!imitation_) return {};
+  Imitation& im = *imitation_;
+  std::vector<float> bonus = im.discriminator.imitation_reward({batch_.obs.data(), batch_.action.data(), batch_.size});
+  for (float& b : bonus) {
+    im.reward_sum += b;
+    b *= static_cast<float>(config_.agent.beta);
+  }
+  im.reward_count += batch_.size;
+  const int n = config_.agent.batch_size;
+  if (im.pairs.size() > 0 && replay_.sample_from(rl::ActionSource::kAgent, n, &replay_rng_, &im.agent_batch)) {
+    im.pairs.sample(n, &replay_rng_, &im.expert_batch);
+    *train_discriminator = true;
+  }
+  return bonus;
+}
+
+void Trainer::train_discriminator() {
+  Imitation& im = *imitation_;
+  const int n = config_.agent.batch_size;
+  const imitation::DiscriminatorStats stats = im.discriminator.train_step(
+      {im.expert_batch.obs.data(), im.expert_batch.action.data(), n}, {im.agent_batch.obs.data(), im.agent_batch.action.data(), n});
+  im.accuracy_sum += stats.accuracy;
+  ++im.steps;
+}
+
 void Trainer::learn() {
   const AgentConfig& a = config_.agent;
   if (step_ > a.learning_starts && step_ % a.train_freq == 0) {
     for (int g = 0; g < a.gradient_steps; ++g) {
       replay_.sample(a.batch_size, &replay_rng_, &batch_);
-      agent_.update(batch_);
+      bool discriminator_step = false;
+      const std::vector<float> bonus = imitation_bonus(&discriminator_step);
+      // the two learners share nothing: the Q-network and the discriminator
+      // train at once on the learner threads (the results do not depend on it)
+      learners_.run(discriminator_step ? 2 : 1, [&](int learner) {
+        if (learner == 0) {
+          agent_.update(batch_, bonus);
+        } else {
+          train_discriminator();
+        }
+      });
       ++grad_steps_;
     }
   }
@@ -241,8 +333,17 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
       {"wall_seconds", all_seconds},
       {"env_steps_per_s", step_ / std::max(all_seconds, 1e-9)},
       {"grad_steps_per_s", grad_steps_ / std::max(all_seconds, 1e-9)},
+      {"exploration", config_.agent.expert_exploration ? "expert" : "random"},
   };
-  write_file_atomic(run_dir_ + "/summary.json", summary.dump(2) + "\n");
+  json out = summary;
+  if (imitation_) {
+    const Imitation& im = *imitation_;
+    out["imitation"] = {{"mean_imitation_reward", im.reward_count ? im.reward_sum / im.reward_count : 0.0},
+                        {"discriminator_accuracy", im.steps ? im.accuracy_sum / im.steps : 0.0},
+                        {"discriminator_steps", im.steps},
+                        {"expert_pairs", im.pairs.size()}};
+  }
+  write_file_atomic(run_dir_ + "/summary.json", out.dump(2) + "\n");
 }
 
 void Trainer::save_checkpoint() const {
@@ -277,6 +378,18 @@ void Trainer::save_checkpoint() const {
     replay_.save(r);
     s["replay"] = r.str();
   }
+  if (imitation_) {
+    std::ostringstream d, p, c;
+    imitation_->discriminator.save(d);
+    imitation_->pairs.save(p);
+    write_pod(c, imitation_->reward_sum);
+    write_pod(c, imitation_->reward_count);
+    write_pod(c, imitation_->accuracy_sum);
+    write_pod(c, imitation_->steps);
+    s["imitation.discriminator"] = d.str();
+    s["imitation.pairs"] = p.str();
+    s["imitation.counters"] = c.str();
+  }
   fs::create_directories(run_dir_ + "/checkpoints");
   write_sections(latest_checkpoint(run_dir_), kCheckpointMagic, s);
 }
@@ -303,6 +416,18 @@ void Trainer::load_checkpoint(const std::string& path) {
     agent_.load(a);
     std::istringstream r(s.at("replay"));
     replay_.load(r);
+    if (imitation_) {
+      for (const char* name : {"imitation.discriminator", "imitation.pairs", "imitation.counters"}) {
+        if (!s.count(name)) throw CorruptData(std::string("no ") + name + " section");
+      }
+      std::istringstream d(s.at("imitation.discriminator")), p(s.at("imitation.pairs")), c(s.at("imitation.counters"));
+      imitation_->discriminator.load(d);
+      imitation_->pairs.load(p);
+      imitation_->reward_sum = read_pod<double>(c);
+      imitation_->reward_count = read_pod<int64_t>(c);
+      imitation_->accuracy_sum = read_pod<double>(c);
+      imitation_->steps = read_pod<int64_t>(c);
+    }
   } catch (const CorruptData& e) {
     throw InputError(path + ": corrupt (" + e.what() + ")");
   }

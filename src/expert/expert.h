@@ -1,0 +1,66 @@
+// Experts: drivers whose decisions replace random exploration.
+//
+// An Expert decides an action for a traffic situation and, after a crash,
+// reflects on it: which earlier action should have been taken instead. The
+// embedded RuleExpert needs no network; the LLM expert (llm module) speaks
+// the OpenAI API. Contexts are self-contained copies, so decisions for
+// several envs can be batched or run on other threads.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sim/config.h"
+#include "sim/highway_env.h"
+#include "sim/vehicle.h"
+
+namespace sarad::expert {
+
+// Where a decision came from (finer than the trainer's action source).
+enum class DecisionSource { kRule, kLlm, kMemory, kFallback };
+const char* decision_source_name(DecisionSource s);
+
+struct DecisionContext {
+  const sim::EnvConfig* config = nullptr;  // the env's config (lives as long as the env)
+  sim::EnvState state;                     // the situation, complete
+  std::vector<float> observation;          // the agent's view of it
+  sim::AvailableActions available;
+  int64_t step = 0;                        // env step of the decision
+};
+
+struct Decision {
+  int action = sim::kIdle;
+  DecisionSource source = DecisionSource::kRule;
+  std::string rationale;
+};
+
+struct CollisionContext {
+  const sim::EnvConfig* config = nullptr;
+  // The states at the start of the last policy steps, oldest first, and the
+  // action executed from each; the last one ended in the crash.
+  std::vector<sim::EnvState> frames;
+  std::vector<int> actions;
+};
+
+struct Reflection {
+  int frame = 0;             // index into CollisionContext::frames of the decisive state
+  int corrected_action = sim::kIdle;
+  std::string lesson;        // one sentence for the memory
+};
+
+class Expert {
+ public:
+  virtual ~Expert() = default;
+  virtual std::string name() const = 0;
+  virtual Decision decide(const DecisionContext& context) = 0;
+  // Decisions for several envs; experts that batch requests override it.
+  virtual std::vector<Decision> decide_batch(const std::vector<DecisionContext>& contexts);
+  // std::nullopt when nothing would have avoided the crash.
+  virtual std::optional<Reflection> reflect(const CollisionContext& context) = 0;
+};
+
+// A context for the env's current state.
+DecisionContext context_of(const sim::HighwayEnv& env, int64_t step);
+
+}  // namespace sarad::expert
