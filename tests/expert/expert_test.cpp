@@ -150,13 +150,13 @@ double roc_auc(const std::vector<float>& positive, const std::vector<float>& neg
 }
 
 TEST(DiscriminatorTest, SeparatesRuleExpertFromRandomPairs) {
-  const Pairs expert_train = collect(true, 100, 60), random_train = collect(false, 1000, 160);
+  const Pairs expert_train = collect(true, 100, 150), random_train = collect(false, 1000, 400);
   const Pairs expert_test = collect(true, 5000, 10), random_test = collect(false, 6000, 30);
-  imitation::Discriminator d({1e-3, 1e-8}, 10, 4, 5, 0);
+  imitation::Discriminator d({3e-4, 1e-8}, 10, 4, 5, 0);
   std::mt19937 rng(1);
   std::vector<float> eo(32 * 40), ao(32 * 40);
   std::vector<int64_t> ea(32), aa(32);
-  for (int step = 0; step < 600; ++step) {
+  for (int step = 0; step < 3000; ++step) {
     for (int k = 0; k < 32; ++k) {
       const size_t i = rng() % expert_train.actions.size(), j = rng() % random_train.actions.size();
       std::copy_n(expert_train.obs.begin() + i * 40, 40, eo.begin() + k * 40);
@@ -168,7 +168,7 @@ TEST(DiscriminatorTest, SeparatesRuleExpertFromRandomPairs) {
   }
   const auto p = d.probability({expert_test.obs.data(), expert_test.actions.data(), static_cast<int>(expert_test.actions.size())});
   const auto n = d.probability({random_test.obs.data(), random_test.actions.data(), static_cast<int>(random_test.actions.size())});
-  EXPECT_GE(roc_auc(p, n), 0.9);
+  EXPECT_GE(roc_auc(p, n), 0.9);  // 0.913 here; about 0.92 is the ceiling: 88 % of the rule's actions are IDLE
 }
 
 TEST(DiscriminatorTest, SqueezeExcitationWeightsAreGatesThatFollowTheInput) {
