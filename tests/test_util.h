@@ -4,6 +4,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -71,6 +74,14 @@ inline RunResult run_sarad(const std::vector<std::string>& args) {
   r.out = read_text(dir.file("out"));
   r.err = read_text(dir.file("err"));
   return r;
+}
+
+// `args` fail with exit status 2 and a one-line error containing `needle`.
+inline void expect_input_error(const std::vector<std::string>& args, const std::string& needle) {
+  const RunResult r = run_sarad(args);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
 }
 
 // Starts build/sarad in the background (output to files in `log_dir`).

@@ -124,7 +124,7 @@ class Trainer {
   std::vector<float> imitation_bonus(bool* train_discriminator);
   void train_discriminator();
   void learn();
-  void log(const std::string& line, bool progress_line) const;
+  void log(const std::string& line) const;
   void append_episode(const EpisodeRecord& r) const;
   void write_summary(bool interrupted, double seconds) const;
 
@@ -227,15 +227,11 @@ void Trainer::learn() {
   if (step_ % a.target_update_interval == 0) agent_.sync_target();
 }
 
-void Trainer::log(const std::string& line, bool progress_line) const {
-  if (has_files()) {
-    std::ofstream(run_dir_ + "/train.log", std::ios::app) << line << "\n";
-  }
-  if (progress_line && ::isatty(2)) {
-    std::fprintf(stderr, "\r%s\033[K", line.c_str());
-  } else if (has_files()) {
-    std::fprintf(stderr, "%s\n", line.c_str());
-  }
+// A line for train.log and stderr (runs with a directory only).
+void Trainer::log(const std::string& line) const {
+  if (!has_files()) return;
+  std::ofstream(run_dir_ + "/train.log", std::ios::app) << line << "\n";
+  std::fprintf(stderr, "%s%s\n", ::isatty(2) ? "\r\033[K" : "", line.c_str());
 }
 
 void Trainer::append_episode(const EpisodeRecord& r) const {
@@ -292,7 +288,7 @@ TrainOutcome Trainer::run() {
                     static_cast<long long>(episodes_), recent_reward_, recent_collision_, rate,
                     (total - step_) / std::max(rate, 1e-9));
       if (log_due) {
-        log(line, false);
+        log(line);
       } else if (::isatty(2)) {
         std::fprintf(stderr, "\r%s\033[K", line);
       }
@@ -308,10 +304,8 @@ TrainOutcome Trainer::run() {
   if (has_files()) {
     save_checkpoint();
     write_summary(interrupted, seconds);
-    if (::isatty(2)) std::fprintf(stderr, "\n");
     log(std::string(interrupted ? "interrupted" : "finished") + " at step " + std::to_string(step_) +
-            "; checkpoint " + latest_checkpoint(run_dir_),
-        false);
+        "; checkpoint " + latest_checkpoint(run_dir_));
   }
   return out;
 }

@@ -168,7 +168,9 @@ TEST(DiscriminatorTest, SeparatesRuleExpertFromRandomPairs) {
   }
   const auto p = d.probability({expert_test.obs.data(), expert_test.actions.data(), static_cast<int>(expert_test.actions.size())});
   const auto n = d.probability({random_test.obs.data(), random_test.actions.data(), static_cast<int>(random_test.actions.size())});
-  EXPECT_GE(roc_auc(p, n), 0.9);  // 0.913 here; about 0.92 is the ceiling: 88 % of the rule's actions are IDLE
+  // 0.913 on the dev machine: 88 % of the rule's actions are IDLE, which random
+  // pairs share a fifth of the time, so the margin comes from the states
+  EXPECT_GE(roc_auc(p, n), 0.9);
 }
 
 TEST(DiscriminatorTest, SqueezeExcitationWeightsAreGatesThatFollowTheInput) {

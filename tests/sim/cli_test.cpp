@@ -9,14 +9,9 @@
 namespace sarad {
 namespace {
 
+using testing::expect_input_error;
 using testing::run_sarad;
 
-void expect_input_error(const std::vector<std::string>& args, const std::string& needle) {
-  const auto r = run_sarad(args);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
-}
 
 TEST(SimCliTest, UnknownPresetIsNamed) {
   expect_input_error({"sim", "--env", "highway-v9", "--actions", "IDLE"}, "'highway-v9' (did you mean 'highway-v0'?)");

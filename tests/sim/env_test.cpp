@@ -13,6 +13,15 @@ namespace {
 
 EnvConfig sarad_config() { return make_preset("sarad"); }
 
+// A road with only the ego, at x = 100 m.
+Scene lone_ego(int lane, double speed) {
+  Scene s;
+  s.ego.x = 100;
+  s.ego.lane = lane;
+  s.ego.speed = speed;
+  return s;
+}
+
 struct Trace {
   std::vector<float> observations;
   std::vector<double> rewards;
@@ -165,10 +174,7 @@ TEST(ObservationTest, OptionsChangeTheRows) {
 
 TEST(RewardTest, NormalisedAndRawVariants) {
   EnvConfig c = sarad_config();
-  Scene s;
-  s.ego.x = 100;
-  s.ego.lane = 3;
-  s.ego.speed = 25;
+  const Scene s = lone_ego(3, 25);
   HighwayEnv env(c);
   env.reset(s);
   const StepResult& r = env.step(kIdle);
@@ -184,12 +190,8 @@ TEST(RewardTest, NormalisedAndRawVariants) {
 TEST(EpisodeTest, TruncatedAtDuration) {
   EnvConfig c = sarad_config();
   c.duration = 3;
-  Scene s;
-  s.ego.x = 100;
-  s.ego.lane = 0;
-  s.ego.speed = 25;
   HighwayEnv env(c);
-  env.reset(s);
+  env.reset(lone_ego(0, 25));
   EXPECT_FALSE(env.step(kIdle).truncated);
   EXPECT_FALSE(env.step(kIdle).truncated);
   const StepResult& last = env.step(kIdle);
@@ -199,11 +201,7 @@ TEST(EpisodeTest, TruncatedAtDuration) {
 
 TEST(EpisodeTest, AvailableActionsFollowLaneAndSpeed) {
   HighwayEnv env(sarad_config());
-  Scene s;
-  s.ego.x = 100;
-  s.ego.lane = 0;
-  s.ego.speed = 30;
-  env.reset(s);
+  env.reset(lone_ego(0, 30));
   const AvailableActions a = env.available_actions();
   EXPECT_EQ(std::vector<int>(a.begin(), a.end()), (std::vector<int>{kIdle, kLaneRight, kSlower}));
 }

@@ -11,6 +11,7 @@ namespace sarad {
 namespace {
 
 using nlohmann::json;
+using testing::expect_input_error;
 using testing::run_sarad;
 
 // episodes.csv without its wall-time column (the only one that may differ).
@@ -20,12 +21,6 @@ std::vector<std::string> rows_without_wall_time(const std::string& path) {
   return rows;
 }
 
-void expect_input_error(const std::vector<std::string>& args, const std::string& needle) {
-  const auto r = run_sarad(args);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find(needle), std::string::npos) << "stderr: " << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
-}
 
 TEST(LearningTest, GreedyPolicyOutlastsRandomOnHeldOutSeeds) {
   testing::TempDir dir;
