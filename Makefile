@@ -27,6 +27,7 @@ bench: build
 	$(BUILD)/sarad bench sim --env highway-fast-v0 --steps 500000
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 1000000 --envs 8 --threads 2
 	$(BUILD)/sarad bench train --config configs/dqn.toml --steps 20000
+	$(BUILD)/sarad bench train --config configs/expert-d.toml --steps 10000
 
 clean:
 	rm -rf $(BUILD)

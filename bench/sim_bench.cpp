@@ -11,7 +11,9 @@ namespace {
 using namespace sarad::sim;
 
 EnvConfig bench_config(const char* preset) {
-  EnvConfig c = make_preset(preset);
+  EnvConfig c = make_preset(preset);  // as `sarad bench sim`: 4 lanes, 10 others, 40 s
+  c.lanes_count = 4;
+  c.duration = 40;
   c.vehicles_count = 10;
   c.observation.vehicles_count = 10;
   c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy};

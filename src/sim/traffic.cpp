@@ -312,17 +312,21 @@ void RoadOrder::index_lanes(const Road& road, const std::vector<Vehicle>& vehicl
     lane_ids_.assign(static_cast<size_t>(road.lanes) * n, 0);
   }
   lane_size_.assign(road.lanes, 0);
+  lane_slot_.assign(static_cast<size_t>(road.lanes) * capacity_, -1);
+  auto append = [&](int lane, int k) {
+    const size_t base = static_cast<size_t>(lane) * capacity_;
+    lane_slot_[base + k] = lane_size_[lane];
+    lane_ids_[base + lane_size_[lane]++] = k;
+  };
   for (const int k : order_) {
     const Vehicle& v = vehicles[k];
     // on_lane with margin 1 (|r| <= 3) can hold only for the closest lane
     // and, when |r| >= 1 there, the next closest one
     const double r = v.y - Road::lane_centre(v.lane);
-    if (Road::on_lane(v.x, r, 1)) lane_ids_[static_cast<size_t>(v.lane) * capacity_ + lane_size_[v.lane]++] = k;
+    if (Road::on_lane(v.x, r, 1)) append(v.lane, k);
     if (std::fabs(r) < 1) continue;
     const int second = r > 0 ? v.lane + 1 : v.lane - 1;
-    if (second >= 0 && second < road.lanes && Road::on_lane(v.x, v.y - Road::lane_centre(second), 1)) {
-      lane_ids_[static_cast<size_t>(second) * capacity_ + lane_size_[second]++] = k;
-    }
+    if (second >= 0 && second < road.lanes && Road::on_lane(v.x, v.y - Road::lane_centre(second), 1)) append(second, k);
   }
 }
 
@@ -331,9 +335,15 @@ Neighbours RoadOrder::neighbours(const std::vector<Vehicle>& vehicles, int self,
   const int size = lane_size_[lane];
   const double s = vehicles[self].x;
   Neighbours n;
-  // rear: the largest x < s, the earliest in road order among equals
-  int at = 0;
-  while (at < size && vehicles[list[at]].x < s) ++at;
+  // rear: the largest x < s, the earliest in road order among equals.
+  // Find the first position with x >= s, from self's own position when it is on the lane.
+  int at = lane_slot_[static_cast<size_t>(lane) * capacity_ + self];
+  if (at >= 0) {
+    while (at > 0 && vehicles[list[at - 1]].x >= s) --at;
+  } else {
+    at = 0;
+    while (at < size && vehicles[list[at]].x < s) ++at;
+  }
   if (at > 0) {
     int r = at - 1;
     while (r > 0 && vehicles[list[r - 1]].x == vehicles[list[r]].x) --r;

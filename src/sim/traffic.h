@@ -88,6 +88,7 @@ class RoadOrder {
   int capacity_ = 0;            // room per lane list
   std::vector<int> lane_size_;  // [lane]
   std::vector<int> lane_ids_;   // [lane * capacity_ + k]: vehicle ids by (x, road order)
+  std::vector<int> lane_slot_;  // [lane * capacity_ + vehicle id]: its position in that list, -1 if absent
 };
 
 // road.act(): every vehicle computes its command from the current state.
