@@ -38,6 +38,7 @@ class ThreadPool {
   };
   std::vector<Cursor> cursors_;  // [slot]
   std::atomic<int> pending_{0};  // workers still busy with this batch
+  std::atomic<int> sleepers_{0};  // workers blocked in generation_.wait()
   std::atomic<bool> stop_{false};
 };
 
