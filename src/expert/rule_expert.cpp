@@ -95,9 +95,7 @@ bool RuleExpert::survives(const sim::EnvConfig& config, const sim::EnvState& sta
     if (t < static_cast<int>(prefix.size())) {
       action = prefix[t];
     } else {
-      DecisionContext c = context_of(env, 0);
-      c.config = &config;
-      action = propose(c).action;
+      action = propose(context_of(env, 0)).action;
     }
     const sim::StepResult& r = env.step(action);
     if (r.crashed) return false;

@@ -197,6 +197,12 @@ const std::vector<std::string>& agent_keys() {
       "eta", "discriminator_lr"};
   return keys;
 }
+const std::vector<std::string>& expert_keys() {
+  static const std::vector<std::string> keys = {"kind", "time_gap", "min_gap", "ttc_brake", "side_gap_ahead",
+                                                "side_gap_behind", "side_ttc_behind", "overtake_gain", "return_right",
+                                                "lookahead_steps", "reflect_depth", "reflect_horizon"};
+  return keys;
+}
 const std::vector<std::string>& run_keys() {
   static const std::vector<std::string> keys = {"total_timesteps", "seed", "checkpoint_interval", "log_interval",
                                                 "torch_threads", "learner_threads", "summary_window"};
@@ -204,7 +210,8 @@ const std::vector<std::string>& run_keys() {
 }
 
 // "agent.gamma=0.99" -> root["agent"]["gamma"] = 0.99 (TOML value syntax;
-// a bare word is taken as a string).
+// a bare word is taken as a string). A bare key goes to the table that has
+// it: agent, run or expert, else env.
 void apply_set(toml::table* root, const std::string& assignment) {
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
@@ -213,7 +220,7 @@ void apply_set(toml::table* root, const std::string& assignment) {
   const std::string text = assignment.substr(eq + 1);
   if (key.find('.') == std::string::npos) {
     const auto has = [&](const std::vector<std::string>& keys) { return std::find(keys.begin(), keys.end(), key) != keys.end(); };
-    key = (has(agent_keys()) ? "agent." : has(run_keys()) ? "run." : "env.") + key;
+    key = (has(agent_keys()) ? "agent." : has(run_keys()) ? "run." : has(expert_keys()) ? "expert." : "env.") + key;
   }
   toml::table value_holder;
   try {

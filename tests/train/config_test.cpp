@@ -43,6 +43,9 @@ TEST(TrainConfigTest, MisspelledKeysAreNamedWithASuggestion) {
   EXPECT_EQ(error_of("[agent]\nlearning_rat = 0.1\n"),
             "test.toml: [agent] learning_rat: unknown key (did you mean 'learning_rate'?)");
   EXPECT_EQ(error_of("[agnet]\n"), "test.toml: [agnet]: unknown table (did you mean 'agent'?)");
+  EXPECT_EQ(error_of("[expert]\nttc = 3\n"), "test.toml: [expert] ttc: unknown key");
+  EXPECT_EQ(error_of("[agent]\nexploration = 'greedy'\n"),
+            "test.toml: [agent] exploration: expected \"random\" or \"expert\"");
   EXPECT_NE(error_of("[env]\nvehicle_count = 3\n").find("vehicle_count: unknown key (did you mean 'vehicles_count'?)"),
             std::string::npos);
 }
@@ -58,17 +61,22 @@ TEST(TrainConfigTest, WrongTypesAndRangesAreNamed) {
 
 TEST(TrainConfigTest, SetOverridesDottedAndBareKeys) {
   const TrainConfig c = parse("[agent]\ngamma = 0.8\n", {"agent.gamma=0.95", "batch_size=64", "seed=7", "lanes_count=3",
-                                                         "env.observation.vehicles_count=5"});
+                                                         "env.observation.vehicles_count=5", "time_gap=2",
+                                                         "agent.exploration=expert"});
   EXPECT_EQ(c.agent.dqn.gamma, 0.95);
   EXPECT_EQ(c.agent.batch_size, 64);
   EXPECT_EQ(c.run.seed, 7u);
   EXPECT_EQ(c.env.lanes_count, 3);
   EXPECT_EQ(c.env.observation.vehicles_count, 5);
+  EXPECT_EQ(c.expert.rule.time_gap, 2);
+  EXPECT_TRUE(c.agent.expert_exploration);  // a bare word is a string
   EXPECT_EQ(error_of("", {"gamma"}), "--set gamma: expected key=value, e.g. agent.learning_rate=5e-4");
 }
 
 TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
-  const TrainConfig c = parse("[env]\npreset = 'highway-fast-v0'\nvehicles_count = 7\n[agent]\ndouble_q = true\n");
+  const TrainConfig c = parse(
+      "[env]\npreset = 'highway-fast-v0'\nvehicles_count = 7\n[agent]\ndouble_q = true\nexploration = 'expert'\n"
+      "expert_final_eps = 0.01\ndiscriminator = true\n[expert]\nmin_gap = 12.5\n");
   const std::string text = to_toml(c);
   const TrainConfig again = parse(text);
   EXPECT_EQ(to_toml(again), text);
@@ -76,6 +84,10 @@ TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
   EXPECT_FALSE(again.env.npc_collisions);
   EXPECT_EQ(again.env.vehicles_count, 7);
   EXPECT_TRUE(again.agent.dqn.double_q);
+  EXPECT_TRUE(again.agent.expert_exploration);
+  EXPECT_EQ(again.agent.expert_final_eps, 0.01);
+  EXPECT_TRUE(again.agent.discriminator);
+  EXPECT_EQ(again.expert.rule.min_gap, 12.5);
   EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
 }
 
