@@ -13,7 +13,8 @@ build: deps
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The main job on its embedded defaults (no LLM server needed): a short DQN
-# training run of the paper's baseline, then its greedy evaluation.
+# training run of the paper's baseline, then its greedy evaluation. 20,000
+# steps is a smoke test (about 15 s); the paper's budget is 160,000 (about 2 min).
 RUN_DIR ?= runs/quickstart-$(shell date +%Y%m%d-%H%M%S)
 run: build
 	$(BUILD)/sarad train --config configs/dqn.toml --steps 20000 --out $(RUN_DIR)
