@@ -14,6 +14,7 @@
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
+#include "expert/scene_text.h"
 #include "sim/highway_env.h"
 
 namespace sarad::cli {
@@ -28,6 +29,7 @@ struct SimOptions {
   std::string init;
   std::string actions;
   bool frames = false;
+  bool scene_text = false;
   std::string out;
   std::string dump_scene;
   std::string policy = "random";
@@ -112,12 +114,14 @@ void run_trajectory(const SimOptions& o) {
                  {"config", json::parse(sim::config_to_json(env.config()))},
                  {"simulator", "sarad"},
                  {"delta", deltas}};
+  if (o.scene_text) header["scene_text_version"] = expert::kSceneTextVersion;
   if (o.frames) {
     header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
   }
   std::string text = header.dump() + "\n";
   json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
                 {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
+  if (o.scene_text) reset["scene_text"] = expert::scene_text(env.config(), state, env.available_actions());
   text += reset.dump() + "\n";
 
   json frames = json::array();
@@ -143,6 +147,7 @@ void run_trajectory(const SimOptions& o) {
     if (o.frames) line["frames"] = frames;
     line["veh"] = veh_rows(state);
     line["obs"] = obs_rows(env);
+    if (o.scene_text) line["scene_text"] = expert::scene_text(env.config(), state, env.available_actions());
     text += line.dump() + "\n";
     if (r.terminated || r.truncated) break;
   }
@@ -208,6 +213,7 @@ void register_sim_command(CLI::App& app) {
   cmd->add_option("--actions", options->actions,
                   "Comma-separated actions (names or ids 0..4): write a reference trajectory");
   cmd->add_flag("--frames", options->frames, "With --actions: record every simulation sub-step");
+  cmd->add_flag("--scene-text", options->scene_text, "With --actions: add the LLM expert's scene text to each line");
   cmd->add_option("--out", options->out, "Write the output to this file instead of stdout");
   cmd->add_option("--dump-scene", options->dump_scene, "Write the initial scene to this scene file");
   cmd->add_option("--policy", options->policy, "Without --actions: random or idle")->capture_default_str();

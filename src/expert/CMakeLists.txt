@@ -1,3 +1,3 @@
-# Experts: the interface, the embedded rule expert and its traffic view.
-add_library(sarad_expert expert.cpp traffic_view.cpp rule_expert.cpp)
+# Experts: the interface, the embedded rule expert, its traffic view, the scene text.
+add_library(sarad_expert expert.cpp traffic_view.cpp rule_expert.cpp scene_text.cpp)
 target_link_libraries(sarad_expert PUBLIC sarad_sim)

@@ -5,8 +5,10 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 
 #include "expert/rule_expert.h"
+#include "expert/scene_text.h"
 #include "imitation/discriminator.h"
 #include "sim/highway_env.h"
 #include "test_util.h"
@@ -198,6 +200,42 @@ TEST(DiscriminatorTest, ImitationRewardIsMinusLogOneMinusD) {
   const auto prob = d.probability({obs.data(), actions.data(), 3});
   const auto reward = d.imitation_reward({obs.data(), actions.data(), 3});
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(reward[k], -std::log(1 - prob[k] + 1e-8), 1e-5);
+}
+
+TEST(SceneTextTest, DescribesNeighboursWithGapsAndOnlyAvailableActions) {
+  sim::HighwayEnv env(sim::make_preset("highway-v0"));
+  env.reset(sim::load_scene(testing::data_path("highway-env/ref3_scene.json")));
+  const std::string text = expert::scene_text(env.config(), env.state(), env.available_actions());
+  EXPECT_NE(text.find("road with 4 lanes, and you are currently driving in the third lane from the left"), std::string::npos);
+  EXPECT_NE(text.find("Your current position is (100.00, 8.00) m, speed is 25.00 m/s"), std::string::npos);
+  // car 4: 20 m ahead on the right lane at 23 m/s -> 15 m gap closing at 2 m/s
+  EXPECT_NE(text.find("Vehicle 4 is driving on the lane to your right and is ahead of you."), std::string::npos);
+  EXPECT_NE(text.find("The gap is 15.00 m, its speed relative to yours is -2.00 m/s, and the time to collision is 7.50 s."),
+            std::string::npos);
+  // car 5: 30 m behind on the same lane, 2 m/s faster
+  EXPECT_NE(text.find("Vehicle 5 is driving on the same lane as you and is behind you."), std::string::npos);
+  EXPECT_EQ(text.find("Vehicle 3"), std::string::npos);  // two lanes away: not a neighbour
+  EXPECT_NE(text.find("Turn-right - change lane to the right of the current lane Action_id: 2"), std::string::npos);
+  env.step(sim::kLaneRight);
+  const std::string after = expert::scene_text(env.config(), env.state(), env.available_actions());
+  EXPECT_NE(after.find("the rightmost lane"), std::string::npos);
+  EXPECT_EQ(after.find("Action_id: 2"), std::string::npos);  // no lane to the right any more
+  EXPECT_NE(after.find("the gap is not closing"), std::string::npos);
+}
+
+TEST(SceneTextTest, SimPrintsItPerStep) {
+  const auto r = testing::run_sarad({"sim", "--init", testing::data_path("highway-env/ref3_scene.json"), "--actions",
+                                     "IDLE,FASTER", "--scene-text"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto lines = [&] {
+    std::vector<json> out;
+    std::istringstream in(r.out);
+    for (std::string line; std::getline(in, line);) out.push_back(json::parse(line));
+    return out;
+  }();
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_EQ(lines[0]["scene_text_version"], expert::kSceneTextVersion);
+  for (size_t k = 1; k < lines.size(); ++k) EXPECT_NE(lines[k]["scene_text"].get<std::string>().find("Available actions:"), std::string::npos);
 }
 
 train::TrainConfig expert_run(int64_t steps, const std::vector<std::string>& sets) {

@@ -1,0 +1,104 @@
+#include "expert/scene_text.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+namespace sarad::expert {
+namespace {
+
+constexpr double kPerception = 200;  // [m] 5 x MAX_SPEED, as the observation
+constexpr int kNeighbours = 9;       // closest vehicles considered
+constexpr double kLength = 5;        // [m]
+
+std::string ordinal_lane(int lane, int lanes) {
+  static const char* kOrdinals[] = {"first", "second", "third", "fourth", "fifth", "sixth"};
+  if (lanes == 1) return "the only lane";
+  if (lane == 0) return "the leftmost lane";
+  if (lane == lanes - 1) return "the rightmost lane";
+  if (lane < 6) return std::string("the ") + kOrdinals[lane] + " lane from the left";
+  return "lane " + std::to_string(lane + 1) + " from the left";
+}
+
+std::string fixed2(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", v);
+  return buf;
+}
+
+const char* kActionLines[sim::kNumActions] = {
+    "Turn-left - change lane to the left of the current lane",
+    "IDLE - remain in the current lane with current speed",
+    "Turn-right - change lane to the right of the current lane",
+    "Acceleration - accelerate the vehicle",
+    "Deceleration - decelerate the vehicle",
+};
+
+}  // namespace
+
+std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state, const sim::AvailableActions& available) {
+  const sim::Vehicle& ego = state.vehicles.front();
+  std::string text = "You are driving on a road with " + std::to_string(config.lanes_count) +
+                     " lanes, and you are currently driving in " + ordinal_lane(ego.lane, config.lanes_count) + ". ";
+  text += "Your current position is (" + fixed2(ego.x) + ", " + fixed2(ego.y) + ") m, speed is " + fixed2(ego.speed) +
+          " m/s, acceleration is " + fixed2(ego.acceleration) + " m/s^2, and lane position is " + fixed2(ego.x) + " m.";
+  if (ego.target_lane != ego.lane) {
+    text += " You are changing lanes towards " + ordinal_lane(ego.target_lane, config.lanes_count) + ".";
+  }
+  text += "\n";
+  // the closest vehicles within the perception distance, nearest ahead and behind per lane group
+  std::vector<int> close;
+  for (int k = 1; k < static_cast<int>(state.vehicles.size()); ++k) {
+    const double dx = state.vehicles[k].x - ego.x, dy = state.vehicles[k].y - ego.y;
+    if (std::sqrt(dx * dx + dy * dy) < kPerception) close.push_back(k);
+  }
+  std::stable_sort(close.begin(), close.end(), [&](int a, int b) {
+    return std::fabs(state.vehicles[a].x - ego.x) < std::fabs(state.vehicles[b].x - ego.x);
+  });
+  if (close.size() > kNeighbours) close.resize(kNeighbours);
+  struct Group {
+    int lane;
+    const char* relation;
+  };
+  std::vector<Group> groups = {{ego.lane, "on the same lane as you"},
+                               {ego.lane - 1, "on the lane to your left"},
+                               {ego.lane + 1, "on the lane to your right"}};
+  if (ego.target_lane != ego.lane && std::abs(ego.target_lane - ego.lane) > 1) {
+    groups.push_back({ego.target_lane, "on your target lane"});
+  }
+  std::string neighbours;
+  for (const Group& g : groups) {
+    if (g.lane < 0 || g.lane >= config.lanes_count) continue;
+    int ahead = -1, behind = -1;
+    for (int k : close) {
+      const sim::Vehicle& v = state.vehicles[k];
+      if (v.lane != g.lane) continue;
+      const bool in_front = (v.x - ego.x) * ego.cos_heading + (v.y - ego.y) * ego.sin_heading > 0;
+      int& slot = in_front ? ahead : behind;
+      if (slot < 0) slot = k;  // `close` is nearest first
+    }
+    for (int k : {ahead, behind}) {
+      if (k < 0) continue;
+      const sim::Vehicle& v = state.vehicles[k];
+      const bool in_front = k == ahead;
+      const double gap = std::max(std::fabs(v.x - ego.x) - kLength, 0.0);
+      const double closing = in_front ? ego.speed - v.speed : v.speed - ego.speed;  // [m/s] > 0: the gap shrinks
+      neighbours += "- Vehicle " + std::to_string(k) + " is driving " + g.relation + " and is " +
+                    (in_front ? "ahead of" : "behind") + " you. The position of it is (" + fixed2(v.x) + ", " +
+                    fixed2(v.y) + ") m, speed is " + fixed2(v.speed) + " m/s, acceleration is " +
+                    fixed2(v.acceleration) + " m/s^2, and lane position is " + fixed2(v.x) + " m. The gap is " +
+                    fixed2(gap) + " m, its speed relative to yours is " + fixed2(v.speed - ego.speed) + " m/s, and ";
+      neighbours += closing > 0 ? "the time to collision is " + fixed2(gap / closing) + " s.\n"
+                                : "the gap is not closing.\n";
+    }
+  }
+  text += neighbours.empty() ? "There are no other vehicles driving near you.\n"
+                             : "There are other vehicles driving around you, and below is their basic information:\n" +
+                                   neighbours;
+  text += "Available actions:\n";
+  for (int a : available) text += std::string(kActionLines[a]) + " Action_id: " + std::to_string(a) + "\n";
+  return text;
+}
+
+}  // namespace sarad::expert

@@ -1,0 +1,22 @@
+// Scene text: the traffic around the ego as the LLM expert reads it.
+//
+// After DiLu's description (spec llm-rag-safety.md s.1.1) with one phrasing,
+// 2 decimals, stable per-episode vehicle ids (the road index fixed at spawn)
+// and, per neighbour, the bumper gap, relative speed and time to collision
+// that small models fail to compute. Only available actions are listed.
+#pragma once
+
+#include <string>
+
+#include "sim/config.h"
+#include "sim/highway_env.h"
+#include "sim/vehicle.h"
+
+namespace sarad::expert {
+
+// Bumped whenever the wording changes: memories and caches key on it.
+inline constexpr const char* kSceneTextVersion = "sarad-scene-v1";
+
+std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state, const sim::AvailableActions& available);
+
+}  // namespace sarad::expert
