@@ -21,5 +21,5 @@ target_link_libraries(sim_tests PRIVATE sarad_sim GTest::gtest_main nlohmann_jso
 sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp)
 target_link_libraries(train_tests PRIVATE sarad_train GTest::gtest_main nlohmann_json::nlohmann_json)
 
-sarad_test(expert_tests expert/expert_test.cpp)
+sarad_test(expert_tests expert/expert_test.cpp expert/prompt_test.cpp)
 target_link_libraries(expert_tests PRIVATE sarad_train GTest::gtest_main nlohmann_json::nlohmann_json)

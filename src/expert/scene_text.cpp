@@ -37,7 +37,7 @@ const char* kActionLines[sim::kNumActions] = {
 
 }  // namespace
 
-std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state, const sim::AvailableActions& available) {
+std::string scene_description(const sim::EnvConfig& config, const sim::EnvState& state) {
   const sim::Vehicle& ego = state.vehicles.front();
   std::string text = "You are driving on a road with " + std::to_string(config.lanes_count) +
                      " lanes, and you are currently driving in " + ordinal_lane(ego.lane, config.lanes_count) + ". ";
@@ -96,9 +96,17 @@ std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state,
   text += neighbours.empty() ? "There are no other vehicles driving near you.\n"
                              : "There are other vehicles driving around you, and below is their basic information:\n" +
                                    neighbours;
-  text += "Available actions:\n";
+  return text;
+}
+
+std::string available_actions_text(const sim::AvailableActions& available) {
+  std::string text;
   for (int a : available) text += std::string(kActionLines[a]) + " Action_id: " + std::to_string(a) + "\n";
   return text;
+}
+
+std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state, const sim::AvailableActions& available) {
+  return scene_description(config, state) + "Available actions:\n" + available_actions_text(available);
 }
 
 }  // namespace sarad::expert

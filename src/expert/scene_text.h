@@ -17,6 +17,11 @@ namespace sarad::expert {
 // Bumped whenever the wording changes: memories and caches key on it.
 inline constexpr const char* kSceneTextVersion = "sarad-scene-v1";
 
+// The ego and its neighbours (the "Driving scenario description" block).
+std::string scene_description(const sim::EnvConfig& config, const sim::EnvState& state);
+// One line per available action: "<Name> - <explanation> Action_id: <k>".
+std::string available_actions_text(const sim::AvailableActions& available);
+// Both, the actions under an "Available actions:" line.
 std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state, const sim::AvailableActions& available);
 
 }  // namespace sarad::expert
