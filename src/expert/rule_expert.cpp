@@ -79,10 +79,7 @@ Decision RuleExpert::propose(const DecisionContext& context) const {
 }
 
 sim::HighwayEnv& RuleExpert::scratch(const sim::EnvConfig& config) {
-  if (scratch_ == nullptr || scratch_config_ != &config) {
-    scratch_ = std::make_unique<sim::HighwayEnv>(config);
-    scratch_config_ = &config;
-  }
+  if (scratch_ == nullptr || !(scratch_->config() == config)) scratch_ = std::make_unique<sim::HighwayEnv>(config);
   return *scratch_;
 }
 

@@ -48,8 +48,7 @@ class RuleExpert : public Expert {
   sim::HighwayEnv& scratch(const sim::EnvConfig& config);
 
   RuleExpertOptions options_;
-  std::unique_ptr<sim::HighwayEnv> scratch_;
-  const sim::EnvConfig* scratch_config_ = nullptr;
+  std::unique_ptr<sim::HighwayEnv> scratch_;  // a copy of the env for lookahead and reflection
 };
 
 }  // namespace sarad::expert

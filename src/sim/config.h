@@ -25,6 +25,8 @@ struct ObservationConfig {
   bool normalize = true;    // x/200, y/(4 lanes), vx, vy /80 onto [-1, 1]
   bool clip = true;         // clip normalised features to [-1, 1]
   bool see_behind = false;  // when false, only vehicles with dx > -10 m
+
+  bool operator==(const ObservationConfig&) const = default;
 };
 
 struct EnvConfig {
@@ -61,6 +63,8 @@ struct EnvConfig {
 
   // Number of simulation sub-steps per policy step.
   int frames_per_action() const { return simulation_frequency / policy_frequency; }
+
+  bool operator==(const EnvConfig&) const = default;
 };
 
 // The preset's config. Throws InputError naming the preset when unknown.
