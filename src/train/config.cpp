@@ -277,6 +277,8 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (const auto* agent = root["agent"].as_table()) apply_agent(*agent, source, &c.agent);
   if (const auto* expert = root["expert"].as_table()) apply_expert(*expert, source, &c.expert);
   if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
+  if (c.agent.discriminator && !c.agent.expert_exploration)
+    throw InputError(source + ": [agent] discriminator = true needs exploration = \"expert\" (its positive pairs are the expert's decisions)");
   if (c.agent.discriminator && c.env.observation.vehicles_count < 5)
     throw InputError(source + ": [agent] discriminator needs at least 5 observation rows ([env.observation] vehicles_count)");
   if (c.agent.batch_size > c.agent.buffer_size)

@@ -101,8 +101,7 @@ class Trainer {
         explore_rng_(stream_seed(config.run.seed, kStreamExploration)),
         replay_rng_(stream_seed(config.run.seed, kStreamReplay)) {
     rl::set_torch_threads(config.run.torch_threads);
-    if (config.agent.expert_exploration || config.agent.discriminator)
-      expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
+    if (config.agent.expert_exploration) expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
     if (config.agent.discriminator) imitation_ = std::make_unique<Imitation>(config, obs_dim());
   }
 

@@ -57,6 +57,7 @@ TEST(TrainConfigTest, WrongTypesAndRangesAreNamed) {
             "test.toml: [agent] batch_size (64) must not exceed buffer_size (10)");
   EXPECT_NE(error_of("[env]\nlanes_count = 'x'\n").find("lanes_count: expected an integer"), std::string::npos);
   EXPECT_NE(error_of("[run\n").find("test.toml:1: not valid TOML"), std::string::npos);
+  EXPECT_NE(error_of("[agent]\ndiscriminator = true\n").find("needs exploration = \"expert\""), std::string::npos);
 }
 
 TEST(TrainConfigTest, SetOverridesDottedAndBareKeys) {
