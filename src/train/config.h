@@ -54,7 +54,7 @@ struct RunConfig {
   int64_t total_timesteps = 160000;
   uint64_t seed = 0;
   int64_t checkpoint_interval = 20000;  // env steps
-  int64_t log_interval = 2000;          // env steps between plain log lines
+  int64_t log_interval = 10000;         // env steps between plain log lines
   int torch_threads = 1;                // LibTorch intra-op threads (per learner)
   int learner_threads = 2;              // with the discriminator: train it beside the Q-network (1: in turn)
   int64_t summary_window = 80000;       // "last N steps" of summary.json (half the run when shorter)
