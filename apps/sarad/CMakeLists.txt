@@ -1,3 +1,12 @@
-add_executable(sarad main.cpp sim_command.cpp bench_command.cpp train_command.cpp)
-target_link_libraries(sarad PRIVATE sarad_train sarad_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
-set_target_properties(sarad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# The CLI in two executables: `sarad` runs the simulator commands and starts
+# at once; it hands every other command to `sarad-learn`, which also links
+# the learners (LibTorch). Users only ever call `sarad`.
+add_executable(sarad main.cpp sim_command.cpp bench_command.cpp)
+target_link_libraries(sarad PRIVATE sarad_sim sarad_expert CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_executable(sarad-learn main.cpp sim_command.cpp bench_command.cpp train_command.cpp)
+target_compile_definitions(sarad-learn PRIVATE SARAD_LEARNING)
+target_link_libraries(sarad-learn PRIVATE sarad_train sarad_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+add_dependencies(sarad sarad-learn)
+set_target_properties(sarad sarad-learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,6 +1,7 @@
 // sarad bench: throughput measurements printed as one JSON line each.
 //
 // bench sim: uniform random actions, reset on done (reset time included).
+// (bench train lives with the training commands.)
 // One env stepped directly, or --envs K stepped through a VecEnv on
 // --threads T threads; "steps" counts env steps over all envs.
 #include <chrono>
@@ -13,7 +14,6 @@
 #include "base/error.h"
 #include "sim/highway_env.h"
 #include "sim/vec_env.h"
-#include "train/trainer.h"
 
 namespace sarad::cli {
 namespace {
@@ -71,27 +71,6 @@ void run_bench_sim(const BenchSimOptions& o) {
   std::printf("%s\n", line.dump().c_str());
 }
 
-struct BenchTrainOptions {
-  std::string config;
-  int64_t steps = 5000;
-};
-
-void run_bench_train(const BenchTrainOptions& o) {
-  if (o.steps < 1) throw InputError("--steps: must be >= 1");
-  const std::vector<std::string> sets = {"run.total_timesteps=" + std::to_string(o.steps)};
-  const train::TrainConfig config =
-      o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
-  const train::TrainOutcome r = train::train_in_memory(config);
-  const nlohmann::json line = {{"bench", "train"},
-                               {"config", o.config.empty() ? "(defaults)" : o.config},
-                               {"steps", r.steps},
-                               {"grad_steps", r.grad_steps},
-                               {"torch_threads", config.run.torch_threads},
-                               {"steps_per_s", r.env_steps_per_s},
-                               {"grad_steps_per_s", r.grad_steps_per_s}};
-  std::printf("%s\n", line.dump().c_str());
-}
-
 }  // namespace
 
 void register_bench_command(CLI::App& app) {
@@ -107,12 +86,6 @@ void register_bench_command(CLI::App& app) {
   sim->add_option("--threads", sim_options->threads, "VecEnv threads")->capture_default_str();
   sim->add_option("--seed", sim_options->seed, "Seed of the envs and the actions")->capture_default_str();
   sim->callback([sim_options] { run_bench_sim(*sim_options); });
-
-  auto train_options = std::make_shared<BenchTrainOptions>();
-  CLI::App* train = bench->add_subcommand("train", "Training env steps per second (one gradient step per step)");
-  train->add_option("--config", train_options->config, "TOML training config (default: the embedded DQN defaults)");
-  train->add_option("--steps", train_options->steps, "Env steps")->capture_default_str();
-  train->callback([train_options] { run_bench_train(*train_options); });
 }
 
 }  // namespace sarad::cli

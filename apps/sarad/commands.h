@@ -10,7 +10,8 @@
 namespace sarad::cli {
 
 void register_sim_command(CLI::App& app);
-void register_bench_command(CLI::App& app);
+void register_bench_command(CLI::App& app);  // bench (with bench sim)
+// train, eval and bench train (sarad-learn only). REQUIRES: bench registered.
 void register_train_command(CLI::App& app);
 
 // The preset overridden by `config_arg`: highway-env JSON text (starting

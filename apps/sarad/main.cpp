@@ -1,7 +1,12 @@
 // sarad: safety-aware, LLM-assisted reinforcement learning for highway driving.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <filesystem>
 
 #include "apps/sarad/commands.h"
 #include "base/error.h"
@@ -22,12 +27,41 @@ sim::EnvConfig make_env_config(const std::string& preset, const std::string& con
 
 }  // namespace sarad::cli
 
+namespace {
+
+#ifndef SARAD_LEARNING
+// `sarad` itself handles the simulator commands and starts at once; every
+// other command runs in `sarad-learn` beside it, which links LibTorch (whose
+// loading takes the better part of a second).
+bool simulator_only(int argc, char** argv) {
+  if (argc < 2) return false;
+  const std::string command = argv[1];
+  return command == "sim" || (command == "bench" && argc > 2 && std::string(argv[2]) == "sim");
+}
+
+[[noreturn]] void run_learning_binary(char** argv) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::string learn = (ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path()) / "sarad-learn";
+  ::execv(learn.c_str(), argv);
+  std::fprintf(stderr, "sarad: error: cannot run %s (%s)\n", learn.c_str(), std::strerror(errno));
+  std::exit(2);
+}
+#endif
+
+}  // namespace
+
 int main(int argc, char** argv) {
+#ifndef SARAD_LEARNING
+  if (!simulator_only(argc, argv)) run_learning_binary(argv);
+#endif
   CLI::App app{"sarad: safety-aware, LLM-assisted reinforcement learning for highway driving"};
   app.require_subcommand(1);
   sarad::cli::register_sim_command(app);
-  sarad::cli::register_train_command(app);
   sarad::cli::register_bench_command(app);
+#ifdef SARAD_LEARNING
+  sarad::cli::register_train_command(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

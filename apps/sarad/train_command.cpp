@@ -1,8 +1,9 @@
-// sarad train / sarad eval: the DQN baseline's training runs and their evaluation.
+// sarad train / eval / bench train: training runs, their evaluation and speed.
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "apps/sarad/commands.h"
@@ -105,6 +106,27 @@ void run_eval(const EvalOptions& o) {
   if (!out.empty()) write_file_atomic(out, text);
 }
 
+struct BenchTrainOptions {
+  std::string config;
+  int64_t steps = 5000;
+};
+
+void run_bench_train(const BenchTrainOptions& o) {
+  if (o.steps < 1) throw InputError("--steps: must be >= 1");
+  const std::vector<std::string> sets = {"run.total_timesteps=" + std::to_string(o.steps)};
+  const train::TrainConfig config =
+      o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
+  const train::TrainOutcome r = train::train_in_memory(config);
+  const nlohmann::json line = {{"bench", "train"},
+                               {"config", o.config.empty() ? "(defaults)" : o.config},
+                               {"steps", r.steps},
+                               {"grad_steps", r.grad_steps},
+                               {"torch_threads", config.run.torch_threads},
+                               {"steps_per_s", r.env_steps_per_s},
+                               {"grad_steps_per_s", r.grad_steps_per_s}};
+  std::printf("%s\n", line.dump().c_str());
+}
+
 }  // namespace
 
 void register_train_command(CLI::App& app) {
@@ -131,6 +153,13 @@ void register_train_command(CLI::App& app) {
   eval->add_option("--seed", e->seed, "Episode i starts from reset(seed + i)")->capture_default_str();
   eval->add_option("--out", e->out, "Write eval.json here (default: the run directory's eval.json)");
   eval->callback([e] { run_eval(*e); });
+
+  auto b = std::make_shared<BenchTrainOptions>();
+  CLI::App* bench = app.get_subcommand("bench")->add_subcommand(
+      "train", "Training env steps per second (one gradient step per step)");
+  bench->add_option("--config", b->config, "TOML training config (default: the embedded DQN defaults)");
+  bench->add_option("--steps", b->steps, "Env steps")->capture_default_str();
+  bench->callback([b] { run_bench_train(*b); });
 }
 
 }  // namespace sarad::cli
