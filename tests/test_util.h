@@ -35,6 +35,14 @@ inline std::vector<std::string> read_lines(const std::string& path) {
   return lines;
 }
 
+// The lines of an episodes.csv without the last column (wall seconds, the
+// only one that may differ between otherwise identical runs).
+inline std::vector<std::string> rows_without_wall_time(const std::string& path) {
+  std::vector<std::string> rows;
+  for (const std::string& line : read_lines(path)) rows.push_back(line.substr(0, line.rfind(',')));
+  return rows;
+}
+
 // A fresh directory under the system temp dir, removed with the object.
 class TempDir {
  public:

@@ -275,6 +275,19 @@ TEST(EpsilonExpertTest, ExpertDecidesOnlyWhenEpsilonSaysSo) {
   EXPECT_GT(source_totals(dir.file("c"))[2], 0);
 }
 
+TEST(EpsilonExpertTest, LearnerThreadsDoNotChangeResults) {
+  testing::TempDir dir;
+  const std::vector<std::string> sets = {"agent.discriminator=true", "agent.learning_starts=50"};
+  auto with_threads = [&](int threads) {
+    std::vector<std::string> all = sets;
+    all.push_back("run.learner_threads=" + std::to_string(threads));
+    return expert_run(700, all);
+  };
+  train::train(with_threads(1), dir.file("one"));
+  train::train(with_threads(2), dir.file("two"));
+  EXPECT_EQ(testing::rows_without_wall_time(dir.file("one/episodes.csv")), testing::rows_without_wall_time(dir.file("two/episodes.csv")));
+}
+
 TEST(EpsilonExpertTest, DiscriminatorRunResumesExactly) {
   testing::TempDir dir;
   const std::vector<std::string> sets = {"agent.discriminator=true", "agent.exploration_fraction=0",
@@ -283,12 +296,7 @@ TEST(EpsilonExpertTest, DiscriminatorRunResumesExactly) {
   train::train(expert_run(900, sets), dir.file("straight"));
   train::train(expert_run(500, sets), dir.file("split"));
   train::resume(dir.file("split"), 900);
-  auto rows = [](const std::string& path) {
-    std::vector<std::string> out;
-    for (const auto& line : testing::read_lines(path)) out.push_back(line.substr(0, line.rfind(',')));
-    return out;
-  };
-  EXPECT_EQ(rows(dir.file("split/episodes.csv")), rows(dir.file("straight/episodes.csv")));
+  EXPECT_EQ(testing::rows_without_wall_time(dir.file("split/episodes.csv")), testing::rows_without_wall_time(dir.file("straight/episodes.csv")));
   const json summary = json::parse(testing::read_text(dir.file("straight/summary.json")));
   EXPECT_GT(summary["imitation"]["discriminator_steps"].get<int>(), 500);
   EXPECT_GT(summary["imitation"]["mean_imitation_reward"].get<double>(), 0.0);

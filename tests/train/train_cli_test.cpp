@@ -14,12 +14,6 @@ using nlohmann::json;
 using testing::expect_input_error;
 using testing::run_sarad;
 
-// episodes.csv without its wall-time column (the only one that may differ).
-std::vector<std::string> rows_without_wall_time(const std::string& path) {
-  std::vector<std::string> rows;
-  for (const std::string& line : testing::read_lines(path)) rows.push_back(line.substr(0, line.rfind(',')));
-  return rows;
-}
 
 
 TEST(LearningTest, GreedyPolicyOutlastsRandomOnHeldOutSeeds) {
@@ -59,8 +53,8 @@ TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
   ASSERT_FALSE(std::filesystem::exists(dir.file("killed/summary.json"))) << "the run finished before the kill";
   const auto resumed = run_sarad({"train", "--resume", dir.file("killed")});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(rows_without_wall_time(dir.file("killed/episodes.csv")),
-            rows_without_wall_time(dir.file("straight/episodes.csv")));
+  EXPECT_EQ(testing::rows_without_wall_time(dir.file("killed/episodes.csv")),
+            testing::rows_without_wall_time(dir.file("straight/episodes.csv")));
   EXPECT_EQ(json::parse(testing::read_text(dir.file("killed/summary.json")))["whole_run"],
             json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
 }
