@@ -8,7 +8,6 @@
 namespace sarad::expert {
 namespace {
 
-constexpr double kPerception = 200;  // [m] 5 x MAX_SPEED, as the observation
 constexpr int kNeighbours = 9;       // closest vehicles considered
 constexpr double kLength = 5;        // [m]
 
@@ -49,13 +48,7 @@ std::string scene_description(const sim::EnvConfig& config, const sim::EnvState&
   text += "\n";
   // the closest vehicles within the perception distance, nearest ahead and behind per lane group
   std::vector<int> close;
-  for (int k = 1; k < static_cast<int>(state.vehicles.size()); ++k) {
-    const double dx = state.vehicles[k].x - ego.x, dy = state.vehicles[k].y - ego.y;
-    if (std::sqrt(dx * dx + dy * dy) < kPerception) close.push_back(k);
-  }
-  std::stable_sort(close.begin(), close.end(), [&](int a, int b) {
-    return std::fabs(state.vehicles[a].x - ego.x) < std::fabs(state.vehicles[b].x - ego.x);
-  });
+  sim::close_vehicles(state, /*see_behind=*/true, &close);
   if (close.size() > kNeighbours) close.resize(kNeighbours);
   struct Group {
     int lane;

@@ -220,28 +220,33 @@ AvailableActions HighwayEnv::available_actions() const {
   return out;
 }
 
+void close_vehicles(const EnvState& state, bool see_behind, std::vector<int>* out) {
+  const std::vector<Vehicle>& vehicles = state.vehicles;
+  const Vehicle& ego = vehicles.front();
+  out->clear();
+  for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
+    const double dx = vehicles[k].x - ego.x, dy = vehicles[k].y - ego.y;
+    if (!(std::sqrt(dx * dx + dy * dy) < kPerceptionDistance)) continue;
+    if (!see_behind && !(-2 * Road::kVehicleLength < dx)) continue;
+    out->push_back(k);
+  }
+  // stable insertion sort: few candidates, and no allocation
+  for (size_t k = 1; k < out->size(); ++k) {
+    const int item = (*out)[k];
+    const double key = std::fabs(vehicles[item].x - ego.x);
+    size_t at = k;
+    for (; at > 0 && key < std::fabs(vehicles[(*out)[at - 1]].x - ego.x); --at) (*out)[at] = (*out)[at - 1];
+    (*out)[at] = item;
+  }
+}
+
 // KinematicObservation.observe (spec s.9).
 void HighwayEnv::observe() {
   const ObservationConfig& oc = config_.observation;
   const std::vector<Vehicle>& vehicles = state_.vehicles;
   const Vehicle& ego = vehicles.front();
   const int columns = observation_columns();
-  // candidates: within the perception distance and not too far behind, sorted by |dx|
-  scratch_.clear();
-  for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
-    const double dx = vehicles[k].x - ego.x, dy = vehicles[k].y - ego.y;
-    if (!(std::sqrt(dx * dx + dy * dy) < kPerceptionDistance)) continue;
-    if (!oc.see_behind && !(-2 * Road::kVehicleLength < dx)) continue;
-    scratch_.push_back(k);
-  }
-  // stable insertion sort: few candidates, and no allocation
-  for (size_t k = 1; k < scratch_.size(); ++k) {
-    const int item = scratch_[k];
-    const double key = std::fabs(vehicles[item].x - ego.x);
-    size_t at = k;
-    for (; at > 0 && key < std::fabs(vehicles[scratch_[at - 1]].x - ego.x); --at) scratch_[at] = scratch_[at - 1];
-    scratch_[at] = item;
-  }
+  close_vehicles(state_, oc.see_behind, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
   const double y_range = Road::kLaneWidth * config_.lanes_count;
   auto normalise = [&](double value, double range) {

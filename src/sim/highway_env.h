@@ -63,6 +63,11 @@ struct StepResult {
   RewardTerms rewards;
 };
 
+// Road.close_vehicles_to as the observation uses it: the other vehicles
+// within 200 m of the ego (and, unless see_behind, less than 10 m behind),
+// nearest first by |dx|, ties in road order. Fills `out` (reused storage).
+void close_vehicles(const EnvState& state, bool see_behind, std::vector<int>* out);
+
 class HighwayEnv {
  public:
   // Called after every simulation sub-step with the state after it.

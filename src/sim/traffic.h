@@ -68,6 +68,8 @@ struct Neighbours {
   const Vehicle* front = nullptr;
   const Vehicle* rear = nullptr;
 };
+// The plain scan of Road.neighbour_vehicles; RoadOrder::neighbours is the
+// fast path the step uses, and tests check it against this.
 Neighbours neighbour_vehicles(const std::vector<Vehicle>& vehicles, int self, int lane);
 
 // The vehicles sorted by (x, road order), kept up to date by insertion sort
