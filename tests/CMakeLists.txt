@@ -23,3 +23,11 @@ target_link_libraries(train_tests PRIVATE sarad_train GTest::gtest_main nlohmann
 
 sarad_test(expert_tests expert/expert_test.cpp expert/prompt_test.cpp)
 target_link_libraries(expert_tests PRIVATE sarad_train GTest::gtest_main nlohmann_json::nlohmann_json)
+
+# The loopback OpenAI-protocol server (the one test double; benchmarks use it too).
+add_library(sarad_openai_stub STATIC support/openai_stub.cpp)
+target_include_directories(sarad_openai_stub PUBLIC ${CMAKE_SOURCE_DIR}/tests)
+target_link_libraries(sarad_openai_stub PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
+
+sarad_test(llm_tests llm/client_test.cpp)
+target_link_libraries(llm_tests PRIVATE sarad_llm sarad_openai_stub GTest::gtest_main)

@@ -7,6 +7,8 @@
 // several envs can be batched or run on other threads.
 #pragma once
 
+#include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +35,21 @@ struct Decision {
   int action = sim::kIdle;
   DecisionSource source = DecisionSource::kRule;
   std::string rationale;
+  // How an LLM decision came about (empty / zero for the rule expert).
+  std::string prompt_hash;     // SHA-256 prefix of the messages
+  std::string parse_mode;      // parse_mode_name() of the answer used
+  std::string fallback_reason; // why the LLM's answer was not used (source kFallback)
+  bool reasked = false;        // a second, bounded question was needed
+  double latency_s = 0;        // LLM time of the decision
+};
+
+// Counts of decisions by source, parse mode and fallback reason.
+struct DecisionTally {
+  std::map<std::string, int64_t> by_source, by_parse_mode, fallback_reasons;
+  int64_t decisions = 0, reasks = 0;
+  void add(const Decision& d);
+  std::string to_json() const;
+  static DecisionTally from_json(const std::string& text);  // throws CorruptData
 };
 
 struct CollisionContext {
@@ -56,7 +73,8 @@ class Expert {
   virtual Decision decide(const DecisionContext& context) = 0;
   // Decisions for several envs; experts that batch requests override it.
   virtual std::vector<Decision> decide_batch(const std::vector<DecisionContext>& contexts);
-  // std::nullopt when nothing would have avoided the crash.
+  // std::nullopt when nothing would have avoided the crash (or the
+  // correction equals the crash action).
   virtual std::optional<Reflection> reflect(const CollisionContext& context) = 0;
 };
 

@@ -57,9 +57,9 @@ std::string decision_question(const std::string& description, const std::string&
          "Stop reasoning once you have found a valid action, and end with `Response to user:#### <id>`.\n";
 }
 
-std::vector<ChatMessage> decision_prompt(const std::string& description, const std::string& actions,
+std::vector<llm::Message> decision_prompt(const std::string& description, const std::string& actions,
                                          const std::vector<FewShot>& shots) {
-  std::vector<ChatMessage> messages = {{"system", kSystem}};
+  std::vector<llm::Message> messages = {{"system", kSystem}};
   for (const FewShot& shot : shots) {
     messages.push_back({"user", shot.question});
     messages.push_back({"assistant", shot.answer});
@@ -71,7 +71,7 @@ std::vector<ChatMessage> decision_prompt(const std::string& description, const s
 ParsedAnswer parse_answer(const std::string& answer, const sim::AvailableActions& available, bool truncated) {
   ParsedAnswer out;
   if (truncated) {
-    out.failure = "truncated";
+    out.reason = out.failure = "truncated";
     return out;
   }
   std::optional<int> id;
@@ -82,7 +82,7 @@ ParsedAnswer parse_answer(const std::string& answer, const sim::AvailableActions
     if ((id = whole_integer(tail))) out.mode = ParseMode::kDelimiter;
     if (!id && tail.find('<') != std::string::npos && tail.find('>') != std::string::npos &&
         tail.find_first_of("0123456789") == std::string::npos) {
-      out.failure = "placeholder";
+      out.reason = out.failure = "placeholder";
       return out;
     }
   }
@@ -113,14 +113,16 @@ ParsedAnswer parse_answer(const std::string& answer, const sim::AvailableActions
   }
   if (!id) {
     out.mode = ParseMode::kFailed;
-    out.failure = "no action";
+    out.reason = out.failure = "no action";
     return out;
   }
   if (*id < 0 || *id >= sim::kNumActions) {
+    out.reason = "out of range";
     out.failure = "action id " + std::to_string(*id) + " out of range";
     return out;
   }
   if (!available.contains(*id)) {
+    out.reason = "unavailable";
     out.failure = std::string("unavailable action ") + std::to_string(*id) + " (" + sim::action_name(*id) + ")";
     return out;
   }

@@ -12,14 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "llm/types.h"
 #include "sim/highway_env.h"
 
 namespace sarad::expert {
-
-struct ChatMessage {
-  std::string role;  // "system", "user" or "assistant"
-  std::string content;
-};
 
 // A retrieved memory as a few-shot turn.
 struct FewShot {
@@ -29,7 +25,7 @@ struct FewShot {
 
 // The messages of one decision. `description` and `actions` are the two
 // parts of the scene text (scene_description, available_actions_text).
-std::vector<ChatMessage> decision_prompt(const std::string& description, const std::string& actions,
+std::vector<llm::Message> decision_prompt(const std::string& description, const std::string& actions,
                                          const std::vector<FewShot>& shots);
 // The user turn of the current scene alone (stored as a memory's question).
 std::string decision_question(const std::string& description, const std::string& actions);
@@ -41,7 +37,8 @@ const char* parse_mode_name(ParseMode m);
 struct ParsedAnswer {
   std::optional<int> action;  // set when a valid, available action was found
   ParseMode mode = ParseMode::kFailed;
-  std::string failure;        // why not: "truncated", "placeholder", "no action", "unavailable action 2", ...
+  std::string reason;         // why not: "truncated", "placeholder", "no action", "out of range", "unavailable"
+  std::string failure;        // the same in full, e.g. "unavailable action 2 (LANE_RIGHT)"
 };
 
 // `truncated`: the server stopped for length (finish_reason "length").

@@ -1,0 +1,33 @@
+// A persistent response cache in SQLite: the answer to a request body sent
+// to a server, keyed by a SHA-256 of (base_url, endpoint, body). The body
+// holds the model, the messages and every sampling parameter, so a rerun at
+// temperature 0 is served without a single call. Several processes may share
+// one file (WAL mode; writers wait for each other).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace sarad::llm {
+
+class ResponseCache {
+ public:
+  // Opens or creates `path`. Throws InputError naming the file when it cannot
+  // be opened or is not a sarad cache.
+  explicit ResponseCache(const std::string& path);
+  ~ResponseCache();
+
+  static std::string key(const std::string& base_url, const std::string& endpoint, const std::string& body);
+  std::optional<std::string> get(const std::string& key);
+  void put(const std::string& key, const std::string& response);  // replaces; thread-safe
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Lower-case hex SHA-256 of `text`.
+std::string sha256_hex(const std::string& text);
+
+}  // namespace sarad::llm

@@ -1,0 +1,17 @@
+// base_url = scheme "://" host [":" port] [path], e.g.
+// "https://dashscope-intl.aliyuncs.com/compatible-mode/v1".
+#pragma once
+
+#include <string>
+
+namespace sarad::llm {
+
+struct BaseUrl {
+  std::string origin;  // "https://host:port" (the port only when given)
+  std::string path;    // "/compatible-mode/v1", no trailing slash ("" for none)
+};
+
+// Throws InputError naming the URL when it is not http(s)://host[...].
+BaseUrl parse_base_url(const std::string& url);
+
+}  // namespace sarad::llm
