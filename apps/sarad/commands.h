@@ -13,6 +13,8 @@ void register_sim_command(CLI::App& app);
 void register_bench_command(CLI::App& app);  // bench (with bench sim)
 // train, eval and bench train (sarad-learn only). REQUIRES: bench registered.
 void register_train_command(CLI::App& app);
+// llm ping (sarad-learn only).
+void register_llm_command(CLI::App& app);
 
 // The preset overridden by `config_arg`: highway-env JSON text (starting
 // with '{') or the path of a JSON file holding it; "" leaves the preset.

@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
   sarad::cli::register_bench_command(app);
 #ifdef SARAD_LEARNING
   sarad::cli::register_train_command(app);
+  sarad::cli::register_llm_command(app);
 #endif
   try {
     app.parse(argc, argv);

@@ -25,6 +25,7 @@ struct TrainOptions {
   int64_t seed = -1;  // -1: the config's seed
   std::string out;
   std::string resume;
+  std::string llm;  // an LLM config: the expert becomes the LLM
   std::vector<std::string> sets;
 };
 
@@ -40,8 +41,8 @@ void print_outcome(const train::TrainOutcome& o, const std::string& run_dir) {
 int run_train(const TrainOptions& o) {
   std::signal(SIGINT, on_sigint);
   if (!o.resume.empty()) {
-    if (!o.config.empty() || !o.sets.empty() || o.seed >= 0 || !o.out.empty())
-      throw InputError("--resume continues a run with its own config: drop --config, --set, --seed and --out");
+    if (!o.config.empty() || !o.sets.empty() || o.seed >= 0 || !o.out.empty() || !o.llm.empty())
+      throw InputError("--resume continues a run with its own config: drop --config, --set, --seed, --llm and --out");
     const auto outcome = train::resume(o.resume, o.steps > 0 ? std::optional<int64_t>(o.steps) : std::nullopt);
     print_outcome(outcome, o.resume);
     return outcome.interrupted ? 130 : 0;
@@ -49,8 +50,13 @@ int run_train(const TrainOptions& o) {
   std::vector<std::string> sets = o.sets;
   if (o.steps > 0) sets.push_back("run.total_timesteps=" + std::to_string(o.steps));
   if (o.seed >= 0) sets.push_back("run.seed=" + std::to_string(o.seed));
-  const train::TrainConfig config =
+  train::TrainConfig config =
       o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
+  if (!o.llm.empty()) {
+    train::use_llm(&config, o.llm);
+    if (!config.agent.expert_exploration)
+      throw InputError("--llm " + o.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
+  }
   std::string out = o.out;
   if (out.empty()) {
     const std::string name = o.config.empty() ? "dqn" : fs::path(o.config).stem().string();
@@ -138,6 +144,7 @@ void register_train_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "Run directory (default runs/<config>-seed<S>)");
   cmd->add_option("--resume", o->resume, "Continue the run in this directory from its last checkpoint");
   cmd->add_option("--set", o->sets, "Override a config key: table.key=value (repeatable)");
+  cmd->add_option("--llm", o->llm, "LLM config (configs/llm/*.toml): the expert becomes the LLM, the rule expert its fallback");
   cmd->callback([o] {
     const int status = run_train(*o);
     if (status != 0) std::exit(status);

@@ -158,7 +158,7 @@ void apply_expert(const toml::table& t, const std::string& source, ExpertConfig*
   r.apply(t, {
       {"kind", [&](const toml::node& n) {
          const auto* v = n.as_string();
-         if (v == nullptr || v->get() != "rule") r.fail("kind", "expected \"rule\" (the LLM expert comes with the llm module)");
+         if (v == nullptr || (v->get() != "rule" && v->get() != "llm")) r.fail("kind", "expected \"rule\" or \"llm\"");
          e->kind = v->get();
        }},
       {"time_gap", [&](const toml::node& n) { o.time_gap = r.positive("time_gap", n); }},
@@ -172,7 +172,81 @@ void apply_expert(const toml::table& t, const std::string& source, ExpertConfig*
       {"lookahead_steps", [&](const toml::node& n) { o.lookahead_steps = static_cast<int>(r.integer("lookahead_steps", n, 0, 10)); }},
       {"reflect_depth", [&](const toml::node& n) { o.reflect_depth = static_cast<int>(r.integer("reflect_depth", n, 1, 4)); }},
       {"reflect_horizon", [&](const toml::node& n) { o.reflect_horizon = static_cast<int>(r.integer("reflect_horizon", n, 0, 10)); }},
+      {"reask", [&](const toml::node& n) { e->reask = r.boolean("reask", n); }},
   });
+}
+
+void apply_llm(const toml::table& t, const std::string& source, llm::Settings* s) {
+  const TableReader r(source, "llm");
+  constexpr int64_t kMax = int64_t{1} << 40;
+  const auto text = [&](const std::string& key, const toml::node& n) {
+    const auto* v = n.as_string();
+    if (v == nullptr) r.fail(key, "expected a string");
+    return v->get();
+  };
+  r.apply(t, {
+      {"base_url", [&](const toml::node& n) { s->base_url = text("base_url", n); }},
+      {"model", [&](const toml::node& n) { s->model = text("model", n); }},
+      {"api_key_env", [&](const toml::node& n) { s->api_key_env = text("api_key_env", n); }},
+      {"api_key", [&](const toml::node&) {
+         r.fail("api_key", "keys never go into config files: export the key and name the variable with api_key_env");
+       }},
+      {"temperature", [&](const toml::node& n) { s->temperature = r.number("temperature", n); }},
+      {"max_tokens", [&](const toml::node& n) { s->max_tokens = static_cast<int>(r.integer("max_tokens", n, 1, 1 << 20)); }},
+      {"seed", [&](const toml::node& n) { s->seed = r.integer("seed", n, 0, kMax); }},
+      {"extra_body", [&](const toml::node& n) {
+         if (!n.is_table()) r.fail("extra_body", "expected a table, e.g. extra_body = { enable_thinking = false }");
+         s->extra_body_json = to_json(n).dump();
+       }},
+      {"connect_timeout_s", [&](const toml::node& n) { s->connect_timeout_s = r.positive("connect_timeout_s", n); }},
+      {"read_timeout_s", [&](const toml::node& n) { s->read_timeout_s = r.positive("read_timeout_s", n); }},
+      {"max_retries", [&](const toml::node& n) { s->max_retries = static_cast<int>(r.integer("max_retries", n, 0, 20)); }},
+      {"backoff_initial_s", [&](const toml::node& n) { s->backoff_initial_s = r.positive("backoff_initial_s", n); }},
+      {"backoff_max_s", [&](const toml::node& n) { s->backoff_max_s = r.positive("backoff_max_s", n); }},
+      {"max_in_flight", [&](const toml::node& n) { s->max_in_flight = static_cast<int>(r.integer("max_in_flight", n, 1, 256)); }},
+      {"cache", [&](const toml::node& n) {
+         const std::string mode = text("cache", n);
+         if (mode == "read-write") s->cache_mode = llm::CacheMode::kReadWrite;
+         else if (mode == "read-only") s->cache_mode = llm::CacheMode::kReadOnly;
+         else if (mode == "off") s->cache_mode = llm::CacheMode::kOff;
+         else r.fail("cache", "expected \"read-write\", \"read-only\" or \"off\", got \"" + mode + "\"");
+       }},
+      {"cache_path", [&](const toml::node& n) { s->cache_path = text("cache_path", n); }},
+      {"decision_log", [&](const toml::node& n) { s->decision_log = r.boolean("decision_log", n); }},
+      {"predictor_model", [&](const toml::node& n) { s->predictor_model = text("predictor_model", n); }},
+  });
+}
+
+toml::table llm_table(const llm::Settings& s) {
+  toml::table t{{"base_url", s.base_url},
+                {"model", s.model},
+                {"api_key_env", s.api_key_env},
+                {"temperature", s.temperature},
+                {"max_tokens", s.max_tokens},
+                {"connect_timeout_s", s.connect_timeout_s},
+                {"read_timeout_s", s.read_timeout_s},
+                {"max_retries", s.max_retries},
+                {"backoff_initial_s", s.backoff_initial_s},
+                {"backoff_max_s", s.backoff_max_s},
+                {"max_in_flight", s.max_in_flight},
+                {"cache", llm::cache_mode_name(s.cache_mode)},
+                {"cache_path", s.cache_path},
+                {"decision_log", s.decision_log},
+                {"predictor_model", s.predictor_model}};
+  if (s.seed) t.insert("seed", *s.seed);
+  toml::table extra;
+  for (const auto& [k, v] : json::parse(s.extra_body_json).items()) insert_json(&extra, k, v);
+  t.insert("extra_body", std::move(extra));
+  return t;
+}
+
+toml::table parse_toml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(source + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " +
+                     std::string(e.description()));
+  }
 }
 
 void apply_run(const toml::table& t, const std::string& source, RunConfig* run) {
@@ -186,6 +260,7 @@ void apply_run(const toml::table& t, const std::string& source, RunConfig* run) 
       {"torch_threads", [&](const toml::node& n) { run->torch_threads = static_cast<int>(r.integer("torch_threads", n, 1, 64)); }},
       {"learner_threads", [&](const toml::node& n) { run->learner_threads = static_cast<int>(r.integer("learner_threads", n, 1, 2)); }},
       {"summary_window", [&](const toml::node& n) { run->summary_window = r.integer("summary_window", n, 1, kMax); }},
+      {"n_envs", [&](const toml::node& n) { run->n_envs = static_cast<int>(r.integer("n_envs", n, 1, 256)); }},
   });
 }
 
@@ -200,12 +275,12 @@ const std::vector<std::string>& agent_keys() {
 const std::vector<std::string>& expert_keys() {
   static const std::vector<std::string> keys = {"kind", "time_gap", "min_gap", "ttc_brake", "side_gap_ahead",
                                                 "side_gap_behind", "side_ttc_behind", "overtake_gain", "return_right",
-                                                "lookahead_steps", "reflect_depth", "reflect_horizon"};
+                                                "lookahead_steps", "reflect_depth", "reflect_horizon", "reask"};
   return keys;
 }
 const std::vector<std::string>& run_keys() {
   static const std::vector<std::string> keys = {"total_timesteps", "seed", "checkpoint_interval", "log_interval",
-                                                "torch_threads", "learner_threads", "summary_window"};
+                                                "torch_threads", "learner_threads", "summary_window", "n_envs"};
   return keys;
 }
 
@@ -244,20 +319,15 @@ void apply_set(toml::table* root, const std::string& assignment) {
 
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
                                const std::vector<std::string>& sets) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(source + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " +
-                     std::string(e.description()));
-  }
+  toml::table root = parse_toml(toml_text, source);
   for (const auto& s : sets) apply_set(&root, s);
   TrainConfig c;
   for (const auto& [key, node] : root) {
     const std::string table(key.str());
     if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
-    if (table != "env" && table != "agent" && table != "expert" && table != "run")
-      throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, {"env", "agent", "expert", "run"}));
+    if (table != "env" && table != "agent" && table != "expert" && table != "llm" && table != "run")
+      throw InputError(source + ": [" + table + "]: unknown table" +
+                       did_you_mean(table, {"env", "agent", "expert", "llm", "run"}));
   }
   if (const auto* env = root["env"].as_table()) {
     json overrides = to_json(*env);
@@ -277,6 +347,9 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (const auto* agent = root["agent"].as_table()) apply_agent(*agent, source, &c.agent);
   if (const auto* expert = root["expert"].as_table()) apply_expert(*expert, source, &c.expert);
   if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
+  if (const auto* llm = root["llm"].as_table()) apply_llm(*llm, source, &c.llm);
+  if (c.expert.kind == "llm" && c.llm.model.empty())
+    throw InputError(source + ": [expert] kind = \"llm\" needs an [llm] table with a model (or sarad train --llm FILE)");
   if (c.agent.discriminator && !c.agent.expert_exploration)
     throw InputError(source + ": [agent] discriminator = true needs exploration = \"expert\" (its positive pairs are the expert's decisions)");
   if (c.agent.discriminator && c.env.observation.vehicles_count < 5)
@@ -289,6 +362,24 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
 
 TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& sets) {
   return parse_train_config(read_file(path), path, sets);
+}
+
+llm::Settings load_llm_settings(const std::string& path) {
+  const toml::table root = parse_toml(read_file(path), path);
+  const auto* table = root["llm"].as_table();
+  if (table == nullptr) throw InputError(path + ": no [llm] table");
+  for (const auto& [key, _] : root) {
+    if (key.str() != "llm") throw InputError(path + ": [" + std::string(key.str()) + "]: an LLM config holds only [llm]");
+  }
+  llm::Settings s;
+  apply_llm(*table, path, &s);
+  if (s.model.empty()) throw InputError(path + ": [llm] model: not set");
+  return s;
+}
+
+void use_llm(TrainConfig* config, const std::string& llm_config_path) {
+  config->llm = load_llm_settings(llm_config_path);
+  config->expert.kind = "llm";
 }
 
 std::string to_toml(const TrainConfig& c) {
@@ -331,7 +422,8 @@ std::string to_toml(const TrainConfig& c) {
                      {"return_right", o.return_right},
                      {"lookahead_steps", o.lookahead_steps},
                      {"reflect_depth", o.reflect_depth},
-                     {"reflect_horizon", o.reflect_horizon}};
+                     {"reflect_horizon", o.reflect_horizon},
+                     {"reask", c.expert.reask}};
   const auto& r = c.run;
   toml::table run{{"total_timesteps", r.total_timesteps},
                   {"seed", static_cast<int64_t>(r.seed)},
@@ -339,8 +431,10 @@ std::string to_toml(const TrainConfig& c) {
                   {"log_interval", r.log_interval},
                   {"torch_threads", r.torch_threads},
                   {"learner_threads", r.learner_threads},
-                  {"summary_window", r.summary_window}};
+                  {"summary_window", r.summary_window},
+                  {"n_envs", r.n_envs}};
   toml::table root{{"env", env}, {"agent", agent}, {"expert", expert}, {"run", run}};
+  if (c.expert.kind == "llm") root.insert("llm", llm_table(c.llm));
   std::ostringstream out;
   out << "# sarad run configuration, fully resolved (every default written out)\n"
       << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)

@@ -5,7 +5,9 @@
 //   [agent]  stable-baselines3's DQN names (learning_rate, buffer_size, ...),
 //            exploration = "random" | "expert", expert_final_eps, and the
 //            discriminator's keys (discriminator, beta, eta, discriminator_lr).
-//   [expert] kind = "rule" and the rule expert's parameters.
+//   [expert] kind = "rule" | "llm" and the rule expert's parameters (the
+//            LLM expert's fallback).
+//   [llm]    the OpenAI-compatible server, model and call settings.
 //   [run]    total_timesteps, seed, checkpoint and log intervals, threads.
 //
 // Every key has the paper's default; unknown keys are errors.
@@ -19,6 +21,7 @@
 
 #include "expert/rule_expert.h"
 #include "imitation/discriminator.h"
+#include "llm/settings.h"
 #include "rl/dqn.h"
 #include "sim/config.h"
 
@@ -46,8 +49,9 @@ struct AgentConfig {
 };
 
 struct ExpertConfig {
-  std::string kind = "rule";  // the embedded RuleExpert
+  std::string kind = "rule";  // "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its fallback)
   expert::RuleExpertOptions rule;
+  bool reask = true;          // LLM: one bounded re-ask after an unusable answer
 };
 
 struct RunConfig {
@@ -58,6 +62,7 @@ struct RunConfig {
   int torch_threads = 1;                // LibTorch intra-op threads (per learner)
   int learner_threads = 2;              // with the discriminator: train it beside the Q-network (1: in turn)
   int64_t summary_window = 80000;       // "last N steps" of summary.json (half the run when shorter)
+  int n_envs = 1;                       // envs stepped in lockstep; their expert calls go out together
 };
 
 struct TrainConfig {
@@ -66,6 +71,7 @@ struct TrainConfig {
   sim::EnvConfig env;                       // resolved
   AgentConfig agent;
   ExpertConfig expert;
+  llm::Settings llm;  // [llm]: used when expert.kind = "llm"
   RunConfig run;
 };
 
@@ -76,6 +82,12 @@ TrainConfig load_train_config(const std::string& path, const std::vector<std::st
 // Parses TOML text the same way; `source` names it in errors.
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
                                const std::vector<std::string>& sets);
+// Switches `config`'s expert to the LLM of `llm_config_path` (a file with
+// an [llm] table, e.g. configs/llm/ollama.toml). Throws InputError.
+void use_llm(TrainConfig* config, const std::string& llm_config_path);
+// The [llm] table of a file. Throws InputError naming the file and key.
+llm::Settings load_llm_settings(const std::string& path);
+
 // The fully resolved config as TOML, every default written out. Parsing it
 // gives the same config.
 std::string to_toml(const TrainConfig& config);

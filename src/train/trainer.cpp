@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -18,7 +19,10 @@
 #include "base/files.h"
 #include "base/rng.h"
 #include "base/thread_pool.h"
+#include "expert/llm_expert.h"
 #include "expert/rule_expert.h"
+#include "expert/scene_text.h"
+#include "llm/client.h"
 #include "imitation/discriminator.h"
 #include "rl/dqn.h"
 #include "rl/replay_buffer.h"
@@ -88,26 +92,55 @@ struct Imitation {
   int64_t steps = 0;
 };
 
-// One training run: env, agent, replay, random streams, counters.
+// One of the n_envs envs stepped in lockstep, with its episode bookkeeping.
+struct EnvSlot {
+  explicit EnvSlot(const sim::EnvConfig& config) : env(config) {}
+  sim::HighwayEnv env;
+  EpisodeTracker tracker;
+  // The start states and actions of the last policy steps, oldest first
+  // (runs with an expert: the frames of a reflection).
+  std::deque<std::pair<sim::EnvState, int>> recent;
+  // this round's choice
+  int action = sim::kIdle;
+  rl::ActionSource source = rl::ActionSource::kRandom;
+  double epsilon = 0;
+};
+
+constexpr size_t kReflectionFrames = 3;
+
+// One training run: envs, agent, replay, random streams, counters.
 class Trainer {
  public:
   Trainer(const TrainConfig& config, std::string run_dir)
       : config_(config),
         run_dir_(std::move(run_dir)),
-        env_(config.env),
         agent_(config.agent.dqn, obs_dim(), sim::kNumActions, stream_seed(config.run.seed, kStreamTorch)),
         replay_(config.agent.buffer_size, obs_dim()),
         learners_(config.agent.discriminator ? config.run.learner_threads : 1),
         explore_rng_(stream_seed(config.run.seed, kStreamExploration)),
         replay_rng_(stream_seed(config.run.seed, kStreamReplay)) {
     rl::set_torch_threads(config.run.torch_threads);
-    if (config.agent.expert_exploration) expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
+    for (int i = 0; i < config.run.n_envs; ++i) slots_.push_back(std::make_unique<EnvSlot>(config.env));
+    if (config.agent.expert_exploration) {
+      if (config.expert.kind == "llm") {
+        llm_ = std::make_unique<llm::Client>(config.llm);
+        expert::LlmExpertOptions options;
+        options.reask = config.expert.reask;
+        expert_ = std::make_unique<expert::LlmExpert>(*llm_, config.expert.rule, options);
+      } else {
+        expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
+      }
+    }
     if (config.agent.discriminator) imitation_ = std::make_unique<Imitation>(config, obs_dim());
   }
 
+  // Env i starts from seed + i (SB3's vector-env convention).
   void start_fresh() {
-    env_.reset(config_.run.seed);
-    tracker_.start(0, 1, env_.state().vehicles.front().lane, now_seconds());
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      EnvSlot& slot = *slots_[i];
+      slot.env.reset(config_.run.seed + i);
+      slot.tracker.start(static_cast<int64_t>(i), 1, slot.env.state().vehicles.front().lane, now_seconds());
+    }
   }
 
   TrainOutcome run();
@@ -118,61 +151,87 @@ class Trainer {
  private:
   int obs_dim() const { return config_.env.observation.vehicles_count * static_cast<int>(config_.env.observation.features.size()); }
   bool has_files() const { return !run_dir_.empty(); }
-  void choose_action(double epsilon, int* action, rl::ActionSource* source);
-  int expert_action();
+  bool logs_decisions() const { return has_files() && llm_ && config_.llm.decision_log; }
+  void choose_action(EnvSlot* slot, int64_t step, bool* ask_expert);
+  void ask_expert(const std::vector<size_t>& slots);
+  void step_slot(EnvSlot* slot);
+  void reflect_on_crash(const EnvSlot& slot);
   std::vector<float> imitation_bonus(bool* train_discriminator);
   void train_discriminator();
   void learn();
   void log(const std::string& line) const;
-  void append_episode(const EpisodeRecord& r) const;
+  void append(const std::string& file, const std::string& lines) const;
   void write_summary(bool interrupted, double seconds) const;
 
   const TrainConfig config_;
   const std::string run_dir_;
-  sim::HighwayEnv env_;
+  std::vector<std::unique_ptr<EnvSlot>> slots_;
   rl::DqnAgent agent_;
   rl::ReplayBuffer replay_;
+  std::unique_ptr<llm::Client> llm_;
   std::unique_ptr<expert::Expert> expert_;
   std::unique_ptr<Imitation> imitation_;
   ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
   std::mt19937_64 explore_rng_, replay_rng_;
   rl::Batch batch_;
-  EpisodeTracker tracker_;
+  std::vector<float> obs_;  // the observation an action was chosen on
+  expert::DecisionTally tally_;
+  int64_t reflections_ = 0;  // lines written to reflections.jsonl
   int64_t step_ = 0, episodes_ = 0, grad_steps_ = 0;
   double recent_reward_ = 0, recent_collision_ = 0;  // exponential averages over episodes
   double prior_seconds_ = 0;   // wall time of the run before this session (resume)
   double session_start_ = 0;   // steady-clock time this session started
 };
 
-void Trainer::choose_action(double epsilon, int* action, rl::ActionSource* source) {
+// Draws the slot's action source; the agent's and random actions are set
+// here, expert actions later for all slots at once.
+void Trainer::choose_action(EnvSlot* slot, int64_t step, bool* ask_expert) {
   const AgentConfig& a = config_.agent;
   std::uniform_real_distribution<double> unit(0, 1);
   std::uniform_int_distribution<int> uniform_action(0, sim::kNumActions - 1);
-  const bool warmup = step_ < a.learning_starts;
+  const int64_t total = config_.run.total_timesteps;
+  slot->epsilon = epsilon_at(a, step, total);
+  const bool warmup = step < a.learning_starts;
   const double u = unit(explore_rng_);
   const double expert_share =
-      a.expert_exploration
-          ? (a.expert_final_eps ? decayed(a, *a.expert_final_eps, step_, config_.run.total_timesteps) : epsilon)
-          : 0;
-  if (a.expert_exploration && (warmup || u < expert_share)) {
-    *action = expert_action();
-    *source = rl::ActionSource::kExpert;
-  } else if (warmup || u < epsilon) {
-    *action = uniform_action(explore_rng_);
-    *source = rl::ActionSource::kRandom;
+      a.expert_exploration ? (a.expert_final_eps ? decayed(a, *a.expert_final_eps, step, total) : slot->epsilon) : 0;
+  *ask_expert = a.expert_exploration && (warmup || u < expert_share);
+  if (*ask_expert) {
+    slot->source = rl::ActionSource::kExpert;
+  } else if (warmup || u < slot->epsilon) {
+    slot->action = uniform_action(explore_rng_);
+    slot->source = rl::ActionSource::kRandom;
   } else {
-    *action = agent_.greedy_action(env_.observation().data());
-    *source = rl::ActionSource::kAgent;
+    slot->action = agent_.greedy_action(slot->env.observation().data());
+    slot->source = rl::ActionSource::kAgent;
   }
 }
 
-int Trainer::expert_action() {
-  const int action = expert_->decide(expert::context_of(env_, step_)).action;
-  if (imitation_) {
-    const float* obs = env_.observation().data();
-    imitation_->pairs.add(obs, action, 0, obs, false, rl::ActionSource::kExpert);
+// The expert's decisions for the slots that drew it, in one batch.
+void Trainer::ask_expert(const std::vector<size_t>& asking) {
+  std::vector<expert::DecisionContext> contexts;
+  contexts.reserve(asking.size());
+  for (size_t k = 0; k < asking.size(); ++k)
+    contexts.push_back(expert::context_of(slots_[asking[k]]->env, step_ + static_cast<int64_t>(asking[k])));
+  const std::vector<expert::Decision> decisions = expert_->decide_batch(contexts);
+  std::string lines;
+  for (size_t k = 0; k < asking.size(); ++k) {
+    EnvSlot& slot = *slots_[asking[k]];
+    const expert::Decision& d = decisions[k];
+    slot.action = d.action;
+    tally_.add(d);
+    if (imitation_) {
+      const float* obs = slot.env.observation().data();
+      imitation_->pairs.add(obs, d.action, 0, obs, false, rl::ActionSource::kExpert);
+    }
+    if (logs_decisions()) {
+      lines += json{{"step", contexts[k].step + 1}, {"env", asking[k]}, {"action", d.action},
+                    {"source", expert::decision_source_name(d.source)}, {"parse_mode", d.parse_mode},
+                    {"fallback_reason", d.fallback_reason}, {"reasked", d.reasked},
+                    {"prompt_hash", d.prompt_hash}, {"latency_s", d.latency_s}}.dump() + "\n";
+    }
   }
-  return action;
+  if (!lines.empty()) append("decisions.jsonl", lines);
 }
 
 // beta * R_imit of the DQN batch under the current discriminator (empty
@@ -233,11 +292,65 @@ void Trainer::log(const std::string& line) const {
   std::fprintf(stderr, "%s%s\n", ::isatty(2) ? "\r\033[K" : "", line.c_str());
 }
 
-void Trainer::append_episode(const EpisodeRecord& r) const {
+// Appends whole lines to a file of the run directory (opened per call, so a
+// killed run keeps every line written before).
+void Trainer::append(const std::string& file, const std::string& lines) const {
   if (!has_files()) return;
-  std::ofstream out(run_dir_ + "/episodes.csv", std::ios::app);
-  out << episodes_csv_row(r) << "\n";
+  std::ofstream out(run_dir_ + "/" + file, std::ios::app);
+  out << lines;
   out.flush();
+}
+
+// The expert's reflection on the crash that ended the slot's episode, as a
+// line of reflections.jsonl (the memory stores them).
+void Trainer::reflect_on_crash(const EnvSlot& slot) {
+  expert::CollisionContext context;
+  context.config = &config_.env;
+  for (const auto& [state, action] : slot.recent) {
+    context.frames.push_back(state);
+    context.actions.push_back(action);
+  }
+  const std::optional<expert::Reflection> r = expert_->reflect(context);
+  if (!r) return;
+  const sim::EnvState& frame = context.frames[static_cast<size_t>(r->frame)];
+  sim::HighwayEnv view(config_.env);
+  view.restore(frame);
+  ++reflections_;
+  append("reflections.jsonl",
+         json{{"step", step_}, {"expert", expert_->name()}, {"frame", r->frame},
+              {"frames", context.frames.size()}, {"crash_action", context.actions[static_cast<size_t>(r->frame)]},
+              {"corrected_action", r->corrected_action}, {"lesson", r->lesson},
+              {"scene_text", expert::scene_text(config_.env, frame, view.available_actions())},
+              {"scene_text_version", expert::kSceneTextVersion}}.dump() + "\n");
+}
+
+// Executes the slot's chosen action: replay, metrics, one gradient phase,
+// and the episode's end.
+void Trainer::step_slot(EnvSlot* slot) {
+  sim::HighwayEnv& env = slot->env;
+  if (expert_) {
+    slot->recent.emplace_back(env.state(), slot->action);
+    if (slot->recent.size() > kReflectionFrames) slot->recent.pop_front();
+  }
+  obs_.assign(env.observation().begin(), env.observation().end());
+  const sim::StepResult& r = env.step(slot->action);
+  ++step_;
+  replay_.add(obs_.data(), slot->action, static_cast<float>(r.reward), r.observation->data(), r.terminated, slot->source);
+  const sim::Vehicle& ego = env.state().vehicles.front();
+  slot->tracker.add_step(r.reward, ego.speed * std::cos(ego.heading), ego.lane, slot->source);
+  learn();
+  if (!(r.terminated || r.truncated)) return;
+  const EpisodeRecord record = slot->tracker.finish(r.crashed, slot->epsilon, step_, now_seconds());
+  append("episodes.csv", episodes_csv_row(record) + "\n");
+  if (r.crashed && expert_ && has_files()) reflect_on_crash(*slot);
+  slot->recent.clear();
+  recent_reward_ = episodes_ == 0 ? record.total_reward : 0.95 * recent_reward_ + 0.05 * record.total_reward;
+  recent_collision_ = episodes_ == 0 ? record.collision : 0.95 * recent_collision_ + 0.05 * record.collision;
+  ++episodes_;
+  env.reset();
+  // episodes are numbered as they start: n_envs of them always run
+  slot->tracker.start(episodes_ + static_cast<int64_t>(slots_.size()) - 1, step_ + 1, env.state().vehicles.front().lane,
+                      now_seconds());
 }
 
 TrainOutcome Trainer::run() {
@@ -247,51 +360,58 @@ TrainOutcome Trainer::run() {
   const int64_t session_first_step = step_, session_first_grad = grad_steps_;
   double last_progress = 0;
   bool interrupted = false;
-  std::vector<float> obs(static_cast<size_t>(obs_dim()));
-  while (step_ < total) {
-    if (g_stop.load()) {
-      interrupted = true;
-      break;
-    }
-    const double epsilon = epsilon_at(config_.agent, step_, total);
-    int action = sim::kIdle;
-    rl::ActionSource source = rl::ActionSource::kRandom;
-    choose_action(epsilon, &action, &source);
-    std::copy(env_.observation().begin(), env_.observation().end(), obs.begin());
-    const sim::StepResult& r = env_.step(action);
-    ++step_;
-    replay_.add(obs.data(), action, static_cast<float>(r.reward), r.observation->data(), r.terminated, source);
-    const sim::Vehicle& ego = env_.state().vehicles.front();
-    tracker_.add_step(r.reward, ego.speed * std::cos(ego.heading), ego.lane, source);
-    learn();
-    if (r.terminated || r.truncated) {
-      const EpisodeRecord record = tracker_.finish(r.crashed, epsilon, step_, now_seconds());
-      append_episode(record);
-      recent_reward_ = episodes_ == 0 ? record.total_reward : 0.95 * recent_reward_ + 0.05 * record.total_reward;
-      recent_collision_ = episodes_ == 0 ? record.collision : 0.95 * recent_collision_ + 0.05 * record.collision;
-      ++episodes_;
-      env_.reset();
-      tracker_.start(episodes_, step_ + 1, env_.state().vehicles.front().lane, now_seconds());
-    }
-    const bool checkpoint_due = has_files() && step_ % config_.run.checkpoint_interval == 0 && step_ < total;
-    if (checkpoint_due) save_checkpoint();
-    const double now = now_seconds();
-    const bool log_due = step_ % config_.run.log_interval == 0;
-    if (log_due || (::isatty(2) && has_files() && now - last_progress > 0.5)) {
-      last_progress = now;
-      const double rate = (step_ - session_first_step) / std::max(now - session_start, 1e-9);
-      char line[256];
-      std::snprintf(line, sizeof line,
-                    "step %lld/%lld  eps %.3f  episodes %lld  reward %.2f  collisions %.2f  %.0f steps/s  ETA %.0f s",
-                    static_cast<long long>(step_), static_cast<long long>(total), epsilon,
-                    static_cast<long long>(episodes_), recent_reward_, recent_collision_, rate,
-                    (total - step_) / std::max(rate, 1e-9));
-      if (log_due) {
-        log(line);
-      } else if (::isatty(2)) {
-        std::fprintf(stderr, "\r%s\033[K", line);
+  std::vector<size_t> asking;
+  try {
+    while (step_ < total) {
+      if (g_stop.load()) {
+        interrupted = true;
+        break;
       }
+      // one lockstep round: every env chooses, the expert answers all that
+      // drew it at once, then the envs step in order (a gradient phase each)
+      const size_t round = static_cast<size_t>(std::min<int64_t>(static_cast<int64_t>(slots_.size()), total - step_));
+      asking.clear();
+      for (size_t i = 0; i < round; ++i) {
+        bool expert_decides = false;
+        choose_action(slots_[i].get(), step_ + static_cast<int64_t>(i), &expert_decides);
+        if (expert_decides) asking.push_back(i);
+      }
+      if (!asking.empty()) ask_expert(asking);
+      const int64_t round_first = step_;
+      for (size_t i = 0; i < round; ++i) {
+        step_slot(slots_[i].get());
+        const double now = now_seconds();
+        const bool log_due = step_ % config_.run.log_interval == 0;
+        if (log_due || (::isatty(2) && has_files() && now - last_progress > 0.5)) {
+          last_progress = now;
+          const double rate = (step_ - session_first_step) / std::max(now - session_start, 1e-9);
+          char line[320];
+          std::snprintf(line, sizeof line,
+                        "step %lld/%lld  eps %.3f  episodes %lld  reward %.2f  collisions %.2f  expert calls %lld  "
+                        "%.0f steps/s  ETA %.0f s",
+                        static_cast<long long>(step_), static_cast<long long>(total), slots_[i]->epsilon,
+                        static_cast<long long>(episodes_), recent_reward_, recent_collision_,
+                        static_cast<long long>(tally_.decisions), rate, (total - step_) / std::max(rate, 1e-9));
+          if (log_due) {
+            log(line);
+          } else if (::isatty(2)) {
+            std::fprintf(stderr, "\r%s\033[K", line);
+          }
+        }
+      }
+      // checkpoints fall between rounds
+      const int64_t interval = config_.run.checkpoint_interval;
+      if (has_files() && step_ / interval > round_first / interval && step_ < total) save_checkpoint();
     }
+  } catch (const llm::Failure& f) {
+    // the server refuses for good (key, model, quota): stop with what is
+    // written; the last checkpoint stays for a resume once it is fixed
+    if (has_files()) {
+      write_summary(true, now_seconds() - session_start);
+      log("stopped at step " + std::to_string(step_) + ": " + f.what());
+    }
+    throw InputError(std::string("LLM server: ") + f.what() + "; the run stopped at step " + std::to_string(step_) +
+                     (has_files() ? "; fix it and continue with: sarad train --resume " + run_dir_ : ""));
   }
   const double seconds = now_seconds() - session_start;
   TrainOutcome out;
@@ -336,6 +456,18 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
                         {"discriminator_steps", im.steps},
                         {"expert_pairs", im.pairs.size()}};
   }
+  if (expert_) {
+    out["expert"] = json::parse(tally_.to_json());
+    out["expert"]["kind"] = expert_->name();
+    out["expert"]["reflections"] = reflections_;
+  }
+  if (llm_) {
+    out["llm"] = json::parse(llm_->stats().to_json());
+    out["llm"]["covers"] = "this session";
+    out["llm"]["model"] = config_.llm.model;
+  }
+  out["n_envs"] = slots_.size();
+  out["replay_size"] = replay_.size();
   write_file_atomic(run_dir_ + "/summary.json", out.dump(2) + "\n");
 }
 
@@ -350,16 +482,38 @@ void Trainer::save_checkpoint() const {
     write_pod(c, recent_reward_);
     write_pod(c, recent_collision_);
     const double now = now_seconds();
-    write_pod(c, tracker_.with_flipped_clock(now));
+    write_pod(c, slots_.front()->tracker.with_flipped_clock(now));
     write_pod(c, prior_seconds_ + (now - session_start_));
     s["counters"] = c.str();
   }
   s["rng.explore"] = rng_text(explore_rng_);
   s["rng.replay"] = rng_text(replay_rng_);
-  {
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    const EnvSlot& slot = *slots_[i];
+    const std::string suffix = i == 0 ? "" : "." + std::to_string(i);
     std::ostringstream e;
-    sim::write_state(e, env_.state());
-    s["env"] = e.str();
+    sim::write_state(e, slot.env.state());
+    s["env" + suffix] = e.str();
+    if (i > 0) {
+      std::ostringstream t;
+      write_pod(t, slot.tracker.with_flipped_clock(now_seconds()));
+      s["tracker" + suffix] = t.str();
+    }
+    if (expert_) {
+      std::ostringstream r;
+      write_pod(r, static_cast<uint64_t>(slot.recent.size()));
+      for (const auto& [state, action] : slot.recent) {
+        sim::write_state(r, state);
+        write_pod(r, action);
+      }
+      s["recent" + suffix] = r.str();
+    }
+  }
+  if (expert_) {
+    s["expert.tally"] = tally_.to_json();
+    std::ostringstream c;
+    write_pod(c, reflections_);
+    s["expert.counters"] = c.str();
   }
   {
     std::ostringstream a;
@@ -399,12 +553,40 @@ void Trainer::load_checkpoint(const std::string& path) {
     grad_steps_ = read_pod<int64_t>(c);
     recent_reward_ = read_pod<double>(c);
     recent_collision_ = read_pod<double>(c);
-    tracker_ = read_pod<EpisodeTracker>(c);
+    slots_.front()->tracker = read_pod<EpisodeTracker>(c);
     prior_seconds_ = read_pod<double>(c);
     rng_from_text(s.at("rng.explore"), &explore_rng_);
     rng_from_text(s.at("rng.replay"), &replay_rng_);
-    std::istringstream e(s.at("env"));
-    env_.restore(sim::read_state(e));
+    const auto section = [&](const std::string& name) -> const std::string& {
+      if (!s.count(name)) throw CorruptData("no " + name + " section (a run of another n_envs?)");
+      return s.at(name);
+    };
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      EnvSlot& slot = *slots_[i];
+      const std::string suffix = i == 0 ? "" : "." + std::to_string(i);
+      std::istringstream e(section("env" + suffix));
+      slot.env.restore(sim::read_state(e));
+      if (i > 0) {
+        std::istringstream t(section("tracker" + suffix));
+        slot.tracker = read_pod<EpisodeTracker>(t);
+      }
+      slot.tracker = slot.tracker.with_flipped_clock(now_seconds());
+      if (expert_) {
+        std::istringstream r(section("recent" + suffix));
+        const auto n = read_pod<uint64_t>(r);
+        if (n > kReflectionFrames) throw CorruptData("implausible frame count");
+        slot.recent.clear();
+        for (uint64_t k = 0; k < n; ++k) {
+          sim::EnvState state = sim::read_state(r);
+          slot.recent.emplace_back(std::move(state), read_pod<int>(r));
+        }
+      }
+    }
+    if (expert_) {
+      tally_ = expert::DecisionTally::from_json(section("expert.tally"));
+      std::istringstream c(section("expert.counters"));
+      reflections_ = read_pod<int64_t>(c);
+    }
     std::istringstream a(s.at("agent"));
     agent_.load(a);
     std::istringstream r(s.at("replay"));
@@ -424,7 +606,6 @@ void Trainer::load_checkpoint(const std::string& path) {
   } catch (const CorruptData& e) {
     throw InputError(path + ": corrupt (" + e.what() + ")");
   }
-  tracker_ = tracker_.with_flipped_clock(now_seconds());
 }
 
 void prepare_new_run_dir(const std::string& run_dir) {

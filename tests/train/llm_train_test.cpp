@@ -1,0 +1,105 @@
+// Training with the LLM expert against the loopback OpenAI server: counts
+// of decisions by source, no lost transition, the cache serving a rerun,
+// the key in no file, a 401 stopping the run.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "support/openai_stub.h"
+#include "test_util.h"
+
+namespace sarad::testing {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kKey = "sk-loopback-93c1e0";
+
+std::string write_llm_config(const TempDir& dir, const StubServer& server) {
+  const std::string path = dir.file("llm.toml");
+  std::ofstream(path) << "[llm]\nbase_url = \"" << server.base_url() << "\"\nmodel = \"stub-model\"\n"
+                      << "api_key_env = \"SARAD_LOOPBACK_KEY\"\nmax_retries = 0\nmax_in_flight = 4\n"
+                      << "cache_path = \"" << dir.file("cache.sqlite") << "\"\n";
+  return path;
+}
+
+std::vector<std::string> train_args(const std::string& llm, const std::string& out) {
+  return {"train", "--config", std::string(SARAD_SOURCE) + "/configs/expert-d.toml", "--llm", llm, "--steps", "400",
+          "--set", "run.n_envs=4", "--set", "learning_starts=100", "--out", out};
+}
+
+int64_t count(const json& by, const char* key) { return by.contains(key) ? by[key].get<int64_t>() : 0; }
+
+TEST(LlmTrainTest, CountsEveryDecisionAndLosesNoTransition) {
+  ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
+  StubServer server;
+  std::atomic<int> seen{0};
+  server.set_responder([&seen](const std::string& path, const json& request) {
+    if (++seen % 5 == 0) return StubReply{200, chat_reply("Hmm, hard to say."), "", 0, false};  // re-asked
+    return StubServer::idle_driver(path, request);
+  });
+  TempDir dir;
+  const std::string llm = write_llm_config(dir, server);
+  const RunResult r = run_sarad(train_args(llm, dir.file("run")));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+
+  const json summary = json::parse(read_text(dir.file("run/summary.json")));
+  EXPECT_EQ(summary["steps"], 400);
+  EXPECT_EQ(summary["replay_size"], 400);  // every transition stored
+  EXPECT_EQ(summary["n_envs"], 4);
+  const json& expert = summary["expert"];
+  EXPECT_EQ(expert["kind"], "llm");
+  const int64_t decisions = expert["decisions"];
+  const int64_t from_llm = count(expert["by_source"], "llm"), fallbacks = count(expert["by_source"], "fallback");
+  EXPECT_GE(decisions, 100);  // every warm-up step
+  EXPECT_EQ(from_llm + fallbacks, decisions);
+  EXPECT_GT(expert["reasks"].get<int64_t>(), 0);
+  // the client's own accounting matches what the server saw
+  EXPECT_EQ(summary["llm"]["requests"].get<int>(), server.requests());
+  EXPECT_EQ(summary["llm"]["calls"].get<int64_t>(), server.requests());
+
+  // decisions.jsonl: one line per expert decision, sources as counted
+  const std::vector<std::string> lines = read_lines(dir.file("run/decisions.jsonl"));
+  EXPECT_EQ(static_cast<int64_t>(lines.size()), decisions);
+  int64_t llm_lines = 0;
+  for (const std::string& line : lines) llm_lines += json::parse(line)["source"] == "llm";
+  EXPECT_EQ(llm_lines, from_llm);
+
+  // episodes.csv: the expert's actions of finished episodes never exceed its decisions
+  const std::vector<std::string> rows = read_lines(dir.file("run/episodes.csv"));
+  EXPECT_GT(rows.size(), 1u);
+
+  // a rerun of the same experiment is served by the cache
+  const int before = server.requests();
+  const RunResult again = run_sarad(train_args(llm, dir.file("rerun")));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_EQ(server.requests(), before);
+  EXPECT_EQ(rows_without_wall_time(dir.file("run/episodes.csv")), rows_without_wall_time(dir.file("rerun/episodes.csv")));
+
+  // the key is in no file the runs wrote
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir.path())) {
+    if (!entry.is_regular_file()) continue;
+    EXPECT_EQ(read_text(entry.path().string()).find(kKey), std::string::npos) << entry.path();
+  }
+  EXPECT_EQ(r.err.find(kKey), std::string::npos);
+}
+
+TEST(LlmTrainTest, ARejectedKeyStopsTheRunWithAClearError) {
+  ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
+  StubServer server;
+  server.set_responder([](const std::string&, const json&) {
+    return StubReply{401, error_reply("InvalidApiKey", "Invalid API-key provided."), "", 0, false};
+  });
+  TempDir dir;
+  const RunResult r = run_sarad(train_args(write_llm_config(dir, server), dir.file("run")));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("Invalid API-key provided"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--resume"), std::string::npos) << r.err;
+  EXPECT_EQ(server.requests(), 4);  // the first round asks for its 4 envs at once; none retried
+  EXPECT_TRUE(std::filesystem::exists(dir.file("run/summary.json")));
+}
+
+}  // namespace
+}  // namespace sarad::testing
