@@ -4,3 +4,6 @@ target_link_libraries(sim_bench PRIVATE sarad_sim benchmark::benchmark_main)
 
 add_executable(learn_bench learn_bench.cpp)
 target_link_libraries(learn_bench PRIVATE sarad_rl sarad_imitation benchmark::benchmark_main)
+
+add_executable(llm_bench llm_bench.cpp)
+target_link_libraries(llm_bench PRIVATE sarad_expert sarad_openai_stub benchmark::benchmark_main)

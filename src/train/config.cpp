@@ -235,7 +235,8 @@ toml::table llm_table(const llm::Settings& s) {
                 {"predictor_model", s.predictor_model}};
   if (s.seed) t.insert("seed", *s.seed);
   toml::table extra;
-  for (const auto& [k, v] : json::parse(s.extra_body_json).items()) insert_json(&extra, k, v);
+  const json extra_body = json::parse(s.extra_body_json);
+  for (const auto& [k, v] : extra_body.items()) insert_json(&extra, k, v);
   t.insert("extra_body", std::move(extra));
   return t;
 }

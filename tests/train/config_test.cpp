@@ -92,5 +92,28 @@ TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
   EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
 }
 
+TEST(TrainConfigTest, LlmTableIsReadCheckedAndRoundTrips) {
+  const std::string text =
+      "[agent]\nexploration = \"expert\"\n[expert]\nkind = \"llm\"\n[run]\nn_envs = 8\n"
+      "[llm]\nbase_url = \"https://dashscope.aliyuncs.com/compatible-mode/v1\"\nmodel = \"qwen-plus\"\n"
+      "api_key_env = \"DASHSCOPE_API_KEY\"\nseed = 3\ncache = \"read-only\"\nextra_body = { enable_thinking = false }\n";
+  const TrainConfig c = parse(text);
+  EXPECT_EQ(c.llm.model, "qwen-plus");
+  EXPECT_EQ(c.llm.cache_mode, llm::CacheMode::kReadOnly);
+  EXPECT_EQ(*c.llm.seed, 3);
+  EXPECT_EQ(c.run.n_envs, 8);
+  const TrainConfig again = parse(to_toml(c));
+  EXPECT_EQ(again.llm.base_url, c.llm.base_url);
+  EXPECT_EQ(again.llm.extra_body_json, c.llm.extra_body_json);
+  EXPECT_EQ(again.llm.api_key_env, "DASHSCOPE_API_KEY");
+  EXPECT_EQ(again.expert.kind, "llm");
+
+  EXPECT_NE(error_of("[llm]\nmodel = \"m\"\napi_key = \"sk-1\"\n").find("api_key_env"), std::string::npos);
+  EXPECT_NE(error_of("[expert]\nkind = \"llm\"\n").find("[llm] table"), std::string::npos);
+  EXPECT_NE(error_of("[llm]\nmodel = \"m\"\ncache = \"sometimes\"\n").find("[llm] cache"), std::string::npos);
+  EXPECT_NE(error_of("[llm]\nmodle = \"m\"\n").find("did you mean"), std::string::npos);
+  EXPECT_NE(error_of("[run]\nn_envs = 0\n").find("n_envs"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace sarad::train
