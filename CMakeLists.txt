@@ -32,6 +32,7 @@ add_subdirectory(src/llm)
 add_subdirectory(src/rl)
 add_subdirectory(src/expert)
 add_subdirectory(src/imitation)
+add_subdirectory(src/safety)
 add_subdirectory(src/train)
 add_subdirectory(apps/sarad)
 

@@ -35,3 +35,6 @@ target_link_libraries(expert_tests PRIVATE sarad_train sarad_openai_stub GTest::
 
 sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp)
 target_link_libraries(train_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
+
+sarad_test(safety_tests safety/safety_test.cpp)
+target_link_libraries(safety_tests PRIVATE sarad_safety sarad_rl sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)

@@ -13,6 +13,8 @@ void register_sim_command(CLI::App& app);
 void register_bench_command(CLI::App& app);  // bench (with bench sim)
 // train, eval and bench train (sarad-learn only). REQUIRES: bench registered.
 void register_train_command(CLI::App& app);
+// collect and fit-predictor (sarad-learn only).
+void register_safety_commands(CLI::App& app);
 // llm ping (sarad-learn only).
 void register_llm_command(CLI::App& app);
 

@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
 #ifdef SARAD_LEARNING
   sarad::cli::register_train_command(app);
   sarad::cli::register_llm_command(app);
+  sarad::cli::register_safety_commands(app);
 #endif
   try {
     app.parse(argc, argv);

@@ -11,6 +11,7 @@
 #include "base/files.h"
 #include "expert/rule_expert.h"
 #include "rl/dqn.h"
+#include "safety/shield.h"
 #include "train/evaluate.h"
 #include "train/trainer.h"
 
@@ -75,6 +76,9 @@ struct EvalOptions {
   int episodes = 100;
   uint64_t seed = 1000000;
   std::string out;
+  std::string shield = "off";  // "off" or "all"
+  std::string predictor;
+  double threshold = -1;       // < 0: the shield's default
 };
 
 void run_eval(const EvalOptions& o) {
@@ -105,8 +109,29 @@ void run_eval(const EvalOptions& o) {
   if (!o.run.empty() && o.policy != "greedy") {
     env_config = train::load_train_config(o.run + "/config.toml", {}).env;
   }
-  const train::EvalResult result = train::evaluate(env_config, policy, o.policy, o.episodes, o.seed);
-  const std::string text = train::eval_json(result);
+  std::shared_ptr<safety::Shield> shield;
+  if (o.shield != "off") {
+    if (o.shield != "all") throw InputError("--shield: expected off or all (eval screens every action of the policy)");
+    if (o.predictor.empty()) throw InputError("--shield all needs --predictor FILE (sarad fit-predictor writes one)");
+    safety::ShieldOptions options;
+    options.mode = safety::ShieldMode::kAll;
+    options.predictor = o.predictor;
+    if (o.threshold >= 0) options.threshold = o.threshold;
+    shield = safety::make_shield(options, env_config, nullptr);
+    policy = [shield, inner = policy](const sim::HighwayEnv& env) {
+      return shield->screen(safety::situation_of(env), inner(env)).action;
+    };
+  }
+  const train::EvalResult result =
+      train::evaluate(env_config, policy, o.policy + (shield ? "+shield" : ""), o.episodes, o.seed);
+  std::string text = train::eval_json(result);
+  if (shield) {
+    nlohmann::json j = nlohmann::json::parse(text);
+    j["shield"] = nlohmann::json::parse(shield->stats().to_json(0));
+    j["shield"]["predictor"] = o.predictor;
+    j["shield"]["threshold"] = shield->options().threshold;
+    text = j.dump(2) + "\n";
+  }
   std::fputs(text.c_str(), stdout);
   const std::string out = !o.out.empty() ? o.out : (!o.run.empty() ? o.run + "/eval.json" : "");
   if (!out.empty()) write_file_atomic(out, text);
@@ -159,6 +184,9 @@ void register_train_command(CLI::App& app) {
   eval->add_option("--episodes", e->episodes, "Episodes")->capture_default_str();
   eval->add_option("--seed", e->seed, "Episode i starts from reset(seed + i)")->capture_default_str();
   eval->add_option("--out", e->out, "Write eval.json here (default: the run directory's eval.json)");
+  eval->add_option("--shield", e->shield, "off, or all: the safety shield screens every action")->capture_default_str();
+  eval->add_option("--predictor", e->predictor, "Predictor file of the shield (sarad fit-predictor)");
+  eval->add_option("--threshold", e->threshold, "Shield threshold on P(collision) (default 0.5)");
   eval->callback([e] { run_eval(*e); });
 
   auto b = std::make_shared<BenchTrainOptions>();

@@ -240,7 +240,7 @@ std::string Client::post_json(Transport& transport, const std::string& endpoint,
 
 Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   json body = json::parse(settings_.extra_body_json);
-  body["model"] = settings_.model;
+  body["model"] = request.model.empty() ? settings_.model : request.model;
   json messages = json::array();
   for (const Message& m : request.messages) messages.push_back({{"role", m.role}, {"content", m.content}});
   body["messages"] = std::move(messages);

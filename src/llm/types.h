@@ -20,6 +20,7 @@ struct ChatRequest {
   std::vector<Message> messages;
   std::optional<int> max_tokens;  // unset: the settings' max_tokens
   int top_logprobs = 0;           // > 0: ask for logprobs with this many alternatives
+  std::string model;              // "" = the settings' model
 };
 
 // One generated token and its most likely alternatives (natural-log probabilities).

@@ -217,6 +217,47 @@ void apply_llm(const toml::table& t, const std::string& source, llm::Settings* s
   });
 }
 
+void apply_shield(const toml::table& t, const std::string& source, safety::ShieldOptions* o) {
+  const TableReader r(source, "shield");
+  r.apply(t, {
+      {"mode", [&](const toml::node& n) {
+         const auto* v = n.as_string();
+         if (v == nullptr) r.fail("mode", "expected \"off\", \"expert\" or \"all\"");
+         try {
+           o->mode = safety::parse_shield_mode(v->get());
+         } catch (const InputError& e) {
+           r.fail("mode", e.what());
+         }
+       }},
+      {"predictor", [&](const toml::node& n) {
+         const auto* v = n.as_string();
+         if (v == nullptr) r.fail("predictor", "expected the path of a predictor file");
+         o->predictor = v->get();
+       }},
+      {"llm_predictor", [&](const toml::node& n) { o->llm_predictor = r.boolean("llm_predictor", n); }},
+      {"threshold", [&](const toml::node& n) { o->threshold = r.unit("threshold", n); }},
+      {"high_risk_threshold", [&](const toml::node& n) { o->high_risk_threshold = r.unit("high_risk_threshold", n); }},
+      {"calibrated", [&](const toml::node& n) { o->calibrated = r.boolean("calibrated", n); }},
+      {"reaction_time", [&](const toml::node& n) { o->reaction_time = r.number("reaction_time", n); }},
+      {"ego_brake", [&](const toml::node& n) { o->ego_brake = r.positive("ego_brake", n); }},
+      {"lead_brake", [&](const toml::node& n) { o->lead_brake = r.positive("lead_brake", n); }},
+      {"min_distance", [&](const toml::node& n) { o->min_distance = r.number("min_distance", n); }},
+  });
+}
+
+toml::table shield_table(const safety::ShieldOptions& o) {
+  return toml::table{{"mode", safety::shield_mode_name(o.mode)},
+                     {"predictor", o.predictor},
+                     {"llm_predictor", o.llm_predictor},
+                     {"threshold", o.threshold},
+                     {"high_risk_threshold", o.high_risk_threshold},
+                     {"calibrated", o.calibrated},
+                     {"reaction_time", o.reaction_time},
+                     {"ego_brake", o.ego_brake},
+                     {"lead_brake", o.lead_brake},
+                     {"min_distance", o.min_distance}};
+}
+
 toml::table llm_table(const llm::Settings& s) {
   toml::table t{{"base_url", s.base_url},
                 {"model", s.model},
@@ -326,9 +367,9 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   for (const auto& [key, node] : root) {
     const std::string table(key.str());
     if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
-    if (table != "env" && table != "agent" && table != "expert" && table != "llm" && table != "run")
+    if (table != "env" && table != "agent" && table != "expert" && table != "llm" && table != "shield" && table != "run")
       throw InputError(source + ": [" + table + "]: unknown table" +
-                       did_you_mean(table, {"env", "agent", "expert", "llm", "run"}));
+                       did_you_mean(table, {"env", "agent", "expert", "llm", "shield", "run"}));
   }
   if (const auto* env = root["env"].as_table()) {
     json overrides = to_json(*env);
@@ -349,6 +390,14 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (const auto* expert = root["expert"].as_table()) apply_expert(*expert, source, &c.expert);
   if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
   if (const auto* llm = root["llm"].as_table()) apply_llm(*llm, source, &c.llm);
+  if (const auto* shield = root["shield"].as_table()) apply_shield(*shield, source, &c.shield);
+  if (c.shield.mode != safety::ShieldMode::kOff && c.shield.predictor.empty())
+    throw InputError(source + ": [shield] mode = \"" + safety::shield_mode_name(c.shield.mode) +
+                     "\" needs predictor = \"FILE\" (sarad fit-predictor writes one)");
+  if (c.shield.mode == safety::ShieldMode::kExpert && !c.agent.expert_exploration)
+    throw InputError(source + ": [shield] mode = \"expert\" screens expert actions, but exploration is not \"expert\"");
+  if (c.shield.llm_predictor && c.llm.model.empty())
+    throw InputError(source + ": [shield] llm_predictor = true needs an [llm] table with predictor_model");
   if (c.expert.kind == "llm" && c.llm.model.empty())
     throw InputError(source + ": [expert] kind = \"llm\" needs an [llm] table with a model (or sarad train --llm FILE)");
   if (c.agent.discriminator && !c.agent.expert_exploration)
@@ -434,8 +483,8 @@ std::string to_toml(const TrainConfig& c) {
                   {"learner_threads", r.learner_threads},
                   {"summary_window", r.summary_window},
                   {"n_envs", r.n_envs}};
-  toml::table root{{"env", env}, {"agent", agent}, {"expert", expert}, {"run", run}};
-  if (c.expert.kind == "llm") root.insert("llm", llm_table(c.llm));
+  toml::table root{{"env", env}, {"agent", agent}, {"expert", expert}, {"shield", shield_table(c.shield)}, {"run", run}};
+  if (c.expert.kind == "llm" || c.shield.llm_predictor) root.insert("llm", llm_table(c.llm));
   std::ostringstream out;
   out << "# sarad run configuration, fully resolved (every default written out)\n"
       << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)

@@ -8,6 +8,8 @@
 //   [expert] kind = "rule" | "llm" and the rule expert's parameters (the
 //            LLM expert's fallback).
 //   [llm]    the OpenAI-compatible server, model and call settings.
+//   [shield] mode = "off" | "expert" | "all", the predictor file, thresholds
+//            and the minimum-safe-distance parameters.
 //   [run]    total_timesteps, seed, checkpoint and log intervals, threads.
 //
 // Every key has the paper's default; unknown keys are errors.
@@ -23,6 +25,7 @@
 #include "imitation/discriminator.h"
 #include "llm/settings.h"
 #include "rl/dqn.h"
+#include "safety/shield.h"
 #include "sim/config.h"
 
 namespace sarad::train {
@@ -71,7 +74,8 @@ struct TrainConfig {
   sim::EnvConfig env;                       // resolved
   AgentConfig agent;
   ExpertConfig expert;
-  llm::Settings llm;  // [llm]: used when expert.kind = "llm"
+  llm::Settings llm;  // [llm]: used when expert.kind = "llm" (or by the llm predictor)
+  safety::ShieldOptions shield;  // [shield]
   RunConfig run;
 };
 

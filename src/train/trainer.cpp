@@ -26,6 +26,7 @@
 #include "imitation/discriminator.h"
 #include "rl/dqn.h"
 #include "rl/replay_buffer.h"
+#include "safety/shield.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
 #include "train/metrics.h"
@@ -132,6 +133,8 @@ class Trainer {
       }
     }
     if (config.agent.discriminator) imitation_ = std::make_unique<Imitation>(config, obs_dim());
+    if (config.shield.mode != safety::ShieldMode::kOff)
+      shield_ = safety::make_shield(config.shield, config.env, config.shield.llm_predictor ? &config.llm : nullptr);
   }
 
   // Env i starts from seed + i (SB3's vector-env convention).
@@ -154,8 +157,9 @@ class Trainer {
   bool logs_decisions() const { return has_files() && llm_ && config_.llm.decision_log; }
   void choose_action(EnvSlot* slot, int64_t step, bool* ask_expert);
   void ask_expert(const std::vector<size_t>& slots);
-  void step_slot(EnvSlot* slot);
+  void step_slot(EnvSlot* slot, size_t index);
   void reflect_on_crash(const EnvSlot& slot);
+  void screen(EnvSlot* slot, size_t index);
   std::vector<float> imitation_bonus(bool* train_discriminator);
   void train_discriminator();
   void learn();
@@ -171,6 +175,7 @@ class Trainer {
   std::unique_ptr<llm::Client> llm_;
   std::unique_ptr<expert::Expert> expert_;
   std::unique_ptr<Imitation> imitation_;
+  std::unique_ptr<safety::Shield> shield_;
   ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
   std::mt19937_64 explore_rng_, replay_rng_;
   rl::Batch batch_;
@@ -324,10 +329,26 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
               {"scene_text_version", expert::kSceneTextVersion}}.dump() + "\n");
 }
 
-// Executes the slot's chosen action: replay, metrics, one gradient phase,
-// and the episode's end.
-void Trainer::step_slot(EnvSlot* slot) {
+// Lets the shield screen the slot's action (by its mode); an intervention
+// replaces it, is logged to shield.jsonl and becomes source kShield.
+void Trainer::screen(EnvSlot* slot, size_t index) {
+  const bool screened = config_.shield.mode == safety::ShieldMode::kAll ||
+                        (config_.shield.mode == safety::ShieldMode::kExpert && slot->source == rl::ActionSource::kExpert);
+  if (!screened) return;
+  const safety::ShieldVerdict v = shield_->screen(safety::situation_of(slot->env), slot->action);
+  if (!v.intervened) return;
+  append("shield.jsonl", json{{"step", step_ + 1}, {"env", index}, {"source", rl::source_name(slot->source)},
+                              {"proposed", slot->action}, {"executed", v.action}, {"risk", v.risk},
+                              {"reason", v.reason}}.dump() + "\n");
+  slot->action = v.action;
+  slot->source = rl::ActionSource::kShield;
+}
+
+// Executes the slot's chosen action (after the shield): replay, metrics,
+// one gradient phase, and the episode's end.
+void Trainer::step_slot(EnvSlot* slot, size_t index) {
   sim::HighwayEnv& env = slot->env;
+  if (shield_) screen(slot, index);
   if (expert_) {
     slot->recent.emplace_back(env.state(), slot->action);
     if (slot->recent.size() > kReflectionFrames) slot->recent.pop_front();
@@ -379,7 +400,7 @@ TrainOutcome Trainer::run() {
       if (!asking.empty()) ask_expert(asking);
       const int64_t round_first = step_;
       for (size_t i = 0; i < round; ++i) {
-        step_slot(slots_[i].get());
+        step_slot(slots_[i].get(), i);
         const double now = now_seconds();
         const bool log_due = step_ % config_.run.log_interval == 0;
         if (log_due || (::isatty(2) && has_files() && now - last_progress > 0.5)) {
@@ -423,6 +444,8 @@ TrainOutcome Trainer::run() {
   if (has_files()) {
     save_checkpoint();
     write_summary(interrupted, seconds);
+    if (expert_) log("expert: " + tally_.to_json());
+    if (llm_) log("llm: " + llm_->stats().to_json());
     log(std::string(interrupted ? "interrupted" : "finished") + " at step " + std::to_string(step_) +
         "; checkpoint " + latest_checkpoint(run_dir_));
   }
@@ -466,6 +489,12 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
     out["llm"]["covers"] = "this session";
     out["llm"]["model"] = config_.llm.model;
   }
+  if (shield_) {
+    out["shield"] = json::parse(shield_->stats().to_json(shield_->predictor().fallbacks()));
+    out["shield"]["mode"] = safety::shield_mode_name(config_.shield.mode);
+    out["shield"]["predictor"] = shield_->predictor().kind();
+    out["shield"]["latency_covers"] = "this session";
+  }
   out["n_envs"] = slots_.size();
   out["replay_size"] = replay_.size();
   write_file_atomic(run_dir_ + "/summary.json", out.dump(2) + "\n");
@@ -508,6 +537,12 @@ void Trainer::save_checkpoint() const {
       }
       s["recent" + suffix] = r.str();
     }
+  }
+  if (shield_) {
+    const safety::ShieldStats& st = shield_->stats();
+    std::ostringstream c;
+    for (int64_t v : {st.screened, st.interventions, st.emergency_braking, st.lane_keeping, st.lowest_risk}) write_pod(c, v);
+    s["shield.counters"] = c.str();
   }
   if (expert_) {
     s["expert.tally"] = tally_.to_json();
@@ -581,6 +616,12 @@ void Trainer::load_checkpoint(const std::string& path) {
           slot.recent.emplace_back(std::move(state), read_pod<int>(r));
         }
       }
+    }
+    if (shield_) {
+      std::istringstream c(section("shield.counters"));
+      safety::ShieldStats& st = shield_->mutable_stats();
+      for (int64_t* v : {&st.screened, &st.interventions, &st.emergency_braking, &st.lane_keeping, &st.lowest_risk})
+        *v = read_pod<int64_t>(c);
     }
     if (expert_) {
       tally_ = expert::DecisionTally::from_json(section("expert.tally"));

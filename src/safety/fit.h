@@ -1,0 +1,35 @@
+// sarad fit-predictor: fit a predictor on a dataset's train split, choose
+// its threshold on the validation split (5 % false-positive rate), and
+// report it on the test split beside two baselines computed on the same
+// rows: a time-to-collision rule and the label oracle (the action replayed
+// in the simulator from the stored state, then the behaviour policy for the
+// rest of the horizon, a few times).
+#pragma once
+
+#include <string>
+
+#include "llm/settings.h"
+#include "safety/dataset.h"
+#include "safety/gbdt_lr.h"
+#include "safety/neural.h"
+
+namespace sarad::safety {
+
+struct FitOptions {
+  std::string kind = "gbdt-lr";  // "gbdt-lr", "neural" or "llm" (evaluates a served model)
+  GbdtLrOptions gbdt;
+  NeuralOptions neural;
+  int oracle_rollouts = 4;
+  const llm::Settings* llm = nullptr;  // kind "llm"
+  std::string fallback;                // kind "llm": the feature model answering on failures
+};
+
+// The env config a dataset was collected on (from its manifest).
+sim::EnvConfig dataset_env(const Dataset& d);
+
+// Fits, writes the predictor to `out` (not for "llm") and returns report.json's
+// text. `oracle_policy` may be empty (the oracle is then left out).
+std::string fit_predictor(const Dataset& d, const FitOptions& options, const std::string& out,
+                          const PolicyFactory& oracle_policy);
+
+}  // namespace sarad::safety

@@ -1,0 +1,116 @@
+#include "safety/shield.h"
+
+#include <algorithm>
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+#include "base/error.h"
+#include "expert/traffic_view.h"
+
+namespace sarad::safety {
+
+const char* shield_mode_name(ShieldMode m) {
+  switch (m) {
+    case ShieldMode::kOff: return "off";
+    case ShieldMode::kExpert: return "expert";
+    case ShieldMode::kAll: return "all";
+  }
+  return "?";
+}
+
+ShieldMode parse_shield_mode(const std::string& text) {
+  if (text == "off") return ShieldMode::kOff;
+  if (text == "expert") return ShieldMode::kExpert;
+  if (text == "all") return ShieldMode::kAll;
+  throw InputError("shield: expected \"off\", \"expert\" or \"all\", got \"" + text + "\"");
+}
+
+double min_safe_distance(double ego_speed, double lead_speed, const ShieldOptions& o) {
+  const double d = ego_speed * o.reaction_time + ego_speed * ego_speed / (2 * o.ego_brake) -
+                   lead_speed * lead_speed / (2 * o.lead_brake);
+  return std::max(d, 0.0) + o.min_distance;
+}
+
+std::string ShieldStats::to_json(int64_t predictor_fallbacks) const {
+  std::vector<double> sorted = latency_us;
+  std::sort(sorted.begin(), sorted.end());
+  const auto at = [&](double q) {
+    return sorted.empty() ? 0.0 : sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5)];
+  };
+  double sum = 0;
+  for (double v : sorted) sum += v;
+  return nlohmann::json{{"screened", screened},
+                        {"interventions", interventions},
+                        {"intervention_rate", screened ? static_cast<double>(interventions) / screened : 0.0},
+                        {"by_reason",
+                         {{"emergency_braking", emergency_braking}, {"lane_keeping", lane_keeping}, {"lowest_risk", lowest_risk}}},
+                        {"predictor_queries", sorted.size()},
+                        {"predictor_latency_us_mean", sorted.empty() ? 0.0 : sum / static_cast<double>(sorted.size())},
+                        {"predictor_latency_us_p50", at(0.5)},
+                        {"predictor_latency_us_p95", at(0.95)},
+                        {"predictor_fallbacks", predictor_fallbacks}}
+      .dump();
+}
+
+Shield::Shield(ShieldOptions options, std::unique_ptr<Predictor> predictor)
+    : options_(std::move(options)), predictor_(std::move(predictor)) {}
+
+double Shield::risk(const Situation& s, int action) {
+  const auto start = std::chrono::steady_clock::now();
+  const double p = predictor_->risk(s, action);
+  stats_.latency_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count());
+  return options_.calibrated ? predictor_->calibrated(p) : p;
+}
+
+ShieldVerdict Shield::screen(const Situation& s, int proposed) {
+  ++stats_.screened;
+  ShieldVerdict v;
+  v.action = proposed;
+  v.risk = risk(s, proposed);
+  if (v.risk <= options_.threshold) return v;
+  const expert::TrafficView view = expert::view_of(*s.config, *s.state);
+  const double front_gap = view.own().gap_ahead;
+  const bool too_close = front_gap < min_safe_distance(view.speed, view.own().lead_speed, options_);
+  if (v.risk > options_.high_risk_threshold || too_close) {
+    v.action = s.available.contains(sim::kSlower) ? sim::kSlower : sim::kIdle;
+    v.reason = "emergency braking";
+  } else if ((proposed == sim::kLaneLeft || proposed == sim::kLaneRight) && risk(s, sim::kIdle) <= options_.threshold) {
+    v.action = sim::kIdle;
+    v.reason = "lane keeping";
+  } else {
+    double best = v.risk;
+    for (int a : s.available) {
+      if (a == proposed) continue;
+      const double r = risk(s, a);
+      if (r < best) {
+        best = r;
+        v.action = a;
+      }
+    }
+    v.reason = "lowest risk";
+  }
+  v.intervened = v.action != proposed;
+  if (!v.intervened) {
+    v.reason.clear();
+    return v;
+  }
+  ++stats_.interventions;
+  if (v.reason == "emergency braking") ++stats_.emergency_braking;
+  if (v.reason == "lane keeping") ++stats_.lane_keeping;
+  if (v.reason == "lowest risk") ++stats_.lowest_risk;
+  return v;
+}
+
+std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::EnvConfig& config, const llm::Settings* llm) {
+  if (options.predictor.empty()) throw InputError("shield: no predictor file (predictor = \"models/gbdt-lr.bin\")");
+  std::unique_ptr<Predictor> predictor;
+  if (options.llm_predictor) {
+    if (llm == nullptr) throw InputError("shield: the llm predictor needs an [llm] table (--llm FILE)");
+    predictor = make_llm_predictor(*llm, options.predictor, config);
+  } else {
+    predictor = load_predictor(options.predictor, config);
+  }
+  return std::make_unique<Shield>(options, std::move(predictor));
+}
+
+}  // namespace sarad::safety

@@ -1,0 +1,86 @@
+// The safety shield: screens an action before it executes and replaces a
+// risky one by a rule-based fallback (spec llm-rag-safety.md s.6).
+//
+// When P(collision | s, a) > threshold:
+//   1. emergency braking (SLOWER; IDLE at the lowest target speed) when P >
+//      high_risk_threshold or the front gap is under the minimum safe
+//      distance;
+//   2. lane keeping (IDLE instead of a lane change) when IDLE is not risky
+//      itself;
+//   3. otherwise the available action of lowest predicted risk.
+// The minimum safe distance is RSS's longitudinal one (arXiv 1708.06374)
+// with parameters tuned to highway-env: the ego reacts within `reaction_time`
+// without speeding up, brakes at `ego_brake` (SLOWER's controller starts at
+// 5/0.6 = 8.3 m/s^2 and fades), the leader brakes at `lead_brake` (IDM's
+// limit is 6 m/s^2). At 30/30 m/s it is 30 m, at 25/25 m/s 23 m, at 30 m/s
+// behind a 25 m/s leader 53 m. It is a learned, post-posed shield (Alshiekh
+// et al.), not a verified one.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "safety/predictor.h"
+
+namespace sarad::safety {
+
+enum class ShieldMode { kOff, kExpert, kAll };
+const char* shield_mode_name(ShieldMode m);
+ShieldMode parse_shield_mode(const std::string& text);  // throws InputError
+
+struct ShieldOptions {
+  ShieldMode mode = ShieldMode::kOff;
+  std::string predictor;            // predictor file (fit-predictor); "llm" kinds use it as their fallback
+  bool llm_predictor = false;       // ask the [llm] predictor_model, this file as fallback
+  double threshold = 0.5;           // on the balanced scale (or calibrated, below)
+  double high_risk_threshold = 0.9;
+  bool calibrated = false;          // compare calibrated probabilities
+  double reaction_time = 0.5;       // [s] rho
+  double ego_brake = 5;             // [m/s^2] b_min
+  double lead_brake = 6;            // [m/s^2] b_max
+  double min_distance = 2;          // [m] added margin
+};
+
+// RSS's minimum safe gap [m] behind a leader.
+double min_safe_distance(double ego_speed, double lead_speed, const ShieldOptions& o);
+
+struct ShieldVerdict {
+  int action = 1;
+  bool intervened = false;
+  double risk = 0;          // of the proposed action
+  std::string reason;       // "emergency braking", "lane keeping", "lowest risk" when intervened
+};
+
+struct ShieldStats {
+  int64_t screened = 0, interventions = 0;
+  int64_t emergency_braking = 0, lane_keeping = 0, lowest_risk = 0;
+  std::vector<double> latency_us;  // per predictor query (this session)
+  std::string to_json(int64_t predictor_fallbacks) const;
+};
+
+class Shield {
+ public:
+  Shield(ShieldOptions options, std::unique_ptr<Predictor> predictor);
+  ShieldVerdict screen(const Situation& s, int proposed);
+  const ShieldOptions& options() const { return options_; }
+  const ShieldStats& stats() const { return stats_; }
+  ShieldStats& mutable_stats() { return stats_; }  // checkpoints restore the counts
+  const Predictor& predictor() const { return *predictor_; }
+
+ private:
+  double risk(const Situation& s, int action);
+
+  ShieldOptions options_;
+  std::unique_ptr<Predictor> predictor_;
+  ShieldStats stats_;
+};
+
+// The shield of `options` on `config`'s env (loads the predictor; an LLM
+// predictor needs `llm`). Throws InputError.
+std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::EnvConfig& config,
+                                    const llm::Settings* llm);
+
+}  // namespace sarad::safety

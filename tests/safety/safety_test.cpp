@@ -1,0 +1,273 @@
+// The collision dataset, the predictors, their report and the shield.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "base/binary_io.h"
+#include "base/blob_file.h"
+#include "base/error.h"
+#include "llm/client.h"
+#include "rl/replay_buffer.h"
+#include "safety/dataset.h"
+#include "safety/fit.h"
+#include "safety/gbdt_lr.h"
+#include "safety/metrics.h"
+#include "safety/shield.h"
+#include "sim/scene.h"
+#include "support/openai_stub.h"
+#include "test_util.h"
+
+namespace sarad::safety {
+namespace {
+
+using nlohmann::json;
+using testing::TempDir;
+
+// One small dataset and a GBDT+LR fitted on it, shared by the tests.
+class SafetyTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    CollectOptions o;
+    o.per_class = 1500;
+    o.seed = 3;
+    o.keep_scene_text = true;
+    dataset_ = new Dataset(collect(sim::make_preset("sarad"), o, builtin_policy("mixed")));
+    save_dataset(*dataset_, dir_->path() + "/data");
+    report_ = new json(json::parse(fit_predictor(*dataset_, FitOptions{}, model_path(), builtin_policy("mixed"))));
+  }
+  static void TearDownTestSuite() {
+    delete report_;
+    delete dataset_;
+    delete dir_;
+  }
+  static std::string model_path() { return dir_->path() + "/gbdt-lr.bin"; }
+
+  static TempDir* dir_;
+  static Dataset* dataset_;
+  static json* report_;
+};
+TempDir* SafetyTest::dir_ = nullptr;
+Dataset* SafetyTest::dataset_ = nullptr;
+json* SafetyTest::report_ = nullptr;
+
+TEST(DatasetLabels, TheLastThreeStepsOfRef4AreRisky) {
+  // ref4: highway-v0, seed 1, FASTER twice then IDLE until the crash
+  const std::vector<std::string> lines = testing::read_lines(testing::data_path("highway-env/ref4_highway-v0_seed1_crash_frames.jsonl"));
+  const std::vector<int> actions = json::parse(lines.front())["actions"].get<std::vector<int>>();
+  sim::HighwayEnv env(sim::make_preset("highway-v0"));
+  env.reset(1);
+  int steps = 0;
+  bool crashed = false;
+  for (int a : actions) {
+    ++steps;
+    const sim::StepResult& r = env.step(a);
+    if (r.terminated || r.truncated) {
+      crashed = r.crashed;
+      break;
+    }
+  }
+  ASSERT_TRUE(crashed);
+  const std::vector<uint8_t> labels = label_steps(steps, crashed, 3);
+  for (int k = 0; k < steps; ++k) EXPECT_EQ(labels[static_cast<size_t>(k)], k >= steps - 3 ? 1 : 0) << "step " << k;
+  EXPECT_EQ(label_steps(steps, false, 3), std::vector<uint8_t>(static_cast<size_t>(steps), 0));
+  EXPECT_EQ(label_steps(2, true, 3), (std::vector<uint8_t>{1, 1}));
+}
+
+TEST_F(SafetyTest, ClassesAreBalancedAndNoEpisodeFeedsTwoSplits) {
+  const Dataset& d = *dataset_;
+  ASSERT_EQ(d.size(), 3000u);
+  EXPECT_EQ(std::count(d.label.begin(), d.label.end(), 1), 1500);
+  std::map<int64_t, Split> split_of_episode;
+  for (size_t i = 0; i < d.size(); ++i) {
+    const auto [it, fresh] = split_of_episode.emplace(d.episode[i], d.split[i]);
+    EXPECT_EQ(it->second, d.split[i]) << "episode " << d.episode[i];
+    EXPECT_EQ(d.state_index[i] >= 0, d.split[i] == Split::kTest);
+  }
+  for (Split s : {Split::kTrain, Split::kValidation, Split::kTest}) EXPECT_FALSE(d.rows_of(s).empty());
+  // the same dataset from one thread, and from the file
+  CollectOptions o;
+  o.per_class = 1500;
+  o.seed = 3;
+  o.threads = 1;
+  const Dataset again = collect(sim::make_preset("sarad"), o, builtin_policy("mixed"));
+  EXPECT_EQ(again.x, d.x);
+  EXPECT_EQ(again.label, d.label);
+  const Dataset loaded = load_dataset(dir_->path() + "/data");
+  EXPECT_EQ(loaded.x, d.x);
+  EXPECT_EQ(loaded.episode, d.episode);
+  EXPECT_EQ(loaded.states.size(), d.states.size());
+  EXPECT_TRUE(std::filesystem::exists(dir_->path() + "/data/samples.csv"));
+}
+
+TEST_F(SafetyTest, NativeTreeWalkEqualsXgboostsLeafPrediction) {
+  const auto model = load_predictor(model_path(), sim::make_preset("sarad"));
+  const auto& gbdt = dynamic_cast<const GbdtLr&>(*model);
+  const size_t rows = 1000;
+  const std::vector<int32_t> expected = xgboost_leaf_nodes(gbdt.xgboost_json(), dataset_->x.data(), rows, dataset_->feature_count);
+  const std::vector<float> margins = xgboost_margins(gbdt.xgboost_json(), dataset_->x.data(), rows, dataset_->feature_count);
+  const size_t trees = gbdt.trees().size();
+  ASSERT_EQ(expected.size(), rows * trees);
+  std::vector<int32_t> nodes(trees);
+  for (size_t r = 0; r < rows; ++r) {
+    gbdt.leaf_nodes(dataset_->row(r), nodes.data());
+    for (size_t t = 0; t < trees; ++t) ASSERT_EQ(nodes[t], expected[r * trees + t]) << "row " << r << " tree " << t;
+    EXPECT_NEAR(gbdt.tree_margin(dataset_->row(r)), margins[r], 1e-4);
+  }
+}
+
+TEST_F(SafetyTest, GbdtLrBeatsTheTimeToCollisionRule) {
+  const json& r = *report_;
+  EXPECT_GT(r["model"]["roc_auc"].get<double>(), r["baselines"]["time_to_collision"]["roc_auc"].get<double>());
+  EXPECT_GT(r["model"]["roc_auc"].get<double>(), 0.8);
+  for (const char* key : {"roc_auc", "pr_auc", "recall_at_1pct_fpr", "recall_at_5pct_fpr", "brier", "threshold"})
+    EXPECT_TRUE(r["model"].contains(key)) << key;
+  EXPECT_TRUE(r["baselines"]["label_oracle"].is_object());
+  EXPECT_EQ(r["rows"]["test"].get<size_t>(), dataset_->rows_of(Split::kTest).size());
+}
+
+TEST(SafetyMetrics, AgainstHandComputedValues) {
+  const std::vector<double> s = {0.9, 0.8, 0.7, 0.6, 0.5, 0.4};
+  const std::vector<uint8_t> y = {1, 0, 1, 1, 0, 0};
+  EXPECT_NEAR(roc_auc(s, y), 7.0 / 9.0, 1e-12);  // 7 of 9 positive-negative pairs ordered
+  EXPECT_NEAR(average_precision(s, y), (1.0 + 2.0 / 3 + 3.0 / 4) / 3, 1e-12);
+  EXPECT_NEAR(roc_auc({0.5, 0.5}, {1, 0}), 0.5, 1e-12);
+  EXPECT_EQ(threshold_at_fpr(s, y, 0.0), 0.8);  // no negative above it
+  EXPECT_NEAR(recall_above(s, y, 0.8), 1.0 / 3, 1e-12);
+  EXPECT_NEAR(brier({1.0, 0.0, 0.5}, {1, 1, 0}), (0 + 1 + 0.25) / 3, 1e-12);
+}
+
+// The situation of a hand-built scene (the sarad preset's road).
+class Scenes {
+ public:
+  explicit Scenes(const std::string& json_text) : env_(sim::make_preset("sarad")) {
+    env_.reset(sim::parse_scene(json_text, "test scene"));
+  }
+  Situation situation() const { return situation_of(env_); }
+  const sim::HighwayEnv& env() const { return env_; }
+
+ private:
+  sim::HighwayEnv env_;
+};
+
+TEST_F(SafetyTest, TheShieldReplacesALaneChangeIntoAnOccupiedGap) {
+  ShieldOptions o;
+  o.mode = ShieldMode::kAll;
+  o.predictor = model_path();
+  const auto shield = make_shield(o, sim::make_preset("sarad"), nullptr);
+  // a car right beside the ego on the left lane
+  const Scenes scene(R"({"ego": {"x": 200, "lane": 2, "speed": 25}, "others": [{"x": 201, "lane": 1, "speed": 25}, {"x": 320, "lane": 2, "speed": 25}]})");
+  ASSERT_TRUE(scene.env().available_actions().contains(sim::kLaneLeft));
+  const ShieldVerdict v = shield->screen(scene.situation(), sim::kLaneLeft);
+  EXPECT_GT(v.risk, o.threshold);
+  EXPECT_TRUE(v.intervened);
+  EXPECT_NE(v.action, sim::kLaneLeft);
+  // the lane change to the free right lane passes
+  EXPECT_FALSE(shield->screen(scene.situation(), sim::kLaneRight).intervened);
+}
+
+TEST_F(SafetyTest, TheShieldBrakesInsteadOfSpeedingIntoACloseLeader) {
+  ShieldOptions o;
+  o.mode = ShieldMode::kAll;
+  o.predictor = model_path();
+  const auto shield = make_shield(o, sim::make_preset("sarad"), nullptr);
+  const Scenes scene(R"({"ego": {"x": 200, "lane": 1, "speed": 30}, "others": [{"x": 212, "lane": 1, "speed": 20}]})");
+  const ShieldVerdict v = shield->screen(scene.situation(), sim::kFaster);
+  EXPECT_TRUE(v.intervened);
+  EXPECT_EQ(v.action, sim::kSlower);
+  EXPECT_EQ(v.reason, "emergency braking");
+  EXPECT_EQ(shield->stats().emergency_braking, 1);
+  EXPECT_NEAR(min_safe_distance(30, 30, o), 32, 1e-9);  // 15 + 90 - 75 + 2
+}
+
+TEST_F(SafetyTest, MissingOrCorruptPredictorFilesAreClearErrors) {
+  const sim::EnvConfig config = sim::make_preset("sarad");
+  EXPECT_THROW(load_predictor(dir_->path() + "/none.bin", config), InputError);
+  const std::string corrupt = dir_->path() + "/corrupt.bin";
+  std::string bytes = testing::read_text(model_path());
+  bytes.resize(bytes.size() / 2);
+  std::ofstream(corrupt, std::ios::binary) << bytes;
+  try {
+    load_predictor(corrupt, config);
+    FAIL() << "a truncated predictor loaded";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(corrupt), std::string::npos);
+  }
+  EXPECT_THROW(load_predictor(model_path(), sim::make_preset("highway-v0")), InputError);  // another observation
+  testing::expect_input_error({"eval", "--policy", "rule", "--episodes", "1", "--shield", "all", "--predictor", corrupt},
+                              "corrupt");
+  testing::expect_input_error({"eval", "--policy", "rule", "--shield", "all"}, "--predictor");
+}
+
+TEST_F(SafetyTest, TheLlmPredictorReadsLogprobsAndFallsBackOnErrors) {
+  testing::StubServer server;
+  server.script({{200, testing::chat_reply_with_logprobs("yes", {{"yes", std::log(0.6)}, {"no", std::log(0.3)}, {"No", std::log(0.1)}}), "", 0, false},
+                 {500, testing::error_reply("InternalError", "down"), "", 0, false}});
+  llm::Settings s;
+  s.base_url = server.base_url();
+  s.model = "chat";
+  s.predictor_model = "collision";
+  s.cache_mode = llm::CacheMode::kOff;
+  s.max_retries = 0;
+  const sim::EnvConfig config = sim::make_preset("sarad");
+  const auto predictor = make_llm_predictor(s, model_path(), config);
+  const Scenes scene(R"({"ego": {"x": 200, "lane": 1, "speed": 30}, "others": [{"x": 212, "lane": 1, "speed": 20}]})");
+  EXPECT_NEAR(predictor->risk(scene.situation(), sim::kFaster), 0.6, 1e-12);
+  const json request = json::parse(server.bodies().at(0));
+  EXPECT_EQ(request["model"], "collision");
+  EXPECT_EQ(request["max_tokens"], 1);
+  EXPECT_NE(request["messages"][1]["content"].get<std::string>().find("Proposed action: FASTER"), std::string::npos);
+  const double fallback = load_predictor(model_path(), config)->risk(scene.situation(), sim::kFaster);
+  EXPECT_DOUBLE_EQ(predictor->risk(scene.situation(), sim::kFaster), fallback);
+  EXPECT_EQ(predictor->fallbacks(), 1);
+}
+
+TEST_F(SafetyTest, TheLlamaFactoryExportRegistersItsDataset) {
+  const std::string out = dir_->path() + "/llama-factory";
+  export_llama_factory(*dataset_, out);
+  const json info = json::parse(testing::read_text(out + "/dataset_info.json"));
+  ASSERT_TRUE(info.contains("sarad_collision"));
+  EXPECT_EQ(info["sarad_collision"]["formatting"], "alpaca");
+  const std::string file = out + "/" + info["sarad_collision"]["file_name"].get<std::string>();
+  const std::vector<std::string> rows = testing::read_lines(file);
+  EXPECT_EQ(rows.size(), dataset_->rows_of(Split::kTrain).size());
+  for (const std::string& line : rows) {
+    const json row = json::parse(line);
+    EXPECT_EQ(row["instruction"], kCollisionQuestion);
+    EXPECT_TRUE(row["output"] == "yes" || row["output"] == "no");
+    EXPECT_NE(row["input"].get<std::string>().find("Proposed action:"), std::string::npos);
+  }
+  const std::string yaml = testing::read_text(out + "/lora_sft.yaml");
+  for (const char* key : {"lora_rank: 8", "learning_rate: 5.0e-5", "lr_scheduler_type: cosine", "num_train_epochs: 5.0",
+                          "fp16: true", "model_name_or_path: Qwen/Qwen3-0.6B", "dataset: sarad_collision"})
+    EXPECT_NE(yaml.find(key), std::string::npos) << key;
+}
+
+TEST_F(SafetyTest, TheReplayBufferStoresTheShieldsExecutedAction) {
+  const std::string run = dir_->path() + "/run";
+  const testing::RunResult r = testing::run_sarad(
+      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "400", "--out", run, "--set",
+       "shield.mode=\"all\"", "--set", "shield.predictor=\"" + model_path() + "\""});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> interventions = testing::read_lines(run + "/shield.jsonl");
+  ASSERT_FALSE(interventions.empty());
+  const Sections s = read_sections(run + "/checkpoints/latest.ckpt", "SARADCKPT");
+  rl::ReplayBuffer replay(15000, 40);
+  std::istringstream in(s.at("replay"));
+  replay.load(in);
+  for (const std::string& line : interventions) {
+    const json j = json::parse(line);
+    const int index = j["step"].get<int>() - 1;  // one transition per step, none overwritten yet
+    EXPECT_EQ(replay.action_at(index), j["executed"].get<int>()) << line;
+    EXPECT_NE(j["executed"], j["proposed"]);
+  }
+  const json summary = json::parse(testing::read_text(run + "/summary.json"));
+  EXPECT_EQ(summary["shield"]["interventions"].get<size_t>(), interventions.size());
+  EXPECT_GT(summary["shield"]["predictor_latency_us_p50"].get<double>(), 0);
+}
+
+}  // namespace
+}  // namespace sarad::safety
