@@ -7,3 +7,6 @@ target_link_libraries(learn_bench PRIVATE sarad_rl sarad_imitation benchmark::be
 
 add_executable(llm_bench llm_bench.cpp)
 target_link_libraries(llm_bench PRIVATE sarad_expert sarad_openai_stub benchmark::benchmark_main)
+
+add_executable(safety_bench safety_bench.cpp)
+target_link_libraries(safety_bench PRIVATE sarad_safety benchmark::benchmark_main)

@@ -140,6 +140,8 @@ void register_safety_commands(CLI::App& app) {
   fit->add_option("--eta", f->options.gbdt.eta, "gbdt-lr: learning rate")->capture_default_str();
   fit->add_option("--lr-c", f->options.gbdt.lr_c, "gbdt-lr: inverse L2 strength of the regression")->capture_default_str();
   fit->add_option("--epochs", f->options.neural.epochs, "neural: epochs")->capture_default_str();
+  fit->add_option("--oracle-rollouts", f->options.oracle_rollouts, "Rollouts per test row of the label oracle")
+      ->capture_default_str();
   fit->add_option("--llm", f->llm, "llm: LLM config naming the server and predictor_model");
   fit->add_option("--fallback", f->options.fallback, "llm: feature predictor answering when the server fails");
   fit->callback([f] { run_fit(*f); });

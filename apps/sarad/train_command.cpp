@@ -76,6 +76,7 @@ struct EvalOptions {
   int episodes = 100;
   uint64_t seed = 1000000;
   std::string out;
+  int lookahead = 2;           // rule policy: its simulator lookahead
   std::string shield = "off";  // "off" or "all"
   std::string predictor;
   double threshold = -1;       // < 0: the shield's default
@@ -99,7 +100,9 @@ void run_eval(const EvalOptions& o) {
     auto rng = std::make_shared<std::mt19937_64>(o.seed);
     policy = [rng](const sim::HighwayEnv&) { return static_cast<int>((*rng)() % sim::kNumActions); };
   } else if (o.policy == "rule") {
-    auto rule = std::make_shared<expert::RuleExpert>();
+    expert::RuleExpertOptions options;
+    options.lookahead_steps = o.lookahead;
+    auto rule = std::make_shared<expert::RuleExpert>(options);
     policy = [rule](const sim::HighwayEnv& env) { return rule->decide(expert::context_of(env, 0)).action; };
   } else if (o.policy == "idle") {
     policy = [](const sim::HighwayEnv&) { return sim::kIdle; };
@@ -184,6 +187,8 @@ void register_train_command(CLI::App& app) {
   eval->add_option("--episodes", e->episodes, "Episodes")->capture_default_str();
   eval->add_option("--seed", e->seed, "Episode i starts from reset(seed + i)")->capture_default_str();
   eval->add_option("--out", e->out, "Write eval.json here (default: the run directory's eval.json)");
+  eval->add_option("--lookahead", e->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
+      ->capture_default_str();
   eval->add_option("--shield", e->shield, "off, or all: the safety shield screens every action")->capture_default_str();
   eval->add_option("--predictor", e->predictor, "Predictor file of the shield (sarad fit-predictor)");
   eval->add_option("--threshold", e->threshold, "Shield threshold on P(collision) (default 0.5)");

@@ -19,7 +19,7 @@ struct FitOptions {
   std::string kind = "gbdt-lr";  // "gbdt-lr", "neural" or "llm" (evaluates a served model)
   GbdtLrOptions gbdt;
   NeuralOptions neural;
-  int oracle_rollouts = 4;
+  int oracle_rollouts = 32;  // 4 leave the oracle coarse (ROC-AUC 0.835 vs 0.942 with 32)
   const llm::Settings* llm = nullptr;  // kind "llm"
   std::string fallback;                // kind "llm": the feature model answering on failures
 };

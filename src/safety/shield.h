@@ -12,8 +12,8 @@
 // with parameters tuned to highway-env: the ego reacts within `reaction_time`
 // without speeding up, brakes at `ego_brake` (SLOWER's controller starts at
 // 5/0.6 = 8.3 m/s^2 and fades), the leader brakes at `lead_brake` (IDM's
-// limit is 6 m/s^2). At 30/30 m/s it is 30 m, at 25/25 m/s 23 m, at 30 m/s
-// behind a 25 m/s leader 53 m. It is a learned, post-posed shield (Alshiekh
+// limit is 6 m/s^2), plus `min_distance`: 32 m at 30/30 m/s, 25 m at
+// 25/25 m/s, 55 m at 30 m/s behind a 25 m/s leader. It is a learned, post-posed shield (Alshiekh
 // et al.), not a verified one.
 #pragma once
 
