@@ -118,6 +118,35 @@ const json& field(const json& j, const char* key, const std::string& endpoint) {
   return j[key];
 }
 
+void read_usage(const json& j, Completion* c);
+
+// Runs `read` on an answer's body; a body that is not the API's answer is
+// a kBadResponse failure (counted in `stats`).
+template <typename Read>
+void read_body(Stats* stats, const std::string& endpoint, const std::string& body, Read read) {
+  try {
+    read(json::parse(body));
+  } catch (const json::exception& e) {
+    stats->record_failure(FailureKind::kBadResponse);
+    throw Failure(FailureKind::kBadResponse, 200, endpoint + ": unreadable answer (" + e.what() + ")");
+  } catch (const Failure&) {
+    stats->record_failure(FailureKind::kBadResponse);
+    throw;
+  }
+}
+
+// choices[0] of a completion, with its finish reason, the model and the usage read into `c`.
+const json& first_choice(const json& j, const std::string& endpoint, const std::string& model, Completion* c) {
+  const json& choices = field(j, "choices", endpoint);
+  if (!choices.is_array() || choices.empty()) throw Failure(FailureKind::kBadResponse, 200, endpoint + ": no choices");
+  const json& choice = choices[0];
+  if (choice.contains("finish_reason") && choice["finish_reason"].is_string())
+    c->finish_reason = choice["finish_reason"].get<std::string>();
+  c->model = j.value("model", model);
+  read_usage(j, c);
+  return choice;
+}
+
 void read_usage(const json& j, Completion* c) {
   if (!j.contains("usage") || !j["usage"].is_object()) return;
   c->prompt_tokens = j["usage"].value("prompt_tokens", int64_t{0});
@@ -255,17 +284,10 @@ Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   const std::string endpoint = "/chat/completions";
   Completion c;
   const std::string text = post_json(transport, endpoint, body.dump(), true, &c.cached, &c.latency_s);
-  try {
-    const json j = json::parse(text);
-    const json& choices = field(j, "choices", endpoint);
-    if (!choices.is_array() || choices.empty()) throw Failure(FailureKind::kBadResponse, 200, endpoint + ": no choices");
-    const json& choice = choices[0];
+  read_body(&stats_, endpoint, text, [&](const json& j) {
+    const json& choice = first_choice(j, endpoint, settings_.model, &c);
     const json& message = field(choice, "message", endpoint);
     if (message.contains("content") && message["content"].is_string()) c.text = message["content"].get<std::string>();
-    if (choice.contains("finish_reason") && choice["finish_reason"].is_string())
-      c.finish_reason = choice["finish_reason"].get<std::string>();
-    c.model = j.value("model", settings_.model);
-    read_usage(j, &c);
     if (choice.contains("logprobs") && choice["logprobs"].is_object() && choice["logprobs"].contains("content") &&
         choice["logprobs"]["content"].is_array()) {
       for (const json& t : choice["logprobs"]["content"]) {
@@ -275,13 +297,7 @@ Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
         c.logprobs.push_back(std::move(tl));
       }
     }
-  } catch (const json::exception& e) {
-    stats_.record_failure(FailureKind::kBadResponse);
-    throw Failure(FailureKind::kBadResponse, 200, endpoint + ": unreadable answer (" + e.what() + ")");
-  } catch (const Failure&) {
-    stats_.record_failure(FailureKind::kBadResponse);
-    throw;
-  }
+  });
   if (!c.cached) stats_.record_answer(c);
   return c;
 }
@@ -308,16 +324,9 @@ Completion Client::complete(const std::string& prompt, int max_tokens, int logpr
   Completion c;
   std::lock_guard<std::mutex> lock(own_transport_mutex_);
   const std::string text = post_json(*own_transport_, endpoint, body.dump(), true, &c.cached, &c.latency_s);
-  try {
-    const json j = json::parse(text);
-    const json& choices = field(j, "choices", endpoint);
-    if (!choices.is_array() || choices.empty()) throw Failure(FailureKind::kBadResponse, 200, endpoint + ": no choices");
-    const json& choice = choices[0];
+  read_body(&stats_, endpoint, text, [&](const json& j) {
+    const json& choice = first_choice(j, endpoint, body["model"].get<std::string>(), &c);
     c.text = choice.value("text", "");
-    if (choice.contains("finish_reason") && choice["finish_reason"].is_string())
-      c.finish_reason = choice["finish_reason"].get<std::string>();
-    c.model = j.value("model", body["model"].get<std::string>());
-    read_usage(j, &c);
     // legacy layout: tokens[], token_logprobs[], top_logprobs[{token: logprob}]
     if (choice.contains("logprobs") && choice["logprobs"].is_object()) {
       const json& lp = choice["logprobs"];
@@ -333,13 +342,7 @@ Completion Client::complete(const std::string& prompt, int max_tokens, int logpr
         c.logprobs.push_back(std::move(tl));
       }
     }
-  } catch (const json::exception& e) {
-    stats_.record_failure(FailureKind::kBadResponse);
-    throw Failure(FailureKind::kBadResponse, 200, endpoint + ": unreadable answer (" + e.what() + ")");
-  } catch (const Failure&) {
-    stats_.record_failure(FailureKind::kBadResponse);
-    throw;
-  }
+  });
   if (!c.cached) stats_.record_answer(c);
   return c;
 }
@@ -362,8 +365,7 @@ std::vector<std::vector<float>> Client::embed(const std::vector<std::string>& in
     double latency = 0;
     const std::string text = post_json(*own_transport_, endpoint, body.dump(), true, &cached, &latency);
     std::vector<std::vector<float>> part(n);
-    try {
-      const json j = json::parse(text);
+    read_body(&stats_, endpoint, text, [&](const json& j) {
       const json& data = field(j, "data", endpoint);
       if (!data.is_array() || data.size() != n)
         throw Failure(FailureKind::kBadResponse, 200, endpoint + ": expected " + std::to_string(n) + " embeddings");
@@ -376,13 +378,7 @@ std::vector<std::vector<float>> Client::embed(const std::vector<std::string>& in
                         endpoint + ": embedding of " + std::to_string(part[index].size()) + " values, expected " +
                             std::to_string(*dimensions));
       }
-    } catch (const json::exception& e) {
-      stats_.record_failure(FailureKind::kBadResponse);
-      throw Failure(FailureKind::kBadResponse, 200, endpoint + ": unreadable answer (" + e.what() + ")");
-    } catch (const Failure&) {
-      stats_.record_failure(FailureKind::kBadResponse);
-      throw;
-    }
+    });
     for (auto& v : part) out.push_back(std::move(v));
   }
   return out;
