@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "expert/traffic_view.h"
+#include "sim/traffic_view.h"
 
 namespace sarad::expert {
 namespace {
@@ -24,12 +24,12 @@ RuleExpert::~RuleExpert() = default;
 
 Decision RuleExpert::propose(const DecisionContext& context) const {
   const RuleExpertOptions& o = options_;
-  const TrafficView view = view_of(*context.config, context.state);
-  const LaneGaps& own = view.own();
+  const sim::TrafficView view = sim::view_of(*context.config, context.state);
+  const sim::LaneGaps& own = view.own();
   const double v = view.speed;
   const double safe_gap = std::max(o.min_gap, o.time_gap * v);
   auto can = [&](int action) { return context.available.contains(action); };
-  auto side_free = [&](const LaneGaps& g) {
+  auto side_free = [&](const sim::LaneGaps& g) {
     return g.exists && g.gap_ahead >= std::max(o.side_gap_ahead, 0.75 * safe_gap) && g.gap_behind >= o.side_gap_behind &&
            g.ttc_behind >= o.side_ttc_behind && g.ttc_ahead >= o.ttc_brake;
   };
@@ -58,7 +58,7 @@ Decision RuleExpert::propose(const DecisionContext& context) const {
                          std::min(own.ttc_ahead, 99.0));
     return d;
   }
-  const LaneGaps& right = view.right();
+  const sim::LaneGaps& right = view.right();
   if (o.return_right && can(sim::kLaneRight) && side_free(right) && right.gap_ahead >= 1.5 * safe_gap &&
       (right.lead_speed >= own.lead_speed - 0.5 || right.gap_ahead > 4 * safe_gap)) {
     d.action = sim::kLaneRight;

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "expert/traffic_view.h"
+#include "sim/traffic_view.h"
 
 namespace sarad::safety {
 namespace {
@@ -56,8 +56,8 @@ void features(const Situation& s, int action, float* out) {
   std::copy(s.observation, s.observation + obs, out);
   float* f = out + obs;
   for (int a = 0; a < sim::kNumActions; ++a) *f++ = a == action ? 1.0f : 0.0f;
-  const expert::TrafficView view = expert::view_of(config, *s.state);
-  for (const expert::LaneGaps& g : view.lanes) {
+  const sim::TrafficView view = sim::view_of(config, *s.state);
+  for (const sim::LaneGaps& g : view.lanes) {
     *f++ = g.exists ? 1.0f : 0.0f;
     const bool ahead = g.exists && g.gap_ahead < 1e8, behind = g.exists && g.gap_behind < 1e8;
     *f++ = g.exists ? gap(g.gap_ahead) : 0.0f;
@@ -75,7 +75,7 @@ void features(const Situation& s, int action, float* out) {
   *f++ = static_cast<float>(ego.y - ego.target_lane * kLaneWidth);
   *f++ = s.available.contains(action) ? 1.0f : 0.0f;
   const int offset = action == sim::kLaneLeft ? 0 : action == sim::kLaneRight ? 2 : 1;
-  const expert::LaneGaps& target = view.lanes[static_cast<size_t>(offset)];
+  const sim::LaneGaps& target = view.lanes[static_cast<size_t>(offset)];
   *f++ = target.exists ? 1.0f : 0.0f;
   *f++ = target.exists ? gap(target.gap_ahead) : 0.0f;
   *f++ = target.exists ? ttc(target.ttc_ahead) : 0.0f;

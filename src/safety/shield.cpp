@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/error.h"
-#include "expert/traffic_view.h"
+#include "sim/traffic_view.h"
 
 namespace sarad::safety {
 
@@ -68,7 +68,7 @@ ShieldVerdict Shield::screen(const Situation& s, int proposed) {
   v.action = proposed;
   v.risk = risk(s, proposed);
   if (v.risk <= options_.threshold) return v;
-  const expert::TrafficView view = expert::view_of(*s.config, *s.state);
+  const sim::TrafficView view = sim::view_of(*s.config, *s.state);
   const double front_gap = view.own().gap_ahead;
   const bool too_close = front_gap < min_safe_distance(view.speed, view.own().lead_speed, options_);
   if (v.risk > options_.high_risk_threshold || too_close) {

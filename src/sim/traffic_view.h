@@ -1,5 +1,6 @@
 // The ego's surroundings as gaps, speeds and times to collision per lane.
-// Shared by the rule expert and the safety fallbacks.
+// Shared by the rule expert, the safety features and fallbacks, and the
+// memory's scene embedder.
 #pragma once
 
 #include <array>
@@ -7,7 +8,7 @@
 #include "sim/config.h"
 #include "sim/vehicle.h"
 
-namespace sarad::expert {
+namespace sarad::sim {
 
 // Nearest vehicles ahead and behind the ego on one lane. A vehicle changing
 // lanes counts on both its current and its target lane.
@@ -30,6 +31,6 @@ struct TrafficView {
   const LaneGaps& right() const { return lanes[2]; }
 };
 
-TrafficView view_of(const sim::EnvConfig& config, const sim::EnvState& state);
+TrafficView view_of(const EnvConfig& config, const EnvState& state);
 
-}  // namespace sarad::expert
+}  // namespace sarad::sim

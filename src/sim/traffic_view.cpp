@@ -1,11 +1,11 @@
-#include "expert/traffic_view.h"
+#include "sim/traffic_view.h"
 
 #include <cmath>
 
-namespace sarad::expert {
+namespace sarad::sim {
 
-TrafficView view_of(const sim::EnvConfig& config, const sim::EnvState& state) {
-  const sim::Vehicle& ego = state.vehicles.front();
+TrafficView view_of(const EnvConfig& config, const EnvState& state) {
+  const Vehicle& ego = state.vehicles.front();
   constexpr double kLength = 5;  // [m] vehicle length
   TrafficView view;
   view.lane = ego.target_lane;
@@ -16,7 +16,7 @@ TrafficView view_of(const sim::EnvConfig& config, const sim::EnvState& state) {
     g.exists = lane >= 0 && lane < config.lanes_count;
     if (!g.exists) continue;
     for (size_t i = 1; i < state.vehicles.size(); ++i) {
-      const sim::Vehicle& v = state.vehicles[i];
+      const Vehicle& v = state.vehicles[i];
       if (v.lane != lane && v.target_lane != lane) continue;
       const double dx = v.x - ego.x;
       if (dx >= 0) {
@@ -39,4 +39,4 @@ TrafficView view_of(const sim::EnvConfig& config, const sim::EnvState& state) {
   return view;
 }
 
-}  // namespace sarad::expert
+}  // namespace sarad::sim
