@@ -15,6 +15,8 @@ void register_bench_command(CLI::App& app);  // bench (with bench sim)
 void register_train_command(CLI::App& app);
 // collect and fit-predictor (sarad-learn only).
 void register_safety_commands(CLI::App& app);
+// memory stats|query|export|import|rebuild (sarad-learn only).
+void register_memory_command(CLI::App& app);
 // llm ping (sarad-learn only).
 void register_llm_command(CLI::App& app);
 

@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   sarad::cli::register_train_command(app);
   sarad::cli::register_llm_command(app);
   sarad::cli::register_safety_commands(app);
+  sarad::cli::register_memory_command(app);
 #endif
   try {
     app.parse(argc, argv);

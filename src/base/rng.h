@@ -14,6 +14,6 @@ inline uint64_t stream_seed(uint64_t seed, uint64_t stream) {
 }
 
 // The streams of a training run.
-enum Stream : uint64_t { kStreamExploration = 1, kStreamReplay = 2, kStreamTorch = 3, kStreamExpert = 4 };
+enum Stream : uint64_t { kStreamExploration = 1, kStreamReplay = 2, kStreamTorch = 3, kStreamMemory = 4 };
 
 }  // namespace sarad

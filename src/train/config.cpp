@@ -245,6 +245,49 @@ void apply_shield(const toml::table& t, const std::string& source, safety::Shiel
   });
 }
 
+void apply_memory(const toml::table& t, const std::string& source, MemoryConfig* m) {
+  const TableReader r(source, "memory");
+  const auto text = [&](const std::string& key, const toml::node& n, std::initializer_list<const char*> allowed) {
+    const auto* v = n.as_string();
+    if (v == nullptr) r.fail(key, "expected a string");
+    if (allowed.size() == 0) return v->get();
+    std::string names;
+    for (const char* a : allowed) {
+      if (v->get() == a) return v->get();
+      names += std::string(names.empty() ? "" : ", ") + "\"" + a + "\"";
+    }
+    r.fail(key, "expected " + names + ", got \"" + v->get() + "\"");
+  };
+  r.apply(t, {
+      {"retrieval", [&](const toml::node& n) { m->retrieval = text("retrieval", n, {"none", "hnsw-mmr"}); }},
+      {"memory_path", [&](const toml::node& n) { m->memory_path = text("memory_path", n, {}); }},
+      {"embedder", [&](const toml::node& n) { m->embedder = text("embedder", n, {"scene", "openai"}); }},
+      {"embedding_model", [&](const toml::node& n) { m->embedding_model = text("embedding_model", n, {}); }},
+      {"embedding_dimensions", [&](const toml::node& n) { m->embedding_dimensions = static_cast<int>(r.integer("embedding_dimensions", n, 1, 1 << 16)); }},
+      {"embedding_batch", [&](const toml::node& n) { m->embedding_batch = static_cast<int>(r.integer("embedding_batch", n, 1, 2048)); }},
+      {"k", [&](const toml::node& n) { m->k = static_cast<int>(r.integer("k", n, 0, 64)); }},
+      {"fetch_k", [&](const toml::node& n) { m->fetch_k = static_cast<int>(r.integer("fetch_k", n, 1, 4096)); }},
+      {"lambda", [&](const toml::node& n) { m->lambda = r.unit("lambda", n); }},
+      {"memory_write_prob", [&](const toml::node& n) { m->memory_write_prob = r.unit("memory_write_prob", n); }},
+      {"memory_override_distance", [&](const toml::node& n) { m->memory_override_distance = r.unit("memory_override_distance", n); }},
+  });
+  if (m->fetch_k < m->k) r.fail("fetch_k", "must be at least k");
+}
+
+toml::table memory_table(const MemoryConfig& m) {
+  return toml::table{{"retrieval", m.retrieval},
+                     {"memory_path", m.memory_path},
+                     {"embedder", m.embedder},
+                     {"embedding_model", m.embedding_model},
+                     {"embedding_dimensions", m.embedding_dimensions},
+                     {"embedding_batch", m.embedding_batch},
+                     {"k", m.k},
+                     {"fetch_k", m.fetch_k},
+                     {"lambda", m.lambda},
+                     {"memory_write_prob", m.memory_write_prob},
+                     {"memory_override_distance", m.memory_override_distance}};
+}
+
 toml::table shield_table(const safety::ShieldOptions& o) {
   return toml::table{{"mode", safety::shield_mode_name(o.mode)},
                      {"predictor", o.predictor},
@@ -367,9 +410,9 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   for (const auto& [key, node] : root) {
     const std::string table(key.str());
     if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
-    if (table != "env" && table != "agent" && table != "expert" && table != "llm" && table != "shield" && table != "run")
-      throw InputError(source + ": [" + table + "]: unknown table" +
-                       did_you_mean(table, {"env", "agent", "expert", "llm", "shield", "run"}));
+    const std::vector<std::string> tables = {"env", "agent", "expert", "llm", "memory", "shield", "run"};
+    if (std::find(tables.begin(), tables.end(), table) == tables.end())
+      throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, tables));
   }
   if (const auto* env = root["env"].as_table()) {
     json overrides = to_json(*env);
@@ -391,6 +434,11 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
   if (const auto* llm = root["llm"].as_table()) apply_llm(*llm, source, &c.llm);
   if (const auto* shield = root["shield"].as_table()) apply_shield(*shield, source, &c.shield);
+  if (const auto* memory = root["memory"].as_table()) apply_memory(*memory, source, &c.memory);
+  if (c.memory.enabled() && c.memory.embedder == "openai" && c.llm.model.empty())
+    throw InputError(source + ": [memory] embedder = \"openai\" needs an [llm] table naming the server");
+  if (c.memory.enabled() && !c.agent.expert_exploration)
+    throw InputError(source + ": [memory] retrieval = \"hnsw-mmr\" serves the expert, but exploration is not \"expert\"");
   if (c.shield.mode != safety::ShieldMode::kOff && c.shield.predictor.empty())
     throw InputError(source + ": [shield] mode = \"" + safety::shield_mode_name(c.shield.mode) +
                      "\" needs predictor = \"FILE\" (sarad fit-predictor writes one)");
@@ -483,8 +531,13 @@ std::string to_toml(const TrainConfig& c) {
                   {"learner_threads", r.learner_threads},
                   {"summary_window", r.summary_window},
                   {"n_envs", r.n_envs}};
-  toml::table root{{"env", env}, {"agent", agent}, {"expert", expert}, {"shield", shield_table(c.shield)}, {"run", run}};
-  if (c.expert.kind == "llm" || c.shield.llm_predictor) root.insert("llm", llm_table(c.llm));
+  toml::table root{{"env", env},
+                   {"agent", agent},
+                   {"expert", expert},
+                   {"memory", memory_table(c.memory)},
+                   {"shield", shield_table(c.shield)},
+                   {"run", run}};
+  if (c.expert.kind == "llm" || c.shield.llm_predictor || c.memory.embedder == "openai") root.insert("llm", llm_table(c.llm));
   std::ostringstream out;
   out << "# sarad run configuration, fully resolved (every default written out)\n"
       << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)

@@ -8,6 +8,8 @@
 //   [expert] kind = "rule" | "llm" and the rule expert's parameters (the
 //            LLM expert's fallback).
 //   [llm]    the OpenAI-compatible server, model and call settings.
+//   [memory] retrieval = "none" | "hnsw-mmr", memory_path, embedder, MMR
+//            parameters, memory_write_prob, memory_override_distance.
 //   [shield] mode = "off" | "expert" | "all", the predictor file, thresholds
 //            and the minimum-safe-distance parameters.
 //   [run]    total_timesteps, seed, checkpoint and log intervals, threads.
@@ -57,6 +59,21 @@ struct ExpertConfig {
   bool reask = true;          // LLM: one bounded re-ask after an unusable answer
 };
 
+// [memory]: the retrieval memory (spec llm-rag-safety.md s.3).
+struct MemoryConfig {
+  std::string retrieval = "none";        // "hnsw-mmr": retrieve and write; "none"
+  std::string memory_path = "memory.sqlite";  // shared across runs; relative to the working directory
+  std::string embedder = "scene";        // "scene" or "openai" (the [llm] server's /embeddings)
+  std::string embedding_model = "text-embedding-v2";
+  int embedding_dimensions = 1536;
+  int embedding_batch = 25;              // texts per /embeddings request
+  int k = 3, fetch_k = 20;
+  double lambda = 0.5;
+  double memory_write_prob = 0.2;        // per collision-free expert step (the paper)
+  double memory_override_distance = 0.02;  // rule expert: cosine distance within which a reflection decides
+  bool enabled() const { return retrieval == "hnsw-mmr"; }
+};
+
 struct RunConfig {
   int64_t total_timesteps = 160000;
   uint64_t seed = 0;
@@ -76,6 +93,7 @@ struct TrainConfig {
   ExpertConfig expert;
   llm::Settings llm;  // [llm]: used when expert.kind = "llm" (or by the llm predictor)
   safety::ShieldOptions shield;  // [shield]
+  MemoryConfig memory;           // [memory]
   RunConfig run;
 };
 

@@ -26,6 +26,9 @@
 #include "imitation/discriminator.h"
 #include "rl/dqn.h"
 #include "rl/replay_buffer.h"
+#include "memory/embedder.h"
+#include "memory/memory.h"
+#include "expert/memory_guidance.h"
 #include "safety/shield.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
@@ -105,7 +108,15 @@ struct EnvSlot {
   int action = sim::kIdle;
   rl::ActionSource source = rl::ActionSource::kRandom;
   double epsilon = 0;
+  // memory runs: the expert's decision of this round, and entries waiting
+  // for their outcome (steps left in the horizon)
+  std::optional<expert::DecisionContext> decided;
+  std::string answer;
+  std::vector<std::pair<memory::Entry, int>> pending;
 };
+
+constexpr int kOutcomeHorizon = 3;      // policy steps whose collision marks an entry
+constexpr size_t kMemoryBatch = 64;     // entries per write transaction
 
 constexpr size_t kReflectionFrames = 3;
 
@@ -123,11 +134,17 @@ class Trainer {
     rl::set_torch_threads(config.run.torch_threads);
     for (int i = 0; i < config.run.n_envs; ++i) slots_.push_back(std::make_unique<EnvSlot>(config.env));
     if (config.agent.expert_exploration) {
+      const bool openai_embeddings = config.memory.enabled() && config.memory.embedder == "openai";
+      if (config.expert.kind == "llm" || openai_embeddings) llm_ = std::make_unique<llm::Client>(config.llm);
+      if (config.memory.enabled()) open_memory();
       if (config.expert.kind == "llm") {
-        llm_ = std::make_unique<llm::Client>(config.llm);
         expert::LlmExpertOptions options;
         options.reask = config.expert.reask;
-        expert_ = std::make_unique<expert::LlmExpert>(*llm_, config.expert.rule, options);
+        auto llm_expert = std::make_unique<expert::LlmExpert>(*llm_, config.expert.rule, options);
+        if (guidance_) llm_expert->set_few_shots([this](const expert::DecisionContext& c) { return guidance_->few_shots(c); });
+        expert_ = std::move(llm_expert);
+      } else if (guidance_) {
+        expert_ = std::make_unique<expert::MemoryGuidedRuleExpert>(config.expert.rule, *guidance_);
       } else {
         expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
       }
@@ -147,7 +164,7 @@ class Trainer {
   }
 
   TrainOutcome run();
-  void save_checkpoint() const;
+  void save_checkpoint();
   void load_checkpoint(const std::string& path);
   int64_t step() const { return step_; }
 
@@ -160,6 +177,10 @@ class Trainer {
   void step_slot(EnvSlot* slot, size_t index);
   void reflect_on_crash(const EnvSlot& slot);
   void screen(EnvSlot* slot, size_t index);
+  void open_memory();
+  void remember(EnvSlot* slot, const sim::StepResult& r);
+  void flush_memory();
+  memory::Entry entry_of(const expert::DecisionContext& c, int action, const std::string& answer) const;
   std::vector<float> imitation_bonus(bool* train_discriminator);
   void train_discriminator();
   void learn();
@@ -176,6 +197,16 @@ class Trainer {
   std::unique_ptr<expert::Expert> expert_;
   std::unique_ptr<Imitation> imitation_;
   std::unique_ptr<safety::Shield> shield_;
+  // the retrieval memory (memory runs)
+  std::unique_ptr<memory::Memory> memory_;
+  std::unique_ptr<memory::Embedder> embedder_;
+  std::unique_ptr<expert::MemoryGuidance> guidance_;
+  std::mt19937_64 memory_rng_;
+  std::vector<memory::Entry> write_batch_;
+  std::string run_id_;
+  struct MemoryCounts {
+    int64_t size_at_start = 0, candidates = 0, writes = 0, reflections = 0, failures = 0;
+  } memory_counts_;
   ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
   std::mt19937_64 explore_rng_, replay_rng_;
   rl::Batch batch_;
@@ -225,6 +256,10 @@ void Trainer::ask_expert(const std::vector<size_t>& asking) {
     const expert::Decision& d = decisions[k];
     slot.action = d.action;
     tally_.add(d);
+    if (memory_) {
+      slot.decided = contexts[k];
+      slot.answer = d.source == expert::DecisionSource::kLlm ? d.rationale : "";
+    }
     if (imitation_) {
       const float* obs = slot.env.observation().data();
       imitation_->pairs.add(obs, d.action, 0, obs, false, rl::ActionSource::kExpert);
@@ -321,12 +356,100 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
   sim::HighwayEnv view(config_.env);
   view.restore(frame);
   ++reflections_;
+  if (memory_) {
+    expert::DecisionContext c = expert::context_of(view, step_ - static_cast<int64_t>(context.frames.size()) + r->frame);
+    memory::Entry e = entry_of(c, r->corrected_action, "Lesson: " + r->lesson + "\nResponse to user:#### " +
+                                                          std::to_string(r->corrected_action));
+    e.kind = memory::Kind::kReflection;
+    e.lesson = r->lesson;
+    e.collision = true;
+    write_batch_.push_back(std::move(e));
+    ++memory_counts_.reflections;
+    flush_memory();  // a reflection guides the next decisions at once
+  }
   append("reflections.jsonl",
          json{{"step", step_}, {"expert", expert_->name()}, {"frame", r->frame},
               {"frames", context.frames.size()}, {"crash_action", context.actions[static_cast<size_t>(r->frame)]},
               {"corrected_action", r->corrected_action}, {"lesson", r->lesson},
               {"scene_text", expert::scene_text(config_.env, frame, view.available_actions())},
               {"scene_text_version", expert::kSceneTextVersion}}.dump() + "\n");
+}
+
+void Trainer::open_memory() {
+  const MemoryConfig& m = config_.memory;
+  embedder_ = m.embedder == "openai"
+                  ? memory::make_openai_embedder(*llm_, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
+                  : memory::make_scene_embedder();
+  memory_ = std::make_unique<memory::Memory>(m.memory_path, embedder_->name(), embedder_->dimension());
+  memory::RetrievalOptions options;
+  options.k = m.k;
+  options.fetch_k = m.fetch_k;
+  options.lambda = m.lambda;
+  guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, options, m.memory_override_distance);
+  memory_rng_.seed(stream_seed(config_.run.seed, kStreamMemory));
+  memory_counts_.size_at_start = static_cast<int64_t>(memory_->size());
+  std::error_code ec;
+  run_id_ = has_files() ? fs::weakly_canonical(run_dir_, ec).string() : "";
+}
+
+// An entry for the scene of `c` with the action taken and the answer that chose it.
+memory::Entry Trainer::entry_of(const expert::DecisionContext& c, int action, const std::string& answer) const {
+  memory::Entry e;
+  const std::string description = expert::scene_description(*c.config, c.state);
+  const std::string actions = expert::available_actions_text(c.available);
+  e.scene_text = description + "Available actions:\n" + actions;
+  e.observation = c.observation;
+  e.action = action;
+  e.question = expert::decision_question(description, actions);
+  e.answer = answer.empty() ? "Response to user:#### " + std::to_string(action) : answer;
+  e.run_id = run_id_;
+  e.env_step = c.step + 1;
+  e.embedding = guidance_->embed(c);
+  return e;
+}
+
+// The memory's 20 % rule: a collision-free expert step is kept with
+// probability memory_write_prob, and written once its outcome over the next
+// steps is known (or the episode ends).
+void Trainer::remember(EnvSlot* slot, const sim::StepResult& r) {
+  for (auto& [entry, steps_left] : slot->pending) {
+    entry.collision = entry.collision || r.crashed;
+    --steps_left;
+  }
+  const bool expert_step = slot->decided.has_value() && slot->source == rl::ActionSource::kExpert;
+  if (expert_step && !r.crashed) {
+    ++memory_counts_.candidates;
+    if (std::uniform_real_distribution<double>(0, 1)(memory_rng_) < config_.memory.memory_write_prob) {
+      memory::Entry e = entry_of(*slot->decided, slot->action, slot->answer);
+      e.reward = r.reward;
+      slot->pending.emplace_back(std::move(e), kOutcomeHorizon - 1);
+    }
+  }
+  slot->decided.reset();
+  const bool episode_over = r.terminated || r.truncated;
+  for (auto it = slot->pending.begin(); it != slot->pending.end();) {
+    if (episode_over || it->second <= 0) {
+      write_batch_.push_back(std::move(it->first));
+      it = slot->pending.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (write_batch_.size() >= kMemoryBatch) flush_memory();
+}
+
+// Writes the batch in one transaction; a failure is counted and logged.
+void Trainer::flush_memory() {
+  if (!memory_ || write_batch_.empty()) return;
+  for (memory::Entry& e : write_batch_) e.committed_step = step_;
+  try {
+    memory_->insert(write_batch_);
+    memory_counts_.writes += static_cast<int64_t>(write_batch_.size());
+  } catch (const InputError& e) {
+    memory_counts_.failures += static_cast<int64_t>(write_batch_.size());
+    log("memory: " + std::to_string(write_batch_.size()) + " entries not written: " + e.what());
+  }
+  write_batch_.clear();
 }
 
 // Lets the shield screen the slot's action (by its mode); an intervention
@@ -359,11 +482,12 @@ void Trainer::step_slot(EnvSlot* slot, size_t index) {
   replay_.add(obs_.data(), slot->action, static_cast<float>(r.reward), r.observation->data(), r.terminated, slot->source);
   const sim::Vehicle& ego = env.state().vehicles.front();
   slot->tracker.add_step(r.reward, ego.speed * std::cos(ego.heading), ego.lane, slot->source);
+  if (memory_) remember(slot, r);
   learn();
   if (!(r.terminated || r.truncated)) return;
   const EpisodeRecord record = slot->tracker.finish(r.crashed, slot->epsilon, step_, now_seconds());
   append("episodes.csv", episodes_csv_row(record) + "\n");
-  if (r.crashed && expert_ && has_files()) reflect_on_crash(*slot);
+  if (r.crashed && expert_ && (has_files() || memory_)) reflect_on_crash(*slot);
   slot->recent.clear();
   recent_reward_ = episodes_ == 0 ? record.total_reward : 0.95 * recent_reward_ + 0.05 * record.total_reward;
   recent_collision_ = episodes_ == 0 ? record.collision : 0.95 * recent_collision_ + 0.05 * record.collision;
@@ -441,6 +565,14 @@ TrainOutcome Trainer::run() {
   out.interrupted = interrupted;
   out.env_steps_per_s = (step_ - session_first_step) / std::max(seconds, 1e-9);
   out.grad_steps_per_s = (grad_steps_ - session_first_grad) / std::max(seconds, 1e-9);
+  if (memory_ && !interrupted) {
+    // the run is over: entries still waiting are written with what is known
+    for (auto& slot : slots_) {
+      for (auto& [entry, steps_left] : slot->pending) write_batch_.push_back(std::move(entry));
+      slot->pending.clear();
+    }
+    flush_memory();
+  }
   if (has_files()) {
     save_checkpoint();
     write_summary(interrupted, seconds);
@@ -495,13 +627,42 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
     out["shield"]["predictor"] = shield_->predictor().kind();
     out["shield"]["latency_covers"] = "this session";
   }
+  if (memory_) {
+    out["memory"] = json::parse(guidance_->stats().to_json());
+    out["memory"]["path"] = memory_->path();
+    out["memory"]["embedder"] = embedder_->name();
+    out["memory"]["size_at_start"] = memory_counts_.size_at_start;
+    out["memory"]["size_at_end"] = memory_->size();
+    out["memory"]["write_candidates"] = memory_counts_.candidates;
+    out["memory"]["writes"] = memory_counts_.writes;
+    out["memory"]["reflections_written"] = memory_counts_.reflections;
+    out["memory"]["write_failures"] = memory_counts_.failures;
+    out["memory"]["latency_covers"] = "this session";
+  }
   out["n_envs"] = slots_.size();
   out["replay_size"] = replay_.size();
   write_file_atomic(run_dir_ + "/summary.json", out.dump(2) + "\n");
 }
 
-void Trainer::save_checkpoint() const {
+void Trainer::save_checkpoint() {
   Sections s;
+  if (memory_) {
+    // everything decided before the checkpoint is in SQLite; entries still
+    // waiting for their outcome travel in the checkpoint
+    flush_memory();
+    memory_->save_index();
+    std::ostringstream c, pending;
+    for (int64_t v : {memory_counts_.size_at_start, memory_counts_.candidates, memory_counts_.writes,
+                      memory_counts_.reflections, memory_counts_.failures})
+      write_pod(c, v);
+    for (size_t i = 0; i < slots_.size(); ++i) {
+      for (const auto& [entry, steps_left] : slots_[i]->pending)
+        pending << json{{"slot", i}, {"steps_left", steps_left}, {"entry", json::parse(memory::entry_to_json(entry, true))}}.dump() << "\n";
+    }
+    s["memory.counters"] = c.str();
+    s["memory.pending"] = pending.str();
+    s["rng.memory"] = rng_text(memory_rng_);
+  }
   s["config"] = to_toml(config_);
   {
     std::ostringstream c;
@@ -622,6 +783,23 @@ void Trainer::load_checkpoint(const std::string& path) {
       safety::ShieldStats& st = shield_->mutable_stats();
       for (int64_t* v : {&st.screened, &st.interventions, &st.emergency_braking, &st.lane_keeping, &st.lowest_risk})
         *v = read_pod<int64_t>(c);
+    }
+    if (memory_) {
+      std::istringstream c(section("memory.counters"));
+      for (int64_t* v : {&memory_counts_.size_at_start, &memory_counts_.candidates, &memory_counts_.writes,
+                         &memory_counts_.reflections, &memory_counts_.failures})
+        *v = read_pod<int64_t>(c);
+      rng_from_text(section("rng.memory"), &memory_rng_);
+      std::istringstream pending(section("memory.pending"));
+      for (std::string line; std::getline(pending, line);) {
+        const json j = json::parse(line);
+        const size_t slot = j.at("slot").get<size_t>();
+        if (slot >= slots_.size()) throw CorruptData("pending memory entry of a missing env");
+        slots_[slot]->pending.emplace_back(memory::entry_from_json(j.at("entry").dump()), j.at("steps_left").get<int>());
+      }
+      // the killed run may have written past the checkpoint: those steps are replayed
+      const int64_t dropped = memory_->erase_after(run_id_, step_);
+      if (dropped > 0) log("memory: dropped " + std::to_string(dropped) + " entries written after the checkpoint");
     }
     if (expert_) {
       tally_ = expert::DecisionTally::from_json(section("expert.tally"));
