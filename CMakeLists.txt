@@ -35,6 +35,7 @@ add_subdirectory(src/expert)
 add_subdirectory(src/imitation)
 add_subdirectory(src/safety)
 add_subdirectory(src/train)
+add_subdirectory(src/report)
 add_subdirectory(apps/sarad)
 
 enable_testing()

@@ -12,13 +12,12 @@ build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The main job on its embedded defaults (no LLM server needed): a short DQN
-# training run of the paper's baseline, then its greedy evaluation. 20,000
-# steps is a smoke test (about 15 s); the paper's budget is 160,000 (about 2 min).
+# The main job on its embedded defaults (no LLM server needed): the paper's
+# five variants, one seed, 40,000 steps each (the paper: 160,000 and more
+# seeds), both cores; prints Table 3. About 5 minutes after the build.
 RUN_DIR ?= runs/quickstart-$(shell date +%Y%m%d-%H%M%S)
 run: build
-	$(BUILD)/sarad train --config configs/dqn.toml --steps 20000 --out $(RUN_DIR)
-	$(BUILD)/sarad eval --run $(RUN_DIR) --episodes 200
+	$(BUILD)/sarad experiment --variants dqn,sarad-g,sarad-dg,sarad-dgh,sarad-dlh --seeds 1 --steps 40000 --jobs 2 --out $(RUN_DIR)
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -29,6 +28,9 @@ bench: build
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 1000000 --envs 8 --threads 2
 	$(BUILD)/sarad bench train --config configs/dqn.toml --steps 20000
 	$(BUILD)/sarad bench train --config configs/expert-d.toml --steps 10000
+	$(BUILD)/bench/llm_bench
+	$(BUILD)/bench/safety_bench
+	$(BUILD)/bench/memory_bench
 
 clean:
 	rm -rf $(BUILD)

@@ -10,3 +10,6 @@ target_link_libraries(llm_bench PRIVATE sarad_expert sarad_openai_stub benchmark
 
 add_executable(safety_bench safety_bench.cpp)
 target_link_libraries(safety_bench PRIVATE sarad_safety benchmark::benchmark_main)
+
+add_executable(memory_bench memory_bench.cpp)
+target_link_libraries(memory_bench PRIVATE sarad_memory benchmark::benchmark_main)

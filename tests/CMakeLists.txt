@@ -41,3 +41,6 @@ target_link_libraries(safety_tests PRIVATE sarad_safety sarad_rl sarad_openai_st
 
 sarad_test(memory_tests memory/memory_test.cpp)
 target_link_libraries(memory_tests PRIVATE sarad_memory sarad_expert GTest::gtest_main nlohmann_json::nlohmann_json)
+
+sarad_test(report_tests report/experiment_test.cpp)
+target_link_libraries(report_tests PRIVATE sarad_report GTest::gtest_main)

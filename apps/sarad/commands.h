@@ -15,6 +15,9 @@ void register_bench_command(CLI::App& app);  // bench (with bench sim)
 void register_train_command(CLI::App& app);
 // collect and fit-predictor (sarad-learn only).
 void register_safety_commands(CLI::App& app);
+// experiment (sarad-learn only); report.md quotes the command line.
+void register_experiment_command(CLI::App& app);
+void remember_command_line(int argc, char** argv);
 // memory stats|query|export|import|rebuild (sarad-learn only).
 void register_memory_command(CLI::App& app);
 // llm ping (sarad-learn only).

@@ -156,6 +156,7 @@ struct Memory::Impl {
   sqlite3* db = nullptr;
   std::unique_ptr<HnswIndex> index;
   std::unordered_map<int64_t, bool> usable;  // may serve as an example
+  size_t unusable = 0;
   std::vector<int64_t> reflections;
   bool dirty = false, rebuilt = false;
 
@@ -176,10 +177,12 @@ struct Memory::Impl {
   }
   void note(int64_t id, Kind kind, bool collision) {
     usable[id] = kind != Kind::kExperience || !collision;
+    unusable += !usable[id];
     if (kind == Kind::kReflection) reflections.push_back(id);
   }
   void load_flags() {
     usable.clear();
+    unusable = 0;
     reflections.clear();
     Statement s(db, "SELECT id, kind, collision FROM experiences ORDER BY id", path);
     while (s.step()) note(s.integer(0), parse_kind(s.text(1)), s.integer(2) != 0);
@@ -373,8 +376,9 @@ std::vector<Hit> Memory::retrieve(const std::vector<float>& query, const Retriev
   const Impl& m = *impl_;
   if (static_cast<int>(query.size()) != m.dimension) throw InputError(m.path + ": a query of another dimension");
   const bool brute = exact || m.usable.size() < o.exact_below;
-  // over-fetch, then keep the usable ones (hnswlib 0.6.2 has no filters)
-  const size_t want = static_cast<size_t>(o.fetch_k) * 4;
+  // over-fetch while some entries may not serve as examples, then keep the
+  // usable ones (hnswlib 0.6.2 has no filters)
+  const size_t want = static_cast<size_t>(o.fetch_k) * (m.unusable > 0 ? 4 : 1);
   std::vector<Hit> candidates;
   for (const Hit& h : nearest(query, want, brute)) {
     if (m.usable.at(h.id)) candidates.push_back(h);

@@ -141,6 +141,20 @@ TEST_F(LlmExpertTest, ABatchSendsItsPromptsAtOnce) {
   EXPECT_EQ(server_.max_concurrent(), 4);
 }
 
+TEST_F(LlmExpertTest, RetrievedMemoriesBecomeFewShotTurns) {
+  expert_.set_few_shots([](const DecisionContext&) {
+    return std::vector<FewShot>{{"an earlier scene", "Lesson: keep the gap.\nResponse to user:#### 4"}};
+  });
+  server_.script({answer("Response to user:#### 1")});
+  expert_.decide(context_);
+  const nlohmann::json messages = nlohmann::json::parse(server_.bodies().at(0))["messages"];
+  ASSERT_EQ(messages.size(), 4u);  // system, the shot's question and answer, the current scene
+  EXPECT_EQ(messages[0]["role"], "system");
+  EXPECT_EQ(messages[1]["content"], "an earlier scene");
+  EXPECT_EQ(messages[2]["role"], "assistant");
+  EXPECT_NE(messages[3]["content"].get<std::string>().find("#### Driving scenario description:"), std::string::npos);
+}
+
 TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
   CollisionContext crash;
   crash.config = &env_.config();

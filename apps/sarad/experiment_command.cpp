@@ -1,0 +1,376 @@
+// sarad experiment: the paper's ablation end to end. Collects the collision
+// dataset and fits the predictors once (cached by content hash), trains
+// every variant x seed (up to --jobs at a time, each single-threaded, as
+// child processes), evaluates every final policy with and without its
+// shield, and writes Tables 2 and 3, eval.md, Figure 4 and report.md.
+// Re-running the same command resumes unfinished runs and skips finished ones.
+#include <sys/prctl.h>
+#include <sys/utsname.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "apps/sarad/commands.h"
+#include "base/error.h"
+#include "base/files.h"
+#include "llm/cache.h"
+#include "report/figure.h"
+#include "report/tables.h"
+#include "rl/dqn.h"
+#include "safety/dataset.h"
+#include "safety/fit.h"
+#include "safety/shield.h"
+#include "train/config.h"
+#include "train/evaluate.h"
+#include "train/trainer.h"
+
+namespace sarad::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct ExperimentOptions {
+  std::string variants = "dqn,sarad-g,sarad-dg,sarad-dgh,sarad-dlh";
+  int seeds = 3;
+  int64_t steps = 160000;
+  int jobs = 2;
+  std::string llm;
+  std::string out;
+  std::string configs = "configs";
+  int per_class = 20000;
+  int eval_episodes = 100;
+};
+
+struct Run {
+  std::string variant;  // the config's name
+  std::string name;     // as reported (sarad-dlh runs offline as sarad-dnh)
+  uint64_t seed = 0;
+  std::string dir;
+  std::vector<std::string> args;  // of `sarad train`
+  std::string predictor;          // the shield's file, "" without a shield
+};
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+// The predictor file of `kind` fitted on the default dataset, from the
+// cache when an identical one was fitted before.
+std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& env, const std::string& kind) {
+  const std::string cache = o.out + "/cache";
+  const json key = {{"per_class", o.per_class}, {"policy", "mixed"}, {"seed", 0},
+                    {"env", json::parse(sim::config_to_json(env))}, {"features", safety::kFeatureVersion}};
+  const std::string data_hash = llm::sha256_hex(key.dump()).substr(0, 12);
+  const std::string data = cache + "/collisions-" + data_hash;
+  if (!fs::exists(data + "/dataset.bin")) {
+    std::printf("collecting the collision dataset (%d + %d pairs) into %s\n", o.per_class, o.per_class, data.c_str());
+    std::fflush(stdout);
+    safety::CollectOptions c;
+    c.per_class = o.per_class;
+    safety::save_dataset(safety::collect(env, c, safety::builtin_policy("mixed")), data);
+  }
+  const std::string path = cache + "/" + kind + "-" + llm::sha256_hex(data_hash + kind).substr(0, 12) + ".bin";
+  if (!fs::exists(path)) {
+    std::printf("fitting the %s predictor into %s\n", kind.c_str(), path.c_str());
+    std::fflush(stdout);
+    safety::FitOptions fit;
+    fit.kind = kind;
+    const std::string report = safety::fit_predictor(safety::load_dataset(data), fit, path, safety::builtin_policy("mixed"));
+    write_file_atomic(path.substr(0, path.size() - 4) + ".report.json", report + "\n");
+  }
+  return path;
+}
+
+std::vector<Run> plan(const ExperimentOptions& o) {
+  const llm::Settings* llm = nullptr;
+  llm::Settings settings;
+  if (!o.llm.empty()) {
+    settings = train::load_llm_settings(o.llm);
+    llm = &settings;
+  }
+  std::vector<Run> runs;
+  for (const std::string& variant : split(o.variants)) {
+    const std::string config_path = o.configs + "/" + variant + ".toml";
+    if (!fs::exists(config_path))
+      throw InputError("--variants " + variant + ": no " + config_path + " (variants: dqn, sarad-g, sarad-dg, sarad-dgh, sarad-dlh)");
+    const train::TrainConfig config = train::load_train_config(config_path, {});
+    std::string name = variant;
+    std::vector<std::string> sets = {"run.learner_threads=1", "run.torch_threads=1"};
+    std::string predictor;
+    const bool llm_predictor = variant == "sarad-dlh" && llm && !llm->predictor_model.empty();
+    if (config.shield.mode != safety::ShieldMode::kOff) {
+      predictor = cached_predictor(o, config.env, fs::path(config.shield.predictor).stem().string());
+      sets.push_back("shield.predictor=\"" + predictor + "\"");
+      if (llm_predictor) sets.push_back("shield.llm_predictor=true");
+      if (variant == "sarad-dlh" && !llm_predictor) name = "sarad-dnh";  // no table claims an LLM that was not used
+    }
+    for (int s = 0; s < o.seeds; ++s) {
+      Run r;
+      r.variant = variant;
+      r.name = name;
+      r.seed = static_cast<uint64_t>(s);
+      r.dir = o.out + "/" + name + "/seed" + std::to_string(s);
+      r.predictor = predictor;
+      r.args = {"train", "--config", config_path, "--seed", std::to_string(s), "--steps", std::to_string(o.steps), "--out", r.dir};
+      for (const std::string& set : sets) {
+        r.args.push_back("--set");
+        r.args.push_back(set);
+      }
+      if (config.memory.enabled()) {
+        r.args.push_back("--set");
+        r.args.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
+      }
+      if (llm && config.agent.expert_exploration) {
+        r.args.push_back("--llm");
+        r.args.push_back(o.llm);
+      }
+      runs.push_back(std::move(r));
+    }
+  }
+  return runs;
+}
+
+bool finished(const Run& r, int64_t steps) {
+  try {
+    const json s = json::parse(read_file(r.dir + "/summary.json"));
+    return !s.value("interrupted", true) && s.value("steps", int64_t{0}) == steps;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+// Starts `sarad train` (or --resume) for the run; it dies with us.
+pid_t start(const Run& r, int64_t steps, const std::string& log_dir) {
+  std::vector<std::string> args = r.args;
+  if (fs::exists(train::latest_checkpoint(r.dir))) {
+    args = {"train", "--resume", r.dir, "--steps", std::to_string(steps)};
+  } else if (fs::exists(r.dir)) {
+    fs::remove_all(r.dir);  // killed before its first checkpoint: start over
+  }
+  const std::string log = log_dir + "/" + r.name + "-seed" + std::to_string(r.seed) + ".log";
+  std::error_code ec;
+  const std::string self = fs::read_symlink("/proc/self/exe", ec).string();
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (!std::freopen(log.c_str(), "a", stdout) || !std::freopen(log.c_str(), "a", stderr)) ::_exit(127);
+    std::vector<char*> argv;
+    std::string program = self;
+    argv.push_back(program.data());
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(program.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
+  const std::string logs = o.out + "/logs";
+  fs::create_directories(logs);
+  std::vector<const Run*> queue;
+  for (const Run& r : runs) {
+    if (finished(r, o.steps)) {
+      std::printf("%s seed %llu: finished before, skipped\n", r.name.c_str(), static_cast<unsigned long long>(r.seed));
+    } else {
+      queue.push_back(&r);
+    }
+  }
+  std::map<pid_t, const Run*> running;
+  std::vector<std::string> failed;
+  size_t next = 0;
+  while (next < queue.size() || !running.empty()) {
+    while (next < queue.size() && static_cast<int>(running.size()) < o.jobs) {
+      const Run* r = queue[next++];
+      std::printf("%s seed %llu: training (%s)\n", r->name.c_str(), static_cast<unsigned long long>(r->seed), r->dir.c_str());
+      std::fflush(stdout);
+      running[start(*r, o.steps, logs)] = r;
+    }
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) break;
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Run* r = it->second;
+    running.erase(it);
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && finished(*r, o.steps);
+    std::printf("%s seed %llu: %s\n", r->name.c_str(), static_cast<unsigned long long>(r->seed), ok ? "done" : "FAILED");
+    std::fflush(stdout);
+    if (!ok) failed.push_back(r->name + " seed " + std::to_string(r->seed) + " (see " + logs + ")");
+  }
+  if (!failed.empty()) {
+    std::string list;
+    for (const std::string& f : failed) list += (list.empty() ? "" : "; ") + f;
+    throw InputError("runs failed: " + list + "; fix and re-run the same command to resume");
+  }
+}
+
+// Greedy evaluation of every final policy on the same held-out seeds,
+// without and with the shield (the variant's predictor; for runs without
+// one the first predictor of the experiment).
+std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o) {
+  std::string any_predictor;
+  for (const Run& r : runs) {
+    if (any_predictor.empty()) any_predictor = r.predictor;
+  }
+  constexpr uint64_t kEvalSeed = 2000000;
+  std::map<std::string, std::vector<std::pair<train::EvalResult, train::EvalResult>>> by_variant;
+  std::vector<std::string> order;
+  for (const Run& r : runs) {
+    const train::TrainConfig config = train::load_train_config(r.dir + "/config.toml", {});
+    rl::set_torch_threads(1);
+    std::shared_ptr<rl::DqnAgent> agent = train::load_checkpoint_agent(train::latest_checkpoint(r.dir), config);
+    const train::Policy greedy = [agent](const sim::HighwayEnv& env) { return agent->greedy_action(env.observation().data()); };
+    std::pair<train::EvalResult, train::EvalResult> results;
+    results.first = train::evaluate(config.env, greedy, "greedy", o.eval_episodes, kEvalSeed);
+    const std::string predictor = r.predictor.empty() ? any_predictor : r.predictor;
+    if (!predictor.empty()) {
+      safety::ShieldOptions shield_options = config.shield;
+      shield_options.mode = safety::ShieldMode::kAll;
+      shield_options.predictor = predictor;
+      shield_options.llm_predictor = false;  // the evaluation stays offline
+      std::shared_ptr<safety::Shield> shield = safety::make_shield(shield_options, config.env, nullptr);
+      const train::Policy shielded = [shield, greedy](const sim::HighwayEnv& env) {
+        return shield->screen(safety::situation_of(env), greedy(env)).action;
+      };
+      results.second = train::evaluate(config.env, shielded, "greedy+shield", o.eval_episodes, kEvalSeed);
+    }
+    if (!by_variant.count(r.name)) order.push_back(r.name);
+    by_variant[r.name].push_back(std::move(results));
+  }
+  std::string md = "# Greedy evaluation of the final policies\n\n" + std::to_string(o.eval_episodes) +
+                   " episodes per run from reset(" + std::to_string(kEvalSeed) +
+                   " + i), the same for every run; mean ± 95 % CI over seeds of each run's mean.\n"
+                   "The shield is the variant's own predictor (for dqn: " +
+                   (any_predictor.empty() ? "none" : fs::path(any_predictor).filename().string()) +
+                   "), threshold 0.5.\n\n"
+                   "| variant | shield | collision rate | steps / episode | total reward / episode | speed [m/s] |\n"
+                   "|---|---|---|---|---|---|\n";
+  const auto cell = [](const std::vector<double>& v, int decimals) {
+    const train::MeanCi m = train::mean_ci(v);
+    char text[64];
+    std::snprintf(text, sizeof text, m.n > 1 ? "%.*f ± %.*f" : "%.*f", decimals, m.mean, decimals, m.half_width);
+    return std::string(text);
+  };
+  for (const std::string& name : order) {
+    for (int shielded = 0; shielded < 2; ++shielded) {
+      std::vector<double> collision, steps, reward, speed;
+      for (const auto& [plain, with_shield] : by_variant[name]) {
+        const train::EvalResult& e = shielded ? with_shield : plain;
+        if (e.episodes.empty()) continue;
+        collision.push_back(e.collision.mean);
+        steps.push_back(e.steps.mean);
+        reward.push_back(e.total_reward.mean);
+        speed.push_back(e.mean_speed.mean);
+      }
+      if (collision.empty()) continue;
+      md += "| " + name + " | " + (shielded ? "all" : "off") + " | " + cell(collision, 3) + " | " + cell(steps, 1) + " | " +
+            cell(reward, 1) + " | " + cell(speed, 1) + " |\n";
+    }
+  }
+  return md;
+}
+
+std::string shell_line(int argc, char** argv) {
+  std::string line = "sarad";
+  for (int i = 1; i < argc; ++i) line += std::string(" ") + argv[i];
+  return line;
+}
+
+std::string command_output(const std::string& command) {
+  std::string out;
+  if (FILE* p = ::popen(command.c_str(), "r")) {
+    char buffer[256];
+    while (std::fgets(buffer, sizeof buffer, p)) out += buffer;
+    ::pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+std::string machine() {
+  utsname u{};
+  ::uname(&u);
+  const std::string cpu = command_output("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2");
+  return std::string(u.sysname) + " " + u.release + " " + u.machine + ", " + std::to_string(::sysconf(_SC_NPROCESSORS_ONLN)) +
+         " cores," + cpu;
+}
+
+std::string g_command_line;  // for report.md
+
+void run_experiment(const ExperimentOptions& o) {
+  if (o.out.empty()) throw InputError("--out: required (the experiment directory)");
+  if (o.seeds < 1 || o.jobs < 1 || o.steps < 1) throw InputError("--seeds, --jobs and --steps must be >= 1");
+  const double start = now_s();
+  fs::create_directories(o.out);
+  const std::vector<Run> runs = plan(o);
+  run_all(runs, o);
+  std::vector<report::RunMetrics> metrics;
+  for (const Run& r : runs) metrics.push_back(report::read_run(r.dir, r.name, r.seed));
+  const auto whole = report::variant_rows(metrics, false), last = report::variant_rows(metrics, true);
+  const int64_t window = std::min<int64_t>(80000, o.steps / 2);
+  write_file_atomic(o.out + "/table2.md", "# Table 2: the whole run (" + std::to_string(o.steps) + " steps)\n\n" +
+                                              report::table_markdown(whole, 2));
+  write_file_atomic(o.out + "/table2.csv", report::table_csv(whole));
+  const std::string table3 = "# Table 3: the last " + std::to_string(window) + " steps\n\n" + report::table_markdown(last, 3);
+  write_file_atomic(o.out + "/table3.md", table3);
+  write_file_atomic(o.out + "/table3.csv", report::table_csv(last));
+  write_file_atomic(o.out + "/eval.md", evaluation(runs, o));
+  report::write_fig4(metrics, o.out);
+  std::string run_list;
+  for (const Run& r : runs) {
+    run_list += "- [" + r.name + " seed " + std::to_string(r.seed) + "](" + fs::relative(r.dir, o.out).string() + "/)\n";
+  }
+  const std::string commit = command_output("git rev-parse --short HEAD 2>/dev/null");
+  char wall[64];
+  std::snprintf(wall, sizeof wall, "%.0f s", now_s() - start);
+  write_file_atomic(o.out + "/report.md",
+                    "# sarad experiment\n\n"
+                    "- command: `" + g_command_line + "`\n"
+                    "- commit: " + (commit.empty() ? "unknown" : commit) + "\n"
+                    "- machine: " + machine() + "\n"
+                    "- wall time of this invocation: " + wall + " (finished runs are not re-run)\n"
+                    "- variants: " + o.variants + "; seeds: " + std::to_string(o.seeds) + "; steps: " + std::to_string(o.steps) + "\n\n"
+                    "Results: [Table 2](table2.md) ([csv](table2.csv)), [Table 3](table3.md) ([csv](table3.csv)), "
+                    "[greedy evaluation](eval.md), Figure 4 ([png](fig4.png), [svg](fig4.svg)).\n\n"
+                    "![Figure 4](fig4.png)\n\n## Runs\n\n" + run_list);
+  std::printf("\n%s\nwrote %s/report.md (%s)\n", table3.c_str(), o.out.c_str(), wall);
+}
+
+}  // namespace
+
+void register_experiment_command(CLI::App& app) {
+  auto o = std::make_shared<ExperimentOptions>();
+  CLI::App* cmd = app.add_subcommand("experiment", "The paper's ablation: every variant x seed, Tables 2 and 3, Figure 4");
+  cmd->add_option("--variants", o->variants, "Comma-separated configs of --configs")->capture_default_str();
+  cmd->add_option("--seeds", o->seeds, "Seeds per variant (0 .. N-1)")->capture_default_str();
+  cmd->add_option("--steps", o->steps, "Env steps per run")->capture_default_str();
+  cmd->add_option("--jobs", o->jobs, "Runs at a time (each single-threaded)")->capture_default_str();
+  cmd->add_option("--llm", o->llm, "LLM config: the sarad-* experts become the LLM (and sarad-dlh's predictor, given predictor_model)");
+  cmd->add_option("--out", o->out, "Experiment directory (re-run to resume)")->required();
+  cmd->add_option("--configs", o->configs, "Directory of the variant configs")->capture_default_str();
+  cmd->add_option("--per-class", o->per_class, "Collision dataset: pairs per class")->capture_default_str();
+  cmd->add_option("--eval-episodes", o->eval_episodes, "Greedy evaluation episodes per run")->capture_default_str();
+  cmd->callback([o] { run_experiment(*o); });
+}
+
+void remember_command_line(int argc, char** argv) { g_command_line = shell_line(argc, argv); }
+
+}  // namespace sarad::cli

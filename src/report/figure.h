@@ -1,0 +1,18 @@
+// The paper's Figure 4: steps per episode, reward per step and total reward
+// per episode against env steps, one panel each; per variant the mean over
+// seeds of a rolling mean (episodes ending in the last 5 % of the run), with
+// a band from the lowest to the highest seed. Drawn by gnuplot.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "report/tables.h"
+
+namespace sarad::report {
+
+// Writes DIR/fig4.png, DIR/fig4.svg and their data and script
+// (DIR/fig4/*). Throws InputError when gnuplot fails or is missing.
+void write_fig4(const std::vector<RunMetrics>& runs, const std::string& dir);
+
+}  // namespace sarad::report

@@ -1,0 +1,90 @@
+// sarad experiment end to end on a tiny budget: every file with its
+// columns, a rendered figure, resuming after a kill; the tables' statistics.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+
+#include "report/tables.h"
+#include "test_util.h"
+
+namespace sarad::report {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::TempDir;
+
+std::vector<std::string> tiny(const std::string& out, const std::string& variants, int seeds, int jobs) {
+  return {"experiment", "--variants", variants, "--seeds", std::to_string(seeds), "--steps", "1500", "--jobs",
+          std::to_string(jobs), "--per-class", "300", "--eval-episodes", "3", "--configs",
+          std::string(SARAD_SOURCE) + "/configs", "--out", out};
+}
+
+TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
+  TempDir dir;
+  const std::string out = dir.file("exp");
+  const testing::RunResult r = testing::run_sarad(tiny(out, "dqn,sarad-g", 2, 2));
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("# Table 3"), std::string::npos);  // printed at the end
+  for (const char* table : {"table2.csv", "table3.csv"}) {
+    const std::vector<std::string> lines = testing::read_lines(out + "/" + table);
+    ASSERT_EQ(lines.size(), 3u) << table;
+    EXPECT_EQ(lines[0].rfind("variant,seeds,steps_mean,steps_ci95,reward_per_step_mean", 0), 0u);
+    EXPECT_EQ(lines[1].rfind("dqn,2,", 0), 0u);
+    EXPECT_EQ(lines[2].rfind("sarad-g,2,", 0), 0u);
+    EXPECT_EQ(std::count(lines[1].begin(), lines[1].end(), ','), 15);
+  }
+  for (const char* md : {"table2.md", "table3.md"}) {
+    const std::string text = testing::read_text(out + "/" + md);
+    EXPECT_NE(text.find("| sarad-g | 2 |"), std::string::npos) << md;
+    EXPECT_NE(text.find("SARAD-DLH"), std::string::npos) << md;  // the paper's block
+  }
+  const std::string eval = testing::read_text(out + "/eval.md");
+  EXPECT_NE(eval.find("| dqn | off |"), std::string::npos);
+  EXPECT_NE(eval.find("| sarad-g | all |"), std::string::npos);
+  const std::string png = testing::read_text(out + "/fig4.png");
+  ASSERT_GT(png.size(), 20000u);
+  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_NE(testing::read_text(out + "/fig4.svg").find("<svg"), std::string::npos);
+  const std::string report = testing::read_text(out + "/report.md");
+  for (const char* part : {"command: `sarad experiment", "commit:", "machine:", "wall time", "fig4.png", "sarad-g seed 1"})
+    EXPECT_NE(report.find(part), std::string::npos) << part;
+}
+
+TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {
+  TempDir dir;
+  const std::string out = dir.file("exp");
+  const std::vector<std::string> args = tiny(out, "dqn", 3, 1);
+  const pid_t pid = testing::spawn_sarad(args, dir.path());
+  const std::string first = out + "/dqn/seed0/summary.json";
+  ASSERT_TRUE(testing::wait_for_file(first, 120));
+  ::usleep(300000);
+  ::kill(pid, SIGKILL);  // its training children die with it
+  testing::wait_exit(pid);
+  const auto finished_at = fs::last_write_time(first);
+  const testing::RunResult r = testing::run_sarad(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << r.out;
+  EXPECT_EQ(fs::last_write_time(first), finished_at);
+  for (int s = 0; s < 3; ++s) EXPECT_TRUE(fs::exists(out + "/dqn/seed" + std::to_string(s) + "/summary.json"));
+}
+
+TEST(ExperimentTables, MeanAndConfidenceIntervalOverSeeds) {
+  std::vector<RunMetrics> runs(2);
+  runs[0].variant = runs[1].variant = "v";
+  runs[0].window.mean_steps = 20;
+  runs[1].window.mean_steps = 22;
+  runs[0].shield_window = 10;
+  runs[1].shield_window = 14;
+  const std::vector<VariantRow> rows = variant_rows(runs, true);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].seeds, 2);
+  EXPECT_DOUBLE_EQ(rows[0].steps.mean, 21);
+  // two values 1 apart from their mean: sd sqrt(2), t(0.975, 1) = 12.7062 * sqrt(2) / sqrt(2)
+  EXPECT_NEAR(rows[0].steps.half_width, 12.7062, 1e-3);
+  EXPECT_NEAR(rows[0].shield.half_width, 2 * 12.7062, 2e-3);
+  EXPECT_NE(table_markdown(rows, 3).find("| v | 2 | 21.00 ± 12.71 |"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sarad::report
