@@ -41,6 +41,19 @@ Entry entry_with(std::vector<float> embedding, int64_t step, Kind kind = Kind::k
   return e;
 }
 
+// Writes `n` random scene-v1 entries to a new memory at `path` (every
+// `reflection_every`-th a reflection, 0: none) and closes it.
+void write_random_memory(const std::string& path, int n, uint64_t seed, int reflection_every = 0) {
+  std::mt19937_64 rng(seed);
+  Memory m(path, "scene-v1", 18);
+  std::vector<Entry> entries;
+  for (int i = 0; i < n; ++i) {
+    const bool reflection = reflection_every > 0 && i % reflection_every == 0;
+    entries.push_back(entry_with(random_unit(rng, 18), i, reflection ? Kind::kReflection : Kind::kExperience));
+  }
+  m.insert(entries);
+}
+
 // LangChain's loop, written plainly: the test oracle of mmr_select.
 std::vector<size_t> reference_mmr(const std::vector<float>& q, const std::vector<std::vector<float>>& c, size_t k,
                                   double lambda) {
@@ -132,13 +145,7 @@ TEST(MemoryStore, HnswRecallOnTenThousandSceneEmbeddings) {
 TEST(MemoryStore, PersistsAcrossProcesses) {
   TempDir dir;
   const std::string path = dir.file("m.sqlite");
-  std::mt19937_64 rng(4);
-  {
-    Memory m(path, "scene-v1", 18);
-    std::vector<Entry> entries;
-    for (int i = 0; i < 100; ++i) entries.push_back(entry_with(random_unit(rng, 18), i, i % 10 ? Kind::kExperience : Kind::kReflection));
-    m.insert(entries);
-  }
+  write_random_memory(path, 100, 4, 10);
   const testing::RunResult stats = testing::run_sarad({"memory", "stats", "--memory", path});
   ASSERT_EQ(stats.exit_code, 0) << stats.err;
   const json s = json::parse(stats.out);
@@ -182,13 +189,7 @@ TEST(MemoryStore, AKilledWriterLeavesEveryCommittedRow) {
 TEST(MemoryStore, AMissingOrTruncatedIndexIsRebuilt) {
   TempDir dir;
   const std::string path = dir.file("m.sqlite");
-  std::mt19937_64 rng(6);
-  {
-    Memory m(path, "scene-v1", 18);
-    std::vector<Entry> entries;
-    for (int i = 0; i < 500; ++i) entries.push_back(entry_with(random_unit(rng, 18), i));
-    m.insert(entries);
-  }
+  write_random_memory(path, 500, 6);
   EXPECT_FALSE(Memory(path, "scene-v1", 18).index_rebuilt());
   std::filesystem::remove(path + ".hnsw");
   {
