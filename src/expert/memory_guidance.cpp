@@ -4,6 +4,7 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 
+#include "base/quantile.h"
 #include "expert/scene_text.h"
 
 namespace sarad::expert {
@@ -16,15 +17,10 @@ double microseconds_since(std::chrono::steady_clock::time_point start) {
 }  // namespace
 
 std::string GuidanceStats::to_json() const {
-  std::vector<double> sorted = latency_us;
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) {
-    return sorted.empty() ? 0.0 : sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5)];
-  };
   return nlohmann::json{{"retrievals", retrievals},
                         {"overrides", overrides},
-                        {"retrieval_latency_us_p50", at(0.5)},
-                        {"retrieval_latency_us_p95", at(0.95)}}
+                        {"retrieval_latency_us_p50", quantile(latency_us, 0.5)},
+                        {"retrieval_latency_us_p95", quantile(latency_us, 0.95)}}
       .dump();
 }
 

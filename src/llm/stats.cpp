@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "base/quantile.h"
+
 namespace sarad::llm {
 
 int64_t StatsSnapshot::failed_calls() const {
@@ -59,14 +61,9 @@ void Stats::record_failure(FailureKind kind) {
 StatsSnapshot Stats::snapshot() const {
   std::lock_guard<std::mutex> lock(mutex_);
   StatsSnapshot s = counts_;
-  if (!latencies_.empty()) {
-    std::vector<double> sorted = latencies_;
-    std::sort(sorted.begin(), sorted.end());
-    const auto at = [&](double q) { return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5)]; };
-    s.latency_p50_s = at(0.5);
-    s.latency_p95_s = at(0.95);
-    s.latency_max_s = sorted.back();
-  }
+  s.latency_p50_s = quantile(latencies_, 0.5);
+  s.latency_p95_s = quantile(latencies_, 0.95);
+  s.latency_max_s = quantile(latencies_, 1.0);
   return s;
 }
 

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/error.h"
+#include "base/quantile.h"
 #include "sim/traffic_view.h"
 
 namespace sarad::safety {
@@ -32,22 +33,17 @@ double min_safe_distance(double ego_speed, double lead_speed, const ShieldOption
 }
 
 std::string ShieldStats::to_json(int64_t predictor_fallbacks) const {
-  std::vector<double> sorted = latency_us;
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) {
-    return sorted.empty() ? 0.0 : sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1) + 0.5)];
-  };
   double sum = 0;
-  for (double v : sorted) sum += v;
+  for (double v : latency_us) sum += v;
   return nlohmann::json{{"screened", screened},
                         {"interventions", interventions},
                         {"intervention_rate", screened ? static_cast<double>(interventions) / screened : 0.0},
                         {"by_reason",
                          {{"emergency_braking", emergency_braking}, {"lane_keeping", lane_keeping}, {"lowest_risk", lowest_risk}}},
-                        {"predictor_queries", sorted.size()},
-                        {"predictor_latency_us_mean", sorted.empty() ? 0.0 : sum / static_cast<double>(sorted.size())},
-                        {"predictor_latency_us_p50", at(0.5)},
-                        {"predictor_latency_us_p95", at(0.95)},
+                        {"predictor_queries", latency_us.size()},
+                        {"predictor_latency_us_mean", latency_us.empty() ? 0.0 : sum / static_cast<double>(latency_us.size())},
+                        {"predictor_latency_us_p50", quantile(latency_us, 0.5)},
+                        {"predictor_latency_us_p95", quantile(latency_us, 0.95)},
                         {"predictor_fallbacks", predictor_fallbacks}}
       .dump();
 }
