@@ -28,6 +28,7 @@ include_directories(${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR})
 
 add_subdirectory(src/base)
 add_subdirectory(src/sim)
+add_subdirectory(src/render)
 add_subdirectory(src/llm)
 add_subdirectory(src/memory)
 add_subdirectory(src/rl)

@@ -2,11 +2,11 @@
 # at once; it hands every other command to `sarad-learn`, which also links
 # the learners (LibTorch). Users only ever call `sarad`.
 add_executable(sarad main.cpp sim_command.cpp bench_command.cpp)
-target_link_libraries(sarad PRIVATE sarad_sim sarad_expert CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(sarad PRIVATE sarad_sim sarad_render sarad_expert CLI11::CLI11 nlohmann_json::nlohmann_json)
 
-add_executable(sarad-learn main.cpp sim_command.cpp bench_command.cpp train_command.cpp llm_command.cpp safety_command.cpp memory_command.cpp experiment_command.cpp)
+add_executable(sarad-learn main.cpp sim_command.cpp bench_command.cpp train_command.cpp llm_command.cpp safety_command.cpp memory_command.cpp experiment_command.cpp policy.cpp render_command.cpp)
 target_compile_definitions(sarad-learn PRIVATE SARAD_LEARNING)
-target_link_libraries(sarad-learn PRIVATE sarad_train sarad_report sarad_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(sarad-learn PRIVATE sarad_train sarad_report sarad_render sarad_sim CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 add_dependencies(sarad sarad-learn)
 set_target_properties(sarad sarad-learn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

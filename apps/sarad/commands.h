@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "render/render.h"
 #include "sim/config.h"
 
 namespace sarad::cli {
@@ -20,8 +21,13 @@ void register_experiment_command(CLI::App& app);
 void remember_command_line(int argc, char** argv);
 // memory stats|query|export|import|rebuild (sarad-learn only).
 void register_memory_command(CLI::App& app);
+// render (sarad-learn only).
+void register_render_command(CLI::App& app);
 // llm ping (sarad-learn only).
 void register_llm_command(CLI::App& app);
+
+// --width, --height, --scaling and --frame of the commands that render.
+void add_render_options(CLI::App* cmd, render::RenderOptions* options);
 
 // The preset overridden by `config_arg`: highway-env JSON text (starting
 // with '{') or the path of a JSON file holding it; "" leaves the preset.

@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   sarad::cli::register_safety_commands(app);
   sarad::cli::register_memory_command(app);
   sarad::cli::register_experiment_command(app);
+  sarad::cli::register_render_command(app);
   sarad::cli::remember_command_line(argc, argv);
 #endif
   try {

@@ -4,9 +4,12 @@
 // tests/data/highway-env/README.md (header, reset, one line per policy step),
 // stopping at termination, truncation or the end of the actions.
 // Without: --episodes under --policy, then a summary with the speed.
+// With --render FILE: the trajectory (or the first episode) as a picture,
+// an animation or the replay viewer.
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -15,6 +18,8 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "expert/scene_text.h"
+#include "render/recording.h"
+#include "render/render.h"
 #include "sim/highway_env.h"
 
 namespace sarad::cli {
@@ -34,6 +39,8 @@ struct SimOptions {
   std::string dump_scene;
   std::string policy = "random";
   int episodes = 20;
+  std::string render;
+  render::RenderOptions render_options;
 };
 
 std::vector<int> parse_actions(const std::string& list) {
@@ -124,11 +131,23 @@ void run_trajectory(const SimOptions& o) {
   if (o.scene_text) reset["scene_text"] = expert::scene_text(env.config(), state, env.available_actions());
   text += reset.dump() + "\n";
 
+  std::optional<render::EpisodeRecorder> recorder;
+  if (!o.render.empty()) recorder.emplace(&env, "sarad sim --seed " + std::to_string(o.seed) + " --actions");
   json frames = json::array();
-  if (o.frames) env.set_frame_observer([&](const sim::EnvState& s) { frames.push_back(frame_rows(s)); });
+  if (o.frames) {
+    env.set_frame_observer([&](const sim::EnvState& s) {
+      frames.push_back(frame_rows(s));
+      if (recorder) recorder->add_frame(s);
+    });
+  }
   for (size_t t = 0; t < actions.size(); ++t) {
     frames = json::array();
+    render::StepNote note;
+    note.action = actions[t];
+    note.source = "scripted";
+    if (o.scene_text) note.scene_text = expert::scene_text(env.config(), state, env.available_actions());
     const sim::StepResult& r = env.step(actions[t]);
+    if (recorder) recorder->end_step(std::move(note));
     json available = json::array();
     for (int a : env.available_actions()) available.push_back(a);
     json line = {{"kind", "step"},
@@ -152,6 +171,7 @@ void run_trajectory(const SimOptions& o) {
     if (r.terminated || r.truncated) break;
   }
   emit(o.out, text);
+  if (recorder) render::write_recording(recorder->recording(), o.render, o.render_options);
 }
 
 // Episodes under a simple policy: statistics and speed.
@@ -173,9 +193,17 @@ void run_episodes(const SimOptions& o) {
     } else {
       env.reset(sim::load_scene(o.init));
     }
+    std::optional<render::EpisodeRecorder> recorder;  // the first episode, with --render
+    if (e == 0 && !o.render.empty()) recorder.emplace(&env, "sarad sim --seed " + std::to_string(o.seed) + " --policy " + o.policy);
     while (true) {
       const int action = o.policy == "random" ? uniform_action(policy_rng) : sim::kIdle;
       const sim::StepResult& r = env.step(action);
+      if (recorder) {
+        render::StepNote note;
+        note.action = action;
+        note.source = o.policy;
+        recorder->end_step(std::move(note));
+      }
       ++steps;
       total_reward += r.reward;
       speed_sum += r.speed;
@@ -184,6 +212,7 @@ void run_episodes(const SimOptions& o) {
         break;
       }
     }
+    if (recorder) render::write_recording(recorder->recording(), o.render, o.render_options);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   json summary = {{"env", o.env},
@@ -203,6 +232,14 @@ void run_episodes(const SimOptions& o) {
 
 }  // namespace
 
+void add_render_options(CLI::App* cmd, render::RenderOptions* options) {
+  cmd->add_option("--width", options->view.width, "Rendered view width [px]")->capture_default_str();
+  cmd->add_option("--height", options->view.height, "Rendered view height [px]")->capture_default_str();
+  cmd->add_option("--scaling", options->view.scaling, "Rendered pixels per metre")->capture_default_str();
+  cmd->add_option("--frame", options->frame, ".png: the simulation frame to draw (negative: from the end)")
+      ->capture_default_str();
+}
+
 void register_sim_command(CLI::App& app) {
   auto options = std::make_shared<SimOptions>();
   CLI::App* cmd = app.add_subcommand("sim", "Run the highway simulator: a reference trajectory or episodes");
@@ -218,7 +255,14 @@ void register_sim_command(CLI::App& app) {
   cmd->add_option("--dump-scene", options->dump_scene, "Write the initial scene to this scene file");
   cmd->add_option("--policy", options->policy, "Without --actions: random or idle")->capture_default_str();
   cmd->add_option("--episodes", options->episodes, "Without --actions: episodes to run")->capture_default_str();
+  cmd->add_option("--render", options->render,
+                  "Also render the trajectory (or the first episode): .png, .gif, .mp4 or .html");
+  add_render_options(cmd, &options->render_options);
   cmd->callback([options] {
+    if (!options->render.empty()) {
+      render::check_render_path(options->render);
+      render::validate(options->render_options.view);
+    }
     if (options->actions.empty()) {
       run_episodes(*options);
     } else {

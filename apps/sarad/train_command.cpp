@@ -4,14 +4,11 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <random>
 
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
-#include "expert/rule_expert.h"
-#include "rl/dqn.h"
-#include "safety/shield.h"
+#include "apps/sarad/policy.h"
 #include "train/evaluate.h"
 #include "train/trainer.h"
 
@@ -69,74 +66,30 @@ int run_train(const TrainOptions& o) {
 }
 
 struct EvalOptions {
-  std::string run;
-  std::string checkpoint;
-  std::string policy = "greedy";
-  std::string env = "sarad";
+  PolicyOptions policy;
   int episodes = 100;
   uint64_t seed = 1000000;
   std::string out;
-  int lookahead = 2;           // rule policy: its simulator lookahead
-  std::string shield = "off";  // "off" or "all"
-  std::string predictor;
-  double threshold = -1;       // < 0: the shield's default
 };
 
 void run_eval(const EvalOptions& o) {
   if (o.episodes < 1) throw InputError("--episodes: must be >= 1");
-  sim::EnvConfig env_config = sim::make_preset(o.env);
-  train::Policy policy;
-  std::shared_ptr<rl::DqnAgent> agent;
-  if (o.policy == "greedy") {
-    if (o.run.empty()) throw InputError("--policy greedy needs --run DIR (the trained agent)");
-    const std::string config_path = o.run + "/config.toml";
-    if (!fs::exists(config_path)) throw InputError(o.run + ": not a run directory (no config.toml)");
-    const train::TrainConfig config = train::load_train_config(config_path, {});
-    env_config = config.env;
-    rl::set_torch_threads(config.run.torch_threads);
-    agent = train::load_checkpoint_agent(o.checkpoint.empty() ? train::latest_checkpoint(o.run) : o.checkpoint, config);
-    policy = [agent](const sim::HighwayEnv& env) { return agent->greedy_action(env.observation().data()); };
-  } else if (o.policy == "random") {
-    auto rng = std::make_shared<std::mt19937_64>(o.seed);
-    policy = [rng](const sim::HighwayEnv&) { return static_cast<int>((*rng)() % sim::kNumActions); };
-  } else if (o.policy == "rule") {
-    expert::RuleExpertOptions options;
-    options.lookahead_steps = o.lookahead;
-    auto rule = std::make_shared<expert::RuleExpert>(options);
-    policy = [rule](const sim::HighwayEnv& env) { return rule->decide(expert::context_of(env, 0)).action; };
-  } else if (o.policy == "idle") {
-    policy = [](const sim::HighwayEnv&) { return sim::kIdle; };
-  } else {
-    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, random, idle");
-  }
-  if (!o.run.empty() && o.policy != "greedy") {
-    env_config = train::load_train_config(o.run + "/config.toml", {}).env;
-  }
-  std::shared_ptr<safety::Shield> shield;
-  if (o.shield != "off") {
-    if (o.shield != "all") throw InputError("--shield: expected off or all (eval screens every action of the policy)");
-    if (o.predictor.empty()) throw InputError("--shield all needs --predictor FILE (sarad fit-predictor writes one)");
-    safety::ShieldOptions options;
-    options.mode = safety::ShieldMode::kAll;
-    options.predictor = o.predictor;
-    if (o.threshold >= 0) options.threshold = o.threshold;
-    shield = safety::make_shield(options, env_config, nullptr);
-    policy = [shield, inner = policy](const sim::HighwayEnv& env) {
-      return shield->screen(safety::situation_of(env), inner(env)).action;
-    };
-  }
-  const train::EvalResult result =
-      train::evaluate(env_config, policy, o.policy + (shield ? "+shield" : ""), o.episodes, o.seed);
+  PolicyOptions policy_options = o.policy;
+  policy_options.seed = o.seed;
+  const DrivingPolicy p = make_driving_policy(policy_options);
+  const train::Policy policy = [decide = p.decide](const sim::HighwayEnv& env) { return decide(env).action; };
+  const train::EvalResult result = train::evaluate(p.env, policy, p.name, o.episodes, o.seed);
   std::string text = train::eval_json(result);
-  if (shield) {
+  if (p.shield) {
     nlohmann::json j = nlohmann::json::parse(text);
-    j["shield"] = nlohmann::json::parse(shield->stats().to_json(0));
-    j["shield"]["predictor"] = o.predictor;
-    j["shield"]["threshold"] = shield->options().threshold;
+    j["shield"] = nlohmann::json::parse(p.shield->stats().to_json(0));
+    j["shield"]["predictor"] = p.predictor;
+    j["shield"]["threshold"] = p.shield->options().threshold;
     text = j.dump(2) + "\n";
   }
   std::fputs(text.c_str(), stdout);
-  const std::string out = !o.out.empty() ? o.out : (!o.run.empty() ? o.run + "/eval.json" : "");
+  const std::string& run = o.policy.run;
+  const std::string out = !o.out.empty() ? o.out : (!run.empty() ? run + "/eval.json" : "");
   if (!out.empty()) write_file_atomic(out, text);
 }
 
@@ -180,18 +133,10 @@ void register_train_command(CLI::App& app) {
 
   auto e = std::make_shared<EvalOptions>();
   CLI::App* eval = app.add_subcommand("eval", "Evaluate a policy on fresh seeded episodes");
-  eval->add_option("--run", e->run, "Run directory of the trained agent");
-  eval->add_option("--checkpoint", e->checkpoint, "Checkpoint file (default: the run's latest)");
-  eval->add_option("--policy", e->policy, "greedy (the run's agent), rule (the embedded expert), random or idle")->capture_default_str();
-  eval->add_option("--env", e->env, "Env preset when no --run is given")->capture_default_str();
+  add_policy_options(eval, &e->policy);
   eval->add_option("--episodes", e->episodes, "Episodes")->capture_default_str();
   eval->add_option("--seed", e->seed, "Episode i starts from reset(seed + i)")->capture_default_str();
   eval->add_option("--out", e->out, "Write eval.json here (default: the run directory's eval.json)");
-  eval->add_option("--lookahead", e->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
-      ->capture_default_str();
-  eval->add_option("--shield", e->shield, "off, or all: the safety shield screens every action")->capture_default_str();
-  eval->add_option("--predictor", e->predictor, "Predictor file of the shield (sarad fit-predictor)");
-  eval->add_option("--threshold", e->threshold, "Shield threshold on P(collision) (default 0.5)");
   eval->callback([e] { run_eval(*e); });
 
   auto b = std::make_shared<BenchTrainOptions>();

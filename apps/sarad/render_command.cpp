@@ -1,0 +1,48 @@
+// sarad render: one episode of a policy as a picture, an animation or the
+// replay viewer.
+#include <cstdio>
+#include <memory>
+
+#include "apps/sarad/commands.h"
+#include "apps/sarad/policy.h"
+#include "base/error.h"
+#include "render/render.h"
+
+namespace sarad::cli {
+namespace {
+
+struct RenderCommandOptions {
+  PolicyOptions policy;
+  uint64_t episode_seed = 0;
+  std::string out;
+  render::RenderOptions render;
+};
+
+void run_render(const RenderCommandOptions& o) {
+  render::check_render_path(o.out);
+  render::validate(o.render.view);
+  PolicyOptions policy_options = o.policy;
+  policy_options.seed = o.episode_seed;
+  const DrivingPolicy policy = make_driving_policy(policy_options);
+  const std::string title = (o.policy.run.empty() ? o.policy.env : o.policy.run) + ": " + policy.name +
+                            ", reset(seed=" + std::to_string(o.episode_seed) + ")";
+  const render::Recording recording = record_driving_episode(policy, o.episode_seed, title);
+  render::write_recording(recording, o.out, o.render);
+  const bool crashed = !recording.steps.empty() && recording.steps.back().crashed;
+  std::printf("%s: %zu steps, %zu frames, total reward %.2f, %s\n", o.out.c_str(), recording.steps.size(),
+              recording.frames.size(), recording.total_reward(), crashed ? "collision" : "no collision");
+}
+
+}  // namespace
+
+void register_render_command(CLI::App& app) {
+  auto o = std::make_shared<RenderCommandOptions>();
+  CLI::App* cmd = app.add_subcommand("render", "Render one episode of a policy: .png, .gif, .mp4 or .html (the replay viewer)");
+  add_policy_options(cmd, &o->policy);
+  cmd->add_option("--episode-seed", o->episode_seed, "The episode: reset(seed=S)")->required();
+  cmd->add_option("--out", o->out, "Output file; the extension picks the format")->required();
+  add_render_options(cmd, &o->render);
+  cmd->callback([o] { run_render(*o); });
+}
+
+}  // namespace sarad::cli

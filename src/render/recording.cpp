@@ -1,0 +1,46 @@
+#include "render/recording.h"
+
+#include <utility>
+
+namespace sarad::render {
+
+double Recording::total_reward() const {
+  double sum = 0;
+  for (const StepNote& s : steps) sum += s.reward;
+  return sum;
+}
+
+EpisodeRecorder::EpisodeRecorder(sim::HighwayEnv* env, std::string title) : env_(env) {
+  const sim::EnvConfig& config = env->config();
+  recording_.title = std::move(title);
+  recording_.lanes = config.lanes_count;
+  recording_.simulation_frequency = config.simulation_frequency;
+  recording_.frames_per_step = config.frames_per_action();
+  add_frame(env->state());
+  env->set_frame_observer([this](const sim::EnvState& state) { add_frame(state); });
+}
+
+EpisodeRecorder::~EpisodeRecorder() { env_->set_frame_observer(nullptr); }
+
+void EpisodeRecorder::end_step(StepNote note) {
+  const sim::StepResult& r = env_->last_step();
+  note.reward = r.reward;
+  note.speed = r.speed;
+  note.crashed = r.crashed;
+  recording_.steps.push_back(std::move(note));
+}
+
+Recording record_episode(sim::HighwayEnv* env, uint64_t seed, const Decide& decide, const std::string& title,
+                         int max_steps) {
+  env->reset(seed);
+  EpisodeRecorder recorder(env, title);
+  for (int step = 0; max_steps < 0 || step < max_steps; ++step) {
+    StepNote note = decide(*env);
+    const sim::StepResult& r = env->step(note.action);
+    recorder.end_step(std::move(note));
+    if (r.terminated || r.truncated) break;
+  }
+  return recorder.recording();
+}
+
+}  // namespace sarad::render
