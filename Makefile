@@ -31,6 +31,7 @@ bench: build
 	$(BUILD)/bench/llm_bench
 	$(BUILD)/bench/safety_bench
 	$(BUILD)/bench/memory_bench
+	$(BUILD)/bench/render_bench
 
 clean:
 	rm -rf $(BUILD)

@@ -13,3 +13,6 @@ target_link_libraries(safety_bench PRIVATE sarad_safety benchmark::benchmark_mai
 
 add_executable(memory_bench memory_bench.cpp)
 target_link_libraries(memory_bench PRIVATE sarad_memory benchmark::benchmark_main)
+
+add_executable(render_bench render_bench.cpp)
+target_link_libraries(render_bench PRIVATE sarad_render benchmark::benchmark_main)

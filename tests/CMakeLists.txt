@@ -44,3 +44,6 @@ target_link_libraries(memory_tests PRIVATE sarad_memory sarad_expert GTest::gtes
 
 sarad_test(report_tests report/experiment_test.cpp)
 target_link_libraries(report_tests PRIVATE sarad_report GTest::gtest_main)
+
+sarad_test(render_tests render/render_test.cpp)
+target_link_libraries(render_tests PRIVATE sarad_render GTest::gtest_main)

@@ -2,7 +2,8 @@
 // dataset and fits the predictors once (cached by content hash), trains
 // every variant x seed (up to --jobs at a time, each single-threaded, as
 // child processes), evaluates every final policy with and without its
-// shield, and writes Tables 2 and 3, eval.md, Figure 4 and report.md.
+// shield, and writes Tables 2 and 3, eval.md, Figure 4, one rendered
+// evaluation episode per variant and report.md.
 // Re-running the same command resumes unfinished runs and skips finished ones.
 #include <sys/prctl.h>
 #include <sys/utsname.h>
@@ -17,15 +18,16 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "apps/sarad/commands.h"
+#include "apps/sarad/policy.h"
 #include "base/error.h"
 #include "base/files.h"
 #include "llm/cache.h"
 #include "report/figure.h"
 #include "report/tables.h"
-#include "rl/dqn.h"
 #include "safety/dataset.h"
 #include "safety/fit.h"
 #include "safety/shield.h"
@@ -222,6 +224,49 @@ void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
   }
 }
 
+constexpr uint64_t kEvalSeed = 2000000;  // evaluation episode i starts from reset(kEvalSeed + i)
+
+// A run's final greedy agent, behind the shield of `predictor` when not "".
+DrivingPolicy greedy_policy(const Run& r, const std::string& predictor) {
+  PolicyOptions o;
+  o.run = r.dir;
+  if (!predictor.empty()) {
+    o.shield = "all";
+    o.predictor = predictor;
+  }
+  return make_driving_policy(o);
+}
+
+// The first evaluation episode of each variant's first run as the variant
+// drives it (with its shield, if it has one): a GIF and the replay viewer
+// under episodes/, and the report's section showing them.
+std::string episode_gallery(const std::vector<Run>& runs, const std::string& out) {
+  fs::create_directories(out + "/episodes");
+  std::string md = "## One evaluation episode per variant\n\nreset(seed=" + std::to_string(kEvalSeed) +
+                   "), the first evaluation episode, driven by each variant's first run as trained (with its shield "
+                   "when it has one); the ego is green, crashed vehicles red. Each links to its replay viewer "
+                   "(actions, their source, predicted risk, reward and scene text per step).\n\n";
+  std::set<std::string> shown;
+  for (const Run& r : runs) {
+    if (!shown.insert(r.name).second) continue;
+    const DrivingPolicy policy = greedy_policy(r, r.predictor);
+    const std::string title = r.name + " seed " + std::to_string(r.seed) + ": " + policy.name + ", reset(seed=" +
+                              std::to_string(kEvalSeed) + ")";
+    const render::Recording recording = record_driving_episode(policy, kEvalSeed, title);
+    for (const char* ext : {".gif", ".html"}) {
+      render::write_recording(recording, out + "/episodes/" + r.name + ext, render::RenderOptions{});
+    }
+    const bool crashed = !recording.steps.empty() && recording.steps.back().crashed;
+    char caption[160];
+    std::snprintf(caption, sizeof caption, "%s (%s): %zu steps, total reward %.2f, %s", r.name.c_str(),
+                  policy.name.c_str(), recording.steps.size(), recording.total_reward(),
+                  crashed ? "ends in a collision" : "no collision");
+    md += "**" + std::string(caption) + "** ([replay viewer](episodes/" + r.name + ".html))\n\n![" + r.name +
+          "](episodes/" + r.name + ".gif)\n\n";
+  }
+  return md;
+}
+
 // Greedy evaluation of every final policy on the same held-out seeds,
 // without and with the shield (the variant's predictor; for runs without
 // one the first predictor of the experiment).
@@ -230,27 +275,16 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
   for (const Run& r : runs) {
     if (any_predictor.empty()) any_predictor = r.predictor;
   }
-  constexpr uint64_t kEvalSeed = 2000000;
   std::map<std::string, std::vector<std::pair<train::EvalResult, train::EvalResult>>> by_variant;
   std::vector<std::string> order;
   for (const Run& r : runs) {
-    const train::TrainConfig config = train::load_train_config(r.dir + "/config.toml", {});
-    rl::set_torch_threads(1);
-    std::shared_ptr<rl::DqnAgent> agent = train::load_checkpoint_agent(train::latest_checkpoint(r.dir), config);
-    const train::Policy greedy = [agent](const sim::HighwayEnv& env) { return agent->greedy_action(env.observation().data()); };
     std::pair<train::EvalResult, train::EvalResult> results;
-    results.first = train::evaluate(config.env, greedy, "greedy", o.eval_episodes, kEvalSeed);
+    const DrivingPolicy plain = greedy_policy(r, "");
+    results.first = train::evaluate(plain.env, actions_of(plain), "greedy", o.eval_episodes, kEvalSeed);
     const std::string predictor = r.predictor.empty() ? any_predictor : r.predictor;
     if (!predictor.empty()) {
-      safety::ShieldOptions shield_options = config.shield;
-      shield_options.mode = safety::ShieldMode::kAll;
-      shield_options.predictor = predictor;
-      shield_options.llm_predictor = false;  // the evaluation stays offline
-      std::shared_ptr<safety::Shield> shield = safety::make_shield(shield_options, config.env, nullptr);
-      const train::Policy shielded = [shield, greedy](const sim::HighwayEnv& env) {
-        return shield->screen(safety::situation_of(env), greedy(env)).action;
-      };
-      results.second = train::evaluate(config.env, shielded, "greedy+shield", o.eval_episodes, kEvalSeed);
+      const DrivingPolicy shielded = greedy_policy(r, predictor);
+      results.second = train::evaluate(shielded.env, actions_of(shielded), "greedy+shield", o.eval_episodes, kEvalSeed);
     }
     if (!by_variant.count(r.name)) order.push_back(r.name);
     by_variant[r.name].push_back(std::move(results));
@@ -350,7 +384,7 @@ void run_experiment(const ExperimentOptions& o) {
                     "- variants: " + o.variants + "; seeds: " + std::to_string(o.seeds) + "; steps: " + std::to_string(o.steps) + "\n\n"
                     "Results: [Table 2](table2.md) ([csv](table2.csv)), [Table 3](table3.md) ([csv](table3.csv)), "
                     "[greedy evaluation](eval.md), Figure 4 ([png](fig4.png), [svg](fig4.svg)).\n\n"
-                    "![Figure 4](fig4.png)\n\n## Runs\n\n" + run_list);
+                    "![Figure 4](fig4.png)\n\n" + episode_gallery(runs, o.out) + "## Runs\n\n" + run_list);
   std::printf("\n%s\nwrote %s/report.md (%s)\n", table3.c_str(), o.out.c_str(), wall);
 }
 

@@ -105,6 +105,10 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   return p;
 }
 
+train::Policy actions_of(const DrivingPolicy& policy) {
+  return [decide = policy.decide](const sim::HighwayEnv& env) { return decide(env).action; };
+}
+
 render::Recording record_driving_episode(const DrivingPolicy& policy, uint64_t seed, const std::string& title) {
   sim::HighwayEnv env(policy.env);
   const auto decide = [&policy](const sim::HighwayEnv& e) {

@@ -11,6 +11,7 @@
 #include "safety/shield.h"
 #include "sim/config.h"
 #include "sim/highway_env.h"
+#include "train/evaluate.h"
 
 namespace sarad::cli {
 
@@ -41,6 +42,9 @@ struct DrivingPolicy {
 
 // Throws InputError naming the option on a bad policy, run or predictor.
 DrivingPolicy make_driving_policy(const PolicyOptions& options);
+
+// The policy's actions alone, for train::evaluate.
+train::Policy actions_of(const DrivingPolicy& policy);
 
 // One episode from reset(seed) under the policy, every frame recorded, each
 // decision with the LLM expert's scene text of its state.

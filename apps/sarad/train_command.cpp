@@ -77,8 +77,7 @@ void run_eval(const EvalOptions& o) {
   PolicyOptions policy_options = o.policy;
   policy_options.seed = o.seed;
   const DrivingPolicy p = make_driving_policy(policy_options);
-  const train::Policy policy = [decide = p.decide](const sim::HighwayEnv& env) { return decide(env).action; };
-  const train::EvalResult result = train::evaluate(p.env, policy, p.name, o.episodes, o.seed);
+  const train::EvalResult result = train::evaluate(p.env, actions_of(p), p.name, o.episodes, o.seed);
   std::string text = train::eval_json(result);
   if (p.shield) {
     nlohmann::json j = nlohmann::json::parse(text);

@@ -47,8 +47,17 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_NE(testing::read_text(out + "/fig4.svg").find("<svg"), std::string::npos);
   const std::string report = testing::read_text(out + "/report.md");
-  for (const char* part : {"command: `sarad experiment", "commit:", "machine:", "wall time", "fig4.png", "sarad-g seed 1"})
+  for (const char* part : {"command: `sarad experiment", "commit:", "machine:", "wall time", "fig4.png", "sarad-g seed 1",
+                           "![dqn](episodes/dqn.gif)", "![sarad-g](episodes/sarad-g.gif)", "(greedy+shield)",
+                           "(episodes/sarad-g.html)"})
     EXPECT_NE(report.find(part), std::string::npos) << part;
+  for (const char* episode : {"dqn.gif", "sarad-g.gif"}) {
+    const std::string gif = testing::read_text(out + "/episodes/" + episode);
+    EXPECT_EQ(gif.substr(0, 6), "GIF89a") << episode;
+    EXPECT_GT(gif.size(), 10000u) << episode;
+  }
+  EXPECT_NE(testing::read_text(out + "/episodes/sarad-g.html").find("\"source\":\"shield\""), std::string::npos)
+      << "the shield's interventions are marked";
 }
 
 TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {

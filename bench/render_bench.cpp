@@ -1,0 +1,68 @@
+// Rendering a 40 s episode at 15 Hz (601 frames, highway-env's 600 x 150
+// view) to GIF, and its parts: one frame, the GIF encoding of one frame.
+// Target: the whole episode to a GIF file in under 2 s.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+#include "render/frame.h"
+#include "render/gif.h"
+#include "render/recording.h"
+#include "render/render.h"
+#include "sim/highway_env.h"
+
+namespace {
+
+using namespace sarad;
+
+// 40 policy steps of IDLE from reset(seed=1) of the sarad preset; steps go on
+// after a crash, so the episode always has 40 x 15 + 1 frames.
+const render::Recording& episode() {
+  static const render::Recording recording = [] {
+    sim::HighwayEnv env(sim::make_preset("sarad"));
+    env.reset(1);
+    render::EpisodeRecorder recorder(&env, "bench");
+    for (int step = 0; step < 40; ++step) {
+      env.step(sim::kIdle);
+      render::StepNote note;
+      note.source = "idle";
+      recorder.end_step(note);
+    }
+    return recorder.recording();
+  }();
+  return recording;
+}
+
+void BM_EpisodeToGifFile(benchmark::State& state) {
+  const render::Recording& r = episode();
+  const std::string path = (std::filesystem::temp_directory_path() / "sarad-render-bench.gif").string();
+  for (auto _ : state) render::write_recording(r, path, render::RenderOptions{});
+  state.counters["frames"] = static_cast<double>(r.frames.size());
+  state.counters["bytes"] = static_cast<double>(std::filesystem::file_size(path));
+  std::filesystem::remove(path);
+}
+BENCHMARK(BM_EpisodeToGifFile)->Unit(benchmark::kMillisecond);
+
+void BM_RenderFrame(benchmark::State& state) {
+  const render::Recording& r = episode();
+  render::Image image;
+  size_t f = 0;
+  for (auto _ : state) {
+    render::render_frame(r.lanes, r.frames[f], render::ViewOptions{}, &image);
+    benchmark::DoNotOptimize(image.pixels.data());
+    f = (f + 1) % r.frames.size();
+  }
+}
+BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMicrosecond);
+
+void BM_GifEncodeFrame(benchmark::State& state) {
+  const render::Recording& r = episode();
+  render::Image image;
+  render::render_frame(r.lanes, r.frames[200], render::ViewOptions{}, &image);
+  render::GifEncoder gif(image.width, image.height);
+  for (auto _ : state) gif.add_frame(image, 7);
+  benchmark::DoNotOptimize(gif.finish());
+}
+BENCHMARK(BM_GifEncodeFrame)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
