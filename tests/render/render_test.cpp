@@ -15,6 +15,7 @@
 #include "render/png.h"
 #include "render/recording.h"
 #include "render/render.h"
+#include "render/trajectory.h"
 #include "render/viewer.h"
 #include "sim/highway_env.h"
 #include "test_util.h"
@@ -238,6 +239,50 @@ TEST(Viewer, ChromiumShowsTheRoadAndTheEgoMovesWhenPlayed) {
   EXPECT_NEAR(ego_played.x, ego_still.x, 12) << "the view follows the ego along the road";
 }
 
+TEST(Trajectory, HighwayEnvRecordingsRenderFromTheStateAlone) {
+  // Recorded by highway-env itself, every sub-step: the ego rear-ends a car at step 18.
+  const Recording crash = read_trajectory(data_path("highway-env/ref4_highway-v0_seed1_crash_frames.jsonl"));
+  EXPECT_EQ(crash.steps.size(), 18u);
+  EXPECT_EQ(crash.frames.size(), 1 + 18 * 15u);
+  EXPECT_TRUE(crash.steps.back().crashed);
+  Image image;
+  render_frame(crash.lanes, crash.frames.back(), ViewOptions{}, &image);
+  EXPECT_GT(find_colour(to_rgb(image), palette()[kCrashed], 0).count, 200);
+  // Without frames: one frame per policy step, played at the policy frequency.
+  const Recording coarse = read_trajectory(data_path("highway-env/ref1_highway-v0_seed0.jsonl"));
+  EXPECT_EQ(coarse.frames.size(), 1 + coarse.steps.size());
+  EXPECT_EQ(coarse.frames_per_step, 1);
+  EXPECT_EQ(coarse.simulation_frequency, 1);
+}
+
+TEST(Trajectory, ASimRecordingReadsBackAsTheLiveOne) {
+  TempDir dir;
+  const std::string path = dir.file("t.jsonl");
+  const auto r = run_sarad({"sim", "--env", "sarad", "--seed", "3", "--actions", "LANE_LEFT,LANE_LEFT,IDLE", "--frames",
+                            "--scene-text", "--out", path});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Recording read = read_trajectory(path);
+  const Recording live = scripted({sim::kLaneLeft, sim::kLaneLeft, sim::kIdle});
+  ASSERT_EQ(read.frames.size(), live.frames.size());
+  for (size_t f = 0; f < live.frames.size(); ++f) {
+    EXPECT_NEAR(read.frames[f].vehicles[0].y, live.frames[f].vehicles[0].y, 1e-4) << "frame " << f;
+  }
+  ASSERT_EQ(read.steps.size(), 3u);
+  EXPECT_EQ(read.steps[1].action, sim::kLaneLeft);
+  EXPECT_NEAR(read.steps[2].reward, live.steps[2].reward, 1e-9);
+  // A step's scene text is the one of the state it was decided in: step 0's is the reset's (lane 3, rightmost).
+  EXPECT_NE(read.steps[0].scene_text.find("rightmost lane"), std::string::npos) << read.steps[0].scene_text;
+  EXPECT_EQ(read.steps[1].scene_text.find("rightmost lane"), std::string::npos);
+  const std::string broken = dir.file("broken.jsonl");
+  write_file_atomic(broken, sarad::testing::read_text(path).substr(0, 2000));
+  try {
+    read_trajectory(broken);
+    ADD_FAILURE() << "a truncated file was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.jsonl:"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Cli, SimRendersTheTrajectory) {
   TempDir dir;
   const std::string gif = dir.file("t.gif");
@@ -269,6 +314,13 @@ TEST(Cli, RenderDrivesAPolicyIntoTheViewer) {
       "--shield all needs --predictor");
   sarad::testing::expect_input_error({"render", "--policy", "rule", "--episode-seed", "1", "--out", dir.file("a.jpg")},
                                      "unknown render format");
+  sarad::testing::expect_input_error({"render", "--out", dir.file("a.gif")}, "either --episode-seed S");
+  const auto recorded = run_sarad({"render", "--trajectory", data_path("highway-env/ref4_highway-v0_seed1_crash_frames.jsonl"),
+                                   "--out", dir.file("ref4.gif")});
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.err;
+  EXPECT_NE(recorded.out.find("18 steps, 271 frames"), std::string::npos) << recorded.out;
+  sarad::testing::expect_input_error({"render", "--trajectory", data_path("highway-env/README.md"), "--out", dir.file("b.gif")},
+                                     "README.md:1:");
 }
 
 }  // namespace

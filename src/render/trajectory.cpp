@@ -1,0 +1,106 @@
+#include "render/trajectory.h"
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "base/error.h"
+#include "base/files.h"
+#include "sim/highway_env.h"
+
+namespace sarad::render {
+
+namespace {
+
+using nlohmann::json;
+
+// Column positions of the pose fields in a row layout ("veh_fields" / "frame_fields").
+struct Columns {
+  size_t x = 0, y = 0, heading = 0, speed = 0, crashed = 0, width = 0;
+};
+
+Columns columns_of(const json& fields, const std::string& where) {
+  if (!fields.is_array()) throw InputError(where + ": the field list is missing");
+  const auto find = [&](const char* name) {
+    for (size_t i = 0; i < fields.size(); ++i) {
+      if (fields[i] == name) return i;
+    }
+    throw InputError(where + ": no field '" + name + "'");
+  };
+  return {find("x"), find("y"), find("heading"), find("speed"), find("crashed"), fields.size()};
+}
+
+Frame frame_from(const json& rows, const Columns& c, const std::string& where) {
+  if (!rows.is_array() || rows.empty()) throw InputError(where + ": expected vehicle rows");
+  Frame frame;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const json& row = rows[i];
+    if (!row.is_array() || row.size() != c.width) throw InputError(where + ": a vehicle row of the wrong length");
+    frame.vehicles.push_back({row[c.x].get<float>(), row[c.y].get<float>(), row[c.heading].get<float>(), i == 0,
+                              row[c.crashed].get<int>() != 0});
+  }
+  return frame;
+}
+
+}  // namespace
+
+Recording read_trajectory(const std::string& path) {
+  std::istringstream in(read_file(path));
+  Recording r;
+  r.title = path;
+  Columns veh, frames;
+  bool has_frames = false;
+  std::string scene_text;  // of the last state: a line's scene text describes the state after it
+  int line_number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++line_number;
+    if (line.empty()) continue;
+    const std::string where = path + ":" + std::to_string(line_number);
+    try {
+      const json j = json::parse(line);
+      const std::string kind = j.at("kind").get<std::string>();
+      if (kind == "header") {
+        const json& config = j.at("config");
+        r.lanes = config.at("lanes_count").get<int>();
+        const int simulation = config.at("simulation_frequency").get<int>();
+        const int policy = config.at("policy_frequency").get<int>();
+        if (r.lanes < 1 || simulation < 1 || policy < 1 || simulation % policy != 0)
+          throw InputError(where + ": bad lanes_count or frequencies");
+        veh = columns_of(j.at("veh_fields"), where);
+        has_frames = j.contains("frame_fields");
+        if (has_frames) frames = columns_of(j.at("frame_fields"), where);
+        r.simulation_frequency = has_frames ? simulation : policy;  // without frames, one frame per policy step
+        r.frames_per_step = has_frames ? simulation / policy : 1;
+      } else if (kind == "reset") {
+        if (veh.width == 0) throw InputError(where + ": the reset line comes before the header");
+        r.frames.push_back(frame_from(j.at("veh"), veh, where));
+        scene_text = j.value("scene_text", "");
+      } else if (kind == "step") {
+        if (r.frames.empty()) throw InputError(where + ": a step before the reset line");
+        if (has_frames) {
+          const json& step_frames = j.at("frames");
+          if (!step_frames.is_array() || static_cast<int>(step_frames.size()) != r.frames_per_step)
+            throw InputError(where + ": expected " + std::to_string(r.frames_per_step) + " frames");
+          for (const json& rows : step_frames) r.frames.push_back(frame_from(rows, frames, where));
+        } else {
+          r.frames.push_back(frame_from(j.at("veh"), veh, where));
+        }
+        StepNote note;
+        note.action = j.at("action").get<int>();
+        if (note.action < 0 || note.action >= sim::kNumActions) throw InputError(where + ": action out of range");
+        note.source = "recorded";
+        note.reward = j.at("reward").get<double>();
+        note.speed = j.at("veh").at(0).at(veh.speed).get<double>();
+        note.crashed = r.frames.back().vehicles.front().crashed;
+        note.scene_text = std::move(scene_text);
+        scene_text = j.value("scene_text", "");
+        r.steps.push_back(std::move(note));
+      }
+    } catch (const json::exception& e) {
+      throw InputError(where + ": " + e.what());
+    }
+  }
+  if (r.frames.empty()) throw InputError(path + ": no reset line (not a trajectory file)");
+  return r;
+}
+
+}  // namespace sarad::render
