@@ -46,6 +46,8 @@ class ReplayBuffer {
   // Raw access for the discriminator and tests.
   const float* obs_at(int i) const { return &obs_[static_cast<size_t>(i) * obs_dim_]; }
   int action_at(int i) const { return action_[i]; }
+  float reward_at(int i) const { return reward_[i]; }
+  bool terminated_at(int i) const { return terminated_[i] != 0; }
   ActionSource source_at(int i) const { return static_cast<ActionSource>(source_[i]); }
 
   void save(std::ostream& out) const;

@@ -42,6 +42,12 @@ struct ShieldOptions {
   double ego_brake = 5;             // [m/s^2] b_min
   double lead_brake = 6;            // [m/s^2] b_max
   double min_distance = 2;          // [m] added margin
+  // Training only: when the shield replaces an action, the replay buffer
+  // also gets (s, proposed, reward 0 = a collision's, terminal), so the
+  // agent learns what the shield judged its proposal to be (Alshiekh et
+  // al.'s punishment of unsafe actions). The executed transition is stored
+  // as always.
+  bool penalize_proposals = false;
 };
 
 // RSS's minimum safe gap [m] behind a leader.

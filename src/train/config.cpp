@@ -242,6 +242,7 @@ void apply_shield(const toml::table& t, const std::string& source, safety::Shiel
       {"ego_brake", [&](const toml::node& n) { o->ego_brake = r.positive("ego_brake", n); }},
       {"lead_brake", [&](const toml::node& n) { o->lead_brake = r.positive("lead_brake", n); }},
       {"min_distance", [&](const toml::node& n) { o->min_distance = r.number("min_distance", n); }},
+      {"penalize_proposals", [&](const toml::node& n) { o->penalize_proposals = r.boolean("penalize_proposals", n); }},
   });
 }
 
@@ -298,7 +299,8 @@ toml::table shield_table(const safety::ShieldOptions& o) {
                      {"reaction_time", o.reaction_time},
                      {"ego_brake", o.ego_brake},
                      {"lead_brake", o.lead_brake},
-                     {"min_distance", o.min_distance}};
+                     {"min_distance", o.min_distance},
+                     {"penalize_proposals", o.penalize_proposals}};
 }
 
 toml::table llm_table(const llm::Settings& s) {

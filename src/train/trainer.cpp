@@ -463,6 +463,10 @@ void Trainer::screen(EnvSlot* slot, size_t index) {
   append("shield.jsonl", json{{"step", step_ + 1}, {"env", index}, {"source", rl::source_name(slot->source)},
                               {"proposed", slot->action}, {"executed", v.action}, {"risk", v.risk},
                               {"reason", v.reason}}.dump() + "\n");
+  if (config_.shield.penalize_proposals) {
+    const std::vector<float>& obs = slot->env.observation();
+    replay_.add(obs.data(), slot->action, 0.0f, obs.data(), true, rl::ActionSource::kShield);
+  }
   slot->action = v.action;
   slot->source = rl::ActionSource::kShield;
 }

@@ -269,5 +269,33 @@ TEST_F(SafetyTest, TheReplayBufferStoresTheShieldsExecutedAction) {
   EXPECT_GT(summary["shield"]["predictor_latency_us_p50"].get<double>(), 0);
 }
 
+TEST_F(SafetyTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExecutedAction) {
+  const std::string run = dir_->path() + "/run-penalized";
+  const testing::RunResult r = testing::run_sarad(
+      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "400", "--out", run, "--set",
+       "shield.mode=\"all\"", "--set", "shield.predictor=\"" + model_path() + "\"", "--set",
+       "shield.penalize_proposals=true"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> interventions = testing::read_lines(run + "/shield.jsonl");
+  ASSERT_FALSE(interventions.empty());
+  const Sections s = read_sections(run + "/checkpoints/latest.ckpt", "SARADCKPT");
+  rl::ReplayBuffer replay(15000, 40);
+  std::istringstream in(s.at("replay"));
+  replay.load(in);
+  ASSERT_EQ(replay.size(), 400 + static_cast<int>(interventions.size()));
+  int index = 0, step = 0;  // walk the buffer: one transition per step, a penalty before each replaced one
+  for (const std::string& line : interventions) {
+    const json j = json::parse(line);
+    index += j["step"].get<int>() - 1 - step;
+    step = j["step"].get<int>();
+    EXPECT_EQ(replay.action_at(index), j["proposed"].get<int>()) << line;
+    EXPECT_EQ(replay.source_at(index), rl::ActionSource::kShield);
+    EXPECT_EQ(replay.reward_at(index), 0.0f);
+    EXPECT_TRUE(replay.terminated_at(index));
+    EXPECT_EQ(replay.action_at(index + 1), j["executed"].get<int>()) << line;
+    index += 2;
+  }
+}
+
 }  // namespace
 }  // namespace sarad::safety
