@@ -46,7 +46,7 @@ void run_render(const RenderCommandOptions& o) {
 
 void register_render_command(CLI::App& app) {
   auto o = std::make_shared<RenderCommandOptions>();
-  CLI::App* cmd = app.add_subcommand("render", "Render one episode of a policy: .png, .gif, .mp4 or .html (the replay viewer)");
+  CLI::App* cmd = app.add_subcommand("render", "Render an episode (a policy's, or a recorded one): .png, .gif, .mp4 or .html (the replay viewer)");
   add_policy_options(cmd, &o->policy);
   cmd->add_option("--episode-seed", o->episode_seed, "The episode: reset(seed=S)");
   cmd->add_option("--trajectory", o->trajectory,

@@ -2,6 +2,8 @@
 // resolved config.toml round trip.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "base/error.h"
 #include "train/config.h"
 
@@ -19,6 +21,19 @@ std::string error_of(const std::string& text, const std::vector<std::string>& se
     return e.what();
   }
   return "";
+}
+
+TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
+  int loaded = 0;
+  for (const auto& file : std::filesystem::directory_iterator(std::string(SARAD_SOURCE) + "/configs")) {
+    if (file.path().extension() != ".toml") continue;  // configs/llm holds LLM settings
+    const TrainConfig c = load_train_config(file.path().string(), {});
+    EXPECT_EQ(c.run.total_timesteps, 160000) << file.path();
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 7);
+  EXPECT_TRUE(load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", {}).shield.penalize_proposals);
+  EXPECT_FALSE(load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-g.toml", {}).shield.penalize_proposals);
 }
 
 TEST(TrainConfigTest, DefaultsAreThePapers) {
