@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <vector>
 
@@ -29,6 +30,9 @@ std::string last_line(const std::string& text) {
 
 Mp4Writer::Mp4Writer(const std::string& path, int width, int height, int frames_per_second)
     : path_(path), temp_(path + ".tmp-" + std::to_string(::getpid()) + ".mp4"), log_(temp_ + ".log") {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir))
+    throw InputError(path + ": cannot write (no directory " + dir.string() + ")");
   const std::string size = std::to_string(width) + "x" + std::to_string(height);
   const std::string fps = std::to_string(frames_per_second);
   // yuv420p (what players expect) needs even sizes: pad by one pixel if odd.
@@ -52,7 +56,7 @@ Mp4Writer::Mp4Writer(const std::string& path, int width, int height, int frames_
   if (spawned != 0) {
     ::close(fds[1]);
     std::filesystem::remove(log_);
-    throw InputError(path + ": writing MP4 needs ffmpeg (apt-get install ffmpeg)");
+    throw InputError(path + ": cannot start ffmpeg (" + std::strerror(spawned) + "); writing MP4 needs it: apt-get install ffmpeg");
   }
   pid_ = pid;
   pipe_ = ::fdopen(fds[1], "w");

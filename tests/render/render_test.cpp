@@ -192,6 +192,12 @@ TEST(Mp4, HasEveryFrame) {
                                            "stream=nb_read_frames,width,height -of csv=p=0 " + shell_quote(path));
   EXPECT_EQ(count, "600,150," + std::to_string(r.frames.size()) + "\n");
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp-" + std::to_string(::getpid()) + ".mp4"));
+  try {
+    write_recording(r, dir.file("missing/episode.mp4"), RenderOptions{});
+    ADD_FAILURE() << "wrote into a missing directory";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no directory"), std::string::npos) << e.what();
+  }
 }
 
 // Chromium's screenshot of the page; `hash` picks the start ("frame=N") or
