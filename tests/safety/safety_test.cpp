@@ -4,7 +4,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "base/binary_io.h"
 #include "base/blob_file.h"
@@ -246,45 +248,50 @@ TEST_F(SafetyTest, TheLlamaFactoryExportRegistersItsDataset) {
     EXPECT_NE(yaml.find(key), std::string::npos) << key;
 }
 
-TEST_F(SafetyTest, TheReplayBufferStoresTheShieldsExecutedAction) {
-  const std::string run = dir_->path() + "/run";
-  const testing::RunResult r = testing::run_sarad(
-      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "400", "--out", run, "--set",
-       "shield.mode=\"all\"", "--set", "shield.predictor=\"" + model_path() + "\""});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::vector<std::string> interventions = testing::read_lines(run + "/shield.jsonl");
-  ASSERT_FALSE(interventions.empty());
-  const Sections s = read_sections(run + "/checkpoints/latest.ckpt", "SARADCKPT");
-  rl::ReplayBuffer replay(15000, 40);
+// A 400-step DQN run behind the shield: its interventions (shield.jsonl
+// lines) and the replay buffer of its last checkpoint.
+struct ShieldedRun {
+  std::string dir;
+  std::vector<std::string> interventions;
+  std::unique_ptr<rl::ReplayBuffer> replay;
+};
+
+ShieldedRun train_shielded(const std::string& dir, const std::string& predictor, const std::vector<std::string>& extra_sets) {
+  std::vector<std::string> args = {"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "400",
+                                   "--out", dir, "--set", "shield.mode=\"all\"", "--set",
+                                   "shield.predictor=\"" + predictor + "\""};
+  for (const std::string& set : extra_sets) args.insert(args.end(), {"--set", set});
+  const testing::RunResult r = testing::run_sarad(args);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  ShieldedRun run{dir, testing::read_lines(dir + "/shield.jsonl"), std::make_unique<rl::ReplayBuffer>(15000, 40)};
+  const Sections s = read_sections(dir + "/checkpoints/latest.ckpt", "SARADCKPT");
   std::istringstream in(s.at("replay"));
-  replay.load(in);
-  for (const std::string& line : interventions) {
+  run.replay->load(in);
+  return run;
+}
+
+TEST_F(SafetyTest, TheReplayBufferStoresTheShieldsExecutedAction) {
+  const ShieldedRun run = train_shielded(dir_->path() + "/run", model_path(), {});
+  ASSERT_FALSE(run.interventions.empty());
+  ASSERT_EQ(run.replay->size(), 400);
+  for (const std::string& line : run.interventions) {
     const json j = json::parse(line);
     const int index = j["step"].get<int>() - 1;  // one transition per step, none overwritten yet
-    EXPECT_EQ(replay.action_at(index), j["executed"].get<int>()) << line;
+    EXPECT_EQ(run.replay->action_at(index), j["executed"].get<int>()) << line;
     EXPECT_NE(j["executed"], j["proposed"]);
   }
-  const json summary = json::parse(testing::read_text(run + "/summary.json"));
-  EXPECT_EQ(summary["shield"]["interventions"].get<size_t>(), interventions.size());
+  const json summary = json::parse(testing::read_text(run.dir + "/summary.json"));
+  EXPECT_EQ(summary["shield"]["interventions"].get<size_t>(), run.interventions.size());
   EXPECT_GT(summary["shield"]["predictor_latency_us_p50"].get<double>(), 0);
 }
 
 TEST_F(SafetyTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExecutedAction) {
-  const std::string run = dir_->path() + "/run-penalized";
-  const testing::RunResult r = testing::run_sarad(
-      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "400", "--out", run, "--set",
-       "shield.mode=\"all\"", "--set", "shield.predictor=\"" + model_path() + "\"", "--set",
-       "shield.penalize_proposals=true"});
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::vector<std::string> interventions = testing::read_lines(run + "/shield.jsonl");
-  ASSERT_FALSE(interventions.empty());
-  const Sections s = read_sections(run + "/checkpoints/latest.ckpt", "SARADCKPT");
-  rl::ReplayBuffer replay(15000, 40);
-  std::istringstream in(s.at("replay"));
-  replay.load(in);
-  ASSERT_EQ(replay.size(), 400 + static_cast<int>(interventions.size()));
+  const ShieldedRun run = train_shielded(dir_->path() + "/run-penalized", model_path(), {"shield.penalize_proposals=true"});
+  ASSERT_FALSE(run.interventions.empty());
+  const rl::ReplayBuffer& replay = *run.replay;
+  ASSERT_EQ(replay.size(), 400 + static_cast<int>(run.interventions.size()));
   int index = 0, step = 0;  // walk the buffer: one transition per step, a penalty before each replaced one
-  for (const std::string& line : interventions) {
+  for (const std::string& line : run.interventions) {
     const json j = json::parse(line);
     index += j["step"].get<int>() - 1 - step;
     step = j["step"].get<int>();
