@@ -35,6 +35,7 @@ struct Image {
   int width = 0, height = 0;
   std::vector<uint8_t> pixels;
 
+  // w x h pixels, all road colour.
   void resize(int w, int h) {
     width = w;
     height = h;

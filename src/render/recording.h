@@ -3,6 +3,8 @@
 // scene text) and its outcome (reward, speed, crash).
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
