@@ -4,6 +4,7 @@
 #include <random>
 
 #include "base/error.h"
+#include "expert/memory_guidance.h"
 #include "expert/rule_expert.h"
 #include "expert/scene_text.h"
 #include "rl/dqn.h"
@@ -21,6 +22,7 @@ void add_policy_options(CLI::App* cmd, PolicyOptions* o) {
   cmd->add_option("--env", o->env, "Env preset when no --run is given")->capture_default_str();
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
       ->capture_default_str();
+  cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");
   cmd->add_option("--shield", o->shield, "off, or all: the safety shield screens every action")->capture_default_str();
   cmd->add_option("--predictor", o->predictor, "Predictor file of the shield (default: the run's)");
   cmd->add_option("--threshold", o->threshold, "Shield threshold on P(collision) (default 0.5)");
@@ -32,6 +34,32 @@ train::TrainConfig run_config(const std::string& run) {
   const std::string path = run + "/config.toml";
   if (!fs::exists(path)) throw InputError(run + ": not a run directory (no config.toml)");
   return train::load_train_config(path, {});
+}
+
+// The rule expert consulting a memory's reflections, with what it holds on to.
+struct GuidedRule {
+  std::unique_ptr<memory::Embedder> embedder;
+  std::unique_ptr<memory::Memory> memory;
+  std::unique_ptr<expert::MemoryGuidance> guidance;
+  std::unique_ptr<expert::Expert> expert;
+};
+
+std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const train::MemoryConfig& m) {
+  expert::RuleExpertOptions options;
+  options.lookahead_steps = o.lookahead;
+  if (o.memory.empty()) return std::make_shared<expert::RuleExpert>(options);
+  if (!fs::exists(o.memory)) throw InputError("--memory " + o.memory + ": no such file");
+  auto g = std::make_shared<GuidedRule>();
+  g->embedder = memory::make_scene_embedder();
+  const auto [embedder, dimension] = memory::Memory::embedder_of(o.memory);
+  if (embedder != g->embedder->name())
+    throw InputError("--memory " + o.memory + ": embedded with '" + embedder + "'; only '" + g->embedder->name() +
+                     "' memories can be consulted offline");
+  g->memory = std::make_unique<memory::Memory>(o.memory, embedder, dimension);
+  g->guidance = std::make_unique<expert::MemoryGuidance>(*g->memory, *g->embedder, m.retrieval_options(),
+                                                         m.memory_override_distance);
+  g->expert = std::make_unique<expert::MemoryGuidedRuleExpert>(options, *g->guidance);
+  return std::shared_ptr<expert::Expert>(g, g->expert.get());
 }
 
 render::StepNote choice(int action, const char* source) {
@@ -64,9 +92,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     auto rng = std::make_shared<std::mt19937_64>(o.seed);
     p.decide = [rng](const sim::HighwayEnv&) { return choice(static_cast<int>((*rng)() % sim::kNumActions), "random"); };
   } else if (o.policy == "rule") {
-    expert::RuleExpertOptions options;
-    options.lookahead_steps = o.lookahead;
-    auto rule = std::make_shared<expert::RuleExpert>(options);
+    std::shared_ptr<expert::Expert> rule = rule_expert(o, config ? config->memory : train::MemoryConfig{});
     p.decide = [rule](const sim::HighwayEnv& env) {
       const expert::Decision d = rule->decide(expert::context_of(env, 0));
       render::StepNote note = choice(d.action, d.source == expert::DecisionSource::kMemory ? "memory" : "expert");
@@ -77,6 +103,10 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     p.decide = [](const sim::HighwayEnv&) { return choice(sim::kIdle, "idle"); };
   } else {
     throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, random, idle");
+  }
+  if (!o.memory.empty()) {
+    if (o.policy != "rule") throw InputError("--memory: only the rule policy consults a memory");
+    p.name += "+memory";
   }
   if (o.shield == "off") return p;
   if (o.shield != "all") throw InputError("--shield: expected off or all (the shield screens every action of the policy)");

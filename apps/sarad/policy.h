@@ -22,12 +22,13 @@ struct PolicyOptions {
   std::string env = "sarad";  // preset when no run is given
   uint64_t seed = 1000000;    // random: its generator's seed
   int lookahead = 2;          // rule: its simulator lookahead [policy steps]
+  std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
   std::string shield = "off"; // "off" or "all"
   std::string predictor;      // default: the run's [shield] predictor
   double threshold = -1;      // < 0: the shield's default
 };
 
-// --run, --checkpoint, --policy, --env, --lookahead, --shield, --predictor, --threshold.
+// --run, --checkpoint, --policy, --env, --lookahead, --memory, --shield, --predictor, --threshold.
 void add_policy_options(CLI::App* cmd, PolicyOptions* options);
 
 struct DrivingPolicy {
@@ -35,6 +36,7 @@ struct DrivingPolicy {
   sim::EnvConfig env;  // the run's env, or the preset
   // The decision for the env's state: action, source ("agent", "expert",
   // "memory", "shield", "random", "idle"), the shield's risk and reason.
+  // Not thread-safe.
   std::function<render::StepNote(const sim::HighwayEnv&)> decide;
   std::shared_ptr<safety::Shield> shield;  // null without one
   std::string predictor;                   // the shield's predictor file

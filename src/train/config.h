@@ -26,6 +26,7 @@
 #include "expert/rule_expert.h"
 #include "imitation/discriminator.h"
 #include "llm/settings.h"
+#include "memory/memory.h"
 #include "rl/dqn.h"
 #include "safety/shield.h"
 #include "sim/config.h"
@@ -72,6 +73,13 @@ struct MemoryConfig {
   double memory_write_prob = 0.2;        // per collision-free expert step (the paper)
   double memory_override_distance = 0.02;  // rule expert: cosine distance within which a reflection decides
   bool enabled() const { return retrieval == "hnsw-mmr"; }
+  memory::RetrievalOptions retrieval_options() const {
+    memory::RetrievalOptions o;
+    o.k = k;
+    o.fetch_k = fetch_k;
+    o.lambda = lambda;
+    return o;
+  }
 };
 
 struct RunConfig {

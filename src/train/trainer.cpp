@@ -381,11 +381,8 @@ void Trainer::open_memory() {
                   ? memory::make_openai_embedder(*llm_, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
                   : memory::make_scene_embedder();
   memory_ = std::make_unique<memory::Memory>(m.memory_path, embedder_->name(), embedder_->dimension());
-  memory::RetrievalOptions options;
-  options.k = m.k;
-  options.fetch_k = m.fetch_k;
-  options.lambda = m.lambda;
-  guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, options, m.memory_override_distance);
+  guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, m.retrieval_options(),
+                                                       m.memory_override_distance);
   memory_rng_.seed(stream_seed(config_.run.seed, kStreamMemory));
   memory_counts_.size_at_start = static_cast<int64_t>(memory_->size());
   std::error_code ec;

@@ -259,5 +259,35 @@ TEST(MemoryInTraining, WritesAboutAFifthOfTheCollisionFreeExpertSteps) {
   EXPECT_GT(memory["retrievals"].get<int>(), 0);
 }
 
+TEST(MemoryInDecisions, TheRulePolicyFollowsAStoredReflectionOnTheSameScene) {
+  TempDir dir;
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  env.reset(3);  // the ego starts in lane 3, where the rules keep IDLE/FASTER, never SLOWER at once
+  auto embedder = make_scene_embedder();
+  {
+    Memory m(dir.file("m.sqlite"), embedder->name(), embedder->dimension());
+    Entry reflection = entry_with(embedder->embed({{&env.config(), &env.state(), ""}}).front(), 0, Kind::kReflection);
+    reflection.action = sim::kSlower;
+    m.insert({reflection});
+  }
+  const std::string html = dir.file("replay.html");
+  const testing::RunResult r = testing::run_sarad(
+      {"render", "--policy", "rule", "--memory", dir.file("m.sqlite"), "--episode-seed", "3", "--out", html});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string page = testing::read_text(html);
+  const std::string marker = "id=\"episode\">";
+  const size_t data = page.find(marker) + marker.size();
+  const json steps = json::parse(page.substr(data, page.find("</script>", data) - data))["steps"];
+  EXPECT_EQ(steps[0]["action"], "SLOWER");
+  EXPECT_EQ(steps[0]["source"], "memory");
+  EXPECT_EQ(steps[1]["source"], "expert") << "the next scene is another one";
+  const testing::RunResult e = testing::run_sarad(
+      {"eval", "--policy", "rule", "--memory", dir.file("m.sqlite"), "--episodes", "2", "--out", dir.file("eval.json")});
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("\"policy\": \"rule+memory\""), std::string::npos) << e.out;
+  testing::expect_input_error({"eval", "--policy", "random", "--memory", dir.file("m.sqlite")}, "--memory: only the rule policy");
+  testing::expect_input_error({"eval", "--policy", "rule", "--memory", dir.file("none.sqlite")}, "no such file");
+}
+
 }  // namespace
 }  // namespace sarad::memory
