@@ -70,10 +70,11 @@ inline std::string shell_quote(const std::string& s) {
   return q + "'";
 }
 
-// Runs build/sarad with the arguments (each quoted for the shell).
-inline RunResult run_sarad(const std::vector<std::string>& args) {
+// Runs build/sarad with the arguments (each quoted for the shell), after
+// `shell_prefix` (e.g. "ulimit -f 16;") when given.
+inline RunResult run_sarad(const std::vector<std::string>& args, const std::string& shell_prefix = "") {
   TempDir dir;
-  std::string command = shell_quote(SARAD_BINARY);
+  std::string command = shell_prefix + " exec " + shell_quote(SARAD_BINARY);
   for (const auto& a : args) command += " " + shell_quote(a);
   command += " >" + dir.file("out") + " 2>" + dir.file("err");
   const int status = std::system(command.c_str());

@@ -80,6 +80,9 @@ int main(int argc, char** argv) {
   } catch (const sarad::InputError& e) {
     std::fprintf(stderr, "sarad: error: %s\n", e.what());
     return 2;
+  } catch (const sarad::EnvironmentError& e) {
+    std::fprintf(stderr, "sarad: error: %s\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sarad: internal error: %s\n", e.what());
     return 1;

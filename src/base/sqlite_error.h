@@ -1,0 +1,32 @@
+// The error kind (base/error.h) of a failed SQLite call, for the modules that
+// keep their state in SQLite (llm's cache, memory).
+//
+// A file that is not a database, is corrupt or holds other tables is the
+// input's fault (InputError); a database that is busy, locked, read-only,
+// full or fails its I/O is the environment's (EnvironmentError).
+#pragma once
+
+#include <sqlite3.h>
+
+#include <string>
+
+#include "base/error.h"
+
+namespace sarad {
+
+[[noreturn]] inline void throw_sqlite_error(int result_code, const std::string& message) {
+  switch (result_code & 0xff) {  // the primary code of an extended one
+    case SQLITE_ERROR:
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+    case SQLITE_MISMATCH:
+    case SQLITE_CONSTRAINT:
+    case SQLITE_FORMAT:
+    case SQLITE_RANGE:
+      throw InputError(message);
+    default:
+      throw EnvironmentError(message);
+  }
+}
+
+}  // namespace sarad

@@ -1,0 +1,42 @@
+// A training run's directory and the one way its files are written.
+//
+//   config.toml        the fully resolved config
+//   episodes.csv       one row per finished episode
+//   summary.json       the paper's metrics over the whole run and the last window
+//   train.log          progress and events (also on stderr)
+//   shield.jsonl, decisions.jsonl, reflections.jsonl   one line per event
+//   checkpoints/latest.ckpt   everything needed to continue exactly
+//
+// Appends are checked: a full disk, a file-size limit or an unwritable
+// directory throws EnvironmentError naming the file, so no row is dropped
+// silently. A RunDirectory without a path (benchmarks) writes nothing.
+#pragma once
+
+#include <string>
+
+namespace sarad::train {
+
+class RunDirectory {
+ public:
+  RunDirectory() = default;  // no files
+  explicit RunDirectory(std::string path) : path_(std::move(path)) {}
+
+  // Creates `path` for a new run. Throws InputError when it holds a run or
+  // is not a directory, EnvironmentError when it cannot be created.
+  static RunDirectory create(const std::string& path);
+
+  bool has_files() const { return !path_.empty(); }
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+  std::string latest_checkpoint() const { return file("checkpoints/latest.ckpt"); }
+
+  // Appends whole lines to the run's file `name`.
+  void append(const std::string& name, const std::string& lines) const;
+  // A line for train.log and stderr.
+  void log(const std::string& line) const;
+
+ private:
+  std::string path_;
+};
+
+}  // namespace sarad::train
