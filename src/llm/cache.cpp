@@ -5,7 +5,7 @@
 
 #include <mutex>
 
-#include "base/error.h"
+#include "base/sqlite_error.h"
 
 namespace sarad::llm {
 
@@ -22,6 +22,34 @@ std::string sha256_hex(const std::string& text) {
   return out;
 }
 
+// A prepared statement of the cache, finalised on scope exit; a failure
+// names the cache file and the kind of error it is.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql, const std::string& path) : db_(db), path_(path) {
+    const int rc = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr);
+    if (rc != SQLITE_OK) throw_sqlite_error(rc, path + ": not a usable LLM cache (" + sqlite3_errmsg(db) + ")");
+  }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  void bind(int i, const std::string& s) { sqlite3_bind_text(stmt_, i, s.data(), static_cast<int>(s.size()), SQLITE_TRANSIENT); }
+  // True while rows come; throws on a failed step.
+  bool step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw_sqlite_error(rc, path_ + ": LLM cache: " + sqlite3_errmsg(db_));
+  }
+  std::string text(int i) {
+    return std::string(reinterpret_cast<const char*>(sqlite3_column_text(stmt_, i)),
+                       static_cast<size_t>(sqlite3_column_bytes(stmt_, i)));
+  }
+
+ private:
+  sqlite3* db_;
+  const std::string& path_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
 struct ResponseCache::Impl {
   sqlite3* db = nullptr;
   std::mutex mutex;  // one connection, used by the client's workers in turn
@@ -29,22 +57,24 @@ struct ResponseCache::Impl {
 
   void exec(const char* sql) {
     char* error = nullptr;
-    if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error);
+    if (rc != SQLITE_OK) {
       const std::string what = error ? error : "unknown error";
       sqlite3_free(error);
-      throw InputError(path + ": not a usable LLM cache (" + what + ")");
+      throw_sqlite_error(rc, path + ": not a usable LLM cache (" + what + ")");
     }
   }
 };
 
 ResponseCache::ResponseCache(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
-  if (sqlite3_open_v2(path.c_str(), &impl_->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
+  const int rc = sqlite3_open_v2(path.c_str(), &impl_->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                                 nullptr);
+  if (rc != SQLITE_OK) {
     const std::string what = impl_->db ? sqlite3_errmsg(impl_->db) : "out of memory";
     sqlite3_close(impl_->db);
     impl_->db = nullptr;
-    throw InputError(path + ": cannot open the LLM cache (" + what + ")");
+    throw_sqlite_error(rc, path + ": cannot open the LLM cache (" + what + ")");
   }
   sqlite3_busy_timeout(impl_->db, 10000);
   try {
@@ -69,27 +99,25 @@ std::string ResponseCache::key(const std::string& base_url, const std::string& e
 
 std::optional<std::string> ResponseCache::get(const std::string& key) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  sqlite3_stmt* stmt = nullptr;
-  sqlite3_prepare_v2(impl_->db, "SELECT response FROM responses WHERE key = ?", -1, &stmt, nullptr);
-  sqlite3_bind_text(stmt, 1, key.c_str(), static_cast<int>(key.size()), SQLITE_TRANSIENT);
-  std::optional<std::string> out;
-  if (sqlite3_step(stmt) == SQLITE_ROW) {
-    out = std::string(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)),
-                      static_cast<size_t>(sqlite3_column_bytes(stmt, 0)));
-  }
-  sqlite3_finalize(stmt);
-  return out;
+  Statement s(impl_->db, "SELECT response FROM responses WHERE key = ?", impl_->path);
+  s.bind(1, key);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
 }
 
 void ResponseCache::put(const std::string& key, const std::string& response) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  sqlite3_stmt* stmt = nullptr;
-  sqlite3_prepare_v2(impl_->db, "INSERT OR REPLACE INTO responses (key, response) VALUES (?, ?)", -1, &stmt, nullptr);
-  sqlite3_bind_text(stmt, 1, key.c_str(), static_cast<int>(key.size()), SQLITE_TRANSIENT);
-  sqlite3_bind_text(stmt, 2, response.c_str(), static_cast<int>(response.size()), SQLITE_TRANSIENT);
-  const int rc = sqlite3_step(stmt);
-  sqlite3_finalize(stmt);
-  if (rc != SQLITE_DONE) throw InputError(impl_->path + ": cannot write the LLM cache (" + sqlite3_errmsg(impl_->db) + ")");
+  Statement s(impl_->db, "INSERT OR REPLACE INTO responses (key, response) VALUES (?, ?)", impl_->path);
+  s.bind(1, key);
+  s.bind(2, response);
+  s.step();
+}
+
+void ResponseCache::erase(const std::string& key) {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  Statement s(impl_->db, "DELETE FROM responses WHERE key = ?", impl_->path);
+  s.bind(1, key);
+  s.step();
 }
 
 }  // namespace sarad::llm

@@ -13,14 +13,16 @@ namespace sarad::llm {
 
 class ResponseCache {
  public:
-  // Opens or creates `path`. Throws InputError naming the file when it cannot
-  // be opened or is not a sarad cache.
+  // Opens or creates `path`. Throws InputError naming the file when it is not
+  // a sarad cache, EnvironmentError when the file system or SQLite fails
+  // (also from get, put and erase).
   explicit ResponseCache(const std::string& path);
   ~ResponseCache();
 
   static std::string key(const std::string& base_url, const std::string& endpoint, const std::string& body);
   std::optional<std::string> get(const std::string& key);
   void put(const std::string& key, const std::string& response);  // replaces; thread-safe
+  void erase(const std::string& key);                              // thread-safe
 
  private:
   struct Impl;

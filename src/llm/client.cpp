@@ -121,17 +121,13 @@ const json& field(const json& j, const char* key, const std::string& endpoint) {
 void read_usage(const json& j, Completion* c);
 
 // Runs `read` on an answer's body; a body that is not the API's answer is
-// a kBadResponse failure (counted in `stats`).
+// a kBadResponse failure.
 template <typename Read>
-void read_body(Stats* stats, const std::string& endpoint, const std::string& body, Read read) {
+void read_body(const std::string& endpoint, const std::string& body, Read read) {
   try {
     read(json::parse(body));
   } catch (const json::exception& e) {
-    stats->record_failure(FailureKind::kBadResponse);
     throw Failure(FailureKind::kBadResponse, 200, endpoint + ": unreadable answer (" + e.what() + ")");
-  } catch (const Failure&) {
-    stats->record_failure(FailureKind::kBadResponse);
-    throw;
   }
 }
 
@@ -160,7 +156,7 @@ void read_usage(const json& j, Completion* c) {
 struct Client::Pool {
   Pool(Client* client, int threads) {
     for (int i = 0; i < threads; ++i) {
-      workers.emplace_back([this, client, transport = client->transports_(client->settings_)]() mutable {
+      workers.emplace_back([this, client, transport = make_http_transport(client->settings_)]() mutable {
         for (;;) {
           std::packaged_task<Completion(Transport&)> task;
           {
@@ -200,8 +196,7 @@ struct Client::Pool {
   std::vector<std::thread> workers;
 };
 
-Client::Client(Settings settings, TransportFactory transports)
-    : settings_(std::move(settings)), transports_(std::move(transports)) {
+Client::Client(Settings settings) : settings_(std::move(settings)) {
   if (settings_.model.empty()) throw InputError("[llm] model: not set (e.g. model = \"qwen-plus\")");
   path_prefix_ = parse_base_url(settings_.base_url).path;
   try {
@@ -215,24 +210,31 @@ Client::Client(Settings settings, TransportFactory transports)
       throw InputError("[llm] api_key_env: the environment variable " + settings_.api_key_env + " is not set");
   }
   if (settings_.cache_mode != CacheMode::kOff) cache_ = std::make_unique<ResponseCache>(settings_.cache_path);
-  own_transport_ = transports_(settings_);
+  own_transport_ = make_http_transport(settings_);
   pool_ = std::make_unique<Pool>(this, std::max(1, settings_.max_in_flight));
 }
 
 Client::~Client() = default;  // the pool joins its workers first (declared last)
 
-std::string Client::post_json(Transport& transport, const std::string& endpoint, const std::string& body,
-                              bool cacheable, bool* cached, double* latency) {
+void Client::post_json(Transport& transport, const std::string& endpoint, const std::string& body,
+                       const std::function<void(const std::string&)>& read, bool* cached, double* latency) {
   const double start = now_s();
   *cached = false;
   std::string key;
-  if (cache_ && cacheable) {
+  if (cache_) {
     key = ResponseCache::key(settings_.base_url, endpoint, body);
     if (std::optional<std::string> hit = cache_->get(key)) {
-      stats_.record_cache_hit();
-      *cached = true;
-      *latency = now_s() - start;
-      return *hit;
+      try {
+        read(*hit);
+        stats_.record_cache_hit();
+        *cached = true;
+        *latency = now_s() - start;
+        return;
+      } catch (const Failure& f) {
+        if (f.kind() != FailureKind::kBadResponse) throw;
+        stats_.record_cache_drop();  // written by an older sarad or damaged: ask again
+        if (settings_.cache_mode == CacheMode::kReadWrite) cache_->erase(key);
+      }
     }
     if (settings_.cache_mode == CacheMode::kReadOnly) {
       stats_.record_failure(FailureKind::kCacheMiss);
@@ -249,9 +251,15 @@ std::string Client::post_json(Transport& transport, const std::string& endpoint,
       kind = r.error == HttpResponse::Error::kTimeout ? FailureKind::kTimeout : FailureKind::kConnection;
       message = r.error_text;
     } else if (r.status == 200) {
-      if (cache_ && cacheable) cache_->put(key, r.body);
+      try {
+        read(r.body);  // a malformed answer throws here, before the cache sees it
+      } catch (const Failure& f) {
+        stats_.record_failure(f.kind());
+        throw;
+      }
+      if (cache_) cache_->put(key, r.body);
       *latency = now_s() - start;
-      return r.body;
+      return;
     } else {
       kind = classify(r.status, r.body);
       message = "HTTP " + std::to_string(r.status) + ": " + server_message(r.body);
@@ -283,21 +291,24 @@ Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   }
   const std::string endpoint = "/chat/completions";
   Completion c;
-  const std::string text = post_json(transport, endpoint, body.dump(), true, &c.cached, &c.latency_s);
-  read_body(&stats_, endpoint, text, [&](const json& j) {
-    const json& choice = first_choice(j, endpoint, settings_.model, &c);
-    const json& message = field(choice, "message", endpoint);
-    if (message.contains("content") && message["content"].is_string()) c.text = message["content"].get<std::string>();
-    if (choice.contains("logprobs") && choice["logprobs"].is_object() && choice["logprobs"].contains("content") &&
-        choice["logprobs"]["content"].is_array()) {
-      for (const json& t : choice["logprobs"]["content"]) {
-        TokenLogprobs tl{t.value("token", ""), t.value("logprob", 0.0), {}};
-        if (t.contains("top_logprobs") && t["top_logprobs"].is_array())
-          for (const json& alt : t["top_logprobs"]) tl.top.emplace_back(alt.value("token", ""), alt.value("logprob", 0.0));
-        c.logprobs.push_back(std::move(tl));
+  post_json(transport, endpoint, body.dump(), [&](const std::string& text) {
+    Completion parsed;
+    read_body(endpoint, text, [&](const json& j) {
+      const json& choice = first_choice(j, endpoint, settings_.model, &parsed);
+      const json& message = field(choice, "message", endpoint);
+      if (message.contains("content") && message["content"].is_string()) parsed.text = message["content"].get<std::string>();
+      if (choice.contains("logprobs") && choice["logprobs"].is_object() && choice["logprobs"].contains("content") &&
+          choice["logprobs"]["content"].is_array()) {
+        for (const json& t : choice["logprobs"]["content"]) {
+          TokenLogprobs tl{t.value("token", ""), t.value("logprob", 0.0), {}};
+          if (t.contains("top_logprobs") && t["top_logprobs"].is_array())
+            for (const json& alt : t["top_logprobs"]) tl.top.emplace_back(alt.value("token", ""), alt.value("logprob", 0.0));
+          parsed.logprobs.push_back(std::move(tl));
+        }
       }
-    }
-  });
+    });
+    c = std::move(parsed);
+  }, &c.cached, &c.latency_s);
   if (!c.cached) stats_.record_answer(c);
   return c;
 }
@@ -323,26 +334,29 @@ Completion Client::complete(const std::string& prompt, int max_tokens, int logpr
   const std::string endpoint = "/completions";
   Completion c;
   std::lock_guard<std::mutex> lock(own_transport_mutex_);
-  const std::string text = post_json(*own_transport_, endpoint, body.dump(), true, &c.cached, &c.latency_s);
-  read_body(&stats_, endpoint, text, [&](const json& j) {
-    const json& choice = first_choice(j, endpoint, body["model"].get<std::string>(), &c);
-    c.text = choice.value("text", "");
-    // legacy layout: tokens[], token_logprobs[], top_logprobs[{token: logprob}]
-    if (choice.contains("logprobs") && choice["logprobs"].is_object()) {
-      const json& lp = choice["logprobs"];
-      const json tokens = lp.value("tokens", json::array());
-      const json token_lp = lp.value("token_logprobs", json::array());
-      const json tops = lp.value("top_logprobs", json::array());
-      for (size_t i = 0; i < tops.size(); ++i) {
-        TokenLogprobs tl;
-        if (i < tokens.size() && tokens[i].is_string()) tl.token = tokens[i].get<std::string>();
-        if (i < token_lp.size() && token_lp[i].is_number()) tl.logprob = token_lp[i].get<double>();
-        if (tops[i].is_object())
-          for (const auto& [token, value] : tops[i].items()) tl.top.emplace_back(token, value.get<double>());
-        c.logprobs.push_back(std::move(tl));
+  post_json(*own_transport_, endpoint, body.dump(), [&](const std::string& text) {
+    Completion parsed;
+    read_body(endpoint, text, [&](const json& j) {
+      const json& choice = first_choice(j, endpoint, body["model"].get<std::string>(), &parsed);
+      parsed.text = choice.value("text", "");
+      // legacy layout: tokens[], token_logprobs[], top_logprobs[{token: logprob}]
+      if (choice.contains("logprobs") && choice["logprobs"].is_object()) {
+        const json& lp = choice["logprobs"];
+        const json tokens = lp.value("tokens", json::array());
+        const json token_lp = lp.value("token_logprobs", json::array());
+        const json tops = lp.value("top_logprobs", json::array());
+        for (size_t i = 0; i < tops.size(); ++i) {
+          TokenLogprobs tl;
+          if (i < tokens.size() && tokens[i].is_string()) tl.token = tokens[i].get<std::string>();
+          if (i < token_lp.size() && token_lp[i].is_number()) tl.logprob = token_lp[i].get<double>();
+          if (tops[i].is_object())
+            for (const auto& [token, value] : tops[i].items()) tl.top.emplace_back(token, value.get<double>());
+          parsed.logprobs.push_back(std::move(tl));
+        }
       }
-    }
-  });
+    });
+    c = std::move(parsed);
+  }, &c.cached, &c.latency_s);
   if (!c.cached) stats_.record_answer(c);
   return c;
 }
@@ -363,22 +377,24 @@ std::vector<std::vector<float>> Client::embed(const std::vector<std::string>& in
     if (dimensions) body["dimensions"] = *dimensions;
     bool cached = false;
     double latency = 0;
-    const std::string text = post_json(*own_transport_, endpoint, body.dump(), true, &cached, &latency);
-    std::vector<std::vector<float>> part(n);
-    read_body(&stats_, endpoint, text, [&](const json& j) {
-      const json& data = field(j, "data", endpoint);
-      if (!data.is_array() || data.size() != n)
-        throw Failure(FailureKind::kBadResponse, 200, endpoint + ": expected " + std::to_string(n) + " embeddings");
-      for (const json& d : data) {
-        const size_t index = d.value("index", size_t{0});
-        if (index >= n || !part[index].empty()) throw Failure(FailureKind::kBadResponse, 200, endpoint + ": bad index");
-        part[index] = d.at("embedding").get<std::vector<float>>();
-        if (dimensions && static_cast<int>(part[index].size()) != *dimensions)
-          throw Failure(FailureKind::kBadResponse, 200,
-                        endpoint + ": embedding of " + std::to_string(part[index].size()) + " values, expected " +
-                            std::to_string(*dimensions));
-      }
-    });
+    std::vector<std::vector<float>> part;
+    post_json(*own_transport_, endpoint, body.dump(), [&](const std::string& text) {
+      part.assign(n, {});
+      read_body(endpoint, text, [&](const json& j) {
+        const json& data = field(j, "data", endpoint);
+        if (!data.is_array() || data.size() != n)
+          throw Failure(FailureKind::kBadResponse, 200, endpoint + ": expected " + std::to_string(n) + " embeddings");
+        for (const json& d : data) {
+          const size_t index = d.value("index", size_t{0});
+          if (index >= n || !part[index].empty()) throw Failure(FailureKind::kBadResponse, 200, endpoint + ": bad index");
+          part[index] = d.at("embedding").get<std::vector<float>>();
+          if (dimensions && static_cast<int>(part[index].size()) != *dimensions)
+            throw Failure(FailureKind::kBadResponse, 200,
+                          endpoint + ": embedding of " + std::to_string(part[index].size()) + " values, expected " +
+                              std::to_string(*dimensions));
+        }
+      });
+    }, &cached, &latency);
     for (auto& v : part) out.push_back(std::move(v));
   }
   return out;

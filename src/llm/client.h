@@ -25,10 +25,9 @@ namespace sarad::llm {
 
 class Client {
  public:
-  using TransportFactory = std::function<std::unique_ptr<Transport>(const Settings&)>;
   // Throws InputError when the settings are unusable (no model, a bad
   // base_url or extra_body_json, an unset key variable, an unopenable cache).
-  explicit Client(Settings settings, TransportFactory transports = make_http_transport);
+  explicit Client(Settings settings);
   ~Client();
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
@@ -51,14 +50,16 @@ class Client {
 
  private:
   struct Pool;
-  // Sends `body` (retrying) or serves it from the cache; the answer's body.
-  std::string post_json(Transport& transport, const std::string& endpoint, const std::string& body, bool cacheable,
-                        bool* cached, double* latency);
+  // Sends `body` (retrying) or serves it from the cache and hands the
+  // answer's body to `read`, which throws Failure(kBadResponse) on a body
+  // that is not the API's answer. Only bodies `read` accepted are cached; a
+  // cached body it rejects is dropped (counted) and fetched again.
+  void post_json(Transport& transport, const std::string& endpoint, const std::string& body,
+                 const std::function<void(const std::string&)>& read, bool* cached, double* latency);
   Completion chat_on(Transport& transport, const ChatRequest& request);
 
   Settings settings_;
   std::string path_prefix_;  // base_url's path, e.g. "/v1"
-  TransportFactory transports_;
   std::unique_ptr<Transport> own_transport_;  // for the blocking calls
   std::mutex own_transport_mutex_;
   std::unique_ptr<class ResponseCache> cache_;

@@ -20,6 +20,7 @@ std::string StatsSnapshot::to_json() const {
   }
   return nlohmann::json{{"calls", calls},
                         {"cache_hits", cache_hits},
+                        {"cache_dropped", cache_dropped},
                         {"requests", requests},
                         {"retries", retries},
                         {"failed_calls", failed_calls()},
@@ -36,6 +37,11 @@ void Stats::record_cache_hit() {
   std::lock_guard<std::mutex> lock(mutex_);
   ++counts_.calls;
   ++counts_.cache_hits;
+}
+
+void Stats::record_cache_drop() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++counts_.cache_dropped;
 }
 
 void Stats::record_request(bool retry) {

@@ -14,6 +14,7 @@ namespace sarad::llm {
 struct StatsSnapshot {
   int64_t calls = 0;        // logical calls (cache hits included)
   int64_t cache_hits = 0;
+  int64_t cache_dropped = 0;  // cached answers that no longer parsed: dropped and fetched again
   int64_t requests = 0;     // HTTP requests sent (retries included)
   int64_t retries = 0;
   std::array<int64_t, kNumFailureKinds> failures{};  // calls that failed for good, by kind
@@ -27,6 +28,7 @@ struct StatsSnapshot {
 class Stats {
  public:
   void record_cache_hit();
+  void record_cache_drop();
   void record_request(bool retry);
   void record_answer(const Completion& c);
   void record_failure(FailureKind kind);

@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
+#include "llm/cache.h"
 #include "llm/client.h"
 #include "llm/logprobs.h"
 #include "support/openai_stub.h"
@@ -184,6 +185,34 @@ TEST(LlmClient, TheCacheServesARerunWithoutRequests) {
   } catch (const Failure& f) {
     EXPECT_EQ(f.kind(), FailureKind::kCacheMiss);
   }
+  EXPECT_EQ(server.requests(), 3);
+}
+
+TEST(LlmClient, OnlyAnswersThatParseAreCached) {
+  sarad::testing::TempDir dir;
+  const std::string cache = dir.path() + "/cache.sqlite";
+  StubServer server;
+  server.script({{200, "{\"choices\": [", "", 0, false}});  // a 200 that is not an answer
+  {
+    Client client(settings_for(server, cache));
+    EXPECT_EQ(failure_of(client), FailureKind::kBadResponse);
+    EXPECT_FALSE(client.chat(hello()).cached);  // asked again, not served the broken body
+    EXPECT_TRUE(client.chat(hello()).cached);
+  }
+  EXPECT_EQ(server.requests(), 2);
+
+  // an entry that no longer parses (an older sarad, a damaged file) is
+  // dropped and fetched again, then served as usual
+  const std::string key = ResponseCache::key(server.base_url(), "/chat/completions", server.bodies().back());
+  ResponseCache(cache).put(key, "{\"choices\": []}");
+  Client client(settings_for(server, cache));
+  const Completion c = client.chat(hello());
+  EXPECT_FALSE(c.cached);
+  EXPECT_NE(c.text.find("Response to user"), std::string::npos);
+  EXPECT_EQ(client.stats().cache_dropped, 1);
+  EXPECT_EQ(client.stats().failed_calls(), 0);
+  EXPECT_EQ(server.requests(), 3);
+  EXPECT_TRUE(client.chat(hello()).cached);
   EXPECT_EQ(server.requests(), 3);
 }
 
