@@ -12,6 +12,9 @@ namespace {
 
 constexpr size_t kM = 16;
 constexpr size_t kEfConstruction = 100;  // Chroma's default
+// The least capacity of a graph: hnswlib sizes a loaded index by its element
+// count, which for an empty one is 0, and doubling 0 frees its buffers.
+constexpr size_t kMinCapacity = 16;
 
 }  // namespace
 
@@ -32,15 +35,17 @@ struct HnswIndex::Impl {
 };
 
 HnswIndex::HnswIndex(int dimension, size_t capacity) : impl_(std::make_unique<Impl>(dimension)), dimension_(dimension) {
-  impl_->graph = std::make_unique<hnswlib::HierarchicalNSW<float>>(&impl_->space, std::max<size_t>(capacity, 16), kM,
+  impl_->graph = std::make_unique<hnswlib::HierarchicalNSW<float>>(&impl_->space, std::max(capacity, kMinCapacity), kM,
                                                                   kEfConstruction, 100);
 }
 
 HnswIndex::~HnswIndex() = default;
 
 std::unique_ptr<HnswIndex> HnswIndex::load(const std::string& path, int dimension) {
-  auto index = std::make_unique<HnswIndex>(dimension, 16);
-  index->impl_->graph = std::make_unique<hnswlib::HierarchicalNSW<float>>(&index->impl_->space, path, false, 0);
+  auto index = std::make_unique<HnswIndex>(dimension, kMinCapacity);
+  // capacity: kMinCapacity, or the saved one when the index holds more
+  index->impl_->graph =
+      std::make_unique<hnswlib::HierarchicalNSW<float>>(&index->impl_->space, path, false, kMinCapacity);
   if (index->impl_->graph->data_size_ != static_cast<size_t>(dimension) * sizeof(float))
     throw std::runtime_error("index of another dimension");
   index->impl_->index_data();
@@ -54,7 +59,7 @@ size_t HnswIndex::size() const { return impl_->data.size(); }
 void HnswIndex::add(int64_t label, const float* v) {
   hnswlib::HierarchicalNSW<float>& g = *impl_->graph;
   if (g.cur_element_count >= g.max_elements_) {
-    g.resizeIndex(g.max_elements_ * 2);
+    g.resizeIndex(std::max(g.max_elements_ * 2, kMinCapacity));
     impl_->index_data();  // resizing moves the vectors
   }
   g.addPoint(v, static_cast<hnswlib::labeltype>(label));

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "base/error.h"
+#include "base/sqlite_error.h"
 #include "base/files.h"
 #include "memory/hnsw_index.h"
 #include "memory/mmr.h"
@@ -58,8 +59,8 @@ uint64_t fnv1a(const std::string& bytes) {
 class Statement {
  public:
   Statement(sqlite3* db, const char* sql, const std::string& path) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK)
-      throw InputError(path + ": not a usable memory (" + sqlite3_errmsg(db) + ")");
+    const int rc = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr);
+    if (rc != SQLITE_OK) throw_sqlite_error(rc, path + ": not a usable memory (" + sqlite3_errmsg(db) + ")");
   }
   ~Statement() { sqlite3_finalize(stmt_); }
   sqlite3_stmt* get() { return stmt_; }
@@ -73,7 +74,7 @@ class Statement {
     const int rc = sqlite3_step(stmt_);
     if (rc == SQLITE_ROW) return true;
     if (rc == SQLITE_DONE) return false;
-    throw InputError(std::string("memory: ") + sqlite3_errmsg(db_));
+    throw_sqlite_error(rc, std::string("memory: ") + sqlite3_errmsg(db_));
   }
   std::string text(int i) {
     const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, i));
@@ -162,10 +163,11 @@ struct Memory::Impl {
 
   void exec(const char* sql) {
     char* error = nullptr;
-    if (sqlite3_exec(db, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error);
+    if (rc != SQLITE_OK) {
       const std::string what = error ? error : "unknown error";
       sqlite3_free(error);
-      throw InputError(path + ": " + what);
+      throw_sqlite_error(rc, path + ": " + what);
     }
   }
   std::string index_path() const { return path + ".hnsw"; }
@@ -208,11 +210,12 @@ Memory::Memory(const std::string& path, const std::string& embedder, int dimensi
   m.path = path;
   m.embedder = embedder;
   m.dimension = dimension;
-  if (sqlite3_open_v2(path.c_str(), &m.db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
+  const int opened = sqlite3_open_v2(path.c_str(), &m.db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  if (opened != SQLITE_OK) {
     const std::string what = m.db ? sqlite3_errmsg(m.db) : "out of memory";
     sqlite3_close(m.db);
     m.db = nullptr;
-    throw InputError(path + ": cannot open the memory (" + what + ")");
+    throw_sqlite_error(opened, path + ": cannot open the memory (" + what + ")");
   }
   sqlite3_busy_timeout(m.db, 10000);
   try {

@@ -7,6 +7,11 @@
 // writes go in batched transactions, so a killed writer loses at most the
 // batch in flight and the file stays consistent. Several processes may read
 // one memory while one writes. One Memory object is used by one thread.
+// Any memory the project wrote opens: empty, partial, or killed mid-write.
+//
+// Errors: InputError for a file that is not a sarad memory or does not fit
+// the request; EnvironmentError when SQLite or the file system fails (busy,
+// locked, read-only, full, I/O), from every call.
 #pragma once
 
 #include <cstdint>
@@ -58,8 +63,8 @@ struct RetrievalOptions {
 class Memory {
  public:
   // Opens or creates `path` for `embedder` vectors of `dimension`. Throws
-  // InputError naming the file when it cannot be opened, is not a sarad
-  // memory, or holds another embedder's vectors.
+  // InputError naming the file when it is not a sarad memory or holds
+  // another embedder's vectors.
   Memory(const std::string& path, const std::string& embedder, int dimension);
   ~Memory();  // saves the index when it changed
   Memory(const Memory&) = delete;
@@ -72,9 +77,8 @@ class Memory {
   size_t size() const;
   bool index_rebuilt() const;  // the index was rebuilt when opened
 
-  // Inserts in one transaction and indexes; returns the new ids. Throws
-  // InputError (nothing of the batch is stored) on a wrong dimension or a
-  // failed write.
+  // Inserts in one transaction and indexes; returns the new ids. Nothing of
+  // the batch is stored when it throws (InputError on a wrong dimension).
   std::vector<int64_t> insert(const std::vector<Entry>& entries);
   // Deletes `run_id`'s entries committed after `step` (a resumed run
   // replays those steps).

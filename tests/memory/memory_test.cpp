@@ -203,6 +203,28 @@ TEST(MemoryStore, AMissingOrTruncatedIndexIsRebuilt) {
   EXPECT_EQ(m.size(), 500u);
 }
 
+// A memory closed before its first entry (a run stopped at start) leaves a
+// saved index of 0 elements; it must open and grow past the first resize.
+TEST(MemoryStore, AnEmptyMemoryLeftBehindOpensAndGrows) {
+  TempDir dir;
+  const std::string path = dir.file("m.sqlite");
+  { Memory m(path, "scene-v1", 18); }
+  ASSERT_TRUE(std::filesystem::exists(path + ".hnsw"));
+  std::mt19937_64 rng(8);
+  {
+    Memory m(path, "scene-v1", 18);
+    EXPECT_FALSE(m.index_rebuilt());  // the saved empty index was loaded
+    std::vector<Entry> entries;
+    for (int i = 0; i < 40; ++i) entries.push_back(entry_with(random_unit(rng, 18), i));
+    m.insert(entries);
+    EXPECT_EQ(m.nearest(m.get(33).embedding, 1, false).front().id, 33);
+  }
+  Memory m(path, "scene-v1", 18);
+  EXPECT_FALSE(m.index_rebuilt());
+  EXPECT_EQ(m.size(), 40u);
+  EXPECT_EQ(m.nearest(m.get(7).embedding, 1, false).front().id, 7);
+}
+
 TEST(MemoryStore, MixingEmbeddersIsRefused) {
   TempDir dir;
   const std::string path = dir.file("m.sqlite");
