@@ -64,6 +64,9 @@ struct Reflection {
   int frame = 0;             // index into CollisionContext::frames of the decisive state
   int corrected_action = sim::kIdle;
   std::string lesson;        // one sentence for the memory
+  // kRule or kLlm: who reflected; kFallback: the LLM's answer was unusable
+  // and the rule expert's counterfactual search answered instead
+  DecisionSource source = DecisionSource::kRule;
 };
 
 class Expert {

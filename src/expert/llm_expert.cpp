@@ -160,13 +160,14 @@ std::optional<Reflection> LlmExpert::reflect(const CollisionContext& context) {
     const ParsedAnswer p = parse_answer(c.text, scratch_->available_actions(), c.finish_reason == "length");
     if (p.action) {
       if (*p.action == context.actions[static_cast<size_t>(decisive)]) return std::nullopt;
-      return Reflection{decisive, *p.action, lesson_of(c.text)};
+      return Reflection{decisive, *p.action, lesson_of(c.text), DecisionSource::kLlm};
     }
   } catch (const llm::Failure& f) {
     if (llm::is_fatal(f.kind())) throw;
   }
-  ++reflection_fallbacks_;
-  return rule_.reflect(context);
+  std::optional<Reflection> r = rule_.reflect(context);
+  if (r) r->source = DecisionSource::kFallback;
+  return r;
 }
 
 }  // namespace sarad::expert

@@ -44,22 +44,20 @@ class LlmExpert : public Expert {
   std::vector<Decision> decide_batch(const std::vector<DecisionContext>& contexts) override;
   // Asks the model for the cause, a lesson and a corrected action for the
   // decisive frame (the last one whose action was not SLOWER); the rule
-  // expert's counterfactual search when the model's answer is unusable.
+  // expert's counterfactual search when the model's answer is unusable
+  // (source kFallback).
   std::optional<Reflection> reflect(const CollisionContext& context) override;
 
   void set_few_shots(FewShotSource source) { few_shots_ = std::move(source); }
-  int64_t reflection_fallbacks() const { return reflection_fallbacks_; }
 
  private:
   Decision fallback(const DecisionContext& context, const std::string& reason);
-  void note_failure(const class std::exception& e);
 
   llm::Client& client_;
   RuleExpert rule_;
   LlmExpertOptions options_;
   FewShotSource few_shots_;
   int consecutive_refusals_ = 0;  // HTTP 400s in a row
-  int64_t reflection_fallbacks_ = 0;
   std::unique_ptr<sim::HighwayEnv> scratch_;  // available actions of past frames
 };
 

@@ -1,5 +1,7 @@
 #include "expert/scene_text.h"
 
+#include "sim/traffic_view.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,8 +10,7 @@
 namespace sarad::expert {
 namespace {
 
-constexpr int kNeighbours = 9;       // closest vehicles considered
-constexpr double kLength = 5;        // [m]
+constexpr int kNeighbours = 9;  // closest vehicles considered
 
 std::string ordinal_lane(int lane, int lanes) {
   static const char* kOrdinals[] = {"first", "second", "third", "fourth", "fifth", "sixth"};
@@ -54,36 +55,33 @@ std::string scene_description(const sim::EnvConfig& config, const sim::EnvState&
     int lane;
     const char* relation;
   };
-  std::vector<Group> groups = {{ego.lane, "on the same lane as you"},
-                               {ego.lane - 1, "on the lane to your left"},
-                               {ego.lane + 1, "on the lane to your right"}};
-  if (ego.target_lane != ego.lane && std::abs(ego.target_lane - ego.lane) > 1) {
-    groups.push_back({ego.target_lane, "on your target lane"});
-  }
+  // lanes as the meta-actions and the traffic view count them: from the lane the ego drives to
+  const int lane = ego.target_lane;
+  const Group groups[] = {{lane, "on the same lane as you"},
+                          {lane - 1, "on the lane to your left"},
+                          {lane + 1, "on the lane to your right"}};
   std::string neighbours;
   for (const Group& g : groups) {
     if (g.lane < 0 || g.lane >= config.lanes_count) continue;
     int ahead = -1, behind = -1;
     for (int k : close) {
       const sim::Vehicle& v = state.vehicles[k];
-      if (v.lane != g.lane) continue;
-      const bool in_front = (v.x - ego.x) * ego.cos_heading + (v.y - ego.y) * ego.sin_heading > 0;
-      int& slot = in_front ? ahead : behind;
+      if (!sim::occupies_lane(v, g.lane)) continue;
+      int& slot = sim::spacing_of(ego, v).ahead ? ahead : behind;
       if (slot < 0) slot = k;  // `close` is nearest first
     }
     for (int k : {ahead, behind}) {
       if (k < 0) continue;
       const sim::Vehicle& v = state.vehicles[k];
       const bool in_front = k == ahead;
-      const double gap = std::max(std::fabs(v.x - ego.x) - kLength, 0.0);
-      const double closing = in_front ? ego.speed - v.speed : v.speed - ego.speed;  // [m/s] > 0: the gap shrinks
+      const sim::Spacing spacing = sim::spacing_of(ego, v);
       neighbours += "- Vehicle " + std::to_string(k) + " is driving " + g.relation + " and is " +
                     (in_front ? "ahead of" : "behind") + " you. The position of it is (" + fixed2(v.x) + ", " +
                     fixed2(v.y) + ") m, speed is " + fixed2(v.speed) + " m/s, acceleration is " +
                     fixed2(v.acceleration) + " m/s^2, and lane position is " + fixed2(v.x) + " m. The gap is " +
-                    fixed2(gap) + " m, its speed relative to yours is " + fixed2(v.speed - ego.speed) + " m/s, and ";
-      neighbours += closing > 0 ? "the time to collision is " + fixed2(gap / closing) + " s.\n"
-                                : "the gap is not closing.\n";
+                    fixed2(spacing.gap) + " m, its speed relative to yours is " + fixed2(v.speed - ego.speed) + " m/s, and ";
+      neighbours += spacing.closing_speed > 0 ? "the time to collision is " + fixed2(spacing.ttc) + " s.\n"
+                                              : "the gap is not closing.\n";
     }
   }
   text += neighbours.empty() ? "There are no other vehicles driving near you.\n"

@@ -3,7 +3,9 @@
 // After DiLu's description (spec llm-rag-safety.md s.1.1) with one phrasing,
 // 2 decimals, stable per-episode vehicle ids (the road index fixed at spawn)
 // and, per neighbour, the bumper gap, relative speed and time to collision
-// that small models fail to compute. Only available actions are listed.
+// that small models fail to compute, by the traffic view's rule
+// (sim/traffic_view.h: the numbers the rule expert and the shield act on).
+// Only available actions are listed.
 #pragma once
 
 #include <string>
@@ -14,8 +16,9 @@
 
 namespace sarad::expert {
 
-// Bumped whenever the wording changes: memories and caches key on it.
-inline constexpr const char* kSceneTextVersion = "sarad-scene-v1";
+// Bumped whenever the wording or a number changes: memories and caches key on it
+// (v2: gaps, sides and lanes by the traffic view's rule).
+inline constexpr const char* kSceneTextVersion = "sarad-scene-v2";
 
 // The ego and its neighbours (the "Driving scenario description" block).
 std::string scene_description(const sim::EnvConfig& config, const sim::EnvState& state);

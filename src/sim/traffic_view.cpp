@@ -2,11 +2,24 @@
 
 #include <cmath>
 
+#include "sim/traffic.h"
+
 namespace sarad::sim {
+
+Spacing spacing_of(const Vehicle& ego, const Vehicle& other) {
+  Spacing s;
+  const double dx = other.x - ego.x;
+  s.ahead = dx >= 0;
+  s.gap = std::max(std::fabs(dx) - Road::kVehicleLength, 0.0);
+  s.closing_speed = s.ahead ? ego.speed - other.speed : other.speed - ego.speed;
+  s.ttc = s.closing_speed > 0 ? s.gap / s.closing_speed : kFar;
+  return s;
+}
+
+bool occupies_lane(const Vehicle& v, int lane) { return v.lane == lane || v.target_lane == lane; }
 
 TrafficView view_of(const EnvConfig& config, const EnvState& state) {
   const Vehicle& ego = state.vehicles.front();
-  constexpr double kLength = 5;  // [m] vehicle length
   TrafficView view;
   view.lane = ego.target_lane;
   view.speed = ego.speed;
@@ -17,22 +30,16 @@ TrafficView view_of(const EnvConfig& config, const EnvState& state) {
     if (!g.exists) continue;
     for (size_t i = 1; i < state.vehicles.size(); ++i) {
       const Vehicle& v = state.vehicles[i];
-      if (v.lane != lane && v.target_lane != lane) continue;
-      const double dx = v.x - ego.x;
-      if (dx >= 0) {
-        const double gap = std::max(dx - kLength, 0.0);
-        if (gap < g.gap_ahead) {
-          g.gap_ahead = gap;
-          g.lead_speed = v.speed;
-          g.ttc_ahead = ego.speed > v.speed ? gap / (ego.speed - v.speed) : 1e9;
-        }
-      } else {
-        const double gap = std::max(-dx - kLength, 0.0);
-        if (gap < g.gap_behind) {
-          g.gap_behind = gap;
-          g.rear_speed = v.speed;
-          g.ttc_behind = v.speed > ego.speed ? gap / (v.speed - ego.speed) : 1e9;
-        }
+      if (!occupies_lane(v, lane)) continue;
+      const Spacing s = spacing_of(ego, v);
+      if (s.ahead && s.gap < g.gap_ahead) {
+        g.gap_ahead = s.gap;
+        g.lead_speed = v.speed;
+        g.ttc_ahead = s.ttc;
+      } else if (!s.ahead && s.gap < g.gap_behind) {
+        g.gap_behind = s.gap;
+        g.rear_speed = v.speed;
+        g.ttc_behind = s.ttc;
       }
     }
   }

@@ -1,6 +1,7 @@
-// The ego's surroundings as gaps, speeds and times to collision per lane.
-// Shared by the rule expert, the safety features and fallbacks, and the
-// memory's scene embedder.
+// The ego's surroundings as gaps, speeds and times to collision per lane:
+// the one rule for how far another vehicle is and how soon it is reached.
+// The rule expert, the shield's fallbacks, the safety features, the scene
+// embedder and the scene text the LLM reads all take it from here.
 #pragma once
 
 #include <array>
@@ -10,16 +11,31 @@
 
 namespace sarad::sim {
 
+inline constexpr double kFar = 1e9;  // [m] or [s]: nobody there, or never reached
+
+// How another vehicle stands to the ego along the road (the x axis).
+struct Spacing {
+  bool ahead = false;        // its centre is level with or ahead of the ego's (dx >= 0)
+  double gap = kFar;         // [m] bumper to bumper (Road::kVehicleLength), 0 when they overlap
+  double closing_speed = 0;  // [m/s] > 0 while the gap shrinks
+  double ttc = kFar;         // [s] gap / closing_speed while it shrinks, kFar otherwise
+};
+Spacing spacing_of(const Vehicle& ego, const Vehicle& other);
+
+// Whether `v` counts on `lane`: its current lane and, while it changes
+// lanes, its target lane too.
+bool occupies_lane(const Vehicle& v, int lane);
+
 // Nearest vehicles ahead and behind the ego on one lane. A vehicle changing
 // lanes counts on both its current and its target lane.
 struct LaneGaps {
   bool exists = false;       // the lane is on the road
-  double gap_ahead = 1e9;    // [m] bumper to bumper, 1e9 when nobody is ahead
+  double gap_ahead = kFar;    // [m] bumper to bumper, kFar when nobody is ahead
   double lead_speed = 0;     // [m/s]
-  double ttc_ahead = 1e9;    // [s] while the ego closes in, 1e9 otherwise
-  double gap_behind = 1e9;   // [m]
+  double ttc_ahead = kFar;    // [s] while the ego closes in, kFar otherwise
+  double gap_behind = kFar;  // [m]
   double rear_speed = 0;     // [m/s]
-  double ttc_behind = 1e9;   // [s] while the follower closes in
+  double ttc_behind = kFar;  // [s] while the follower closes in
 };
 
 struct TrafficView {

@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <regex>
 #include <sstream>
 
 #include "expert/rule_expert.h"
 #include "expert/scene_text.h"
 #include "imitation/discriminator.h"
 #include "sim/highway_env.h"
+#include "sim/traffic_view.h"
 #include "test_util.h"
 #include "train/config.h"
 #include "train/metrics.h"
@@ -221,6 +223,59 @@ TEST(SceneTextTest, DescribesNeighboursWithGapsAndOnlyAvailableActions) {
   EXPECT_NE(after.find("the rightmost lane"), std::string::npos);
   EXPECT_EQ(after.find("Action_id: 2"), std::string::npos);  // no lane to the right any more
   EXPECT_NE(after.find("the gap is not closing"), std::string::npos);
+}
+
+// The scene text tells the LLM the gaps and times to collision the rule
+// expert and the shield act on (sim::view_of): per lane around the lane the
+// ego drives to, the nearest vehicle ahead and behind, with the same numbers.
+TEST(SceneTextTest, TellsTheGapsAndTimesToCollisionOfTheTrafficView) {
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  env.reset(5);
+  std::mt19937_64 rng(11);
+  const std::regex line(
+      R"(- Vehicle (\d+) is driving on (the same lane as you|the lane to your left|the lane to your right) and is )"
+      R"((ahead of|behind) you\..* The gap is ([0-9.]+) m, .* and (the time to collision is ([0-9.]+) s|the gap is not closing)\.)");
+  const auto fixed2 = [](double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.2f", v);
+    return std::string(text);
+  };
+  // every line of the text against the view of the same state
+  const auto check = [&](const sim::EnvState& state) {
+    const sim::TrafficView view = sim::view_of(env.config(), state);
+    std::istringstream in(expert::scene_description(env.config(), state));
+    int lines = 0;
+    for (std::string row; std::getline(in, row);) {
+      std::smatch m;
+      if (!std::regex_match(row, m, line)) continue;
+      const sim::LaneGaps& lane = m[2] == "the lane to your left" ? view.left()
+                                  : m[2] == "the same lane as you"  ? view.own()
+                                                                    : view.right();
+      const bool ahead = m[3] == "ahead of";
+      const double ttc = ahead ? lane.ttc_ahead : lane.ttc_behind;
+      EXPECT_EQ(m[4].str(), fixed2(ahead ? lane.gap_ahead : lane.gap_behind)) << row;
+      if (ttc < sim::kFar) {
+        EXPECT_EQ(m[6].str(), fixed2(ttc)) << row;
+      } else {
+        EXPECT_EQ(m[5].str(), "the gap is not closing") << row;
+      }
+      ++lines;
+    }
+    return lines;
+  };
+  int lines_checked = 0, changing_lanes_checked = 0;
+  for (int step = 0; step < 400; ++step) {
+    lines_checked += check(env.state());
+    // the same scene with the ego changing lanes (its target lane one over)
+    sim::EnvState changing = env.state();
+    sim::Vehicle& ego = changing.vehicles.front();
+    ego.target_lane = ego.lane + (ego.lane + 1 < env.config().lanes_count ? 1 : -1);
+    changing_lanes_checked += check(changing);
+    const sim::StepResult& r = env.step(std::uniform_int_distribution<int>(0, sim::kNumActions - 1)(rng));
+    if (r.terminated || r.truncated) env.reset();
+  }
+  EXPECT_GT(lines_checked, 1000);
+  EXPECT_GT(changing_lanes_checked, 1000);
 }
 
 TEST(SceneTextTest, SimPrintsItPerStep) {

@@ -177,14 +177,19 @@ TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
   EXPECT_EQ(r->frame, 1);
   EXPECT_EQ(r->corrected_action, sim::kIdle);
   EXPECT_EQ(r->lesson, "check the rear gap before changing lanes.");
+  EXPECT_EQ(r->source, DecisionSource::kLlm);
 
   server_.script({answer("Lesson: none.\nResponse to user:#### 2")});  // the crash action itself: dropped
   EXPECT_FALSE(expert_.reflect(crash).has_value());
-  EXPECT_EQ(expert_.reflection_fallbacks(), 0);
 
   server_.script({answer("no idea")});  // unusable: the rule expert's counterfactual search decides
-  expert_.reflect(crash);
-  EXPECT_EQ(expert_.reflection_fallbacks(), 1);
+  const std::optional<Reflection> fallback = expert_.reflect(crash);
+  const std::optional<Reflection> rule = RuleExpert(RuleExpertOptions{}).reflect(crash);
+  ASSERT_EQ(fallback.has_value(), rule.has_value());
+  if (fallback) {
+    EXPECT_EQ(fallback->source, DecisionSource::kFallback);
+    EXPECT_EQ(fallback->corrected_action, rule->corrected_action);
+  }
 }
 
 }  // namespace
