@@ -254,6 +254,22 @@ Dataset collect(const sim::EnvConfig& config, const CollectOptions& o, const Pol
   return d;
 }
 
+std::string collect_identity_json(const sim::EnvConfig& config, const CollectOptions& o) {
+  return json{{"env", json::parse(sim::config_to_json(config))},
+              {"per_class", o.per_class},
+              {"policy", o.policy},
+              {"seed", o.seed},
+              {"horizon", o.horizon},
+              {"safe_keep", o.safe_keep},
+              {"validation_share", o.validation_share},
+              {"test_share", o.test_share},
+              {"keep_scene_text", o.keep_scene_text},
+              {"dataset_format", kDatasetFormat},
+              {"feature_version", kFeatureVersion},
+              {"scene_text_version", expert::kSceneTextVersion}}
+      .dump();
+}
+
 void save_dataset(const Dataset& d, const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

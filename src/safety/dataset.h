@@ -70,6 +70,15 @@ Split split_of(uint64_t seed, int64_t episode, double validation_share, double t
 Dataset collect(const sim::EnvConfig& config, const CollectOptions& options, const PolicyFactory& policy,
                 const std::function<void(int64_t, int64_t)>& progress = {});
 
+// The layout of dataset.bin; bumped whenever it changes.
+inline constexpr int kDatasetFormat = 1;
+
+// Everything that decides a collected dataset's rows, as one JSON object:
+// the env, the policy and every option that changes the output (not the
+// thread count), the dataset format, the feature and scene-text versions.
+// Caches of datasets key on it.
+std::string collect_identity_json(const sim::EnvConfig& config, const CollectOptions& options);
+
 // dir/dataset.bin (checksummed sections), dir/manifest.json, dir/samples.csv.
 void save_dataset(const Dataset& d, const std::string& dir);
 // Throws InputError naming the file when it is missing, corrupt or of

@@ -72,6 +72,19 @@ void halves(const Dataset& d, const std::vector<size_t>& rows, uint64_t seed, st
 
 }  // namespace
 
+std::string fit_identity_json(const FitOptions& o) {
+  return nlohmann::json{{"kind", o.kind},
+                        {"predictor_format", kPredictorFormat},
+                        {"feature_version", kFeatureVersion},
+                        {"gbdt", {{"trees", o.gbdt.trees}, {"max_depth", o.gbdt.max_depth}, {"eta", o.gbdt.eta},
+                                  {"lr_c", o.gbdt.lr_c}, {"seed", o.gbdt.seed}}},
+                        {"neural", {{"epochs", o.neural.epochs}, {"batch_size", o.neural.batch_size},
+                                    {"learning_rate", o.neural.learning_rate}, {"seed", o.neural.seed}}},
+                        {"oracle_rollouts", o.oracle_rollouts},  // changes the report beside the file
+                        {"fallback", o.fallback}}
+      .dump();
+}
+
 sim::EnvConfig dataset_env(const Dataset& d) {
   const json manifest = json::parse(d.manifest_json);
   sim::EnvConfig config = sim::make_preset("highway-v0");

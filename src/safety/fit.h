@@ -24,6 +24,14 @@ struct FitOptions {
   std::string fallback;                // kind "llm": the feature model answering on failures
 };
 
+// The layout of a predictor file; bumped whenever it changes.
+inline constexpr int kPredictorFormat = 1;
+
+// Everything that decides a fitted predictor besides its dataset, as one
+// JSON object: the kind, every fit option, the predictor format and the
+// feature version. Caches of predictors key on it.
+std::string fit_identity_json(const FitOptions& options);
+
 // The env config a dataset was collected on (from its manifest).
 sim::EnvConfig dataset_env(const Dataset& d);
 

@@ -106,7 +106,9 @@ std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::Env
   } else {
     predictor = load_predictor(options.predictor, config);
   }
-  return std::make_unique<Shield>(options, std::move(predictor));
+  ShieldOptions resolved = options;
+  if (options.validated_threshold) resolved.threshold = predictor->threshold();
+  return std::make_unique<Shield>(resolved, std::move(predictor));
 }
 
 }  // namespace sarad::safety

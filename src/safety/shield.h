@@ -36,6 +36,9 @@ struct ShieldOptions {
   std::string predictor;            // predictor file (fit-predictor); "llm" kinds use it as their fallback
   bool llm_predictor = false;       // ask the [llm] predictor_model, this file as fallback
   double threshold = 0.5;           // on the balanced scale (or calibrated, below)
+  // threshold = "validated" in a config: the predictor file's own threshold
+  // (5 % false-positive rate on its validation split) replaces `threshold`
+  bool validated_threshold = false;
   double high_risk_threshold = 0.9;
   bool calibrated = false;          // compare calibrated probabilities
   double reaction_time = 0.5;       // [s] rho
@@ -43,10 +46,12 @@ struct ShieldOptions {
   double lead_brake = 6;            // [m/s^2] b_max
   double min_distance = 2;          // [m] added margin
   // Training only: when the shield replaces an action, the replay buffer
-  // also gets (s, proposed, reward 0 = a collision's, terminal), so the
-  // agent learns what the shield judged its proposal to be (Alshiekh et
-  // al.'s punishment of unsafe actions). The executed transition is stored
-  // as always.
+  // also gets (s, proposed, reward 0, terminal), so the agent learns what
+  // the shield judged its proposal to be (Alshiekh et al.'s punishment of
+  // unsafe actions): 0 is the lowest a step of highway-env's normalised
+  // reward can score and ends the return there; a real crash step scores
+  // (0.4 v_scaled + 0.1 right_lane) / 1.5 >= 0 before its own end. The
+  // executed transition is stored as always.
   bool penalize_proposals = false;
 };
 
@@ -85,7 +90,8 @@ class Shield {
 };
 
 // The shield of `options` on `config`'s env (loads the predictor; an LLM
-// predictor needs `llm`). Throws InputError.
+// predictor needs `llm`; a validated threshold is read from the predictor).
+// Throws InputError.
 std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::EnvConfig& config,
                                     const llm::Settings* llm);
 

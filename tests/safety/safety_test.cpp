@@ -171,6 +171,20 @@ TEST_F(SafetyTest, TheShieldReplacesALaneChangeIntoAnOccupiedGap) {
   EXPECT_FALSE(shield->screen(scene.situation(), sim::kLaneRight).intervened);
 }
 
+TEST_F(SafetyTest, AValidatedThresholdIsThePredictorFilesOwn) {
+  ShieldOptions o;
+  o.mode = ShieldMode::kAll;
+  o.predictor = model_path();
+  o.validated_threshold = true;
+  const sim::EnvConfig env = sim::make_preset("sarad");
+  const double stored = load_predictor(model_path(), env)->threshold();
+  EXPECT_EQ(stored, (*report_)["model"]["threshold"].get<double>());
+  EXPECT_NE(stored, o.threshold);
+  EXPECT_EQ(make_shield(o, env, nullptr)->options().threshold, stored);
+  o.validated_threshold = false;
+  EXPECT_EQ(make_shield(o, env, nullptr)->options().threshold, 0.5);
+}
+
 TEST_F(SafetyTest, TheShieldBrakesInsteadOfSpeedingIntoACloseLeader) {
   ShieldOptions o;
   o.mode = ShieldMode::kAll;
