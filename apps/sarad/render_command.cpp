@@ -14,7 +14,7 @@ namespace sarad::cli {
 namespace {
 
 struct RenderCommandOptions {
-  PolicyOptions policy;
+  train::PolicyOptions policy;
   std::optional<uint64_t> episode_seed;
   std::string trajectory;
   std::string out;
@@ -22,12 +22,12 @@ struct RenderCommandOptions {
 };
 
 render::Recording policy_episode(const RenderCommandOptions& o) {
-  PolicyOptions policy_options = o.policy;
+  train::PolicyOptions policy_options = o.policy;
   policy_options.seed = *o.episode_seed;
-  const DrivingPolicy policy = make_driving_policy(policy_options);
+  const train::DrivingPolicy policy = train::make_driving_policy(policy_options);
   const std::string title = (o.policy.run.empty() ? o.policy.env : o.policy.run) + ": " + policy.name +
                             ", reset(seed=" + std::to_string(*o.episode_seed) + ")";
-  return record_driving_episode(policy, *o.episode_seed, title);
+  return train::record_driving_episode(policy, *o.episode_seed, title);
 }
 
 void run_render(const RenderCommandOptions& o) {

@@ -66,7 +66,7 @@ int run_train(const TrainOptions& o) {
 }
 
 struct EvalOptions {
-  PolicyOptions policy;
+  train::PolicyOptions policy;
   int episodes = 100;
   uint64_t seed = 1000000;
   std::string out;
@@ -74,10 +74,10 @@ struct EvalOptions {
 
 void run_eval(const EvalOptions& o) {
   if (o.episodes < 1) throw InputError("--episodes: must be >= 1");
-  PolicyOptions policy_options = o.policy;
+  train::PolicyOptions policy_options = o.policy;
   policy_options.seed = o.seed;
-  const DrivingPolicy p = make_driving_policy(policy_options);
-  const train::EvalResult result = train::evaluate(p.env, actions_of(p), p.name, o.episodes, o.seed);
+  const train::DrivingPolicy p = train::make_driving_policy(policy_options);
+  const train::EvalResult result = train::evaluate(p.env, train::actions_of(p), p.name, o.episodes, o.seed);
   std::string text = train::eval_json(result);
   if (p.shield) {
     nlohmann::json j = nlohmann::json::parse(text);

@@ -235,7 +235,13 @@ void apply_shield(const toml::table& t, const std::string& source, safety::Shiel
          o->predictor = v->get();
        }},
       {"llm_predictor", [&](const toml::node& n) { o->llm_predictor = r.boolean("llm_predictor", n); }},
-      {"threshold", [&](const toml::node& n) { o->threshold = r.unit("threshold", n); }},
+      {"threshold", [&](const toml::node& n) {
+         const auto* v = n.as_string();
+         if (v != nullptr && v->get() != "validated")
+           r.fail("threshold", "expected a number in [0, 1] or \"validated\" (the predictor file's own)");
+         o->validated_threshold = v != nullptr;
+         if (v == nullptr) o->threshold = r.unit("threshold", n);
+       }},
       {"high_risk_threshold", [&](const toml::node& n) { o->high_risk_threshold = r.unit("high_risk_threshold", n); }},
       {"calibrated", [&](const toml::node& n) { o->calibrated = r.boolean("calibrated", n); }},
       {"reaction_time", [&](const toml::node& n) { o->reaction_time = r.number("reaction_time", n); }},
@@ -290,17 +296,22 @@ toml::table memory_table(const MemoryConfig& m) {
 }
 
 toml::table shield_table(const safety::ShieldOptions& o) {
-  return toml::table{{"mode", safety::shield_mode_name(o.mode)},
-                     {"predictor", o.predictor},
-                     {"llm_predictor", o.llm_predictor},
-                     {"threshold", o.threshold},
-                     {"high_risk_threshold", o.high_risk_threshold},
-                     {"calibrated", o.calibrated},
-                     {"reaction_time", o.reaction_time},
-                     {"ego_brake", o.ego_brake},
-                     {"lead_brake", o.lead_brake},
-                     {"min_distance", o.min_distance},
-                     {"penalize_proposals", o.penalize_proposals}};
+  toml::table t{{"mode", safety::shield_mode_name(o.mode)},
+                {"predictor", o.predictor},
+                {"llm_predictor", o.llm_predictor},
+                {"high_risk_threshold", o.high_risk_threshold},
+                {"calibrated", o.calibrated},
+                {"reaction_time", o.reaction_time},
+                {"ego_brake", o.ego_brake},
+                {"lead_brake", o.lead_brake},
+                {"min_distance", o.min_distance},
+                {"penalize_proposals", o.penalize_proposals}};
+  if (o.validated_threshold) {
+    t.insert("threshold", "validated");
+  } else {
+    t.insert("threshold", o.threshold);
+  }
+  return t;
 }
 
 toml::table llm_table(const llm::Settings& s) {

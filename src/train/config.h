@@ -1,4 +1,4 @@
-// A training run's configuration: a TOML file with three tables.
+// A training run's configuration: a TOML file with seven tables.
 //
 //   [env]    highway-env's keys (preset = "sarad" | "highway-v0" | ...),
 //            nested [env.observation] / [env.action] as in highway-env.

@@ -32,7 +32,6 @@ class EpisodeTracker {
   void start(int64_t episode, int64_t first_step, int lane, double now_seconds);
   void add_step(double reward, double forward_speed, int lane, rl::ActionSource source);
   EpisodeRecord finish(bool collision, double epsilon, int64_t last_step, double now_seconds) const;
-  bool active() const { return steps_ > 0; }
   // For checkpoints: a copy whose clock value c becomes now - c. Applied
   // before saving it turns the start time into the time already spent;
   // applied after loading it turns that back into a start time.

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <deque>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
@@ -33,6 +32,7 @@
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
 #include "train/metrics.h"
+#include "train/run_directory.h"
 
 namespace sarad::train {
 namespace {
@@ -123,15 +123,18 @@ constexpr size_t kReflectionFrames = 3;
 // One training run: envs, agent, replay, random streams, counters.
 class Trainer {
  public:
-  Trainer(const TrainConfig& config, std::string run_dir)
+  Trainer(const TrainConfig& config, RunDirectory dir)
       : config_(config),
-        run_dir_(std::move(run_dir)),
+        dir_(std::move(dir)),
         agent_(config.agent.dqn, obs_dim(), sim::kNumActions, stream_seed(config.run.seed, kStreamTorch)),
         replay_(config.agent.buffer_size, obs_dim()),
         learners_(config.agent.discriminator ? config.run.learner_threads : 1),
         explore_rng_(stream_seed(config.run.seed, kStreamExploration)),
         replay_rng_(stream_seed(config.run.seed, kStreamReplay)) {
     rl::set_torch_threads(config.run.torch_threads);
+    // the shield first: a bad predictor stops the run before anything (a memory) is created
+    if (config.shield.mode != safety::ShieldMode::kOff)
+      shield_ = safety::make_shield(config.shield, config.env, config.shield.llm_predictor ? &config.llm : nullptr);
     for (int i = 0; i < config.run.n_envs; ++i) slots_.push_back(std::make_unique<EnvSlot>(config.env));
     if (config.agent.expert_exploration) {
       const bool openai_embeddings = config.memory.enabled() && config.memory.embedder == "openai";
@@ -150,8 +153,6 @@ class Trainer {
       }
     }
     if (config.agent.discriminator) imitation_ = std::make_unique<Imitation>(config, obs_dim());
-    if (config.shield.mode != safety::ShieldMode::kOff)
-      shield_ = safety::make_shield(config.shield, config.env, config.shield.llm_predictor ? &config.llm : nullptr);
   }
 
   // Env i starts from seed + i (SB3's vector-env convention).
@@ -170,7 +171,7 @@ class Trainer {
 
  private:
   int obs_dim() const { return config_.env.observation.vehicles_count * static_cast<int>(config_.env.observation.features.size()); }
-  bool has_files() const { return !run_dir_.empty(); }
+  bool has_files() const { return dir_.has_files(); }
   bool logs_decisions() const { return has_files() && llm_ && config_.llm.decision_log; }
   void choose_action(EnvSlot* slot, int64_t step, bool* ask_expert);
   void ask_expert(const std::vector<size_t>& slots);
@@ -184,12 +185,12 @@ class Trainer {
   std::vector<float> imitation_bonus(bool* train_discriminator);
   void train_discriminator();
   void learn();
-  void log(const std::string& line) const;
-  void append(const std::string& file, const std::string& lines) const;
+  void log(const std::string& line) const { dir_.log(line); }
+  void append(const std::string& file, const std::string& lines) const { dir_.append(file, lines); }
   void write_summary(bool interrupted, double seconds) const;
 
   const TrainConfig config_;
-  const std::string run_dir_;
+  const RunDirectory dir_;
   std::vector<std::unique_ptr<EnvSlot>> slots_;
   rl::DqnAgent agent_;
   rl::ReplayBuffer replay_;
@@ -212,7 +213,8 @@ class Trainer {
   rl::Batch batch_;
   std::vector<float> obs_;  // the observation an action was chosen on
   expert::DecisionTally tally_;
-  int64_t reflections_ = 0;  // lines written to reflections.jsonl
+  int64_t reflections_ = 0;           // lines written to reflections.jsonl
+  int64_t reflection_fallbacks_ = 0;  // of them, the rule expert's answering for an unusable LLM answer
   int64_t step_ = 0, episodes_ = 0, grad_steps_ = 0;
   double recent_reward_ = 0, recent_collision_ = 0;  // exponential averages over episodes
   double prior_seconds_ = 0;   // wall time of the run before this session (resume)
@@ -325,22 +327,6 @@ void Trainer::learn() {
   if (step_ % a.target_update_interval == 0) agent_.sync_target();
 }
 
-// A line for train.log and stderr (runs with a directory only).
-void Trainer::log(const std::string& line) const {
-  if (!has_files()) return;
-  std::ofstream(run_dir_ + "/train.log", std::ios::app) << line << "\n";
-  std::fprintf(stderr, "%s%s\n", ::isatty(2) ? "\r\033[K" : "", line.c_str());
-}
-
-// Appends whole lines to a file of the run directory (opened per call, so a
-// killed run keeps every line written before).
-void Trainer::append(const std::string& file, const std::string& lines) const {
-  if (!has_files()) return;
-  std::ofstream out(run_dir_ + "/" + file, std::ios::app);
-  out << lines;
-  out.flush();
-}
-
 // The expert's reflection on the crash that ended the slot's episode, as a
 // line of reflections.jsonl (the memory stores them).
 void Trainer::reflect_on_crash(const EnvSlot& slot) {
@@ -356,6 +342,7 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
   sim::HighwayEnv view(config_.env);
   view.restore(frame);
   ++reflections_;
+  reflection_fallbacks_ += r->source == expert::DecisionSource::kFallback;
   if (memory_) {
     expert::DecisionContext c = expert::context_of(view, step_ - static_cast<int64_t>(context.frames.size()) + r->frame);
     memory::Entry e = entry_of(c, r->corrected_action, "Lesson: " + r->lesson + "\nResponse to user:#### " +
@@ -368,7 +355,8 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
     flush_memory();  // a reflection guides the next decisions at once
   }
   append("reflections.jsonl",
-         json{{"step", step_}, {"expert", expert_->name()}, {"frame", r->frame},
+         json{{"step", step_}, {"expert", expert_->name()}, {"source", expert::decision_source_name(r->source)},
+              {"frame", r->frame},
               {"frames", context.frames.size()}, {"crash_action", context.actions[static_cast<size_t>(r->frame)]},
               {"corrected_action", r->corrected_action}, {"lesson", r->lesson},
               {"scene_text", expert::scene_text(config_.env, frame, view.available_actions())},
@@ -386,7 +374,7 @@ void Trainer::open_memory() {
   memory_rng_.seed(stream_seed(config_.run.seed, kStreamMemory));
   memory_counts_.size_at_start = static_cast<int64_t>(memory_->size());
   std::error_code ec;
-  run_id_ = has_files() ? fs::weakly_canonical(run_dir_, ec).string() : "";
+  run_id_ = has_files() ? fs::weakly_canonical(dir_.path(), ec).string() : "";
 }
 
 // An entry for the scene of `c` with the action taken and the answer that chose it.
@@ -442,7 +430,7 @@ void Trainer::flush_memory() {
   try {
     memory_->insert(write_batch_);
     memory_counts_.writes += static_cast<int64_t>(write_batch_.size());
-  } catch (const InputError& e) {
+  } catch (const std::runtime_error& e) {  // InputError or EnvironmentError: a counted fallback
     memory_counts_.failures += static_cast<int64_t>(write_batch_.size());
     log("memory: " + std::to_string(write_batch_.size()) + " entries not written: " + e.what());
   }
@@ -549,6 +537,11 @@ TrainOutcome Trainer::run() {
       const int64_t interval = config_.run.checkpoint_interval;
       if (has_files() && step_ / interval > round_first / interval && step_ < total) save_checkpoint();
     }
+  } catch (const EnvironmentError& e) {
+    // a row could not be written (disk full, file-size limit, read-only):
+    // stop at once; the last checkpoint and every row before it stay
+    throw EnvironmentError(std::string(e.what()) + "; the run stopped at step " + std::to_string(step_) +
+                           "; fix it and continue from the last checkpoint with: sarad train --resume " + dir_.path());
   } catch (const llm::Failure& f) {
     // the server refuses for good (key, model, quota): stop with what is
     // written; the last checkpoint stays for a resume once it is fixed
@@ -557,7 +550,7 @@ TrainOutcome Trainer::run() {
       log("stopped at step " + std::to_string(step_) + ": " + f.what());
     }
     throw InputError(std::string("LLM server: ") + f.what() + "; the run stopped at step " + std::to_string(step_) +
-                     (has_files() ? "; fix it and continue with: sarad train --resume " + run_dir_ : ""));
+                     (has_files() ? "; fix it and continue with: sarad train --resume " + dir_.path() : ""));
   }
   const double seconds = now_seconds() - session_start;
   TrainOutcome out;
@@ -580,13 +573,13 @@ TrainOutcome Trainer::run() {
     if (expert_) log("expert: " + tally_.to_json());
     if (llm_) log("llm: " + llm_->stats().to_json());
     log(std::string(interrupted ? "interrupted" : "finished") + " at step " + std::to_string(step_) +
-        "; checkpoint " + latest_checkpoint(run_dir_));
+        "; checkpoint " + dir_.latest_checkpoint());
   }
   return out;
 }
 
 void Trainer::write_summary(bool interrupted, double seconds) const {
-  const std::vector<EpisodeRecord> episodes = read_episodes_csv(run_dir_ + "/episodes.csv");
+  const std::vector<EpisodeRecord> episodes = read_episodes_csv(dir_.file("episodes.csv"));
   const int64_t total = step_;
   const int64_t window = std::min(config_.run.summary_window, total / 2);
   const double all_seconds = prior_seconds_ + seconds;
@@ -616,6 +609,7 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
     out["expert"] = json::parse(tally_.to_json());
     out["expert"]["kind"] = expert_->name();
     out["expert"]["reflections"] = reflections_;
+    out["expert"]["reflection_fallbacks"] = reflection_fallbacks_;
   }
   if (llm_) {
     out["llm"] = json::parse(llm_->stats().to_json());
@@ -642,7 +636,7 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
   }
   out["n_envs"] = slots_.size();
   out["replay_size"] = replay_.size();
-  write_file_atomic(run_dir_ + "/summary.json", out.dump(2) + "\n");
+  write_file_atomic(dir_.file("summary.json"), out.dump(2) + "\n");
 }
 
 void Trainer::save_checkpoint() {
@@ -711,6 +705,9 @@ void Trainer::save_checkpoint() {
     std::ostringstream c;
     write_pod(c, reflections_);
     s["expert.counters"] = c.str();
+    std::ostringstream f;
+    write_pod(f, reflection_fallbacks_);
+    s["expert.reflection_fallbacks"] = f.str();
   }
   {
     std::ostringstream a;
@@ -734,8 +731,8 @@ void Trainer::save_checkpoint() {
     s["imitation.pairs"] = p.str();
     s["imitation.counters"] = c.str();
   }
-  fs::create_directories(run_dir_ + "/checkpoints");
-  write_sections(latest_checkpoint(run_dir_), kCheckpointMagic, s);
+  fs::create_directories(dir_.file("checkpoints"));
+  write_sections(dir_.latest_checkpoint(), kCheckpointMagic, s);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {
@@ -806,6 +803,10 @@ void Trainer::load_checkpoint(const std::string& path) {
       tally_ = expert::DecisionTally::from_json(section("expert.tally"));
       std::istringstream c(section("expert.counters"));
       reflections_ = read_pod<int64_t>(c);
+      if (s.count("expert.reflection_fallbacks")) {  // absent in checkpoints of earlier versions
+        std::istringstream f(s.at("expert.reflection_fallbacks"));
+        reflection_fallbacks_ = read_pod<int64_t>(f);
+      }
     }
     std::istringstream a(s.at("agent"));
     agent_.load(a);
@@ -828,57 +829,49 @@ void Trainer::load_checkpoint(const std::string& path) {
   }
 }
 
-void prepare_new_run_dir(const std::string& run_dir) {
-  if (fs::exists(run_dir) && !fs::is_directory(run_dir)) throw InputError(run_dir + ": exists and is not a directory");
-  if (fs::exists(run_dir + "/config.toml") || fs::exists(run_dir + "/episodes.csv"))
-    throw InputError(run_dir + ": already holds a run; use --resume " + run_dir + " or another --out");
-  std::error_code ec;
-  fs::create_directories(run_dir + "/checkpoints", ec);
-  if (ec) throw InputError(run_dir + ": cannot create (" + ec.message() + ")");
-}
-
 }  // namespace
 
 void request_stop() { g_stop.store(true); }
 
-std::string latest_checkpoint(const std::string& run_dir) { return run_dir + "/checkpoints/latest.ckpt"; }
+std::string latest_checkpoint(const std::string& run_dir) { return RunDirectory(run_dir).latest_checkpoint(); }
 
 TrainOutcome train(const TrainConfig& config, const std::string& run_dir) {
-  prepare_new_run_dir(run_dir);
-  write_file_atomic(run_dir + "/config.toml", to_toml(config));
-  write_file_atomic(run_dir + "/episodes.csv", episodes_csv_header() + "\n");
-  Trainer trainer(config, run_dir);
+  const RunDirectory dir = RunDirectory::create(run_dir);
+  write_file_atomic(dir.file("config.toml"), to_toml(config));
+  write_file_atomic(dir.file("episodes.csv"), episodes_csv_header() + "\n");
+  Trainer trainer(config, dir);
   trainer.start_fresh();
   return trainer.run();
 }
 
 TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_timesteps) {
-  const std::string config_path = run_dir + "/config.toml";
-  if (!fs::exists(config_path) || !fs::exists(run_dir + "/episodes.csv"))
+  const RunDirectory dir(run_dir);
+  const std::string config_path = dir.file("config.toml");
+  if (!fs::exists(config_path) || !fs::exists(dir.file("episodes.csv")))
     throw InputError(run_dir + ": not a run directory (no config.toml / episodes.csv)");
-  const std::string checkpoint = latest_checkpoint(run_dir);
+  const std::string checkpoint = dir.latest_checkpoint();
   if (!fs::exists(checkpoint)) throw InputError(checkpoint + ": missing; the run has no checkpoint to resume from");
   TrainConfig config = load_train_config(config_path, {});
   if (total_timesteps) config.run.total_timesteps = *total_timesteps;
-  Trainer trainer(config, run_dir);
+  Trainer trainer(config, dir);
   trainer.load_checkpoint(checkpoint);
   if (config.run.total_timesteps < trainer.step())
     throw InputError("--steps " + std::to_string(config.run.total_timesteps) + " is below the checkpoint's step " +
                      std::to_string(trainer.step()));
   // episodes finished after the checkpoint (a killed run) are replayed: drop their rows
-  std::vector<EpisodeRecord> rows = read_episodes_csv(run_dir + "/episodes.csv");
+  std::vector<EpisodeRecord> rows = read_episodes_csv(dir.file("episodes.csv"));
   std::string csv = episodes_csv_header() + "\n";
   for (const EpisodeRecord& r : rows) {
     if (r.last_step <= trainer.step()) csv += episodes_csv_row(r) + "\n";
   }
-  write_file_atomic(run_dir + "/episodes.csv", csv);
+  write_file_atomic(dir.file("episodes.csv"), csv);
   if (total_timesteps) write_file_atomic(config_path, to_toml(config));
-  std::ofstream(run_dir + "/train.log", std::ios::app) << "resumed at step " << trainer.step() << "\n";
+  dir.append("train.log", "resumed at step " + std::to_string(trainer.step()) + "\n");
   return trainer.run();
 }
 
 TrainOutcome train_in_memory(const TrainConfig& config) {
-  Trainer trainer(config, "");
+  Trainer trainer(config, RunDirectory());
   trainer.start_fresh();
   return trainer.run();
 }

@@ -1,11 +1,8 @@
-// The training loop and its run directory.
-//
-// A run directory holds:
-//   config.toml    the fully resolved config
-//   episodes.csv   one row per finished episode (flushed as it ends)
-//   summary.json   the paper's metrics over the whole run and the last window
-//   train.log      progress and events
-//   checkpoints/latest.ckpt   everything needed to continue exactly
+// The training loop (module train): N envs in lockstep, the epsilon-expert,
+// the shield, the discriminator, the memory writer, DQN updates, and
+// checkpoints. Its files go to a run directory (train/run_directory.h:
+// config.toml, episodes.csv, summary.json, train.log, the event logs and
+// checkpoints/latest.ckpt), every append checked.
 // Single-threaded runs are deterministic given the seed; a resumed run
 // continues exactly as the uninterrupted one would have.
 #pragma once
@@ -28,7 +25,9 @@ struct TrainOutcome {
 };
 
 // Starts a run in `run_dir`, which must not hold a run already. Throws
-// InputError (nothing in an existing directory is touched).
+// InputError (nothing in an existing directory is touched), or
+// EnvironmentError when a file cannot be written (the run stops there; its
+// last checkpoint stays).
 TrainOutcome train(const TrainConfig& config, const std::string& run_dir);
 // Continues the run in `run_dir` from its last checkpoint, optionally with a
 // new step budget. Throws InputError when it is not a run or the checkpoint

@@ -5,7 +5,9 @@
 
 #include <filesystem>
 
+#include "report/experiment.h"
 #include "report/tables.h"
+#include "safety/features.h"
 #include "test_util.h"
 
 namespace sarad::report {
@@ -23,15 +25,16 @@ std::vector<std::string> tiny(const std::string& out, const std::string& variant
 TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   TempDir dir;
   const std::string out = dir.file("exp");
-  const testing::RunResult r = testing::run_sarad(tiny(out, "dqn,sarad-g", 2, 2));
+  const testing::RunResult r = testing::run_sarad(tiny(out, "dqn,sarad-g,sarad-gp", 2, 2));
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("# Table 3"), std::string::npos);  // printed at the end
   for (const char* table : {"table2.csv", "table3.csv"}) {
     const std::vector<std::string> lines = testing::read_lines(out + "/" + table);
-    ASSERT_EQ(lines.size(), 3u) << table;
+    ASSERT_EQ(lines.size(), 4u) << table;
     EXPECT_EQ(lines[0].rfind("variant,seeds,steps_mean,steps_ci95,reward_per_step_mean", 0), 0u);
     EXPECT_EQ(lines[1].rfind("dqn,2,", 0), 0u);
     EXPECT_EQ(lines[2].rfind("sarad-g,2,", 0), 0u);
+    EXPECT_EQ(lines[3].rfind("sarad-gp,2,", 0), 0u);
     EXPECT_EQ(std::count(lines[1].begin(), lines[1].end(), ','), 15);
   }
   for (const char* md : {"table2.md", "table3.md"}) {
@@ -41,7 +44,10 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   }
   const std::string eval = testing::read_text(out + "/eval.md");
   EXPECT_NE(eval.find("| dqn | off |"), std::string::npos);
-  EXPECT_NE(eval.find("| sarad-g | all |"), std::string::npos);
+  // each variant's own shield settings (sarad-gp steps in later), the shield's defaults for dqn
+  EXPECT_NE(eval.find("| sarad-g | all, threshold 0.5 / braking above 0.9 |"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("| sarad-gp | all, threshold 0.9 / braking above 0.95 |"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("| dqn | all, threshold 0.5 / braking above 0.9 |"), std::string::npos) << eval;
   const std::string png = testing::read_text(out + "/fig4.png");
   ASSERT_GT(png.size(), 20000u);
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
@@ -76,6 +82,43 @@ TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {
   EXPECT_NE(r.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << r.out;
   EXPECT_EQ(fs::last_write_time(first), finished_at);
   for (int s = 0; s < 3; ++s) EXPECT_TRUE(fs::exists(out + "/dqn/seed" + std::to_string(s) + "/summary.json"));
+}
+
+// The predictor cache is keyed on every option that changes a dataset or a
+// fitted predictor: a changed fit default never reuses an old file.
+TEST(ExperimentPredictorCache, KeysOnEveryOptionOfTheCollectionAndTheFit) {
+  const sim::EnvConfig env = sim::make_preset("sarad");
+  const safety::CollectOptions collect;
+  const safety::FitOptions fit;
+  const PredictorCacheEntry base = predictor_cache_entry("c", env, collect, fit);
+  EXPECT_EQ(predictor_cache_entry("c", env, collect, fit).predictor, base.predictor);
+  EXPECT_EQ(base.predictor.rfind("c/gbdt-lr-", 0), 0u) << base.predictor;
+
+  safety::FitOptions more_trees = fit;
+  more_trees.gbdt.trees += 1;
+  safety::FitOptions other_c = fit;
+  other_c.gbdt.lr_c *= 2;
+  safety::FitOptions neural = fit;
+  neural.kind = "neural";
+  for (const safety::FitOptions& f : {more_trees, other_c, neural}) {
+    const PredictorCacheEntry e = predictor_cache_entry("c", env, collect, f);
+    EXPECT_EQ(e.dataset_dir, base.dataset_dir);
+    EXPECT_NE(e.predictor, base.predictor);
+  }
+  safety::CollectOptions longer_horizon = collect;
+  longer_horizon.horizon = 4;
+  safety::CollectOptions more_threads = collect;
+  more_threads.threads = 8;  // results do not depend on it
+  EXPECT_NE(predictor_cache_entry("c", env, longer_horizon, fit).dataset_dir, base.dataset_dir);
+  EXPECT_NE(predictor_cache_entry("c", env, longer_horizon, fit).predictor, base.predictor);
+  EXPECT_EQ(predictor_cache_entry("c", env, more_threads, fit).predictor, base.predictor);
+  sim::EnvConfig denser = env;
+  denser.vehicles_density = 1.5;
+  EXPECT_NE(predictor_cache_entry("c", denser, collect, fit).dataset_dir, base.dataset_dir);
+  // the versions of the formats and features are part of the identity
+  EXPECT_NE(safety::collect_identity_json(env, collect).find(safety::kFeatureVersion), std::string::npos);
+  EXPECT_NE(safety::fit_identity_json(fit).find("\"predictor_format\":" + std::to_string(safety::kPredictorFormat)),
+            std::string::npos);
 }
 
 TEST(ExperimentTables, MeanAndConfidenceIntervalOverSeeds) {

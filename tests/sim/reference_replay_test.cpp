@@ -1,9 +1,12 @@
 // `sarad sim` replays every trajectory recorded from highway-env 1.12.1
 // (tests/data/highway-env) and reproduces it: positions, speeds, headings and
-// observations within 1e-6, identical lanes, crash flags and episode ends,
-// rewards within 1e-9.
+// observations within the precision the files were written with (10
+// significant digits: 5e-10 relative, at least 5e-10 absolute), identical
+// lanes, crash flags and episode ends, rewards within 1e-9.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "test_util.h"
@@ -15,7 +18,7 @@ using nlohmann::json;
 using testing::data_path;
 
 struct Tolerances {
-  double state = 1e-6;
+  double state = 5e-10;  // relative to max(1, |value|): half the last of 10 significant digits
   double reward = 1e-9;
 };
 
@@ -34,7 +37,7 @@ void expect_rows_near(const json& want, const json& got, const std::vector<std::
                  (fields[c] == "lane" || fields[c] == "target_lane" || fields[c] == "crashed")) {
         EXPECT_EQ(w.get<int>(), g.get<int>()) << at;
       } else {
-        EXPECT_NEAR(w.get<double>(), g.get<double>(), Tolerances{}.state) << at;
+        EXPECT_NEAR(w.get<double>(), g.get<double>(), Tolerances{}.state * std::max(1.0, std::fabs(w.get<double>()))) << at;
       }
     }
   }

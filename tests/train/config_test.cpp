@@ -107,6 +107,25 @@ TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
   EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
 }
 
+TEST(TrainConfigTest, TheShieldThresholdIsANumberOrValidated) {
+  const TrainConfig c = parse("[shield]\nthreshold = 'validated'\n");
+  EXPECT_TRUE(c.shield.validated_threshold);
+  const std::string text = to_toml(c);
+  EXPECT_NE(text.find("threshold = 'validated'"), std::string::npos) << text;
+  EXPECT_TRUE(parse(text).shield.validated_threshold);
+  EXPECT_EQ(to_toml(parse(text)), text);
+  const TrainConfig n = parse("[shield]\nthreshold = 0.8\n");
+  EXPECT_FALSE(n.shield.validated_threshold);
+  EXPECT_EQ(n.shield.threshold, 0.8);
+  try {
+    parse("[shield]\nthreshold = 'auto'\n");
+    FAIL() << "accepted threshold = 'auto'";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("[shield] threshold: expected a number in [0, 1] or \"validated\""), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(TrainConfigTest, LlmTableIsReadCheckedAndRoundTrips) {
   const std::string text =
       "[agent]\nexploration = \"expert\"\n[expert]\nkind = \"llm\"\n[run]\nn_envs = 8\n"

@@ -1,0 +1,138 @@
+#include "train/driving_policy.h"
+
+#include <filesystem>
+#include <random>
+
+#include "base/error.h"
+#include "expert/memory_guidance.h"
+#include "expert/rule_expert.h"
+#include "expert/scene_text.h"
+#include "rl/dqn.h"
+#include "train/trainer.h"
+
+namespace sarad::train {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+TrainConfig run_config(const std::string& run) {
+  const std::string path = run + "/config.toml";
+  if (!fs::exists(path)) throw InputError(run + ": not a run directory (no config.toml)");
+  return load_train_config(path, {});
+}
+
+// The rule expert consulting a memory's reflections, with what it holds on to.
+struct GuidedRule {
+  std::unique_ptr<memory::Embedder> embedder;
+  std::unique_ptr<memory::Memory> memory;
+  std::unique_ptr<expert::MemoryGuidance> guidance;
+  std::unique_ptr<expert::Expert> expert;
+};
+
+std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const MemoryConfig& m) {
+  expert::RuleExpertOptions options;
+  options.lookahead_steps = o.lookahead;
+  if (o.memory.empty()) return std::make_shared<expert::RuleExpert>(options);
+  if (!fs::exists(o.memory)) throw InputError("--memory " + o.memory + ": no such file");
+  auto g = std::make_shared<GuidedRule>();
+  g->embedder = memory::make_scene_embedder();
+  const auto [embedder, dimension] = memory::Memory::embedder_of(o.memory);
+  if (embedder != g->embedder->name())
+    throw InputError("--memory " + o.memory + ": embedded with '" + embedder + "'; only '" + g->embedder->name() +
+                     "' memories can be consulted offline");
+  g->memory = std::make_unique<memory::Memory>(o.memory, embedder, dimension);
+  g->guidance = std::make_unique<expert::MemoryGuidance>(*g->memory, *g->embedder, m.retrieval_options(),
+                                                         m.memory_override_distance);
+  g->expert = std::make_unique<expert::MemoryGuidedRuleExpert>(options, *g->guidance);
+  return std::shared_ptr<expert::Expert>(g, g->expert.get());
+}
+
+render::StepNote choice(int action, const char* source) {
+  render::StepNote note;
+  note.action = action;
+  note.source = source;
+  return note;
+}
+
+}  // namespace
+
+DrivingPolicy make_driving_policy(const PolicyOptions& o) {
+  DrivingPolicy p;
+  p.name = o.policy;
+  p.env = sim::make_preset(o.env);
+  std::optional<TrainConfig> config;
+  if (!o.run.empty()) {
+    config = run_config(o.run);
+    p.env = config->env;
+  }
+  if (o.policy == "greedy") {
+    if (!config) throw InputError("--policy greedy needs --run DIR (the trained agent)");
+    rl::set_torch_threads(config->run.torch_threads);
+    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(
+        o.checkpoint.empty() ? latest_checkpoint(o.run) : o.checkpoint, *config);
+    p.decide = [agent](const sim::HighwayEnv& env) {
+      return choice(agent->greedy_action(env.observation().data()), "agent");
+    };
+  } else if (o.policy == "random") {
+    auto rng = std::make_shared<std::mt19937_64>(o.seed);
+    p.decide = [rng](const sim::HighwayEnv&) { return choice(static_cast<int>((*rng)() % sim::kNumActions), "random"); };
+  } else if (o.policy == "rule") {
+    std::shared_ptr<expert::Expert> rule = rule_expert(o, config ? config->memory : MemoryConfig{});
+    p.decide = [rule](const sim::HighwayEnv& env) {
+      const expert::Decision d = rule->decide(expert::context_of(env, 0));
+      render::StepNote note = choice(d.action, d.source == expert::DecisionSource::kMemory ? "memory" : "expert");
+      note.note = d.rationale;
+      return note;
+    };
+  } else if (o.policy == "idle") {
+    p.decide = [](const sim::HighwayEnv&) { return choice(sim::kIdle, "idle"); };
+  } else {
+    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, random, idle");
+  }
+  if (!o.memory.empty()) {
+    if (o.policy != "rule") throw InputError("--memory: only the rule policy consults a memory");
+    p.name += "+memory";
+  }
+  if (o.shield == "off") return p;
+  if (o.shield != "all") throw InputError("--shield: expected off or all (the shield screens every action of the policy)");
+  p.predictor = !o.predictor.empty() ? o.predictor : (config ? config->shield.predictor : "");
+  if (p.predictor.empty())
+    throw InputError("--shield all needs --predictor FILE (sarad fit-predictor writes one; the run names none)");
+  safety::ShieldOptions options = config ? config->shield : safety::ShieldOptions{};
+  options.mode = safety::ShieldMode::kAll;
+  options.predictor = p.predictor;
+  options.llm_predictor = false;  // offline: the predictor file
+  if (o.threshold >= 0) options.threshold = o.threshold;
+  p.shield = safety::make_shield(options, p.env, nullptr);
+  p.name += "+shield";
+  p.decide = [shield = p.shield, inner = p.decide](const sim::HighwayEnv& env) {
+    render::StepNote note = inner(env);
+    const safety::ShieldVerdict verdict = shield->screen(safety::situation_of(env), note.action);
+    note.risk = verdict.risk;
+    if (verdict.intervened) {
+      note.proposed = note.action;
+      note.action = verdict.action;
+      note.source = "shield";
+      note.note = verdict.reason;
+    }
+    return note;
+  };
+  return p;
+}
+
+Policy actions_of(const DrivingPolicy& policy) {
+  return [decide = policy.decide](const sim::HighwayEnv& env) { return decide(env).action; };
+}
+
+render::Recording record_driving_episode(const DrivingPolicy& policy, uint64_t seed, const std::string& title) {
+  sim::HighwayEnv env(policy.env);
+  const auto decide = [&policy](const sim::HighwayEnv& e) {
+    render::StepNote note = policy.decide(e);
+    note.scene_text = expert::scene_text(e.config(), e.state(), e.available_actions());
+    return note;
+  };
+  return render::record_episode(&env, seed, decide, title);
+}
+
+}  // namespace sarad::train
