@@ -37,7 +37,7 @@ sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cl
 target_link_libraries(train_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
 
 sarad_test(safety_tests safety/safety_test.cpp)
-target_link_libraries(safety_tests PRIVATE sarad_safety sarad_rl sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(safety_tests PRIVATE sarad_train sarad_safety sarad_rl sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
 
 sarad_test(memory_tests memory/memory_test.cpp)
 target_link_libraries(memory_tests PRIVATE sarad_memory sarad_expert GTest::gtest_main nlohmann_json::nlohmann_json)

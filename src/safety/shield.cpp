@@ -26,6 +26,16 @@ ShieldMode parse_shield_mode(const std::string& text) {
   throw InputError("shield: expected \"off\", \"expert\" or \"all\", got \"" + text + "\"");
 }
 
+const char* shield_reason_name(ShieldReason r) {
+  switch (r) {
+    case ShieldReason::kNone: return "";
+    case ShieldReason::kEmergencyBraking: return "emergency braking";
+    case ShieldReason::kLaneKeeping: return "lane keeping";
+    case ShieldReason::kLowestRisk: return "lowest risk";
+  }
+  return "?";
+}
+
 double min_safe_distance(double ego_speed, double lead_speed, const ShieldOptions& o) {
   const double d = ego_speed * o.reaction_time + ego_speed * ego_speed / (2 * o.ego_brake) -
                    lead_speed * lead_speed / (2 * o.lead_brake);
@@ -69,10 +79,10 @@ ShieldVerdict Shield::screen(const Situation& s, int proposed) {
   const bool too_close = front_gap < min_safe_distance(view.speed, view.own().lead_speed, options_);
   if (v.risk > options_.high_risk_threshold || too_close) {
     v.action = s.available.contains(sim::kSlower) ? sim::kSlower : sim::kIdle;
-    v.reason = "emergency braking";
+    v.reason = ShieldReason::kEmergencyBraking;
   } else if ((proposed == sim::kLaneLeft || proposed == sim::kLaneRight) && risk(s, sim::kIdle) <= options_.threshold) {
     v.action = sim::kIdle;
-    v.reason = "lane keeping";
+    v.reason = ShieldReason::kLaneKeeping;
   } else {
     double best = v.risk;
     for (int a : s.available) {
@@ -83,17 +93,20 @@ ShieldVerdict Shield::screen(const Situation& s, int proposed) {
         v.action = a;
       }
     }
-    v.reason = "lowest risk";
+    v.reason = ShieldReason::kLowestRisk;
   }
   v.intervened = v.action != proposed;
   if (!v.intervened) {
-    v.reason.clear();
+    v.reason = ShieldReason::kNone;
     return v;
   }
   ++stats_.interventions;
-  if (v.reason == "emergency braking") ++stats_.emergency_braking;
-  if (v.reason == "lane keeping") ++stats_.lane_keeping;
-  if (v.reason == "lowest risk") ++stats_.lowest_risk;
+  switch (v.reason) {
+    case ShieldReason::kEmergencyBraking: ++stats_.emergency_braking; break;
+    case ShieldReason::kLaneKeeping: ++stats_.lane_keeping; break;
+    case ShieldReason::kLowestRisk: ++stats_.lowest_risk; break;
+    case ShieldReason::kNone: break;
+  }
   return v;
 }
 

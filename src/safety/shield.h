@@ -58,16 +58,24 @@ struct ShieldOptions {
 // RSS's minimum safe gap [m] behind a leader.
 double min_safe_distance(double ego_speed, double lead_speed, const ShieldOptions& o);
 
+// Why the shield replaced an action (kNone: it did not).
+enum class ShieldReason { kNone, kEmergencyBraking, kLaneKeeping, kLowestRisk };
+const char* shield_reason_name(ShieldReason r);  // "", "emergency braking", "lane keeping", "lowest risk"
+
 struct ShieldVerdict {
   int action = 1;
   bool intervened = false;
-  double risk = 0;          // of the proposed action
-  std::string reason;       // "emergency braking", "lane keeping", "lowest risk" when intervened
+  double risk = 0;  // of the proposed action
+  ShieldReason reason = ShieldReason::kNone;
 };
 
-struct ShieldStats {
+// Every count of a shield; saved whole in checkpoints.
+struct ShieldCounts {
   int64_t screened = 0, interventions = 0;
-  int64_t emergency_braking = 0, lane_keeping = 0, lowest_risk = 0;
+  int64_t emergency_braking = 0, lane_keeping = 0, lowest_risk = 0;  // interventions by reason
+};
+
+struct ShieldStats : ShieldCounts {
   std::vector<double> latency_us;  // per predictor query (this session)
   std::string to_json(int64_t predictor_fallbacks) const;
 };

@@ -1,6 +1,7 @@
 #include "sim/vec_env.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "base/thread_pool.h"
@@ -18,6 +19,9 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   result_.reward.assign(n, 0.0);
   result_.terminated.assign(n, 0);
   result_.truncated.assign(n, 0);
+  result_.crashed.assign(n, 0);
+  result_.forward_speed.assign(n, 0.0);
+  result_.lane.assign(n, 0);
 }
 
 VecEnv::~VecEnv() = default;
@@ -31,14 +35,18 @@ const std::vector<float>& VecEnv::reset() {
 }
 
 const VecStep& VecEnv::step(const std::vector<int>& actions) {
-  if (actions.size() != envs_.size()) throw std::invalid_argument("VecEnv::step: one action per env");
-  pool_->run(size(), [&](int i) {
+  if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
+  pool_->run(static_cast<int>(actions.size()), [&](int i) {
     HighwayEnv& env = *envs_[i];
     const StepResult& r = env.step(actions[i]);
     const size_t at = static_cast<size_t>(i) * obs_size_;
+    const Vehicle& ego = env.state().vehicles.front();
     result_.reward[i] = r.reward;
     result_.terminated[i] = r.terminated;
     result_.truncated[i] = r.truncated;
+    result_.crashed[i] = r.crashed;
+    result_.forward_speed[i] = ego.speed * std::cos(ego.heading);
+    result_.lane[i] = ego.lane;
     const Observation* obs = r.observation;
     if (r.terminated || r.truncated) {
       std::copy(obs->begin(), obs->end(), result_.final_observation.begin() + at);

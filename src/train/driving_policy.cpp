@@ -114,7 +114,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
       note.proposed = note.action;
       note.action = verdict.action;
       note.source = "shield";
-      note.note = verdict.reason;
+      note.note = safety::shield_reason_name(verdict.reason);
     }
     return note;
   };

@@ -12,7 +12,9 @@
 #include <optional>
 #include <string>
 
+#include "safety/shield.h"
 #include "train/config.h"
+#include "train/memory_writer.h"
 
 namespace sarad::train {
 
@@ -48,6 +50,40 @@ std::string latest_checkpoint(const std::string& run_dir);
 namespace sarad::rl {
 class DqnAgent;
 }
+
+namespace sarad::train {
+
+// The counts of the trainer's parts. Each part saves its struct whole in
+// its own versioned checkpoint section, so a field added to one cannot be
+// forgotten on resume.
+struct TrainerCounts {
+  int64_t step = 0, episodes = 0, grad_steps = 0;
+  double recent_reward = 0, recent_collision = 0;  // exponential averages over episodes
+  double prior_seconds = 0;                        // wall time of the sessions before this one
+};
+struct ExpertCounts {
+  int64_t reflections = 0;           // lines written to reflections.jsonl
+  int64_t reflection_fallbacks = 0;  // of them, the rule expert answering for an unusable LLM answer
+};
+struct ImitationCounts {
+  double reward_sum = 0;  // imitation rewards of the DQN batches
+  int64_t reward_count = 0;
+  double accuracy_sum = 0;  // discriminator accuracy per training step
+  int64_t steps = 0;
+};
+struct RunCounters {
+  TrainerCounts trainer;
+  ExpertCounts expert;
+  ImitationCounts imitation;
+  safety::ShieldCounts shield;
+  MemoryWriterCounts memory;
+};
+
+// Every part's counts in a checkpoint (zero for parts the run has not).
+// Throws InputError when it is missing or corrupt.
+RunCounters read_checkpoint_counters(const std::string& path);
+
+}  // namespace sarad::train
 
 namespace sarad::train {
 

@@ -1,7 +1,9 @@
 // The collision dataset, the predictors, their report and the shield.
 #include <gtest/gtest.h>
+#include <signal.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -21,6 +23,7 @@
 #include "sim/scene.h"
 #include "support/openai_stub.h"
 #include "test_util.h"
+#include "train/trainer.h"
 
 namespace sarad::safety {
 namespace {
@@ -194,7 +197,8 @@ TEST_F(SafetyTest, TheShieldBrakesInsteadOfSpeedingIntoACloseLeader) {
   const ShieldVerdict v = shield->screen(scene.situation(), sim::kFaster);
   EXPECT_TRUE(v.intervened);
   EXPECT_EQ(v.action, sim::kSlower);
-  EXPECT_EQ(v.reason, "emergency braking");
+  EXPECT_EQ(v.reason, ShieldReason::kEmergencyBraking);
+  EXPECT_STREQ(shield_reason_name(v.reason), "emergency braking");
   EXPECT_EQ(shield->stats().emergency_braking, 1);
   EXPECT_NEAR(min_safe_distance(30, 30, o), 32, 1e-9);  // 15 + 90 - 75 + 2
 }
@@ -279,7 +283,7 @@ ShieldedRun train_shielded(const std::string& dir, const std::string& predictor,
   EXPECT_EQ(r.exit_code, 0) << r.err;
   ShieldedRun run{dir, testing::read_lines(dir + "/shield.jsonl"), std::make_unique<rl::ReplayBuffer>(15000, 40)};
   const Sections s = read_sections(dir + "/checkpoints/latest.ckpt", "SARADCKPT");
-  std::istringstream in(s.at("replay"));
+  std::istringstream in(s.at("replay.v1"));
   run.replay->load(in);
   return run;
 }
@@ -316,6 +320,42 @@ TEST_F(SafetyTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExecutedAction)
     EXPECT_EQ(replay.action_at(index + 1), j["executed"].get<int>()) << line;
     index += 2;
   }
+}
+
+// Every part of a run with all of them (epsilon-expert, discriminator,
+// shield with penalty transitions, memory, two envs) counts through a kill
+// and a resume exactly as through the uninterrupted run: each part's counts
+// travel whole in its own checkpoint section.
+TEST_F(SafetyTest, EveryCounterOfEveryPartSurvivesAKillAndAResume) {
+  const std::string config = std::string(SARAD_SOURCE) + "/configs/sarad-dgh.toml";
+  const auto args = [&](const std::string& run) {
+    return std::vector<std::string>{"train", "--config", config, "--steps", "2400", "--seed", "4", "--out", dir_->path() + "/" + run,
+                                    "--set", "shield.predictor=\"" + model_path() + "\"", "--set", "shield.penalize_proposals=true",
+                                    "--set", "memory.memory_path=\"" + dir_->path() + "/" + run + ".sqlite\"", "--set",
+                                    "run.n_envs=2", "--set", "run.checkpoint_interval=400", "--set", "run.learner_threads=1"};
+  };
+  ASSERT_EQ(testing::run_sarad(args("straight")).exit_code, 0);
+  const pid_t pid = testing::spawn_sarad(args("killed"), dir_->path());
+  ASSERT_TRUE(testing::wait_for_file(dir_->path() + "/killed/checkpoints/latest.ckpt", 120));
+  ::kill(pid, SIGKILL);
+  testing::wait_exit(pid);
+  ASSERT_FALSE(std::filesystem::exists(dir_->path() + "/killed/summary.json")) << "the run finished before the kill";
+  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir_->path() + "/killed"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  const train::RunCounters a = train::read_checkpoint_counters(dir_->path() + "/straight/checkpoints/latest.ckpt");
+  train::RunCounters b = train::read_checkpoint_counters(dir_->path() + "/killed/checkpoints/latest.ckpt");
+  b.trainer.prior_seconds = a.trainer.prior_seconds;  // wall time
+  EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "a part's counts differ after the resume";
+  // the counts were exercised (not all still at their defaults)
+  EXPECT_EQ(a.trainer.step, 2400);
+  EXPECT_GT(a.trainer.episodes, 0);
+  EXPECT_GT(a.trainer.grad_steps, 0);
+  EXPECT_GT(a.expert.reflections, 0);
+  EXPECT_GT(a.imitation.steps, 0);
+  EXPECT_GT(a.shield.interventions, 0);
+  EXPECT_GT(a.memory.writes, 0);
+  EXPECT_EQ(testing::rows_without_wall_time(dir_->path() + "/killed/episodes.csv"),
+            testing::rows_without_wall_time(dir_->path() + "/straight/episodes.csv"));
 }
 
 }  // namespace

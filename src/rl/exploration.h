@@ -1,0 +1,58 @@
+// The exploration schedule of a run (module rl): who picks each env step's
+// action, the agent, the expert or a uniform random draw.
+//
+// Epsilon decays linearly from `initial_eps` to `final_eps` over the first
+// `fraction` of the run (stable-baselines3's schedule). Before
+// `learning_starts` every action is random, or the expert's with expert
+// exploration. After it, with expert exploration the expert decides with
+// probability epsilon (or its own decayed share, `expert_final_eps`), the
+// rest of epsilon stays random; otherwise epsilon-greedy. The schedule owns
+// its random stream, so a checkpoint of it continues the same draws.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <string>
+
+#include "rl/replay_buffer.h"
+
+namespace sarad::rl {
+
+struct ExplorationOptions {
+  double fraction = 0.1;      // share of the run over which epsilon decays
+  double initial_eps = 1.0;
+  double final_eps = 0.05;
+  bool expert = false;        // epsilon-expert instead of epsilon-greedy
+  std::optional<double> expert_final_eps;  // the expert's share decays to this floor instead
+  int64_t learning_starts = 200;  // steps of exploration only
+  int64_t total_steps = 160000;
+};
+
+struct ExplorationChoice {
+  ActionSource source = ActionSource::kAgent;  // kAgent: the caller's greedy action
+  int action = 0;                              // the drawn action when kRandom
+  double epsilon = 0;                          // epsilon at this step
+};
+
+class Exploration {
+ public:
+  Exploration(ExplorationOptions options, uint64_t seed, int num_actions);
+
+  double epsilon_at(int64_t step) const;
+  // The source of step `step` (0-based), drawing from the schedule's stream.
+  ExplorationChoice choose(int64_t step);
+
+  // The stream's state as text (checkpoints); load throws CorruptData.
+  std::string save() const;
+  void load(const std::string& text);
+
+ private:
+  double decayed(double final_eps, int64_t step) const;
+
+  ExplorationOptions options_;
+  int num_actions_;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace sarad::rl

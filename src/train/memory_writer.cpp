@@ -1,0 +1,174 @@
+#include "train/memory_writer.h"
+
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "base/binary_io.h"
+#include "base/rng.h"
+#include "expert/memory_guidance.h"
+#include "expert/scene_text.h"
+#include "memory/embedder.h"
+
+namespace sarad::train {
+
+using nlohmann::json;
+
+struct MemoryWriter::Waiting {
+  std::optional<expert::DecisionContext> decided;  // this step's expert decision
+  std::string answer;
+  std::vector<std::pair<memory::Entry, int>> pending;  // entries and the policy steps left in their horizon
+};
+
+MemoryWriter::MemoryWriter(const TrainConfig& config, llm::Client* llm, int n_envs, std::string run_id,
+                           std::function<void(const std::string&)> log)
+    : config_(config), run_id_(std::move(run_id)), log_(std::move(log)),
+      rng_(stream_seed(config.run.seed, kStreamMemory)), envs_(static_cast<size_t>(n_envs)) {
+  const MemoryConfig& m = config.memory;
+  embedder_ = m.embedder == "openai"
+                  ? memory::make_openai_embedder(*llm, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
+                  : memory::make_scene_embedder();
+  memory_ = std::make_unique<memory::Memory>(m.memory_path, embedder_->name(), embedder_->dimension());
+  guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, m.retrieval_options(),
+                                                       m.memory_override_distance);
+  counts_.size_at_start = static_cast<int64_t>(memory_->size());
+}
+
+MemoryWriter::~MemoryWriter() = default;
+
+// An entry for the scene of `c` with the action taken and the answer that chose it.
+memory::Entry MemoryWriter::entry_of(const expert::DecisionContext& c, int action, const std::string& answer) const {
+  memory::Entry e;
+  const std::string description = expert::scene_description(*c.config, c.state);
+  const std::string actions = expert::available_actions_text(c.available);
+  e.scene_text = description + "Available actions:\n" + actions;
+  e.observation = c.observation;
+  e.action = action;
+  e.question = expert::decision_question(description, actions);
+  e.answer = answer.empty() ? "Response to user:#### " + std::to_string(action) : answer;
+  e.run_id = run_id_;
+  e.env_step = c.step + 1;
+  e.embedding = guidance_->embed(c);
+  return e;
+}
+
+void MemoryWriter::decided(int env, const expert::DecisionContext& context, const std::string& answer) {
+  Waiting& w = envs_[static_cast<size_t>(env)];
+  w.decided = context;
+  w.answer = answer;
+}
+
+void MemoryWriter::stepped(int env, bool expert_acted, int action, double reward, bool crashed, bool episode_over,
+                           int64_t run_step) {
+  Waiting& w = envs_[static_cast<size_t>(env)];
+  for (auto& [entry, steps_left] : w.pending) {
+    entry.collision = entry.collision || crashed;
+    --steps_left;
+  }
+  if (w.decided && expert_acted && !crashed) {
+    ++counts_.candidates;
+    if (std::uniform_real_distribution<double>(0, 1)(rng_) < config_.memory.memory_write_prob) {
+      memory::Entry e = entry_of(*w.decided, action, w.answer);
+      e.reward = reward;
+      w.pending.emplace_back(std::move(e), kOutcomeHorizon - 1);
+    }
+  }
+  w.decided.reset();
+  for (auto it = w.pending.begin(); it != w.pending.end();) {
+    if (episode_over || it->second <= 0) {
+      batch_.push_back(std::move(it->first));
+      it = w.pending.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (batch_.size() >= kWriteBatch) flush(run_step);
+}
+
+void MemoryWriter::reflected(const expert::DecisionContext& context, const expert::Reflection& r, int64_t run_step) {
+  memory::Entry e = entry_of(context, r.corrected_action,
+                             "Lesson: " + r.lesson + "\nResponse to user:#### " + std::to_string(r.corrected_action));
+  e.kind = memory::Kind::kReflection;
+  e.lesson = r.lesson;
+  e.collision = true;
+  batch_.push_back(std::move(e));
+  ++counts_.reflections;
+  flush(run_step);  // a reflection guides the next decisions at once
+}
+
+void MemoryWriter::finish(int64_t run_step) {
+  for (Waiting& w : envs_) {
+    for (auto& [entry, steps_left] : w.pending) batch_.push_back(std::move(entry));
+    w.pending.clear();
+  }
+  flush(run_step);
+}
+
+// Writes the batch in one transaction; a failure is counted and logged.
+void MemoryWriter::flush(int64_t run_step) {
+  if (batch_.empty()) return;
+  for (memory::Entry& e : batch_) e.committed_step = run_step;
+  try {
+    memory_->insert(batch_);
+    counts_.writes += static_cast<int64_t>(batch_.size());
+  } catch (const std::runtime_error& e) {  // InputError or EnvironmentError: a counted fallback
+    counts_.failures += static_cast<int64_t>(batch_.size());
+    log_("memory: " + std::to_string(batch_.size()) + " entries not written: " + e.what());
+  }
+  batch_.clear();
+}
+
+void MemoryWriter::save(Sections* s, int64_t run_step) {
+  // everything decided before the checkpoint is in SQLite; entries still
+  // waiting for their outcome travel in the checkpoint
+  flush(run_step);
+  memory_->save_index();
+  std::ostringstream counts, pending, rng;
+  write_pod(counts, counts_);
+  for (size_t i = 0; i < envs_.size(); ++i) {
+    for (const auto& [entry, steps_left] : envs_[i].pending)
+      pending << json{{"env", i}, {"steps_left", steps_left}, {"entry", json::parse(memory::entry_to_json(entry, true))}}.dump()
+              << "\n";
+  }
+  rng << rng_;
+  (*s)["memory_writer.v1.counts"] = counts.str();
+  (*s)["memory_writer.v1.pending"] = pending.str();
+  (*s)["memory_writer.v1.rng"] = rng.str();
+}
+
+void MemoryWriter::load(const Sections& s, int64_t run_step) {
+  const auto section = [&](const char* name) -> const std::string& {
+    if (!s.count(name)) throw CorruptData(std::string("no ") + name + " section");
+    return s.at(name);
+  };
+  std::istringstream counts(section("memory_writer.v1.counts"));
+  counts_ = read_pod<MemoryWriterCounts>(counts);
+  std::istringstream rng(section("memory_writer.v1.rng"));
+  rng >> rng_;
+  if (!rng) throw CorruptData("memory writer: random generator state");
+  std::istringstream pending(section("memory_writer.v1.pending"));
+  for (std::string line; std::getline(pending, line);) {
+    const json j = json::parse(line);
+    const size_t env = j.at("env").get<size_t>();
+    if (env >= envs_.size()) throw CorruptData("pending memory entry of a missing env");
+    envs_[env].pending.emplace_back(memory::entry_from_json(j.at("entry").dump()), j.at("steps_left").get<int>());
+  }
+  // the killed run may have written past the checkpoint: those steps are replayed
+  const int64_t dropped = memory_->erase_after(run_id_, run_step);
+  if (dropped > 0) log_("memory: dropped " + std::to_string(dropped) + " entries written after the checkpoint");
+}
+
+std::string MemoryWriter::summary_json() const {
+  json out = json::parse(guidance_->stats().to_json());
+  out["path"] = memory_->path();
+  out["embedder"] = embedder_->name();
+  out["size_at_start"] = counts_.size_at_start;
+  out["size_at_end"] = memory_->size();
+  out["write_candidates"] = counts_.candidates;
+  out["writes"] = counts_.writes;
+  out["reflections_written"] = counts_.reflections;
+  out["write_failures"] = counts_.failures;
+  out["latency_covers"] = "this session";
+  return out.dump();
+}
+
+}  // namespace sarad::train
