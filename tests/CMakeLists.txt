@@ -13,6 +13,9 @@ function(sarad_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+sarad_test(base_tests base/base_test.cpp)
+target_link_libraries(base_tests PRIVATE sarad_base GTest::gtest_main)
+
 sarad_test(sim_tests
   sim/numpy_random_test.cpp sim/reference_replay_test.cpp sim/dynamics_test.cpp
   sim/env_test.cpp sim/cli_test.cpp)

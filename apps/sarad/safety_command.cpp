@@ -1,6 +1,7 @@
 // sarad collect / fit-predictor: the collision dataset and its predictors.
-#include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -9,6 +10,7 @@
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
+#include "base/progress.h"
 #include "rl/dqn.h"
 #include "safety/dataset.h"
 #include "safety/fit.h"
@@ -60,13 +62,19 @@ void run_collect(CollectCommand c) {
       throw InputError("--export: expected `--export llama-factory DIR`");
     c.options.keep_scene_text = true;
   }
-  const bool tty = ::isatty(2);
+  ProgressLine line(10);
+  const auto start = std::chrono::steady_clock::now();
   const safety::Dataset d = safety::collect(env, c.options, policy, [&](int64_t risky, int64_t safe) {
-    if (tty)
-      std::fprintf(stderr, "\rcollecting: %lld risky, %lld safe of %d each\033[K", static_cast<long long>(risky),
-                   static_cast<long long>(safe), c.options.per_class);
+    // the scarcer class sets the pace
+    const double done = static_cast<double>(std::min({risky, safe, static_cast<int64_t>(c.options.per_class)}));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    char text[160];
+    std::snprintf(text, sizeof text, "collecting: %lld risky, %lld safe of %d each  %s", static_cast<long long>(risky),
+                  static_cast<long long>(safe), c.options.per_class,
+                  eta_text(c.options.per_class - done, done / std::max(seconds, 1e-9)).c_str());
+    line.show(text);
   });
-  if (tty) std::fprintf(stderr, "\n");
+  line.end();
   safety::save_dataset(d, c.out);
   if (!c.export_to.empty()) safety::export_llama_factory(d, c.export_to[1]);
   const nlohmann::json m = nlohmann::json::parse(d.manifest_json);

@@ -6,7 +6,10 @@
 #pragma once
 
 #include <map>
+#include <sstream>
 #include <string>
+
+#include "base/binary_io.h"
 
 namespace sarad {
 
@@ -17,5 +20,27 @@ void write_sections(const std::string& path, const std::string& magic, const Sec
 // Throws InputError naming the path when it is missing, of another kind
 // (magic), truncated or fails its checksum.
 Sections read_sections(const std::string& path, const std::string& magic);
+
+// A section holding one trivially copyable value (a part's counts).
+template <typename T>
+std::string pod_section(const T& value) {
+  std::ostringstream out;
+  write_pod(out, value);
+  return out.str();
+}
+
+// The named section of `sections`; throws CorruptData when it is missing.
+inline const std::string& section_of(const Sections& sections, const std::string& name) {
+  const auto it = sections.find(name);
+  if (it == sections.end()) throw CorruptData("no " + name + " section");
+  return it->second;
+}
+
+// The value of a pod_section; throws CorruptData when missing or short.
+template <typename T>
+T read_pod_section(const Sections& sections, const std::string& name) {
+  std::istringstream in(section_of(sections, name));
+  return read_pod<T>(in);
+}
 
 }  // namespace sarad

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -21,6 +22,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
+#include "base/progress.h"
 #include "llm/cache.h"
 #include "render/render.h"
 #include "report/figure.h"
@@ -166,6 +168,19 @@ pid_t start(const Run& r, int64_t steps, const std::string& log_dir, const std::
   return pid;
 }
 
+// The env steps a run has done: all when finished, else its last progress
+// line in train.log ("step N/M ..."), else 0.
+int64_t steps_done(const Run& r, int64_t steps) {
+  if (finished(r, steps)) return steps;
+  std::ifstream log(r.dir + "/train.log");
+  int64_t done = 0;
+  for (std::string line; std::getline(log, line);) {
+    long long n = 0;
+    if (std::sscanf(line.c_str(), "step %lld/", &n) == 1) done = n;
+  }
+  return done;
+}
+
 void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
   const std::string logs = o.out + "/logs";
   fs::create_directories(logs);
@@ -177,28 +192,52 @@ void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
       queue.push_back(&r);
     }
   }
+  const auto plan_steps_done = [&] {
+    int64_t done = 0;
+    for (const Run& r : runs) done += steps_done(r, o.steps);
+    return done;
+  };
+  const double started = now_s();
+  const int64_t plan_steps = o.steps * static_cast<int64_t>(runs.size()), first_done = plan_steps_done();
+  ProgressLine line(60);
+  const auto say = [&](const Run& r, const std::string& what) {
+    line.end();
+    std::printf("%s seed %llu: %s\n", r.name.c_str(), static_cast<unsigned long long>(r.seed), what.c_str());
+    std::fflush(stdout);
+  };
   std::map<pid_t, const Run*> running;
   std::vector<std::string> failed;
-  size_t next = 0;
+  size_t next = 0, finished_runs = runs.size() - queue.size();
   while (next < queue.size() || !running.empty()) {
     while (next < queue.size() && static_cast<int>(running.size()) < o.jobs) {
       const Run* r = queue[next++];
-      std::printf("%s seed %llu: training (%s)\n", r->name.c_str(), static_cast<unsigned long long>(r->seed), r->dir.c_str());
-      std::fflush(stdout);
+      say(*r, "training (" + r->dir + ")");
       running[start(*r, o.steps, logs, o.sarad_binary)] = r;
     }
     int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
+    const pid_t pid = ::waitpid(-1, &status, WNOHANG);
     if (pid < 0) break;
+    if (pid == 0) {  // all still running: show the plan's progress
+      const int64_t done = plan_steps_done();
+      const double rate = (done - first_done) / std::max(now_s() - started, 1e-9);
+      char text[200];
+      std::snprintf(text, sizeof text, "experiment: runs %zu/%zu done, %zu running  steps %lld/%lld  %s", finished_runs,
+                    runs.size(), running.size(), static_cast<long long>(done), static_cast<long long>(plan_steps),
+                    eta_text(static_cast<double>(plan_steps - done), rate).c_str());
+      line.show(text);
+      ::usleep(200000);
+      continue;
+    }
     const auto it = running.find(pid);
     if (it == running.end()) continue;
     const Run* r = it->second;
     running.erase(it);
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && finished(*r, o.steps);
-    std::printf("%s seed %llu: %s\n", r->name.c_str(), static_cast<unsigned long long>(r->seed), ok ? "done" : "FAILED");
-    std::fflush(stdout);
+    ++finished_runs;
+    say(*r, ok ? "done" : "FAILED");
     if (!ok) failed.push_back(r->name + " seed " + std::to_string(r->seed) + " (see " + logs + ")");
   }
+  line.end();
   if (!failed.empty()) {
     std::string list;
     for (const std::string& f : failed) list += (list.empty() ? "" : "; ") + f;

@@ -122,30 +122,24 @@ void MemoryWriter::save(Sections* s, int64_t run_step) {
   // waiting for their outcome travel in the checkpoint
   flush(run_step);
   memory_->save_index();
-  std::ostringstream counts, pending, rng;
-  write_pod(counts, counts_);
+  std::ostringstream pending, rng;
   for (size_t i = 0; i < envs_.size(); ++i) {
     for (const auto& [entry, steps_left] : envs_[i].pending)
       pending << json{{"env", i}, {"steps_left", steps_left}, {"entry", json::parse(memory::entry_to_json(entry, true))}}.dump()
               << "\n";
   }
   rng << rng_;
-  (*s)["memory_writer.v1.counts"] = counts.str();
+  (*s)["memory_writer.v1.counts"] = pod_section(counts_);
   (*s)["memory_writer.v1.pending"] = pending.str();
   (*s)["memory_writer.v1.rng"] = rng.str();
 }
 
 void MemoryWriter::load(const Sections& s, int64_t run_step) {
-  const auto section = [&](const char* name) -> const std::string& {
-    if (!s.count(name)) throw CorruptData(std::string("no ") + name + " section");
-    return s.at(name);
-  };
-  std::istringstream counts(section("memory_writer.v1.counts"));
-  counts_ = read_pod<MemoryWriterCounts>(counts);
-  std::istringstream rng(section("memory_writer.v1.rng"));
+  counts_ = read_pod_section<MemoryWriterCounts>(s, "memory_writer.v1.counts");
+  std::istringstream rng(section_of(s, "memory_writer.v1.rng"));
   rng >> rng_;
   if (!rng) throw CorruptData("memory writer: random generator state");
-  std::istringstream pending(section("memory_writer.v1.pending"));
+  std::istringstream pending(section_of(s, "memory_writer.v1.pending"));
   for (std::string line; std::getline(pending, line);) {
     const json j = json::parse(line);
     const size_t env = j.at("env").get<size_t>();

@@ -1,7 +1,5 @@
 #include "train/trainer.h"
 
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -16,13 +14,13 @@
 #include "base/blob_file.h"
 #include "base/error.h"
 #include "base/files.h"
+#include "base/progress.h"
 #include "base/rng.h"
 #include "base/thread_pool.h"
 #include "expert/llm_expert.h"
 #include "expert/memory_guidance.h"
 #include "expert/rule_expert.h"
 #include "expert/scene_text.h"
-#include "imitation/discriminator.h"
 #include "llm/client.h"
 #include "rl/dqn.h"
 #include "rl/exploration.h"
@@ -31,6 +29,7 @@
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
 #include "sim/vec_env.h"
+#include "train/imitation_learner.h"
 #include "train/memory_writer.h"
 #include "train/metrics.h"
 #include "train/run_directory.h"
@@ -51,25 +50,6 @@ double now_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-template <typename T>
-std::string pod_section(const T& value) {
-  std::ostringstream out;
-  write_pod(out, value);
-  return out.str();
-}
-
-template <typename T>
-T read_pod_section(const Sections& s, const std::string& name) {
-  if (!s.count(name)) throw CorruptData("no " + name + " section");
-  std::istringstream in(s.at(name));
-  return read_pod<T>(in);
-}
-
-const std::string& section_of(const Sections& s, const std::string& name) {
-  if (!s.count(name)) throw CorruptData("no " + name + " section (a run of another n_envs?)");
-  return s.at(name);
-}
-
 json summary_json(const Summary& s) {
   return {{"episodes", s.episodes},           {"from_step", s.from_step},
           {"mean_steps", s.mean_steps},       {"mean_reward_per_step", s.mean_reward_per_step},
@@ -88,34 +68,6 @@ rl::ExplorationOptions exploration_options(const TrainConfig& c) {
   o.total_steps = c.run.total_timesteps;
   return o;
 }
-
-// The imitation part of a run: the expert's pairs and the discriminator.
-struct Imitation {
-  Imitation(const TrainConfig& c, int obs_dim)
-      : pairs(c.agent.buffer_size, obs_dim),
-        discriminator(c.agent.discriminator_options, c.env.observation.vehicles_count,
-                      static_cast<int>(c.env.observation.features.size()), sim::kNumActions,
-                      stream_seed(c.run.seed, kStreamTorch) + 1) {}
-  rl::ReplayBuffer pairs;  // (state, expert action); next_obs unused
-  imitation::Discriminator discriminator;
-  rl::Batch expert_batch, agent_batch;
-  ImitationCounts counts;
-
-  void save(Sections* s) const {
-    std::ostringstream d, p;
-    discriminator.save(d);
-    pairs.save(p);
-    (*s)["imitation.v1.discriminator"] = d.str();
-    (*s)["imitation.v1.pairs"] = p.str();
-    (*s)["imitation.v1.counts"] = pod_section(counts);
-  }
-  void load(const Sections& s) {
-    std::istringstream d(section_of(s, "imitation.v1.discriminator")), p(section_of(s, "imitation.v1.pairs"));
-    discriminator.load(d);
-    pairs.load(p);
-    counts = read_pod_section<ImitationCounts>(s, "imitation.v1.counts");
-  }
-};
 
 // The bookkeeping of one of the n_envs envs (the env itself is in the VecEnv).
 struct EnvSlot {
@@ -171,7 +123,7 @@ class Trainer {
         expert_ = std::make_unique<expert::RuleExpert>(config.expert.rule);
       }
     }
-    if (config.agent.discriminator) imitation_ = std::make_unique<Imitation>(config, obs_dim());
+    if (config.agent.discriminator) imitation_ = std::make_unique<ImitationLearner>(config, obs_dim());
   }
 
   // Env i starts from seed + i (SB3's vector-env convention).
@@ -196,13 +148,11 @@ class Trainer {
   void choose_actions(size_t round, std::vector<size_t>* asking);
   void ask_expert(const std::vector<size_t>& slots);
   void screen(size_t index);
-  void step_round(size_t round, double session_start, int64_t session_first_step, double* last_progress);
+  void step_round(size_t round, double session_start, int64_t session_first_step);
   void record_step(size_t index, const sim::VecStep& r);
   void reflect_on_crash(const EnvSlot& slot);
-  std::vector<float> imitation_bonus(bool* train_discriminator);
-  void train_discriminator();
   void learn();
-  void progress(const EnvSlot& slot, double session_start, int64_t session_first_step, double* last_progress);
+  void progress(const EnvSlot& slot, double session_start, int64_t session_first_step);
   void write_summary(bool interrupted, double seconds) const;
 
   const TrainConfig config_;
@@ -214,7 +164,7 @@ class Trainer {
   std::unique_ptr<llm::Client> llm_;
   std::unique_ptr<MemoryWriter> memory_;  // memory runs
   std::unique_ptr<expert::Expert> expert_;
-  std::unique_ptr<Imitation> imitation_;
+  std::unique_ptr<ImitationLearner> imitation_;
   std::unique_ptr<safety::Shield> shield_;
   ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
   rl::Exploration exploration_;
@@ -225,6 +175,7 @@ class Trainer {
   TrainerCounts counts_;
   ExpertCounts expert_counts_;
   double session_start_ = 0;  // steady-clock time this session started
+  ProgressLine progress_line_{0};  // in place on a terminal; the log lines serve other outputs
 };
 
 // Draws each slot's action source; the agent's and random actions are set
@@ -260,10 +211,7 @@ void Trainer::ask_expert(const std::vector<size_t>& asking) {
     slots_[i].action = d.action;
     tally_.add(d);
     if (memory_) memory_->decided(static_cast<int>(i), contexts[k], d.source == expert::DecisionSource::kLlm ? d.rationale : "");
-    if (imitation_) {
-      const float* obs = env(i).observation().data();
-      imitation_->pairs.add(obs, d.action, 0, obs, false, rl::ActionSource::kExpert);
-    }
+    if (imitation_) imitation_->add_expert_pair(env(i).observation().data(), d.action);
     if (logs_decisions()) {
       lines += json{{"step", contexts[k].step + 1}, {"env", i}, {"action", d.action},
                     {"source", expert::decision_source_name(d.source)}, {"parse_mode", d.parse_mode},
@@ -294,35 +242,6 @@ void Trainer::screen(size_t index) {
   slot.source = rl::ActionSource::kShield;
 }
 
-// beta * R_imit of the DQN batch under the current discriminator (empty
-// without one), and the pairs of its next training step.
-std::vector<float> Trainer::imitation_bonus(bool* train_discriminator) {
-  *train_discriminator = false;
-  if (!imitation_) return {};
-  Imitation& im = *imitation_;
-  std::vector<float> bonus = im.discriminator.imitation_reward({batch_.obs.data(), batch_.action.data(), batch_.size});
-  for (float& b : bonus) {
-    im.counts.reward_sum += b;
-    b *= static_cast<float>(config_.agent.beta);
-  }
-  im.counts.reward_count += batch_.size;
-  const int n = config_.agent.batch_size;
-  if (im.pairs.size() > 0 && replay_.sample_from(rl::ActionSource::kAgent, n, &replay_rng_, &im.agent_batch)) {
-    im.pairs.sample(n, &replay_rng_, &im.expert_batch);
-    *train_discriminator = true;
-  }
-  return bonus;
-}
-
-void Trainer::train_discriminator() {
-  Imitation& im = *imitation_;
-  const int n = config_.agent.batch_size;
-  const imitation::DiscriminatorStats stats = im.discriminator.train_step(
-      {im.expert_batch.obs.data(), im.expert_batch.action.data(), n}, {im.agent_batch.obs.data(), im.agent_batch.action.data(), n});
-  im.counts.accuracy_sum += stats.accuracy;
-  ++im.counts.steps;
-}
-
 void Trainer::learn() {
   const AgentConfig& a = config_.agent;
   const int64_t step = counts_.step;
@@ -330,14 +249,15 @@ void Trainer::learn() {
     for (int g = 0; g < a.gradient_steps; ++g) {
       replay_.sample(a.batch_size, &replay_rng_, &batch_);
       bool discriminator_step = false;
-      const std::vector<float> bonus = imitation_bonus(&discriminator_step);
+      const std::vector<float> bonus =
+          imitation_ ? imitation_->bonus(batch_, replay_, &replay_rng_, &discriminator_step) : std::vector<float>{};
       // the two learners share nothing: the Q-network and the discriminator
       // train at once on the learner threads (the results do not depend on it)
       learners_.run(discriminator_step ? 2 : 1, [&](int learner) {
         if (learner == 0) {
           agent_.update(batch_, bonus);
         } else {
-          train_discriminator();
+          imitation_->train_discriminator();
         }
       });
       ++counts_.grad_steps;
@@ -408,7 +328,7 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
 // One lockstep round over the first `round` envs: every env chooses, the
 // expert answers all that drew it at once, the shield screens, the envs step
 // together, then each env's step is recorded in order (a gradient phase each).
-void Trainer::step_round(size_t round, double session_start, int64_t session_first_step, double* last_progress) {
+void Trainer::step_round(size_t round, double session_start, int64_t session_first_step) {
   std::vector<size_t> asking;
   choose_actions(round, &asking);
   if (!asking.empty()) ask_expert(asking);
@@ -426,29 +346,26 @@ void Trainer::step_round(size_t round, double session_start, int64_t session_fir
   const sim::VecStep& r = envs_.step(actions_);
   for (size_t i = 0; i < round; ++i) {
     record_step(i, r);
-    progress(slots_[i], session_start, session_first_step, last_progress);
+    progress(slots_[i], session_start, session_first_step);
   }
 }
 
 // The progress line: in place on a terminal, a plain log line every log_interval steps.
-void Trainer::progress(const EnvSlot& slot, double session_start, int64_t session_first_step, double* last_progress) {
-  const double now = now_seconds();
+void Trainer::progress(const EnvSlot& slot, double session_start, int64_t session_first_step) {
   const int64_t step = counts_.step, total = config_.run.total_timesteps;
   const bool log_due = step % config_.run.log_interval == 0;
-  if (!log_due && !(::isatty(2) && has_files() && now - *last_progress > 0.5)) return;
-  *last_progress = now;
-  const double rate = (step - session_first_step) / std::max(now - session_start, 1e-9);
+  if (!log_due && !(has_files() && progress_line_.terminal())) return;
+  const double rate = (step - session_first_step) / std::max(now_seconds() - session_start, 1e-9);
   char line[320];
   std::snprintf(line, sizeof line,
-                "step %lld/%lld  eps %.3f  episodes %lld  reward %.2f  collisions %.2f  expert calls %lld  "
-                "%.0f steps/s  ETA %.0f s",
+                "step %lld/%lld  eps %.3f  episodes %lld  reward %.2f  collisions %.2f  expert calls %lld  %.0f steps/s  %s",
                 static_cast<long long>(step), static_cast<long long>(total), slot.epsilon,
                 static_cast<long long>(counts_.episodes), counts_.recent_reward, counts_.recent_collision,
-                static_cast<long long>(tally_.decisions), rate, (total - step) / std::max(rate, 1e-9));
+                static_cast<long long>(tally_.decisions), rate, eta_text(static_cast<double>(total - step), rate).c_str());
   if (log_due) {
     log(line);
   } else {
-    std::fprintf(stderr, "\r%s\033[K", line);
+    progress_line_.show(line);
   }
 }
 
@@ -457,7 +374,6 @@ TrainOutcome Trainer::run() {
   session_start_ = now_seconds();
   const double session_start = session_start_;
   const int64_t session_first_step = counts_.step, session_first_grad = counts_.grad_steps;
-  double last_progress = 0;
   bool interrupted = false;
   try {
     while (counts_.step < total) {
@@ -467,7 +383,7 @@ TrainOutcome Trainer::run() {
       }
       const size_t round = static_cast<size_t>(std::min<int64_t>(static_cast<int64_t>(slots_.size()), total - counts_.step));
       const int64_t round_first = counts_.step;
-      step_round(round, session_start, session_first_step, &last_progress);
+      step_round(round, session_start, session_first_step);
       // checkpoints fall between rounds
       const int64_t interval = config_.run.checkpoint_interval;
       if (has_files() && counts_.step / interval > round_first / interval && counts_.step < total) save_checkpoint();
@@ -525,13 +441,7 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
       {"grad_steps_per_s", counts_.grad_steps / std::max(all_seconds, 1e-9)},
       {"exploration", config_.agent.expert_exploration ? "expert" : "random"},
   };
-  if (imitation_) {
-    const ImitationCounts& im = imitation_->counts;
-    out["imitation"] = {{"mean_imitation_reward", im.reward_count ? im.reward_sum / im.reward_count : 0.0},
-                        {"discriminator_accuracy", im.steps ? im.accuracy_sum / im.steps : 0.0},
-                        {"discriminator_steps", im.steps},
-                        {"expert_pairs", imitation_->pairs.size()}};
-  }
+  if (imitation_) out["imitation"] = json::parse(imitation_->summary_json());
   if (expert_) {
     out["expert"] = json::parse(tally_.to_json());
     out["expert"]["kind"] = expert_->name();
@@ -616,7 +526,9 @@ void Trainer::load_checkpoint(const std::string& path) {
     const double now = now_seconds();
     for (size_t i = 0; i < slots_.size(); ++i) {
       EnvSlot& slot = slots_[i];
-      std::istringstream e(section_of(s, "env.v1." + std::to_string(i)));
+      const std::string name = "env.v1." + std::to_string(i);
+      if (!s.count(name)) throw CorruptData("no " + name + " section (a run of another n_envs?)");
+      std::istringstream e(s.at(name));
       envs_.env(static_cast<int>(i)).restore(sim::read_state(e));
       slot.tracker = read_pod<EpisodeTracker>(e).with_flipped_clock(now);
       const auto n = read_pod<uint64_t>(e);

@@ -14,6 +14,7 @@
 
 #include "safety/shield.h"
 #include "train/config.h"
+#include "train/imitation_learner.h"
 #include "train/memory_writer.h"
 
 namespace sarad::train {
@@ -64,12 +65,6 @@ struct TrainerCounts {
 struct ExpertCounts {
   int64_t reflections = 0;           // lines written to reflections.jsonl
   int64_t reflection_fallbacks = 0;  // of them, the rule expert answering for an unusable LLM answer
-};
-struct ImitationCounts {
-  double reward_sum = 0;  // imitation rewards of the DQN batches
-  int64_t reward_count = 0;
-  double accuracy_sum = 0;  // discriminator accuracy per training step
-  int64_t steps = 0;
 };
 struct RunCounters {
   TrainerCounts trainer;

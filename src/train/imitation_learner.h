@@ -1,0 +1,56 @@
+// The imitation part of a training run (module train): the expert's
+// (state, action) pairs, the attention discriminator trained on them
+// against the agent's own pairs, and the imitation reward of each DQN batch
+// (R = R_origin + beta * (-log(1 - D(s, a) + eta))).
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "base/blob_file.h"
+#include "imitation/discriminator.h"
+#include "rl/replay_buffer.h"
+#include "train/config.h"
+
+namespace sarad::train {
+
+// Every count of the imitation part; saved whole in checkpoints.
+struct ImitationCounts {
+  double reward_sum = 0;  // imitation rewards of the DQN batches
+  int64_t reward_count = 0;
+  double accuracy_sum = 0;  // discriminator accuracy per training step
+  int64_t steps = 0;
+};
+
+class ImitationLearner {
+ public:
+  ImitationLearner(const TrainConfig& config, int obs_dim);
+
+  // The expert decided `action` on `obs` (a pair labelled 1).
+  void add_expert_pair(const float* obs, int action);
+  // beta * R_imit of `batch` under the current discriminator; draws the
+  // pairs of the next discriminator step from `replay` (the agent's, labelled
+  // 0) and the expert's pairs, setting `train_discriminator` when both exist.
+  std::vector<float> bonus(const rl::Batch& batch, const rl::ReplayBuffer& replay, std::mt19937_64* rng,
+                           bool* train_discriminator);
+  // One step on the pairs the last bonus() drew (may run beside the DQN update).
+  void train_discriminator();
+
+  void save(Sections* sections) const;
+  void load(const Sections& sections);  // throws CorruptData
+
+  const ImitationCounts& counts() const { return counts_; }
+  std::string summary_json() const;  // the imitation part of summary.json
+
+ private:
+  double beta_;
+  int batch_size_;
+  rl::ReplayBuffer pairs_;  // (state, expert action); next_obs unused
+  imitation::Discriminator discriminator_;
+  rl::Batch expert_batch_, agent_batch_;
+  ImitationCounts counts_;
+};
+
+}  // namespace sarad::train
