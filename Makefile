@@ -19,8 +19,13 @@ RUN_DIR ?= runs/quickstart-$(shell date +%Y%m%d-%H%M%S)
 run: build
 	$(BUILD)/sarad experiment --variants dqn,sarad-g,sarad-dg,sarad-dgh,sarad-dlh --seeds 1 --steps 40000 --jobs 2 --out $(RUN_DIR)
 
+# The whole suite, then the simulator side alone without LibTorch
+# (-DSARAD_WITH_TORCH=OFF: sim, scene, render, `sarad sim`, their tests).
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	cmake -S . -B $(BUILD)-light -DCMAKE_BUILD_TYPE=Release -DSARAD_WITH_TORCH=OFF
+	cmake --build $(BUILD)-light -j $(JOBS)
+	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS)
 
 bench: build
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 500000
@@ -34,4 +39,4 @@ bench: build
 	$(BUILD)/bench/render_bench
 
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) $(BUILD)-light

@@ -6,8 +6,8 @@
 #include <filesystem>
 #include <random>
 
-#include "memory/embedder.h"
 #include "memory/memory.h"
+#include "scene/embedder.h"
 
 namespace {
 
@@ -19,7 +19,7 @@ std::vector<float> random_unit(std::mt19937_64& rng, int dimension) {
   std::normal_distribution<float> normal;
   std::vector<float> v(static_cast<size_t>(dimension));
   for (float& x : v) x = normal(rng);
-  memory::normalise(&v);
+  scene::normalise(&v);
   return v;
 }
 

@@ -13,6 +13,7 @@ function(sarad_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# The simulator side: built and run with or without LibTorch.
 sarad_test(base_tests base/base_test.cpp)
 target_link_libraries(base_tests PRIVATE sarad_base GTest::gtest_main)
 
@@ -21,9 +22,15 @@ sarad_test(sim_tests
   sim/env_test.cpp sim/cli_test.cpp)
 target_link_libraries(sim_tests PRIVATE sarad_sim GTest::gtest_main nlohmann_json::nlohmann_json)
 
+sarad_test(scene_tests scene/scene_test.cpp)
+target_link_libraries(scene_tests PRIVATE sarad_scene GTest::gtest_main nlohmann_json::nlohmann_json)
 
+sarad_test(render_tests render/render_test.cpp)
+target_link_libraries(render_tests PRIVATE sarad_render GTest::gtest_main)
 
-
+if(NOT SARAD_WITH_TORCH)
+  return()
+endif()
 
 # The loopback OpenAI-protocol server (the one test double; benchmarks use it too).
 add_library(sarad_openai_stub STATIC support/openai_stub.cpp)
@@ -48,5 +55,5 @@ target_link_libraries(memory_tests PRIVATE sarad_memory sarad_expert GTest::gtes
 sarad_test(report_tests report/experiment_test.cpp)
 target_link_libraries(report_tests PRIVATE sarad_report GTest::gtest_main)
 
-sarad_test(render_tests render/render_test.cpp)
-target_link_libraries(render_tests PRIVATE sarad_render GTest::gtest_main)
+sarad_test(render_cli_tests render/render_cli_test.cpp)
+target_link_libraries(render_cli_tests PRIVATE GTest::gtest_main)

@@ -40,6 +40,11 @@ bool simulator_only(int argc, char** argv) {
 }
 
 [[noreturn]] void run_learning_binary(char** argv) {
+#ifdef SARAD_SIMULATOR_ONLY
+  std::fprintf(stderr, "sarad: error: '%s': this build has the simulator commands only (sim, bench sim; configured "
+               "with -DSARAD_WITH_TORCH=OFF)\n", argv[1] ? argv[1] : "");
+  std::exit(2);
+#endif
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
   const std::string learn = (ec ? std::filesystem::path(argv[0]).parent_path() : self.parent_path()) / "sarad-learn";

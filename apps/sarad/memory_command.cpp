@@ -9,8 +9,8 @@
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
-#include "expert/scene_text.h"
-#include "memory/embedder.h"
+#include "scene/scene_text.h"
+#include "scene/embedder.h"
 #include "memory/memory.h"
 #include "sim/highway_env.h"
 #include "sim/scene.h"
@@ -45,11 +45,11 @@ void run_query(const MemoryOptions& o) {
     query = m->get(o.id).embedding;
   } else if (!o.scene.empty()) {
     const auto [embedder_name, dimension] = memory::Memory::embedder_of(o.memory);
-    if (embedder_name != memory::make_scene_embedder()->name())
+    if (embedder_name != scene::make_scene_embedder()->name())
       throw InputError("--scene: the memory holds " + embedder_name + " vectors; query it by --id");
     sim::HighwayEnv env(sim::make_preset(o.env));
     env.reset(sim::load_scene(o.scene));
-    query = memory::make_scene_embedder()->embed({{&env.config(), &env.state(), ""}}).front();
+    query = scene::make_scene_embedder()->embed({{&env.config(), &env.state(), ""}}).front();
   } else {
     throw InputError("query: give --scene FILE or --id N");
   }
@@ -103,7 +103,7 @@ void run_import(const MemoryOptions& o) {
       // a new memory takes the scene embedder's name when the size matches
       const int dimension = static_cast<int>(e.embedding.size());
       const std::string name = std::filesystem::exists(o.memory) ? memory::Memory::embedder_of(o.memory).first
-                               : dimension == memory::make_scene_embedder()->dimension() ? memory::make_scene_embedder()->name()
+                               : dimension == scene::make_scene_embedder()->dimension() ? scene::make_scene_embedder()->name()
                                                                                           : "imported";
       m = std::make_unique<memory::Memory>(o.memory, name, dimension);
     }

@@ -17,9 +17,9 @@
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
-#include "expert/scene_text.h"
 #include "render/recording.h"
 #include "render/render.h"
+#include "scene/scene_text.h"
 #include "sim/highway_env.h"
 
 namespace sarad::cli {
@@ -121,14 +121,14 @@ void run_trajectory(const SimOptions& o) {
                  {"config", json::parse(sim::config_to_json(env.config()))},
                  {"simulator", "sarad"},
                  {"delta", deltas}};
-  if (o.scene_text) header["scene_text_version"] = expert::kSceneTextVersion;
+  if (o.scene_text) header["scene_text_version"] = scene::kSceneTextVersion;
   if (o.frames) {
     header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
   }
   std::string text = header.dump() + "\n";
   json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
                 {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
-  if (o.scene_text) reset["scene_text"] = expert::scene_text(env.config(), state, env.available_actions());
+  if (o.scene_text) reset["scene_text"] = scene::scene_text(env.config(), state, env.available_actions());
   text += reset.dump() + "\n";
 
   std::optional<render::EpisodeRecorder> recorder;
@@ -145,7 +145,7 @@ void run_trajectory(const SimOptions& o) {
     render::StepNote note;
     note.action = actions[t];
     note.source = "scripted";
-    if (o.scene_text) note.scene_text = expert::scene_text(env.config(), state, env.available_actions());
+    if (o.scene_text) note.scene_text = scene::scene_text(env.config(), state, env.available_actions());
     const sim::StepResult& r = env.step(actions[t]);
     if (recorder) recorder->end_step(std::move(note));
     json available = json::array();
@@ -166,7 +166,7 @@ void run_trajectory(const SimOptions& o) {
     if (o.frames) line["frames"] = frames;
     line["veh"] = veh_rows(state);
     line["obs"] = obs_rows(env);
-    if (o.scene_text) line["scene_text"] = expert::scene_text(env.config(), state, env.available_actions());
+    if (o.scene_text) line["scene_text"] = scene::scene_text(env.config(), state, env.available_actions());
     text += line.dump() + "\n";
     if (r.terminated || r.truncated) break;
   }

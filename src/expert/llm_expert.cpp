@@ -3,7 +3,7 @@
 #include <future>
 #include <sstream>
 
-#include "expert/scene_text.h"
+#include "scene/scene_text.h"
 #include "llm/cache.h"
 #include "llm/client.h"
 
@@ -59,7 +59,7 @@ std::vector<llm::Message> reflection_prompt(const CollisionContext& context, int
     const int action = context.actions[k];
     user << "#### Frame " << k + 1 << " of " << n << (static_cast<int>(k) == decisive ? " (the decisive frame)" : "")
          << ":\n"
-         << scene_description(*context.config, context.frames[k]) << "Action taken: " << sim::action_name(action)
+         << scene::scene_description(*context.config, context.frames[k]) << "Action taken: " << sim::action_name(action)
          << " (Action_id: " << action << ")\n"
          << "Outcome: " << (k + 1 == n ? "a collision" : "no collision yet") << "\n";
   }
@@ -90,7 +90,7 @@ std::vector<Decision> LlmExpert::decide_batch(const std::vector<DecisionContext>
   for (size_t i = 0; i < n; ++i) {
     const DecisionContext& c = contexts[i];
     const std::vector<FewShot> shots = few_shots_ ? few_shots_(c) : std::vector<FewShot>{};
-    prompts[i] = decision_prompt(scene_description(*c.config, c.state), available_actions_text(c.available), shots);
+    prompts[i] = decision_prompt(scene::scene_description(*c.config, c.state), scene::available_actions_text(c.available), shots);
     answers[i] = client_.submit({prompts[i], std::nullopt, 0});
   }
   std::vector<Decision> out(n);

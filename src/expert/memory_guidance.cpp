@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/quantile.h"
-#include "expert/scene_text.h"
+#include "scene/scene_text.h"
 
 namespace sarad::expert {
 namespace {
@@ -24,12 +24,12 @@ std::string GuidanceStats::to_json() const {
       .dump();
 }
 
-MemoryGuidance::MemoryGuidance(memory::Memory& memory, memory::Embedder& embedder, memory::RetrievalOptions options,
+MemoryGuidance::MemoryGuidance(memory::Memory& memory, scene::Embedder& embedder, memory::RetrievalOptions options,
                                double override_distance)
     : memory_(memory), embedder_(embedder), options_(options), override_distance_(override_distance) {}
 
 std::vector<float> MemoryGuidance::embed(const DecisionContext& c) {
-  return embedder_.embed({{c.config, &c.state, scene_text(*c.config, c.state, c.available)}}).front();
+  return embedder_.embed({{c.config, &c.state, scene::scene_text(*c.config, c.state, c.available)}}).front();
 }
 
 std::vector<FewShot> MemoryGuidance::few_shots(const DecisionContext& context) {

@@ -13,7 +13,7 @@
 
 #include "expert/prompt.h"
 #include "expert/rule_expert.h"
-#include "memory/embedder.h"
+#include "scene/embedder.h"
 #include "memory/memory.h"
 
 namespace sarad::expert {
@@ -27,7 +27,7 @@ struct GuidanceStats {
 class MemoryGuidance {
  public:
   // `memory` and `embedder` must outlive the guidance.
-  MemoryGuidance(memory::Memory& memory, memory::Embedder& embedder, memory::RetrievalOptions options,
+  MemoryGuidance(memory::Memory& memory, scene::Embedder& embedder, memory::RetrievalOptions options,
                  double override_distance);
   std::vector<FewShot> few_shots(const DecisionContext& context);
   // The corrected action of a stored reflection close to the scene.
@@ -37,7 +37,7 @@ class MemoryGuidance {
 
  private:
   memory::Memory& memory_;
-  memory::Embedder& embedder_;
+  scene::Embedder& embedder_;
   memory::RetrievalOptions options_;
   double override_distance_;
   GuidanceStats stats_;

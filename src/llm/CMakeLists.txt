@@ -4,6 +4,6 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(SQLite3 REQUIRED)
 find_package(OpenSSL REQUIRED)
-add_library(sarad_llm client.cpp http_transport.cpp cache.cpp stats.cpp logprobs.cpp)
+sarad_library(sarad_llm client.cpp http_transport.cpp cache.cpp stats.cpp logprobs.cpp)
 target_link_libraries(sarad_llm PUBLIC sarad_base PRIVATE PkgConfig::HTTPLIB SQLite::SQLite3 OpenSSL::Crypto OpenSSL::SSL
                       nlohmann_json::nlohmann_json Threads::Threads)

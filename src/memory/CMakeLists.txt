@@ -1,8 +1,8 @@
-# The retrieval memory: SQLite store, HNSW index (hnswlib, one translation
-# unit), embedders, MMR.
+# The retrieval memory, a store that knows no driving: SQLite store, HNSW
+# index (hnswlib, one translation unit), MMR.
 find_package(SQLite3 REQUIRED)
-add_library(sarad_memory memory.cpp hnsw_index.cpp mmr.cpp embedder.cpp)
-target_link_libraries(sarad_memory PUBLIC sarad_sim sarad_llm PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json)
+sarad_library(sarad_memory memory.cpp hnsw_index.cpp mmr.cpp)
+target_link_libraries(sarad_memory PUBLIC sarad_base PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json)
 # hnswlib picks its distance kernels at compile time: SSE by default, which
 # every x86-64 CPU runs, so a build runs on any machine; SARAD_AVX=ON builds
 # its one translation unit with AVX for machines that have it (faster

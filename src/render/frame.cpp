@@ -6,7 +6,7 @@
 #include <string>
 
 #include "base/error.h"
-#include "sim/traffic.h"
+#include "sim/road.h"
 
 namespace sarad::render {
 

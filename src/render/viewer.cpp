@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sim/highway_env.h"
-#include "sim/traffic.h"
+#include "sim/road.h"
 
 namespace sarad::render {
 

@@ -14,7 +14,7 @@
 #include "base/rng.h"
 #include "base/thread_pool.h"
 #include "expert/rule_expert.h"
-#include "expert/scene_text.h"
+#include "scene/scene_text.h"
 #include "safety/features.h"
 #include "sim/state_io.h"
 
@@ -68,7 +68,7 @@ void run_episode(const CollectOptions& o, int64_t episode, Shard* shard) {
       row.has_state = true;
       row.state = env.state();
     }
-    if (o.keep_scene_text) row.text = collision_query(expert::scene_text(env.config(), env.state(), s.available), action);
+    if (o.keep_scene_text) row.text = collision_query(scene::scene_text(env.config(), env.state(), s.available), action);
     rows.push_back(std::move(row));
     const sim::StepResult& r = env.step(action);
     if (r.terminated || r.truncated) {
@@ -248,7 +248,7 @@ Dataset collect(const sim::EnvConfig& config, const CollectOptions& o, const Pol
                          {"risky_candidates", candidates},
                          {"base_rate", steps > 0 ? static_cast<double>(candidates) / static_cast<double>(steps) : 0.0},
                          {"splits", splits},
-                         {"scene_text_version", expert::kSceneTextVersion},
+                         {"scene_text_version", scene::kSceneTextVersion},
                          {"env", json::parse(sim::config_to_json(config))}}
                         .dump(2);
   return d;
@@ -266,7 +266,7 @@ std::string collect_identity_json(const sim::EnvConfig& config, const CollectOpt
               {"keep_scene_text", o.keep_scene_text},
               {"dataset_format", kDatasetFormat},
               {"feature_version", kFeatureVersion},
-              {"scene_text_version", expert::kSceneTextVersion}}
+              {"scene_text_version", scene::kSceneTextVersion}}
       .dump();
 }
 

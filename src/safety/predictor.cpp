@@ -6,7 +6,7 @@
 #include "base/binary_io.h"
 #include "base/blob_file.h"
 #include "base/error.h"
-#include "expert/scene_text.h"
+#include "scene/scene_text.h"
 #include "llm/client.h"
 #include "llm/logprobs.h"
 #include "safety/dataset.h"
@@ -46,7 +46,7 @@ class LlmPredictor : public Predictor {
   std::string kind() const override { return "llm"; }
   double risk(const Situation& s, int action) override {
     const std::string user = std::string(kCollisionQuestion) + "\n" +
-                             collision_query(expert::scene_text(*s.config, *s.state, s.available), action);
+                             collision_query(scene::scene_text(*s.config, *s.state, s.available), action);
     const llm::ChatRequest request{{{"system", predictor_system()}, {"user", user}}, 1, 20, model_};
     try {
       const llm::Completion c = client_.chat(request);

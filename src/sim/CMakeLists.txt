@@ -1,6 +1,6 @@
 # The simulator: standard library only in its public headers; nlohmann-json
 # privately for config and scene files.
-add_library(sarad_sim
+sarad_library(sarad_sim
   numpy_random.cpp config.cpp traffic.cpp traffic_view.cpp collision.cpp scene.cpp highway_env.cpp vec_env.cpp
   state_io.cpp)
 target_link_libraries(sarad_sim PUBLIC sarad_base PRIVATE nlohmann_json::nlohmann_json)

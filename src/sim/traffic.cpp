@@ -184,21 +184,6 @@ void integrate(const Road& road, double dt, Vehicle* v) {
 
 double wrap_to_pi(double x) { return python_mod(x + kPi, 2 * kPi) - kPi; }
 
-int Road::closest_lane(double y) const {
-  int low = static_cast<int>(std::floor(y / kLaneWidth));
-  low = std::clamp(low, 0, lanes - 1);
-  const int high = std::min(low + 1, lanes - 1);
-  return std::fabs(y - lane_centre(high)) < std::fabs(y - lane_centre(low)) ? high : low;
-}
-
-bool Road::on_lane(double x, double r, double margin) {
-  return std::fabs(r) <= kLaneWidth / 2 + margin && -kVehicleLength <= x && x < kLength + kVehicleLength;
-}
-
-bool Road::reachable(double x, double r) {
-  return std::fabs(r) <= 2 * kLaneWidth && 0 <= x && x < kLength + kVehicleLength;
-}
-
 namespace {
 
 // steering_control off the centre line or misaligned: the full law.

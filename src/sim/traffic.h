@@ -7,27 +7,10 @@
 
 #include <vector>
 
+#include "sim/road.h"
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
-
-// A straight road of `lanes` parallel lanes, 4 m wide, 10 km long, 30 m/s limit.
-struct Road {
-  int lanes = 4;
-  static constexpr double kLaneWidth = 4;        // [m]
-  static constexpr double kLength = 10000;       // [m]
-  static constexpr double kSpeedLimit = 30;      // [m/s]
-  static constexpr double kVehicleLength = 5;    // [m]
-  static constexpr double kVehicleWidth = 2;     // [m]
-
-  static double lane_centre(int lane) { return lane * kLaneWidth; }
-  // The lane with the smallest |y - centre|, ties to the lower id.
-  int closest_lane(double y) const;
-  // |r| <= 2 + margin and -5 <= x < 10005.
-  static bool on_lane(double x, double r, double margin);
-  // |r| <= 8 and 0 <= x < 10005.
-  static bool reachable(double x, double r);
-};
 
 // IDM and MOBIL constants (behavior.py: IDMVehicle).
 struct IdmParams {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "sim/traffic.h"
+#include "sim/road.h"
 
 namespace sarad::sim {
 

@@ -6,7 +6,7 @@
 #include "base/error.h"
 #include "expert/memory_guidance.h"
 #include "expert/rule_expert.h"
-#include "expert/scene_text.h"
+#include "scene/scene_text.h"
 #include "rl/dqn.h"
 #include "train/trainer.h"
 
@@ -24,7 +24,7 @@ TrainConfig run_config(const std::string& run) {
 
 // The rule expert consulting a memory's reflections, with what it holds on to.
 struct GuidedRule {
-  std::unique_ptr<memory::Embedder> embedder;
+  std::unique_ptr<scene::Embedder> embedder;
   std::unique_ptr<memory::Memory> memory;
   std::unique_ptr<expert::MemoryGuidance> guidance;
   std::unique_ptr<expert::Expert> expert;
@@ -36,7 +36,7 @@ std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const Memory
   if (o.memory.empty()) return std::make_shared<expert::RuleExpert>(options);
   if (!fs::exists(o.memory)) throw InputError("--memory " + o.memory + ": no such file");
   auto g = std::make_shared<GuidedRule>();
-  g->embedder = memory::make_scene_embedder();
+  g->embedder = scene::make_scene_embedder();
   const auto [embedder, dimension] = memory::Memory::embedder_of(o.memory);
   if (embedder != g->embedder->name())
     throw InputError("--memory " + o.memory + ": embedded with '" + embedder + "'; only '" + g->embedder->name() +
@@ -129,7 +129,7 @@ render::Recording record_driving_episode(const DrivingPolicy& policy, uint64_t s
   sim::HighwayEnv env(policy.env);
   const auto decide = [&policy](const sim::HighwayEnv& e) {
     render::StepNote note = policy.decide(e);
-    note.scene_text = expert::scene_text(e.config(), e.state(), e.available_actions());
+    note.scene_text = scene::scene_text(e.config(), e.state(), e.available_actions());
     return note;
   };
   return render::record_episode(&env, seed, decide, title);

@@ -6,8 +6,9 @@
 #include "base/binary_io.h"
 #include "base/rng.h"
 #include "expert/memory_guidance.h"
-#include "expert/scene_text.h"
-#include "memory/embedder.h"
+#include "scene/scene_text.h"
+#include "expert/openai_embedder.h"
+#include "scene/embedder.h"
 
 namespace sarad::train {
 
@@ -25,8 +26,8 @@ MemoryWriter::MemoryWriter(const TrainConfig& config, llm::Client* llm, int n_en
       rng_(stream_seed(config.run.seed, kStreamMemory)), envs_(static_cast<size_t>(n_envs)) {
   const MemoryConfig& m = config.memory;
   embedder_ = m.embedder == "openai"
-                  ? memory::make_openai_embedder(*llm, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
-                  : memory::make_scene_embedder();
+                  ? expert::make_openai_embedder(*llm, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
+                  : scene::make_scene_embedder();
   memory_ = std::make_unique<memory::Memory>(m.memory_path, embedder_->name(), embedder_->dimension());
   guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, m.retrieval_options(),
                                                        m.memory_override_distance);
@@ -38,8 +39,8 @@ MemoryWriter::~MemoryWriter() = default;
 // An entry for the scene of `c` with the action taken and the answer that chose it.
 memory::Entry MemoryWriter::entry_of(const expert::DecisionContext& c, int action, const std::string& answer) const {
   memory::Entry e;
-  const std::string description = expert::scene_description(*c.config, c.state);
-  const std::string actions = expert::available_actions_text(c.available);
+  const std::string description = scene::scene_description(*c.config, c.state);
+  const std::string actions = scene::available_actions_text(c.available);
   e.scene_text = description + "Available actions:\n" + actions;
   e.observation = c.observation;
   e.action = action;

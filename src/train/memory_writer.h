@@ -29,7 +29,7 @@
 namespace sarad::llm {
 class Client;
 }
-namespace sarad::memory {
+namespace sarad::scene {
 class Embedder;
 }
 namespace sarad::expert {
@@ -80,7 +80,7 @@ class MemoryWriter {
   void flush(int64_t run_step);
 
   const TrainConfig& config_;
-  std::unique_ptr<memory::Embedder> embedder_;
+  std::unique_ptr<scene::Embedder> embedder_;
   std::unique_ptr<memory::Memory> memory_;
   std::unique_ptr<expert::MemoryGuidance> guidance_;
   std::string run_id_;

@@ -20,7 +20,7 @@
 #include "expert/llm_expert.h"
 #include "expert/memory_guidance.h"
 #include "expert/rule_expert.h"
-#include "expert/scene_text.h"
+#include "scene/scene_text.h"
 #include "llm/client.h"
 #include "rl/dqn.h"
 #include "rl/exploration.h"
@@ -291,8 +291,8 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
               {"frame", r->frame},
               {"frames", context.frames.size()}, {"crash_action", context.actions[static_cast<size_t>(r->frame)]},
               {"corrected_action", r->corrected_action}, {"lesson", r->lesson},
-              {"scene_text", expert::scene_text(config_.env, frame, view.available_actions())},
-              {"scene_text_version", expert::kSceneTextVersion}}.dump() + "\n");
+              {"scene_text", scene::scene_text(config_.env, frame, view.available_actions())},
+              {"scene_text_version", scene::kSceneTextVersion}}.dump() + "\n");
 }
 
 // Slot `index`'s executed step: replay, metrics, the memory, one gradient

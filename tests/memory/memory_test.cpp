@@ -10,7 +10,7 @@
 
 #include "base/error.h"
 #include "expert/memory_guidance.h"
-#include "memory/embedder.h"
+#include "scene/embedder.h"
 #include "memory/memory.h"
 #include "memory/mmr.h"
 #include "sim/highway_env.h"
@@ -27,7 +27,7 @@ std::vector<float> random_unit(std::mt19937_64& rng, int dimension) {
   std::normal_distribution<float> normal;
   std::vector<float> v(static_cast<size_t>(dimension));
   for (float& x : v) x = normal(rng);
-  normalise(&v);
+  scene::normalise(&v);
   return v;
 }
 
@@ -118,7 +118,7 @@ TEST(MemoryStore, HnswMmrRetrievalMatchesExactRetrieval) {
 
 TEST(MemoryStore, HnswRecallOnTenThousandSceneEmbeddings) {
   sim::HighwayEnv env(sim::make_preset("sarad"));
-  auto embedder = make_scene_embedder();
+  auto embedder = scene::make_scene_embedder();
   std::mt19937_64 rng(3);
   std::vector<std::vector<float>> scenes;
   env.reset(0);
@@ -242,7 +242,7 @@ TEST(MemoryStore, MixingEmbeddersIsRefused) {
 TEST(MemoryInDecisions, AReflectionChangesTheRuleExpertsActionInItsScene) {
   TempDir dir;
   Memory m(dir.file("m.sqlite"), "scene-v1", 18);
-  auto embedder = make_scene_embedder();
+  auto embedder = scene::make_scene_embedder();
   expert::MemoryGuidance guidance(m, *embedder, {}, 0.001);
   expert::MemoryGuidedRuleExpert guided({}, guidance);
   expert::RuleExpert rule;
@@ -285,7 +285,7 @@ TEST(MemoryInDecisions, TheRulePolicyFollowsAStoredReflectionOnTheSameScene) {
   TempDir dir;
   sim::HighwayEnv env(sim::make_preset("sarad"));
   env.reset(3);  // the ego starts in lane 3, where the rules keep IDLE/FASTER, never SLOWER at once
-  auto embedder = make_scene_embedder();
+  auto embedder = scene::make_scene_embedder();
   {
     Memory m(dir.file("m.sqlite"), embedder->name(), embedder->dimension());
     Entry reflection = entry_with(embedder->embed({{&env.config(), &env.state(), ""}}).front(), 0, Kind::kReflection);

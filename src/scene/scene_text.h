@@ -1,4 +1,5 @@
-// Scene text: the traffic around the ego as the LLM expert reads it.
+// Scene text (module scene): the traffic around the ego as the LLM expert
+// reads it, the memory stores it and the replay viewer shows it.
 //
 // After DiLu's description (spec llm-rag-safety.md s.1.1) with one phrasing,
 // 2 decimals, stable per-episode vehicle ids (the road index fixed at spawn)
@@ -14,7 +15,7 @@
 #include "sim/highway_env.h"
 #include "sim/vehicle.h"
 
-namespace sarad::expert {
+namespace sarad::scene {
 
 // Bumped whenever the wording or a number changes: memories and caches key on it
 // (v2: gaps, sides and lanes by the traffic view's rule).
@@ -27,4 +28,4 @@ std::string available_actions_text(const sim::AvailableActions& available);
 // Both, the actions under an "Available actions:" line.
 std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state, const sim::AvailableActions& available);
 
-}  // namespace sarad::expert
+}  // namespace sarad::scene

@@ -1,12 +1,11 @@
-#include "memory/embedder.h"
+#include "scene/embedder.h"
 
 #include <algorithm>
 #include <cmath>
 
-#include "llm/client.h"
 #include "sim/traffic_view.h"
 
-namespace sarad::memory {
+namespace sarad::scene {
 namespace {
 
 constexpr int kSceneDimension = 18;
@@ -42,26 +41,6 @@ class SceneEmbedder : public Embedder {
   }
 };
 
-class OpenAiEmbedder : public Embedder {
- public:
-  OpenAiEmbedder(llm::Client& client, std::string model, int dimensions, int batch)
-      : client_(client), model_(std::move(model)), dimensions_(dimensions), batch_(batch) {}
-  std::string name() const override { return "openai:" + model_; }
-  int dimension() const override { return dimensions_; }
-  std::vector<std::vector<float>> embed(const std::vector<EmbedInput>& inputs) override {
-    std::vector<std::string> texts;
-    for (const EmbedInput& in : inputs) texts.push_back(in.scene_text);
-    std::vector<std::vector<float>> out = client_.embed(texts, dimensions_, batch_, model_);
-    for (auto& v : out) normalise(&v);
-    return out;
-  }
-
- private:
-  llm::Client& client_;
-  std::string model_;
-  int dimensions_, batch_;
-};
-
 }  // namespace
 
 void normalise(std::vector<float>* v) {
@@ -74,8 +53,4 @@ void normalise(std::vector<float>* v) {
 
 std::unique_ptr<Embedder> make_scene_embedder() { return std::make_unique<SceneEmbedder>(); }
 
-std::unique_ptr<Embedder> make_openai_embedder(llm::Client& client, std::string model, int dimensions, int batch) {
-  return std::make_unique<OpenAiEmbedder>(client, std::move(model), dimensions, batch);
-}
-
-}  // namespace sarad::memory
+}  // namespace sarad::scene

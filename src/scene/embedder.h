@@ -1,12 +1,13 @@
-// Embedders: a scene as a unit vector for retrieval. One memory never
-// mixes embedders (their name and dimension are stored with it).
+// Embedders (module scene): a scene as a unit vector for retrieval. One
+// memory never mixes embedders (their name and dimension are stored with it).
 //
 // "scene-v1" (embedded default, 18 values before normalisation): per lane
 // offset -1 / 0 / +1 of the ego's target lane: exists (0/1), gap ahead / 100 m
 // (1 when free, capped at 1), (lead speed - ego speed) / 10 m/s (clipped to
 // +-2), gap behind / 100 m, (rear speed - ego speed) / 10 m/s; then ego speed
 // / 30 m/s, lane / (lanes - 1), and a constant 0.5 (no scene is the zero
-// vector). "openai": an /embeddings model over the scene text.
+// vector). "openai" (expert/openai_embedder.h): an /embeddings model over
+// the scene text.
 #pragma once
 
 #include <memory>
@@ -17,11 +18,7 @@
 #include "sim/config.h"
 #include "sim/vehicle.h"
 
-namespace sarad::llm {
-class Client;
-}
-
-namespace sarad::memory {
+namespace sarad::scene {
 
 struct EmbedInput {
   const sim::EnvConfig* config = nullptr;
@@ -39,11 +36,8 @@ class Embedder {
 };
 
 std::unique_ptr<Embedder> make_scene_embedder();
-// `client` must outlive the embedder; `batch` texts per request (DashScope
-// v2: 25, v3/v4: 10).
-std::unique_ptr<Embedder> make_openai_embedder(llm::Client& client, std::string model, int dimensions, int batch);
 
 // Scales `v` to unit length (a zero vector stays zero).
 void normalise(std::vector<float>* v);
 
-}  // namespace sarad::memory
+}  // namespace sarad::scene

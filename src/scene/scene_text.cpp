@@ -1,13 +1,13 @@
-#include "expert/scene_text.h"
-
-#include "sim/traffic_view.h"
+#include "scene/scene_text.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 
-namespace sarad::expert {
+#include "sim/traffic_view.h"
+
+namespace sarad::scene {
 namespace {
 
 constexpr int kNeighbours = 9;  // closest vehicles considered
@@ -100,4 +100,4 @@ std::string scene_text(const sim::EnvConfig& config, const sim::EnvState& state,
   return scene_description(config, state) + "Available actions:\n" + available_actions_text(available);
 }
 
-}  // namespace sarad::expert
+}  // namespace sarad::scene
