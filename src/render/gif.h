@@ -1,11 +1,11 @@
-// Animated GIF89a in the renderer's palette, with a GIF LZW encoder.
+// Animated GIF89a in the renderer's palette, through giflib.
 #pragma once
 
-#include <cstdint>
 #include <string>
-#include <vector>
 
 #include "render/image.h"
+
+struct GifFileType;  // giflib's
 
 namespace sarad::render {
 
@@ -14,6 +14,9 @@ namespace sarad::render {
 class GifEncoder {
  public:
   GifEncoder(int width, int height);
+  ~GifEncoder();
+  GifEncoder(const GifEncoder&) = delete;
+  GifEncoder& operator=(const GifEncoder&) = delete;
   // REQUIRES: frame is width x height. delay in 1/100 s (GIF's unit).
   void add_frame(const Image& frame, int delay_centiseconds);
   int frames() const { return frames_; }
@@ -21,16 +24,12 @@ class GifEncoder {
   std::string finish();
 
  private:
-  void compress(const std::vector<uint8_t>& pixels);
-  void emit(int code, int width);
-  void flush_block();
+  static int write(GifFileType* gif, const unsigned char* bytes, int length);
+  void check(int result, const char* call) const;
 
   int width_, height_, frames_ = 0;
+  GifFileType* gif_ = nullptr;
   std::string out_;
-  std::vector<uint16_t> children_;  // LZW trie: children_[code * 16 + index], 0 = none
-  uint64_t bits_ = 0;               // pending code bits, LSB first
-  int bit_count_ = 0;
-  std::string block_;               // the data sub-block being filled (<= 255 bytes)
 };
 
 // Centisecond delays whose running sum follows frame k at k / fps seconds

@@ -1,4 +1,4 @@
-// PNG files (ISO/IEC 15948) through zlib: palette images out, 8-bit images in.
+// PNG files through libpng: palette images out, 8-bit images in.
 #pragma once
 
 #include <string>
@@ -7,12 +7,13 @@
 
 namespace sarad::render {
 
-// An 8-bit palette PNG of `image` (the renderer's palette).
+// A palette PNG of `image` (the renderer's palette).
 std::string encode_png(const Image& image);
 
-// Decodes 8-bit greyscale, RGB, palette and RGBA PNGs (non-interlaced; all
-// five filters); alpha is dropped. Throws InputError naming `what` when the
-// data is not such a PNG.
+// Decodes any PNG libpng reads (grey, RGB, palette, with or without alpha,
+// 8 or 16 bits, interlaced or not) to 8-bit RGB; an alpha channel is
+// composited over black (opaque images are unchanged). Throws InputError
+// naming `what` when the data is not a readable PNG.
 RgbImage decode_png(const std::string& data, const std::string& what);
 RgbImage read_png(const std::string& path);
 

@@ -1,8 +1,10 @@
 #include "render/viewer.h"
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 
+#include "render/viewer_assets.h"
 #include "sim/highway_env.h"
 #include "sim/road.h"
 
@@ -103,204 +105,27 @@ std::string script_safe(const std::string& json_text) {
   return out;
 }
 
-constexpr const char* kHead = R"page(<!doctype html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<meta http-equiv="Content-Security-Policy" content="default-src 'none'; script-src 'unsafe-inline'; style-src 'unsafe-inline'">
-<meta name="viewport" content="width=device-width">
-)page";
-
-constexpr const char* kStyle = R"page(<style>
-body { font: 14px/1.4 system-ui, sans-serif; margin: 12px; color: #222; background: #fafafa; }
-h1 { font-size: 16px; margin: 0 0 8px; }
-canvas { display: block; border: 1px solid #888; }
-#controls { display: flex; gap: 10px; align-items: center; margin: 8px 0; }
-#slider { flex: 1; max-width: 900px; }
-#timeline { cursor: pointer; border: 1px solid #ccc; }
-table { border-collapse: collapse; margin-top: 8px; }
-td { padding: 1px 12px 1px 0; vertical-align: top; }
-td:first-child { color: #666; }
-#scene { white-space: pre-wrap; background: #fff; border: 1px solid #ddd; padding: 6px; max-width: 1000px; }
-.legend span { display: inline-block; width: 10px; height: 10px; margin: 0 3px 0 10px; }
-</style>
-)page";
-
-constexpr const char* kBody = R"page(<canvas id="road"></canvas>
-<div id="controls">
-  <button id="play" type="button">Play</button>
-  <input id="slider" type="range" min="0" value="0" step="1" aria-label="policy step">
-  <span id="position"></span>
-  <label>speed <select id="speed">
-    <option value="0.25">0.25x</option><option value="0.5">0.5x</option><option value="1" selected>1x</option>
-    <option value="2">2x</option><option value="4">4x</option><option value="8">8x</option>
-  </select></label>
-</div>
-<canvas id="timeline" height="28"></canvas>
-<div class="legend">source:<span style="background:#6a8caf"></span>agent<span style="background:#9b59b6"></span>expert<span style="background:#e67e22"></span>memory<span style="background:#c0392b"></span>shield<span style="background:#999"></span>other; bar height: predicted risk</div>
-<table>
-<tr><td>step</td><td id="i-step"></td></tr>
-<tr><td>action</td><td id="i-action"></td></tr>
-<tr><td>source</td><td id="i-source"></td></tr>
-<tr><td>predicted risk</td><td id="i-risk"></td></tr>
-<tr><td>reward</td><td id="i-reward"></td></tr>
-<tr><td>speed</td><td id="i-speed"></td></tr>
-<tr><td>episode</td><td id="i-outcome"></td></tr>
-</table>
-<p>scene text:</p>
-<pre id="scene"></pre>
-)page";
-
-constexpr const char* kScript = R"page(<script>
-"use strict";
-const ep = JSON.parse(document.getElementById("episode").textContent);
-const view = ep.view, look = ep.look, col = ep.colours, fps = ep.frames_per_step;
-const lastFrame = ep.frames.length - 1;
-const road = document.getElementById("road"), ctx = road.getContext("2d");
-road.width = view.width; road.height = view.height;
-const slider = document.getElementById("slider"), playButton = document.getElementById("play");
-const speedSelect = document.getElementById("speed"), timeline = document.getElementById("timeline");
-slider.max = ep.steps.length;
-let frame = 0, timer = null;
-
-function camera(ego) {
-  const w = view.width / view.scaling, h = view.height / view.scaling;
-  const top = -look.lane_width / 2, bottom = (ep.lanes - 0.5) * look.lane_width;
-  const oy = bottom - top <= h ? (top + bottom - h) / 2 : ego.y - h / 2;
-  return { ox: ego.x - view.centering * w, oy: oy, s: view.scaling };
-}
-
-function drawRoad(cam) {
-  ctx.fillStyle = col.road;
-  ctx.fillRect(0, 0, view.width, view.height);
-  ctx.fillStyle = col.marking;
-  const x0 = cam.ox, x1 = cam.ox + view.width / cam.s;
-  const thick = Math.max(1, Math.floor(look.stripe_width * cam.s));
-  const mark = (y, a, b) => {
-    a = Math.max(a, 0); b = Math.min(b, look.road_length);
-    if (b > a) ctx.fillRect((a - cam.ox) * cam.s, (y - cam.oy) * cam.s - thick / 2, (b - a) * cam.s, thick);
-  };
-  for (let k = 0; k <= ep.lanes; k++) {
-    const y = (k - 0.5) * look.lane_width;
-    if (k === 0 || k === ep.lanes) { mark(y, x0, x1); continue; }
-    for (let s = Math.floor(x0 / look.stripe_spacing) * look.stripe_spacing; s < x1; s += look.stripe_spacing)
-      mark(y, s, s + look.stripe_length);
+// `page` with each {{name}} replaced by its value, in one pass (values are
+// not searched again, so text in them stays as it is).
+std::string fill(const std::string& page, const std::map<std::string, std::string>& values) {
+  std::string out;
+  size_t from = 0;
+  for (size_t at = page.find("{{"); at != std::string::npos; at = page.find("{{", from)) {
+    const size_t end = page.find("}}", at);
+    out.append(page, from, at - from);
+    out += values.at(page.substr(at + 2, end - at - 2));  // the page names only these
+    from = end + 2;
   }
+  return out.append(page, from);
 }
-
-function drawVehicle(cam, v) {
-  const body = v.crashed ? col.crashed : v.ego ? col.ego : col.other;
-  const light = v.crashed ? col.crashed_light : v.ego ? col.ego_light : col.other_light;
-  const hl = look.length / 2, hw = look.width / 2, px = 1 / cam.s;
-  ctx.save();
-  ctx.translate((v.x - cam.ox) * cam.s, (v.y - cam.oy) * cam.s);
-  ctx.rotate(v.heading);
-  ctx.scale(cam.s, cam.s);
-  const rect = (f0, f1, r0, r1, c) => { ctx.fillStyle = c; ctx.fillRect(f0, r0, f1 - f0, r1 - r0); };
-  rect(-hl, hl, -hw, hw, col.outline);
-  rect(-hl + px, hl - px, -hw + px, hw - px, body);
-  const back = hl - px - look.headlight_length, span = look.headlight_width * hw;
-  rect(back, hl - px, -hw + px, -hw + px + span, light);
-  rect(back, hl - px, hw - px - span, hw - px, light);
-  ctx.restore();
-}
-
-function vehicles(f) {
-  const row = ep.frames[f], out = [];
-  for (let i = 0; i < row.length; i += 4)
-    out.push({ x: row[i], y: row[i + 1], heading: row[i + 2], ego: (row[i + 3] & 1) !== 0, crashed: (row[i + 3] & 2) !== 0 });
-  return out;
-}
-
-// Decision k runs over frames k*fps+1 .. (k+1)*fps; frame 0 shows decision 0.
-function decisionAt(f) { return Math.min(ep.steps.length - 1, Math.max(0, Math.ceil(f / fps) - 1)); }
-
-const sourceColour = { agent: "#6a8caf", expert: "#9b59b6", memory: "#e67e22", shield: "#c0392b" };
-function drawTimeline() {
-  const n = Math.max(1, ep.steps.length), w = Math.max(view.width, n), h = timeline.height;
-  timeline.width = w;
-  const tc = timeline.getContext("2d");
-  tc.fillStyle = "#fff"; tc.fillRect(0, 0, w, h);
-  ep.steps.forEach((s, k) => {
-    const x0 = Math.floor(k * w / n), x1 = Math.floor((k + 1) * w / n);
-    const risk = s.risk === null ? 1 : Math.min(1, Math.max(0.08, s.risk));
-    tc.fillStyle = sourceColour[s.source] || "#999";
-    tc.fillRect(x0, h - 4 - risk * (h - 6), Math.max(1, x1 - x0 - 1), risk * (h - 6));
-    if (s.crashed) { tc.fillStyle = "#000"; tc.fillRect(x0, h - 3, Math.max(1, x1 - x0), 3); }
-  });
-  const k = decisionAt(frame);
-  tc.strokeStyle = "#000"; tc.lineWidth = 2;
-  tc.strokeRect(Math.floor(k * w / n), 1, Math.max(2, Math.floor(w / n)), h - 2);
-}
-
-function fmt(v, d) { return v === null || v === undefined ? "\u2014" : v.toFixed(d); }
-function show(id, text) { document.getElementById(id).textContent = text; }
-
-function draw() {
-  const vs = vehicles(frame), cam = camera(vs[0]);
-  drawRoad(cam);
-  for (let i = vs.length - 1; i >= 0; i--) drawVehicle(cam, vs[i]);
-  slider.value = Math.floor(frame / fps);
-  const seconds = frame / ep.sim_hz;
-  show("position", "t = " + seconds.toFixed(2) + " s, frame " + frame + " / " + lastFrame);
-  drawTimeline();
-  if (ep.steps.length === 0) return;
-  const k = decisionAt(frame), s = ep.steps[k];
-  let total = 0;
-  for (let i = 0; i <= k; i++) total += ep.steps[i].reward;
-  show("i-step", (k + 1) + " / " + ep.steps.length);
-  show("i-action", s.action + (s.proposed ? "  (proposed " + s.proposed + ")" : ""));
-  show("i-source", s.source + (s.note ? ": " + s.note : ""));
-  show("i-risk", fmt(s.risk, 3));
-  show("i-reward", fmt(s.reward, 3) + "  (episode so far " + total.toFixed(2) + ")");
-  show("i-speed", fmt(s.speed, 1) + " m/s");
-  const last = ep.steps[ep.steps.length - 1];
-  show("i-outcome", ep.steps.length + " steps, " + (last.crashed ? "ends in a collision" : "no collision") +
-       ", total reward " + ep.steps.reduce((a, x) => a + x.reward, 0).toFixed(2));
-  show("scene", s.scene || "(none recorded)");
-}
-
-function pause() { clearTimeout(timer); timer = null; playButton.textContent = "Play"; }
-function tick() {
-  if (frame >= lastFrame) { pause(); return; }
-  frame++;
-  draw();
-  timer = setTimeout(tick, 1000 / (ep.sim_hz * Number(speedSelect.value)));
-}
-function play() {
-  if (frame >= lastFrame) frame = 0;
-  playButton.textContent = "Pause";
-  clearTimeout(timer);
-  timer = setTimeout(tick, 1000 / (ep.sim_hz * Number(speedSelect.value)));
-}
-function seek(f) { frame = Math.max(0, Math.min(lastFrame, f)); draw(); }
-
-playButton.addEventListener("click", () => (timer === null ? play() : pause()));
-slider.addEventListener("input", () => { pause(); seek(Number(slider.value) * fps); });
-timeline.addEventListener("click", (e) => {
-  const r = timeline.getBoundingClientRect();
-  pause();
-  seek(Math.floor((e.clientX - r.left) / r.width * ep.steps.length) * fps);
-});
-document.addEventListener("keydown", (e) => {
-  if (e.key === " ") { e.preventDefault(); timer === null ? play() : pause(); }
-  else if (e.key === "ArrowRight") { pause(); seek(frame + 1); }
-  else if (e.key === "ArrowLeft") { pause(); seek(frame - 1); }
-});
-
-const start = /frame=(\d+)/.exec(location.hash);
-seek(start ? Number(start[1]) : 0);
-if (/play/.test(location.hash)) play();
-</script>
-)page";
 
 }  // namespace
 
 std::string viewer_html(const Recording& recording, const ViewOptions& view, int zoom) {
-  const std::string title = html_escape(recording.title);
-  return std::string(kHead) + "<title>sarad replay: " + title + "</title>\n" + kStyle + "</head>\n<body>\n<h1>" +
-         title + "</h1>\n" + kBody + "<script type=\"application/json\" id=\"episode\">" +
-         script_safe(episode_json(recording, view, zoom).dump()) + "</script>\n" + kScript + "</body>\n</html>\n";
+  return fill(kViewerPage, {{"style", kViewerStyle},
+                            {"script", kViewerScript},
+                            {"episode", script_safe(episode_json(recording, view, zoom).dump())},
+                            {"title", html_escape(recording.title)}});
 }
 
 }  // namespace sarad::render
