@@ -44,7 +44,7 @@ sarad_test(expert_tests expert/expert_test.cpp expert/prompt_test.cpp expert/llm
 target_link_libraries(expert_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
 
 sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp)
-target_link_libraries(train_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(train_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 
 sarad_test(safety_tests safety/safety_test.cpp)
 target_link_libraries(safety_tests PRIVATE sarad_train sarad_safety sarad_rl sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)

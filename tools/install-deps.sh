@@ -10,7 +10,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libxgboost-dev xgboost liblinear-dev
   libhnswlib-dev libsqlite3-dev libcpp-httplib-dev libssl-dev
-  libeigen3-dev gnuplot-nox zlib1g-dev libpng-dev libgif-dev ffmpeg chromium fonts-dejavu-core
+  libeigen3-dev gnuplot-nox libpng-dev libgif-dev ffmpeg chromium fonts-dejavu-core
 )
 
 missing=()

@@ -1,11 +1,13 @@
 #include "train/config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <toml++/toml.h>
+#include <type_traits>
 
 #include "base/error.h"
 #include "base/files.h"
@@ -100,242 +102,302 @@ class TableReader {
     if (v == nullptr) fail(key, "expected true or false");
     return v->get();
   }
-  void apply(const toml::table& t, const std::map<std::string, std::function<void(const toml::node&)>>& setters) const {
-    std::vector<std::string> names;
-    for (const auto& [name, _] : setters) names.push_back(name);
-    for (const auto& [key, value] : t) {
-      const std::string k(key.str());
-      const auto it = setters.find(k);
-      if (it == setters.end()) fail(k, "unknown key" + did_you_mean(k, names));
-      it->second(value);
-    }
+  // A string among `allowed` (any string when empty).
+  std::string choice(const std::string& key, const toml::node& n, const std::vector<std::string>& allowed) const {
+    const auto* v = n.as_string();
+    if (v == nullptr) fail(key, allowed.empty() ? "expected a string" : "expected " + quoted(allowed));
+    if (allowed.empty() || std::find(allowed.begin(), allowed.end(), v->get()) != allowed.end()) return v->get();
+    fail(key, "expected " + quoted(allowed) + ", got \"" + v->get() + "\"");
+  }
+  static std::string quoted(const std::vector<std::string>& names) {
+    std::string out;
+    for (size_t i = 0; i < names.size(); ++i)
+      out += std::string(i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + "\"" + names[i] + "\"";
+    return out;
   }
 
  private:
   std::string source_, table_;
 };
 
-void apply_agent(const toml::table& t, const std::string& source, AgentConfig* a) {
-  const TableReader r(source, "agent");
-  constexpr int64_t kMaxInt = 1 << 30;
-  r.apply(t, {
-      {"learning_rate", [&](const toml::node& n) { a->dqn.learning_rate = r.positive("learning_rate", n); }},
-      {"gamma", [&](const toml::node& n) { a->dqn.gamma = r.unit("gamma", n); }},
-      {"max_grad_norm", [&](const toml::node& n) { a->dqn.max_grad_norm = r.positive("max_grad_norm", n); }},
-      {"double_q", [&](const toml::node& n) { a->dqn.double_q = r.boolean("double_q", n); }},
-      {"net_arch", [&](const toml::node& n) {
+// One declared key of a config table: its name, how it is read (checked)
+// and written, a valid non-default example (tests) and its one-line doc
+// (the README's tables). Each table below is the one place a key is declared.
+template <typename Section>
+struct Key {
+  std::string name;
+  std::string example;  // TOML value text
+  std::string doc;
+  std::function<void(Section&, const toml::node&, const TableReader&)> read;
+  std::function<void(const Section&, toml::table*)> write;  // an unset optional writes nothing
+};
+
+enum class Range { kAny, kPositive, kUnit };
+
+template <typename Section, typename Field>
+Key<Section> real(std::string name, Field field, Range range, std::string example, std::string doc) {
+  return {name, std::move(example), std::move(doc),
+          [=](Section& s, const toml::node& n, const TableReader& r) {
+            field(s) = range == Range::kUnit ? r.unit(name, n) : range == Range::kPositive ? r.positive(name, n) : r.number(name, n);
+          },
+          [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
+}
+
+template <typename Section, typename Field>
+Key<Section> whole(std::string name, Field field, int64_t lo, int64_t hi, std::string example, std::string doc) {
+  return {name, std::move(example), std::move(doc),
+          [=](Section& s, const toml::node& n, const TableReader& r) {
+            using Value = std::remove_reference_t<decltype(field(s))>;
+            field(s) = static_cast<Value>(r.integer(name, n, lo, hi));
+          },
+          [=](const Section& s, toml::table* t) { t->insert(name, static_cast<int64_t>(field(s))); }};
+}
+
+template <typename Section, typename Field>
+Key<Section> flag(std::string name, Field field, std::string doc) {
+  return {name, "", std::move(doc),  // the example is the default flipped
+          [=](Section& s, const toml::node& n, const TableReader& r) { field(s) = r.boolean(name, n); },
+          [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
+}
+
+template <typename Section, typename Field>
+Key<Section> text(std::string name, Field field, std::vector<std::string> allowed, std::string example, std::string doc) {
+  return {name, std::move(example), std::move(doc),
+          [=](Section& s, const toml::node& n, const TableReader& r) { field(s) = r.choice(name, n, allowed); },
+          [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
+}
+
+constexpr int64_t kMaxInt = 1 << 30;
+constexpr int64_t kMaxSteps = int64_t{1} << 40;
+
+const std::vector<Key<AgentConfig>>& agent_keys() {
+  using A = AgentConfig;
+  static const std::vector<Key<A>> keys = {
+      real<A>("learning_rate", [](auto& a) -> auto& { return a.dqn.learning_rate; }, Range::kPositive, "5e-4", "Adam's learning rate of the Q-network"),
+      real<A>("gamma", [](auto& a) -> auto& { return a.dqn.gamma; }, Range::kUnit, "0.99", "discount"),
+      real<A>("max_grad_norm", [](auto& a) -> auto& { return a.dqn.max_grad_norm; }, Range::kPositive, "5.0", "gradient-norm clip"),
+      flag<A>("double_q", [](auto& a) -> auto& { return a.dqn.double_q; }, "Double DQN targets"),
+      {"net_arch", "[128, 64]", "hidden layer widths of the Q-network (ReLU)",
+       [](A& a, const toml::node& n, const TableReader& r) {
          const auto* arr = n.as_array();
          if (arr == nullptr || arr->empty()) r.fail("net_arch", "expected a list of layer widths, e.g. [256, 256]");
-         a->dqn.net_arch.clear();
-         for (const auto& e : *arr) a->dqn.net_arch.push_back(static_cast<int>(r.integer("net_arch", e, 1, 1 << 16)));
+         a.dqn.net_arch.clear();
+         for (const auto& e : *arr) a.dqn.net_arch.push_back(static_cast<int>(r.integer("net_arch", e, 1, 1 << 16)));
+       },
+       [](const A& a, toml::table* t) {
+         toml::array arch;
+         for (int w : a.dqn.net_arch) arch.push_back(w);
+         t->insert("net_arch", arch);
        }},
-      {"buffer_size", [&](const toml::node& n) { a->buffer_size = static_cast<int>(r.integer("buffer_size", n, 1, kMaxInt)); }},
-      {"learning_starts", [&](const toml::node& n) { a->learning_starts = static_cast<int>(r.integer("learning_starts", n, 0, kMaxInt)); }},
-      {"batch_size", [&](const toml::node& n) { a->batch_size = static_cast<int>(r.integer("batch_size", n, 1, 1 << 16)); }},
-      {"train_freq", [&](const toml::node& n) { a->train_freq = static_cast<int>(r.integer("train_freq", n, 1, kMaxInt)); }},
-      {"gradient_steps", [&](const toml::node& n) { a->gradient_steps = static_cast<int>(r.integer("gradient_steps", n, 0, 1024)); }},
-      {"target_update_interval", [&](const toml::node& n) { a->target_update_interval = static_cast<int>(r.integer("target_update_interval", n, 1, kMaxInt)); }},
-      {"exploration_fraction", [&](const toml::node& n) { a->exploration_fraction = r.unit("exploration_fraction", n); }},
-      {"exploration_initial_eps", [&](const toml::node& n) { a->exploration_initial_eps = r.unit("exploration_initial_eps", n); }},
-      {"exploration_final_eps", [&](const toml::node& n) { a->exploration_final_eps = r.unit("exploration_final_eps", n); }},
-      {"exploration", [&](const toml::node& n) {
-         const auto* v = n.as_string();
-         if (v == nullptr || (v->get() != "random" && v->get() != "expert"))
-           r.fail("exploration", "expected \"random\" or \"expert\"");
-         a->expert_exploration = v->get() == "expert";
+      whole<A>("buffer_size", [](auto& a) -> auto& { return a.buffer_size; }, 1, kMaxInt, "20000", "replay capacity [transitions]"),
+      whole<A>("learning_starts", [](auto& a) -> auto& { return a.learning_starts; }, 0, kMaxInt, "500", "env steps of exploration only before learning"),
+      whole<A>("batch_size", [](auto& a) -> auto& { return a.batch_size; }, 1, 1 << 16, "64", "transitions per gradient step"),
+      whole<A>("train_freq", [](auto& a) -> auto& { return a.train_freq; }, 1, kMaxInt, "2", "env steps between gradient phases"),
+      whole<A>("gradient_steps", [](auto& a) -> auto& { return a.gradient_steps; }, 0, 1024, "2", "gradient steps per phase"),
+      whole<A>("target_update_interval", [](auto& a) -> auto& { return a.target_update_interval; }, 1, kMaxInt, "100", "env steps between hard target updates"),
+      real<A>("exploration_fraction", [](auto& a) -> auto& { return a.exploration_fraction; }, Range::kUnit, "0.2", "share of the run over which epsilon decays"),
+      real<A>("exploration_initial_eps", [](auto& a) -> auto& { return a.exploration_initial_eps; }, Range::kUnit, "0.9", "epsilon at the start"),
+      real<A>("exploration_final_eps", [](auto& a) -> auto& { return a.exploration_final_eps; }, Range::kUnit, "0.1", "epsilon after the decay"),
+      {"exploration", "'expert'", "\"random\": epsilon-greedy; \"expert\": with probability epsilon the expert decides",
+       [](A& a, const toml::node& n, const TableReader& r) { a.expert_exploration = r.choice("exploration", n, {"random", "expert"}) == "expert"; },
+       [](const A& a, toml::table* t) { t->insert("exploration", a.expert_exploration ? "expert" : "random"); }},
+      {"expert_final_eps", "0.01", "the expert's share decays to this floor instead (the rest of epsilon stays random); unset: all of epsilon",
+       [](A& a, const toml::node& n, const TableReader& r) { a.expert_final_eps = r.unit("expert_final_eps", n); },
+       [](const A& a, toml::table* t) {
+         if (a.expert_final_eps) t->insert("expert_final_eps", *a.expert_final_eps);
        }},
-      {"expert_final_eps", [&](const toml::node& n) { a->expert_final_eps = r.unit("expert_final_eps", n); }},
-      {"discriminator", [&](const toml::node& n) { a->discriminator = r.boolean("discriminator", n); }},
-      {"beta", [&](const toml::node& n) { a->beta = r.number("beta", n); }},
-      {"eta", [&](const toml::node& n) { a->discriminator_options.eta = r.positive("eta", n); }},
-      {"discriminator_lr", [&](const toml::node& n) { a->discriminator_options.learning_rate = r.positive("discriminator_lr", n); }},
-  });
-}
-
-void apply_expert(const toml::table& t, const std::string& source, ExpertConfig* e) {
-  const TableReader r(source, "expert");
-  expert::RuleExpertOptions& o = e->rule;
-  r.apply(t, {
-      {"kind", [&](const toml::node& n) {
-         const auto* v = n.as_string();
-         if (v == nullptr || (v->get() != "rule" && v->get() != "llm")) r.fail("kind", "expected \"rule\" or \"llm\"");
-         e->kind = v->get();
-       }},
-      {"time_gap", [&](const toml::node& n) { o.time_gap = r.positive("time_gap", n); }},
-      {"min_gap", [&](const toml::node& n) { o.min_gap = r.positive("min_gap", n); }},
-      {"ttc_brake", [&](const toml::node& n) { o.ttc_brake = r.positive("ttc_brake", n); }},
-      {"side_gap_ahead", [&](const toml::node& n) { o.side_gap_ahead = r.positive("side_gap_ahead", n); }},
-      {"side_gap_behind", [&](const toml::node& n) { o.side_gap_behind = r.positive("side_gap_behind", n); }},
-      {"side_ttc_behind", [&](const toml::node& n) { o.side_ttc_behind = r.positive("side_ttc_behind", n); }},
-      {"overtake_gain", [&](const toml::node& n) { o.overtake_gain = r.number("overtake_gain", n); }},
-      {"return_right", [&](const toml::node& n) { o.return_right = r.boolean("return_right", n); }},
-      {"lookahead_steps", [&](const toml::node& n) { o.lookahead_steps = static_cast<int>(r.integer("lookahead_steps", n, 0, 10)); }},
-      {"reflect_depth", [&](const toml::node& n) { o.reflect_depth = static_cast<int>(r.integer("reflect_depth", n, 1, 4)); }},
-      {"reflect_horizon", [&](const toml::node& n) { o.reflect_horizon = static_cast<int>(r.integer("reflect_horizon", n, 0, 10)); }},
-      {"reask", [&](const toml::node& n) { e->reask = r.boolean("reask", n); }},
-  });
-}
-
-void apply_llm(const toml::table& t, const std::string& source, llm::Settings* s) {
-  const TableReader r(source, "llm");
-  constexpr int64_t kMax = int64_t{1} << 40;
-  const auto text = [&](const std::string& key, const toml::node& n) {
-    const auto* v = n.as_string();
-    if (v == nullptr) r.fail(key, "expected a string");
-    return v->get();
+      flag<A>("discriminator", [](auto& a) -> auto& { return a.discriminator; }, "the attention discriminator's imitation reward (needs exploration = \"expert\")"),
+      real<A>("beta", [](auto& a) -> auto& { return a.beta; }, Range::kAny, "0.5", "weight of the imitation reward"),
+      real<A>("eta", [](auto& a) -> auto& { return a.discriminator_options.eta; }, Range::kPositive, "1e-6", "keeps -log(1 - D + eta) finite"),
+      real<A>("discriminator_lr", [](auto& a) -> auto& { return a.discriminator_options.learning_rate; }, Range::kPositive, "3e-4", "Adam's learning rate of the discriminator"),
   };
-  r.apply(t, {
-      {"base_url", [&](const toml::node& n) { s->base_url = text("base_url", n); }},
-      {"model", [&](const toml::node& n) { s->model = text("model", n); }},
-      {"api_key_env", [&](const toml::node& n) { s->api_key_env = text("api_key_env", n); }},
-      {"api_key", [&](const toml::node&) {
-         r.fail("api_key", "keys never go into config files: export the key and name the variable with api_key_env");
-       }},
-      {"temperature", [&](const toml::node& n) { s->temperature = r.number("temperature", n); }},
-      {"max_tokens", [&](const toml::node& n) { s->max_tokens = static_cast<int>(r.integer("max_tokens", n, 1, 1 << 20)); }},
-      {"seed", [&](const toml::node& n) { s->seed = r.integer("seed", n, 0, kMax); }},
-      {"extra_body", [&](const toml::node& n) {
-         if (!n.is_table()) r.fail("extra_body", "expected a table, e.g. extra_body = { enable_thinking = false }");
-         s->extra_body_json = to_json(n).dump();
-       }},
-      {"connect_timeout_s", [&](const toml::node& n) { s->connect_timeout_s = r.positive("connect_timeout_s", n); }},
-      {"read_timeout_s", [&](const toml::node& n) { s->read_timeout_s = r.positive("read_timeout_s", n); }},
-      {"max_retries", [&](const toml::node& n) { s->max_retries = static_cast<int>(r.integer("max_retries", n, 0, 20)); }},
-      {"backoff_initial_s", [&](const toml::node& n) { s->backoff_initial_s = r.positive("backoff_initial_s", n); }},
-      {"backoff_max_s", [&](const toml::node& n) { s->backoff_max_s = r.positive("backoff_max_s", n); }},
-      {"max_in_flight", [&](const toml::node& n) { s->max_in_flight = static_cast<int>(r.integer("max_in_flight", n, 1, 256)); }},
-      {"cache", [&](const toml::node& n) {
-         const std::string mode = text("cache", n);
-         if (mode == "read-write") s->cache_mode = llm::CacheMode::kReadWrite;
-         else if (mode == "read-only") s->cache_mode = llm::CacheMode::kReadOnly;
-         else if (mode == "off") s->cache_mode = llm::CacheMode::kOff;
-         else r.fail("cache", "expected \"read-write\", \"read-only\" or \"off\", got \"" + mode + "\"");
-       }},
-      {"cache_path", [&](const toml::node& n) { s->cache_path = text("cache_path", n); }},
-      {"decision_log", [&](const toml::node& n) { s->decision_log = r.boolean("decision_log", n); }},
-      {"predictor_model", [&](const toml::node& n) { s->predictor_model = text("predictor_model", n); }},
-  });
+  return keys;
 }
 
-void apply_shield(const toml::table& t, const std::string& source, safety::ShieldOptions* o) {
-  const TableReader r(source, "shield");
-  r.apply(t, {
-      {"mode", [&](const toml::node& n) {
-         const auto* v = n.as_string();
-         if (v == nullptr) r.fail("mode", "expected \"off\", \"expert\" or \"all\"");
-         try {
-           o->mode = safety::parse_shield_mode(v->get());
-         } catch (const InputError& e) {
-           r.fail("mode", e.what());
-         }
+const std::vector<Key<ExpertConfig>>& expert_keys() {
+  using E = ExpertConfig;
+  static const std::vector<Key<E>> keys = {
+      text<E>("kind", [](auto& e) -> auto& { return e.kind; }, {"rule", "llm"}, "'llm'", "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback)"),
+      flag<E>("reask", [](auto& e) -> auto& { return e.reask; }, "LLM: one bounded re-ask after an unusable answer"),
+      real<E>("time_gap", [](auto& e) -> auto& { return e.rule.time_gap; }, Range::kPositive, "2.0", "rule: headway kept to the leader [s]"),
+      real<E>("min_gap", [](auto& e) -> auto& { return e.rule.min_gap; }, Range::kPositive, "12.5", "rule: bumper gap never to go below [m]"),
+      real<E>("ttc_brake", [](auto& e) -> auto& { return e.rule.ttc_brake; }, Range::kPositive, "4.0", "rule: slow down below this time to collision [s]"),
+      real<E>("side_gap_ahead", [](auto& e) -> auto& { return e.rule.side_gap_ahead; }, Range::kPositive, "20.0", "rule: free space needed ahead in the target lane [m]"),
+      real<E>("side_gap_behind", [](auto& e) -> auto& { return e.rule.side_gap_behind; }, Range::kPositive, "12.0", "rule: free space needed behind in the target lane [m]"),
+      real<E>("side_ttc_behind", [](auto& e) -> auto& { return e.rule.side_ttc_behind; }, Range::kPositive, "4.0", "rule: the target lane's follower must not close faster [s]"),
+      real<E>("overtake_gain", [](auto& e) -> auto& { return e.rule.overtake_gain; }, Range::kAny, "2.0", "rule: a side lane must be this much faster to overtake [m/s]"),
+      flag<E>("return_right", [](auto& e) -> auto& { return e.rule.return_right; }, "rule: move back right when that lane is as good"),
+      whole<E>("lookahead_steps", [](auto& e) -> auto& { return e.rule.lookahead_steps; }, 0, 10, "0", "rule: policy steps simulated to check a proposal (0: the rules alone)"),
+      whole<E>("reflect_depth", [](auto& e) -> auto& { return e.rule.reflect_depth; }, 1, 4, "2", "rule: policy steps a reflection searches back from a crash"),
+      whole<E>("reflect_horizon", [](auto& e) -> auto& { return e.rule.reflect_horizon; }, 0, 10, "3", "rule: steps after the crash step that must stay clean"),
+  };
+  return keys;
+}
+
+const std::vector<Key<llm::Settings>>& llm_keys() {
+  using L = llm::Settings;
+  static const std::vector<Key<L>> keys = {
+      text<L>("base_url", [](auto& s) -> auto& { return s.base_url; }, {}, "'http://127.0.0.1:8000/v1'", "the server up to /v1"),
+      text<L>("model", [](auto& s) -> auto& { return s.model; }, {}, "'qwen-plus'", "the model name"),
+      text<L>("api_key_env", [](auto& s) -> auto& { return s.api_key_env; }, {}, "'DASHSCOPE_API_KEY'", "the *name* of the variable holding the key; the key is never logged or written (an api_key key is refused)"),
+      real<L>("temperature", [](auto& s) -> auto& { return s.temperature; }, Range::kAny, "0.7", "sampling temperature"),
+      whole<L>("max_tokens", [](auto& s) -> auto& { return s.max_tokens; }, 1, 1 << 20, "256", "tokens per answer"),
+      {"seed", "7", "sampling seed sent with every request; unset: none",
+       [](L& s, const toml::node& n, const TableReader& r) { s.seed = r.integer("seed", n, 0, kMaxSteps); },
+       [](const L& s, toml::table* t) {
+         if (s.seed) t->insert("seed", *s.seed);
        }},
-      {"predictor", [&](const toml::node& n) {
-         const auto* v = n.as_string();
-         if (v == nullptr) r.fail("predictor", "expected the path of a predictor file");
-         o->predictor = v->get();
+      {"extra_body", "{ enable_thinking = false }", "fields merged into every request body",
+       [](L& s, const toml::node& n, const TableReader& r) {
+         if (!n.is_table()) r.fail("extra_body", "expected a table, e.g. extra_body = { enable_thinking = false }");
+         s.extra_body_json = to_json(n).dump();
+       },
+       [](const L& s, toml::table* t) {
+         toml::table extra;
+         const json body = json::parse(s.extra_body_json);  // outlives the loop over its items
+         for (const auto& [k, v] : body.items()) insert_json(&extra, k, v);
+         t->insert("extra_body", std::move(extra));
        }},
-      {"llm_predictor", [&](const toml::node& n) { o->llm_predictor = r.boolean("llm_predictor", n); }},
-      {"threshold", [&](const toml::node& n) {
+      real<L>("connect_timeout_s", [](auto& s) -> auto& { return s.connect_timeout_s; }, Range::kPositive, "2.0", "per attempt [s]"),
+      real<L>("read_timeout_s", [](auto& s) -> auto& { return s.read_timeout_s; }, Range::kPositive, "60.0", "per attempt, a decision's deadline [s]"),
+      whole<L>("max_retries", [](auto& s) -> auto& { return s.max_retries; }, 0, 20, "5", "retries of connection errors, timeouts, 5xx/408/409 and throttling 429s"),
+      real<L>("backoff_initial_s", [](auto& s) -> auto& { return s.backoff_initial_s; }, Range::kPositive, "1.0", "first retry delay, doubling with jitter [s]; Retry-After honoured"),
+      real<L>("backoff_max_s", [](auto& s) -> auto& { return s.backoff_max_s; }, Range::kPositive, "16.0", "longest retry delay [s]"),
+      whole<L>("max_in_flight", [](auto& s) -> auto& { return s.max_in_flight; }, 1, 256, "8", "requests at once, each on its own persistent connection"),
+      {"cache", "'read-only'", "SQLite response cache of answers that parsed: \"read-write\", \"read-only\" (a miss is a failure) or \"off\"",
+       [](L& s, const toml::node& n, const TableReader& r) {
+         const std::string mode = r.choice("cache", n, {"read-write", "read-only", "off"});
+         s.cache_mode = mode == "read-write" ? llm::CacheMode::kReadWrite : mode == "read-only" ? llm::CacheMode::kReadOnly : llm::CacheMode::kOff;
+       },
+       [](const L& s, toml::table* t) { t->insert("cache", llm::cache_mode_name(s.cache_mode)); }},
+      text<L>("cache_path", [](auto& s) -> auto& { return s.cache_path; }, {}, "'cache.sqlite'", "the cache file, keyed by SHA-256 of (base_url, endpoint, body)"),
+      flag<L>("decision_log", [](auto& s) -> auto& { return s.decision_log; }, "decisions.jsonl: per decision step, env, action, source, parse mode, fallback reason, re-ask, prompt hash, latency"),
+      text<L>("predictor_model", [](auto& s) -> auto& { return s.predictor_model; }, {}, "'collision-lora'", "the yes/no collision model of the llm predictor"),
+  };
+  return keys;
+}
+
+const std::vector<Key<MemoryConfig>>& memory_keys() {
+  using M = MemoryConfig;
+  static const std::vector<Key<M>> keys = {
+      text<M>("retrieval", [](auto& m) -> auto& { return m.retrieval; }, {"none", "hnsw-mmr"}, "'hnsw-mmr'", "\"hnsw-mmr\": retrieve and write; \"none\""),
+      text<M>("memory_path", [](auto& m) -> auto& { return m.memory_path; }, {}, "'runs/shared.sqlite'", "the memory file, shared across runs (relative to the working directory)"),
+      text<M>("embedder", [](auto& m) -> auto& { return m.embedder; }, {"scene", "openai"}, "'openai'", "\"scene\" (embedded) or \"openai\" (the [llm] server's /embeddings)"),
+      text<M>("embedding_model", [](auto& m) -> auto& { return m.embedding_model; }, {}, "'text-embedding-v3'", "the openai embedder's model"),
+      whole<M>("embedding_dimensions", [](auto& m) -> auto& { return m.embedding_dimensions; }, 1, 1 << 16, "1024", "the openai embedder's dimensions"),
+      whole<M>("embedding_batch", [](auto& m) -> auto& { return m.embedding_batch; }, 1, 2048, "10", "texts per /embeddings request"),
+      whole<M>("k", [](auto& m) -> auto& { return m.k; }, 0, 64, "4", "entries retrieved per decision"),
+      whole<M>("fetch_k", [](auto& m) -> auto& { return m.fetch_k; }, 1, 4096, "40", "HNSW candidates MMR selects from (at least k)"),
+      real<M>("lambda", [](auto& m) -> auto& { return m.lambda; }, Range::kUnit, "0.7", "MMR's trade-off of relevance and diversity"),
+      real<M>("memory_write_prob", [](auto& m) -> auto& { return m.memory_write_prob; }, Range::kUnit, "0.3", "chance a collision-free expert step is kept"),
+      real<M>("memory_override_distance", [](auto& m) -> auto& { return m.memory_override_distance; }, Range::kUnit, "0.05", "rule expert: cosine distance within which a reflection decides"),
+  };
+  return keys;
+}
+
+const std::vector<Key<safety::ShieldOptions>>& shield_keys() {
+  using S = safety::ShieldOptions;
+  static const std::vector<Key<S>> keys = {
+      {"mode", "'all'", "which actions it screens: \"off\", \"expert\" or \"all\"",
+       [](S& o, const toml::node& n, const TableReader& r) {
+         o.mode = safety::parse_shield_mode(r.choice("mode", n, {"off", "expert", "all"}));
+       },
+       [](const S& o, toml::table* t) { t->insert("mode", safety::shield_mode_name(o.mode)); }},
+      text<S>("predictor", [](auto& o) -> auto& { return o.predictor; }, {}, "'models/neural.bin'", "the predictor file (sarad fit-predictor writes one)"),
+      flag<S>("llm_predictor", [](auto& o) -> auto& { return o.llm_predictor; }, "ask the [llm] predictor_model, the file as its fallback"),
+      {"threshold", "'validated'", "P(collision) above which an action is replaced, or \"validated\": the predictor file's own (5 % FPR on its validation split)",
+       [](S& o, const toml::node& n, const TableReader& r) {
          const auto* v = n.as_string();
          if (v != nullptr && v->get() != "validated")
            r.fail("threshold", "expected a number in [0, 1] or \"validated\" (the predictor file's own)");
-         o->validated_threshold = v != nullptr;
-         if (v == nullptr) o->threshold = r.unit("threshold", n);
+         o.validated_threshold = v != nullptr;
+         if (v == nullptr) o.threshold = r.unit("threshold", n);
+       },
+       [](const S& o, toml::table* t) {
+         if (o.validated_threshold) {
+           t->insert("threshold", "validated");
+         } else {
+           t->insert("threshold", o.threshold);
+         }
        }},
-      {"high_risk_threshold", [&](const toml::node& n) { o->high_risk_threshold = r.unit("high_risk_threshold", n); }},
-      {"calibrated", [&](const toml::node& n) { o->calibrated = r.boolean("calibrated", n); }},
-      {"reaction_time", [&](const toml::node& n) { o->reaction_time = r.number("reaction_time", n); }},
-      {"ego_brake", [&](const toml::node& n) { o->ego_brake = r.positive("ego_brake", n); }},
-      {"lead_brake", [&](const toml::node& n) { o->lead_brake = r.positive("lead_brake", n); }},
-      {"min_distance", [&](const toml::node& n) { o->min_distance = r.number("min_distance", n); }},
-      {"penalize_proposals", [&](const toml::node& n) { o->penalize_proposals = r.boolean("penalize_proposals", n); }},
-  });
-}
-
-void apply_memory(const toml::table& t, const std::string& source, MemoryConfig* m) {
-  const TableReader r(source, "memory");
-  const auto text = [&](const std::string& key, const toml::node& n, std::initializer_list<const char*> allowed) {
-    const auto* v = n.as_string();
-    if (v == nullptr) r.fail(key, "expected a string");
-    if (allowed.size() == 0) return v->get();
-    std::string names;
-    for (const char* a : allowed) {
-      if (v->get() == a) return v->get();
-      names += std::string(names.empty() ? "" : ", ") + "\"" + a + "\"";
-    }
-    r.fail(key, "expected " + names + ", got \"" + v->get() + "\"");
+      real<S>("high_risk_threshold", [](auto& o) -> auto& { return o.high_risk_threshold; }, Range::kUnit, "0.95", "above it the fallback is emergency braking"),
+      flag<S>("calibrated", [](auto& o) -> auto& { return o.calibrated; }, "compare calibrated probabilities (the dataset's base rate)"),
+      real<S>("reaction_time", [](auto& o) -> auto& { return o.reaction_time; }, Range::kAny, "0.8", "RSS: the ego's reaction time [s]"),
+      real<S>("ego_brake", [](auto& o) -> auto& { return o.ego_brake; }, Range::kPositive, "4.0", "RSS: the ego's braking [m/s^2]"),
+      real<S>("lead_brake", [](auto& o) -> auto& { return o.lead_brake; }, Range::kPositive, "8.0", "RSS: the leader's braking [m/s^2]"),
+      real<S>("min_distance", [](auto& o) -> auto& { return o.min_distance; }, Range::kAny, "3.0", "RSS: the added margin [m]"),
+      flag<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with reward 0"),
   };
-  r.apply(t, {
-      {"retrieval", [&](const toml::node& n) { m->retrieval = text("retrieval", n, {"none", "hnsw-mmr"}); }},
-      {"memory_path", [&](const toml::node& n) { m->memory_path = text("memory_path", n, {}); }},
-      {"embedder", [&](const toml::node& n) { m->embedder = text("embedder", n, {"scene", "openai"}); }},
-      {"embedding_model", [&](const toml::node& n) { m->embedding_model = text("embedding_model", n, {}); }},
-      {"embedding_dimensions", [&](const toml::node& n) { m->embedding_dimensions = static_cast<int>(r.integer("embedding_dimensions", n, 1, 1 << 16)); }},
-      {"embedding_batch", [&](const toml::node& n) { m->embedding_batch = static_cast<int>(r.integer("embedding_batch", n, 1, 2048)); }},
-      {"k", [&](const toml::node& n) { m->k = static_cast<int>(r.integer("k", n, 0, 64)); }},
-      {"fetch_k", [&](const toml::node& n) { m->fetch_k = static_cast<int>(r.integer("fetch_k", n, 1, 4096)); }},
-      {"lambda", [&](const toml::node& n) { m->lambda = r.unit("lambda", n); }},
-      {"memory_write_prob", [&](const toml::node& n) { m->memory_write_prob = r.unit("memory_write_prob", n); }},
-      {"memory_override_distance", [&](const toml::node& n) { m->memory_override_distance = r.unit("memory_override_distance", n); }},
-  });
-  if (m->fetch_k < m->k) r.fail("fetch_k", "must be at least k");
+  return keys;
 }
 
-toml::table memory_table(const MemoryConfig& m) {
-  return toml::table{{"retrieval", m.retrieval},
-                     {"memory_path", m.memory_path},
-                     {"embedder", m.embedder},
-                     {"embedding_model", m.embedding_model},
-                     {"embedding_dimensions", m.embedding_dimensions},
-                     {"embedding_batch", m.embedding_batch},
-                     {"k", m.k},
-                     {"fetch_k", m.fetch_k},
-                     {"lambda", m.lambda},
-                     {"memory_write_prob", m.memory_write_prob},
-                     {"memory_override_distance", m.memory_override_distance}};
+const std::vector<Key<RunConfig>>& run_keys() {
+  using R = RunConfig;
+  static const std::vector<Key<R>> keys = {
+      whole<R>("total_timesteps", [](auto& r) -> auto& { return r.total_timesteps; }, 1, kMaxSteps, "40000", "env steps of the run"),
+      whole<R>("seed", [](auto& r) -> auto& { return r.seed; }, 0, kMaxSteps, "3", "the run's seed (env i starts from seed + i)"),
+      whole<R>("checkpoint_interval", [](auto& r) -> auto& { return r.checkpoint_interval; }, 1, kMaxSteps, "5000", "env steps between checkpoints"),
+      whole<R>("log_interval", [](auto& r) -> auto& { return r.log_interval; }, 1, kMaxSteps, "1000", "env steps between plain progress lines in train.log"),
+      whole<R>("torch_threads", [](auto& r) -> auto& { return r.torch_threads; }, 1, 64, "2", "LibTorch intra-op threads per learner"),
+      whole<R>("learner_threads", [](auto& r) -> auto& { return r.learner_threads; }, 1, 2, "1", "with the discriminator: train it beside the Q-network (1: in turn)"),
+      whole<R>("summary_window", [](auto& r) -> auto& { return r.summary_window; }, 1, kMaxSteps, "40000", "the \"last N steps\" of summary.json (half the run when shorter)"),
+      whole<R>("n_envs", [](auto& r) -> auto& { return r.n_envs; }, 1, 256, "4", "envs stepped in lockstep; their expert calls go out together"),
+  };
+  return keys;
 }
 
-toml::table shield_table(const safety::ShieldOptions& o) {
-  toml::table t{{"mode", safety::shield_mode_name(o.mode)},
-                {"predictor", o.predictor},
-                {"llm_predictor", o.llm_predictor},
-                {"high_risk_threshold", o.high_risk_threshold},
-                {"calibrated", o.calibrated},
-                {"reaction_time", o.reaction_time},
-                {"ego_brake", o.ego_brake},
-                {"lead_brake", o.lead_brake},
-                {"min_distance", o.min_distance},
-                {"penalize_proposals", o.penalize_proposals}};
-  if (o.validated_threshold) {
-    t.insert("threshold", "validated");
-  } else {
-    t.insert("threshold", o.threshold);
+// Keys that exist only to be refused, with the reason.
+const std::map<std::string, std::string>& refused_llm_keys() {
+  static const std::map<std::string, std::string> refused = {
+      {"api_key", "keys never go into config files: export the key and name the variable with api_key_env"}};
+  return refused;
+}
+
+// Reads `t` into `section` by its key table; an unknown key is named with
+// the closest declared one.
+template <typename Section>
+void read_table(const toml::table& t, const TableReader& r, const std::vector<Key<Section>>& keys, Section* section,
+                const std::map<std::string, std::string>& refused = {}) {
+  std::vector<std::string> names;
+  for (const Key<Section>& k : keys) names.push_back(k.name);
+  for (const auto& [key, value] : t) {
+    const std::string name(key.str());
+    if (refused.count(name)) r.fail(name, refused.at(name));
+    const auto it = std::find_if(keys.begin(), keys.end(), [&](const Key<Section>& k) { return k.name == name; });
+    if (it == keys.end()) r.fail(name, "unknown key" + did_you_mean(name, names));
+    it->read(*section, value, r);
   }
+}
+
+template <typename Section>
+toml::table write_table(const Section& section, const std::vector<Key<Section>>& keys) {
+  toml::table t;
+  for (const Key<Section>& k : keys) k.write(section, &t);
   return t;
 }
 
-toml::table llm_table(const llm::Settings& s) {
-  toml::table t{{"base_url", s.base_url},
-                {"model", s.model},
-                {"api_key_env", s.api_key_env},
-                {"temperature", s.temperature},
-                {"max_tokens", s.max_tokens},
-                {"connect_timeout_s", s.connect_timeout_s},
-                {"read_timeout_s", s.read_timeout_s},
-                {"max_retries", s.max_retries},
-                {"backoff_initial_s", s.backoff_initial_s},
-                {"backoff_max_s", s.backoff_max_s},
-                {"max_in_flight", s.max_in_flight},
-                {"cache", llm::cache_mode_name(s.cache_mode)},
-                {"cache_path", s.cache_path},
-                {"decision_log", s.decision_log},
-                {"predictor_model", s.predictor_model}};
-  if (s.seed) t.insert("seed", *s.seed);
-  toml::table extra;
-  const json extra_body = json::parse(s.extra_body_json);
-  for (const auto& [k, v] : extra_body.items()) insert_json(&extra, k, v);
-  t.insert("extra_body", std::move(extra));
-  return t;
+// A TOML value as a config file would spell it after `key = ` (tables inline).
+std::string toml_text(const toml::node& n) {
+  toml::table holder{{"v", n}};
+  if (toml::table* t = holder["v"].as_table()) t->is_inline(true);
+  std::ostringstream out;
+  out << toml::toml_formatter(holder, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision);
+  const std::string line = out.str();
+  return line.substr(line.find(" = ") + 3);
+}
+
+template <typename Section>
+void describe(const std::string& table, const std::vector<Key<Section>>& keys, std::vector<ConfigKeyInfo>* out) {
+  const toml::table defaults = write_table(Section{}, keys);
+  for (const Key<Section>& k : keys) {
+    ConfigKeyInfo info;
+    info.table = table;
+    info.key = k.name;
+    info.default_toml = defaults.contains(k.name) ? toml_text(*defaults.get(k.name)) : "";
+    info.example_toml = k.example.empty() ? (info.default_toml == "true" ? "false" : "true") : k.example;
+    info.doc = k.doc;
+    out->push_back(std::move(info));
+  }
 }
 
 toml::table parse_toml(const std::string& text, const std::string& source) {
@@ -347,54 +409,24 @@ toml::table parse_toml(const std::string& text, const std::string& source) {
   }
 }
 
-void apply_run(const toml::table& t, const std::string& source, RunConfig* run) {
-  const TableReader r(source, "run");
-  constexpr int64_t kMax = int64_t{1} << 40;
-  r.apply(t, {
-      {"total_timesteps", [&](const toml::node& n) { run->total_timesteps = r.integer("total_timesteps", n, 1, kMax); }},
-      {"seed", [&](const toml::node& n) { run->seed = static_cast<uint64_t>(r.integer("seed", n, 0, kMax)); }},
-      {"checkpoint_interval", [&](const toml::node& n) { run->checkpoint_interval = r.integer("checkpoint_interval", n, 1, kMax); }},
-      {"log_interval", [&](const toml::node& n) { run->log_interval = r.integer("log_interval", n, 1, kMax); }},
-      {"torch_threads", [&](const toml::node& n) { run->torch_threads = static_cast<int>(r.integer("torch_threads", n, 1, 64)); }},
-      {"learner_threads", [&](const toml::node& n) { run->learner_threads = static_cast<int>(r.integer("learner_threads", n, 1, 2)); }},
-      {"summary_window", [&](const toml::node& n) { run->summary_window = r.integer("summary_window", n, 1, kMax); }},
-      {"n_envs", [&](const toml::node& n) { run->n_envs = static_cast<int>(r.integer("n_envs", n, 1, 256)); }},
-  });
-}
-
-const std::vector<std::string>& agent_keys() {
-  static const std::vector<std::string> keys = {
-      "learning_rate", "gamma", "max_grad_norm", "double_q", "net_arch", "buffer_size", "learning_starts",
-      "batch_size", "train_freq", "gradient_steps", "target_update_interval", "exploration_fraction",
-      "exploration_initial_eps", "exploration_final_eps", "exploration", "expert_final_eps", "discriminator", "beta",
-      "eta", "discriminator_lr"};
-  return keys;
-}
-const std::vector<std::string>& expert_keys() {
-  static const std::vector<std::string> keys = {"kind", "time_gap", "min_gap", "ttc_brake", "side_gap_ahead",
-                                                "side_gap_behind", "side_ttc_behind", "overtake_gain", "return_right",
-                                                "lookahead_steps", "reflect_depth", "reflect_horizon", "reask"};
-  return keys;
-}
-const std::vector<std::string>& run_keys() {
-  static const std::vector<std::string> keys = {"total_timesteps", "seed", "checkpoint_interval", "log_interval",
-                                                "torch_threads", "learner_threads", "summary_window", "n_envs"};
-  return keys;
+// The table that declares `key`, in the order a bare --set key is looked up.
+std::string table_of_bare_key(const std::string& key) {
+  for (const ConfigKeyInfo& k : config_keys()) {
+    if (k.key == key) return k.table;
+  }
+  return "env";  // a highway-env key
 }
 
 // "agent.gamma=0.99" -> root["agent"]["gamma"] = 0.99 (TOML value syntax;
-// a bare word is taken as a string). A bare key goes to the table that has
-// it: agent, run or expert, else env.
+// a bare word is taken as a string). A bare key goes to the first table
+// that declares it (agent, expert, run, shield, memory, llm), else env.
 void apply_set(toml::table* root, const std::string& assignment) {
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw InputError("--set " + assignment + ": expected key=value, e.g. agent.learning_rate=5e-4");
   std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
-  if (key.find('.') == std::string::npos) {
-    const auto has = [&](const std::vector<std::string>& keys) { return std::find(keys.begin(), keys.end(), key) != keys.end(); };
-    key = (has(agent_keys()) ? "agent." : has(run_keys()) ? "run." : has(expert_keys()) ? "expert." : "env.") + key;
-  }
+  if (key.find('.') == std::string::npos) key = table_of_bare_key(key) + "." + key;
   toml::table value_holder;
   try {
     value_holder = toml::parse("v = " + text);
@@ -414,6 +446,33 @@ void apply_set(toml::table* root, const std::string& assignment) {
 }
 
 }  // namespace
+
+const std::vector<ConfigKeyInfo>& config_keys() {
+  static const std::vector<ConfigKeyInfo> keys = [] {
+    std::vector<ConfigKeyInfo> out;
+    describe("agent", agent_keys(), &out);
+    describe("expert", expert_keys(), &out);
+    describe("run", run_keys(), &out);
+    describe("shield", shield_keys(), &out);
+    describe("memory", memory_keys(), &out);
+    describe("llm", llm_keys(), &out);
+    return out;
+  }();
+  return keys;
+}
+
+std::string config_reference_markdown() {
+  std::string md;
+  std::string table;
+  for (const ConfigKeyInfo& k : config_keys()) {
+    if (k.table != table) {
+      table = k.table;
+      md += std::string(md.empty() ? "" : "\n") + "`[" + table + "]`\n\n| key | default | meaning |\n|---|---|---|\n";
+    }
+    md += "| `" + k.key + "` | " + (k.default_toml.empty() ? "unset" : "`" + k.default_toml + "`") + " | " + k.doc + " |\n";
+  }
+  return md;
+}
 
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
                                const std::vector<std::string>& sets) {
@@ -442,12 +501,13 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     throw InputError(source + ": [env] preset: " + e.what());
   }
   sim::apply_config_json(&c.env, c.env_overrides_json, source + ": [env]");
-  if (const auto* agent = root["agent"].as_table()) apply_agent(*agent, source, &c.agent);
-  if (const auto* expert = root["expert"].as_table()) apply_expert(*expert, source, &c.expert);
-  if (const auto* run = root["run"].as_table()) apply_run(*run, source, &c.run);
-  if (const auto* llm = root["llm"].as_table()) apply_llm(*llm, source, &c.llm);
-  if (const auto* shield = root["shield"].as_table()) apply_shield(*shield, source, &c.shield);
-  if (const auto* memory = root["memory"].as_table()) apply_memory(*memory, source, &c.memory);
+  if (const auto* t = root["agent"].as_table()) read_table(*t, TableReader(source, "agent"), agent_keys(), &c.agent);
+  if (const auto* t = root["expert"].as_table()) read_table(*t, TableReader(source, "expert"), expert_keys(), &c.expert);
+  if (const auto* t = root["run"].as_table()) read_table(*t, TableReader(source, "run"), run_keys(), &c.run);
+  if (const auto* t = root["llm"].as_table()) read_table(*t, TableReader(source, "llm"), llm_keys(), &c.llm, refused_llm_keys());
+  if (const auto* t = root["shield"].as_table()) read_table(*t, TableReader(source, "shield"), shield_keys(), &c.shield);
+  if (const auto* t = root["memory"].as_table()) read_table(*t, TableReader(source, "memory"), memory_keys(), &c.memory);
+  if (c.memory.fetch_k < c.memory.k) TableReader(source, "memory").fail("fetch_k", "must be at least k");
   if (c.memory.enabled() && c.memory.embedder == "openai" && c.llm.model.empty())
     throw InputError(source + ": [memory] embedder = \"openai\" needs an [llm] table naming the server");
   if (c.memory.enabled() && !c.agent.expert_exploration)
@@ -483,7 +543,7 @@ llm::Settings load_llm_settings(const std::string& path) {
     if (key.str() != "llm") throw InputError(path + ": [" + std::string(key.str()) + "]: an LLM config holds only [llm]");
   }
   llm::Settings s;
-  apply_llm(*table, path, &s);
+  read_table(*table, TableReader(path, "llm"), llm_keys(), &s, refused_llm_keys());
   if (s.model.empty()) throw InputError(path + ": [llm] model: not set");
   return s;
 }
@@ -498,59 +558,14 @@ std::string to_toml(const TrainConfig& c) {
   env.insert("preset", c.env_preset);
   const json resolved_env = json::parse(sim::config_to_json(c.env));
   for (const auto& [key, value] : resolved_env.items()) insert_json(&env, key, value);
-  const auto& a = c.agent;
-  toml::array arch;
-  for (int w : a.dqn.net_arch) arch.push_back(w);
-  toml::table agent{{"learning_rate", a.dqn.learning_rate},
-                    {"gamma", a.dqn.gamma},
-                    {"max_grad_norm", a.dqn.max_grad_norm},
-                    {"double_q", a.dqn.double_q},
-                    {"net_arch", arch},
-                    {"buffer_size", a.buffer_size},
-                    {"learning_starts", a.learning_starts},
-                    {"batch_size", a.batch_size},
-                    {"train_freq", a.train_freq},
-                    {"gradient_steps", a.gradient_steps},
-                    {"target_update_interval", a.target_update_interval},
-                    {"exploration_fraction", a.exploration_fraction},
-                    {"exploration_initial_eps", a.exploration_initial_eps},
-                    {"exploration_final_eps", a.exploration_final_eps},
-                    {"exploration", a.expert_exploration ? "expert" : "random"},
-                    {"discriminator", a.discriminator},
-                    {"beta", a.beta},
-                    {"eta", a.discriminator_options.eta},
-                    {"discriminator_lr", a.discriminator_options.learning_rate}};
-  if (a.expert_final_eps) agent.insert("expert_final_eps", *a.expert_final_eps);
-  const expert::RuleExpertOptions& o = c.expert.rule;
-  toml::table expert{{"kind", c.expert.kind},
-                     {"time_gap", o.time_gap},
-                     {"min_gap", o.min_gap},
-                     {"ttc_brake", o.ttc_brake},
-                     {"side_gap_ahead", o.side_gap_ahead},
-                     {"side_gap_behind", o.side_gap_behind},
-                     {"side_ttc_behind", o.side_ttc_behind},
-                     {"overtake_gain", o.overtake_gain},
-                     {"return_right", o.return_right},
-                     {"lookahead_steps", o.lookahead_steps},
-                     {"reflect_depth", o.reflect_depth},
-                     {"reflect_horizon", o.reflect_horizon},
-                     {"reask", c.expert.reask}};
-  const auto& r = c.run;
-  toml::table run{{"total_timesteps", r.total_timesteps},
-                  {"seed", static_cast<int64_t>(r.seed)},
-                  {"checkpoint_interval", r.checkpoint_interval},
-                  {"log_interval", r.log_interval},
-                  {"torch_threads", r.torch_threads},
-                  {"learner_threads", r.learner_threads},
-                  {"summary_window", r.summary_window},
-                  {"n_envs", r.n_envs}};
   toml::table root{{"env", env},
-                   {"agent", agent},
-                   {"expert", expert},
-                   {"memory", memory_table(c.memory)},
-                   {"shield", shield_table(c.shield)},
-                   {"run", run}};
-  if (c.expert.kind == "llm" || c.shield.llm_predictor || c.memory.embedder == "openai") root.insert("llm", llm_table(c.llm));
+                   {"agent", write_table(c.agent, agent_keys())},
+                   {"expert", write_table(c.expert, expert_keys())},
+                   {"memory", write_table(c.memory, memory_keys())},
+                   {"shield", write_table(c.shield, shield_keys())},
+                   {"run", write_table(c.run, run_keys())}};
+  if (c.expert.kind == "llm" || c.shield.llm_predictor || c.memory.embedder == "openai")
+    root.insert("llm", write_table(c.llm, llm_keys()));
   std::ostringstream out;
   out << "# sarad run configuration, fully resolved (every default written out)\n"
       << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)

@@ -106,7 +106,7 @@ struct TrainConfig {
 };
 
 // Parses `path`, then applies each "key=value" of `sets` ("agent.gamma=0.99",
-// or a bare key when only one table has it; values in TOML syntax).
+// or a bare key: see config_keys(); values in TOML syntax).
 // Throws InputError naming the file and key.
 TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& sets);
 // Parses TOML text the same way; `source` names it in errors.
@@ -121,5 +121,19 @@ llm::Settings load_llm_settings(const std::string& path);
 // The fully resolved config as TOML, every default written out. Parsing it
 // gives the same config.
 std::string to_toml(const TrainConfig& config);
+
+// Every key of [agent], [expert], [run], [shield], [memory] and [llm], in
+// that order (a bare --set key goes to the first table declaring it). Each
+// is declared once, in config.cpp's key tables, which also parse, check and
+// write it.
+struct ConfigKeyInfo {
+  std::string table, key;
+  std::string default_toml;  // TOML value text; "" when unset by default
+  std::string example_toml;  // a valid value other than the default
+  std::string doc;           // one line
+};
+const std::vector<ConfigKeyInfo>& config_keys();
+// The README's configuration tables: per table | key | default | meaning |.
+std::string config_reference_markdown();
 
 }  // namespace sarad::train

@@ -2,9 +2,15 @@
 // resolved config.toml round trip.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
 
 #include "base/error.h"
+#include "base/files.h"
+#include "test_util.h"
 #include "train/config.h"
 
 namespace sarad::train {
@@ -60,7 +66,7 @@ TEST(TrainConfigTest, MisspelledKeysAreNamedWithASuggestion) {
   EXPECT_EQ(error_of("[agnet]\n"), "test.toml: [agnet]: unknown table (did you mean 'agent'?)");
   EXPECT_EQ(error_of("[expert]\nttc = 3\n"), "test.toml: [expert] ttc: unknown key");
   EXPECT_EQ(error_of("[agent]\nexploration = 'greedy'\n"),
-            "test.toml: [agent] exploration: expected \"random\" or \"expert\"");
+            "test.toml: [agent] exploration: expected \"random\" or \"expert\", got \"greedy\"");
   EXPECT_NE(error_of("[env]\nvehicle_count = 3\n").find("vehicle_count: unknown key (did you mean 'vehicles_count'?)"),
             std::string::npos);
 }
@@ -87,6 +93,58 @@ TEST(TrainConfigTest, SetOverridesDottedAndBareKeys) {
   EXPECT_EQ(c.expert.rule.time_gap, 2);
   EXPECT_TRUE(c.agent.expert_exploration);  // a bare word is a string
   EXPECT_EQ(error_of("", {"gamma"}), "--set gamma: expected key=value, e.g. agent.learning_rate=5e-4");
+  // every table's keys are bare keys (seed: run is looked up before llm)
+  const TrainConfig d = parse("", {"high_risk_threshold=0.8", "lambda=0.3", "temperature=0.4", "reask=false"});
+  EXPECT_EQ(d.shield.high_risk_threshold, 0.8);
+  EXPECT_EQ(d.memory.lambda, 0.3);
+  EXPECT_EQ(d.llm.temperature, 0.4);
+  EXPECT_FALSE(d.expert.reask);
+}
+
+// Every declared key, set at once to a valid value other than its default,
+// is read, written to config.toml as set, and read back the same.
+TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
+  std::map<std::string, std::string> tables;
+  for (const ConfigKeyInfo& k : config_keys()) {
+    ASSERT_NE(k.example_toml, k.default_toml) << k.table << "." << k.key;
+    tables[k.table] += k.key + " = " + k.example_toml + "\n";
+  }
+  std::string text;
+  for (const auto& [table, lines] : tables) text += "[" + table + "]\n" + lines;
+  const std::string written = to_toml(parse(text));
+  EXPECT_EQ(to_toml(parse(written)), written);
+  const toml::table resolved = toml::parse(written);
+  const auto formatted = [](const toml::node& n) {  // the value's TOML, inline tables as plain ones
+    toml::table holder{{"v", n}};
+    if (toml::table* t = holder["v"].as_table()) t->is_inline(false);
+    std::ostringstream out;
+    out << toml::toml_formatter(holder);
+    return out.str();
+  };
+  for (const ConfigKeyInfo& k : config_keys()) {
+    const toml::node* got = resolved[k.table][k.key].node();
+    ASSERT_NE(got, nullptr) << k.table << "." << k.key << " is not written";
+    const toml::table example = toml::parse("v = " + k.example_toml);
+    EXPECT_EQ(formatted(*got), formatted(*example["v"].node())) << k.table << "." << k.key;
+  }
+}
+
+// The README's configuration tables are generated from the key tables
+// (SARAD_UPDATE_README=1 rewrites them after a change of a key).
+TEST(TrainConfigTest, TheReadmeTablesAreTheKeyTables) {
+  const std::string path = std::string(SARAD_SOURCE) + "/README.md";
+  const std::string readme = testing::read_text(path);
+  const std::string begin = "<!-- config-keys: generated from src/train/config.cpp -->\n", end = "<!-- /config-keys -->";
+  const size_t from = readme.find(begin), to = readme.find(end);
+  ASSERT_NE(from, std::string::npos);
+  ASSERT_NE(to, std::string::npos);
+  const std::string generated = config_reference_markdown();
+  if (std::getenv("SARAD_UPDATE_README")) {
+    write_file_atomic(path, readme.substr(0, from + begin.size()) + generated + readme.substr(to));
+    return;
+  }
+  EXPECT_EQ(readme.substr(from + begin.size(), to - from - begin.size()), generated)
+      << "README.md's configuration tables differ from the key tables; run the test with SARAD_UPDATE_README=1";
 }
 
 TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
