@@ -6,16 +6,6 @@
 
 namespace sarad::expert {
 
-const char* decision_source_name(DecisionSource s) {
-  switch (s) {
-    case DecisionSource::kRule: return "rule";
-    case DecisionSource::kLlm: return "llm";
-    case DecisionSource::kMemory: return "memory";
-    case DecisionSource::kFallback: return "fallback";
-  }
-  return "?";
-}
-
 std::vector<Decision> Expert::decide_batch(const std::vector<DecisionContext>& contexts) {
   std::vector<Decision> out;
   out.reserve(contexts.size());
@@ -25,7 +15,7 @@ std::vector<Decision> Expert::decide_batch(const std::vector<DecisionContext>& c
 
 void DecisionTally::add(const Decision& d) {
   ++decisions;
-  ++by_source[decision_source_name(d.source)];
+  ++by_source[action_source_name(d.source)];
   if (!d.parse_mode.empty()) ++by_parse_mode[d.parse_mode];
   if (!d.fallback_reason.empty()) ++fallback_reasons[d.fallback_reason];
   if (d.reasked) ++reasks;

@@ -13,15 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "base/action_source.h"
 #include "sim/config.h"
 #include "sim/highway_env.h"
 #include "sim/vehicle.h"
 
 namespace sarad::expert {
 
-// Where a decision came from (finer than the trainer's action source).
-enum class DecisionSource { kRule, kLlm, kMemory, kFallback };
-const char* decision_source_name(DecisionSource s);
 
 struct DecisionContext {
   const sim::EnvConfig* config = nullptr;  // the env's config (lives as long as the env)
@@ -33,7 +31,7 @@ struct DecisionContext {
 
 struct Decision {
   int action = sim::kIdle;
-  DecisionSource source = DecisionSource::kRule;
+  ActionSource source = ActionSource::kExpert;  // kExpert, kMemory or kFallback
   std::string rationale;
   // How an LLM decision came about (empty / zero for the rule expert).
   std::string prompt_hash;     // SHA-256 prefix of the messages
@@ -64,9 +62,9 @@ struct Reflection {
   int frame = 0;             // index into CollisionContext::frames of the decisive state
   int corrected_action = sim::kIdle;
   std::string lesson;        // one sentence for the memory
-  // kRule or kLlm: who reflected; kFallback: the LLM's answer was unusable
-  // and the rule expert's counterfactual search answered instead
-  DecisionSource source = DecisionSource::kRule;
+  // kExpert: the expert's own reflection; kFallback: the LLM's answer was
+  // unusable and the rule expert's counterfactual search answered instead
+  ActionSource source = ActionSource::kExpert;
 };
 
 class Expert {

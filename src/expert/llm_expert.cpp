@@ -78,7 +78,7 @@ Decision LlmExpert::decide(const DecisionContext& context) { return decide_batch
 
 Decision LlmExpert::fallback(const DecisionContext& context, const std::string& reason) {
   Decision d = rule_.decide(context);
-  d.source = DecisionSource::kFallback;
+  d.source = ActionSource::kFallback;
   d.fallback_reason = reason;
   return d;
 }
@@ -142,7 +142,7 @@ std::vector<Decision> LlmExpert::decide_batch(const std::vector<DecisionContext>
       continue;
     }
     out[i].action = *parsed[i].action;
-    out[i].source = DecisionSource::kLlm;
+    out[i].source = ActionSource::kExpert;
     out[i].parse_mode = parse_mode_name(parsed[i].mode);
     out[i].rationale = texts[i];
   }
@@ -160,13 +160,13 @@ std::optional<Reflection> LlmExpert::reflect(const CollisionContext& context) {
     const ParsedAnswer p = parse_answer(c.text, scratch_->available_actions(), c.finish_reason == "length");
     if (p.action) {
       if (*p.action == context.actions[static_cast<size_t>(decisive)]) return std::nullopt;
-      return Reflection{decisive, *p.action, lesson_of(c.text), DecisionSource::kLlm};
+      return Reflection{decisive, *p.action, lesson_of(c.text), ActionSource::kExpert};
     }
   } catch (const llm::Failure& f) {
     if (llm::is_fatal(f.kind())) throw;
   }
   std::optional<Reflection> r = rule_.reflect(context);
-  if (r) r->source = DecisionSource::kFallback;
+  if (r) r->source = ActionSource::kFallback;
   return r;
 }
 

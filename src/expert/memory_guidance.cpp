@@ -60,7 +60,7 @@ Decision MemoryGuidedRuleExpert::decide(const DecisionContext& context) {
   if (const std::optional<int> action = guidance_.override_action(context)) {
     Decision d;
     d.action = *action;
-    d.source = DecisionSource::kMemory;
+    d.source = ActionSource::kMemory;
     d.rationale = "a stored reflection on a close scene";
     return d;
   }

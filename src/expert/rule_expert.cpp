@@ -34,7 +34,7 @@ Decision RuleExpert::propose(const DecisionContext& context) const {
            g.ttc_behind >= o.side_ttc_behind && g.ttc_ahead >= o.ttc_brake;
   };
   Decision d;
-  d.source = DecisionSource::kRule;
+  d.source = ActionSource::kExpert;
   const bool blocked = own.gap_ahead < safe_gap || own.ttc_ahead < o.ttc_brake;
   if (blocked) {
     // overtake where the adjacent lane is free and faster, the roomier side first

@@ -104,7 +104,7 @@ std::vector<Run> plan(const ExperimentOptions& o) {
     std::string predictor;
     const bool llm_predictor = variant == "sarad-dlh" && llm && !llm->predictor_model.empty();
     if (config.shield.mode != safety::ShieldMode::kOff) {
-      predictor = cached_predictor(o, config.env, fs::path(config.shield.predictor).stem().string());
+      predictor = cached_predictor(o, config.env, config.shield.predictor_kind);
       sets.push_back("shield.predictor=\"" + predictor + "\"");
       if (llm_predictor) sets.push_back("shield.llm_predictor=true");
       if (variant == "sarad-dlh" && !llm_predictor) name = "sarad-dnh";  // no table claims an LLM that was not used

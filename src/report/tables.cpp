@@ -54,8 +54,8 @@ RunMetrics read_run(const std::string& run_dir, const std::string& variant, uint
   r.whole = train::summarize(r.episodes, 1);
   r.window = train::summarize(r.episodes, from);
   for (const train::EpisodeRecord& e : r.episodes) {
-    const double shield = e.actions_by_source[static_cast<size_t>(rl::ActionSource::kShield)];
-    const double expert = e.actions_by_source[static_cast<size_t>(rl::ActionSource::kExpert)];
+    const double shield = e.actions_by_source[train::source_column(ActionSource::kShield)];
+    const double expert = e.actions_by_source[train::source_column(ActionSource::kExpert)];
     r.shield_whole += shield;
     r.expert_whole += expert;
     if (e.first_step >= from) {

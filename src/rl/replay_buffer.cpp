@@ -7,16 +7,6 @@
 
 namespace sarad::rl {
 
-const char* source_name(ActionSource s) {
-  switch (s) {
-    case ActionSource::kAgent: return "agent";
-    case ActionSource::kExpert: return "expert";
-    case ActionSource::kRandom: return "random";
-    case ActionSource::kShield: return "shield";
-  }
-  return "?";
-}
-
 ReplayBuffer::ReplayBuffer(int capacity, int obs_dim)
     : capacity_(capacity),
       obs_dim_(obs_dim),

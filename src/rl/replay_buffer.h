@@ -11,12 +11,12 @@
 #include <random>
 #include <vector>
 
+#include "base/action_source.h"
+
 namespace sarad::rl {
 
 // Who chose an action.
-enum class ActionSource : uint8_t { kAgent = 0, kExpert = 1, kRandom = 2, kShield = 3 };
-constexpr int kNumActionSources = 4;
-const char* source_name(ActionSource s);
+using sarad::ActionSource;  // base/action_source.h: who chose a stored action
 
 struct Batch {
   int size = 0;

@@ -83,6 +83,16 @@ void save_predictor(const std::string& path, const std::string& kind, const sim:
   write_sections(path, kPredictorMagic, sections);
 }
 
+std::string predictor_file_kind(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw InputError(path + ": missing predictor");
+  const Sections s = read_sections(path, kPredictorMagic);
+  try {
+    return json::parse(s.at("meta")).at("kind").get<std::string>();
+  } catch (const std::exception& e) {
+    throw InputError(path + ": corrupt predictor meta (" + e.what() + ")");
+  }
+}
+
 std::unique_ptr<Predictor> load_predictor(const std::string& path, const sim::EnvConfig& config) {
   if (!std::filesystem::exists(path))
     throw InputError(path + ": missing predictor (fit one with: sarad fit-predictor --kind gbdt-lr --data DIR --out " + path + ")");

@@ -58,6 +58,8 @@ void save_predictor(const std::string& path, const std::string& kind, const sim:
 // file when it is missing, corrupt, of an unknown kind or of another
 // feature layout than `config`'s.
 std::unique_ptr<Predictor> load_predictor(const std::string& path, const sim::EnvConfig& config);
+// The kind a predictor file holds ("gbdt-lr", "neural"). Throws InputError.
+std::string predictor_file_kind(const std::string& path);
 // The LLM predictor: asks `settings.predictor_model` (or `model`), falls back
 // to the feature model at `fallback_path`.
 std::unique_ptr<Predictor> make_llm_predictor(const llm::Settings& settings, const std::string& fallback_path,

@@ -118,6 +118,9 @@ std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::Env
     predictor = make_llm_predictor(*llm, options.predictor, config);
   } else {
     predictor = load_predictor(options.predictor, config);
+    if (predictor->kind() != options.predictor_kind)
+      throw InputError(options.predictor + ": holds a " + predictor->kind() + " predictor; [shield] predictor_kind is " +
+                       options.predictor_kind);
   }
   ShieldOptions resolved = options;
   if (options.validated_threshold) resolved.threshold = predictor->threshold();

@@ -34,6 +34,7 @@ ShieldMode parse_shield_mode(const std::string& text);  // throws InputError
 struct ShieldOptions {
   ShieldMode mode = ShieldMode::kOff;
   std::string predictor;            // predictor file (fit-predictor); "llm" kinds use it as their fallback
+  std::string predictor_kind = "gbdt-lr";  // what the file holds: "gbdt-lr" or "neural" (the experiment fits it)
   bool llm_predictor = false;       // ask the [llm] predictor_model, this file as fallback
   double threshold = 0.5;           // on the balanced scale (or calibrated, below)
   // threshold = "validated" in a config: the predictor file's own threshold
@@ -97,9 +98,9 @@ class Shield {
   ShieldStats stats_;
 };
 
-// The shield of `options` on `config`'s env (loads the predictor; an LLM
-// predictor needs `llm`; a validated threshold is read from the predictor).
-// Throws InputError.
+// The shield of `options` on `config`'s env (loads the predictor, which must
+// be of predictor_kind; an LLM predictor needs `llm`; a validated threshold
+// is read from the predictor). Throws InputError.
 std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::EnvConfig& config,
                                     const llm::Settings* llm);
 

@@ -304,6 +304,7 @@ const std::vector<Key<safety::ShieldOptions>>& shield_keys() {
        },
        [](const S& o, toml::table* t) { t->insert("mode", safety::shield_mode_name(o.mode)); }},
       text<S>("predictor", [](auto& o) -> auto& { return o.predictor; }, {}, "'models/neural.bin'", "the predictor file (sarad fit-predictor writes one)"),
+      text<S>("predictor_kind", [](auto& o) -> auto& { return o.predictor_kind; }, {"gbdt-lr", "neural"}, "'neural'", "what the predictor file holds (sarad experiment fits this kind)"),
       flag<S>("llm_predictor", [](auto& o) -> auto& { return o.llm_predictor; }, "ask the [llm] predictor_model, the file as its fallback"),
       {"threshold", "'validated'", "P(collision) above which an action is replaced, or \"validated\": the predictor file's own (5 % FPR on its validation split)",
        [](S& o, const toml::node& n, const TableReader& r) {

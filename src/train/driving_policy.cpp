@@ -81,7 +81,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     std::shared_ptr<expert::Expert> rule = rule_expert(o, config ? config->memory : MemoryConfig{});
     p.decide = [rule](const sim::HighwayEnv& env) {
       const expert::Decision d = rule->decide(expert::context_of(env, 0));
-      render::StepNote note = choice(d.action, d.source == expert::DecisionSource::kMemory ? "memory" : "expert");
+      render::StepNote note = choice(d.action, action_source_name(d.source));
       note.note = d.rationale;
       return note;
     };
@@ -102,6 +102,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   safety::ShieldOptions options = config ? config->shield : safety::ShieldOptions{};
   options.mode = safety::ShieldMode::kAll;
   options.predictor = p.predictor;
+  if (!o.predictor.empty()) options.predictor_kind = safety::predictor_file_kind(p.predictor);  // whatever the named file holds
   options.llm_predictor = false;  // offline: the predictor file
   if (o.threshold >= 0) options.threshold = o.threshold;
   p.shield = safety::make_shield(options, p.env, nullptr);

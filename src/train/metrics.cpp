@@ -23,7 +23,7 @@ void EpisodeTracker::add_step(double reward, double forward_speed, int lane, rl:
   speed_sum_ += forward_speed;
   if (lane != lane_) ++lane_changes_;
   lane_ = lane;
-  ++sources_[static_cast<int>(source)];
+  ++sources_[source_column(source)];
 }
 
 EpisodeRecord EpisodeTracker::finish(bool collision, double epsilon, int64_t last_step, double now_seconds) const {

@@ -11,6 +11,13 @@
 
 namespace sarad::train {
 
+// An episode's action counts as episodes.csv has them: agent, expert (its
+// own answers, memory and fallback decisions), random, shield.
+inline constexpr int kSourceColumns = 4;
+constexpr int source_column(ActionSource s) {
+  return is_expert(s) ? 1 : s == ActionSource::kRandom ? 2 : s == ActionSource::kShield ? 3 : 0;
+}
+
 struct EpisodeRecord {
   int64_t episode = 0;     // 0-based
   int64_t first_step = 0;  // env step of its first action (1-based)
@@ -22,7 +29,7 @@ struct EpisodeRecord {
   double mean_speed = 0;   // mean forward speed v cos(heading) over its steps [m/s]
   int lane_changes = 0;    // changes of the ego's lane index
   double epsilon = 0;      // exploration rate at its end
-  std::array<int, rl::kNumActionSources> actions_by_source{};  // agent, expert, random, shield
+  std::array<int, kSourceColumns> actions_by_source{};  // by source_column()
   double wall_seconds = 0;
 };
 
@@ -45,7 +52,7 @@ class EpisodeTracker {
   int64_t episode_ = 0, first_step_ = 0;
   int steps_ = 0, lane_ = 0, lane_changes_ = 0;
   double total_reward_ = 0, speed_sum_ = 0, start_seconds_ = 0;
-  std::array<int, rl::kNumActionSources> sources_{};
+  std::array<int, kSourceColumns> sources_{};
 };
 
 const std::string& episodes_csv_header();

@@ -210,11 +210,13 @@ void Trainer::ask_expert(const std::vector<size_t>& asking) {
     const expert::Decision& d = decisions[k];
     slots_[i].action = d.action;
     tally_.add(d);
-    if (memory_) memory_->decided(static_cast<int>(i), contexts[k], d.source == expert::DecisionSource::kLlm ? d.rationale : "");
+    slots_[i].source = d.source;  // the expert's own answer, a memory's or a fallback
+    const bool llm_answer = config_.expert.kind == "llm" && d.source == ActionSource::kExpert;
+    if (memory_) memory_->decided(static_cast<int>(i), contexts[k], llm_answer ? d.rationale : "");
     if (imitation_) imitation_->add_expert_pair(env(i).observation().data(), d.action);
     if (logs_decisions()) {
       lines += json{{"step", contexts[k].step + 1}, {"env", i}, {"action", d.action},
-                    {"source", expert::decision_source_name(d.source)}, {"parse_mode", d.parse_mode},
+                    {"source", action_source_name(d.source)}, {"parse_mode", d.parse_mode},
                     {"fallback_reason", d.fallback_reason}, {"reasked", d.reasked},
                     {"prompt_hash", d.prompt_hash}, {"latency_s", d.latency_s}}.dump() + "\n";
     }
@@ -229,12 +231,12 @@ void Trainer::screen(size_t index) {
   EnvSlot& slot = slots_[index];
   slot.penalized = false;
   const bool screened = config_.shield.mode == safety::ShieldMode::kAll ||
-                        (config_.shield.mode == safety::ShieldMode::kExpert && slot.source == rl::ActionSource::kExpert);
+                        (config_.shield.mode == safety::ShieldMode::kExpert && is_expert(slot.source));
   if (!screened) return;
   const safety::ShieldVerdict v = shield_->screen(safety::situation_of(env(index)), slot.action);
   if (!v.intervened) return;
   append("shield.jsonl", json{{"step", counts_.step + static_cast<int64_t>(index) + 1}, {"env", index},
-                              {"source", rl::source_name(slot.source)}, {"proposed", slot.action}, {"executed", v.action},
+                              {"source", action_source_name(slot.source)}, {"proposed", slot.action}, {"executed", v.action},
                               {"risk", v.risk}, {"reason", safety::shield_reason_name(v.reason)}}.dump() + "\n");
   slot.penalized = config_.shield.penalize_proposals;
   slot.proposed = slot.action;
@@ -281,13 +283,13 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
   sim::HighwayEnv view(config_.env);
   view.restore(frame);
   ++expert_counts_.reflections;
-  expert_counts_.reflection_fallbacks += r->source == expert::DecisionSource::kFallback;
+  expert_counts_.reflection_fallbacks += r->source == ActionSource::kFallback;
   if (memory_) {
     const int64_t decision_step = counts_.step - static_cast<int64_t>(context.frames.size()) + r->frame;
     memory_->reflected(expert::context_of(view, decision_step), *r, counts_.step);
   }
   append("reflections.jsonl",
-         json{{"step", counts_.step}, {"expert", expert_->name()}, {"source", expert::decision_source_name(r->source)},
+         json{{"step", counts_.step}, {"expert", expert_->name()}, {"source", action_source_name(r->source)},
               {"frame", r->frame},
               {"frames", context.frames.size()}, {"crash_action", context.actions[static_cast<size_t>(r->frame)]},
               {"corrected_action", r->corrected_action}, {"lesson", r->lesson},
@@ -309,7 +311,7 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
               r.terminated[i], slot.source);
   slot.tracker.add_step(r.reward[i], r.forward_speed[i], r.lane[i], slot.source);
   if (memory_)
-    memory_->stepped(i, slot.source == rl::ActionSource::kExpert, slot.action, r.reward[i], r.crashed[i], r.done(i),
+    memory_->stepped(i, is_expert(slot.source), slot.action, r.reward[i], r.crashed[i], r.done(i),
                      counts_.step);
   learn();
   if (!r.done(i)) return;

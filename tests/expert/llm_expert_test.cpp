@@ -63,7 +63,7 @@ TEST_F(LlmExpertTest, AcceptsEveryAnswerFormatOfTheParser) {
   EXPECT_EQ(c.action, sim::kSlower);
   EXPECT_EQ(c.parse_mode, "last-digit");
   for (const Decision& d : {a, b, c}) {
-    EXPECT_EQ(d.source, DecisionSource::kLlm);
+    EXPECT_EQ(d.source, ActionSource::kExpert);
     EXPECT_FALSE(d.reasked);
     EXPECT_EQ(d.prompt_hash.size(), 16u);
   }
@@ -73,7 +73,7 @@ TEST_F(LlmExpertTest, AcceptsEveryAnswerFormatOfTheParser) {
 TEST_F(LlmExpertTest, OneReAskRepairsAnUnusableAnswer) {
   server_.script({answer("I am not sure what to do."), answer("Response to user:#### 3")});
   const Decision d = expert_.decide(context_);
-  EXPECT_EQ(d.source, DecisionSource::kLlm);
+  EXPECT_EQ(d.source, ActionSource::kExpert);
   EXPECT_EQ(d.action, sim::kFaster);
   EXPECT_TRUE(d.reasked);
   ASSERT_EQ(server_.requests(), 2);
@@ -93,7 +93,7 @@ TEST_F(LlmExpertTest, UnusableAnswersFallBackToTheRuleExpertWithTheirReason) {
   for (const auto& [text, reason] : cases) {
     server_.script({answer(text), answer(text)});
     const Decision d = expert_.decide(context_);
-    EXPECT_EQ(d.source, DecisionSource::kFallback) << text;
+    EXPECT_EQ(d.source, ActionSource::kFallback) << text;
     EXPECT_EQ(d.fallback_reason, reason) << text;
     EXPECT_TRUE(d.reasked);
     EXPECT_EQ(d.action, rule.decide(context_).action);
@@ -105,7 +105,7 @@ TEST_F(LlmExpertTest, UnusableAnswersFallBackToTheRuleExpertWithTheirReason) {
 TEST_F(LlmExpertTest, FailedCallsFallBackAndFatalOnesStopTheRun) {
   server_.script({{500, error_reply("InternalError", "boom"), "", 0, false}});
   const Decision d = expert_.decide(context_);
-  EXPECT_EQ(d.source, DecisionSource::kFallback);
+  EXPECT_EQ(d.source, ActionSource::kFallback);
   EXPECT_EQ(d.fallback_reason, "server_error");
 
   server_.script({{401, error_reply("InvalidApiKey", "Invalid API-key provided."), "", 0, false}});
@@ -137,7 +137,7 @@ TEST_F(LlmExpertTest, ABatchSendsItsPromptsAtOnce) {
   }
   const std::vector<Decision> decisions = expert_.decide_batch(contexts);
   ASSERT_EQ(decisions.size(), 4u);
-  for (const Decision& d : decisions) EXPECT_EQ(d.source, DecisionSource::kLlm);
+  for (const Decision& d : decisions) EXPECT_EQ(d.source, ActionSource::kExpert);
   EXPECT_EQ(server_.max_concurrent(), 4);
 }
 
@@ -177,7 +177,7 @@ TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
   EXPECT_EQ(r->frame, 1);
   EXPECT_EQ(r->corrected_action, sim::kIdle);
   EXPECT_EQ(r->lesson, "check the rear gap before changing lanes.");
-  EXPECT_EQ(r->source, DecisionSource::kLlm);
+  EXPECT_EQ(r->source, ActionSource::kExpert);
 
   server_.script({answer("Lesson: none.\nResponse to user:#### 2")});  // the crash action itself: dropped
   EXPECT_FALSE(expert_.reflect(crash).has_value());
@@ -187,7 +187,7 @@ TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
   const std::optional<Reflection> rule = RuleExpert(RuleExpertOptions{}).reflect(crash);
   ASSERT_EQ(fallback.has_value(), rule.has_value());
   if (fallback) {
-    EXPECT_EQ(fallback->source, DecisionSource::kFallback);
+    EXPECT_EQ(fallback->source, ActionSource::kFallback);
     EXPECT_EQ(fallback->corrected_action, rule->corrected_action);
   }
 }

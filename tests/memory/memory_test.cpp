@@ -257,9 +257,9 @@ TEST(MemoryInDecisions, AReflectionChangesTheRuleExpertsActionInItsScene) {
   m.insert({reflection});
   const expert::Decision d = guided.decide(here);
   EXPECT_EQ(d.action, corrected);
-  EXPECT_EQ(d.source, expert::DecisionSource::kMemory);
+  EXPECT_EQ(d.source, ActionSource::kMemory);
   env.reset(sim::parse_scene(R"({"ego": {"x": 200, "lane": 3, "speed": 30}, "others": [{"x": 215, "lane": 2, "speed": 20}]})", "far"));
-  EXPECT_NE(guided.decide(expert::context_of(env, 0)).source, expert::DecisionSource::kMemory);
+  EXPECT_NE(guided.decide(expert::context_of(env, 0)).source, ActionSource::kMemory);
 }
 
 TEST(MemoryInTraining, WritesAboutAFifthOfTheCollisionFreeExpertSteps) {

@@ -188,6 +188,21 @@ TEST_F(SafetyTest, AValidatedThresholdIsThePredictorFilesOwn) {
   EXPECT_EQ(make_shield(o, env, nullptr)->options().threshold, 0.5);
 }
 
+TEST_F(SafetyTest, ThePredictorKindComesFromTheConfigAndIsChecked) {
+  ShieldOptions o;
+  o.mode = ShieldMode::kAll;
+  o.predictor = model_path();
+  EXPECT_EQ(predictor_file_kind(model_path()), "gbdt-lr");
+  o.predictor_kind = "neural";
+  try {
+    make_shield(o, sim::make_preset("sarad"), nullptr);
+    FAIL() << "a gbdt-lr file served as a neural predictor";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("holds a gbdt-lr predictor; [shield] predictor_kind is neural"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(SafetyTest, TheShieldBrakesInsteadOfSpeedingIntoACloseLeader) {
   ShieldOptions o;
   o.mode = ShieldMode::kAll;

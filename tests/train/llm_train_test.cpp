@@ -52,7 +52,7 @@ TEST(LlmTrainTest, CountsEveryDecisionAndLosesNoTransition) {
   const json& expert = summary["expert"];
   EXPECT_EQ(expert["kind"], "llm");
   const int64_t decisions = expert["decisions"];
-  const int64_t from_llm = count(expert["by_source"], "llm"), fallbacks = count(expert["by_source"], "fallback");
+  const int64_t from_llm = count(expert["by_source"], "expert"), fallbacks = count(expert["by_source"], "fallback");
   EXPECT_GE(decisions, 100);  // every warm-up step
   EXPECT_EQ(from_llm + fallbacks, decisions);
   EXPECT_GT(expert["reasks"].get<int64_t>(), 0);
@@ -64,7 +64,7 @@ TEST(LlmTrainTest, CountsEveryDecisionAndLosesNoTransition) {
   const std::vector<std::string> lines = read_lines(dir.file("run/decisions.jsonl"));
   EXPECT_EQ(static_cast<int64_t>(lines.size()), decisions);
   int64_t llm_lines = 0;
-  for (const std::string& line : lines) llm_lines += json::parse(line)["source"] == "llm";
+  for (const std::string& line : lines) llm_lines += json::parse(line)["source"] == "expert";
   EXPECT_EQ(llm_lines, from_llm);
 
   // episodes.csv: the expert's actions of finished episodes never exceed its decisions
