@@ -11,11 +11,10 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "base/progress.h"
-#include "rl/dqn.h"
 #include "safety/dataset.h"
 #include "safety/fit.h"
 #include "train/config.h"
-#include "train/trainer.h"
+#include "train/driving_policy.h"
 
 namespace sarad::cli {
 namespace {
@@ -30,30 +29,12 @@ struct CollectCommand {
   std::vector<std::string> export_to;  // {"llama-factory", DIR}
 };
 
-// greedy:RUN_DIR: the run's agent, with a uniform random action at rate epsilon.
-safety::PolicyFactory greedy_policy(const std::string& run_dir, double epsilon, sim::EnvConfig* env) {
-  const std::string config_path = run_dir + "/config.toml";
-  if (!fs::exists(config_path)) throw InputError("--policy greedy:" + run_dir + ": not a run directory (no config.toml)");
-  const train::TrainConfig config = train::load_train_config(config_path, {});
-  *env = config.env;
-  rl::set_torch_threads(1);
-  const std::string checkpoint = train::latest_checkpoint(run_dir);
-  train::load_checkpoint_agent(checkpoint, config);  // fails early on a bad checkpoint
-  return [config, checkpoint, epsilon] {
-    std::shared_ptr<rl::DqnAgent> agent = train::load_checkpoint_agent(checkpoint, config);
-    return [agent, epsilon](const sim::HighwayEnv& env, std::mt19937_64& rng) {
-      if (std::uniform_real_distribution<double>(0, 1)(rng) < epsilon) return static_cast<int>(rng() % sim::kNumActions);
-      return agent->greedy_action(env.observation().data());
-    };
-  };
-}
-
 void run_collect(CollectCommand c) {
   sim::EnvConfig env = sim::make_preset(c.env);
   safety::PolicyFactory policy;
   const std::string& name = c.options.policy;
   if (name.rfind("greedy:", 0) == 0) {
-    policy = greedy_policy(name.substr(7), c.epsilon, &env);
+    policy = train::greedy_behaviour_policy(name.substr(7), c.epsilon, &env);
   } else {
     policy = safety::builtin_policy(name);
   }

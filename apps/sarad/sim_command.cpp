@@ -20,6 +20,7 @@
 #include "render/recording.h"
 #include "render/render.h"
 #include "scene/scene_text.h"
+#include "scene/trajectory_writer.h"
 #include "sim/highway_env.h"
 
 namespace sarad::cli {
@@ -54,35 +55,6 @@ std::vector<int> parse_actions(const std::string& list) {
   return actions;
 }
 
-json veh_rows(const sim::EnvState& state) {
-  json rows = json::array();
-  for (const sim::Vehicle& v : state.vehicles) {
-    rows.push_back({v.x, v.y, v.vx(), v.vy(), v.heading, v.speed, v.lane, v.target_lane, v.target_speed,
-                    v.crashed ? 1 : 0, v.is_ego ? json(nullptr) : json(v.timer)});
-  }
-  return rows;
-}
-
-json frame_rows(const sim::EnvState& state) {
-  json rows = json::array();
-  for (const sim::Vehicle& v : state.vehicles) {
-    rows.push_back({v.x, v.y, v.heading, v.speed, v.steering, v.acceleration, v.lane, v.crashed ? 1 : 0});
-  }
-  return rows;
-}
-
-json obs_rows(const sim::HighwayEnv& env) {
-  json rows = json::array();
-  const auto& obs = env.observation();
-  const int columns = env.observation_columns();
-  for (int r = 0; r < env.observation_rows(); ++r) {
-    json row = json::array();
-    for (int c = 0; c < columns; ++c) row.push_back(obs[static_cast<size_t>(r) * columns + c]);
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 void reset_env(sim::HighwayEnv* env, const SimOptions& o) {
   if (o.init.empty()) {
     env->reset(o.seed);
@@ -101,76 +73,35 @@ void emit(const std::string& out_path, const std::string& text) {
 }
 
 void run_trajectory(const SimOptions& o) {
-  const std::vector<int> actions = parse_actions(o.actions);
+  scene::TrajectoryOptions t;
+  t.env_name = o.env;
+  if (o.init.empty()) t.seed = o.seed;
+  t.init = o.init;
+  t.actions = parse_actions(o.actions);
+  t.frames = o.frames;
+  t.scene_text = o.scene_text;
   sim::HighwayEnv env(make_env_config(o.env, o.config));
   reset_env(&env, o);
-  const sim::EnvState& state = env.state();
-
-  json names = json::array();
-  for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
-  json deltas = json::array();
-  for (const sim::Vehicle& v : state.vehicles) deltas.push_back(v.is_ego ? json(nullptr) : json(v.delta));
-  json header = {{"kind", "header"},
-                 {"env", o.env},
-                 {"seed", o.init.empty() ? json(o.seed) : json(nullptr)},
-                 {"init", o.init.empty() ? json(nullptr) : json(o.init)},
-                 {"actions", actions},
-                 {"action_names", names},
-                 {"veh_fields", {"x", "y", "vx", "vy", "heading", "speed", "lane", "target_lane", "target_speed",
-                                 "crashed", "timer"}},
-                 {"config", json::parse(sim::config_to_json(env.config()))},
-                 {"simulator", "sarad"},
-                 {"delta", deltas}};
-  if (o.scene_text) header["scene_text_version"] = scene::kSceneTextVersion;
-  if (o.frames) {
-    header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
-  }
-  std::string text = header.dump() + "\n";
-  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
-                {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
-  if (o.scene_text) reset["scene_text"] = scene::scene_text(env.config(), state, env.available_actions());
-  text += reset.dump() + "\n";
-
+  scene::TrajectoryWriter writer(env, t);
   std::optional<render::EpisodeRecorder> recorder;
   if (!o.render.empty()) recorder.emplace(&env, "sarad sim --seed " + std::to_string(o.seed) + " --actions");
-  json frames = json::array();
-  if (o.frames) {
+  if (o.frames) {  // the recorder's own observer steps aside for one feeding both
     env.set_frame_observer([&](const sim::EnvState& s) {
-      frames.push_back(frame_rows(s));
+      writer.add_frame(s);
       if (recorder) recorder->add_frame(s);
     });
   }
-  for (size_t t = 0; t < actions.size(); ++t) {
-    frames = json::array();
+  for (size_t k = 0; k < t.actions.size(); ++k) {
     render::StepNote note;
-    note.action = actions[t];
+    note.action = t.actions[k];
     note.source = "scripted";
-    if (o.scene_text) note.scene_text = scene::scene_text(env.config(), state, env.available_actions());
-    const sim::StepResult& r = env.step(actions[t]);
+    if (o.scene_text) note.scene_text = scene::scene_text(env.config(), env.state(), env.available_actions());
+    const sim::StepResult& r = env.step(t.actions[k]);
     if (recorder) recorder->end_step(std::move(note));
-    json available = json::array();
-    for (int a : env.available_actions()) available.push_back(a);
-    json line = {{"kind", "step"},
-                 {"t", t + 1},
-                 {"action", actions[t]},
-                 {"reward", r.reward},
-                 {"terminated", r.terminated},
-                 {"truncated", r.truncated},
-                 {"rewards",
-                  {{"collision_reward", r.rewards.collision},
-                   {"right_lane_reward", r.rewards.right_lane},
-                   {"high_speed_reward", r.rewards.high_speed},
-                   {"on_road_reward", r.rewards.on_road}}},
-                 {"speed_index", state.vehicles.front().speed_index},
-                 {"available", available}};
-    if (o.frames) line["frames"] = frames;
-    line["veh"] = veh_rows(state);
-    line["obs"] = obs_rows(env);
-    if (o.scene_text) line["scene_text"] = scene::scene_text(env.config(), state, env.available_actions());
-    text += line.dump() + "\n";
+    writer.add_step(static_cast<int>(k) + 1, t.actions[k], r);
     if (r.terminated || r.truncated) break;
   }
-  emit(o.out, text);
+  emit(o.out, writer.text());
   if (recorder) render::write_recording(recorder->recording(), o.render, o.render_options);
 }
 

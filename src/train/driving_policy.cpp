@@ -6,8 +6,8 @@
 #include "base/error.h"
 #include "expert/memory_guidance.h"
 #include "expert/rule_expert.h"
-#include "scene/scene_text.h"
 #include "rl/dqn.h"
+#include "scene/scene_text.h"
 #include "train/trainer.h"
 
 namespace sarad::train {
@@ -120,6 +120,23 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     return note;
   };
   return p;
+}
+
+safety::PolicyFactory greedy_behaviour_policy(const std::string& run_dir, double epsilon, sim::EnvConfig* env) {
+  const std::string config_path = run_dir + "/config.toml";
+  if (!fs::exists(config_path)) throw InputError("--policy greedy:" + run_dir + ": not a run directory (no config.toml)");
+  const TrainConfig config = load_train_config(config_path, {});
+  *env = config.env;
+  rl::set_torch_threads(1);
+  const std::string checkpoint = latest_checkpoint(run_dir);
+  load_checkpoint_agent(checkpoint, config);  // fails early on a bad checkpoint
+  return [config, checkpoint, epsilon] {
+    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(checkpoint, config);
+    return [agent, epsilon](const sim::HighwayEnv& env, std::mt19937_64& rng) {
+      if (std::uniform_real_distribution<double>(0, 1)(rng) < epsilon) return static_cast<int>(rng() % sim::kNumActions);
+      return agent->greedy_action(env.observation().data());
+    };
+  };
 }
 
 Policy actions_of(const DrivingPolicy& policy) {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "render/recording.h"
+#include "safety/dataset.h"
 #include "safety/shield.h"
 #include "sim/config.h"
 #include "sim/highway_env.h"
@@ -42,6 +43,11 @@ struct DrivingPolicy {
 
 // Throws InputError naming the option on a bad policy, run or predictor.
 DrivingPolicy make_driving_policy(const PolicyOptions& options);
+
+// `sarad collect --policy greedy:RUN_DIR`: a behaviour policy of the run's
+// agent, with a uniform random action at rate `epsilon`; sets `env` to the
+// run's env. Throws InputError on a bad run or checkpoint.
+safety::PolicyFactory greedy_behaviour_policy(const std::string& run_dir, double epsilon, sim::EnvConfig* env);
 
 // The policy's actions alone, for train::evaluate.
 Policy actions_of(const DrivingPolicy& policy);

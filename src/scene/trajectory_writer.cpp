@@ -1,0 +1,104 @@
+#include "scene/trajectory_writer.h"
+
+#include <nlohmann/json.hpp>
+
+#include "scene/scene_text.h"
+
+namespace sarad::scene {
+
+using nlohmann::json;
+
+namespace {
+
+json veh_rows(const sim::EnvState& state) {
+  json rows = json::array();
+  for (const sim::Vehicle& v : state.vehicles) {
+    rows.push_back({v.x, v.y, v.vx(), v.vy(), v.heading, v.speed, v.lane, v.target_lane, v.target_speed,
+                    v.crashed ? 1 : 0, v.is_ego ? json(nullptr) : json(v.timer)});
+  }
+  return rows;
+}
+
+json frame_rows(const sim::EnvState& state) {
+  json rows = json::array();
+  for (const sim::Vehicle& v : state.vehicles) {
+    rows.push_back({v.x, v.y, v.heading, v.speed, v.steering, v.acceleration, v.lane, v.crashed ? 1 : 0});
+  }
+  return rows;
+}
+
+json obs_rows(const sim::HighwayEnv& env) {
+  json rows = json::array();
+  const auto& obs = env.observation();
+  const int columns = env.observation_columns();
+  for (int r = 0; r < env.observation_rows(); ++r) {
+    json row = json::array();
+    for (int c = 0; c < columns; ++c) row.push_back(obs[static_cast<size_t>(r) * columns + c]);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+struct TrajectoryWriter::Frames {
+  json rows = json::array();
+};
+
+TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions options)
+    : env_(env), options_(std::move(options)), frames_(std::make_unique<Frames>()) {
+  const sim::EnvState& state = env.state();
+  json names = json::array();
+  for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
+  json deltas = json::array();
+  for (const sim::Vehicle& v : state.vehicles) deltas.push_back(v.is_ego ? json(nullptr) : json(v.delta));
+  json header = {{"kind", "header"},
+                 {"env", options_.env_name},
+                 {"seed", options_.seed ? json(*options_.seed) : json(nullptr)},
+                 {"init", options_.init.empty() ? json(nullptr) : json(options_.init)},
+                 {"actions", options_.actions},
+                 {"action_names", names},
+                 {"veh_fields", {"x", "y", "vx", "vy", "heading", "speed", "lane", "target_lane", "target_speed",
+                                 "crashed", "timer"}},
+                 {"config", json::parse(sim::config_to_json(env.config()))},
+                 {"simulator", "sarad"},
+                 {"delta", deltas}};
+  if (options_.scene_text) header["scene_text_version"] = kSceneTextVersion;
+  if (options_.frames) header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
+  text_ = header.dump() + "\n";
+  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
+                {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
+  if (options_.scene_text) reset["scene_text"] = scene_text(env.config(), state, env.available_actions());
+  text_ += reset.dump() + "\n";
+}
+
+TrajectoryWriter::~TrajectoryWriter() = default;
+
+void TrajectoryWriter::add_frame(const sim::EnvState& state) { frames_->rows.push_back(frame_rows(state)); }
+
+void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
+  const sim::EnvState& state = env_.state();
+  json available = json::array();
+  for (int a : env_.available_actions()) available.push_back(a);
+  json line = {{"kind", "step"},
+               {"t", t},
+               {"action", action},
+               {"reward", r.reward},
+               {"terminated", r.terminated},
+               {"truncated", r.truncated},
+               {"rewards",
+                {{"collision_reward", r.rewards.collision},
+                 {"right_lane_reward", r.rewards.right_lane},
+                 {"high_speed_reward", r.rewards.high_speed},
+                 {"on_road_reward", r.rewards.on_road}}},
+               {"speed_index", state.vehicles.front().speed_index},
+               {"available", available}};
+  if (options_.frames) line["frames"] = std::move(frames_->rows);
+  frames_->rows = json::array();
+  line["veh"] = veh_rows(state);
+  line["obs"] = obs_rows(env_);
+  if (options_.scene_text) line["scene_text"] = scene_text(env_.config(), state, env_.available_actions());
+  text_ += line.dump() + "\n";
+}
+
+}  // namespace sarad::scene
