@@ -54,6 +54,12 @@ bool simulator_only(int argc, char** argv) {
 }
 #endif
 
+// A user's error (bad input: 2; the machine: 1) on one line.
+int report(const std::exception& e, int status) {
+  std::fprintf(stderr, "sarad: error: %s\n", e.what());
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -83,11 +89,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "sarad: error: %s (see --help)\n", e.what());
     return 2;
   } catch (const sarad::InputError& e) {
-    std::fprintf(stderr, "sarad: error: %s\n", e.what());
-    return 2;
+    return report(e, 2);
   } catch (const sarad::EnvironmentError& e) {
-    std::fprintf(stderr, "sarad: error: %s\n", e.what());
-    return 1;
+    return report(e, 1);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sarad: internal error: %s\n", e.what());
     return 1;

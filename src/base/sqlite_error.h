@@ -29,4 +29,14 @@ namespace sarad {
   }
 }
 
+// Runs `sql` on `db`; a failure throws its kind as "<context>: <SQLite's message>".
+inline void sqlite_exec(sqlite3* db, const char* sql, const std::string& context) {
+  char* error = nullptr;
+  const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error);
+  if (rc == SQLITE_OK) return;
+  const std::string what = error ? error : "unknown error";
+  sqlite3_free(error);
+  throw_sqlite_error(rc, context + ": " + what);
+}
+
 }  // namespace sarad

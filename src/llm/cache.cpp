@@ -55,15 +55,7 @@ struct ResponseCache::Impl {
   std::mutex mutex;  // one connection, used by the client's workers in turn
   std::string path;
 
-  void exec(const char* sql) {
-    char* error = nullptr;
-    const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error);
-    if (rc != SQLITE_OK) {
-      const std::string what = error ? error : "unknown error";
-      sqlite3_free(error);
-      throw_sqlite_error(rc, path + ": not a usable LLM cache (" + what + ")");
-    }
-  }
+  void exec(const char* sql) { sqlite_exec(db, sql, path + ": not a usable LLM cache"); }
 };
 
 ResponseCache::ResponseCache(const std::string& path) : impl_(std::make_unique<Impl>()) {

@@ -161,15 +161,7 @@ struct Memory::Impl {
   std::vector<int64_t> reflections;
   bool dirty = false, rebuilt = false;
 
-  void exec(const char* sql) {
-    char* error = nullptr;
-    const int rc = sqlite3_exec(db, sql, nullptr, nullptr, &error);
-    if (rc != SQLITE_OK) {
-      const std::string what = error ? error : "unknown error";
-      sqlite3_free(error);
-      throw_sqlite_error(rc, path + ": " + what);
-    }
-  }
+  void exec(const char* sql) { sqlite_exec(db, sql, path); }
   std::string index_path() const { return path + ".hnsw"; }
   std::string meta_path() const { return path + ".hnsw.json"; }
   std::pair<int64_t, int64_t> count_and_max() {
