@@ -61,7 +61,6 @@ void GifEncoder::add_frame(const Image& frame, int delay_centiseconds) {
     row.assign(pixels, pixels + width_);
     check(EGifPutLine(gif_, row.data(), width_), "EGifPutLine");
   }
-  ++frames_;
 }
 
 std::string GifEncoder::finish() {

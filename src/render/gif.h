@@ -19,7 +19,6 @@ class GifEncoder {
   GifEncoder& operator=(const GifEncoder&) = delete;
   // REQUIRES: frame is width x height. delay in 1/100 s (GIF's unit).
   void add_frame(const Image& frame, int delay_centiseconds);
-  int frames() const { return frames_; }
   // The file; the encoder is spent afterwards.
   std::string finish();
 
@@ -27,7 +26,7 @@ class GifEncoder {
   static int write(GifFileType* gif, const unsigned char* bytes, int length);
   void check(int result, const char* call) const;
 
-  int width_, height_, frames_ = 0;
+  int width_, height_;
   GifFileType* gif_ = nullptr;
   std::string out_;
 };

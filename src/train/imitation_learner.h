@@ -41,7 +41,6 @@ class ImitationLearner {
   void save(Sections* sections) const;
   void load(const Sections& sections);  // throws CorruptData
 
-  const ImitationCounts& counts() const { return counts_; }
   std::string summary_json() const;  // the imitation part of summary.json
 
  private:

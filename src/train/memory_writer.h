@@ -71,8 +71,6 @@ class MemoryWriter {
   // REQUIRES: a fresh writer. Drops this run's rows committed after `run_step`.
   void load(const Sections& sections, int64_t run_step);
 
-  const MemoryWriterCounts& counts() const { return counts_; }
-  MemoryWriterCounts& mutable_counts() { return counts_; }
   std::string summary_json() const;  // the memory part of summary.json
 
  private:
