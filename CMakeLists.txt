@@ -21,12 +21,20 @@ endif()
 # OFF: only the simulator, scene and render libraries, `sarad sim` / `sarad
 # bench sim` and their tests (no LibTorch, XGBoost, SQLite or HTTP needed).
 option(SARAD_WITH_TORCH "Build the learning modules and sarad-learn (needs LibTorch)" ON)
+# The Python extension sarad._core (pybind11) and the torch-free modules it
+# links: llm, memory, expert, safety without the neural predictor, the
+# training config reader. `pip install .` configures SARAD_WITH_TORCH=OFF.
+option(SARAD_PYTHON "Build the Python extension sarad._core (needs pybind11, no LibTorch)" ON)
+# Every library also links into the Python extension, a shared module.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_package(Threads REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
-if(SARAD_WITH_TORCH)
+if(SARAD_WITH_TORCH OR SARAD_PYTHON)
   find_package(tomlplusplus REQUIRED)
+endif()
+if(SARAD_WITH_TORCH)
   find_package(Torch REQUIRED)
 endif()
 
@@ -42,16 +50,23 @@ add_subdirectory(src/sim)
 add_subdirectory(src/scene)
 add_subdirectory(src/render)
 if(SARAD_WITH_TORCH)
+  add_subdirectory(src/rl)
+  add_subdirectory(src/imitation)
+endif()
+if(SARAD_WITH_TORCH OR SARAD_PYTHON)
   add_subdirectory(src/llm)
   add_subdirectory(src/memory)
-  add_subdirectory(src/rl)
   add_subdirectory(src/expert)
-  add_subdirectory(src/imitation)
   add_subdirectory(src/safety)
   add_subdirectory(src/train)
+endif()
+if(SARAD_WITH_TORCH)
   add_subdirectory(src/report)
 endif()
 add_subdirectory(apps/sarad)
+if(SARAD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 enable_testing()
 add_subdirectory(tests)

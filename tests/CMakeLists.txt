@@ -28,6 +28,25 @@ target_link_libraries(scene_tests PRIVATE sarad_scene GTest::gtest_main nlohmann
 sarad_test(render_tests render/render_test.cpp)
 target_link_libraries(render_tests PRIVATE sarad_render GTest::gtest_main)
 
+# The Python package's tests (pytest), one ctest entry per file. In CI the
+# released packages come from ../shared/third_party/python and none may skip.
+if(SARAD_PYTHON)
+  set(SARAD_THIRD_PARTY_PYTHON ${PROJECT_SOURCE_DIR}/../shared/third_party/python)
+  set(SARAD_PYTHON_TEST_ENV PYTHONPATH=${SARAD_PYTHON_DIR} PYTHONDONTWRITEBYTECODE=1
+      SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy SARAD_BINARY=$<TARGET_FILE:sarad>)
+  if(EXISTS ${SARAD_THIRD_PARTY_PYTHON})
+    list(APPEND SARAD_PYTHON_TEST_ENV SARAD_PYTHON_DEPS_REQUIRED=1)
+  endif()
+  file(GLOB SARAD_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+  foreach(test_file ${SARAD_PYTHON_TESTS})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME python.${test_name}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python.${test_name} PROPERTIES ENVIRONMENT "${SARAD_PYTHON_TEST_ENV}")
+  endforeach()
+endif()
+
 if(NOT SARAD_WITH_TORCH)
   return()
 endif()

@@ -20,6 +20,12 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
 };
 
+// An input file that does not exist (Python: FileNotFoundError).
+class MissingFile : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 class EnvironmentError : public std::runtime_error {
  public:
   explicit EnvironmentError(const std::string& message) : std::runtime_error(message) {}

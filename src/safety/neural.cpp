@@ -69,6 +69,8 @@ struct NeuralPredictor::Impl {
 };
 
 NeuralPredictor::NeuralPredictor(const sim::EnvConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+void require_neural_predictor() {}
+
 NeuralPredictor::~NeuralPredictor() = default;
 
 std::unique_ptr<NeuralPredictor> NeuralPredictor::fit(const Dataset& d, const std::vector<size_t>& train_rows,

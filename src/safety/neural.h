@@ -13,6 +13,10 @@
 
 namespace sarad::safety {
 
+// Throws InputError when this build has no neural predictor (no LibTorch:
+// the Python extension), naming what to use instead.
+void require_neural_predictor();
+
 struct NeuralOptions {
   int epochs = 20;
   int batch_size = 256;

@@ -84,7 +84,7 @@ void save_predictor(const std::string& path, const std::string& kind, const sim:
 }
 
 std::string predictor_file_kind(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw InputError(path + ": missing predictor");
+  if (!std::filesystem::exists(path)) throw MissingFile(path + ": missing predictor");
   const Sections s = read_sections(path, kPredictorMagic);
   try {
     return json::parse(s.at("meta")).at("kind").get<std::string>();
@@ -95,7 +95,7 @@ std::string predictor_file_kind(const std::string& path) {
 
 std::unique_ptr<Predictor> load_predictor(const std::string& path, const sim::EnvConfig& config) {
   if (!std::filesystem::exists(path))
-    throw InputError(path + ": missing predictor (fit one with: sarad fit-predictor --kind gbdt-lr --data DIR --out " + path + ")");
+    throw MissingFile(path + ": missing predictor (fit one with: sarad fit-predictor --kind gbdt-lr --data DIR --out " + path + ")");
   const Sections s = read_sections(path, kPredictorMagic);
   try {
     if (!s.count("meta")) throw CorruptData("no meta section");

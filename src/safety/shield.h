@@ -89,10 +89,11 @@ class Shield {
   const ShieldStats& stats() const { return stats_; }
   ShieldStats& mutable_stats() { return stats_; }  // checkpoints restore the counts
   const Predictor& predictor() const { return *predictor_; }
-
- private:
+  // P(collision | s, action) on the scale the thresholds apply to (calibrated
+  // when the options say so); counted in the latency stats.
   double risk(const Situation& s, int action);
 
+ private:
   ShieldOptions options_;
   std::unique_ptr<Predictor> predictor_;
   ShieldStats stats_;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "base/error.h"
@@ -183,17 +184,26 @@ const StepResult& HighwayEnv::step(int action) {
   return result_;
 }
 
-// HighwayEnv._rewards / _reward / _is_terminated / _is_truncated / _info.
-void HighwayEnv::evaluate_step_outcome() {
+// HighwayEnv._rewards.
+RewardTerms HighwayEnv::reward_terms() const {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
-  RewardTerms& terms = result_.rewards;
+  RewardTerms terms;
   terms.collision = ego.crashed ? 1.0 : 0.0;
   terms.right_lane = static_cast<double>(ego.target_lane) / std::max(c.lanes_count - 1, 1);
   const double forward_speed = ego.speed * std::cos(ego.heading);
   const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
   terms.high_speed = std::min(std::max(scaled, 0.0), 1.0);
   terms.on_road = Road::on_lane(ego.x, ego.y - Road::lane_centre(ego.lane), 0) ? 1.0 : 0.0;
+  return terms;
+}
+
+// HighwayEnv._reward / _is_terminated / _is_truncated / _info.
+void HighwayEnv::evaluate_step_outcome() {
+  const Vehicle& ego = state_.vehicles.front();
+  const EnvConfig& c = config_;
+  result_.rewards = reward_terms();
+  const RewardTerms& terms = result_.rewards;
   double reward = c.collision_reward * terms.collision;
   reward += c.right_lane_reward * terms.right_lane;
   reward += c.high_speed_reward * terms.high_speed;
@@ -238,6 +248,27 @@ void close_vehicles(const EnvState& state, bool see_behind, std::vector<int>* ou
     for (; at > 0 && key < std::fabs(vehicles[(*out)[at - 1]].x - ego.x); --at) (*out)[at] = (*out)[at - 1];
     (*out)[at] = item;
   }
+}
+
+FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  constexpr float kPi = static_cast<float>(M_PI);  // rounds up: holds every wrapped angle
+  switch (f) {
+    case Feature::kPresence: return {0, 1};
+    case Feature::kCosH:
+    case Feature::kSinH: return {-1, 1};
+    case Feature::kAngOff: return {-kPi, kPi};
+    case Feature::kX:
+    case Feature::kY:
+    case Feature::kVx:
+    case Feature::kVy:
+      if (oc.normalize && oc.clip) return {-1, 1};
+      return {-kInf, kInf};
+    case Feature::kHeading:
+    case Feature::kLongOff:
+    case Feature::kLatOff: return {-kInf, kInf};
+  }
+  return {-kInf, kInf};
 }
 
 // KinematicObservation.observe (spec s.9).

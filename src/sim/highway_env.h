@@ -51,6 +51,15 @@ struct RewardTerms {
 // Row-major observation: vehicles_count rows x features columns, float32.
 using Observation = std::vector<float>;
 
+// What the observation can hold in a column of feature `f` (rows of absent
+// vehicles are 0): [-1, 1] for normalised and clipped kinematics, presence
+// [0, 1], cos_h and sin_h [-1, 1], ang_off [-pi, pi], +-infinity where
+// nothing bounds the feature (highway-env declares +-infinity for all).
+struct FeatureRange {
+  float low, high;
+};
+FeatureRange feature_range(Feature f, const ObservationConfig& observation);
+
 struct StepResult {
   const Observation* observation = nullptr;
   double reward = 0;
@@ -89,6 +98,9 @@ class HighwayEnv {
   const StepResult& step(int action);
 
   AvailableActions available_actions() const;
+  // The reward terms of the current state (info["rewards"]; after a step
+  // they equal last_step().rewards).
+  RewardTerms reward_terms() const;
   const Observation& observation() const { return observation_; }
   const StepResult& last_step() const { return result_; }
 

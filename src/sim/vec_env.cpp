@@ -8,7 +8,8 @@
 
 namespace sarad::sim {
 
-VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads) : seed_(seed) {
+VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads, Autoreset autoreset)
+    : seed_(seed), autoreset_(autoreset) {
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
@@ -20,17 +21,44 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   result_.terminated.assign(n, 0);
   result_.truncated.assign(n, 0);
   result_.crashed.assign(n, 0);
+  result_.speed.assign(n, 0.0);
   result_.forward_speed.assign(n, 0.0);
   result_.lane.assign(n, 0);
+  result_.rewards.assign(n, RewardTerms{});
+  needs_reset_.assign(n, 0);
 }
 
 VecEnv::~VecEnv() = default;
 
-const std::vector<float>& VecEnv::reset() {
+void VecEnv::record_info(int i, const RewardTerms& rewards) {
+  const Vehicle& ego = envs_[i]->state().vehicles.front();
+  result_.crashed[i] = ego.crashed;
+  result_.speed[i] = ego.speed;
+  result_.forward_speed[i] = ego.speed * std::cos(ego.heading);
+  result_.lane[i] = ego.lane;
+  result_.rewards[i] = rewards;
+}
+
+void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) {
   pool_->run(size(), [&](int i) {
-    const Observation& obs = envs_[i]->reset(seed_ + static_cast<uint64_t>(i));
+    const Observation& obs = reset_env(i);
     std::copy(obs.begin(), obs.end(), result_.observation.begin() + static_cast<size_t>(i) * obs_size_);
+    result_.reward[i] = 0;
+    result_.terminated[i] = result_.truncated[i] = 0;
+    needs_reset_[i] = 0;
+    record_info(i, envs_[i]->reward_terms());
   });
+}
+
+const std::vector<float>& VecEnv::reset() { return reset(seed_); }
+
+const std::vector<float>& VecEnv::reset(uint64_t seed) {
+  reset_all([&](int i) -> const Observation& { return envs_[i]->reset(seed + static_cast<uint64_t>(i)); });
+  return result_.observation;
+}
+
+const std::vector<float>& VecEnv::reset_unseeded() {
+  reset_all([&](int i) -> const Observation& { return envs_[i]->reset(); });
   return result_.observation;
 }
 
@@ -38,19 +66,29 @@ const VecStep& VecEnv::step(const std::vector<int>& actions) {
   if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
   pool_->run(static_cast<int>(actions.size()), [&](int i) {
     HighwayEnv& env = *envs_[i];
-    const StepResult& r = env.step(actions[i]);
     const size_t at = static_cast<size_t>(i) * obs_size_;
-    const Vehicle& ego = env.state().vehicles.front();
-    result_.reward[i] = r.reward;
-    result_.terminated[i] = r.terminated;
-    result_.truncated[i] = r.truncated;
-    result_.crashed[i] = r.crashed;
-    result_.forward_speed[i] = ego.speed * std::cos(ego.heading);
-    result_.lane[i] = ego.lane;
-    const Observation* obs = r.observation;
-    if (r.terminated || r.truncated) {
-      std::copy(obs->begin(), obs->end(), result_.final_observation.begin() + at);
+    const Observation* obs = nullptr;
+    if (needs_reset_[i]) {
+      needs_reset_[i] = 0;
       obs = &env.reset();
+      result_.reward[i] = 0;
+      result_.terminated[i] = result_.truncated[i] = 0;
+      record_info(i, env.reward_terms());
+    } else {
+      const StepResult& r = env.step(actions[i]);
+      result_.reward[i] = r.reward;
+      result_.terminated[i] = r.terminated;
+      result_.truncated[i] = r.truncated;
+      record_info(i, r.rewards);
+      obs = r.observation;
+      if (r.terminated || r.truncated) {
+        if (autoreset_ == Autoreset::kSameStep) {
+          std::copy(obs->begin(), obs->end(), result_.final_observation.begin() + at);
+          obs = &env.reset();
+        } else {
+          needs_reset_[i] = 1;
+        }
+      }
     }
     std::copy(obs->begin(), obs->end(), result_.observation.begin() + at);
   });

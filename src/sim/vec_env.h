@@ -1,14 +1,21 @@
 // VecEnv: N independent HighwayEnvs stepped together on a thread pool.
 //
 // Env i is seeded with seed + i. An env whose episode ended (terminated or
-// truncated) is reset at once, continuing its own generator, so results are
-// the same for any thread count. The last observation of the ended episode
-// is kept in final_observation, and its last state's info (crash, the ego's
-// forward speed and lane) in the per-env info vectors. VecEnv is the one
-// way to step N envs: the trainer's lockstep rounds use it too.
+// truncated) is reset continuing its own generator, so results are the same
+// for any thread count. When depends on the autoreset mode (Gymnasium's
+// names):
+//   kSameStep  at once: the step returns the new episode's first
+//              observation, the ended episode's last one is kept in
+//              final_observation (the trainer's lockstep rounds);
+//   kNextStep  at the env's next step, which ignores its action and
+//              returns the first observation with reward 0 and no flags
+//              (Gymnasium 1.0's vector envs).
+// The info vectors describe the state the step ended in (before a
+// same-step reset). VecEnv is the one way to step N envs.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -20,6 +27,8 @@ class ThreadPool;
 
 namespace sarad::sim {
 
+enum class Autoreset { kSameStep, kNextStep };
+
 struct VecStep {
   std::vector<float> observation;        // num_envs x obs_size, after any reset
   std::vector<float> final_observation;  // num_envs x obs_size, valid where done
@@ -28,8 +37,10 @@ struct VecStep {
   std::vector<uint8_t> truncated;
   // info of the state the step ended in (before any reset)
   std::vector<uint8_t> crashed;
+  std::vector<double> speed;          // [m/s] the ego's speed (info["speed"])
   std::vector<double> forward_speed;  // [m/s] the ego's v cos(heading)
   std::vector<int> lane;              // the ego's lane index
+  std::vector<RewardTerms> rewards;   // info["rewards"]
   bool done(int i) const { return terminated[i] || truncated[i]; }
   // The observation the step of env i ended in: final_observation where done.
   const float* next_observation(int i, int obs_size) const {
@@ -39,25 +50,39 @@ struct VecStep {
 
 class VecEnv {
  public:
-  VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads);
+  VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads,
+         Autoreset autoreset = Autoreset::kSameStep);
   ~VecEnv();
 
   int size() const { return static_cast<int>(envs_.size()); }
   int observation_size() const { return obs_size_; }
   HighwayEnv& env(int i) { return *envs_[i]; }
 
-  // Resets env i with seed + i; returns num_envs x obs_size observations.
+  // Resets env i with seed + i (the constructor's seed when none is given);
+  // returns num_envs x obs_size observations.
   const std::vector<float>& reset();
+  const std::vector<float>& reset(uint64_t seed);
+  // Resets every env continuing its own generator (Gymnasium's
+  // reset(seed=None)).
+  const std::vector<float>& reset_unseeded();
   // Steps envs 0 .. actions.size()-1 with their actions (the others, and
   // their entries in the result, stay as they are).
   // REQUIRES: 1 <= actions.size() <= size().
   const VecStep& step(const std::vector<int>& actions);
+  // The result of the last step or reset (a reset fills observation and
+  // the info vectors, and zeroes rewards and flags).
+  const VecStep& last() const { return result_; }
 
  private:
   std::vector<std::unique_ptr<HighwayEnv>> envs_;
   std::unique_ptr<ThreadPool> pool_;
+  void record_info(int i, const RewardTerms& rewards);
+  void reset_all(const std::function<const Observation&(int)>& reset_env);
+
   uint64_t seed_;
+  Autoreset autoreset_;
   int obs_size_;
+  std::vector<uint8_t> needs_reset_;  // kNextStep: env i's episode ended
   VecStep result_;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -12,6 +13,7 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "base/suggest.h"
+#include "safety/predictor.h"
 
 namespace sarad::train {
 namespace {
@@ -534,6 +536,28 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
 
 TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& sets) {
   return parse_train_config(read_file(path), path, sets);
+}
+
+TrainConfig load_run_config(const std::string& run_dir) {
+  const std::string path = run_dir + "/config.toml";
+  if (!std::filesystem::exists(path)) throw InputError(run_dir + ": not a run directory (no config.toml)");
+  return load_train_config(path, {});
+}
+
+safety::ShieldOptions offline_shield_options(const TrainConfig* run, const std::string& predictor, double threshold) {
+  safety::ShieldOptions options = run ? run->shield : safety::ShieldOptions{};
+  options.mode = safety::ShieldMode::kAll;
+  if (!predictor.empty()) {
+    options.predictor = predictor;
+    options.predictor_kind = safety::predictor_file_kind(predictor);  // whatever the named file holds
+  } else if (!run) {
+    options.predictor.clear();
+  }
+  if (options.predictor.empty())
+    throw InputError("--shield all needs --predictor FILE (sarad fit-predictor writes one; the run names none)");
+  options.llm_predictor = false;  // offline: the predictor file
+  if (threshold >= 0) options.threshold = threshold;
+  return options;
 }
 
 llm::Settings load_llm_settings(const std::string& path) {

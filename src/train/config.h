@@ -112,6 +112,16 @@ TrainConfig load_train_config(const std::string& path, const std::vector<std::st
 // Parses TOML text the same way; `source` names it in errors.
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
                                const std::vector<std::string>& sets);
+// The config of a run directory (RUN/config.toml). Throws InputError when
+// RUN is not a run directory.
+TrainConfig load_run_config(const std::string& run_dir);
+// The shield `sarad eval --shield all` (and Python's Shield.load) puts in
+// front of a policy: `run`'s [shield] settings (the defaults without a
+// run) screening every action, with the predictor file `predictor` (when
+// empty: the run's; a named file's own kind) and `threshold` (when >= 0),
+// offline (an llm predictor answers from its fallback file). Throws
+// InputError when no predictor is named anywhere.
+safety::ShieldOptions offline_shield_options(const TrainConfig* run, const std::string& predictor, double threshold);
 // Switches `config`'s expert to the LLM of `llm_config_path` (a file with
 // an [llm] table, e.g. configs/llm/ollama.toml). Throws InputError.
 void use_llm(TrainConfig* config, const std::string& llm_config_path);

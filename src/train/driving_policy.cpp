@@ -16,12 +16,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-TrainConfig run_config(const std::string& run) {
-  const std::string path = run + "/config.toml";
-  if (!fs::exists(path)) throw InputError(run + ": not a run directory (no config.toml)");
-  return load_train_config(path, {});
-}
-
 // The rule expert consulting a memory's reflections, with what it holds on to.
 struct GuidedRule {
   std::unique_ptr<scene::Embedder> embedder;
@@ -63,7 +57,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   p.env = sim::make_preset(o.env);
   std::optional<TrainConfig> config;
   if (!o.run.empty()) {
-    config = run_config(o.run);
+    config = load_run_config(o.run);
     p.env = config->env;
   }
   if (o.policy == "greedy") {
@@ -96,15 +90,8 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   }
   if (o.shield == "off") return p;
   if (o.shield != "all") throw InputError("--shield: expected off or all (the shield screens every action of the policy)");
-  p.predictor = !o.predictor.empty() ? o.predictor : (config ? config->shield.predictor : "");
-  if (p.predictor.empty())
-    throw InputError("--shield all needs --predictor FILE (sarad fit-predictor writes one; the run names none)");
-  safety::ShieldOptions options = config ? config->shield : safety::ShieldOptions{};
-  options.mode = safety::ShieldMode::kAll;
-  options.predictor = p.predictor;
-  if (!o.predictor.empty()) options.predictor_kind = safety::predictor_file_kind(p.predictor);  // whatever the named file holds
-  options.llm_predictor = false;  // offline: the predictor file
-  if (o.threshold >= 0) options.threshold = o.threshold;
+  const safety::ShieldOptions options = offline_shield_options(config ? &*config : nullptr, o.predictor, o.threshold);
+  p.predictor = options.predictor;
   p.shield = safety::make_shield(options, p.env, nullptr);
   p.name += "+shield";
   p.decide = [shield = p.shield, inner = p.decide](const sim::HighwayEnv& env) {
@@ -123,9 +110,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
 }
 
 safety::PolicyFactory greedy_behaviour_policy(const std::string& run_dir, double epsilon, sim::EnvConfig* env) {
-  const std::string config_path = run_dir + "/config.toml";
-  if (!fs::exists(config_path)) throw InputError("--policy greedy:" + run_dir + ": not a run directory (no config.toml)");
-  const TrainConfig config = load_train_config(config_path, {});
+  const TrainConfig config = load_run_config(run_dir);
   *env = config.env;
   rl::set_torch_threads(1);
   const std::string checkpoint = latest_checkpoint(run_dir);

@@ -1,0 +1,72 @@
+// sarad._core: the C++ side of the sarad Python package.
+//
+// A thin binding over the libraries: every rule of the simulator, the
+// expert and the shield lives there; this module converts types, releases
+// the GIL around work and turns the libraries' errors into Python's
+// exceptions (InputError and CorruptData: ValueError, MissingFile:
+// FileNotFoundError, EnvironmentError: OSError). The Python modules in
+// python/sarad give it Gymnasium's interfaces.
+#pragma once
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "sim/highway_env.h"
+
+namespace sarad::python {
+
+namespace py = pybind11;
+
+// One environment: the config it was built from and the simulator.
+class Env {
+ public:
+  // The preset ("highway-v0", "highway-fast-v0", "sarad") overridden by
+  // highway-env's JSON config. Throws InputError.
+  Env(const std::string& preset, const std::string& config_json);
+
+  const sim::HighwayEnv& sim() const { return *env_; }
+  const std::string& preset() const { return preset_; }
+
+  py::array_t<float> reset(std::optional<int64_t> seed);
+  // (observation, reward, terminated, truncated, info)
+  py::tuple step(int64_t action);
+  py::array_t<float> observation() const;
+  // (low, high), each (rows, columns): sim::feature_range per column
+  py::tuple observation_bounds() const;
+  // info of the current state as highway-env's reset gives it (without
+  // "action", which highway-env samples at random there)
+  py::dict reset_info() const;
+  py::array_t<uint8_t> render() const;
+  std::string scene_text() const;
+  py::list available_actions() const;
+  std::string config_json() const;
+  // The complete state: preset, config and simulator state.
+  py::bytes get_state() const;
+  void set_state(const std::string& bytes);
+
+ private:
+  std::string preset_;
+  std::unique_ptr<sim::HighwayEnv> env_;
+};
+
+// The preset's config as highway-env's JSON.
+std::string preset_config_json(const std::string& preset);
+// Throws InputError unless 0 <= action < 5.
+int checked_action(int64_t action);
+// Throws InputError on a negative seed (numpy's seeds are non-negative).
+uint64_t checked_seed(int64_t seed);
+// (rows, columns) copy of an observation.
+py::array_t<float> observation_array(const float* data, int rows, int columns);
+// info["rewards"] as highway-env names its terms.
+py::dict rewards_dict(const sim::RewardTerms& terms);
+
+void bind_env(py::module_& m);
+void bind_vector_env(py::module_& m);
+void bind_expert(py::module_& m);
+void bind_shield(py::module_& m);
+
+}  // namespace sarad::python

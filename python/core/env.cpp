@@ -1,0 +1,198 @@
+#include <pybind11/stl.h>
+
+#include <sstream>
+
+#include "base/binary_io.h"
+#include "base/error.h"
+#include "python/core/bindings.h"
+#include "render/frame.h"
+#include "scene/scene_text.h"
+#include "sim/config.h"
+#include "sim/state_io.h"
+
+namespace sarad::python {
+namespace {
+
+constexpr const char* kStateMagic = "sarad-env-state-v1";
+
+sim::EnvConfig config_of(const std::string& preset, const std::string& config_json) {
+  sim::EnvConfig config = sim::make_preset(preset);
+  sim::apply_config_json(&config, config_json, "config");
+  sim::validate(config);
+  return config;
+}
+
+render::ViewOptions view_of(const sim::EnvConfig& c) {
+  render::ViewOptions view;
+  view.width = c.screen_width;
+  view.height = c.screen_height;
+  view.scaling = c.scaling;
+  view.centering = c.centering_position[0];
+  return view;
+}
+
+}  // namespace
+
+std::string preset_config_json(const std::string& preset) { return sim::config_to_json(sim::make_preset(preset)); }
+
+int checked_action(int64_t action) {
+  if (action < 0 || action >= sim::kNumActions)
+    throw InputError("action " + std::to_string(action) +
+                     " is not one of 0..4 (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)");
+  return static_cast<int>(action);
+}
+
+uint64_t checked_seed(int64_t seed) {
+  if (seed < 0) throw InputError("seed " + std::to_string(seed) + " is negative (seeds are integers >= 0)");
+  return static_cast<uint64_t>(seed);
+}
+
+py::array_t<float> observation_array(const float* data, int rows, int columns) {
+  py::array_t<float> out({rows, columns});
+  std::copy(data, data + static_cast<size_t>(rows) * columns, out.mutable_data());
+  return out;
+}
+
+py::dict rewards_dict(const sim::RewardTerms& terms) {
+  py::dict d;
+  d["collision_reward"] = terms.collision;
+  d["right_lane_reward"] = terms.right_lane;
+  d["high_speed_reward"] = terms.high_speed;
+  d["on_road_reward"] = terms.on_road;
+  return d;
+}
+
+Env::Env(const std::string& preset, const std::string& config_json)
+    : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
+
+py::array_t<float> Env::reset(std::optional<int64_t> seed) {
+  if (seed) {
+    const uint64_t s = checked_seed(*seed);
+    py::gil_scoped_release release;
+    env_->reset(s);
+  } else {
+    py::gil_scoped_release release;
+    env_->reset();
+  }
+  return observation();
+}
+
+py::tuple Env::step(int64_t action) {
+  const int a = checked_action(action);
+  const sim::StepResult* r = nullptr;
+  {
+    py::gil_scoped_release release;
+    r = &env_->step(a);
+  }
+  py::dict info;
+  info["speed"] = r->speed;
+  info["crashed"] = r->crashed;
+  info["action"] = r->action;
+  info["rewards"] = rewards_dict(r->rewards);
+  return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
+}
+
+py::array_t<float> Env::observation() const {
+  return observation_array(env_->observation().data(), env_->observation_rows(), env_->observation_columns());
+}
+
+py::tuple Env::observation_bounds() const {
+  const sim::ObservationConfig& oc = env_->config().observation;
+  const int rows = env_->observation_rows(), columns = env_->observation_columns();
+  py::array_t<float> low({rows, columns}), high({rows, columns});
+  for (int row = 0; row < rows; ++row) {
+    for (int col = 0; col < columns; ++col) {
+      const sim::FeatureRange range = sim::feature_range(oc.features[col], oc);
+      low.mutable_at(row, col) = range.low;
+      high.mutable_at(row, col) = range.high;
+    }
+  }
+  return py::make_tuple(low, high);
+}
+
+py::dict Env::reset_info() const {
+  const sim::Vehicle& ego = env_->state().vehicles.front();
+  py::dict info;
+  info["speed"] = ego.speed;
+  info["crashed"] = ego.crashed;
+  info["rewards"] = rewards_dict(env_->reward_terms());
+  return info;
+}
+
+py::array_t<uint8_t> Env::render() const {
+  const sim::EnvConfig& c = env_->config();
+  const render::ViewOptions view = view_of(c);
+  render::validate(view);
+  render::Image image;
+  {
+    py::gil_scoped_release release;
+    render::render_frame(c.lanes_count, render::frame_of(env_->state()), view, &image);
+  }
+  const render::RgbImage rgb = render::to_rgb(image);
+  py::array_t<uint8_t> out({rgb.height, rgb.width, 3});
+  std::copy(rgb.rgb.begin(), rgb.rgb.end(), out.mutable_data());
+  return out;
+}
+
+std::string Env::scene_text() const {
+  return scene::scene_text(env_->config(), env_->state(), env_->available_actions());
+}
+
+py::list Env::available_actions() const {
+  py::list out;
+  for (int a : env_->available_actions()) out.append(a);
+  return out;
+}
+
+std::string Env::config_json() const { return sim::config_to_json(env_->config()); }
+
+py::bytes Env::get_state() const {
+  std::ostringstream out;
+  write_string(out, kStateMagic);
+  write_string(out, preset_);
+  write_string(out, config_json());
+  sim::write_state(out, env_->state());
+  return py::bytes(out.str());
+}
+
+void Env::set_state(const std::string& bytes) {
+  std::istringstream in(bytes);
+  try {
+    if (read_string(in, 64) != kStateMagic) throw CorruptData("not a sarad env state");
+    const std::string preset = read_string(in, 64);
+    const std::string config_json = read_string(in, 1 << 20);
+    auto env = std::make_unique<sim::HighwayEnv>(config_of(preset, config_json));
+    const sim::EnvState state = sim::read_state(in);
+    sim::check_state(state, env->config());
+    env->restore(state);
+    preset_ = preset;
+    env_ = std::move(env);
+  } catch (const CorruptData& e) {
+    throw CorruptData(std::string("set_state: corrupt state bytes (") + e.what() + ")");
+  } catch (const InputError& e) {
+    throw CorruptData(std::string("set_state: corrupt state bytes (") + e.what() + ")");
+  }
+}
+
+void bind_env(py::module_& m) {
+  m.def("preset_names", &sim::preset_names, "The simulator's presets.");
+  m.def("preset_config_json", &preset_config_json, py::arg("preset"),
+        "The preset's full config as highway-env's JSON.");
+  py::class_<Env>(m, "Env", "One highway environment (highway-env's HighwayEnv, step for step).")
+      .def(py::init<const std::string&, const std::string&>(), py::arg("preset"), py::arg("config_json"))
+      .def_property_readonly("preset", &Env::preset)
+      .def("reset", &Env::reset, py::arg("seed") = py::none(),
+           "A new episode: from a fresh generator of `seed`, or continuing the env's own generator.")
+      .def("step", &Env::step, py::arg("action"), "(observation, reward, terminated, truncated, info)")
+      .def("observation", &Env::observation)
+      .def("observation_bounds", &Env::observation_bounds, "(low, high) of every observation entry")
+      .def("reset_info", &Env::reset_info)
+      .def("render", &Env::render, "An (H, W, 3) uint8 frame of the current state.")
+      .def("scene_text", &Env::scene_text, "The versioned scene text the LLM expert is shown.")
+      .def("available_actions", &Env::available_actions)
+      .def("config_json", &Env::config_json)
+      .def("get_state", &Env::get_state)
+      .def("set_state", &Env::set_state, py::arg("state"));
+}
+
+}  // namespace sarad::python

@@ -1,0 +1,181 @@
+#include <pybind11/stl.h>
+
+#include "base/error.h"
+#include "python/core/bindings.h"
+#include "sim/config.h"
+#include "sim/vec_env.h"
+
+namespace sarad::python {
+namespace {
+
+// N envs on the thread pool, Gymnasium's vector conventions: batched
+// arrays, infos as a dict of arrays each with its "_key" mask.
+class VectorEnv {
+ public:
+  VectorEnv(const std::string& preset, const std::string& config_json, int num_envs, int threads, bool same_step)
+      : vec_(make_config(preset, config_json), checked_count(num_envs), 0, threads,
+             same_step ? sim::Autoreset::kSameStep : sim::Autoreset::kNextStep),
+        same_step_(same_step),
+        rows_(vec_.env(0).observation_rows()),
+        columns_(vec_.env(0).observation_columns()) {}
+
+  int num_envs() const { return vec_.size(); }
+
+  py::tuple reset(std::optional<int64_t> seed) {
+    if (seed) {
+      const uint64_t s = checked_seed(*seed);
+      py::gil_scoped_release release;
+      vec_.reset(s);
+    } else {
+      py::gil_scoped_release release;
+      vec_.reset_unseeded();
+    }
+    const sim::VecStep& r = last();
+    return py::make_tuple(batch(r.observation), infos());
+  }
+
+  py::tuple step(py::array_t<int64_t, py::array::c_style | py::array::forcecast> actions) {
+    if (actions.ndim() != 1 || actions.shape(0) != num_envs())
+      throw InputError("actions: expected shape (" + std::to_string(num_envs()) + ",), got " + shape_text(actions));
+    actions_.resize(static_cast<size_t>(num_envs()));
+    const int64_t* a = actions.data();
+    for (int i = 0; i < num_envs(); ++i) actions_[i] = checked_action(a[i]);
+    const sim::VecStep* r = nullptr;
+    {
+      py::gil_scoped_release release;
+      r = &vec_.step(actions_);
+    }
+    py::dict info = infos();
+    if (same_step_) add_final(*r, &info);
+    return py::make_tuple(batch(r->observation), py::array_t<double>(r->reward.size(), r->reward.data()),
+                          flags(r->terminated), flags(r->truncated), info);
+  }
+
+
+ private:
+  static sim::EnvConfig make_config(const std::string& preset, const std::string& config_json) {
+    sim::EnvConfig config = sim::make_preset(preset);
+    sim::apply_config_json(&config, config_json, "config");
+    sim::validate(config);
+    return config;
+  }
+  static int checked_count(int num_envs) {
+    if (num_envs < 1) throw InputError("num_envs must be >= 1, got " + std::to_string(num_envs));
+    return num_envs;
+  }
+  static std::string shape_text(const py::array& a) {
+    std::string s = "(";
+    for (py::ssize_t d = 0; d < a.ndim(); ++d) s += std::to_string(a.shape(d)) + (a.ndim() == 1 ? "," : d + 1 < a.ndim() ? ", " : "");
+    return s + ")";
+  }
+
+  // The reset results live in the same buffers as a step's.
+  const sim::VecStep& last() const { return vec_.last(); }
+
+  py::array_t<float> batch(const std::vector<float>& data) const {
+    py::array_t<float> out({num_envs(), rows_, columns_});
+    std::copy(data.begin(), data.end(), out.mutable_data());
+    return out;
+  }
+  static py::array_t<bool> flags(const std::vector<uint8_t>& v) {
+    py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
+    bool* p = out.mutable_data();
+    for (size_t i = 0; i < v.size(); ++i) p[i] = v[i] != 0;
+    return out;
+  }
+  py::array_t<bool> all_true() const {
+    py::array_t<bool> out(num_envs());
+    std::fill(out.mutable_data(), out.mutable_data() + num_envs(), true);
+    return out;
+  }
+  template <typename T, typename F>
+  py::array_t<T> column(F value) const {
+    py::array_t<T> out(num_envs());
+    T* p = out.mutable_data();
+    for (int i = 0; i < num_envs(); ++i) p[i] = value(i);
+    return out;
+  }
+
+  // info of every env's current state: where a step ended, or where a
+  // reset began (each env has every key, so every mask is all true)
+  py::dict infos() {
+    py::dict d;
+    d["speed"] = column<double>([&](int i) { return ego(i).speed; });
+    d["_speed"] = all_true();
+    d["crashed"] = column<bool>([&](int i) { return ego(i).crashed; });
+    d["_crashed"] = all_true();
+    terms_.resize(static_cast<size_t>(num_envs()));
+    for (int i = 0; i < num_envs(); ++i) terms_[i] = vec_.env(i).reward_terms();
+    d["rewards"] = rewards_of(terms_, all_true(), [](int) { return true; });
+    d["_rewards"] = all_true();
+    return d;
+  }
+  const sim::Vehicle& ego(int i) { return vec_.env(i).state().vehicles.front(); }
+
+  // {"collision_reward": array, "_collision_reward": mask, ...}; 0 where not `present`.
+  template <typename Present>
+  py::dict rewards_of(const std::vector<sim::RewardTerms>& terms, const py::array_t<bool>& mask, Present present) const {
+    py::dict rewards;
+    const auto term = [&](const char* name, double sim::RewardTerms::*field) {
+      rewards[name] = column<double>([&](int i) { return present(i) ? terms[i].*field : 0.0; });
+      rewards[(std::string("_") + name).c_str()] = mask;
+    };
+    term("collision_reward", &sim::RewardTerms::collision);
+    term("right_lane_reward", &sim::RewardTerms::right_lane);
+    term("high_speed_reward", &sim::RewardTerms::high_speed);
+    term("on_road_reward", &sim::RewardTerms::on_road);
+    return rewards;
+  }
+
+  // Gymnasium 1.1's same-step autoreset: the ended episodes' last
+  // observations and infos under "final_obs" / "final_info".
+  void add_final(const sim::VecStep& r, py::dict* info) const {
+    py::array_t<bool> mask = flags(r.terminated);
+    bool* m = mask.mutable_data();
+    bool any = false;
+    for (int i = 0; i < num_envs(); ++i) any |= (m[i] = r.done(i));
+    if (!any) return;
+    py::array final_obs(py::dtype("O"), std::vector<py::ssize_t>{num_envs()});
+    py::list per_env;
+    const size_t size = static_cast<size_t>(rows_) * columns_;
+    py::dict final_info;
+    py::array_t<double> speed = column<double>([&](int i) { return m[i] ? r.speed[i] : 0.0; });
+    py::array_t<bool> crashed = column<bool>([&](int i) { return m[i] && r.crashed[i]; });
+    for (int i = 0; i < num_envs(); ++i) {
+      py::object value = py::none();
+      if (m[i]) value = observation_array(r.final_observation.data() + i * size, rows_, columns_);
+      final_obs.attr("__setitem__")(i, value);
+    }
+    final_info["speed"] = speed;
+    final_info["_speed"] = mask;
+    final_info["crashed"] = crashed;
+    final_info["_crashed"] = mask;
+    final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
+    final_info["_rewards"] = mask;
+    (*info)["final_obs"] = final_obs;
+    (*info)["_final_obs"] = mask;
+    (*info)["final_info"] = final_info;
+    (*info)["_final_info"] = mask;
+  }
+
+  sim::VecEnv vec_;
+  bool same_step_;
+  int rows_, columns_;
+  std::vector<int> actions_;
+  std::vector<sim::RewardTerms> terms_;  // scratch of infos()
+};
+
+}  // namespace
+
+void bind_vector_env(py::module_& m) {
+  py::class_<VectorEnv>(m, "VectorEnv", "N envs stepped together on a C++ thread pool, the GIL released.")
+      .def(py::init<const std::string&, const std::string&, int, int, bool>(), py::arg("preset"),
+           py::arg("config_json"), py::arg("num_envs"), py::arg("threads"), py::arg("same_step"))
+      .def_property_readonly("num_envs", &VectorEnv::num_envs)
+      .def("reset", &VectorEnv::reset, py::arg("seed") = py::none(),
+           "(observations, infos); env i is seeded seed + i, or continues its own generator")
+      .def("step", &VectorEnv::step, py::arg("actions"),
+           "(observations, rewards, terminations, truncations, infos)");
+}
+
+}  // namespace sarad::python

@@ -1,0 +1,65 @@
+"""sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
+
+Importing the package registers three Gymnasium ids::
+
+    sarad/highway-v0        highway-env's highway-v0
+    sarad/highway-fast-v0   highway-env's highway-fast-v0
+    sarad/sarad-v0          the SARAD paper's env (4 lanes, 10 cars, 10 x [x, y, vx, vy])
+
+``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
+``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
+``gymnasium.make("sarad:sarad/highway-v0")`` imports it first.
+
+Modules: :mod:`sarad.env` (the env), :mod:`sarad.vector` (a threaded vector env),
+:mod:`sarad.expert` (the rule expert), :mod:`sarad.safety` (the collision shield).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import gymnasium
+
+from sarad.env import HighwayEnv, HighwayFastEnv, SaradEnv
+
+__version__ = "0.1.0"
+
+#: The env ids this package registers, with their env classes.
+ENV_IDS: dict[str, type[HighwayEnv]] = {
+    "sarad/highway-v0": HighwayEnv,
+    "sarad/highway-fast-v0": HighwayFastEnv,
+    "sarad/sarad-v0": SaradEnv,
+}
+
+
+def _register() -> None:
+    from sarad.vector import HighwayVectorEnv
+
+    for env_id, env_class in ENV_IDS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point=f"{env_class.__module__}:{env_class.__name__}",
+            vector_entry_point=functools.partial(HighwayVectorEnv, env_id),
+        )
+
+
+def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
+    """``gymnasium.make`` for the sarad ids ("sarad/highway-v0" or just "highway-v0").
+
+    Takes the same keyword arguments (``config``, ``render_mode``, ...). Raises
+    ``gymnasium.error.NameNotFound`` for an id sarad does not provide.
+    """
+    full_id = env_id if env_id.startswith("sarad/") else f"sarad/{env_id}"
+    if full_id not in ENV_IDS:
+        raise gymnasium.error.NameNotFound(
+            f"sarad has no env {env_id!r}; ids: {', '.join(ENV_IDS)}"
+        )
+    return gymnasium.make(full_id, **kwargs)
+
+
+_register()
+
+__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "SaradEnv", "make", "__version__"]

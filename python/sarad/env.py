@@ -1,0 +1,160 @@
+"""The Gymnasium env: highway-env's HighwayEnv over sarad's C++ simulator."""
+
+from __future__ import annotations
+
+import copy
+import json
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from sarad import _core
+
+#: Action ids of highway-env's DiscreteMetaAction.
+ACTIONS_ALL = {0: "LANE_LEFT", 1: "IDLE", 2: "LANE_RIGHT", 3: "FASTER", 4: "SLOWER"}
+
+
+class HighwayEnv(gymnasium.Env):
+    """highway-env's ``highway-v0``, step for step, on sarad's C++ simulator.
+
+    The same scenes, dynamics, observations (Kinematics) and rewards as highway-env 1.12.1 for
+    the same seed and actions, within 1e-6. The config uses highway-env's key names and
+    semantics: ``HighwayEnv(config={...})``, ``env.unwrapped.configure({...})`` followed by
+    ``reset()``, or ``reset(options={"config": {...}})``; editing ``env.unwrapped.config`` and
+    calling ``reset()`` works too. A sub-config (``"observation"``, ``"action"``) replaces the
+    whole sub-config, as in highway-env.
+
+    Supported: the Kinematics observation (``vehicles_count``, ``features``, ``absolute``,
+    ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``) and the DiscreteMetaAction
+    action (``target_speeds``); other types raise ``ValueError`` naming what is supported.
+
+    ``info`` carries highway-env's keys: ``speed``, ``crashed``, ``action`` and ``rewards``
+    (a dict of the reward terms). ``render()`` with ``render_mode="rgb_array"`` returns an
+    (H, W, 3) uint8 frame of ``screen_height`` x ``screen_width`` pixels.
+
+    Beyond highway-env: ``get_available_actions()``, ``scene_text()`` (what sarad's LLM expert
+    is shown), ``get_state()`` / ``set_state(bytes)`` (the complete state; pickle and
+    ``copy.deepcopy`` go through them).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+    #: The simulator preset this class starts from.
+    PRESET = "highway-v0"
+
+    def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode {render_mode!r} is not supported; render modes: "
+                f"{self.metadata['render_modes']} or None"
+            )
+        self.render_mode = render_mode
+        self.config = self.default_config()
+        self.configure(config)
+        self._build()
+        self._needs_reset = True
+
+    @classmethod
+    def default_config(cls) -> dict:
+        """The preset's full config, with highway-env's key names."""
+        return json.loads(_core.preset_config_json(cls.PRESET))
+
+    def configure(self, config: dict | None) -> None:
+        """Updates the config (top-level keys replace); takes effect at the next ``reset()``."""
+        if config:
+            if not isinstance(config, dict):
+                raise TypeError(f"config must be a dict, got {type(config).__name__}")
+            self.config.update(copy.deepcopy(config))
+
+    def _build(self) -> None:
+        try:
+            text = json.dumps(self.config)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"config: not expressible as JSON ({e})") from None
+        self._core = _core.Env(self.PRESET, text)
+        self._adopt_core_config()
+
+    def _adopt_core_config(self) -> None:
+        """The config, spaces and metadata of the simulator just built or restored."""
+        self.config = json.loads(self._core.config_json())
+        self._built_config = copy.deepcopy(self.config)
+        low, high = self._core.observation_bounds()
+        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.action_space = spaces.Discrete(len(ACTIONS_ALL))
+        # highway-env's update_metadata: two frames a policy step
+        self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        """A new episode: the scene highway-env draws for ``reset(seed=seed)``.
+
+        Without a seed the env's own generator continues. ``options={"config": {...}}``
+        configures first.
+        """
+        super().reset(seed=seed)
+        if options and "config" in options:
+            self.configure(options["config"])
+        if self.config != self._built_config:
+            self._build()
+        obs = self._core.reset(seed)
+        self._needs_reset = False
+        info = self._core.reset_info()
+        info["action"] = self.action_space.sample()
+        return obs, info
+
+    def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
+        if self._needs_reset:
+            raise gymnasium.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        try:
+            index = int(action)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be an integer 0..4, got {action!r}") from None
+        return self._core.step(index)
+
+    def render(self) -> np.ndarray | None:
+        """An (H, W, 3) uint8 frame in highway-env's look (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; make the env with render_mode='rgb_array'")
+            return None
+        return self._core.render()
+
+    def get_available_actions(self) -> list[int]:
+        """The actions highway-env reports as available, in its order."""
+        return self._core.available_actions()
+
+    def scene_text(self) -> str:
+        """The versioned scene text sarad's LLM expert sees (for prompting your own LLM)."""
+        return self._core.scene_text()
+
+    def get_state(self) -> bytes:
+        """The complete state (config, vehicles, generator): ``set_state`` continues exactly."""
+        return self._core.get_state()
+
+    def set_state(self, state: bytes) -> None:
+        """Restores a ``get_state()``; raises ``ValueError`` on bytes that are not one."""
+        if not isinstance(state, (bytes, bytearray)):
+            raise TypeError(f"state must be bytes, got {type(state).__name__}")
+        self._core.set_state(bytes(state))
+        self._adopt_core_config()
+        self._needs_reset = False
+
+    def __getstate__(self) -> dict:
+        return {"render_mode": self.render_mode, "needs_reset": self._needs_reset, "state": self.get_state()}
+
+    def __setstate__(self, saved: dict) -> None:
+        self.__init__(render_mode=saved["render_mode"])
+        self.set_state(saved["state"])
+        self._needs_reset = saved["needs_reset"]
+
+
+class HighwayFastEnv(HighwayEnv):
+    """highway-env's ``highway-fast-v0``: 5 Hz simulation, 3 lanes, 20 vehicles, 30 s, no NPC collisions."""
+
+    PRESET = "highway-fast-v0"
+
+
+class SaradEnv(HighwayEnv):
+    """The SARAD paper's env: highway-v0 with 4 lanes, 10 cars, a 10 x [x, y, vx, vy] observation."""
+
+    PRESET = "sarad"

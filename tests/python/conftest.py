@@ -1,0 +1,57 @@
+"""Shared setup of the Python tests (run by ctest; see tests/CMakeLists.txt).
+
+The released packages the tests compare against (gymnasium, highway-env, Stable-Baselines3)
+come from pip on a user's machine and from ../shared/third_party/python in CI: that folder is
+appended to sys.path when it exists. A missing package skips its tests with the pip command
+that installs it, unless SARAD_PYTHON_DEPS_REQUIRED=1 (CI) turns the skip into a failure.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+SOURCE = pathlib.Path(__file__).resolve().parents[2]
+THIRD_PARTY = SOURCE.parent / "shared" / "third_party" / "python"
+if THIRD_PARTY.is_dir() and str(THIRD_PARTY) not in sys.path:
+    sys.path.append(str(THIRD_PARTY))
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+
+PIP_NAMES = {"highway_env": "highway-env==1.12.1", "stable_baselines3": "stable-baselines3==2.4.1"}
+
+
+def require(module: str):
+    """The module, or a skip naming the pip command (a failure in CI)."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        message = f"{module} is missing ({e}): pip install {PIP_NAMES.get(module, module)}"
+        if os.environ.get("SARAD_PYTHON_DEPS_REQUIRED") == "1":
+            pytest.fail(message)
+        pytest.skip(message)
+
+
+def sarad_binary() -> pathlib.Path:
+    """The CLI the tests compare against (SARAD_BINARY, set by ctest)."""
+    path = os.environ.get("SARAD_BINARY")
+    if not path:
+        pytest.skip("SARAD_BINARY is not set (run the Python tests through ctest)")
+    return pathlib.Path(path)
+
+
+@pytest.fixture(scope="session")
+def predictor(tmp_path_factory) -> pathlib.Path:
+    """A GBDT+LR predictor for the sarad preset, fitted by the CLI on a small collection."""
+    binary = sarad_binary()
+    work = tmp_path_factory.mktemp("predictor")
+    subprocess.run([binary, "collect", "--env", "sarad", "--policy", "mixed", "--per-class", "400", "--seed", "3",
+                    "--out", work / "data"], check=True, capture_output=True)
+    subprocess.run([binary, "fit-predictor", "--kind", "gbdt-lr", "--data", work / "data", "--out",
+                    work / "gbdt-lr.bin"], check=True, capture_output=True)
+    return work / "gbdt-lr.bin"

@@ -1,0 +1,224 @@
+"""The Gymnasium env: its API, the checkers, state round trips, and bad input."""
+
+from __future__ import annotations
+
+import copy
+import pickle
+import random
+import warnings
+
+import gymnasium
+from gymnasium.utils.env_checker import check_env
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+
+IDS = list(sarad.ENV_IDS)
+
+
+def run(env, actions, seed):
+    """Observations, rewards and flags of `actions` from reset(seed) (stops at the episode's end)."""
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append((obs, reward, terminated, truncated, info["speed"], info["crashed"]))
+        if terminated or truncated:
+            break
+    return out
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_env_checker_passes_without_warnings(env_id):
+    env = gymnasium.make(env_id, render_mode="rgb_array")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
+# SB3's advice for any 2-D observation, highway-env's Kinematics included: it is about
+# the policy network (flatten, or a custom policy), not about the env.
+SB3_SHAPE_ADVICE = "has an unconventional shape (neither an image, nor a 1D vector)"
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
+    checker = require("stable_baselines3.common.env_checker")
+    env = gymnasium.make(env_id)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        checker.check_env(env.unwrapped, warn=True)
+    assert [str(w.message) for w in caught if SB3_SHAPE_ADVICE not in str(w.message)] == []
+
+
+def test_observation_bounds_hold_and_are_finite_where_the_config_bounds_them():
+    env = sarad.make("highway-v0", config={"observation": {"type": "Kinematics", "features": [
+        "presence", "x", "y", "vx", "vy", "heading", "cos_h", "sin_h", "long_off", "lat_off", "ang_off"]}})
+    space = env.observation_space
+    assert np.isfinite(space.low[:, [0, 1, 2, 3, 4, 6, 7, 10]]).all()
+    assert np.isinf(space.high[:, [5, 8, 9]]).all()
+    obs, _ = env.reset(seed=0)
+    for _ in range(40):
+        assert space.contains(obs)
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            obs, _ = env.reset()
+    unclipped = sarad.make("highway-v0", config={"observation": {"type": "Kinematics", "clip": False}})
+    assert np.isinf(unclipped.observation_space.high[:, 1:]).all()
+
+
+def test_the_module_syntax_imports_the_package():
+    # Gymnasium 1.x has no plugin entry points; "module:id" imports the module first.
+    env = gymnasium.make("sarad:sarad/highway-fast-v0")
+    assert env.unwrapped.config["simulation_frequency"] == 5
+
+
+def test_spaces_and_info_follow_highway_env():
+    env = sarad.make("highway-v0", config={"observation": {"type": "Kinematics", "vehicles_count": 7,
+                                                             "features": ["presence", "x", "y", "cos_h"]}})
+    assert env.observation_space.shape == (7, 4)
+    assert env.observation_space.dtype == np.float32
+    assert env.action_space == gymnasium.spaces.Discrete(5)
+    obs, info = env.reset(seed=1)
+    assert obs.shape == (7, 4) and obs.dtype == np.float32
+    obs, reward, terminated, truncated, info = env.step(3)
+    assert set(info) == {"speed", "crashed", "action", "rewards"}
+    assert info["action"] == 3
+    assert set(info["rewards"]) == {"collision_reward", "right_lane_reward", "high_speed_reward", "on_road_reward"}
+    assert isinstance(reward, float) and 0 <= reward <= 1
+
+
+def test_configure_and_reset_options_take_effect_at_reset():
+    env = sarad.make("highway-v0").unwrapped
+    assert env.config["lanes_count"] == 4
+    env.configure({"lanes_count": 2})
+    env.reset(seed=0)
+    assert env.config["lanes_count"] == 2
+    assert "a road with 2 lanes" in env.scene_text()
+    env.reset(seed=0, options={"config": {"vehicles_count": 3, "duration": 5}})
+    assert env.config["vehicles_count"] == 3
+    steps = 0
+    while True:
+        steps += 1
+        if any(env.step(1)[2:4]):
+            break
+    assert steps <= 5
+    env.config["lanes_count"] = 5  # editing the dict, as highway-env users do
+    env.reset(seed=0)
+    assert env.config["lanes_count"] == 5
+    assert sorted(env.get_available_actions()) == sorted(set(env.get_available_actions()))
+
+
+def test_unsupported_types_name_what_is_supported():
+    with pytest.raises(ValueError, match='only "Kinematics" is supported'):
+        sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
+    with pytest.raises(ValueError, match='only "DiscreteMetaAction" is supported'):
+        sarad.make("highway-v0", config={"action": {"type": "ContinuousAction"}})
+
+
+def test_render_returns_an_rgb_frame_of_the_configured_size():
+    env = sarad.make("highway-v0", render_mode="rgb_array", config={"screen_width": 320, "screen_height": 90})
+    env.reset(seed=2)
+    frame = env.render()
+    assert frame.shape == (90, 320, 3) and frame.dtype == np.uint8
+    # the road's grey, the ego's green and white markings are all present
+    colours = {tuple(c) for c in frame.reshape(-1, 3)}
+    assert len(colours) >= 4
+
+
+def test_scene_text_is_the_versioned_text_of_the_llm_expert():
+    env = sarad.make("sarad-v0")
+    env.reset(seed=4)
+    text = env.unwrapped.scene_text()
+    assert text.startswith("You are driving on a road with 4 lanes")
+    assert "Available actions:" in text and "Action_id: 1" in text
+
+
+def test_a_restored_state_continues_exactly():
+    env = sarad.make("highway-v0").unwrapped
+    env.reset(seed=11)
+    for a in [3, 3, 0]:
+        env.step(a)
+    state = env.get_state()
+    actions = [1, 2, 4, 3, 1, 0, 1, 1]
+    expected = [env.step(a) for a in actions]
+    for restored in (env, pickle.loads(pickle.dumps(env))):
+        restored.set_state(state)
+        for a, e in zip(actions, expected):
+            got = restored.step(a)
+            np.testing.assert_array_equal(got[0], e[0])
+            assert got[1:4] == e[1:4] and got[4] == e[4]
+    clone = copy.deepcopy(env)
+    np.testing.assert_array_equal(clone.step(1)[0], env.step(1)[0])
+    # the generator is part of the state: the next unseeded episodes agree too
+    np.testing.assert_array_equal(clone.reset()[0], env.reset()[0])
+
+
+def test_step_before_reset_and_bad_actions_raise():
+    env = sarad.make("highway-v0").unwrapped
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(1)
+    env.reset(seed=0)
+    for bad in (5, -1, 1 << 40):
+        with pytest.raises(ValueError, match="is not one of 0..4"):
+            env.step(bad)
+    with pytest.raises(ValueError, match="integer 0..4"):
+        env.step("left")
+    with pytest.raises(gymnasium.error.Error, match="greater or equal to zero"):
+        env.reset(seed=-3)
+
+
+def test_unknown_ids_keys_and_wrong_types_raise_with_the_cli_message():
+    with pytest.raises(gymnasium.error.NameNotFound):
+        sarad.make("intersection-v0")
+    with pytest.raises(ValueError, match="lanes_countt: unknown key.*lanes_count"):
+        sarad.make("highway-v0", config={"lanes_countt": 3})
+    with pytest.raises(ValueError, match="vehicles_count: expected an integer"):
+        sarad.make("highway-v0", config={"vehicles_count": "many"})
+    with pytest.raises(ValueError, match="not expressible as JSON"):
+        sarad.make("highway-v0", config={"duration": object()})
+
+
+def test_corrupt_state_bytes_raise_value_error():
+    env = sarad.make("highway-v0").unwrapped
+    env.reset(seed=5)
+    state = bytearray(env.get_state())
+    rng = random.Random(0)
+    for _ in range(300):
+        corrupt = bytearray(state)
+        for _ in range(rng.randint(1, 8)):
+            corrupt[rng.randrange(len(corrupt))] = rng.randrange(256)
+        try:
+            env.set_state(bytes(corrupt))
+        except ValueError as e:
+            assert "corrupt state bytes" in str(e)
+            continue
+        env.step(rng.randrange(5))  # what was accepted is a state a step can take
+    for length in (0, 10, len(state) // 2, len(state) - 1):
+        with pytest.raises(ValueError, match="corrupt state bytes"):
+            env.set_state(bytes(state[:length]))
+    with pytest.raises(ValueError, match="corrupt state bytes"):
+        env.set_state(bytes(rng.randrange(256) for _ in range(200)))
+    with pytest.raises(ValueError, match="not a sarad env state"):
+        env.set_state(state.replace(b"sarad-env-state-v1", b"sarad-env-state-v9"))
+
+
+def test_random_configs_and_actions_never_crash_the_interpreter():
+    rng = random.Random(1)
+    values = [None, True, -1, 0, 1, 3, 2.5, 1e9, -1e9, float("nan"), "x", [], [1, 2], {"a": 1}, {"type": "Kinematics"}]
+    keys = list(sarad.HighwayEnv.default_config()) + ["nonsense"]
+    for _ in range(300):
+        config = {rng.choice(keys): rng.choice(values) for _ in range(rng.randint(1, 3))}
+        try:
+            env = sarad.make("highway-fast-v0", config=config)
+            env.reset(seed=rng.randrange(1000))
+        except (ValueError, TypeError):
+            continue
+        for _ in range(5):
+            try:
+                env.step(rng.choice([0, 1, 2, 3, 4, 9, -2]))
+            except ValueError:
+                pass
