@@ -3,7 +3,7 @@
 BUILD ?= build
 JOBS ?= $(shell nproc)
 
-.PHONY: deps build run test bench clean
+.PHONY: deps build python run test python-install-check bench clean
 
 deps:
 	./tools/install-deps.sh
@@ -12,6 +12,11 @@ build: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD) -j $(JOBS)
 
+# The Python package laid out in build/python (PYTHONPATH=build/python).
+python: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake --build $(BUILD) -j $(JOBS) --target sarad_python
+
 # The main job on its embedded defaults (no LLM server needed): the paper's
 # five variants, one seed, 40,000 steps each (the paper: 160,000 and more
 # seeds), both cores; prints Table 3. About 5 minutes after the build.
@@ -19,13 +24,26 @@ RUN_DIR ?= runs/quickstart-$(shell date +%Y%m%d-%H%M%S)
 run: build
 	$(BUILD)/sarad experiment --variants dqn,sarad-g,sarad-dg,sarad-dgh,sarad-dlh --seeds 1 --steps 40000 --jobs 2 --out $(RUN_DIR)
 
-# The whole suite, then the simulator side alone without LibTorch
-# (-DSARAD_WITH_TORCH=OFF: sim, scene, render, `sarad sim`, their tests).
+# The whole suite (the Python package's tests included), then the simulator
+# side alone without LibTorch (-DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF:
+# sim, scene, render, `sarad sim`, their tests), then `pip install .`.
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
-	cmake -S . -B $(BUILD)-light -DCMAKE_BUILD_TYPE=Release -DSARAD_WITH_TORCH=OFF
+	cmake -S . -B $(BUILD)-light -DCMAKE_BUILD_TYPE=Release -DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF
 	cmake --build $(BUILD)-light -j $(JOBS)
 	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS)
+	$(MAKE) python-install-check
+
+# `pip install .` into a fresh virtual environment (Debian's Python, its
+# numpy; gymnasium from ../shared/third_party/python when present, else
+# from PyPI), then the env and vector-env tests against the installed copy.
+VENV ?= $(BUILD)/venv
+THIRD_PARTY_PYTHON := $(wildcard ../shared/third_party/python)
+python-install-check:
+	rm -rf $(VENV) && /usr/bin/python3 -m venv --system-site-packages $(VENV)
+	$(VENV)/bin/pip install --no-build-isolation $(if $(THIRD_PARTY_PYTHON),--no-deps --no-index) .
+	cd tests/python && PYTHONPATH=$(abspath $(THIRD_PARTY_PYTHON)) PYTHONDONTWRITEBYTECODE=1 \
+	  $(abspath $(VENV))/bin/python -m pytest -q -p no:cacheprovider test_env.py test_vector.py
 
 bench: build
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 500000

@@ -12,11 +12,11 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "base/rng.h"
-#include "base/thread_pool.h"
 #include "expert/rule_expert.h"
 #include "scene/scene_text.h"
 #include "safety/features.h"
 #include "sim/state_io.h"
+#include "sim/vec_env.h"
 
 namespace sarad::safety {
 namespace {
@@ -40,16 +40,16 @@ struct Row {
   std::string text;
 };
 
+// What one env of the collection keeps besides the env: its generator of
+// actions, policy and this round's rows.
 struct Shard {
-  std::unique_ptr<sim::HighwayEnv> env;
   std::mt19937_64 rng;
   BehaviourPolicy policy;
   std::vector<Row> risky, safe;  // this round's
   int64_t steps = 0, risky_candidates = 0;
 };
 
-void run_episode(const CollectOptions& o, int64_t episode, Shard* shard) {
-  sim::HighwayEnv& env = *shard->env;
+void run_episode(const CollectOptions& o, int64_t episode, sim::HighwayEnv& env, Shard* shard) {
   env.reset(stream_seed(o.seed, 1000000 + static_cast<uint64_t>(episode)));
   const Split split = split_of(o.seed, episode, o.validation_share, o.test_share);
   const int n_features = feature_count(env.config());
@@ -178,20 +178,19 @@ Dataset collect(const sim::EnvConfig& config, const CollectOptions& o, const Pol
   if (o.per_class < 1) throw InputError("--per-class: must be >= 1");
   std::vector<Shard> shards(kShards);
   for (int s = 0; s < kShards; ++s) {
-    shards[s].env = std::make_unique<sim::HighwayEnv>(config);
     shards[s].rng.seed(stream_seed(o.seed, 100 + static_cast<uint64_t>(s)));
     shards[s].policy = policy();
   }
-  ThreadPool pool(std::max(1, o.threads));
+  sim::VecEnv envs(config, kShards, 0, std::max(1, o.threads));
   std::vector<Row> risky, safe;
   int64_t round = 0, episodes = 0;
   while (static_cast<int>(risky.size()) < o.per_class || static_cast<int>(safe.size()) < o.per_class) {
     if (episodes >= kMaxEpisodes)
       throw InputError("--policy " + o.policy + ": only " + std::to_string(risky.size()) + " risky pairs in " +
                        std::to_string(episodes) + " episodes; use a policy that crashes more (mixed, random) or a smaller --per-class");
-    pool.run(kShards, [&](int s) {
+    envs.run([&](int s, sim::HighwayEnv& env) {
       for (int e = 0; e < kEpisodesPerRound; ++e)
-        run_episode(o, (round * kShards + s) * kEpisodesPerRound + e, &shards[static_cast<size_t>(s)]);
+        run_episode(o, (round * kShards + s) * kEpisodesPerRound + e, env, &shards[static_cast<size_t>(s)]);
     });
     for (Shard& shard : shards) {
       for (Row& r : shard.risky) risky.push_back(std::move(r));

@@ -26,7 +26,7 @@ const char* split_name(Split s);
 // A behaviour policy: the action for the env's state. Instances are used by
 // one thread; `rng` is the collector's.
 using BehaviourPolicy = std::function<int(const sim::HighwayEnv& env, std::mt19937_64& rng)>;
-// Makes one policy instance per collector shard.
+// Makes one policy instance per env of the collection.
 using PolicyFactory = std::function<BehaviourPolicy()>;
 // "random", "rule", "mixed" (per step: random 40 %, rule 40 %, IDLE 20 %)
 // or "idle"; throws InputError naming the others.

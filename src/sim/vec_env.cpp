@@ -62,6 +62,10 @@ const std::vector<float>& VecEnv::reset_unseeded() {
   return result_.observation;
 }
 
+void VecEnv::run(const std::function<void(int, HighwayEnv&)>& work) {
+  pool_->run(size(), [&](int i) { work(i, *envs_[i]); });
+}
+
 const VecStep& VecEnv::step(const std::vector<int>& actions) {
   if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
   pool_->run(static_cast<int>(actions.size()), [&](int i) {

@@ -69,6 +69,10 @@ class VecEnv {
   // their entries in the result, stay as they are).
   // REQUIRES: 1 <= actions.size() <= size().
   const VecStep& step(const std::vector<int>& actions);
+  // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
+  // run whole episodes independently (sarad collect: each episode seeded by
+  // its index, each env's behaviour policy on its own thread).
+  void run(const std::function<void(int, HighwayEnv&)>& work);
   // The result of the last step or reset (a reset fills observation and
   // the info vectors, and zeroes rewards and flags).
   const VecStep& last() const { return result_; }

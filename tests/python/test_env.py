@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import copy
+import os
 import pickle
 import random
+import subprocess
+import sys
 import warnings
 
 import gymnasium
@@ -222,3 +225,18 @@ def test_random_configs_and_actions_never_crash_the_interpreter():
                 env.step(rng.choice([0, 1, 2, 3, 4, 9, -2]))
             except ValueError:
                 pass
+
+
+def test_the_extension_loads_without_libtorch():
+    # a fresh interpreter: other tests of this process import torch through SB3
+    script = ("import sarad; print('\\n'.join(line.split()[-1] for line in open('/proc/self/maps') if '.so' in line))")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    libraries = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True,
+                               env=env).stdout.split()
+    assert any("sarad/_core" in path for path in libraries)
+    assert not [path for path in libraries if "libtorch" in path or "libc10" in path]
+
+
+def test_help_documents_the_public_names():
+    for obj in (sarad.HighwayEnv, sarad.HighwayEnv.reset, sarad.HighwayEnv.step, sarad.make):
+        assert obj.__doc__ and len(obj.__doc__.strip()) > 20

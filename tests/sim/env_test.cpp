@@ -232,5 +232,34 @@ TEST(VecEnvTest, ResultsDoNotDependOnThreads) {
   EXPECT_GT(finished, 0);  // episodes ended and were reset along the way
 }
 
+TEST(VecEnvTest, NextStepAutoresetResetsAtTheFollowingStepIgnoringItsAction) {
+  EnvConfig config = sarad_config();
+  config.duration = 3;  // every episode ends after 3 policy steps
+  VecEnv vec(config, 2, 5, 2, Autoreset::kNextStep);
+  vec.reset();
+  HighwayEnv single(config);
+  single.reset(5);
+  for (int t = 0; t < 8; ++t) {
+    const bool resets = t % 4 == 3;  // steps 0-2 play the episode, step 3 resets
+    const VecStep& r = vec.step({kFaster, kFaster});
+    const Observation& want = resets ? single.reset() : single.step(kFaster).observation[0];
+    ASSERT_TRUE(std::equal(want.begin(), want.end(), r.observation.begin())) << "step " << t;
+    EXPECT_EQ(r.truncated[0], t % 4 == 2) << "step " << t;
+    if (resets) EXPECT_EQ(r.reward[0], 0) << "step " << t;
+  }
+}
+
+TEST(VecEnvTest, AnUnseededResetContinuesEachEnvsGenerator) {
+  VecEnv vec(sarad_config(), 2, 11, 1);
+  vec.reset();
+  const std::vector<float> first = vec.last().observation;
+  const std::vector<float> second = vec.reset_unseeded();
+  HighwayEnv single(sarad_config());
+  single.reset(12);
+  const Observation& want = single.reset();
+  EXPECT_NE(first, second);
+  EXPECT_TRUE(std::equal(want.begin(), want.end(), second.begin() + 40));
+}
+
 }  // namespace
 }  // namespace sarad::sim

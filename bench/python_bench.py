@@ -1,0 +1,118 @@
+"""Speed of the sarad Python package, against the CLI and highway-env in the same run.
+
+    PYTHONPATH=build/python:../shared/third_party/python /usr/bin/python3 bench/python_bench.py
+
+Prints one JSON line per measurement:
+  single   env.step of gymnasium.make("sarad/highway-v0"), random actions, reset on done, beside
+           `sarad bench sim` on the same config and highway-env's own gymnasium.make("highway-v0")
+  vector   HighwayVectorEnv(num_envs=16, threads=2) beside `sarad bench sim --envs 16 --threads 2`
+  sb3      Stable-Baselines3 DQN with the paper's hyper-parameters, learn() env steps/s on
+           sarad/highway-v0 and on highway-env's highway-v0 (both with the config above)
+Options: --sarad BINARY (default build/sarad), --seconds (per measurement), --sb3-steps,
+--skip-highway-env (its SB3 run takes minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import time
+
+import gymnasium
+import numpy as np
+
+import sarad
+from sarad.vector import HighwayVectorEnv
+
+# The config `sarad bench sim` uses: highway-v0 with 10 vehicles, 10 x [x, y, vx, vy].
+CONFIG = {"lanes_count": 4, "vehicles_count": 10, "duration": 40,
+          "observation": {"type": "Kinematics", "vehicles_count": 10, "features": ["x", "y", "vx", "vy"]}}
+
+
+def cli_rate(binary: str, *args: str) -> float:
+    out = subprocess.run([binary, "bench", "sim", "--env", "highway-v0", "--config", json.dumps(CONFIG), *args],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
+
+
+def single_rate(env: gymnasium.Env, seconds: float) -> float:
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for action in rng.integers(0, 5, size=1000):
+            _, _, terminated, truncated, _ = env.step(int(action))
+            if terminated or truncated:
+                env.reset()
+        steps += 1000
+    return steps / (time.perf_counter() - start)
+
+
+def vector_rate(num_envs: int, threads: int, seconds: float) -> float:
+    envs = HighwayVectorEnv("sarad/highway-v0", num_envs, config=CONFIG, threads=threads)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    calls, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(100):
+            envs.step(rng.integers(0, 5, size=num_envs))
+        calls += 100
+    return calls * num_envs / (time.perf_counter() - start)
+
+
+def sb3_rate(env_id: str, steps: int) -> float:
+    from stable_baselines3 import DQN
+
+    env = gymnasium.make(env_id, config=CONFIG)
+    model = DQN("MlpPolicy", env, policy_kwargs={"net_arch": [256, 256]}, learning_rate=1e-4, batch_size=32,
+                buffer_size=15_000, learning_starts=200, gamma=0.9, train_freq=1, gradient_steps=1,
+                target_update_interval=50, seed=0, device="cpu")
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    return steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    root = pathlib.Path(__file__).resolve().parents[1]
+    parser.add_argument("--sarad", default=str(root / "build" / "sarad"))
+    parser.add_argument("--seconds", type=float, default=3.0)
+    parser.add_argument("--sb3-steps", type=int, default=5000)
+    parser.add_argument("--skip-highway-env", action="store_true")
+    args = parser.parse_args()
+    import torch
+
+    torch.set_num_threads(1)  # one LibTorch thread per learner is fastest here (README)
+
+    ours = single_rate(gymnasium.make("sarad/highway-v0", config=CONFIG), args.seconds)
+    raw = single_rate(sarad.HighwayEnv(config=CONFIG), args.seconds)
+    cli = cli_rate(args.sarad, "--steps", str(int(ours * args.seconds)))
+    line = {"bench": "python_single", "env": "sarad/highway-v0", "vehicles_count": 10,
+            "steps_per_s": ours, "unwrapped_steps_per_s": raw, "sarad_bench_sim_steps_per_s": cli,
+            "share_of_cli": ours / cli, "binding_us_per_step": 1e6 / ours - 1e6 / cli}
+    if not args.skip_highway_env:
+        import highway_env  # noqa: F401
+
+        theirs = single_rate(gymnasium.make("highway-v0", config=CONFIG), args.seconds)
+        line.update({"highway_env_steps_per_s": theirs, "speedup_over_highway_env": ours / theirs})
+    print(json.dumps(line), flush=True)
+
+    vec = vector_rate(16, 2, args.seconds)
+    cli_vec = cli_rate(args.sarad, "--envs", "16", "--threads", "2", "--steps", str(int(vec * args.seconds)))
+    print(json.dumps({"bench": "python_vector", "env": "sarad/highway-v0", "num_envs": 16, "threads": 2,
+                      "steps_per_s": vec, "sarad_bench_sim_steps_per_s": cli_vec, "share_of_cli": vec / cli_vec}),
+          flush=True)
+
+    sb3 = {"bench": "python_sb3_dqn", "steps": args.sb3_steps, "sarad_steps_per_s": sb3_rate("sarad/highway-v0", args.sb3_steps)}
+    if not args.skip_highway_env:
+        sb3["highway_env_steps_per_s"] = sb3_rate("highway-v0", args.sb3_steps)
+        sb3["speedup"] = sb3["sarad_steps_per_s"] / sb3["highway_env_steps_per_s"]
+    print(json.dumps(sb3), flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
