@@ -43,7 +43,7 @@ if(SARAD_PYTHON)
     add_test(NAME python.${test_name}
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python)
-    set_tests_properties(python.${test_name} PROPERTIES ENVIRONMENT "${SARAD_PYTHON_TEST_ENV}")
+    set_tests_properties(python.${test_name} PROPERTIES ENVIRONMENT "${SARAD_PYTHON_TEST_ENV}" SKIP_RETURN_CODE 77)
   endforeach()
 endif()
 

@@ -23,6 +23,9 @@ if THIRD_PARTY.is_dir() and str(THIRD_PARTY) not in sys.path:
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+# ctest reports a test that exits with this status as skipped (tests/CMakeLists.txt).
+SKIP_STATUS = 77
+
 PIP_NAMES = {"highway_env": "highway-env==1.12.1", "stable_baselines3": "stable-baselines3==2.4.1"}
 
 
@@ -35,6 +38,17 @@ def require(module: str):
         if os.environ.get("SARAD_PYTHON_DEPS_REQUIRED") == "1":
             pytest.fail(message)
         pytest.skip(message)
+
+
+def pytest_configure(config) -> None:
+    """Without gymnasium nothing here can run (the package needs it): skip the file as a whole."""
+    try:
+        importlib.import_module("gymnasium")
+    except ImportError as e:
+        message = f"gymnasium is missing ({e}): pip install 'gymnasium>=1.0.0'"
+        if os.environ.get("SARAD_PYTHON_DEPS_REQUIRED") == "1":
+            raise pytest.UsageError(message) from None
+        pytest.exit(message, returncode=SKIP_STATUS)
 
 
 def sarad_binary() -> pathlib.Path:
