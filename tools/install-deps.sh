@@ -11,6 +11,11 @@ packages=(
   libxgboost-dev xgboost liblinear-dev
   libhnswlib-dev libsqlite3-dev libcpp-httplib-dev libssl-dev
   libeigen3-dev gnuplot-nox libpng-dev libgif-dev ffmpeg chromium fonts-dejavu-core
+  # the Python package (pybind11), its tests and `pip install .`; highway-env and
+  # Stable-Baselines3 need pandas, pygame, matplotlib, cloudpickle, torch, tqdm, rich
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-pip python3-setuptools python3-wheel
+  python3-venv python3-torch python3-pandas python3-pygame python3-matplotlib python3-cloudpickle
+  python3-typing-extensions python3-tqdm python3-rich
 )
 
 missing=()
