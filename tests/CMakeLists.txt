@@ -76,3 +76,23 @@ target_link_libraries(report_tests PRIVATE sarad_report GTest::gtest_main)
 
 sarad_test(render_cli_tests render/render_cli_test.cpp)
 target_link_libraries(render_cli_tests PRIVATE GTest::gtest_main)
+
+# The Slurm backend against a real single-node cluster: ctest starts it
+# (tools/slurm-local.sh, a fixture) before the tests and stops it after
+# them, also when one fails. Needs Debian's slurm-wlm and munge.
+find_program(SARAD_SLURMCTLD slurmctld)
+find_program(SARAD_MUNGED munged)
+if(SARAD_SLURMCTLD AND SARAD_MUNGED AND Python_EXECUTABLE)
+  set(SARAD_SLURM_DIR ${CMAKE_BINARY_DIR}/slurm-cluster)
+  add_test(NAME slurm.start COMMAND ${PROJECT_SOURCE_DIR}/tools/slurm-local.sh start ${SARAD_SLURM_DIR})
+  add_test(NAME slurm.stop COMMAND ${PROJECT_SOURCE_DIR}/tools/slurm-local.sh stop ${SARAD_SLURM_DIR})
+  set_tests_properties(slurm.start PROPERTIES FIXTURES_SETUP slurm_cluster RESOURCE_LOCK slurm)
+  set_tests_properties(slurm.stop PROPERTIES FIXTURES_CLEANUP slurm_cluster RESOURCE_LOCK slurm)
+  add_test(NAME slurm.backend
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/slurm)
+  set_tests_properties(slurm.backend PROPERTIES FIXTURES_REQUIRED slurm_cluster RESOURCE_LOCK slurm TIMEOUT 1500
+                       ENVIRONMENT "SLURM_CONF=${SARAD_SLURM_DIR}/slurm.conf;SARAD_BINARY=$<TARGET_FILE:sarad>;SARAD_SLURM_WORK=${CMAKE_BINARY_DIR}/slurm-work;PYTHONDONTWRITEBYTECODE=1")
+else()
+  message(STATUS "slurm-wlm or munge not found: the Slurm backend tests are left out (tools/install-deps.sh installs them)")
+endif()

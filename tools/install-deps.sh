@@ -16,6 +16,8 @@ packages=(
   pybind11-dev python3-dev python3-numpy python3-pytest python3-pip python3-setuptools python3-wheel
   python3-venv python3-torch python3-pandas python3-pygame python3-matplotlib python3-cloudpickle
   python3-typing-extensions python3-tqdm python3-rich
+  # the Slurm backend's tests run a single-node cluster (tools/slurm-local.sh)
+  slurm-wlm munge
 )
 
 missing=()

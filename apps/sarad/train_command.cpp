@@ -27,7 +27,17 @@ struct TrainOptions {
   std::vector<std::string> sets;
 };
 
-extern "C" void on_sigint(int) { train::request_stop(); }
+// SIGINT (Ctrl-C) and SIGTERM (a cluster's preemption or time limit) both
+// stop the run at the next step with a final checkpoint; the exit status is
+// 128 + the signal's number, as a shell reports a process the signal ended.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+extern "C" void on_stop_signal(int signal) {
+  g_stop_signal = signal;
+  train::request_stop();
+}
+
+int interrupted_status() { return 128 + (g_stop_signal ? g_stop_signal : SIGINT); }
 
 void print_outcome(const train::TrainOutcome& o, const std::string& run_dir) {
   std::printf("%s at step %lld: %.0f env steps/s, %.0f gradient steps/s; run directory %s\n",
@@ -37,13 +47,14 @@ void print_outcome(const train::TrainOutcome& o, const std::string& run_dir) {
 }
 
 int run_train(const TrainOptions& o) {
-  std::signal(SIGINT, on_sigint);
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
   if (!o.resume.empty()) {
     if (!o.config.empty() || !o.sets.empty() || o.seed >= 0 || !o.out.empty() || !o.llm.empty())
       throw InputError("--resume continues a run with its own config: drop --config, --set, --seed, --llm and --out");
     const auto outcome = train::resume(o.resume, o.steps > 0 ? std::optional<int64_t>(o.steps) : std::nullopt);
     print_outcome(outcome, o.resume);
-    return outcome.interrupted ? 130 : 0;
+    return outcome.interrupted ? interrupted_status() : 0;
   }
   std::vector<std::string> sets = o.sets;
   if (o.steps > 0) sets.push_back("run.total_timesteps=" + std::to_string(o.steps));
@@ -51,7 +62,7 @@ int run_train(const TrainOptions& o) {
   train::TrainConfig config =
       o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
   if (!o.llm.empty()) {
-    train::use_llm(&config, o.llm);
+    train::use_llm(&config, o.llm, sets);
     if (!config.agent.expert_exploration)
       throw InputError("--llm " + o.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
   }
@@ -62,7 +73,7 @@ int run_train(const TrainOptions& o) {
   }
   const auto outcome = train::train(config, out);
   print_outcome(outcome, out);
-  return outcome.interrupted ? 130 : 0;
+  return outcome.interrupted ? interrupted_status() : 0;
 }
 
 struct EvalOptions {

@@ -1,6 +1,6 @@
-// The experiment runner (report/experiment.h): the plan of variant x seed
-// runs, the predictor cache, the local process pool of `sarad train`
-// children, the greedy evaluation, and the report files.
+// The experiment runner (report/experiment.h): the local process pool of
+// `sarad train` children, the stages the Slurm scripts run, the greedy
+// evaluation, the report files and the status of a directory.
 #include "report/experiment.h"
 
 #include <sys/prctl.h>
@@ -26,6 +26,8 @@
 #include "llm/cache.h"
 #include "render/render.h"
 #include "report/figure.h"
+#include "report/plan.h"
+#include "report/slurm.h"
 #include "report/tables.h"
 #include "safety/dataset.h"
 #include "safety/fit.h"
@@ -42,146 +44,48 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 
-struct Run {
-  std::string variant;  // the config's name
-  std::string name;     // as reported (sarad-dlh runs offline as sarad-dnh)
-  uint64_t seed = 0;
-  std::string dir;
-  std::vector<std::string> args;  // of `sarad train`
-  std::string predictor;          // the shield's file, "" without a shield
-};
-
-double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-
-std::vector<std::string> split(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  for (std::string item; std::getline(in, item, ',');) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
+std::string pid_file(const Plan& plan, const Run& r) {
+  const std::string log = run_log(plan, r);
+  return log.substr(0, log.size() - 4) + ".pid";
 }
 
-// The predictor file of `kind` fitted on the default dataset, from the
-// cache when an identical one was fitted before.
-std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& env, const std::string& kind) {
-  safety::CollectOptions collect;
-  collect.per_class = o.per_class;
-  safety::FitOptions fit;
-  fit.kind = kind;
-  const PredictorCacheEntry entry = predictor_cache_entry(o.out + "/cache", env, collect, fit);
-  if (!fs::exists(entry.dataset_dir + "/dataset.bin")) {
-    std::printf("collecting the collision dataset (%d + %d pairs) into %s\n", collect.per_class, collect.per_class,
-                entry.dataset_dir.c_str());
-    std::fflush(stdout);
-    safety::save_dataset(safety::collect(env, collect, safety::builtin_policy(collect.policy)), entry.dataset_dir);
-  }
-  if (!fs::exists(entry.predictor)) {
-    std::printf("fitting the %s predictor into %s\n", kind.c_str(), entry.predictor.c_str());
-    std::fflush(stdout);
-    const std::string report = safety::fit_predictor(safety::load_dataset(entry.dataset_dir), fit, entry.predictor,
-                                                     safety::builtin_policy(collect.policy));
-    write_file_atomic(entry.predictor.substr(0, entry.predictor.size() - 4) + ".report.json", report + "\n");
-  }
-  return entry.predictor;
-}
-
-std::vector<Run> plan(const ExperimentOptions& o) {
-  const llm::Settings* llm = nullptr;
-  llm::Settings settings;
-  if (!o.llm.empty()) {
-    settings = train::load_llm_settings(o.llm);
-    llm = &settings;
-  }
-  std::vector<Run> runs;
-  for (const std::string& variant : split(o.variants)) {
-    const std::string config_path = o.configs + "/" + variant + ".toml";
-    if (!fs::exists(config_path))
-      throw InputError("--variants " + variant + ": no " + config_path + " (variants: dqn, sarad-g, sarad-dg, sarad-dgh, sarad-dlh)");
-    const train::TrainConfig config = train::load_train_config(config_path, {});
-    std::string name = variant;
-    std::vector<std::string> sets = {"run.learner_threads=1", "run.torch_threads=1"};
-    std::string predictor;
-    const bool llm_predictor = variant == "sarad-dlh" && llm && !llm->predictor_model.empty();
-    if (config.shield.mode != safety::ShieldMode::kOff) {
-      predictor = cached_predictor(o, config.env, config.shield.predictor_kind);
-      sets.push_back("shield.predictor=\"" + predictor + "\"");
-      if (llm_predictor) sets.push_back("shield.llm_predictor=true");
-      if (variant == "sarad-dlh" && !llm_predictor) name = "sarad-dnh";  // no table claims an LLM that was not used
-    }
-    for (int s = 0; s < o.seeds; ++s) {
-      Run r;
-      r.variant = variant;
-      r.name = name;
-      r.seed = static_cast<uint64_t>(s);
-      r.dir = o.out + "/" + name + "/seed" + std::to_string(s);
-      r.predictor = predictor;
-      r.args = {"train", "--config", config_path, "--seed", std::to_string(s), "--steps", std::to_string(o.steps), "--out", r.dir};
-      for (const std::string& set : sets) {
-        r.args.push_back("--set");
-        r.args.push_back(set);
-      }
-      if (config.memory.enabled()) {
-        r.args.push_back("--set");
-        r.args.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
-      }
-      if (llm && config.agent.expert_exploration) {
-        r.args.push_back("--llm");
-        r.args.push_back(o.llm);
-      }
-      runs.push_back(std::move(r));
-    }
-  }
-  return runs;
-}
-
-bool finished(const Run& r, int64_t steps) {
+// Is the local run's child alive (its pid file names a live process)?
+bool running_locally(const Plan& plan, const Run& r) {
   try {
-    const json s = json::parse(read_file(r.dir + "/summary.json"));
-    return !s.value("interrupted", true) && s.value("steps", int64_t{0}) == steps;
+    const pid_t pid = static_cast<pid_t>(std::stol(read_file(pid_file(plan, r))));
+    return pid > 0 && ::kill(pid, 0) == 0;
   } catch (const std::exception&) {
     return false;
   }
 }
 
-// Starts `sarad train` (or --resume) for the run; it dies with us.
-pid_t start(const Run& r, int64_t steps, const std::string& log_dir, const std::string& program) {
-  std::vector<std::string> args = r.args;
-  if (fs::exists(train::latest_checkpoint(r.dir))) {
-    args = {"train", "--resume", r.dir, "--steps", std::to_string(steps)};
-  } else if (fs::exists(r.dir)) {
-    fs::remove_all(r.dir);  // killed before its first checkpoint: start over
+std::string last_line(const std::string& path) {
+  std::ifstream in(path);
+  std::string last;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty()) last = line;
   }
-  const std::string log = log_dir + "/" + r.name + "-seed" + std::to_string(r.seed) + ".log";
+  return last;
+}
+
+double now_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// Starts the run's `sarad train` as a child that dies with us; its pid is
+// kept in OUT/logs/NAME-seedS.pid while it runs (for --status).
+pid_t start(const Plan& plan, const Run& r) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (!std::freopen(log.c_str(), "a", stdout) || !std::freopen(log.c_str(), "a", stderr)) ::_exit(127);
-    std::vector<char*> argv;
-    std::string path = program;
-    argv.push_back(path.data());
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execv(path.c_str(), argv.data());
+    exec_run(plan, r);
     ::_exit(127);
   }
+  write_file_atomic(pid_file(plan, r), std::to_string(pid) + "\n");
   return pid;
 }
 
-// The env steps a run has done: all when finished, else its last progress
-// line in train.log ("step N/M ..."), else 0.
-int64_t steps_done(const Run& r, int64_t steps) {
-  if (finished(r, steps)) return steps;
-  std::ifstream log(r.dir + "/train.log");
-  int64_t done = 0;
-  for (std::string line; std::getline(log, line);) {
-    long long n = 0;
-    if (std::sscanf(line.c_str(), "step %lld/", &n) == 1) done = n;
-  }
-  return done;
-}
-
-void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
+void run_all(const Plan& plan) {
+  const std::vector<Run>& runs = plan.runs;
+  const ExperimentOptions& o = plan.options;
   const std::string logs = o.out + "/logs";
   fs::create_directories(logs);
   std::vector<const Run*> queue;
@@ -212,7 +116,7 @@ void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
     while (next < queue.size() && static_cast<int>(running.size()) < o.jobs) {
       const Run* r = queue[next++];
       say(*r, "training (" + r->dir + ")");
-      running[start(*r, o.steps, logs, o.sarad_binary)] = r;
+      running[start(plan, *r)] = r;
     }
     int status = 0;
     const pid_t pid = ::waitpid(-1, &status, WNOHANG);
@@ -232,6 +136,7 @@ void run_all(const std::vector<Run>& runs, const ExperimentOptions& o) {
     if (it == running.end()) continue;
     const Run* r = it->second;
     running.erase(it);
+    fs::remove(pid_file(plan, *r));
     const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && finished(*r, o.steps);
     ++finished_runs;
     say(*r, ok ? "done" : "FAILED");
@@ -374,25 +279,15 @@ std::string machine() {
          " cores," + cpu;
 }
 
-}  // namespace
-
-PredictorCacheEntry predictor_cache_entry(const std::string& cache_dir, const sim::EnvConfig& env,
-                                          const safety::CollectOptions& collect, const safety::FitOptions& fit) {
-  const std::string data_hash = llm::sha256_hex(safety::collect_identity_json(env, collect)).substr(0, 12);
-  PredictorCacheEntry entry;
-  entry.dataset_dir = cache_dir + "/collisions-" + data_hash;
-  entry.predictor = cache_dir + "/" + fit.kind + "-" +
-                    llm::sha256_hex(data_hash + "\n" + safety::fit_identity_json(fit)).substr(0, 12) + ".bin";
-  return entry;
-}
-
-void run_experiment(const ExperimentOptions& o) {
-  if (o.out.empty()) throw InputError("--out: required (the experiment directory)");
-  if (o.seeds < 1 || o.jobs < 1 || o.steps < 1) throw InputError("--seeds, --jobs and --steps must be >= 1");
-  const double start = now_s();
-  fs::create_directories(o.out);
-  const std::vector<Run> runs = plan(o);
-  run_all(runs, o);
+void write_report(const Plan& plan, double start) {
+  const ExperimentOptions& o = plan.options;
+  const std::vector<Run>& runs = plan.runs;
+  std::string unfinished;
+  for (const Run& r : runs) {
+    if (!finished(r, o.steps)) unfinished += (unfinished.empty() ? "" : ", ") + r.name + " seed " + std::to_string(r.seed);
+  }
+  if (!unfinished.empty())
+    throw InputError("runs not finished: " + unfinished + "; re-run the same sarad experiment command to resume them");
   std::vector<RunMetrics> metrics;
   for (const Run& r : runs) metrics.push_back(read_run(r.dir, r.name, r.seed));
   const auto whole = variant_rows(metrics, false), last = variant_rows(metrics, true);
@@ -423,6 +318,82 @@ void run_experiment(const ExperimentOptions& o) {
                     "[greedy evaluation](eval.md), Figure 4 ([png](fig4.png), [svg](fig4.svg)).\n\n"
                     "![Figure 4](fig4.png)\n\n" + episode_gallery(runs, o.out) + "## Runs\n\n" + run_list);
   std::printf("\n%s\nwrote %s/report.md (%s)\n", table3.c_str(), o.out.c_str(), wall);
+}
+
+}  // namespace
+
+void run_experiment(const ExperimentOptions& o, const std::string& backend, const SlurmOptions& slurm) {
+  if (o.out.empty()) throw InputError("--out: required (the experiment directory)");
+  if (o.seeds < 1 || o.jobs < 1 || o.steps < 1) throw InputError("--seeds, --jobs and --steps must be >= 1");
+  if (backend != "local" && backend != "slurm") throw InputError("--backend: expected local or slurm, got \"" + backend + "\"");
+  if (backend == "slurm") check_slurm_submission(o.out, slurm);
+  const double start = now_s();
+  save_plan(make_plan(o, false));  // refuses another plan in OUT before anything is fitted or run
+  if (backend == "slurm") {
+    submit_to_slurm(make_plan(o, false), slurm);
+    return;
+  }
+  const Plan plan = make_plan(o, true);
+  run_all(plan);
+  write_report(plan, start);
+}
+
+void run_stage(const std::string& out, const std::string& stage) {
+  const double start = now_s();
+  if (stage == "predictors") {
+    load_plan(out, true);
+  } else if (stage == "report") {
+    write_report(load_plan(out, false), start);
+  } else {
+    throw InputError("--stage: expected predictors or report, got \"" + stage + "\"");
+  }
+}
+
+void run_task(const std::string& out, int task) {
+  const Plan plan = load_plan(out, false);
+  if (task < 0 || task >= static_cast<int>(plan.runs.size()))
+    throw InputError("--task " + std::to_string(task) + ": the plan has runs 0.." + std::to_string(plan.runs.size() - 1));
+  const Run& r = plan.runs[static_cast<size_t>(task)];
+  if (finished(r, plan.options.steps)) {
+    std::printf("%s seed %llu: finished before\n", r.name.c_str(), static_cast<unsigned long long>(r.seed));
+    return;
+  }
+  if (!predictors_ready(plan)) throw InputError(out + ": the predictors are not fitted (the predictor job failed?)");
+  exec_run(plan, r);
+  throw EnvironmentError("cannot start " + plan.options.sarad_binary + " for " + r.dir);
+}
+
+std::string experiment_status(const std::string& out) {
+  const Plan plan = load_plan(out, false);
+  const std::map<int, std::string> queued = slurm_states(out);
+  std::string text;
+  int done = 0;
+  for (size_t i = 0; i < plan.runs.size(); ++i) {
+    const Run& r = plan.runs[i];
+    const int64_t steps = steps_done(r, plan.options.steps);
+    const std::string at = " (step " + std::to_string(steps) + "/" + std::to_string(plan.options.steps) + ")";
+    std::string state;
+    const auto slurm = queued.find(static_cast<int>(i));
+    if (finished(r, plan.options.steps)) {
+      state = "done";
+      ++done;
+    } else if (slurm != queued.end() && slurm->second == "RUNNING") {
+      state = "running" + at;
+    } else if (slurm != queued.end()) {
+      std::string name = slurm->second;
+      std::transform(name.begin(), name.end(), name.begin(), ::tolower);
+      state = name + (steps > 0 ? at : "");
+    } else if (running_locally(plan, r)) {
+      state = "running" + at;
+    } else if (fs::exists(run_log(plan, r))) {
+      state = "failed" + at + ": " + last_line(run_log(plan, r));
+    } else {
+      state = "pending";
+    }
+    text += std::to_string(i) + "  " + r.name + " seed " + std::to_string(r.seed) + "  " + state + "\n";
+  }
+  return text + std::to_string(done) + "/" + std::to_string(plan.runs.size()) + " runs done" +
+         (fs::exists(out + "/report.md") ? "; report: " + out + "/report.md" : "") + "\n";
 }
 
 }  // namespace sarad::report

@@ -2,50 +2,41 @@
 //
 // Collects the collision dataset and fits the predictors once (cached under
 // OUT/cache by everything that changes them), trains every variant x seed as
-// `sarad train` child processes (up to `jobs` at a time, each
-// single-threaded), evaluates every final policy with and without its
+// `sarad train` processes, evaluates every final policy with and without its
 // shield, and writes Tables 2 and 3, eval.md, Figure 4, one rendered
-// evaluation episode per variant and report.md into OUT. Running it again
-// on the same OUT resumes unfinished runs and skips finished ones.
+// evaluation episode per variant and report.md into OUT. Two backends run
+// the same plan (report/plan.h) into the same files:
+//   local  a pool of `jobs` single-threaded child processes on this machine;
+//   slurm  sbatch scripts (report/slurm.h) whose jobs run the stages below.
+// Running it again on the same OUT resumes unfinished runs and skips
+// finished ones.
 #pragma once
 
-#include <cstdint>
 #include <string>
 
-#include "safety/dataset.h"
-#include "safety/fit.h"
-#include "sim/config.h"
+#include "report/plan.h"
+#include "report/slurm.h"
 
 namespace sarad::report {
 
-struct ExperimentOptions {
-  std::string variants = "dqn,sarad-g,sarad-dg,sarad-dgh,sarad-dlh";  // configs of `configs`, comma-separated
-  int seeds = 3;            // per variant: 0 .. seeds-1
-  int64_t steps = 160000;   // env steps per run
-  int jobs = 2;             // runs at a time
-  std::string llm;          // an LLM config: the sarad-* experts become the LLM
-  std::string out;          // the experiment directory
-  std::string configs = "configs";
-  int per_class = 20000;    // collision dataset: pairs per class
-  int eval_episodes = 100;  // greedy evaluation episodes per run
-  std::string sarad_binary;  // the `sarad` executable the runs are started with
-  std::string command_line;  // quoted in report.md
-};
+// Runs (local) or submits (slurm) the whole plan. Throws InputError on bad
+// options or configs, another plan in OUT, and (local) when runs failed,
+// naming them (re-running resumes); EnvironmentError when Slurm fails.
+void run_experiment(const ExperimentOptions& options, const std::string& backend = "local",
+                    const SlurmOptions& slurm = {});
 
-// Runs the whole plan. Throws InputError on bad options or configs, and
-// when runs failed (naming them; re-running resumes).
-void run_experiment(const ExperimentOptions& options);
+// The stages of an experiment directory, as its Slurm jobs run them:
+// "predictors" collects and fits what the plan's shields need; "report"
+// evaluates and writes every table and the report (InputError naming the
+// runs not finished).
+void run_stage(const std::string& out, const std::string& stage);
+// Replaces this process by `sarad train` for run `task` of the plan (its
+// index in plan.json, the array task id), resuming from its checkpoint;
+// returns at once when the run is finished.
+void run_task(const std::string& out, int task);
 
-// Where a predictor fitted with `fit` on the dataset collected with
-// `collect` on `env` is cached: both paths are keyed on the identity JSON of
-// the collection and the fit (safety::collect_identity_json,
-// safety::fit_identity_json), so a changed option or format never reuses an
-// old file.
-struct PredictorCacheEntry {
-  std::string dataset_dir;  // holds dataset.bin
-  std::string predictor;    // the .bin file (its report beside it)
-};
-PredictorCacheEntry predictor_cache_entry(const std::string& cache_dir, const sim::EnvConfig& env,
-                                          const safety::CollectOptions& collect, const safety::FitOptions& fit);
+// One line per run: done, running (step), pending or a Slurm state, or
+// failed with the last line of its log; then the count of runs done.
+std::string experiment_status(const std::string& out);
 
 }  // namespace sarad::report

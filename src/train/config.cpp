@@ -560,8 +560,11 @@ safety::ShieldOptions offline_shield_options(const TrainConfig* run, const std::
   return options;
 }
 
-llm::Settings load_llm_settings(const std::string& path) {
-  const toml::table root = parse_toml(read_file(path), path);
+llm::Settings load_llm_settings(const std::string& path, const std::vector<std::string>& sets) {
+  toml::table root = parse_toml(read_file(path), path);
+  for (const std::string& s : sets) {
+    if (s.rfind("llm.", 0) == 0) apply_set(&root, s);
+  }
   const auto* table = root["llm"].as_table();
   if (table == nullptr) throw InputError(path + ": no [llm] table");
   for (const auto& [key, _] : root) {
@@ -573,8 +576,8 @@ llm::Settings load_llm_settings(const std::string& path) {
   return s;
 }
 
-void use_llm(TrainConfig* config, const std::string& llm_config_path) {
-  config->llm = load_llm_settings(llm_config_path);
+void use_llm(TrainConfig* config, const std::string& llm_config_path, const std::vector<std::string>& sets) {
+  config->llm = load_llm_settings(llm_config_path, sets);
   config->expert.kind = "llm";
 }
 

@@ -123,10 +123,13 @@ TrainConfig load_run_config(const std::string& run_dir);
 // InputError when no predictor is named anywhere.
 safety::ShieldOptions offline_shield_options(const TrainConfig* run, const std::string& predictor, double threshold);
 // Switches `config`'s expert to the LLM of `llm_config_path` (a file with
-// an [llm] table, e.g. configs/llm/ollama.toml). Throws InputError.
-void use_llm(TrainConfig* config, const std::string& llm_config_path);
-// The [llm] table of a file. Throws InputError naming the file and key.
-llm::Settings load_llm_settings(const std::string& path);
+// an [llm] table, e.g. configs/llm/ollama.toml); the "llm.KEY=VALUE" items
+// of `sets` override the file's keys (the other items are ignored here).
+// Throws InputError.
+void use_llm(TrainConfig* config, const std::string& llm_config_path, const std::vector<std::string>& sets = {});
+// The [llm] table of a file, with the "llm.KEY=VALUE" items of `sets` applied.
+// Throws InputError naming the file and key.
+llm::Settings load_llm_settings(const std::string& path, const std::vector<std::string>& sets = {});
 
 // The fully resolved config as TOML, every default written out. Parsing it
 // gives the same config.

@@ -101,5 +101,18 @@ TEST(LlmTrainTest, ARejectedKeyStopsTheRunWithAClearError) {
   EXPECT_TRUE(std::filesystem::exists(dir.file("run/summary.json")));
 }
 
+TEST(LlmTrainTest, AnLlmSetOverridesTheLlmFilesKey) {
+  // how the experiment gives every run its own response cache
+  ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
+  StubServer server;
+  TempDir dir;
+  std::vector<std::string> args = train_args(write_llm_config(dir, server), dir.file("run"));
+  args.insert(args.end(), {"--set", "llm.cache_path=\"" + dir.file("own-cache.sqlite") + "\""});
+  const RunResult r = run_sarad(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir.file("own-cache.sqlite")));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("cache.sqlite")));
+}
+
 }  // namespace
 }  // namespace sarad::testing

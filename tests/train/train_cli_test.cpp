@@ -65,14 +65,16 @@ TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
             json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
 }
 
-TEST(ResumeTest, SigintEndsCleanlyWithACheckpoint) {
+// SIGINT (Ctrl-C) and SIGTERM (a cluster's preemption) stop a run at a
+// final checkpoint with status 128 + the signal; the run resumes from it.
+void expect_clean_stop_on(int signal) {
   testing::TempDir dir;
   const pid_t pid = testing::spawn_sarad({"train", "--steps", "100000", "--set", "run.checkpoint_interval=500",
                                           "--out", dir.file("run")},
                                          dir.path());
   ASSERT_TRUE(testing::wait_for_file(dir.file("run/checkpoints/latest.ckpt"), 60));
-  ::kill(pid, SIGINT);
-  EXPECT_EQ(testing::wait_exit(pid), 130);
+  ::kill(pid, signal);
+  EXPECT_EQ(testing::wait_exit(pid), 128 + signal);
   const json summary = json::parse(testing::read_text(dir.file("run/summary.json")));
   EXPECT_TRUE(summary["interrupted"].get<bool>());
   const int64_t stopped = summary["steps"];
@@ -81,6 +83,10 @@ TEST(ResumeTest, SigintEndsCleanlyWithACheckpoint) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_EQ(json::parse(testing::read_text(dir.file("run/summary.json")))["steps"], stopped + 300);
 }
+
+TEST(ResumeTest, SigintEndsCleanlyWithACheckpoint) { expect_clean_stop_on(SIGINT); }
+
+TEST(ResumeTest, SigtermEndsCleanlyWithACheckpoint) { expect_clean_stop_on(SIGTERM); }
 
 TEST(TrainCliTest, BadConfigsAreNamed) {
   testing::TempDir dir;
