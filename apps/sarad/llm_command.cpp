@@ -1,9 +1,14 @@
 // sarad llm ping: one tiny request to check an LLM config end to end.
+// sarad llm decide: the LLM expert on fixed scenes, its decisions counted.
 #include <cstdio>
 #include <memory>
 
+#include <nlohmann/json.hpp>
+
 #include "apps/sarad/commands.h"
 #include "base/error.h"
+#include "expert/llm_expert.h"
+#include "sim/highway_env.h"
 #include "llm/client.h"
 #include "llm/logprobs.h"
 #include "train/config.h"
@@ -38,6 +43,44 @@ void run_ping(const std::string& config_path) {
   std::printf("logprobs %s\n", logprobs.c_str());
 }
 
+struct DecideOptions {
+  std::string config;
+  int scenes = 50;
+  uint64_t seed = 3000000;
+  std::string env = "sarad";
+};
+
+// Scene i: reset(seed + i), then i % 4 IDLE steps (scenes in motion, not
+// only first frames). Prints the decisions by source, parse mode and
+// fallback reason, and the latency, as JSON.
+void run_decide(const DecideOptions& o) {
+  if (o.scenes < 1) throw InputError("--scenes: must be >= 1");
+  const llm::Settings settings = train::load_llm_settings(o.config);
+  llm::Client client(settings);
+  expert::LlmExpert expert(client, expert::RuleExpertOptions{});
+  sim::HighwayEnv env(sim::make_preset(o.env));
+  expert::DecisionTally tally;
+  double latency = 0;
+  int unavailable = 0;
+  for (int i = 0; i < o.scenes; ++i) {
+    env.reset(o.seed + static_cast<uint64_t>(i));
+    for (int k = 0; k < i % 4; ++k) {
+      if (env.step(sim::kIdle).terminated) break;  // rare: the scene as the crash left it
+    }
+    const expert::Decision d = expert.decide(expert::context_of(env, 0));
+    unavailable += !env.available_actions().contains(d.action);
+    latency += d.latency_s;
+    tally.add(d);
+  }
+  nlohmann::json j = nlohmann::json::parse(tally.to_json());
+  j["scenes"] = o.scenes;
+  j["model"] = settings.model;
+  j["response_format"] = settings.response_format;
+  j["unavailable_actions"] = unavailable;
+  j["mean_latency_s"] = latency / o.scenes;
+  std::printf("%s\n", j.dump(2).c_str());
+}
+
 }  // namespace
 
 void register_llm_command(CLI::App& app) {
@@ -47,6 +90,13 @@ void register_llm_command(CLI::App& app) {
   CLI::App* ping = llm->add_subcommand("ping", "Send one tiny request; print the model, the latency and whether logprobs work");
   ping->add_option("--config", *config, "LLM config (configs/llm/*.toml)")->required();
   ping->callback([config] { run_ping(*config); });
+  auto decide = std::make_shared<DecideOptions>();
+  CLI::App* cmd = llm->add_subcommand("decide", "The LLM expert decides fixed scenes; prints its decisions by source, parse mode and fallback reason");
+  cmd->add_option("--config", decide->config, "LLM config (configs/llm/*.toml)")->required();
+  cmd->add_option("--scenes", decide->scenes, "Scenes: reset(seed + i), then i % 4 IDLE steps")->capture_default_str();
+  cmd->add_option("--seed", decide->seed, "Seed of the first scene")->capture_default_str();
+  cmd->add_option("--env", decide->env, "Env preset")->capture_default_str();
+  cmd->callback([decide] { run_decide(*decide); });
 }
 
 }  // namespace sarad::cli

@@ -32,8 +32,9 @@ std::string reask_text(const ParsedAnswer& parsed, const sim::AvailableActions& 
          "`Response to user:#### <id>` where <id> is one of " + ids + ".";
 }
 
-// The text after "Lesson:" up to the end of its line.
+// A structured answer's "lesson", or the text after "Lesson:" up to the end of its line.
 std::string lesson_of(const std::string& answer) {
+  if (std::string lesson = json_text_field(answer, "lesson"); !lesson.empty()) return lesson;
   const size_t at = answer.rfind("Lesson:");
   if (at == std::string::npos) return "";
   const size_t begin = at + 7;
@@ -83,6 +84,16 @@ Decision LlmExpert::fallback(const DecisionContext& context, const std::string& 
   return d;
 }
 
+llm::ChatRequest LlmExpert::request(std::vector<llm::Message> messages, std::optional<int> max_tokens,
+                                     const sim::AvailableActions& available, const char* text_field) const {
+  llm::ChatRequest r{std::move(messages), max_tokens, 0, ""};
+  if (client_.settings().response_format == "json_schema") {
+    r.response_schema = answer_schema(available, text_field);
+    r.response_schema_name = std::string("driving_") + text_field;
+  }
+  return r;
+}
+
 std::vector<Decision> LlmExpert::decide_batch(const std::vector<DecisionContext>& contexts) {
   const size_t n = contexts.size();
   std::vector<std::vector<llm::Message>> prompts(n);
@@ -91,7 +102,7 @@ std::vector<Decision> LlmExpert::decide_batch(const std::vector<DecisionContext>
     const DecisionContext& c = contexts[i];
     const std::vector<FewShot> shots = few_shots_ ? few_shots_(c) : std::vector<FewShot>{};
     prompts[i] = decision_prompt(scene::scene_description(*c.config, c.state), scene::available_actions_text(c.available), shots);
-    answers[i] = client_.submit({prompts[i], std::nullopt, 0});
+    answers[i] = client_.submit(request(prompts[i], std::nullopt, c.available, "reason"));
   }
   std::vector<Decision> out(n);
   std::vector<ParsedAnswer> parsed(n);
@@ -131,7 +142,7 @@ std::vector<Decision> LlmExpert::decide_batch(const std::vector<DecisionContext>
     std::vector<llm::Message> again = prompts[i];
     again.push_back({"assistant", texts[i]});
     again.push_back({"user", reask_text(parsed[i], contexts[i].available)});
-    reasks[i] = client_.submit({again, options_.reask_max_tokens, 0});
+    reasks[i] = client_.submit(request(again, options_.reask_max_tokens, contexts[i].available, "reason"));
     out[i].reasked = true;
   }
   for (size_t i = 0; i < n; ++i) {
@@ -154,9 +165,10 @@ std::optional<Reflection> LlmExpert::reflect(const CollisionContext& context) {
   if (context.frames.empty()) return std::nullopt;
   const int decisive = decisive_frame(context);
   try {
-    const llm::Completion c = client_.chat({reflection_prompt(context, decisive), options_.reflection_max_tokens, 0});
     if (!scratch_ || scratch_->config() != *context.config) scratch_ = std::make_unique<sim::HighwayEnv>(*context.config);
     scratch_->restore(context.frames[static_cast<size_t>(decisive)]);
+    const llm::Completion c = client_.chat(
+        request(reflection_prompt(context, decisive), options_.reflection_max_tokens, scratch_->available_actions(), "lesson"));
     const ParsedAnswer p = parse_answer(c.text, scratch_->available_actions(), c.finish_reason == "length");
     if (p.action) {
       if (*p.action == context.actions[static_cast<size_t>(decisive)]) return std::nullopt;

@@ -1,6 +1,7 @@
 #include "expert/prompt.h"
 
 #include <cctype>
+#include <nlohmann/json.hpp>
 #include <regex>
 
 namespace sarad::expert {
@@ -41,6 +42,7 @@ std::optional<int> whole_integer(const std::string& text) {
 
 const char* parse_mode_name(ParseMode m) {
   switch (m) {
+    case ParseMode::kJson: return "json";
     case ParseMode::kDelimiter: return "delimiter";
     case ParseMode::kResponsePattern: return "response-pattern";
     case ParseMode::kLastDigit: return "last-digit";
@@ -68,6 +70,33 @@ std::vector<llm::Message> decision_prompt(const std::string& description, const 
   return messages;
 }
 
+std::string answer_schema(const sim::AvailableActions& available, const std::string& text_field) {
+  nlohmann::json ids = nlohmann::json::array();
+  for (int a : available) ids.push_back(a);
+  // "action" first: a grammar-constrained server writes the properties in this order
+  const nlohmann::json schema = {
+      {"type", "object"},
+      {"properties", {{"action", {{"type", "integer"}, {"enum", ids}}}, {text_field, {{"type", "string"}, {"maxLength", 300}}}}},
+      {"required", {"action", text_field}},
+      {"additionalProperties", false}};
+  return schema.dump();
+}
+
+namespace {
+
+// The answer as a JSON object, or null.
+nlohmann::json json_object_of(const std::string& answer) {
+  const nlohmann::json j = nlohmann::json::parse(answer, nullptr, false);
+  return j.is_object() ? j : nlohmann::json();
+}
+
+}  // namespace
+
+std::string json_text_field(const std::string& answer, const std::string& field) {
+  const nlohmann::json j = json_object_of(answer);
+  return j.is_object() && j.contains(field) && j[field].is_string() ? j[field].get<std::string>() : "";
+}
+
 ParsedAnswer parse_answer(const std::string& answer, const sim::AvailableActions& available, bool truncated) {
   ParsedAnswer out;
   if (truncated) {
@@ -75,9 +104,14 @@ ParsedAnswer parse_answer(const std::string& answer, const sim::AvailableActions
     return out;
   }
   std::optional<int> id;
+  // 0. a structured answer's "action"
+  if (const nlohmann::json j = json_object_of(answer); j.is_object() && j.contains("action") && j["action"].is_number_integer()) {
+    id = j["action"].get<int>();
+    out.mode = ParseMode::kJson;
+  }
   // 1. the integer after the last ####
   const size_t hashes = answer.rfind("####");
-  if (hashes != std::string::npos) {
+  if (!id && hashes != std::string::npos) {
     const std::string tail = trim(answer.substr(hashes + 4));
     if ((id = whole_integer(tail))) out.mode = ParseMode::kDelimiter;
     if (!id && tail.find('<') != std::string::npos && tail.find('>') != std::string::npos &&

@@ -4,8 +4,9 @@
 // The prompt puts its fixed system head first so servers can reuse the KV
 // prefix, then one user/assistant pair per retrieved memory, then the current
 // scene. The answer must end with "Response to user:#### <id>"; parsing tries
-// that delimiter, then the "Response to user" pattern, then the last
-// standalone 0-4, and rejects ids that are not available.
+// a JSON object's "action" (structured output), that delimiter, then the
+// "Response to user" pattern, then the last standalone 0-4, and rejects ids
+// that are not available.
 #pragma once
 
 #include <optional>
@@ -30,8 +31,16 @@ std::vector<llm::Message> decision_prompt(const std::string& description, const 
 // The user turn of the current scene alone (stored as a memory's question).
 std::string decision_question(const std::string& description, const std::string& actions);
 
-// How an action was found in an answer.
-enum class ParseMode { kDelimiter, kResponsePattern, kLastDigit, kFailed };
+// The JSON schema of an answer under [llm] response_format = "json_schema":
+// {"action": one of the available ids, `text_field`: a short string}
+// ("reason" for decisions, "lesson" for reflections).
+std::string answer_schema(const sim::AvailableActions& available, const std::string& text_field);
+// The string `field` of an answer that is a JSON object, "" otherwise.
+std::string json_text_field(const std::string& answer, const std::string& field);
+
+// How an action was found in an answer: a structured (JSON) answer's
+// "action", else the text chain below.
+enum class ParseMode { kJson, kDelimiter, kResponsePattern, kLastDigit, kFailed };
 const char* parse_mode_name(ParseMode m);
 
 struct ParsedAnswer {

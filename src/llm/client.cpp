@@ -285,6 +285,11 @@ Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   body["max_tokens"] = request.max_tokens.value_or(settings_.max_tokens);
   body["stream"] = false;
   if (settings_.seed) body["seed"] = *settings_.seed;
+  if (!request.response_schema.empty()) {
+    body["response_format"] = {{"type", "json_schema"},
+                               {"json_schema", {{"name", request.response_schema_name}, {"strict", true},
+                                                {"schema", json::parse(request.response_schema)}}}};
+  }
   if (request.top_logprobs > 0) {
     body["logprobs"] = true;
     body["top_logprobs"] = request.top_logprobs;

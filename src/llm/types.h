@@ -21,6 +21,10 @@ struct ChatRequest {
   std::optional<int> max_tokens;  // unset: the settings' max_tokens
   int top_logprobs = 0;           // > 0: ask for logprobs with this many alternatives
   std::string model;              // "" = the settings' model
+  // OpenAI structured output: a JSON schema the answer must follow
+  // (response_format {"type": "json_schema", ...}); "" = free text.
+  std::string response_schema;
+  std::string response_schema_name = "answer";
 };
 
 // One generated token and its most likely alternatives (natural-log probabilities).

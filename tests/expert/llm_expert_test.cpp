@@ -3,6 +3,8 @@
 // and reflection.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "expert/llm_expert.h"
 #include "llm/client.h"
 #include "sim/highway_env.h"
@@ -190,6 +192,39 @@ TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
     EXPECT_EQ(fallback->source, ActionSource::kFallback);
     EXPECT_EQ(fallback->corrected_action, rule->corrected_action);
   }
+}
+
+TEST(LlmExpertStructuredOutput, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAnswer) {
+  StubServer server;
+  llm::Settings settings = settings_for(server);
+  settings.response_format = "json_schema";
+  llm::Client client(settings);
+  LlmExpert expert(client, {});
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  const DecisionContext context = left_lane_context(&env);
+  server.script({answer(R"({"action": 4, "reason": "the leader is close"})"), answer(R"({"action": 0, "reason": "x"})")});
+  const Decision d = expert.decide(context);
+  EXPECT_EQ(d.action, sim::kSlower);
+  EXPECT_EQ(d.parse_mode, "json");
+  const nlohmann::json body = nlohmann::json::parse(server.bodies().front());
+  const nlohmann::json& format = body["response_format"];
+  EXPECT_EQ(format["type"], "json_schema");
+  std::vector<int> ids = format["json_schema"]["schema"]["properties"]["action"]["enum"].get<std::vector<int>>();
+  std::vector<int> available(context.available.begin(), context.available.end());
+  EXPECT_EQ(ids, available);  // LANE_LEFT is not among them on the leftmost lane
+  // an id the schema did not allow (a server that ignores response_format) is still refused: re-asked
+  const Decision refused = expert.decide(context);
+  EXPECT_TRUE(refused.reasked);
+  EXPECT_NE(refused.action, sim::kLaneLeft);
+}
+
+TEST(LlmExpertStructuredOutput, OffSendsNoResponseFormat) {
+  StubServer server;
+  llm::Client client(settings_for(server));
+  LlmExpert expert(client, {});
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  expert.decide(left_lane_context(&env));
+  EXPECT_FALSE(nlohmann::json::parse(server.bodies().front()).contains("response_format"));
 }
 
 }  // namespace
