@@ -96,3 +96,19 @@ if(SARAD_SLURMCTLD AND SARAD_MUNGED AND Python_EXECUTABLE)
 else()
   message(STATUS "slurm-wlm or munge not found: the Slurm backend tests are left out (tools/install-deps.sh installs them)")
 endif()
+
+# Every LLM path against a real server (labelled: ctest -L llm runs them
+# alone): ctest starts llama.cpp's server with Gemma 3 270M
+# (tools/llm-local.sh, a fixture; its first start installs it) and stops it.
+if(SARAD_LLM_TESTS AND Python_EXECUTABLE)
+  set(SARAD_LLM_DIR ${CMAKE_BINARY_DIR}/llm-server)
+  add_test(NAME llm.start COMMAND ${PROJECT_SOURCE_DIR}/tools/llm-local.sh start ${SARAD_LLM_DIR})
+  add_test(NAME llm.stop COMMAND ${PROJECT_SOURCE_DIR}/tools/llm-local.sh stop ${SARAD_LLM_DIR})
+  set_tests_properties(llm.start PROPERTIES FIXTURES_SETUP llm_server RESOURCE_LOCK llm LABELS llm TIMEOUT 3600)
+  set_tests_properties(llm.stop PROPERTIES FIXTURES_CLEANUP llm_server RESOURCE_LOCK llm LABELS llm)
+  add_test(NAME llm.real_server
+           COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/llm/test_real_llm.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/llm)
+  set_tests_properties(llm.real_server PROPERTIES FIXTURES_REQUIRED llm_server RESOURCE_LOCK llm LABELS llm TIMEOUT 3600
+                       ENVIRONMENT "SARAD_BINARY=$<TARGET_FILE:sarad>;SARAD_LLM_DIR=${SARAD_LLM_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

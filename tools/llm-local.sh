@@ -56,10 +56,11 @@ start() {
   install
   local port
   port=$(free_port)
-  # one request at a time (llama-cpp-python serves one), fixed seed, logits for logprobs;
-  # its own session: it outlives the shell that started it
+  # One request at a time (llama-cpp-python serves one), a fixed seed, logits
+  # for logprobs, the GGUF's own chat template (llama-cpp-python's "gemma"
+  # format drops system messages); its own session: it outlives the shell.
   setsid "$venv/bin/python" -m llama_cpp.server --model "$model" --model_alias gemma-3-270m --host 127.0.0.1 --port "$port" \
-    --n_ctx 4096 --n_threads "$(nproc)" --seed 0 --chat_format gemma --logits_all true \
+    --n_ctx 4096 --n_threads "$(nproc)" --seed 0 --logits_all true \
     > "$dir/server.log" 2>&1 &
   echo $! > "$dir/server.pid"
   echo "$port" > "$dir/port"

@@ -52,7 +52,7 @@ class LlmExpert : public Expert {
 
  private:
   Decision fallback(const DecisionContext& context, const std::string& reason);
-  // A chat request; with [llm] response_format = "json_schema" it asks for
+  // A chat request; with an [llm] response_format other than "off" it asks for
   // {"action": an available id, text_field: ...}.
   llm::ChatRequest request(std::vector<llm::Message> messages, std::optional<int> max_tokens,
                            const sim::AvailableActions& available, const char* text_field) const;

@@ -73,10 +73,12 @@ std::vector<llm::Message> decision_prompt(const std::string& description, const 
 std::string answer_schema(const sim::AvailableActions& available, const std::string& text_field) {
   nlohmann::json ids = nlohmann::json::array();
   for (int a : available) ids.push_back(a);
-  // "action" first: a grammar-constrained server writes the properties in this order
+  // "action" first: a grammar-constrained server writes the properties in
+  // this order, so even an answer cut at max_tokens names its action. No
+  // maxLength: llama.cpp unrolls it into a grammar too deep to parse.
   const nlohmann::json schema = {
       {"type", "object"},
-      {"properties", {{"action", {{"type", "integer"}, {"enum", ids}}}, {text_field, {{"type", "string"}, {"maxLength", 300}}}}},
+      {"properties", {{"action", {{"type", "integer"}, {"enum", ids}}}, {text_field, {{"type", "string"}}}}},
       {"required", {"action", text_field}},
       {"additionalProperties", false}};
   return schema.dump();
@@ -99,15 +101,21 @@ std::string json_text_field(const std::string& answer, const std::string& field)
 
 ParsedAnswer parse_answer(const std::string& answer, const sim::AvailableActions& available, bool truncated) {
   ParsedAnswer out;
-  if (truncated) {
-    out.reason = out.failure = "truncated";
-    return out;
-  }
   std::optional<int> id;
-  // 0. a structured answer's "action"
+  // 0. a structured answer's "action": the whole object, or (cut at
+  // max_tokens) the {"action": N prefix the schema puts first
+  static const std::regex structured(R"(^\s*\{\s*"action"\s*:\s*([0-9]+))");
+  std::smatch prefix;
   if (const nlohmann::json j = json_object_of(answer); j.is_object() && j.contains("action") && j["action"].is_number_integer()) {
     id = j["action"].get<int>();
     out.mode = ParseMode::kJson;
+  } else if (std::regex_search(answer, prefix, structured)) {
+    id = std::stoi(prefix[1].str());
+    out.mode = ParseMode::kJson;
+  }
+  if (!id && truncated) {
+    out.reason = out.failure = "truncated";
+    return out;
   }
   // 1. the integer after the last ####
   const size_t hashes = answer.rfind("####");

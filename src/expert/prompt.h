@@ -31,7 +31,7 @@ std::vector<llm::Message> decision_prompt(const std::string& description, const 
 // The user turn of the current scene alone (stored as a memory's question).
 std::string decision_question(const std::string& description, const std::string& actions);
 
-// The JSON schema of an answer under [llm] response_format = "json_schema":
+// The JSON schema of a structured answer ([llm] response_format):
 // {"action": one of the available ids, `text_field`: a short string}
 // ("reason" for decisions, "lesson" for reflections).
 std::string answer_schema(const sim::AvailableActions& available, const std::string& text_field);

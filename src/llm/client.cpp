@@ -286,9 +286,11 @@ Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   body["stream"] = false;
   if (settings_.seed) body["seed"] = *settings_.seed;
   if (!request.response_schema.empty()) {
-    body["response_format"] = {{"type", "json_schema"},
-                               {"json_schema", {{"name", request.response_schema_name}, {"strict", true},
-                                                {"schema", json::parse(request.response_schema)}}}};
+    const json schema = json::parse(request.response_schema);
+    body["response_format"] =
+        settings_.response_format == "json_object"
+            ? json{{"type", "json_object"}, {"schema", schema}}  // llama-cpp-python's server
+            : json{{"type", "json_schema"}, {"json_schema", {{"name", request.response_schema_name}, {"strict", true}, {"schema", schema}}}};
   }
   if (request.top_logprobs > 0) {
     body["logprobs"] = true;

@@ -32,9 +32,11 @@ struct Settings {
   std::string cache_path = "llm-cache.sqlite";  // relative paths are taken from the working directory
   bool decision_log = true;            // write decisions.jsonl in LLM runs
   std::string predictor_model;         // the yes/no collision model (safety's `llm` predictor), "" = none
-  // "json_schema": decisions and reflections ask for OpenAI's structured
-  // output (response_format json_schema: the action an enum of the available
-  // ids), as vLLM and llama.cpp implement it; "off": free text, parsed.
+  // Structured answers for decisions and reflections (the action an enum of
+  // the available ids): "json_schema" sends OpenAI's response_format
+  // {"type": "json_schema", ...} (OpenAI, vLLM, llama.cpp's llama-server);
+  // "json_object" sends {"type": "json_object", "schema": ...}
+  // (llama-cpp-python's server, which refuses the other); "off": free text, parsed.
   std::string response_format = "off";
 };
 

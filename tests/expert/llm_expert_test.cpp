@@ -218,6 +218,20 @@ TEST(LlmExpertStructuredOutput, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAns
   EXPECT_NE(refused.action, sim::kLaneLeft);
 }
 
+TEST(LlmExpertStructuredOutput, JsonObjectSendsLlamaCppPythonsForm) {
+  StubServer server;
+  llm::Settings settings = settings_for(server);
+  settings.response_format = "json_object";
+  llm::Client client(settings);
+  LlmExpert expert(client, {});
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  server.script({answer(R"({"action": 1, "reason": "keep"})")});
+  EXPECT_EQ(expert.decide(left_lane_context(&env)).parse_mode, "json");
+  const nlohmann::json format = nlohmann::json::parse(server.bodies().front())["response_format"];
+  EXPECT_EQ(format["type"], "json_object");
+  EXPECT_EQ(format["schema"]["required"], nlohmann::json::parse(R"(["action", "reason"])"));
+}
+
 TEST(LlmExpertStructuredOutput, OffSendsNoResponseFormat) {
   StubServer server;
   llm::Client client(settings_for(server));

@@ -1,6 +1,8 @@
 // The LLM expert's prompt layout and its answer parser, on scripted answers.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "expert/prompt.h"
 
 namespace sarad::expert {
@@ -52,6 +54,27 @@ TEST(ParseAnswerTest, RejectsWhatCannotBeExecuted) {
   const ParsedAnswer cut = parse("Response to user:#### 1", /*truncated=*/true);
   EXPECT_FALSE(cut.action.has_value());
   EXPECT_EQ(cut.failure, "truncated");
+}
+
+TEST(ParseAnswerTest, ReadsStructuredAnswersEvenWhenCutShort) {
+  const ParsedAnswer whole = parse(R"({"action": 3, "reason": "the lane ahead is free"})");
+  EXPECT_EQ(whole.action, 3);
+  EXPECT_EQ(whole.mode, ParseMode::kJson);
+  // the schema puts "action" first, so an answer cut at max_tokens still names it
+  const ParsedAnswer cut = parse(R"({"action": 4, "reason": "the leader brakes and the gap is sh)", /*truncated=*/true);
+  EXPECT_EQ(cut.action, 4);
+  EXPECT_EQ(cut.mode, ParseMode::kJson);
+  EXPECT_EQ(parse(R"({"action": 2, "reason": "go right"})").failure, "unavailable action 2 (LANE_RIGHT)");
+  EXPECT_EQ(json_text_field(R"({"action": 1, "lesson": "Keep a longer gap."})", "lesson"), "Keep a longer gap.");
+  EXPECT_EQ(json_text_field("Lesson: not JSON", "lesson"), "");
+}
+
+TEST(AnswerSchemaTest, OffersOnlyTheAvailableActions) {
+  const sim::AvailableActions available = all_but_right();
+  const nlohmann::json schema = nlohmann::json::parse(answer_schema(available, "reason"));
+  EXPECT_EQ(schema["properties"]["action"]["enum"].get<std::vector<int>>(), std::vector<int>(available.begin(), available.end()));
+  EXPECT_EQ(schema["required"], nlohmann::json::parse(R"(["action", "reason"])"));
+  EXPECT_EQ(schema["additionalProperties"], false);
 }
 
 }  // namespace

@@ -1,0 +1,96 @@
+"""Every LLM path of sarad against a real server: llama.cpp's (llama-cpp-python) with Gemma 3 270M.
+
+ctest starts the server (tools/llm-local.sh, a fixture) before these tests and stops it after
+them; SARAD_LLM_DIR holds its llm.toml (configs/llm/local-gemma.toml with the port). Answers of
+a real model are not deterministic across machines; the assertions are about what sarad does
+with them (every decision an available action or a counted fallback, the cache, the report).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import re
+import subprocess
+
+import pytest
+
+SOURCE = pathlib.Path(__file__).resolve().parents[2]
+SARAD = os.environ["SARAD_BINARY"]
+SERVER_CONFIG = pathlib.Path(os.environ["SARAD_LLM_DIR"]) / "llm.toml"
+PARSE_FAILURES = {"no action", "out of range", "unavailable", "placeholder", "truncated"}
+
+
+def sarad(*args) -> subprocess.CompletedProcess:
+    done = subprocess.run([SARAD, *map(str, args)], capture_output=True, text=True, timeout=1800)
+    assert done.returncode == 0, done.stderr + done.stdout
+    return done
+
+
+def llm_config(tmp_path: pathlib.Path, response_format: str, cache: pathlib.Path | None = None) -> pathlib.Path:
+    """The server's config with a response format and a cache of the test's own."""
+    text = SERVER_CONFIG.read_text()
+    text = re.sub(r'cache_path = ".*"', f'cache_path = "{cache or tmp_path / "cache.sqlite"}"', text)
+    text = re.sub(r"^response_format = .*\n", "", text, flags=re.M)
+    path = tmp_path / f"llm-{response_format}.toml"
+    path.write_text(text + f'response_format = "{response_format}"\n')
+    return path
+
+
+def test_ping_reports_the_model_the_latency_and_logprobs(tmp_path):
+    out = sarad("llm", "ping", "--config", llm_config(tmp_path, "off")).stdout
+    assert re.search(r"^model +\S+", out, re.M), out
+    assert re.search(r"^latency +\d+ ms", out, re.M), out
+    assert re.search(r"^logprobs yes", out, re.M), out
+
+
+# structured output in llama-cpp-python's form (its server refuses OpenAI's "json_schema" type)
+STRUCTURED = "json_object"
+
+
+@pytest.mark.parametrize("response_format, scenes", [(STRUCTURED, 50), ("off", 10)])
+def test_the_llm_expert_decides_fixed_scenes(tmp_path, response_format, scenes):
+    out = json.loads(sarad("llm", "decide", "--config", llm_config(tmp_path, response_format), "--scenes", scenes).stdout)
+    print(f"\n{response_format}: {json.dumps(out)}")
+    assert out["decisions"] == scenes and out["unavailable_actions"] == 0
+    by_source = out["by_source"]
+    assert by_source.get("expert", 0) + by_source.get("fallback", 0) == scenes
+    assert sum(out["fallback_reasons"].values()) == by_source.get("fallback", 0)  # every fallback has its reason
+    if response_format == STRUCTURED:
+        assert not PARSE_FAILURES & set(out["fallback_reasons"]), out["fallback_reasons"]
+        assert set(out["by_parse_mode"]) == {"json"}, out["by_parse_mode"]
+
+
+def test_a_training_run_with_the_llm_expert_and_its_rerun_from_the_cache(tmp_path):
+    config = llm_config(tmp_path, STRUCTURED, cache=tmp_path / "shared-cache.sqlite")
+    summaries = []
+    for name in ("first", "second"):
+        sarad("train", "--config", SOURCE / "configs" / "expert-d.toml", "--llm", config, "--steps", 1000,
+              "--set", "run.n_envs=4", "--seed", 0,
+              # the expert decides the 20 warm-up steps, then a share of epsilon over the next 30:
+              # a decision takes seconds on this CPU
+              "--set", "learning_starts=20", "--set", "agent.exploration_fraction=0.05",
+              "--set", "agent.expert_final_eps=0", "--out", tmp_path / name)
+        summaries.append(json.loads((tmp_path / name / "summary.json").read_text()))
+    first, second = summaries
+    assert first["expert"]["kind"] == "llm" and first["expert"]["by_source"].get("expert", 0) > 0
+    assert first["expert"]["reflections"] > 0
+    assert (tmp_path / "first" / "decisions.jsonl").stat().st_size > 0
+    assert (tmp_path / "first" / "reflections.jsonl").stat().st_size > 0
+    assert (tmp_path / "shared-cache.sqlite").stat().st_size > 0
+    print(f"\nfirst run: {json.dumps(first['llm'])}\nsecond run: {json.dumps(second['llm'])}")
+    assert first["llm"]["calls"] > 0
+    assert second["llm"]["cache_hits"] == first["llm"]["calls"] and second["llm"]["requests"] == 0
+
+
+def test_the_llm_collision_predictor_reads_p_yes_from_the_logprobs(tmp_path):
+    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", 350, "--seed", 4, "--out", tmp_path / "data")
+    sarad("fit-predictor", "--kind", "gbdt-lr", "--data", tmp_path / "data", "--out", tmp_path / "gbdt-lr.bin")
+    sarad("fit-predictor", "--kind", "llm", "--llm", llm_config(tmp_path, "off"), "--fallback", tmp_path / "gbdt-lr.bin",
+          "--data", tmp_path / "data", "--out", tmp_path / "llm.bin")
+    report = json.loads((tmp_path / "llm.report.json").read_text())
+    rows = report["rows"]["test"]
+    print(f"\nllm predictor on {rows} test rows: {json.dumps(report['model'])}, fallbacks {report['llm_fallbacks']}")
+    assert rows >= 100
+    assert report["llm_fallbacks"] < rows  # most rows answered from the model's own logprobs
