@@ -328,9 +328,10 @@ void run_experiment(const ExperimentOptions& o, const std::string& backend, cons
   if (backend != "local" && backend != "slurm") throw InputError("--backend: expected local or slurm, got \"" + backend + "\"");
   if (backend == "slurm") check_slurm_submission(o.out, slurm);
   const double start = now_s();
-  save_plan(make_plan(o, false));  // refuses another plan in OUT before anything is fitted or run
+  const Plan unfitted = make_plan(o, false);
+  save_plan(unfitted);  // refuses another plan in OUT before anything is fitted or run
   if (backend == "slurm") {
-    submit_to_slurm(make_plan(o, false), slurm);
+    submit_to_slurm(unfitted, slurm);
     return;
   }
   const Plan plan = make_plan(o, true);

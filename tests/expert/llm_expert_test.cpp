@@ -3,6 +3,7 @@
 // and reflection.
 #include <gtest/gtest.h>
 
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "expert/llm_expert.h"
@@ -194,20 +195,32 @@ TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
   }
 }
 
-TEST(LlmExpertStructuredOutput, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAnswer) {
-  StubServer server;
-  llm::Settings settings = settings_for(server);
-  settings.response_format = "json_schema";
-  llm::Client client(settings);
-  LlmExpert expert(client, {});
-  sim::HighwayEnv env(sim::make_preset("sarad"));
-  const DecisionContext context = left_lane_context(&env);
-  server.script({answer(R"({"action": 4, "reason": "the leader is close"})"), answer(R"({"action": 0, "reason": "x"})")});
+// The LLM expert asking the loopback server with a given [llm] response_format.
+class StructuredOutputTest : public ::testing::Test {
+ protected:
+  LlmExpert& expert_with(const std::string& format) {
+    llm::Settings settings = settings_for(server_);
+    settings.response_format = format;
+    client_ = std::make_unique<llm::Client>(settings);
+    expert_ = std::make_unique<LlmExpert>(*client_, RuleExpertOptions{});
+    return *expert_;
+  }
+  nlohmann::json first_request() const { return nlohmann::json::parse(server_.bodies().front()); }
+
+  StubServer server_;
+  sim::HighwayEnv env_{sim::make_preset("sarad")};
+  std::unique_ptr<llm::Client> client_;
+  std::unique_ptr<LlmExpert> expert_;
+};
+
+TEST_F(StructuredOutputTest, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAnswer) {
+  LlmExpert& expert = expert_with("json_schema");
+  const DecisionContext context = left_lane_context(&env_);
+  server_.script({answer(R"({"action": 4, "reason": "the leader is close"})"), answer(R"({"action": 0, "reason": "x"})")});
   const Decision d = expert.decide(context);
   EXPECT_EQ(d.action, sim::kSlower);
   EXPECT_EQ(d.parse_mode, "json");
-  const nlohmann::json body = nlohmann::json::parse(server.bodies().front());
-  const nlohmann::json& format = body["response_format"];
+  const nlohmann::json format = first_request()["response_format"];
   EXPECT_EQ(format["type"], "json_schema");
   std::vector<int> ids = format["json_schema"]["schema"]["properties"]["action"]["enum"].get<std::vector<int>>();
   std::vector<int> available(context.available.begin(), context.available.end());
@@ -218,27 +231,18 @@ TEST(LlmExpertStructuredOutput, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAns
   EXPECT_NE(refused.action, sim::kLaneLeft);
 }
 
-TEST(LlmExpertStructuredOutput, JsonObjectSendsLlamaCppPythonsForm) {
-  StubServer server;
-  llm::Settings settings = settings_for(server);
-  settings.response_format = "json_object";
-  llm::Client client(settings);
-  LlmExpert expert(client, {});
-  sim::HighwayEnv env(sim::make_preset("sarad"));
-  server.script({answer(R"({"action": 1, "reason": "keep"})")});
-  EXPECT_EQ(expert.decide(left_lane_context(&env)).parse_mode, "json");
-  const nlohmann::json format = nlohmann::json::parse(server.bodies().front())["response_format"];
+TEST_F(StructuredOutputTest, JsonObjectSendsLlamaCppPythonsForm) {
+  LlmExpert& expert = expert_with("json_object");
+  server_.script({answer(R"({"action": 1, "reason": "keep"})")});
+  EXPECT_EQ(expert.decide(left_lane_context(&env_)).parse_mode, "json");
+  const nlohmann::json format = first_request()["response_format"];
   EXPECT_EQ(format["type"], "json_object");
   EXPECT_EQ(format["schema"]["required"], nlohmann::json::parse(R"(["action", "reason"])"));
 }
 
-TEST(LlmExpertStructuredOutput, OffSendsNoResponseFormat) {
-  StubServer server;
-  llm::Client client(settings_for(server));
-  LlmExpert expert(client, {});
-  sim::HighwayEnv env(sim::make_preset("sarad"));
-  expert.decide(left_lane_context(&env));
-  EXPECT_FALSE(nlohmann::json::parse(server.bodies().front()).contains("response_format"));
+TEST_F(StructuredOutputTest, OffSendsNoResponseFormat) {
+  expert_with("off").decide(left_lane_context(&env_));
+  EXPECT_FALSE(first_request().contains("response_format"));
 }
 
 }  // namespace
