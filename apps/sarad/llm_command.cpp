@@ -26,7 +26,11 @@ void run_ping(const std::string& config_path) {
   try {
     answer = client.chat({{{"user", "Reply with the single word yes."}}, 4, 0});
   } catch (const llm::Failure& f) {
-    throw InputError(std::string("ping failed (") + llm::failure_kind_name(f.kind()) + "): " + f.what());
+    const std::string what = std::string("ping failed (") + llm::failure_kind_name(f.kind()) + "): " + f.what();
+    // a key, model or request the server refuses is the config's fault; an
+    // unreachable, failing or throttling server is the machine's
+    if (llm::is_retryable(f.kind())) throw EnvironmentError(what);
+    throw InputError(what);
   }
   std::printf("server   %s\nmodel    %s\nlatency  %.0f ms\nanswer   %s\n", settings.base_url.c_str(),
               answer.model.c_str(), answer.latency_s * 1000, answer.text.c_str());

@@ -114,5 +114,28 @@ TEST(LlmTrainTest, AnLlmSetOverridesTheLlmFilesKey) {
   EXPECT_FALSE(std::filesystem::exists(dir.file("cache.sqlite")));
 }
 
+TEST(LlmPingTest, ReportsTheServerAndTellsBadConfigFromAnUnreachableServer) {
+  ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
+  TempDir dir;
+  {
+    StubServer server;
+    const RunResult ok = run_sarad({"llm", "ping", "--config", write_llm_config(dir, server)});
+    ASSERT_EQ(ok.exit_code, 0) << ok.err;
+    EXPECT_NE(ok.out.find("model    "), std::string::npos) << ok.out;
+    EXPECT_NE(ok.out.find("latency  "), std::string::npos) << ok.out;
+    EXPECT_NE(ok.out.find("logprobs "), std::string::npos) << ok.out;
+    server.set_responder([](const std::string&, const json&) {
+      return StubReply{401, error_reply("InvalidApiKey", "Invalid API-key provided."), "", 0, false};
+    });
+    const RunResult refused = run_sarad({"llm", "ping", "--config", write_llm_config(dir, server)});
+    EXPECT_EQ(refused.exit_code, 2);  // the config's key: bad input
+    EXPECT_NE(refused.err.find("Invalid API-key provided"), std::string::npos) << refused.err;
+  }
+  // the server is gone: the machine's failure
+  const RunResult unreachable = run_sarad({"llm", "ping", "--config", dir.file("llm.toml")});
+  EXPECT_EQ(unreachable.exit_code, 1) << unreachable.err;
+  EXPECT_NE(unreachable.err.find("ping failed (connection)"), std::string::npos) << unreachable.err;
+}
+
 }  // namespace
 }  // namespace sarad::testing
