@@ -53,6 +53,8 @@ class Env {
   std::unique_ptr<sim::HighwayEnv> env_;
 };
 
+// The preset overridden by highway-env's JSON config, checked. Throws InputError.
+sim::EnvConfig config_of(const std::string& preset, const std::string& config_json);
 // The preset's config as highway-env's JSON.
 std::string preset_config_json(const std::string& preset);
 // Throws InputError unless 0 <= action < 5.

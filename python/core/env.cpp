@@ -15,13 +15,6 @@ namespace {
 
 constexpr const char* kStateMagic = "sarad-env-state-v1";
 
-sim::EnvConfig config_of(const std::string& preset, const std::string& config_json) {
-  sim::EnvConfig config = sim::make_preset(preset);
-  sim::apply_config_json(&config, config_json, "config");
-  sim::validate(config);
-  return config;
-}
-
 render::ViewOptions view_of(const sim::EnvConfig& c) {
   render::ViewOptions view;
   view.width = c.screen_width;
@@ -32,6 +25,13 @@ render::ViewOptions view_of(const sim::EnvConfig& c) {
 }
 
 }  // namespace
+
+sim::EnvConfig config_of(const std::string& preset, const std::string& config_json) {
+  sim::EnvConfig config = sim::make_preset(preset);
+  sim::apply_config_json(&config, config_json, "config");
+  sim::validate(config);
+  return config;
+}
 
 std::string preset_config_json(const std::string& preset) { return sim::config_to_json(sim::make_preset(preset)); }
 

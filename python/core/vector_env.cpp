@@ -13,7 +13,7 @@ namespace {
 class VectorEnv {
  public:
   VectorEnv(const std::string& preset, const std::string& config_json, int num_envs, int threads, bool same_step)
-      : vec_(make_config(preset, config_json), checked_count(num_envs), 0, threads,
+      : vec_(config_of(preset, config_json), checked_count(num_envs), 0, threads,
              same_step ? sim::Autoreset::kSameStep : sim::Autoreset::kNextStep),
         same_step_(same_step),
         rows_(vec_.env(0).observation_rows()),
@@ -53,12 +53,6 @@ class VectorEnv {
 
 
  private:
-  static sim::EnvConfig make_config(const std::string& preset, const std::string& config_json) {
-    sim::EnvConfig config = sim::make_preset(preset);
-    sim::apply_config_json(&config, config_json, "config");
-    sim::validate(config);
-    return config;
-  }
   static int checked_count(int num_envs) {
     if (num_envs < 1) throw InputError("num_envs must be >= 1, got " + std::to_string(num_envs));
     return num_envs;

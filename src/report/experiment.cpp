@@ -22,6 +22,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
+#include "base/process.h"
 #include "base/progress.h"
 #include "llm/cache.h"
 #include "render/render.h"
@@ -260,13 +261,9 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
   return md;
 }
 
+// What a shell command prints, trailing blanks removed.
 std::string command_output(const std::string& command) {
-  std::string out;
-  if (FILE* p = ::popen(command.c_str(), "r")) {
-    char buffer[256];
-    while (std::fgets(buffer, sizeof buffer, p)) out += buffer;
-    ::pclose(p);
-  }
+  std::string out = run_command({"sh", "-c", command}).output;
   while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
   return out;
 }

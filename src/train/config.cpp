@@ -552,8 +552,6 @@ safety::ShieldOptions offline_shield_options(const TrainConfig* run, const std::
   if (!predictor.empty()) {
     options.predictor = predictor;
     options.predictor_kind = safety::predictor_file_kind(predictor);  // whatever the named file holds
-  } else if (!run) {
-    options.predictor.clear();
   }
   if (options.predictor.empty())
     throw InputError("--shield all needs --predictor FILE (sarad fit-predictor writes one; the run names none)");
