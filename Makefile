@@ -2,6 +2,9 @@
 # build, and run. Everything else is plain CMake in build/.
 BUILD ?= build
 JOBS ?= $(shell nproc)
+# The real-LLM tests (llama.cpp's server with Gemma 3 270M from PyPI, built
+# once into ~/.cache/sarad/llm-local): make test LLM_TESTS=OFF leaves them out.
+LLM_TESTS ?= ON
 
 .PHONY: deps build python run test python-install-check bench clean
 
@@ -9,7 +12,7 @@ deps:
 	./tools/install-deps.sh
 
 build: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DSARAD_LLM_TESTS=$(LLM_TESTS)
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The Python package laid out in build/python (PYTHONPATH=build/python).
@@ -24,7 +27,8 @@ RUN_DIR ?= runs/quickstart-$(shell date +%Y%m%d-%H%M%S)
 run: build
 	$(BUILD)/sarad experiment --variants dqn,sarad-g,sarad-dg,sarad-dgh,sarad-dlh --seeds 1 --steps 40000 --jobs 2 --out $(RUN_DIR)
 
-# The whole suite (the Python package's tests included), then the simulator
+# The whole suite (the Python package's tests and, with LLM_TESTS=ON, the
+# real-LLM tests included: ctest starts the server), then the simulator
 # side alone without LibTorch (-DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF:
 # sim, scene, render, `sarad sim`, their tests), then `pip install .`.
 test: build

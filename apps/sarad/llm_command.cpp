@@ -1,5 +1,7 @@
 // sarad llm ping: one tiny request to check an LLM config end to end.
 // sarad llm decide: the LLM expert on fixed scenes, its decisions counted.
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <memory>
 
@@ -7,6 +9,7 @@
 
 #include "apps/sarad/commands.h"
 #include "base/error.h"
+#include "base/quantile.h"
 #include "expert/llm_expert.h"
 #include "sim/highway_env.h"
 #include "llm/client.h"
@@ -36,7 +39,8 @@ void run_ping(const std::string& config_path) {
               answer.model.c_str(), answer.latency_s * 1000, answer.text.c_str());
   std::string logprobs = "no (the server sent none)";
   try {
-    const llm::Completion probe = client.chat({{{"user", "Is the sky blue? Answer yes or no."}}, 1, 5});
+    // the collision predictor's model: the one that must give logprobs
+    const llm::Completion probe = client.chat({{{"user", "Is the sky blue? Answer yes or no."}}, 1, 5, settings.predictor_model});
     if (!probe.logprobs.empty() && !probe.logprobs.front().top.empty()) {
       const auto p = llm::yes_probability(probe);
       logprobs = p ? "yes (P(yes) = " + std::to_string(p->p_yes) + ")" : "yes (no yes/no token among them)";
@@ -50,38 +54,60 @@ void run_ping(const std::string& config_path) {
 struct DecideOptions {
   std::string config;
   int scenes = 50;
+  int batch = 1;  // scenes decided together, as n_envs envs in the training lockstep
   uint64_t seed = 3000000;
   std::string env = "sarad";
 };
 
 // Scene i: reset(seed + i), then i % 4 IDLE steps (scenes in motion, not
-// only first frames). Prints the decisions by source, parse mode and
-// fallback reason, and the latency, as JSON.
+// only first frames); `batch` scenes at a time through decide_batch, the
+// training lockstep. Always asks the server (no cache). Prints the
+// decisions by source, parse mode and fallback reason, the latency per
+// decision (mean, p50, p95 [s]), the prompt tokens per request and the
+// decisions per second, as JSON.
 void run_decide(const DecideOptions& o) {
   if (o.scenes < 1) throw InputError("--scenes: must be >= 1");
-  const llm::Settings settings = train::load_llm_settings(o.config);
+  if (o.batch < 1) throw InputError("--batch: must be >= 1");
+  llm::Settings settings = train::load_llm_settings(o.config);
+  settings.cache_mode = llm::CacheMode::kOff;
   llm::Client client(settings);
   expert::LlmExpert expert(client, expert::RuleExpertOptions{});
-  sim::HighwayEnv env(sim::make_preset(o.env));
+  std::vector<std::unique_ptr<sim::HighwayEnv>> envs;
+  for (int b = 0; b < std::min(o.batch, o.scenes); ++b) envs.push_back(std::make_unique<sim::HighwayEnv>(sim::make_preset(o.env)));
   expert::DecisionTally tally;
-  double latency = 0;
+  std::vector<double> latency_s;
   int unavailable = 0;
-  for (int i = 0; i < o.scenes; ++i) {
-    env.reset(o.seed + static_cast<uint64_t>(i));
-    for (int k = 0; k < i % 4; ++k) {
-      if (env.step(sim::kIdle).terminated) break;  // rare: the scene as the crash left it
+  const auto start = std::chrono::steady_clock::now();
+  for (int first = 0; first < o.scenes; first += o.batch) {
+    std::vector<expert::DecisionContext> contexts;
+    for (int i = first; i < std::min(first + o.batch, o.scenes); ++i) {
+      sim::HighwayEnv& env = *envs[static_cast<size_t>(i - first)];
+      env.reset(o.seed + static_cast<uint64_t>(i));
+      for (int k = 0; k < i % 4; ++k) {
+        if (env.step(sim::kIdle).terminated) break;  // rare: the scene as the crash left it
+      }
+      contexts.push_back(expert::context_of(env, 0));
     }
-    const expert::Decision d = expert.decide(expert::context_of(env, 0));
-    unavailable += !env.available_actions().contains(d.action);
-    latency += d.latency_s;
-    tally.add(d);
+    const std::vector<expert::Decision> decisions = expert.decide_batch(contexts);
+    for (size_t k = 0; k < decisions.size(); ++k) {
+      unavailable += !envs[k]->available_actions().contains(decisions[k].action);
+      latency_s.push_back(decisions[k].latency_s);
+      tally.add(decisions[k]);
+    }
   }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const llm::StatsSnapshot stats = client.stats();
   nlohmann::json j = nlohmann::json::parse(tally.to_json());
   j["scenes"] = o.scenes;
+  j["batch"] = o.batch;
   j["model"] = settings.model;
   j["response_format"] = settings.response_format;
   j["unavailable_actions"] = unavailable;
-  j["mean_latency_s"] = latency / o.scenes;
+  double total = 0;
+  for (double l : latency_s) total += l;
+  j["latency_s"] = {{"mean", total / o.scenes}, {"p50", quantile(latency_s, 0.5)}, {"p95", quantile(latency_s, 0.95)}};
+  j["prompt_tokens_per_request"] = stats.requests ? static_cast<double>(stats.prompt_tokens) / static_cast<double>(stats.requests) : 0.0;
+  j["decisions_per_s"] = o.scenes / seconds;
   std::printf("%s\n", j.dump(2).c_str());
 }
 
@@ -95,9 +121,10 @@ void register_llm_command(CLI::App& app) {
   ping->add_option("--config", *config, "LLM config (configs/llm/*.toml)")->required();
   ping->callback([config] { run_ping(*config); });
   auto decide = std::make_shared<DecideOptions>();
-  CLI::App* cmd = llm->add_subcommand("decide", "The LLM expert decides fixed scenes; prints its decisions by source, parse mode and fallback reason");
+  CLI::App* cmd = llm->add_subcommand("decide", "The LLM expert decides fixed scenes (no cache); prints its decisions by source, parse mode and fallback reason, latency and rate");
   cmd->add_option("--config", decide->config, "LLM config (configs/llm/*.toml)")->required();
   cmd->add_option("--scenes", decide->scenes, "Scenes: reset(seed + i), then i % 4 IDLE steps")->capture_default_str();
+  cmd->add_option("--batch", decide->batch, "Scenes decided together (the training lockstep of n_envs envs)")->capture_default_str();
   cmd->add_option("--seed", decide->seed, "Seed of the first scene")->capture_default_str();
   cmd->add_option("--env", decide->env, "Env preset")->capture_default_str();
   cmd->callback([decide] { run_decide(*decide); });

@@ -90,11 +90,14 @@ void run_eval(const EvalOptions& o) {
   const train::DrivingPolicy p = train::make_driving_policy(policy_options);
   const train::EvalResult result = train::evaluate(p.env, train::actions_of(p), p.name, o.episodes, o.seed);
   std::string text = train::eval_json(result);
-  if (p.shield) {
+  if (p.shield || p.report) {
     nlohmann::json j = nlohmann::json::parse(text);
-    j["shield"] = nlohmann::json::parse(p.shield->stats().to_json(0));
-    j["shield"]["predictor"] = p.predictor;
-    j["shield"]["threshold"] = p.shield->options().threshold;
+    if (p.shield) {
+      j["shield"] = nlohmann::json::parse(p.shield->stats().to_json(0));
+      j["shield"]["predictor"] = p.predictor;
+      j["shield"]["threshold"] = p.shield->options().threshold;
+    }
+    if (p.report) j["decisions"] = nlohmann::json::parse(p.report());
     text = j.dump(2) + "\n";
   }
   std::fputs(text.c_str(), stdout);

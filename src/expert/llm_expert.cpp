@@ -168,7 +168,7 @@ std::optional<Reflection> LlmExpert::reflect(const CollisionContext& context) {
     if (!scratch_ || scratch_->config() != *context.config) scratch_ = std::make_unique<sim::HighwayEnv>(*context.config);
     scratch_->restore(context.frames[static_cast<size_t>(decisive)]);
     const llm::Completion c = client_.chat(
-        request(reflection_prompt(context, decisive), options_.reflection_max_tokens, scratch_->available_actions(), "lesson"));
+        request(reflection_prompt(context, decisive), client_.settings().reflection_max_tokens, scratch_->available_actions(), "lesson"));
     const ParsedAnswer p = parse_answer(c.text, scratch_->available_actions(), c.finish_reason == "length");
     if (p.action) {
       if (*p.action == context.actions[static_cast<size_t>(decisive)]) return std::nullopt;

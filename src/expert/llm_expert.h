@@ -27,7 +27,6 @@ namespace sarad::expert {
 struct LlmExpertOptions {
   bool reask = true;           // one bounded re-ask after an unusable answer
   int reask_max_tokens = 16;   // the re-ask wants the id line only
-  int reflection_max_tokens = 1024;
 };
 
 // The few-shot turns for a decision (the memory issue plugs retrieval in).

@@ -149,6 +149,25 @@ void read_usage(const json& j, Completion* c) {
   c->completion_tokens = j["usage"].value("completion_tokens", int64_t{0});
 }
 
+// The messages as the server gets them: system_role "user" moves the system
+// messages' text to the head of the first user message (blank-line separated).
+json messages_json(const std::vector<Message>& messages, const std::string& system_role) {
+  json out = json::array();
+  std::string system_text;
+  for (const Message& m : messages) {
+    if (system_role == "user" && m.role == "system") {
+      system_text += m.content + "\n\n";
+    } else if (!system_text.empty() && m.role == "user") {
+      out.push_back({{"role", "user"}, {"content", system_text + m.content}});
+      system_text.clear();
+    } else {
+      out.push_back({{"role", m.role}, {"content", m.content}});
+    }
+  }
+  if (!system_text.empty()) out.push_back({{"role", "user"}, {"content", system_text.substr(0, system_text.size() - 2)}});
+  return out;
+}
+
 }  // namespace
 
 // Worker threads, each with its own persistent connection, taking chat
@@ -278,9 +297,7 @@ void Client::post_json(Transport& transport, const std::string& endpoint, const 
 Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   json body = json::parse(settings_.extra_body_json);
   body["model"] = request.model.empty() ? settings_.model : request.model;
-  json messages = json::array();
-  for (const Message& m : request.messages) messages.push_back({{"role", m.role}, {"content", m.content}});
-  body["messages"] = std::move(messages);
+  body["messages"] = messages_json(request.messages, settings_.system_role);
   body["temperature"] = settings_.temperature;
   body["max_tokens"] = request.max_tokens.value_or(settings_.max_tokens);
   body["stream"] = false;

@@ -19,7 +19,8 @@ struct Settings {
   // logged, echoed or written anywhere.
   std::string api_key_env;
   double temperature = 0;
-  int max_tokens = 512;
+  int max_tokens = 512;             // per answer (a decision's)
+  int reflection_max_tokens = 1024;  // per collision reflection (corrected action and lesson)
   std::optional<int64_t> seed;
   std::string extra_body_json = "{}";  // merged into every request body, e.g. {"enable_thinking": false}
   double connect_timeout_s = 5;
@@ -38,6 +39,10 @@ struct Settings {
   // "json_object" sends {"type": "json_object", "schema": ...}
   // (llama-cpp-python's server, which refuses the other); "off": free text, parsed.
   std::string response_format = "off";
+  // Where system messages go: "system" sends them as they are; "user" puts
+  // their text at the head of the first user message, for models whose chat
+  // template has no system role (Gemma: its own template does the same).
+  std::string system_role = "system";
 };
 
 }  // namespace sarad::llm

@@ -243,7 +243,8 @@ const std::vector<Key<llm::Settings>>& llm_keys() {
       text<L>("model", [](auto& s) -> auto& { return s.model; }, {}, "'qwen-plus'", "the model name"),
       text<L>("api_key_env", [](auto& s) -> auto& { return s.api_key_env; }, {}, "'DASHSCOPE_API_KEY'", "the *name* of the variable holding the key; the key is never logged or written (an api_key key is refused)"),
       real<L>("temperature", [](auto& s) -> auto& { return s.temperature; }, Range::kAny, "0.7", "sampling temperature"),
-      whole<L>("max_tokens", [](auto& s) -> auto& { return s.max_tokens; }, 1, 1 << 20, "256", "tokens per answer"),
+      whole<L>("max_tokens", [](auto& s) -> auto& { return s.max_tokens; }, 1, 1 << 20, "256", "tokens per decision's answer"),
+      whole<L>("reflection_max_tokens", [](auto& s) -> auto& { return s.reflection_max_tokens; }, 1, 1 << 20, "512", "tokens per collision reflection"),
       {"seed", "7", "sampling seed sent with every request; unset: none",
        [](L& s, const toml::node& n, const TableReader& r) { s.seed = r.integer("seed", n, 0, kMaxSteps); },
        [](const L& s, toml::table* t) {
@@ -277,6 +278,8 @@ const std::vector<Key<llm::Settings>>& llm_keys() {
       text<L>("predictor_model", [](auto& s) -> auto& { return s.predictor_model; }, {}, "'collision-lora'", "the yes/no collision model of the llm predictor"),
       text<L>("response_format", [](auto& s) -> auto& { return s.response_format; }, {"off", "json_schema", "json_object"}, "'json_schema'",
               "structured answers, the action an enum of the available ids: \"json_schema\" (OpenAI, vLLM), \"json_object\" (llama-cpp-python); \"off\": free text, parsed"),
+      text<L>("system_role", [](auto& s) -> auto& { return s.system_role; }, {"system", "user"}, "'user'",
+              "\"system\": system messages as they are; \"user\": at the head of the first user message (models without a system role, e.g. Gemma)"),
   };
   return keys;
 }

@@ -3,8 +3,13 @@
 #include <filesystem>
 #include <random>
 
+#include <nlohmann/json.hpp>
+
 #include "base/error.h"
+#include "base/quantile.h"
+#include "expert/llm_expert.h"
 #include "expert/memory_guidance.h"
+#include "llm/client.h"
 #include "expert/rule_expert.h"
 #include "rl/dqn.h"
 #include "scene/scene_text.h"
@@ -41,6 +46,25 @@ std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const Memory
   g->expert = std::make_unique<expert::MemoryGuidedRuleExpert>(options, *g->guidance);
   return std::shared_ptr<expert::Expert>(g, g->expert.get());
 }
+
+// The LLM expert driving alone, with what it holds on to and counts.
+struct LlmDriver {
+  explicit LlmDriver(const llm::Settings& settings, const expert::RuleExpertOptions& fallback)
+      : client(settings), expert(client, fallback) {}
+  llm::Client client;
+  expert::LlmExpert expert;
+  expert::DecisionTally tally;
+  std::vector<double> latency_s;  // per decision that asked the server
+
+  std::string report() const {
+    nlohmann::json j = nlohmann::json::parse(tally.to_json());
+    j["latency_s"] = {{"p50", quantile(latency_s, 0.5)}, {"p95", quantile(latency_s, 0.95)}, {"decisions", latency_s.size()}};
+    j["client"] = nlohmann::json::parse(client.stats().to_json());
+    j["model"] = client.settings().model;
+    j["response_format"] = client.settings().response_format;
+    return j.dump();
+  }
+};
 
 render::StepNote choice(int action, const char* source) {
   render::StepNote note;
@@ -79,11 +103,26 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
       note.note = d.rationale;
       return note;
     };
+  } else if (o.policy == "llm") {
+    if (o.llm.empty()) throw InputError("--policy llm needs --llm FILE (configs/llm/*.toml)");
+    expert::RuleExpertOptions fallback;
+    fallback.lookahead_steps = o.lookahead;
+    auto driver = std::make_shared<LlmDriver>(load_llm_settings(o.llm), fallback);
+    p.decide = [driver](const sim::HighwayEnv& env) {
+      const expert::Decision d = driver->expert.decide(expert::context_of(env, 0));
+      driver->tally.add(d);
+      if (d.latency_s > 0) driver->latency_s.push_back(d.latency_s);
+      render::StepNote note = choice(d.action, action_source_name(d.source));
+      note.note = d.rationale;
+      return note;
+    };
+    p.report = [driver] { return driver->report(); };
   } else if (o.policy == "idle") {
     p.decide = [](const sim::HighwayEnv&) { return choice(sim::kIdle, "idle"); };
   } else {
-    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, random, idle");
+    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, llm, random, idle");
   }
+  if (!o.llm.empty() && o.policy != "llm") throw InputError("--llm: only the llm policy asks a server");
   if (!o.memory.empty()) {
     if (o.policy != "rule") throw InputError("--memory: only the rule policy consults a memory");
     p.name += "+memory";

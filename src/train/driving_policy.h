@@ -1,6 +1,6 @@
 // The driving policies `sarad eval`, `sarad render` and the experiment's
-// evaluation run: a run's greedy agent, the rule expert, random or idle,
-// optionally behind the shield. (Module train: it reads run directories and
+// evaluation run: a run's greedy agent, the rule expert, the LLM expert
+// alone, random or idle, optionally behind the shield. (Module train: it reads run directories and
 // checkpoints; the CLI's flags for it are in apps/sarad/policy.h.)
 #pragma once
 
@@ -25,6 +25,7 @@ struct PolicyOptions {
   uint64_t seed = 1000000;    // random: its generator's seed
   int lookahead = 2;          // rule: its simulator lookahead [policy steps]
   std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
+  std::string llm;            // llm: the [llm] config of its server (the rule expert, `lookahead`, its fallback)
   std::string shield = "off"; // "off" or "all"
   std::string predictor;      // default: the run's [shield] predictor
   double threshold = -1;      // < 0: the run's [shield] threshold (0.5 without a run)
@@ -39,6 +40,10 @@ struct DrivingPolicy {
   std::function<render::StepNote(const sim::HighwayEnv&)> decide;
   std::shared_ptr<safety::Shield> shield;  // null without one
   std::string predictor;                   // the shield's predictor file
+  // The policy's own account as a JSON object, "" for none: the llm
+  // policy's decisions by source, parse mode and fallback reason, their
+  // latency (p50, p95 [s]) and the client's counters.
+  std::function<std::string()> report;
 };
 
 // Throws InputError naming the option on a bad policy, run or predictor.

@@ -75,6 +75,26 @@ TEST(LlmClient, SendsTheRequestAndReadsTheAnswer) {
   EXPECT_EQ(st.completion_tokens, 10);
 }
 
+TEST(LlmClient, SystemRoleUserPutsTheSystemTextAtTheHeadOfTheFirstUserMessage) {
+  StubServer server;
+  server.script({{200, chat_reply("1"), "", 0, false}, {200, chat_reply("2"), "", 0, false}});
+  Settings s = settings_for(server);
+  s.system_role = "user";
+  Client client(s);
+  client.chat({{{"system", "be brief"}, {"user", "hello"}, {"assistant", "hi"}, {"user", "again"}}, 8, 0});
+  client.chat({{{"system", "only a system message"}}, 8, 0});
+  const nlohmann::json first = nlohmann::json::parse(server.bodies().at(0))["messages"];
+  ASSERT_EQ(first.size(), 3u);
+  EXPECT_EQ(first[0]["role"], "user");
+  EXPECT_EQ(first[0]["content"], "be brief\n\nhello");
+  EXPECT_EQ(first[1]["role"], "assistant");
+  EXPECT_EQ(first[2]["content"], "again");
+  const nlohmann::json second = nlohmann::json::parse(server.bodies().at(1))["messages"];
+  ASSERT_EQ(second.size(), 1u);
+  EXPECT_EQ(second[0]["role"], "user");
+  EXPECT_EQ(second[0]["content"], "only a system message");
+}
+
 TEST(LlmClient, HonoursRetryAfterOn429) {
   StubServer server;
   server.script({{429, error_reply("Throttling", "Requests rate limit exceeded"), "0.4", 0, false},

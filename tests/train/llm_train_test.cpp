@@ -114,6 +114,69 @@ TEST(LlmTrainTest, AnLlmSetOverridesTheLlmFilesKey) {
   EXPECT_FALSE(std::filesystem::exists(dir.file("cache.sqlite")));
 }
 
+json eval_of(const RunResult& r) {
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return json::parse(r.out);
+}
+
+TEST(LlmEvalTest, TheLlmExpertDrivesAloneAndCountsItsDecisions) {
+  ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
+  StubServer server;  // answers IDLE, available in every state
+  TempDir dir;
+  const std::string llm = write_llm_config(dir, server);
+  const std::vector<std::string> episodes = {"--episodes", "3", "--seed", "7100", "--lookahead", "0"};
+  const auto with = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), "eval");
+    args.insert(args.end(), episodes.begin(), episodes.end());
+    return args;
+  };
+  const json idle = eval_of(run_sarad(with({"--policy", "idle"})));
+  const json llm_eval = eval_of(run_sarad(with({"--policy", "llm", "--llm", llm})));
+  EXPECT_EQ(llm_eval["policy"], "llm");
+  EXPECT_EQ(llm_eval["mean_total_reward"], idle["mean_total_reward"]);  // the same episodes: every answer IDLE
+  const json& decisions = llm_eval["decisions"];
+  const int64_t steps = std::llround(idle["mean_steps"]["mean"].get<double>() * 3);
+  EXPECT_EQ(decisions["decisions"], steps);
+  EXPECT_EQ(count(decisions["by_source"], "expert"), steps);
+  EXPECT_EQ(decisions["latency_s"]["decisions"], steps);
+  EXPECT_GT(decisions["latency_s"]["p95"].get<double>(), 0);
+  EXPECT_EQ(decisions["client"]["requests"], server.requests());
+
+  // no usable answer: every decision falls back to the rule expert, counted with its reason
+  server.set_responder([](const std::string&, const json&) { return StubReply{200, chat_reply("Hmm."), "", 0, false}; });
+  const json rule = eval_of(run_sarad(with({"--policy", "rule"})));
+  const std::string uncached = dir.file("uncached.toml");
+  std::ofstream(uncached) << read_text(llm) << "cache = \"off\"\n";
+  const json fallen = eval_of(run_sarad(with({"--policy", "llm", "--llm", uncached})));
+  EXPECT_EQ(fallen["mean_total_reward"], rule["mean_total_reward"]);
+  EXPECT_EQ(count(fallen["decisions"]["by_source"], "fallback"), fallen["decisions"]["decisions"].get<int64_t>());
+  EXPECT_EQ(count(fallen["decisions"]["fallback_reasons"], "no action"), fallen["decisions"]["decisions"].get<int64_t>());
+
+  EXPECT_EQ(run_sarad(with({"--policy", "llm"})).exit_code, 2);  // no --llm
+  EXPECT_EQ(run_sarad(with({"--policy", "rule", "--llm", llm})).exit_code, 2);
+}
+
+TEST(LlmDecideTest, DecidesFixedScenesInBatchesAlwaysAskingTheServer) {
+  ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
+  StubServer server;
+  TempDir dir;
+  const std::string llm = write_llm_config(dir, server);
+  for (int round = 0; round < 2; ++round) {  // the second round is asked again: no cache
+    const RunResult r = run_sarad({"llm", "decide", "--config", llm, "--scenes", "10", "--batch", "4"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json out = json::parse(r.out);
+    EXPECT_EQ(out["decisions"], 10);
+    EXPECT_EQ(out["batch"], 4);
+    EXPECT_EQ(count(out["by_source"], "expert"), 10);
+    EXPECT_EQ(out["unavailable_actions"], 0);
+    EXPECT_EQ(out["prompt_tokens_per_request"], 100.0);  // the stub's usage
+    EXPECT_LE(out["latency_s"]["p50"].get<double>(), out["latency_s"]["p95"].get<double>());
+    EXPECT_GT(out["decisions_per_s"].get<double>(), 0);
+    EXPECT_EQ(server.requests(), 10 * (round + 1));
+  }
+  EXPECT_EQ(run_sarad({"llm", "decide", "--config", llm, "--batch", "0"}).exit_code, 2);
+}
+
 TEST(LlmPingTest, ReportsTheServerAndTellsBadConfigFromAnUnreachableServer) {
   ::setenv("SARAD_LOOPBACK_KEY", kKey, 1);
   TempDir dir;
