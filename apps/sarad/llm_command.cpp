@@ -39,8 +39,12 @@ void run_ping(const std::string& config_path) {
               answer.model.c_str(), answer.latency_s * 1000, answer.text.c_str());
   std::string logprobs = "no (the server sent none)";
   try {
-    // the collision predictor's model: the one that must give logprobs
-    const llm::Completion probe = client.chat({{{"user", "Is the sky blue? Answer yes or no."}}, 1, 5, settings.predictor_model});
+    // asked as the collision predictor asks: its model, its endpoint
+    const std::string question = "Is the sky blue? Answer yes or no.";
+    const llm::Completion probe =
+        settings.predictor_endpoint == "completions"
+            ? client.complete(question + "\nAnswer:", 1, 5, settings.predictor_model)
+            : client.chat({{{"user", question}}, 1, 5, settings.predictor_model});
     if (!probe.logprobs.empty() && !probe.logprobs.front().top.empty()) {
       const auto p = llm::yes_probability(probe);
       logprobs = p ? "yes (P(yes) = " + std::to_string(p->p_yes) + ")" : "yes (no yes/no token among them)";

@@ -33,6 +33,10 @@ struct Settings {
   std::string cache_path = "llm-cache.sqlite";  // relative paths are taken from the working directory
   bool decision_log = true;            // write decisions.jsonl in LLM runs
   std::string predictor_model;         // the yes/no collision model (safety's `llm` predictor), "" = none
+  // How the collision model is asked: "chat" (an instruction-tuned or
+  // fine-tuned model: system and user messages) or "completions" (a
+  // pretrained model: the same text as one prompt ending in "Answer:").
+  std::string predictor_endpoint = "chat";
   // Structured answers for decisions and reflections (the action an enum of
   // the available ids): "json_schema" sends OpenAI's response_format
   // {"type": "json_schema", ...} (OpenAI, vLLM, llama.cpp's llama-server);

@@ -37,6 +37,7 @@ json layout_of(const sim::EnvConfig& config) {
 // server fails or the answer has no yes/no (counted).
 class LlmPredictor : public Predictor {
  public:
+  static constexpr int kAlternatives = 20;  // alternatives asked for per token (OpenAI's maximum)
   LlmPredictor(const llm::Settings& settings, std::unique_ptr<Predictor> fallback)
       : client_(settings), model_(settings.predictor_model.empty() ? settings.model : settings.predictor_model),
         fallback_(std::move(fallback)) {
@@ -47,9 +48,11 @@ class LlmPredictor : public Predictor {
   double risk(const Situation& s, int action) override {
     const std::string user = std::string(kCollisionQuestion) + "\n" +
                              collision_query(scene::scene_text(*s.config, *s.state, s.available), action);
-    const llm::ChatRequest request{{{"system", predictor_system()}, {"user", user}}, 1, 20, model_};
     try {
-      const llm::Completion c = client_.chat(request);
+      const llm::Completion c =
+          client_.settings().predictor_endpoint == "completions"
+              ? client_.complete(std::string(predictor_system()) + "\n\n" + user + "\nAnswer:", 1, kAlternatives, model_)
+              : client_.chat({{{"system", predictor_system()}, {"user", user}}, 1, kAlternatives, model_});
       if (const std::optional<llm::YesNo> p = llm::yes_probability(c)) return p->p_yes;
     } catch (const llm::Failure& f) {
       if (llm::is_fatal(f.kind())) throw;

@@ -276,6 +276,8 @@ const std::vector<Key<llm::Settings>>& llm_keys() {
       text<L>("cache_path", [](auto& s) -> auto& { return s.cache_path; }, {}, "'cache.sqlite'", "the cache file, keyed by SHA-256 of (base_url, endpoint, body)"),
       flag<L>("decision_log", [](auto& s) -> auto& { return s.decision_log; }, "decisions.jsonl: per decision step, env, action, source, parse mode, fallback reason, re-ask, prompt hash, latency"),
       text<L>("predictor_model", [](auto& s) -> auto& { return s.predictor_model; }, {}, "'collision-lora'", "the yes/no collision model of the llm predictor"),
+      text<L>("predictor_endpoint", [](auto& s) -> auto& { return s.predictor_endpoint; }, {"chat", "completions"}, "'completions'",
+              "how the llm predictor asks: \"chat\" (system and user messages) or \"completions\" (one prompt ending in \"Answer:\", for pretrained models)"),
       text<L>("response_format", [](auto& s) -> auto& { return s.response_format; }, {"off", "json_schema", "json_object"}, "'json_schema'",
               "structured answers, the action an enum of the available ids: \"json_schema\" (OpenAI, vLLM), \"json_object\" (llama-cpp-python); \"off\": free text, parsed"),
       text<L>("system_role", [](auto& s) -> auto& { return s.system_role; }, {"system", "user"}, "'user'",

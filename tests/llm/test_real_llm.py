@@ -87,7 +87,7 @@ def test_a_training_run_with_the_llm_expert_and_its_rerun_from_the_cache(tmp_pat
 
 
 def test_the_llm_collision_predictor_reads_p_yes_from_the_logprobs(tmp_path):
-    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", 350, "--seed", 4, "--out", tmp_path / "data")
+    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", 460, "--seed", 4, "--out", tmp_path / "data")
     sarad("fit-predictor", "--kind", "gbdt-lr", "--data", tmp_path / "data", "--out", tmp_path / "gbdt-lr.bin")
     sarad("fit-predictor", "--kind", "llm", "--llm", llm_config(tmp_path, "off"), "--fallback", tmp_path / "gbdt-lr.bin",
           "--data", tmp_path / "data", "--out", tmp_path / "llm.bin")
@@ -95,10 +95,10 @@ def test_the_llm_collision_predictor_reads_p_yes_from_the_logprobs(tmp_path):
     rows = report["rows"]["test"]
     print(f"\nllm predictor on {rows} test rows: {json.dumps(report['model'])}, fallbacks {report['llm_fallbacks']}")
     assert rows >= 100
-    # Every row is scored: from the model's P(yes) or, when neither yes nor no is among its 20 most
-    # likely first tokens, by the gbdt-lr fallback (counted). Gemma 3 270M is a pretrained model,
-    # not an instruction-tuned one: it rarely answers yes or no, and the report says how often.
-    assert 0 <= report["llm_fallbacks"] <= rows
+    # Gemma 3 270M is pretrained, not instruction-tuned: asked through /completions (the prompt
+    # ends in "Answer:"), yes and no are among its 20 most likely first tokens. A row without them
+    # would fall back to the gbdt-lr model (counted).
+    assert report["llm_fallbacks"] < rows / 10, report["llm_fallbacks"]
     assert 0 <= report["model"]["roc_auc"] <= 1 and report["model"]["rows"] == rows
 
 

@@ -260,6 +260,32 @@ TEST_F(SafetyTest, TheLlmPredictorReadsLogprobsAndFallsBackOnErrors) {
   EXPECT_EQ(predictor->fallbacks(), 1);
 }
 
+TEST_F(SafetyTest, TheLlmPredictorAsksAPretrainedModelThroughCompletions) {
+  testing::StubServer server;
+  server.set_responder([](const std::string& path, const json& request) {
+    EXPECT_EQ(path, "/v1/completions");
+    const std::string prompt = request["prompt"];
+    EXPECT_EQ(prompt.rfind("\nAnswer:"), prompt.size() - 8);  // the question's answer comes next
+    EXPECT_NE(prompt.find("Proposed action: FASTER"), std::string::npos);
+    EXPECT_EQ(request["logprobs"], 20);
+    const json body = {{"model", "collision"},
+                       {"choices", {{{"text", " Yes"}, {"finish_reason", "length"},
+                                     {"logprobs", {{"tokens", {" Yes"}}, {"token_logprobs", {std::log(0.5)}},
+                                                   {"top_logprobs", {{{" Yes", std::log(0.5)}, {" no", std::log(0.25)}, {" The", std::log(0.2)}}}}}}}}}};
+    return testing::StubReply{200, body.dump(), "", 0, false};
+  });
+  llm::Settings s;
+  s.base_url = server.base_url();
+  s.model = "chat";
+  s.predictor_model = "collision";
+  s.predictor_endpoint = "completions";
+  s.cache_mode = llm::CacheMode::kOff;
+  const auto predictor = make_llm_predictor(s, model_path(), sim::make_preset("sarad"));
+  const Scenes scene(R"({"ego": {"x": 200, "lane": 1, "speed": 30}, "others": [{"x": 212, "lane": 1, "speed": 20}]})");
+  EXPECT_NEAR(predictor->risk(scene.situation(), sim::kFaster), 0.5 / 0.75, 1e-12);  // yes against no
+  EXPECT_EQ(predictor->fallbacks(), 0);
+}
+
 TEST_F(SafetyTest, TheLlamaFactoryExportRegistersItsDataset) {
   const std::string out = dir_->path() + "/llama-factory";
   export_llama_factory(*dataset_, out);
