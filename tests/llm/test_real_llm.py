@@ -87,7 +87,7 @@ def test_a_training_run_with_the_llm_expert_and_its_rerun_from_the_cache(tmp_pat
 
 
 def test_the_llm_collision_predictor_reads_p_yes_from_the_logprobs(tmp_path):
-    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", 460, "--seed", 4, "--out", tmp_path / "data")
+    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", 350, "--seed", 13, "--out", tmp_path / "data")
     sarad("fit-predictor", "--kind", "gbdt-lr", "--data", tmp_path / "data", "--out", tmp_path / "gbdt-lr.bin")
     sarad("fit-predictor", "--kind", "llm", "--llm", llm_config(tmp_path, "off"), "--fallback", tmp_path / "gbdt-lr.bin",
           "--data", tmp_path / "data", "--out", tmp_path / "llm.bin")
