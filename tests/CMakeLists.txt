@@ -59,7 +59,7 @@ target_link_libraries(sarad_openai_stub PUBLIC nlohmann_json::nlohmann_json Thre
 sarad_test(llm_tests llm/client_test.cpp)
 target_link_libraries(llm_tests PRIVATE sarad_llm sarad_openai_stub GTest::gtest_main)
 
-sarad_test(expert_tests expert/expert_test.cpp expert/prompt_test.cpp expert/llm_expert_test.cpp)
+sarad_test(expert_tests expert/expert_test.cpp expert/planner_test.cpp expert/prompt_test.cpp expert/llm_expert_test.cpp)
 target_link_libraries(expert_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
 
 sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp)

@@ -5,10 +5,12 @@ namespace sarad::cli {
 void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--run", o->run, "Run directory of the trained agent");
   cmd->add_option("--checkpoint", o->checkpoint, "Checkpoint file (default: the run's latest)");
-  cmd->add_option("--policy", o->policy, "greedy (the run's agent), rule (the embedded expert), llm (the LLM expert alone), random or idle")
+  cmd->add_option("--policy", o->policy, "greedy (the run's agent), rule (the embedded expert), llm (the LLM expert alone), planner (the oracle ceiling), random or idle")
       ->capture_default_str();
   cmd->add_option("--env", o->env, "Env preset when no --run is given")->capture_default_str();
   cmd->add_option("--llm", o->llm, "llm: LLM config (configs/llm/*.toml); the rule expert with --lookahead is its fallback");
+  cmd->add_option("--horizon", o->horizon, "planner: deepest path [policy steps]")->capture_default_str();
+  cmd->add_option("--budget", o->budget, "planner: leaf expansions per decision")->capture_default_str();
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
       ->capture_default_str();
   cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");

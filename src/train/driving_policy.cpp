@@ -1,5 +1,7 @@
 #include "train/driving_policy.h"
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <random>
 
@@ -9,6 +11,7 @@
 #include "base/quantile.h"
 #include "expert/llm_expert.h"
 #include "expert/memory_guidance.h"
+#include "expert/planner.h"
 #include "llm/client.h"
 #include "expert/rule_expert.h"
 #include "rl/dqn.h"
@@ -117,10 +120,34 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
       return note;
     };
     p.report = [driver] { return driver->report(); };
+  } else if (o.policy == "planner") {
+    struct Timed {
+      explicit Timed(expert::PlannerOptions options) : planner(options) {}
+      expert::Planner planner;
+      int64_t decisions = 0;
+      double seconds = 0;
+    };
+    auto timed = std::make_shared<Timed>(expert::PlannerOptions{o.horizon, o.budget});
+    p.decide = [timed](const sim::HighwayEnv& env) {
+      const auto start = std::chrono::steady_clock::now();
+      const expert::Decision d = timed->planner.decide(expert::context_of(env, 0));
+      timed->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      ++timed->decisions;
+      render::StepNote note = choice(d.action, "planner");
+      note.note = d.rationale;
+      return note;
+    };
+    p.report = [timed, o] {
+      const double n = static_cast<double>(std::max<int64_t>(timed->decisions, 1));
+      return nlohmann::json{{"horizon", o.horizon}, {"budget", o.budget}, {"decisions", timed->decisions},
+                            {"ms_per_decision", timed->seconds * 1000 / n},
+                            {"steps_simulated_per_decision", static_cast<double>(timed->planner.steps_simulated()) / n}}
+          .dump();
+    };
   } else if (o.policy == "idle") {
     p.decide = [](const sim::HighwayEnv&) { return choice(sim::kIdle, "idle"); };
   } else {
-    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, llm, random, idle");
+    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, llm, planner, random, idle");
   }
   if (!o.llm.empty() && o.policy != "llm") throw InputError("--llm: only the llm policy asks a server");
   if (!o.memory.empty()) {

@@ -1,6 +1,6 @@
 // The driving policies `sarad eval`, `sarad render` and the experiment's
 // evaluation run: a run's greedy agent, the rule expert, the LLM expert
-// alone, random or idle, optionally behind the shield. (Module train: it reads run directories and
+// alone, the oracle planner, random or idle, optionally behind the shield. (Module train: it reads run directories and
 // checkpoints; the CLI's flags for it are in apps/sarad/policy.h.)
 #pragma once
 
@@ -26,6 +26,8 @@ struct PolicyOptions {
   int lookahead = 2;          // rule: its simulator lookahead [policy steps]
   std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
   std::string llm;            // llm: the [llm] config of its server (the rule expert, `lookahead`, its fallback)
+  int horizon = 8;            // planner: its deepest path [policy steps]
+  int budget = 200;           // planner: leaf expansions per decision
   std::string shield = "off"; // "off" or "all"
   std::string predictor;      // default: the run's [shield] predictor
   double threshold = -1;      // < 0: the run's [shield] threshold (0.5 without a run)
@@ -42,7 +44,8 @@ struct DrivingPolicy {
   std::string predictor;                   // the shield's predictor file
   // The policy's own account as a JSON object, "" for none: the llm
   // policy's decisions by source, parse mode and fallback reason, their
-  // latency (p50, p95 [s]) and the client's counters.
+  // latency (p50, p95 [s]) and the client's counters; the planner's cost
+  // per decision.
   std::function<std::string()> report;
 };
 

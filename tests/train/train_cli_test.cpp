@@ -167,6 +167,28 @@ TEST(TrainCliTest, BadResumeTargetsAreNamed) {
   expect_input_error({"eval", "--policy", "sideways"}, "unknown policy 'sideways'");
 }
 
+TEST(EvalCliTest, ThePlannerIsTheCeilingAndReportsItsCost) {
+  const std::vector<std::string> episodes = {"--episodes", "3", "--seed", "7300"};
+  const auto eval = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), "eval");
+    args.insert(args.end(), episodes.begin(), episodes.end());
+    const auto r = run_sarad(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  };
+  const auto planner = eval({"--policy", "planner", "--horizon", "4", "--budget", "40"});
+  const auto rule = eval({"--policy", "rule"});
+  EXPECT_EQ(planner["policy"], "planner");
+  EXPECT_GE(planner["mean_total_reward"]["mean"].get<double>(), rule["mean_total_reward"]["mean"].get<double>());
+  const auto& cost = planner["decisions"];
+  EXPECT_EQ(cost["horizon"], 4);
+  EXPECT_EQ(cost["budget"], 40);
+  EXPECT_EQ(cost["decisions"].get<double>(), planner["mean_steps"]["mean"].get<double>() * 3);
+  EXPECT_GT(cost["steps_simulated_per_decision"].get<double>(), 5);  // more than the root's children
+  EXPECT_LE(cost["steps_simulated_per_decision"].get<double>(), 40 * 5);
+  EXPECT_EQ(run_sarad({"eval", "--policy", "planner", "--budget", "0"}).exit_code, 2);
+}
+
 TEST(BenchCliTest, TrainBenchPrintsOneJsonLine) {
   const auto r = run_sarad({"bench", "train", "--steps", "400"});
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -1,0 +1,45 @@
+// Planner: the oracle ceiling of what a policy can reach in this env.
+//
+// Deterministic optimistic planning (Hren & Munos 2008) over the five
+// meta-actions with the true simulator as its model: a best-first search
+// that expands the leaf with the highest upper bound, its discounted reward
+// so far plus the most the rest could add (gamma^d / (1 - gamma): rewards
+// are normalised to [0, 1]), for `budget` expansions of at most `horizon`
+// policy steps, then takes the first action of the path whose discounted
+// reward is highest. It maximises highway-env's own reward and reads the
+// future: a reference, not a fair expert.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "expert/expert.h"
+
+namespace sarad::expert {
+
+struct PlannerOptions {
+  int horizon = 8;     // [policy steps] deepest path searched
+  int budget = 200;    // leaf expansions per decision (each simulates every available action once)
+  double gamma = 0.9;  // discount of later rewards
+};
+
+class Planner : public Expert {
+ public:
+  // Throws InputError on options out of range.
+  explicit Planner(PlannerOptions options = {});
+  ~Planner() override;
+
+  std::string name() const override { return "planner"; }
+  // Throws InputError for an env whose rewards are not normalised.
+  Decision decide(const DecisionContext& context) override;
+  std::optional<Reflection> reflect(const CollisionContext&) override { return std::nullopt; }
+
+  int64_t steps_simulated() const { return steps_simulated_; }  // policy steps, all decisions so far
+
+ private:
+  PlannerOptions options_;
+  std::unique_ptr<sim::HighwayEnv> scratch_;  // the model: a copy of the env
+  int64_t steps_simulated_ = 0;
+};
+
+}  // namespace sarad::expert
