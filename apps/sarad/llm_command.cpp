@@ -40,11 +40,7 @@ void run_ping(const std::string& config_path) {
   std::string logprobs = "no (the server sent none)";
   try {
     // asked as the collision predictor asks: its model, its endpoint
-    const std::string question = "Is the sky blue? Answer yes or no.";
-    const llm::Completion probe =
-        settings.predictor_endpoint == "completions"
-            ? client.complete(question + "\nAnswer:", 1, 5, settings.predictor_model)
-            : client.chat({{{"user", question}}, 1, 5, settings.predictor_model});
+    const llm::Completion probe = llm::ask_yes_no(client, "", "Is the sky blue? Answer yes or no.", settings.predictor_model, 5);
     if (!probe.logprobs.empty() && !probe.logprobs.front().top.empty()) {
       const auto p = llm::yes_probability(probe);
       logprobs = p ? "yes (P(yes) = " + std::to_string(p->p_yes) + ")" : "yes (no yes/no token among them)";

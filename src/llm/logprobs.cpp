@@ -1,5 +1,7 @@
 #include "llm/logprobs.h"
 
+#include "llm/client.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -46,6 +48,18 @@ std::optional<YesNo> yes_probability(const Completion& completion) {
   const std::string label = label_of(completion.text);
   if (label.empty()) return std::nullopt;
   return YesNo{label == "yes" ? 1.0 : 0.0, true};
+}
+
+Completion ask_yes_no(Client& client, const std::string& system, const std::string& question, const std::string& model,
+                      int alternatives) {
+  if (client.settings().predictor_endpoint == "completions") {
+    const std::string head = system.empty() ? "" : system + "\n\n";
+    return client.complete(head + question + "\nAnswer:", 1, alternatives, model);
+  }
+  std::vector<Message> messages;
+  if (!system.empty()) messages.push_back({"system", system});
+  messages.push_back({"user", question});
+  return client.chat({messages, 1, alternatives, model});
 }
 
 }  // namespace sarad::llm

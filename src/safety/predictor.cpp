@@ -49,10 +49,7 @@ class LlmPredictor : public Predictor {
     const std::string user = std::string(kCollisionQuestion) + "\n" +
                              collision_query(scene::scene_text(*s.config, *s.state, s.available), action);
     try {
-      const llm::Completion c =
-          client_.settings().predictor_endpoint == "completions"
-              ? client_.complete(std::string(predictor_system()) + "\n\n" + user + "\nAnswer:", 1, kAlternatives, model_)
-              : client_.chat({{{"system", predictor_system()}, {"user", user}}, 1, kAlternatives, model_});
+      const llm::Completion c = llm::ask_yes_no(client_, predictor_system(), user, model_, kAlternatives);
       if (const std::optional<llm::YesNo> p = llm::yes_probability(c)) return p->p_yes;
     } catch (const llm::Failure& f) {
       if (llm::is_fatal(f.kind())) throw;
