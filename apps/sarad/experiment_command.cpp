@@ -48,6 +48,8 @@ void register_experiment_command(CLI::App& app) {
   cmd->add_option("--llm", o->llm, "LLM config: the sarad-* experts become the LLM (and sarad-dlh's predictor, given predictor_model)");
   cmd->add_option("--out", o->out, "Experiment directory (re-run to resume; absolute and shared with --backend slurm)");
   cmd->add_option("--configs", o->configs, "Directory of the variant configs")->capture_default_str();
+  cmd->add_option("--set", o->sets,
+                  "KEY=VALUE for every variant's config, as sarad train --set (repeatable), e.g. expert.lookahead_steps=0");
   cmd->add_option("--per-class", o->per_class, "Collision dataset: pairs per class")->capture_default_str();
   cmd->add_option("--eval-episodes", o->eval_episodes, "Greedy evaluation episodes per run")->capture_default_str();
   cmd->add_option("--backend", c->backend, "local (a process pool here) or slurm (sbatch job arrays)")->capture_default_str();

@@ -58,10 +58,13 @@ std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& e
 }
 
 // What makes two plans the same (the binary and the command line do not).
+// `sets` only when given: plans written before it existed stay the same.
 json identity_of(const ExperimentOptions& o) {
-  return {{"variants", o.variants}, {"seeds", o.seeds},         {"steps", o.steps},
-          {"configs", o.configs},   {"llm", o.llm},             {"per_class", o.per_class},
-          {"eval_episodes", o.eval_episodes}};
+  json id = {{"variants", o.variants}, {"seeds", o.seeds},         {"steps", o.steps},
+             {"configs", o.configs},   {"llm", o.llm},             {"per_class", o.per_class},
+             {"eval_episodes", o.eval_episodes}};
+  if (!o.sets.empty()) id["sets"] = o.sets;
+  return id;
 }
 
 std::string plan_path(const std::string& out) { return out + "/plan.json"; }
@@ -81,9 +84,11 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
     const std::string config_path = o.configs + "/" + variant + ".toml";
     if (!fs::exists(config_path))
       throw InputError("--variants " + variant + ": no " + config_path + " (variants: dqn, sarad-g, sarad-dg, sarad-dgh, sarad-dlh)");
-    const train::TrainConfig config = train::load_train_config(config_path, {});
+    const train::TrainConfig config = train::load_train_config(config_path, o.sets);
     std::string name = variant;
-    std::vector<std::string> sets = {"run.learner_threads=1", "run.torch_threads=1"};
+    // the experiment's own settings come last: they win
+    std::vector<std::string> sets = o.sets;
+    sets.insert(sets.end(), {"run.learner_threads=1", "run.torch_threads=1"});
     std::string predictor;
     const bool llm_predictor = variant == "sarad-dlh" && llm && !llm->predictor_model.empty();
     if (config.shield.mode != safety::ShieldMode::kOff) {
@@ -170,6 +175,7 @@ Plan load_plan(const std::string& out, bool fit_missing) {
     o.llm = id.at("llm");
     o.per_class = id.at("per_class");
     o.eval_episodes = id.at("eval_episodes");
+    if (id.contains("sets")) o.sets = id.at("sets").get<std::vector<std::string>>();
     o.out = j.at("out");
     o.jobs = j.at("jobs");
     o.sarad_binary = j.at("sarad");

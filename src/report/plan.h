@@ -26,6 +26,7 @@ struct ExperimentOptions {
   std::string configs = "configs";
   int per_class = 20000;    // collision dataset: pairs per class
   int eval_episodes = 100;  // greedy evaluation episodes per run
+  std::vector<std::string> sets;  // "table.key=value" for every variant's config (sarad train --set), e.g. the fair expert's expert.lookahead_steps=0
   std::string sarad_binary;  // the `sarad` executable the runs are started with
   std::string command_line;  // quoted in report.md
 };

@@ -1,7 +1,11 @@
-// The paper's DQN agent: an MLP Q-network with a hard-updated target copy.
+// The paper's DQN agent: an MLP Q-network with a hard-updated target copy,
+// and the levers beyond the paper: Double DQN targets, a dueling head,
+// n-step targets (the batch's `steps`), importance-weighted rows
+// (prioritized replay's `weight`) and DQfD's large-margin loss on expert rows.
 //
-// Options use stable-baselines3's names and the paper's defaults. LibTorch
-// stays behind this header (pimpl): including it costs nothing.
+// Options use stable-baselines3's names and the paper's defaults (every
+// lever off). LibTorch stays behind this header (pimpl): including it costs
+// nothing.
 #pragma once
 
 #include <cstdint>
@@ -20,11 +24,22 @@ struct DqnOptions {
   double gamma = 0.9;                      // discount
   double max_grad_norm = 10;               // gradient-norm clip
   bool double_q = false;                   // Double DQN targets
+  // Q(s, a) = V(s) + A(s, a) - mean_a A(s, a): a value and an advantage head
+  // over the hidden layers (Wang et al. 2016).
+  bool dueling = false;
+  // DQfD's large-margin loss (Hester et al. 2018), added with this weight:
+  // the mean over the batch's expert rows of
+  //   max_a [Q(s, a) + margin * (a != a_E)] - Q(s, a_E).
+  // 0: off.
+  double margin_weight = 0;
+  double margin = 0.8;
 };
 
 struct UpdateStats {
-  double loss = 0;    // Huber loss of the batch
-  double mean_q = 0;  // mean Q(s, a) of the batch
+  double loss = 0;         // the minimised loss: weighted Huber plus the margin term
+  double mean_q = 0;       // mean Q(s, a) of the batch
+  double margin_loss = 0;  // the margin term before its weight (0 without expert rows or weight)
+  std::vector<float> td_error;  // |target - Q(s, a)| per row, before the step (prioritized replay's priorities)
 };
 
 class DqnAgent {
@@ -38,9 +53,14 @@ class DqnAgent {
   // argmax_a Q(obs, a), lowest index on ties. `obs` has obs_dim floats.
   int greedy_action(const float* obs) const;
   std::vector<float> q_values(const float* obs) const;
+  // V(s): the value head of a dueling network (the mean of its Q-values);
+  // max_a Q(s, a) otherwise.
+  float state_value(const float* obs) const;
 
-  // One gradient step on the batch (Huber loss against the target network).
-  // `reward_bonus`, when not empty, is added to the batch's rewards.
+  // One gradient step on the batch: the Huber loss against the target
+  // network's r + gamma^steps * max Q(s', .) (rows weighted by `weight` when
+  // given), plus the margin term. `reward_bonus`, when not empty, is added
+  // to the batch's rewards.
   UpdateStats update(const Batch& batch, const std::vector<float>& reward_bonus = {});
   // Copies the online network into the target network.
   void sync_target();
@@ -54,7 +74,7 @@ class DqnAgent {
   int num_actions() const { return num_actions_; }
 
  private:
-  std::vector<int32_t> shape() const;  // obs_dim, num_actions, hidden widths
+  std::vector<int32_t> shape() const;  // obs_dim, num_actions, hidden widths (then a dueling tag)
 
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -15,12 +15,15 @@ ReplayBuffer::ReplayBuffer(int capacity, int obs_dim)
       reward_(capacity),
       action_(capacity),
       terminated_(capacity),
-      source_(capacity) {
+      source_(capacity),
+      steps_(capacity) {
   if (capacity < 1 || obs_dim < 1) throw std::invalid_argument("ReplayBuffer: capacity and obs_dim must be >= 1");
 }
 
-void ReplayBuffer::add(const float* obs, int action, float reward, const float* next_obs, bool terminated,
-                       ActionSource source) {
+int ReplayBuffer::add(const float* obs, int action, float reward, const float* next_obs, bool terminated,
+                      ActionSource source, int steps) {
+  if (steps < 1 || steps > 255) throw std::invalid_argument("ReplayBuffer::add: steps must be in [1, 255]");
+  const int index = next_;
   const size_t at = static_cast<size_t>(next_) * obs_dim_;
   std::copy(obs, obs + obs_dim_, obs_.begin() + at);
   std::copy(next_obs, next_obs + obs_dim_, next_obs_.begin() + at);
@@ -28,11 +31,13 @@ void ReplayBuffer::add(const float* obs, int action, float reward, const float* 
   reward_[next_] = reward;
   terminated_[next_] = terminated;
   source_[next_] = static_cast<uint8_t>(source);
+  steps_[next_] = static_cast<uint8_t>(steps);
   next_ = (next_ + 1) % capacity_;
   size_ = std::min(size_ + 1, capacity_);
+  return index;
 }
 
-void ReplayBuffer::fill(const std::vector<int>& indices, Batch* out) const {
+void ReplayBuffer::gather(const std::vector<int>& indices, Batch* out) const {
   const int n = static_cast<int>(indices.size());
   out->size = n;
   out->obs_dim = obs_dim_;
@@ -41,6 +46,9 @@ void ReplayBuffer::fill(const std::vector<int>& indices, Batch* out) const {
   out->action.resize(n);
   out->reward.resize(n);
   out->terminated.resize(n);
+  out->steps.resize(n);
+  out->expert.resize(n);
+  out->weight.clear();
   for (int k = 0; k < n; ++k) {
     const int i = indices[k];
     const size_t from = static_cast<size_t>(i) * obs_dim_, to = static_cast<size_t>(k) * obs_dim_;
@@ -49,6 +57,8 @@ void ReplayBuffer::fill(const std::vector<int>& indices, Batch* out) const {
     out->action[k] = action_[i];
     out->reward[k] = reward_[i];
     out->terminated[k] = terminated_[i];
+    out->steps[k] = steps_[i];
+    out->expert[k] = is_expert(static_cast<ActionSource>(source_[i])) ? 1.0f : 0.0f;
   }
 }
 
@@ -56,7 +66,7 @@ void ReplayBuffer::sample(int batch_size, std::mt19937_64* rng, Batch* out) cons
   std::uniform_int_distribution<int> pick(0, size_ - 1);
   std::vector<int> indices(batch_size);
   for (int& i : indices) i = pick(*rng);
-  fill(indices, out);
+  gather(indices, out);
 }
 
 bool ReplayBuffer::sample_from(ActionSource source, int batch_size, std::mt19937_64* rng, Batch* out) const {
@@ -79,7 +89,7 @@ bool ReplayBuffer::sample_from(ActionSource source, int batch_size, std::mt19937
     std::uniform_int_distribution<size_t> from_pool(0, pool.size() - 1);
     while (static_cast<int>(indices.size()) < batch_size) indices.push_back(pool[from_pool(*rng)]);
   }
-  fill(indices, out);
+  gather(indices, out);
   return true;
 }
 
@@ -94,6 +104,7 @@ void ReplayBuffer::save(std::ostream& out) const {
   write_vector(out, action_);
   write_vector(out, terminated_);
   write_vector(out, source_);
+  write_vector(out, steps_);
 }
 
 void ReplayBuffer::load(std::istream& in) {
@@ -109,9 +120,10 @@ void ReplayBuffer::load(std::istream& in) {
   action_ = read_vector<int32_t>(in, capacity_);
   terminated_ = read_vector<uint8_t>(in, capacity_);
   source_ = read_vector<uint8_t>(in, capacity_);
+  steps_ = read_vector<uint8_t>(in, capacity_);
   if (obs_.size() != cells || next_obs_.size() != cells || reward_.size() != static_cast<size_t>(capacity_) ||
       action_.size() != static_cast<size_t>(capacity_) || terminated_.size() != static_cast<size_t>(capacity_) ||
-      source_.size() != static_cast<size_t>(capacity_))
+      source_.size() != static_cast<size_t>(capacity_) || steps_.size() != static_cast<size_t>(capacity_))
     throw CorruptData("replay buffer arrays");
 }
 

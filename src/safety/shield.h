@@ -54,6 +54,9 @@ struct ShieldOptions {
   // (0.4 v_scaled + 0.1 right_lane) / 1.5 >= 0 before its own end. The
   // executed transition is stored as always.
   bool penalize_proposals = false;
+  // The penalty transition's reward (penalty_reward; 0 by the reasoning above,
+  // lower to punish harder than any real step).
+  double penalty_reward = 0;
 };
 
 // RSS's minimum safe gap [m] behind a leader.

@@ -179,6 +179,13 @@ const std::vector<Key<AgentConfig>>& agent_keys() {
       real<A>("gamma", [](auto& a) -> auto& { return a.dqn.gamma; }, Range::kUnit, "0.99", "discount"),
       real<A>("max_grad_norm", [](auto& a) -> auto& { return a.dqn.max_grad_norm; }, Range::kPositive, "5.0", "gradient-norm clip"),
       flag<A>("double_q", [](auto& a) -> auto& { return a.dqn.double_q; }, "Double DQN targets"),
+      flag<A>("dueling", [](auto& a) -> auto& { return a.dqn.dueling; }, "a dueling head: Q = V(s) + A(s, a) - mean_a A(s, a)"),
+      whole<A>("n_step", [](auto& a) -> auto& { return a.n_step; }, 1, 10, "3", "n-step targets: rewards summed over n env steps, bootstrapped gamma^n on"),
+      flag<A>("prioritized_replay", [](auto& a) -> auto& { return a.prioritized_replay; }, "draw transitions in proportion to their TD error (Schaul et al.), importance-weighted"),
+      real<A>("priority_alpha", [](auto& a) -> auto& { return a.priority.alpha; }, Range::kUnit, "0.7", "prioritized replay: how much priorities count (0: uniform)"),
+      real<A>("priority_beta0", [](auto& a) -> auto& { return a.priority.beta0; }, Range::kUnit, "0.5", "prioritized replay: importance-weight exponent at the start, annealed to 1"),
+      real<A>("margin_weight", [](auto& a) -> auto& { return a.dqn.margin_weight; }, Range::kAny, "1.0", "DQfD's large-margin loss on expert transitions, this weight (0: off)"),
+      real<A>("expert_margin", [](auto& a) -> auto& { return a.dqn.margin; }, Range::kPositive, "0.5", "the margin by which the expert's action must lead the others' Q"),
       {"net_arch", "[128, 64]", "hidden layer widths of the Q-network (ReLU)",
        [](A& a, const toml::node& n, const TableReader& r) {
          const auto* arr = n.as_array();
@@ -336,7 +343,8 @@ const std::vector<Key<safety::ShieldOptions>>& shield_keys() {
       real<S>("ego_brake", [](auto& o) -> auto& { return o.ego_brake; }, Range::kPositive, "4.0", "RSS: the ego's braking [m/s^2]"),
       real<S>("lead_brake", [](auto& o) -> auto& { return o.lead_brake; }, Range::kPositive, "8.0", "RSS: the leader's braking [m/s^2]"),
       real<S>("min_distance", [](auto& o) -> auto& { return o.min_distance; }, Range::kAny, "3.0", "RSS: the added margin [m]"),
-      flag<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with reward 0"),
+      flag<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with penalty_reward"),
+      real<S>("penalty_reward", [](auto& o) -> auto& { return o.penalty_reward; }, Range::kAny, "-0.5", "the penalty transition's reward (0: the lowest a real step scores)"),
   };
   return keys;
 }
@@ -535,6 +543,9 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     throw InputError(source + ": [agent] discriminator = true needs exploration = \"expert\" (its positive pairs are the expert's decisions)");
   if (c.agent.discriminator && c.env.observation.vehicles_count < 5)
     throw InputError(source + ": [agent] discriminator needs at least 5 observation rows ([env.observation] vehicles_count)");
+  if (c.agent.dqn.margin_weight < 0) TableReader(source, "agent").fail("margin_weight", "must be >= 0");
+  if (c.agent.dqn.margin_weight > 0 && !c.agent.expert_exploration)
+    throw InputError(source + ": [agent] margin_weight > 0 needs exploration = \"expert\" (the margin loss acts on the expert's transitions)");
   if (c.agent.batch_size > c.agent.buffer_size)
     throw InputError(source + ": [agent] batch_size (" + std::to_string(c.agent.batch_size) +
                      ") must not exceed buffer_size (" + std::to_string(c.agent.buffer_size) + ")");

@@ -3,8 +3,10 @@
 //   [env]    highway-env's keys (preset = "sarad" | "highway-v0" | ...),
 //            nested [env.observation] / [env.action] as in highway-env.
 //   [agent]  stable-baselines3's DQN names (learning_rate, buffer_size, ...),
-//            exploration = "random" | "expert", expert_final_eps, and the
-//            discriminator's keys (discriminator, beta, eta, discriminator_lr).
+//            exploration = "random" | "expert", expert_final_eps, the
+//            discriminator's keys (discriminator, beta, eta, discriminator_lr)
+//            and the levers beyond the paper (dueling, n_step,
+//            prioritized_replay, margin_weight, ...).
 //   [expert] kind = "rule" | "llm" and the rule expert's parameters (the
 //            LLM expert's fallback).
 //   [llm]    the OpenAI-compatible server, model and call settings.
@@ -28,6 +30,7 @@
 #include "llm/settings.h"
 #include "memory/memory.h"
 #include "rl/dqn.h"
+#include "rl/prioritized_replay.h"
 #include "safety/shield.h"
 #include "sim/config.h"
 
@@ -41,6 +44,9 @@ struct AgentConfig {
   int train_freq = 1;        // env steps between gradient phases
   int gradient_steps = 1;    // gradient steps per phase
   int target_update_interval = 50;  // env steps between hard target updates
+  int n_step = 1;                   // env steps a replayed transition spans (rl/n_step.h)
+  bool prioritized_replay = false;  // draw by TD error (rl/prioritized_replay.h) instead of uniformly
+  rl::PrioritizedReplayOptions priority;  // priority_alpha, priority_beta0
   double exploration_fraction = 0.1;  // share of the run over which epsilon decays
   double exploration_initial_eps = 1.0;
   double exploration_final_eps = 0.05;

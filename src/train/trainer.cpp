@@ -24,6 +24,8 @@
 #include "llm/client.h"
 #include "rl/dqn.h"
 #include "rl/exploration.h"
+#include "rl/n_step.h"
+#include "rl/prioritized_replay.h"
 #include "rl/replay_buffer.h"
 #include "safety/shield.h"
 #include "sim/highway_env.h"
@@ -42,7 +44,7 @@ using nlohmann::json;
 
 constexpr const char* kCheckpointMagic = "SARADCKPT";
 // Bumped when the set or layout of the parts' sections changes.
-constexpr const char* kCheckpointFormat = "2";
+constexpr const char* kCheckpointFormat = "3";
 constexpr size_t kReflectionFrames = 3;  // policy steps a reflection looks back on
 std::atomic<bool> g_stop{false};
 
@@ -82,6 +84,7 @@ struct EnvSlot {
   std::vector<float> observation;  // the observation it was chosen on
   bool penalized = false;          // the shield replaced the proposal: a penalty transition goes first
   int proposed = sim::kIdle;
+  rl::NStepWindow window{1, 1.0};  // the steps whose n-step transition is not complete yet
 };
 
 // One training run: envs, agent, replay, random streams, counters.
@@ -124,6 +127,9 @@ class Trainer {
       }
     }
     if (config.agent.discriminator) imitation_ = std::make_unique<ImitationLearner>(config, obs_dim());
+    if (config.agent.prioritized_replay)
+      prioritized_ = std::make_unique<rl::PrioritizedReplay>(config.agent.buffer_size, config.agent.priority);
+    for (EnvSlot& slot : slots_) slot.window = rl::NStepWindow(config.agent.n_step, config.agent.dqn.gamma);
   }
 
   // Env i starts from seed + i (SB3's vector-env convention).
@@ -150,6 +156,8 @@ class Trainer {
   void screen(size_t index);
   void step_round(size_t round, double session_start, int64_t session_first_step);
   void record_step(size_t index, const sim::VecStep& r);
+  void store(const float* obs, int action, float reward, const float* next_obs, bool terminated, rl::ActionSource source,
+             int steps);
   void reflect_on_crash(const EnvSlot& slot);
   void learn();
   void progress(const EnvSlot& slot, double session_start, int64_t session_first_step);
@@ -161,6 +169,8 @@ class Trainer {
   std::vector<EnvSlot> slots_;
   rl::DqnAgent agent_;
   rl::ReplayBuffer replay_;
+  std::unique_ptr<rl::PrioritizedReplay> prioritized_;  // prioritized_replay runs
+  std::vector<int> sampled_;                           // the indices of batch_ (prioritized replay)
   std::unique_ptr<llm::Client> llm_;
   std::unique_ptr<MemoryWriter> memory_;  // memory runs
   std::unique_ptr<expert::Expert> expert_;
@@ -247,9 +257,18 @@ void Trainer::screen(size_t index) {
 void Trainer::learn() {
   const AgentConfig& a = config_.agent;
   const int64_t step = counts_.step;
-  if (step > a.learning_starts && step % a.train_freq == 0) {
+  // (n-step runs store a step's transition only once it is complete)
+  if (step > a.learning_starts && step % a.train_freq == 0 && replay_.size() > 0) {
     for (int g = 0; g < a.gradient_steps; ++g) {
-      replay_.sample(a.batch_size, &replay_rng_, &batch_);
+      if (prioritized_) {
+        std::vector<float> weights;
+        prioritized_->sample(a.batch_size, replay_.size(), prioritized_->beta_at(step, config_.run.total_timesteps),
+                             &replay_rng_, &sampled_, &weights);
+        replay_.gather(sampled_, &batch_);
+        batch_.weight = std::move(weights);
+      } else {
+        replay_.sample(a.batch_size, &replay_rng_, &batch_);
+      }
       bool discriminator_step = false;
       const std::vector<float> bonus =
           imitation_ ? imitation_->bonus(batch_, replay_, &replay_rng_, &discriminator_step) : std::vector<float>{};
@@ -257,7 +276,8 @@ void Trainer::learn() {
       // train at once on the learner threads (the results do not depend on it)
       learners_.run(discriminator_step ? 2 : 1, [&](int learner) {
         if (learner == 0) {
-          agent_.update(batch_, bonus);
+          const rl::UpdateStats stats = agent_.update(batch_, bonus);
+          if (prioritized_) prioritized_->update(sampled_, stats.td_error);
         } else {
           imitation_->train_discriminator();
         }
@@ -297,6 +317,13 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
               {"scene_text_version", scene::kSceneTextVersion}}.dump() + "\n");
 }
 
+// Adds a transition to the replay buffer (and its priority).
+void Trainer::store(const float* obs, int action, float reward, const float* next_obs, bool terminated,
+                    rl::ActionSource source, int steps) {
+  const int index = replay_.add(obs, action, reward, next_obs, terminated, source, steps);
+  if (prioritized_) prioritized_->added(index);
+}
+
 // Slot `index`'s executed step: replay, metrics, the memory, one gradient
 // phase, and the episode's end (the VecEnv has reset the env already).
 void Trainer::record_step(size_t index, const sim::VecStep& r) {
@@ -304,11 +331,14 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
   const int i = static_cast<int>(index);
   ++counts_.step;
   if (slot.penalized) {
-    // the proposal the shield replaced, as a terminal transition with reward 0
-    replay_.add(slot.observation.data(), slot.proposed, 0.0f, slot.observation.data(), true, rl::ActionSource::kShield);
+    // the proposal the shield replaced, as a terminal transition with the penalty reward
+    store(slot.observation.data(), slot.proposed, static_cast<float>(config_.shield.penalty_reward), slot.observation.data(),
+          true, rl::ActionSource::kShield, 1);
   }
-  replay_.add(slot.observation.data(), slot.action, static_cast<float>(r.reward[i]), r.next_observation(i, obs_dim()),
-              r.terminated[i], slot.source);
+  for (const rl::NStepTransition& t :
+       slot.window.push(slot.observation.data(), obs_dim(), slot.action, slot.source, static_cast<float>(r.reward[i]),
+                        r.next_observation(i, obs_dim()), r.terminated[i], r.done(i)))
+    store(t.obs.data(), t.action, t.reward, t.next_obs.data(), t.terminated, t.source, t.steps);
   slot.tracker.add_step(r.reward[i], r.forward_speed[i], r.lane[i], slot.source);
   if (memory_)
     memory_->stepped(i, is_expert(slot.source), slot.action, r.reward[i], r.crashed[i], r.done(i),
@@ -493,6 +523,9 @@ void Trainer::save_checkpoint() {
       write_pod(e, action);
     }
     s["env.v1." + std::to_string(i)] = e.str();
+    std::ostringstream w;
+    slot.window.save(w);
+    s["nstep.v1." + std::to_string(i)] = w.str();
   }
   if (shield_) s["shield.v1.counts"] = pod_section(static_cast<const safety::ShieldCounts&>(shield_->stats()));
   if (expert_) {
@@ -504,7 +537,12 @@ void Trainer::save_checkpoint() {
     agent_.save(a);
     replay_.save(r);
     s["agent.v1"] = a.str();
-    s["replay.v1"] = r.str();
+    s["replay.v2"] = r.str();
+  }
+  if (prioritized_) {
+    std::ostringstream p;
+    prioritized_->save(p);
+    s["prioritized.v1"] = p.str();
   }
   if (imitation_) imitation_->save(&s);
   if (memory_) memory_->save(&s, counts_.step);
@@ -540,6 +578,8 @@ void Trainer::load_checkpoint(const std::string& path) {
         sim::EnvState state = sim::read_state(e);
         slot.recent.emplace_back(std::move(state), read_pod<int>(e));
       }
+      std::istringstream w(section_of(s, "nstep.v1." + std::to_string(i)));
+      slot.window.load(w);
     }
     if (shield_)
       static_cast<safety::ShieldCounts&>(shield_->mutable_stats()) = read_pod_section<safety::ShieldCounts>(s, "shield.v1.counts");
@@ -547,9 +587,13 @@ void Trainer::load_checkpoint(const std::string& path) {
       tally_ = expert::DecisionTally::from_json(section_of(s, "expert.v1.tally"));
       expert_counts_ = read_pod_section<ExpertCounts>(s, "expert.v1.counts");
     }
-    std::istringstream a(section_of(s, "agent.v1")), r(section_of(s, "replay.v1"));
+    std::istringstream a(section_of(s, "agent.v1")), r(section_of(s, "replay.v2"));
     agent_.load(a);
     replay_.load(r);
+    if (prioritized_) {
+      std::istringstream p(section_of(s, "prioritized.v1"));
+      prioritized_->load(p);
+    }
     if (imitation_) imitation_->load(s);
     if (memory_) memory_->load(s, counts_.step);
   } catch (const CorruptData& e) {

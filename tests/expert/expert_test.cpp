@@ -7,6 +7,7 @@
 #include <random>
 #include <sstream>
 
+#include "base/blob_file.h"
 #include "expert/rule_expert.h"
 #include "imitation/discriminator.h"
 #include "sim/highway_env.h"
@@ -266,6 +267,52 @@ TEST(EpsilonExpertTest, DiscriminatorRunResumesExactly) {
   EXPECT_GT(summary["imitation"]["mean_imitation_reward"].get<double>(), 0.0);
   EXPECT_EQ(json::parse(testing::read_text(dir.file("split/summary.json")))["imitation"], summary["imitation"]);
 }
+
+// Each lever beyond the paper keeps the resume exact: its state (the n-step
+// windows, the priorities, the dueling network) is in the checkpoint. (As
+// epsilon's decay, prioritized replay's beta follows the run's length:
+// beta0 = 1 keeps it fixed while the split run's length changes.)
+class LeverResumeTest : public ::testing::TestWithParam<std::vector<std::string>> {};
+
+TEST_P(LeverResumeTest, ARunResumesExactly) {
+  testing::TempDir dir;
+  std::vector<std::string> sets = {"agent.exploration_fraction=0", "agent.exploration_initial_eps=0.4",
+                                   "agent.exploration_final_eps=0.4", "agent.learning_starts=50"};
+  sets.insert(sets.end(), GetParam().begin(), GetParam().end());
+  train::train(expert_run(900, sets), dir.file("straight"));
+  train::train(expert_run(500, sets), dir.file("split"));
+  train::resume(dir.file("split"), 900);
+  EXPECT_EQ(testing::rows_without_wall_time(dir.file("split/episodes.csv")),
+            testing::rows_without_wall_time(dir.file("straight/episodes.csv")));
+  EXPECT_EQ(json::parse(testing::read_text(dir.file("split/summary.json")))["whole_run"],
+            json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
+  // the learner ends the same: its buffer, priorities and windows byte for
+  // byte, its network to the last bit (LibTorch's archive bytes vary)
+  const std::string split_path = dir.file("split/checkpoints/latest.ckpt");
+  const std::string straight_path = dir.file("straight/checkpoints/latest.ckpt");
+  const Sections split = read_sections(split_path, "SARADCKPT"), straight = read_sections(straight_path, "SARADCKPT");
+  for (const char* section : {"replay.v2", "prioritized.v1", "nstep.v1.0"}) {
+    EXPECT_EQ(split.count(section), straight.count(section)) << section;
+    if (split.count(section)) EXPECT_TRUE(split.at(section) == straight.at(section)) << section << " differs";
+  }
+  const train::TrainConfig config = expert_run(900, sets);
+  const auto split_agent = train::load_checkpoint_agent(split_path, config);
+  const auto straight_agent = train::load_checkpoint_agent(straight_path, config);
+  sim::HighwayEnv env(config.env);
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    const auto& obs = env.reset(seed);
+    EXPECT_EQ(split_agent->q_values(obs.data()), straight_agent->q_values(obs.data())) << seed;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Levers, LeverResumeTest,
+                         ::testing::Values(std::vector<std::string>{"agent.dueling=true"},
+                                           std::vector<std::string>{"agent.n_step=3"},
+                                           std::vector<std::string>{"agent.prioritized_replay=true", "agent.priority_beta0=1.0"},
+                                           std::vector<std::string>{"agent.margin_weight=1.0"},
+                                           std::vector<std::string>{"agent.dueling=true", "agent.n_step=3",
+                                                                    "agent.prioritized_replay=true", "agent.priority_beta0=1.0",
+                                                                    "agent.margin_weight=1.0", "agent.double_q=true"}));
 
 }  // namespace
 }  // namespace sarad

@@ -5,7 +5,9 @@
 
 #include <filesystem>
 
+#include "base/error.h"
 #include "report/experiment.h"
+#include "report/plan.h"
 #include "report/tables.h"
 #include "safety/features.h"
 #include "test_util.h"
@@ -82,6 +84,41 @@ TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {
   EXPECT_NE(r.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << r.out;
   EXPECT_EQ(fs::last_write_time(first), finished_at);
   for (int s = 0; s < 3; ++s) EXPECT_TRUE(fs::exists(out + "/dqn/seed" + std::to_string(s) + "/summary.json"));
+}
+
+// --set goes to every run of the plan (before the plan's own settings) and
+// is part of the experiment's identity; a bad key fails before any run.
+TEST(ExperimentPlan, SetsReachEveryRunAndNameTheExperiment) {
+  TempDir dir;
+  ExperimentOptions o;
+  o.variants = "dqn,expert-d";
+  o.seeds = 2;
+  o.configs = std::string(SARAD_SOURCE) + "/configs";
+  o.out = dir.file("exp");
+  o.sets = {"expert.lookahead_steps=0"};
+  const Plan plan = make_plan(o, /*fit_missing=*/false);
+  ASSERT_EQ(plan.runs.size(), 4u);
+  for (const report::Run& r : plan.runs) {
+    const auto at = std::find(r.args.begin(), r.args.end(), "expert.lookahead_steps=0");
+    ASSERT_NE(at, r.args.end()) << r.name;
+    EXPECT_EQ(*(at - 1), "--set");
+    EXPECT_LT(at - r.args.begin(), std::find(r.args.begin(), r.args.end(), "run.torch_threads=1") - r.args.begin());
+  }
+  save_plan(plan);
+  EXPECT_EQ(load_plan(o.out, false).options.sets, o.sets);
+  const auto error_of = [](const ExperimentOptions& options) {
+    try {
+      save_plan(make_plan(options, false));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  ExperimentOptions other = o;
+  other.sets = {"expert.lookahead_steps=1"};
+  EXPECT_NE(error_of(other).find("holds an experiment of sets"), std::string::npos) << error_of(other);
+  other.sets = {"agent.no_such_key=1"};
+  EXPECT_NE(error_of(other).find("no_such_key: unknown key"), std::string::npos) << error_of(other);
 }
 
 // The predictor cache is keyed on every option that changes a dataset or a

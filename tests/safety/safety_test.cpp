@@ -324,7 +324,7 @@ ShieldedRun train_shielded(const std::string& dir, const std::string& predictor,
   EXPECT_EQ(r.exit_code, 0) << r.err;
   ShieldedRun run{dir, testing::read_lines(dir + "/shield.jsonl"), std::make_unique<rl::ReplayBuffer>(15000, 40)};
   const Sections s = read_sections(dir + "/checkpoints/latest.ckpt", "SARADCKPT");
-  std::istringstream in(s.at("replay.v1"));
+  std::istringstream in(s.at("replay.v2"));
   run.replay->load(in);
   return run;
 }
@@ -344,8 +344,13 @@ TEST_F(SafetyTest, TheReplayBufferStoresTheShieldsExecutedAction) {
   EXPECT_GT(summary["shield"]["predictor_latency_us_p50"].get<double>(), 0);
 }
 
-TEST_F(SafetyTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExecutedAction) {
-  const ShieldedRun run = train_shielded(dir_->path() + "/run-penalized", model_path(), {"shield.penalize_proposals=true"});
+// With the default penalty_reward (0) and a lower one.
+class PenaltyTransitionTest : public SafetyTest, public ::testing::WithParamInterface<float> {};
+
+TEST_P(PenaltyTransitionTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExecutedAction) {
+  const float penalty = GetParam();
+  const ShieldedRun run = train_shielded(dir_->path() + "/run-penalized" + std::to_string(penalty), model_path(),
+                                         {"shield.penalize_proposals=true", "shield.penalty_reward=" + std::to_string(penalty)});
   ASSERT_FALSE(run.interventions.empty());
   const rl::ReplayBuffer& replay = *run.replay;
   ASSERT_EQ(replay.size(), 400 + static_cast<int>(run.interventions.size()));
@@ -356,12 +361,14 @@ TEST_F(SafetyTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExecutedAction)
     step = j["step"].get<int>();
     EXPECT_EQ(replay.action_at(index), j["proposed"].get<int>()) << line;
     EXPECT_EQ(replay.source_at(index), rl::ActionSource::kShield);
-    EXPECT_EQ(replay.reward_at(index), 0.0f);
+    EXPECT_EQ(replay.reward_at(index), penalty);
     EXPECT_TRUE(replay.terminated_at(index));
     EXPECT_EQ(replay.action_at(index + 1), j["executed"].get<int>()) << line;
     index += 2;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Rewards, PenaltyTransitionTest, ::testing::Values(0.0f, -0.5f));
 
 // Every part of a run with all of them (epsilon-expert, discriminator,
 // shield with penalty transitions, memory, two envs) counts through a kill

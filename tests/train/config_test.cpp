@@ -35,9 +35,11 @@ TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
     if (file.path().extension() != ".toml") continue;  // configs/llm holds LLM settings
     const TrainConfig c = load_train_config(file.path().string(), {});
     EXPECT_EQ(c.run.total_timesteps, 160000) << file.path();
+    // SARAD+'s levers are taught by the fair expert: the rules alone
+    if (file.path().filename().string().rfind("plus-", 0) == 0) EXPECT_EQ(c.expert.rule.lookahead_steps, 0) << file.path();
     ++loaded;
   }
-  EXPECT_GE(loaded, 7);
+  EXPECT_GE(loaded, 14);
   EXPECT_TRUE(load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", {}).shield.penalize_proposals);
   EXPECT_FALSE(load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-g.toml", {}).shield.penalize_proposals);
 }
