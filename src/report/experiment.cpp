@@ -164,33 +164,52 @@ train::DrivingPolicy greedy_policy(const Run& r, const std::string& predictor) {
   return train::make_driving_policy(o);
 }
 
+// The reference policies of an experiment, not trained variants: the
+// oracle planner (the ceiling of this env) and the rule expert alone (the
+// fair teacher: no simulator lookahead), in the first run's env.
+std::vector<std::pair<std::string, train::DrivingPolicy>> reference_policies(const std::vector<Run>& runs) {
+  std::vector<std::pair<std::string, train::DrivingPolicy>> out;
+  for (const auto& [label, policy] : {std::pair<const char*, const char*>{"planner (oracle ceiling)", "planner"},
+                                      std::pair<const char*, const char*>{"rule expert (no lookahead)", "rule"}}) {
+    train::PolicyOptions o;
+    o.run = runs.front().dir;
+    o.policy = policy;
+    o.lookahead = 0;
+    out.emplace_back(label, train::make_driving_policy(o));
+  }
+  return out;
+}
+
 // The first evaluation episode of each variant's first run as the variant
-// drives it (with its shield, if it has one): a GIF and the replay viewer
-// under episodes/, and the report's section showing them.
+// drives it (with its shield, if it has one), and of the planner: a GIF and
+// the replay viewer under episodes/, and the report's section showing them.
 std::string episode_gallery(const std::vector<Run>& runs, const std::string& out) {
   fs::create_directories(out + "/episodes");
   std::string md = "## One evaluation episode per variant\n\nreset(seed=" + std::to_string(kEvalSeed) +
                    "), the first evaluation episode, driven by each variant's first run as trained (with its shield "
-                   "when it has one); the ego is green, crashed vehicles red. Each links to its replay viewer "
-                   "(actions, their source, predicted risk, reward and scene text per step).\n\n";
-  std::set<std::string> shown;
-  for (const Run& r : runs) {
-    if (!shown.insert(r.name).second) continue;
-    const train::DrivingPolicy policy = greedy_policy(r, r.predictor);
-    const std::string title = r.name + " seed " + std::to_string(r.seed) + ": " + policy.name + ", reset(seed=" +
-                              std::to_string(kEvalSeed) + ")";
+                   "when it has one) and by the oracle planner; the ego is green, crashed vehicles red. Each links to "
+                   "its replay viewer (actions, their source, predicted risk, reward and scene text per step).\n\n";
+  const auto show = [&](const std::string& name, const train::DrivingPolicy& policy, const std::string& driver) {
+    const std::string title = driver + ": " + policy.name + ", reset(seed=" + std::to_string(kEvalSeed) + ")";
     const render::Recording recording = train::record_driving_episode(policy, kEvalSeed, title);
     for (const char* ext : {".gif", ".html"}) {
-      render::write_recording(recording, out + "/episodes/" + r.name + ext, render::RenderOptions{});
+      render::write_recording(recording, out + "/episodes/" + name + ext, render::RenderOptions{});
     }
     const bool crashed = !recording.steps.empty() && recording.steps.back().crashed;
     char caption[160];
-    std::snprintf(caption, sizeof caption, "%s (%s): %zu steps, total reward %.2f, %s", r.name.c_str(),
+    std::snprintf(caption, sizeof caption, "%s (%s): %zu steps, total reward %.2f, %s", name.c_str(),
                   policy.name.c_str(), recording.steps.size(), recording.total_reward(),
                   crashed ? "ends in a collision" : "no collision");
-    md += "**" + std::string(caption) + "** ([replay viewer](episodes/" + r.name + ".html))\n\n![" + r.name +
-          "](episodes/" + r.name + ".gif)\n\n";
+    md += "**" + std::string(caption) + "** ([replay viewer](episodes/" + name + ".html))\n\n![" + name +
+          "](episodes/" + name + ".gif)\n\n";
+  };
+  std::set<std::string> shown;
+  for (const Run& r : runs) {
+    if (!shown.insert(r.name).second) continue;
+    show(r.name, greedy_policy(r, r.predictor), r.name + " seed " + std::to_string(r.seed));
   }
+  const auto references = reference_policies(runs);
+  show("planner", references.front().second, references.front().first);
   return md;
 }
 
@@ -233,7 +252,9 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
                    " + i), the same for every run; mean ± 95 % CI over seeds of each run's mean.\n"
                    "The shield is the variant's own predictor and settings (for variants without one: " +
                    (any_predictor.empty() ? "none" : fs::path(any_predictor).filename().string()) +
-                   " with the shield's defaults); the shield column gives its thresholds.\n\n"
+                   " with the shield's defaults); the shield column gives its thresholds.\n"
+                   "The last two rows are references, not trained variants: the oracle planner (the true simulator as "
+                   "its model: the ceiling) and the rule expert alone, without lookahead (the fair teacher).\n\n"
                    "| variant | shield | collision rate | steps / episode | total reward / episode | speed [m/s] |\n"
                    "|---|---|---|---|---|---|\n";
   const auto cell = [](const std::vector<double>& v, int decimals) {
@@ -257,6 +278,12 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
       md += "| " + name + " | " + (shielded ? shield_settings[name] : "off") + " | " + cell(collision, 3) + " | " + cell(steps, 1) + " | " +
             cell(reward, 1) + " | " + cell(speed, 1) + " |\n";
     }
+  }
+  // the same episodes under the reference policies (one evaluation each: no interval over seeds)
+  for (const auto& [label, policy] : reference_policies(runs)) {
+    const train::EvalResult e = train::evaluate(policy.env, train::actions_of(policy), policy.name, o.eval_episodes, kEvalSeed);
+    md += "| " + label + " | off | " + cell({e.collision.mean}, 3) + " | " + cell({e.steps.mean}, 1) + " | " +
+          cell({e.total_reward.mean}, 1) + " | " + cell({e.mean_speed.mean}, 1) + " |\n";
   }
   return md;
 }

@@ -50,16 +50,19 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   EXPECT_NE(eval.find("| sarad-g | all, threshold 0.5 / braking above 0.9 |"), std::string::npos) << eval;
   EXPECT_NE(eval.find("| sarad-gp | all, threshold 0.9 / braking above 0.95 |"), std::string::npos) << eval;
   EXPECT_NE(eval.find("| dqn | all, threshold 0.5 / braking above 0.9 |"), std::string::npos) << eval;
+  // the reference rows: the ceiling (with the true simulator as its model it does not crash), the fair teacher
+  EXPECT_NE(eval.find("| planner (oracle ceiling) | off | 0.000 |"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("| rule expert (no lookahead) | off |"), std::string::npos) << eval;
   const std::string png = testing::read_text(out + "/fig4.png");
   ASSERT_GT(png.size(), 20000u);
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_NE(testing::read_text(out + "/fig4.svg").find("<svg"), std::string::npos);
   const std::string report = testing::read_text(out + "/report.md");
   for (const char* part : {"command: `sarad experiment", "commit:", "machine:", "wall time", "fig4.png", "sarad-g seed 1",
-                           "![dqn](episodes/dqn.gif)", "![sarad-g](episodes/sarad-g.gif)", "(greedy+shield)",
+                           "![dqn](episodes/dqn.gif)", "![sarad-g](episodes/sarad-g.gif)", "![planner](episodes/planner.gif)", "(greedy+shield)",
                            "(episodes/sarad-g.html)"})
     EXPECT_NE(report.find(part), std::string::npos) << part;
-  for (const char* episode : {"dqn.gif", "sarad-g.gif"}) {
+  for (const char* episode : {"dqn.gif", "sarad-g.gif", "planner.gif"}) {
     const std::string gif = testing::read_text(out + "/episodes/" + episode);
     EXPECT_EQ(gif.substr(0, 6), "GIF89a") << episode;
     EXPECT_GT(gif.size(), 10000u) << episode;
