@@ -68,6 +68,19 @@ double Shield::risk(const Situation& s, int action) {
   return options_.calibrated ? predictor_->calibrated(p) : p;
 }
 
+ThresholdSchedule::ThresholdSchedule(const ShieldOptions& o)
+    : start_(o.threshold),
+      final_(o.threshold_final.value()),
+      reference_(o.risk_reference),
+      weight_(1.0 / o.risk_window),
+      risk_(o.risk_reference) {}
+
+void ThresholdSchedule::observe(double agent_risk) { risk_ += weight_ * (agent_risk - risk_); }
+
+double ThresholdSchedule::threshold() const {
+  return start_ + (final_ - start_) * (1 - std::min(1.0, risk_ / reference_));
+}
+
 ShieldVerdict Shield::screen(const Situation& s, int proposed) {
   ++stats_.screened;
   ShieldVerdict v;

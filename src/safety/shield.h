@@ -20,6 +20,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,12 @@ struct ShieldOptions {
   // The penalty transition's reward (penalty_reward; 0 by the reasoning above,
   // lower to punish harder than any real step).
   double penalty_reward = 0;
+  // Training only: the threshold anneals from `threshold` to
+  // `threshold_final` as the agent's own risk falls (ThresholdSchedule);
+  // unset: it stays.
+  std::optional<double> threshold_final;
+  double risk_reference = 0.1;  // agent risk at and above which the threshold is `threshold`
+  int risk_window = 1000;       // proposals the agent's risk averages over (exponentially)
 };
 
 // RSS's minimum safe gap [m] behind a leader.
@@ -89,6 +96,8 @@ class Shield {
   Shield(ShieldOptions options, std::unique_ptr<Predictor> predictor);
   ShieldVerdict screen(const Situation& s, int proposed);
   const ShieldOptions& options() const { return options_; }
+  // Replaces the threshold (ThresholdSchedule's).
+  void set_threshold(double threshold) { options_.threshold = threshold; }
   const ShieldStats& stats() const { return stats_; }
   ShieldStats& mutable_stats() { return stats_; }  // checkpoints restore the counts
   const Predictor& predictor() const { return *predictor_; }
@@ -100,6 +109,25 @@ class Shield {
   ShieldOptions options_;
   std::unique_ptr<Predictor> predictor_;
   ShieldStats stats_;
+};
+
+// The annealed threshold of a training run: r, an exponential average of
+// the predicted risk of the agent's own proposals (each weighing
+// 1 / risk_window; r starts at risk_reference), sets
+//   threshold(r) = threshold + (threshold_final - threshold) * (1 - min(1, r / risk_reference)):
+// strict while the agent proposes risky actions, lenient once it does not.
+class ThresholdSchedule {
+ public:
+  // REQUIRES options.threshold_final.
+  explicit ThresholdSchedule(const ShieldOptions& options);
+  void observe(double agent_risk);
+  double threshold() const;
+  double agent_risk() const { return risk_; }
+  void restore(double agent_risk) { risk_ = agent_risk; }  // a checkpoint's
+
+ private:
+  double start_, final_, reference_, weight_;
+  double risk_;
 };
 
 // The shield of `options` on `config`'s env (loads the predictor, which must

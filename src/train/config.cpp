@@ -185,6 +185,8 @@ const std::vector<Key<AgentConfig>>& agent_keys() {
       real<A>("priority_alpha", [](auto& a) -> auto& { return a.priority.alpha; }, Range::kUnit, "0.7", "prioritized replay: how much priorities count (0: uniform)"),
       real<A>("priority_beta0", [](auto& a) -> auto& { return a.priority.beta0; }, Range::kUnit, "0.5", "prioritized replay: importance-weight exponent at the start, annealed to 1"),
       real<A>("margin_weight", [](auto& a) -> auto& { return a.dqn.margin_weight; }, Range::kAny, "1.0", "DQfD's large-margin loss on expert transitions, this weight (0: off)"),
+      real<A>("risk_shaping", [](auto& a) -> auto& { return a.risk_shaping; }, Range::kAny, "0.5",
+              "potential-based shaping: Phi(s) = -this * min_a P(collision | s, a) by the shield's predictor (0: off)"),
       real<A>("expert_margin", [](auto& a) -> auto& { return a.dqn.margin; }, Range::kPositive, "0.5", "the margin by which the expert's action must lead the others' Q"),
       {"net_arch", "[128, 64]", "hidden layer widths of the Q-network (ReLU)",
        [](A& a, const toml::node& n, const TableReader& r) {
@@ -345,6 +347,13 @@ const std::vector<Key<safety::ShieldOptions>>& shield_keys() {
       real<S>("min_distance", [](auto& o) -> auto& { return o.min_distance; }, Range::kAny, "3.0", "RSS: the added margin [m]"),
       flag<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with penalty_reward"),
       real<S>("penalty_reward", [](auto& o) -> auto& { return o.penalty_reward; }, Range::kAny, "-0.5", "the penalty transition's reward (0: the lowest a real step scores)"),
+      {"threshold_final", "0.9", "training: the threshold anneals to this as the agent's own predicted risk falls below risk_reference; unset: fixed",
+       [](S& o, const toml::node& n, const TableReader& r) { o.threshold_final = r.unit("threshold_final", n); },
+       [](const S& o, toml::table* t) {
+         if (o.threshold_final) t->insert("threshold_final", *o.threshold_final);
+       }},
+      real<S>("risk_reference", [](auto& o) -> auto& { return o.risk_reference; }, Range::kPositive, "0.2", "annealing: the agent's mean proposal risk at and above which the threshold is `threshold`"),
+      whole<S>("risk_window", [](auto& o) -> auto& { return o.risk_window; }, 1, kMaxInt, "500", "annealing: agent proposals its mean risk averages over (exponentially)"),
   };
   return keys;
 }
@@ -543,6 +552,11 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     throw InputError(source + ": [agent] discriminator = true needs exploration = \"expert\" (its positive pairs are the expert's decisions)");
   if (c.agent.discriminator && c.env.observation.vehicles_count < 5)
     throw InputError(source + ": [agent] discriminator needs at least 5 observation rows ([env.observation] vehicles_count)");
+  if (c.shield.threshold_final && !c.shield.validated_threshold && *c.shield.threshold_final < c.shield.threshold)
+    TableReader(source, "shield").fail("threshold_final", "anneals from threshold up: must be at least threshold (" + std::to_string(c.shield.threshold) + ")");
+  if (c.agent.risk_shaping < 0) TableReader(source, "agent").fail("risk_shaping", "must be >= 0");
+  if (c.agent.risk_shaping > 0 && c.shield.mode == safety::ShieldMode::kOff)
+    throw InputError(source + ": [agent] risk_shaping > 0 needs a [shield] (its predictor gives the risk)");
   if (c.agent.dqn.margin_weight < 0) TableReader(source, "agent").fail("margin_weight", "must be >= 0");
   if (c.agent.dqn.margin_weight > 0 && !c.agent.expert_exploration)
     throw InputError(source + ": [agent] margin_weight > 0 needs exploration = \"expert\" (the margin loss acts on the expert's transitions)");

@@ -47,6 +47,11 @@ struct AgentConfig {
   int n_step = 1;                   // env steps a replayed transition spans (rl/n_step.h)
   bool prioritized_replay = false;  // draw by TD error (rl/prioritized_replay.h) instead of uniformly
   rl::PrioritizedReplayOptions priority;  // priority_alpha, priority_beta0
+  // Potential-based shaping (Ng et al. 1999) by the shield's predictor: the
+  // replayed reward is r + gamma * Phi(s') - Phi(s) with
+  // Phi(s) = -risk_shaping * min_a P(collision | s, a), Phi = 0 after an
+  // episode's end. 0: off.
+  double risk_shaping = 0;
   double exploration_fraction = 0.1;  // share of the run over which epsilon decays
   double exploration_initial_eps = 1.0;
   double exploration_final_eps = 0.05;

@@ -85,6 +85,7 @@ struct EnvSlot {
   bool penalized = false;          // the shield replaced the proposal: a penalty transition goes first
   int proposed = sim::kIdle;
   rl::NStepWindow window{1, 1.0};  // the steps whose n-step transition is not complete yet
+  std::optional<double> potential; // risk shaping: Phi of the env's current state, once computed
 };
 
 // One training run: envs, agent, replay, random streams, counters.
@@ -104,6 +105,7 @@ class Trainer {
     // the shield first: a bad predictor stops the run before anything (a memory) is created
     if (config.shield.mode != safety::ShieldMode::kOff)
       shield_ = safety::make_shield(config.shield, config.env, config.shield.llm_predictor ? &config.llm : nullptr);
+    if (shield_ && config.shield.threshold_final) threshold_schedule_.emplace(shield_->options());
     if (config.agent.expert_exploration) {
       const bool openai_embeddings = config.memory.enabled() && config.memory.embedder == "openai";
       if (config.expert.kind == "llm" || openai_embeddings) llm_ = std::make_unique<llm::Client>(config.llm);
@@ -156,6 +158,7 @@ class Trainer {
   void screen(size_t index);
   void step_round(size_t round, double session_start, int64_t session_first_step);
   void record_step(size_t index, const sim::VecStep& r);
+  double potential(size_t index);
   void store(const float* obs, int action, float reward, const float* next_obs, bool terminated, rl::ActionSource source,
              int steps);
   void reflect_on_crash(const EnvSlot& slot);
@@ -176,6 +179,7 @@ class Trainer {
   std::unique_ptr<expert::Expert> expert_;
   std::unique_ptr<ImitationLearner> imitation_;
   std::unique_ptr<safety::Shield> shield_;
+  std::optional<safety::ThresholdSchedule> threshold_schedule_;  // an annealed shield threshold
   ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
   rl::Exploration exploration_;
   std::mt19937_64 replay_rng_;
@@ -243,7 +247,9 @@ void Trainer::screen(size_t index) {
   const bool screened = config_.shield.mode == safety::ShieldMode::kAll ||
                         (config_.shield.mode == safety::ShieldMode::kExpert && is_expert(slot.source));
   if (!screened) return;
+  if (threshold_schedule_) shield_->set_threshold(threshold_schedule_->threshold());
   const safety::ShieldVerdict v = shield_->screen(safety::situation_of(env(index)), slot.action);
+  if (threshold_schedule_ && slot.source == rl::ActionSource::kAgent) threshold_schedule_->observe(v.risk);
   if (!v.intervened) return;
   append("shield.jsonl", json{{"step", counts_.step + static_cast<int64_t>(index) + 1}, {"env", index},
                               {"source", action_source_name(slot.source)}, {"proposed", slot.action}, {"executed", v.action},
@@ -317,6 +323,14 @@ void Trainer::reflect_on_crash(const EnvSlot& slot) {
               {"scene_text_version", scene::kSceneTextVersion}}.dump() + "\n");
 }
 
+// Phi(s) of env `index`'s state for risk shaping: -w * the risk of its safest action.
+double Trainer::potential(size_t index) {
+  const safety::Situation s = safety::situation_of(env(index));
+  double lowest = 1;
+  for (int a : s.available) lowest = std::min(lowest, shield_->risk(s, a));
+  return -config_.agent.risk_shaping * lowest;
+}
+
 // Adds a transition to the replay buffer (and its priority).
 void Trainer::store(const float* obs, int action, float reward, const float* next_obs, bool terminated,
                     rl::ActionSource source, int steps) {
@@ -335,8 +349,15 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
     store(slot.observation.data(), slot.proposed, static_cast<float>(config_.shield.penalty_reward), slot.observation.data(),
           true, rl::ActionSource::kShield, 1);
   }
+  double reward = r.reward[i];
+  if (config_.agent.risk_shaping > 0) {
+    // env(index) holds s' unless the episode ended (then it has reset): Phi = 0 there
+    const double next = r.done(i) ? 0.0 : potential(index);
+    reward += config_.agent.dqn.gamma * next - *slot.potential;
+    slot.potential = r.done(i) ? std::nullopt : std::optional<double>(next);
+  }
   for (const rl::NStepTransition& t :
-       slot.window.push(slot.observation.data(), obs_dim(), slot.action, slot.source, static_cast<float>(r.reward[i]),
+       slot.window.push(slot.observation.data(), obs_dim(), slot.action, slot.source, static_cast<float>(reward),
                         r.next_observation(i, obs_dim()), r.terminated[i], r.done(i)))
     store(t.obs.data(), t.action, t.reward, t.next_obs.data(), t.terminated, t.source, t.steps);
   slot.tracker.add_step(r.reward[i], r.forward_speed[i], r.lane[i], slot.source);
@@ -373,6 +394,7 @@ void Trainer::step_round(size_t round, double session_start, int64_t session_fir
       if (slot.recent.size() > kReflectionFrames) slot.recent.pop_front();
     }
     slot.observation.assign(env(i).observation().begin(), env(i).observation().end());
+    if (config_.agent.risk_shaping > 0 && !slot.potential) slot.potential = potential(i);
     actions_[i] = slot.action;
   }
   const sim::VecStep& r = envs_.step(actions_);
@@ -490,6 +512,10 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
     out["shield"]["mode"] = safety::shield_mode_name(config_.shield.mode);
     out["shield"]["predictor"] = shield_->predictor().kind();
     out["shield"]["latency_covers"] = "this session";
+    if (threshold_schedule_) {
+      out["shield"]["annealed_threshold"] = threshold_schedule_->threshold();
+      out["shield"]["agent_risk"] = threshold_schedule_->agent_risk();
+    }
   }
   if (memory_) out["memory"] = json::parse(memory_->summary_json());
   out["n_envs"] = slots_.size();
@@ -528,6 +554,7 @@ void Trainer::save_checkpoint() {
     s["nstep.v1." + std::to_string(i)] = w.str();
   }
   if (shield_) s["shield.v1.counts"] = pod_section(static_cast<const safety::ShieldCounts&>(shield_->stats()));
+  if (threshold_schedule_) s["shield.v1.agent_risk"] = pod_section(threshold_schedule_->agent_risk());
   if (expert_) {
     s["expert.v1.tally"] = tally_.to_json();
     s["expert.v1.counts"] = pod_section(expert_counts_);
@@ -583,6 +610,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     }
     if (shield_)
       static_cast<safety::ShieldCounts&>(shield_->mutable_stats()) = read_pod_section<safety::ShieldCounts>(s, "shield.v1.counts");
+    if (threshold_schedule_) threshold_schedule_->restore(read_pod_section<double>(s, "shield.v1.agent_risk"));
     if (expert_) {
       tally_ = expert::DecisionTally::from_json(section_of(s, "expert.v1.tally"));
       expert_counts_ = read_pod_section<ExpertCounts>(s, "expert.v1.counts");

@@ -23,6 +23,7 @@
 #include "sim/scene.h"
 #include "support/openai_stub.h"
 #include "test_util.h"
+#include "train/metrics.h"
 #include "train/trainer.h"
 
 namespace sarad::safety {
@@ -369,6 +370,81 @@ TEST_P(PenaltyTransitionTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExec
 }
 
 INSTANTIATE_TEST_SUITE_P(Rewards, PenaltyTransitionTest, ::testing::Values(0.0f, -0.5f));
+
+TEST(ThresholdScheduleTest, AnnealsFromStrictToLenientAsTheAgentsRiskFalls) {
+  ShieldOptions o;
+  o.threshold = 0.5;
+  o.threshold_final = 0.9;
+  o.risk_reference = 0.1;
+  o.risk_window = 10;
+  ThresholdSchedule schedule(o);
+  EXPECT_DOUBLE_EQ(schedule.threshold(), 0.5);  // the agent's risk starts at the reference
+  schedule.observe(0.0);                       // r = 0.1 + (0 - 0.1) / 10 = 0.09
+  EXPECT_NEAR(schedule.agent_risk(), 0.09, 1e-12);
+  EXPECT_NEAR(schedule.threshold(), 0.5 + 0.4 * 0.1, 1e-12);
+  for (int k = 0; k < 500; ++k) schedule.observe(0.0);
+  EXPECT_NEAR(schedule.threshold(), 0.9, 1e-6);
+  for (int k = 0; k < 500; ++k) schedule.observe(0.6);  // risky again: strict again, never below the start
+  EXPECT_DOUBLE_EQ(schedule.threshold(), 0.5);
+  ThresholdSchedule restored(o);
+  restored.restore(schedule.agent_risk());
+  EXPECT_EQ(restored.threshold(), schedule.threshold());
+}
+
+// Risk shaping adds gamma * Phi(s') - Phi(s) to each replayed reward, with
+// Phi(s) = -w * min_a P(collision | s, a) and Phi = 0 after the episode's
+// end: over the first episode the discounted added rewards telescope to
+// -Phi(s_0), the risk of reset(0)'s safest action times w. (No learning in
+// either run: the same random actions.)
+TEST_F(SafetyTest, RiskShapingAddsAPotentialDifferenceThatTelescopes) {
+  const std::vector<std::string> no_learning = {"agent.learning_starts=400"};
+  std::vector<std::string> shaped_sets = no_learning;
+  shaped_sets.push_back("agent.risk_shaping=0.5");
+  const ShieldedRun plain = train_shielded(dir_->path() + "/run-unshaped", model_path(), no_learning);
+  const ShieldedRun shaped = train_shielded(dir_->path() + "/run-shaped", model_path(), shaped_sets);
+  const auto episodes = train::read_episodes_csv(plain.dir + "/episodes.csv");
+  ASSERT_FALSE(episodes.empty());
+  const int length = static_cast<int>(episodes.front().steps);
+  double discounted = 0, discount = 1;
+  for (int k = 0; k < length; ++k) {
+    ASSERT_EQ(shaped.replay->action_at(k), plain.replay->action_at(k)) << k;
+    discounted += discount * (shaped.replay->reward_at(k) - plain.replay->reward_at(k));
+    discount *= 0.9;
+  }
+  ShieldOptions o;
+  o.mode = ShieldMode::kAll;
+  o.predictor = model_path();
+  const auto shield = make_shield(o, sim::make_preset("sarad"), nullptr);
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  env.reset(0);
+  const Situation start = situation_of(env);
+  double lowest = 1;
+  for (int a : start.available) lowest = std::min(lowest, shield->risk(start, a));
+  EXPECT_GT(lowest, 0.0);
+  EXPECT_NEAR(discounted, 0.5 * lowest, 1e-5);
+}
+
+// The annealed threshold's state and the shaping keep a shielded run's resume exact.
+TEST_F(SafetyTest, AnnealedThresholdAndShapingResumeExactly) {
+  const auto args = [&](const std::string& run, int steps) {
+    return std::vector<std::string>{"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", "--steps",
+                                    std::to_string(steps), "--out", dir_->path() + "/" + run, "--set",
+                                    "shield.predictor=\"" + model_path() + "\"", "--set", "shield.threshold=0.5",
+                                    "--set", "shield.threshold_final=0.9", "--set", "shield.risk_reference=0.5", "--set",
+                                    "agent.risk_shaping=0.5", "--set",
+                                    "agent.learning_starts=50", "--set", "agent.exploration_fraction=0"};
+  };
+  ASSERT_EQ(testing::run_sarad(args("anneal-straight", 900)).exit_code, 0);
+  ASSERT_EQ(testing::run_sarad(args("anneal-split", 500)).exit_code, 0);
+  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir_->path() + "/anneal-split", "--steps", "900"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(testing::rows_without_wall_time(dir_->path() + "/anneal-split/episodes.csv"),
+            testing::rows_without_wall_time(dir_->path() + "/anneal-straight/episodes.csv"));
+  const json straight = json::parse(testing::read_text(dir_->path() + "/anneal-straight/summary.json"));
+  const json split = json::parse(testing::read_text(dir_->path() + "/anneal-split/summary.json"));
+  EXPECT_EQ(split["shield"]["agent_risk"], straight["shield"]["agent_risk"]);
+  EXPECT_GT(straight["shield"]["annealed_threshold"].get<double>(), 0.5);  // it moved (risk_reference 0.5: above the agent's)
+}
 
 // Every part of a run with all of them (epsilon-expert, discriminator,
 // shield with penalty transitions, memory, two envs) counts through a kill
