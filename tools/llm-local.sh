@@ -12,6 +12,10 @@
 #                                   server's models) and DIR/server.pid
 #   tools/llm-local.sh stop DIR     stops it by pid
 #   tools/llm-local.sh status DIR   running or not, and where
+#
+# SARAD_LLM_PORT=P starts it on port P instead of a free one: the response
+# cache is keyed by the server's URL, so a run continued against a
+# restarted server hits its cache only on the same port.
 set -euo pipefail
 
 LLAMA_CPP_PYTHON=0.3.38
@@ -56,7 +60,7 @@ start() {
   if alive; then echo "llm-local: already running (port $(cat "$dir/port"))"; return; fi
   install
   local port
-  port=$(free_port)
+  port=${SARAD_LLM_PORT:-$(free_port)}
   # One model file served under three names, loaded one at a time (the
   # server swaps them on demand, about 0.3 s): the chat model without
   # per-token logits (4x faster prompt evaluation), the same with them for
