@@ -103,6 +103,16 @@ TEST(TrainConfigTest, SetOverridesDottedAndBareKeys) {
   EXPECT_FALSE(d.expert.reask);
 }
 
+// The SARAD+ levers refuse combinations that cannot work, naming the key.
+TEST(TrainConfigTest, LeverCombinationsThatCannotWorkAreNamed) {
+  EXPECT_NE(error_of("[agent]\nmargin_weight = 1.0\n").find("[agent] margin_weight > 0 needs exploration = \"expert\""), std::string::npos);
+  EXPECT_NE(error_of("[agent]\nrisk_shaping = 0.5\n").find("[agent] risk_shaping > 0 needs a [shield]"), std::string::npos);
+  EXPECT_EQ(error_of("[agent]\nrisk_shaping = -1.0\n"), "test.toml: [agent] risk_shaping: must be >= 0");
+  EXPECT_NE(error_of("[shield]\nthreshold = 0.7\nthreshold_final = 0.6\n").find("[shield] threshold_final: anneals from threshold up"),
+            std::string::npos);
+  EXPECT_NE(error_of("[agent]\nn_step = 0\n").find("[agent] n_step: must be in [1, 10]"), std::string::npos);
+}
+
 // Every declared key, set at once to a valid value other than its default,
 // is read, written to config.toml as set, and read back the same.
 TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
