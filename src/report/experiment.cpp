@@ -26,6 +26,7 @@
 #include "base/progress.h"
 #include "llm/cache.h"
 #include "render/render.h"
+#include "report/crashes.h"
 #include "report/figure.h"
 #include "report/plan.h"
 #include "report/slurm.h"
@@ -213,12 +214,27 @@ std::string episode_gallery(const std::vector<Run>& runs, const std::string& out
   return md;
 }
 
-// The shield column of eval.md: "all, threshold T / emergency braking
-// above H" (calibrated probabilities, or the predictor's validated
-// threshold, when so configured).
-std::string shield_settings_text(const safety::ShieldOptions& s) {
-  char text[160];
-  std::snprintf(text, sizeof text, "all, threshold %g%s / braking above %g%s", s.threshold,
+// The shield column of eval.md for a variant's runs: "all, threshold T /
+// emergency braking above H" (calibrated probabilities, or the predictor's
+// validated threshold, when so configured); an annealed threshold as the
+// range its runs ended at.
+std::string shield_settings_text(const std::vector<safety::ShieldOptions>& runs) {
+  const safety::ShieldOptions& s = runs.front();
+  double lowest = s.threshold, highest = s.threshold;
+  for (const safety::ShieldOptions& r : runs) {
+    lowest = std::min(lowest, r.threshold);
+    highest = std::max(highest, r.threshold);
+  }
+  char threshold[64];
+  if (!s.threshold_final) {
+    std::snprintf(threshold, sizeof threshold, "%g", s.threshold);
+  } else if (lowest == highest) {
+    std::snprintf(threshold, sizeof threshold, "annealed to %.2f", lowest);
+  } else {
+    std::snprintf(threshold, sizeof threshold, "annealed to %.2f-%.2f", lowest, highest);
+  }
+  char text[192];
+  std::snprintf(text, sizeof text, "all, threshold %s%s / braking above %g%s", threshold,
                 s.validated_threshold ? " (validated)" : "", s.high_risk_threshold, s.calibrated ? " (calibrated)" : "");
   return text;
 }
@@ -232,7 +248,7 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
     if (any_predictor.empty()) any_predictor = r.predictor;
   }
   std::map<std::string, std::vector<std::pair<train::EvalResult, train::EvalResult>>> by_variant;
-  std::map<std::string, std::string> shield_settings;  // per variant: as its runs' shields screen
+  std::map<std::string, std::vector<safety::ShieldOptions>> shield_settings;  // per variant: as its runs' shields screen
   std::vector<std::string> order;
   for (const Run& r : runs) {
     std::pair<train::EvalResult, train::EvalResult> results;
@@ -242,7 +258,7 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
     if (!predictor.empty()) {
       const train::DrivingPolicy shielded = greedy_policy(r, predictor);
       results.second = train::evaluate(shielded.env, train::actions_of(shielded), "greedy+shield", o.eval_episodes, kEvalSeed);
-      shield_settings[r.name] = shield_settings_text(shielded.shield->options());
+      shield_settings[r.name].push_back(shielded.shield->options());
     }
     if (!by_variant.count(r.name)) order.push_back(r.name);
     by_variant[r.name].push_back(std::move(results));
@@ -252,7 +268,8 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
                    " + i), the same for every run; mean ± 95 % CI over seeds of each run's mean.\n"
                    "The shield is the variant's own predictor and settings (for variants without one: " +
                    (any_predictor.empty() ? "none" : fs::path(any_predictor).filename().string()) +
-                   " with the shield's defaults); the shield column gives its thresholds.\n"
+                   " with the shield's defaults); the shield column gives its thresholds (an annealed one where its runs "
+                   "left it).\n"
                    "The last two rows are references, not trained variants: the oracle planner (the true simulator as "
                    "its model: the ceiling) and the rule expert alone, without lookahead (the fair teacher).\n\n"
                    "| variant | shield | collision rate | steps / episode | total reward / episode | speed [m/s] |\n"
@@ -275,7 +292,7 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
         speed.push_back(e.mean_speed.mean);
       }
       if (collision.empty()) continue;
-      md += "| " + name + " | " + (shielded ? shield_settings[name] : "off") + " | " + cell(collision, 3) + " | " + cell(steps, 1) + " | " +
+      md += "| " + name + " | " + (shielded ? shield_settings_text(shield_settings[name]) : "off") + " | " + cell(collision, 3) + " | " + cell(steps, 1) + " | " +
             cell(reward, 1) + " | " + cell(speed, 1) + " |\n";
     }
   }
@@ -322,6 +339,9 @@ void write_report(const Plan& plan, double start) {
   const std::string table3 = "# Table 3: the last " + std::to_string(window) + " steps\n\n" + table_markdown(last, 3);
   write_file_atomic(o.out + "/table3.md", table3);
   write_file_atomic(o.out + "/table3.csv", table_csv(last));
+  std::vector<std::string> run_dirs;
+  for (const Run& r : runs) run_dirs.push_back(r.dir);
+  write_file_atomic(o.out + "/crashes.md", crash_causes_markdown(crash_causes(metrics, run_dirs), window));
   write_file_atomic(o.out + "/eval.md", evaluation(runs, o));
   write_fig4(metrics, o.out);
   std::string run_list;
@@ -339,7 +359,7 @@ void write_report(const Plan& plan, double start) {
                     "- wall time of this invocation: " + wall + " (finished runs are not re-run)\n"
                     "- variants: " + o.variants + "; seeds: " + std::to_string(o.seeds) + "; steps: " + std::to_string(o.steps) + "\n\n"
                     "Results: [Table 2](table2.md) ([csv](table2.csv)), [Table 3](table3.md) ([csv](table3.csv)), "
-                    "[greedy evaluation](eval.md), Figure 4 ([png](fig4.png), [svg](fig4.svg)).\n\n"
+                    "[greedy evaluation](eval.md), [crash causes](crashes.md), Figure 4 ([png](fig4.png), [svg](fig4.svg)).\n\n"
                     "![Figure 4](fig4.png)\n\n" + episode_gallery(runs, o.out) + "## Runs\n\n" + run_list);
   std::printf("\n%s\nwrote %s/report.md (%s)\n", table3.c_str(), o.out.c_str(), wall);
 }

@@ -51,6 +51,7 @@ RunMetrics read_run(const std::string& run_dir, const std::string& variant, uint
   const int64_t window = summary.value("window_steps", r.steps / 2);
   r.episodes = train::read_episodes_csv(run_dir + "/episodes.csv");
   const int64_t from = r.steps - window + 1;
+  r.window_first_step = from;
   r.whole = train::summarize(r.episodes, 1);
   r.window = train::summarize(r.episodes, from);
   for (const train::EpisodeRecord& e : r.episodes) {

@@ -16,6 +16,7 @@ struct RunMetrics {
   std::string variant;
   uint64_t seed = 0;
   int64_t steps = 0;
+  int64_t window_first_step = 1;  // the first env step of the last window
   train::Summary whole, window;
   double shield_whole = 0, shield_window = 0;  // interventions (executed shield actions)
   double expert_whole = 0, expert_window = 0;  // expert actions executed

@@ -87,11 +87,11 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     config = load_run_config(o.run);
     p.env = config->env;
   }
+  const auto checkpoint = [&o] { return o.checkpoint.empty() ? latest_checkpoint(o.run) : o.checkpoint; };
   if (o.policy == "greedy") {
     if (!config) throw InputError("--policy greedy needs --run DIR (the trained agent)");
     rl::set_torch_threads(config->run.torch_threads);
-    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(
-        o.checkpoint.empty() ? latest_checkpoint(o.run) : o.checkpoint, *config);
+    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(checkpoint(), *config);
     p.decide = [agent](const sim::HighwayEnv& env) {
       return choice(agent->greedy_action(env.observation().data()), "agent");
     };
@@ -156,7 +156,15 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   }
   if (o.shield == "off") return p;
   if (o.shield != "all") throw InputError("--shield: expected off or all (the shield screens every action of the policy)");
-  const safety::ShieldOptions options = offline_shield_options(config ? &*config : nullptr, o.predictor, o.threshold);
+  safety::ShieldOptions options = offline_shield_options(config ? &*config : nullptr, o.predictor, o.threshold);
+  if (config && o.threshold < 0 && options.threshold_final) {  // an annealed shield screens where its run left it
+    const std::optional<double> agent_risk = read_checkpoint_agent_risk(checkpoint());
+    if (agent_risk) {
+      safety::ThresholdSchedule schedule(options);
+      schedule.restore(*agent_risk);
+      options.threshold = schedule.threshold();
+    }
+  }
   p.predictor = options.predictor;
   p.shield = safety::make_shield(options, p.env, nullptr);
   p.name += "+shield";

@@ -30,7 +30,7 @@ struct PolicyOptions {
   int budget = 200;           // planner: leaf expansions per decision
   std::string shield = "off"; // "off" or "all"
   std::string predictor;      // default: the run's [shield] predictor
-  double threshold = -1;      // < 0: the run's [shield] threshold (0.5 without a run)
+  double threshold = -1;      // < 0: the run's [shield] threshold (annealed: where the checkpoint left it; 0.5 without a run)
 };
 
 struct DrivingPolicy {

@@ -691,6 +691,16 @@ RunCounters read_checkpoint_counters(const std::string& path) {
   return c;
 }
 
+std::optional<double> read_checkpoint_agent_risk(const std::string& path) {
+  const Sections s = read_sections(path, kCheckpointMagic);
+  if (!s.count("shield.v1.agent_risk")) return std::nullopt;
+  try {
+    return read_pod_section<double>(s, "shield.v1.agent_risk");
+  } catch (const CorruptData& e) {
+    throw InputError(path + ": corrupt (" + e.what() + ")");
+  }
+}
+
 std::unique_ptr<rl::DqnAgent> load_checkpoint_agent(const std::string& path, const TrainConfig& config) {
   const Sections s = read_sections(path, kCheckpointMagic);
   if (!s.count("agent.v1")) throw InputError(path + ": corrupt (no agent section)");

@@ -77,6 +77,9 @@ struct RunCounters {
 // Every part's counts in a checkpoint (zero for parts the run has not).
 // Throws InputError when it is missing or corrupt.
 RunCounters read_checkpoint_counters(const std::string& path);
+// An annealed shield's state in a checkpoint (ThresholdSchedule::agent_risk),
+// none for a run without one. Throws InputError as above.
+std::optional<double> read_checkpoint_agent_risk(const std::string& path);
 
 }  // namespace sarad::train
 

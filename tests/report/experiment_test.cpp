@@ -6,6 +6,8 @@
 #include <filesystem>
 
 #include "base/error.h"
+#include "base/files.h"
+#include "report/crashes.h"
 #include "report/experiment.h"
 #include "report/plan.h"
 #include "report/tables.h"
@@ -53,12 +55,17 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   // the reference rows: the ceiling (with the true simulator as its model it does not crash), the fair teacher
   EXPECT_NE(eval.find("| planner (oracle ceiling) | off | 0.000 |"), std::string::npos) << eval;
   EXPECT_NE(eval.find("| rule expert (no lookahead) | off |"), std::string::npos) << eval;
+  // sarad-g and sarad-gp reflect on their crashes (with an expert); dqn has none to reflect
+  const std::string crashes = testing::read_text(out + "/crashes.md");
+  EXPECT_NE(crashes.find("| variant | collisions | reflected | LANE_LEFT |"), std::string::npos) << crashes;
+  EXPECT_NE(crashes.find("| dqn | "), std::string::npos) << crashes;
+  EXPECT_NE(crashes.find("| sarad-gp | "), std::string::npos) << crashes;
   const std::string png = testing::read_text(out + "/fig4.png");
   ASSERT_GT(png.size(), 20000u);
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_NE(testing::read_text(out + "/fig4.svg").find("<svg"), std::string::npos);
   const std::string report = testing::read_text(out + "/report.md");
-  for (const char* part : {"command: `sarad experiment", "commit:", "machine:", "wall time", "fig4.png", "sarad-g seed 1",
+  for (const char* part : {"command: `sarad experiment", "commit:", "(crashes.md)", "machine:", "wall time", "fig4.png", "sarad-g seed 1",
                            "![dqn](episodes/dqn.gif)", "![sarad-g](episodes/sarad-g.gif)", "![planner](episodes/planner.gif)", "(greedy+shield)",
                            "(episodes/sarad-g.html)"})
     EXPECT_NE(report.find(part), std::string::npos) << part;
@@ -176,6 +183,53 @@ TEST(ExperimentTables, MeanAndConfidenceIntervalOverSeeds) {
   EXPECT_NEAR(rows[0].steps.half_width, 12.7062, 1e-3);
   EXPECT_NEAR(rows[0].shield.half_width, 2 * 12.7062, 2e-3);
   EXPECT_NE(table_markdown(rows, 3).find("| v | 2 | 21.00 ± 12.71 |"), std::string::npos);
+}
+
+// Two seeds of one variant: the window starts at step 101; reflections
+// before it and collisions before it do not count.
+TEST(ExperimentCrashCauses, CountTheWindowsCollisionsByTheirDecisiveAction) {
+  TempDir dir;
+  std::vector<RunMetrics> runs(2);
+  std::vector<std::string> dirs{dir.file("seed0"), dir.file("seed1")};
+  const auto episode = [](int64_t last_step, bool collision) {
+    train::EpisodeRecord e;
+    e.last_step = last_step;
+    e.collision = collision;
+    return e;
+  };
+  for (size_t i = 0; i < runs.size(); ++i) {
+    runs[i].variant = "v";
+    runs[i].window_first_step = 101;
+    std::filesystem::create_directories(dirs[i]);
+  }
+  runs[0].episodes = {episode(50, true), episode(120, true), episode(160, false), episode(190, true)};
+  runs[1].episodes = {episode(140, true), episode(180, true)};
+  const auto reflection = [](int64_t step, int action, int frame) {
+    return "{\"step\":" + std::to_string(step) + ",\"crash_action\":" + std::to_string(action) +
+           ",\"frame\":" + std::to_string(frame) + ",\"frames\":3,\"lesson\":\"...\"}\n";
+  };
+  write_file_atomic(dirs[0] + "/reflections.jsonl",
+                    reflection(50, sim::kFaster, 2) + reflection(120, sim::kLaneRight, 2) + reflection(190, sim::kLaneRight, 0));
+  write_file_atomic(dirs[1] + "/reflections.jsonl", reflection(140, sim::kIdle, 1));  // 180: nothing avoided it
+  const std::vector<CrashCauses> rows = crash_causes(runs, dirs);
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_EQ(rows[0].collisions, 4);
+  EXPECT_EQ(rows[0].reflected, 3);
+  EXPECT_EQ(rows[0].decisive_action[sim::kLaneRight], 2);
+  EXPECT_EQ(rows[0].decisive_action[sim::kIdle], 1);
+  EXPECT_EQ(rows[0].decisive_action[sim::kFaster], 0);
+  EXPECT_EQ(rows[0].steps_before, (std::map<int, int64_t>{{1, 1}, {2, 1}, {3, 1}}));
+  EXPECT_NE(crash_causes_markdown(rows, 100).find("| v | 4 | 75 % | 0 % | 33 % | 67 % | 0 % | 0 % | 33 % | 33 % | 33 % |"),
+            std::string::npos)
+      << crash_causes_markdown(rows, 100);
+
+  write_file_atomic(dirs[1] + "/reflections.jsonl", reflection(140, sim::kIdle, 1) + "{\"step\":150}\n");
+  try {
+    crash_causes(runs, dirs);
+    FAIL() << "a reflection without its action was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("seed1/reflections.jsonl:2: not a reflection"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -24,6 +24,7 @@
 #include "support/openai_stub.h"
 #include "test_util.h"
 #include "train/metrics.h"
+#include "train/driving_policy.h"
 #include "train/trainer.h"
 
 namespace sarad::safety {
@@ -443,7 +444,15 @@ TEST_F(SafetyTest, AnnealedThresholdAndShapingResumeExactly) {
   const json straight = json::parse(testing::read_text(dir_->path() + "/anneal-straight/summary.json"));
   const json split = json::parse(testing::read_text(dir_->path() + "/anneal-split/summary.json"));
   EXPECT_EQ(split["shield"]["agent_risk"], straight["shield"]["agent_risk"]);
-  EXPECT_GT(straight["shield"]["annealed_threshold"].get<double>(), 0.5);  // it moved (risk_reference 0.5: above the agent's)
+  const double annealed = straight["shield"]["annealed_threshold"].get<double>();
+  EXPECT_GT(annealed, 0.5);  // it moved (risk_reference 0.5: above the agent's)
+  // evaluated behind its shield, the agent is screened where training left the threshold, unless told otherwise
+  train::PolicyOptions eval;
+  eval.run = dir_->path() + "/anneal-straight";
+  eval.shield = "all";
+  EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, annealed);
+  eval.threshold = 0.7;
+  EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, 0.7);
 }
 
 // Every part of a run with all of them (epsilon-expert, discriminator,
