@@ -62,6 +62,19 @@ void ReplayBuffer::gather(const std::vector<int>& indices, Batch* out) const {
   }
 }
 
+void append_rows(const Batch& rows, Batch* to) {
+  const auto append = [](auto& into, const auto& from) { into.insert(into.end(), from.begin(), from.end()); };
+  append(to->obs, rows.obs);
+  append(to->next_obs, rows.next_obs);
+  append(to->action, rows.action);
+  append(to->reward, rows.reward);
+  append(to->terminated, rows.terminated);
+  append(to->steps, rows.steps);
+  append(to->expert, rows.expert);
+  if (!to->weight.empty()) to->weight.resize(to->weight.size() + static_cast<size_t>(rows.size), 1.0f);
+  to->size += rows.size;
+}
+
 void ReplayBuffer::sample(int batch_size, std::mt19937_64* rng, Batch* out) const {
   std::uniform_int_distribution<int> pick(0, size_ - 1);
   std::vector<int> indices(batch_size);

@@ -33,6 +33,10 @@ struct Batch {
   std::vector<float> weight;      // importance weights of prioritized replay; empty: all 1
 };
 
+// Appends `rows` to `to` (same obs_dim); when `to` carries importance
+// weights, each appended row weighs 1.
+void append_rows(const Batch& rows, Batch* to);
+
 class ReplayBuffer {
  public:
   ReplayBuffer(int capacity, int obs_dim);

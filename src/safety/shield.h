@@ -58,6 +58,11 @@ struct ShieldOptions {
   // The penalty transition's reward (penalty_reward; 0 by the reasoning above,
   // lower to punish harder than any real step).
   double penalty_reward = 0;
+  // Training only: the share of each gradient step's batch drawn from the
+  // penalty transitions, which then live in their own buffer of
+  // penalty_share x buffer_size (the most recent ones); 0: they enter the
+  // replay buffer with the rest and are drawn as often as any transition.
+  double penalty_share = 0;
   // Training only: the threshold anneals from `threshold` to
   // `threshold_final` as the agent's own risk falls (ThresholdSchedule);
   // unset: it stays.

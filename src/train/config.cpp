@@ -347,6 +347,7 @@ const std::vector<Key<safety::ShieldOptions>>& shield_keys() {
       real<S>("min_distance", [](auto& o) -> auto& { return o.min_distance; }, Range::kAny, "3.0", "RSS: the added margin [m]"),
       flag<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with penalty_reward"),
       real<S>("penalty_reward", [](auto& o) -> auto& { return o.penalty_reward; }, Range::kAny, "-0.5", "the penalty transition's reward (0: the lowest a real step scores)"),
+      real<S>("penalty_share", [](auto& o) -> auto& { return o.penalty_share; }, Range::kUnit, "0.25", "training: share of each batch drawn from the penalty transitions, kept in their own buffer (0: in the replay buffer)"),
       {"threshold_final", "0.9", "training: the threshold anneals to this as the agent's own predicted risk falls below risk_reference; unset: fixed",
        [](S& o, const toml::node& n, const TableReader& r) { o.threshold_final = r.unit("threshold_final", n); },
        [](const S& o, toml::table* t) {
@@ -554,6 +555,9 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     throw InputError(source + ": [agent] discriminator needs at least 5 observation rows ([env.observation] vehicles_count)");
   if (c.shield.threshold_final && !c.shield.validated_threshold && *c.shield.threshold_final < c.shield.threshold)
     TableReader(source, "shield").fail("threshold_final", "anneals from threshold up: must be at least threshold (" + std::to_string(c.shield.threshold) + ")");
+  if (c.shield.penalty_share >= 1) TableReader(source, "shield").fail("penalty_share", "must be below 1 (the rest of the batch is the replay buffer's)");
+  if (c.shield.penalty_share > 0 && (c.shield.mode == safety::ShieldMode::kOff || !c.shield.penalize_proposals))
+    throw InputError(source + ": [shield] penalty_share > 0 needs penalize_proposals = true (and a shield) to have penalty transitions");
   if (c.agent.risk_shaping < 0) TableReader(source, "agent").fail("risk_shaping", "must be >= 0");
   if (c.agent.risk_shaping > 0 && c.shield.mode == safety::ShieldMode::kOff)
     throw InputError(source + ": [agent] risk_shaping > 0 needs a [shield] (its predictor gives the risk)");

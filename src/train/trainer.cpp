@@ -1,5 +1,6 @@
 #include "train/trainer.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -131,6 +132,10 @@ class Trainer {
     if (config.agent.discriminator) imitation_ = std::make_unique<ImitationLearner>(config, obs_dim());
     if (config.agent.prioritized_replay)
       prioritized_ = std::make_unique<rl::PrioritizedReplay>(config.agent.buffer_size, config.agent.priority);
+    if (config.shield.penalty_share > 0) {
+      const int capacity = std::max(1, static_cast<int>(std::lround(config.shield.penalty_share * config.agent.buffer_size)));
+      penalty_replay_ = std::make_unique<rl::ReplayBuffer>(capacity, obs_dim());
+    }
     for (EnvSlot& slot : slots_) slot.window = rl::NStepWindow(config.agent.n_step, config.agent.dqn.gamma);
   }
 
@@ -174,6 +179,7 @@ class Trainer {
   rl::ReplayBuffer replay_;
   std::unique_ptr<rl::PrioritizedReplay> prioritized_;  // prioritized_replay runs
   std::vector<int> sampled_;                           // the indices of batch_ (prioritized replay)
+  std::unique_ptr<rl::ReplayBuffer> penalty_replay_;   // penalty_share runs: the penalty transitions
   std::unique_ptr<llm::Client> llm_;
   std::unique_ptr<MemoryWriter> memory_;  // memory runs
   std::unique_ptr<expert::Expert> expert_;
@@ -184,6 +190,7 @@ class Trainer {
   rl::Exploration exploration_;
   std::mt19937_64 replay_rng_;
   rl::Batch batch_;
+  rl::Batch penalty_batch_;   // penalty_share runs: this step's penalty rows
   std::vector<int> actions_;  // this round's executed actions
   expert::DecisionTally tally_;
   TrainerCounts counts_;
@@ -265,15 +272,24 @@ void Trainer::learn() {
   const int64_t step = counts_.step;
   // (n-step runs store a step's transition only once it is complete)
   if (step > a.learning_starts && step % a.train_freq == 0 && replay_.size() > 0) {
+    // penalty_share runs: the batch's last rows are penalty transitions (none until the first)
+    const int penalty_rows =
+        penalty_replay_ && penalty_replay_->size() > 0
+            ? static_cast<int>(std::lround(config_.shield.penalty_share * a.batch_size))
+            : 0;
     for (int g = 0; g < a.gradient_steps; ++g) {
       if (prioritized_) {
         std::vector<float> weights;
-        prioritized_->sample(a.batch_size, replay_.size(), prioritized_->beta_at(step, config_.run.total_timesteps),
-                             &replay_rng_, &sampled_, &weights);
+        prioritized_->sample(a.batch_size - penalty_rows, replay_.size(),
+                             prioritized_->beta_at(step, config_.run.total_timesteps), &replay_rng_, &sampled_, &weights);
         replay_.gather(sampled_, &batch_);
         batch_.weight = std::move(weights);
       } else {
-        replay_.sample(a.batch_size, &replay_rng_, &batch_);
+        replay_.sample(a.batch_size - penalty_rows, &replay_rng_, &batch_);
+      }
+      if (penalty_rows > 0) {
+        penalty_replay_->sample(penalty_rows, &replay_rng_, &penalty_batch_);
+        rl::append_rows(penalty_batch_, &batch_);
       }
       bool discriminator_step = false;
       const std::vector<float> bonus =
@@ -283,7 +299,7 @@ void Trainer::learn() {
       learners_.run(discriminator_step ? 2 : 1, [&](int learner) {
         if (learner == 0) {
           const rl::UpdateStats stats = agent_.update(batch_, bonus);
-          if (prioritized_) prioritized_->update(sampled_, stats.td_error);
+          if (prioritized_) prioritized_->update(sampled_, stats.td_error);  // the replay buffer's rows come first
         } else {
           imitation_->train_discriminator();
         }
@@ -346,8 +362,12 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
   ++counts_.step;
   if (slot.penalized) {
     // the proposal the shield replaced, as a terminal transition with the penalty reward
-    store(slot.observation.data(), slot.proposed, static_cast<float>(config_.shield.penalty_reward), slot.observation.data(),
-          true, rl::ActionSource::kShield, 1);
+    const float reward = static_cast<float>(config_.shield.penalty_reward);
+    if (penalty_replay_) {
+      penalty_replay_->add(slot.observation.data(), slot.proposed, reward, slot.observation.data(), true, rl::ActionSource::kShield);
+    } else {
+      store(slot.observation.data(), slot.proposed, reward, slot.observation.data(), true, rl::ActionSource::kShield, 1);
+    }
   }
   double reward = r.reward[i];
   if (config_.agent.risk_shaping > 0) {
@@ -520,6 +540,7 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
   if (memory_) out["memory"] = json::parse(memory_->summary_json());
   out["n_envs"] = slots_.size();
   out["replay_size"] = replay_.size();
+  if (penalty_replay_) out["penalty_replay_size"] = penalty_replay_->size();
   write_file_atomic(dir_.file("summary.json"), out.dump(2) + "\n");
 }
 
@@ -571,6 +592,11 @@ void Trainer::save_checkpoint() {
     prioritized_->save(p);
     s["prioritized.v1"] = p.str();
   }
+  if (penalty_replay_) {
+    std::ostringstream p;
+    penalty_replay_->save(p);
+    s["penalty_replay.v1"] = p.str();
+  }
   if (imitation_) imitation_->save(&s);
   if (memory_) memory_->save(&s, counts_.step);
   fs::create_directories(dir_.file("checkpoints"));
@@ -621,6 +647,10 @@ void Trainer::load_checkpoint(const std::string& path) {
     if (prioritized_) {
       std::istringstream p(section_of(s, "prioritized.v1"));
       prioritized_->load(p);
+    }
+    if (penalty_replay_) {
+      std::istringstream p(section_of(s, "penalty_replay.v1"));
+      penalty_replay_->load(p);
     }
     if (imitation_) imitation_->load(s);
     if (memory_) memory_->load(s, counts_.step);

@@ -124,6 +124,32 @@ TEST(NStepTest, TargetsDiscountByGammaToTheSteps) {
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(stats.td_error[k], expected[k], 1e-5) << k;
 }
 
+// penalty_share's batch: the replay buffer's rows, then the penalty rows,
+// which weigh 1 beside prioritized replay's importance weights.
+TEST(AppendRowsTest, PenaltyRowsFollowTheReplayRowsAndWeighOne) {
+  ReplayBuffer replay(8, kObsDim), penalties(8, kObsDim);
+  for (int k = 0; k < 3; ++k) replay.add(obs_of(k).data(), 1, 0.5f, obs_of(k + 1).data(), false, ActionSource::kAgent, 2);
+  penalties.add(obs_of(7).data(), 3, -0.5f, obs_of(7).data(), true, ActionSource::kShield);
+  Batch batch, rows;
+  replay.gather({0, 2}, &batch);
+  batch.weight = {0.25f, 0.5f};
+  penalties.gather({0}, &rows);
+  append_rows(rows, &batch);
+  ASSERT_EQ(batch.size, 3);
+  EXPECT_EQ(batch.obs, (std::vector<float>{0, 0, 2, -2, 7, -7}));
+  EXPECT_EQ(batch.next_obs, (std::vector<float>{1, -1, 3, -3, 7, -7}));
+  EXPECT_EQ(batch.action, (std::vector<int64_t>{1, 1, 3}));
+  EXPECT_EQ(batch.reward, (std::vector<float>{0.5f, 0.5f, -0.5f}));
+  EXPECT_EQ(batch.terminated, (std::vector<float>{0, 0, 1}));
+  EXPECT_EQ(batch.steps, (std::vector<int32_t>{2, 2, 1}));
+  EXPECT_EQ(batch.weight, (std::vector<float>{0.25f, 0.5f, 1.0f}));
+  Batch uniform;
+  replay.gather({1}, &uniform);
+  append_rows(rows, &uniform);
+  EXPECT_TRUE(uniform.weight.empty());  // no weights: all 1 already
+  EXPECT_EQ(uniform.size, 2);
+}
+
 TEST(PrioritizedReplayTest, ProbabilitiesFollowTheErrorsAndNewOnesGetTheLargest) {
   PrioritizedReplay replay(4, {/*alpha=*/1.0, /*beta0=*/0.4, /*epsilon=*/1e-6});
   for (int i = 0; i < 4; ++i) replay.added(i);

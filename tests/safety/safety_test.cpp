@@ -372,6 +372,28 @@ TEST_P(PenaltyTransitionTest, PenalizedProposalsGoToTheReplayBufferBeforeTheExec
 
 INSTANTIATE_TEST_SUITE_P(Rewards, PenaltyTransitionTest, ::testing::Values(0.0f, -0.5f));
 
+// penalty_share: the penalty transitions go to their own buffer, in order,
+// and the replay buffer holds the executed steps alone.
+TEST_F(SafetyTest, WithAPenaltyShareThePenaltiesKeepTheirOwnBuffer) {
+  const ShieldedRun run = train_shielded(dir_->path() + "/run-share", model_path(),
+                                         {"shield.penalize_proposals=true", "shield.penalty_reward=-0.5", "shield.penalty_share=0.25"});
+  ASSERT_FALSE(run.interventions.empty());
+  ASSERT_EQ(run.replay->size(), 400);
+  const int capacity = static_cast<int>(std::lround(0.25 * train::load_run_config(run.dir).agent.buffer_size));
+  rl::ReplayBuffer penalties(capacity, 40);
+  std::istringstream in(read_sections(run.dir + "/checkpoints/latest.ckpt", "SARADCKPT").at("penalty_replay.v1"));
+  penalties.load(in);
+  ASSERT_EQ(penalties.size(), static_cast<int>(run.interventions.size()));
+  for (int i = 0; i < penalties.size(); ++i) {
+    const json j = json::parse(run.interventions[static_cast<size_t>(i)]);
+    EXPECT_EQ(penalties.action_at(i), j["proposed"].get<int>()) << j;
+    EXPECT_EQ(penalties.reward_at(i), -0.5f);
+    EXPECT_TRUE(penalties.terminated_at(i));
+    EXPECT_EQ(run.replay->action_at(j["step"].get<int>() - 1), j["executed"].get<int>()) << j;
+  }
+  EXPECT_EQ(json::parse(testing::read_text(run.dir + "/summary.json"))["penalty_replay_size"].get<int>(), penalties.size());
+}
+
 TEST(ThresholdScheduleTest, AnnealsFromStrictToLenientAsTheAgentsRiskFalls) {
   ShieldOptions o;
   o.threshold = 0.5;
@@ -453,6 +475,29 @@ TEST_F(SafetyTest, AnnealedThresholdAndShapingResumeExactly) {
   EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, annealed);
   eval.threshold = 0.7;
   EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, 0.7);
+}
+
+TEST_F(SafetyTest, APenaltyShareRunResumesExactly) {
+  const auto args = [&](const std::string& run, int steps) {
+    return std::vector<std::string>{"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", "--steps",
+                                    std::to_string(steps), "--out", dir_->path() + "/" + run, "--set",
+                                    "shield.predictor=\"" + model_path() + "\"", "--set", "shield.threshold=0.5",
+                                    "--set", "shield.penalty_share=0.25", "--set", "agent.learning_starts=50", "--set",
+                                    "agent.exploration_fraction=0"};
+  };
+  ASSERT_EQ(testing::run_sarad(args("share-straight", 900)).exit_code, 0);
+  ASSERT_EQ(testing::run_sarad(args("share-split", 500)).exit_code, 0);
+  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir_->path() + "/share-split", "--steps", "900"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(testing::rows_without_wall_time(dir_->path() + "/share-split/episodes.csv"),
+            testing::rows_without_wall_time(dir_->path() + "/share-straight/episodes.csv"));
+  const Sections split = read_sections(dir_->path() + "/share-split/checkpoints/latest.ckpt", "SARADCKPT");
+  const Sections straight = read_sections(dir_->path() + "/share-straight/checkpoints/latest.ckpt", "SARADCKPT");
+  for (const char* section : {"replay.v2", "penalty_replay.v1"}) {
+    ASSERT_TRUE(split.count(section) && straight.count(section)) << section;
+    EXPECT_TRUE(split.at(section) == straight.at(section)) << section << " differs";
+  }
+  EXPECT_GT(json::parse(testing::read_text(dir_->path() + "/share-straight/summary.json"))["penalty_replay_size"].get<int>(), 0);
 }
 
 // Every part of a run with all of them (epsilon-expert, discriminator,

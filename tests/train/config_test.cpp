@@ -111,6 +111,11 @@ TEST(TrainConfigTest, LeverCombinationsThatCannotWorkAreNamed) {
   EXPECT_NE(error_of("[shield]\nthreshold = 0.7\nthreshold_final = 0.6\n").find("[shield] threshold_final: anneals from threshold up"),
             std::string::npos);
   EXPECT_NE(error_of("[agent]\nn_step = 0\n").find("[agent] n_step: must be in [1, 10]"), std::string::npos);
+  EXPECT_NE(error_of("[shield]\npenalty_share = 0.25\n").find("[shield] penalty_share > 0 needs penalize_proposals = true"),
+            std::string::npos);
+  EXPECT_NE(error_of("[shield]\nmode = \"all\"\npredictor = \"m.bin\"\npenalize_proposals = true\npenalty_share = 1.0\n")
+                .find("[shield] penalty_share: must be below 1"),
+            std::string::npos);
 }
 
 // Every declared key, set at once to a valid value other than its default,
