@@ -447,30 +447,43 @@ TEST_F(SafetyTest, RiskShapingAddsAPotentialDifferenceThatTelescopes) {
   EXPECT_NEAR(discounted, 0.5 * lowest, 1e-5);
 }
 
+// sarad-gp with its shield at 0.5, learning from step 50, and `sets`: a
+// run straight to 900 steps and one split at 500 and resumed, in `dir`
+// (created), whose episodes must be the same; returns their directories
+// (straight, split).
+std::pair<std::string, std::string> straight_and_resumed(const std::string& dir, const std::string& predictor,
+                                                         const std::vector<std::string>& sets) {
+  const auto args = [&](const std::string& run, int steps) {
+    std::vector<std::string> a = {"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", "--steps",
+                                  std::to_string(steps), "--out", dir + "/" + run, "--set",
+                                  "shield.predictor=\"" + predictor + "\"", "--set", "shield.threshold=0.5", "--set",
+                                  "agent.learning_starts=50", "--set", "agent.exploration_fraction=0"};
+    for (const std::string& set : sets) a.insert(a.end(), {"--set", set});
+    return a;
+  };
+  std::filesystem::create_directories(dir);
+  EXPECT_EQ(testing::run_sarad(args("straight", 900)).exit_code, 0);
+  EXPECT_EQ(testing::run_sarad(args("split", 500)).exit_code, 0);
+  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir + "/split", "--steps", "900"});
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(testing::rows_without_wall_time(dir + "/split/episodes.csv"),
+            testing::rows_without_wall_time(dir + "/straight/episodes.csv"));
+  return {dir + "/straight", dir + "/split"};
+}
+
 // The annealed threshold's state and the shaping keep a shielded run's resume exact.
 TEST_F(SafetyTest, AnnealedThresholdAndShapingResumeExactly) {
-  const auto args = [&](const std::string& run, int steps) {
-    return std::vector<std::string>{"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", "--steps",
-                                    std::to_string(steps), "--out", dir_->path() + "/" + run, "--set",
-                                    "shield.predictor=\"" + model_path() + "\"", "--set", "shield.threshold=0.5",
-                                    "--set", "shield.threshold_final=0.9", "--set", "shield.risk_reference=0.5", "--set",
-                                    "agent.risk_shaping=0.5", "--set",
-                                    "agent.learning_starts=50", "--set", "agent.exploration_fraction=0"};
-  };
-  ASSERT_EQ(testing::run_sarad(args("anneal-straight", 900)).exit_code, 0);
-  ASSERT_EQ(testing::run_sarad(args("anneal-split", 500)).exit_code, 0);
-  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir_->path() + "/anneal-split", "--steps", "900"});
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(testing::rows_without_wall_time(dir_->path() + "/anneal-split/episodes.csv"),
-            testing::rows_without_wall_time(dir_->path() + "/anneal-straight/episodes.csv"));
-  const json straight = json::parse(testing::read_text(dir_->path() + "/anneal-straight/summary.json"));
-  const json split = json::parse(testing::read_text(dir_->path() + "/anneal-split/summary.json"));
+  const auto [straight_dir, split_dir] =
+      straight_and_resumed(dir_->path() + "/anneal", model_path(),
+                           {"shield.threshold_final=0.9", "shield.risk_reference=0.5", "agent.risk_shaping=0.5"});
+  const json straight = json::parse(testing::read_text(straight_dir + "/summary.json"));
+  const json split = json::parse(testing::read_text(split_dir + "/summary.json"));
   EXPECT_EQ(split["shield"]["agent_risk"], straight["shield"]["agent_risk"]);
   const double annealed = straight["shield"]["annealed_threshold"].get<double>();
   EXPECT_GT(annealed, 0.5);  // it moved (risk_reference 0.5: above the agent's)
   // evaluated behind its shield, the agent is screened where training left the threshold, unless told otherwise
   train::PolicyOptions eval;
-  eval.run = dir_->path() + "/anneal-straight";
+  eval.run = straight_dir;
   eval.shield = "all";
   EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, annealed);
   eval.threshold = 0.7;
@@ -478,26 +491,14 @@ TEST_F(SafetyTest, AnnealedThresholdAndShapingResumeExactly) {
 }
 
 TEST_F(SafetyTest, APenaltyShareRunResumesExactly) {
-  const auto args = [&](const std::string& run, int steps) {
-    return std::vector<std::string>{"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-gp.toml", "--steps",
-                                    std::to_string(steps), "--out", dir_->path() + "/" + run, "--set",
-                                    "shield.predictor=\"" + model_path() + "\"", "--set", "shield.threshold=0.5",
-                                    "--set", "shield.penalty_share=0.25", "--set", "agent.learning_starts=50", "--set",
-                                    "agent.exploration_fraction=0"};
-  };
-  ASSERT_EQ(testing::run_sarad(args("share-straight", 900)).exit_code, 0);
-  ASSERT_EQ(testing::run_sarad(args("share-split", 500)).exit_code, 0);
-  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir_->path() + "/share-split", "--steps", "900"});
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(testing::rows_without_wall_time(dir_->path() + "/share-split/episodes.csv"),
-            testing::rows_without_wall_time(dir_->path() + "/share-straight/episodes.csv"));
-  const Sections split = read_sections(dir_->path() + "/share-split/checkpoints/latest.ckpt", "SARADCKPT");
-  const Sections straight = read_sections(dir_->path() + "/share-straight/checkpoints/latest.ckpt", "SARADCKPT");
+  const auto [straight_dir, split_dir] = straight_and_resumed(dir_->path() + "/share", model_path(), {"shield.penalty_share=0.25"});
+  const Sections split = read_sections(split_dir + "/checkpoints/latest.ckpt", "SARADCKPT");
+  const Sections straight = read_sections(straight_dir + "/checkpoints/latest.ckpt", "SARADCKPT");
   for (const char* section : {"replay.v2", "penalty_replay.v1"}) {
     ASSERT_TRUE(split.count(section) && straight.count(section)) << section;
     EXPECT_TRUE(split.at(section) == straight.at(section)) << section << " differs";
   }
-  EXPECT_GT(json::parse(testing::read_text(dir_->path() + "/share-straight/summary.json"))["penalty_replay_size"].get<int>(), 0);
+  EXPECT_GT(json::parse(testing::read_text(straight_dir + "/summary.json"))["penalty_replay_size"].get<int>(), 0);
 }
 
 // Every part of a run with all of them (epsilon-expert, discriminator,
