@@ -16,7 +16,7 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");
   cmd->add_option("--shield", o->shield, "off, or all: the safety shield screens every action")->capture_default_str();
   cmd->add_option("--predictor", o->predictor, "Predictor file of the shield (default: the run's)");
-  cmd->add_option("--threshold", o->threshold, "Shield threshold on P(collision) (default: the run's [shield] threshold, 0.5 without a run)");
+  cmd->add_option("--threshold", o->threshold, "Shield threshold on P(collision) (default: the run's [shield] threshold, an annealed one where its checkpoint left it; 0.5 without a run)");
 }
 
 }  // namespace sarad::cli

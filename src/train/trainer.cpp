@@ -674,6 +674,30 @@ TrainOutcome train(const TrainConfig& config, const std::string& run_dir) {
   return trainer.run();
 }
 
+namespace {
+
+// Keeps the lines of a step-stamped JSON-lines log (shield.jsonl, ...) at or
+// before `step`: the resumed run writes the later ones again.
+void drop_lines_after(const std::string& path, int64_t step) {
+  if (!fs::exists(path)) return;
+  std::istringstream in(read_file(path));
+  std::string kept;
+  int number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++number;
+    int64_t at = 0;
+    try {
+      at = json::parse(line).at("step").get<int64_t>();
+    } catch (const json::exception& e) {
+      throw InputError(path + ":" + std::to_string(number) + ": not a log line with a step (" + e.what() + ")");
+    }
+    if (at <= step) kept += line + "\n";
+  }
+  write_file_atomic(path, kept);
+}
+
+}  // namespace
+
 TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_timesteps) {
   const RunDirectory dir(run_dir);
   const std::string config_path = dir.file("config.toml");
@@ -695,6 +719,7 @@ TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_tim
     if (r.last_step <= trainer.step()) csv += episodes_csv_row(r) + "\n";
   }
   write_file_atomic(dir.file("episodes.csv"), csv);
+  for (const char* log : {"shield.jsonl", "reflections.jsonl", "decisions.jsonl"}) drop_lines_after(dir.file(log), trainer.step());
   if (total_timesteps) write_file_atomic(config_path, to_toml(config));
   dir.append("train.log", "resumed at step " + std::to_string(trainer.step()) + "\n");
   return trainer.run();

@@ -521,6 +521,9 @@ TEST_F(SafetyTest, EveryCounterOfEveryPartSurvivesAKillAndAResume) {
   ASSERT_FALSE(std::filesystem::exists(dir_->path() + "/killed/summary.json")) << "the run finished before the kill";
   const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir_->path() + "/killed"});
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  // the logs hold each line once: the lines written after the checkpoint, before the kill, are not repeated
+  for (const char* log : {"shield.jsonl", "reflections.jsonl"})
+    EXPECT_EQ(testing::read_lines(dir_->path() + "/killed/" + log), testing::read_lines(dir_->path() + "/straight/" + log)) << log;
   const train::RunCounters a = train::read_checkpoint_counters(dir_->path() + "/straight/checkpoints/latest.ckpt");
   train::RunCounters b = train::read_checkpoint_counters(dir_->path() + "/killed/checkpoints/latest.ckpt");
   b.trainer.prior_seconds = a.trainer.prior_seconds;  // wall time
