@@ -41,17 +41,16 @@ void add_reflections(const std::string& path, int64_t from_step, CrashCauses* ro
 
 }  // namespace
 
-std::vector<CrashCauses> crash_causes(const std::vector<RunMetrics>& runs, const std::vector<std::string>& run_dirs) {
+std::vector<CrashCauses> crash_causes(const std::vector<RunMetrics>& runs) {
   std::vector<CrashCauses> rows;
-  for (size_t i = 0; i < runs.size(); ++i) {
-    const RunMetrics& run = runs[i];
+  for (const RunMetrics& run : runs) {
     if (rows.empty() || rows.back().variant != run.variant) {
       rows.emplace_back();
       rows.back().variant = run.variant;
     }
     CrashCauses& row = rows.back();
     for (const train::EpisodeRecord& e : run.episodes) row.collisions += e.collision && e.last_step >= run.window_first_step;
-    add_reflections(run_dirs[i] + "/reflections.jsonl", run.window_first_step, &row);
+    add_reflections(run.dir + "/reflections.jsonl", run.window_first_step, &row);
   }
   return rows;
 }

@@ -27,9 +27,9 @@ struct CrashCauses {
 };
 
 // One row per variant of `runs` (in their order), each run's reflections
-// read from `run_dirs` (parallel to `runs`). Throws InputError naming a
-// corrupt reflections.jsonl line.
-std::vector<CrashCauses> crash_causes(const std::vector<RunMetrics>& runs, const std::vector<std::string>& run_dirs);
+// read from its directory. Throws InputError naming a corrupt
+// reflections.jsonl line.
+std::vector<CrashCauses> crash_causes(const std::vector<RunMetrics>& runs);
 
 // Markdown: collisions, reflected share, the decisive actions' shares and
 // how far back they were.

@@ -339,9 +339,7 @@ void write_report(const Plan& plan, double start) {
   const std::string table3 = "# Table 3: the last " + std::to_string(window) + " steps\n\n" + table_markdown(last, 3);
   write_file_atomic(o.out + "/table3.md", table3);
   write_file_atomic(o.out + "/table3.csv", table_csv(last));
-  std::vector<std::string> run_dirs;
-  for (const Run& r : runs) run_dirs.push_back(r.dir);
-  write_file_atomic(o.out + "/crashes.md", crash_causes_markdown(crash_causes(metrics, run_dirs), window));
+  write_file_atomic(o.out + "/crashes.md", crash_causes_markdown(crash_causes(metrics), window));
   write_file_atomic(o.out + "/eval.md", evaluation(runs, o));
   write_fig4(metrics, o.out);
   std::string run_list;

@@ -47,6 +47,7 @@ RunMetrics read_run(const std::string& run_dir, const std::string& variant, uint
   RunMetrics r;
   r.variant = variant;
   r.seed = seed;
+  r.dir = run_dir;
   r.steps = summary.value("steps", int64_t{0});
   const int64_t window = summary.value("window_steps", r.steps / 2);
   r.episodes = train::read_episodes_csv(run_dir + "/episodes.csv");

@@ -15,6 +15,7 @@ namespace sarad::report {
 struct RunMetrics {
   std::string variant;
   uint64_t seed = 0;
+  std::string dir;  // the run directory
   int64_t steps = 0;
   int64_t window_first_step = 1;  // the first env step of the last window
   train::Summary whole, window;

@@ -199,6 +199,7 @@ TEST(ExperimentCrashCauses, CountTheWindowsCollisionsByTheirDecisiveAction) {
   };
   for (size_t i = 0; i < runs.size(); ++i) {
     runs[i].variant = "v";
+    runs[i].dir = dirs[i];
     runs[i].window_first_step = 101;
     std::filesystem::create_directories(dirs[i]);
   }
@@ -211,7 +212,7 @@ TEST(ExperimentCrashCauses, CountTheWindowsCollisionsByTheirDecisiveAction) {
   write_file_atomic(dirs[0] + "/reflections.jsonl",
                     reflection(50, sim::kFaster, 2) + reflection(120, sim::kLaneRight, 2) + reflection(190, sim::kLaneRight, 0));
   write_file_atomic(dirs[1] + "/reflections.jsonl", reflection(140, sim::kIdle, 1));  // 180: nothing avoided it
-  const std::vector<CrashCauses> rows = crash_causes(runs, dirs);
+  const std::vector<CrashCauses> rows = crash_causes(runs);
   ASSERT_EQ(rows.size(), 1u);
   EXPECT_EQ(rows[0].collisions, 4);
   EXPECT_EQ(rows[0].reflected, 3);
@@ -225,7 +226,7 @@ TEST(ExperimentCrashCauses, CountTheWindowsCollisionsByTheirDecisiveAction) {
 
   write_file_atomic(dirs[1] + "/reflections.jsonl", reflection(140, sim::kIdle, 1) + "{\"step\":150}\n");
   try {
-    crash_causes(runs, dirs);
+    crash_causes(runs);
     FAIL() << "a reflection without its action was read";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("seed1/reflections.jsonl:2: not a reflection"), std::string::npos) << e.what();
