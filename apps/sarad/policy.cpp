@@ -9,6 +9,7 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
       ->capture_default_str();
   cmd->add_option("--env", o->env, "Env preset when no --run is given")->capture_default_str();
   cmd->add_option("--llm", o->llm, "llm: LLM config (configs/llm/*.toml); the rule expert with --lookahead is its fallback");
+  cmd->add_flag("!--no-reask", o->reask, "llm: no re-ask after an unusable answer (it falls back at once)");
   cmd->add_option("--horizon", o->horizon, "planner: deepest path [policy steps]")->capture_default_str();
   cmd->add_option("--budget", o->budget, "planner: leaf expansions per decision")->capture_default_str();
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")

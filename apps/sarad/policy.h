@@ -7,7 +7,7 @@
 
 namespace sarad::cli {
 
-// --run, --checkpoint, --policy, --env, --llm, --horizon, --budget, --lookahead, --memory, --shield, --predictor, --threshold.
+// --run, --checkpoint, --policy, --env, --llm, --no-reask, --horizon, --budget, --lookahead, --memory, --shield, --predictor, --threshold.
 void add_policy_options(CLI::App* cmd, train::PolicyOptions* options);
 
 }  // namespace sarad::cli

@@ -77,6 +77,9 @@ void run_fit(FitCommand c) {
   if (c.data.empty()) throw InputError("--data: required (a directory written by sarad collect)");
   if (c.out.empty() && c.options.kind != "llm") throw InputError("--out: required (the predictor file to write)");
   const safety::Dataset d = safety::load_dataset(c.data);
+  // the folders of the files it writes, before the fit: none is lost to a missing folder
+  for (const std::string& file : {c.out, c.report})
+    if (const fs::path folder = fs::path(file).parent_path(); !folder.empty()) fs::create_directories(folder);
   llm::Settings settings;
   if (!c.llm.empty()) {
     settings = train::load_llm_settings(c.llm);

@@ -52,8 +52,8 @@ std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const Memory
 
 // The LLM expert driving alone, with what it holds on to and counts.
 struct LlmDriver {
-  explicit LlmDriver(const llm::Settings& settings, const expert::RuleExpertOptions& fallback)
-      : client(settings), expert(client, fallback) {}
+  LlmDriver(const llm::Settings& settings, const expert::RuleExpertOptions& fallback, expert::LlmExpertOptions options)
+      : client(settings), expert(client, fallback, options) {}
   llm::Client client;
   expert::LlmExpert expert;
   expert::DecisionTally tally;
@@ -110,7 +110,9 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     if (o.llm.empty()) throw InputError("--policy llm needs --llm FILE (configs/llm/*.toml)");
     expert::RuleExpertOptions fallback;
     fallback.lookahead_steps = o.lookahead;
-    auto driver = std::make_shared<LlmDriver>(load_llm_settings(o.llm), fallback);
+    expert::LlmExpertOptions options;
+    options.reask = o.reask;
+    auto driver = std::make_shared<LlmDriver>(load_llm_settings(o.llm), fallback, options);
     p.decide = [driver](const sim::HighwayEnv& env) {
       const expert::Decision d = driver->expert.decide(expert::context_of(env, 0));
       driver->tally.add(d);

@@ -26,6 +26,7 @@ struct PolicyOptions {
   int lookahead = 2;          // rule: its simulator lookahead [policy steps]
   std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
   std::string llm;            // llm: the [llm] config of its server (the rule expert, `lookahead`, its fallback)
+  bool reask = true;          // llm: one bounded re-ask after an unusable answer
   int horizon = 8;            // planner: its deepest path [policy steps]
   int budget = 200;           // planner: leaf expansions per decision
   std::string shield = "off"; // "off" or "all"

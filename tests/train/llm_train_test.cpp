@@ -151,6 +151,12 @@ TEST(LlmEvalTest, TheLlmExpertDrivesAloneAndCountsItsDecisions) {
   EXPECT_EQ(fallen["mean_total_reward"], rule["mean_total_reward"]);
   EXPECT_EQ(count(fallen["decisions"]["by_source"], "fallback"), fallen["decisions"]["decisions"].get<int64_t>());
   EXPECT_EQ(count(fallen["decisions"]["fallback_reasons"], "no action"), fallen["decisions"]["decisions"].get<int64_t>());
+  EXPECT_EQ(fallen["decisions"]["reasks"], fallen["decisions"]["decisions"]);  // one re-ask per unusable answer
+  EXPECT_EQ(fallen["decisions"]["client"]["requests"].get<int64_t>(), 2 * fallen["decisions"]["decisions"].get<int64_t>());
+  const json at_once = eval_of(run_sarad(with({"--policy", "llm", "--llm", uncached, "--no-reask"})));
+  EXPECT_EQ(at_once["mean_total_reward"], rule["mean_total_reward"]);
+  EXPECT_EQ(at_once["decisions"]["reasks"], 0);
+  EXPECT_EQ(at_once["decisions"]["client"]["requests"], at_once["decisions"]["decisions"]);
 
   EXPECT_EQ(run_sarad(with({"--policy", "llm"})).exit_code, 2);  // no --llm
   EXPECT_EQ(run_sarad(with({"--policy", "rule", "--llm", llm})).exit_code, 2);
