@@ -66,7 +66,6 @@ def predictor(tmp_path_factory) -> pathlib.Path:
     work = tmp_path_factory.mktemp("predictor")
     subprocess.run([binary, "collect", "--env", "sarad", "--policy", "mixed", "--per-class", "400", "--seed", "3",
                     "--out", work / "data"], check=True, capture_output=True)
-    model = work / "models" / "gbdt-lr.bin"  # in a folder fit-predictor creates
-    subprocess.run([binary, "fit-predictor", "--kind", "gbdt-lr", "--data", work / "data", "--out", model],
-                   check=True, capture_output=True)
-    return model
+    subprocess.run([binary, "fit-predictor", "--kind", "gbdt-lr", "--data", work / "data", "--out",
+                    work / "gbdt-lr.bin"], check=True, capture_output=True)
+    return work / "gbdt-lr.bin"

@@ -85,7 +85,7 @@ def test_missing_corrupt_and_mismatched_predictors_raise(predictor, tmp_path):
 
 
 def test_the_neural_predictor_is_refused_naming_libtorch(predictor):
-    neural = predictor.parent / "neural.bin"
+    neural = predictor.parent / "models" / "neural.bin"  # in a folder fit-predictor creates
     subprocess.run([sarad_binary(), "fit-predictor", "--kind", "neural", "--epochs", "1", "--data",
                     predictor.parent / "data", "--out", neural], check=True, capture_output=True)
     with pytest.raises(ValueError, match="neural collision predictor needs LibTorch"):
