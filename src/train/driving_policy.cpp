@@ -152,6 +152,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     throw InputError("--policy: unknown policy '" + o.policy + "'; policies: greedy, rule, llm, planner, random, idle");
   }
   if (!o.llm.empty() && o.policy != "llm") throw InputError("--llm: only the llm policy asks a server");
+  if (!o.reask && o.policy != "llm") throw InputError("--no-reask: only the llm policy re-asks");
   if (!o.memory.empty()) {
     if (o.policy != "rule") throw InputError("--memory: only the rule policy consults a memory");
     p.name += "+memory";

@@ -160,6 +160,7 @@ TEST(LlmEvalTest, TheLlmExpertDrivesAloneAndCountsItsDecisions) {
 
   EXPECT_EQ(run_sarad(with({"--policy", "llm"})).exit_code, 2);  // no --llm
   EXPECT_EQ(run_sarad(with({"--policy", "rule", "--llm", llm})).exit_code, 2);
+  EXPECT_EQ(run_sarad(with({"--policy", "rule", "--no-reask"})).exit_code, 2);
 }
 
 TEST(LlmDecideTest, DecidesFixedScenesInBatchesAlwaysAskingTheServer) {
