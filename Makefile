@@ -37,6 +37,7 @@ test: build
 	cmake --build $(BUILD)-light -j $(JOBS)
 	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS)
 	$(MAKE) python-install-check
+	$(MAKE) docs
 
 # `pip install .` into a fresh virtual environment (Debian's Python, its
 # numpy; gymnasium from ../shared/third_party/python when present, else
@@ -48,6 +49,19 @@ python-install-check:
 	$(VENV)/bin/pip install --no-build-isolation $(if $(THIRD_PARTY_PYTHON),--no-deps --no-index) .
 	cd tests/python && PYTHONPATH=$(abspath $(THIRD_PARTY_PYTHON)) PYTHONDONTWRITEBYTECODE=1 \
 	  $(abspath $(VENV))/bin/python -m pytest -q -p no:cacheprovider test_env.py test_vector.py
+
+# The docs site (MkDocs, Material theme) into $(BUILD)/docs; it works from
+# file:// (open $(BUILD)/docs/index.html). Regenerates the CLI reference from
+# the binary's --help and the config-key tables of docs/training.md from the
+# key tables (ctest checks both), then builds with --strict (a broken link or
+# a missing page fails). Needs $(BUILD)/sarad: run after make build.
+.PHONY: docs
+docs:
+	@test -x $(BUILD)/sarad || { echo "make docs: $(BUILD)/sarad is missing; run make build first" >&2; exit 2; }
+	/usr/bin/python3 tools/docs/cli_reference.py --sarad $(BUILD)/sarad --out docs/reference/cli.md
+	if [ -x $(BUILD)/tests/train_tests ]; then SARAD_UPDATE_DOCS=1 $(BUILD)/tests/train_tests \
+	  --gtest_filter=TrainConfigTest.TheDocsTablesAreTheKeyTables --gtest_brief=1; fi
+	/usr/bin/python3 -m mkdocs build --strict --site-dir $(abspath $(BUILD))/docs
 
 bench: build
 	$(BUILD)/sarad bench sim --env highway-v0 --steps 500000

@@ -146,22 +146,22 @@ TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
   }
 }
 
-// The README's configuration tables are generated from the key tables
-// (SARAD_UPDATE_README=1 rewrites them after a change of a key).
-TEST(TrainConfigTest, TheReadmeTablesAreTheKeyTables) {
-  const std::string path = std::string(SARAD_SOURCE) + "/README.md";
-  const std::string readme = testing::read_text(path);
+// The configuration tables of docs/training.md are generated from the key
+// tables (SARAD_UPDATE_DOCS=1 rewrites them after a change of a key).
+TEST(TrainConfigTest, TheDocsTablesAreTheKeyTables) {
+  const std::string path = std::string(SARAD_SOURCE) + "/docs/training.md";
+  const std::string page = testing::read_text(path);
   const std::string begin = "<!-- config-keys: generated from src/train/config.cpp -->\n", end = "<!-- /config-keys -->";
-  const size_t from = readme.find(begin), to = readme.find(end);
-  ASSERT_NE(from, std::string::npos);
-  ASSERT_NE(to, std::string::npos);
+  const size_t from = page.find(begin), to = page.find(end);
+  ASSERT_NE(from, std::string::npos) << path << " has no config-keys markers";
+  ASSERT_NE(to, std::string::npos) << path << " has no config-keys end marker";
   const std::string generated = config_reference_markdown();
-  if (std::getenv("SARAD_UPDATE_README")) {
-    write_file_atomic(path, readme.substr(0, from + begin.size()) + generated + readme.substr(to));
+  if (std::getenv("SARAD_UPDATE_DOCS")) {
+    write_file_atomic(path, page.substr(0, from + begin.size()) + generated + page.substr(to));
     return;
   }
-  EXPECT_EQ(readme.substr(from + begin.size(), to - from - begin.size()), generated)
-      << "README.md's configuration tables differ from the key tables; run the test with SARAD_UPDATE_README=1";
+  EXPECT_EQ(page.substr(from + begin.size(), to - from - begin.size()), generated)
+      << "docs/training.md's configuration tables differ from the key tables; run the test with SARAD_UPDATE_DOCS=1";
 }
 
 TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
