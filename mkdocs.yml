@@ -18,6 +18,12 @@ theme:
   palette:
     primary: indigo
 
+hooks:
+  - tools/docs/mkdocs_hooks.py
+
+extra_css:
+  - assets/extra.css
+
 plugins:
   # No search: the search plugin's worker cannot load from file://.
   - mkdocstrings:
@@ -28,7 +34,10 @@ plugins:
           options:
             show_source: false
             show_root_heading: true
-            show_if_no_docstring: true
+            show_if_no_docstring: false
+            show_signature_annotations: true
+            merge_init_into_class: true
+            filters: ["!^_"]
             members_order: source
             docstring_style: sphinx
             heading_level: 2

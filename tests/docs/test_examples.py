@@ -55,9 +55,12 @@ class Block:
 
 def pages() -> list[Path]:
     found = [ROOT / "README.md"] + sorted((ROOT / "docs").rglob("*.md"))
-    # The experiment reports under docs/results are written by `sarad experiment`; the CLI
-    # reference is --help text. Neither holds examples of its own.
-    return [p for p in found if "results" not in p.relative_to(ROOT).parts[:2] and p.name != "cli.md"]
+    # The experiment reports under docs/results are written by `sarad experiment`, the scenario
+    # specs under docs/spec quote highway-env's rules, the CLI reference is --help text: none
+    # of them holds examples to run.
+    skipped = {"results", "spec"}
+    return [p for p in found
+            if not skipped & set(p.relative_to(ROOT).parts[1:2]) and p.relative_to(ROOT) != Path("docs/reference/cli.md")]
 
 
 def blocks_of(path: Path) -> list[Block]:
