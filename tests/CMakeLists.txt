@@ -116,20 +116,6 @@ if(SARAD_LLM_TESTS AND Python_EXECUTABLE)
                        ENVIRONMENT "SARAD_BINARY=$<TARGET_FILE:sarad>;SARAD_LLM_DIR=${SARAD_LLM_DIR};PYTHONDONTWRITEBYTECODE=1")
 endif()
 
-# The docs (README.md, docs/): the CLI reference page agrees with every
-# command's --help (tools/docs/cli_reference.py), and every shell and Python
-# example runs with a tiny budget or is marked not run (tests/docs).
-if(Python_EXECUTABLE)
-  add_test(NAME docs.cli_reference
-           COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/docs/cli_reference.py --check --sarad $<TARGET_FILE:sarad>)
-  if(SARAD_PYTHON)
-    add_test(NAME docs.examples
-             COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/docs/test_examples.py
-             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/docs)
-    set_tests_properties(docs.examples PROPERTIES TIMEOUT 600 ENVIRONMENT "${SARAD_PYTHON_TEST_ENV};SARAD_PYTHON_DIR=${SARAD_PYTHON_DIR}")
-  endif()
-endif()
-
 # The docs (README.md, docs/): the site builds with mkdocs --strict and its
 # links and anchors hold, the CLI reference page agrees with every command's
 # --help (tools/docs/cli_reference.py), and every shell and Python example
