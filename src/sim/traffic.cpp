@@ -22,18 +22,6 @@ double not_zero(double x) {
   return x >= 0 ? eps : -eps;
 }
 
-// Python's float modulo: the result takes the divisor's sign.
-double python_mod(double a, double b) {
-  if (0 <= a && a < b) return a;  // what fmod returns, without the call
-  double m = std::fmod(a, b);
-  if (m != 0) {
-    if ((b < 0) != (m < 0)) m += b;
-  } else {
-    m = std::copysign(0.0, b);
-  }
-  return m;
-}
-
 double clip(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
 // IDMVehicle.desired_gap with projected relative speed.
@@ -179,12 +167,6 @@ void integrate(const Road& road, double dt, Vehicle* v) {
   v->speed += v->acceleration * dt;
   if (v->y != y_before) v->lane = road.closest_lane(v->y);
 }
-
-}  // namespace
-
-double wrap_to_pi(double x) { return python_mod(x + kPi, 2 * kPi) - kPi; }
-
-namespace {
 
 // steering_control off the centre line or misaligned: the full law.
 [[gnu::noinline]] double steering_towards(const Vehicle& v, double r) {

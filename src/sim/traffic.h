@@ -7,6 +7,7 @@
 
 #include <vector>
 
+#include "sim/lane.h"
 #include "sim/road.h"
 #include "sim/vehicle.h"
 
@@ -24,9 +25,6 @@ struct IdmParams {
   static constexpr double kLaneChangeMaxBrakingImposed = 2;  // [m/s^2]
   static constexpr double kLaneChangeDelay = 1;              // [s]
 };
-
-// ((x + pi) mod 2 pi) - pi with Python's floor modulo (utils.wrap_to_pi).
-double wrap_to_pi(double x);
 
 // Steering command towards the centre of `target_lane` (ControlledVehicle.steering_control).
 double steering_control(const Vehicle& v, int target_lane);

@@ -1,0 +1,156 @@
+#include "sim/road_network.h"
+
+#include <limits>
+#include <stdexcept>
+
+namespace sarad::sim {
+
+RoadNetwork RoadNetwork::straight_road(int lanes, double start, double length, double speed_limit,
+                                       std::string_view from, std::string_view to) {
+  RoadNetwork network;
+  for (int i = 0; i < lanes; ++i) {
+    LaneProperties p;
+    p.line_types = {i == 0 ? LineType::kContinuousLine : LineType::kStriped,
+                    i == lanes - 1 ? LineType::kContinuousLine : LineType::kNone};
+    p.speed_limit = speed_limit;
+    const double y = i * 4.0;  // StraightLane.DEFAULT_WIDTH
+    network.add_lane(from, to, Lane::straight({start, y}, {start + length, y}, p));
+  }
+  return network;
+}
+
+int RoadNetwork::node(std::string_view name) const {
+  for (size_t k = 0; k < nodes_.size(); ++k) {
+    if (nodes_[k] == name) return static_cast<int>(k);
+  }
+  return -1;
+}
+
+LaneId RoadNetwork::add_lane(std::string_view from, std::string_view to, const Lane& lane) {
+  auto intern = [&](std::string_view name) {
+    const int known = node(name);
+    if (known >= 0) return known;
+    nodes_.emplace_back(name);
+    node_rank_.push_back(-1);
+    return static_cast<int>(nodes_.size()) - 1;
+  };
+  const int f = intern(from), t = intern(to);
+  if (node_rank_[f] < 0) {
+    int rank = 0;
+    for (int r : node_rank_) rank += r >= 0;
+    node_rank_[f] = rank;
+  }
+  // roads_ stays in graph order: a new road goes after the last road of its
+  // from-node, or at the end for a new from-node
+  size_t at = roads_.size();
+  for (size_t k = 0; k < roads_.size(); ++k) {
+    if (roads_[k].from == f && roads_[k].to == t) {
+      at = k;
+      break;
+    }
+  }
+  if (at == roads_.size()) {
+    size_t insert = roads_.size();
+    for (size_t k = 0; k < roads_.size(); ++k) {
+      if (roads_[k].from == f) insert = k + 1;
+    }
+    at = insert;
+    roads_.insert(roads_.begin() + static_cast<std::ptrdiff_t>(at), Road{f, t, {}});
+  }
+  roads_[at].lanes.push_back(lane);
+  renumber();
+  return lane_id({f, t, static_cast<int>(roads_[at].lanes.size()) - 1});
+}
+
+void RoadNetwork::renumber() {
+  lanes_.clear();
+  indices_.clear();
+  road_size_.clear();
+  road_of_.clear();
+  for (size_t k = 0; k < roads_.size(); ++k) {
+    const Road& road = roads_[k];
+    for (size_t i = 0; i < road.lanes.size(); ++i) {
+      lanes_.push_back(road.lanes[i]);
+      indices_.push_back({road.from, road.to, static_cast<int>(i)});
+      road_size_.push_back(static_cast<int>(road.lanes.size()));
+      road_of_.push_back(static_cast<int>(k));
+    }
+  }
+}
+
+LaneId RoadNetwork::lane_id(const LaneIndex& index) const {
+  LaneId first = 0;
+  for (const Road& road : roads_) {
+    if (road.from == index.from && road.to == index.to) {
+      if (index.id < 0 || index.id >= static_cast<int>(road.lanes.size())) break;
+      return first + index.id;
+    }
+    first += static_cast<int>(road.lanes.size());
+  }
+  throw std::out_of_range("no lane " + std::to_string(index.id) + " on a road " + std::to_string(index.from) +
+                          " -> " + std::to_string(index.to));
+}
+
+LaneId RoadNetwork::lane_id(std::string_view from, std::string_view to, int id) const {
+  const int f = node(from), t = node(to);
+  if (f < 0 || t < 0) throw std::out_of_range("no road " + std::string(from) + " -> " + std::string(to));
+  return lane_id(LaneIndex{f, t, id});
+}
+
+LaneId RoadNetwork::closest_lane(Vec2 p, double heading) const {
+  LaneId best = 0;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (LaneId id = 0; id < lane_count(); ++id) {
+    const double d = lanes_[id].distance_with_heading(p, heading);
+    if (d < best_distance) {
+      best_distance = d;
+      best = id;
+    }
+  }
+  return best;
+}
+
+RoadNetwork::SideLanes RoadNetwork::side_lanes(LaneId id) const {
+  SideLanes out;
+  if (indices_[id].id > 0) out.ids[out.count++] = id - 1;
+  if (indices_[id].id < road_size_[id] - 1) out.ids[out.count++] = id + 1;
+  return out;
+}
+
+std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Road& next, Vec2 projected) const {
+  const LaneId first = lane_id({next.from, next.to, 0});
+  const int n = static_cast<int>(next.lanes.size());
+  LaneId chosen = first;
+  if (road_size_[current] == n) {
+    chosen = first + indices_[current].id;
+  } else {
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) {
+      const double d = next.lanes[i].distance(projected);
+      if (d < best) {
+        best = d;
+        chosen = first + i;
+      }
+    }
+  }
+  return {chosen, lanes_[chosen].distance(projected)};
+}
+
+LaneId RoadNetwork::next_lane(LaneId current, Vec2 p) const {
+  const Lane& lane = lanes_[current];
+  const Vec2 projected = lane.position(lane.local_coordinates(p).s, 0);
+  const int t = indices_[current].to;
+  LaneId best = current;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (const Road& road : roads_) {
+    if (road.from != t) continue;
+    const auto [id, distance] = continuation(current, road, projected);
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = id;
+    }
+  }
+  return best;
+}
+
+}  // namespace sarad::sim

@@ -1,0 +1,88 @@
+// highway-env's RoadNetwork (road/road.py; docs/spec/road-network.md s.1, s.3):
+// a graph of roads from node to node, each a list of lanes.
+//
+// A lane is named by its LaneIndex (from, to, id), id its position on its
+// road, and numbered by its LaneId: its position in graph order (from-nodes
+// in the order they first appeared as a from-node, to-nodes per from-node in
+// the order they first appeared, then ids), the order in which highway-env
+// iterates the graph and breaks ties. Vehicles hold LaneIds. Ids are final
+// once the network is complete: adding a lane renumbers those after it.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "sim/lane.h"
+
+namespace sarad::sim {
+
+using LaneId = int;  // position in graph order
+
+struct LaneIndex {
+  int from = 0, to = 0;  // node ids (RoadNetwork::node_name)
+  int id = 0;            // position on the road from -> to
+  bool operator==(const LaneIndex&) const = default;
+  bool same_road(const LaneIndex& o) const { return from == o.from && to == o.to; }
+};
+
+class RoadNetwork {
+ public:
+  // highway-env's straight_road_network: `lanes` parallel lanes from x = start
+  // to start + length, lane i centred on y = 4 i, continuous outer lines,
+  // striped between lanes. Nodes "0" -> "1" unless named.
+  static RoadNetwork straight_road(int lanes, double start = 0, double length = 10000, double speed_limit = 30,
+                                   std::string_view from = "0", std::string_view to = "1");
+
+  // Appends a lane to the road from -> to (RoadNetwork.add_lane).
+  LaneId add_lane(std::string_view from, std::string_view to, const Lane& lane);
+
+  int lane_count() const { return static_cast<int>(lanes_.size()); }
+  const Lane& lane(LaneId id) const { return lanes_[id]; }
+  const LaneIndex& index(LaneId id) const { return indices_[id]; }
+  // The LaneId of (from, to, id); throws std::out_of_range if there is none.
+  LaneId lane_id(const LaneIndex& index) const;
+  LaneId lane_id(std::string_view from, std::string_view to, int id) const;
+  // Lanes on the road of `id` (its LaneIds are contiguous from first_on_road).
+  int lanes_on_road(LaneId id) const { return road_size_[id]; }
+  LaneId first_on_road(LaneId id) const { return id - indices_[id].id; }
+  // The node's name, or its id (-1 when unknown).
+  const std::string& node_name(int node) const { return nodes_[node]; }
+  int node(std::string_view name) const;
+
+  // The lane minimising distance_with_heading, the first in graph order on ties
+  // (get_closest_lane_index).
+  LaneId closest_lane(Vec2 p, double heading) const;
+  // The lanes beside `id` on its road, left (id - 1) first (side_lanes); count 0..2.
+  struct SideLanes {
+    LaneId ids[2];
+    int count = 0;
+  };
+  SideLanes side_lanes(LaneId id) const;
+  // The lane to follow once `current` ends, for a vehicle at `p` without a
+  // route (next_lane): the continuation of the same id when the next road has
+  // as many lanes, else its closest lane to the projection of p; among several
+  // next roads the closest, the first in graph order on ties; `current` itself
+  // at a dead end.
+  LaneId next_lane(LaneId current, Vec2 p) const;
+
+ private:
+  struct Road {
+    int from, to;
+    std::vector<Lane> lanes;
+  };
+  void renumber();
+  // next_lane_given_next_road for the road `next` after `current`'s road: lane and distance.
+  std::pair<LaneId, double> continuation(LaneId current, const Road& next, Vec2 projected) const;
+
+  std::vector<std::string> nodes_;
+  std::vector<int> node_rank_;  // [node]: order of first appearance as a from-node, -1 if never
+  std::vector<Road> roads_;     // in graph order
+  // flattened, [LaneId]
+  std::vector<Lane> lanes_;
+  std::vector<LaneIndex> indices_;
+  std::vector<int> road_size_;
+  std::vector<int> road_of_;  // [LaneId] -> position in roads_
+};
+
+}  // namespace sarad::sim

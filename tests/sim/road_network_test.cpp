@@ -1,0 +1,151 @@
+// Lanes and the road network against values computed by highway-env 1.12.1
+// itself (tests/data/highway-env/lane_geometry.json, written by
+// tools/lane_geometry_vectors.py): the roads of highway, merge, roundabout,
+// intersection, u-turn and exit, every lane type, bit for bit.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/road_network.h"
+#include "test_util.h"
+
+namespace sarad::sim {
+namespace {
+
+using json = nlohmann::ordered_json;  // the network's graph order is its key order
+
+Vec2 vec(const json& j) { return {j[0].get<double>(), j[1].get<double>()}; }
+
+// A lane from RoadNetwork.to_config()'s {"class_path", "config"}.
+Lane lane_from_config(const json& lane) {
+  const std::string kind = lane["class_path"];
+  const json& c = lane["config"];
+  LaneProperties p;
+  p.width = c["width"];
+  if (!c["line_types"].is_null()) {
+    p.line_types = {static_cast<LineType>(c["line_types"][0].get<int>()),
+                    static_cast<LineType>(c["line_types"][1].get<int>())};
+  }
+  p.forbidden = c["forbidden"];
+  p.speed_limit = c["speed_limit"];
+  p.priority = c["priority"];
+  if (kind == "highway_env.road.lane.StraightLane") return Lane::straight(vec(c["start"]), vec(c["end"]), p);
+  if (kind == "highway_env.road.lane.SineLane")
+    return Lane::sine(vec(c["start"]), vec(c["end"]), c["amplitude"], c["pulsation"], c["phase"], p);
+  if (kind == "highway_env.road.lane.CircularLane")
+    return Lane::circular(vec(c["center"]), c["radius"], c["start_phase"], c["end_phase"], c["clockwise"], p);
+  ADD_FAILURE() << "unknown lane class " << kind;
+  return Lane::straight({0, 0}, {1, 0});
+}
+
+RoadNetwork network_from_config(const json& graph) {
+  RoadNetwork network;
+  for (const auto& [from, roads] : graph.items()) {
+    for (const auto& [to, lanes] : roads.items()) {
+      for (const json& lane : lanes) network.add_lane(from, to, lane_from_config(lane));
+    }
+  }
+  return network;
+}
+
+LaneId lane_of(const RoadNetwork& network, const json& index) {
+  return network.lane_id(index[0].get<std::string>(), index[1].get<std::string>(), index[2].get<int>());
+}
+
+class RoadNetworkTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    vectors_ = new json(json::parse(testing::read_text(testing::data_path("highway-env/lane_geometry.json"))));
+  }
+  static void TearDownTestSuite() { delete vectors_; }
+  static const json& roads() { return (*vectors_)["roads"]; }
+
+ private:
+  static json* vectors_;
+};
+json* RoadNetworkTest::vectors_ = nullptr;
+
+TEST_F(RoadNetworkTest, LanesMatchHighwayEnvBitForBit) {
+  for (const json& road : roads()) {
+    const RoadNetwork network = network_from_config(road["network"]);
+    ASSERT_EQ(network.lane_count(), static_cast<int>(road["lanes"].size())) << road["env"];
+    for (size_t k = 0; k < road["lanes"].size(); ++k) {
+      const json& want = road["lanes"][k];
+      const LaneId id = lane_of(network, want["index"]);
+      ASSERT_EQ(id, static_cast<LaneId>(k)) << road["env"] << " " << want["index"] << ": graph order";
+      const Lane& lane = network.lane(id);
+      const std::string where = road["env"].get<std::string>() + " " + want["index"].dump();
+      EXPECT_EQ(lane.length(), want["length"].get<double>()) << where;
+      EXPECT_EQ(lane.speed_limit(), want["speed_limit"].get<double>()) << where;
+      EXPECT_EQ(lane.forbidden(), want["forbidden"].get<bool>()) << where;
+      for (const json& q : want["queries"]) {
+        const Vec2 p = vec(q["p"]);
+        const double heading = q["heading"];
+        const LaneCoordinates c = lane.local_coordinates(p);
+        const std::string at = where + " at " + q["p"].dump();
+        EXPECT_EQ(c.s, q["s"].get<double>()) << at;
+        EXPECT_EQ(c.r, q["r"].get<double>()) << at;
+        const Vec2 position = lane.position(q["qs"], q["qr"]);
+        EXPECT_EQ(position.x, q["position"][0].get<double>()) << at;
+        EXPECT_EQ(position.y, q["position"][1].get<double>()) << at;
+        EXPECT_EQ(lane.heading_at(q["qs"]), q["heading_at"].get<double>()) << at;
+        EXPECT_EQ(lane.width_at(q["qs"]), q["width_at"].get<double>()) << at;
+        EXPECT_EQ(lane.on_lane(p), q["on_lane"].get<bool>()) << at;
+        EXPECT_EQ(lane.on_lane(p, 1), q["on_lane_margin1"].get<bool>()) << at;
+        EXPECT_EQ(lane.is_reachable_from(p), q["reachable"].get<bool>()) << at;
+        EXPECT_EQ(lane.after_end(p), q["after_end"].get<bool>()) << at;
+        EXPECT_EQ(lane.distance(p), q["distance"].get<double>()) << at;
+        EXPECT_EQ(lane.distance_with_heading(p, heading), q["distance_with_heading"].get<double>()) << at;
+      }
+    }
+  }
+}
+
+TEST_F(RoadNetworkTest, ClosestLaneBreaksTiesInGraphOrder) {
+  for (const json& road : roads()) {
+    const RoadNetwork network = network_from_config(road["network"]);
+    for (const json& q : road["closest"]) {
+      const LaneId got = network.closest_lane(vec(q["p"]), q["heading"]);
+      EXPECT_EQ(got, lane_of(network, q["lane"])) << road["env"] << " at " << q["p"] << " heading " << q["heading"];
+    }
+  }
+}
+
+TEST_F(RoadNetworkTest, SideAndNextLanes) {
+  for (const json& road : roads()) {
+    const RoadNetwork network = network_from_config(road["network"]);
+    for (const json& want : road["lanes"]) {
+      const LaneId id = lane_of(network, want["index"]);
+      const RoadNetwork::SideLanes sides = network.side_lanes(id);
+      ASSERT_EQ(sides.count, static_cast<int>(want["side_lanes"].size())) << want["index"];
+      for (int k = 0; k < sides.count; ++k) EXPECT_EQ(sides.ids[k], lane_of(network, want["side_lanes"][k]));
+      for (const json& q : want["next_lane"]) {
+        EXPECT_EQ(network.next_lane(id, vec(q["p"])), lane_of(network, q["lane"]))
+            << road["env"] << " " << want["index"] << " at " << q["p"];
+      }
+    }
+  }
+}
+
+TEST(StraightRoadTest, IsHighwayEnvsStraightRoadNetwork) {
+  const RoadNetwork network = RoadNetwork::straight_road(3);
+  ASSERT_EQ(network.lane_count(), 3);
+  for (LaneId id = 0; id < 3; ++id) {
+    EXPECT_EQ(network.index(id).id, id);
+    EXPECT_EQ(network.node_name(network.index(id).from), "0");
+    EXPECT_EQ(network.node_name(network.index(id).to), "1");
+    EXPECT_EQ(network.lane(id).length(), 10000);
+    EXPECT_EQ(network.lane(id).speed_limit(), 30);
+    const LaneCoordinates c = network.lane(id).local_coordinates({123.25, 4.0 * id - 0.5});
+    EXPECT_EQ(c.s, 123.25);
+    EXPECT_EQ(c.r, -0.5);
+  }
+  EXPECT_EQ(network.lane(0).properties().line_types[0], LineType::kContinuousLine);
+  EXPECT_EQ(network.lane(2).properties().line_types[1], LineType::kContinuousLine);
+  EXPECT_EQ(network.lane(1).properties().line_types[1], LineType::kNone);
+  EXPECT_EQ(network.closest_lane({50, 2.0}, 0), 0);  // a tie: the first lane
+  EXPECT_EQ(network.closest_lane({50, 2.0001}, 0), 1);
+}
+
+}  // namespace
+}  // namespace sarad::sim
