@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 #include "base/error.h"
@@ -26,7 +27,8 @@ double initial_timer(double x, double y) {
   return m < 0 ? m + IdmParams::kLaneChangeDelay : m;
 }
 
-Vehicle make_vehicle(const Road& road, double x, double y, double heading, double speed) {
+// RoadObject/ControlledVehicle construction: lane and target lane are the closest lane.
+Vehicle make_vehicle(const RoadNetwork& road, double x, double y, double heading, double speed) {
   Vehicle v;
   v.x = x;
   v.y = y;
@@ -34,10 +36,28 @@ Vehicle make_vehicle(const Road& road, double x, double y, double heading, doubl
   v.cos_heading = std::cos(heading);
   v.sin_heading = std::sin(heading);
   v.speed = speed;
-  v.lane = road.closest_lane(y);
+  v.lane = road.closest_lane(v.position(), heading);
   v.target_lane = v.lane;
   v.target_speed = speed;
   return v;
+}
+
+// Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
+// the lane's speed limit when empty), placed `spacing`-scaled ahead of the
+// foremost vehicle (along the lane) with one uniform draw (spec s.3).
+Vehicle create_random(const RoadNetwork& road, LaneId lane, std::optional<double> speed, double spacing,
+                      const std::vector<Vehicle>& vehicles, NumpyGenerator* rng) {
+  const Lane& l = road.lane(lane);
+  if (!speed) speed = rng->uniform(0.7 * l.speed_limit(), 0.8 * l.speed_limit());
+  const double offset = spacing * (12 + 1.0 * *speed) * std::exp(-5.0 / 40 * road.lanes_on_road(lane));
+  double x0 = 3 * offset;
+  if (!vehicles.empty()) {
+    x0 = l.local_coordinates(vehicles.front().position()).s;
+    for (const Vehicle& v : vehicles) x0 = std::max(x0, l.local_coordinates(v.position()).s);
+  }
+  x0 += offset * rng->uniform(0.9, 1.1);
+  const Vec2 p = l.position(x0, 0);
+  return make_vehicle(road, p.x, p.y, l.heading_at(x0), *speed);
 }
 
 }  // namespace
@@ -58,6 +78,8 @@ bool AvailableActions::contains(int action) const { return std::find(begin(), en
 
 HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   validate(config_);
+  road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
+  state_.road = road_;
   observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
@@ -78,15 +100,15 @@ const Observation& HighwayEnv::reset() {
 }
 
 const Observation& HighwayEnv::reset(const Scene& scene) {
-  const Road road{config_.lanes_count};
+  const RoadNetwork& road = *road_;
   std::vector<Vehicle> vehicles;
   auto place = [&](const SceneVehicle& s, const std::string& name) {
-    const double y = s.y ? *s.y : Road::lane_centre(*s.lane);
     if (s.lane && (*s.lane < 0 || *s.lane >= config_.lanes_count))
       throw InputError(name + ": lane " + std::to_string(*s.lane) + " is not on a " +
                        std::to_string(config_.lanes_count) + "-lane road");
+    const double y = s.y ? *s.y : road.lane(*s.lane).position(s.x, 0).y;
     Vehicle v = make_vehicle(road, s.x, y, s.heading, s.speed);
-    if (!Road::on_lane(s.x, y - Road::lane_centre(v.lane), 0))
+    if (!road.lane(v.lane).on_lane(v.position()))
       throw InputError(name + ": vehicle at x=" + std::to_string(s.x) + ", y=" + std::to_string(y) + " is off the road");
     if (s.target_lane) {
       if (*s.target_lane < 0 || *s.target_lane >= config_.lanes_count)
@@ -118,44 +140,28 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
 
 void HighwayEnv::restore(const EnvState& state) {
   state_ = state;
+  state_.road = road_;
   observe();
 }
 
-// HighwayEnv._create_vehicles with Vehicle.create_random (spec s.3).
+
+// HighwayEnv._create_vehicles (spec s.3).
 void HighwayEnv::create_random_scene() {
-  const Road road{config_.lanes_count};
+  const RoadNetwork& road = *road_;
   NumpyGenerator& rng = state_.rng;
   std::vector<Vehicle>& vehicles = state_.vehicles;
   vehicles.clear();
-  const double lane_factor = std::exp(-5.0 / 40 * config_.lanes_count);
-  auto front_x = [&](double offset) {
-    if (vehicles.empty()) return 3 * offset;
-    double x = vehicles.front().x;
-    for (const Vehicle& v : vehicles) x = std::max(x, v.x);
-    return x;
-  };
-  // ego
-  {
-    const int lane = config_.initial_lane_id ? *config_.initial_lane_id
-                                             : static_cast<int>(rng.choice(config_.lanes_count));
-    const double offset = config_.ego_spacing * (12 + 1.0 * kInitialEgoSpeed) * lane_factor;
-    double x0 = front_x(offset);
-    x0 += offset * rng.uniform(0.9, 1.1);
-    Vehicle ego = make_vehicle(road, x0, Road::lane_centre(lane), 0, kInitialEgoSpeed);
-    ego.is_ego = true;
-    ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
-    ego.target_speed = config_.target_speeds[ego.speed_index];
-    vehicles.push_back(ego);
-  }
-  // others
+  // the one road "0" -> "1": its lanes are LaneIds 0..lanes_count-1
+  const LaneId ego_lane = config_.initial_lane_id ? *config_.initial_lane_id : static_cast<LaneId>(rng.choice(config_.lanes_count));
+  Vehicle ego = create_random(road, ego_lane, kInitialEgoSpeed, config_.ego_spacing, vehicles, &rng);
+  ego.is_ego = true;
+  ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
+  ego.target_speed = config_.target_speeds[ego.speed_index];
+  vehicles.push_back(ego);
   const double spacing = 1 / config_.vehicles_density;
   for (int k = 0; k < config_.vehicles_count; ++k) {
-    const int lane = static_cast<int>(rng.choice(config_.lanes_count));
-    const double speed = rng.uniform(0.7 * Road::kSpeedLimit, 0.8 * Road::kSpeedLimit);
-    const double offset = spacing * (12 + 1.0 * speed) * lane_factor;
-    double x0 = front_x(offset);
-    x0 += offset * rng.uniform(0.9, 1.1);
-    Vehicle v = make_vehicle(road, x0, Road::lane_centre(lane), 0, speed);
+    const LaneId lane = static_cast<LaneId>(rng.choice(config_.lanes_count));
+    Vehicle v = create_random(road, lane, std::nullopt, spacing, vehicles, &rng);
     v.delta = rng.uniform(3.5, 4.5);
     v.timer = initial_timer(v.x, v.y);
     v.check_collisions = config_.npc_collisions;
@@ -165,15 +171,16 @@ void HighwayEnv::create_random_scene() {
 
 const StepResult& HighwayEnv::step(int action) {
   if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
-  const Road road{config_.lanes_count};
+  const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
-  road_order_.sort(state_.vehicles);  // cheap when already sorted; resets and restores move vehicles
+  road_order_.locate(road, &state_.vehicles);  // resets and restores move vehicles (their lanes stay)
   for (int frame = 0; frame < frames; ++frame) {
     if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
-    act_all(road, &state_.vehicles, &road_order_);
-    integrate_all(road, dt, &state_.vehicles);
+    act_all(road, &state_.vehicles, road_order_);
+    integrate_all(dt, &state_.vehicles);
+    road_order_.locate(road, &state_.vehicles);
     resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
@@ -190,11 +197,11 @@ RewardTerms HighwayEnv::reward_terms() const {
   const EnvConfig& c = config_;
   RewardTerms terms;
   terms.collision = ego.crashed ? 1.0 : 0.0;
-  terms.right_lane = static_cast<double>(ego.target_lane) / std::max(c.lanes_count - 1, 1);
+  terms.right_lane = static_cast<double>(road_->index(ego.target_lane).id) / std::max(road_->lanes_on_road(ego.lane) - 1, 1);
   const double forward_speed = ego.speed * std::cos(ego.heading);
   const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
   terms.high_speed = std::min(std::max(scaled, 0.0), 1.0);
-  terms.on_road = Road::on_lane(ego.x, ego.y - Road::lane_centre(ego.lane), 0) ? 1.0 : 0.0;
+  terms.on_road = road_->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
   return terms;
 }
 
@@ -222,9 +229,11 @@ AvailableActions HighwayEnv::available_actions() const {
   const Vehicle& ego = state_.vehicles.front();
   AvailableActions out;
   out.ids[out.count++] = kIdle;
-  if (ego.lane > 0 && Road::reachable(ego.x, ego.y - Road::lane_centre(ego.lane - 1))) out.ids[out.count++] = kLaneLeft;
-  if (ego.lane < config_.lanes_count - 1 && Road::reachable(ego.x, ego.y - Road::lane_centre(ego.lane + 1)))
-    out.ids[out.count++] = kLaneRight;
+  const RoadNetwork::SideLanes sides = road_->side_lanes(ego.lane);
+  for (int k = 0; k < sides.count; ++k) {
+    if (!road_->lane(sides.ids[k]).is_reachable_from(ego.position())) continue;
+    out.ids[out.count++] = sides.ids[k] < ego.lane ? kLaneLeft : kLaneRight;
+  }
   if (ego.speed_index < static_cast<int>(config_.target_speeds.size()) - 1) out.ids[out.count++] = kFaster;
   if (ego.speed_index > 0) out.ids[out.count++] = kSlower;
   return out;
@@ -233,19 +242,20 @@ AvailableActions HighwayEnv::available_actions() const {
 void close_vehicles(const EnvState& state, bool see_behind, std::vector<int>* out) {
   const std::vector<Vehicle>& vehicles = state.vehicles;
   const Vehicle& ego = vehicles.front();
+  const RoadNetwork& road = *state.road;
   out->clear();
   for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
     const double dx = vehicles[k].x - ego.x, dy = vehicles[k].y - ego.y;
     if (!(std::sqrt(dx * dx + dy * dy) < kPerceptionDistance)) continue;
-    if (!see_behind && !(-2 * Road::kVehicleLength < dx)) continue;
+    if (!see_behind && !(-2 * Road::kVehicleLength < lane_distance(road, ego, vehicles[k]))) continue;
     out->push_back(k);
   }
-  // stable insertion sort: few candidates, and no allocation
+  // stable insertion sort by |lane distance|: few candidates, and no allocation
   for (size_t k = 1; k < out->size(); ++k) {
     const int item = (*out)[k];
-    const double key = std::fabs(vehicles[item].x - ego.x);
+    const double key = std::fabs(lane_distance(road, ego, vehicles[item]));
     size_t at = k;
-    for (; at > 0 && key < std::fabs(vehicles[(*out)[at - 1]].x - ego.x); --at) (*out)[at] = (*out)[at - 1];
+    for (; at > 0 && key < std::fabs(lane_distance(road, ego, vehicles[(*out)[at - 1]])); --at) (*out)[at] = (*out)[at - 1];
     (*out)[at] = item;
   }
 }
@@ -279,7 +289,7 @@ void HighwayEnv::observe() {
   const int columns = observation_columns();
   close_vehicles(state_, oc.see_behind, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
-  const double y_range = Road::kLaneWidth * config_.lanes_count;
+  const double y_range = Road::kLaneWidth * road_->lanes_on_road(ego.lane);
   auto normalise = [&](double value, double range) {
     double out = lmap(value, -range, range, -1, 1);
     if (oc.clip) out = std::min(std::max(out, -1.0), 1.0);
@@ -300,9 +310,13 @@ void HighwayEnv::observe() {
         case Feature::kHeading: value = v.heading; break;
         case Feature::kCosH: value = v.cos_heading; break;
         case Feature::kSinH: value = v.sin_heading; break;
-        case Feature::kLongOff: value = v.x; break;
-        case Feature::kLatOff: value = v.y - Road::lane_centre(v.lane); break;
-        case Feature::kAngOff: value = wrap_to_pi(v.heading); break;
+        case Feature::kLongOff: value = road_->lane(v.lane).local_coordinates(v.position()).s; break;
+        case Feature::kLatOff: value = road_->lane(v.lane).local_coordinates(v.position()).r; break;
+        case Feature::kAngOff: {
+          const Lane& lane = road_->lane(v.lane);
+          value = lane.local_angle(v.heading, lane.local_coordinates(v.position()).s);
+          break;
+        }
       }
       if (oc.normalize) {
         switch (oc.features[col]) {

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -120,6 +121,7 @@ class HighwayEnv {
   void evaluate_step_outcome();
 
   const EnvConfig config_;
+  std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
   EnvState state_;
   Observation observation_;
   StepResult result_;

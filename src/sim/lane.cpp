@@ -7,7 +7,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// Python's float modulo: the result takes the divisor's sign.
+}  // namespace
+
 double python_mod(double a, double b) {
   if (0 <= a && a < b) return a;  // what fmod returns, without the call
   double m = std::fmod(a, b);
@@ -18,10 +19,6 @@ double python_mod(double a, double b) {
   }
   return m;
 }
-
-}  // namespace
-
-double wrap_to_pi(double x) { return python_mod(x + kPi, 2 * kPi) - kPi; }
 
 Lane Lane::straight(Vec2 start, Vec2 end, const LaneProperties& properties) {
   Lane lane(Shape::kStraight, properties);
@@ -103,10 +100,5 @@ double Lane::distance(Vec2 p) const {
   return std::fabs(c.r) + std::max(c.s - length_, 0.0) + std::max(0 - c.s, 0.0);
 }
 
-double Lane::distance_with_heading(Vec2 p, double heading) const {
-  const LaneCoordinates c = local_coordinates(p);
-  const double angle = std::fabs(local_angle(heading, c.s));
-  return std::fabs(c.r) + std::max(c.s - length_, 0.0) + std::max(0 - c.s, 0.0) + angle;
-}
 
 }  // namespace sarad::sim

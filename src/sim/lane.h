@@ -8,6 +8,7 @@
 // Straight lanes are the common case and evaluate inline.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -35,8 +36,15 @@ struct LaneProperties {
   int priority = 0;         // right of way (intersection)
 };
 
+// Python's float modulo a % b: the result takes the divisor's sign.
+double python_mod(double a, double b);
+
 // ((x + pi) mod 2 pi) - pi with Python's floor modulo (utils.wrap_to_pi).
-double wrap_to_pi(double x);
+inline double wrap_to_pi(double x) {
+  constexpr double kPi = 3.14159265358979323846;
+  const double a = x + kPi;
+  return (0 <= a && a < 2 * kPi ? a : python_mod(a, 2 * kPi)) - kPi;
+}
 
 class Lane {
  public:
@@ -76,17 +84,30 @@ class Lane {
   // Not forbidden, |r| <= 2 width and 0 <= s < length + 5.
   bool is_reachable_from(Vec2 p) const;
   // s > length - 2.5: time to pick the next lane.
-  bool after_end(Vec2 p) const { return local_coordinates(p).s > length_ - kVehicleLength / 2; }
+  bool after_end(Vec2 p) const { return longitudinal(p) > length_ - kVehicleLength / 2; }
   // |r| + (s beyond either end) [m].
   double distance(Vec2 p) const;
   // distance(p) + |local_angle(heading, s)|: what the closest-lane search minimises.
-  double distance_with_heading(Vec2 p, double heading) const;
+  double distance_with_heading(Vec2 p, double heading) const {
+    return distance_with_heading(local_coordinates(p), heading);
+  }
+  // The same from p's coordinates c on this lane.
+  double distance_with_heading(LaneCoordinates c, double heading) const {
+    const double angle = std::fabs(local_angle(heading, c.s));
+    return std::fabs(c.r) + std::max(c.s - length_, 0.0) + std::max(0 - c.s, 0.0) + angle;
+  }
+  // local_coordinates(p).s alone.
+  double longitudinal(Vec2 p) const {
+    return shape_ == Shape::kStraight ? (p.x - start_.x) * direction_x_ + (p.y - start_.y) * direction_y_
+                                      : curved_coordinates(p).s;
+  }
   // wrap_to_pi(heading - heading_at(s)) [rad].
   double local_angle(double heading, double s) const { return wrap_to_pi(heading - heading_at(s)); }
 
   // Geometry parameters, as given (for rendering and serialisation).
   Vec2 start() const { return start_; }        // straight, sine
   Vec2 end() const { return end_; }            // straight, sine
+  Vec2 direction() const { return {direction_x_, direction_y_}; }  // straight, sine: unit, start -> end
   double amplitude() const { return amplitude_; }  // sine [m]
   double pulsation() const { return pulsation_; }  // sine [rad/m]
   double phase() const { return phase_; }          // sine [rad]

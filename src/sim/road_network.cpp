@@ -1,5 +1,7 @@
 #include "sim/road_network.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -55,7 +57,7 @@ LaneId RoadNetwork::add_lane(std::string_view from, std::string_view to, const L
       if (roads_[k].from == f) insert = k + 1;
     }
     at = insert;
-    roads_.insert(roads_.begin() + static_cast<std::ptrdiff_t>(at), Road{f, t, {}});
+    roads_.insert(roads_.begin() + static_cast<std::ptrdiff_t>(at), Edge{f, t, {}});
   }
   roads_[at].lanes.push_back(lane);
   renumber();
@@ -68,7 +70,7 @@ void RoadNetwork::renumber() {
   road_size_.clear();
   road_of_.clear();
   for (size_t k = 0; k < roads_.size(); ++k) {
-    const Road& road = roads_[k];
+    const Edge& road = roads_[k];
     for (size_t i = 0; i < road.lanes.size(); ++i) {
       lanes_.push_back(road.lanes[i]);
       indices_.push_back({road.from, road.to, static_cast<int>(i)});
@@ -76,11 +78,38 @@ void RoadNetwork::renumber() {
       road_of_.push_back(static_cast<int>(k));
     }
   }
+  // Two straight lanes with the same unit direction d (to the bit) have the
+  // same lateral vector, so r_b = r_a - (start_b - start_a)·d⊥ up to the
+  // rounding of either computation: a few ulps of the coordinates, far below
+  // the allowance for |coordinates| < 1e8 m.
+  constexpr double kRoundingAllowance = 1e-6;  // [m]
+  const int n = lane_count();
+  lanes_near_.assign(n, {});
+  max_lane_width_ = 0;
+  for (LaneId a = 0; a < n; ++a) {
+    const Lane& la = lanes_[a];
+    max_lane_width_ = std::max(max_lane_width_, la.width_at(0));
+    for (LaneId b = 0; b < n; ++b) {
+      const Lane& lb = lanes_[b];
+      double gap = 0;
+      const Vec2 d = la.direction();
+      if (a != b && la.shape() == Lane::Shape::kStraight && lb.shape() == Lane::Shape::kStraight &&
+          d.x == lb.direction().x && d.y == lb.direction().y) {
+        const double offset = (lb.start().x - la.start().x) * -d.y + (lb.start().y - la.start().y) * d.x;
+        gap = std::max(std::fabs(offset) - kRoundingAllowance, 0.0);
+      }
+      lanes_near_[a].push_back({b, gap});
+    }
+    std::stable_sort(lanes_near_[a].begin(), lanes_near_[a].end(), [a](const NearbyLane& x, const NearbyLane& y) {
+      if ((x.id == a) != (y.id == a)) return x.id == a;
+      return x.gap < y.gap;
+    });
+  }
 }
 
 LaneId RoadNetwork::lane_id(const LaneIndex& index) const {
   LaneId first = 0;
-  for (const Road& road : roads_) {
+  for (const Edge& road : roads_) {
     if (road.from == index.from && road.to == index.to) {
       if (index.id < 0 || index.id >= static_cast<int>(road.lanes.size())) break;
       return first + index.id;
@@ -117,7 +146,7 @@ RoadNetwork::SideLanes RoadNetwork::side_lanes(LaneId id) const {
   return out;
 }
 
-std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Road& next, Vec2 projected) const {
+std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Edge& next, Vec2 projected) const {
   const LaneId first = lane_id({next.from, next.to, 0});
   const int n = static_cast<int>(next.lanes.size());
   LaneId chosen = first;
@@ -142,7 +171,7 @@ LaneId RoadNetwork::next_lane(LaneId current, Vec2 p) const {
   const int t = indices_[current].to;
   LaneId best = current;
   double best_distance = std::numeric_limits<double>::infinity();
-  for (const Road& road : roads_) {
+  for (const Edge& road : roads_) {
     if (road.from != t) continue;
     const auto [id, distance] = continuation(current, road, projected);
     if (distance < best_distance) {

@@ -53,6 +53,18 @@ class RoadNetwork {
   // The lane minimising distance_with_heading, the first in graph order on ties
   // (get_closest_lane_index).
   LaneId closest_lane(Vec2 p, double heading) const;
+  // Every lane b with a lower bound `gap` [m] of its |r| for any point whose
+  // lateral coordinate on lane `a` is r_a: |r_b| >= gap - |r_a|. For
+  // straight lanes of one direction (the lanes of a road, the parallel roads
+  // of highway, merge, exit) the distance between them less a rounding
+  // allowance, 0 for other lanes; in increasing gap, then id, `a` first.
+  // Lets searches stop at lanes too far away (valid for |x|, |y| < 1e8 m).
+  struct NearbyLane {
+    LaneId id;
+    double gap;  // [m]
+  };
+  const std::vector<NearbyLane>& lanes_near(LaneId a) const { return lanes_near_[a]; }
+  double max_lane_width() const { return max_lane_width_; }  // [m]
   // The lanes beside `id` on its road, left (id - 1) first (side_lanes); count 0..2.
   struct SideLanes {
     LaneId ids[2];
@@ -67,22 +79,24 @@ class RoadNetwork {
   LaneId next_lane(LaneId current, Vec2 p) const;
 
  private:
-  struct Road {
+  struct Edge {  // a road: the lanes from -> to
     int from, to;
     std::vector<Lane> lanes;
   };
   void renumber();
   // next_lane_given_next_road for the road `next` after `current`'s road: lane and distance.
-  std::pair<LaneId, double> continuation(LaneId current, const Road& next, Vec2 projected) const;
+  std::pair<LaneId, double> continuation(LaneId current, const Edge& next, Vec2 projected) const;
 
   std::vector<std::string> nodes_;
   std::vector<int> node_rank_;  // [node]: order of first appearance as a from-node, -1 if never
-  std::vector<Road> roads_;     // in graph order
+  std::vector<Edge> roads_;     // in graph order
   // flattened, [LaneId]
   std::vector<Lane> lanes_;
   std::vector<LaneIndex> indices_;
   std::vector<int> road_size_;
   std::vector<int> road_of_;  // [LaneId] -> position in roads_
+  std::vector<std::vector<NearbyLane>> lanes_near_;  // [LaneId]
+  double max_lane_width_ = 0;
 };
 
 }  // namespace sarad::sim

@@ -12,6 +12,7 @@ constexpr double kMaxSteering = kPi / 3;  // [rad]
 constexpr double kKpA = 1 / 0.6;          // 1 / TAU_ACC
 constexpr double kKpHeading = 1 / 0.2;    // 1 / TAU_HEADING
 constexpr double kKpLateral = 1 / 0.6;    // 1 / TAU_LATERAL
+constexpr double kTauPursuit = 0.5 * 0.2;  // [s] 0.5 TAU_HEADING
 constexpr double kMaxSpeed = 40;          // [m/s]
 constexpr double kMinSpeed = -40;         // [m/s]
 
@@ -37,32 +38,35 @@ double desired_gap(const Vehicle& ego, const Vehicle& front) {
 // are computed once and reused by MOBIL and IDM.
 class DriverView {
  public:
-  DriverView(const std::vector<Vehicle>& vehicles, const RoadOrder& occupancy, int self)
-      : vehicles_(vehicles),
+  DriverView(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, const RoadOrder& occupancy, int self)
+      : road_(road),
+        vehicles_(vehicles),
         occupancy_(occupancy),
         self_(self),
         me_(vehicles[self]),
-        free_term_(idm_free_term(me_, me_)) {}
+        free_term_(idm_free_term(road, me_, me_)) {}
 
+  const RoadNetwork& road() const { return road_; }
   const Vehicle& me() const { return me_; }
-  const Neighbours& neighbours(int lane) {
+  const Neighbours& neighbours(LaneId lane) {
     const int slot = lane - me_.lane + 1;  // lanes lane-1, lane, lane+1 are cached
     if (slot < 0 || slot > 2) {
-      extra_ = occupancy_.neighbours(vehicles_, self_, lane);
+      extra_ = occupancy_.neighbours(road_, vehicles_, self_, lane);
       return extra_;
     }
     if (!known_[slot]) {
-      cache_[slot] = occupancy_.neighbours(vehicles_, self_, lane);
+      cache_[slot] = occupancy_.neighbours(road_, vehicles_, self_, lane);
       known_[slot] = true;
     }
     return cache_[slot];
   }
-  // idm_acceleration(me, &me, front)
+  // idm_acceleration(road, me, &me, front)
   double own_acceleration(const Vehicle* front) const {
-    return front ? free_term_ - idm_interaction_term(me_, *front) : free_term_;
+    return front ? free_term_ - idm_interaction_term(road_, me_, *front) : free_term_;
   }
 
  private:
+  const RoadNetwork& road_;
   const std::vector<Vehicle>& vehicles_;
   const RoadOrder& occupancy_;
   const int self_;
@@ -74,19 +78,20 @@ class DriverView {
 };
 
 // IDMVehicle.mobil: does moving to `lane` gain enough without hurting the new follower?
-bool mobil(DriverView* view, int lane) {
+bool mobil(DriverView* view, LaneId lane) {
   const Vehicle& me = view->me();
+  const RoadNetwork& road = view->road();
   const Neighbours target = view->neighbours(lane);
-  const double new_following_pred_a = idm_acceleration(me, target.rear, &me);
+  const double new_following_pred_a = idm_acceleration(road, me, target.rear, &me);
   if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
   const Neighbours current = view->neighbours(me.lane);
   const double self_pred_a = view->own_acceleration(target.front);
   const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
   if (IdmParams::kPoliteness != 0) {
-    const double new_following_a = idm_acceleration(me, target.rear, target.front);
-    const double old_following_a = idm_acceleration(me, current.rear, &me);
-    const double old_following_pred_a = idm_acceleration(me, current.rear, current.front);
+    const double new_following_a = idm_acceleration(road, me, target.rear, target.front);
+    const double old_following_a = idm_acceleration(road, me, current.rear, &me);
+    const double old_following_pred_a = idm_acceleration(road, me, current.rear, current.front);
     courtesy = IdmParams::kPoliteness *
                (new_following_pred_a - new_following_a + old_following_pred_a - old_following_a);
   }
@@ -95,45 +100,49 @@ bool mobil(DriverView* view, int lane) {
 }
 
 // IDMVehicle.change_lane_policy.
-void change_lane_policy(const Road& road, std::vector<Vehicle>* vehicles, int self, DriverView* view) {
+void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self, DriverView* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
     // abort if another vehicle is already changing into the same lane close ahead
-    for (size_t k = 0; k < vehicles->size(); ++k) {
-      const Vehicle& v = (*vehicles)[k];
-      if (static_cast<int>(k) == self || v.lane == me.target_lane || v.target_lane != me.target_lane) continue;
-      const double d = v.x - me.x;
-      const double d_star = desired_gap(me, v);
-      if (0 < d && d < d_star) {
-        me.target_lane = me.lane;
-        break;
+    if (road.index(me.lane).same_road(road.index(me.target_lane))) {
+      for (size_t k = 0; k < vehicles->size(); ++k) {
+        const Vehicle& v = (*vehicles)[k];
+        if (static_cast<int>(k) == self || v.lane == me.target_lane || v.target_lane != me.target_lane) continue;
+        const double d = lane_distance(road, me, v);
+        const double d_star = desired_gap(me, v);
+        if (0 < d && d < d_star) {
+          me.target_lane = me.lane;
+          break;
+        }
       }
     }
     return;
   }
   if (!(IdmParams::kLaneChangeDelay < me.timer)) return;
   me.timer = 0;
-  for (int side : {me.lane - 1, me.lane + 1}) {
-    if (side < 0 || side >= road.lanes) continue;
-    if (!Road::reachable(me.x, me.y - Road::lane_centre(side))) continue;
+  const RoadNetwork::SideLanes sides = road.side_lanes(me.lane);
+  for (int k = 0; k < sides.count; ++k) {
+    const LaneId side = sides.ids[k];
+    if (!road.lane(side).is_reachable_from(me.position())) continue;
     if (std::fabs(me.speed) < 1) continue;
     if (mobil(view, side)) me.target_lane = side;  // no break: right wins
   }
 }
 
-void act_other(const Road& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles, int self) {
+void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles, int self) {
   Vehicle& me = (*vehicles)[self];
   if (me.crashed) return;
-  DriverView view(*vehicles, occupancy, self);
+  follow_road(road, &me);
+  DriverView view(road, *vehicles, occupancy, self);
   change_lane_policy(road, vehicles, self, &view);
-  me.steering = clip(steering_control(me, me.target_lane), -kMaxSteering, kMaxSteering);
+  me.steering = clip(steering_control(road, me, me.target_lane), -kMaxSteering, kMaxSteering);
   double a = view.own_acceleration(view.neighbours(me.lane).front);
   if (me.lane != me.target_lane) a = std::min(a, view.own_acceleration(view.neighbours(me.target_lane).front));
   me.acceleration = clip(a, -IdmParams::kAccMax, IdmParams::kAccMax);
 }
 
 // Vehicle.step(dt).
-void integrate(const Road& road, double dt, Vehicle* v) {
+void integrate(double dt, Vehicle* v) {
   if (!v->is_ego) v->timer += dt;
   // clip_actions
   if (v->crashed) {
@@ -145,7 +154,6 @@ void integrate(const Road& road, double dt, Vehicle* v) {
   } else if (v->speed < kMinSpeed) {
     v->acceleration = std::max(v->acceleration, 1.0 * (kMinSpeed - v->speed));
   }
-  const double y_before = v->y;
   if (v->steering == 0) {
     // beta = 0 exactly: cos/sin(heading + beta) are the cached ones, heading is unchanged
     v->x += v->speed * v->cos_heading * dt;
@@ -165,14 +173,14 @@ void integrate(const Road& road, double dt, Vehicle* v) {
     v->has_impact = false;
   }
   v->speed += v->acceleration * dt;
-  if (v->y != y_before) v->lane = road.closest_lane(v->y);
 }
 
-// steering_control off the centre line or misaligned: the full law.
-[[gnu::noinline]] double steering_towards(const Vehicle& v, double r) {
+// steering_control off the centre line or misaligned: the full law, with r
+// the lateral offset from the target lane and lane_heading its heading ahead.
+[[gnu::noinline]] double steering_towards(const Vehicle& v, double r, double lane_heading) {
   const double lateral_speed_command = -kKpLateral * r;
   const double heading_command = std::asin(clip(lateral_speed_command / not_zero(v.speed), -1, 1));
-  const double heading_ref = 0 + clip(heading_command, -kPi / 4, kPi / 4);
+  const double heading_ref = lane_heading + clip(heading_command, -kPi / 4, kPi / 4);
   const double heading_rate_command = kKpHeading * wrap_to_pi(heading_ref - v.heading);
   const double slip_angle =
       std::asin(clip(Road::kVehicleLength / 2 / not_zero(v.speed) * heading_rate_command, -1, 1));
@@ -182,10 +190,16 @@ void integrate(const Road& road, double dt, Vehicle* v) {
 
 }  // namespace
 
-double steering_control(const Vehicle& v, int target_lane) {
-  const double r = v.y - Road::lane_centre(target_lane);
-  if (r == 0 && v.heading == 0) return 0;  // on the centre line, aligned: every term is 0
-  return steering_towards(v, r);
+double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
+  const Lane& lane = road.lane(target_lane);
+  const LaneCoordinates c = lane.local_coordinates(v.position());
+  const double lane_heading = lane.heading_at(c.s + v.speed * kTauPursuit);
+  if (c.r == 0 && v.heading == lane_heading) return 0;  // on the centre line, aligned: every term is 0
+  return steering_towards(v, c.r, lane_heading);
+}
+
+void follow_road(const RoadNetwork& road, Vehicle* v) {
+  if (road.lane(v->target_lane).after_end(v->position())) v->target_lane = road.next_lane(v->target_lane, v->position());
 }
 
 double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
@@ -197,7 +211,8 @@ int speed_to_index(const std::vector<double>& target_speeds, double speed) {
   return static_cast<int>(clip(index, 0, static_cast<double>(target_speeds.size() - 1)));
 }
 
-void apply_meta_action(const Road& road, const std::vector<double>& target_speeds, int action, Vehicle* ego) {
+void apply_meta_action(const RoadNetwork& road, const std::vector<double>& target_speeds, int action, Vehicle* ego) {
+  follow_road(road, ego);
   const int top = static_cast<int>(target_speeds.size()) - 1;
   switch (action) {
     case 3:  // FASTER
@@ -207,8 +222,10 @@ void apply_meta_action(const Road& road, const std::vector<double>& target_speed
       break;
     case 0:  // LANE_LEFT
     case 2: {  // LANE_RIGHT
-      const int candidate = std::clamp(ego->target_lane + (action == 2 ? 1 : -1), 0, road.lanes - 1);
-      if (Road::reachable(ego->x, ego->y - Road::lane_centre(candidate))) ego->target_lane = candidate;
+      const LaneId first = road.first_on_road(ego->target_lane);
+      const int id = road.index(ego->target_lane).id + (action == 2 ? 1 : -1);
+      const LaneId candidate = first + std::clamp(id, 0, road.lanes_on_road(ego->target_lane) - 1);
+      if (road.lane(candidate).is_reachable_from(ego->position())) ego->target_lane = candidate;
       break;
     }
     default:  // IDLE
@@ -216,35 +233,41 @@ void apply_meta_action(const Road& road, const std::vector<double>& target_speed
   }
 }
 
-double idm_free_term(const Vehicle& caller, const Vehicle& ego) {
-  const double v0 = clip(ego.target_speed, 0, Road::kSpeedLimit);
+double lane_distance(const RoadNetwork& road, const Vehicle& from, const Vehicle& to) {
+  const Lane& lane = road.lane(from.lane);
+  return lane.longitudinal(to.position()) - lane.longitudinal(from.position());
+}
+
+double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
+  const double v0 = clip(ego.target_speed, 0, road.lane(ego.lane).speed_limit());
   const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));
   const double power = ratio == 1 ? 1 : std::pow(ratio, caller.delta);
   return IdmParams::kComfortAccMax * (1 - power);
 }
 
-double idm_interaction_term(const Vehicle& ego, const Vehicle& front) {
-  const double d = front.x - ego.x;
+double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego, const Vehicle& front) {
+  const double d = lane_distance(road, ego, front);
   const double ratio = desired_gap(ego, front) / not_zero(d);
   return IdmParams::kComfortAccMax * (ratio * ratio);
 }
 
-double idm_acceleration(const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
+double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
   if (ego == nullptr) return 0;
-  const double free = idm_free_term(caller, *ego);
-  return front ? free - idm_interaction_term(*ego, *front) : free;
+  const double free = idm_free_term(road, caller, *ego);
+  return front ? free - idm_interaction_term(road, *ego, *front) : free;
 }
 
-Neighbours neighbour_vehicles(const std::vector<Vehicle>& vehicles, int self, int lane) {
-  const double s = vehicles[self].x;
-  const double centre = Road::lane_centre(lane);
+Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane) {
+  const Lane& l = road.lane(lane);
+  const double s = l.local_coordinates(vehicles[self].position()).s;
   Neighbours n;
   double s_front = 0, s_rear = 0;
   for (size_t k = 0; k < vehicles.size(); ++k) {
     if (static_cast<int>(k) == self) continue;
     const Vehicle& v = vehicles[k];
-    const double s_v = v.x;
-    if (!Road::on_lane(s_v, v.y - centre, 1)) continue;
+    const LaneCoordinates c = l.local_coordinates(v.position());
+    if (!l.on_lane(c, 1)) continue;
+    const double s_v = c.s;
     if (s <= s_v && (n.front == nullptr || s_v <= s_front)) {  // ties: the later vehicle
       s_front = s_v;
       n.front = &v;
@@ -272,78 +295,105 @@ void RoadOrder::sort(const std::vector<Vehicle>& vehicles) {
   }
 }
 
-void RoadOrder::index_lanes(const Road& road, const std::vector<Vehicle>& vehicles) {
-  const int n = static_cast<int>(vehicles.size());
-  if (capacity_ < n || static_cast<int>(lane_size_.size()) != road.lanes) {
+void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) {
+  sort(*vehicles);
+  const int n = static_cast<int>(vehicles->size());
+  const int lanes = road.lane_count();
+  if (capacity_ < n || static_cast<int>(lane_size_.size()) != lanes) {
     capacity_ = n;
-    lane_ids_.assign(static_cast<size_t>(road.lanes) * n, 0);
+    lane_list_.assign(static_cast<size_t>(lanes) * n, Entry{0, 0});
   }
-  lane_size_.assign(road.lanes, 0);
-  lane_slot_.assign(static_cast<size_t>(road.lanes) * capacity_, -1);
-  auto append = [&](int lane, int k) {
-    const size_t base = static_cast<size_t>(lane) * capacity_;
-    lane_slot_[base + k] = lane_size_[lane];
-    lane_ids_[base + lane_size_[lane]++] = k;
-  };
+  lane_size_.assign(lanes, 0);
+  lane_slot_.assign(static_cast<size_t>(lanes) * capacity_, -1);
+  // Vehicles in x order: on lanes along +x (the highway's) the lists come
+  // out sorted by s already and the insertion sort below only checks them.
   for (const int k : order_) {
-    const Vehicle& v = vehicles[k];
-    // on_lane with margin 1 (|r| <= 3) can hold only for the closest lane
-    // and, when |r| >= 1 there, the next closest one
-    const double r = v.y - Road::lane_centre(v.lane);
-    if (Road::on_lane(v.x, r, 1)) append(v.lane, k);
-    if (std::fabs(r) < 1) continue;
-    const int second = r > 0 ? v.lane + 1 : v.lane - 1;
-    if (second >= 0 && second < road.lanes && Road::on_lane(v.x, v.y - Road::lane_centre(second), 1)) append(second, k);
+    Vehicle& v = (*vehicles)[k];
+    const Vec2 p = v.position();
+    // The lane before the move is usually still the closest: its distance
+    // bounds the search, which stops at the lanes provably farther away than
+    // it and out of on_lane's reach (|r| <= width/2 + 1).
+    const LaneId before_move = v.lane;
+    const LaneCoordinates home = road.lane(before_move).local_coordinates(p);
+    const double home_distance = road.lane(before_move).distance_with_heading(home, v.heading);
+    const double reach = std::max(home_distance, road.max_lane_width() / 2 + 1) + std::fabs(home.r);
+    double closest = std::numeric_limits<double>::infinity();
+    LaneId closest_id = before_move;
+    for (const RoadNetwork::NearbyLane& near : road.lanes_near(before_move)) {
+      if (near.gap > reach) break;
+      const Lane& lane = road.lane(near.id);
+      const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
+      const double d = near.id == before_move ? home_distance : lane.distance_with_heading(c, v.heading);
+      // the first minimum in graph order, as RoadNetwork::closest_lane
+      if (d < closest || (d == closest && near.id < closest_id)) {
+        closest = d;
+        closest_id = near.id;
+      }
+      if (lane.on_lane(c, 1)) lane_list_[static_cast<size_t>(near.id) * capacity_ + lane_size_[near.id]++] = {c.s, k};
+    }
+    v.lane = closest_id;
+  }
+  auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
+  for (LaneId id = 0; id < lanes; ++id) {
+    Entry* list = &lane_list_[static_cast<size_t>(id) * capacity_];
+    for (int k = 1; k < lane_size_[id]; ++k) {
+      const Entry item = list[k];
+      int at = k;
+      for (; at > 0 && before(item, list[at - 1]); --at) list[at] = list[at - 1];
+      list[at] = item;
+    }
+    for (int k = 0; k < lane_size_[id]; ++k) lane_slot_[static_cast<size_t>(id) * capacity_ + list[k].id] = k;
   }
 }
 
-Neighbours RoadOrder::neighbours(const std::vector<Vehicle>& vehicles, int self, int lane) const {
-  const int* list = &lane_ids_[static_cast<size_t>(lane) * capacity_];
+Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
+                                 LaneId lane) const {
+  const Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
   const int size = lane_size_[lane];
-  const double s = vehicles[self].x;
-  Neighbours n;
-  // rear: the largest x < s, the earliest in road order among equals.
-  // Find the first position with x >= s, from self's own position when it is on the lane.
   int at = lane_slot_[static_cast<size_t>(lane) * capacity_ + self];
+  const double s = at >= 0 ? list[at].s : road.lane(lane).longitudinal(vehicles[self].position());
+  Neighbours n;
+  // rear: the largest s_v < s, the earliest in road order among equals.
+  // Find the first position with s_v >= s, from self's own position when it is on the lane.
   if (at >= 0) {
-    while (at > 0 && vehicles[list[at - 1]].x >= s) --at;
+    while (at > 0 && list[at - 1].s >= s) --at;
   } else {
     at = 0;
-    while (at < size && vehicles[list[at]].x < s) ++at;
+    while (at < size && list[at].s < s) ++at;
   }
   if (at > 0) {
     int r = at - 1;
-    while (r > 0 && vehicles[list[r - 1]].x == vehicles[list[r]].x) --r;
-    n.rear = &vehicles[list[r]];
+    while (r > 0 && list[r - 1].s == list[r].s) --r;
+    n.rear = &vehicles[list[r].id];
   }
-  // front: the smallest x >= s (self excluded), the latest in road order among equals
-  while (at < size && list[at] == self) ++at;
+  // front: the smallest s_v >= s (self excluded), the latest in road order among equals
+  while (at < size && list[at].id == self) ++at;
   if (at < size) {
-    const double x_front = vehicles[list[at]].x;
+    const double s_front = list[at].s;
     int f = at;
-    for (int k = at + 1; k < size && vehicles[list[k]].x == x_front; ++k) {
-      if (list[k] != self) f = k;
+    for (int k = at + 1; k < size && list[k].s == s_front; ++k) {
+      if (list[k].id != self) f = k;
     }
-    n.front = &vehicles[list[f]];
+    n.front = &vehicles[list[f].id];
   }
   return n;
 }
 
-void act_all(const Road& road, std::vector<Vehicle>* vehicles, RoadOrder* order) {
-  order->index_lanes(road, *vehicles);
+void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_ego) {
-      v.steering = clip(steering_control(v, v.target_lane), -kMaxSteering, kMaxSteering);
+      follow_road(road, &v);
+      v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
     } else {
-      act_other(road, *order, vehicles, static_cast<int>(k));
+      act_other(road, order, vehicles, static_cast<int>(k));
     }
   }
 }
 
-void integrate_all(const Road& road, double dt, std::vector<Vehicle>* vehicles) {
-  for (Vehicle& v : *vehicles) integrate(road, dt, &v);
+void integrate_all(double dt, std::vector<Vehicle>* vehicles) {
+  for (Vehicle& v : *vehicles) integrate(dt, &v);
 }
 
 }  // namespace sarad::sim

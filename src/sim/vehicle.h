@@ -2,14 +2,17 @@
 //
 // The state is everything a step reads or writes, so a copy of EnvState is a
 // complete snapshot: restoring it makes the env continue exactly as before.
-// Units: m, s, m/s, rad. x runs along the road, y grows towards the right-hand
-// lanes; lane i is centred on y = 4 i (spec/highway-env.md s.2).
+// Units: m, s, m/s, rad, in the world frame of the road network (on the
+// highway x runs along the road, y grows towards the right-hand lanes and
+// lane i is centred on y = 4 i: spec/highway-env.md s.2).
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "sim/numpy_random.h"
+#include "sim/road_network.h"
 
 namespace sarad::sim {
 
@@ -23,8 +26,8 @@ struct Vehicle {
   double steering = 0;      // [rad]
   double acceleration = 0;  // [m/s^2]
   // lanes and targets
-  int lane = 0;         // closest lane id
-  int target_lane = 0;  // lane the controller steers to
+  LaneId lane = 0;         // closest lane (RoadNetwork::closest_lane of position and heading)
+  LaneId target_lane = 0;  // lane the controller steers to
   double target_speed = 0;  // [m/s]
   int speed_index = 0;      // ego only: index into the target speeds
   // collisions
@@ -37,11 +40,13 @@ struct Vehicle {
   double timer = 0;  // [s] since the last lane-change decision
   bool is_ego = false;
 
+  Vec2 position() const { return {x, y}; }
   double vx() const { return speed * cos_heading; }
   double vy() const { return speed * sin_heading; }
 };
 
 struct EnvState {
+  std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)
   std::vector<Vehicle> vehicles;  // [0] is the ego, then road order
   double time = 0;                // [s] policy time since reset
   int64_t steps = 0;              // simulation sub-steps since reset

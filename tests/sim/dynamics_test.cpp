@@ -102,14 +102,15 @@ TEST(EgoTest, LaneChangeCandidateComesFromTargetLane) {
 }
 
 TEST(IdmTest, FreeRoadAccelerationFormula) {
+  const RoadNetwork road = RoadNetwork::straight_road(4);
   Vehicle v;
   v.speed = 20;
   v.target_speed = 25;
   v.delta = 4;
-  EXPECT_NEAR(idm_acceleration(v, &v, nullptr), 3 * (1 - std::pow(20.0 / 25, 4)), 1e-12);
+  EXPECT_NEAR(idm_acceleration(road, v, &v, nullptr), 3 * (1 - std::pow(20.0 / 25, 4)), 1e-12);
   v.target_speed = 40;  // clipped to the 30 m/s limit
-  EXPECT_NEAR(idm_acceleration(v, &v, nullptr), 3 * (1 - std::pow(20.0 / 30, 4)), 1e-12);
-  EXPECT_EQ(idm_acceleration(v, nullptr, &v), 0);
+  EXPECT_NEAR(idm_acceleration(road, v, &v, nullptr), 3 * (1 - std::pow(20.0 / 30, 4)), 1e-12);
+  EXPECT_EQ(idm_acceleration(road, v, nullptr, &v), 0);
 }
 
 TEST(IdmTest, FreeRoadVehicleReachesItsTargetSpeed) {
@@ -232,32 +233,32 @@ TEST(CollisionTest, FastEnvIgnoresNpcPairs) {
 }
 
 TEST(RoadTest, ClosestLaneTiesGoToTheLowerId) {
-  const Road road{4};
-  EXPECT_EQ(road.closest_lane(2.0), 0);
-  EXPECT_EQ(road.closest_lane(6.0), 1);
-  EXPECT_EQ(road.closest_lane(6.0001), 2);
-  EXPECT_EQ(road.closest_lane(-3), 0);
-  EXPECT_EQ(road.closest_lane(30), 3);
+  const RoadNetwork road = RoadNetwork::straight_road(4);
+  auto closest_lane = [&](double y) { return road.closest_lane({100, y}, 0); };
+  EXPECT_EQ(closest_lane(2.0), 0);
+  EXPECT_EQ(closest_lane(6.0), 1);
+  EXPECT_EQ(closest_lane(6.0001), 2);
+  EXPECT_EQ(closest_lane(-3), 0);
+  EXPECT_EQ(closest_lane(30), 3);
 }
 
 // The indexed neighbour search agrees with the plain scan (its oracle).
 TEST(NeighbourTest, IndexedSearchMatchesScan) {
   NumpyGenerator g(11);
-  const Road road{4};
+  const RoadNetwork road = RoadNetwork::straight_road(4);
   for (int trial = 0; trial < 300; ++trial) {
     std::vector<Vehicle> vs(12);
     for (auto& v : vs) {
       v.x = std::floor(g.uniform(0, 60));  // integers: many exact ties
       v.y = g.choice(4) * 4.0 + (g.random() < 0.3 ? g.uniform(-2, 2) : 0);
-      v.lane = road.closest_lane(v.y);
+      v.lane = road.closest_lane(v.position(), 0);
     }
     RoadOrder order;
-    order.sort(vs);
-    order.index_lanes(road, vs);
+    order.locate(road, &vs);
     for (int self = 0; self < 12; ++self) {
       for (int lane = 0; lane < 4; ++lane) {
-        const Neighbours want = neighbour_vehicles(vs, self, lane);
-        const Neighbours got = order.neighbours(vs, self, lane);
+        const Neighbours want = neighbour_vehicles(road, vs, self, lane);
+        const Neighbours got = order.neighbours(road, vs, self, lane);
         ASSERT_EQ(want.front, got.front) << trial << " " << self << " " << lane;
         ASSERT_EQ(want.rear, got.rear) << trial << " " << self << " " << lane;
       }
