@@ -122,7 +122,6 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
   // in upstream's (i, j) order.
   const int n = static_cast<int>(vehicles->size());
   Vehicle* v = vehicles->data();
-  road_order->sort(*vehicles);
   double max_speed = 0;
   int checking = 0;
   for (int k = 0; k < n; ++k) {

@@ -13,8 +13,8 @@ namespace sarad::sim {
 // i < j where either checks collisions, flags overlapping rectangles as
 // crashed now and sets the half-translation impact of rectangles that will
 // touch within dt (applied at their next step).
-// `order` and `pairs` are scratch reused between calls; they hold nothing
-// that affects results.
+// REQUIRES: `order` sorted for the current positions (RoadOrder::locate).
+// `pairs` is scratch reused between calls; it holds nothing that affects results.
 void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* order,
                         std::vector<std::pair<int, int>>* pairs);
 

@@ -93,6 +93,7 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 
 const Observation& HighwayEnv::reset() {
   create_random_scene();
+  road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
   observe();
@@ -132,6 +133,7 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
     vehicles.push_back(v);
   }
   state_.vehicles = std::move(vehicles);
+  road_order_.locate(road, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
   observe();
@@ -141,6 +143,7 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
 void HighwayEnv::restore(const EnvState& state) {
   state_ = state;
   state_.road = road_;
+  road_order_.locate(*road_, &state_.vehicles);
   observe();
 }
 
@@ -175,7 +178,6 @@ const StepResult& HighwayEnv::step(int action) {
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
-  road_order_.locate(road, &state_.vehicles);  // resets and restores move vehicles (their lanes stay)
   for (int frame = 0; frame < frames; ++frame) {
     if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
     act_all(road, &state_.vehicles, road_order_);
@@ -310,13 +312,9 @@ void HighwayEnv::observe() {
         case Feature::kHeading: value = v.heading; break;
         case Feature::kCosH: value = v.cos_heading; break;
         case Feature::kSinH: value = v.sin_heading; break;
-        case Feature::kLongOff: value = road_->lane(v.lane).local_coordinates(v.position()).s; break;
-        case Feature::kLatOff: value = road_->lane(v.lane).local_coordinates(v.position()).r; break;
-        case Feature::kAngOff: {
-          const Lane& lane = road_->lane(v.lane);
-          value = lane.local_angle(v.heading, lane.local_coordinates(v.position()).s);
-          break;
-        }
+        case Feature::kLongOff: value = v.coordinates.s; break;
+        case Feature::kLatOff: value = v.coordinates.r; break;
+        case Feature::kAngOff: value = road_->lane(v.lane).local_angle(v.heading, v.coordinates.s); break;
       }
       if (oc.normalize) {
         switch (oc.features[col]) {

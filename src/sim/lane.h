@@ -84,7 +84,8 @@ class Lane {
   // Not forbidden, |r| <= 2 width and 0 <= s < length + 5.
   bool is_reachable_from(Vec2 p) const;
   // s > length - 2.5: time to pick the next lane.
-  bool after_end(Vec2 p) const { return longitudinal(p) > length_ - kVehicleLength / 2; }
+  bool after_end(Vec2 p) const { return after_end(longitudinal(p)); }
+  bool after_end(double s) const { return s > length_ - kVehicleLength / 2; }
   // |r| + (s beyond either end) [m].
   double distance(Vec2 p) const;
   // distance(p) + |local_angle(heading, s)|: what the closest-lane search minimises.

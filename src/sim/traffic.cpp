@@ -192,14 +192,16 @@ void integrate(double dt, Vehicle* v) {
 
 double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
   const Lane& lane = road.lane(target_lane);
-  const LaneCoordinates c = lane.local_coordinates(v.position());
+  const LaneCoordinates c = target_lane == v.lane ? v.coordinates : lane.local_coordinates(v.position());
   const double lane_heading = lane.heading_at(c.s + v.speed * kTauPursuit);
   if (c.r == 0 && v.heading == lane_heading) return 0;  // on the centre line, aligned: every term is 0
   return steering_towards(v, c.r, lane_heading);
 }
 
 void follow_road(const RoadNetwork& road, Vehicle* v) {
-  if (road.lane(v->target_lane).after_end(v->position())) v->target_lane = road.next_lane(v->target_lane, v->position());
+  const Lane& target = road.lane(v->target_lane);
+  const double s = v->target_lane == v->lane ? v->coordinates.s : target.longitudinal(v->position());
+  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position());
 }
 
 double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
@@ -234,8 +236,8 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
 }
 
 double lane_distance(const RoadNetwork& road, const Vehicle& from, const Vehicle& to) {
-  const Lane& lane = road.lane(from.lane);
-  return lane.longitudinal(to.position()) - lane.longitudinal(from.position());
+  const double s_to = to.lane == from.lane ? to.coordinates.s : road.lane(from.lane).longitudinal(to.position());
+  return s_to - from.coordinates.s;
 }
 
 double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
@@ -304,7 +306,6 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     lane_list_.assign(static_cast<size_t>(lanes) * n, Entry{0, 0});
   }
   lane_size_.assign(lanes, 0);
-  lane_slot_.assign(static_cast<size_t>(lanes) * capacity_, -1);
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
   // out sorted by s already and the insertion sort below only checks them.
   for (const int k : order_) {
@@ -319,6 +320,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     const double reach = std::max(home_distance, road.max_lane_width() / 2 + 1) + std::fabs(home.r);
     double closest = std::numeric_limits<double>::infinity();
     LaneId closest_id = before_move;
+    LaneCoordinates closest_coordinates = home;
     for (const RoadNetwork::NearbyLane& near : road.lanes_near(before_move)) {
       if (near.gap > reach) break;
       const Lane& lane = road.lane(near.id);
@@ -328,10 +330,12 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       if (d < closest || (d == closest && near.id < closest_id)) {
         closest = d;
         closest_id = near.id;
+        closest_coordinates = c;
       }
       if (lane.on_lane(c, 1)) lane_list_[static_cast<size_t>(near.id) * capacity_ + lane_size_[near.id]++] = {c.s, k};
     }
     v.lane = closest_id;
+    v.coordinates = closest_coordinates;
   }
   auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
   for (LaneId id = 0; id < lanes; ++id) {
@@ -342,7 +346,6 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       for (; at > 0 && before(item, list[at - 1]); --at) list[at] = list[at - 1];
       list[at] = item;
     }
-    for (int k = 0; k < lane_size_[id]; ++k) lane_slot_[static_cast<size_t>(id) * capacity_ + list[k].id] = k;
   }
 }
 
@@ -350,17 +353,12 @@ Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehi
                                  LaneId lane) const {
   const Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
   const int size = lane_size_[lane];
-  int at = lane_slot_[static_cast<size_t>(lane) * capacity_ + self];
-  const double s = at >= 0 ? list[at].s : road.lane(lane).longitudinal(vehicles[self].position());
+  const Vehicle& me = vehicles[self];
+  const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
   Neighbours n;
-  // rear: the largest s_v < s, the earliest in road order among equals.
-  // Find the first position with s_v >= s, from self's own position when it is on the lane.
-  if (at >= 0) {
-    while (at > 0 && list[at - 1].s >= s) --at;
-  } else {
-    at = 0;
-    while (at < size && list[at].s < s) ++at;
-  }
+  // rear: the largest s_v < s, the earliest in road order among equals
+  int at = static_cast<int>(
+      std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
   if (at > 0) {
     int r = at - 1;
     while (r > 0 && list[r - 1].s == list[r].s) --r;

@@ -28,6 +28,7 @@ struct IdmParams {
 };
 
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
+// Vehicles must be located (RoadOrder::locate) for their current positions.
 
 // Steering command towards the centre of `target_lane` (ControlledVehicle.steering_control).
 double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane);
@@ -42,6 +43,7 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
 int speed_to_index(const std::vector<double>& target_speeds, double speed);
 
 // s of `to` minus s of `from`, both on from's lane [m] (lane_distance_to).
+// REQUIRES: both located (Vehicle::coordinates current).
 double lane_distance(const RoadNetwork& road, const Vehicle& from, const Vehicle& to);
 
 // IDM acceleration of `ego` behind `front` (may be null), with `caller`'s
@@ -88,7 +90,6 @@ class RoadOrder {
   int capacity_ = 0;              // room per lane list
   std::vector<int> lane_size_;    // [lane]
   std::vector<Entry> lane_list_;  // [lane * capacity_ + k]: by (s, road order)
-  std::vector<int> lane_slot_;    // [lane * capacity_ + vehicle id]: its position in that list, -1 if absent
 };
 
 // road.act(): every vehicle computes its command from the current state.

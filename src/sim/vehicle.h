@@ -28,6 +28,9 @@ struct Vehicle {
   // lanes and targets
   LaneId lane = 0;         // closest lane (RoadNetwork::closest_lane of position and heading)
   LaneId target_lane = 0;  // lane the controller steers to
+  // local_coordinates of the position on `lane`, kept with it by
+  // RoadOrder::locate (after every sub-step, reset and restore)
+  LaneCoordinates coordinates;
   double target_speed = 0;  // [m/s]
   int speed_index = 0;      // ego only: index into the target speeds
   // collisions
