@@ -95,10 +95,5 @@ bool Lane::is_reachable_from(Vec2 p) const {
   return std::fabs(c.r) <= 2 * width_at(c.s) && 0 <= c.s && c.s < length_ + kVehicleLength;
 }
 
-double Lane::distance(Vec2 p) const {
-  const LaneCoordinates c = local_coordinates(p);
-  return std::fabs(c.r) + std::max(c.s - length_, 0.0) + std::max(0 - c.s, 0.0);
-}
-
 
 }  // namespace sarad::sim

@@ -87,7 +87,10 @@ class Lane {
   bool after_end(Vec2 p) const { return after_end(longitudinal(p)); }
   bool after_end(double s) const { return s > length_ - kVehicleLength / 2; }
   // |r| + (s beyond either end) [m].
-  double distance(Vec2 p) const;
+  double distance(Vec2 p) const { return distance(local_coordinates(p)); }
+  double distance(LaneCoordinates c) const {
+    return std::fabs(c.r) + std::max(c.s - length_, 0.0) + std::max(0 - c.s, 0.0);
+  }
   // distance(p) + |local_angle(heading, s)|: what the closest-lane search minimises.
   double distance_with_heading(Vec2 p, double heading) const {
     return distance_with_heading(local_coordinates(p), heading);
@@ -95,7 +98,7 @@ class Lane {
   // The same from p's coordinates c on this lane.
   double distance_with_heading(LaneCoordinates c, double heading) const {
     const double angle = std::fabs(local_angle(heading, c.s));
-    return std::fabs(c.r) + std::max(c.s - length_, 0.0) + std::max(0 - c.s, 0.0) + angle;
+    return distance(c) + angle;
   }
   // local_coordinates(p).s alone.
   double longitudinal(Vec2 p) const {

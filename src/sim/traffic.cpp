@@ -315,13 +315,23 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     // bounds the search, which stops at the lanes provably farther away than
     // it and out of on_lane's reach (|r| <= width/2 + 1).
     const LaneId before_move = v.lane;
-    const LaneCoordinates home = road.lane(before_move).local_coordinates(p);
-    const double home_distance = road.lane(before_move).distance_with_heading(home, v.heading);
-    const double reach = std::max(home_distance, road.max_lane_width() / 2 + 1) + std::fabs(home.r);
+    const Lane& home_lane = road.lane(before_move);
+    const LaneCoordinates home = home_lane.local_coordinates(p);
+    const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
+    const double on_lane_reach = road.max_lane_width() / 2 + 1;
+    // Alone even against the upper bound distance + pi of its distance with heading:
+    // the home lane stays the closest, its angle term is not needed.
+    if (nearby.size() == 1 || nearby[1].gap > std::max(home_lane.distance(home) + kPi, on_lane_reach) + std::fabs(home.r)) {
+      v.coordinates = home;
+      if (home_lane.on_lane(home, 1)) lane_list_[static_cast<size_t>(before_move) * capacity_ + lane_size_[before_move]++] = {home.s, k};
+      continue;
+    }
+    const double home_distance = home_lane.distance_with_heading(home, v.heading);
+    const double reach = std::max(home_distance, on_lane_reach) + std::fabs(home.r);
     double closest = std::numeric_limits<double>::infinity();
     LaneId closest_id = before_move;
     LaneCoordinates closest_coordinates = home;
-    for (const RoadNetwork::NearbyLane& near : road.lanes_near(before_move)) {
+    for (const RoadNetwork::NearbyLane& near : nearby) {
       if (near.gap > reach) break;
       const Lane& lane = road.lane(near.id);
       const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
