@@ -235,11 +235,6 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
   }
 }
 
-double lane_distance(const RoadNetwork& road, const Vehicle& from, const Vehicle& to) {
-  const double s_to = to.lane == from.lane ? to.coordinates.s : road.lane(from.lane).longitudinal(to.position());
-  return s_to - from.coordinates.s;
-}
-
 double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
   const double v0 = clip(ego.target_speed, 0, road.lane(ego.lane).speed_limit());
   const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));

@@ -44,7 +44,10 @@ int speed_to_index(const std::vector<double>& target_speeds, double speed);
 
 // s of `to` minus s of `from`, both on from's lane [m] (lane_distance_to).
 // REQUIRES: both located (Vehicle::coordinates current).
-double lane_distance(const RoadNetwork& road, const Vehicle& from, const Vehicle& to);
+inline double lane_distance(const RoadNetwork& road, const Vehicle& from, const Vehicle& to) {
+  const double s_to = to.lane == from.lane ? to.coordinates.s : road.lane(from.lane).longitudinal(to.position());
+  return s_to - from.coordinates.s;
+}
 
 // IDM acceleration of `ego` behind `front` (may be null), with `caller`'s
 // exponent: free-road term minus interaction term. Returns 0 when ego is null.
