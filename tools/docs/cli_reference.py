@@ -12,6 +12,7 @@ so the page does not depend on where the build is.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import difflib
 import os
 import re
@@ -54,16 +55,31 @@ def subcommands(text: str) -> list[str]:
     return names
 
 
-def walk(sarad: str, path: list[str], out: list[tuple[list[str], str]]) -> None:
-    text = help_text(sarad, path)
-    out.append((path, text))
-    for name in subcommands(text):
-        walk(sarad, [*path, name], out)
+def walk(sarad: str) -> list[tuple[list[str], str]]:
+    """(path, --help text) of every command, depth first in the order --help lists them.
+
+    The commands of one level ask at once (every learning command loads LibTorch first).
+    """
+    texts: dict[tuple[str, ...], str] = {}
+    level: list[list[str]] = [[]]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=8) as pool:
+        while level:
+            for path, text in zip(level, pool.map(lambda p: help_text(sarad, p), level)):
+                texts[tuple(path)] = text
+            level = [[*path, name] for path in level for name in subcommands(texts[tuple(path)])]
+    out: list[tuple[list[str], str]] = []
+
+    def visit(path: list[str]) -> None:
+        out.append((path, texts[tuple(path)]))
+        for name in subcommands(texts[tuple(path)]):
+            visit([*path, name])
+
+    visit([])
+    return out
 
 
 def page(sarad: str) -> str:
-    entries: list[tuple[list[str], str]] = []
-    walk(sarad, [], entries)
+    entries = walk(sarad)
     parts = [HEADER]
     commands = [p for p, _ in entries if p]
     parts.append("Commands: " + ", ".join(f"[`sarad {' '.join(p)}`](#{anchor(p)})" for p in commands) + ".\n\n")
