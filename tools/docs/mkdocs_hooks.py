@@ -13,16 +13,21 @@ from pathlib import Path
 
 
 def _title(path: Path) -> str:
+    """A spec's nav title: its first heading without the "highway-env 1.12.1" prefix and the ids
+    after the scenario's name ("# highway-env 1.12.1 merge: `merge-v0`, ..." is "Merge")."""
     for line in path.read_text().split("\n"):
         if line.startswith("# "):
-            return line[2:].strip().strip("`")
+            title = line[2:].replace("`", "").strip()
+            title = title.removeprefix("highway-env 1.12.1").strip(" :")
+            title = title.split(": ")[0].strip() or title
+            return title[:1].upper() + title[1:]
     return path.stem
 
 
 def on_config(config, **kwargs):
     logging.getLogger("mkdocs.plugins.mkdocs_autorefs.plugin").setLevel(logging.ERROR)
     docs = Path(config["docs_dir"])
-    specs = sorted((docs / "spec").glob("*.md"))
+    specs = sorted((docs / "spec").glob("*.md"), key=lambda p: (p.name != "index.md", p.name))
     nav = config["nav"]
     if specs and nav is not None and not any("Scenario specs" in entry for entry in nav if isinstance(entry, dict)):
         section = [{_title(p): f"spec/{p.name}"} for p in specs]
