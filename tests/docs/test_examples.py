@@ -6,6 +6,11 @@ A fenced ```sh / ```bash / ```python block runs as it is written, unless the lin
     <!-- not run: REASON -->                        never run (REASON is required)
     <!-- run with: "OLD" => "NEW", "A" => "B" -->    run with each OLD replaced by NEW (a tiny
                                                      budget); every OLD must be in the block
+    <!-- needs python: MODULE -->                    skipped, with the pip command, when Python
+                                                     cannot import MODULE (never in CI, where
+                                                     SARAD_PYTHON_DEPS_REQUIRED=1)
+
+Markers stack: several comment lines may stand before one block.
 
 The blocks of one page run in order, in one scratch directory per page, where `build`,
 `configs`, `tests`, `examples`, `tools`, `bench`, `docs` and `python` link to the build and the
@@ -35,6 +40,7 @@ LINKED = ["configs", "tests", "examples", "tools", "bench", "docs", "python"]
 FENCE = re.compile(r"^(\s*)```\s*([\w+-]*)\s*$")
 NOT_RUN = re.compile(r"^<!--\s*not run:\s*(\S.*?)\s*-->$")
 RUN_WITH = re.compile(r"^<!--\s*run with:\s*(.*?)\s*-->$")
+NEEDS = re.compile(r"^<!--\s*needs python:\s*([\w.]+)\s*-->$")
 PAIR = re.compile(r'"([^"]*)"\s*=>\s*"([^"]*)"')
 BLOCK_TIMEOUT_S = 120
 
@@ -47,6 +53,7 @@ class Block:
     code: str
     not_run: str | None
     replacements: list[tuple[str, str]]
+    needs: list[str]
 
     @property
     def name(self) -> str:
@@ -79,14 +86,15 @@ def blocks_of(path: Path) -> list[Block]:
             j += 1
         if lang in LANGS:
             code = "\n".join(line[len(indent):] if line.startswith(indent) else line for line in lines[i + 1:j])
-            k = i - 1
-            while k >= 0 and not lines[k].strip():
+            markers, k = [], i - 1
+            while k >= 0 and (not lines[k].strip() or lines[k].strip().startswith("<!--")):
+                if lines[k].strip():
+                    markers.append(lines[k].strip())
                 k -= 1
-            marker = lines[k].strip() if k >= 0 else ""
-            not_run = NOT_RUN.match(marker)
-            run_with = RUN_WITH.match(marker)
-            out.append(Block(rel, i + 1, LANGS[lang], code, not_run.group(1) if not_run else None,
-                             PAIR.findall(run_with.group(1)) if run_with else []))
+            not_run = next((m.group(1) for m in map(NOT_RUN.match, markers) if m), None)
+            pairs = [p for m in map(RUN_WITH.match, markers) if m for p in PAIR.findall(m.group(1))]
+            needs = [m.group(1) for m in map(NEEDS.match, markers) if m]
+            out.append(Block(rel, i + 1, LANGS[lang], code, not_run, pairs, needs))
         i = j + 1
     return out
 
@@ -122,19 +130,30 @@ def build_dir() -> Path:
     return Path(binary).resolve().parent
 
 
+def python_path(build: Path) -> str:
+    parts = [os.environ.get("SARAD_PYTHON_DIR", str(build / "python"))]
+    third_party = ROOT.parent / "shared" / "third_party" / "python"
+    if third_party.is_dir():
+        parts.append(str(third_party))
+    if os.environ.get("PYTHONPATH"):
+        parts.append(os.environ["PYTHONPATH"])
+    return os.pathsep.join(parts)
+
+
+def module_available(module: str) -> bool:
+    build = Path(os.environ.get("SARAD_BINARY", str(ROOT / "build" / "sarad"))).resolve().parent
+    done = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True,
+                          env={**os.environ, "PYTHONPATH": python_path(build)})
+    return done.returncode == 0
+
+
 def run_block(block: Block, work: Path, build: Path) -> None:
     code = block.code
     for old, new in block.replacements:
         assert old in code, f"{block.name}: the run-with marker replaces {old!r}, which the block does not hold"
         code = code.replace(old, new)
     env = dict(os.environ)
-    python_path = [os.environ.get("SARAD_PYTHON_DIR", str(build / "python"))]
-    third_party = ROOT.parent / "shared" / "third_party" / "python"
-    if third_party.is_dir():
-        python_path.append(str(third_party))
-    if env.get("PYTHONPATH"):
-        python_path.append(env["PYTHONPATH"])
-    env.update(PYTHONPATH=os.pathsep.join(python_path), PYTHONDONTWRITEBYTECODE="1",
+    env.update(PYTHONPATH=python_path(build), PYTHONDONTWRITEBYTECODE="1",
                SDL_VIDEODRIVER="dummy", SDL_AUDIODRIVER="dummy")
     if block.lang == "sh":
         command = ["bash", "-euo", "pipefail", "-c", code]
@@ -156,4 +175,9 @@ def test_examples_of_page_run(page: str, build_dir: Path):
         for name in LINKED:
             (work / name).symlink_to(ROOT / name)
         for block in runnable:
+            for module in block.needs:
+                if not module_available(module):
+                    if os.environ.get("SARAD_PYTHON_DEPS_REQUIRED") == "1":
+                        pytest.fail(f"{block.name} needs {module}, which this Python cannot import")
+                    pytest.skip(f"{block.name} needs {module}: pip install {module.replace('_', '-')}")
             run_block(block, work, build_dir)
