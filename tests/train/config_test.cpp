@@ -146,6 +146,28 @@ TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
   }
 }
 
+// The key tables as the docs page shows them: a "|" inside a meaning (e.g.
+// "P(collision | s, a)") is escaped, else Markdown ends the cell there.
+std::string docs_tables(const std::string& markdown) {
+  std::istringstream in(markdown);
+  std::string out, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("| `", 0) == 0 && line.size() > 4) {  // | `key` | `default` | meaning |
+      size_t cell = 0;
+      for (int separators = 0; separators < 2 && cell != std::string::npos; ++separators)
+        cell = line.find(" | ", cell + 1);
+      if (cell != std::string::npos) {
+        std::string meaning = line.substr(cell + 3, line.size() - 2 - (cell + 3));
+        for (size_t at = meaning.find('|'); at != std::string::npos; at = meaning.find('|', at + 2))
+          meaning.insert(at, "\\");
+        line = line.substr(0, cell + 3) + meaning + " |";
+      }
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
 // The configuration tables of docs/training.md are generated from the key
 // tables (SARAD_UPDATE_DOCS=1 rewrites them after a change of a key).
 TEST(TrainConfigTest, TheDocsTablesAreTheKeyTables) {
@@ -155,7 +177,7 @@ TEST(TrainConfigTest, TheDocsTablesAreTheKeyTables) {
   const size_t from = page.find(begin), to = page.find(end);
   ASSERT_NE(from, std::string::npos) << path << " has no config-keys markers";
   ASSERT_NE(to, std::string::npos) << path << " has no config-keys end marker";
-  const std::string generated = config_reference_markdown();
+  const std::string generated = docs_tables(config_reference_markdown());
   if (std::getenv("SARAD_UPDATE_DOCS")) {
     write_file_atomic(path, page.substr(0, from + begin.size()) + generated + page.substr(to));
     return;
