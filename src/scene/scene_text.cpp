@@ -21,10 +21,11 @@ std::string ordinal_lane(int lane, int lanes) {
   return "lane " + std::to_string(lane + 1) + " from the left";
 }
 
+// 2 decimals; a value that rounds to zero is "0.00", never "-0.00".
 std::string fixed2(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2f", v);
-  return buf;
+  return std::string(buf) == "-0.00" ? "0.00" : buf;
 }
 
 const char* kActionLines[sim::kNumActions] = {
@@ -75,11 +76,17 @@ std::string scene_description(const sim::EnvConfig& config, const sim::EnvState&
       const sim::Vehicle& v = state.vehicles[k];
       const bool in_front = k == ahead;
       const sim::Spacing spacing = sim::spacing_of(ego, v);
+      const bool beside = spacing.beside() && g.lane != lane;
       neighbours += "- Vehicle " + std::to_string(k) + " is driving " + g.relation + " and is " +
-                    (in_front ? "ahead of" : "behind") + " you. The position of it is (" + fixed2(v.x) + ", " +
-                    fixed2(v.y) + ") m, speed is " + fixed2(v.speed) + " m/s, acceleration is " +
-                    fixed2(v.acceleration) + " m/s^2, and lane position is " + fixed2(v.x) + " m. The gap is " +
-                    fixed2(spacing.gap) + " m, its speed relative to yours is " + fixed2(v.speed - ego.speed) + " m/s, and ";
+                    (beside ? "beside" : in_front ? "ahead of" : "behind") + " you. The position of it is (" +
+                    fixed2(v.x) + ", " + fixed2(v.y) + ") m, speed is " + fixed2(v.speed) + " m/s, acceleration is " +
+                    fixed2(v.acceleration) + " m/s^2, and lane position is " + fixed2(v.x) + " m. ";
+      const std::string relative = "its speed relative to yours is " + fixed2(v.speed - ego.speed) + " m/s";
+      if (beside) {
+        neighbours += "It overlaps your length: a lane change into its lane would collide now; " + relative + ".\n";
+        continue;
+      }
+      neighbours += "The gap is " + fixed2(spacing.gap) + " m, " + relative + ", and ";
       neighbours += spacing.closing_speed > 0 ? "the time to collision is " + fixed2(spacing.ttc) + " s.\n"
                                               : "the gap is not closing.\n";
     }

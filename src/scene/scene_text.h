@@ -18,8 +18,10 @@
 namespace sarad::scene {
 
 // Bumped whenever the wording or a number changes: memories and caches key on it
-// (v2: gaps, sides and lanes by the traffic view's rule).
-inline constexpr const char* kSceneTextVersion = "sarad-scene-v2";
+// (v2: gaps, sides and lanes by the traffic view's rule; v3: a car on another
+// lane that overlaps the ego's length is "beside" it, with no gap or time to
+// collision, and no "-0.00").
+inline constexpr const char* kSceneTextVersion = "sarad-scene-v3";
 
 // The ego and its neighbours (the "Driving scenario description" block).
 std::string scene_description(const sim::EnvConfig& config, const sim::EnvState& state);

@@ -19,6 +19,10 @@ struct Spacing {
   double gap = kFar;         // [m] bumper to bumper (Road::kVehicleLength), 0 when they overlap
   double closing_speed = 0;  // [m/s] > 0 while the gap shrinks
   double ttc = kFar;         // [s] gap / closing_speed while it shrinks, kFar otherwise
+  // Their lengths overlap (gap 0): on another lane it drives beside the ego,
+  // where closing along the road cannot end in a collision but a lane change
+  // into its lane collides now.
+  bool beside() const { return gap == 0; }
 };
 Spacing spacing_of(const Vehicle& ego, const Vehicle& other);
 

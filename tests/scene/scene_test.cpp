@@ -40,6 +40,31 @@ TEST(SceneTextTest, DescribesNeighboursWithGapsAndOnlyAvailableActions) {
   EXPECT_NE(after.find("the gap is not closing"), std::string::npos);
 }
 
+// A car on the next lane that overlaps the ego's length is beside it: no gap
+// and no time to collision (both would read 0.00, an imminent crash), but the
+// lane change it forbids. A value that rounds to zero prints as 0.00.
+TEST(SceneTextTest, ACarOverlappingTheEgoOnTheNextLaneIsBesideIt) {
+  sim::HighwayEnv env(sim::make_preset("highway-v0"));
+  env.reset(sim::parse_scene(R"({"ego": {"x": 100, "lane": 1, "speed": 25},
+      "others": [{"x": 102, "lane": 0, "speed": 23}, {"x": 97, "lane": 2, "speed": 27},
+                 {"x": 130, "lane": 1, "speed": 24.999}]})",
+                             "beside"));
+  const std::string text = scene::scene_description(env.config(), env.state());
+  EXPECT_NE(text.find("- Vehicle 1 is driving on the lane to your left and is beside you."), std::string::npos) << text;
+  EXPECT_NE(text.find("- Vehicle 2 is driving on the lane to your right and is beside you."), std::string::npos) << text;
+  EXPECT_NE(text.find("It overlaps your length: a lane change into its lane would collide now; its speed relative to "
+                      "yours is -2.00 m/s."),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("The gap is 0.00 m"), std::string::npos) << text;
+  EXPECT_EQ(text.find("time to collision is 0.00 s"), std::string::npos) << text;
+  // car 3: 0.001 m/s slower, 25 m ahead: "-0.00" before
+  EXPECT_NE(text.find("its speed relative to yours is 0.00 m/s, and the time to collision is 25000.00 s."),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("-0.00"), std::string::npos) << text;
+}
+
 // The scene text tells the LLM the gaps and times to collision the rule
 // expert and the shield act on (sim::view_of): per lane around the lane the
 // ego drives to, the nearest vehicle ahead and behind, with the same numbers.
