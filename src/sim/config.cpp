@@ -180,7 +180,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
   json object;
   try {
     object = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number past double (1e999)
     throw InputError(std::string(source) + ": not valid JSON: " + e.what());
   }
   const Reader r(source, "");

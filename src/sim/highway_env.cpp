@@ -7,13 +7,14 @@
 
 #include "base/error.h"
 #include "sim/collision.h"
+#include "sim/state_io.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kPerceptionDistance = 5 * 40.0;  // [m] 5 * MAX_SPEED
+constexpr double kPerceptionDistance = 5 * kMaxSpeed;  // [m]
 constexpr double kInitialEgoSpeed = 25;           // [m/s]
 constexpr const char* kActionNames[kNumActions] = {"LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"};
 
@@ -86,24 +87,20 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
       throw InputError(name + ": lane " + std::to_string(*s.lane) + " is not on a " +
                        std::to_string(config_.lanes_count) + "-lane road");
     Vehicle v = make_vehicle(road, s.x, y, s.heading, s.speed);
-    if (!Road::on_lane(s.x, y - Road::lane_centre(v.lane), 0))
-      throw InputError(name + ": vehicle at x=" + std::to_string(s.x) + ", y=" + std::to_string(y) + " is off the road");
-    if (s.target_lane) {
-      if (*s.target_lane < 0 || *s.target_lane >= config_.lanes_count)
-        throw InputError(name + ": target_lane " + std::to_string(*s.target_lane) + " is not a lane");
-      v.target_lane = *s.target_lane;
-    }
+    if (s.target_lane) v.target_lane = *s.target_lane;
     if (s.target_speed) v.target_speed = *s.target_speed;
+    if (const std::string problem = vehicle_problem(v, config_.lanes_count); !problem.empty())
+      throw InputError(name + ": " + problem);
     return v;
   };
-  Vehicle ego = place(scene.ego, "scene ego");
+  Vehicle ego = place(scene.ego, scene.source + ": ego");
   ego.is_ego = true;
   ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
   ego.target_speed = config_.target_speeds[ego.speed_index];
   vehicles.push_back(ego);
   for (size_t k = 0; k < scene.others.size(); ++k) {
     const SceneVehicle& s = scene.others[k];
-    Vehicle v = place(s, "scene others[" + std::to_string(k) + "]");
+    Vehicle v = place(s, scene.source + ": others[" + std::to_string(k) + "]");
     v.delta = s.delta.value_or(4.0);
     v.timer = s.timer ? *s.timer : initial_timer(v.x, v.y);
     v.check_collisions = config_.npc_collisions;

@@ -68,7 +68,7 @@ Scene parse_scene(const std::string& json_text, const std::string& source) {
   json root;
   try {
     root = json::parse(json_text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number past double (1e999)
     throw InputError(source + ": not valid JSON: " + e.what());
   }
   if (!root.is_object() || !root.contains("ego")) throw InputError(source + ": expected {\"ego\": {...}, \"others\": [...]}");
@@ -76,6 +76,7 @@ Scene parse_scene(const std::string& json_text, const std::string& source) {
     if (key != "ego" && key != "others") throw InputError(source + ": " + key + ": unknown field");
   }
   Scene scene;
+  scene.source = source;
   scene.ego = parse_vehicle(root["ego"], source + ": ego", true);
   if (root.contains("others")) {
     if (!root["others"].is_array()) throw InputError(source + ": others: expected a list");

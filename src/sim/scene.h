@@ -27,6 +27,7 @@ struct SceneVehicle {
 };
 
 struct Scene {
+  std::string source = "scene";  // names it in errors: the file, or what parse_scene was told
   SceneVehicle ego;
   std::vector<SceneVehicle> others;
 };

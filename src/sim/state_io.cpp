@@ -1,34 +1,108 @@
 #include "sim/state_io.h"
 
 #include <cmath>
+#include <sstream>
 #include <string>
+#include <utility>
 
 #include "base/binary_io.h"
+#include "sim/road.h"
 
 namespace sarad::sim {
 namespace {
-constexpr uint32_t kStateVersion = 1;
+
+// v2 writes every vehicle field by field, so equal states are equal bytes
+// (v1 wrote the struct with its padding, whatever the padding held).
+constexpr uint32_t kStateVersion = 2;
+constexpr uint32_t kStructStateVersion = 1;
+constexpr uint64_t kMaxVehicles = 1 << 20;
+
+// Every field of Vehicle in declaration order, for writing (V = const
+// Vehicle) and reading (V = Vehicle): the one list both directions share.
+template <typename V, typename Doubles, typename Ints, typename Bools>
+void each_field(V& v, Doubles&& doubles, Ints&& ints, Bools&& bools) {
+  doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
+  doubles(v.steering), doubles(v.acceleration);
+  ints(v.lane), ints(v.target_lane);
+  doubles(v.target_speed);
+  ints(v.speed_index);
+  bools(v.crashed), bools(v.check_collisions), bools(v.has_impact);
+  doubles(v.impact_x), doubles(v.impact_y), doubles(v.delta), doubles(v.timer);
+  bools(v.is_ego);
 }
+
+}  // namespace
 
 void write_state(std::ostream& out, const EnvState& state) {
   write_pod(out, kStateVersion);
-  write_pod<uint32_t>(out, sizeof(Vehicle));
-  write_vector(out, state.vehicles);
+  write_pod<uint64_t>(out, state.vehicles.size());
+  for (const Vehicle& v : state.vehicles) {
+    each_field(
+        v, [&](double x) { write_pod(out, x); }, [&](int x) { write_pod<int32_t>(out, x); },
+        [&](bool x) { write_pod<uint8_t>(out, x); });
+  }
   write_pod(out, state.time);
   write_pod(out, state.steps);
   write_pod(out, state.rng.state());
 }
 
 EnvState read_state(std::istream& in) {
-  if (read_pod<uint32_t>(in) != kStateVersion) throw CorruptData("unknown env state version");
-  if (read_pod<uint32_t>(in) != sizeof(Vehicle)) throw CorruptData("env state from another build");
   EnvState state;
-  state.vehicles = read_vector<Vehicle>(in, 1 << 20);
+  const auto version = read_pod<uint32_t>(in);
+  if (version == kStateVersion) {
+    const auto count = read_pod<uint64_t>(in);
+    if (count > kMaxVehicles) throw CorruptData("implausible vehicle count " + std::to_string(count));
+    state.vehicles.resize(count);
+    for (Vehicle& v : state.vehicles) {
+      each_field(
+          v, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
+          [&](bool& x) {
+            const auto byte = read_pod<uint8_t>(in);
+            if (byte > 1) throw CorruptData("env state: a flag is neither 0 nor 1");
+            x = byte;
+          });
+    }
+  } else if (version == kStructStateVersion) {  // checkpoints and datasets written before v2
+    if (read_pod<uint32_t>(in) != sizeof(Vehicle)) throw CorruptData("env state from another build");
+    state.vehicles = read_vector<Vehicle>(in, kMaxVehicles);
+  } else {
+    throw CorruptData("unknown env state version");
+  }
   if (state.vehicles.empty()) throw CorruptData("env state without vehicles");
   state.time = read_pod<double>(in);
   state.steps = read_pod<int64_t>(in);
   state.rng.set_state(read_pod<Pcg64State>(in));
   return state;
+}
+
+std::string vehicle_problem(const Vehicle& v, int lanes_count) {
+  const std::pair<const char*, double> numbers[] = {
+      {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
+      {"cos_heading", v.cos_heading}, {"sin_heading", v.sin_heading}, {"steering", v.steering},
+      {"acceleration", v.acceleration}, {"target_speed", v.target_speed}, {"impact_x", v.impact_x},
+      {"impact_y", v.impact_y}, {"delta", v.delta},  {"timer", v.timer}};
+  for (const auto& [field, value] : numbers) {
+    if (!std::isfinite(value)) return std::string(field) + " is not a finite number";
+  }
+  const auto number = [](double value) {
+    std::ostringstream out;
+    out << value;
+    return out.str();
+  };
+  for (const auto& [field, value] : {std::pair{"speed", v.speed}, std::pair{"target_speed", v.target_speed}}) {
+    if (value < kMinSpeed || value > kMaxSpeed)
+      return std::string(field) + " " + number(value) + " m/s is outside highway-env's vehicle limits [" +
+             number(kMinSpeed) + ", " + number(kMaxSpeed) + "]";
+  }
+  for (const auto& [field, value] : {std::pair{"lane", v.lane}, std::pair{"target_lane", v.target_lane}}) {
+    if (value < 0 || value >= lanes_count)
+      return std::string(field) + " " + std::to_string(value) + " is not on a " + std::to_string(lanes_count) +
+             "-lane road";
+  }
+  const Road road{lanes_count};
+  if (!Road::on_lane(v.x, v.y - Road::lane_centre(road.closest_lane(v.y)), 0))
+    return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
+  return "";
 }
 
 void check_state(const EnvState& state, const EnvConfig& config) {
@@ -38,12 +112,8 @@ void check_state(const EnvState& state, const EnvConfig& config) {
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    for (double x : {v.x, v.y, v.heading, v.speed, v.cos_heading, v.sin_heading, v.steering, v.acceleration,
-                     v.target_speed, v.impact_x, v.impact_y, v.delta, v.timer}) {
-      if (!std::isfinite(x)) throw CorruptData(name + "has a non-finite number");
-    }
-    if (v.lane < 0 || v.lane >= config.lanes_count || v.target_lane < 0 || v.target_lane >= config.lanes_count)
-      throw CorruptData(name + "is on a lane this road does not have");
+    if (const std::string problem = vehicle_problem(v, config.lanes_count); !problem.empty())
+      throw CorruptData(name + problem);
     if (v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
     if (k == 0 && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");

@@ -3,6 +3,7 @@
 
 #include <istream>
 #include <ostream>
+#include <string>
 
 #include "sim/config.h"
 #include "sim/vehicle.h"
@@ -10,11 +11,18 @@
 namespace sarad::sim {
 
 void write_state(std::ostream& out, const EnvState& state);
+// The first field of `v` that no step on a `lanes_count`-lane highway could
+// have produced, e.g. "speed 1e+308 m/s is outside highway-env's vehicle
+// limits [-40, 40]"; "" when there is none. The one rule for a state given
+// from outside (a scene file, a restored state): numbers are finite, speeds
+// and target speeds within [kMinSpeed, kMaxSpeed], lanes on the road, the
+// position on it (Road::on_lane of its closest lane).
+std::string vehicle_problem(const Vehicle& v, int lanes_count);
 // Throws CorruptData on a malformed stream.
 EnvState read_state(std::istream& in);
-// Throws CorruptData naming the first field that no step of `config`'s env
-// could have produced (a lane off the road, a speed index out of range, a
-// non-finite number, the ego not first), so a restored state is safe to step.
+// Throws CorruptData naming the vehicle and the first field that no step of
+// `config`'s env could have produced (vehicle_problem, a speed index out of
+// range, the ego not first), so a restored state is safe to step.
 void check_state(const EnvState& state, const EnvConfig& config);
 
 }  // namespace sarad::sim

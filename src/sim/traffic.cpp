@@ -12,8 +12,6 @@ constexpr double kMaxSteering = kPi / 3;  // [rad]
 constexpr double kKpA = 1 / 0.6;          // 1 / TAU_ACC
 constexpr double kKpHeading = 1 / 0.2;    // 1 / TAU_HEADING
 constexpr double kKpLateral = 1 / 0.6;    // 1 / TAU_LATERAL
-constexpr double kMaxSpeed = 40;          // [m/s]
-constexpr double kMinSpeed = -40;         // [m/s]
 
 // utils.not_zero
 double not_zero(double x) {

@@ -7,11 +7,17 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "sim/numpy_random.h"
 
 namespace sarad::sim {
+
+// highway-env's Vehicle.MAX_SPEED and MIN_SPEED: the controllers never drive
+// past them, so no state a step produced holds a speed outside.
+inline constexpr double kMaxSpeed = 40;   // [m/s]
+inline constexpr double kMinSpeed = -40;  // [m/s]
 
 struct Vehicle {
   // kinematic state

@@ -6,6 +6,7 @@ import copy
 import os
 import pickle
 import random
+import struct
 import subprocess
 import sys
 import warnings
@@ -207,6 +208,20 @@ def test_corrupt_state_bytes_raise_value_error():
         env.set_state(bytes(rng.randrange(256) for _ in range(200)))
     with pytest.raises(ValueError, match="not a sarad env state"):
         env.set_state(state.replace(b"sarad-env-state-v1", b"sarad-env-state-v9"))
+
+
+def test_a_state_with_impossible_values_is_refused_with_the_vehicle_and_field():
+    env = sarad.make("highway-v0").unwrapped
+    env.reset(seed=5)
+    state = env.get_state()
+    ego_speed = struct.pack("<d", 25.0)  # the ego's first speed; its x and y differ from 25
+    assert ego_speed in state
+    for value, message in ((1e308, r"vehicle 0 speed 1e\+308 m/s is outside highway-env's vehicle limits \[-40, 40\]"),
+                           (float("nan"), "vehicle 0 speed is not a finite number")):
+        with pytest.raises(ValueError, match=message):
+            env.set_state(state.replace(ego_speed, struct.pack("<d", value), 1))
+    env.set_state(state)  # the state itself is fine
+    env.step(1)
 
 
 def test_random_configs_and_actions_never_crash_the_interpreter():

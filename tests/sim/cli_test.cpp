@@ -2,7 +2,10 @@
 // one-line error naming what is wrong, exit status 2, and nothing written.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "test_util.h"
 
@@ -52,6 +55,33 @@ TEST(SimCliTest, BadSceneFilesAreNamed) {
   expect_input_error({"sim", "--init", dir.file("offroad.json"), "--actions", "IDLE"}, "is off the road");
   std::ofstream(dir.file("nospeed.json")) << R"({"ego": {"x": 100, "lane": 1}})";
   expect_input_error({"sim", "--init", dir.file("nospeed.json"), "--actions", "IDLE"}, "ego: missing \"speed\"");
+}
+
+// Values no step could produce are refused with the vehicle and the field,
+// and the trajectory is not written.
+TEST(SimCliTest, SceneFilesWithImpossibleValuesAreRefused) {
+  testing::TempDir dir;
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"ego": {"x": 100, "lane": 1, "speed": 1e308}})",
+       "impossible.json: ego: speed 1e+308 m/s is outside highway-env's vehicle limits [-40, 40]"},
+      {R"({"ego": {"x": 100, "lane": 1, "speed": 25}, "others": [{"x": 150, "lane": 2, "speed": 99999}]})",
+       "impossible.json: others[0]: speed 99999 m/s is outside highway-env's vehicle limits [-40, 40]"},
+      {R"({"ego": {"x": 100, "lane": 1, "speed": 25, "target_speed": -41}})",
+       "impossible.json: ego: target_speed -41 m/s is outside"},
+      {R"({"ego": {"x": 100, "lane": 1, "speed": 1e999}})", "impossible.json: not valid JSON: "},
+      {R"({"ego": {"x": 100, "lane": 7, "speed": 25}})", "impossible.json: ego: lane 7 is not on a 4-lane road"},
+      {R"({"ego": {"x": 100, "lane": 1, "speed": 25, "target_lane": 4}})",
+       "impossible.json: ego: target_lane 4 is not on a 4-lane road"},
+      {R"({"ego": {"x": -50, "lane": 1, "speed": 25}})", "impossible.json: ego: position (-50, 4) m is off the road"},
+  };
+  for (const auto& [scene, error] : cases) {
+    std::ofstream(dir.file("impossible.json")) << scene;
+    expect_input_error({"sim", "--init", dir.file("impossible.json"), "--actions", "IDLE", "--out", dir.file("t.jsonl")},
+                       error);
+    EXPECT_FALSE(std::filesystem::exists(dir.file("t.jsonl"))) << scene;
+  }
+  std::ofstream(dir.file("overflow.json")) << R"({"vehicles_count": 1e999})";  // once an internal error, exit 1
+  expect_input_error({"sim", "--config", dir.file("overflow.json"), "--actions", "IDLE"}, "overflow.json: not valid JSON: ");
 }
 
 TEST(SimCliTest, FailedRunLeavesTheOutputFileAlone) {

@@ -2,10 +2,14 @@
 // observation options, reward variants, episode ends.
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <new>
 #include <random>
+#include <sstream>
 
 #include "base/error.h"
 #include "sim/highway_env.h"
+#include "sim/state_io.h"
 #include "sim/vec_env.h"
 
 namespace sarad::sim {
@@ -89,6 +93,44 @@ TEST(SnapshotTest, RestoredEnvContinuesExactly) {
   env.restore(snapshot);
   other.restore(snapshot);
   EXPECT_EQ(env.reset(), other.reset());
+}
+
+// Equal states are equal bytes, whatever a vehicle's padding holds (datasets
+// and checkpoints are byte-reproducible), and read back as the same state.
+TEST(SnapshotTest, EqualStatesWriteEqualBytes) {
+  HighwayEnv env(sarad_config());
+  env.reset(11);
+  env.step(kFaster);
+  const EnvState& state = env.state();
+  const auto bytes_with_padding = [&](unsigned char fill) {
+    EnvState copy = state;
+    for (Vehicle& v : copy.vehicles) {
+      alignas(Vehicle) unsigned char raw[sizeof(Vehicle)];
+      std::memset(raw, fill, sizeof raw);
+      Vehicle& dirty = *new (raw) Vehicle;  // the padding left at `fill`, then every field set one by one
+      dirty.x = v.x, dirty.y = v.y, dirty.heading = v.heading, dirty.speed = v.speed;
+      dirty.cos_heading = v.cos_heading, dirty.sin_heading = v.sin_heading;
+      dirty.steering = v.steering, dirty.acceleration = v.acceleration;
+      dirty.lane = v.lane, dirty.target_lane = v.target_lane, dirty.target_speed = v.target_speed;
+      dirty.speed_index = v.speed_index, dirty.crashed = v.crashed, dirty.check_collisions = v.check_collisions;
+      dirty.has_impact = v.has_impact, dirty.impact_x = v.impact_x, dirty.impact_y = v.impact_y;
+      dirty.delta = v.delta, dirty.timer = v.timer, dirty.is_ego = v.is_ego;
+      std::memcpy(static_cast<void*>(&v), raw, sizeof raw);
+    }
+    std::ostringstream out;
+    write_state(out, copy);
+    return out.str();
+  };
+  const std::string zeros = bytes_with_padding(0x00);
+  EXPECT_EQ(zeros, bytes_with_padding(0xff));
+  std::istringstream in(zeros);
+  const EnvState back = read_state(in);
+  HighwayEnv restored(sarad_config());
+  restored.restore(back);
+  env.step(kIdle);
+  restored.step(kIdle);
+  EXPECT_EQ(restored.observation(), env.observation());
+  EXPECT_EQ(restored.state().vehicles.size(), state.vehicles.size());
 }
 
 TEST(SceneTest, ScenesRoundTripThroughJson) {
