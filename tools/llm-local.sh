@@ -13,9 +13,9 @@
 #   tools/llm-local.sh stop DIR     stops it by pid
 #   tools/llm-local.sh status DIR   running or not, and where
 #
-# SARAD_LLM_PORT=P starts it on port P instead of a free one: the response
-# cache is keyed by the server's URL, so a run continued against a
-# restarted server hits its cache only on the same port.
+# SARAD_LLM_PORT=P starts it on port P instead of a free one (the response
+# cache leaves the port out of its key: a restarted server on any port is
+# served from it).
 set -euo pipefail
 
 LLAMA_CPP_PYTHON=0.3.38

@@ -85,8 +85,8 @@ ResponseCache::~ResponseCache() {
   if (impl_ && impl_->db) sqlite3_close(impl_->db);
 }
 
-std::string ResponseCache::key(const std::string& base_url, const std::string& endpoint, const std::string& body) {
-  return sha256_hex(base_url + "\n" + endpoint + "\n" + body);
+std::string ResponseCache::key(const std::string& server, const std::string& endpoint, const std::string& body) {
+  return sha256_hex(server + "\n" + endpoint + "\n" + body);
 }
 
 std::optional<std::string> ResponseCache::get(const std::string& key) {

@@ -1,7 +1,10 @@
 // A persistent response cache in SQLite: the answer to a request body sent
-// to a server, keyed by a SHA-256 of (base_url, endpoint, body). The body
-// holds the model, the messages and every sampling parameter, so a rerun at
-// temperature 0 is served without a single call. Several processes may share
+// to a server, keyed by a SHA-256 of (server, endpoint, body), the server
+// being its base_url without the port (BaseUrl::cache_identity). The body
+// holds the model, the messages (the prompt as rendered from its versioned
+// template and scene text) and every sampling parameter, so a rerun at
+// temperature 0 is served without a single call, and a prompt that reads
+// differently is a different key. Several processes may share
 // one file (WAL mode; writers wait for each other).
 #pragma once
 
@@ -19,7 +22,7 @@ class ResponseCache {
   explicit ResponseCache(const std::string& path);
   ~ResponseCache();
 
-  static std::string key(const std::string& base_url, const std::string& endpoint, const std::string& body);
+  static std::string key(const std::string& server, const std::string& endpoint, const std::string& body);
   std::optional<std::string> get(const std::string& key);
   void put(const std::string& key, const std::string& response);  // replaces; thread-safe
   void erase(const std::string& key);                              // thread-safe

@@ -64,6 +64,11 @@ BaseUrl parse_base_url(const std::string& url) {
   if (out.origin.size() == host_start) throw InputError("base_url \"" + url + "\": no host");
   out.path = path_start == std::string::npos ? "" : url.substr(path_start);
   while (!out.path.empty() && out.path.back() == '/') out.path.pop_back();
+  // the host ends at a port's colon; an IPv6 literal's colons are inside [...]
+  const size_t bracket = out.origin.rfind(']');
+  const size_t colon = out.origin.rfind(':');
+  const bool has_port = colon > host_start && colon != std::string::npos && (bracket == std::string::npos || colon > bracket);
+  out.cache_identity = (has_port ? out.origin.substr(0, colon) : out.origin) + out.path;
   return out;
 }
 
@@ -217,7 +222,9 @@ struct Client::Pool {
 
 Client::Client(Settings settings) : settings_(std::move(settings)) {
   if (settings_.model.empty()) throw InputError("[llm] model: not set (e.g. model = \"qwen-plus\")");
-  path_prefix_ = parse_base_url(settings_.base_url).path;
+  const BaseUrl url = parse_base_url(settings_.base_url);
+  path_prefix_ = url.path;
+  cache_server_ = url.cache_identity;
   try {
     if (!json::parse(settings_.extra_body_json).is_object()) throw json::other_error::create(0, "not an object", nullptr);
   } catch (const json::exception&) {
@@ -241,7 +248,7 @@ void Client::post_json(Transport& transport, const std::string& endpoint, const 
   *cached = false;
   std::string key;
   if (cache_) {
-    key = ResponseCache::key(settings_.base_url, endpoint, body);
+    key = ResponseCache::key(cache_server_, endpoint, body);
     if (std::optional<std::string> hit = cache_->get(key)) {
       try {
         read(*hit);

@@ -60,6 +60,7 @@ class Client {
 
   Settings settings_;
   std::string path_prefix_;  // base_url's path, e.g. "/v1"
+  std::string cache_server_;  // base_url without its port (BaseUrl::cache_identity)
   std::unique_ptr<Transport> own_transport_;  // for the blocking calls
   std::mutex own_transport_mutex_;
   std::unique_ptr<class ResponseCache> cache_;

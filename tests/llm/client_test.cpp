@@ -11,6 +11,7 @@
 #include "llm/cache.h"
 #include "llm/client.h"
 #include "llm/logprobs.h"
+#include "llm/url.h"
 #include "support/openai_stub.h"
 #include "test_util.h"
 
@@ -208,6 +209,27 @@ TEST(LlmClient, TheCacheServesARerunWithoutRequests) {
   EXPECT_EQ(server.requests(), 3);
 }
 
+// The key is what changes the answer (server, endpoint, request), not the
+// port: a local server restarted on a free port is served from its cache.
+TEST(LlmClient, AServerRestartedOnAnotherPortKeepsItsCache) {
+  sarad::testing::TempDir dir;
+  const std::string cache = dir.path() + "/cache.sqlite";
+  StubServer first;
+  Client(settings_for(first, cache)).chat(hello());
+  EXPECT_EQ(first.requests(), 1);
+  StubServer restarted;  // bound while the first is: another port
+  ASSERT_NE(restarted.base_url(), first.base_url());
+  Client client(settings_for(restarted, cache));
+  EXPECT_TRUE(client.chat(hello()).cached);
+  EXPECT_EQ(restarted.requests(), 0);
+
+  EXPECT_EQ(parse_base_url("http://127.0.0.1:8080/v1").cache_identity, "http://127.0.0.1/v1");
+  EXPECT_EQ(parse_base_url("https://example.com/compatible-mode/v1/").cache_identity,
+            "https://example.com/compatible-mode/v1");
+  EXPECT_EQ(parse_base_url("http://[::1]:9000/v1").cache_identity, "http://[::1]/v1");
+  EXPECT_EQ(parse_base_url("http://[::1]/v1").cache_identity, "http://[::1]/v1");
+}
+
 TEST(LlmClient, OnlyAnswersThatParseAreCached) {
   sarad::testing::TempDir dir;
   const std::string cache = dir.path() + "/cache.sqlite";
@@ -223,7 +245,8 @@ TEST(LlmClient, OnlyAnswersThatParseAreCached) {
 
   // an entry that no longer parses (an older sarad, a damaged file) is
   // dropped and fetched again, then served as usual
-  const std::string key = ResponseCache::key(server.base_url(), "/chat/completions", server.bodies().back());
+  const std::string key =
+      ResponseCache::key(parse_base_url(server.base_url()).cache_identity, "/chat/completions", server.bodies().back());
   ResponseCache(cache).put(key, "{\"choices\": []}");
   Client client(settings_for(server, cache));
   const Completion c = client.chat(hello());
