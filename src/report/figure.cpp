@@ -71,6 +71,7 @@ std::string variant_data(const std::vector<const RunMetrics*>& runs, int64_t max
 }
 
 std::string plot_commands(const std::vector<std::string>& variants) {
+  const auto colour = [](size_t v) { return std::string(" lc rgb '") + series_style(v).colour + "'"; };
   std::ostringstream s;
   s << "set multiplot layout 3,1 title 'sarad: learning curves (mean over seeds, band: lowest to highest seed)'\n";
   for (size_t p = 0; p < std::size(kPanels); ++p) {
@@ -81,8 +82,9 @@ std::string plot_commands(const std::vector<std::string>& variants) {
       const int mean = 2 + 3 * static_cast<int>(p);
       const std::string file = "'fig4/" + variants[v] + ".dat'";
       s << (v ? ", " : "") << file << " using ($1/1000):" << mean + 1 << ":" << mean + 2
-        << " with filledcurves fs transparent solid 0.15 noborder lc " << v + 1 << " notitle, " << file
-        << " using ($1/1000):" << mean << " with lines lw 2 lc " << v + 1 << " title '" << variants[v] << "'";
+        << " with filledcurves fs transparent solid 0.15 noborder" << colour(v) << " notitle, " << file
+        << " using ($1/1000):" << mean << " with lines lw 2" << colour(v) << " dt " << series_style(v).dash
+        << " title '" << variants[v] << "'";
     }
     s << "\n";
   }
@@ -91,6 +93,13 @@ std::string plot_commands(const std::vector<std::string>& variants) {
 }
 
 }  // namespace
+
+SeriesStyle series_style(size_t variant) {
+  static constexpr const char* kColours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+                                             "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
+  constexpr size_t n = std::size(kColours);
+  return {kColours[variant % n], 1 + static_cast<int>(variant / n)};
+}
 
 void write_fig4(const std::vector<RunMetrics>& runs, const std::string& dir) {
   namespace fs = std::filesystem;

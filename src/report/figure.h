@@ -11,6 +11,14 @@
 
 namespace sarad::report {
 
+// How the v-th variant's curve is drawn: one of 10 colours (Tableau 10) and,
+// past every 10 variants, the next dash type, so no two variants look alike.
+struct SeriesStyle {
+  const char* colour;  // "#rrggbb"
+  int dash;            // gnuplot dash type, 1 = solid
+};
+SeriesStyle series_style(size_t variant);
+
 // Writes DIR/fig4.png, DIR/fig4.svg and their data and script
 // (DIR/fig4/*). Throws InputError when gnuplot fails or is missing.
 void write_fig4(const std::vector<RunMetrics>& runs, const std::string& dir);

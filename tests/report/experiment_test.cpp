@@ -4,11 +4,14 @@
 #include <signal.h>
 
 #include <filesystem>
+#include <set>
+#include <utility>
 
 #include "base/error.h"
 #include "base/files.h"
 #include "report/crashes.h"
 #include "report/experiment.h"
+#include "report/figure.h"
 #include "report/plan.h"
 #include "report/tables.h"
 #include "safety/features.h"
@@ -24,6 +27,19 @@ std::vector<std::string> tiny(const std::string& out, const std::string& variant
   return {"experiment", "--variants", variants, "--seeds", std::to_string(seeds), "--steps", "1500", "--jobs",
           std::to_string(jobs), "--per-class", "300", "--eval-episodes", "3", "--configs",
           std::string(SARAD_SOURCE) + "/configs", "--out", out};
+}
+
+// Figure 4 once reused gnuplot's 8 default colours (the 9th variant looked
+// like the 1st): every variant has a style of its own, however many there are.
+TEST(Figure, EveryVariantHasAColourAndDashOfItsOwn) {
+  std::set<std::pair<std::string, int>> styles;
+  std::set<std::string> colours;
+  for (size_t v = 0; v < 40; ++v) {
+    styles.insert({report::series_style(v).colour, report::series_style(v).dash});
+    if (v < 10) colours.insert(report::series_style(v).colour);
+  }
+  EXPECT_EQ(styles.size(), 40u);
+  EXPECT_EQ(colours.size(), 10u);  // the first ten differ in colour alone
 }
 
 TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
@@ -64,6 +80,11 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   ASSERT_GT(png.size(), 20000u);
   EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_NE(testing::read_text(out + "/fig4.svg").find("<svg"), std::string::npos);
+  const std::string script = testing::read_text(out + "/fig4/fig4.gp");
+  EXPECT_NE(script.find("title 'sarad-gp'"), std::string::npos);
+  EXPECT_NE(script.find(std::string(" lc rgb '") + report::series_style(2).colour + "' dt 1 title 'sarad-gp'"),
+            std::string::npos)
+      << script;
   const std::string report = testing::read_text(out + "/report.md");
   for (const char* part : {"command: `sarad experiment", "commit:", "(crashes.md)", "machine:", "wall time", "fig4.png", "sarad-g seed 1",
                            "![dqn](episodes/dqn.gif)", "![sarad-g](episodes/sarad-g.gif)", "![planner](episodes/planner.gif)", "(greedy+shield)",
