@@ -13,9 +13,12 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -g -DNDEBUG")
 add_compile_options(-ffp-contract=off -fno-math-errno -Wall -Wextra)
 
+# ccache, keyed on paths relative to the source tree and not on the build
+# directory: build/, build-light/ and pip's build/pip share every object they
+# compile alike (`make test` builds all three).
 find_program(CCACHE ccache)
 if(CCACHE)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1 ${CCACHE})
 endif()
 
 # OFF: only the simulator, scene and render libraries, `sarad sim` / `sarad

@@ -6,7 +6,7 @@ JOBS ?= $(shell nproc)
 # once into ~/.cache/sarad/llm-local): make test LLM_TESTS=OFF leaves them out.
 LLM_TESTS ?= ON
 
-.PHONY: deps build python run test python-install-check bench clean
+.PHONY: deps build python run test test-llm-long python-install-check bench clean
 
 deps:
 	./tools/install-deps.sh
@@ -32,12 +32,17 @@ run: build
 # side alone without LibTorch (-DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF:
 # sim, scene, render, `sarad sim`, their tests), then `pip install .`.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE llm-long
 	cmake -S . -B $(BUILD)-light -DCMAKE_BUILD_TYPE=Release -DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF
 	cmake --build $(BUILD)-light -j $(JOBS)
 	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS)
 	$(MAKE) python-install-check
 	$(MAKE) docs
+
+# The real-LLM tests at the sizes behind the README's measurements (about
+# 20 minutes on 2 cores; `make test` runs the same paths at a few minutes).
+test-llm-long: build
+	cd $(BUILD) && ctest --output-on-failure -L llm-long
 
 # `pip install .` into a fresh virtual environment (Debian's Python, its
 # numpy; gymnasium from ../shared/third_party/python when present, else

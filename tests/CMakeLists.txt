@@ -103,17 +103,30 @@ endif()
 # Every LLM path against a real server (labelled: ctest -L llm runs them
 # alone): ctest starts llama.cpp's server with Gemma 3 270M
 # (tools/llm-local.sh, a fixture; its first start installs it) and stops it.
+# llm.real_server proves every path in a few minutes (`make test`); the same
+# tests at the sizes of the README's measurements are labelled llm-long
+# (`make test-llm-long`), which `make test` leaves out.
 if(SARAD_LLM_TESTS AND Python_EXECUTABLE)
   set(SARAD_LLM_DIR ${CMAKE_BINARY_DIR}/llm-server)
   add_test(NAME llm.start COMMAND ${PROJECT_SOURCE_DIR}/tools/llm-local.sh start ${SARAD_LLM_DIR})
   add_test(NAME llm.stop COMMAND ${PROJECT_SOURCE_DIR}/tools/llm-local.sh stop ${SARAD_LLM_DIR})
   set_tests_properties(llm.start PROPERTIES FIXTURES_SETUP llm_server RESOURCE_LOCK llm LABELS llm TIMEOUT 3600)
   set_tests_properties(llm.stop PROPERTIES FIXTURES_CLEANUP llm_server RESOURCE_LOCK llm LABELS llm)
-  add_test(NAME llm.real_server
-           COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/llm/test_real_llm.py
-           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/llm)
-  set_tests_properties(llm.real_server PROPERTIES FIXTURES_REQUIRED llm_server RESOURCE_LOCK llm LABELS llm TIMEOUT 3600
-                       ENVIRONMENT "SARAD_BINARY=$<TARGET_FILE:sarad>;SARAD_LLM_DIR=${SARAD_LLM_DIR};PYTHONDONTWRITEBYTECODE=1")
+  # run from the build tree: a default cache_path lands there, not in the sources
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/llm)
+  foreach(budget short long)
+    set(name llm.real_server)
+    set(labels llm)
+    if(budget STREQUAL "long")
+      set(name llm.real_server_long)
+      set(labels "llm;llm-long")
+    endif()
+    add_test(NAME ${name}
+             COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/llm/test_real_llm.py
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/llm)
+    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED llm_server RESOURCE_LOCK llm LABELS "${labels}" TIMEOUT 3600
+                         ENVIRONMENT "SARAD_BINARY=$<TARGET_FILE:sarad>;SARAD_LLM_DIR=${SARAD_LLM_DIR};SARAD_LLM_BUDGET=${budget};PYTHONDONTWRITEBYTECODE=1")
+  endforeach()
 endif()
 
 # The docs (README.md, docs/): the site builds with mkdocs --strict and its

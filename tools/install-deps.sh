@@ -11,6 +11,8 @@ packages=(
   libxgboost-dev xgboost liblinear-dev
   libhnswlib-dev libsqlite3-dev libcpp-httplib-dev libssl-dev
   libeigen3-dev gnuplot-nox libpng-dev libgif-dev ffmpeg chromium fonts-dejavu-core
+  # the docs site (make docs): MkDocs with the Material theme and the Python API reference
+  mkdocs mkdocs-material mkdocstrings mkdocstrings-python-handlers
   # the Python package (pybind11), its tests and `pip install .`; highway-env and
   # Stable-Baselines3 need pandas, pygame, matplotlib, cloudpickle, torch, tqdm, rich
   pybind11-dev python3-dev python3-numpy python3-pytest python3-pip python3-setuptools python3-wheel

@@ -4,6 +4,10 @@ ctest starts the server (tools/llm-local.sh, a fixture) before these tests and s
 them; SARAD_LLM_DIR holds its llm.toml (configs/llm/local-gemma.toml with the port). Answers of
 a real model are not deterministic across machines; the assertions are about what sarad does
 with them (every decision an available action or a counted fallback, the cache, the report).
+
+SARAD_LLM_BUDGET picks the sizes: "short" (`make test`: every path, a few minutes on 2 cores)
+or "long" (`make test-llm-long`, ctest -L llm-long: the sizes behind the README's measurements,
+about 20 minutes at 3-5 s per decision and 4-5 s per predictor row).
 """
 
 from __future__ import annotations
@@ -22,6 +26,15 @@ SERVER_CONFIG = pathlib.Path(os.environ["SARAD_LLM_DIR"]) / "llm.toml"
 EMBEDDER = ["--set", 'memory.embedder="openai"', "--set", 'memory.embedding_model="gemma-3-270m-embed"',
             "--set", "memory.embedding_dimensions=640"]
 PARSE_FAILURES = {"no action", "out of range", "unavailable", "placeholder", "truncated"}
+BUDGETS = {
+    # scenes decided with structured output / without; the training run's steps, the
+    # expert's warm-up steps and exploration share; collision rows per class, test rows at least
+    "short": {"scenes": (10, 3), "train_steps": 300, "warmup": 8, "exploration": 0.04, "per_class": 100,
+              "test_rows": 20},
+    "long": {"scenes": (50, 5), "train_steps": 1000, "warmup": 32, "exploration": 0.01, "per_class": 350,
+             "test_rows": 100},
+}
+BUDGET = BUDGETS[os.environ.get("SARAD_LLM_BUDGET", "short")]
 
 
 def sarad(*args) -> subprocess.CompletedProcess:
@@ -51,7 +64,7 @@ def test_ping_reports_the_model_the_latency_and_logprobs(tmp_path):
 STRUCTURED = "json_object"
 
 
-@pytest.mark.parametrize("response_format, scenes", [(STRUCTURED, 50), ("off", 5)])
+@pytest.mark.parametrize("response_format, scenes", list(zip((STRUCTURED, "off"), BUDGET["scenes"])))
 def test_the_llm_expert_decides_fixed_scenes(tmp_path, response_format, scenes):
     out = json.loads(sarad("llm", "decide", "--config", llm_config(tmp_path, response_format), "--scenes", scenes).stdout)
     print(f"\n{response_format}: {json.dumps(out)}")
@@ -68,11 +81,12 @@ def test_a_training_run_with_the_llm_expert_and_its_rerun_from_the_cache(tmp_pat
     config = llm_config(tmp_path, STRUCTURED, cache=tmp_path / "shared-cache.sqlite")
     summaries = []
     for name in ("first", "second"):
-        sarad("train", "--config", SOURCE / "configs" / "expert-d.toml", "--llm", config, "--steps", 1000,
+        sarad("train", "--config", SOURCE / "configs" / "expert-d.toml", "--llm", config, "--steps", BUDGET["train_steps"],
               "--set", "run.n_envs=4", "--seed", 0,
-              # the expert decides the 32 warm-up steps (8 rounds of the 4 envs), then a share of
-              # epsilon over the next 10: a decision takes seconds on this CPU
-              "--set", "learning_starts=32", "--set", "agent.exploration_fraction=0.01",
+              # the expert decides the warm-up steps (rounds of the 4 envs), then a share of
+              # epsilon over the next ~10: a decision takes seconds on this CPU
+              "--set", f"learning_starts={BUDGET['warmup']}",
+              "--set", f"agent.exploration_fraction={BUDGET['exploration']}",
               "--set", "agent.expert_final_eps=0", "--out", tmp_path / name)
         summaries.append(json.loads((tmp_path / name / "summary.json").read_text()))
     first, second = summaries
@@ -87,14 +101,15 @@ def test_a_training_run_with_the_llm_expert_and_its_rerun_from_the_cache(tmp_pat
 
 
 def test_the_llm_collision_predictor_reads_p_yes_from_the_logprobs(tmp_path):
-    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", 350, "--seed", 13, "--out", tmp_path / "data")
+    sarad("collect", "--env", "sarad", "--policy", "mixed", "--per-class", BUDGET["per_class"], "--seed", 13,
+          "--out", tmp_path / "data")
     sarad("fit-predictor", "--kind", "gbdt-lr", "--data", tmp_path / "data", "--out", tmp_path / "gbdt-lr.bin")
     sarad("fit-predictor", "--kind", "llm", "--llm", llm_config(tmp_path, "off"), "--fallback", tmp_path / "gbdt-lr.bin",
           "--data", tmp_path / "data", "--out", tmp_path / "llm.bin")
     report = json.loads((tmp_path / "llm.report.json").read_text())
     rows = report["rows"]["test"]
     print(f"\nllm predictor on {rows} test rows: {json.dumps(report['model'])}, fallbacks {report['llm_fallbacks']}")
-    assert rows >= 100
+    assert rows >= BUDGET["test_rows"]
     # Gemma 3 270M is pretrained, not instruction-tuned: asked through /completions (the prompt
     # ends in "Answer:"), yes and no are among its 20 most likely first tokens. A row without them
     # would fall back to the gbdt-lr model (counted).
