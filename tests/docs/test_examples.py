@@ -24,6 +24,7 @@ build directory). Prints how many blocks ran and how many are marked not run.
 
 from __future__ import annotations
 
+import concurrent.futures
 import os
 import re
 import subprocess
@@ -164,11 +165,11 @@ def run_block(block: Block, work: Path, build: Path) -> None:
                                   f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}")
 
 
-@pytest.mark.parametrize("page", sorted(BY_PAGE))
-def test_examples_of_page_run(page: str, build_dir: Path):
+def run_page(page: str, build_dir: Path) -> tuple[str, str]:
+    """("passed" | "skipped" | "failed", why) of one page's examples, in order."""
     runnable = [b for b in BY_PAGE[page] if b.not_run is None]
     if not runnable:
-        pytest.skip(f"{page}: every example is marked not run")
+        return "skipped", f"{page}: every example is marked not run"
     with tempfile.TemporaryDirectory(prefix="sarad-docs-") as tmp:
         work = Path(tmp)
         (work / "build").symlink_to(build_dir)
@@ -178,6 +179,28 @@ def test_examples_of_page_run(page: str, build_dir: Path):
             for module in block.needs:
                 if not module_available(module):
                     if os.environ.get("SARAD_PYTHON_DEPS_REQUIRED") == "1":
-                        pytest.fail(f"{block.name} needs {module}, which this Python cannot import")
-                    pytest.skip(f"{block.name} needs {module}: pip install {module.replace('_', '-')}")
-            run_block(block, work, build_dir)
+                        return "failed", f"{block.name} needs {module}, which this Python cannot import"
+                    return "skipped", f"{block.name} needs {module}: pip install {module.replace('_', '-')}"
+            try:
+                run_block(block, work, build_dir)
+            except AssertionError as e:
+                return "failed", str(e)
+    return "passed", ""
+
+
+@pytest.fixture(scope="module")
+def outcomes(build_dir: Path) -> dict[str, tuple[str, str]]:
+    """Every page's outcome; the pages run side by side on the CPUs (each page's blocks in order)."""
+    workers = max(1, min(2, len(os.sched_getaffinity(0))))
+    with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {page: pool.submit(run_page, page, build_dir) for page in sorted(BY_PAGE)}
+        return {page: f.result() for page, f in futures.items()}
+
+
+@pytest.mark.parametrize("page", sorted(BY_PAGE))
+def test_examples_of_page_run(page: str, outcomes: dict[str, tuple[str, str]]):
+    status, why = outcomes[page]
+    if status == "skipped":
+        pytest.skip(why)
+    if status != "passed":
+        pytest.fail(why, pytrace=False)
