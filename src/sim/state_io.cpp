@@ -11,8 +11,9 @@
 namespace sarad::sim {
 namespace {
 
-// v2 writes every vehicle field by field, so equal states are equal bytes
-// (v1 wrote the struct with its padding, whatever the padding held).
+// v2 writes every field of the vehicles and the generator one by one, so
+// equal states are equal bytes (v1 wrote the structs with their padding,
+// whatever the padding held).
 constexpr uint32_t kStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
@@ -31,6 +32,12 @@ void each_field(V& v, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   bools(v.is_ego);
 }
 
+bool read_flag(std::istream& in) {
+  const auto byte = read_pod<uint8_t>(in);
+  if (byte > 1) throw CorruptData("env state: a flag is neither 0 nor 1");
+  return byte == 1;
+}
+
 }  // namespace
 
 void write_state(std::ostream& out, const EnvState& state) {
@@ -43,7 +50,11 @@ void write_state(std::ostream& out, const EnvState& state) {
   }
   write_pod(out, state.time);
   write_pod(out, state.steps);
-  write_pod(out, state.rng.state());
+  const Pcg64State rng = state.rng.state();
+  write_pod(out, rng.state);
+  write_pod(out, rng.inc);
+  write_pod<uint8_t>(out, rng.has_uint32);
+  write_pod(out, rng.uinteger);
 }
 
 EnvState read_state(std::istream& in) {
@@ -56,11 +67,7 @@ EnvState read_state(std::istream& in) {
     for (Vehicle& v : state.vehicles) {
       each_field(
           v, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
-          [&](bool& x) {
-            const auto byte = read_pod<uint8_t>(in);
-            if (byte > 1) throw CorruptData("env state: a flag is neither 0 nor 1");
-            x = byte;
-          });
+          [&](bool& x) { x = read_flag(in); });
     }
   } else if (version == kStructStateVersion) {  // checkpoints and datasets written before v2
     if (read_pod<uint32_t>(in) != sizeof(Vehicle)) throw CorruptData("env state from another build");
@@ -71,7 +78,16 @@ EnvState read_state(std::istream& in) {
   if (state.vehicles.empty()) throw CorruptData("env state without vehicles");
   state.time = read_pod<double>(in);
   state.steps = read_pod<int64_t>(in);
-  state.rng.set_state(read_pod<Pcg64State>(in));
+  if (version == kStructStateVersion) {
+    state.rng.set_state(read_pod<Pcg64State>(in));
+  } else {
+    Pcg64State rng;
+    rng.state = read_pod<unsigned __int128>(in);
+    rng.inc = read_pod<unsigned __int128>(in);
+    rng.has_uint32 = read_flag(in);
+    rng.uinteger = read_pod<uint32_t>(in);
+    state.rng.set_state(rng);
+  }
   return state;
 }
 

@@ -110,6 +110,19 @@ TEST_F(SafetyTest, ClassesAreBalancedAndNoEpisodeFeedsTwoSplits) {
   EXPECT_TRUE(std::filesystem::exists(dir_->path() + "/data/samples.csv"));
 }
 
+// The same collection is the same file, byte for byte: nothing of a
+// struct's padding (a vehicle's, the generator's) reaches it.
+TEST_F(SafetyTest, TheSameDatasetIsTheSameFileByteForByte) {
+  save_dataset(*dataset_, dir_->path() + "/again");
+  EXPECT_EQ(testing::read_text(dir_->path() + "/again/dataset.bin"), testing::read_text(dir_->path() + "/data/dataset.bin"));
+  CollectOptions o;
+  o.per_class = 200;
+  o.seed = 13;
+  save_dataset(collect(sim::make_preset("sarad"), o, builtin_policy("mixed")), dir_->path() + "/small-a");
+  save_dataset(collect(sim::make_preset("sarad"), o, builtin_policy("mixed")), dir_->path() + "/small-b");
+  EXPECT_EQ(testing::read_text(dir_->path() + "/small-a/dataset.bin"), testing::read_text(dir_->path() + "/small-b/dataset.bin"));
+}
+
 TEST_F(SafetyTest, NativeTreeWalkEqualsXgboostsLeafPrediction) {
   const auto model = load_predictor(model_path(), sim::make_preset("sarad"));
   const auto& gbdt = dynamic_cast<const GbdtLr&>(*model);
