@@ -189,11 +189,14 @@ def run_page(page: str, build_dir: Path) -> tuple[str, str]:
 
 
 @pytest.fixture(scope="module")
-def outcomes(build_dir: Path) -> dict[str, tuple[str, str]]:
-    """Every page's outcome; the pages run side by side on the CPUs (each page's blocks in order)."""
+def outcomes(request, build_dir: Path) -> dict[str, tuple[str, str]]:
+    """The selected pages' outcomes; the pages run side by side on the CPUs (each page's blocks
+    in order)."""
+    selected = sorted({item.callspec.params["page"] for item in request.session.items
+                       if item.originalname == "test_examples_of_page_run"})
     workers = max(1, min(2, len(os.sched_getaffinity(0))))
     with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:
-        futures = {page: pool.submit(run_page, page, build_dir) for page in sorted(BY_PAGE)}
+        futures = {page: pool.submit(run_page, page, build_dir) for page in selected}
         return {page: f.result() for page, f in futures.items()}
 
 
