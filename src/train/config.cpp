@@ -437,6 +437,43 @@ toml::table parse_toml(const std::string& text, const std::string& source) {
   }
 }
 
+// `over`'s keys on top of `base`: a table merges key by key (so
+// [env.observation] can change one key of its base's), any other value
+// replaces the base's.
+void merge_into(toml::table* base, const toml::table& over) {
+  for (const auto& [key, node] : over) {
+    toml::table* base_table = (*base)[key].as_table();
+    if (base_table && node.is_table()) {
+      merge_into(base_table, *node.as_table());
+    } else {
+      base->insert_or_assign(key, node);
+    }
+  }
+}
+
+// The config `root` read from `source` with its `extends = "FILE"` chain
+// resolved: FILE (relative to the directory of `source`) first, `root`'s
+// keys over it. `chain` holds the files on the way, to name a cycle.
+toml::table resolve_extends(toml::table root, const std::string& source, std::vector<std::string> chain) {
+  const toml::node* extends = root.get("extends");
+  if (extends == nullptr) return root;
+  if (!extends->is_string()) throw InputError(source + ": extends: expected the file name of a config, as a string");
+  const std::filesystem::path base_path =
+      std::filesystem::path(source).parent_path() / std::string(*extends->value<std::string>());
+  const std::string base = base_path.lexically_normal().string();
+  chain.push_back(std::filesystem::path(source).lexically_normal().string());
+  if (std::find(chain.begin(), chain.end(), base) != chain.end()) {
+    std::string cycle;
+    for (const std::string& file : chain) cycle += file + " -> ";
+    throw InputError(source + ": extends " + base + ", a cycle: " + cycle + base);
+  }
+  if (!std::filesystem::exists(base_path)) throw InputError(source + ": extends " + base + ", which does not exist");
+  toml::table merged = resolve_extends(parse_toml(read_file(base), base), base, chain);
+  root.erase("extends");
+  merge_into(&merged, root);
+  return merged;
+}
+
 // The table that declares `key`, in the order a bare --set key is looked up.
 std::string table_of_bare_key(const std::string& key) {
   for (const ConfigKeyInfo& k : config_keys()) {
@@ -504,7 +541,7 @@ std::string config_reference_markdown() {
 
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
                                const std::vector<std::string>& sets) {
-  toml::table root = parse_toml(toml_text, source);
+  toml::table root = resolve_extends(parse_toml(toml_text, source), source, {});
   for (const auto& s : sets) apply_set(&root, s);
   TrainConfig c;
   for (const auto& [key, node] : root) {

@@ -117,8 +117,10 @@ struct TrainConfig {
 };
 
 // Parses `path`, then applies each "key=value" of `sets` ("agent.gamma=0.99",
-// or a bare key: see config_keys(); values in TOML syntax).
-// Throws InputError naming the file and key.
+// or a bare key: see config_keys(); values in TOML syntax). A top-level
+// `extends = "base.toml"` (relative to the file) reads that config first and
+// this one's keys over it, table by table, before `sets`; bases may extend
+// others. Throws InputError naming the file and key.
 TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& sets);
 // Parses TOML text the same way; `source` names it in errors.
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,

@@ -29,6 +29,47 @@ std::string error_of(const std::string& text, const std::vector<std::string>& se
   return "";
 }
 
+// `extends`: the base first, this file's keys over it table by table, then
+// --set; bases extend bases; a cycle, a missing base or a non-string is named.
+TEST(TrainConfigTest, ExtendsReadsTheBaseThenThisFilesKeysThenTheSets) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir.file("bases"));
+  write_file_atomic(dir.file("bases/root.toml"),
+                    "[agent]\ngamma = 0.8\nbatch_size = 16\n[env.observation]\nvehicles_count = 7\n[run]\nseed = 3\n");
+  write_file_atomic(dir.file("bases/middle.toml"), "extends = \"root.toml\"\n[agent]\ngamma = 0.7\n");
+  write_file_atomic(dir.file("child.toml"), "extends = \"bases/middle.toml\"\n[agent]\nlearning_rate = 5e-4\n");
+  const TrainConfig c = load_train_config(dir.file("child.toml"), {"run.seed=9"});
+  EXPECT_EQ(c.agent.dqn.gamma, 0.7);            // middle over root
+  EXPECT_EQ(c.agent.batch_size, 16);            // root's, in a table child also sets
+  EXPECT_EQ(c.agent.dqn.learning_rate, 5e-4);   // child's own
+  EXPECT_EQ(c.env.observation.vehicles_count, 7);  // a nested table of the root
+  EXPECT_EQ(c.run.seed, 9);                     // --set last
+  // the resolved config is the whole config: it loads alone, the same
+  write_file_atomic(dir.file("resolved.toml"), to_toml(c));
+  EXPECT_EQ(to_toml(load_train_config(dir.file("resolved.toml"), {})), to_toml(c));
+
+  write_file_atomic(dir.file("a.toml"), "extends = \"b.toml\"\n");
+  write_file_atomic(dir.file("b.toml"), "extends = \"a.toml\"\n");
+  const auto error = [&](const std::string& file) {
+    try {
+      load_train_config(dir.file(file), {});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("b.toml").find(dir.file("a.toml") + ": extends " + dir.file("b.toml") + ", a cycle: " + dir.file("b.toml") +
+                                 " -> " + dir.file("a.toml") + " -> " + dir.file("b.toml")),
+            std::string::npos)
+      << error("b.toml");
+  write_file_atomic(dir.file("lost.toml"), "extends = \"nowhere.toml\"\n");
+  EXPECT_NE(error("lost.toml").find("lost.toml: extends " + dir.file("nowhere.toml") + ", which does not exist"),
+            std::string::npos)
+      << error("lost.toml");
+  write_file_atomic(dir.file("number.toml"), "extends = 3\n");
+  EXPECT_NE(error("number.toml").find("number.toml: extends: expected the file name of a config"), std::string::npos);
+}
+
 TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
   int loaded = 0;
   for (const auto& file : std::filesystem::directory_iterator(std::string(SARAD_SOURCE) + "/configs")) {
