@@ -56,16 +56,13 @@ int run_train(const TrainOptions& o) {
     print_outcome(outcome, o.resume);
     return outcome.interrupted ? interrupted_status() : 0;
   }
-  std::vector<std::string> sets = o.sets;
-  if (o.steps > 0) sets.push_back("run.total_timesteps=" + std::to_string(o.steps));
-  if (o.seed >= 0) sets.push_back("run.seed=" + std::to_string(o.seed));
-  train::TrainConfig config =
-      o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
-  if (!o.llm.empty()) {
-    train::use_llm(&config, o.llm, sets);
-    if (!config.agent.expert_exploration)
-      throw InputError("--llm " + o.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
-  }
+  train::TrainRequest request;
+  request.config_path = o.config;
+  request.sets = o.sets;
+  request.steps = o.steps;
+  request.seed = o.seed;
+  request.llm = o.llm;
+  const train::TrainConfig config = train::resolve_train_request(request);
   std::string out = o.out;
   if (out.empty()) {
     const std::string name = o.config.empty() ? "dqn" : fs::path(o.config).stem().string();

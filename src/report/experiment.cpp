@@ -152,6 +152,30 @@ void run_all(const Plan& plan) {
   }
 }
 
+// Refuses (InputError) a run whose checkpoint was trained on another config
+// than the one the plan trains it with now (its variant's config file, --set
+// or --llm changed), but for the keys a resume may change: a run keeps the
+// config it was trained with, finished or not.
+void check_runs_unchanged(const Plan& plan) {
+  for (const Run& r : plan.runs) {
+    if (!fs::exists(r.dir + "/config.toml")) continue;  // not started (or not a run: its own start names it)
+    const train::TrainConfig planned = train::resolve_train_request(r.request);
+    std::vector<std::string> changed;
+    try {
+      changed = train::config_changes_since_checkpoint(r.dir, planned);
+    } catch (const InputError&) {
+      continue;  // a corrupt checkpoint: the run's resume names it, and the run fails alone
+    }
+    if (changed.empty()) continue;
+    std::string list, may_change;
+    for (const std::string& c : changed) list += (list.empty() ? "" : ", ") + c;
+    for (const std::string& k : train::keys_resume_may_change()) may_change += (may_change.empty() ? "" : ", ") + k;
+    throw InputError(r.name + " seed " + std::to_string(r.seed) + " (" + r.dir + ") was trained on another config than " +
+                     r.request.config_path + (plan.options.sets.empty() ? "" : " with --set") + " gives now: " + list +
+                     "; undo the change to resume it (a run may change only " + may_change + "), or use another --out");
+  }
+}
+
 constexpr uint64_t kEvalSeed = 2000000;  // evaluation episode i starts from reset(kEvalSeed + i)
 
 // A run's final greedy agent, behind the shield of `predictor` when not "".
@@ -372,6 +396,7 @@ void run_experiment(const ExperimentOptions& o, const std::string& backend, cons
   const double start = now_s();
   const Plan unfitted = make_plan(o, false);
   save_plan(unfitted);  // refuses another plan in OUT before anything is fitted or run
+  check_runs_unchanged(unfitted);
   if (backend == "slurm") {
     submit_to_slurm(unfitted, slurm);
     return;
@@ -402,6 +427,7 @@ void run_task(const std::string& out, int task) {
     return;
   }
   if (!predictors_ready(plan)) throw InputError(out + ": the predictors are not fitted (the predictor job failed?)");
+  check_runs_unchanged(plan);
   exec_run(plan, r);
   throw EnvironmentError("cannot start " + plan.options.sarad_binary + " for " + r.dir);
 }

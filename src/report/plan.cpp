@@ -106,23 +106,23 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
       r.seed = static_cast<uint64_t>(s);
       r.dir = o.out + "/" + name + "/seed" + std::to_string(s);
       r.predictor = predictor;
+      train::TrainRequest& q = r.request;
+      q.config_path = config_path;
+      q.seed = s;
+      q.steps = o.steps;
+      q.sets = sets;
+      if (config.memory.enabled()) q.sets.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
+      // one response cache per run: SQLite on a network filesystem is unsafe across nodes
+      if (llm && (config.agent.expert_exploration || llm_predictor)) q.sets.push_back("llm.cache_path=\"" + r.dir + "/llm-cache.sqlite\"");
+      if (llm && config.agent.expert_exploration) q.llm = o.llm;
       r.args = {"train", "--config", config_path, "--seed", std::to_string(s), "--steps", std::to_string(o.steps), "--out", r.dir};
-      for (const std::string& set : sets) {
+      for (const std::string& set : q.sets) {
         r.args.push_back("--set");
         r.args.push_back(set);
       }
-      if (config.memory.enabled()) {
-        r.args.push_back("--set");
-        r.args.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
-      }
-      if (llm && (config.agent.expert_exploration || llm_predictor)) {
-        // one response cache per run: SQLite on a network filesystem is unsafe across nodes
-        r.args.push_back("--set");
-        r.args.push_back("llm.cache_path=\"" + r.dir + "/llm-cache.sqlite\"");
-      }
-      if (llm && config.agent.expert_exploration) {
+      if (!q.llm.empty()) {
         r.args.push_back("--llm");
-        r.args.push_back(o.llm);
+        r.args.push_back(q.llm);
       }
       plan.runs.push_back(std::move(r));
     }

@@ -13,6 +13,7 @@
 #include "safety/dataset.h"
 #include "safety/fit.h"
 #include "sim/config.h"
+#include "train/config.h"
 
 namespace sarad::report {
 
@@ -36,7 +37,8 @@ struct Run {
   std::string name;     // as reported (sarad-dlh runs offline as sarad-dnh)
   uint64_t seed = 0;
   std::string dir;
-  std::vector<std::string> args;  // of `sarad train`
+  train::TrainRequest request;    // its `sarad train` flags (the config it trains: train::resolve_train_request)
+  std::vector<std::string> args;  // of `sarad train`: the request's flags and --out dir
   std::string predictor;          // the shield's file, "" without a shield
 };
 

@@ -414,6 +414,28 @@ std::string toml_text(const toml::node& n) {
   return line.substr(line.find(" = ") + 3);
 }
 
+// The leaves of `t` by their dotted names (arrays are leaves), in order.
+void flatten(const toml::table& t, const std::string& prefix, std::vector<std::pair<std::string, const toml::node*>>* out) {
+  for (const auto& [key, node] : t) {
+    const std::string name = prefix + std::string(key.str());
+    if (const auto* sub = node.as_table()) {
+      flatten(*sub, name + ".", out);
+    } else {
+      out->emplace_back(name, &node);
+    }
+  }
+}
+
+// Are two TOML values the same (type and value; arrays element by element)?
+bool same_value(const toml::node& a, const toml::node& b) {
+  if (a.type() != b.type()) return false;
+  return a.visit([&b](const auto& x) {
+    using Node = std::remove_cv_t<std::remove_reference_t<decltype(x)>>;
+    const auto* y = dynamic_cast<const Node*>(&b);
+    return y != nullptr && x == *y;
+  });
+}
+
 template <typename Section>
 void describe(const std::string& table, const std::vector<Key<Section>>& keys, std::vector<ConfigKeyInfo>* out) {
   const toml::table defaults = write_table(Section{}, keys);
@@ -613,6 +635,49 @@ llm::Settings load_llm_settings(const std::string& path, const std::vector<std::
 void use_llm(TrainConfig* config, const std::string& llm_config_path, const std::vector<std::string>& sets) {
   config->llm = load_llm_settings(llm_config_path, sets);
   config->expert.kind = "llm";
+}
+
+TrainConfig resolve_train_request(const TrainRequest& request) {
+  std::vector<std::string> sets = request.sets;
+  if (request.steps > 0) sets.push_back("run.total_timesteps=" + std::to_string(request.steps));
+  if (request.seed >= 0) sets.push_back("run.seed=" + std::to_string(request.seed));
+  TrainConfig config = request.config_path.empty() ? parse_train_config("", "(defaults)", sets)
+                                                   : load_train_config(request.config_path, sets);
+  if (!request.llm.empty()) {
+    use_llm(&config, request.llm, sets);
+    if (!config.agent.expert_exploration)
+      throw InputError("--llm " + request.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
+  }
+  return config;
+}
+
+const std::vector<std::string>& keys_resume_may_change() {
+  static const std::vector<std::string> keys = {"run.total_timesteps", "run.checkpoint_interval", "run.log_interval",
+                                                "run.summary_window", "llm.decision_log"};
+  return keys;
+}
+
+std::vector<std::string> changed_config_keys(const std::string& before, const std::string& now) {
+  std::vector<std::pair<std::string, const toml::node*>> old_leaves, new_leaves;
+  const toml::table old_root = parse_toml(before, "(the checkpoint's config)"), new_root = parse_toml(now, "(the config)");
+  flatten(old_root, "", &old_leaves);
+  flatten(new_root, "", &new_leaves);
+  const auto find = [](const std::vector<std::pair<std::string, const toml::node*>>& leaves, const std::string& name) {
+    const auto it = std::find_if(leaves.begin(), leaves.end(), [&](const auto& leaf) { return leaf.first == name; });
+    return it == leaves.end() ? nullptr : it->second;
+  };
+  const std::vector<std::string>& may_change = keys_resume_may_change();
+  std::vector<std::string> changed;
+  const auto compare = [&](const std::string& name, const toml::node* was, const toml::node* is) {
+    if (std::find(may_change.begin(), may_change.end(), name) != may_change.end()) return;
+    if (was && is && same_value(*was, *is)) return;
+    changed.push_back(name + " (" + (was ? toml_text(*was) : "unset") + " -> " + (is ? toml_text(*is) : "unset") + ")");
+  };
+  for (const auto& [name, node] : old_leaves) compare(name, node, find(new_leaves, name));
+  for (const auto& [name, node] : new_leaves) {
+    if (!find(old_leaves, name)) compare(name, nullptr, node);
+  }
+  return changed;
 }
 
 std::string to_toml(const TrainConfig& c) {

@@ -146,6 +146,29 @@ llm::Settings load_llm_settings(const std::string& path, const std::vector<std::
 // gives the same config.
 std::string to_toml(const TrainConfig& config);
 
+// What `sarad train --config PATH --set ... --steps N --seed S --llm FILE`
+// asks for.
+struct TrainRequest {
+  std::string config_path;        // "": the embedded defaults
+  std::vector<std::string> sets;  // --set, in order
+  int64_t steps = 0;              // --steps; 0: the config's total_timesteps
+  int64_t seed = -1;              // --seed; -1: the config's seed
+  std::string llm;                // --llm: an LLM config, the expert becomes the LLM
+};
+// The config `request` trains: the one way sarad train resolves its flags
+// (the experiment resolves its runs with it too). Throws InputError.
+TrainConfig resolve_train_request(const TrainRequest& request);
+
+// The keys a resumed run may change: how long it runs and what it writes
+// (checkpoints, the log, summary.json's window, the decision log), never
+// what it learns from: run.total_timesteps, run.checkpoint_interval,
+// run.log_interval, run.summary_window and llm.decision_log.
+const std::vector<std::string>& keys_resume_may_change();
+// The keys in which config `now` differs from config `before` (both TOML
+// texts of to_toml), each as "table.key (old -> new)", but for
+// keys_resume_may_change(). Throws InputError when a text is not TOML.
+std::vector<std::string> changed_config_keys(const std::string& before, const std::string& now);
+
 // Every key of [agent], [expert], [run], [shield], [memory] and [llm], in
 // that order (a bare --set key goes to the first table declaring it). Each
 // is declared once, in config.cpp's key tables, which also parse, check and

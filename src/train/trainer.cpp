@@ -148,7 +148,7 @@ class Trainer {
 
   TrainOutcome run();
   void save_checkpoint();
-  void load_checkpoint(const std::string& path);
+  void load_checkpoint(const std::string& path, const Sections& sections);
   int64_t step() const { return counts_.step; }
 
  private:
@@ -603,11 +603,30 @@ void Trainer::save_checkpoint() {
   write_sections(dir_.latest_checkpoint(), kCheckpointMagic, s);
 }
 
-void Trainer::load_checkpoint(const std::string& path) {
-  const Sections s = read_sections(path, kCheckpointMagic);
+// Throws InputError when `s` (read from `path`) is a checkpoint of another sarad version.
+void check_checkpoint_format(const Sections& s, const std::string& path) {
   if (!s.count("format") || s.at("format") != kCheckpointFormat)
     throw InputError(path + ": a checkpoint of another sarad version (format " + (s.count("format") ? s.at("format") : "1") +
                      ", this sarad reads " + kCheckpointFormat + "); resume it with that version or start the run again");
+}
+
+// The keys of `config` that differ from the config the checkpoint `s` was
+// trained with (its "config" section, to_toml's text), but for those a
+// resume may change. Every checkpoint sarad has written records it (since
+// the first format); one without the record would be resumed unchecked.
+std::vector<std::string> changes_since(const Sections& s, const TrainConfig& config) {
+  if (!s.count("config")) return {};
+  return changed_config_keys(s.at("config"), to_toml(config));
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+void Trainer::load_checkpoint(const std::string& path, const Sections& s) {
+  check_checkpoint_format(s, path);
   try {
     counts_ = read_pod_section<TrainerCounts>(s, "trainer.v1.counts");
     exploration_.load(section_of(s, "exploration.v1.rng"));
@@ -705,10 +724,23 @@ TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_tim
     throw InputError(run_dir + ": not a run directory (no config.toml / episodes.csv)");
   const std::string checkpoint = dir.latest_checkpoint();
   if (!fs::exists(checkpoint)) throw InputError(checkpoint + ": missing; the run has no checkpoint to resume from");
+  const Sections sections = read_sections(checkpoint, kCheckpointMagic);
+  check_checkpoint_format(sections, checkpoint);
   TrainConfig config = load_train_config(config_path, {});
   if (total_timesteps) config.run.total_timesteps = *total_timesteps;
+  // the run continues the config it was trained with: an edited config.toml is refused
+  if (const std::vector<std::string> changed = changes_since(sections, config); !changed.empty()) {
+    std::string at;
+    try {
+      at = " at step " + std::to_string(read_pod_section<TrainerCounts>(sections, "trainer.v1.counts").step);
+    } catch (const CorruptData&) {
+    }
+    throw InputError(config_path + ": changed since the checkpoint" + at + " was written: " + joined(changed) +
+                     "; a resume may change only " + joined(keys_resume_may_change()) +
+                     " (undo the change, or train a new run with --out)");
+  }
   Trainer trainer(config, dir);
-  trainer.load_checkpoint(checkpoint);
+  trainer.load_checkpoint(checkpoint, sections);
   if (config.run.total_timesteps < trainer.step())
     throw InputError("--steps " + std::to_string(config.run.total_timesteps) + " is below the checkpoint's step " +
                      std::to_string(trainer.step()));
@@ -729,6 +761,14 @@ TrainOutcome train_in_memory(const TrainConfig& config) {
   Trainer trainer(config, RunDirectory());
   trainer.start_fresh();
   return trainer.run();
+}
+
+std::vector<std::string> config_changes_since_checkpoint(const std::string& run_dir, const TrainConfig& config) {
+  const std::string checkpoint = latest_checkpoint(run_dir);
+  if (!fs::exists(checkpoint)) return {};
+  const Sections sections = read_sections(checkpoint, kCheckpointMagic);
+  check_checkpoint_format(sections, checkpoint);
+  return changes_since(sections, config);
 }
 
 RunCounters read_checkpoint_counters(const std::string& path) {

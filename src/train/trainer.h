@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "safety/shield.h"
 #include "train/config.h"
@@ -45,6 +46,12 @@ void request_stop();
 
 // Path of a run's latest checkpoint.
 std::string latest_checkpoint(const std::string& run_dir);
+// The keys ("table.key (old -> new)") in which `config` differs from the
+// config `run_dir`'s checkpoint was trained with, but for those a resume may
+// change (train/config.h: keys_resume_may_change); none when the run has no
+// checkpoint. resume() refuses a run whose config.toml shows any. Throws
+// InputError when the checkpoint is corrupt or of another version.
+std::vector<std::string> config_changes_since_checkpoint(const std::string& run_dir, const TrainConfig& config);
 
 }  // namespace sarad::train
 

@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "base/error.h"
 #include "base/files.h"
@@ -94,6 +95,42 @@ TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {
   EXPECT_NE(r.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << r.out;
   EXPECT_EQ(fs::last_write_time(first), finished_at);
   for (int s = 0; s < 3; ++s) EXPECT_TRUE(fs::exists(out + "/dqn/seed" + std::to_string(s) + "/summary.json"));
+}
+
+// A run keeps the config it was trained with: re-running the experiment
+// after its variant's config changed is refused, naming the run and the
+// keys (the run is not retrained); a change of an output or logging key is
+// not a change of the run.
+TEST(Experiment, ARerunOverARunWhoseConfigChangedIsRefused) {
+  TempDir dir;
+  const std::string out = dir.file("exp"), configs = dir.file("configs");
+  fs::create_directories(configs);
+  const std::string original = testing::read_text(std::string(SARAD_SOURCE) + "/configs/dqn.toml");
+  const auto write_config = [&](const std::string& from, const std::string& to) {
+    std::string text = original;
+    if (!from.empty()) {
+      const size_t at = text.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      text.replace(at, from.size(), to);
+    }
+    std::ofstream(configs + "/dqn.toml") << text;
+  };
+  write_config("", "");
+  const std::vector<std::string> args = {"experiment", "--variants", "dqn", "--seeds", "1", "--steps", "600", "--jobs", "1",
+                                         "--per-class", "300", "--eval-episodes", "2", "--configs", configs, "--out", out};
+  const testing::RunResult first = testing::run_sarad(args);
+  ASSERT_EQ(first.exit_code, 0) << first.err << first.out;
+  const std::string summary = out + "/dqn/seed0/summary.json";
+  const auto finished_at = fs::last_write_time(summary);
+  write_config("gamma = 0.9\n", "gamma = 0.5\n");
+  testing::expect_input_error(args, "agent.gamma (0.9 -> 0.5)");
+  const testing::RunResult refused = testing::run_sarad(args);
+  EXPECT_NE(refused.err.find("dqn seed 0"), std::string::npos) << refused.err;
+  EXPECT_EQ(fs::last_write_time(summary), finished_at);
+  write_config("log_interval = 10000\n", "log_interval = 500\n");
+  const testing::RunResult again = testing::run_sarad(args);
+  ASSERT_EQ(again.exit_code, 0) << again.err << again.out;
+  EXPECT_NE(again.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << again.out;
 }
 
 // --set goes to every run of the plan (before the plan's own settings) and

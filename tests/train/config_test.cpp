@@ -2,6 +2,7 @@
 // resolved config.toml round trip.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -180,6 +181,26 @@ TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
   EXPECT_TRUE(again.agent.discriminator);
   EXPECT_EQ(again.expert.rule.min_gap, 12.5);
   EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
+}
+
+// A resume compares the config it is given with the checkpoint's: every
+// changed key is named with both values, but for those a resume may change.
+TEST(TrainConfigTest, ChangedKeysAreNamedButThoseAResumeMayChange) {
+  const std::string before = to_toml(parse(""));
+  EXPECT_TRUE(changed_config_keys(before, before).empty());
+  EXPECT_TRUE(changed_config_keys(before, to_toml(parse(to_toml(parse(""))))).empty()) << "the round trip changes nothing";
+  const std::string after = to_toml(parse("", {"agent.gamma=0.5", "env.lanes_count=3", "agent.net_arch=[64]",
+                                               "run.total_timesteps=99", "run.log_interval=7", "run.checkpoint_interval=5",
+                                               "run.summary_window=9", "agent.expert_final_eps=0.1"}));
+  const std::vector<std::string> changed = changed_config_keys(before, after);
+  ASSERT_EQ(changed.size(), 4u) << ::testing::PrintToString(changed);
+  EXPECT_EQ(changed[0], "agent.gamma (0.9 -> 0.5)");
+  EXPECT_EQ(changed[1].rfind("agent.net_arch (", 0), 0u) << changed[1];
+  EXPECT_EQ(changed[2], "env.lanes_count (4 -> 3)");
+  EXPECT_EQ(changed[3], "agent.expert_final_eps (unset -> 0.1)");
+  for (const char* key : {"run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "llm.decision_log"})
+    EXPECT_NE(std::find(keys_resume_may_change().begin(), keys_resume_may_change().end(), key), keys_resume_may_change().end()) << key;
+  EXPECT_THROW(changed_config_keys("not = [toml", before), InputError);
 }
 
 TEST(TrainConfigTest, TheShieldThresholdIsANumberOrValidated) {

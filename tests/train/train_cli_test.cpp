@@ -88,6 +88,43 @@ TEST(ResumeTest, SigintEndsCleanlyWithACheckpoint) { expect_clean_stop_on(SIGINT
 
 TEST(ResumeTest, SigtermEndsCleanlyWithACheckpoint) { expect_clean_stop_on(SIGTERM); }
 
+// The checkpoint records the config it was trained with: a resume on an
+// edited config.toml is refused naming the changed keys (nothing in the run
+// is touched); the total steps and the output and logging keys may change.
+TEST(ResumeTest, AChangedConfigIsRefusedNamingTheKeys) {
+  testing::TempDir dir;
+  const std::string run = dir.file("run");
+  ASSERT_EQ(run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "600", "--set",
+                       "run.checkpoint_interval=300", "--out", run})
+                .exit_code,
+            0);
+  const std::string trained = testing::read_text(run + "/config.toml");
+  const auto edited = [&](const std::vector<std::pair<std::string, std::string>>& edits) {
+    std::string text = trained;
+    for (const auto& [from, to] : edits) {
+      const size_t at = text.find(from);
+      EXPECT_NE(at, std::string::npos) << from;
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+    }
+    std::ofstream(run + "/config.toml") << text;
+  };
+  edited({{"gamma = 0.9\n", "gamma = 0.5\n"}, {"learning_starts = 200\n", "learning_starts = 100\n"}});
+  const std::string episodes = testing::read_text(run + "/episodes.csv");
+  expect_input_error({"train", "--resume", run, "--steps", "900"}, "agent.gamma (0.9 -> 0.5)");
+  const auto refused = run_sarad({"train", "--resume", run, "--steps", "900"});
+  EXPECT_NE(refused.err.find("agent.learning_starts (200 -> 100)"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("config.toml"), std::string::npos) << refused.err;
+  EXPECT_EQ(testing::read_text(run + "/episodes.csv"), episodes);
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["steps"], 600);
+  // what may change on resume: the steps (--steps or the file), the output and logging keys
+  edited({{"log_interval = 10000\n", "log_interval = 100\n"}, {"summary_window = 80000\n", "summary_window = 200\n"},
+          {"checkpoint_interval = 300\n", "checkpoint_interval = 200\n"}, {"total_timesteps = 600\n", "total_timesteps = 700\n"}});
+  const auto resumed = run_sarad({"train", "--resume", run});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["steps"], 700);
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["window_steps"], 200);
+}
+
 TEST(TrainCliTest, BadConfigsAreNamed) {
   testing::TempDir dir;
   std::ofstream(dir.file("typo.toml")) << "[agent]\nlearning_rat = 0.001\n";
