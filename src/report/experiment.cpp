@@ -22,6 +22,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
+#include "base/lock.h"
 #include "base/process.h"
 #include "base/progress.h"
 #include "llm/cache.h"
@@ -395,6 +396,18 @@ void run_experiment(const ExperimentOptions& o, const std::string& backend, cons
   if (backend == "slurm") check_slurm_submission(o.out, slurm);
   const double start = now_s();
   const Plan unfitted = make_plan(o, false);
+  // one experiment at a time in OUT (its lock file, base/lock.h), held to
+  // the end: the runs lock their own directories, a Slurm array's tasks
+  // (run_task) and stages take no lock of OUT, --status only reads
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) throw EnvironmentError(o.out + ": cannot create (" + ec.message() + ")");
+  DirectoryLock lock;
+  long holder = 0;
+  if (!lock.try_lock(o.out, "experiment.lock", &holder))
+    throw InputError(o.out + ": in use by another sarad experiment (pid " +
+                     (holder > 0 ? std::to_string(holder) : "unknown") + "); see its runs with: sarad experiment --status " +
+                     o.out);
   save_plan(unfitted);  // refuses another plan in OUT before anything is fitted or run
   check_runs_unchanged(unfitted);
   if (backend == "slurm") {

@@ -6,13 +6,17 @@
 //   train.log          progress and events (also on stderr)
 //   shield.jsonl, decisions.jsonl, reflections.jsonl   one line per event
 //   checkpoints/latest.ckpt   everything needed to continue exactly
+//   train.lock         the lock of the process training it (base/lock.h), its pid
 //
 // Appends are checked: a full disk, a file-size limit or an unwritable
 // directory throws EnvironmentError naming the file, so no row is dropped
 // silently. A RunDirectory without a path (benchmarks) writes nothing.
 #pragma once
 
+#include <memory>
 #include <string>
+
+#include "base/lock.h"
 
 namespace sarad::train {
 
@@ -21,9 +25,14 @@ class RunDirectory {
   RunDirectory() = default;  // no files
   explicit RunDirectory(std::string path) : path_(std::move(path)) {}
 
-  // Creates `path` for a new run. Throws InputError when it holds a run or
-  // is not a directory, EnvironmentError when it cannot be created.
+  // Creates `path` for a new run and locks it (lock()). Throws InputError
+  // when it holds a run, is not a directory or is locked, EnvironmentError
+  // when it cannot be created.
   static RunDirectory create(const std::string& path);
+  // Takes the run's lock (train.lock) for as long as this object or a copy
+  // of it lives, so that one process at a time trains in it. Throws
+  // InputError naming the holder's pid when another process holds it.
+  void lock();
 
   bool has_files() const { return !path_.empty(); }
   const std::string& path() const { return path_; }
@@ -37,6 +46,7 @@ class RunDirectory {
 
  private:
   std::string path_;
+  std::shared_ptr<DirectoryLock> lock_;  // shared by the copies (the trainer's)
 };
 
 }  // namespace sarad::train

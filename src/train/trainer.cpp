@@ -718,10 +718,11 @@ void drop_lines_after(const std::string& path, int64_t step) {
 }  // namespace
 
 TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_timesteps) {
-  const RunDirectory dir(run_dir);
+  RunDirectory dir(run_dir);
   const std::string config_path = dir.file("config.toml");
   if (!fs::exists(config_path) || !fs::exists(dir.file("episodes.csv")))
     throw InputError(run_dir + ": not a run directory (no config.toml / episodes.csv)");
+  dir.lock();  // one process at a time continues it
   const std::string checkpoint = dir.latest_checkpoint();
   if (!fs::exists(checkpoint)) throw InputError(checkpoint + ": missing; the run has no checkpoint to resume from");
   const Sections sections = read_sections(checkpoint, kCheckpointMagic);

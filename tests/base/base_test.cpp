@@ -1,5 +1,5 @@
 // base: the error kinds of file writes, appends that leave no partial line,
-// and the progress line's ETA.
+// the directory lock and the progress line's ETA.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
@@ -9,6 +9,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
+#include "base/lock.h"
 #include "base/progress.h"
 #include "test_util.h"
 
@@ -53,6 +54,36 @@ TEST(Files, WriteErrorsAreInputOrEnvironmentByTheirCause) {
   EXPECT_THROW(append_file(dir.file("missing/x.csv"), "1\n"), InputError);
   with_file_size_limit(4, [&] { EXPECT_THROW(write_file_atomic(dir.file("big.json"), "0123456789"), EnvironmentError); });
   EXPECT_FALSE(std::filesystem::exists(dir.file("big.json")));  // nothing half-written
+}
+
+// flock(2) locks belong to an open file: a second try, even from this
+// process, is refused with the holder's pid until the first is released; a
+// child forked and exec'd does not hold it; a missing directory is bad input.
+TEST(DirectoryLock, OneHolderAtATimeNamedByItsPid) {
+  testing::TempDir dir;
+  DirectoryLock first, second;
+  long holder = 0;
+  ASSERT_TRUE(first.try_lock(dir.path(), "x.lock", &holder));
+  EXPECT_TRUE(first.held());
+  EXPECT_FALSE(second.try_lock(dir.path(), "x.lock", &holder));
+  EXPECT_FALSE(second.held());
+  EXPECT_EQ(holder, ::getpid());
+  EXPECT_EQ(testing::read_text(dir.file("x.lock")), std::to_string(::getpid()) + "\n");
+  EXPECT_NE(std::system(("flock -n " + dir.file("x.lock") + " true").c_str()), 0) << "another process took it";
+  const pid_t child = ::fork();  // exec'd while the lock is held: it must not keep it
+  if (child == 0) {
+    ::execlp("sleep", "sleep", "5", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::usleep(300000);  // until it has exec'd (before, its copy of the descriptor holds the lock too)
+  first.release();
+  EXPECT_TRUE(second.try_lock(dir.path(), "x.lock", &holder)) << "the exec'd child holds the lock";
+  ::kill(child, SIGKILL);
+  testing::wait_exit(child);
+  DirectoryLock moved = std::move(second);
+  EXPECT_TRUE(moved.held());
+  EXPECT_FALSE(first.try_lock(dir.path(), "x.lock", &holder));
+  EXPECT_THROW(first.try_lock(dir.file("missing"), "x.lock", &holder), InputError);
 }
 
 TEST(Progress, EtaTextScalesItsUnit) {

@@ -8,6 +8,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
+#include "base/lock.h"
 #include "report/crashes.h"
 #include "report/experiment.h"
 #include "report/plan.h"
@@ -90,6 +91,8 @@ TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {
   ::kill(pid, SIGKILL);  // its training children die with it
   testing::wait_exit(pid);
   const auto finished_at = fs::last_write_time(first);
+  // the killed experiment's lock file stays, its pid in it: it does not block the re-run
+  EXPECT_EQ(testing::read_text(out + "/experiment.lock"), std::to_string(pid) + "\n");
   const testing::RunResult r = testing::run_sarad(args);
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << r.out;
@@ -131,6 +134,34 @@ TEST(Experiment, ARerunOverARunWhoseConfigChangedIsRefused) {
   const testing::RunResult again = testing::run_sarad(args);
   ASSERT_EQ(again.exit_code, 0) << again.err << again.out;
   EXPECT_NE(again.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << again.out;
+}
+
+// One experiment at a time in a folder (its experiment.lock, held with
+// flock): a second is refused at once, naming the holder's pid and
+// --status, which works while the first runs (it only reads).
+TEST(Experiment, ASecondExperimentInTheSameFolderIsRefusedNamingTheHolder) {
+  TempDir dir;
+  ExperimentOptions o;
+  o.variants = "dqn";
+  o.seeds = 1;
+  o.steps = 300;
+  o.eval_episodes = 2;
+  o.configs = std::string(SARAD_SOURCE) + "/configs";
+  o.out = dir.file("exp");
+  save_plan(make_plan(o, /*fit_missing=*/false));
+  DirectoryLock lock;
+  long holder = 0;
+  ASSERT_TRUE(lock.try_lock(o.out, "experiment.lock", &holder));
+  const std::vector<std::string> args = {"experiment", "--variants", "dqn", "--seeds", "1", "--steps", "300",
+                                         "--eval-episodes", "2", "--configs", o.configs, "--out", o.out};
+  const std::string pid = "pid " + std::to_string(::getpid());
+  testing::expect_input_error(args, "in use by another sarad experiment (" + pid + ")");
+  const testing::RunResult refused = testing::run_sarad(args);
+  EXPECT_NE(refused.err.find("sarad experiment --status " + o.out), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(o.out + "/dqn")) << "the second experiment trained";
+  const testing::RunResult status = testing::run_sarad({"experiment", "--status", o.out});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_NE(status.out.find("0/1 runs done"), std::string::npos) << status.out;
 }
 
 // --set goes to every run of the plan (before the plan's own settings) and

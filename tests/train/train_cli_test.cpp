@@ -5,6 +5,7 @@
 #include <csignal>
 #include <nlohmann/json.hpp>
 
+#include "base/lock.h"
 #include "test_util.h"
 
 namespace sarad {
@@ -183,6 +184,57 @@ TEST(TrainCliTest, ExistingRunIsNeverOverwritten) {
   const std::string before = testing::read_text(dir.file("run/episodes.csv"));
   expect_input_error({"train", "--steps", "300", "--out", dir.file("run")}, "already holds a run; use --resume");
   EXPECT_EQ(testing::read_text(dir.file("run/episodes.csv")), before);
+}
+
+// One process at a time trains in a run directory (its train.lock, held
+// with flock): another is refused at once, naming the holder's pid; a lock
+// file a dead process left (its pid written, no flock held) does not block.
+TEST(TrainCliTest, ARunDirectoryInUseIsRefusedNamingItsHolder) {
+  testing::TempDir dir;
+  const std::string run = dir.file("run"), fresh = dir.file("fresh");
+  ASSERT_EQ(run_sarad({"train", "--steps", "300", "--out", run}).exit_code, 0);
+  const std::string pid = "pid " + std::to_string(::getpid());
+  {
+    DirectoryLock lock, fresh_lock;
+    long holder = -1;
+    ASSERT_TRUE(lock.try_lock(run, "train.lock", &holder));
+    std::filesystem::create_directories(fresh);
+    ASSERT_TRUE(fresh_lock.try_lock(fresh, "train.lock", &holder));
+    const std::string episodes = testing::read_text(run + "/episodes.csv");
+    expect_input_error({"train", "--resume", run, "--steps", "400"}, "in use by another sarad train (" + pid + ")");
+    EXPECT_EQ(testing::read_text(run + "/episodes.csv"), episodes);
+    expect_input_error({"train", "--steps", "300", "--out", fresh}, pid);
+    EXPECT_FALSE(std::filesystem::exists(fresh + "/config.toml"));
+    DirectoryLock again;
+    EXPECT_FALSE(again.try_lock(run, "train.lock", &holder));
+    EXPECT_EQ(holder, ::getpid());
+  }
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  testing::wait_exit(dead);
+  std::ofstream(run + "/train.lock") << dead << "\n";
+  const auto resumed = run_sarad({"train", "--resume", run, "--steps", "400"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["steps"], 400);
+  EXPECT_NE(testing::read_text(run + "/train.lock"), std::to_string(dead) + "\n");
+}
+
+// Two runs started on one directory at the same moment: one trains, the
+// other is refused (it never writes into the first one's files).
+TEST(TrainCliTest, TwoRunsStartedTogetherOnOneDirectoryTrainOnce) {
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    testing::TempDir dir;
+    std::filesystem::create_directories(dir.file("a"));
+    std::filesystem::create_directories(dir.file("b"));
+    const std::vector<std::string> args = {"train", "--steps", "300", "--out", dir.file("run")};
+    const pid_t first = testing::spawn_sarad(args, dir.file("a")), second = testing::spawn_sarad(args, dir.file("b"));
+    const int a = testing::wait_exit(first), b = testing::wait_exit(second);
+    EXPECT_EQ((a == 0) + (b == 0), 1) << a << " " << b << "\n" << testing::read_text(dir.file("a/spawn.err"))
+                                      << testing::read_text(dir.file("b/spawn.err"));
+    EXPECT_EQ(std::min(a, b), 0);
+    EXPECT_EQ(std::max(a, b), 2);
+    EXPECT_EQ(json::parse(testing::read_text(dir.file("run/summary.json")))["steps"], 300);
+  }
 }
 
 TEST(TrainCliTest, BadResumeTargetsAreNamed) {
