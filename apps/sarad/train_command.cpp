@@ -63,12 +63,9 @@ int run_train(const TrainOptions& o) {
   request.seed = o.seed;
   request.llm = o.llm;
   const train::TrainConfig config = train::resolve_train_request(request);
-  std::string out = o.out;
-  if (out.empty()) {
-    const std::string name = o.config.empty() ? "dqn" : fs::path(o.config).stem().string();
-    out = "runs/" + name + "-seed" + std::to_string(config.run.seed);
-  }
-  const auto outcome = train::train(config, out);
+  const train::VariantName variant = train::variant_name(train::variant_of(o.config), config);
+  const std::string out = !o.out.empty() ? o.out : "runs/" + variant.name + "-seed" + std::to_string(config.run.seed);
+  const auto outcome = train::train(config, out, variant);
   print_outcome(outcome, out);
   return outcome.interrupted ? interrupted_status() : 0;
 }

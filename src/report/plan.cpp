@@ -84,20 +84,24 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
     const std::string config_path = o.configs + "/" + variant + ".toml";
     if (!fs::exists(config_path))
       throw InputError("--variants " + variant + ": no " + config_path + " (variants: dqn, sarad-g, sarad-dg, sarad-dgh, sarad-dlh)");
-    const train::TrainConfig config = train::load_train_config(config_path, o.sets);
-    std::string name = variant;
+    train::TrainRequest base;
+    base.config_path = config_path;
+    base.sets = o.sets;
+    if (llm && train::load_train_config(config_path, o.sets).agent.expert_exploration) base.llm = o.llm;
+    // as sarad train resolves it: --llm naming a predictor_model gives sarad-dlh the LLM predictor
+    const train::TrainConfig config = train::resolve_train_request(base);
+    const bool llm_predictor = config.shield.llm_predictor;
+    // no table claims an LLM that was not used: sarad-dlh offline is sarad-dnh (train::variant_name)
+    const std::string name = train::variant_name(variant, config).name;
     // the experiment's own settings come last: they win
     std::vector<std::string> sets = o.sets;
     sets.insert(sets.end(), {"run.learner_threads=1", "run.torch_threads=1"});
     std::string predictor;
-    const bool llm_predictor = variant == "sarad-dlh" && llm && !llm->predictor_model.empty();
     if (config.shield.mode != safety::ShieldMode::kOff) {
       predictor = cached_predictor(o, config.env, config.shield.predictor_kind, fit_missing);
       if (std::find(plan.predictors.begin(), plan.predictors.end(), predictor) == plan.predictors.end())
         plan.predictors.push_back(predictor);
       sets.push_back("shield.predictor=\"" + predictor + "\"");
-      if (llm_predictor) sets.push_back("shield.llm_predictor=true");
-      if (variant == "sarad-dlh" && !llm_predictor) name = "sarad-dnh";  // no table claims an LLM that was not used
     }
     for (int s = 0; s < o.seeds; ++s) {
       Run r;

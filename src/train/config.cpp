@@ -647,8 +647,25 @@ TrainConfig resolve_train_request(const TrainRequest& request) {
     use_llm(&config, request.llm, sets);
     if (!config.agent.expert_exploration)
       throw InputError("--llm " + request.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
+    if (variant_of(request.config_path) == "sarad-dlh" && config.shield.mode != safety::ShieldMode::kOff &&
+        !config.llm.predictor_model.empty())
+      config.shield.llm_predictor = true;
   }
   return config;
+}
+
+std::string variant_of(const std::string& config_path) {
+  return config_path.empty() ? "dqn" : std::filesystem::path(config_path).stem().string();
+}
+
+VariantName variant_name(const std::string& variant, const TrainConfig& config) {
+  if (variant != "sarad-dlh" || config.shield.mode == safety::ShieldMode::kOff || config.shield.llm_predictor)
+    return {variant, ""};
+  const bool neural = config.shield.predictor_kind == "neural";
+  const std::string name = neural ? "sarad-dnh" : "sarad-dgh";
+  return {name, "sarad-dlh without an LLM predictor: the " + std::string(neural ? "neural" : "gbdt-lr") +
+                    " predictor screens, so the run is " + name +
+                    " (--llm FILE naming a predictor_model asks the LLM predictor)"};
 }
 
 const std::vector<std::string>& keys_resume_may_change() {

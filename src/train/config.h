@@ -156,8 +156,27 @@ struct TrainRequest {
   std::string llm;                // --llm: an LLM config, the expert becomes the LLM
 };
 // The config `request` trains: the one way sarad train resolves its flags
-// (the experiment resolves its runs with it too). Throws InputError.
+// (the experiment resolves its runs with it too), sarad-dlh's rule
+// included: with --llm naming a predictor_model its shield asks that model
+// (llm_predictor), as the config's comment says. Throws InputError.
 TrainConfig resolve_train_request(const TrainRequest& request);
+// The variant of a config file: its stem (configs/sarad-dlh.toml:
+// "sarad-dlh"), "dqn" for the embedded defaults.
+std::string variant_of(const std::string& config_path);
+
+// What a run of variant `variant` (variant_of its config) with `config` is
+// called in its log, summary.json, its default run directory and the
+// experiment's tables, and why when that is not `variant`. The one rule,
+// for train and experiment alike: sarad-dlh is the variant of the LLM
+// collision predictor; one whose shield does not ask an LLM (no
+// llm_predictor: no --llm naming a predictor_model) is screened by its
+// predictor file alone and is named by it, sarad-dnh for the neural file of
+// configs/sarad-dlh.toml (sarad-dgh for a gbdt-lr file).
+struct VariantName {
+  std::string name;
+  std::string note;  // "" when name is the variant
+};
+VariantName variant_name(const std::string& variant, const TrainConfig& config);
 
 // The keys a resumed run may change: how long it runs and what it writes
 // (checkpoints, the log, summary.json's window, the decision log), never

@@ -147,6 +147,7 @@ class Trainer {
   }
 
   TrainOutcome run();
+  void set_variant(const VariantName& variant) { variant_ = variant; }
   void save_checkpoint();
   void load_checkpoint(const std::string& path, const Sections& sections);
   int64_t step() const { return counts_.step; }
@@ -172,6 +173,7 @@ class Trainer {
   void write_summary(bool interrupted, double seconds) const;
 
   const TrainConfig config_;
+  VariantName variant_;  // as summary.json names the run ("" when not known: a checkpoint of before)
   const RunDirectory dir_;
   sim::VecEnv envs_;  // the n_envs envs, stepped in lockstep rounds
   std::vector<EnvSlot> slots_;
@@ -515,6 +517,8 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
       {"grad_steps_per_s", counts_.grad_steps / std::max(all_seconds, 1e-9)},
       {"exploration", config_.agent.expert_exploration ? "expert" : "random"},
   };
+  if (!variant_.name.empty()) out["variant"] = variant_.name;
+  if (!variant_.note.empty()) out["variant_note"] = variant_.note;
   if (imitation_) out["imitation"] = json::parse(imitation_->summary_json());
   if (expert_) {
     out["expert"] = json::parse(tally_.to_json());
@@ -549,6 +553,7 @@ void Trainer::save_checkpoint() {
   Sections s;
   s["format"] = kCheckpointFormat;
   s["config"] = to_toml(config_);
+  if (!variant_.name.empty()) s["variant.v1"] = json{{"name", variant_.name}, {"note", variant_.note}}.dump();
   const double now = now_seconds();
   TrainerCounts counts = counts_;
   counts.prior_seconds += now - session_start_;
@@ -673,6 +678,14 @@ void Trainer::load_checkpoint(const std::string& path, const Sections& s) {
     }
     if (imitation_) imitation_->load(s);
     if (memory_) memory_->load(s, counts_.step);
+    if (s.count("variant.v1")) {  // checkpoints of before it keep no name
+      try {
+        const json v = json::parse(s.at("variant.v1"));
+        variant_ = {v.at("name").get<std::string>(), v.at("note").get<std::string>()};
+      } catch (const json::exception&) {
+        throw CorruptData("variant section");
+      }
+    }
   } catch (const CorruptData& e) {
     throw InputError(path + ": corrupt (" + e.what() + ")");
   }
@@ -684,11 +697,13 @@ void request_stop() { g_stop.store(true); }
 
 std::string latest_checkpoint(const std::string& run_dir) { return RunDirectory(run_dir).latest_checkpoint(); }
 
-TrainOutcome train(const TrainConfig& config, const std::string& run_dir) {
+TrainOutcome train(const TrainConfig& config, const std::string& run_dir, const VariantName& variant) {
   const RunDirectory dir = RunDirectory::create(run_dir);
   write_file_atomic(dir.file("config.toml"), to_toml(config));
   write_file_atomic(dir.file("episodes.csv"), episodes_csv_header() + "\n");
+  if (!variant.note.empty()) dir.log("variant " + variant.name + ": " + variant.note);
   Trainer trainer(config, dir);
+  trainer.set_variant(variant);
   trainer.start_fresh();
   return trainer.run();
 }

@@ -31,8 +31,10 @@ struct TrainOutcome {
 // Starts a run in `run_dir`, which must not hold a run already. Throws
 // InputError (nothing in an existing directory is touched), or
 // EnvironmentError when a file cannot be written (the run stops there; its
-// last checkpoint stays).
-TrainOutcome train(const TrainConfig& config, const std::string& run_dir);
+// last checkpoint stays). `variant` (train/config.h: variant_name) goes
+// into summary.json, and its note, when there is one, on the first line of
+// train.log; the checkpoint keeps both for a resume.
+TrainOutcome train(const TrainConfig& config, const std::string& run_dir, const VariantName& variant = {});
 // Continues the run in `run_dir` from its last checkpoint, optionally with a
 // new step budget. Throws InputError when it is not a run or the checkpoint
 // is missing or corrupt.

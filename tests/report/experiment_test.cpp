@@ -164,6 +164,21 @@ TEST(Experiment, ASecondExperimentInTheSameFolderIsRefusedNamingTheHolder) {
   EXPECT_NE(status.out.find("0/1 runs done"), std::string::npos) << status.out;
 }
 
+// sarad-dlh without an LLM is sarad-dnh in the experiment as in sarad train
+// (train::variant_name, the one rule).
+TEST(ExperimentPlan, SaradDlhOfflineIsSaradDnh) {
+  TempDir dir;
+  ExperimentOptions o;
+  o.variants = "sarad-dlh";
+  o.seeds = 1;
+  o.configs = std::string(SARAD_SOURCE) + "/configs";
+  o.out = dir.file("exp");
+  const Plan plan = make_plan(o, /*fit_missing=*/false);
+  ASSERT_EQ(plan.runs.size(), 1u);
+  EXPECT_EQ(plan.runs[0].name, "sarad-dnh");
+  EXPECT_EQ(plan.runs[0].dir, o.out + "/sarad-dnh/seed0");
+}
+
 // --set goes to every run of the plan (before the plan's own settings) and
 // is part of the experiment's identity; a bad key fails before any run.
 TEST(ExperimentPlan, SetsReachEveryRunAndNameTheExperiment) {

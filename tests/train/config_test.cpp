@@ -203,6 +203,27 @@ TEST(TrainConfigTest, ChangedKeysAreNamedButThoseAResumeMayChange) {
   EXPECT_THROW(changed_config_keys("not = [toml", before), InputError);
 }
 
+// The one rule of sarad-dlh's name (train and experiment): without an LLM
+// predictor it is named by its predictor file; with one it is sarad-dlh.
+TEST(TrainConfigTest, SaradDlhWithoutAnLlmPredictorIsNamedByItsPredictor) {
+  const std::string dlh_path = std::string(SARAD_SOURCE) + "/configs/sarad-dlh.toml";
+  EXPECT_EQ(variant_of(dlh_path), "sarad-dlh");
+  EXPECT_EQ(variant_of(""), "dqn");
+  const TrainConfig dlh = load_train_config(dlh_path, {});
+  const VariantName offline = variant_name("sarad-dlh", dlh);
+  EXPECT_EQ(offline.name, "sarad-dnh");
+  EXPECT_NE(offline.note.find("sarad-dlh without an LLM predictor: the neural predictor"), std::string::npos) << offline.note;
+  TrainConfig online = dlh;
+  online.shield.llm_predictor = true;
+  EXPECT_EQ(variant_name("sarad-dlh", online).name, "sarad-dlh");
+  EXPECT_EQ(variant_name("sarad-dlh", online).note, "");
+  TrainConfig gbdt = dlh;
+  gbdt.shield.predictor_kind = "gbdt-lr";
+  EXPECT_EQ(variant_name("sarad-dlh", gbdt).name, "sarad-dgh");
+  EXPECT_EQ(variant_name("sarad-dgh", load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-dgh.toml", {})).name, "sarad-dgh");
+  EXPECT_EQ(variant_name("dqn", parse("")).note, "");
+}
+
 TEST(TrainConfigTest, TheShieldThresholdIsANumberOrValidated) {
   const TrainConfig c = parse("[shield]\nthreshold = 'validated'\n");
   EXPECT_TRUE(c.shield.validated_threshold);

@@ -237,6 +237,40 @@ TEST(TrainCliTest, TwoRunsStartedTogetherOnOneDirectoryTrainOnce) {
   }
 }
 
+// sarad-dlh without an LLM predictor is screened by the neural predictor of
+// its file: it is sarad-dnh, as the experiment names it, on the first line
+// of train.log, in summary.json (also after a resume) and in the default
+// run directory.
+TEST(TrainCliTest, SaradDlhWithoutAnLlmPredictorIsNamedSaradDnh) {
+  testing::TempDir dir;
+  ASSERT_EQ(run_sarad({"collect", "--per-class", "150", "--out", dir.file("data")}).exit_code, 0);
+  const auto fit = run_sarad({"fit-predictor", "--kind", "neural", "--data", dir.file("data"), "--out", dir.file("neural.bin")});
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const auto r = run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-dlh.toml", "--steps", "300",
+                            "--set", "shield.predictor=\"" + dir.file("neural.bin") + "\"", "--set",
+                            "memory.memory_path=\"" + dir.file("memory.sqlite") + "\""},
+                           "cd " + testing::shell_quote(dir.path()) + ";");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string run = dir.file("runs/sarad-dnh-seed0");
+  ASSERT_TRUE(std::filesystem::exists(run + "/summary.json")) << r.out;
+  const std::vector<std::string> log = testing::read_lines(run + "/train.log");
+  ASSERT_FALSE(log.empty());
+  EXPECT_NE(log.front().find("sarad-dnh"), std::string::npos) << log.front();
+  EXPECT_NE(log.front().find("sarad-dlh without an LLM predictor"), std::string::npos) << log.front();
+  for (int session = 0; session < 2; ++session) {
+    const json summary = json::parse(testing::read_text(run + "/summary.json"));
+    EXPECT_EQ(summary["variant"], "sarad-dnh");
+    EXPECT_NE(summary["variant_note"].get<std::string>().find("neural predictor"), std::string::npos) << summary["variant_note"];
+    if (session == 0) ASSERT_EQ(run_sarad({"train", "--resume", run, "--steps", "400"}).exit_code, 0);
+  }
+  // the paper's variants keep their names, without a note
+  const auto dqn = run_sarad({"train", "--steps", "300", "--out", dir.file("dqn")});
+  ASSERT_EQ(dqn.exit_code, 0) << dqn.err;
+  const json summary = json::parse(testing::read_text(dir.file("dqn/summary.json")));
+  EXPECT_EQ(summary["variant"], "dqn");
+  EXPECT_FALSE(summary.contains("variant_note"));
+}
+
 TEST(TrainCliTest, BadResumeTargetsAreNamed) {
   testing::TempDir dir;
   std::filesystem::create_directories(dir.file("empty"));
