@@ -84,20 +84,24 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
     const std::string config_path = o.configs + "/" + variant + ".toml";
     if (!fs::exists(config_path))
       throw InputError("--variants " + variant + ": no " + config_path + " (variants: dqn, sarad-g, sarad-dg, sarad-dgh, sarad-dlh)");
-    const train::TrainConfig config = train::load_train_config(config_path, o.sets);
-    std::string name = variant;
+    train::TrainRequest base;
+    base.config_path = config_path;
+    base.sets = o.sets;
+    if (llm && train::load_train_config(config_path, o.sets).agent.expert_exploration) base.llm = o.llm;
+    // as sarad train resolves it: --llm naming a predictor_model gives sarad-dlh the LLM predictor
+    const train::TrainConfig config = train::resolve_train_request(base);
+    const bool llm_predictor = config.shield.llm_predictor;
+    // no table claims an LLM that was not used: sarad-dlh offline is sarad-dnh (train::variant_name)
+    const std::string name = train::variant_name(variant, config).name;
     // the experiment's own settings come last: they win
     std::vector<std::string> sets = o.sets;
     sets.insert(sets.end(), {"run.learner_threads=1", "run.torch_threads=1"});
     std::string predictor;
-    const bool llm_predictor = variant == "sarad-dlh" && llm && !llm->predictor_model.empty();
     if (config.shield.mode != safety::ShieldMode::kOff) {
       predictor = cached_predictor(o, config.env, config.shield.predictor_kind, fit_missing);
       if (std::find(plan.predictors.begin(), plan.predictors.end(), predictor) == plan.predictors.end())
         plan.predictors.push_back(predictor);
       sets.push_back("shield.predictor=\"" + predictor + "\"");
-      if (llm_predictor) sets.push_back("shield.llm_predictor=true");
-      if (variant == "sarad-dlh" && !llm_predictor) name = "sarad-dnh";  // no table claims an LLM that was not used
     }
     for (int s = 0; s < o.seeds; ++s) {
       Run r;
@@ -106,23 +110,23 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
       r.seed = static_cast<uint64_t>(s);
       r.dir = o.out + "/" + name + "/seed" + std::to_string(s);
       r.predictor = predictor;
+      train::TrainRequest& q = r.request;
+      q.config_path = config_path;
+      q.seed = s;
+      q.steps = o.steps;
+      q.sets = sets;
+      if (config.memory.enabled()) q.sets.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
+      // one response cache per run: SQLite on a network filesystem is unsafe across nodes
+      if (llm && (config.agent.expert_exploration || llm_predictor)) q.sets.push_back("llm.cache_path=\"" + r.dir + "/llm-cache.sqlite\"");
+      if (llm && config.agent.expert_exploration) q.llm = o.llm;
       r.args = {"train", "--config", config_path, "--seed", std::to_string(s), "--steps", std::to_string(o.steps), "--out", r.dir};
-      for (const std::string& set : sets) {
+      for (const std::string& set : q.sets) {
         r.args.push_back("--set");
         r.args.push_back(set);
       }
-      if (config.memory.enabled()) {
-        r.args.push_back("--set");
-        r.args.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
-      }
-      if (llm && (config.agent.expert_exploration || llm_predictor)) {
-        // one response cache per run: SQLite on a network filesystem is unsafe across nodes
-        r.args.push_back("--set");
-        r.args.push_back("llm.cache_path=\"" + r.dir + "/llm-cache.sqlite\"");
-      }
-      if (llm && config.agent.expert_exploration) {
+      if (!q.llm.empty()) {
         r.args.push_back("--llm");
-        r.args.push_back(o.llm);
+        r.args.push_back(q.llm);
       }
       plan.runs.push_back(std::move(r));
     }

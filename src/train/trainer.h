@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "safety/shield.h"
 #include "train/config.h"
@@ -30,8 +31,10 @@ struct TrainOutcome {
 // Starts a run in `run_dir`, which must not hold a run already. Throws
 // InputError (nothing in an existing directory is touched), or
 // EnvironmentError when a file cannot be written (the run stops there; its
-// last checkpoint stays).
-TrainOutcome train(const TrainConfig& config, const std::string& run_dir);
+// last checkpoint stays). `variant` (train/config.h: variant_name) goes
+// into summary.json, and its note, when there is one, on the first line of
+// train.log; the checkpoint keeps both for a resume.
+TrainOutcome train(const TrainConfig& config, const std::string& run_dir, const VariantName& variant = {});
 // Continues the run in `run_dir` from its last checkpoint, optionally with a
 // new step budget. Throws InputError when it is not a run or the checkpoint
 // is missing or corrupt.
@@ -45,6 +48,12 @@ void request_stop();
 
 // Path of a run's latest checkpoint.
 std::string latest_checkpoint(const std::string& run_dir);
+// The keys ("table.key (old -> new)") in which `config` differs from the
+// config `run_dir`'s checkpoint was trained with, but for those a resume may
+// change (train/config.h: keys_resume_may_change); none when the run has no
+// checkpoint. resume() refuses a run whose config.toml shows any. Throws
+// InputError when the checkpoint is corrupt or of another version.
+std::vector<std::string> config_changes_since_checkpoint(const std::string& run_dir, const TrainConfig& config);
 
 }  // namespace sarad::train
 

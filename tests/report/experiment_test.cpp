@@ -4,11 +4,13 @@
 #include <signal.h>
 
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <utility>
 
 #include "base/error.h"
 #include "base/files.h"
+#include "base/lock.h"
 #include "report/crashes.h"
 #include "report/experiment.h"
 #include "report/figure.h"
@@ -110,11 +112,92 @@ TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {
   ::kill(pid, SIGKILL);  // its training children die with it
   testing::wait_exit(pid);
   const auto finished_at = fs::last_write_time(first);
+  // the killed experiment's lock file stays, its pid in it: it does not block the re-run
+  EXPECT_EQ(testing::read_text(out + "/experiment.lock"), std::to_string(pid) + "\n");
   const testing::RunResult r = testing::run_sarad(args);
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   EXPECT_NE(r.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << r.out;
   EXPECT_EQ(fs::last_write_time(first), finished_at);
   for (int s = 0; s < 3; ++s) EXPECT_TRUE(fs::exists(out + "/dqn/seed" + std::to_string(s) + "/summary.json"));
+}
+
+// A run keeps the config it was trained with: re-running the experiment
+// after its variant's config changed is refused, naming the run and the
+// keys (the run is not retrained); a change of an output or logging key is
+// not a change of the run.
+TEST(Experiment, ARerunOverARunWhoseConfigChangedIsRefused) {
+  TempDir dir;
+  const std::string out = dir.file("exp"), configs = dir.file("configs");
+  fs::create_directories(configs);
+  const std::string original = testing::read_text(std::string(SARAD_SOURCE) + "/configs/dqn.toml");
+  const auto write_config = [&](const std::string& from, const std::string& to) {
+    std::string text = original;
+    if (!from.empty()) {
+      const size_t at = text.find(from);
+      ASSERT_NE(at, std::string::npos) << from;
+      text.replace(at, from.size(), to);
+    }
+    std::ofstream(configs + "/dqn.toml") << text;
+  };
+  write_config("", "");
+  const std::vector<std::string> args = {"experiment", "--variants", "dqn", "--seeds", "1", "--steps", "600", "--jobs", "1",
+                                         "--per-class", "300", "--eval-episodes", "2", "--configs", configs, "--out", out};
+  const testing::RunResult first = testing::run_sarad(args);
+  ASSERT_EQ(first.exit_code, 0) << first.err << first.out;
+  const std::string summary = out + "/dqn/seed0/summary.json";
+  const auto finished_at = fs::last_write_time(summary);
+  write_config("gamma = 0.9\n", "gamma = 0.5\n");
+  testing::expect_input_error(args, "agent.gamma (0.9 -> 0.5)");
+  const testing::RunResult refused = testing::run_sarad(args);
+  EXPECT_NE(refused.err.find("dqn seed 0"), std::string::npos) << refused.err;
+  EXPECT_EQ(fs::last_write_time(summary), finished_at);
+  write_config("log_interval = 10000\n", "log_interval = 500\n");
+  const testing::RunResult again = testing::run_sarad(args);
+  ASSERT_EQ(again.exit_code, 0) << again.err << again.out;
+  EXPECT_NE(again.out.find("dqn seed 0: finished before, skipped"), std::string::npos) << again.out;
+}
+
+// One experiment at a time in a folder (its experiment.lock, held with
+// flock): a second is refused at once, naming the holder's pid and
+// --status, which works while the first runs (it only reads).
+TEST(Experiment, ASecondExperimentInTheSameFolderIsRefusedNamingTheHolder) {
+  TempDir dir;
+  ExperimentOptions o;
+  o.variants = "dqn";
+  o.seeds = 1;
+  o.steps = 300;
+  o.eval_episodes = 2;
+  o.configs = std::string(SARAD_SOURCE) + "/configs";
+  o.out = dir.file("exp");
+  save_plan(make_plan(o, /*fit_missing=*/false));
+  DirectoryLock lock;
+  long holder = 0;
+  ASSERT_TRUE(lock.try_lock(o.out, "experiment.lock", &holder));
+  const std::vector<std::string> args = {"experiment", "--variants", "dqn", "--seeds", "1", "--steps", "300",
+                                         "--eval-episodes", "2", "--configs", o.configs, "--out", o.out};
+  const std::string pid = "pid " + std::to_string(::getpid());
+  testing::expect_input_error(args, "in use by another sarad experiment (" + pid + ")");
+  const testing::RunResult refused = testing::run_sarad(args);
+  EXPECT_NE(refused.err.find("sarad experiment --status " + o.out), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(o.out + "/dqn")) << "the second experiment trained";
+  const testing::RunResult status = testing::run_sarad({"experiment", "--status", o.out});
+  EXPECT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_NE(status.out.find("0/1 runs done"), std::string::npos) << status.out;
+}
+
+// sarad-dlh without an LLM is sarad-dnh in the experiment as in sarad train
+// (train::variant_name, the one rule).
+TEST(ExperimentPlan, SaradDlhOfflineIsSaradDnh) {
+  TempDir dir;
+  ExperimentOptions o;
+  o.variants = "sarad-dlh";
+  o.seeds = 1;
+  o.configs = std::string(SARAD_SOURCE) + "/configs";
+  o.out = dir.file("exp");
+  const Plan plan = make_plan(o, /*fit_missing=*/false);
+  ASSERT_EQ(plan.runs.size(), 1u);
+  EXPECT_EQ(plan.runs[0].name, "sarad-dnh");
+  EXPECT_EQ(plan.runs[0].dir, o.out + "/sarad-dnh/seed0");
 }
 
 // --set goes to every run of the plan (before the plan's own settings) and
