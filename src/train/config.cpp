@@ -706,8 +706,13 @@ VariantName variant_name(const std::string& variant, const TrainConfig& config) 
 }
 
 const std::vector<std::string>& keys_resume_may_change() {
-  static const std::vector<std::string> keys = {"run.total_timesteps", "run.checkpoint_interval", "run.log_interval",
-                                                "run.summary_window", "llm.decision_log"};
+  // the budget, the output and logging, and where and how patiently the LLM
+  // server is reached (a local server restarted on another port): nothing the
+  // agent learns from (the model and every sampling key stay fixed)
+  static const std::vector<std::string> keys = {
+      "run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "llm.decision_log",
+      "llm.base_url",        "llm.api_key_env",         "llm.connect_timeout_s", "llm.read_timeout_s", "llm.max_retries",
+      "llm.backoff_initial_s", "llm.backoff_max_s",     "llm.max_in_flight"};
   return keys;
 }
 

@@ -254,14 +254,25 @@ TEST(TrainConfigTest, ChangedKeysAreNamedButThoseAResumeMayChange) {
   EXPECT_TRUE(changed_config_keys(before, to_toml(parse(to_toml(parse(""))))).empty()) << "the round trip changes nothing";
   const std::string after = to_toml(parse("", {"agent.gamma=0.5", "env.lanes_count=3", "agent.net_arch=[64]",
                                                "run.total_timesteps=99", "run.log_interval=7", "run.checkpoint_interval=5",
-                                               "run.summary_window=9", "agent.expert_final_eps=0.1"}));
+                                               "run.summary_window=9", "agent.expert_final_eps=0.1",
+                                               "llm.base_url=\"http://127.0.0.1:9999/v1\""}));
   const std::vector<std::string> changed = changed_config_keys(before, after);
   ASSERT_EQ(changed.size(), 4u) << ::testing::PrintToString(changed);
   EXPECT_EQ(changed[0], "agent.gamma (0.9 -> 0.5)");
   EXPECT_EQ(changed[1].rfind("agent.net_arch (", 0), 0u) << changed[1];
   EXPECT_EQ(changed[2], "env.lanes_count (4 -> 3)");
   EXPECT_EQ(changed[3], "agent.expert_final_eps (unset -> 0.1)");
-  for (const char* key : {"run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "llm.decision_log"})
+  // with an LLM expert the server may move (a restarted local one), the model may not
+  const auto llm_run = [&](const std::string& base_url, const std::string& model) {
+    return to_toml(parse("", {"expert.kind=\"llm\"", "llm.base_url=\"" + base_url + "\"", "llm.model=\"" + model + "\""}));
+  };
+  const std::string llm_before = llm_run("http://127.0.0.1:8080/v1", "gemma");
+  EXPECT_TRUE(changed_config_keys(llm_before, llm_run("http://127.0.0.1:9999/v1", "gemma")).empty());
+  const std::vector<std::string> model = changed_config_keys(llm_before, llm_run("http://127.0.0.1:8080/v1", "qwen"));
+  ASSERT_EQ(model.size(), 1u) << ::testing::PrintToString(model);
+  EXPECT_EQ(model[0], "llm.model ('gemma' -> 'qwen')");
+  for (const char* key : {"run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window",
+                          "llm.decision_log", "llm.base_url", "llm.read_timeout_s"})
     EXPECT_NE(std::find(keys_resume_may_change().begin(), keys_resume_may_change().end(), key), keys_resume_may_change().end()) << key;
   EXPECT_THROW(changed_config_keys("not = [toml", before), InputError);
 }
