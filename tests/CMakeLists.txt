@@ -124,7 +124,8 @@ if(SARAD_LLM_TESTS AND Python_EXECUTABLE)
     add_test(NAME ${name}
              COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/llm/test_real_llm.py
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/llm)
-    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED llm_server RESOURCE_LOCK llm LABELS "${labels}" TIMEOUT 3600
+    # RUN_SERIAL: alone on the CPU (beside other tests a request took 20-40 s instead of 3-5 and timed out)
+    set_tests_properties(${name} PROPERTIES FIXTURES_REQUIRED llm_server RESOURCE_LOCK llm RUN_SERIAL TRUE LABELS "${labels}" TIMEOUT 3600
                          ENVIRONMENT "SARAD_BINARY=$<TARGET_FILE:sarad>;SARAD_LLM_DIR=${SARAD_LLM_DIR};SARAD_LLM_BUDGET=${budget};PYTHONDONTWRITEBYTECODE=1")
   endforeach()
 endif()
