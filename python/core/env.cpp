@@ -163,7 +163,7 @@ void Env::set_state(const std::string& bytes) {
     const std::string config_json = read_string(in, 1 << 20);
     auto env = std::make_unique<sim::HighwayEnv>(config_of(preset, config_json));
     const sim::EnvState state = sim::read_state(in);
-    sim::check_state(state, env->config());
+    sim::check_state(state, env->config(), env->road());
     env->restore(state);
     preset_ = preset;
     env_ = std::move(env);

@@ -109,6 +109,7 @@ class HighwayEnv {
   void restore(const EnvState& state);
   const EnvState& state() const { return state_; }
   const EnvConfig& config() const { return config_; }
+  const RoadNetwork& road() const { return *road_; }
 
   void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
 

@@ -16,6 +16,11 @@
 
 namespace sarad::sim {
 
+// highway-env's Vehicle.MAX_SPEED and MIN_SPEED: the controllers never drive
+// past them, so no state a step produced holds a speed outside.
+inline constexpr double kMaxSpeed = 40;   // [m/s]
+inline constexpr double kMinSpeed = -40;  // [m/s]
+
 struct Vehicle {
   // kinematic state
   double x = 0, y = 0;  // [m] centre

@@ -414,6 +414,28 @@ std::string toml_text(const toml::node& n) {
   return line.substr(line.find(" = ") + 3);
 }
 
+// The leaves of `t` by their dotted names (arrays are leaves), in order.
+void flatten(const toml::table& t, const std::string& prefix, std::vector<std::pair<std::string, const toml::node*>>* out) {
+  for (const auto& [key, node] : t) {
+    const std::string name = prefix + std::string(key.str());
+    if (const auto* sub = node.as_table()) {
+      flatten(*sub, name + ".", out);
+    } else {
+      out->emplace_back(name, &node);
+    }
+  }
+}
+
+// Are two TOML values the same (type and value; arrays element by element)?
+bool same_value(const toml::node& a, const toml::node& b) {
+  if (a.type() != b.type()) return false;
+  return a.visit([&b](const auto& x) {
+    using Node = std::remove_cv_t<std::remove_reference_t<decltype(x)>>;
+    const auto* y = dynamic_cast<const Node*>(&b);
+    return y != nullptr && x == *y;
+  });
+}
+
 template <typename Section>
 void describe(const std::string& table, const std::vector<Key<Section>>& keys, std::vector<ConfigKeyInfo>* out) {
   const toml::table defaults = write_table(Section{}, keys);
@@ -435,6 +457,43 @@ toml::table parse_toml(const std::string& text, const std::string& source) {
     throw InputError(source + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " +
                      std::string(e.description()));
   }
+}
+
+// `over`'s keys on top of `base`: a table merges key by key (so
+// [env.observation] can change one key of its base's), any other value
+// replaces the base's.
+void merge_into(toml::table* base, const toml::table& over) {
+  for (const auto& [key, node] : over) {
+    toml::table* base_table = (*base)[key].as_table();
+    if (base_table && node.is_table()) {
+      merge_into(base_table, *node.as_table());
+    } else {
+      base->insert_or_assign(key, node);
+    }
+  }
+}
+
+// The config `root` read from `source` with its `extends = "FILE"` chain
+// resolved: FILE (relative to the directory of `source`) first, `root`'s
+// keys over it. `chain` holds the files on the way, to name a cycle.
+toml::table resolve_extends(toml::table root, const std::string& source, std::vector<std::string> chain) {
+  const toml::node* extends = root.get("extends");
+  if (extends == nullptr) return root;
+  if (!extends->is_string()) throw InputError(source + ": extends: expected the file name of a config, as a string");
+  const std::filesystem::path base_path =
+      std::filesystem::path(source).parent_path() / std::string(*extends->value<std::string>());
+  const std::string base = base_path.lexically_normal().string();
+  chain.push_back(std::filesystem::path(source).lexically_normal().string());
+  if (std::find(chain.begin(), chain.end(), base) != chain.end()) {
+    std::string cycle;
+    for (const std::string& file : chain) cycle += file + " -> ";
+    throw InputError(source + ": extends " + base + ", a cycle: " + cycle + base);
+  }
+  if (!std::filesystem::exists(base_path)) throw InputError(source + ": extends " + base + ", which does not exist");
+  toml::table merged = resolve_extends(parse_toml(read_file(base), base), base, chain);
+  root.erase("extends");
+  merge_into(&merged, root);
+  return merged;
 }
 
 // The table that declares `key`, in the order a bare --set key is looked up.
@@ -504,7 +563,7 @@ std::string config_reference_markdown() {
 
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source,
                                const std::vector<std::string>& sets) {
-  toml::table root = parse_toml(toml_text, source);
+  toml::table root = resolve_extends(parse_toml(toml_text, source), source, {});
   for (const auto& s : sets) apply_set(&root, s);
   TrainConfig c;
   for (const auto& [key, node] : root) {
@@ -613,6 +672,71 @@ llm::Settings load_llm_settings(const std::string& path, const std::vector<std::
 void use_llm(TrainConfig* config, const std::string& llm_config_path, const std::vector<std::string>& sets) {
   config->llm = load_llm_settings(llm_config_path, sets);
   config->expert.kind = "llm";
+}
+
+TrainConfig resolve_train_request(const TrainRequest& request) {
+  std::vector<std::string> sets = request.sets;
+  if (request.steps > 0) sets.push_back("run.total_timesteps=" + std::to_string(request.steps));
+  if (request.seed >= 0) sets.push_back("run.seed=" + std::to_string(request.seed));
+  TrainConfig config = request.config_path.empty() ? parse_train_config("", "(defaults)", sets)
+                                                   : load_train_config(request.config_path, sets);
+  if (!request.llm.empty()) {
+    use_llm(&config, request.llm, sets);
+    if (!config.agent.expert_exploration)
+      throw InputError("--llm " + request.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
+    if (variant_of(request.config_path) == "sarad-dlh" && config.shield.mode != safety::ShieldMode::kOff &&
+        !config.llm.predictor_model.empty())
+      config.shield.llm_predictor = true;
+  }
+  return config;
+}
+
+std::string variant_of(const std::string& config_path) {
+  return config_path.empty() ? "dqn" : std::filesystem::path(config_path).stem().string();
+}
+
+VariantName variant_name(const std::string& variant, const TrainConfig& config) {
+  if (variant != "sarad-dlh" || config.shield.mode == safety::ShieldMode::kOff || config.shield.llm_predictor)
+    return {variant, ""};
+  const bool neural = config.shield.predictor_kind == "neural";
+  const std::string name = neural ? "sarad-dnh" : "sarad-dgh";
+  return {name, "sarad-dlh without an LLM predictor: the " + std::string(neural ? "neural" : "gbdt-lr") +
+                    " predictor screens, so the run is " + name +
+                    " (--llm FILE naming a predictor_model asks the LLM predictor)"};
+}
+
+const std::vector<std::string>& keys_resume_may_change() {
+  // the budget, the output and logging, and where and how patiently the LLM
+  // server is reached (a local server restarted on another port): nothing the
+  // agent learns from (the model and every sampling key stay fixed)
+  static const std::vector<std::string> keys = {
+      "run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "llm.decision_log",
+      "llm.base_url",        "llm.api_key_env",         "llm.connect_timeout_s", "llm.read_timeout_s", "llm.max_retries",
+      "llm.backoff_initial_s", "llm.backoff_max_s",     "llm.max_in_flight"};
+  return keys;
+}
+
+std::vector<std::string> changed_config_keys(const std::string& before, const std::string& now) {
+  std::vector<std::pair<std::string, const toml::node*>> old_leaves, new_leaves;
+  const toml::table old_root = parse_toml(before, "(the checkpoint's config)"), new_root = parse_toml(now, "(the config)");
+  flatten(old_root, "", &old_leaves);
+  flatten(new_root, "", &new_leaves);
+  const auto find = [](const std::vector<std::pair<std::string, const toml::node*>>& leaves, const std::string& name) {
+    const auto it = std::find_if(leaves.begin(), leaves.end(), [&](const auto& leaf) { return leaf.first == name; });
+    return it == leaves.end() ? nullptr : it->second;
+  };
+  const std::vector<std::string>& may_change = keys_resume_may_change();
+  std::vector<std::string> changed;
+  const auto compare = [&](const std::string& name, const toml::node* was, const toml::node* is) {
+    if (std::find(may_change.begin(), may_change.end(), name) != may_change.end()) return;
+    if (was && is && same_value(*was, *is)) return;
+    changed.push_back(name + " (" + (was ? toml_text(*was) : "unset") + " -> " + (is ? toml_text(*is) : "unset") + ")");
+  };
+  for (const auto& [name, node] : old_leaves) compare(name, node, find(new_leaves, name));
+  for (const auto& [name, node] : new_leaves) {
+    if (!find(old_leaves, name)) compare(name, nullptr, node);
+  }
+  return changed;
 }
 
 std::string to_toml(const TrainConfig& c) {

@@ -147,8 +147,9 @@ class Trainer {
   }
 
   TrainOutcome run();
+  void set_variant(const VariantName& variant) { variant_ = variant; }
   void save_checkpoint();
-  void load_checkpoint(const std::string& path);
+  void load_checkpoint(const std::string& path, const Sections& sections);
   int64_t step() const { return counts_.step; }
 
  private:
@@ -172,6 +173,7 @@ class Trainer {
   void write_summary(bool interrupted, double seconds) const;
 
   const TrainConfig config_;
+  VariantName variant_;  // as summary.json names the run ("" when not known: a checkpoint of before)
   const RunDirectory dir_;
   sim::VecEnv envs_;  // the n_envs envs, stepped in lockstep rounds
   std::vector<EnvSlot> slots_;
@@ -515,6 +517,8 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
       {"grad_steps_per_s", counts_.grad_steps / std::max(all_seconds, 1e-9)},
       {"exploration", config_.agent.expert_exploration ? "expert" : "random"},
   };
+  if (!variant_.name.empty()) out["variant"] = variant_.name;
+  if (!variant_.note.empty()) out["variant_note"] = variant_.note;
   if (imitation_) out["imitation"] = json::parse(imitation_->summary_json());
   if (expert_) {
     out["expert"] = json::parse(tally_.to_json());
@@ -549,6 +553,7 @@ void Trainer::save_checkpoint() {
   Sections s;
   s["format"] = kCheckpointFormat;
   s["config"] = to_toml(config_);
+  if (!variant_.name.empty()) s["variant.v1"] = json{{"name", variant_.name}, {"note", variant_.note}}.dump();
   const double now = now_seconds();
   TrainerCounts counts = counts_;
   counts.prior_seconds += now - session_start_;
@@ -603,11 +608,30 @@ void Trainer::save_checkpoint() {
   write_sections(dir_.latest_checkpoint(), kCheckpointMagic, s);
 }
 
-void Trainer::load_checkpoint(const std::string& path) {
-  const Sections s = read_sections(path, kCheckpointMagic);
+// Throws InputError when `s` (read from `path`) is a checkpoint of another sarad version.
+void check_checkpoint_format(const Sections& s, const std::string& path) {
   if (!s.count("format") || s.at("format") != kCheckpointFormat)
     throw InputError(path + ": a checkpoint of another sarad version (format " + (s.count("format") ? s.at("format") : "1") +
                      ", this sarad reads " + kCheckpointFormat + "); resume it with that version or start the run again");
+}
+
+// The keys of `config` that differ from the config the checkpoint `s` was
+// trained with (its "config" section, to_toml's text), but for those a
+// resume may change. Every checkpoint sarad has written records it (since
+// the first format); one without the record would be resumed unchecked.
+std::vector<std::string> changes_since(const Sections& s, const TrainConfig& config) {
+  if (!s.count("config")) return {};
+  return changed_config_keys(s.at("config"), to_toml(config));
+}
+
+std::string joined(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+void Trainer::load_checkpoint(const std::string& path, const Sections& s) {
+  check_checkpoint_format(s, path);
   try {
     counts_ = read_pod_section<TrainerCounts>(s, "trainer.v1.counts");
     exploration_.load(section_of(s, "exploration.v1.rng"));
@@ -654,6 +678,14 @@ void Trainer::load_checkpoint(const std::string& path) {
     }
     if (imitation_) imitation_->load(s);
     if (memory_) memory_->load(s, counts_.step);
+    if (s.count("variant.v1")) {  // checkpoints of before it keep no name
+      try {
+        const json v = json::parse(s.at("variant.v1"));
+        variant_ = {v.at("name").get<std::string>(), v.at("note").get<std::string>()};
+      } catch (const json::exception&) {
+        throw CorruptData("variant section");
+      }
+    }
   } catch (const CorruptData& e) {
     throw InputError(path + ": corrupt (" + e.what() + ")");
   }
@@ -665,11 +697,13 @@ void request_stop() { g_stop.store(true); }
 
 std::string latest_checkpoint(const std::string& run_dir) { return RunDirectory(run_dir).latest_checkpoint(); }
 
-TrainOutcome train(const TrainConfig& config, const std::string& run_dir) {
+TrainOutcome train(const TrainConfig& config, const std::string& run_dir, const VariantName& variant) {
   const RunDirectory dir = RunDirectory::create(run_dir);
   write_file_atomic(dir.file("config.toml"), to_toml(config));
   write_file_atomic(dir.file("episodes.csv"), episodes_csv_header() + "\n");
+  if (!variant.note.empty()) dir.log("variant " + variant.name + ": " + variant.note);
   Trainer trainer(config, dir);
+  trainer.set_variant(variant);
   trainer.start_fresh();
   return trainer.run();
 }
@@ -699,16 +733,30 @@ void drop_lines_after(const std::string& path, int64_t step) {
 }  // namespace
 
 TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_timesteps) {
-  const RunDirectory dir(run_dir);
+  RunDirectory dir(run_dir);
   const std::string config_path = dir.file("config.toml");
   if (!fs::exists(config_path) || !fs::exists(dir.file("episodes.csv")))
     throw InputError(run_dir + ": not a run directory (no config.toml / episodes.csv)");
+  dir.lock();  // one process at a time continues it
   const std::string checkpoint = dir.latest_checkpoint();
   if (!fs::exists(checkpoint)) throw InputError(checkpoint + ": missing; the run has no checkpoint to resume from");
+  const Sections sections = read_sections(checkpoint, kCheckpointMagic);
+  check_checkpoint_format(sections, checkpoint);
   TrainConfig config = load_train_config(config_path, {});
   if (total_timesteps) config.run.total_timesteps = *total_timesteps;
+  // the run continues the config it was trained with: an edited config.toml is refused
+  if (const std::vector<std::string> changed = changes_since(sections, config); !changed.empty()) {
+    std::string at;
+    try {
+      at = " at step " + std::to_string(read_pod_section<TrainerCounts>(sections, "trainer.v1.counts").step);
+    } catch (const CorruptData&) {
+    }
+    throw InputError(config_path + ": changed since the checkpoint" + at + " was written: " + joined(changed) +
+                     "; a resume may change only " + joined(keys_resume_may_change()) +
+                     " (undo the change, or train a new run with --out)");
+  }
   Trainer trainer(config, dir);
-  trainer.load_checkpoint(checkpoint);
+  trainer.load_checkpoint(checkpoint, sections);
   if (config.run.total_timesteps < trainer.step())
     throw InputError("--steps " + std::to_string(config.run.total_timesteps) + " is below the checkpoint's step " +
                      std::to_string(trainer.step()));
@@ -729,6 +777,14 @@ TrainOutcome train_in_memory(const TrainConfig& config) {
   Trainer trainer(config, RunDirectory());
   trainer.start_fresh();
   return trainer.run();
+}
+
+std::vector<std::string> config_changes_since_checkpoint(const std::string& run_dir, const TrainConfig& config) {
+  const std::string checkpoint = latest_checkpoint(run_dir);
+  if (!fs::exists(checkpoint)) return {};
+  const Sections sections = read_sections(checkpoint, kCheckpointMagic);
+  check_checkpoint_format(sections, checkpoint);
+  return changes_since(sections, config);
 }
 
 RunCounters read_checkpoint_counters(const std::string& path) {

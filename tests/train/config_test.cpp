@@ -2,6 +2,7 @@
 // resolved config.toml round trip.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -27,6 +28,47 @@ std::string error_of(const std::string& text, const std::vector<std::string>& se
     return e.what();
   }
   return "";
+}
+
+// `extends`: the base first, this file's keys over it table by table, then
+// --set; bases extend bases; a cycle, a missing base or a non-string is named.
+TEST(TrainConfigTest, ExtendsReadsTheBaseThenThisFilesKeysThenTheSets) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir.file("bases"));
+  write_file_atomic(dir.file("bases/root.toml"),
+                    "[agent]\ngamma = 0.8\nbatch_size = 16\n[env.observation]\nvehicles_count = 7\n[run]\nseed = 3\n");
+  write_file_atomic(dir.file("bases/middle.toml"), "extends = \"root.toml\"\n[agent]\ngamma = 0.7\n");
+  write_file_atomic(dir.file("child.toml"), "extends = \"bases/middle.toml\"\n[agent]\nlearning_rate = 5e-4\n");
+  const TrainConfig c = load_train_config(dir.file("child.toml"), {"run.seed=9"});
+  EXPECT_EQ(c.agent.dqn.gamma, 0.7);            // middle over root
+  EXPECT_EQ(c.agent.batch_size, 16);            // root's, in a table child also sets
+  EXPECT_EQ(c.agent.dqn.learning_rate, 5e-4);   // child's own
+  EXPECT_EQ(c.env.observation.vehicles_count, 7);  // a nested table of the root
+  EXPECT_EQ(c.run.seed, 9);                     // --set last
+  // the resolved config is the whole config: it loads alone, the same
+  write_file_atomic(dir.file("resolved.toml"), to_toml(c));
+  EXPECT_EQ(to_toml(load_train_config(dir.file("resolved.toml"), {})), to_toml(c));
+
+  write_file_atomic(dir.file("a.toml"), "extends = \"b.toml\"\n");
+  write_file_atomic(dir.file("b.toml"), "extends = \"a.toml\"\n");
+  const auto error = [&](const std::string& file) {
+    try {
+      load_train_config(dir.file(file), {});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("b.toml").find(dir.file("a.toml") + ": extends " + dir.file("b.toml") + ", a cycle: " + dir.file("b.toml") +
+                                 " -> " + dir.file("a.toml") + " -> " + dir.file("b.toml")),
+            std::string::npos)
+      << error("b.toml");
+  write_file_atomic(dir.file("lost.toml"), "extends = \"nowhere.toml\"\n");
+  EXPECT_NE(error("lost.toml").find("lost.toml: extends " + dir.file("nowhere.toml") + ", which does not exist"),
+            std::string::npos)
+      << error("lost.toml");
+  write_file_atomic(dir.file("number.toml"), "extends = 3\n");
+  EXPECT_NE(error("number.toml").find("number.toml: extends: expected the file name of a config"), std::string::npos);
 }
 
 TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
@@ -146,6 +188,28 @@ TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
   }
 }
 
+// The key tables as the docs page shows them: a "|" inside a meaning (e.g.
+// "P(collision | s, a)") is escaped, else Markdown ends the cell there.
+std::string docs_tables(const std::string& markdown) {
+  std::istringstream in(markdown);
+  std::string out, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("| `", 0) == 0 && line.size() > 4) {  // | `key` | `default` | meaning |
+      size_t cell = 0;
+      for (int separators = 0; separators < 2 && cell != std::string::npos; ++separators)
+        cell = line.find(" | ", cell + 1);
+      if (cell != std::string::npos) {
+        std::string meaning = line.substr(cell + 3, line.size() - 2 - (cell + 3));
+        for (size_t at = meaning.find('|'); at != std::string::npos; at = meaning.find('|', at + 2))
+          meaning.insert(at, "\\");
+        line = line.substr(0, cell + 3) + meaning + " |";
+      }
+    }
+    out += line + "\n";
+  }
+  return out;
+}
+
 // The configuration tables of docs/training.md are generated from the key
 // tables (SARAD_UPDATE_DOCS=1 rewrites them after a change of a key).
 TEST(TrainConfigTest, TheDocsTablesAreTheKeyTables) {
@@ -155,7 +219,7 @@ TEST(TrainConfigTest, TheDocsTablesAreTheKeyTables) {
   const size_t from = page.find(begin), to = page.find(end);
   ASSERT_NE(from, std::string::npos) << path << " has no config-keys markers";
   ASSERT_NE(to, std::string::npos) << path << " has no config-keys end marker";
-  const std::string generated = config_reference_markdown();
+  const std::string generated = docs_tables(config_reference_markdown());
   if (std::getenv("SARAD_UPDATE_DOCS")) {
     write_file_atomic(path, page.substr(0, from + begin.size()) + generated + page.substr(to));
     return;
@@ -180,6 +244,58 @@ TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
   EXPECT_TRUE(again.agent.discriminator);
   EXPECT_EQ(again.expert.rule.min_gap, 12.5);
   EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
+}
+
+// A resume compares the config it is given with the checkpoint's: every
+// changed key is named with both values, but for those a resume may change.
+TEST(TrainConfigTest, ChangedKeysAreNamedButThoseAResumeMayChange) {
+  const std::string before = to_toml(parse(""));
+  EXPECT_TRUE(changed_config_keys(before, before).empty());
+  EXPECT_TRUE(changed_config_keys(before, to_toml(parse(to_toml(parse(""))))).empty()) << "the round trip changes nothing";
+  const std::string after = to_toml(parse("", {"agent.gamma=0.5", "env.lanes_count=3", "agent.net_arch=[64]",
+                                               "run.total_timesteps=99", "run.log_interval=7", "run.checkpoint_interval=5",
+                                               "run.summary_window=9", "agent.expert_final_eps=0.1",
+                                               "llm.base_url=\"http://127.0.0.1:9999/v1\""}));
+  const std::vector<std::string> changed = changed_config_keys(before, after);
+  ASSERT_EQ(changed.size(), 4u) << ::testing::PrintToString(changed);
+  EXPECT_EQ(changed[0], "agent.gamma (0.9 -> 0.5)");
+  EXPECT_EQ(changed[1].rfind("agent.net_arch (", 0), 0u) << changed[1];
+  EXPECT_EQ(changed[2], "env.lanes_count (4 -> 3)");
+  EXPECT_EQ(changed[3], "agent.expert_final_eps (unset -> 0.1)");
+  // with an LLM expert the server may move (a restarted local one), the model may not
+  const auto llm_run = [&](const std::string& base_url, const std::string& model) {
+    return to_toml(parse("", {"expert.kind=\"llm\"", "llm.base_url=\"" + base_url + "\"", "llm.model=\"" + model + "\""}));
+  };
+  const std::string llm_before = llm_run("http://127.0.0.1:8080/v1", "gemma");
+  EXPECT_TRUE(changed_config_keys(llm_before, llm_run("http://127.0.0.1:9999/v1", "gemma")).empty());
+  const std::vector<std::string> model = changed_config_keys(llm_before, llm_run("http://127.0.0.1:8080/v1", "qwen"));
+  ASSERT_EQ(model.size(), 1u) << ::testing::PrintToString(model);
+  EXPECT_EQ(model[0], "llm.model ('gemma' -> 'qwen')");
+  for (const char* key : {"run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window",
+                          "llm.decision_log", "llm.base_url", "llm.read_timeout_s"})
+    EXPECT_NE(std::find(keys_resume_may_change().begin(), keys_resume_may_change().end(), key), keys_resume_may_change().end()) << key;
+  EXPECT_THROW(changed_config_keys("not = [toml", before), InputError);
+}
+
+// The one rule of sarad-dlh's name (train and experiment): without an LLM
+// predictor it is named by its predictor file; with one it is sarad-dlh.
+TEST(TrainConfigTest, SaradDlhWithoutAnLlmPredictorIsNamedByItsPredictor) {
+  const std::string dlh_path = std::string(SARAD_SOURCE) + "/configs/sarad-dlh.toml";
+  EXPECT_EQ(variant_of(dlh_path), "sarad-dlh");
+  EXPECT_EQ(variant_of(""), "dqn");
+  const TrainConfig dlh = load_train_config(dlh_path, {});
+  const VariantName offline = variant_name("sarad-dlh", dlh);
+  EXPECT_EQ(offline.name, "sarad-dnh");
+  EXPECT_NE(offline.note.find("sarad-dlh without an LLM predictor: the neural predictor"), std::string::npos) << offline.note;
+  TrainConfig online = dlh;
+  online.shield.llm_predictor = true;
+  EXPECT_EQ(variant_name("sarad-dlh", online).name, "sarad-dlh");
+  EXPECT_EQ(variant_name("sarad-dlh", online).note, "");
+  TrainConfig gbdt = dlh;
+  gbdt.shield.predictor_kind = "gbdt-lr";
+  EXPECT_EQ(variant_name("sarad-dlh", gbdt).name, "sarad-dgh");
+  EXPECT_EQ(variant_name("sarad-dgh", load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-dgh.toml", {})).name, "sarad-dgh");
+  EXPECT_EQ(variant_name("dqn", parse("")).note, "");
 }
 
 TEST(TrainConfigTest, TheShieldThresholdIsANumberOrValidated) {

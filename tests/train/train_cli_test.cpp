@@ -5,6 +5,7 @@
 #include <csignal>
 #include <nlohmann/json.hpp>
 
+#include "base/lock.h"
 #include "test_util.h"
 
 namespace sarad {
@@ -88,6 +89,43 @@ TEST(ResumeTest, SigintEndsCleanlyWithACheckpoint) { expect_clean_stop_on(SIGINT
 
 TEST(ResumeTest, SigtermEndsCleanlyWithACheckpoint) { expect_clean_stop_on(SIGTERM); }
 
+// The checkpoint records the config it was trained with: a resume on an
+// edited config.toml is refused naming the changed keys (nothing in the run
+// is touched); the total steps and the output and logging keys may change.
+TEST(ResumeTest, AChangedConfigIsRefusedNamingTheKeys) {
+  testing::TempDir dir;
+  const std::string run = dir.file("run");
+  ASSERT_EQ(run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/dqn.toml", "--steps", "600", "--set",
+                       "run.checkpoint_interval=300", "--out", run})
+                .exit_code,
+            0);
+  const std::string trained = testing::read_text(run + "/config.toml");
+  const auto edited = [&](const std::vector<std::pair<std::string, std::string>>& edits) {
+    std::string text = trained;
+    for (const auto& [from, to] : edits) {
+      const size_t at = text.find(from);
+      EXPECT_NE(at, std::string::npos) << from;
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+    }
+    std::ofstream(run + "/config.toml") << text;
+  };
+  edited({{"gamma = 0.9\n", "gamma = 0.5\n"}, {"learning_starts = 200\n", "learning_starts = 100\n"}});
+  const std::string episodes = testing::read_text(run + "/episodes.csv");
+  expect_input_error({"train", "--resume", run, "--steps", "900"}, "agent.gamma (0.9 -> 0.5)");
+  const auto refused = run_sarad({"train", "--resume", run, "--steps", "900"});
+  EXPECT_NE(refused.err.find("agent.learning_starts (200 -> 100)"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("config.toml"), std::string::npos) << refused.err;
+  EXPECT_EQ(testing::read_text(run + "/episodes.csv"), episodes);
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["steps"], 600);
+  // what may change on resume: the steps (--steps or the file), the output and logging keys
+  edited({{"log_interval = 10000\n", "log_interval = 100\n"}, {"summary_window = 80000\n", "summary_window = 200\n"},
+          {"checkpoint_interval = 300\n", "checkpoint_interval = 200\n"}, {"total_timesteps = 600\n", "total_timesteps = 700\n"}});
+  const auto resumed = run_sarad({"train", "--resume", run});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["steps"], 700);
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["window_steps"], 200);
+}
+
 TEST(TrainCliTest, BadConfigsAreNamed) {
   testing::TempDir dir;
   std::ofstream(dir.file("typo.toml")) << "[agent]\nlearning_rat = 0.001\n";
@@ -146,6 +184,91 @@ TEST(TrainCliTest, ExistingRunIsNeverOverwritten) {
   const std::string before = testing::read_text(dir.file("run/episodes.csv"));
   expect_input_error({"train", "--steps", "300", "--out", dir.file("run")}, "already holds a run; use --resume");
   EXPECT_EQ(testing::read_text(dir.file("run/episodes.csv")), before);
+}
+
+// One process at a time trains in a run directory (its train.lock, held
+// with flock): another is refused at once, naming the holder's pid; a lock
+// file a dead process left (its pid written, no flock held) does not block.
+TEST(TrainCliTest, ARunDirectoryInUseIsRefusedNamingItsHolder) {
+  testing::TempDir dir;
+  const std::string run = dir.file("run"), fresh = dir.file("fresh");
+  ASSERT_EQ(run_sarad({"train", "--steps", "300", "--out", run}).exit_code, 0);
+  const std::string pid = "pid " + std::to_string(::getpid());
+  {
+    DirectoryLock lock, fresh_lock;
+    long holder = -1;
+    ASSERT_TRUE(lock.try_lock(run, "train.lock", &holder));
+    std::filesystem::create_directories(fresh);
+    ASSERT_TRUE(fresh_lock.try_lock(fresh, "train.lock", &holder));
+    const std::string episodes = testing::read_text(run + "/episodes.csv");
+    expect_input_error({"train", "--resume", run, "--steps", "400"}, "in use by another sarad train (" + pid + ")");
+    EXPECT_EQ(testing::read_text(run + "/episodes.csv"), episodes);
+    expect_input_error({"train", "--steps", "300", "--out", fresh}, pid);
+    EXPECT_FALSE(std::filesystem::exists(fresh + "/config.toml"));
+    DirectoryLock again;
+    EXPECT_FALSE(again.try_lock(run, "train.lock", &holder));
+    EXPECT_EQ(holder, ::getpid());
+  }
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  testing::wait_exit(dead);
+  std::ofstream(run + "/train.lock") << dead << "\n";
+  const auto resumed = run_sarad({"train", "--resume", run, "--steps", "400"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(json::parse(testing::read_text(run + "/summary.json"))["steps"], 400);
+  EXPECT_NE(testing::read_text(run + "/train.lock"), std::to_string(dead) + "\n");
+}
+
+// Two runs started on one directory at the same moment: one trains, the
+// other is refused (it never writes into the first one's files).
+TEST(TrainCliTest, TwoRunsStartedTogetherOnOneDirectoryTrainOnce) {
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    testing::TempDir dir;
+    std::filesystem::create_directories(dir.file("a"));
+    std::filesystem::create_directories(dir.file("b"));
+    const std::vector<std::string> args = {"train", "--steps", "300", "--out", dir.file("run")};
+    const pid_t first = testing::spawn_sarad(args, dir.file("a")), second = testing::spawn_sarad(args, dir.file("b"));
+    const int a = testing::wait_exit(first), b = testing::wait_exit(second);
+    EXPECT_EQ((a == 0) + (b == 0), 1) << a << " " << b << "\n" << testing::read_text(dir.file("a/spawn.err"))
+                                      << testing::read_text(dir.file("b/spawn.err"));
+    EXPECT_EQ(std::min(a, b), 0);
+    EXPECT_EQ(std::max(a, b), 2);
+    EXPECT_EQ(json::parse(testing::read_text(dir.file("run/summary.json")))["steps"], 300);
+  }
+}
+
+// sarad-dlh without an LLM predictor is screened by the neural predictor of
+// its file: it is sarad-dnh, as the experiment names it, on the first line
+// of train.log, in summary.json (also after a resume) and in the default
+// run directory.
+TEST(TrainCliTest, SaradDlhWithoutAnLlmPredictorIsNamedSaradDnh) {
+  testing::TempDir dir;
+  ASSERT_EQ(run_sarad({"collect", "--per-class", "150", "--out", dir.file("data")}).exit_code, 0);
+  const auto fit = run_sarad({"fit-predictor", "--kind", "neural", "--data", dir.file("data"), "--out", dir.file("neural.bin")});
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const auto r = run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/sarad-dlh.toml", "--steps", "300",
+                            "--set", "shield.predictor=\"" + dir.file("neural.bin") + "\"", "--set",
+                            "memory.memory_path=\"" + dir.file("memory.sqlite") + "\""},
+                           "cd " + testing::shell_quote(dir.path()) + ";");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string run = dir.file("runs/sarad-dnh-seed0");
+  ASSERT_TRUE(std::filesystem::exists(run + "/summary.json")) << r.out;
+  const std::vector<std::string> log = testing::read_lines(run + "/train.log");
+  ASSERT_FALSE(log.empty());
+  EXPECT_NE(log.front().find("sarad-dnh"), std::string::npos) << log.front();
+  EXPECT_NE(log.front().find("sarad-dlh without an LLM predictor"), std::string::npos) << log.front();
+  for (int session = 0; session < 2; ++session) {
+    const json summary = json::parse(testing::read_text(run + "/summary.json"));
+    EXPECT_EQ(summary["variant"], "sarad-dnh");
+    EXPECT_NE(summary["variant_note"].get<std::string>().find("neural predictor"), std::string::npos) << summary["variant_note"];
+    if (session == 0) ASSERT_EQ(run_sarad({"train", "--resume", run, "--steps", "400"}).exit_code, 0);
+  }
+  // the paper's variants keep their names, without a note
+  const auto dqn = run_sarad({"train", "--steps", "300", "--out", dir.file("dqn")});
+  ASSERT_EQ(dqn.exit_code, 0) << dqn.err;
+  const json summary = json::parse(testing::read_text(dir.file("dqn/summary.json")));
+  EXPECT_EQ(summary["variant"], "dqn");
+  EXPECT_FALSE(summary.contains("variant_note"));
 }
 
 TEST(TrainCliTest, BadResumeTargetsAreNamed) {
