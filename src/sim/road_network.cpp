@@ -105,6 +105,18 @@ void RoadNetwork::renumber() {
       return x.gap < y.gap;
     });
   }
+  constexpr double kPi = 3.14159265358979323846;
+  sole_lane_radius_.assign(n, 0);
+  for (LaneId a = 0; a < n; ++a) {
+    const double own_reach = lanes_[a].width_at(0) / 2 + kNeighbourMargin;
+    if (lanes_near_[a].size() < 2) {
+      sole_lane_radius_[a] = own_reach;
+      continue;
+    }
+    const double gap = lanes_near_[a][1].gap;
+    const double reach = max_lane_width_ / 2 + kNeighbourMargin;
+    sole_lane_radius_[a] = std::max(std::min({(gap - kPi) / 2, gap - reach, own_reach}), 0.0);
+  }
 }
 
 LaneId RoadNetwork::lane_id(const LaneIndex& index) const {

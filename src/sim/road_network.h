@@ -65,6 +65,13 @@ class RoadNetwork {
   };
   const std::vector<NearbyLane>& lanes_near(LaneId a) const { return lanes_near_[a]; }
   double max_lane_width() const { return max_lane_width_; }  // [m]
+  // Road.neighbour_vehicles counts a vehicle on a lane within this margin [m] of on_lane.
+  static constexpr double kNeighbourMargin = 1;
+  // The |r| [m] below which a point at 0 <= s <= length on lane `a` has `a`
+  // as its closest lane whatever its heading (its distance_with_heading is at
+  // most |r| + pi, another lane's at least gap - |r|), is on `a` within
+  // kNeighbourMargin and on no other lane even within that margin.
+  double sole_lane_radius(LaneId a) const { return sole_lane_radius_[a]; }
   // The lanes beside `id` on its road, left (id - 1) first (side_lanes); count 0..2.
   struct SideLanes {
     LaneId ids[2];
@@ -96,6 +103,7 @@ class RoadNetwork {
   std::vector<int> road_size_;
   std::vector<int> road_of_;  // [LaneId] -> position in roads_
   std::vector<std::vector<NearbyLane>> lanes_near_;  // [LaneId]
+  std::vector<double> sole_lane_radius_;             // [LaneId]
   double max_lane_width_ = 0;
 };
 

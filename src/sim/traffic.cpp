@@ -196,12 +196,6 @@ double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target
   return steering_towards(v, c.r, lane_heading);
 }
 
-void follow_road(const RoadNetwork& road, Vehicle* v) {
-  const Lane& target = road.lane(v->target_lane);
-  const double s = v->target_lane == v->lane ? v->coordinates.s : target.longitudinal(v->position());
-  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position());
-}
-
 double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
 
 int speed_to_index(const std::vector<double>& target_speeds, double speed) {
@@ -261,7 +255,7 @@ Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle
     if (static_cast<int>(k) == self) continue;
     const Vehicle& v = vehicles[k];
     const LaneCoordinates c = l.local_coordinates(v.position());
-    if (!l.on_lane(c, 1)) continue;
+    if (!l.on_lane(c, RoadNetwork::kNeighbourMargin)) continue;
     const double s_v = c.s;
     if (s <= s_v && (n.front == nullptr || s_v <= s_front)) {  // ties: the later vehicle
       s_front = s_v;
@@ -299,6 +293,13 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     lane_list_.assign(static_cast<size_t>(lanes) * n, Entry{0, 0});
   }
   lane_size_.assign(lanes, 0);
+  home_slot_.assign(n, -1);
+  // appends vehicle k at s to the list of `lane`; returns its position there
+  auto append = [&](LaneId lane, double s, int k) {
+    const int slot = lane_size_[lane]++;
+    lane_list_[static_cast<size_t>(lane) * capacity_ + slot] = {s, k};
+    return slot;
+  };
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
   // out sorted by s already and the insertion sort below only checks them.
   for (const int k : order_) {
@@ -310,15 +311,15 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     const LaneId before_move = v.lane;
     const Lane& home_lane = road.lane(before_move);
     const LaneCoordinates home = home_lane.local_coordinates(p);
-    const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
-    const double on_lane_reach = road.max_lane_width() / 2 + 1;
-    // Alone even against the upper bound distance + pi of its distance with heading:
-    // the home lane stays the closest, its angle term is not needed.
-    if (nearby.size() == 1 || nearby[1].gap > std::max(home_lane.distance(home) + kPi, on_lane_reach) + std::fabs(home.r)) {
+    // Alone on its lane: the home lane stays the closest and holds it (on_lane
+    // with the margin), no other lane does.
+    if (std::fabs(home.r) < road.sole_lane_radius(before_move) && 0 <= home.s && home.s <= home_lane.length()) {
       v.coordinates = home;
-      if (home_lane.on_lane(home, 1)) lane_list_[static_cast<size_t>(before_move) * capacity_ + lane_size_[before_move]++] = {home.s, k};
+      home_slot_[k] = append(before_move, home.s, k);
       continue;
     }
+    const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
+    const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
     const double home_distance = home_lane.distance_with_heading(home, v.heading);
     const double reach = std::max(home_distance, on_lane_reach) + std::fabs(home.r);
     double closest = std::numeric_limits<double>::infinity();
@@ -329,13 +330,14 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       const Lane& lane = road.lane(near.id);
       const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
       const double d = near.id == before_move ? home_distance : lane.distance_with_heading(c, v.heading);
+      const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(near.id, c.s, k) : -1;
       // the first minimum in graph order, as RoadNetwork::closest_lane
       if (d < closest || (d == closest && near.id < closest_id)) {
         closest = d;
         closest_id = near.id;
         closest_coordinates = c;
+        home_slot_[k] = slot;
       }
-      if (lane.on_lane(c, 1)) lane_list_[static_cast<size_t>(near.id) * capacity_ + lane_size_[near.id]++] = {c.s, k};
     }
     v.lane = closest_id;
     v.coordinates = closest_coordinates;
@@ -343,11 +345,17 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
   auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
   for (LaneId id = 0; id < lanes; ++id) {
     Entry* list = &lane_list_[static_cast<size_t>(id) * capacity_];
+    bool moved = false;
     for (int k = 1; k < lane_size_[id]; ++k) {
       const Entry item = list[k];
       int at = k;
       for (; at > 0 && before(item, list[at - 1]); --at) list[at] = list[at - 1];
       list[at] = item;
+      moved |= at != k;
+    }
+    if (!moved) continue;
+    for (int k = 0; k < lane_size_[id]; ++k) {
+      if ((*vehicles)[list[k].id].lane == id) home_slot_[list[k].id] = k;
     }
   }
 }
@@ -359,9 +367,15 @@ Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehi
   const Vehicle& me = vehicles[self];
   const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
   Neighbours n;
+  // at: the first entry with s_v >= s, found from self's own entry on its own lane
+  int at = lane == me.lane ? home_slot_[self] : -1;
+  if (at >= 0) {
+    while (at > 0 && list[at - 1].s >= s) --at;
+  } else {
+    at = static_cast<int>(
+        std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
+  }
   // rear: the largest s_v < s, the earliest in road order among equals
-  int at = static_cast<int>(
-      std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
   if (at > 0) {
     int r = at - 1;
     while (r > 0 && list[r - 1].s == list[r].s) --r;

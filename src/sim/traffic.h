@@ -35,7 +35,12 @@ double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target
 // Acceleration command towards the target speed (ControlledVehicle.speed_control).
 double speed_control(const Vehicle& v);
 // At the end of its target lane a vehicle targets the next one (ControlledVehicle.follow_road).
-void follow_road(const RoadNetwork& road, Vehicle* v);
+// Inline: every vehicle checks it at every sub-step, and it rarely holds.
+inline void follow_road(const RoadNetwork& road, Vehicle* v) {
+  const Lane& target = road.lane(v->target_lane);
+  const double s = v->target_lane == v->lane ? v->coordinates.s : target.longitudinal(v->position());
+  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position());
+}
 
 // The ego's meta-action: updates speed index / target speed / target lane.
 void apply_meta_action(const RoadNetwork& road, const std::vector<double>& target_speeds, int action, Vehicle* ego);
@@ -93,6 +98,7 @@ class RoadOrder {
   int capacity_ = 0;              // room per lane list
   std::vector<int> lane_size_;    // [lane]
   std::vector<Entry> lane_list_;  // [lane * capacity_ + k]: by (s, road order)
+  std::vector<int> home_slot_;    // [vehicle]: its position in the list of its own lane, -1 when not on it
 };
 
 // road.act(): every vehicle computes its command from the current state.
