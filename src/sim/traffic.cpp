@@ -31,6 +31,47 @@ double desired_gap(const Vehicle& ego, const Vehicle& front) {
          ego.speed * dv / (2 * std::sqrt(ab));
 }
 
+// 3 (1 - (max(v, 0) / |v0|)^delta), v0 the target speed clipped to the speed
+// limit of ego's lane [m/s^2].
+double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
+  const double v0 = clip(ego.target_speed, 0, road.lane(ego.lane).speed_limit());
+  const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));
+  const double power = ratio == 1 ? 1 : std::pow(ratio, caller.delta);
+  return IdmParams::kComfortAccMax * (1 - power);
+}
+
+// 3 (d* / d)^2 with d* the desired gap and d the lane distance [m/s^2].
+double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego, const Vehicle& front) {
+  const double d = lane_distance(road, ego, front);
+  const double ratio = desired_gap(ego, front) / not_zero(d);
+  return IdmParams::kComfortAccMax * (ratio * ratio);
+}
+
+// steering_control off the centre line or misaligned: the full law, with r
+// the lateral offset from the target lane and lane_heading its heading ahead.
+[[gnu::noinline]] double steering_towards(const Vehicle& v, double r, double lane_heading) {
+  const double lateral_speed_command = -kKpLateral * r;
+  const double heading_command = std::asin(clip(lateral_speed_command / not_zero(v.speed), -1, 1));
+  const double heading_ref = lane_heading + clip(heading_command, -kPi / 4, kPi / 4);
+  const double heading_rate_command = kKpHeading * wrap_to_pi(heading_ref - v.heading);
+  const double slip_angle =
+      std::asin(clip(Road::kVehicleLength / 2 / not_zero(v.speed) * heading_rate_command, -1, 1));
+  const double steering = std::atan(2 * std::tan(slip_angle));
+  return clip(steering, -kMaxSteering, kMaxSteering);
+}
+
+// Steering command towards the centre of `target_lane` (ControlledVehicle.steering_control).
+double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
+  const Lane& lane = road.lane(target_lane);
+  const LaneCoordinates c = target_lane == v.lane ? v.coordinates : lane.local_coordinates(v.position());
+  const double lane_heading = lane.heading_at(c.s + v.speed * kTauPursuit);
+  if (c.r == 0 && v.heading == lane_heading) return 0;  // on the centre line, aligned: every term is 0
+  return steering_towards(v, c.r, lane_heading);
+}
+
+// Acceleration command towards the target speed (ControlledVehicle.speed_control).
+double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
+
 // One NPC's view of the road during its act(): positions do not change while
 // vehicles act, so neighbours per lane and the NPC's own free-road IDM term
 // are computed once and reused by MOBIL and IDM.
@@ -173,30 +214,10 @@ void integrate(double dt, Vehicle* v) {
   v->speed += v->acceleration * dt;
 }
 
-// steering_control off the centre line or misaligned: the full law, with r
-// the lateral offset from the target lane and lane_heading its heading ahead.
-[[gnu::noinline]] double steering_towards(const Vehicle& v, double r, double lane_heading) {
-  const double lateral_speed_command = -kKpLateral * r;
-  const double heading_command = std::asin(clip(lateral_speed_command / not_zero(v.speed), -1, 1));
-  const double heading_ref = lane_heading + clip(heading_command, -kPi / 4, kPi / 4);
-  const double heading_rate_command = kKpHeading * wrap_to_pi(heading_ref - v.heading);
-  const double slip_angle =
-      std::asin(clip(Road::kVehicleLength / 2 / not_zero(v.speed) * heading_rate_command, -1, 1));
-  const double steering = std::atan(2 * std::tan(slip_angle));
-  return clip(steering, -kMaxSteering, kMaxSteering);
-}
 
 }  // namespace
 
-double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
-  const Lane& lane = road.lane(target_lane);
-  const LaneCoordinates c = target_lane == v.lane ? v.coordinates : lane.local_coordinates(v.position());
-  const double lane_heading = lane.heading_at(c.s + v.speed * kTauPursuit);
-  if (c.r == 0 && v.heading == lane_heading) return 0;  // on the centre line, aligned: every term is 0
-  return steering_towards(v, c.r, lane_heading);
-}
 
-double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
 
 int speed_to_index(const std::vector<double>& target_speeds, double speed) {
   const double lo = target_speeds.front(), hi = target_speeds.back();
@@ -227,18 +248,7 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
   }
 }
 
-double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
-  const double v0 = clip(ego.target_speed, 0, road.lane(ego.lane).speed_limit());
-  const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));
-  const double power = ratio == 1 ? 1 : std::pow(ratio, caller.delta);
-  return IdmParams::kComfortAccMax * (1 - power);
-}
 
-double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego, const Vehicle& front) {
-  const double d = lane_distance(road, ego, front);
-  const double ratio = desired_gap(ego, front) / not_zero(d);
-  return IdmParams::kComfortAccMax * (ratio * ratio);
-}
 
 double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
   if (ego == nullptr) return 0;
@@ -358,40 +368,6 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       if ((*vehicles)[list[k].id].lane == id) home_slot_[list[k].id] = k;
     }
   }
-}
-
-Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
-                                 LaneId lane) const {
-  const Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
-  const int size = lane_size_[lane];
-  const Vehicle& me = vehicles[self];
-  const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
-  Neighbours n;
-  // at: the first entry with s_v >= s, found from self's own entry on its own lane
-  int at = lane == me.lane ? home_slot_[self] : -1;
-  if (at >= 0) {
-    while (at > 0 && list[at - 1].s >= s) --at;
-  } else {
-    at = static_cast<int>(
-        std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
-  }
-  // rear: the largest s_v < s, the earliest in road order among equals
-  if (at > 0) {
-    int r = at - 1;
-    while (r > 0 && list[r - 1].s == list[r].s) --r;
-    n.rear = &vehicles[list[r].id];
-  }
-  // front: the smallest s_v >= s (self excluded), the latest in road order among equals
-  while (at < size && list[at].id == self) ++at;
-  if (at < size) {
-    const double s_front = list[at].s;
-    int f = at;
-    for (int k = at + 1; k < size && list[k].s == s_front; ++k) {
-      if (list[k].id != self) f = k;
-    }
-    n.front = &vehicles[list[f].id];
-  }
-  return n;
 }
 
 void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {

@@ -6,6 +6,7 @@
 // Every function reproduces the upstream arithmetic in the upstream order.
 #pragma once
 
+#include <algorithm>
 #include <vector>
 
 #include "sim/road.h"
@@ -30,10 +31,6 @@ struct IdmParams {
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
 // Vehicles must be located (RoadOrder::locate) for their current positions.
 
-// Steering command towards the centre of `target_lane` (ControlledVehicle.steering_control).
-double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane);
-// Acceleration command towards the target speed (ControlledVehicle.speed_control).
-double speed_control(const Vehicle& v);
 // At the end of its target lane a vehicle targets the next one (ControlledVehicle.follow_road).
 // Inline: every vehicle checks it at every sub-step, and it rarely holds.
 inline void follow_road(const RoadNetwork& road, Vehicle* v) {
@@ -57,11 +54,6 @@ inline double lane_distance(const RoadNetwork& road, const Vehicle& from, const 
 // IDM acceleration of `ego` behind `front` (may be null), with `caller`'s
 // exponent: free-road term minus interaction term. Returns 0 when ego is null.
 double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front);
-// 3 (1 - (max(v, 0) / |v0|)^delta), v0 the target speed clipped to the speed
-// limit of ego's lane [m/s^2].
-double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego);
-// 3 (d* / d)^2 with d* the desired gap and d the lane distance [m/s^2].
-double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego, const Vehicle& front);
 
 // Nearest vehicles ahead (s_v >= s) and behind (s_v < s) of vehicles[self]
 // on `lane`, s measured on that lane, among the vehicles on it with margin 1.
@@ -86,7 +78,8 @@ class RoadOrder {
   // and indexes the lanes for neighbour queries: one pass over (vehicle, lane).
   void locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles);
   const std::vector<int>& order() const { return order_; }  // [rank] -> vehicle id
-  // Same answer as neighbour_vehicles(road, vehicles, self, lane).
+  // Same answer as neighbour_vehicles(road, vehicles, self, lane). Inline:
+  // every vehicle asks at every sub-step.
   Neighbours neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane) const;
 
  private:
@@ -100,6 +93,40 @@ class RoadOrder {
   std::vector<Entry> lane_list_;  // [lane * capacity_ + k]: by (s, road order)
   std::vector<int> home_slot_;    // [vehicle]: its position in the list of its own lane, -1 when not on it
 };
+
+inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
+                                        LaneId lane) const {
+  const Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
+  const int size = lane_size_[lane];
+  const Vehicle& me = vehicles[self];
+  const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
+  Neighbours n;
+  // at: the first entry with s_v >= s, found from self's own entry on its own lane
+  int at = lane == me.lane ? home_slot_[self] : -1;
+  if (at >= 0) {
+    while (at > 0 && list[at - 1].s >= s) --at;
+  } else {
+    at = static_cast<int>(
+        std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
+  }
+  // rear: the largest s_v < s, the earliest in road order among equals
+  if (at > 0) {
+    int r = at - 1;
+    while (r > 0 && list[r - 1].s == list[r].s) --r;
+    n.rear = &vehicles[list[r].id];
+  }
+  // front: the smallest s_v >= s (self excluded), the latest in road order among equals
+  while (at < size && list[at].id == self) ++at;
+  if (at < size) {
+    const double s_front = list[at].s;
+    int f = at;
+    for (int k = at + 1; k < size && list[k].s == s_front; ++k) {
+      if (list[k].id != self) f = k;
+    }
+    n.front = &vehicles[list[f].id];
+  }
+  return n;
+}
 
 // road.act(): every vehicle computes its command from the current state.
 // REQUIRES: `order` located for the current positions.
