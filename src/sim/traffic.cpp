@@ -61,7 +61,7 @@ double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego, const V
 }
 
 // Steering command towards the centre of `target_lane` (ControlledVehicle.steering_control).
-double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
+[[gnu::always_inline]] inline double steering_control(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
   const Lane& lane = road.lane(target_lane);
   const LaneCoordinates c = target_lane == v.lane ? v.coordinates : lane.local_coordinates(v.position());
   const double lane_heading = lane.heading_at(c.s + v.speed * kTauPursuit);
