@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
 
+#include "sim/merge.h"
 #include "sim/road_network.h"
 #include "test_util.h"
 
@@ -145,6 +148,45 @@ TEST(StraightRoadTest, IsHighwayEnvsStraightRoadNetwork) {
   EXPECT_EQ(network.lane(1).properties().line_types[1], LineType::kNone);
   EXPECT_EQ(network.closest_lane({50, 2.0}, 0), 0);  // a tie: the first lane
   EXPECT_EQ(network.closest_lane({50, 2.0001}, 0), 1);
+}
+
+
+// merge_road() against the network and obstacle highway-env recorded for
+// merge-v0 (RoadNetwork.to_config() in the recording's header): the same
+// lanes in the same graph order, every parameter to the bit.
+TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
+  std::istringstream lines(testing::read_text(testing::data_path("highway-env/scn_merge-v0_seed0.jsonl")));
+  std::string line;
+  std::getline(lines, line);
+  const json header = json::parse(line);
+  std::getline(lines, line);
+  const json reset = json::parse(line);
+  const RoadNetwork expected = network_from_config(header["network"]);
+  const MergeRoad road = merge_road();
+  ASSERT_EQ(road.network.lane_count(), expected.lane_count());
+  for (LaneId id = 0; id < expected.lane_count(); ++id) {
+    SCOPED_TRACE(id);
+    const Lane& got = road.network.lane(id);
+    const Lane& want = expected.lane(id);
+    EXPECT_EQ(road.network.node_name(road.network.index(id).from), expected.node_name(expected.index(id).from));
+    EXPECT_EQ(road.network.node_name(road.network.index(id).to), expected.node_name(expected.index(id).to));
+    EXPECT_EQ(road.network.index(id).id, expected.index(id).id);
+    EXPECT_EQ(got.shape(), want.shape());
+    EXPECT_EQ(got.start().x, want.start().x);
+    EXPECT_EQ(got.start().y, want.start().y);
+    EXPECT_EQ(got.end().x, want.end().x);
+    EXPECT_EQ(got.end().y, want.end().y);
+    EXPECT_EQ(got.amplitude(), want.amplitude());
+    EXPECT_EQ(got.pulsation(), want.pulsation());
+    EXPECT_EQ(got.phase(), want.phase());
+    EXPECT_EQ(got.forbidden(), want.forbidden());
+    EXPECT_EQ(got.speed_limit(), want.speed_limit());
+    EXPECT_EQ(got.properties().line_types, want.properties().line_types);
+  }
+  const json& obstacle = reset["obj"][0];  // [id, kind, x, y, heading, crashed, hit]
+  ASSERT_EQ(obstacle[1], "Obstacle");
+  EXPECT_EQ(road.obstacle.x, obstacle[2].get<double>());
+  EXPECT_EQ(road.obstacle.y, obstacle[3].get<double>());
 }
 
 }  // namespace
