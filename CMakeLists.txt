@@ -9,8 +9,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 # -O3 without -march=native; no FMA contraction: the simulator must round
-# every multiply and add as numpy does (spec/numpy-random.md s.4).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -g -DNDEBUG")
+# every multiply and add as numpy does (spec/numpy-random.md s.4). No debug
+# information in Release (it made the build half again as long: LibTorch and
+# nlohmann-json translation units); -DCMAKE_BUILD_TYPE=RelWithDebInfo has it.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-ffp-contract=off -fno-math-errno -Wall -Wextra)
 
 # ccache, keyed on paths relative to the source tree and not on the build

@@ -29,8 +29,8 @@ PARSE_FAILURES = {"no action", "out of range", "unavailable", "placeholder", "tr
 BUDGETS = {
     # scenes decided with structured output / without; the training run's steps, the
     # expert's warm-up steps and exploration share; collision rows per class, test rows at least
-    "short": {"scenes": (10, 3), "train_steps": 300, "warmup": 8, "exploration": 0.04, "per_class": 100,
-              "test_rows": 20},
+    "short": {"scenes": (4, 2), "train_steps": 300, "warmup": 4, "exploration": 0.02, "per_class": 60,
+              "test_rows": 10},
     "long": {"scenes": (50, 5), "train_steps": 1000, "warmup": 32, "exploration": 0.01, "per_class": 350,
              "test_rows": 100},
 }

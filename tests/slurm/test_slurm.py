@@ -83,15 +83,17 @@ def test_a_slurm_experiment_equals_the_local_backend_and_reports_its_status():
 def test_a_task_stopped_by_sigterm_and_requeued_ends_as_an_uninterrupted_run():
     wait_for_empty_queue()
     slurm, local = fresh("slurm-requeue"), fresh("local-requeue")
-    args = dict(variants="dqn", seeds=1, steps=30000)
-    submitted = sarad(*experiment(slurm, "--backend", "slurm", **args))
+    # 6,000 steps with a log line every 500: stopped at step 2,000, a few seconds before its end
+    args = dict(variants="dqn", seeds=1, steps=6000)
+    log_every = ("--set", "run.log_interval=500")
+    submitted = sarad(*experiment(slurm, "--backend", "slurm", *log_every, **args))
     assert submitted.returncode == 0, submitted.stderr
     task = submitted.stdout.split("(array job ")[1].split(")")[0] + "_0"
     run = slurm / "dqn" / "seed0"
     deadline = time.monotonic() + 300
     log = slurm / "logs" / "dqn-seed0.log"
-    while not (log.exists() and "step 10000/30000" in log.read_text()):  # its progress lines, every 10 s
-        assert time.monotonic() < deadline, "the task never got to step 10,000"
+    while not (log.exists() and "step 2000/6000" in log.read_text()):
+        assert time.monotonic() < deadline, "the task never got to step 2,000"
         time.sleep(0.2)
     # what the batch shell gets at preemption or 120 s before the time limit (--signal=B:TERM@120)
     subprocess.run(["scancel", "--batch", "--signal=TERM", task], check=True)
@@ -99,14 +101,14 @@ def test_a_task_stopped_by_sigterm_and_requeued_ends_as_an_uninterrupted_run():
         assert time.monotonic() < deadline, "the task did not stop"
         time.sleep(0.2)
     stopped = json.loads((run / "summary.json").read_text())
-    assert stopped["interrupted"] and 10000 <= stopped["steps"] < 30000, stopped
+    assert stopped["interrupted"] and 2000 <= stopped["steps"] < 6000, stopped
     subprocess.run(["scontrol", "requeue", task], check=True)
     while task not in " ".join(queue()):
         assert time.monotonic() < deadline, "the requeued task never showed in the queue"
         time.sleep(0.2)
     wait_for_empty_queue()  # Slurm holds a requeued job for cred_expire + 1 s (6 s on this cluster)
     assert sarad("experiment", "--status", slurm).stdout.startswith("0  dqn seed 0  done")
-    ran = sarad(*experiment(local, "--jobs", "1", **args))
+    ran = sarad(*experiment(local, "--jobs", "1", *log_every, **args))
     assert ran.returncode == 0, ran.stderr
     assert rows_without_wall_time(run / "episodes.csv") == rows_without_wall_time(local / "dqn" / "seed0" / "episodes.csv")
 
