@@ -33,13 +33,15 @@ run: build
 # sim, scene, render, `sarad sim`, their tests), then `pip install .`.
 #
 # With LLM_TESTS=ON the LLM server's environment (llama.cpp compiled once into
-# the cache, ~9 minutes on 2 cores) is built beside sarad, at a lower priority
-# so that it takes the cores the build and the tests leave idle; ctest's
-# llm.start waits for it (its log: $(BUILD)/llm-install.log).
+# the cache) is built beside sarad, at a lower priority so that it takes the
+# cores the build and the tests leave idle; the real-LLM tests run after the
+# others, alone on the CPU, and their llm.start waits for it (its log:
+# $(BUILD)/llm-install.log).
 test: deps
 	$(if $(filter ON,$(LLM_TESTS)),mkdir -p $(BUILD) && { nice -n 10 tools/llm-local.sh install > $(BUILD)/llm-install.log 2>&1 & })
 	$(MAKE) build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE llm-long
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) -LE llm
+	$(if $(filter ON,$(LLM_TESTS)),cd $(BUILD) && ctest --output-on-failure -L llm -LE llm-long)
 	cmake -S . -B $(BUILD)-light -DCMAKE_BUILD_TYPE=Release -DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF
 	cmake --build $(BUILD)-light -j $(JOBS)
 	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS)
