@@ -18,9 +18,13 @@
 namespace sarad::cli {
 namespace {
 
+// The highway presets' benchmark road: the recordings' base config (4 lanes, 10 other vehicles).
+constexpr const char* kHighwayBenchConfig =
+    R"({"lanes_count": 4, "vehicles_count": 10, "duration": 40, "observation": {"type": "Kinematics", "vehicles_count": 10, "features": ["x", "y", "vx", "vy"]}})";
+
 struct BenchSimOptions {
   std::string env = "highway-v0";
-  std::string config = R"({"lanes_count": 4, "vehicles_count": 10, "duration": 40, "observation": {"type": "Kinematics", "vehicles_count": 10, "features": ["x", "y", "vx", "vy"]}})";
+  std::string config;  // empty: kHighwayBenchConfig on highway presets, the preset itself otherwise
   int64_t steps = 200000;
   int envs = 1;
   int threads = 1;
@@ -59,15 +63,16 @@ void run_bench_sim(const BenchSimOptions& o) {
   if (o.steps < 1) throw InputError("--steps: must be >= 1");
   if (o.envs < 1) throw InputError("--envs: must be >= 1");
   if (o.threads < 1) throw InputError("--threads: must be >= 1");
-  const sim::EnvConfig config = make_env_config(o.env, o.config);
+  const bool highway = sim::make_preset(o.env).scenario == sim::Scenario::kHighway;
+  const sim::EnvConfig config = make_env_config(o.env, o.config.empty() && highway ? kHighwayBenchConfig : o.config);
   const bool vector = o.envs > 1 || o.threads > 1;
   const double seconds = vector ? bench_vector(config, o) : bench_single(config, o);
   const int64_t steps = vector ? (o.steps + o.envs - 1) / o.envs * o.envs : o.steps;
-  const nlohmann::json line = {{"bench", "sim"},          {"env", o.env},
-                               {"vehicles_count", config.vehicles_count},
-                               {"envs", o.envs},          {"threads", o.threads},
-                               {"steps", steps},          {"seconds", seconds},
-                               {"steps_per_s", static_cast<double>(steps) / seconds}};
+  nlohmann::json line = {{"bench", "sim"},          {"env", o.env},
+                         {"envs", o.envs},          {"threads", o.threads},
+                         {"steps", steps},          {"seconds", seconds},
+                         {"steps_per_s", static_cast<double>(steps) / seconds}};
+  if (highway) line["vehicles_count"] = config.vehicles_count;  // merge's scene is fixed
   std::printf("%s\n", line.dump().c_str());
 }
 
@@ -78,9 +83,10 @@ void register_bench_command(CLI::App& app) {
   bench->require_subcommand(1);
   auto sim_options = std::make_shared<BenchSimOptions>();
   CLI::App* sim = bench->add_subcommand("sim", "Simulator policy steps per second under random actions");
-  sim->add_option("--env", sim_options->env, "Preset: highway-v0, highway-fast-v0, sarad")->capture_default_str();
-  sim->add_option("--config", sim_options->config, "highway-env config overrides (JSON text or file)")
-      ->capture_default_str();
+  sim->add_option("--env", sim_options->env, "Preset: highway-v0, highway-fast-v0, sarad, merge-v0")->capture_default_str();
+  sim->add_option("--config", sim_options->config,
+                  std::string("highway-env config overrides (JSON text or file); default on highway presets: ") +
+                      kHighwayBenchConfig);
   sim->add_option("--steps", sim_options->steps, "Policy steps in all")->capture_default_str();
   sim->add_option("--envs", sim_options->envs, "Envs in a VecEnv")->capture_default_str();
   sim->add_option("--threads", sim_options->threads, "VecEnv threads")->capture_default_str();

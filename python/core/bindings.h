@@ -39,7 +39,7 @@ class Env {
   py::tuple observation_bounds() const;
   // info of the current state as highway-env's reset gives it (without
   // "action", which highway-env samples at random there)
-  py::dict reset_info() const;
+  py::dict reset_info(int64_t action) const;
   py::array_t<uint8_t> render() const;
   std::string scene_text() const;
   py::list available_actions() const;
@@ -64,7 +64,7 @@ uint64_t checked_seed(int64_t seed);
 // (rows, columns) copy of an observation.
 py::array_t<float> observation_array(const float* data, int rows, int columns);
 // info["rewards"] as highway-env names its terms.
-py::dict rewards_dict(const sim::RewardTerms& terms);
+py::dict rewards_dict(sim::Scenario scenario, const sim::RewardTerms& terms);
 
 void bind_env(py::module_& m);
 void bind_vector_env(py::module_& m);

@@ -53,12 +53,9 @@ py::array_t<float> observation_array(const float* data, int rows, int columns) {
   return out;
 }
 
-py::dict rewards_dict(const sim::RewardTerms& terms) {
+py::dict rewards_dict(sim::Scenario scenario, const sim::RewardTerms& terms) {
   py::dict d;
-  d["collision_reward"] = terms.collision;
-  d["right_lane_reward"] = terms.right_lane;
-  d["high_speed_reward"] = terms.high_speed;
-  d["on_road_reward"] = terms.on_road;
+  for (const sim::RewardTermName& t : sim::reward_term_names(scenario)) d[t.name] = terms.*t.term;
   return d;
 }
 
@@ -88,7 +85,7 @@ py::tuple Env::step(int64_t action) {
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
-  info["rewards"] = rewards_dict(r->rewards);
+  info["rewards"] = rewards_dict(env_->config().scenario, r->rewards);
   return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
 }
 
@@ -110,17 +107,19 @@ py::tuple Env::observation_bounds() const {
   return py::make_tuple(low, high);
 }
 
-py::dict Env::reset_info() const {
+py::dict Env::reset_info(int64_t action) const {
   const sim::Vehicle& ego = env_->state().vehicles.front();
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["rewards"] = rewards_dict(env_->reward_terms());
+  info["action"] = action;
+  info["rewards"] = rewards_dict(env_->config().scenario, env_->reward_terms(checked_action(action)));
   return info;
 }
 
 py::array_t<uint8_t> Env::render() const {
   const sim::EnvConfig& c = env_->config();
+  if (c.scenario != sim::Scenario::kHighway) throw InputError("render: " + c.preset + " is not drawn yet (highway only)");
   const render::ViewOptions view = view_of(c);
   render::validate(view);
   render::Image image;
@@ -186,7 +185,8 @@ void bind_env(py::module_& m) {
       .def("step", &Env::step, py::arg("action"), "(observation, reward, terminated, truncated, info)")
       .def("observation", &Env::observation)
       .def("observation_bounds", &Env::observation_bounds, "(low, high) of every observation entry")
-      .def("reset_info", &Env::reset_info)
+      .def("reset_info", &Env::reset_info, py::arg("action"),
+           "info of the state after reset, its reward terms for `action` (the one reported)")
       .def("render", &Env::render, "An (H, W, 3) uint8 frame of the current state.")
       .def("scene_text", &Env::scene_text, "The versioned scene text the LLM expert is shown.")
       .def("available_actions", &Env::available_actions)

@@ -114,10 +114,7 @@ class VectorEnv {
       rewards[name] = column<double>([&](int i) { return present(i) ? terms[i].*field : 0.0; });
       rewards[(std::string("_") + name).c_str()] = mask;
     };
-    term("collision_reward", &sim::RewardTerms::collision);
-    term("right_lane_reward", &sim::RewardTerms::right_lane);
-    term("high_speed_reward", &sim::RewardTerms::high_speed);
-    term("on_road_reward", &sim::RewardTerms::on_road);
+    for (const sim::RewardTermName& t : sim::reward_term_names(vec_.env(0).config().scenario)) term(t.name, t.term);
     return rewards;
   }
 

@@ -1,10 +1,11 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers three Gymnasium ids::
+Importing the package registers four Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
     sarad/sarad-v0          the SARAD paper's env (4 lanes, 10 cars, 10 x [x, y, vx, vy])
+    sarad/merge-v0          highway-env's merge-v0 (the highway with an access ramp)
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
 ``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
@@ -16,12 +17,13 @@ Modules: :mod:`sarad.env` (the env), :mod:`sarad.vector` (a threaded vector env)
 
 from __future__ import annotations
 
+import difflib
 import functools
 from typing import Any
 
 import gymnasium
 
-from sarad.env import HighwayEnv, HighwayFastEnv, SaradEnv
+from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, SaradEnv
 
 __version__ = "0.1.0"
 
@@ -30,6 +32,7 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/highway-v0": HighwayEnv,
     "sarad/highway-fast-v0": HighwayFastEnv,
     "sarad/sarad-v0": SaradEnv,
+    "sarad/merge-v0": MergeEnv,
 }
 
 
@@ -54,12 +57,12 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
     """
     full_id = env_id if env_id.startswith("sarad/") else f"sarad/{env_id}"
     if full_id not in ENV_IDS:
-        raise gymnasium.error.NameNotFound(
-            f"sarad has no env {env_id!r}; ids: {', '.join(ENV_IDS)}"
-        )
+        nearest = difflib.get_close_matches(full_id, ENV_IDS, n=1)
+        hint = f" (did you mean {nearest[0]!r}?)" if nearest else ""
+        raise gymnasium.error.NameNotFound(f"sarad has no env {env_id!r}{hint}; ids: {', '.join(ENV_IDS)}")
     return gymnasium.make(full_id, **kwargs)
 
 
 _register()
 
-__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "SaradEnv", "make", "__version__"]
+__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "SaradEnv", "make", "__version__"]

@@ -98,8 +98,8 @@ class HighwayEnv(gymnasium.Env):
             self._build()
         obs = self._core.reset(seed)
         self._needs_reset = False
-        info = self._core.reset_info()
-        info["action"] = self.action_space.sample()
+        # highway-env reports a sampled action (and its reward terms) at reset
+        info = self._core.reset_info(int(self.action_space.sample()))
         return obs, info
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -158,3 +158,18 @@ class SaradEnv(HighwayEnv):
     """The SARAD paper's env: highway-v0 with 4 lanes, 10 cars, a 10 x [x, y, vx, vy] observation."""
 
     PRESET = "sarad"
+
+
+class MergeEnv(HighwayEnv):
+    """highway-env's ``merge-v0``: a two-lane highway joined by an access ramp, on the same engine.
+
+    The config keys are MergeEnv's (``collision_reward``, ``right_lane_reward``,
+    ``high_speed_reward``, ``reward_speed_range``, ``merging_speed_reward``,
+    ``lane_change_reward`` and AbstractEnv's); a highway key such as ``lanes_count`` raises
+    ``ValueError``. An episode ends only by termination (a crash, or the ego past x = 370 m).
+    ``info["rewards"]`` holds MergeEnv's five terms. Not yet: rendering (no render modes) and
+    ``scene_text()``.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 15}
+    PRESET = "merge-v0"

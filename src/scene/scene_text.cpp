@@ -50,7 +50,7 @@ std::string scene_description(const sim::EnvConfig& config, const sim::EnvState&
   text += "\n";
   // the closest vehicles within the perception distance, nearest ahead and behind per lane group
   std::vector<int> close;
-  sim::close_vehicles(state, /*see_behind=*/true, &close);
+  sim::close_vehicles(state, /*see_behind=*/true, /*include_obstacles=*/false, &close);
   if (close.size() > kNeighbours) close.resize(kNeighbours);
   struct Group {
     int lane;

@@ -9,7 +9,9 @@
 namespace sarad::sim {
 namespace {
 
-constexpr double kDiagonal = 5.385164807134504;  // [m] sqrt(LENGTH^2 + WIDTH^2)
+constexpr double kDiagonal = 5.385164807134504;  // [m] a vehicle's sqrt(LENGTH^2 + WIDTH^2)
+constexpr double kObstacleSize = 2;                // [m] RoadObject.LENGTH = WIDTH
+constexpr double kObstacleDiagonal = 2.8284271247461903;  // [m] sqrt(8)
 
 struct Point {
   double x, y;
@@ -21,7 +23,8 @@ struct Polygon {
 };
 
 Polygon polygon_of(const Vehicle& v) {
-  constexpr double hl = Road::kVehicleLength / 2, hw = Road::kVehicleWidth / 2;
+  const double hl = (v.is_obstacle ? kObstacleSize : Road::kVehicleLength) / 2;
+  const double hw = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
   const double c = v.cos_heading, s = v.sin_heading;
   const Point local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
   Polygon poly;
@@ -94,17 +97,24 @@ Contact polygons_intersecting(const Polygon& a, const Polygon& b, Point displace
   return out;
 }
 
-// RoadObject.handle_collisions(other, dt) for vehicle a against b.
+// RoadObject.handle_collisions(other, dt) for vehicle a against b (a vehicle
+// or a road object).
 void handle_collision(double dt, Vehicle* a, Vehicle* b) {
   const double dx = b->x - a->x, dy = b->y - a->y;
-  if (std::sqrt(dx * dx + dy * dy) > kDiagonal + a->speed * dt) return;
+  const double reach = b->is_obstacle ? (kDiagonal + kObstacleDiagonal) / 2 : kDiagonal;
+  if (std::sqrt(dx * dx + dy * dy) > reach + a->speed * dt) return;
   // Both aligned with the road (heading exactly 0, so no lateral motion) and
-  // more than a car width apart sideways: the SAT's y axis separates the
-  // rectangles and their sweeps, so it reports nothing. Exact shortcut.
+  // more than a car width apart sideways (every object is 2 m wide): the
+  // SAT's y axis separates the rectangles and their sweeps, so it reports
+  // nothing. Exact shortcut.
   if (a->heading == 0 && b->heading == 0 && std::fabs(dy) > Road::kVehicleWidth + 1e-6) return;
   const Contact c = polygons_intersecting(polygon_of(*a), polygon_of(*b), {a->vx() * dt, a->vy() * dt},
                                           {b->vx() * dt, b->vy() * dt});
-  if (c.will_intersect) {
+  if (c.will_intersect && b->is_obstacle) {  // the vehicle takes the whole translation
+    a->has_impact = true;
+    a->impact_x = c.translation.x;
+    a->impact_y = c.translation.y;
+  } else if (c.will_intersect) {
     a->has_impact = b->has_impact = true;
     a->impact_x = c.translation.x / 2;
     a->impact_y = c.translation.y / 2;
@@ -119,7 +129,8 @@ void handle_collision(double dt, Vehicle* a, Vehicle* b) {
 void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* road_order,
                         std::vector<std::pair<int, int>>* pairs) {
   // Find the pairs close enough along x for the pre-check, then handle them
-  // in upstream's (i, j) order.
+  // in upstream's (i, j) order: with the objects last, vehicle i meets the
+  // later vehicles, then the objects, as Road.step; two objects never meet.
   const int n = static_cast<int>(vehicles->size());
   Vehicle* v = vehicles->data();
   double max_speed = 0;
@@ -136,6 +147,7 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
       if (!v[c].check_collisions) continue;
       for (int j = 0; j < n; ++j) {
         if (j == c || (v[j].check_collisions && j < c) || std::fabs(v[j].x - v[c].x) > reach) continue;
+        if (v[j].is_obstacle && v[c].is_obstacle) continue;
         pairs->emplace_back(std::min(c, j), std::max(c, j));
       }
     }
@@ -147,6 +159,7 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
       for (int m = k + 1; m < n && v[order[m]].x - v[i].x <= reach; ++m) {
         const int j = order[m];
         if (!v[i].check_collisions && !v[j].check_collisions) continue;
+        if (v[i].is_obstacle && v[j].is_obstacle) continue;
         pairs->emplace_back(std::min(i, j), std::max(i, j));
       }
     }

@@ -1,5 +1,6 @@
 #include "sim/config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -113,7 +114,7 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
       {"observe_intentions", [&](const json& v) {
          if (r.boolean("observe_intentions", v)) r.fail("observe_intentions", "only false is supported");
        }},
-      {"include_obstacles", [&](const json& v) { r.boolean("include_obstacles", v); }},
+      {"include_obstacles", [&](const json& v) { obs->include_obstacles = r.boolean("include_obstacles", v); }},
   });
 }
 
@@ -137,6 +138,16 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
   });
 }
 
+// The top-level keys a scenario's env class does not read (docs/spec/merge.md s.1).
+bool key_read_by(Scenario scenario, const std::string& key) {
+  static const std::vector<std::string> highway_only = {
+      "lanes_count",      "vehicles_count",   "controlled_vehicles", "duration",       "ego_spacing",
+      "vehicles_density", "initial_lane_id",  "npc_collisions",      "normalize_reward", "offroad_terminal"};
+  static const std::vector<std::string> merge_only = {"merging_speed_reward"};
+  const std::vector<std::string>& unread = scenario == Scenario::kMerge ? highway_only : merge_only;
+  return std::find(unread.begin(), unread.end(), key) == unread.end();
+}
+
 }  // namespace
 
 const char* feature_name(Feature f) {
@@ -147,7 +158,7 @@ const char* feature_name(Feature f) {
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad"};
+  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0"};
   return names;
 }
 
@@ -172,8 +183,16 @@ EnvConfig make_preset(std::string_view name) {
     c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy};
     return c;
   }
+  if (name == "merge-v0") {  // MergeEnv.default_config (docs/spec/merge.md s.1)
+    c.scenario = Scenario::kMerge;
+    c.high_speed_reward = 0.2;
+    c.lane_change_reward = -0.05;
+    return c;
+  }
+  std::string presets;
+  for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
-                   "; presets: highway-v0, highway-fast-v0, sarad");
+                   "; presets: " + presets);
 }
 
 void apply_config_json(EnvConfig* config, std::string_view json_text, std::string_view source) {
@@ -191,6 +210,11 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
   auto ignored_bool = [&](const char* key) {
     return [&r, key](const json& v) { r.boolean(key, v); };
   };
+  if (object.is_object()) {
+    for (const auto& [key, _] : object.items()) {
+      if (!key_read_by(c.scenario, key)) r.fail(key, "not read by " + c.preset);
+    }
+  }
   r.apply(object, {
       {"simulation_frequency", [&](const json& v) { c.simulation_frequency = r.integer("simulation_frequency", v, 1, 1000); }},
       {"policy_frequency", [&](const json& v) { c.policy_frequency = r.integer("policy_frequency", v, 1, 1000); }},
@@ -209,6 +233,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"right_lane_reward", [&](const json& v) { c.right_lane_reward = r.number("right_lane_reward", v); }},
       {"high_speed_reward", [&](const json& v) { c.high_speed_reward = r.number("high_speed_reward", v); }},
       {"lane_change_reward", [&](const json& v) { c.lane_change_reward = r.number("lane_change_reward", v); }},
+      {"merging_speed_reward", [&](const json& v) { c.merging_speed_reward = r.number("merging_speed_reward", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -233,7 +258,11 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"manual_control", [&](const json& v) {
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
        }},
-      {"neighbour_vehicles_connected_lanes", ignored_bool("neighbour_vehicles_connected_lanes")},
+      {"neighbour_vehicles_connected_lanes", [&](const json& v) {
+         // no effect on highway's one road; merge-v1's connected-lane search is not implemented
+         if (r.boolean("neighbour_vehicles_connected_lanes", v) && c.scenario == Scenario::kMerge)
+           r.fail("neighbour_vehicles_connected_lanes", "only false is supported");
+       }},
       {"screen_width", [&](const json& v) { c.screen_width = r.integer("screen_width", v, 1, 100000); }},
       {"screen_height", [&](const json& v) { c.screen_height = r.integer("screen_height", v, 1, 100000); }},
       {"centering_position", [&](const json& v) {
@@ -287,6 +316,19 @@ std::string config_to_json(const EnvConfig& c) {
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},
       {"scaling", c.scaling},
+      {"collision_reward", c.collision_reward},
+      {"right_lane_reward", c.right_lane_reward},
+      {"high_speed_reward", c.high_speed_reward},
+      {"lane_change_reward", c.lane_change_reward},
+      {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
+  };
+  if (!c.observation.include_obstacles) out["observation"]["include_obstacles"] = false;
+  if (c.scenario == Scenario::kMerge) {
+    out["neighbour_vehicles_connected_lanes"] = false;
+    out["merging_speed_reward"] = c.merging_speed_reward;
+    return out.dump();
+  }
+  out.update({
       {"lanes_count", c.lanes_count},
       {"vehicles_count", c.vehicles_count},
       {"controlled_vehicles", 1},
@@ -295,14 +337,9 @@ std::string config_to_json(const EnvConfig& c) {
       {"ego_spacing", c.ego_spacing},
       {"vehicles_density", c.vehicles_density},
       {"npc_collisions", c.npc_collisions},
-      {"collision_reward", c.collision_reward},
-      {"right_lane_reward", c.right_lane_reward},
-      {"high_speed_reward", c.high_speed_reward},
-      {"lane_change_reward", c.lane_change_reward},
-      {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
       {"normalize_reward", c.normalize_reward},
       {"offroad_terminal", c.offroad_terminal},
-  };
+  });
   return out.dump();
 }
 

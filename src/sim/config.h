@@ -1,8 +1,10 @@
 // Configuration of a highway environment, with highway-env's key names.
 //
-// An EnvConfig is built from a preset (highway-v0, highway-fast-v0, sarad)
-// and then overridden key by key with highway-env's own JSON config (nested
-// "observation" and "action" objects included). See spec/highway-env.md s.1.
+// An EnvConfig is built from a preset (highway-v0, highway-fast-v0, sarad,
+// merge-v0) and then overridden key by key with highway-env's own JSON config
+// (nested "observation" and "action" objects included); a key the preset's
+// scenario does not read is an error. See spec/highway-env.md s.1 and
+// docs/spec/merge.md s.1.
 #pragma once
 
 #include <optional>
@@ -25,13 +27,19 @@ struct ObservationConfig {
   bool normalize = true;    // x/200, y/(4 lanes), vx, vy /80 onto [-1, 1]
   bool clip = true;         // clip normalised features to [-1, 1]
   bool see_behind = false;  // when false, only vehicles with dx > -10 m
+  bool include_obstacles = true;  // road objects as rows (always only those with dx > -10 m)
 
   bool operator==(const ObservationConfig&) const = default;
 };
 
+// The highway-env scenario an env runs: its road, scene creation, reward
+// and termination (HighwayEnv, MergeEnv).
+enum class Scenario { kHighway, kMerge };
+
 struct EnvConfig {
   std::string preset = "highway-v0";
-  // behaviour
+  Scenario scenario = Scenario::kHighway;  // set by the preset
+  // behaviour (lanes_count .. npc_collisions: highway only)
   int simulation_frequency = 15;  // [Hz]
   int policy_frequency = 1;       // [Hz]
   int lanes_count = 4;
@@ -47,11 +55,12 @@ struct EnvConfig {
   double collision_reward = -1;
   double right_lane_reward = 0.1;
   double high_speed_reward = 0.4;
-  double lane_change_reward = 0;  // accepted for compatibility; highway-env never uses it
+  double lane_change_reward = 0;  // highway: accepted for compatibility, never used; merge: a term
+  double merging_speed_reward = -0.5;  // merge only
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
-  bool normalize_reward = true;
-  bool offroad_terminal = false;
+  bool normalize_reward = true;   // highway only (merge always normalises)
+  bool offroad_terminal = false;  // highway only
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

@@ -14,34 +14,17 @@
 namespace sarad::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kPerceptionDistance = 5 * kMaxSpeed;  // [m]
 constexpr double kInitialEgoSpeed = 25;           // [m/s]
 constexpr const char* kActionNames[kNumActions] = {"LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"};
 
+// The features Vehicle.to_dict has and Obstacle.to_dict lacks.
+bool is_vehicle_only(Feature f) {
+  return f == Feature::kHeading || f == Feature::kLongOff || f == Feature::kLatOff || f == Feature::kAngOff;
+}
+
 // utils.lmap
 double lmap(double v, double x0, double x1, double y0, double y1) { return y0 + (v - x0) * (y1 - y0) / (x1 - x0); }
-
-// IDMVehicle's initial timer: (sum(position) * pi) % LANE_CHANGE_DELAY
-double initial_timer(double x, double y) {
-  const double m = std::fmod((x + y) * kPi, IdmParams::kLaneChangeDelay);
-  return m < 0 ? m + IdmParams::kLaneChangeDelay : m;
-}
-
-// RoadObject/ControlledVehicle construction: lane and target lane are the closest lane.
-Vehicle make_vehicle(const RoadNetwork& road, double x, double y, double heading, double speed) {
-  Vehicle v;
-  v.x = x;
-  v.y = y;
-  v.heading = heading;
-  v.cos_heading = std::cos(heading);
-  v.sin_heading = std::sin(heading);
-  v.speed = speed;
-  v.lane = road.closest_lane(v.position(), heading);
-  v.target_lane = v.lane;
-  v.target_speed = speed;
-  return v;
-}
 
 // Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
 // the lane's speed limit when empty), placed `spacing`-scaled ahead of the
@@ -58,7 +41,7 @@ Vehicle create_random(const RoadNetwork& road, LaneId lane, std::optional<double
   }
   x0 += offset * rng->uniform(0.9, 1.1);
   const Vec2 p = l.position(x0, 0);
-  return make_vehicle(road, p.x, p.y, l.heading_at(x0), *speed);
+  return make_vehicle(road, p, l.heading_at(x0), *speed);
 }
 
 }  // namespace
@@ -77,9 +60,27 @@ int parse_action(std::string_view token) {
 
 bool AvailableActions::contains(int action) const { return std::find(begin(), end(), action) != end(); }
 
+const std::vector<RewardTermName>& reward_term_names(Scenario scenario) {
+  static const std::vector<RewardTermName> highway = {{"collision_reward", &RewardTerms::collision},
+                                                      {"right_lane_reward", &RewardTerms::right_lane},
+                                                      {"high_speed_reward", &RewardTerms::high_speed},
+                                                      {"on_road_reward", &RewardTerms::on_road}};
+  static const std::vector<RewardTermName> merge = {{"collision_reward", &RewardTerms::collision},
+                                                    {"right_lane_reward", &RewardTerms::right_lane},
+                                                    {"high_speed_reward", &RewardTerms::high_speed},
+                                                    {"lane_change_reward", &RewardTerms::lane_change},
+                                                    {"merging_speed_reward", &RewardTerms::merging_speed}};
+  return scenario == Scenario::kMerge ? merge : highway;
+}
+
 HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   validate(config_);
-  road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
+  if (config_.scenario == Scenario::kMerge) {
+    merge_ = std::make_shared<const MergeRoad>(merge_road());
+    road_ = std::shared_ptr<const RoadNetwork>(merge_, &merge_->network);
+  } else {
+    road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
+  }
   state_.road = road_;
   observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
   result_.observation = &observation_;
@@ -93,15 +94,26 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 }
 
 const Observation& HighwayEnv::reset() {
-  create_random_scene();
-  road_order_.locate(*road_, &state_.vehicles);
-  state_.time = 0;
-  state_.steps = 0;
-  observe();
+  if (merge_) {
+    state_.vehicles = merge_scene(*merge_, config_.target_speeds, &state_.rng);
+  } else {
+    create_random_scene();
+  }
+  start_episode();
   return observation_;
 }
 
+void HighwayEnv::start_episode() {
+  road_order_.locate(*road_, &state_.vehicles);
+  state_.time = 0;
+  state_.steps = 0;
+  result_.action = kIdle;
+  y_range_ = Road::kLaneWidth * road_->lanes_on_road(state_.vehicles.front().lane);
+  observe();
+}
+
 const Observation& HighwayEnv::reset(const Scene& scene) {
+  if (merge_) throw InputError(scene.source + ": scene files place vehicles on highway's road, not " + config_.preset + "'s");
   const RoadNetwork& road = *road_;
   std::vector<Vehicle> vehicles;
   auto place = [&](const SceneVehicle& s, const std::string& name) {
@@ -109,7 +121,7 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
       throw InputError(name + ": lane " + std::to_string(*s.lane) + " is not on a " +
                        std::to_string(config_.lanes_count) + "-lane road");
     const double y = s.y ? *s.y : road.lane(*s.lane).position(s.x, 0).y;
-    Vehicle v = make_vehicle(road, s.x, y, s.heading, s.speed);
+    Vehicle v = make_vehicle(road, {s.x, y}, s.heading, s.speed);
     if (s.target_lane) v.target_lane = *s.target_lane;
     if (s.target_speed) v.target_speed = *s.target_speed;
     if (const std::string problem = vehicle_problem(v, road); !problem.empty())
@@ -117,23 +129,18 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
     return v;
   };
   Vehicle ego = place(scene.ego, scene.source + ": ego");
-  ego.is_ego = true;
-  ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
-  ego.target_speed = config_.target_speeds[ego.speed_index];
+  make_ego(config_.target_speeds, &ego);
   vehicles.push_back(ego);
   for (size_t k = 0; k < scene.others.size(); ++k) {
     const SceneVehicle& s = scene.others[k];
     Vehicle v = place(s, scene.source + ": others[" + std::to_string(k) + "]");
     v.delta = s.delta.value_or(4.0);
-    v.timer = s.timer ? *s.timer : initial_timer(v.x, v.y);
+    v.timer = s.timer ? *s.timer : initial_timer(v.position());
     v.check_collisions = config_.npc_collisions;
     vehicles.push_back(v);
   }
   state_.vehicles = std::move(vehicles);
-  road_order_.locate(road, &state_.vehicles);
-  state_.time = 0;
-  state_.steps = 0;
-  observe();
+  start_episode();
   return observation_;
 }
 
@@ -154,16 +161,14 @@ void HighwayEnv::create_random_scene() {
   // the one road "0" -> "1": its lanes are LaneIds 0..lanes_count-1
   const LaneId ego_lane = config_.initial_lane_id ? *config_.initial_lane_id : static_cast<LaneId>(rng.choice(config_.lanes_count));
   Vehicle ego = create_random(road, ego_lane, kInitialEgoSpeed, config_.ego_spacing, vehicles, &rng);
-  ego.is_ego = true;
-  ego.speed_index = speed_to_index(config_.target_speeds, ego.target_speed);
-  ego.target_speed = config_.target_speeds[ego.speed_index];
+  make_ego(config_.target_speeds, &ego);
   vehicles.push_back(ego);
   const double spacing = 1 / config_.vehicles_density;
   for (int k = 0; k < config_.vehicles_count; ++k) {
     const LaneId lane = static_cast<LaneId>(rng.choice(config_.lanes_count));
     Vehicle v = create_random(road, lane, std::nullopt, spacing, vehicles, &rng);
     v.delta = rng.uniform(3.5, 4.5);
-    v.timer = initial_timer(v.x, v.y);
+    v.timer = initial_timer(v.position());
     v.check_collisions = config_.npc_collisions;
     vehicles.push_back(v);
   }
@@ -190,12 +195,21 @@ const StepResult& HighwayEnv::step(int action) {
   return result_;
 }
 
-// HighwayEnv._rewards.
-RewardTerms HighwayEnv::reward_terms() const {
+// HighwayEnv._rewards, MergeEnv._rewards.
+RewardTerms HighwayEnv::reward_terms(int action) const {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
   RewardTerms terms;
   terms.collision = ego.crashed ? 1.0 : 0.0;
+  if (merge_) {
+    terms.right_lane = road_->index(ego.lane).id;
+    terms.high_speed = lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
+    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
+    for (const Vehicle& v : state_.vehicles) {
+      if (!v.is_obstacle && v.lane == merge_->merge_lane) terms.merging_speed += (v.target_speed - v.speed) / v.target_speed;
+    }
+    return terms;
+  }
   terms.right_lane = static_cast<double>(road_->index(ego.target_lane).id) / std::max(road_->lanes_on_road(ego.lane) - 1, 1);
   const double forward_speed = ego.speed * std::cos(ego.heading);
   const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
@@ -204,12 +218,24 @@ RewardTerms HighwayEnv::reward_terms() const {
   return terms;
 }
 
-// HighwayEnv._reward / _is_terminated / _is_truncated / _info.
+// HighwayEnv._reward / _is_terminated / _is_truncated / _info, and MergeEnv's.
 void HighwayEnv::evaluate_step_outcome() {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
   result_.rewards = reward_terms();
   const RewardTerms& terms = result_.rewards;
+  result_.speed = ego.speed;
+  result_.crashed = ego.crashed;
+  if (merge_) {
+    const double reward = c.collision_reward * terms.collision + c.right_lane_reward * terms.right_lane +
+                          c.high_speed_reward * terms.high_speed + c.lane_change_reward * terms.lane_change +
+                          c.merging_speed_reward * terms.merging_speed;
+    result_.reward = lmap(reward, c.collision_reward + c.merging_speed_reward,
+                          c.high_speed_reward + c.right_lane_reward, 0, 1);
+    result_.terminated = ego.crashed || ego.x > kMergeEndX;
+    result_.truncated = false;
+    return;
+  }
   double reward = c.collision_reward * terms.collision;
   reward += c.right_lane_reward * terms.right_lane;
   reward += c.high_speed_reward * terms.high_speed;
@@ -220,8 +246,6 @@ void HighwayEnv::evaluate_step_outcome() {
   result_.reward = reward;
   result_.terminated = ego.crashed || (c.offroad_terminal && terms.on_road == 0);
   result_.truncated = state_.time >= c.duration;
-  result_.speed = ego.speed;
-  result_.crashed = ego.crashed;
 }
 
 AvailableActions HighwayEnv::available_actions() const {
@@ -238,15 +262,17 @@ AvailableActions HighwayEnv::available_actions() const {
   return out;
 }
 
-void close_vehicles(const EnvState& state, bool see_behind, std::vector<int>* out) {
+void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacles, std::vector<int>* out) {
   const std::vector<Vehicle>& vehicles = state.vehicles;
   const Vehicle& ego = vehicles.front();
   const RoadNetwork& road = *state.road;
   out->clear();
   for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
     const double dx = vehicles[k].x - ego.x, dy = vehicles[k].y - ego.y;
+    if (vehicles[k].is_obstacle && !include_obstacles) break;  // objects come last
     if (!(std::sqrt(dx * dx + dy * dy) < kPerceptionDistance)) continue;
-    if (!see_behind && !(-2 * Road::kVehicleLength < lane_distance(road, ego, vehicles[k]))) continue;
+    if ((!see_behind || vehicles[k].is_obstacle) && !(-2 * Road::kVehicleLength < lane_distance(road, ego, vehicles[k])))
+      continue;
     out->push_back(k);
   }
   // stable insertion sort by |lane distance|: few candidates, and no allocation
@@ -286,9 +312,9 @@ void HighwayEnv::observe() {
   const std::vector<Vehicle>& vehicles = state_.vehicles;
   const Vehicle& ego = vehicles.front();
   const int columns = observation_columns();
-  close_vehicles(state_, oc.see_behind, &scratch_);
+  close_vehicles(state_, oc.see_behind, oc.include_obstacles, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
-  const double y_range = Road::kLaneWidth * road_->lanes_on_road(ego.lane);
+  const double y_range = y_range_;
   auto normalise = [&](double value, double range) {
     double out = lmap(value, -range, range, -1, 1);
     if (oc.clip) out = std::min(std::max(out, -1.0), 1.0);
@@ -313,6 +339,8 @@ void HighwayEnv::observe() {
         case Feature::kLatOff: value = v.coordinates.r; break;
         case Feature::kAngOff: value = road_->lane(v.lane).local_angle(v.heading, v.coordinates.s); break;
       }
+      // Obstacle.to_dict has no heading or lane offsets: pandas fills NaN
+      if (v.is_obstacle && is_vehicle_only(oc.features[col])) value = std::numeric_limits<double>::quiet_NaN();
       if (oc.normalize) {
         switch (oc.features[col]) {
           case Feature::kX: value = normalise(value, kPerceptionDistance); break;

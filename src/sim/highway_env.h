@@ -1,4 +1,6 @@
-// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, step for step.
+// HighwayEnv: highway-env's highway-v0 / highway-fast-v0 and merge-v0, step
+// for step: one engine, the scenario (EnvConfig::scenario) choosing the road,
+// the scene creation, the reward and the end of an episode.
 //
 // Gym-style: reset(seed) draws the scene highway-env draws for
 // reset(seed=seed); step(action) runs the frames of one policy step and
@@ -17,6 +19,7 @@
 
 #include "sim/collision.h"
 #include "sim/config.h"
+#include "sim/merge.h"
 #include "sim/scene.h"
 #include "sim/traffic.h"
 #include "sim/vehicle.h"
@@ -41,13 +44,28 @@ struct AvailableActions {
   const int* end() const { return ids.data() + count; }
 };
 
-// Raw reward terms (info["rewards"]).
+// Raw reward terms (info["rewards"]); which ones a scenario has:
+// reward_term_names.
 struct RewardTerms {
   double collision = 0;   // 1 if the ego crashed
-  double right_lane = 0;  // target lane / (lanes - 1)
-  double high_speed = 0;  // forward speed mapped from reward_speed_range onto [0, 1]
-  double on_road = 0;     // 1 if the ego is on its lane
+  // highway: target lane id / (lanes - 1); merge: the current lane's id
+  double right_lane = 0;
+  // highway: forward speed mapped from reward_speed_range onto [0, 1], clipped;
+  // merge: the speed so mapped, unclipped
+  double high_speed = 0;
+  double on_road = 0;      // highway: 1 if the ego is on its lane
+  double lane_change = 0;  // merge: 1 if the action was LANE_LEFT or LANE_RIGHT
+  // merge: sum of (target speed - speed) / target speed over the driven
+  // vehicles on the merge lane (b, c, 2)
+  double merging_speed = 0;
 };
+
+// info["rewards"]' keys of `scenario` in highway-env's order, each with its term.
+struct RewardTermName {
+  const char* name;
+  double RewardTerms::*term;
+};
+const std::vector<RewardTermName>& reward_term_names(Scenario scenario);
 
 // Row-major observation: vehicles_count rows x features columns, float32.
 using Observation = std::vector<float>;
@@ -64,8 +82,10 @@ FeatureRange feature_range(Feature f, const ObservationConfig& observation);
 struct StepResult {
   const Observation* observation = nullptr;
   double reward = 0;
-  bool terminated = false;  // the ego crashed (or left the road with offroad_terminal)
-  bool truncated = false;   // time >= duration
+  // the ego crashed (or left the road with offroad_terminal; merge: passed
+  // x = 370 m)
+  bool terminated = false;
+  bool truncated = false;  // time >= duration (never in merge)
   // info
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
@@ -73,10 +93,12 @@ struct StepResult {
   RewardTerms rewards;
 };
 
-// Road.close_vehicles_to as the observation uses it: the other vehicles
+// Road.close_objects_to as the observation uses it: the other vehicles
 // within 200 m of the ego (and, unless see_behind, less than 10 m behind),
-// nearest first by |dx|, ties in road order. Fills `out` (reused storage).
-void close_vehicles(const EnvState& state, bool see_behind, std::vector<int>* out);
+// then, if include_obstacles, the road objects within 200 m and less than
+// 10 m behind; nearest first by |lane distance|, ties in that order. Fills
+// `out` (reused storage).
+void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacles, std::vector<int>* out);
 
 class HighwayEnv {
  public:
@@ -100,8 +122,10 @@ class HighwayEnv {
 
   AvailableActions available_actions() const;
   // The reward terms of the current state (info["rewards"]; after a step
-  // they equal last_step().rewards).
-  RewardTerms reward_terms() const;
+  // they equal last_step().rewards), for `action` (merge's lane change term)
+  // or, without one, the last step's action (IDLE after a reset).
+  RewardTerms reward_terms(int action) const;
+  RewardTerms reward_terms() const { return reward_terms(result_.action); }
   const Observation& observation() const { return observation_; }
   const StepResult& last_step() const { return result_; }
 
@@ -118,11 +142,15 @@ class HighwayEnv {
 
  private:
   void create_random_scene();
+  void start_episode();  // after the scene: time 0, located, observed
   void observe();
   void evaluate_step_outcome();
 
   const EnvConfig config_;
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
+  std::shared_ptr<const MergeRoad> merge_;    // merge: the road road_ points into; null otherwise
+  // the observation's y range [m], fixed at the first observation (KinematicObservation)
+  double y_range_ = 0;
   EnvState state_;
   Observation observation_;
   StepResult result_;

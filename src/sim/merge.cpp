@@ -1,5 +1,7 @@
 #include "sim/merge.h"
 
+#include "sim/traffic.h"
+
 namespace sarad::sim {
 
 MergeRoad merge_road() {
@@ -37,7 +39,35 @@ MergeRoad merge_road() {
   net.add_lane("k", "b", lkb);
   net.add_lane("b", "c", lbc);
   out.obstacle = lbc.position(kMerge, 0);
+  out.merge_lane = net.lane_id("b", "c", 2);
   return out;
+}
+
+std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double>& target_speeds,
+                                 NumpyGenerator* rng) {
+  const RoadNetwork& net = road.network;
+  std::vector<Vehicle> vehicles;
+  Vehicle ego = make_vehicle(net, net.lane(net.lane_id("a", "b", 1)).position(30.0, 0.0), 0, 30.0);
+  make_ego(target_speeds, &ego);
+  vehicles.push_back(ego);
+  struct Start {
+    double s, speed;  // [m], [m/s] before the random offsets
+  };
+  for (const Start start : {Start{90.0, 29.0}, Start{70.0, 31.0}, Start{5.0, 31.5}}) {
+    const Lane& lane = net.lane(net.lane_id("a", "b", static_cast<int>(rng->choice(2))));
+    const Vec2 position = lane.position(start.s + rng->uniform(-5.0, 5.0), 0.0);
+    const double speed = start.speed + rng->uniform(-1.0, 1.0);
+    Vehicle v = make_vehicle(net, position, 0, speed);
+    v.timer = initial_timer(position);
+    vehicles.push_back(v);
+  }
+  const Vec2 ramp = net.lane(net.lane_id("j", "k", 0)).position(110.0, 0.0);
+  Vehicle merging = make_vehicle(net, ramp, 0, 20.0);
+  merging.timer = initial_timer(ramp);
+  merging.target_speed = 30.0;
+  vehicles.push_back(merging);
+  vehicles.push_back(make_obstacle(net, road.obstacle));
+  return vehicles;
 }
 
 }  // namespace sarad::sim

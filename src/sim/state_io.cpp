@@ -12,15 +12,17 @@ namespace {
 
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
-// whatever the padding held).
-constexpr uint32_t kStateVersion = 2;
+// whatever the padding held); v3 adds is_obstacle.
+constexpr uint32_t kStateVersion = 3;
+constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
 
 // Every field of Vehicle in declaration order, for writing (V = const
-// Vehicle) and reading (V = Vehicle): the one list both directions share.
+// Vehicle) and reading (V = Vehicle): the one list both directions share,
+// as of state `version` (2 or 3).
 template <typename V, typename Doubles, typename Ints, typename Bools>
-void each_field(V& v, Doubles&& doubles, Ints&& ints, Bools&& bools) {
+void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
   doubles(v.steering), doubles(v.acceleration);
   ints(v.lane), ints(v.target_lane);
@@ -29,6 +31,7 @@ void each_field(V& v, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   bools(v.crashed), bools(v.check_collisions), bools(v.has_impact);
   doubles(v.impact_x), doubles(v.impact_y), doubles(v.delta), doubles(v.timer);
   bools(v.is_ego);
+  if (version >= 3) bools(v.is_obstacle);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -68,7 +71,7 @@ void write_state(std::ostream& out, const EnvState& state) {
   write_pod<uint64_t>(out, state.vehicles.size());
   for (const Vehicle& v : state.vehicles) {
     each_field(
-        v, [&](double x) { write_pod(out, x); }, [&](int x) { write_pod<int32_t>(out, x); },
+        v, kStateVersion, [&](double x) { write_pod(out, x); }, [&](int x) { write_pod<int32_t>(out, x); },
         [&](bool x) { write_pod<uint8_t>(out, x); });
   }
   write_pod(out, state.time);
@@ -83,13 +86,13 @@ void write_state(std::ostream& out, const EnvState& state) {
 EnvState read_state(std::istream& in) {
   EnvState state;
   const auto version = read_pod<uint32_t>(in);
-  if (version == kStateVersion) {
+  if (version == kStateVersion || version == kNoObjectsStateVersion) {
     const auto count = read_pod<uint64_t>(in);
     if (count > kMaxVehicles) throw CorruptData("implausible vehicle count " + std::to_string(count));
     state.vehicles.resize(count);
     for (Vehicle& v : state.vehicles) {
       each_field(
-          v, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
+          v, version, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
           [&](bool& x) { x = read_flag(in); });
     }
   } else if (version == kStructStateVersion) {  // checkpoints and datasets written before v2
@@ -153,6 +156,9 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
     if (const std::string problem = vehicle_problem(v, road); !problem.empty())
       throw CorruptData(name + problem);
     if (v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
+    if (v.is_obstacle && (k == 0 || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
+    if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
+      throw CorruptData(name + "follows a road object");
     if (k == 0 && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
   }

@@ -219,6 +219,37 @@ void integrate(double dt, Vehicle* v) {
 
 
 
+Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, double speed) {
+  Vehicle v;
+  v.x = position.x;
+  v.y = position.y;
+  v.heading = heading;
+  v.cos_heading = std::cos(heading);
+  v.sin_heading = std::sin(heading);
+  v.speed = speed;
+  v.lane = road.closest_lane(v.position(), heading);
+  v.target_lane = v.lane;
+  v.target_speed = speed;
+  return v;
+}
+
+Vehicle make_obstacle(const RoadNetwork& road, Vec2 position) {
+  Vehicle v = make_vehicle(road, position, 0, 0);
+  v.is_obstacle = true;
+  return v;
+}
+
+void make_ego(const std::vector<double>& target_speeds, Vehicle* v) {
+  v->is_ego = true;
+  v->speed_index = speed_to_index(target_speeds, v->target_speed);
+  v->target_speed = target_speeds[v->speed_index];
+}
+
+double initial_timer(Vec2 position) {
+  const double m = std::fmod((position.x + position.y) * kPi, IdmParams::kLaneChangeDelay);
+  return m < 0 ? m + IdmParams::kLaneChangeDelay : m;
+}
+
 int speed_to_index(const std::vector<double>& target_speeds, double speed) {
   const double lo = target_speeds.front(), hi = target_speeds.back();
   const double x = (speed - lo) / (hi - lo);
@@ -251,7 +282,7 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
 
 
 double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
-  if (ego == nullptr) return 0;
+  if (ego == nullptr || ego->is_obstacle) return 0;  // (isinstance(ego_vehicle, Vehicle))
   const double free = idm_free_term(road, caller, *ego);
   return front ? free - idm_interaction_term(road, *ego, *front) : free;
 }
@@ -373,6 +404,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
 void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];
+    if (v.is_obstacle) break;  // objects come last and never act
     if (v.is_ego) {
       follow_road(road, &v);
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
@@ -384,7 +416,10 @@ void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const Road
 }
 
 void integrate_all(double dt, std::vector<Vehicle>* vehicles) {
-  for (Vehicle& v : *vehicles) integrate(dt, &v);
+  for (Vehicle& v : *vehicles) {
+    if (v.is_obstacle) break;  // objects come last and never move
+    integrate(dt, &v);
+  }
 }
 
 }  // namespace sarad::sim

@@ -39,6 +39,19 @@ inline void follow_road(const RoadNetwork& road, Vehicle* v) {
   if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position());
 }
 
+// Vehicle construction (RoadObject, ControlledVehicle): at `position` with
+// `heading` [rad] and `speed` [m/s]; its lane and target lane are its closest
+// lane, its target speed its speed.
+Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, double speed);
+// Obstacle construction (docs/spec/road-network.md s.9): a road object at
+// `position`, heading 0, speed 0, on its closest lane.
+Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
+// MDPVehicle construction from such a vehicle: the ego, its target speed
+// snapped to the nearest of `target_speeds` (speed_to_index).
+void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
+// IDMVehicle's initial lane-change timer: ((x + y) pi) mod LANE_CHANGE_DELAY [s].
+double initial_timer(Vec2 position);
+
 // The ego's meta-action: updates speed index / target speed / target lane.
 void apply_meta_action(const RoadNetwork& road, const std::vector<double>& target_speeds, int action, Vehicle* ego);
 // speed_to_index of MDPVehicle (numpy round-half-even).
@@ -52,7 +65,8 @@ inline double lane_distance(const RoadNetwork& road, const Vehicle& from, const 
 }
 
 // IDM acceleration of `ego` behind `front` (may be null), with `caller`'s
-// exponent: free-road term minus interaction term. Returns 0 when ego is null.
+// exponent: free-road term minus interaction term. Returns 0 when ego is null
+// or a road object.
 double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front);
 
 // Nearest vehicles ahead (s_v >= s) and behind (s_v < s) of vehicles[self]
@@ -128,11 +142,13 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
   return n;
 }
 
-// road.act(): every vehicle computes its command from the current state.
+// road.act(): every vehicle computes its command from the current state
+// (road objects do not act).
 // REQUIRES: `order` located for the current positions.
 void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order);
 
-// Vehicle.step(dt) for every vehicle (timer first for the others); then
+// Vehicle.step(dt) for every vehicle (timer first for the others; road
+// objects stay); then
 // RoadOrder::locate updates their lanes.
 void integrate_all(double dt, std::vector<Vehicle>* vehicles);
 

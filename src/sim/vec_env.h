@@ -57,6 +57,7 @@ class VecEnv {
   int size() const { return static_cast<int>(envs_.size()); }
   int observation_size() const { return obs_size_; }
   HighwayEnv& env(int i) { return *envs_[i]; }
+  const HighwayEnv& env(int i) const { return *envs_[i]; }
 
   // Resets env i with seed + i (the constructor's seed when none is given);
   // returns num_envs x obs_size observations.

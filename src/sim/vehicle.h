@@ -47,6 +47,9 @@ struct Vehicle {
   double delta = 4;  // IDM acceleration exponent
   double timer = 0;  // [s] since the last lane-change decision
   bool is_ego = false;
+  // A static road object (highway-env's Obstacle, in road.objects): 2 x 2 m,
+  // speed 0; it never acts or moves. Objects follow every vehicle in the list.
+  bool is_obstacle = false;
 
   Vec2 position() const { return {x, y}; }
   double vx() const { return speed * cos_heading; }
@@ -55,7 +58,7 @@ struct Vehicle {
 
 struct EnvState {
   std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)
-  std::vector<Vehicle> vehicles;  // [0] is the ego, then road order
+  std::vector<Vehicle> vehicles;  // [0] is the ego, then road order, then road objects
   double time = 0;                // [s] policy time since reset
   int64_t steps = 0;              // simulation sub-steps since reset
   NumpyGenerator rng{0};          // the scene generator (env.np_random)

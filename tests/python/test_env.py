@@ -36,7 +36,8 @@ def run(env, actions, seed):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_env_checker_passes_without_warnings(env_id):
-    env = gymnasium.make(env_id, render_mode="rgb_array")
+    rendered = "rgb_array" in sarad.ENV_IDS[env_id].metadata["render_modes"]
+    env = gymnasium.make(env_id, render_mode="rgb_array" if rendered else None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)

@@ -1,0 +1,124 @@
+"""merge-v0: sarad against highway-env 1.12.1's MergeEnv itself, live, plus its API and config."""
+
+from __future__ import annotations
+
+import random
+import warnings
+
+import gymnasium
+from gymnasium.utils.env_checker import check_env
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+
+CASES = 30
+TERMS = ["collision_reward", "right_lane_reward", "high_speed_reward", "lane_change_reward", "merging_speed_reward"]
+
+
+def random_config(rng: random.Random) -> dict:
+    """The default config, or one with every reward key MergeEnv reads drawn anew."""
+    if rng.random() < 0.4:
+        return {}
+    return {
+        "collision_reward": rng.choice([-1, -0.5, -2]),
+        "right_lane_reward": rng.choice([0.1, 0, 0.3]),
+        "high_speed_reward": rng.choice([0.2, 0.4, 1.0]),
+        "reward_speed_range": rng.choice([[20, 30], [15, 35]]),
+        "merging_speed_reward": rng.choice([-0.5, -1, 0]),
+        "lane_change_reward": rng.choice([-0.05, 0, -0.2]),
+    }
+
+
+def assert_info_equal(got: dict, want: dict, where: str) -> None:
+    assert got["speed"] == pytest.approx(want["speed"], abs=1e-6), where
+    assert got["crashed"] == want["crashed"], where
+    assert got["action"] == want["action"], where
+    assert list(got["rewards"]) == list(want["rewards"]) == TERMS, where
+    for term in TERMS:
+        assert got["rewards"][term] == pytest.approx(float(want["rewards"][term]), abs=1e-6), f"{where} {term}"
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_equals_highway_env(case):
+    require("highway_env")
+    rng = random.Random(case)
+    config, seed = random_config(rng), rng.randrange(10_000)
+    ours = sarad.make("merge-v0", config=config)
+    theirs = gymnasium.make("merge-v0", config=config)
+    obs, _ = ours.reset(seed=seed)
+    expected, _ = theirs.reset(seed=seed)
+    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
+    for step in range(200):
+        # mostly keep going, so that episodes reach the ramp and its end
+        action = 1 if rng.random() < 0.4 else rng.randrange(5)
+        got = ours.step(action)
+        want = theirs.step(action)
+        where = f"case {case} (seed {seed}, config {config}) step {step}"
+        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
+        assert got[1] == pytest.approx(want[1], abs=1e-6), where
+        assert got[2:4] == want[2:4], where
+        assert_info_equal(got[4], want[4], where)
+        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), where
+        if got[2] or got[3]:
+            break
+    else:
+        pytest.fail("the episode never ended")
+
+
+def test_reset_info_reports_the_sampled_action_and_its_terms():
+    env = sarad.make("merge-v0")
+    _, info = env.reset(seed=0)
+    assert list(info) == ["speed", "crashed", "action", "rewards"]
+    assert info["rewards"]["lane_change_reward"] == float(info["action"] in (0, 2))
+    assert info["rewards"]["right_lane_reward"] == 1.0 and info["speed"] == 30.0
+
+
+def test_default_config_holds_the_keys_merge_env_reads():
+    config = sarad.MergeEnv.default_config()
+    for key, value in {"collision_reward": -1, "right_lane_reward": 0.1, "high_speed_reward": 0.2,
+                       "reward_speed_range": [20, 30], "merging_speed_reward": -0.5,
+                       "lane_change_reward": -0.05, "simulation_frequency": 15, "policy_frequency": 1}.items():
+        assert config[key] == value, key
+    assert "lanes_count" not in config and "duration" not in config
+    highway_env = require("highway_env")
+    theirs = highway_env.envs.MergeEnv.default_config()
+    assert set(config) <= set(theirs)
+
+
+def test_keys_it_does_not_read_and_unknown_ids_are_errors():
+    with pytest.raises(ValueError, match="lanes_count: not read by merge-v0"):
+        sarad.make("merge-v0", config={"lanes_count": 3})
+    with pytest.raises(ValueError, match="merging_speed_reward: not read by highway-v0"):
+        sarad.make("highway-v0", config={"merging_speed_reward": -1})
+    with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/merge-v0'"):
+        sarad.make("merge-v9")
+
+
+def test_gymnasium_env_checker_passes_without_warnings():
+    env = gymnasium.make("sarad/merge-v0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_make_vec_steps_the_same_episodes_as_single_envs():
+    vec = gymnasium.make_vec("sarad/merge-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert vec.observation_space.shape == (3, 5, 5)
+    obs, info = vec.reset(seed=7)
+    singles = [sarad.make("merge-v0") for _ in range(3)]
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
+    assert set(info["rewards"]) >= set(TERMS)
+    rng = np.random.default_rng(0)
+    for _ in range(4):  # no merge-v0 episode ends this soon from these seeds
+        actions = rng.integers(0, 5, size=3)
+        obs, reward, terminated, truncated, info = vec.step(actions)
+        for i, env in enumerate(singles):
+            want = env.step(int(actions[i]))
+            np.testing.assert_array_equal(obs[i], want[0])
+            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
+            for term in TERMS:
+                assert info["rewards"][term][i] == want[4]["rewards"][term]
