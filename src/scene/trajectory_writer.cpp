@@ -80,17 +80,17 @@ void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
   const sim::EnvState& state = env_.state();
   json available = json::array();
   for (int a : env_.available_actions()) available.push_back(a);
+  json rewards = json::object();
+  for (const sim::RewardTermName& term : sim::reward_term_names(env_.config().scenario)) {
+    rewards[term.name] = r.rewards.*term.term;
+  }
   json line = {{"kind", "step"},
                {"t", t},
                {"action", action},
                {"reward", r.reward},
                {"terminated", r.terminated},
                {"truncated", r.truncated},
-               {"rewards",
-                {{"collision_reward", r.rewards.collision},
-                 {"right_lane_reward", r.rewards.right_lane},
-                 {"high_speed_reward", r.rewards.high_speed},
-                 {"on_road_reward", r.rewards.on_road}}},
+               {"rewards", rewards},
                {"speed_index", state.vehicles.front().speed_index},
                {"available", available}};
   if (options_.frames) line["frames"] = std::move(frames_->rows);

@@ -22,7 +22,7 @@ struct Polygon {
   Point p[5];
 };
 
-Polygon polygon_of(const Vehicle& v) {
+[[gnu::always_inline]] inline Polygon polygon_of(const Vehicle& v) {
   const double hl = (v.is_obstacle ? kObstacleSize : Road::kVehicleLength) / 2;
   const double hw = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
   const double c = v.cos_heading, s = v.sin_heading;

@@ -266,22 +266,31 @@ void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacl
   const std::vector<Vehicle>& vehicles = state.vehicles;
   const Vehicle& ego = vehicles.front();
   const RoadNetwork& road = *state.road;
+  // |lane distance| of each candidate, the sort key, computed once
+  thread_local std::vector<double> keys;
   out->clear();
+  keys.clear();
   for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
-    const double dx = vehicles[k].x - ego.x, dy = vehicles[k].y - ego.y;
-    if (vehicles[k].is_obstacle && !include_obstacles) break;  // objects come last
+    const Vehicle& v = vehicles[k];
+    if (v.is_obstacle && !include_obstacles) break;  // objects come last
+    const double dx = v.x - ego.x, dy = v.y - ego.y;
     if (!(std::sqrt(dx * dx + dy * dy) < kPerceptionDistance)) continue;
-    if ((!see_behind || vehicles[k].is_obstacle) && !(-2 * Road::kVehicleLength < lane_distance(road, ego, vehicles[k])))
-      continue;
+    const double d = lane_distance(road, ego, v);
+    if ((!see_behind || v.is_obstacle) && !(-2 * Road::kVehicleLength < d)) continue;
     out->push_back(k);
+    keys.push_back(std::fabs(d));
   }
-  // stable insertion sort by |lane distance|: few candidates, and no allocation
+  // stable insertion sort by key: few candidates, and no allocation
   for (size_t k = 1; k < out->size(); ++k) {
     const int item = (*out)[k];
-    const double key = std::fabs(lane_distance(road, ego, vehicles[item]));
+    const double key = keys[k];
     size_t at = k;
-    for (; at > 0 && key < std::fabs(lane_distance(road, ego, vehicles[(*out)[at - 1]])); --at) (*out)[at] = (*out)[at - 1];
+    for (; at > 0 && key < keys[at - 1]; --at) {
+      (*out)[at] = (*out)[at - 1];
+      keys[at] = keys[at - 1];
+    }
     (*out)[at] = item;
+    keys[at] = key;
   }
 }
 

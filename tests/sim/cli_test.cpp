@@ -20,6 +20,17 @@ TEST(SimCliTest, UnknownPresetIsNamed) {
   expect_input_error({"sim", "--env", "highway-v9", "--actions", "IDLE"}, "'highway-v9' (did you mean 'highway-v0'?)");
 }
 
+TEST(SimCliTest, MergeRunsAndRefusesHighwayKeys) {
+  expect_input_error({"sim", "--env", "merge-v0", "--config", R"({"lanes_count": 3})", "--actions", "IDLE"},
+                     "--config: lanes_count: not read by merge-v0");
+  const auto run = testing::run_sarad({"bench", "sim", "--env", "merge-v0", "--steps", "50"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find(R"("env":"merge-v0")"), std::string::npos) << run.out;
+  const auto trajectory = testing::run_sarad({"sim", "--env", "merge-v0", "--seed", "0", "--actions", "IDLE"});
+  ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+  EXPECT_NE(trajectory.out.find(R"("merging_speed_reward":0.0)"), std::string::npos) << trajectory.out;
+}
+
 TEST(SimCliTest, UnknownConfigKeySuggestsTheClosest) {
   expect_input_error({"sim", "--config", R"({"vehicle_count": 9})", "--actions", "IDLE"},
                      "vehicle_count: unknown key (did you mean 'vehicles_count'?)");
