@@ -317,11 +317,19 @@ void RoadOrder::sort(const std::vector<Vehicle>& vehicles) {
     for (int k = 0; k < n; ++k) order_[k] = k;
   }
   auto before = [&](int a, int b) { return vehicles[a].x < vehicles[b].x || (vehicles[a].x == vehicles[b].x && a < b); };
+  // x_last: the x of order_[k - 1], the largest so far (in a register: the
+  // order rarely changes, so most vehicles only compare with their predecessor)
+  double x_last = n > 0 ? vehicles[order_[0]].x : 0;
   for (int k = 1; k < n; ++k) {
     const int item = order_[k];
+    const double x = vehicles[item].x;
+    if (!(x < x_last || (x == x_last && item < order_[k - 1]))) {
+      x_last = x;
+      continue;
+    }
     int at = k;
     for (; at > 0 && before(item, order_[at - 1]); --at) order_[at] = order_[at - 1];
-    order_[at] = item;
+    order_[at] = item;  // order_[k] is now the former order_[k - 1]: x_last holds
   }
 }
 
@@ -334,15 +342,19 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     lane_list_.assign(static_cast<size_t>(lanes) * n, Entry{0, 0});
   }
   lane_size_.assign(lanes, 0);
-  home_slot_.assign(n, -1);
+  lane_sorted_.assign(lanes, true);
+  home_slot_.resize(n);  // every vehicle's is set below
+  auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
   // appends vehicle k at s to the list of `lane`; returns its position there
   auto append = [&](LaneId lane, double s, int k) {
+    Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
     const int slot = lane_size_[lane]++;
-    lane_list_[static_cast<size_t>(lane) * capacity_ + slot] = {s, k};
+    list[slot] = {s, k};
+    if (slot > 0 && before(list[slot], list[slot - 1])) lane_sorted_[lane] = false;
     return slot;
   };
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
-  // out sorted by s already and the insertion sort below only checks them.
+  // out sorted by s already and only the others need the insertion sort below.
   for (const int k : order_) {
     Vehicle& v = (*vehicles)[k];
     const Vec2 p = v.position();
@@ -366,6 +378,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     double closest = std::numeric_limits<double>::infinity();
     LaneId closest_id = before_move;
     LaneCoordinates closest_coordinates = home;
+    home_slot_[k] = -1;  // until a lane holding it is the closest
     for (const RoadNetwork::NearbyLane& near : nearby) {
       if (near.gap > reach) break;
       const Lane& lane = road.lane(near.id);
@@ -383,18 +396,15 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     v.lane = closest_id;
     v.coordinates = closest_coordinates;
   }
-  auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
   for (LaneId id = 0; id < lanes; ++id) {
+    if (lane_sorted_[id]) continue;
     Entry* list = &lane_list_[static_cast<size_t>(id) * capacity_];
-    bool moved = false;
     for (int k = 1; k < lane_size_[id]; ++k) {
       const Entry item = list[k];
       int at = k;
       for (; at > 0 && before(item, list[at - 1]); --at) list[at] = list[at - 1];
       list[at] = item;
-      moved |= at != k;
     }
-    if (!moved) continue;
     for (int k = 0; k < lane_size_[id]; ++k) {
       if ((*vehicles)[list[k].id].lane == id) home_slot_[list[k].id] = k;
     }

@@ -105,6 +105,7 @@ class RoadOrder {
   int capacity_ = 0;              // room per lane list
   std::vector<int> lane_size_;    // [lane]
   std::vector<Entry> lane_list_;  // [lane * capacity_ + k]: by (s, road order)
+  std::vector<char> lane_sorted_;  // [lane]: its list came out by (s, road order) from the appends
   std::vector<int> home_slot_;    // [vehicle]: its position in the list of its own lane, -1 when not on it
 };
 
