@@ -337,20 +337,21 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
   sort(*vehicles);
   const int n = static_cast<int>(vehicles->size());
   const int lanes = road.lane_count();
-  if (capacity_ < n || static_cast<int>(lane_size_.size()) != lanes) {
+  if (capacity_ < n || static_cast<int>(lane_tally_.size()) != lanes) {
     capacity_ = n;
     lane_list_.assign(static_cast<size_t>(lanes) * n, Entry{0, 0});
+    lane_tally_.resize(lanes);
   }
-  lane_size_.assign(lanes, 0);
-  lane_sorted_.assign(lanes, true);
+  for (LaneTally& tally : lane_tally_) tally = LaneTally{};
   home_slot_.resize(n);  // every vehicle's is set below
   auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
   // appends vehicle k at s to the list of `lane`; returns its position there
   auto append = [&](LaneId lane, double s, int k) {
     Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
-    const int slot = lane_size_[lane]++;
+    LaneTally& tally = lane_tally_[lane];
+    const int slot = tally.size++;
     list[slot] = {s, k};
-    if (slot > 0 && before(list[slot], list[slot - 1])) lane_sorted_[lane] = false;
+    if (slot > 0 && before(list[slot], list[slot - 1])) tally.sorted = false;
     return slot;
   };
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
@@ -397,15 +398,16 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     v.coordinates = closest_coordinates;
   }
   for (LaneId id = 0; id < lanes; ++id) {
-    if (lane_sorted_[id]) continue;
+    const LaneTally& tally = lane_tally_[id];
+    if (tally.sorted) continue;
     Entry* list = &lane_list_[static_cast<size_t>(id) * capacity_];
-    for (int k = 1; k < lane_size_[id]; ++k) {
+    for (int k = 1; k < tally.size; ++k) {
       const Entry item = list[k];
       int at = k;
       for (; at > 0 && before(item, list[at - 1]); --at) list[at] = list[at - 1];
       list[at] = item;
     }
-    for (int k = 0; k < lane_size_[id]; ++k) {
+    for (int k = 0; k < tally.size; ++k) {
       if ((*vehicles)[list[k].id].lane == id) home_slot_[list[k].id] = k;
     }
   }

@@ -103,16 +103,19 @@ class RoadOrder {
   };
   std::vector<int> order_;
   int capacity_ = 0;              // room per lane list
-  std::vector<int> lane_size_;    // [lane]
-  std::vector<Entry> lane_list_;  // [lane * capacity_ + k]: by (s, road order)
-  std::vector<char> lane_sorted_;  // [lane]: its list came out by (s, road order) from the appends
+  struct LaneTally {
+    int size = 0;        // entries in the lane's list
+    bool sorted = true;  // they were appended by (s, road order)
+  };
+  std::vector<LaneTally> lane_tally_;  // [lane]
+  std::vector<Entry> lane_list_;       // [lane * capacity_ + k]: by (s, road order)
   std::vector<int> home_slot_;    // [vehicle]: its position in the list of its own lane, -1 when not on it
 };
 
 inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
                                         LaneId lane) const {
   const Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
-  const int size = lane_size_[lane];
+  const int size = lane_tally_[lane].size;
   const Vehicle& me = vehicles[self];
   const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
   Neighbours n;
