@@ -89,11 +89,4 @@ double Lane::curved_heading_at(double s) const {
   return phi + kPi / 2 * direction_;
 }
 
-bool Lane::is_reachable_from(Vec2 p) const {
-  if (properties_.forbidden) return false;
-  const LaneCoordinates c = local_coordinates(p);
-  return std::fabs(c.r) <= 2 * width_at(c.s) && 0 <= c.s && c.s < length_ + kVehicleLength;
-}
-
-
 }  // namespace sarad::sim

@@ -81,8 +81,13 @@ class Lane {
     return std::fabs(c.r) <= width_at(c.s) / 2 + margin && -kVehicleLength <= c.s && c.s < length_ + kVehicleLength;
   }
   bool on_lane(Vec2 p, double margin = 0) const { return on_lane(local_coordinates(p), margin); }
-  // Not forbidden, |r| <= 2 width and 0 <= s < length + 5.
-  bool is_reachable_from(Vec2 p) const;
+  // Not forbidden, |r| <= 2 width and 0 <= s < length + 5. Inline: MOBIL
+  // asks it for both side lanes at every lane-change decision.
+  bool is_reachable_from(Vec2 p) const {
+    if (properties_.forbidden) return false;
+    const LaneCoordinates c = local_coordinates(p);
+    return std::fabs(c.r) <= 2 * width_at(c.s) && 0 <= c.s && c.s < length_ + kVehicleLength;
+  }
   // s > length - 2.5: time to pick the next lane.
   bool after_end(Vec2 p) const { return after_end(longitudinal(p)); }
   bool after_end(double s) const { return s > length_ - kVehicleLength / 2; }

@@ -151,13 +151,6 @@ LaneId RoadNetwork::closest_lane(Vec2 p, double heading) const {
   return best;
 }
 
-RoadNetwork::SideLanes RoadNetwork::side_lanes(LaneId id) const {
-  SideLanes out;
-  if (indices_[id].id > 0) out.ids[out.count++] = id - 1;
-  if (indices_[id].id < road_size_[id] - 1) out.ids[out.count++] = id + 1;
-  return out;
-}
-
 std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Edge& next, Vec2 projected) const {
   const LaneId first = lane_id({next.from, next.to, 0});
   const int n = static_cast<int>(next.lanes.size());

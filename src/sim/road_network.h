@@ -77,7 +77,12 @@ class RoadNetwork {
     LaneId ids[2];
     int count = 0;
   };
-  SideLanes side_lanes(LaneId id) const;
+  SideLanes side_lanes(LaneId id) const {
+    SideLanes out;
+    if (indices_[id].id > 0) out.ids[out.count++] = id - 1;
+    if (indices_[id].id < road_size_[id] - 1) out.ids[out.count++] = id + 1;
+    return out;
+  }
   // The lane to follow once `current` ends, for a vehicle at `p` without a
   // route (next_lane): the continuation of the same id when the next road has
   // as many lanes, else its closest lane to the projection of p; among several
