@@ -358,13 +358,12 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
   // out sorted by s already and only the others need the insertion sort below.
   for (const int k : order_) {
     Vehicle& v = (*vehicles)[k];
-    const Vec2 p = v.position();
     // The lane before the move is usually still the closest: its distance
     // bounds the search, which stops at the lanes provably farther away than
     // it and out of on_lane's reach (|r| <= width/2 + 1).
     const LaneId before_move = v.lane;
     const Lane& home_lane = road.lane(before_move);
-    const LaneCoordinates home = home_lane.local_coordinates(p);
+    const LaneCoordinates home = home_lane.local_coordinates(v.position());
     // Alone on its lane: the home lane stays the closest and holds it (on_lane
     // with the margin), no other lane does.
     if (std::fabs(home.r) < road.sole_lane_radius(before_move) && 0 <= home.s && home.s <= home_lane.length()) {
@@ -372,6 +371,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       home_slot_[k] = append(before_move, home.s, k);
       continue;
     }
+    const Vec2 p = v.position();
     const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
     const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
     const double home_distance = home_lane.distance_with_heading(home, v.heading);
