@@ -41,7 +41,9 @@ double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehic
 }
 
 // 3 (d* / d)^2 with d* the desired gap and d the lane distance [m/s^2].
-double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego, const Vehicle& front) {
+// Inline: every NPC's IDM asks it for its leader at every sub-step.
+[[gnu::always_inline]] inline double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego,
+                                                          const Vehicle& front) {
   const double d = lane_distance(road, ego, front);
   const double ratio = desired_gap(ego, front) / not_zero(d);
   return IdmParams::kComfortAccMax * (ratio * ratio);
