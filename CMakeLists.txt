@@ -17,8 +17,10 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-ffp-contract=off -fno-math-errno -Wall -Wextra)
 
 # ccache, keyed on paths relative to the source tree and not on the build
-# directory: build/, build-light/ and pip's build/pip share every object they
-# compile alike (`make test` builds all three).
+# directory: build/, build-light/ and pip's build-pip/ share every object they
+# compile alike (`make test` builds all three). The paths are made relative to
+# each object's build folder, so a build directory must sit at the top of the
+# checkout for its objects to match the others'.
 find_program(CCACHE ccache)
 if(CCACHE)
   set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1 ${CCACHE})

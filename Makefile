@@ -89,4 +89,4 @@ bench: build
 	$(BUILD)/bench/render_bench
 
 clean:
-	rm -rf $(BUILD) $(BUILD)-light
+	rm -rf $(BUILD) $(BUILD)-light build-pip

@@ -1,7 +1,9 @@
 """Builds sarad._core with the project's CMake (the rest is in pyproject.toml).
 
 The extension is configured without LibTorch (-DSARAD_WITH_TORCH=OFF) for the interpreter
-that runs the build, in build/pip (CMAKE_BUILD_PARALLEL_LEVEL sets the jobs, default: all CPUs).
+that runs the build, in build-pip (CMAKE_BUILD_PARALLEL_LEVEL sets the jobs, default: all CPUs):
+beside build/ and build-light/, at the same depth, so that ccache (which keys on paths relative
+to the build directory, CMakeLists.txt) serves it the objects they compiled alike.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ SOURCE = pathlib.Path(__file__).resolve().parent
 
 class CMakeBuild(build_ext):
     def build_extension(self, ext: Extension) -> None:
-        build = SOURCE / "build" / "pip"
+        build = SOURCE / "build-pip"
         layout = build / "python"
         jobs = os.environ.get("CMAKE_BUILD_PARALLEL_LEVEL", str(os.cpu_count() or 1))
         subprocess.run(["cmake", "-S", str(SOURCE), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
@@ -36,5 +38,5 @@ class CMakeBuild(build_ext):
 setup(
     ext_modules=[Extension("sarad._core", sources=[])],
     cmdclass={"build_ext": CMakeBuild},
-    options={"build": {"build_base": "build/pip/setuptools"}},
+    options={"build": {"build_base": "build-pip/setuptools"}},
 )
