@@ -1,11 +1,14 @@
 // Google Benchmark microbenchmarks of the learners: a DQN update and a
-// discriminator step on the paper's shapes (batch 32, 10 x 4 observations).
+// discriminator step on the paper's shapes (batch 32, 10 x 4 observations),
+// and configs/ppo.toml's PPO: a round's batched decision for 16 envs and a
+// round that completes a rollout (its update).
 #include <benchmark/benchmark.h>
 
 #include <random>
 
 #include "imitation/discriminator.h"
 #include "rl/dqn.h"
+#include "rl/ppo.h"
 
 namespace {
 
@@ -44,6 +47,66 @@ void BM_GreedyAction(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(agent.greedy_action(b.obs.data()));
 }
 BENCHMARK(BM_GreedyAction);
+
+// configs/ppo.toml's learner: 16 envs, rollouts of 128 rounds.
+rl::PpoOptions ppo_toml() {
+  rl::PpoOptions o;
+  o.n_steps = 128;
+  o.batch_size = 512;
+  o.n_epochs = 4;
+  return o;
+}
+
+// One round: the decision for 16 envs, then their outcomes (no update due).
+void ppo_round(rl::PpoLearner* ppo, const rl::Batch& b, int64_t* step) {
+  rl::Choice choices[16];
+  ppo->act(b.obs.data(), 16, *step, choices);
+  for (int e = 0; e < 16; ++e) {
+    rl::Transition t;
+    t.env = e;
+    t.obs = &b.obs[static_cast<size_t>(e) * 40];
+    t.next_obs = &b.next_obs[static_cast<size_t>(e) * 40];
+    t.action = choices[e].action;
+    t.reward = b.reward[e];
+    ppo->observe(t);
+    ++*step;
+  }
+}
+
+void BM_PpoRound(benchmark::State& state) {
+  rl::set_torch_threads(1);
+  rl::PpoLearner ppo(ppo_toml(), 40, 5, 16, 1 << 30, 0, 0);
+  const rl::Batch b = random_batch(16, 40);
+  int64_t step = 0;
+  for (auto _ : state) {
+    ppo_round(&ppo, b, &step);
+    if (step % 2048 == 0) {  // the rollout is full: its update, untimed
+      state.PauseTiming();
+      ppo.update(step);
+      state.ResumeTiming();
+    }
+  }
+}
+BENCHMARK(BM_PpoRound);
+
+// The update of one 2,048-step rollout (the rounds that fill it untimed);
+// arguments: batch_size, shared_network.
+void BM_PpoUpdate(benchmark::State& state) {
+  rl::set_torch_threads(1);
+  rl::PpoOptions o = ppo_toml();
+  o.batch_size = static_cast<int>(state.range(0));
+  o.shared_network = state.range(1) != 0;
+  rl::PpoLearner ppo(o, 40, 5, 16, 1 << 30, 0, 0);
+  const rl::Batch b = random_batch(16, 40);
+  int64_t step = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (int r = 0; r < 128; ++r) ppo_round(&ppo, b, &step);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(ppo.update(step));
+  }
+}
+BENCHMARK(BM_PpoUpdate)->Unit(benchmark::kMillisecond)->Args({256, 0})->Args({512, 0})->Args({1024, 0})->Args({512, 1});
 
 void BM_DiscriminatorStep(benchmark::State& state) {
   rl::set_torch_threads(1);

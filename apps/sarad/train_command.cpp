@@ -103,16 +103,19 @@ void run_eval(const EvalOptions& o) {
 struct BenchTrainOptions {
   std::string config;
   int64_t steps = 5000;
+  std::vector<std::string> sets;  // --set, before the step budget
 };
 
 void run_bench_train(const BenchTrainOptions& o) {
   if (o.steps < 1) throw InputError("--steps: must be >= 1");
-  const std::vector<std::string> sets = {"run.total_timesteps=" + std::to_string(o.steps)};
+  std::vector<std::string> sets = o.sets;
+  sets.push_back("run.total_timesteps=" + std::to_string(o.steps));
   const train::TrainConfig config =
       o.config.empty() ? train::parse_train_config("", "(defaults)", sets) : train::load_train_config(o.config, sets);
   const train::TrainOutcome r = train::train_in_memory(config);
   const nlohmann::json line = {{"bench", "train"},
                                {"config", o.config.empty() ? "(defaults)" : o.config},
+                               {"algorithm", train::algorithm_name(config.algorithm.name)},
                                {"steps", r.steps},
                                {"grad_steps", r.grad_steps},
                                {"torch_threads", config.run.torch_threads},
@@ -125,7 +128,7 @@ void run_bench_train(const BenchTrainOptions& o) {
 
 void register_train_command(CLI::App& app) {
   auto o = std::make_shared<TrainOptions>();
-  CLI::App* cmd = app.add_subcommand("train", "Train a DQN agent (a run directory with checkpoints and metrics)");
+  CLI::App* cmd = app.add_subcommand("train", "Train an agent, DQN or PPO (a run directory with checkpoints and metrics)");
   cmd->add_option("--config", o->config, "TOML config (configs/dqn.toml); embedded defaults when omitted");
   cmd->add_option("--steps", o->steps, "Env steps in all (overrides [run] total_timesteps)");
   cmd->add_option("--seed", o->seed, "Run seed (overrides [run] seed)");
@@ -148,9 +151,10 @@ void register_train_command(CLI::App& app) {
 
   auto b = std::make_shared<BenchTrainOptions>();
   CLI::App* bench = app.get_subcommand("bench")->add_subcommand(
-      "train", "Training env steps per second (one gradient step per step)");
+      "train", "Training env steps per second, no files written");
   bench->add_option("--config", b->config, "TOML training config (default: the embedded DQN defaults)");
   bench->add_option("--steps", b->steps, "Env steps")->capture_default_str();
+  bench->add_option("--set", b->sets, "Override a config key: table.key=value (repeatable)");
   bench->callback([b] { run_bench_train(*b); });
 }
 

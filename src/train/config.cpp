@@ -169,6 +169,23 @@ Key<Section> text(std::string name, Field field, std::vector<std::string> allowe
           [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
 }
 
+// A non-empty list of layer widths.
+template <typename Section, typename Field>
+Key<Section> widths(std::string name, Field field, std::string example, std::string doc) {
+  return {name, std::move(example), std::move(doc),
+          [=](Section& s, const toml::node& n, const TableReader& r) {
+            const auto* arr = n.as_array();
+            if (arr == nullptr || arr->empty()) r.fail(name, "expected a list of layer widths, e.g. [256, 256]");
+            field(s).clear();
+            for (const auto& e : *arr) field(s).push_back(static_cast<int>(r.integer(name, e, 1, 1 << 16)));
+          },
+          [=](const Section& s, toml::table* t) {
+            toml::array arch;
+            for (int w : field(s)) arch.push_back(w);
+            t->insert(name, arch);
+          }};
+}
+
 constexpr int64_t kMaxInt = 1 << 30;
 constexpr int64_t kMaxSteps = int64_t{1} << 40;
 
@@ -188,18 +205,7 @@ const std::vector<Key<AgentConfig>>& agent_keys() {
       real<A>("risk_shaping", [](auto& a) -> auto& { return a.risk_shaping; }, Range::kAny, "0.5",
               "potential-based shaping: Phi(s) = -this * min_a P(collision | s, a) by the shield's predictor (0: off)"),
       real<A>("expert_margin", [](auto& a) -> auto& { return a.dqn.margin; }, Range::kPositive, "0.5", "the margin by which the expert's action must lead the others' Q"),
-      {"net_arch", "[128, 64]", "hidden layer widths of the Q-network (ReLU)",
-       [](A& a, const toml::node& n, const TableReader& r) {
-         const auto* arr = n.as_array();
-         if (arr == nullptr || arr->empty()) r.fail("net_arch", "expected a list of layer widths, e.g. [256, 256]");
-         a.dqn.net_arch.clear();
-         for (const auto& e : *arr) a.dqn.net_arch.push_back(static_cast<int>(r.integer("net_arch", e, 1, 1 << 16)));
-       },
-       [](const A& a, toml::table* t) {
-         toml::array arch;
-         for (int w : a.dqn.net_arch) arch.push_back(w);
-         t->insert("net_arch", arch);
-       }},
+      widths<A>("net_arch", [](auto& a) -> auto& { return a.dqn.net_arch; }, "[128, 64]", "hidden layer widths of the Q-network (ReLU)"),
       whole<A>("buffer_size", [](auto& a) -> auto& { return a.buffer_size; }, 1, kMaxInt, "20000", "replay capacity [transitions]"),
       whole<A>("learning_starts", [](auto& a) -> auto& { return a.learning_starts; }, 0, kMaxInt, "500", "env steps of exploration only before learning"),
       whole<A>("batch_size", [](auto& a) -> auto& { return a.batch_size; }, 1, 1 << 16, "64", "transitions per gradient step"),
@@ -221,6 +227,43 @@ const std::vector<Key<AgentConfig>>& agent_keys() {
       real<A>("beta", [](auto& a) -> auto& { return a.beta; }, Range::kAny, "0.5", "weight of the imitation reward"),
       real<A>("eta", [](auto& a) -> auto& { return a.discriminator_options.eta; }, Range::kPositive, "1e-6", "keeps -log(1 - D + eta) finite"),
       real<A>("discriminator_lr", [](auto& a) -> auto& { return a.discriminator_options.learning_rate; }, Range::kPositive, "3e-4", "Adam's learning rate of the discriminator"),
+  };
+  return keys;
+}
+
+// [algorithm]: the learner's name, and PPO's keys (stable-baselines3's
+// names and defaults, rl/ppo.h).
+const std::vector<Key<AlgorithmConfig>>& algorithm_keys() {
+  using G = AlgorithmConfig;
+  static const std::vector<Key<G>> keys = {
+      {"name", "'ppo'", "the learner: \"dqn\" (the paper's, configured by [agent]) or \"ppo\" (configured by the keys below)",
+       [](G& g, const toml::node& n, const TableReader& r) {
+         g.name = r.choice("name", n, {"dqn", "ppo"}) == "ppo" ? AlgorithmName::kPpo : AlgorithmName::kDqn;
+       },
+       [](const G& g, toml::table* t) { t->insert("name", algorithm_name(g.name)); }},
+      whole<G>("n_steps", [](auto& g) -> auto& { return g.ppo.n_steps; }, 1, kMaxInt, "128", "PPO: rounds per rollout (env steps per env between updates)"),
+      whole<G>("batch_size", [](auto& g) -> auto& { return g.ppo.batch_size; }, 1, kMaxInt, "32", "PPO: minibatch rows; must divide n_steps * n_envs"),
+      whole<G>("n_epochs", [](auto& g) -> auto& { return g.ppo.n_epochs; }, 1, 1024, "4", "PPO: passes over each rollout"),
+      real<G>("gamma", [](auto& g) -> auto& { return g.ppo.gamma; }, Range::kUnit, "0.9", "PPO: discount"),
+      real<G>("gae_lambda", [](auto& g) -> auto& { return g.ppo.gae_lambda; }, Range::kUnit, "0.9", "PPO: GAE's lambda"),
+      real<G>("clip_range", [](auto& g) -> auto& { return g.ppo.clip_range; }, Range::kPositive, "0.1", "PPO: the probability ratio is clipped to 1 +- this"),
+      {"clip_range_vf", "0.2", "PPO: the value prediction stays within this of the rollout's [reward units]; unset: no value clipping",
+       [](G& g, const toml::node& n, const TableReader& r) { g.ppo.clip_range_vf = r.positive("clip_range_vf", n); },
+       [](const G& g, toml::table* t) {
+         if (g.ppo.clip_range_vf) t->insert("clip_range_vf", *g.ppo.clip_range_vf);
+       }},
+      real<G>("ent_coef", [](auto& g) -> auto& { return g.ppo.ent_coef; }, Range::kAny, "0.01", "PPO: weight of the entropy bonus"),
+      real<G>("vf_coef", [](auto& g) -> auto& { return g.ppo.vf_coef; }, Range::kAny, "1.0", "PPO: weight of the value loss"),
+      real<G>("max_grad_norm", [](auto& g) -> auto& { return g.ppo.max_grad_norm; }, Range::kPositive, "1.0", "PPO: gradient-norm clip"),
+      real<G>("learning_rate", [](auto& g) -> auto& { return g.ppo.learning_rate; }, Range::kPositive, "5e-4", "PPO: Adam's learning rate (at the start with the linear schedule)"),
+      {"learning_rate_schedule", "'linear'", "PPO: \"constant\", or \"linear\": falls to 0 over run.total_timesteps (SB3's progress_remaining)",
+       [](G& g, const toml::node& n, const TableReader& r) {
+         g.ppo.linear_schedule = r.choice("learning_rate_schedule", n, {"constant", "linear"}) == "linear";
+       },
+       [](const G& g, toml::table* t) { t->insert("learning_rate_schedule", g.ppo.linear_schedule ? "linear" : "constant"); }},
+      flag<G>("normalize_advantage", [](auto& g) -> auto& { return g.ppo.normalize_advantage; }, "PPO: advantages normalized per minibatch"),
+      widths<G>("net_arch", [](auto& g) -> auto& { return g.ppo.net_arch; }, "[256, 256]", "PPO: hidden layer widths (tanh) of the policy and of the value network"),
+      flag<G>("shared_network", [](auto& g) -> auto& { return g.ppo.shared_network; }, "PPO: one net_arch trunk under the policy and value heads (false: two networks)"),
   };
   return keys;
 }
@@ -370,6 +413,7 @@ const std::vector<Key<RunConfig>>& run_keys() {
       whole<R>("learner_threads", [](auto& r) -> auto& { return r.learner_threads; }, 1, 2, "1", "with the discriminator: train it beside the Q-network (1: in turn)"),
       whole<R>("summary_window", [](auto& r) -> auto& { return r.summary_window; }, 1, kMaxSteps, "40000", "the \"last N steps\" of summary.json (half the run when shorter)"),
       whole<R>("n_envs", [](auto& r) -> auto& { return r.n_envs; }, 1, 256, "4", "envs stepped in lockstep; their expert calls go out together"),
+      whole<R>("env_threads", [](auto& r) -> auto& { return r.env_threads; }, 1, 64, "2", "threads stepping the envs (the results do not depend on it)"),
   };
   return keys;
 }
@@ -496,8 +540,39 @@ toml::table resolve_extends(toml::table root, const std::string& source, std::ve
   return merged;
 }
 
-// The table that declares `key`, in the order a bare --set key is looked up.
-std::string table_of_bare_key(const std::string& key) {
+// Each learner's keys in its own table: a DQN run sets no [algorithm] key
+// but name, a PPO run no [agent] key and none of DQN's shield levers; PPO's
+// rollout splits into whole minibatches.
+void check_algorithm(const toml::table& root, const TrainConfig& c, const std::string& source) {
+  const TableReader algorithm(source, "algorithm");
+  if (c.algorithm.name == AlgorithmName::kDqn) {
+    if (const auto* t = root["algorithm"].as_table()) {
+      for (const auto& [key, _] : *t) {
+        if (key.str() != "name") algorithm.fail(std::string(key.str()), "a PPO key, but name = \"dqn\" (DQN's keys are [agent]'s)");
+      }
+    }
+    return;
+  }
+  if (const auto* t = root["agent"].as_table(); t != nullptr && !t->empty())
+    TableReader(source, "agent").fail(std::string(t->begin()->first.str()), "a DQN key, but [algorithm] name = \"ppo\" (PPO's keys are [algorithm]'s)");
+  if (c.shield.penalize_proposals)
+    TableReader(source, "shield").fail("penalize_proposals", "DQN only (penalty transitions enter its replay buffer), but [algorithm] name = \"ppo\"");
+  const rl::PpoOptions& o = c.algorithm.ppo;
+  const int64_t rollout = static_cast<int64_t>(o.n_steps) * c.run.n_envs;
+  if (rollout % o.batch_size != 0)
+    algorithm.fail("batch_size", "must divide n_steps * n_envs (" + std::to_string(o.n_steps) + " * " + std::to_string(c.run.n_envs) +
+                                     " = " + std::to_string(rollout) + "), got " + std::to_string(o.batch_size));
+  check_total_timesteps(c, source);
+}
+
+// The table that declares `key`, in the order a bare --set key is looked up
+// ([algorithm] first when `root` names "ppo": its keys are PPO's).
+std::string table_of_bare_key(const toml::table& root, const std::string& key) {
+  const auto* name = root["algorithm"]["name"].as_string();
+  const bool ppo = name != nullptr && name->get() == "ppo";
+  for (const ConfigKeyInfo& k : config_keys()) {
+    if (k.key == key && ppo && k.table == "algorithm") return k.table;
+  }
   for (const ConfigKeyInfo& k : config_keys()) {
     if (k.key == key) return k.table;
   }
@@ -513,7 +588,7 @@ void apply_set(toml::table* root, const std::string& assignment) {
     throw InputError("--set " + assignment + ": expected key=value, e.g. agent.learning_rate=5e-4");
   std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
-  if (key.find('.') == std::string::npos) key = table_of_bare_key(key) + "." + key;
+  if (key.find('.') == std::string::npos) key = table_of_bare_key(*root, key) + "." + key;
   toml::table value_holder;
   try {
     value_holder = toml::parse("v = " + text);
@@ -543,6 +618,7 @@ const std::vector<ConfigKeyInfo>& config_keys() {
     describe("shield", shield_keys(), &out);
     describe("memory", memory_keys(), &out);
     describe("llm", llm_keys(), &out);
+    describe("algorithm", algorithm_keys(), &out);
     return out;
   }();
   return keys;
@@ -569,7 +645,7 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   for (const auto& [key, node] : root) {
     const std::string table(key.str());
     if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
-    const std::vector<std::string> tables = {"env", "agent", "expert", "llm", "memory", "shield", "run"};
+    const std::vector<std::string> tables = {"env", "algorithm", "agent", "expert", "llm", "memory", "shield", "run"};
     if (std::find(tables.begin(), tables.end(), table) == tables.end())
       throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, tables));
   }
@@ -588,6 +664,7 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     throw InputError(source + ": [env] preset: " + e.what());
   }
   sim::apply_config_json(&c.env, c.env_overrides_json, source + ": [env]");
+  if (const auto* t = root["algorithm"].as_table()) read_table(*t, TableReader(source, "algorithm"), algorithm_keys(), &c.algorithm);
   if (const auto* t = root["agent"].as_table()) read_table(*t, TableReader(source, "agent"), agent_keys(), &c.agent);
   if (const auto* t = root["expert"].as_table()) read_table(*t, TableReader(source, "expert"), expert_keys(), &c.expert);
   if (const auto* t = root["run"].as_table()) read_table(*t, TableReader(source, "run"), run_keys(), &c.run);
@@ -626,7 +703,15 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (c.agent.batch_size > c.agent.buffer_size)
     throw InputError(source + ": [agent] batch_size (" + std::to_string(c.agent.batch_size) +
                      ") must not exceed buffer_size (" + std::to_string(c.agent.buffer_size) + ")");
+  check_algorithm(root, c, source);
   return c;
+}
+
+void check_total_timesteps(const TrainConfig& c, const std::string& source) {
+  if (c.algorithm.name == AlgorithmName::kPpo && c.run.total_timesteps % c.run.n_envs != 0)
+    TableReader(source, "run").fail("total_timesteps", "PPO steps every env each round: must be a multiple of n_envs (" +
+                                                           std::to_string(c.run.n_envs) + "), got " +
+                                                           std::to_string(c.run.total_timesteps));
 }
 
 TrainConfig load_train_config(const std::string& path, const std::vector<std::string>& sets) {
@@ -710,7 +795,8 @@ const std::vector<std::string>& keys_resume_may_change() {
   // server is reached (a local server restarted on another port): nothing the
   // agent learns from (the model and every sampling key stay fixed)
   static const std::vector<std::string> keys = {
-      "run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "llm.decision_log",
+      "run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "run.env_threads",
+      "llm.decision_log",
       "llm.base_url",        "llm.api_key_env",         "llm.connect_timeout_s", "llm.read_timeout_s", "llm.max_retries",
       "llm.backoff_initial_s", "llm.backoff_max_s",     "llm.max_in_flight"};
   return keys;
@@ -745,13 +831,18 @@ std::string to_toml(const TrainConfig& c) {
   const json resolved_env = json::parse(sim::config_to_json(c.env));
   for (const auto& [key, value] : resolved_env.items()) insert_json(&env, key, value);
   toml::table root{{"env", env},
-                   {"agent", write_table(c.agent, agent_keys())},
                    {"expert", write_table(c.expert, expert_keys())},
                    {"memory", write_table(c.memory, memory_keys())},
                    {"shield", write_table(c.shield, shield_keys())},
                    {"run", write_table(c.run, run_keys())}};
   if (c.expert.kind == "llm" || c.shield.llm_predictor || c.memory.embedder == "openai")
     root.insert("llm", write_table(c.llm, llm_keys()));
+  // the learner's own table: [agent] for DQN (so its file reads as before PPO), [algorithm] for PPO
+  if (c.algorithm.name == AlgorithmName::kPpo) {
+    root.insert("algorithm", write_table(c.algorithm, algorithm_keys()));
+  } else {
+    root.insert("agent", write_table(c.agent, agent_keys()));
+  }
   std::ostringstream out;
   out << "# sarad run configuration, fully resolved (every default written out)\n"
       << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)

@@ -1,7 +1,11 @@
-// A training run's configuration: a TOML file with seven tables.
+// A training run's configuration: a TOML file with eight tables.
 //
 //   [env]    highway-env's keys (preset = "sarad" | "highway-v0" | ...),
 //            nested [env.observation] / [env.action] as in highway-env.
+//   [algorithm] name = "dqn" (the default: its keys are [agent]'s) or
+//            "ppo" with stable-baselines3's PPO names (n_steps, batch_size,
+//            n_epochs, gamma, gae_lambda, clip_range, ...); a PPO run has
+//            no [agent] table, a DQN run no other [algorithm] key.
 //   [agent]  stable-baselines3's DQN names (learning_rate, buffer_size, ...),
 //            exploration = "random" | "expert", expert_final_eps, the
 //            discriminator's keys (discriminator, beta, eta, discriminator_lr)
@@ -30,6 +34,7 @@
 #include "llm/settings.h"
 #include "memory/memory.h"
 #include "rl/dqn.h"
+#include "rl/ppo.h"
 #include "rl/prioritized_replay.h"
 #include "safety/shield.h"
 #include "sim/config.h"
@@ -63,6 +68,15 @@ struct AgentConfig {
   bool discriminator = false;
   double beta = 0.2;
   imitation::DiscriminatorOptions discriminator_options;  // learning_rate (discriminator_lr), eta
+};
+
+enum class AlgorithmName { kDqn, kPpo };
+constexpr const char* algorithm_name(AlgorithmName a) { return a == AlgorithmName::kPpo ? "ppo" : "dqn"; }
+
+// [algorithm]: which learner trains (rl/algorithm.h), and PPO's options.
+struct AlgorithmConfig {
+  AlgorithmName name = AlgorithmName::kDqn;  // kDqn: [agent] configures it
+  rl::PpoOptions ppo;                        // kPpo: SB3's defaults
 };
 
 struct ExpertConfig {
@@ -102,12 +116,14 @@ struct RunConfig {
   int learner_threads = 2;              // with the discriminator: train it beside the Q-network (1: in turn)
   int64_t summary_window = 80000;       // "last N steps" of summary.json (half the run when shorter)
   int n_envs = 1;                       // envs stepped in lockstep; their expert calls go out together
+  int env_threads = 1;                  // threads stepping the envs (the results do not depend on it)
 };
 
 struct TrainConfig {
   std::string env_preset = "sarad";
   std::string env_overrides_json = "{}";  // the [env] keys other than preset
   sim::EnvConfig env;                       // resolved
+  AlgorithmConfig algorithm;
   AgentConfig agent;
   ExpertConfig expert;
   llm::Settings llm;  // [llm]: used when expert.kind = "llm" (or by the llm predictor)
@@ -180,18 +196,26 @@ struct VariantName {
 };
 VariantName variant_name(const std::string& variant, const TrainConfig& config);
 
+// Throws InputError naming `source` when the run's budget does not suit its
+// algorithm: PPO steps every env each round, so run.total_timesteps must be
+// a multiple of run.n_envs (parse_train_config checks it, and a resume with
+// a new budget).
+void check_total_timesteps(const TrainConfig& config, const std::string& source);
+
 // The keys a resumed run may change: how long it runs and what it writes
 // (checkpoints, the log, summary.json's window, the decision log), never
 // what it learns from: run.total_timesteps, run.checkpoint_interval,
-// run.log_interval, run.summary_window and llm.decision_log.
+// run.log_interval, run.summary_window, run.env_threads and
+// llm.decision_log.
 const std::vector<std::string>& keys_resume_may_change();
 // The keys in which config `now` differs from config `before` (both TOML
 // texts of to_toml), each as "table.key (old -> new)", but for
 // keys_resume_may_change(). Throws InputError when a text is not TOML.
 std::vector<std::string> changed_config_keys(const std::string& before, const std::string& now);
 
-// Every key of [agent], [expert], [run], [shield], [memory] and [llm], in
-// that order (a bare --set key goes to the first table declaring it). Each
+// Every key of [agent], [expert], [run], [shield], [memory], [llm] and
+// [algorithm], in that order (a bare --set key goes to the first table
+// declaring it; to [algorithm] first when the config names "ppo"). Each
 // is declared once, in config.cpp's key tables, which also parse, check and
 // write it.
 struct ConfigKeyInfo {

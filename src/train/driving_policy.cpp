@@ -14,7 +14,7 @@
 #include "expert/planner.h"
 #include "expert/rule_expert.h"
 #include "llm/client.h"
-#include "rl/dqn.h"
+#include "rl/algorithm.h"
 #include "scene/scene_text.h"
 #include "train/trainer.h"
 
@@ -91,7 +91,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   if (o.policy == "greedy") {
     if (!config) throw InputError("--policy greedy needs --run DIR (the trained agent)");
     rl::set_torch_threads(config->run.torch_threads);
-    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(checkpoint(), *config);
+    std::shared_ptr<rl::Algorithm> agent = load_checkpoint_learner(checkpoint(), *config);
     p.decide = [agent](const sim::HighwayEnv& env) {
       return choice(agent->greedy_action(env.observation().data()), "agent");
     };
@@ -191,9 +191,9 @@ safety::PolicyFactory greedy_behaviour_policy(const std::string& run_dir, double
   *env = config.env;
   rl::set_torch_threads(1);
   const std::string checkpoint = latest_checkpoint(run_dir);
-  load_checkpoint_agent(checkpoint, config);  // fails early on a bad checkpoint
+  load_checkpoint_learner(checkpoint, config);  // fails early on a bad checkpoint
   return [config, checkpoint, epsilon] {
-    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(checkpoint, config);
+    std::shared_ptr<rl::Algorithm> agent = load_checkpoint_learner(checkpoint, config);
     return [agent, epsilon](const sim::HighwayEnv& env, std::mt19937_64& rng) {
       if (std::uniform_real_distribution<double>(0, 1)(rng) < epsilon) return static_cast<int>(rng() % sim::kNumActions);
       return agent->greedy_action(env.observation().data());

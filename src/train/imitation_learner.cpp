@@ -36,7 +36,7 @@ std::vector<float> ImitationLearner::bonus(const rl::Batch& batch, const rl::Rep
   return bonus;
 }
 
-void ImitationLearner::train_discriminator() {
+void ImitationLearner::train_step() {
   const int n = batch_size_;
   const imitation::DiscriminatorStats stats = discriminator_.train_step(
       {expert_batch_.obs.data(), expert_batch_.action.data(), n}, {agent_batch_.obs.data(), agent_batch_.action.data(), n});

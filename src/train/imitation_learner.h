@@ -11,6 +11,7 @@
 
 #include "base/blob_file.h"
 #include "imitation/discriminator.h"
+#include "rl/dqn_learner.h"
 #include "rl/replay_buffer.h"
 #include "train/config.h"
 
@@ -24,7 +25,9 @@ struct ImitationCounts {
   int64_t steps = 0;
 };
 
-class ImitationLearner {
+// The DQN learner's companion (rl/dqn_learner.h): it trains beside the
+// Q-network on each of its batches.
+class ImitationLearner : public rl::BatchCompanion {
  public:
   ImitationLearner(const TrainConfig& config, int obs_dim);
 
@@ -34,9 +37,10 @@ class ImitationLearner {
   // pairs of the next discriminator step from `replay` (the agent's, labelled
   // 0) and the expert's pairs, setting `train_discriminator` when both exist.
   std::vector<float> bonus(const rl::Batch& batch, const rl::ReplayBuffer& replay, std::mt19937_64* rng,
-                           bool* train_discriminator);
-  // One step on the pairs the last bonus() drew (may run beside the DQN update).
-  void train_discriminator();
+                           bool* train_discriminator) override;
+  // One discriminator step on the pairs the last bonus() drew (may run
+  // beside the DQN update).
+  void train_step() override;
 
   void save(Sections* sections) const;
   void load(const Sections& sections);  // throws CorruptData

@@ -24,10 +24,8 @@
 #include "scene/scene_text.h"
 #include "llm/client.h"
 #include "rl/dqn.h"
-#include "rl/exploration.h"
-#include "rl/n_step.h"
-#include "rl/prioritized_replay.h"
-#include "rl/replay_buffer.h"
+#include "rl/dqn_learner.h"
+#include "rl/ppo.h"
 #include "safety/shield.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
@@ -60,16 +58,47 @@ json summary_json(const Summary& s) {
           {"mean_speed", s.mean_speed}};
 }
 
-rl::ExplorationOptions exploration_options(const TrainConfig& c) {
-  rl::ExplorationOptions o;
-  o.fraction = c.agent.exploration_fraction;
-  o.initial_eps = c.agent.exploration_initial_eps;
-  o.final_eps = c.agent.exploration_final_eps;
-  o.expert = c.agent.expert_exploration;
-  o.expert_final_eps = c.agent.expert_final_eps;
-  o.learning_starts = c.agent.learning_starts;
-  o.total_steps = c.run.total_timesteps;
+int obs_dim_of(const TrainConfig& c) {
+  return c.env.observation.vehicles_count * static_cast<int>(c.env.observation.features.size());
+}
+
+rl::DqnLearnerOptions dqn_learner_options(const TrainConfig& c) {
+  const AgentConfig& a = c.agent;
+  rl::DqnLearnerOptions o;
+  o.dqn = a.dqn;
+  o.buffer_size = a.buffer_size;
+  o.learning_starts = a.learning_starts;
+  o.batch_size = a.batch_size;
+  o.train_freq = a.train_freq;
+  o.gradient_steps = a.gradient_steps;
+  o.target_update_interval = a.target_update_interval;
+  o.n_step = a.n_step;
+  o.prioritized_replay = a.prioritized_replay;
+  o.priority = a.priority;
+  o.penalty_share = c.shield.penalty_share;
+  o.exploration.fraction = a.exploration_fraction;
+  o.exploration.initial_eps = a.exploration_initial_eps;
+  o.exploration.final_eps = a.exploration_final_eps;
+  o.exploration.expert = a.expert_exploration;
+  o.exploration.expert_final_eps = a.expert_final_eps;
+  o.exploration.learning_starts = a.learning_starts;
+  o.exploration.total_steps = c.run.total_timesteps;
+  o.n_envs = c.run.n_envs;
+  o.learner_threads = c.run.learner_threads;
   return o;
+}
+
+// The config's learner, its weights from the run's torch stream and its
+// draws from its own streams; `companion` (DQN only) may be null.
+std::unique_ptr<rl::Algorithm> make_learner(const TrainConfig& c, rl::BatchCompanion* companion) {
+  const uint64_t seed = c.run.seed;
+  if (c.algorithm.name == AlgorithmName::kPpo)
+    return std::make_unique<rl::PpoLearner>(c.algorithm.ppo, obs_dim_of(c), sim::kNumActions, c.run.n_envs,
+                                            c.run.total_timesteps, stream_seed(seed, kStreamTorch),
+                                            stream_seed(seed, kStreamExploration));
+  return std::make_unique<rl::DqnLearner>(dqn_learner_options(c), obs_dim_of(c), sim::kNumActions,
+                                          stream_seed(seed, kStreamTorch), stream_seed(seed, kStreamExploration),
+                                          stream_seed(seed, kStreamReplay), companion);
 }
 
 // The bookkeeping of one of the n_envs envs (the env itself is in the VecEnv).
@@ -85,23 +114,17 @@ struct EnvSlot {
   std::vector<float> observation;  // the observation it was chosen on
   bool penalized = false;          // the shield replaced the proposal: a penalty transition goes first
   int proposed = sim::kIdle;
-  rl::NStepWindow window{1, 1.0};  // the steps whose n-step transition is not complete yet
   std::optional<double> potential; // risk shaping: Phi of the env's current state, once computed
 };
 
-// One training run: envs, agent, replay, random streams, counters.
+// One training run: envs, the learner, the expert, the shield, counters.
 class Trainer {
  public:
   Trainer(const TrainConfig& config, RunDirectory dir)
       : config_(config),
         dir_(std::move(dir)),
-        envs_(config.env, config.run.n_envs, config.run.seed, 1),
-        slots_(static_cast<size_t>(config.run.n_envs)),
-        agent_(config.agent.dqn, obs_dim(), sim::kNumActions, stream_seed(config.run.seed, kStreamTorch)),
-        replay_(config.agent.buffer_size, obs_dim()),
-        learners_(config.agent.discriminator ? config.run.learner_threads : 1),
-        exploration_(exploration_options(config), stream_seed(config.run.seed, kStreamExploration), sim::kNumActions),
-        replay_rng_(stream_seed(config.run.seed, kStreamReplay)) {
+        envs_(config.env, config.run.n_envs, config.run.seed, config.run.env_threads),
+        slots_(static_cast<size_t>(config.run.n_envs)) {
     rl::set_torch_threads(config.run.torch_threads);
     // the shield first: a bad predictor stops the run before anything (a memory) is created
     if (config.shield.mode != safety::ShieldMode::kOff)
@@ -130,13 +153,7 @@ class Trainer {
       }
     }
     if (config.agent.discriminator) imitation_ = std::make_unique<ImitationLearner>(config, obs_dim());
-    if (config.agent.prioritized_replay)
-      prioritized_ = std::make_unique<rl::PrioritizedReplay>(config.agent.buffer_size, config.agent.priority);
-    if (config.shield.penalty_share > 0) {
-      const int capacity = std::max(1, static_cast<int>(std::lround(config.shield.penalty_share * config.agent.buffer_size)));
-      penalty_replay_ = std::make_unique<rl::ReplayBuffer>(capacity, obs_dim());
-    }
-    for (EnvSlot& slot : slots_) slot.window = rl::NStepWindow(config.agent.n_step, config.agent.dqn.gamma);
+    learner_ = make_learner(config, imitation_.get());
   }
 
   // Env i starts from seed + i (SB3's vector-env convention).
@@ -153,7 +170,7 @@ class Trainer {
   int64_t step() const { return counts_.step; }
 
  private:
-  int obs_dim() const { return config_.env.observation.vehicles_count * static_cast<int>(config_.env.observation.features.size()); }
+  int obs_dim() const { return obs_dim_of(config_); }
   sim::HighwayEnv& env(size_t i) { return envs_.env(static_cast<int>(i)); }
   bool has_files() const { return dir_.has_files(); }
   bool logs_decisions() const { return has_files() && llm_ && config_.llm.decision_log; }
@@ -165,10 +182,7 @@ class Trainer {
   void step_round(size_t round, double session_start, int64_t session_first_step);
   void record_step(size_t index, const sim::VecStep& r);
   double potential(size_t index);
-  void store(const float* obs, int action, float reward, const float* next_obs, bool terminated, rl::ActionSource source,
-             int steps);
   void reflect_on_crash(const EnvSlot& slot);
-  void learn();
   void progress(const EnvSlot& slot, double session_start, int64_t session_first_step);
   void write_summary(bool interrupted, double seconds) const;
 
@@ -177,22 +191,15 @@ class Trainer {
   const RunDirectory dir_;
   sim::VecEnv envs_;  // the n_envs envs, stepped in lockstep rounds
   std::vector<EnvSlot> slots_;
-  rl::DqnAgent agent_;
-  rl::ReplayBuffer replay_;
-  std::unique_ptr<rl::PrioritizedReplay> prioritized_;  // prioritized_replay runs
-  std::vector<int> sampled_;                           // the indices of batch_ (prioritized replay)
-  std::unique_ptr<rl::ReplayBuffer> penalty_replay_;   // penalty_share runs: the penalty transitions
   std::unique_ptr<llm::Client> llm_;
   std::unique_ptr<MemoryWriter> memory_;  // memory runs
   std::unique_ptr<expert::Expert> expert_;
-  std::unique_ptr<ImitationLearner> imitation_;
+  std::unique_ptr<ImitationLearner> imitation_;  // the DQN learner's companion: declared before it
+  std::unique_ptr<rl::Algorithm> learner_;
   std::unique_ptr<safety::Shield> shield_;
   std::optional<safety::ThresholdSchedule> threshold_schedule_;  // an annealed shield threshold
-  ThreadPool learners_;  // runs the Q-network and discriminator updates side by side
-  rl::Exploration exploration_;
-  std::mt19937_64 replay_rng_;
-  rl::Batch batch_;
-  rl::Batch penalty_batch_;   // penalty_share runs: this step's penalty rows
+  std::vector<float> round_obs_;        // this round's observations, n_envs x obs_dim
+  std::vector<rl::Choice> choices_;     // the learner's choices for them
   std::vector<int> actions_;  // this round's executed actions
   expert::DecisionTally tally_;
   TrainerCounts counts_;
@@ -201,21 +208,24 @@ class Trainer {
   ProgressLine progress_line_{0};  // in place on a terminal; the log lines serve other outputs
 };
 
-// Draws each slot's action source; the agent's and random actions are set
-// here, expert actions later for all slots at once.
+// The learner chooses for every slot in one batch; the slots it leaves to
+// the expert are asked later, all at once.
 void Trainer::choose_actions(size_t round, std::vector<size_t>* asking) {
   asking->clear();
+  const size_t width = static_cast<size_t>(obs_dim());
+  round_obs_.resize(round * width);
+  choices_.resize(round);
+  for (size_t i = 0; i < round; ++i) std::copy(env(i).observation().begin(), env(i).observation().end(), round_obs_.begin() + i * width);
+  learner_->act(round_obs_.data(), static_cast<int>(round), counts_.step, choices_.data());
   for (size_t i = 0; i < round; ++i) {
     EnvSlot& slot = slots_[i];
-    const rl::ExplorationChoice c = exploration_.choose(counts_.step + static_cast<int64_t>(i));
+    const rl::Choice& c = choices_[i];
     slot.epsilon = c.epsilon;
     slot.source = c.source;
     if (c.source == rl::ActionSource::kExpert) {
       asking->push_back(i);
-    } else if (c.source == rl::ActionSource::kRandom) {
-      slot.action = c.action;
     } else {
-      slot.action = agent_.greedy_action(env(i).observation().data());
+      slot.action = c.action;
     }
   }
 }
@@ -269,49 +279,6 @@ void Trainer::screen(size_t index) {
   slot.source = rl::ActionSource::kShield;
 }
 
-void Trainer::learn() {
-  const AgentConfig& a = config_.agent;
-  const int64_t step = counts_.step;
-  // (n-step runs store a step's transition only once it is complete)
-  if (step > a.learning_starts && step % a.train_freq == 0 && replay_.size() > 0) {
-    // penalty_share runs: the batch's last rows are penalty transitions (none until the first)
-    const int penalty_rows =
-        penalty_replay_ && penalty_replay_->size() > 0
-            ? static_cast<int>(std::lround(config_.shield.penalty_share * a.batch_size))
-            : 0;
-    for (int g = 0; g < a.gradient_steps; ++g) {
-      if (prioritized_) {
-        std::vector<float> weights;
-        prioritized_->sample(a.batch_size - penalty_rows, replay_.size(),
-                             prioritized_->beta_at(step, config_.run.total_timesteps), &replay_rng_, &sampled_, &weights);
-        replay_.gather(sampled_, &batch_);
-        batch_.weight = std::move(weights);
-      } else {
-        replay_.sample(a.batch_size - penalty_rows, &replay_rng_, &batch_);
-      }
-      if (penalty_rows > 0) {
-        penalty_replay_->sample(penalty_rows, &replay_rng_, &penalty_batch_);
-        rl::append_rows(penalty_batch_, &batch_);
-      }
-      bool discriminator_step = false;
-      const std::vector<float> bonus =
-          imitation_ ? imitation_->bonus(batch_, replay_, &replay_rng_, &discriminator_step) : std::vector<float>{};
-      // the two learners share nothing: the Q-network and the discriminator
-      // train at once on the learner threads (the results do not depend on it)
-      learners_.run(discriminator_step ? 2 : 1, [&](int learner) {
-        if (learner == 0) {
-          const rl::UpdateStats stats = agent_.update(batch_, bonus);
-          if (prioritized_) prioritized_->update(sampled_, stats.td_error);  // the replay buffer's rows come first
-        } else {
-          imitation_->train_discriminator();
-        }
-      });
-      ++counts_.grad_steps;
-    }
-  }
-  if (step % a.target_update_interval == 0) agent_.sync_target();
-}
-
 // The expert's reflection on the crash that ended the slot's episode, as a
 // line of reflections.jsonl (the memory stores them).
 void Trainer::reflect_on_crash(const EnvSlot& slot) {
@@ -349,27 +316,23 @@ double Trainer::potential(size_t index) {
   return -config_.agent.risk_shaping * lowest;
 }
 
-// Adds a transition to the replay buffer (and its priority).
-void Trainer::store(const float* obs, int action, float reward, const float* next_obs, bool terminated,
-                    rl::ActionSource source, int steps) {
-  const int index = replay_.add(obs, action, reward, next_obs, terminated, source, steps);
-  if (prioritized_) prioritized_->added(index);
-}
-
-// Slot `index`'s executed step: replay, metrics, the memory, one gradient
-// phase, and the episode's end (the VecEnv has reset the env already).
+// Slot `index`'s executed step: the learner's transition and update,
+// metrics, the memory, and the episode's end (the VecEnv has reset the env
+// already).
 void Trainer::record_step(size_t index, const sim::VecStep& r) {
   EnvSlot& slot = slots_[index];
   const int i = static_cast<int>(index);
   ++counts_.step;
   if (slot.penalized) {
     // the proposal the shield replaced, as a terminal transition with the penalty reward
-    const float reward = static_cast<float>(config_.shield.penalty_reward);
-    if (penalty_replay_) {
-      penalty_replay_->add(slot.observation.data(), slot.proposed, reward, slot.observation.data(), true, rl::ActionSource::kShield);
-    } else {
-      store(slot.observation.data(), slot.proposed, reward, slot.observation.data(), true, rl::ActionSource::kShield, 1);
-    }
+    rl::Transition penalty;
+    penalty.env = i;
+    penalty.obs = penalty.next_obs = slot.observation.data();
+    penalty.action = slot.proposed;
+    penalty.source = rl::ActionSource::kShield;
+    penalty.reward = static_cast<float>(config_.shield.penalty_reward);
+    penalty.terminated = penalty.penalty = true;
+    learner_->observe(penalty);
   }
   double reward = r.reward[i];
   if (config_.agent.risk_shaping > 0) {
@@ -378,15 +341,21 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
     reward += config_.agent.dqn.gamma * next - *slot.potential;
     slot.potential = r.done(i) ? std::nullopt : std::optional<double>(next);
   }
-  for (const rl::NStepTransition& t :
-       slot.window.push(slot.observation.data(), obs_dim(), slot.action, slot.source, static_cast<float>(reward),
-                        r.next_observation(i, obs_dim()), r.terminated[i], r.done(i)))
-    store(t.obs.data(), t.action, t.reward, t.next_obs.data(), t.terminated, t.source, t.steps);
+  rl::Transition t;
+  t.env = i;
+  t.obs = slot.observation.data();
+  t.action = slot.action;
+  t.source = slot.source;
+  t.reward = static_cast<float>(reward);
+  t.next_obs = r.next_observation(i, obs_dim());
+  t.terminated = r.terminated[i];
+  t.truncated = r.truncated[i];
+  learner_->observe(t);
   slot.tracker.add_step(r.reward[i], r.forward_speed[i], r.lane[i], slot.source);
   if (memory_)
     memory_->stepped(i, is_expert(slot.source), slot.action, r.reward[i], r.crashed[i], r.done(i),
                      counts_.step);
-  learn();
+  counts_.grad_steps += learner_->update(counts_.step);
   if (!r.done(i)) return;
   const EpisodeRecord record = slot.tracker.finish(r.crashed[i], slot.epsilon, counts_.step, now_seconds());
   append("episodes.csv", episodes_csv_row(record) + "\n");
@@ -515,7 +484,8 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
       {"wall_seconds", all_seconds},
       {"env_steps_per_s", counts_.step / std::max(all_seconds, 1e-9)},
       {"grad_steps_per_s", counts_.grad_steps / std::max(all_seconds, 1e-9)},
-      {"exploration", config_.agent.expert_exploration ? "expert" : "random"},
+      {"algorithm", algorithm_name(config_.algorithm.name)},
+      {"exploration", config_.algorithm.name == AlgorithmName::kPpo ? "policy" : config_.agent.expert_exploration ? "expert" : "random"},
   };
   if (!variant_.name.empty()) out["variant"] = variant_.name;
   if (!variant_.note.empty()) out["variant_note"] = variant_.note;
@@ -543,8 +513,11 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
   }
   if (memory_) out["memory"] = json::parse(memory_->summary_json());
   out["n_envs"] = slots_.size();
-  out["replay_size"] = replay_.size();
-  if (penalty_replay_) out["penalty_replay_size"] = penalty_replay_->size();
+  if (config_.algorithm.name == AlgorithmName::kPpo) {
+    out["ppo"] = json::parse(learner_->summary_json());
+  } else {
+    out.update(json::parse(learner_->summary_json()));  // replay_size (and penalty_replay_size) at the top, as before
+  }
   write_file_atomic(dir_.file("summary.json"), out.dump(2) + "\n");
 }
 
@@ -558,12 +531,6 @@ void Trainer::save_checkpoint() {
   TrainerCounts counts = counts_;
   counts.prior_seconds += now - session_start_;
   s["trainer.v1.counts"] = pod_section(counts);
-  s["exploration.v1.rng"] = exploration_.save();
-  {
-    std::ostringstream r;
-    r << replay_rng_;
-    s["trainer.v1.replay_rng"] = r.str();
-  }
   for (size_t i = 0; i < slots_.size(); ++i) {
     const EnvSlot& slot = slots_[i];
     std::ostringstream e;
@@ -575,9 +542,6 @@ void Trainer::save_checkpoint() {
       write_pod(e, action);
     }
     s["env.v1." + std::to_string(i)] = e.str();
-    std::ostringstream w;
-    slot.window.save(w);
-    s["nstep.v1." + std::to_string(i)] = w.str();
   }
   if (shield_) s["shield.v1.counts"] = pod_section(static_cast<const safety::ShieldCounts&>(shield_->stats()));
   if (threshold_schedule_) s["shield.v1.agent_risk"] = pod_section(threshold_schedule_->agent_risk());
@@ -585,23 +549,7 @@ void Trainer::save_checkpoint() {
     s["expert.v1.tally"] = tally_.to_json();
     s["expert.v1.counts"] = pod_section(expert_counts_);
   }
-  {
-    std::ostringstream a, r;
-    agent_.save(a);
-    replay_.save(r);
-    s["agent.v1"] = a.str();
-    s["replay.v2"] = r.str();
-  }
-  if (prioritized_) {
-    std::ostringstream p;
-    prioritized_->save(p);
-    s["prioritized.v1"] = p.str();
-  }
-  if (penalty_replay_) {
-    std::ostringstream p;
-    penalty_replay_->save(p);
-    s["penalty_replay.v1"] = p.str();
-  }
+  learner_->save(&s);
   if (imitation_) imitation_->save(&s);
   if (memory_) memory_->save(&s, counts_.step);
   fs::create_directories(dir_.file("checkpoints"));
@@ -634,12 +582,6 @@ void Trainer::load_checkpoint(const std::string& path, const Sections& s) {
   check_checkpoint_format(s, path);
   try {
     counts_ = read_pod_section<TrainerCounts>(s, "trainer.v1.counts");
-    exploration_.load(section_of(s, "exploration.v1.rng"));
-    {
-      std::istringstream r(section_of(s, "trainer.v1.replay_rng"));
-      r >> replay_rng_;
-      if (!r) throw CorruptData("replay random generator state");
-    }
     const double now = now_seconds();
     for (size_t i = 0; i < slots_.size(); ++i) {
       EnvSlot& slot = slots_[i];
@@ -655,8 +597,6 @@ void Trainer::load_checkpoint(const std::string& path, const Sections& s) {
         sim::EnvState state = sim::read_state(e);
         slot.recent.emplace_back(std::move(state), read_pod<int>(e));
       }
-      std::istringstream w(section_of(s, "nstep.v1." + std::to_string(i)));
-      slot.window.load(w);
     }
     if (shield_)
       static_cast<safety::ShieldCounts&>(shield_->mutable_stats()) = read_pod_section<safety::ShieldCounts>(s, "shield.v1.counts");
@@ -665,17 +605,7 @@ void Trainer::load_checkpoint(const std::string& path, const Sections& s) {
       tally_ = expert::DecisionTally::from_json(section_of(s, "expert.v1.tally"));
       expert_counts_ = read_pod_section<ExpertCounts>(s, "expert.v1.counts");
     }
-    std::istringstream a(section_of(s, "agent.v1")), r(section_of(s, "replay.v2"));
-    agent_.load(a);
-    replay_.load(r);
-    if (prioritized_) {
-      std::istringstream p(section_of(s, "prioritized.v1"));
-      prioritized_->load(p);
-    }
-    if (penalty_replay_) {
-      std::istringstream p(section_of(s, "penalty_replay.v1"));
-      penalty_replay_->load(p);
-    }
+    learner_->load(s);
     if (imitation_) imitation_->load(s);
     if (memory_) memory_->load(s, counts_.step);
     if (s.count("variant.v1")) {  // checkpoints of before it keep no name
@@ -743,7 +673,10 @@ TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_tim
   const Sections sections = read_sections(checkpoint, kCheckpointMagic);
   check_checkpoint_format(sections, checkpoint);
   TrainConfig config = load_train_config(config_path, {});
-  if (total_timesteps) config.run.total_timesteps = *total_timesteps;
+  if (total_timesteps) {
+    config.run.total_timesteps = *total_timesteps;
+    check_total_timesteps(config, "--steps");
+  }
   // the run continues the config it was trained with: an edited config.toml is refused
   if (const std::vector<std::string> changed = changes_since(sections, config); !changed.empty()) {
     std::string at;
@@ -812,11 +745,21 @@ std::optional<double> read_checkpoint_agent_risk(const std::string& path) {
   }
 }
 
+std::unique_ptr<rl::Algorithm> load_checkpoint_learner(const std::string& path, const TrainConfig& config) {
+  const Sections s = read_sections(path, kCheckpointMagic);
+  std::unique_ptr<rl::Algorithm> learner = make_learner(config, nullptr);
+  try {
+    learner->load(s);
+  } catch (const CorruptData& e) {
+    throw InputError(path + ": corrupt (" + e.what() + ")");
+  }
+  return learner;
+}
+
 std::unique_ptr<rl::DqnAgent> load_checkpoint_agent(const std::string& path, const TrainConfig& config) {
   const Sections s = read_sections(path, kCheckpointMagic);
   if (!s.count("agent.v1")) throw InputError(path + ": corrupt (no agent section)");
-  const int obs_dim = config.env.observation.vehicles_count * static_cast<int>(config.env.observation.features.size());
-  auto agent = std::make_unique<rl::DqnAgent>(config.agent.dqn, obs_dim, sim::kNumActions, 0);
+  auto agent = std::make_unique<rl::DqnAgent>(config.agent.dqn, obs_dim_of(config), sim::kNumActions, 0);
   std::istringstream a(s.at("agent.v1"));
   try {
     agent->load(a);

@@ -1,6 +1,6 @@
-// The training loop (module train): N envs in lockstep, the epsilon-expert,
-// the shield, the discriminator, the memory writer, DQN updates, and
-// checkpoints. Its files go to a run directory (train/run_directory.h:
+// The training loop (module train): N envs in lockstep, the learner
+// (rl/algorithm.h: DQN or PPO), the epsilon-expert, the shield, the
+// discriminator, the memory writer, and checkpoints. Its files go to a run directory (train/run_directory.h:
 // config.toml, episodes.csv, summary.json, train.log, the event logs and
 // checkpoints/latest.ckpt), every append checked.
 // Single-threaded runs are deterministic given the seed; a resumed run
@@ -58,6 +58,7 @@ std::vector<std::string> config_changes_since_checkpoint(const std::string& run_
 }  // namespace sarad::train
 
 namespace sarad::rl {
+class Algorithm;
 class DqnAgent;
 }
 
@@ -94,8 +95,11 @@ std::optional<double> read_checkpoint_agent_risk(const std::string& path);
 
 namespace sarad::train {
 
-// The Q-network of a checkpoint, for evaluation. Throws InputError when the
-// file is missing, corrupt or of another agent shape.
+// The learner of a checkpoint (any algorithm), for evaluation: its
+// greedy_action. Throws InputError when the file is missing, corrupt, of
+// another version or of another network shape.
+std::unique_ptr<rl::Algorithm> load_checkpoint_learner(const std::string& path, const TrainConfig& config);
+// The Q-network of a DQN checkpoint (its Q-values). Throws InputError as above.
 std::unique_ptr<rl::DqnAgent> load_checkpoint_agent(const std::string& path, const TrainConfig& config);
 
 }  // namespace sarad::train

@@ -76,7 +76,8 @@ TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
   for (const auto& file : std::filesystem::directory_iterator(std::string(SARAD_SOURCE) + "/configs")) {
     if (file.path().extension() != ".toml") continue;  // configs/llm holds LLM settings
     const TrainConfig c = load_train_config(file.path().string(), {});
-    EXPECT_EQ(c.run.total_timesteps, 160000) << file.path();
+    // the paper's budget; PPO, which learns at the simulator's speed, runs 2,000,000
+    EXPECT_EQ(c.run.total_timesteps, c.algorithm.name == AlgorithmName::kPpo ? 2000000 : 160000) << file.path();
     // SARAD+'s levers are taught by the fair expert: the rules alone
     if (file.path().filename().string().rfind("plus-", 0) == 0) EXPECT_EQ(c.expert.rule.lookahead_steps, 0) << file.path();
     ++loaded;
@@ -160,19 +161,48 @@ TEST(TrainConfigTest, LeverCombinationsThatCannotWorkAreNamed) {
             std::string::npos);
 }
 
+// Each learner's keys stay in its own table, and PPO's rounds and
+// minibatches must fit; each error is one line naming the key.
+TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
+  EXPECT_EQ(error_of("[algorithm]\nn_steps = 64\n"),
+            "test.toml: [algorithm] n_steps: a PPO key, but name = \"dqn\" (DQN's keys are [agent]'s)");
+  EXPECT_EQ(error_of("[algorithm]\nname = \"ppo\"\n[agent]\ngamma = 0.9\n"),
+            "test.toml: [agent] gamma: a DQN key, but [algorithm] name = \"ppo\" (PPO's keys are [algorithm]'s)");
+  EXPECT_EQ(error_of("[algorithm]\nname = \"ppo\"\nn_steps = 100\nbatch_size = 64\n[run]\nn_envs = 2\n"),
+            "test.toml: [algorithm] batch_size: must divide n_steps * n_envs (100 * 2 = 200), got 64");
+  EXPECT_EQ(error_of("[algorithm]\nname = \"ppo\"\nn_steps = 64\n[run]\nn_envs = 16\ntotal_timesteps = 3000\n"),
+            "test.toml: [run] total_timesteps: PPO steps every env each round: must be a multiple of n_envs (16), got 3000");
+  EXPECT_EQ(error_of("[algorithm]\nname = \"ppo\"\n[shield]\nmode = \"all\"\npredictor = \"m.bin\"\npenalize_proposals = true\n"),
+            "test.toml: [shield] penalize_proposals: DQN only (penalty transitions enter its replay buffer), but [algorithm] name = \"ppo\"");
+  EXPECT_EQ(error_of("[algorithm]\nname = \"a2c\"\n"), "test.toml: [algorithm] name: expected \"dqn\" or \"ppo\", got \"a2c\"");
+  // a bare key goes to [algorithm] when the config names PPO, to [agent] otherwise
+  EXPECT_EQ(parse("[algorithm]\nname = \"ppo\"\n", {"gamma=0.8"}).algorithm.ppo.gamma, 0.8);
+  EXPECT_EQ(parse("", {"gamma=0.8"}).agent.dqn.gamma, 0.8);
+  // a DQN run's config.toml has no [algorithm] table: it reads as before PPO
+  EXPECT_EQ(to_toml(parse("")).find("[algorithm]"), std::string::npos);
+  EXPECT_EQ(parse(to_toml(parse("[algorithm]\nname = \"ppo\"\nclip_range_vf = 0.3\n"))).algorithm.ppo.clip_range_vf, 0.3);
+}
+
 // Every declared key, set at once to a valid value other than its default,
-// is read, written to config.toml as set, and read back the same.
-TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
+// is read, written to config.toml as set, and read back the same: DQN's
+// with every table but [algorithm], PPO's (its example name is "ppo") alone.
+class EveryKeyTest : public ::testing::TestWithParam<bool> {};
+
+TEST_P(EveryKeyTest, SetToANonDefaultValueRoundTrips) {
+  const bool ppo = GetParam();
+  const auto tested = [ppo](const ConfigKeyInfo& k) { return (k.table == "algorithm") == ppo; };
   std::map<std::string, std::string> tables;
   for (const ConfigKeyInfo& k : config_keys()) {
     ASSERT_NE(k.example_toml, k.default_toml) << k.table << "." << k.key;
-    tables[k.table] += k.key + " = " + k.example_toml + "\n";
+    if (tested(k)) tables[k.table] += k.key + " = " + k.example_toml + "\n";
   }
   std::string text;
   for (const auto& [table, lines] : tables) text += "[" + table + "]\n" + lines;
   const std::string written = to_toml(parse(text));
   EXPECT_EQ(to_toml(parse(written)), written);
   const toml::table resolved = toml::parse(written);
+  EXPECT_EQ(resolved.contains("agent"), !ppo);  // the other learner's table is not written
+  EXPECT_EQ(resolved.contains("algorithm"), ppo);
   const auto formatted = [](const toml::node& n) {  // the value's TOML, inline tables as plain ones
     toml::table holder{{"v", n}};
     if (toml::table* t = holder["v"].as_table()) t->is_inline(false);
@@ -181,12 +211,16 @@ TEST(TrainConfigTest, EveryKeySetToANonDefaultValueRoundTrips) {
     return out.str();
   };
   for (const ConfigKeyInfo& k : config_keys()) {
+    if (!tested(k)) continue;
     const toml::node* got = resolved[k.table][k.key].node();
     ASSERT_NE(got, nullptr) << k.table << "." << k.key << " is not written";
     const toml::table example = toml::parse("v = " + k.example_toml);
     EXPECT_EQ(formatted(*got), formatted(*example["v"].node())) << k.table << "." << k.key;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Learners, EveryKeyTest, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "Ppo" : "Dqn"; });
 
 // The key tables as the docs page shows them: a "|" inside a meaning (e.g.
 // "P(collision | s, a)") is escaped, else Markdown ends the cell there.

@@ -43,10 +43,10 @@ TEST(LearningTest, GreedyPolicyEarnsMoreRewardPerStepThanRandomOnHeldOutSeeds) {
   EXPECT_GT(summary["whole_run"]["episodes"].get<int>(), 100);
 }
 
-TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
+// A run killed (SIGKILL) after its first checkpoint and resumed writes the
+// episodes of the run that was never interrupted.
+void expect_killed_run_resumes_to_the_same_episodes(const std::vector<std::string>& common) {
   testing::TempDir dir;
-  const std::vector<std::string> common = {"train", "--steps", "6000", "--seed", "3", "--set",
-                                           "run.checkpoint_interval=1000", "--set", "agent.learning_starts=100"};
   auto with_out = [&](const std::string& out) {
     std::vector<std::string> a = common;
     a.insert(a.end(), {"--out", out});
@@ -64,6 +64,20 @@ TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
             testing::rows_without_wall_time(dir.file("straight/episodes.csv")));
   EXPECT_EQ(json::parse(testing::read_text(dir.file("killed/summary.json")))["whole_run"],
             json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
+}
+
+TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes({"train", "--steps", "6000", "--seed", "3", "--set",
+                                                  "run.checkpoint_interval=1000", "--set", "agent.learning_starts=100"});
+}
+
+// PPO's checkpoints fall mid-rollout (every 1,000 steps of rollouts of 16 x
+// 64 = 1,024): the rollout so far, the sampling stream and Adam's state
+// are in them. Long enough that the kill comes before the end.
+TEST(ResumeTest, KilledPpoRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes(
+      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/ppo.toml", "--steps", "96000", "--seed", "3", "--set",
+       "run.checkpoint_interval=1000", "--set", "algorithm.n_steps=64"});
 }
 
 // SIGINT (Ctrl-C) and SIGTERM (a cluster's preemption) stop a run at a

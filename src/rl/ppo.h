@@ -1,0 +1,113 @@
+// PPO (Schulman et al. 2017) as a learner (rl/algorithm.h), after
+// stable-baselines3's PPO: its hyper-parameter names and defaults, its
+// actor-critic MLP (tanh, orthogonal init), the clipped surrogate, optional
+// value clipping, GAE over a rollout of n_steps rounds of n_envs envs
+// (rl/rollout.h), truncation bootstrapped with V(final observation).
+//
+// Each round's actions are sampled from the policy in one batched forward
+// pass (which also gives the values); once the rollout is full, n_epochs
+// passes of minibatches of batch_size rows train on it, and it starts over.
+// The shield, when one screens, is part of the env for PPO: the rollout
+// keeps the action the policy sampled, not its replacement. LibTorch stays
+// behind this header.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "rl/algorithm.h"
+#include "rl/rollout.h"
+
+namespace sarad::rl {
+
+struct PpoOptions {
+  int n_steps = 2048;        // rounds per rollout: env steps per env between updates
+  int batch_size = 64;       // minibatch rows; divides n_steps * n_envs
+  int n_epochs = 10;         // passes over a rollout
+  double gamma = 0.99;       // discount
+  double gae_lambda = 0.95;  // GAE's bias-variance trade-off
+  double clip_range = 0.2;   // the surrogate's ratio stays within 1 +- this
+  // The value prediction stays within this of the rollout's value (in
+  // reward units); unset: no value clipping (SB3's None).
+  std::optional<double> clip_range_vf;
+  double ent_coef = 0.0;        // weight of the entropy bonus
+  double vf_coef = 0.5;         // weight of the value loss
+  double max_grad_norm = 0.5;   // gradient-norm clip
+  double learning_rate = 3e-4;  // Adam (eps 1e-5, as SB3)
+  // The learning rate falls linearly to 0 over the run (SB3's
+  // progress_remaining schedule); false: constant.
+  bool linear_schedule = false;
+  bool normalize_advantage = true;  // per minibatch: (A - mean) / (std + 1e-8)
+  std::vector<int> net_arch = {64, 64};  // hidden widths (tanh)
+  // One trunk of net_arch under both heads; false: a policy and a value MLP
+  // of net_arch each (SB3's default).
+  bool shared_network = false;
+};
+
+// Means over the minibatches of the last update (SB3's train/ log keys).
+struct PpoStats {
+  int64_t updates = 0;          // rollouts trained on so far
+  double learning_rate = 0;     // of the last update
+  double policy_loss = 0;       // -mean min(r A, clip(r) A)
+  double value_loss = 0;        // mean (return - V)^2, V clipped when clip_range_vf is set
+  double entropy_loss = 0;      // -mean entropy
+  double clip_fraction = 0;     // share of rows whose ratio left 1 +- clip_range
+  double approx_kl = 0;         // mean (r - 1) - log r
+  double explained_variance = 0;  // of the rollout's returns by its values
+};
+
+// One minibatch's terms of the loss, on plain vectors (for tests; training
+// computes the same on tensors): per row the new and old log-probability
+// of the action, its advantage (normalized here when the options say so),
+// the new and old value, the return and the policy's entropy.
+struct PpoMinibatch {
+  std::vector<float> log_prob, old_log_prob, advantage, value, old_value, returns, entropy;
+};
+struct PpoLoss {
+  double total = 0;  // policy + ent_coef * entropy + vf_coef * value
+  double policy = 0, value = 0, entropy = 0, clip_fraction = 0;
+};
+PpoLoss ppo_loss(const PpoMinibatch& batch, const PpoOptions& options);
+
+class PpoLearner : public Algorithm {
+ public:
+  // The networks from `torch_seed`, action sampling and minibatch order
+  // from `sample_seed`; `total_timesteps` sets the linear schedule's end.
+  // Throws std::invalid_argument when batch_size does not divide
+  // n_steps * n_envs.
+  PpoLearner(const PpoOptions& options, int obs_dim, int num_actions, int n_envs, int64_t total_timesteps,
+             uint64_t torch_seed, uint64_t sample_seed);
+  ~PpoLearner() override;
+
+  // REQUIRES: n = n_envs (PPO rounds step every env).
+  void act(const float* obs, int n, int64_t first_step, Choice* out) override;
+  void observe(const Transition& t) override;
+  // Trains once the rollout is full; returns the minibatch steps taken.
+  int update(int64_t step) override;
+  // argmax of the policy's logits (lowest index on ties).
+  int greedy_action(const float* obs) const override;
+  void save(Sections* sections) const override;
+  void load(const Sections& sections) override;
+  std::string summary_json() const override;
+
+  const PpoStats& stats() const { return stats_; }
+
+ private:
+  void train(int64_t step);
+
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  const PpoOptions options_;
+  const int obs_dim_, num_actions_, n_envs_;
+  const int64_t total_timesteps_;
+  RolloutBuffer rollout_;
+  std::mt19937_64 rng_;
+  PpoStats stats_;
+  std::vector<int> actions_;  // this round's
+  std::vector<float> log_probs_, values_;
+};
+
+}  // namespace sarad::rl
