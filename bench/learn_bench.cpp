@@ -48,12 +48,14 @@ void BM_GreedyAction(benchmark::State& state) {
 }
 BENCHMARK(BM_GreedyAction);
 
-// configs/ppo.toml's learner: 16 envs, rollouts of 128 rounds.
+// configs/ppo.toml's learner: 16 envs, rollouts of 128 rounds, 4 epochs of
+// minibatches of 512 rows, one shared [64, 64] network.
 rl::PpoOptions ppo_toml() {
   rl::PpoOptions o;
   o.n_steps = 128;
   o.batch_size = 512;
   o.n_epochs = 4;
+  o.shared_network = true;
   return o;
 }
 
@@ -106,7 +108,8 @@ void BM_PpoUpdate(benchmark::State& state) {
     benchmark::DoNotOptimize(ppo.update(step));
   }
 }
-BENCHMARK(BM_PpoUpdate)->Unit(benchmark::kMillisecond)->Args({256, 0})->Args({512, 0})->Args({1024, 0})->Args({512, 1});
+// configs/ppo.toml's, then SB3's two networks, then also at SB3's 64-row minibatches
+BENCHMARK(BM_PpoUpdate)->Unit(benchmark::kMillisecond)->Args({512, 1})->Args({512, 0})->Args({64, 0});
 
 void BM_DiscriminatorStep(benchmark::State& state) {
   rl::set_torch_threads(1);
