@@ -3,12 +3,10 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <deque>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <sstream>
 
 #include "base/binary_io.h"
@@ -17,7 +15,6 @@
 #include "base/files.h"
 #include "base/progress.h"
 #include "base/rng.h"
-#include "base/thread_pool.h"
 #include "expert/llm_expert.h"
 #include "expert/memory_guidance.h"
 #include "expert/rule_expert.h"
