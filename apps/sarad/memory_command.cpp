@@ -22,8 +22,7 @@ struct MemoryOptions {
   std::string memory;
   std::string scene;     // query: a scene file
   int64_t id = -1;       // query: a row id
-  int k = 3, fetch_k = 20;
-  double lambda = 0.5;
+  memory::RetrievalOptions retrieval;  // --k, --fetch-k, --lambda
   std::string out, in;   // export / import
   bool embeddings = false;
   std::string env = "sarad";
@@ -53,11 +52,7 @@ void run_query(const MemoryOptions& o) {
   } else {
     throw InputError("query: give --scene FILE or --id N");
   }
-  memory::RetrievalOptions r;
-  r.k = o.k;
-  r.fetch_k = o.fetch_k;
-  r.lambda = o.lambda;
-  for (const memory::Hit& hit : m->retrieve(query, r)) {
+  for (const memory::Hit& hit : m->retrieve(query, o.retrieval)) {
     const memory::Entry e = m->get(hit.id);
     const std::string first_line = e.scene_text.substr(0, e.scene_text.find('\n'));
     std::printf("%lld  similarity %.4f  %s  action %s%s\n    %s\n", static_cast<long long>(e.id), hit.similarity,
@@ -138,9 +133,9 @@ void register_memory_command(CLI::App& app) {
   CLI::App* query = sub("query", "The k memories MMR retrieves for a scene file or a row id", run_query);
   query->add_option("--scene", o->scene, "Scene file (sarad sim --dump-scene writes one)");
   query->add_option("--id", o->id, "Row id whose embedding is the query");
-  query->add_option("--k", o->k, "Results")->capture_default_str();
-  query->add_option("--fetch-k", o->fetch_k, "HNSW candidates")->capture_default_str();
-  query->add_option("--lambda", o->lambda, "MMR trade-off (1: relevance only)")->capture_default_str();
+  query->add_option("--k", o->retrieval.k, "Results")->capture_default_str();
+  query->add_option("--fetch-k", o->retrieval.fetch_k, "HNSW candidates")->capture_default_str();
+  query->add_option("--lambda", o->retrieval.lambda, "MMR trade-off (1: relevance only)")->capture_default_str();
   query->add_option("--env", o->env, "Env preset of the scene")->capture_default_str();
   CLI::App* out = sub("export", "Write every entry as JSON lines", run_export);
   out->add_option("--out", o->out, "JSONL file");

@@ -10,8 +10,8 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--env", o->env, "Env preset when no --run is given")->capture_default_str();
   cmd->add_option("--llm", o->llm, "llm: LLM config (configs/llm/*.toml); the rule expert with --lookahead is its fallback");
   cmd->add_flag("!--no-reask", o->reask, "llm: no re-ask after an unusable answer (it falls back at once)");
-  cmd->add_option("--horizon", o->horizon, "planner: deepest path [policy steps]")->capture_default_str();
-  cmd->add_option("--budget", o->budget, "planner: leaf expansions per decision")->capture_default_str();
+  cmd->add_option("--horizon", o->planner.horizon, "planner: deepest path [policy steps]")->capture_default_str();
+  cmd->add_option("--budget", o->planner.budget, "planner: leaf expansions per decision")->capture_default_str();
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
       ->capture_default_str();
   cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");

@@ -87,7 +87,7 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
     train::TrainRequest base;
     base.config_path = config_path;
     base.sets = o.sets;
-    if (llm && train::load_train_config(config_path, o.sets).agent.expert_exploration) base.llm = o.llm;
+    if (llm && train::load_train_config(config_path, o.sets).agent.exploration.expert) base.llm = o.llm;
     // as sarad train resolves it: --llm naming a predictor_model gives sarad-dlh the LLM predictor
     const train::TrainConfig config = train::resolve_train_request(base);
     const bool llm_predictor = config.shield.llm_predictor;
@@ -117,8 +117,8 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
       q.sets = sets;
       if (config.memory.enabled()) q.sets.push_back("memory.memory_path=\"" + r.dir + "/memory.sqlite\"");  // each run grows its own memory
       // one response cache per run: SQLite on a network filesystem is unsafe across nodes
-      if (llm && (config.agent.expert_exploration || llm_predictor)) q.sets.push_back("llm.cache_path=\"" + r.dir + "/llm-cache.sqlite\"");
-      if (llm && config.agent.expert_exploration) q.llm = o.llm;
+      if (llm && (config.agent.exploration.expert || llm_predictor)) q.sets.push_back("llm.cache_path=\"" + r.dir + "/llm-cache.sqlite\"");
+      if (llm && config.agent.exploration.expert) q.llm = o.llm;
       r.args = {"train", "--config", config_path, "--seed", std::to_string(s), "--steps", std::to_string(o.steps), "--out", r.dir};
       for (const std::string& set : q.sets) {
         r.args.push_back("--set");

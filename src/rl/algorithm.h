@@ -5,7 +5,8 @@
 // The trainer drives it in lockstep rounds over its n_envs envs:
 //   act(observations of the round)          one batched decision
 //   (the envs step)
-//   per env, in order: observe(its step), then update(step count)
+//   per env, in order: observe(its step)
+//   update(env steps done)                  once per round
 // and saves it between rounds. Implementations: rl/dqn_learner.h (the
 // paper's DQN and its levers), rl/ppo.h (PPO over the same rounds).
 // No LibTorch here: implementations keep it in their .cpp files.
@@ -53,8 +54,10 @@ class Algorithm {
   virtual void act(const float* obs, int n, int64_t first_step, Choice* out) = 0;
   // One env's transition of the round just stepped.
   virtual void observe(const Transition& t) = 0;
-  // Trains when it is due after env step `step` (1-based: the steps done so
-  // far); returns the gradient steps it took (0 when none were due).
+  // Trains when it is due after the round that ended at env step `step`
+  // (the env steps done so far, over all envs), once every env's
+  // transition of the round is observed; returns the gradient steps it
+  // took (0 when none were due).
   virtual int update(int64_t step) = 0;
 
   // The greedy action on one observation (evaluation).

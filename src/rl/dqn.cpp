@@ -1,5 +1,6 @@
 #include "rl/dqn.h"
 
+#include <algorithm>
 #include <cmath>
 #include <dlfcn.h>
 #include <torch/torch.h>
@@ -95,8 +96,19 @@ float DqnAgent::state_value(const float* obs) const {
 }
 
 int DqnAgent::greedy_action(const float* obs) const {
-  const std::vector<float> q = q_values(obs);
-  return static_cast<int>(std::max_element(q.begin(), q.end()) - q.begin());
+  int action = 0;
+  greedy_actions(obs, 1, &action);
+  return action;
+}
+
+void DqnAgent::greedy_actions(const float* obs, int n, int* actions) const {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::from_blob(const_cast<float*>(obs), {n, obs_dim_});
+  const torch::Tensor q = impl_->online->forward(x).contiguous();
+  for (int i = 0; i < n; ++i) {
+    const float* row = q.data_ptr<float>() + static_cast<size_t>(i) * num_actions_;
+    actions[i] = static_cast<int>(std::max_element(row, row + num_actions_) - row);
+  }
 }
 
 UpdateStats DqnAgent::update(const Batch& batch, const std::vector<float>& reward_bonus) {

@@ -52,6 +52,9 @@ class DqnAgent {
 
   // argmax_a Q(obs, a), lowest index on ties. `obs` has obs_dim floats.
   int greedy_action(const float* obs) const;
+  // The greedy actions of `n` observations (n x obs_dim floats) in one
+  // batched forward pass; `actions` gets n entries. n = 1 is greedy_action.
+  void greedy_actions(const float* obs, int n, int* actions) const;
   std::vector<float> q_values(const float* obs) const;
   // V(s): the value head of a dueling network (the mean of its Q-values);
   // max_a Q(s, a) otherwise.

@@ -4,10 +4,14 @@
 // proposals, and a companion that trains beside it on its batches (the
 // attention discriminator).
 //
-// Each env step stores its transition, then after learning_starts every
-// train_freq steps a phase of gradient_steps updates on batch_size rows;
-// every target_update_interval steps the target network is synced
-// (stable-baselines3's DQN schedule).
+// A round (one step of each of the n_envs envs) chooses the agent's actions
+// in one batched forward pass and stores each env's transition. Then, as
+// stable-baselines3's DQN with n_envs envs: once more than learning_starts
+// env steps are done, every train_freq rounds a phase of gradient_steps
+// updates on batch_size rows (gradient_steps = -1: as many as the phase's
+// env steps, train_freq * n_envs); every max(target_update_interval /
+// n_envs, 1) rounds the target network is synced, after the round's phase.
+// One env is the paper's protocol: a gradient step per env step.
 #pragma once
 
 #include <cstdint>
@@ -25,24 +29,42 @@
 
 namespace sarad::rl {
 
+// The learner's own options (a config's [agent] keys), with
+// stable-baselines3's names and the paper's defaults: the one place they
+// are declared.
 struct DqnLearnerOptions {
   DqnOptions dqn;
   int buffer_size = 15000;          // replay capacity [transitions]
-  int learning_starts = 200;        // env steps before the first update
+  int learning_starts = 200;        // env steps of exploration only before the first update
   int batch_size = 32;              // rows per gradient step
-  int train_freq = 1;               // env steps between gradient phases
-  int gradient_steps = 1;           // gradient steps per phase
-  int target_update_interval = 50;  // env steps between hard target updates
+  int train_freq = 1;               // rounds (n_envs env steps each) between gradient phases
+  int gradient_steps = 1;           // gradient steps per phase; -1: train_freq * n_envs
+  int target_update_interval = 50;  // env steps between hard target updates (rounded down to whole rounds)
   int n_step = 1;                   // env steps a replayed transition spans
-  bool prioritized_replay = false;
+  bool prioritized_replay = false;  // draw by TD error instead of uniformly
   PrioritizedReplayOptions priority;
+  ExplorationOptions exploration;
+};
+
+// What the run sets around its learner (the run's and the shield's keys).
+struct DqnRun {
+  int n_envs = 1;
+  int64_t total_steps = 0;  // the run's env steps: epsilon decays and prioritized replay's beta anneals over them
   // Share of each batch drawn from the penalty transitions, kept in their
   // own buffer of this share of buffer_size; 0: they enter the replay buffer.
   double penalty_share = 0;
-  ExplorationOptions exploration;   // its total_steps is the run's (prioritized replay's beta anneals over it too)
-  int n_envs = 1;
-  int learner_threads = 2;          // with a companion: its step runs beside the Q-network's (1: in turn)
+  int learner_threads = 1;  // with a companion: 2 runs its step beside the Q-network's (1: in turn)
 };
+
+// What is due after the round that ended at env step `step` (the env steps
+// done so far): the gradient steps of its phase (0 when none is due) and
+// whether the target network syncs. A run's last round may step fewer than
+// n_envs envs; it counts as a round.
+struct DqnDue {
+  int gradient_steps = 0;
+  bool sync_target = false;
+};
+DqnDue dqn_due(const DqnLearnerOptions& options, int n_envs, int64_t step);
 
 // A learner that trains beside the Q-network on each of its batches
 // (train/imitation_learner.h: the attention discriminator).
@@ -62,7 +84,7 @@ class DqnLearner : public Algorithm {
  public:
   // The network from `torch_seed`, exploration and replay sampling from
   // their own streams. `companion` (may be null) must outlive the learner.
-  DqnLearner(const DqnLearnerOptions& options, int obs_dim, int num_actions, uint64_t torch_seed,
+  DqnLearner(const DqnLearnerOptions& options, const DqnRun& run, int obs_dim, int num_actions, uint64_t torch_seed,
              uint64_t exploration_seed, uint64_t replay_seed, BatchCompanion* companion);
 
   void act(const float* obs, int n, int64_t first_step, Choice* out) override;
@@ -76,8 +98,10 @@ class DqnLearner : public Algorithm {
  private:
   void store(const float* obs, int action, float reward, const float* next_obs, bool terminated, ActionSource source,
              int steps);
+  void gradient_step(int64_t step, int penalty_rows);
 
   const DqnLearnerOptions options_;
+  const DqnRun run_;
   const int obs_dim_;
   DqnAgent agent_;
   Exploration exploration_;
@@ -90,6 +114,9 @@ class DqnLearner : public Algorithm {
   ThreadPool threads_;  // runs the Q-network's and the companion's steps side by side
   std::mt19937_64 replay_rng_;
   Batch batch_, penalty_batch_;
+  std::vector<int> agent_rows_;       // act(): the envs the agent decides for
+  std::vector<float> agent_obs_;      // their observations
+  std::vector<int> agent_actions_;    // their greedy actions
 };
 
 }  // namespace sarad::rl

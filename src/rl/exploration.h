@@ -25,8 +25,6 @@ struct ExplorationOptions {
   double final_eps = 0.05;
   bool expert = false;        // epsilon-expert instead of epsilon-greedy
   std::optional<double> expert_final_eps;  // the expert's share decays to this floor instead
-  int64_t learning_starts = 200;  // steps of exploration only
-  int64_t total_steps = 160000;
 };
 
 struct ExplorationChoice {
@@ -37,7 +35,9 @@ struct ExplorationChoice {
 
 class Exploration {
  public:
-  Exploration(ExplorationOptions options, uint64_t seed, int num_actions);
+  // Exploration only for the first `learning_starts` steps; epsilon decays
+  // over `fraction` of `total_steps` (the run's env steps).
+  Exploration(ExplorationOptions options, int64_t learning_starts, int64_t total_steps, uint64_t seed, int num_actions);
 
   double epsilon_at(int64_t step) const;
   // The source of step `step` (0-based), drawing from the schedule's stream.
@@ -51,6 +51,7 @@ class Exploration {
   double decayed(double final_eps, int64_t step) const;
 
   ExplorationOptions options_;
+  int64_t learning_starts_, total_steps_;
   int num_actions_;
   std::mt19937_64 rng_;
 };

@@ -169,6 +169,26 @@ Key<Section> text(std::string name, Field field, std::vector<std::string> allowe
           [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
 }
 
+// A mode: one of `names`, each an enum value's TOML spelling.
+template <typename Section, typename Field, typename Enum>
+Key<Section> named(std::string name, Field field, std::vector<std::pair<std::string, Enum>> names, std::string example,
+                   std::string doc) {
+  std::vector<std::string> allowed;
+  for (const auto& entry : names) allowed.push_back(entry.first);
+  return {name, std::move(example), std::move(doc),
+          [=](Section& s, const toml::node& n, const TableReader& r) {
+            const std::string chosen = r.choice(name, n, allowed);
+            for (const auto& [text, value] : names) {
+              if (text == chosen) field(s) = value;
+            }
+          },
+          [=](const Section& s, toml::table* t) {
+            for (const auto& [text, value] : names) {
+              if (value == field(s)) t->insert(name, text);
+            }
+          }};
+}
+
 // A non-empty list of layer widths.
 template <typename Section, typename Field>
 Key<Section> widths(std::string name, Field field, std::string example, std::string doc) {
@@ -209,19 +229,22 @@ const std::vector<Key<AgentConfig>>& agent_keys() {
       whole<A>("buffer_size", [](auto& a) -> auto& { return a.buffer_size; }, 1, kMaxInt, "20000", "replay capacity [transitions]"),
       whole<A>("learning_starts", [](auto& a) -> auto& { return a.learning_starts; }, 0, kMaxInt, "500", "env steps of exploration only before learning"),
       whole<A>("batch_size", [](auto& a) -> auto& { return a.batch_size; }, 1, 1 << 16, "64", "transitions per gradient step"),
-      whole<A>("train_freq", [](auto& a) -> auto& { return a.train_freq; }, 1, kMaxInt, "2", "env steps between gradient phases"),
-      whole<A>("gradient_steps", [](auto& a) -> auto& { return a.gradient_steps; }, 0, 1024, "2", "gradient steps per phase"),
-      whole<A>("target_update_interval", [](auto& a) -> auto& { return a.target_update_interval; }, 1, kMaxInt, "100", "env steps between hard target updates"),
-      real<A>("exploration_fraction", [](auto& a) -> auto& { return a.exploration_fraction; }, Range::kUnit, "0.2", "share of the run over which epsilon decays"),
-      real<A>("exploration_initial_eps", [](auto& a) -> auto& { return a.exploration_initial_eps; }, Range::kUnit, "0.9", "epsilon at the start"),
-      real<A>("exploration_final_eps", [](auto& a) -> auto& { return a.exploration_final_eps; }, Range::kUnit, "0.1", "epsilon after the decay"),
+      whole<A>("train_freq", [](auto& a) -> auto& { return a.train_freq; }, 1, kMaxInt, "2",
+               "rounds between gradient phases (a round steps each of run.n_envs envs once: SB3's train_freq in steps)"),
+      whole<A>("gradient_steps", [](auto& a) -> auto& { return a.gradient_steps; }, -1, 1024, "-1",
+               "gradient steps per phase (-1: as many as the phase's env steps, train_freq * n_envs)"),
+      whole<A>("target_update_interval", [](auto& a) -> auto& { return a.target_update_interval; }, 1, kMaxInt, "100",
+               "env steps between hard target updates (every max(this / n_envs, 1) rounds)"),
+      real<A>("exploration_fraction", [](auto& a) -> auto& { return a.exploration.fraction; }, Range::kUnit, "0.2", "share of the run over which epsilon decays"),
+      real<A>("exploration_initial_eps", [](auto& a) -> auto& { return a.exploration.initial_eps; }, Range::kUnit, "0.9", "epsilon at the start"),
+      real<A>("exploration_final_eps", [](auto& a) -> auto& { return a.exploration.final_eps; }, Range::kUnit, "0.1", "epsilon after the decay"),
       {"exploration", "'expert'", "\"random\": epsilon-greedy; \"expert\": with probability epsilon the expert decides",
-       [](A& a, const toml::node& n, const TableReader& r) { a.expert_exploration = r.choice("exploration", n, {"random", "expert"}) == "expert"; },
-       [](const A& a, toml::table* t) { t->insert("exploration", a.expert_exploration ? "expert" : "random"); }},
+       [](A& a, const toml::node& n, const TableReader& r) { a.exploration.expert = r.choice("exploration", n, {"random", "expert"}) == "expert"; },
+       [](const A& a, toml::table* t) { t->insert("exploration", a.exploration.expert ? "expert" : "random"); }},
       {"expert_final_eps", "0.01", "the expert's share decays to this floor instead (the rest of epsilon stays random); unset: all of epsilon",
-       [](A& a, const toml::node& n, const TableReader& r) { a.expert_final_eps = r.unit("expert_final_eps", n); },
+       [](A& a, const toml::node& n, const TableReader& r) { a.exploration.expert_final_eps = r.unit("expert_final_eps", n); },
        [](const A& a, toml::table* t) {
-         if (a.expert_final_eps) t->insert("expert_final_eps", *a.expert_final_eps);
+         if (a.exploration.expert_final_eps) t->insert("expert_final_eps", *a.exploration.expert_final_eps);
        }},
       flag<A>("discriminator", [](auto& a) -> auto& { return a.discriminator; }, "the attention discriminator's imitation reward (needs exploration = \"expert\")"),
       real<A>("beta", [](auto& a) -> auto& { return a.beta; }, Range::kAny, "0.5", "weight of the imitation reward"),
@@ -271,7 +294,7 @@ const std::vector<Key<AlgorithmConfig>>& algorithm_keys() {
 const std::vector<Key<ExpertConfig>>& expert_keys() {
   using E = ExpertConfig;
   static const std::vector<Key<E>> keys = {
-      text<E>("kind", [](auto& e) -> auto& { return e.kind; }, {"rule", "llm"}, "'llm'", "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback)"),
+      named<E>("kind", [](auto& e) -> auto& { return e.kind; }, std::vector<std::pair<std::string, ExpertKind>>{{"rule", ExpertKind::kRule}, {"llm", ExpertKind::kLlm}}, "'llm'", "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback)"),
       flag<E>("reask", [](auto& e) -> auto& { return e.reask; }, "LLM: one bounded re-ask after an unusable answer"),
       real<E>("time_gap", [](auto& e) -> auto& { return e.rule.time_gap; }, Range::kPositive, "2.0", "rule: headway kept to the leader [s]"),
       real<E>("min_gap", [](auto& e) -> auto& { return e.rule.min_gap; }, Range::kPositive, "12.5", "rule: bumper gap never to go below [m]"),
@@ -341,15 +364,15 @@ const std::vector<Key<llm::Settings>>& llm_keys() {
 const std::vector<Key<MemoryConfig>>& memory_keys() {
   using M = MemoryConfig;
   static const std::vector<Key<M>> keys = {
-      text<M>("retrieval", [](auto& m) -> auto& { return m.retrieval; }, {"none", "hnsw-mmr"}, "'hnsw-mmr'", "\"hnsw-mmr\": retrieve and write; \"none\""),
+      named<M>("retrieval", [](auto& m) -> auto& { return m.retrieval; }, std::vector<std::pair<std::string, Retrieval>>{{"none", Retrieval::kNone}, {"hnsw-mmr", Retrieval::kHnswMmr}}, "'hnsw-mmr'", "\"hnsw-mmr\": retrieve and write; \"none\""),
       text<M>("memory_path", [](auto& m) -> auto& { return m.memory_path; }, {}, "'runs/shared.sqlite'", "the memory file, shared across runs (relative to the working directory)"),
-      text<M>("embedder", [](auto& m) -> auto& { return m.embedder; }, {"scene", "openai"}, "'openai'", "\"scene\" (embedded) or \"openai\" (the [llm] server's /embeddings)"),
+      named<M>("embedder", [](auto& m) -> auto& { return m.embedder; }, std::vector<std::pair<std::string, EmbedderKind>>{{"scene", EmbedderKind::kScene}, {"openai", EmbedderKind::kOpenai}}, "'openai'", "\"scene\" (embedded) or \"openai\" (the [llm] server's /embeddings)"),
       text<M>("embedding_model", [](auto& m) -> auto& { return m.embedding_model; }, {}, "'text-embedding-v3'", "the openai embedder's model"),
       whole<M>("embedding_dimensions", [](auto& m) -> auto& { return m.embedding_dimensions; }, 1, 1 << 16, "1024", "the openai embedder's dimensions"),
       whole<M>("embedding_batch", [](auto& m) -> auto& { return m.embedding_batch; }, 1, 2048, "10", "texts per /embeddings request"),
-      whole<M>("k", [](auto& m) -> auto& { return m.k; }, 0, 64, "4", "entries retrieved per decision"),
-      whole<M>("fetch_k", [](auto& m) -> auto& { return m.fetch_k; }, 1, 4096, "40", "HNSW candidates MMR selects from (at least k)"),
-      real<M>("lambda", [](auto& m) -> auto& { return m.lambda; }, Range::kUnit, "0.7", "MMR's trade-off of relevance and diversity"),
+      whole<M>("k", [](auto& m) -> auto& { return m.retrieval_options.k; }, 0, 64, "4", "entries retrieved per decision"),
+      whole<M>("fetch_k", [](auto& m) -> auto& { return m.retrieval_options.fetch_k; }, 1, 4096, "40", "HNSW candidates MMR selects from (at least k)"),
+      real<M>("lambda", [](auto& m) -> auto& { return m.retrieval_options.lambda; }, Range::kUnit, "0.7", "MMR's trade-off of relevance and diversity"),
       real<M>("memory_write_prob", [](auto& m) -> auto& { return m.memory_write_prob; }, Range::kUnit, "0.3", "chance a collision-free expert step is kept"),
       real<M>("memory_override_distance", [](auto& m) -> auto& { return m.memory_override_distance; }, Range::kUnit, "0.05", "rule expert: cosine distance within which a reflection decides"),
   };
@@ -671,21 +694,21 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (const auto* t = root["llm"].as_table()) read_table(*t, TableReader(source, "llm"), llm_keys(), &c.llm, refused_llm_keys());
   if (const auto* t = root["shield"].as_table()) read_table(*t, TableReader(source, "shield"), shield_keys(), &c.shield);
   if (const auto* t = root["memory"].as_table()) read_table(*t, TableReader(source, "memory"), memory_keys(), &c.memory);
-  if (c.memory.fetch_k < c.memory.k) TableReader(source, "memory").fail("fetch_k", "must be at least k");
-  if (c.memory.enabled() && c.memory.embedder == "openai" && c.llm.model.empty())
+  if (c.memory.retrieval_options.fetch_k < c.memory.retrieval_options.k) TableReader(source, "memory").fail("fetch_k", "must be at least k");
+  if (c.memory.enabled() && c.memory.embedder == EmbedderKind::kOpenai && c.llm.model.empty())
     throw InputError(source + ": [memory] embedder = \"openai\" needs an [llm] table naming the server");
-  if (c.memory.enabled() && !c.agent.expert_exploration)
+  if (c.memory.enabled() && !c.agent.exploration.expert)
     throw InputError(source + ": [memory] retrieval = \"hnsw-mmr\" serves the expert, but exploration is not \"expert\"");
   if (c.shield.mode != safety::ShieldMode::kOff && c.shield.predictor.empty())
     throw InputError(source + ": [shield] mode = \"" + safety::shield_mode_name(c.shield.mode) +
                      "\" needs predictor = \"FILE\" (sarad fit-predictor writes one)");
-  if (c.shield.mode == safety::ShieldMode::kExpert && !c.agent.expert_exploration)
+  if (c.shield.mode == safety::ShieldMode::kExpert && !c.agent.exploration.expert)
     throw InputError(source + ": [shield] mode = \"expert\" screens expert actions, but exploration is not \"expert\"");
   if (c.shield.llm_predictor && c.llm.model.empty())
     throw InputError(source + ": [shield] llm_predictor = true needs an [llm] table with predictor_model");
-  if (c.expert.kind == "llm" && c.llm.model.empty())
+  if (c.expert.kind == ExpertKind::kLlm && c.llm.model.empty())
     throw InputError(source + ": [expert] kind = \"llm\" needs an [llm] table with a model (or sarad train --llm FILE)");
-  if (c.agent.discriminator && !c.agent.expert_exploration)
+  if (c.agent.discriminator && !c.agent.exploration.expert)
     throw InputError(source + ": [agent] discriminator = true needs exploration = \"expert\" (its positive pairs are the expert's decisions)");
   if (c.agent.discriminator && c.env.observation.vehicles_count < 5)
     throw InputError(source + ": [agent] discriminator needs at least 5 observation rows ([env.observation] vehicles_count)");
@@ -698,7 +721,7 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (c.agent.risk_shaping > 0 && c.shield.mode == safety::ShieldMode::kOff)
     throw InputError(source + ": [agent] risk_shaping > 0 needs a [shield] (its predictor gives the risk)");
   if (c.agent.dqn.margin_weight < 0) TableReader(source, "agent").fail("margin_weight", "must be >= 0");
-  if (c.agent.dqn.margin_weight > 0 && !c.agent.expert_exploration)
+  if (c.agent.dqn.margin_weight > 0 && !c.agent.exploration.expert)
     throw InputError(source + ": [agent] margin_weight > 0 needs exploration = \"expert\" (the margin loss acts on the expert's transitions)");
   if (c.agent.batch_size > c.agent.buffer_size)
     throw InputError(source + ": [agent] batch_size (" + std::to_string(c.agent.batch_size) +
@@ -756,7 +779,7 @@ llm::Settings load_llm_settings(const std::string& path, const std::vector<std::
 
 void use_llm(TrainConfig* config, const std::string& llm_config_path, const std::vector<std::string>& sets) {
   config->llm = load_llm_settings(llm_config_path, sets);
-  config->expert.kind = "llm";
+  config->expert.kind = ExpertKind::kLlm;
 }
 
 TrainConfig resolve_train_request(const TrainRequest& request) {
@@ -767,7 +790,7 @@ TrainConfig resolve_train_request(const TrainRequest& request) {
                                                    : load_train_config(request.config_path, sets);
   if (!request.llm.empty()) {
     use_llm(&config, request.llm, sets);
-    if (!config.agent.expert_exploration)
+    if (!config.agent.exploration.expert)
       throw InputError("--llm " + request.llm + ": the config's exploration is not \"expert\" (e.g. configs/expert-d.toml)");
     if (variant_of(request.config_path) == "sarad-dlh" && config.shield.mode != safety::ShieldMode::kOff &&
         !config.llm.predictor_model.empty())
@@ -835,7 +858,7 @@ std::string to_toml(const TrainConfig& c) {
                    {"memory", write_table(c.memory, memory_keys())},
                    {"shield", write_table(c.shield, shield_keys())},
                    {"run", write_table(c.run, run_keys())}};
-  if (c.expert.kind == "llm" || c.shield.llm_predictor || c.memory.embedder == "openai")
+  if (c.expert.kind == ExpertKind::kLlm || c.shield.llm_predictor || c.memory.embedder == EmbedderKind::kOpenai)
     root.insert("llm", write_table(c.llm, llm_keys()));
   // the learner's own table: [agent] for DQN (so its file reads as before PPO), [algorithm] for PPO
   if (c.algorithm.name == AlgorithmName::kPpo) {

@@ -33,37 +33,22 @@
 #include "imitation/discriminator.h"
 #include "llm/settings.h"
 #include "memory/memory.h"
-#include "rl/dqn.h"
+#include "rl/dqn_learner.h"
 #include "rl/ppo.h"
-#include "rl/prioritized_replay.h"
 #include "safety/shield.h"
 #include "sim/config.h"
 
 namespace sarad::train {
 
-struct AgentConfig {
-  rl::DqnOptions dqn;
-  int buffer_size = 15000;
-  int learning_starts = 200;  // uniform random actions before this step
-  int batch_size = 32;
-  int train_freq = 1;        // env steps between gradient phases
-  int gradient_steps = 1;    // gradient steps per phase
-  int target_update_interval = 50;  // env steps between hard target updates
-  int n_step = 1;                   // env steps a replayed transition spans (rl/n_step.h)
-  bool prioritized_replay = false;  // draw by TD error (rl/prioritized_replay.h) instead of uniformly
-  rl::PrioritizedReplayOptions priority;  // priority_alpha, priority_beta0
+// [agent]: the DQN learner's options (rl/dqn_learner.h, where their
+// defaults are declared: the Q-network, replay, SB3's schedule, the
+// exploration) and what the trainer adds around it.
+struct AgentConfig : rl::DqnLearnerOptions {
   // Potential-based shaping (Ng et al. 1999) by the shield's predictor: the
   // replayed reward is r + gamma * Phi(s') - Phi(s) with
   // Phi(s) = -risk_shaping * min_a P(collision | s, a), Phi = 0 after an
   // episode's end. 0: off.
   double risk_shaping = 0;
-  double exploration_fraction = 0.1;  // share of the run over which epsilon decays
-  double exploration_initial_eps = 1.0;
-  double exploration_final_eps = 0.05;
-  // "random": epsilon-greedy; "expert": with probability epsilon the expert decides.
-  bool expert_exploration = false;
-  // The expert's share decays to this floor instead (the rest of epsilon stays random).
-  std::optional<double> expert_final_eps;
   // Attention discriminator: R = R_origin + beta * (-log(1 - D(s, a) + eta)).
   bool discriminator = false;
   double beta = 0.2;
@@ -79,32 +64,29 @@ struct AlgorithmConfig {
   rl::PpoOptions ppo;                        // kPpo: SB3's defaults
 };
 
+enum class ExpertKind { kRule, kLlm };  // "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its fallback)
+
 struct ExpertConfig {
-  std::string kind = "rule";  // "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its fallback)
+  ExpertKind kind = ExpertKind::kRule;
   expert::RuleExpertOptions rule;
   bool reask = true;          // LLM: one bounded re-ask after an unusable answer
 };
 
+enum class Retrieval { kNone, kHnswMmr };  // "hnsw-mmr": retrieve and write; "none"
+enum class EmbedderKind { kScene, kOpenai };  // "scene" (embedded) or "openai" (the [llm] server's /embeddings)
+
 // [memory]: the retrieval memory (spec llm-rag-safety.md s.3).
 struct MemoryConfig {
-  std::string retrieval = "none";        // "hnsw-mmr": retrieve and write; "none"
+  Retrieval retrieval = Retrieval::kNone;
   std::string memory_path = "memory.sqlite";  // shared across runs; relative to the working directory
-  std::string embedder = "scene";        // "scene" or "openai" (the [llm] server's /embeddings)
+  EmbedderKind embedder = EmbedderKind::kScene;
   std::string embedding_model = "text-embedding-v2";
   int embedding_dimensions = 1536;
   int embedding_batch = 25;              // texts per /embeddings request
-  int k = 3, fetch_k = 20;
-  double lambda = 0.5;
+  memory::RetrievalOptions retrieval_options;  // k, fetch_k, lambda (memory/memory.h)
   double memory_write_prob = 0.2;        // per collision-free expert step (the paper)
   double memory_override_distance = 0.02;  // rule expert: cosine distance within which a reflection decides
-  bool enabled() const { return retrieval == "hnsw-mmr"; }
-  memory::RetrievalOptions retrieval_options() const {
-    memory::RetrievalOptions o;
-    o.k = k;
-    o.fetch_k = fetch_k;
-    o.lambda = lambda;
-    return o;
-  }
+  bool enabled() const { return retrieval == Retrieval::kHnswMmr; }
 };
 
 struct RunConfig {

@@ -44,7 +44,7 @@ std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const Memory
     throw InputError("--memory " + o.memory + ": embedded with '" + embedder + "'; only '" + g->embedder->name() +
                      "' memories can be consulted offline");
   g->memory = std::make_unique<memory::Memory>(o.memory, embedder, dimension);
-  g->guidance = std::make_unique<expert::MemoryGuidance>(*g->memory, *g->embedder, m.retrieval_options(),
+  g->guidance = std::make_unique<expert::MemoryGuidance>(*g->memory, *g->embedder, m.retrieval_options,
                                                          m.memory_override_distance);
   g->expert = std::make_unique<expert::MemoryGuidedRuleExpert>(options, *g->guidance);
   return std::shared_ptr<expert::Expert>(g, g->expert.get());
@@ -129,7 +129,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
       int64_t decisions = 0;
       double seconds = 0;
     };
-    auto timed = std::make_shared<Timed>(expert::PlannerOptions{o.horizon, o.budget});
+    auto timed = std::make_shared<Timed>(o.planner);
     p.decide = [timed](const sim::HighwayEnv& env) {
       const auto start = std::chrono::steady_clock::now();
       const expert::Decision d = timed->planner.decide(expert::context_of(env, 0));
@@ -141,7 +141,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     };
     p.report = [timed, o] {
       const double n = static_cast<double>(std::max<int64_t>(timed->decisions, 1));
-      return nlohmann::json{{"horizon", o.horizon}, {"budget", o.budget}, {"decisions", timed->decisions},
+      return nlohmann::json{{"horizon", o.planner.horizon}, {"budget", o.planner.budget}, {"decisions", timed->decisions},
                             {"ms_per_decision", timed->seconds * 1000 / n},
                             {"steps_simulated_per_decision", static_cast<double>(timed->planner.steps_simulated()) / n}}
           .dump();

@@ -8,6 +8,8 @@
 #include <memory>
 #include <string>
 
+#include "expert/planner.h"
+#include "expert/rule_expert.h"
 #include "render/recording.h"
 #include "safety/dataset.h"
 #include "safety/shield.h"
@@ -23,12 +25,11 @@ struct PolicyOptions {
   std::string policy = "greedy";
   std::string env = "sarad";  // preset when no run is given
   uint64_t seed = 1000000;    // random: its generator's seed
-  int lookahead = 2;          // rule: its simulator lookahead [policy steps]
+  int lookahead = expert::RuleExpertOptions{}.lookahead_steps;  // rule: its simulator lookahead [policy steps]
   std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
   std::string llm;            // llm: the [llm] config of its server (the rule expert, `lookahead`, its fallback)
   bool reask = true;          // llm: one bounded re-ask after an unusable answer
-  int horizon = 8;            // planner: its deepest path [policy steps]
-  int budget = 200;           // planner: leaf expansions per decision
+  expert::PlannerOptions planner;  // planner: its horizon and budget
   std::string shield = "off"; // "off" or "all"
   std::string predictor;      // default: the run's [shield] predictor
   double threshold = -1;      // < 0: the run's [shield] threshold (annealed: where the checkpoint left it; 0.5 without a run)

@@ -25,11 +25,11 @@ MemoryWriter::MemoryWriter(const TrainConfig& config, llm::Client* llm, int n_en
     : config_(config), run_id_(std::move(run_id)), log_(std::move(log)),
       rng_(stream_seed(config.run.seed, kStreamMemory)), envs_(static_cast<size_t>(n_envs)) {
   const MemoryConfig& m = config.memory;
-  embedder_ = m.embedder == "openai"
+  embedder_ = m.embedder == EmbedderKind::kOpenai
                   ? expert::make_openai_embedder(*llm, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
                   : scene::make_scene_embedder();
   memory_ = std::make_unique<memory::Memory>(m.memory_path, embedder_->name(), embedder_->dimension());
-  guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, m.retrieval_options(),
+  guidance_ = std::make_unique<expert::MemoryGuidance>(*memory_, *embedder_, m.retrieval_options,
                                                        m.memory_override_distance);
   counts_.size_at_start = static_cast<int64_t>(memory_->size());
 }

@@ -59,30 +59,14 @@ int obs_dim_of(const TrainConfig& c) {
   return c.env.observation.vehicles_count * static_cast<int>(c.env.observation.features.size());
 }
 
-rl::DqnLearnerOptions dqn_learner_options(const TrainConfig& c) {
-  const AgentConfig& a = c.agent;
-  rl::DqnLearnerOptions o;
-  o.dqn = a.dqn;
-  o.buffer_size = a.buffer_size;
-  o.learning_starts = a.learning_starts;
-  o.batch_size = a.batch_size;
-  o.train_freq = a.train_freq;
-  o.gradient_steps = a.gradient_steps;
-  o.target_update_interval = a.target_update_interval;
-  o.n_step = a.n_step;
-  o.prioritized_replay = a.prioritized_replay;
-  o.priority = a.priority;
-  o.penalty_share = c.shield.penalty_share;
-  o.exploration.fraction = a.exploration_fraction;
-  o.exploration.initial_eps = a.exploration_initial_eps;
-  o.exploration.final_eps = a.exploration_final_eps;
-  o.exploration.expert = a.expert_exploration;
-  o.exploration.expert_final_eps = a.expert_final_eps;
-  o.exploration.learning_starts = a.learning_starts;
-  o.exploration.total_steps = c.run.total_timesteps;
-  o.n_envs = c.run.n_envs;
-  o.learner_threads = c.run.learner_threads;
-  return o;
+// What the run sets around its DQN learner.
+rl::DqnRun dqn_run(const TrainConfig& c) {
+  rl::DqnRun r;
+  r.n_envs = c.run.n_envs;
+  r.total_steps = c.run.total_timesteps;
+  r.penalty_share = c.shield.penalty_share;
+  r.learner_threads = c.run.learner_threads;
+  return r;
 }
 
 // The config's learner, its weights from the run's torch stream and its
@@ -93,7 +77,7 @@ std::unique_ptr<rl::Algorithm> make_learner(const TrainConfig& c, rl::BatchCompa
     return std::make_unique<rl::PpoLearner>(c.algorithm.ppo, obs_dim_of(c), sim::kNumActions, c.run.n_envs,
                                             c.run.total_timesteps, stream_seed(seed, kStreamTorch),
                                             stream_seed(seed, kStreamExploration));
-  return std::make_unique<rl::DqnLearner>(dqn_learner_options(c), obs_dim_of(c), sim::kNumActions,
+  return std::make_unique<rl::DqnLearner>(c.agent, dqn_run(c), obs_dim_of(c), sim::kNumActions,
                                           stream_seed(seed, kStreamTorch), stream_seed(seed, kStreamExploration),
                                           stream_seed(seed, kStreamReplay), companion);
 }
@@ -127,9 +111,9 @@ class Trainer {
     if (config.shield.mode != safety::ShieldMode::kOff)
       shield_ = safety::make_shield(config.shield, config.env, config.shield.llm_predictor ? &config.llm : nullptr);
     if (shield_ && config.shield.threshold_final) threshold_schedule_.emplace(shield_->options());
-    if (config.agent.expert_exploration) {
-      const bool openai_embeddings = config.memory.enabled() && config.memory.embedder == "openai";
-      if (config.expert.kind == "llm" || openai_embeddings) llm_ = std::make_unique<llm::Client>(config.llm);
+    if (config.agent.exploration.expert) {
+      const bool openai_embeddings = config.memory.enabled() && config.memory.embedder == EmbedderKind::kOpenai;
+      if (config.expert.kind == ExpertKind::kLlm || openai_embeddings) llm_ = std::make_unique<llm::Client>(config.llm);
       if (config.memory.enabled()) {
         std::error_code ec;
         memory_ = std::make_unique<MemoryWriter>(config, llm_.get(), config.run.n_envs,
@@ -137,7 +121,7 @@ class Trainer {
                                                  [this](const std::string& line) { log(line); });
       }
       expert::MemoryGuidance* guidance = memory_ ? &memory_->guidance() : nullptr;
-      if (config.expert.kind == "llm") {
+      if (config.expert.kind == ExpertKind::kLlm) {
         expert::LlmExpertOptions options;
         options.reask = config.expert.reask;
         auto llm_expert = std::make_unique<expert::LlmExpert>(*llm_, config.expert.rule, options);
@@ -241,7 +225,7 @@ void Trainer::ask_expert(const std::vector<size_t>& asking) {
     slots_[i].action = d.action;
     tally_.add(d);
     slots_[i].source = d.source;  // the expert's own answer, a memory's or a fallback
-    const bool llm_answer = config_.expert.kind == "llm" && d.source == ActionSource::kExpert;
+    const bool llm_answer = config_.expert.kind == ExpertKind::kLlm && d.source == ActionSource::kExpert;
     if (memory_) memory_->decided(static_cast<int>(i), contexts[k], llm_answer ? d.rationale : "");
     if (imitation_) imitation_->add_expert_pair(env(i).observation().data(), d.action);
     if (logs_decisions()) {
@@ -313,8 +297,7 @@ double Trainer::potential(size_t index) {
   return -config_.agent.risk_shaping * lowest;
 }
 
-// Slot `index`'s executed step: the learner's transition and update,
-// metrics, the memory, and the episode's end (the VecEnv has reset the env
+// Slot `index`'s executed step: the learner's transition, metrics, the memory, and the episode's end (the VecEnv has reset the env
 // already).
 void Trainer::record_step(size_t index, const sim::VecStep& r) {
   EnvSlot& slot = slots_[index];
@@ -352,7 +335,6 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
   if (memory_)
     memory_->stepped(i, is_expert(slot.source), slot.action, r.reward[i], r.crashed[i], r.done(i),
                      counts_.step);
-  counts_.grad_steps += learner_->update(counts_.step);
   if (!r.done(i)) return;
   const EpisodeRecord record = slot.tracker.finish(r.crashed[i], slot.epsilon, counts_.step, now_seconds());
   append("episodes.csv", episodes_csv_row(record) + "\n");
@@ -368,7 +350,8 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
 
 // One lockstep round over the first `round` envs: every env chooses, the
 // expert answers all that drew it at once, the shield screens, the envs step
-// together, then each env's step is recorded in order (a gradient phase each).
+// together, then each env's step is recorded in order, then the learner
+// trains if it is due.
 void Trainer::step_round(size_t round, double session_start, int64_t session_first_step) {
   std::vector<size_t> asking;
   choose_actions(round, &asking);
@@ -390,6 +373,7 @@ void Trainer::step_round(size_t round, double session_start, int64_t session_fir
     record_step(i, r);
     progress(slots_[i], session_start, session_first_step);
   }
+  counts_.grad_steps += learner_->update(counts_.step);
 }
 
 // The progress line: in place on a terminal, a plain log line every log_interval steps.
@@ -482,7 +466,7 @@ void Trainer::write_summary(bool interrupted, double seconds) const {
       {"env_steps_per_s", counts_.step / std::max(all_seconds, 1e-9)},
       {"grad_steps_per_s", counts_.grad_steps / std::max(all_seconds, 1e-9)},
       {"algorithm", algorithm_name(config_.algorithm.name)},
-      {"exploration", config_.algorithm.name == AlgorithmName::kPpo ? "policy" : config_.agent.expert_exploration ? "expert" : "random"},
+      {"exploration", config_.algorithm.name == AlgorithmName::kPpo ? "policy" : config_.agent.exploration.expert ? "expert" : "random"},
   };
   if (!variant_.name.empty()) out["variant"] = variant_.name;
   if (!variant_.note.empty()) out["variant_note"] = variant_.note;

@@ -99,8 +99,8 @@ TEST(TrainConfigTest, DefaultsAreThePapers) {
   EXPECT_EQ(c.agent.learning_starts, 200);
   EXPECT_EQ(c.agent.target_update_interval, 50);
   EXPECT_EQ(c.agent.dqn.max_grad_norm, 10);
-  EXPECT_EQ(c.agent.exploration_fraction, 0.1);
-  EXPECT_EQ(c.agent.exploration_final_eps, 0.05);
+  EXPECT_EQ(c.agent.exploration.fraction, 0.1);
+  EXPECT_EQ(c.agent.exploration.final_eps, 0.05);
   EXPECT_FALSE(c.agent.dqn.double_q);
   EXPECT_EQ(c.run.total_timesteps, 160000);
 }
@@ -136,12 +136,12 @@ TEST(TrainConfigTest, SetOverridesDottedAndBareKeys) {
   EXPECT_EQ(c.env.lanes_count, 3);
   EXPECT_EQ(c.env.observation.vehicles_count, 5);
   EXPECT_EQ(c.expert.rule.time_gap, 2);
-  EXPECT_TRUE(c.agent.expert_exploration);  // a bare word is a string
+  EXPECT_TRUE(c.agent.exploration.expert);  // a bare word is a string
   EXPECT_EQ(error_of("", {"gamma"}), "--set gamma: expected key=value, e.g. agent.learning_rate=5e-4");
   // every table's keys are bare keys (seed: run is looked up before llm)
   const TrainConfig d = parse("", {"high_risk_threshold=0.8", "lambda=0.3", "temperature=0.4", "reask=false"});
   EXPECT_EQ(d.shield.high_risk_threshold, 0.8);
-  EXPECT_EQ(d.memory.lambda, 0.3);
+  EXPECT_EQ(d.memory.retrieval_options.lambda, 0.3);
   EXPECT_EQ(d.llm.temperature, 0.4);
   EXPECT_FALSE(d.expert.reask);
 }
@@ -273,8 +273,8 @@ TEST(TrainConfigTest, ResolvedTomlRoundTrips) {
   EXPECT_FALSE(again.env.npc_collisions);
   EXPECT_EQ(again.env.vehicles_count, 7);
   EXPECT_TRUE(again.agent.dqn.double_q);
-  EXPECT_TRUE(again.agent.expert_exploration);
-  EXPECT_EQ(again.agent.expert_final_eps, 0.01);
+  EXPECT_TRUE(again.agent.exploration.expert);
+  EXPECT_EQ(again.agent.exploration.expert_final_eps, 0.01);
   EXPECT_TRUE(again.agent.discriminator);
   EXPECT_EQ(again.expert.rule.min_gap, 12.5);
   EXPECT_NE(text.find("learning_rate = 0.0001"), std::string::npos);
@@ -365,7 +365,7 @@ TEST(TrainConfigTest, LlmTableIsReadCheckedAndRoundTrips) {
   EXPECT_EQ(again.llm.base_url, c.llm.base_url);
   EXPECT_EQ(again.llm.extra_body_json, c.llm.extra_body_json);
   EXPECT_EQ(again.llm.api_key_env, "DASHSCOPE_API_KEY");
-  EXPECT_EQ(again.expert.kind, "llm");
+  EXPECT_EQ(again.expert.kind, ExpertKind::kLlm);
 
   EXPECT_NE(error_of("[llm]\nmodel = \"m\"\napi_key = \"sk-1\"\n").find("api_key_env"), std::string::npos);
   EXPECT_NE(error_of("[expert]\nkind = \"llm\"\n").find("[llm] table"), std::string::npos);

@@ -71,6 +71,33 @@ TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
                                                   "run.checkpoint_interval=1000", "--set", "agent.learning_starts=100"});
 }
 
+// Batched DQN: 4 envs, a phase every 2 rounds of as many gradient steps as
+// its 8 env steps; its checkpoints hold each env's n-step window and state.
+TEST(ResumeTest, KilledBatchedDqnRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes({"train", "--steps", "6000", "--seed", "3", "--set",
+                                                  "run.checkpoint_interval=1000", "--set", "run.n_envs=4", "--set",
+                                                  "agent.train_freq=2", "--set", "agent.gradient_steps=-1"});
+}
+
+// SB3's meaning over n_envs envs: train_freq counts rounds (a step of every
+// env), gradient_steps is per phase, learning_starts counts env steps.
+TEST(TrainCliTest, BatchedDqnTrainsPerRound) {
+  const auto grad_steps = [](std::vector<std::string> sets) {
+    testing::TempDir dir;
+    std::vector<std::string> args = {"train", "--steps", "1600", "--out", dir.file("run"), "--set", "run.n_envs=4"};
+    for (const std::string& s : sets) args.insert(args.end(), {"--set", s});
+    const auto r = run_sarad(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const json summary = json::parse(testing::read_text(dir.file("run/summary.json")));
+    EXPECT_EQ(summary["replay_size"], 1600);  // every env's transitions stored
+    return summary["grad_steps"].get<int64_t>();
+  };
+  // 400 rounds; rounds 51..400 are past the 200 steps of learning_starts
+  EXPECT_EQ(grad_steps({}), 350);
+  // a phase every 2nd of them (rounds 52, 54, ..., 400) of 2 rounds x 4 envs
+  EXPECT_EQ(grad_steps({"agent.train_freq=2", "agent.gradient_steps=-1"}), 175 * 8);
+}
+
 // PPO's checkpoints fall mid-rollout (every 1,000 steps of rollouts of 16 x
 // 64 = 1,024): the rollout so far, the sampling stream and Adam's state
 // are in them. Long enough that the kill comes before the end.
