@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <utility>
 
@@ -99,6 +100,31 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   }
   EXPECT_NE(testing::read_text(out + "/episodes/sarad-g.html").find("\"source\":\"shield\""), std::string::npos)
       << "the shield's interventions are marked";
+}
+
+// PPO in the experiment (the local backend): ppo and ppo-g (behind
+// sarad-g's shield, its predictor fitted by the experiment) train, are
+// evaluated and shown like the DQN variants.
+TEST(Experiment, PpoVariantsTrainAndAreEvaluatedBehindTheirShield) {
+  TempDir dir;
+  const std::string out = dir.file("exp");
+  std::vector<std::string> args = tiny(out, "ppo,ppo-g", 1, 2);
+  args[6] = "1024";  // --steps: 2 rollouts of 16 envs x 32 steps
+  args.insert(args.end(), {"--set", "algorithm.n_steps=32", "--set", "algorithm.batch_size=128"});
+  const testing::RunResult r = testing::run_sarad(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const std::vector<std::string> lines = testing::read_lines(out + "/table3.csv");
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[1].rfind("ppo,1,", 0), 0u);
+  EXPECT_EQ(lines[2].rfind("ppo-g,1,", 0), 0u);
+  const std::string eval = testing::read_text(out + "/eval.md");
+  EXPECT_NE(eval.find("| ppo | off |"), std::string::npos) << eval;
+  EXPECT_NE(eval.find("| ppo-g | all, threshold 0.5 / braking above 0.9 |"), std::string::npos) << eval;
+  const nlohmann::json summary = nlohmann::json::parse(testing::read_text(out + "/ppo-g/seed0/summary.json"));
+  EXPECT_EQ(summary["algorithm"], "ppo");
+  EXPECT_EQ(summary["ppo"]["updates"], 2);
+  EXPECT_TRUE(summary.contains("shield"));
+  EXPECT_EQ(testing::read_text(out + "/episodes/ppo-g.gif").substr(0, 6), "GIF89a");
 }
 
 TEST(Experiment, ARerunAfterAKillSkipsFinishedRuns) {

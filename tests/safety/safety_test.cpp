@@ -514,6 +514,48 @@ TEST_F(SafetyTest, APenaltyShareRunResumesExactly) {
   EXPECT_GT(json::parse(testing::read_text(straight_dir + "/summary.json"))["penalty_replay_size"].get<int>(), 0);
 }
 
+// PPO behind the shield (configs/ppo-g.toml): the shield screens every
+// sampled action in the env and logs its replacements; a run split
+// mid-rollout resumes to the same episodes; the run's greedy policy is
+// evaluated and rendered behind the same shield.
+TEST_F(SafetyTest, APpoRunTrainsResumesEvaluatesAndRendersBehindTheShield) {
+  const std::string dir = dir_->path() + "/ppo";
+  const auto args = [&](const std::string& run, int steps) {
+    return std::vector<std::string>{"train", "--config", std::string(SARAD_SOURCE) + "/configs/ppo-g.toml", "--steps",
+                                    std::to_string(steps), "--out", dir + "/" + run, "--set",
+                                    "shield.predictor=\"" + model_path() + "\"", "--set", "algorithm.n_steps=16", "--set",
+                                    "algorithm.batch_size=64", "--set",
+                                    "algorithm.learning_rate_schedule=\"constant\""};  // a split run's schedule would end at its first budget
+  };
+  ASSERT_EQ(testing::run_sarad(args("straight", 1024)).exit_code, 0);
+  ASSERT_EQ(testing::run_sarad(args("split", 400)).exit_code, 0);  // 25 rounds: 9 into the second rollout of 16
+  const testing::RunResult resumed = testing::run_sarad({"train", "--resume", dir + "/split", "--steps", "1024"});
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(testing::rows_without_wall_time(dir + "/split/episodes.csv"),
+            testing::rows_without_wall_time(dir + "/straight/episodes.csv"));
+  EXPECT_EQ(testing::read_lines(dir + "/split/shield.jsonl"), testing::read_lines(dir + "/straight/shield.jsonl"));
+
+  const json summary = json::parse(testing::read_text(dir + "/straight/summary.json"));
+  EXPECT_EQ(summary["algorithm"], "ppo");
+  EXPECT_EQ(summary["ppo"]["updates"], 4);  // 1,024 steps of rollouts of 16 x 16
+  const std::vector<std::string> interventions = testing::read_lines(dir + "/straight/shield.jsonl");
+  ASSERT_FALSE(interventions.empty());
+  EXPECT_EQ(summary["shield"]["interventions"].get<size_t>(), interventions.size());
+  for (const std::string& line : interventions) EXPECT_EQ(json::parse(line)["source"], "agent") << line;
+
+  const testing::RunResult eval =
+      testing::run_sarad({"eval", "--run", dir + "/straight", "--episodes", "3", "--seed", "100", "--shield", "all"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json e = json::parse(eval.out);
+  EXPECT_EQ(e["policy"], "greedy+shield");
+  EXPECT_EQ(e["shield"]["predictor"], model_path());  // the run's own
+  EXPECT_EQ(e["shield"]["threshold"], 0.5);
+  const testing::RunResult render = testing::run_sarad(
+      {"render", "--run", dir + "/straight", "--shield", "all", "--episode-seed", "100", "--out", dir + "/episode.html"});
+  ASSERT_EQ(render.exit_code, 0) << render.err;
+  EXPECT_NE(testing::read_text(dir + "/episode.html").find("\"source\":\"agent\""), std::string::npos);
+}
+
 // Every part of a run with all of them (epsilon-expert, discriminator,
 // shield with penalty transitions, memory, two envs) counts through a kill
 // and a resume exactly as through the uninterrupted run: each part's counts
