@@ -1,7 +1,11 @@
-// A training run's configuration: a TOML file with seven tables.
+// A training run's configuration: a TOML file with eight tables.
 //
 //   [env]    highway-env's keys (preset = "sarad" | "highway-v0" | ...),
 //            nested [env.observation] / [env.action] as in highway-env.
+//   [algorithm] name = "dqn" (the default: its keys are [agent]'s) or
+//            "ppo" with stable-baselines3's PPO names (n_steps, batch_size,
+//            n_epochs, gamma, gae_lambda, clip_range, ...); a PPO run has
+//            no [agent] table, a DQN run no other [algorithm] key.
 //   [agent]  stable-baselines3's DQN names (learning_rate, buffer_size, ...),
 //            exploration = "random" | "expert", expert_final_eps, the
 //            discriminator's keys (discriminator, beta, eta, discriminator_lr)
@@ -29,68 +33,60 @@
 #include "imitation/discriminator.h"
 #include "llm/settings.h"
 #include "memory/memory.h"
-#include "rl/dqn.h"
-#include "rl/prioritized_replay.h"
+#include "rl/dqn_learner.h"
+#include "rl/ppo.h"
 #include "safety/shield.h"
 #include "sim/config.h"
 
 namespace sarad::train {
 
-struct AgentConfig {
-  rl::DqnOptions dqn;
-  int buffer_size = 15000;
-  int learning_starts = 200;  // uniform random actions before this step
-  int batch_size = 32;
-  int train_freq = 1;        // env steps between gradient phases
-  int gradient_steps = 1;    // gradient steps per phase
-  int target_update_interval = 50;  // env steps between hard target updates
-  int n_step = 1;                   // env steps a replayed transition spans (rl/n_step.h)
-  bool prioritized_replay = false;  // draw by TD error (rl/prioritized_replay.h) instead of uniformly
-  rl::PrioritizedReplayOptions priority;  // priority_alpha, priority_beta0
+// [agent]: the DQN learner's options (rl/dqn_learner.h, where their
+// defaults are declared: the Q-network, replay, SB3's schedule, the
+// exploration) and what the trainer adds around it.
+struct AgentConfig : rl::DqnLearnerOptions {
   // Potential-based shaping (Ng et al. 1999) by the shield's predictor: the
   // replayed reward is r + gamma * Phi(s') - Phi(s) with
   // Phi(s) = -risk_shaping * min_a P(collision | s, a), Phi = 0 after an
   // episode's end. 0: off.
   double risk_shaping = 0;
-  double exploration_fraction = 0.1;  // share of the run over which epsilon decays
-  double exploration_initial_eps = 1.0;
-  double exploration_final_eps = 0.05;
-  // "random": epsilon-greedy; "expert": with probability epsilon the expert decides.
-  bool expert_exploration = false;
-  // The expert's share decays to this floor instead (the rest of epsilon stays random).
-  std::optional<double> expert_final_eps;
   // Attention discriminator: R = R_origin + beta * (-log(1 - D(s, a) + eta)).
   bool discriminator = false;
   double beta = 0.2;
   imitation::DiscriminatorOptions discriminator_options;  // learning_rate (discriminator_lr), eta
 };
 
+enum class AlgorithmName { kDqn, kPpo };
+constexpr const char* algorithm_name(AlgorithmName a) { return a == AlgorithmName::kPpo ? "ppo" : "dqn"; }
+
+// [algorithm]: which learner trains (rl/algorithm.h), and PPO's options.
+struct AlgorithmConfig {
+  AlgorithmName name = AlgorithmName::kDqn;  // kDqn: [agent] configures it
+  rl::PpoOptions ppo;                        // kPpo: SB3's defaults
+};
+
+enum class ExpertKind { kRule, kLlm };  // "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its fallback)
+
 struct ExpertConfig {
-  std::string kind = "rule";  // "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its fallback)
+  ExpertKind kind = ExpertKind::kRule;
   expert::RuleExpertOptions rule;
   bool reask = true;          // LLM: one bounded re-ask after an unusable answer
 };
 
+enum class Retrieval { kNone, kHnswMmr };  // "hnsw-mmr": retrieve and write; "none"
+enum class EmbedderKind { kScene, kOpenai };  // "scene" (embedded) or "openai" (the [llm] server's /embeddings)
+
 // [memory]: the retrieval memory (spec llm-rag-safety.md s.3).
 struct MemoryConfig {
-  std::string retrieval = "none";        // "hnsw-mmr": retrieve and write; "none"
+  Retrieval retrieval = Retrieval::kNone;
   std::string memory_path = "memory.sqlite";  // shared across runs; relative to the working directory
-  std::string embedder = "scene";        // "scene" or "openai" (the [llm] server's /embeddings)
+  EmbedderKind embedder = EmbedderKind::kScene;
   std::string embedding_model = "text-embedding-v2";
   int embedding_dimensions = 1536;
   int embedding_batch = 25;              // texts per /embeddings request
-  int k = 3, fetch_k = 20;
-  double lambda = 0.5;
+  memory::RetrievalOptions retrieval_options;  // k, fetch_k, lambda (memory/memory.h)
   double memory_write_prob = 0.2;        // per collision-free expert step (the paper)
   double memory_override_distance = 0.02;  // rule expert: cosine distance within which a reflection decides
-  bool enabled() const { return retrieval == "hnsw-mmr"; }
-  memory::RetrievalOptions retrieval_options() const {
-    memory::RetrievalOptions o;
-    o.k = k;
-    o.fetch_k = fetch_k;
-    o.lambda = lambda;
-    return o;
-  }
+  bool enabled() const { return retrieval == Retrieval::kHnswMmr; }
 };
 
 struct RunConfig {
@@ -102,12 +98,14 @@ struct RunConfig {
   int learner_threads = 2;              // with the discriminator: train it beside the Q-network (1: in turn)
   int64_t summary_window = 80000;       // "last N steps" of summary.json (half the run when shorter)
   int n_envs = 1;                       // envs stepped in lockstep; their expert calls go out together
+  int env_threads = 1;                  // threads stepping the envs (the results do not depend on it)
 };
 
 struct TrainConfig {
   std::string env_preset = "sarad";
   std::string env_overrides_json = "{}";  // the [env] keys other than preset
   sim::EnvConfig env;                       // resolved
+  AlgorithmConfig algorithm;
   AgentConfig agent;
   ExpertConfig expert;
   llm::Settings llm;  // [llm]: used when expert.kind = "llm" (or by the llm predictor)
@@ -180,18 +178,26 @@ struct VariantName {
 };
 VariantName variant_name(const std::string& variant, const TrainConfig& config);
 
+// Throws InputError naming `source` when the run's budget does not suit its
+// algorithm: PPO steps every env each round, so run.total_timesteps must be
+// a multiple of run.n_envs (parse_train_config checks it, and a resume with
+// a new budget).
+void check_total_timesteps(const TrainConfig& config, const std::string& source);
+
 // The keys a resumed run may change: how long it runs and what it writes
 // (checkpoints, the log, summary.json's window, the decision log), never
 // what it learns from: run.total_timesteps, run.checkpoint_interval,
-// run.log_interval, run.summary_window and llm.decision_log.
+// run.log_interval, run.summary_window, run.env_threads and
+// llm.decision_log.
 const std::vector<std::string>& keys_resume_may_change();
 // The keys in which config `now` differs from config `before` (both TOML
 // texts of to_toml), each as "table.key (old -> new)", but for
 // keys_resume_may_change(). Throws InputError when a text is not TOML.
 std::vector<std::string> changed_config_keys(const std::string& before, const std::string& now);
 
-// Every key of [agent], [expert], [run], [shield], [memory] and [llm], in
-// that order (a bare --set key goes to the first table declaring it). Each
+// Every key of [agent], [expert], [run], [shield], [memory], [llm] and
+// [algorithm], in that order (a bare --set key goes to the first table
+// declaring it; to [algorithm] first when the config names "ppo"). Each
 // is declared once, in config.cpp's key tables, which also parse, check and
 // write it.
 struct ConfigKeyInfo {

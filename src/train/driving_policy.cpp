@@ -14,7 +14,7 @@
 #include "expert/planner.h"
 #include "expert/rule_expert.h"
 #include "llm/client.h"
-#include "rl/dqn.h"
+#include "rl/algorithm.h"
 #include "scene/scene_text.h"
 #include "train/trainer.h"
 
@@ -44,7 +44,7 @@ std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const Memory
     throw InputError("--memory " + o.memory + ": embedded with '" + embedder + "'; only '" + g->embedder->name() +
                      "' memories can be consulted offline");
   g->memory = std::make_unique<memory::Memory>(o.memory, embedder, dimension);
-  g->guidance = std::make_unique<expert::MemoryGuidance>(*g->memory, *g->embedder, m.retrieval_options(),
+  g->guidance = std::make_unique<expert::MemoryGuidance>(*g->memory, *g->embedder, m.retrieval_options,
                                                          m.memory_override_distance);
   g->expert = std::make_unique<expert::MemoryGuidedRuleExpert>(options, *g->guidance);
   return std::shared_ptr<expert::Expert>(g, g->expert.get());
@@ -91,7 +91,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   if (o.policy == "greedy") {
     if (!config) throw InputError("--policy greedy needs --run DIR (the trained agent)");
     rl::set_torch_threads(config->run.torch_threads);
-    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(checkpoint(), *config);
+    std::shared_ptr<rl::Algorithm> agent = load_checkpoint_learner(checkpoint(), *config);
     p.decide = [agent](const sim::HighwayEnv& env) {
       return choice(agent->greedy_action(env.observation().data()), "agent");
     };
@@ -129,7 +129,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
       int64_t decisions = 0;
       double seconds = 0;
     };
-    auto timed = std::make_shared<Timed>(expert::PlannerOptions{o.horizon, o.budget});
+    auto timed = std::make_shared<Timed>(o.planner);
     p.decide = [timed](const sim::HighwayEnv& env) {
       const auto start = std::chrono::steady_clock::now();
       const expert::Decision d = timed->planner.decide(expert::context_of(env, 0));
@@ -141,7 +141,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
     };
     p.report = [timed, o] {
       const double n = static_cast<double>(std::max<int64_t>(timed->decisions, 1));
-      return nlohmann::json{{"horizon", o.horizon}, {"budget", o.budget}, {"decisions", timed->decisions},
+      return nlohmann::json{{"horizon", o.planner.horizon}, {"budget", o.planner.budget}, {"decisions", timed->decisions},
                             {"ms_per_decision", timed->seconds * 1000 / n},
                             {"steps_simulated_per_decision", static_cast<double>(timed->planner.steps_simulated()) / n}}
           .dump();
@@ -191,9 +191,9 @@ safety::PolicyFactory greedy_behaviour_policy(const std::string& run_dir, double
   *env = config.env;
   rl::set_torch_threads(1);
   const std::string checkpoint = latest_checkpoint(run_dir);
-  load_checkpoint_agent(checkpoint, config);  // fails early on a bad checkpoint
+  load_checkpoint_learner(checkpoint, config);  // fails early on a bad checkpoint
   return [config, checkpoint, epsilon] {
-    std::shared_ptr<rl::DqnAgent> agent = load_checkpoint_agent(checkpoint, config);
+    std::shared_ptr<rl::Algorithm> agent = load_checkpoint_learner(checkpoint, config);
     return [agent, epsilon](const sim::HighwayEnv& env, std::mt19937_64& rng) {
       if (std::uniform_real_distribution<double>(0, 1)(rng) < epsilon) return static_cast<int>(rng() % sim::kNumActions);
       return agent->greedy_action(env.observation().data());
