@@ -70,6 +70,7 @@ nav:
       - "Report: penalty transitions": results/penalty-160k/report.md
       - "Report: the SARAD+ ablation": results/sarad-plus-160k/report.md
       - "Report: the first ablation": results/sarad-plus-160k/first-ablation/report.md
+      - "Report: PPO, 2M steps": results/ppo-2m/report.md
   - Reference:
       - CLI: reference/cli.md
       - Python API: reference/python-api.md
