@@ -8,8 +8,11 @@ Prints one JSON line per measurement:
   vector   HighwayVectorEnv(num_envs=16, threads=2) beside `sarad bench sim --envs 16 --threads 2`
   sb3      Stable-Baselines3 DQN with the paper's hyper-parameters, learn() env steps/s on
            sarad/highway-v0 and on highway-env's highway-v0 (both with the config above)
+  sb3_ppo  Stable-Baselines3 PPO with configs/ppo.toml's hyper-parameters, learn() env steps/s
+           on 16 sarad/highway-v0 envs and on one highway-env highway-v0 (the same 2,048-row
+           rollouts), beside `sarad bench train --config configs/ppo.toml` (the sarad preset)
 Options: --sarad BINARY (default build/sarad), --seconds (per measurement), --sb3-steps,
---skip-highway-env (its SB3 run takes minutes).
+--sb3-ppo-steps, --skip-highway-env (its SB3 runs take minutes).
 """
 
 from __future__ import annotations
@@ -76,12 +79,36 @@ def sb3_rate(env_id: str, steps: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
+def sb3_ppo_rate(env_id: str, n_envs: int, steps: int) -> float:
+    """SB3's PPO with configs/ppo.toml's hyper-parameters: rollouts of 2,048 rows (n_steps per env
+    = 2,048 / n_envs), 4 epochs of 512-row minibatches, lr 5e-4 falling linearly. SB3 has no
+    shared trunk, so its policy and value networks are two tanh [64, 64] MLPs."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    envs = make_vec_env(env_id, n_envs=n_envs, seed=0, env_kwargs={"config": CONFIG})
+    model = PPO("MlpPolicy", envs, n_steps=2048 // n_envs, batch_size=512, n_epochs=4, gamma=0.9, gae_lambda=0.95,
+                clip_range=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
+                learning_rate=lambda remaining: 5e-4 * remaining, policy_kwargs={"net_arch": [64, 64]},
+                seed=0, device="cpu")
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    return model.num_timesteps / (time.perf_counter() - start)
+
+
+def train_bench_rate(binary: str, config: str, steps: int) -> float:
+    out = subprocess.run([binary, "bench", "train", "--config", config, "--steps", str(steps)],
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     root = pathlib.Path(__file__).resolve().parents[1]
     parser.add_argument("--sarad", default=str(root / "build" / "sarad"))
     parser.add_argument("--seconds", type=float, default=3.0)
     parser.add_argument("--sb3-steps", type=int, default=5000)
+    parser.add_argument("--sb3-ppo-steps", type=int, default=20480)
     parser.add_argument("--skip-highway-env", action="store_true")
     args = parser.parse_args()
     import torch
@@ -112,6 +139,13 @@ def main() -> None:
         sb3["highway_env_steps_per_s"] = sb3_rate("highway-v0", args.sb3_steps)
         sb3["speedup"] = sb3["sarad_steps_per_s"] / sb3["highway_env_steps_per_s"]
     print(json.dumps(sb3), flush=True)
+
+    ppo = {"bench": "python_sb3_ppo", "steps": args.sb3_ppo_steps,
+           "sarad_16_envs_steps_per_s": sb3_ppo_rate("sarad/highway-v0", 16, args.sb3_ppo_steps),
+           "sarad_bench_train_sarad_preset_steps_per_s": train_bench_rate(args.sarad, str(root / "configs" / "ppo.toml"), 200_000)}
+    if not args.skip_highway_env:
+        ppo["highway_env_1_env_steps_per_s"] = sb3_ppo_rate("highway-v0", 1, 2048)
+    print(json.dumps(ppo), flush=True)
 
 
 if __name__ == "__main__":
