@@ -36,10 +36,14 @@ CONFIG = {"lanes_count": 4, "vehicles_count": 10, "duration": 40,
           "observation": {"type": "Kinematics", "vehicles_count": 10, "features": ["x", "y", "vx", "vy"]}}
 
 
-def cli_rate(binary: str, *args: str) -> float:
-    out = subprocess.run([binary, "bench", "sim", "--env", "highway-v0", "--config", json.dumps(CONFIG), *args],
-                         check=True, capture_output=True, text=True).stdout
+def bench_rate(binary: str, *args: str) -> float:
+    """steps_per_s of the last JSON line of `sarad bench ARGS...`."""
+    out = subprocess.run([binary, "bench", *args], check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
+
+
+def cli_rate(binary: str, *args: str) -> float:
+    return bench_rate(binary, "sim", "--env", "highway-v0", "--config", json.dumps(CONFIG), *args)
 
 
 def single_rate(env: gymnasium.Env, seconds: float) -> float:
@@ -96,12 +100,6 @@ def sb3_ppo_rate(env_id: str, n_envs: int, steps: int) -> float:
     return model.num_timesteps / (time.perf_counter() - start)
 
 
-def train_bench_rate(binary: str, config: str, steps: int) -> float:
-    out = subprocess.run([binary, "bench", "train", "--config", config, "--steps", str(steps)],
-                         check=True, capture_output=True, text=True).stdout
-    return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     root = pathlib.Path(__file__).resolve().parents[1]
@@ -142,7 +140,7 @@ def main() -> None:
 
     ppo = {"bench": "python_sb3_ppo", "steps": args.sb3_ppo_steps,
            "sarad_16_envs_steps_per_s": sb3_ppo_rate("sarad/highway-v0", 16, args.sb3_ppo_steps),
-           "sarad_bench_train_sarad_preset_steps_per_s": train_bench_rate(args.sarad, str(root / "configs" / "ppo.toml"), 200_000)}
+           "sarad_bench_train_sarad_preset_steps_per_s": bench_rate(args.sarad, "train", "--config", str(root / "configs" / "ppo.toml"), "--steps", "200000")}
     if not args.skip_highway_env:
         ppo["highway_env_1_env_steps_per_s"] = sb3_ppo_rate("highway-v0", 1, 2048)
     print(json.dumps(ppo), flush=True)
