@@ -43,10 +43,10 @@ TEST(LearningTest, GreedyPolicyEarnsMoreRewardPerStepThanRandomOnHeldOutSeeds) {
   EXPECT_GT(summary["whole_run"]["episodes"].get<int>(), 100);
 }
 
-TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
+// A run killed (SIGKILL) after its first checkpoint and resumed writes the
+// episodes of the run that was never interrupted.
+void expect_killed_run_resumes_to_the_same_episodes(const std::vector<std::string>& common) {
   testing::TempDir dir;
-  const std::vector<std::string> common = {"train", "--steps", "6000", "--seed", "3", "--set",
-                                           "run.checkpoint_interval=1000", "--set", "agent.learning_starts=100"};
   auto with_out = [&](const std::string& out) {
     std::vector<std::string> a = common;
     a.insert(a.end(), {"--out", out});
@@ -64,6 +64,47 @@ TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
             testing::rows_without_wall_time(dir.file("straight/episodes.csv")));
   EXPECT_EQ(json::parse(testing::read_text(dir.file("killed/summary.json")))["whole_run"],
             json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
+}
+
+TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes({"train", "--steps", "6000", "--seed", "3", "--set",
+                                                  "run.checkpoint_interval=1000", "--set", "agent.learning_starts=100"});
+}
+
+// Batched DQN: 4 envs, a phase every 2 rounds of as many gradient steps as
+// its 8 env steps; its checkpoints hold each env's n-step window and state.
+TEST(ResumeTest, KilledBatchedDqnRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes({"train", "--steps", "6000", "--seed", "3", "--set",
+                                                  "run.checkpoint_interval=1000", "--set", "run.n_envs=4", "--set",
+                                                  "agent.train_freq=2", "--set", "agent.gradient_steps=-1"});
+}
+
+// SB3's meaning over n_envs envs: train_freq counts rounds (a step of every
+// env), gradient_steps is per phase, learning_starts counts env steps.
+TEST(TrainCliTest, BatchedDqnTrainsPerRound) {
+  const auto grad_steps = [](std::vector<std::string> sets) {
+    testing::TempDir dir;
+    std::vector<std::string> args = {"train", "--steps", "1600", "--out", dir.file("run"), "--set", "run.n_envs=4"};
+    for (const std::string& s : sets) args.insert(args.end(), {"--set", s});
+    const auto r = run_sarad(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const json summary = json::parse(testing::read_text(dir.file("run/summary.json")));
+    EXPECT_EQ(summary["replay_size"], 1600);  // every env's transitions stored
+    return summary["grad_steps"].get<int64_t>();
+  };
+  // 400 rounds; rounds 51..400 are past the 200 steps of learning_starts
+  EXPECT_EQ(grad_steps({}), 350);
+  // a phase every 2nd of them (rounds 52, 54, ..., 400) of 2 rounds x 4 envs
+  EXPECT_EQ(grad_steps({"agent.train_freq=2", "agent.gradient_steps=-1"}), 175 * 8);
+}
+
+// PPO's checkpoints fall mid-rollout (every 1,000 steps of rollouts of 16 x
+// 64 = 1,024): the rollout so far, the sampling stream and Adam's state
+// are in them. Long enough that the kill comes before the end.
+TEST(ResumeTest, KilledPpoRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes(
+      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/ppo.toml", "--steps", "96000", "--seed", "3", "--set",
+       "run.checkpoint_interval=1000", "--set", "algorithm.n_steps=64"});
 }
 
 // SIGINT (Ctrl-C) and SIGTERM (a cluster's preemption) stop a run at a
