@@ -62,6 +62,7 @@ endfunction()
 
 add_subdirectory(src/base)
 add_subdirectory(src/sim)
+add_subdirectory(src/policy)
 add_subdirectory(src/scene)
 add_subdirectory(src/render)
 if(SARAD_WITH_TORCH)

@@ -16,7 +16,7 @@ add_executable(llm_bench llm_bench.cpp)
 target_link_libraries(llm_bench PRIVATE sarad_expert sarad_openai_stub benchmark::benchmark_main)
 
 add_executable(safety_bench safety_bench.cpp)
-target_link_libraries(safety_bench PRIVATE sarad_safety benchmark::benchmark_main)
+target_link_libraries(safety_bench PRIVATE sarad_train sarad_safety benchmark::benchmark_main)
 
 add_executable(memory_bench memory_bench.cpp)
 target_link_libraries(memory_bench PRIVATE sarad_memory sarad_expert benchmark::benchmark_main)

@@ -8,17 +8,26 @@
 #include "safety/dataset.h"
 #include "safety/fit.h"
 #include "safety/predictor.h"
+#include "train/policy_registry.h"
 
 namespace {
 
 using namespace sarad;
+
+// The collision dataset's behaviour (train/policy_registry.h).
+policy::Factory mixed_policy() {
+  train::PolicyOptions o;
+  o.policy = "mixed";
+  sim::EnvConfig unused;
+  return train::policy_factory(o, &unused);
+}
 
 // Fitted once: a 2,000 + 2,000 dataset, GBDT+LR with the default 200 trees.
 struct Fixture {
   Fixture() : config(sim::make_preset("sarad")), env(config) {
     safety::CollectOptions o;
     o.per_class = 2000;
-    const safety::Dataset d = safety::collect(config, o, safety::builtin_policy("mixed"));
+    const safety::Dataset d = safety::collect(config, o, mixed_policy());
     const std::string dir = std::filesystem::temp_directory_path() / "sarad-safety-bench";
     std::filesystem::create_directories(dir);
     for (const char* kind : {"gbdt-lr", "neural"}) {

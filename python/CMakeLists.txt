@@ -17,7 +17,7 @@ pybind11_add_module(sarad_core MODULE core/module.cpp core/env.cpp core/vector_e
 set_target_properties(sarad_core PROPERTIES OUTPUT_NAME _core LIBRARY_OUTPUT_DIRECTORY ${SARAD_PYTHON_DIR}/sarad)
 target_include_directories(sarad_core PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 # No LibTorch: the torch-free safety library and the config reader's objects.
-target_link_libraries(sarad_core PRIVATE sarad_train_config sarad_sim sarad_scene sarad_render sarad_expert
+target_link_libraries(sarad_core PRIVATE sarad_train_config sarad_sim sarad_policy sarad_scene sarad_render sarad_expert
                       sarad_safety_without_torch)
 
 file(GLOB SARAD_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sarad/*.py ${CMAKE_CURRENT_SOURCE_DIR}/sarad/*.pyi

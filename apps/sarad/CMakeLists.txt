@@ -4,7 +4,7 @@
 # (LibTorch). Users only ever call `sarad`.
 add_executable(sarad main.cpp sim_command.cpp bench_command.cpp)
 target_include_directories(sarad PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(sarad PRIVATE sarad_sim sarad_scene sarad_render CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(sarad PRIVATE sarad_sim sarad_policy sarad_scene sarad_render CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(sarad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 if(SARAD_WITH_TORCH)

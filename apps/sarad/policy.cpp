@@ -5,8 +5,9 @@ namespace sarad::cli {
 void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--run", o->run, "Run directory of the trained agent");
   cmd->add_option("--checkpoint", o->checkpoint, "Checkpoint file (default: the run's latest)");
-  cmd->add_option("--policy", o->policy, "greedy (the run's agent), rule (the embedded expert), llm (the LLM expert alone), planner (the oracle ceiling), random or idle")
-      ->capture_default_str();
+  std::string policies;
+  for (const train::PolicyName& n : train::policy_names()) policies += std::string(policies.empty() ? "" : "; ") + n.name + ": " + n.doc;
+  cmd->add_option("--policy", o->policy, policies)->capture_default_str();
   cmd->add_option("--env", o->env, "Env preset when no --run is given")->capture_default_str();
   cmd->add_option("--llm", o->llm, "llm: LLM config (configs/llm/*.toml); the rule expert with --lookahead is its fallback");
   cmd->add_flag("!--no-reask", o->reask, "llm: no re-ask after an unusable answer (it falls back at once)");
@@ -15,7 +16,10 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
       ->capture_default_str();
   cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");
-  cmd->add_option("--shield", o->shield, "off, or all: the safety shield screens every action")->capture_default_str();
+  cmd->add_option("--shield", o->shield, "off, or all: the safety shield screens every action")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, train::ShieldUse>{{"off", train::ShieldUse::kOff},
+                                                                                {"all", train::ShieldUse::kAll}}))
+      ->default_str("off");
   cmd->add_option("--predictor", o->predictor, "Predictor file of the shield (default: the run's)");
   cmd->add_option("--threshold", o->threshold, "Shield threshold on P(collision) (default: the run's [shield] threshold, an annealed one where its checkpoint left it; 0.5 without a run)");
 }

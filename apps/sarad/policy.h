@@ -3,7 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "train/driving_policy.h"
+#include "train/policy_registry.h"
 
 namespace sarad::cli {
 

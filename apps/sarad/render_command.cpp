@@ -24,7 +24,7 @@ struct RenderCommandOptions {
 render::Recording policy_episode(const RenderCommandOptions& o) {
   train::PolicyOptions policy_options = o.policy;
   policy_options.seed = *o.episode_seed;
-  const train::DrivingPolicy policy = train::make_driving_policy(policy_options);
+  train::DrivingPolicy policy = train::make_driving_policy(policy_options);
   const std::string title = (o.policy.run.empty() ? o.policy.env : o.policy.run) + ": " + policy.name +
                             ", reset(seed=" + std::to_string(*o.episode_seed) + ")";
   return train::record_driving_episode(policy, *o.episode_seed, title);

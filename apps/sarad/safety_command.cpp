@@ -14,12 +14,26 @@
 #include "safety/dataset.h"
 #include "safety/fit.h"
 #include "train/config.h"
-#include "train/driving_policy.h"
+#include "train/policy_registry.h"
 
 namespace sarad::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The registry's options for collect's --policy: a name, or greedy:RUN_DIR.
+train::PolicyOptions behaviour_policy(const std::string& name, double epsilon) {
+  train::PolicyOptions o;
+  o.policy = name;
+  if (name.rfind("greedy:", 0) == 0) {
+    o.policy = "greedy";
+    o.run = name.substr(7);
+    o.epsilon = epsilon;
+  } else if (name == "greedy") {
+    throw InputError("--policy greedy: give the run as greedy:RUN_DIR");
+  }
+  return o;
+}
 
 struct CollectCommand {
   safety::CollectOptions options;
@@ -31,13 +45,7 @@ struct CollectCommand {
 
 void run_collect(CollectCommand c) {
   sim::EnvConfig env = sim::make_preset(c.env);
-  safety::PolicyFactory policy;
-  const std::string& name = c.options.policy;
-  if (name.rfind("greedy:", 0) == 0) {
-    policy = train::greedy_behaviour_policy(name.substr(7), c.epsilon, &env);
-  } else {
-    policy = safety::builtin_policy(name);
-  }
+  const policy::Factory behaviour = train::policy_factory(behaviour_policy(c.options.policy, c.epsilon), &env);
   if (!c.export_to.empty()) {
     if (c.export_to.size() != 2 || c.export_to[0] != "llama-factory")
       throw InputError("--export: expected `--export llama-factory DIR`");
@@ -45,7 +53,7 @@ void run_collect(CollectCommand c) {
   }
   ProgressLine line(10);
   const auto start = std::chrono::steady_clock::now();
-  const safety::Dataset d = safety::collect(env, c.options, policy, [&](int64_t risky, int64_t safe) {
+  const safety::Dataset d = safety::collect(env, c.options, behaviour, [&](int64_t risky, int64_t safe) {
     // the scarcer class sets the pace
     const double done = static_cast<double>(std::min({risky, safe, static_cast<int64_t>(c.options.per_class)}));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -85,9 +93,13 @@ void run_fit(FitCommand c) {
     settings = train::load_llm_settings(c.llm);
     c.options.llm = &settings;
   }
-  const std::string policy = nlohmann::json::parse(d.manifest_json).value("policy", "");
-  safety::PolicyFactory oracle;
-  if (policy == "random" || policy == "rule" || policy == "mixed" || policy == "idle") oracle = safety::builtin_policy(policy);
+  // the oracle rolls out the dataset's own behaviour, unless it needs a run or a server
+  const std::string behaviour = nlohmann::json::parse(d.manifest_json).value("policy", "");
+  policy::Factory oracle;
+  if (!behaviour.empty() && behaviour.rfind("greedy", 0) != 0 && behaviour != "llm") {
+    sim::EnvConfig unused;
+    oracle = train::policy_factory(behaviour_policy(behaviour, 0), &unused);
+  }
   const std::string report = safety::fit_predictor(d, c.options, c.out, oracle);
   std::string path = c.report;
   if (path.empty()) {
@@ -110,7 +122,7 @@ void register_safety_commands(CLI::App& app) {
   auto c = std::make_shared<CollectCommand>();
   CLI::App* collect = app.add_subcommand("collect", "Collect the collision dataset (risky and safe state-action pairs)");
   collect->add_option("--per-class", c->options.per_class, "Pairs of each class")->capture_default_str();
-  collect->add_option("--policy", c->options.policy, "Behaviour policy: random, rule, mixed, idle or greedy:RUN_DIR")
+  collect->add_option("--policy", c->options.policy, "Behaviour policy: random, rule, mixed, idle, planner, greedy:RUN_DIR (with --epsilon)")
       ->capture_default_str();
   collect->add_option("--epsilon", c->epsilon, "greedy:RUN_DIR: rate of uniform random actions")->capture_default_str();
   collect->add_option("--seed", c->options.seed, "Seed of the episodes, splits and sampling")->capture_default_str();

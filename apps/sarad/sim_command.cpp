@@ -11,12 +11,12 @@
 #include <memory>
 #include <optional>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <sstream>
 
 #include "apps/sarad/commands.h"
 #include "base/error.h"
 #include "base/files.h"
+#include "policy/basic.h"
 #include "render/recording.h"
 #include "render/render.h"
 #include "scene/scene_text.h"
@@ -107,12 +107,9 @@ void run_trajectory(const SimOptions& o) {
 
 // Episodes under a simple policy: statistics and speed.
 void run_episodes(const SimOptions& o) {
-  if (o.policy != "random" && o.policy != "idle")
-    throw InputError("--policy: unknown policy '" + o.policy + "'; policies: random, idle");
+  const std::unique_ptr<policy::Policy> policy = policy::make_basic_policy(o.policy, o.seed);
   if (o.episodes < 1) throw InputError("--episodes: must be >= 1");
   sim::HighwayEnv env(make_env_config(o.env, o.config));
-  std::mt19937_64 policy_rng(o.seed);
-  std::uniform_int_distribution<int> uniform_action(0, sim::kNumActions - 1);
   int64_t steps = 0, crashes = 0;
   double total_reward = 0, speed_sum = 0;
   const auto start = std::chrono::steady_clock::now();
@@ -127,14 +124,9 @@ void run_episodes(const SimOptions& o) {
     std::optional<render::EpisodeRecorder> recorder;  // the first episode, with --render
     if (e == 0 && !o.render.empty()) recorder.emplace(&env, "sarad sim --seed " + std::to_string(o.seed) + " --policy " + o.policy);
     while (true) {
-      const int action = o.policy == "random" ? uniform_action(policy_rng) : sim::kIdle;
-      const sim::StepResult& r = env.step(action);
-      if (recorder) {
-        render::StepNote note;
-        note.action = action;
-        note.source = o.policy;
-        recorder->end_step(std::move(note));
-      }
+      render::StepNote note(policy->decide(env));
+      const sim::StepResult& r = env.step(note.action);
+      if (recorder) recorder->end_step(std::move(note));
       ++steps;
       total_reward += r.reward;
       speed_sum += r.speed;

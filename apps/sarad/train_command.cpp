@@ -82,16 +82,17 @@ void run_eval(const EvalOptions& o) {
   train::PolicyOptions policy_options = o.policy;
   policy_options.seed = o.seed;
   const train::DrivingPolicy p = train::make_driving_policy(policy_options);
-  const train::EvalResult result = train::evaluate(p.env, train::actions_of(p), p.name, o.episodes, o.seed);
+  const train::EvalResult result = train::evaluate(p.env, *p.policy, p.name, o.episodes, o.seed);
   std::string text = train::eval_json(result);
-  if (p.shield || p.report) {
+  const std::string report = p.policy->report();
+  if (p.shield || !report.empty()) {
     nlohmann::json j = nlohmann::json::parse(text);
     if (p.shield) {
       j["shield"] = nlohmann::json::parse(p.shield->stats().to_json(0));
       j["shield"]["predictor"] = p.predictor;
       j["shield"]["threshold"] = p.shield->options().threshold;
     }
-    if (p.report) j["decisions"] = nlohmann::json::parse(p.report());
+    if (!report.empty()) j["decisions"] = nlohmann::json::parse(report);
     text = j.dump(2) + "\n";
   }
   std::fputs(text.c_str(), stdout);

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -37,11 +39,14 @@ class VectorEnv:
         self, actions: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict]: ...
 
+RULE_EXPERT_LOOKAHEAD: int
+
 class RuleExpert:
     """The embedded rule expert."""
 
-    def __init__(self, lookahead: int = 2) -> None: ...
+    def __init__(self, lookahead: int = ...) -> None: ...
     def act(self, env: Env) -> int: ...
+    def decide(self, env: Env) -> dict[str, Any]: ...
 
 class Shield:
     """The collision shield of `sarad eval --shield all`."""

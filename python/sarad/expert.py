@@ -25,10 +25,15 @@ class RuleExpert:
     ``lookahead=0`` uses the rules alone, what the scene text shows).
     """
 
-    def __init__(self, lookahead: int = 2) -> None:
+    def __init__(self, lookahead: int = _core.RULE_EXPERT_LOOKAHEAD) -> None:
         self._core = _core.RuleExpert(lookahead)
         self.lookahead = lookahead
 
     def act(self, env: gymnasium.Env) -> int:
         """The expert's action (0..4) for the env's current state."""
         return self._core.act(core_env(env))
+
+    def decide(self, env: gymnasium.Env) -> dict:
+        """The decision for the env's current state, as the library's policies give it:
+        ``{"action": int, "source": "expert", "risk": None, "note": the rule that fired}``."""
+        return self._core.decide(core_env(env))

@@ -30,12 +30,13 @@ void EpisodeRecorder::end_step(StepNote note) {
   recording_.steps.push_back(std::move(note));
 }
 
-Recording record_episode(sim::HighwayEnv* env, uint64_t seed, const Decide& decide, const std::string& title,
-                         int max_steps) {
+Recording record_episode(sim::HighwayEnv* env, uint64_t seed, policy::Policy& policy, const std::string& title,
+                         int max_steps, const Describe& describe) {
   env->reset(seed);
   EpisodeRecorder recorder(env, title);
   for (int step = 0; max_steps < 0 || step < max_steps; ++step) {
-    StepNote note = decide(*env);
+    StepNote note(policy.decide(*env));
+    if (describe) note.scene_text = describe(*env);
     const sim::StepResult& r = env->step(note.action);
     recorder.end_step(std::move(note));
     if (r.terminated || r.truncated) break;

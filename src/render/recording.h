@@ -5,23 +5,22 @@
 
 #include <cstdint>
 #include <functional>
-#include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "policy/policy.h"
 #include "render/frame.h"
 #include "sim/highway_env.h"
 
 namespace sarad::render {
 
-struct StepNote {
-  // the decision, taken at the state of frame (step index) x frames_per_step
-  int action = sim::kIdle;   // executed
-  int proposed = -1;         // the policy's own action when the shield replaced it, else -1
-  std::string source;        // "agent", "expert", "memory", "shield", "random", "scripted", ...
-  double risk = std::numeric_limits<double>::quiet_NaN();  // predicted P(collision) of `proposed` (or `action`); NaN: none
-  std::string note;          // the shield's reason, the expert's rationale; may be empty
-  std::string scene_text;    // the LLM expert's description of the state; may be empty
+// A policy step: the decision, taken at the state of frame (step index) x
+// frames_per_step, and its outcome.
+struct StepNote : policy::Decision {
+  StepNote() = default;
+  explicit StepNote(policy::Decision decision) : Decision(std::move(decision)) {}
+  std::string scene_text;  // the LLM expert's description of the state; may be empty
   // the outcome (EpisodeRecorder::end_step fills these from the env)
   double reward = 0;
   double speed = 0;  // [m/s] ego after the step
@@ -60,13 +59,13 @@ class EpisodeRecorder {
   Recording recording_;
 };
 
-// A decision maker for record_episode: the note's decision fields for the
-// env's current state.
-using Decide = std::function<StepNote(const sim::HighwayEnv&)>;
+// The scene text of a state, for the notes of record_episode; may be empty.
+using Describe = std::function<std::string(const sim::HighwayEnv&)>;
 
-// Resets `env` to reset(seed) and drives it with `decide` to termination or
-// truncation (at most `max_steps` steps when >= 0).
-Recording record_episode(sim::HighwayEnv* env, uint64_t seed, const Decide& decide, const std::string& title,
-                         int max_steps = -1);
+// Resets `env` to reset(seed) and drives it with `policy` to termination or
+// truncation (at most `max_steps` steps when >= 0); each note holds the
+// policy's decision and, with `describe`, the state's scene text.
+Recording record_episode(sim::HighwayEnv* env, uint64_t seed, policy::Policy& policy, const std::string& title,
+                         int max_steps = -1, const Describe& describe = {});
 
 }  // namespace sarad::render

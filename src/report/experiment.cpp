@@ -36,7 +36,7 @@
 #include "safety/fit.h"
 #include "safety/shield.h"
 #include "train/config.h"
-#include "train/driving_policy.h"
+#include "train/policy_registry.h"
 #include "train/evaluate.h"
 #include "train/trainer.h"
 
@@ -184,7 +184,7 @@ train::DrivingPolicy greedy_policy(const Run& r, const std::string& predictor) {
   train::PolicyOptions o;
   o.run = r.dir;
   if (!predictor.empty()) {
-    o.shield = "all";
+    o.shield = train::ShieldUse::kAll;
     o.predictor = predictor;
   }
   return train::make_driving_policy(o);
@@ -215,7 +215,7 @@ std::string episode_gallery(const std::vector<Run>& runs, const std::string& out
                    "), the first evaluation episode, driven by each variant's first run as trained (with its shield "
                    "when it has one) and by the oracle planner; the ego is green, crashed vehicles red. Each links to "
                    "its replay viewer (actions, their source, predicted risk, reward and scene text per step).\n\n";
-  const auto show = [&](const std::string& name, const train::DrivingPolicy& policy, const std::string& driver) {
+  const auto show = [&](const std::string& name, train::DrivingPolicy policy, const std::string& driver) {
     const std::string title = driver + ": " + policy.name + ", reset(seed=" + std::to_string(kEvalSeed) + ")";
     const render::Recording recording = train::record_driving_episode(policy, kEvalSeed, title);
     for (const char* ext : {".gif", ".html"}) {
@@ -234,8 +234,8 @@ std::string episode_gallery(const std::vector<Run>& runs, const std::string& out
     if (!shown.insert(r.name).second) continue;
     show(r.name, greedy_policy(r, r.predictor), r.name + " seed " + std::to_string(r.seed));
   }
-  const auto references = reference_policies(runs);
-  show("planner", references.front().second, references.front().first);
+  auto references = reference_policies(runs);
+  show("planner", std::move(references.front().second), references.front().first);
   return md;
 }
 
@@ -278,11 +278,11 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
   for (const Run& r : runs) {
     std::pair<train::EvalResult, train::EvalResult> results;
     const train::DrivingPolicy plain = greedy_policy(r, "");
-    results.first = train::evaluate(plain.env, train::actions_of(plain), "greedy", o.eval_episodes, kEvalSeed);
+    results.first = train::evaluate(plain.env, *plain.policy, "greedy", o.eval_episodes, kEvalSeed);
     const std::string predictor = r.predictor.empty() ? any_predictor : r.predictor;
     if (!predictor.empty()) {
       const train::DrivingPolicy shielded = greedy_policy(r, predictor);
-      results.second = train::evaluate(shielded.env, train::actions_of(shielded), "greedy+shield", o.eval_episodes, kEvalSeed);
+      results.second = train::evaluate(shielded.env, *shielded.policy, "greedy+shield", o.eval_episodes, kEvalSeed);
       shield_settings[r.name].push_back(shielded.shield->options());
     }
     if (!by_variant.count(r.name)) order.push_back(r.name);
@@ -322,8 +322,8 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
     }
   }
   // the same episodes under the reference policies (one evaluation each: no interval over seeds)
-  for (const auto& [label, policy] : reference_policies(runs)) {
-    const train::EvalResult e = train::evaluate(policy.env, train::actions_of(policy), policy.name, o.eval_episodes, kEvalSeed);
+  for (auto& [label, policy] : reference_policies(runs)) {
+    const train::EvalResult e = train::evaluate(policy.env, *policy.policy, policy.name, o.eval_episodes, kEvalSeed);
     md += "| " + label + " | off | " + cell({e.collision.mean}, 3) + " | " + cell({e.steps.mean}, 1) + " | " +
           cell({e.total_reward.mean}, 1) + " | " + cell({e.mean_speed.mean}, 1) + " |\n";
   }

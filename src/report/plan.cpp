@@ -13,6 +13,7 @@
 #include "base/files.h"
 #include "llm/cache.h"
 #include "train/config.h"
+#include "train/policy_registry.h"
 #include "train/trainer.h"
 
 namespace sarad::report {
@@ -41,17 +42,21 @@ std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& e
   safety::FitOptions fit;
   fit.kind = kind;
   const PredictorCacheEntry entry = predictor_cache_entry(o.out + "/cache", env, collect, fit);
+  train::PolicyOptions behaviour_options;
+  behaviour_options.policy = collect.policy;
+  sim::EnvConfig behaviour_env;  // the policy names no run
+  const policy::Factory behaviour = train::policy_factory(behaviour_options, &behaviour_env);
   if (fit_missing && !fs::exists(entry.dataset_dir + "/dataset.bin")) {
     std::printf("collecting the collision dataset (%d + %d pairs) into %s\n", collect.per_class, collect.per_class,
                 entry.dataset_dir.c_str());
     std::fflush(stdout);
-    safety::save_dataset(safety::collect(env, collect, safety::builtin_policy(collect.policy)), entry.dataset_dir);
+    safety::save_dataset(safety::collect(env, collect, behaviour), entry.dataset_dir);
   }
   if (fit_missing && !fs::exists(entry.predictor)) {
     std::printf("fitting the %s predictor into %s\n", kind.c_str(), entry.predictor.c_str());
     std::fflush(stdout);
     const std::string report = safety::fit_predictor(safety::load_dataset(entry.dataset_dir), fit, entry.predictor,
-                                                     safety::builtin_policy(collect.policy));
+                                                     behaviour);
     write_file_atomic(entry.predictor.substr(0, entry.predictor.size() - 4) + ".report.json", report + "\n");
   }
   return entry.predictor;

@@ -5,9 +5,9 @@
 # predictor refuses with an error naming the missing LibTorch.
 find_package(xgboost CONFIG REQUIRED)
 find_library(LIBLINEAR linear REQUIRED)
-add_library(sarad_safety_common OBJECT features.cpp dataset.cpp metrics.cpp predictor.cpp gbdt_lr.cpp fit.cpp shield.cpp)
+add_library(sarad_safety_common OBJECT features.cpp dataset.cpp metrics.cpp predictor.cpp gbdt_lr.cpp fit.cpp shield.cpp shielded_policy.cpp)
 target_include_directories(sarad_safety_common PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(sarad_safety_common PUBLIC sarad_sim sarad_scene sarad_expert sarad_llm xgboost::xgboost ${LIBLINEAR}
+target_link_libraries(sarad_safety_common PUBLIC sarad_sim sarad_policy sarad_scene sarad_llm xgboost::xgboost ${LIBLINEAR}
                       PRIVATE nlohmann_json::nlohmann_json)
 
 sarad_library(sarad_safety_without_torch neural_without_torch.cpp)

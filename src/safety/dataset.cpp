@@ -12,7 +12,6 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "base/rng.h"
-#include "expert/rule_expert.h"
 #include "scene/scene_text.h"
 #include "safety/features.h"
 #include "sim/state_io.h"
@@ -44,7 +43,7 @@ struct Row {
 // actions, policy and this round's rows.
 struct Shard {
   std::mt19937_64 rng;
-  BehaviourPolicy policy;
+  std::unique_ptr<policy::Policy> policy;  // draws from rng
   std::vector<Row> risky, safe;  // this round's
   int64_t steps = 0, risky_candidates = 0;
 };
@@ -57,7 +56,7 @@ void run_episode(const CollectOptions& o, int64_t episode, sim::HighwayEnv& env,
   bool crashed = false;
   for (;;) {
     const Situation s = situation_of(env);
-    const int action = shard->policy(env, shard->rng);
+    const int action = shard->policy->decide(env).action;
     Row row;
     row.x.resize(static_cast<size_t>(n_features));
     features(s, action, row.x.data());
@@ -134,30 +133,6 @@ std::vector<size_t> Dataset::rows_of(Split s) const {
   return rows;
 }
 
-PolicyFactory builtin_policy(const std::string& name) {
-  if (name == "random") {
-    return [] { return [](const sim::HighwayEnv&, std::mt19937_64& rng) { return static_cast<int>(rng() % sim::kNumActions); }; };
-  }
-  if (name == "idle") {
-    return [] { return [](const sim::HighwayEnv&, std::mt19937_64&) { return static_cast<int>(sim::kIdle); }; };
-  }
-  if (name == "rule" || name == "mixed") {
-    const bool mixed = name == "mixed";
-    return [mixed] {
-      auto rule = std::make_shared<expert::RuleExpert>();
-      return [rule, mixed](const sim::HighwayEnv& env, std::mt19937_64& rng) {
-        if (mixed) {
-          const double u = std::uniform_real_distribution<double>(0, 1)(rng);
-          if (u < 0.4) return static_cast<int>(rng() % sim::kNumActions);
-          if (u < 0.6) return static_cast<int>(sim::kIdle);
-        }
-        return rule->decide(expert::context_of(env, 0)).action;
-      };
-    };
-  }
-  throw InputError("--policy: unknown policy '" + name + "'; policies: random, rule, mixed, idle, greedy:RUN_DIR");
-}
-
 std::vector<uint8_t> label_steps(int steps, bool crashed, int horizon) {
   std::vector<uint8_t> labels(static_cast<size_t>(std::max(steps, 0)), 0);
   if (crashed) {
@@ -173,13 +148,13 @@ Split split_of(uint64_t seed, int64_t episode, double validation_share, double t
   return Split::kTrain;
 }
 
-Dataset collect(const sim::EnvConfig& config, const CollectOptions& o, const PolicyFactory& policy,
+Dataset collect(const sim::EnvConfig& config, const CollectOptions& o, const policy::Factory& policy,
                 const std::function<void(int64_t, int64_t)>& progress) {
   if (o.per_class < 1) throw InputError("--per-class: must be >= 1");
   std::vector<Shard> shards(kShards);
   for (int s = 0; s < kShards; ++s) {
     shards[s].rng.seed(stream_seed(o.seed, 100 + static_cast<uint64_t>(s)));
-    shards[s].policy = policy();
+    shards[s].policy = policy(&shards[s].rng);
   }
   sim::VecEnv envs(config, kShards, 0, std::max(1, o.threads));
   std::vector<Row> risky, safe;

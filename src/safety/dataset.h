@@ -11,10 +11,10 @@
 
 #include <cstdint>
 #include <functional>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "policy/policy.h"
 #include "sim/config.h"
 #include "sim/highway_env.h"
 
@@ -22,15 +22,6 @@ namespace sarad::safety {
 
 enum class Split : uint8_t { kTrain = 0, kValidation = 1, kTest = 2 };
 const char* split_name(Split s);
-
-// A behaviour policy: the action for the env's state. Instances are used by
-// one thread; `rng` is the collector's.
-using BehaviourPolicy = std::function<int(const sim::HighwayEnv& env, std::mt19937_64& rng)>;
-// Makes one policy instance per env of the collection.
-using PolicyFactory = std::function<BehaviourPolicy()>;
-// "random", "rule", "mixed" (per step: random 40 %, rule 40 %, IDLE 20 %)
-// or "idle"; throws InputError naming the others.
-PolicyFactory builtin_policy(const std::string& name);
 
 struct CollectOptions {
   int per_class = 20000;
@@ -65,9 +56,11 @@ std::vector<uint8_t> label_steps(int steps, bool crashed, int horizon);
 // The split of an episode (a hash of seed and episode: no leakage).
 Split split_of(uint64_t seed, int64_t episode, double validation_share, double test_share);
 
-// Runs episodes until both classes have per_class pairs. `progress` (may be
-// empty) gets (risky, safe) after every round.
-Dataset collect(const sim::EnvConfig& config, const CollectOptions& options, const PolicyFactory& policy,
+// Runs episodes until both classes have per_class pairs, each env driven by
+// an instance of `policy` drawing from that env's generator (the one the
+// collector's own draws come from). `progress` (may be empty) gets (risky,
+// safe) after every round.
+Dataset collect(const sim::EnvConfig& config, const CollectOptions& options, const policy::Factory& policy,
                 const std::function<void(int64_t, int64_t)>& progress = {});
 
 // The layout of dataset.bin; bumped whenever it changes.

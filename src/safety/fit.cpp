@@ -39,13 +39,14 @@ std::vector<double> ttc_scores(const Dataset& d, const std::vector<size_t>& rows
 // Share of rollouts (action, then the behaviour policy) that crash within
 // the horizon, from each row's stored state.
 std::vector<double> oracle_scores(const Dataset& d, const std::vector<size_t>& rows, const sim::EnvConfig& config,
-                                  const PolicyFactory& factory, int rollouts, int horizon, uint64_t seed) {
+                                  const policy::Factory& factory, int rollouts, int horizon, uint64_t seed) {
   sim::HighwayEnv env(config);
-  BehaviourPolicy policy = factory();
+  std::mt19937_64 rng;  // reseeded per row
+  const std::unique_ptr<policy::Policy> behaviour = factory(&rng);
   std::vector<double> scores;
   for (size_t r : rows) {
     const sim::EnvState& state = d.states[static_cast<size_t>(d.state_index[r])];
-    std::mt19937_64 rng(stream_seed(seed, r));
+    rng.seed(stream_seed(seed, r));
     int crashes = 0;
     for (int k = 0; k < rollouts; ++k) {
       env.restore(state);
@@ -57,7 +58,7 @@ std::vector<double> oracle_scores(const Dataset& d, const std::vector<size_t>& r
           break;
         }
         if (s.terminated || s.truncated) break;
-        action = policy(env, rng);
+        action = behaviour->decide(env).action;
       }
     }
     scores.push_back(static_cast<double>(crashes) / rollouts);
@@ -92,7 +93,7 @@ sim::EnvConfig dataset_env(const Dataset& d) {
   return config;
 }
 
-std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::string& out, const PolicyFactory& oracle_policy) {
+std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::string& out, const policy::Factory& oracle_policy) {
   const json manifest = json::parse(d.manifest_json);
   const sim::EnvConfig config = dataset_env(d);
   const double base_rate = manifest.value("base_rate", 0.5);

@@ -38,6 +38,6 @@ sim::EnvConfig dataset_env(const Dataset& d);
 // Fits, writes the predictor to `out` (not for "llm") and returns report.json's
 // text. `oracle_policy` may be empty (the oracle is then left out).
 std::string fit_predictor(const Dataset& d, const FitOptions& options, const std::string& out,
-                          const PolicyFactory& oracle_policy);
+                          const policy::Factory& oracle_policy);
 
 }  // namespace sarad::safety

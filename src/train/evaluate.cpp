@@ -5,7 +5,7 @@
 
 namespace sarad::train {
 
-EvalResult evaluate(const sim::EnvConfig& config, const Policy& policy, const std::string& policy_name, int episodes,
+EvalResult evaluate(const sim::EnvConfig& config, policy::Policy& policy, const std::string& policy_name, int episodes,
                     uint64_t seed) {
   sim::HighwayEnv env(config);
   EvalResult out;
@@ -17,7 +17,7 @@ EvalResult evaluate(const sim::EnvConfig& config, const Policy& policy, const st
     tracker.start(e, 1, env.state().vehicles.front().lane, 0);
     int64_t t = 0;
     while (true) {
-      const sim::StepResult& r = env.step(policy(env));
+      const sim::StepResult& r = env.step(policy.decide(env).action);
       ++t;
       const sim::Vehicle& ego = env.state().vehicles.front();
       tracker.add_step(r.reward, ego.speed * std::cos(ego.heading), ego.lane, rl::ActionSource::kAgent);

@@ -2,17 +2,14 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
+#include "policy/policy.h"
 #include "sim/highway_env.h"
 #include "train/metrics.h"
 
 namespace sarad::train {
-
-// Picks the action for the env's current state.
-using Policy = std::function<int(const sim::HighwayEnv&)>;
 
 struct EvalResult {
   std::string policy;
@@ -21,7 +18,8 @@ struct EvalResult {
   MeanCi collision, steps, total_reward, mean_speed, lane_changes;
 };
 
-EvalResult evaluate(const sim::EnvConfig& config, const Policy& policy, const std::string& policy_name, int episodes,
+// Episode i from reset(seed + i), driven by `policy` to its end.
+EvalResult evaluate(const sim::EnvConfig& config, policy::Policy& policy, const std::string& policy_name, int episodes,
                     uint64_t seed);
 // {"policy", "episodes", "seed", and per metric {"mean", "ci95"}}.
 std::string eval_json(const EvalResult& result);

@@ -95,3 +95,26 @@ def test_the_neural_predictor_is_refused_naming_libtorch(predictor):
 def test_a_run_directory_without_config_is_refused(tmp_path):
     with pytest.raises(ValueError, match="not a run directory"):
         Shield.load(tmp_path)
+
+
+def test_the_rule_expert_decides_as_sarad_eval_does():
+    """RuleExpert is the library's policy: its default lookahead and decisions are `sarad eval --policy rule`'s."""
+    out = subprocess.run([sarad_binary(), "eval", "--policy", "rule", "--env", "sarad", "--episodes", "2",
+                          "--seed", str(SEED)], check=True, capture_output=True, text=True)
+    expected = json.loads(out.stdout)
+    expert = RuleExpert()
+    assert expert.lookahead == sarad._core.RULE_EXPERT_LOOKAHEAD
+    env = sarad.make("sarad-v0")
+    totals = []
+    for episode in range(2):
+        env.reset(seed=SEED + episode)
+        total = 0.0
+        while True:
+            decision = expert.decide(env)
+            assert decision["source"] == "expert" and decision["risk"] is None and decision["note"]
+            _, reward, terminated, truncated, _ = env.step(decision["action"])
+            total += reward
+            if terminated or truncated:
+                break
+        totals.append(total)
+    assert np.mean(totals) == pytest.approx(expected["mean_total_reward"]["mean"], abs=1e-9)

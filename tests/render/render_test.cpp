@@ -35,16 +35,19 @@ const std::vector<int> kLaneChangeActions = {sim::kLaneLeft, sim::kLaneLeft, sim
 
 Recording scripted(const std::vector<int>& actions, uint64_t seed = 3) {
   sim::HighwayEnv env(sim::make_preset("sarad"));
-  size_t next = 0;
-  return record_episode(
-      &env, seed,
-      [&](const sim::HighwayEnv&) {
-        StepNote note;
-        note.action = actions[next++];
-        note.source = "scripted";
-        return note;
-      },
-      "test", static_cast<int>(actions.size()));
+  // the actions in order
+  struct Scripted final : policy::Policy {
+    explicit Scripted(const std::vector<int>& actions) : actions(actions) {}
+    policy::Decision decide(const sim::HighwayEnv&) override {
+      policy::Decision d;
+      d.action = actions[next++];
+      d.source = "scripted";
+      return d;
+    }
+    const std::vector<int>& actions;
+    size_t next = 0;
+  } policy(actions);
+  return record_episode(&env, seed, policy, "test", static_cast<int>(actions.size()));
 }
 
 // Pixels whose colour is within `tolerance` of `c` in every channel.

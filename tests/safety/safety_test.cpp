@@ -20,11 +20,12 @@
 #include "safety/gbdt_lr.h"
 #include "safety/metrics.h"
 #include "safety/shield.h"
+#include "safety/shielded_policy.h"
 #include "sim/scene.h"
 #include "support/openai_stub.h"
 #include "test_util.h"
 #include "train/metrics.h"
-#include "train/driving_policy.h"
+#include "train/policy_registry.h"
 #include "train/trainer.h"
 
 namespace sarad::safety {
@@ -32,6 +33,14 @@ namespace {
 
 using nlohmann::json;
 using testing::TempDir;
+
+// The collision dataset's behaviour, from the registry.
+policy::Factory mixed_policy() {
+  train::PolicyOptions o;
+  o.policy = "mixed";
+  sim::EnvConfig unused;
+  return train::policy_factory(o, &unused);
+}
 
 // One small dataset and a GBDT+LR fitted on it, shared by the tests.
 class SafetyTest : public ::testing::Test {
@@ -42,9 +51,9 @@ class SafetyTest : public ::testing::Test {
     o.per_class = 1500;
     o.seed = 3;
     o.keep_scene_text = true;
-    dataset_ = new Dataset(collect(sim::make_preset("sarad"), o, builtin_policy("mixed")));
+    dataset_ = new Dataset(collect(sim::make_preset("sarad"), o, mixed_policy()));
     save_dataset(*dataset_, dir_->path() + "/data");
-    report_ = new json(json::parse(fit_predictor(*dataset_, FitOptions{}, model_path(), builtin_policy("mixed"))));
+    report_ = new json(json::parse(fit_predictor(*dataset_, FitOptions{}, model_path(), mixed_policy())));
   }
   static void TearDownTestSuite() {
     delete report_;
@@ -100,7 +109,7 @@ TEST_F(SafetyTest, ClassesAreBalancedAndNoEpisodeFeedsTwoSplits) {
   o.per_class = 1500;
   o.seed = 3;
   o.threads = 1;
-  const Dataset again = collect(sim::make_preset("sarad"), o, builtin_policy("mixed"));
+  const Dataset again = collect(sim::make_preset("sarad"), o, mixed_policy());
   EXPECT_EQ(again.x, d.x);
   EXPECT_EQ(again.label, d.label);
   const Dataset loaded = load_dataset(dir_->path() + "/data");
@@ -118,8 +127,8 @@ TEST_F(SafetyTest, TheSameDatasetIsTheSameFileByteForByte) {
   CollectOptions o;
   o.per_class = 200;
   o.seed = 13;
-  save_dataset(collect(sim::make_preset("sarad"), o, builtin_policy("mixed")), dir_->path() + "/small-a");
-  save_dataset(collect(sim::make_preset("sarad"), o, builtin_policy("mixed")), dir_->path() + "/small-b");
+  save_dataset(collect(sim::make_preset("sarad"), o, mixed_policy()), dir_->path() + "/small-a");
+  save_dataset(collect(sim::make_preset("sarad"), o, mixed_policy()), dir_->path() + "/small-b");
   EXPECT_EQ(testing::read_text(dir_->path() + "/small-a/dataset.bin"), testing::read_text(dir_->path() + "/small-b/dataset.bin"));
 }
 
@@ -231,6 +240,44 @@ TEST_F(SafetyTest, TheShieldBrakesInsteadOfSpeedingIntoACloseLeader) {
   EXPECT_STREQ(shield_reason_name(v.reason), "emergency braking");
   EXPECT_EQ(shield->stats().emergency_braking, 1);
   EXPECT_NEAR(min_safe_distance(30, 30, o), 32, 1e-9);  // 15 + 90 - 75 + 2
+}
+
+// A policy that always proposes one action.
+struct Always final : policy::Policy {
+  explicit Always(int action) : action(action) {}
+  policy::Decision decide(const sim::HighwayEnv&) override {
+    policy::Decision d;
+    d.action = action;
+    d.source = "agent";
+    d.note = "inner";
+    return d;
+  }
+  int action;
+};
+
+TEST_F(SafetyTest, TheShieldedPolicyReplacesARiskyDecisionAndKeepsASafeOne) {
+  ShieldOptions o;
+  o.mode = ShieldMode::kAll;
+  o.predictor = model_path();
+  const std::shared_ptr<Shield> shield = make_shield(o, sim::make_preset("sarad"), nullptr);
+  const Scenes scene(R"({"ego": {"x": 200, "lane": 1, "speed": 30}, "others": [{"x": 212, "lane": 1, "speed": 20}]})");
+  ShieldedPolicy risky(std::make_unique<Always>(sim::kFaster), shield);
+  const policy::Decision replaced = risky.decide(scene.env());
+  EXPECT_EQ(replaced.action, sim::kSlower);
+  EXPECT_EQ(replaced.proposed, sim::kFaster);
+  EXPECT_EQ(replaced.source, "shield");
+  EXPECT_EQ(replaced.note, "emergency braking");
+  EXPECT_GT(replaced.risk, o.threshold);
+  // far from everyone, the inner decision passes with its risk attached
+  const Scenes free_road(R"({"ego": {"x": 200, "lane": 1, "speed": 25}, "others": [{"x": 400, "lane": 3, "speed": 25}]})");
+  ShieldedPolicy safe(std::make_unique<Always>(sim::kIdle), shield);
+  const policy::Decision kept = safe.decide(free_road.env());
+  EXPECT_EQ(kept.action, sim::kIdle);
+  EXPECT_EQ(kept.proposed, -1);
+  EXPECT_EQ(kept.source, "agent");
+  EXPECT_EQ(kept.note, "inner");
+  EXPECT_LE(kept.risk, o.threshold);
+  EXPECT_EQ(shield->stats().emergency_braking, 1);
 }
 
 TEST_F(SafetyTest, MissingOrCorruptPredictorFilesAreClearErrors) {
@@ -497,7 +544,7 @@ TEST_F(SafetyTest, AnnealedThresholdAndShapingResumeExactly) {
   // evaluated behind its shield, the agent is screened where training left the threshold, unless told otherwise
   train::PolicyOptions eval;
   eval.run = straight_dir;
-  eval.shield = "all";
+  eval.shield = train::ShieldUse::kAll;
   EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, annealed);
   eval.threshold = 0.7;
   EXPECT_DOUBLE_EQ(train::make_driving_policy(eval).shield->options().threshold, 0.7);
