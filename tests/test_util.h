@@ -39,7 +39,8 @@ inline std::vector<std::string> read_lines(const std::string& path) {
 // only one that may differ between otherwise identical runs).
 inline std::vector<std::string> rows_without_wall_time(const std::string& path) {
   std::vector<std::string> rows;
-  for (const std::string& line : read_lines(path)) rows.push_back(line.substr(0, line.rfind(',')));
+  // the last two columns: wall_seconds, run_seconds
+  for (const std::string& line : read_lines(path)) rows.push_back(line.substr(0, line.rfind(',', line.rfind(',') - 1)));
   return rows;
 }
 

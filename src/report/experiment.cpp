@@ -367,6 +367,10 @@ void write_report(const Plan& plan, double start) {
   write_file_atomic(o.out + "/crashes.md", crash_causes_markdown(crash_causes(metrics), window));
   write_file_atomic(o.out + "/eval.md", evaluation(runs, o));
   write_fig4(metrics, o.out);
+  const std::string wall_clock_figure =
+      has_wall_clock(metrics) ? "The same curves against each run's wall-clock time ([png](fig4-wall.png), [svg](fig4-wall.svg)):\n\n"
+                                "![Figure 4 against wall-clock time](fig4-wall.png)\n\n"
+                              : "";
   std::string run_list;
   for (const Run& r : runs) {
     run_list += "- [" + r.name + " seed " + std::to_string(r.seed) + "](" + fs::relative(r.dir, o.out).string() + "/)\n";
@@ -383,7 +387,7 @@ void write_report(const Plan& plan, double start) {
                     "- variants: " + o.variants + "; seeds: " + std::to_string(o.seeds) + "; steps: " + std::to_string(o.steps) + "\n\n"
                     "Results: [Table 2](table2.md) ([csv](table2.csv)), [Table 3](table3.md) ([csv](table3.csv)), "
                     "[greedy evaluation](eval.md), [crash causes](crashes.md), Figure 4 ([png](fig4.png), [svg](fig4.svg)).\n\n"
-                    "![Figure 4](fig4.png)\n\n" + episode_gallery(runs, o.out) + "## Runs\n\n" + run_list);
+                    "![Figure 4](fig4.png)\n\n" + wall_clock_figure + episode_gallery(runs, o.out) + "## Runs\n\n" + run_list);
   std::printf("\n%s\nwrote %s/report.md (%s)\n", table3.c_str(), o.out.c_str(), wall);
 }
 

@@ -25,12 +25,26 @@ const Panel kPanels[] = {
     {"total reward per episode", [](const train::EpisodeRecord& e) { return e.total_reward; }},
 };
 
-// Mean of `value` over the episodes ending in (t - window, t]; NaN for none.
-double rolling(const std::vector<train::EpisodeRecord>& episodes, const Panel& p, double t, double window) {
+// What the curves run against: the episode's end on it, and its label.
+struct Axis {
+  const char* stem;   // of the files: DIR/<stem>.png, DIR/<stem>/...
+  const char* label;  // of the x axis
+  double unit;        // one tick of the label in x's own unit
+  double (*end)(const train::EpisodeRecord&);
+};
+const Axis kEnvSteps{"fig4", "env steps (thousands)", 1000,
+                     [](const train::EpisodeRecord& e) { return static_cast<double>(e.last_step); }};
+const Axis kWallClock{"fig4-wall", "wall-clock time of the run (minutes)", 60,
+                      [](const train::EpisodeRecord& e) { return e.run_seconds; }};
+
+// Mean of `value` over the episodes ending in (t - window, t] on `axis`; NaN for none.
+double rolling(const std::vector<train::EpisodeRecord>& episodes, const Axis& axis, const Panel& p, double t,
+               double window) {
   double sum = 0;
   int n = 0;
   for (const train::EpisodeRecord& e : episodes) {
-    if (e.last_step > t - window && e.last_step <= t) {
+    const double end = axis.end(e);
+    if (end > t - window && end <= t) {
       sum += p.value(e);
       ++n;
     }
@@ -38,13 +52,13 @@ double rolling(const std::vector<train::EpisodeRecord>& episodes, const Panel& p
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Columns: step, then per panel mean, lowest and highest seed.
-std::string variant_data(const std::vector<const RunMetrics*>& runs, int64_t max_steps) {
+// Columns: x, then per panel mean, lowest and highest seed.
+std::string variant_data(const std::vector<const RunMetrics*>& runs, const Axis& axis, double max_x) {
   std::ostringstream out;
-  out << "# step";
+  out << "# " << axis.label;
   for (const Panel& p : kPanels) out << " | " << p.label << ": mean low high";
   out << "\n";
-  const double grid = static_cast<double>(max_steps) / kPoints, window = std::max(grid * 5, 1.0);
+  const double grid = max_x / kPoints, window = std::max(grid * 5, 1e-9);
   for (int j = 1; j <= kPoints; ++j) {
     const double t = grid * j;
     out << t;
@@ -52,7 +66,7 @@ std::string variant_data(const std::vector<const RunMetrics*>& runs, int64_t max
       double sum = 0, low = std::numeric_limits<double>::infinity(), high = -low;
       int n = 0;
       for (const RunMetrics* r : runs) {
-        const double v = rolling(r->episodes, p, t, window);
+        const double v = rolling(r->episodes, axis, p, t, window);
         if (std::isnan(v)) continue;
         sum += v;
         low = std::min(low, v);
@@ -70,20 +84,21 @@ std::string variant_data(const std::vector<const RunMetrics*>& runs, int64_t max
   return out.str();
 }
 
-std::string plot_commands(const std::vector<std::string>& variants) {
+std::string plot_commands(const std::vector<std::string>& variants, const Axis& axis) {
   const auto colour = [](size_t v) { return std::string(" lc rgb '") + series_style(v).colour + "'"; };
   std::ostringstream s;
   s << "set multiplot layout 3,1 title 'sarad: learning curves (mean over seeds, band: lowest to highest seed)'\n";
   for (size_t p = 0; p < std::size(kPanels); ++p) {
     s << "set ylabel '" << kPanels[p].label << "'\n";
-    s << (p + 1 == std::size(kPanels) ? "set xlabel 'env steps (thousands)'\n" : "unset xlabel\n");
+    s << (p + 1 == std::size(kPanels) ? std::string("set xlabel '") + axis.label + "'\n" : "unset xlabel\n");
     s << "plot ";
     for (size_t v = 0; v < variants.size(); ++v) {
       const int mean = 2 + 3 * static_cast<int>(p);
-      const std::string file = "'fig4/" + variants[v] + ".dat'";
-      s << (v ? ", " : "") << file << " using ($1/1000):" << mean + 1 << ":" << mean + 2
+      const std::string file = "'" + std::string(axis.stem) + "/" + variants[v] + ".dat'";
+      const std::string x = "($1/" + std::to_string(axis.unit) + ")";
+      s << (v ? ", " : "") << file << " using " << x << ":" << mean + 1 << ":" << mean + 2
         << " with filledcurves fs transparent solid 0.15 noborder" << colour(v) << " notitle, " << file
-        << " using ($1/1000):" << mean << " with lines lw 2" << colour(v) << " dt " << series_style(v).dash
+        << " using " << x << ":" << mean << " with lines lw 2" << colour(v) << " dt " << series_style(v).dash
         << " title '" << variants[v] << "'";
     }
     s << "\n";
@@ -101,32 +116,50 @@ SeriesStyle series_style(size_t variant) {
   return {kColours[variant % n], 1 + static_cast<int>(variant / n)};
 }
 
-void write_fig4(const std::vector<RunMetrics>& runs, const std::string& dir) {
+namespace {
+
+void write_curves(const std::vector<RunMetrics>& runs, const std::string& dir, const Axis& axis) {
   namespace fs = std::filesystem;
-  fs::create_directories(dir + "/fig4");
+  const std::string stem = axis.stem;
+  fs::create_directories(dir + "/" + stem);
   std::vector<std::string> variants;
-  int64_t max_steps = 1;
+  double max_x = 1;
   for (const RunMetrics& r : runs) {
     if (std::find(variants.begin(), variants.end(), r.variant) == variants.end()) variants.push_back(r.variant);
-    max_steps = std::max(max_steps, r.steps);
+    for (const train::EpisodeRecord& e : r.episodes) max_x = std::max(max_x, axis.end(e));
   }
   for (const std::string& v : variants) {
     std::vector<const RunMetrics*> of_variant;
     for (const RunMetrics& r : runs) {
       if (r.variant == v) of_variant.push_back(&r);
     }
-    write_file_atomic(dir + "/fig4/" + v + ".dat", variant_data(of_variant, max_steps));
+    write_file_atomic(dir + "/" + stem + "/" + v + ".dat", variant_data(of_variant, axis, max_x));
   }
-  const std::string body = plot_commands(variants);
+  const std::string body = plot_commands(variants, axis);
   const std::string script =
-      "# Figure 4, drawn by: cd " + dir + " && gnuplot fig4/fig4.gp\n"
+      "# Figure 4 against " + std::string(axis.label) + ", drawn by: cd " + dir + " && gnuplot " + stem + "/" + stem + ".gp\n"
       "set datafile missing 'NaN'\nset grid\nset key outside right top\n"
-      "set terminal pngcairo size 1200,1300 font ',11'\nset output 'fig4.png'\n" + body +
-      "set terminal svg size 1200,1300 font ',11' dynamic\nset output 'fig4.svg'\n" + body + "unset output\n";
-  write_file_atomic(dir + "/fig4/fig4.gp", script);
-  const std::string command = "cd '" + dir + "' && gnuplot fig4/fig4.gp > fig4/gnuplot.log 2>&1";
+      "set terminal pngcairo size 1200,1300 font ',11'\nset output '" + stem + ".png'\n" + body +
+      "set terminal svg size 1200,1300 font ',11' dynamic\nset output '" + stem + ".svg'\n" + body + "unset output\n";
+  write_file_atomic(dir + "/" + stem + "/" + stem + ".gp", script);
+  const std::string command = "cd '" + dir + "' && gnuplot " + stem + "/" + stem + ".gp > " + stem + "/gnuplot.log 2>&1";
   if (std::system(command.c_str()) != 0)
-    throw InputError("gnuplot failed on " + dir + "/fig4/fig4.gp (see fig4/gnuplot.log; tools/install-deps.sh installs gnuplot-nox)");
+    throw InputError("gnuplot failed on " + dir + "/" + stem + "/" + stem + ".gp (see " + stem +
+                     "/gnuplot.log; tools/install-deps.sh installs gnuplot-nox)");
+}
+
+}  // namespace
+
+bool has_wall_clock(const std::vector<RunMetrics>& runs) {
+  for (const RunMetrics& r : runs)
+    for (const train::EpisodeRecord& e : r.episodes)
+      if (std::isnan(e.run_seconds)) return false;
+  return !runs.empty();
+}
+
+void write_fig4(const std::vector<RunMetrics>& runs, const std::string& dir) {
+  write_curves(runs, dir, kEnvSteps);
+  if (has_wall_clock(runs)) write_curves(runs, dir, kWallClock);
 }
 
 }  // namespace sarad::report

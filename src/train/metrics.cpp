@@ -46,17 +46,25 @@ EpisodeRecord EpisodeTracker::finish(bool collision, double epsilon, int64_t las
 const std::string& episodes_csv_header() {
   static const std::string header =
       "episode,first_step,last_step,steps,total_reward,avg_reward,collision,mean_speed,lane_changes,epsilon,"
-      "agent_actions,expert_actions,random_actions,shield_actions,wall_seconds";
+      "agent_actions,expert_actions,random_actions,shield_actions,wall_seconds,run_seconds";
   return header;
 }
 
+namespace {
+// The header of runs written before run_seconds.
+const std::string& episodes_csv_header_v1() {
+  static const std::string header = episodes_csv_header().substr(0, episodes_csv_header().rfind(','));
+  return header;
+}
+}  // namespace
+
 std::string episodes_csv_row(const EpisodeRecord& r) {
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%lld,%lld,%lld,%d,%.17g,%.17g,%d,%.17g,%d,%.17g,%d,%d,%d,%d,%.6f",
+  std::snprintf(buf, sizeof buf, "%lld,%lld,%lld,%d,%.17g,%.17g,%d,%.17g,%d,%.17g,%d,%d,%d,%d,%.6f,%.3f",
                 static_cast<long long>(r.episode), static_cast<long long>(r.first_step),
                 static_cast<long long>(r.last_step), r.steps, r.total_reward, r.avg_reward, r.collision ? 1 : 0,
                 r.mean_speed, r.lane_changes, r.epsilon, r.actions_by_source[0], r.actions_by_source[1],
-                r.actions_by_source[2], r.actions_by_source[3], r.wall_seconds);
+                r.actions_by_source[2], r.actions_by_source[3], r.wall_seconds, r.run_seconds);
   return buf;
 }
 
@@ -64,24 +72,27 @@ std::vector<EpisodeRecord> read_episodes_csv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open");
   std::string line;
-  if (!std::getline(in, line) || line != episodes_csv_header()) throw InputError(path + ": not an episodes.csv (header)");
+  if (!std::getline(in, line) || (line != episodes_csv_header() && line != episodes_csv_header_v1()))
+    throw InputError(path + ": not an episodes.csv (header)");
+  const bool has_run_seconds = line == episodes_csv_header();
   std::vector<EpisodeRecord> rows;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;
     EpisodeRecord r;
     long long episode, first, last;
     int collision;
-    double wall;
-    const int fields = std::sscanf(line.c_str(), "%lld,%lld,%lld,%d,%lf,%lf,%d,%lf,%d,%lf,%d,%d,%d,%d,%lf", &episode,
+    double wall, run = std::numeric_limits<double>::quiet_NaN();
+    const int fields = std::sscanf(line.c_str(), "%lld,%lld,%lld,%d,%lf,%lf,%d,%lf,%d,%lf,%d,%d,%d,%d,%lf,%lf", &episode,
                                    &first, &last, &r.steps, &r.total_reward, &r.avg_reward, &collision, &r.mean_speed,
                                    &r.lane_changes, &r.epsilon, &r.actions_by_source[0], &r.actions_by_source[1],
-                                   &r.actions_by_source[2], &r.actions_by_source[3], &wall);
-    if (fields != 15) throw InputError(path + ":" + std::to_string(number) + ": malformed row");
+                                   &r.actions_by_source[2], &r.actions_by_source[3], &wall, &run);
+    if (fields != (has_run_seconds ? 16 : 15)) throw InputError(path + ":" + std::to_string(number) + ": malformed row");
     r.episode = episode;
     r.first_step = first;
     r.last_step = last;
     r.collision = collision != 0;
     r.wall_seconds = wall;
+    r.run_seconds = run;
     rows.push_back(r);
   }
   return rows;

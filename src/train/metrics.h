@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,10 @@ struct EpisodeRecord {
   int lane_changes = 0;    // changes of the ego's lane index
   double epsilon = 0;      // exploration rate at its end
   std::array<int, kSourceColumns> actions_by_source{};  // by source_column()
-  double wall_seconds = 0;
+  double wall_seconds = 0;  // its own wall time [s]
+  // the run's wall time at its end, earlier sessions included [s]; NaN in
+  // runs written before the column existed
+  double run_seconds = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Accumulates one episode step by step.

@@ -336,7 +336,9 @@ void Trainer::record_step(size_t index, const sim::VecStep& r) {
     memory_->stepped(i, is_expert(slot.source), slot.action, r.reward[i], r.crashed[i], r.done(i),
                      counts_.step);
   if (!r.done(i)) return;
-  const EpisodeRecord record = slot.tracker.finish(r.crashed[i], slot.epsilon, counts_.step, now_seconds());
+  const double now = now_seconds();
+  EpisodeRecord record = slot.tracker.finish(r.crashed[i], slot.epsilon, counts_.step, now);
+  record.run_seconds = counts_.prior_seconds + (now - session_start_);
   append("episodes.csv", episodes_csv_row(record) + "\n");
   if (r.crashed[i] && expert_ && (has_files() || memory_)) reflect_on_crash(slot);
   slot.recent.clear();

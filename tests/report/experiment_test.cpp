@@ -88,8 +88,13 @@ TEST(Experiment, WritesEveryTableTheFigureAndTheReport) {
   EXPECT_NE(script.find(std::string(" lc rgb '") + report::series_style(2).colour + "' dt 1 title 'sarad-gp'"),
             std::string::npos)
       << script;
+  // the same curves against wall-clock time: x is each episode's run_seconds, in minutes
+  EXPECT_EQ(testing::read_text(out + "/fig4-wall.png").substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  const std::string wall_script = testing::read_text(out + "/fig4-wall/fig4-wall.gp");
+  EXPECT_NE(wall_script.find("set xlabel 'wall-clock time of the run (minutes)'"), std::string::npos) << wall_script;
+  EXPECT_NE(wall_script.find("'fig4-wall/sarad-gp.dat' using ($1/60"), std::string::npos) << wall_script;
   const std::string report = testing::read_text(out + "/report.md");
-  for (const char* part : {"command: `sarad experiment", "commit:", "(crashes.md)", "machine:", "wall time", "fig4.png", "sarad-g seed 1",
+  for (const char* part : {"command: `sarad experiment", "commit:", "(crashes.md)", "machine:", "wall time", "fig4.png", "fig4-wall.png", "sarad-g seed 1",
                            "![dqn](episodes/dqn.gif)", "![sarad-g](episodes/sarad-g.gif)", "![planner](episodes/planner.gif)", "(greedy+shield)",
                            "(episodes/sarad-g.html)"})
     EXPECT_NE(report.find(part), std::string::npos) << part;

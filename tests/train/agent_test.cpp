@@ -123,7 +123,7 @@ TEST(MetricsTest, SummaryAndConfidenceInterval) {
 }
 
 TEST(MetricsTest, CsvRowsRoundTrip) {
-  train::EpisodeRecord r{7, 100, 140, 41, 33.25, 33.25 / 41, true, 23.5, 3, 0.05, {30, 5, 6, 0}, 0.012};
+  train::EpisodeRecord r{7, 100, 140, 41, 33.25, 33.25 / 41, true, 23.5, 3, 0.05, {30, 5, 6, 0}, 0.012, 95.5};
   const std::string row = train::episodes_csv_row(r);
   char path[] = "/tmp/sarad-csv-XXXXXX";
   const int fd = ::mkstemp(path);

@@ -7,6 +7,7 @@
 
 #include "base/lock.h"
 #include "test_util.h"
+#include "train/metrics.h"
 
 namespace sarad {
 namespace {
@@ -64,6 +65,11 @@ void expect_killed_run_resumes_to_the_same_episodes(const std::vector<std::strin
             testing::rows_without_wall_time(dir.file("straight/episodes.csv")));
   EXPECT_EQ(json::parse(testing::read_text(dir.file("killed/summary.json")))["whole_run"],
             json::parse(testing::read_text(dir.file("straight/summary.json")))["whole_run"]);
+  // the run's clock goes on across the resume: each episode ends later than the one before
+  const std::vector<train::EpisodeRecord> episodes = train::read_episodes_csv(dir.file("killed/episodes.csv"));
+  ASSERT_GT(episodes.size(), 2u);
+  for (size_t i = 1; i < episodes.size(); ++i) EXPECT_GE(episodes[i].run_seconds, episodes[i - 1].run_seconds) << i;
+  EXPECT_GT(episodes.back().run_seconds, 0);
 }
 
 TEST(ResumeTest, KilledRunResumesToTheSameEpisodes) {
