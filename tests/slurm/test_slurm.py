@@ -49,16 +49,19 @@ def wait_for_empty_queue(timeout: float = 600) -> None:
 
 
 def rows_without_wall_time(path: pathlib.Path) -> list[str]:
-    return [line.rsplit(",", 1)[0] for line in path.read_text().splitlines() if line]
+    """episodes.csv's rows without the two timing columns (wall_seconds, run_seconds)."""
+    return [line.rsplit(",", 2)[0] for line in path.read_text().splitlines() if line]
 
 
 def test_a_slurm_experiment_equals_the_local_backend_and_reports_its_status():
     wait_for_empty_queue()
     slurm, local = fresh("slurm-tables"), fresh("local-tables")
     started = time.monotonic()
-    submitted = sarad(*experiment(slurm, "--backend", "slurm", "--max-concurrent", "2"))
+    # PPO beside the DQN variants: 4,500 steps are two of its rollouts (16 envs x 128 steps) and updates
+    variants = dict(variants="dqn,sarad-gp,ppo", steps=4500)
+    submitted = sarad(*experiment(slurm, "--backend", "slurm", "--max-concurrent", "2", **variants))
     assert submitted.returncode == 0, submitted.stderr
-    assert "submitted 4 runs" in submitted.stdout
+    assert "submitted 6 runs" in submitted.stdout
     states = set()
     while queue():
         status = sarad("experiment", "--status", slurm)
@@ -68,15 +71,15 @@ def test_a_slurm_experiment_equals_the_local_backend_and_reports_its_status():
     slurm_seconds = time.monotonic() - started
     assert states & {"pending", "running"}, states  # the status saw the runs before they were done
     after = sarad("experiment", "--status", slurm)
-    assert after.stdout.splitlines()[-1].startswith("4/4 runs done; report:"), after.stdout
+    assert after.stdout.splitlines()[-1].startswith("6/6 runs done; report:"), after.stdout
     started = time.monotonic()
-    ran = sarad(*experiment(local, "--jobs", "2"))
+    ran = sarad(*experiment(local, "--jobs", "2", **variants))
     local_seconds = time.monotonic() - started
     assert ran.returncode == 0, ran.stderr
     for name in TABLES:
         assert (slurm / name).read_bytes() == (local / name).read_bytes(), name
-    print(f"\nthe 2 x 2 experiment: {slurm_seconds:.1f} s through Slurm, {local_seconds:.1f} s on the local backend")
-    again = sarad(*experiment(slurm, "--backend", "slurm"))
+    print(f"\nthe 3 x 2 experiment: {slurm_seconds:.1f} s through Slurm, {local_seconds:.1f} s on the local backend")
+    again = sarad(*experiment(slurm, "--backend", "slurm", **variants))
     assert again.returncode == 0 and "nothing to submit" in again.stdout, again.stdout + again.stderr
 
 
