@@ -56,7 +56,7 @@ add_library(sarad_openai_stub STATIC support/openai_stub.cpp)
 target_include_directories(sarad_openai_stub PUBLIC ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(sarad_openai_stub PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
-sarad_test(rl_tests rl/levers_test.cpp rl/ppo_test.cpp rl/dqn_learner_test.cpp)
+sarad_test(rl_tests rl/levers_test.cpp rl/ppo_test.cpp rl/dqn_learner_test.cpp rl/dagger_test.cpp)
 target_link_libraries(rl_tests PRIVATE sarad_rl GTest::gtest_main)
 
 sarad_test(llm_tests llm/client_test.cpp)

@@ -8,7 +8,8 @@
 //   per env, in order: observe(its step)
 //   update(env steps done)                  once per round
 // and saves it between rounds. Implementations: rl/dqn_learner.h (the
-// paper's DQN and its levers), rl/ppo.h (PPO over the same rounds).
+// paper's DQN and its levers), rl/ppo.h (PPO over the same rounds),
+// rl/dagger.h (a student imitating the expert on the states it visits).
 // No LibTorch here: implementations keep it in their .cpp files.
 #pragma once
 
@@ -27,6 +28,9 @@ struct Choice {
   // kExpert: the caller asks its expert (and overwrites action and source).
   ActionSource source = ActionSource::kAgent;
   double epsilon = 0;  // the exploration rate of this step (0 for learners without one)
+  // The caller also asks its expert to label this observation, whoever
+  // drives, and passes the label back as Transition::teacher_action (DAgger).
+  bool label = false;
 };
 
 // One env step as the learner sees it.
@@ -42,6 +46,7 @@ struct Transition {
   // The shield's replaced proposal, never executed: a terminal transition
   // with the penalty reward (next_obs = obs), observed before the executed step.
   bool penalty = false;
+  int teacher_action = -1;  // the expert's label of obs when the choice asked for one, else -1
 };
 
 class Algorithm {
