@@ -56,7 +56,7 @@ add_library(sarad_openai_stub STATIC support/openai_stub.cpp)
 target_include_directories(sarad_openai_stub PUBLIC ${CMAKE_SOURCE_DIR}/tests)
 target_link_libraries(sarad_openai_stub PUBLIC nlohmann_json::nlohmann_json Threads::Threads)
 
-sarad_test(rl_tests rl/levers_test.cpp rl/ppo_test.cpp rl/dqn_learner_test.cpp)
+sarad_test(rl_tests rl/levers_test.cpp rl/ppo_test.cpp rl/dqn_learner_test.cpp rl/dagger_test.cpp)
 target_link_libraries(rl_tests PRIVATE sarad_rl GTest::gtest_main)
 
 sarad_test(llm_tests llm/client_test.cpp)
@@ -65,7 +65,8 @@ target_link_libraries(llm_tests PRIVATE sarad_llm sarad_openai_stub GTest::gtest
 sarad_test(expert_tests expert/expert_test.cpp expert/planner_test.cpp expert/prompt_test.cpp expert/llm_expert_test.cpp)
 target_link_libraries(expert_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
 
-sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp)
+sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp
+           train/policy_registry_test.cpp)
 target_link_libraries(train_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 
 sarad_test(safety_tests safety/safety_test.cpp)
