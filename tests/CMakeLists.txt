@@ -65,7 +65,8 @@ target_link_libraries(llm_tests PRIVATE sarad_llm sarad_openai_stub GTest::gtest
 sarad_test(expert_tests expert/expert_test.cpp expert/planner_test.cpp expert/prompt_test.cpp expert/llm_expert_test.cpp)
 target_link_libraries(expert_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json)
 
-sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp)
+sarad_test(train_tests train/config_test.cpp train/agent_test.cpp train/train_cli_test.cpp train/llm_train_test.cpp
+  train/parts_test.cpp)
 target_link_libraries(train_tests PRIVATE sarad_train sarad_openai_stub GTest::gtest_main nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 
 sarad_test(safety_tests safety/safety_test.cpp)

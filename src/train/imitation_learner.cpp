@@ -16,8 +16,11 @@ ImitationLearner::ImitationLearner(const TrainConfig& c, int obs_dim)
                      static_cast<int>(c.env.observation.features.size()), sim::kNumActions,
                      stream_seed(c.run.seed, kStreamTorch) + 1) {}
 
-void ImitationLearner::add_expert_pair(const float* obs, int action) {
-  pairs_.add(obs, action, 0, obs, false, rl::ActionSource::kExpert);
+void ImitationLearner::before_step(Round* round) {
+  for (const ExpertCall& call : round->expert_calls) {
+    const float* obs = round->turns[call.env].obs;
+    pairs_.add(obs, call.decision.action, 0, obs, false, rl::ActionSource::kExpert);
+  }
 }
 
 std::vector<float> ImitationLearner::bonus(const rl::Batch& batch, const rl::ReplayBuffer& replay, std::mt19937_64* rng,
@@ -44,7 +47,7 @@ void ImitationLearner::train_step() {
   ++counts_.steps;
 }
 
-void ImitationLearner::save(Sections* s) const {
+void ImitationLearner::save(Sections* s) {
   std::ostringstream d, p;
   discriminator_.save(d);
   pairs_.save(p);
@@ -60,12 +63,11 @@ void ImitationLearner::load(const Sections& s) {
   counts_ = read_pod_section<ImitationCounts>(s, "imitation.v1.counts");
 }
 
-std::string ImitationLearner::summary_json() const {
-  return nlohmann::json{{"mean_imitation_reward", counts_.reward_count ? counts_.reward_sum / counts_.reward_count : 0.0},
+void ImitationLearner::summary(nlohmann::json* out) const {
+  (*out)["imitation"] = nlohmann::json{{"mean_imitation_reward", counts_.reward_count ? counts_.reward_sum / counts_.reward_count : 0.0},
                         {"discriminator_accuracy", counts_.steps ? counts_.accuracy_sum / counts_.steps : 0.0},
                         {"discriminator_steps", counts_.steps},
-                        {"expert_pairs", pairs_.size()}}
-      .dump();
+                        {"expert_pairs", pairs_.size()}};
 }
 
 }  // namespace sarad::train

@@ -14,25 +14,20 @@
 #include "rl/dqn_learner.h"
 #include "rl/replay_buffer.h"
 #include "train/config.h"
+#include "train/counts.h"
+#include "train/part.h"
 
 namespace sarad::train {
 
-// Every count of the imitation part; saved whole in checkpoints.
-struct ImitationCounts {
-  double reward_sum = 0;  // imitation rewards of the DQN batches
-  int64_t reward_count = 0;
-  double accuracy_sum = 0;  // discriminator accuracy per training step
-  int64_t steps = 0;
-};
-
 // The DQN learner's companion (rl/dqn_learner.h): it trains beside the
-// Q-network on each of its batches.
-class ImitationLearner : public rl::BatchCompanion {
+// Q-network on each of its batches. As a part of the run (train/part.h) it
+// keeps the round's expert decisions as pairs labelled 1; its sections are
+// "imitation.v1.{discriminator,pairs,counts}".
+class ImitationLearner : public rl::BatchCompanion, public Part {
  public:
   ImitationLearner(const TrainConfig& config, int obs_dim);
 
-  // The expert decided `action` on `obs` (a pair labelled 1).
-  void add_expert_pair(const float* obs, int action);
+  void before_step(Round* round) override;
   // beta * R_imit of `batch` under the current discriminator; draws the
   // pairs of the next discriminator step from `replay` (the agent's, labelled
   // 0) and the expert's pairs, setting `train_discriminator` when both exist.
@@ -42,10 +37,9 @@ class ImitationLearner : public rl::BatchCompanion {
   // beside the DQN update).
   void train_step() override;
 
-  void save(Sections* sections) const;
-  void load(const Sections& sections);  // throws CorruptData
-
-  std::string summary_json() const;  // the imitation part of summary.json
+  void save(Sections* sections) override;
+  void load(const Sections& sections) override;
+  void summary(nlohmann::json* out) const override;  // "imitation"
 
  private:
   double beta_;

@@ -1,5 +1,6 @@
 #include "train/memory_writer.h"
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -9,6 +10,7 @@
 #include "scene/scene_text.h"
 #include "expert/openai_embedder.h"
 #include "scene/embedder.h"
+#include "sim/vec_env.h"
 
 namespace sarad::train {
 
@@ -20,11 +22,20 @@ struct MemoryWriter::Waiting {
   std::vector<std::pair<memory::Entry, int>> pending;  // entries and the policy steps left in their horizon
 };
 
-MemoryWriter::MemoryWriter(const TrainConfig& config, llm::Client* llm, int n_envs, std::string run_id,
-                           std::function<void(const std::string&)> log)
-    : config_(config), run_id_(std::move(run_id)), log_(std::move(log)),
-      rng_(stream_seed(config.run.seed, kStreamMemory)), envs_(static_cast<size_t>(n_envs)) {
-  const MemoryConfig& m = config.memory;
+namespace {
+
+// The run's id in the memory's rows: its directory's full path.
+std::string run_id_of(const RunDirectory& dir) {
+  std::error_code ec;
+  return dir.has_files() ? std::filesystem::weakly_canonical(dir.path(), ec).string() : "";
+}
+
+}  // namespace
+
+MemoryWriter::MemoryWriter(const Run& run, llm::Client* llm)
+    : run_(run), config_(run.config), run_id_(run_id_of(run.dir)),
+      rng_(stream_seed(config_.run.seed, kStreamMemory)), envs_(static_cast<size_t>(config_.run.n_envs)) {
+  const MemoryConfig& m = config_.memory;
   embedder_ = m.embedder == EmbedderKind::kOpenai
                   ? expert::make_openai_embedder(*llm, m.embedding_model, m.embedding_dimensions, m.embedding_batch)
                   : scene::make_scene_embedder();
@@ -52,15 +63,23 @@ memory::Entry MemoryWriter::entry_of(const expert::DecisionContext& c, int actio
   return e;
 }
 
-void MemoryWriter::decided(int env, const expert::DecisionContext& context, const std::string& answer) {
-  Waiting& w = envs_[static_cast<size_t>(env)];
-  w.decided = context;
-  w.answer = answer;
+void MemoryWriter::before_step(Round* round) {
+  for (const ExpertCall& call : round->expert_calls) {
+    const bool llm_answer = config_.expert.kind == ExpertKind::kLlm && call.decision.source == ActionSource::kExpert;
+    Waiting& w = envs_[call.env];
+    w.decided = call.context;
+    w.answer = llm_answer ? call.decision.rationale : "";
+  }
 }
 
-void MemoryWriter::stepped(int env, bool expert_acted, int action, double reward, bool crashed, bool episode_over,
-                           int64_t run_step) {
-  Waiting& w = envs_[static_cast<size_t>(env)];
+void MemoryWriter::after_step(Round* round, size_t env) {
+  const Turn& turn = round->turns[env];
+  const sim::VecStep& r = *round->result;
+  const int i = static_cast<int>(env);
+  const bool expert_acted = is_expert(turn.source), crashed = r.crashed[i], episode_over = r.done(i);
+  const int action = turn.action;
+  const double reward = r.reward[i];
+  Waiting& w = envs_[env];
   for (auto& [entry, steps_left] : w.pending) {
     entry.collision = entry.collision || crashed;
     --steps_left;
@@ -82,10 +101,10 @@ void MemoryWriter::stepped(int env, bool expert_acted, int action, double reward
       ++it;
     }
   }
-  if (batch_.size() >= kWriteBatch) flush(run_step);
+  if (batch_.size() >= kWriteBatch) flush();
 }
 
-void MemoryWriter::reflected(const expert::DecisionContext& context, const expert::Reflection& r, int64_t run_step) {
+void MemoryWriter::reflected(const expert::DecisionContext& context, const expert::Reflection& r) {
   memory::Entry e = entry_of(context, r.corrected_action,
                              "Lesson: " + r.lesson + "\nResponse to user:#### " + std::to_string(r.corrected_action));
   e.kind = memory::Kind::kReflection;
@@ -93,35 +112,37 @@ void MemoryWriter::reflected(const expert::DecisionContext& context, const exper
   e.collision = true;
   batch_.push_back(std::move(e));
   ++counts_.reflections;
-  flush(run_step);  // a reflection guides the next decisions at once
+  flush();  // a reflection guides the next decisions at once
 }
 
-void MemoryWriter::finish(int64_t run_step) {
+void MemoryWriter::finish() {
+  if (run_.interrupted) return;  // they travel in the final checkpoint
   for (Waiting& w : envs_) {
     for (auto& [entry, steps_left] : w.pending) batch_.push_back(std::move(entry));
     w.pending.clear();
   }
-  flush(run_step);
+  flush();
 }
 
-// Writes the batch in one transaction; a failure is counted and logged.
-void MemoryWriter::flush(int64_t run_step) {
+// Writes the batch in one transaction, committed at the run's step; a
+// failure is counted and logged.
+void MemoryWriter::flush() {
   if (batch_.empty()) return;
-  for (memory::Entry& e : batch_) e.committed_step = run_step;
+  for (memory::Entry& e : batch_) e.committed_step = run_.counts.step;
   try {
     memory_->insert(batch_);
     counts_.writes += static_cast<int64_t>(batch_.size());
   } catch (const std::runtime_error& e) {  // InputError or EnvironmentError: a counted fallback
     counts_.failures += static_cast<int64_t>(batch_.size());
-    log_("memory: " + std::to_string(batch_.size()) + " entries not written: " + e.what());
+    run_.dir.log("memory: " + std::to_string(batch_.size()) + " entries not written: " + e.what());
   }
   batch_.clear();
 }
 
-void MemoryWriter::save(Sections* s, int64_t run_step) {
+void MemoryWriter::save(Sections* s) {
   // everything decided before the checkpoint is in SQLite; entries still
   // waiting for their outcome travel in the checkpoint
-  flush(run_step);
+  flush();
   memory_->save_index();
   std::ostringstream pending, rng;
   for (size_t i = 0; i < envs_.size(); ++i) {
@@ -135,7 +156,7 @@ void MemoryWriter::save(Sections* s, int64_t run_step) {
   (*s)["memory_writer.v1.rng"] = rng.str();
 }
 
-void MemoryWriter::load(const Sections& s, int64_t run_step) {
+void MemoryWriter::load(const Sections& s) {
   counts_ = read_pod_section<MemoryWriterCounts>(s, "memory_writer.v1.counts");
   std::istringstream rng(section_of(s, "memory_writer.v1.rng"));
   rng >> rng_;
@@ -148,11 +169,11 @@ void MemoryWriter::load(const Sections& s, int64_t run_step) {
     envs_[env].pending.emplace_back(memory::entry_from_json(j.at("entry").dump()), j.at("steps_left").get<int>());
   }
   // the killed run may have written past the checkpoint: those steps are replayed
-  const int64_t dropped = memory_->erase_after(run_id_, run_step);
-  if (dropped > 0) log_("memory: dropped " + std::to_string(dropped) + " entries written after the checkpoint");
+  const int64_t dropped = memory_->erase_after(run_id_, run_.counts.step);
+  if (dropped > 0) run_.dir.log("memory: dropped " + std::to_string(dropped) + " entries written after the checkpoint");
 }
 
-std::string MemoryWriter::summary_json() const {
+void MemoryWriter::summary(json* summary) const {
   json out = json::parse(guidance_->stats().to_json());
   out["path"] = memory_->path();
   out["embedder"] = embedder_->name();
@@ -163,7 +184,7 @@ std::string MemoryWriter::summary_json() const {
   out["reflections_written"] = counts_.reflections;
   out["write_failures"] = counts_.failures;
   out["latency_covers"] = "this session";
-  return out.dump();
+  (*summary)["memory"] = out;
 }
 
 }  // namespace sarad::train

@@ -9,10 +9,11 @@
 // batches of kWriteBatch entries per transaction; a failed write is counted
 // and logged, never fatal. Entries still waiting at a checkpoint travel in
 // it; rows a killed run wrote after its checkpoint are dropped on resume.
+// As a part of the run (train/part.h) it takes the round's expert decisions
+// and every env's step; its sections are "memory_writer.v1.{counts,pending,rng}".
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -23,6 +24,8 @@
 #include "base/blob_file.h"
 #include "expert/expert.h"
 #include "train/config.h"
+#include "train/counts.h"
+#include "train/part.h"
 
 #include "memory/memory.h"
 
@@ -38,51 +41,45 @@ class MemoryGuidance;
 
 namespace sarad::train {
 
-// Every count of the writer; saved whole in checkpoints.
-struct MemoryWriterCounts {
-  int64_t size_at_start = 0, candidates = 0, writes = 0, reflections = 0, failures = 0;
-};
-
-class MemoryWriter {
+class MemoryWriter : public Part {
  public:
   static constexpr int kOutcomeHorizon = 3;     // policy steps whose collision marks an entry
   static constexpr size_t kWriteBatch = 64;     // entries per write transaction
 
-  // Opens config.memory's memory for `n_envs` envs; `llm` serves the openai
-  // embedder (may be null otherwise); `run_id` tags the rows ("" without a
-  // run directory); `log` gets one line per failed write.
-  MemoryWriter(const TrainConfig& config, llm::Client* llm, int n_envs, std::string run_id,
-               std::function<void(const std::string&)> log);
-  ~MemoryWriter();
+  // Opens run.config.memory's memory for its n_envs envs; `llm` serves the
+  // openai embedder (may be null otherwise). Rows are tagged with the run
+  // directory's path ("" without one); a failed write is logged to train.log.
+  MemoryWriter(const Run& run, llm::Client* llm);
+  ~MemoryWriter() override;
 
   expert::MemoryGuidance& guidance() { return *guidance_; }
 
-  // The expert decided env `env`'s step from `context` (`answer`: the LLM's text, "" for the rules).
-  void decided(int env, const expert::DecisionContext& context, const std::string& answer);
-  // Env `env` executed `action` (by `expert_acted`: the expert's own) and got `reward`, `crashed`; `episode_over` ends it.
-  void stepped(int env, bool expert_acted, int action, double reward, bool crashed, bool episode_over, int64_t run_step);
   // A reflection's corrected entry for the scene of `context`, written at once.
-  void reflected(const expert::DecisionContext& context, const expert::Reflection& r, int64_t run_step);
-  // The run is over: entries still waiting are written with what is known.
-  void finish(int64_t run_step);
+  void reflected(const expert::DecisionContext& context, const expert::Reflection& r);
 
+  // The expert decisions of the round (the LLM's text, "" for the rules).
+  void before_step(Round* round) override;
+  // Env `env`'s step: entries wait for its outcome.
+  void after_step(Round* round, size_t env) override;
+  // A session not interrupted: entries still waiting are written with what is known.
+  void finish() override;
   // Writes the waiting batch and the index (a checkpoint follows), then its sections.
-  void save(Sections* sections, int64_t run_step);
-  // REQUIRES: a fresh writer. Drops this run's rows committed after `run_step`.
-  void load(const Sections& sections, int64_t run_step);
-
-  std::string summary_json() const;  // the memory part of summary.json
+  void save(Sections* sections) override;
+  // Drops this run's rows committed after the loaded step (run.counts.step,
+  // which the loop restores first).
+  void load(const Sections& sections) override;
+  void summary(nlohmann::json* out) const override;  // "memory"
 
  private:
   memory::Entry entry_of(const expert::DecisionContext& c, int action, const std::string& answer) const;
-  void flush(int64_t run_step);
+  void flush();
 
+  const Run& run_;
   const TrainConfig& config_;
   std::unique_ptr<scene::Embedder> embedder_;
   std::unique_ptr<memory::Memory> memory_;
   std::unique_ptr<expert::MemoryGuidance> guidance_;
   std::string run_id_;
-  std::function<void(const std::string&)> log_;
   std::mt19937_64 rng_;
   MemoryWriterCounts counts_;
   struct Waiting;

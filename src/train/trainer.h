@@ -1,8 +1,10 @@
-// The training loop (module train): N envs in lockstep, the learner
+// Training runs (module train): N envs in lockstep, the learner
 // (rl/algorithm.h: DQN or PPO), the epsilon-expert, the shield, the
-// discriminator, the memory writer, and checkpoints. Its files go to a run directory (train/run_directory.h:
-// config.toml, episodes.csv, summary.json, train.log, the event logs and
-// checkpoints/latest.ckpt), every append checked.
+// discriminator, the memory writer, and checkpoints, each a part of the run
+// (train/part.h) that keeps its own checkpoint sections. Its files go to a
+// run directory (train/run_directory.h: config.toml, episodes.csv,
+// summary.json, train.log, the event logs and checkpoints/latest.ckpt),
+// every append checked.
 // Single-threaded runs are deterministic given the seed; a resumed run
 // continues exactly as the uninterrupted one would have.
 #pragma once
@@ -13,10 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "rl/algorithm.h"
+#include "rl/dqn.h"
 #include "safety/shield.h"
 #include "train/config.h"
-#include "train/imitation_learner.h"
-#include "train/memory_writer.h"
+#include "train/counts.h"
 
 namespace sarad::train {
 
@@ -55,27 +58,7 @@ std::string latest_checkpoint(const std::string& run_dir);
 // InputError when the checkpoint is corrupt or of another version.
 std::vector<std::string> config_changes_since_checkpoint(const std::string& run_dir, const TrainConfig& config);
 
-}  // namespace sarad::train
-
-namespace sarad::rl {
-class Algorithm;
-class DqnAgent;
-}
-
-namespace sarad::train {
-
-// The counts of the trainer's parts. Each part saves its struct whole in
-// its own versioned checkpoint section, so a field added to one cannot be
-// forgotten on resume.
-struct TrainerCounts {
-  int64_t step = 0, episodes = 0, grad_steps = 0;
-  double recent_reward = 0, recent_collision = 0;  // exponential averages over episodes
-  double prior_seconds = 0;                        // wall time of the sessions before this one
-};
-struct ExpertCounts {
-  int64_t reflections = 0;           // lines written to reflections.jsonl
-  int64_t reflection_fallbacks = 0;  // of them, the rule expert answering for an unusable LLM answer
-};
+// Every part's counts (train/counts.h).
 struct RunCounters {
   TrainerCounts trainer;
   ExpertCounts expert;
