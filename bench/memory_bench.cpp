@@ -1,4 +1,4 @@
-// The retrieval memory at 100,000 entries: MMR retrieval (k 3, fetch_k 20)
+// The retrieval memory at 100,000 entries: MMR retrieval (RetrievalOptions' defaults)
 // with the 18-value scene embedding (target < 100 us) and with
 // 1536-value vectors (target < 1 ms), and batched inserts (target >= 10,000/s).
 #include <benchmark/benchmark.h>

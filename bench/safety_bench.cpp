@@ -57,7 +57,7 @@ BENCHMARK(Features);
 void Risk(benchmark::State& state) {
   Fixture& f = fixture();
   safety::Predictor& model = *f.models[static_cast<size_t>(state.range(0))];
-  state.SetLabel(model.kind());
+  state.SetLabel(safety::predictor_kind_name(model.kind()));
   const safety::Situation s = safety::situation_of(f.env);
   int action = 0;
   for (auto _ : state) {

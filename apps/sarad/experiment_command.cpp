@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "apps/sarad/commands.h"
 #include "base/error.h"
@@ -26,12 +27,18 @@ void run(ExperimentCommand& c) {
     return;
   }
   if (c.options.out.empty()) throw InputError("--out: required (the experiment directory)");
-  if (!c.stage.empty()) return report::run_stage(c.options.out, c.stage);
+  if (!c.stage.empty()) {
+    const std::optional<report::Stage> stage = value_of(report::stage_names(), c.stage);
+    if (!stage) throw InputError("--stage: expected predictors or report, got \"" + c.stage + "\"");
+    return report::run_stage(c.options.out, *stage);
+  }
   if (c.task >= 0) return report::run_task(c.options.out, c.task);
+  const std::optional<report::Backend> backend = value_of(report::backend_names(), c.backend);
+  if (!backend) throw InputError("--backend: expected local or slurm, got \"" + c.backend + "\"");
   std::error_code ec;
   c.options.sarad_binary = std::filesystem::read_symlink("/proc/self/exe", ec).string();
   c.options.command_line = g_command_line;
-  report::run_experiment(c.options, c.backend, c.slurm);
+  report::run_experiment(c.options, *backend, c.slurm);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "apps/sarad/commands.h"
 #include "base/error.h"
@@ -71,11 +72,15 @@ struct FitCommand {
   std::string out;
   std::string report;  // default: <out without extension>.report.json
   std::string llm;     // kind llm: an LLM config
+  std::string kind = safety::predictor_kind_name(safety::FitOptions{}.kind);  // --kind, options.kind's name
 };
 
 void run_fit(FitCommand c) {
   if (c.data.empty()) throw InputError("--data: required (a directory written by sarad collect)");
-  if (c.out.empty() && c.options.kind != "llm") throw InputError("--out: required (the predictor file to write)");
+  const std::optional<safety::PredictorKind> kind = value_of(safety::predictor_kind_names(), c.kind);
+  if (!kind) throw InputError("--kind: unknown predictor '" + c.kind + "'; kinds: gbdt-lr, neural, llm");
+  c.options.kind = *kind;
+  if (c.out.empty() && c.options.kind != safety::PredictorKind::kLlm) throw InputError("--out: required (the predictor file to write)");
   const safety::Dataset d = safety::load_dataset(c.data);
   // the folders of the files it writes, before the fit: none is lost to a missing folder
   for (const std::string& file : {c.out, c.report})
@@ -97,10 +102,10 @@ void run_fit(FitCommand c) {
   write_file_atomic(path, report + "\n");
   const nlohmann::json r = nlohmann::json::parse(report);
   std::printf("%s: test ROC-AUC %.4f, PR-AUC %.4f, recall %.3f at 1 %% FPR, %.3f at 5 %% FPR (TTC rule: ROC-AUC %.4f)\n",
-              c.options.kind.c_str(), r["model"]["roc_auc"].get<double>(), r["model"]["pr_auc"].get<double>(),
+              c.kind.c_str(), r["model"]["roc_auc"].get<double>(), r["model"]["pr_auc"].get<double>(),
               r["model"]["recall_at_1pct_fpr"].get<double>(), r["model"]["recall_at_5pct_fpr"].get<double>(),
               r["baselines"]["time_to_collision"]["roc_auc"].get<double>());
-  if (!c.out.empty() && c.options.kind != "llm") std::printf("wrote %s\n", c.out.c_str());
+  if (!c.out.empty() && c.options.kind != safety::PredictorKind::kLlm) std::printf("wrote %s\n", c.out.c_str());
   std::printf("report %s\n", path.c_str());
 }
 
@@ -123,7 +128,7 @@ void register_safety_commands(CLI::App& app) {
 
   auto f = std::make_shared<FitCommand>();
   CLI::App* fit = app.add_subcommand("fit-predictor", "Fit a collision predictor and write its test report");
-  fit->add_option("--kind", f->options.kind, "gbdt-lr, neural, or llm (evaluates a served model)")->capture_default_str();
+  fit->add_option("--kind", f->kind, "gbdt-lr, neural, or llm (evaluates a served model)")->capture_default_str();
   fit->add_option("--data", f->data, "Dataset directory (sarad collect)");
   fit->add_option("--out", f->out, "Predictor file to write");
   fit->add_option("--report", f->report, "Report path (default: beside --out, <name>.report.json)");

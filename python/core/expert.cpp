@@ -5,6 +5,7 @@
 namespace sarad::python {
 
 void bind_expert(py::module_& m) {
+  m.attr("RULE_EXPERT_LOOKAHEAD") = expert::RuleExpertOptions{}.lookahead_steps;  // the default, declared once
   py::class_<expert::RuleExpert>(m, "RuleExpert", "The embedded rule expert (expert/rule_expert.h).")
       .def(py::init([](int lookahead) {
              if (lookahead < 0) throw InputError("lookahead must be >= 0 policy steps, got " + std::to_string(lookahead));

@@ -26,7 +26,7 @@ class Shield {
       s.build(run.env);
     } else {
       s.options_ = train::offline_shield_options(nullptr, path, t);
-      if (s.options_.predictor_kind == "neural") safety::require_neural_predictor();
+      if (s.options_.predictor_kind == safety::PredictorKind::kNeural) safety::require_neural_predictor();
     }
     if (high_risk_threshold) s.options_.high_risk_threshold = *high_risk_threshold;
     if (s.shield_) s.build(s.config_);

@@ -37,10 +37,12 @@ class VectorEnv:
         self, actions: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict]: ...
 
+RULE_EXPERT_LOOKAHEAD: int  # RuleExpert's default lookahead (expert/rule_expert.h)
+
 class RuleExpert:
     """The embedded rule expert."""
 
-    def __init__(self, lookahead: int = 2) -> None: ...
+    def __init__(self, lookahead: int = ...) -> None: ...
     def act(self, env: Env) -> int: ...
 
 class Shield:

@@ -25,7 +25,7 @@ class RuleExpert:
     ``lookahead=0`` uses the rules alone, what the scene text shows).
     """
 
-    def __init__(self, lookahead: int = 2) -> None:
+    def __init__(self, lookahead: int = _core.RULE_EXPERT_LOOKAHEAD) -> None:
         self._core = _core.RuleExpert(lookahead)
         self.lookahead = lookahead
 

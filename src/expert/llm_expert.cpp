@@ -87,7 +87,7 @@ Decision LlmExpert::fallback(const DecisionContext& context, const std::string& 
 llm::ChatRequest LlmExpert::request(std::vector<llm::Message> messages, std::optional<int> max_tokens,
                                      const sim::AvailableActions& available, const char* text_field) const {
   llm::ChatRequest r{std::move(messages), max_tokens, 0, ""};
-  if (client_.settings().response_format != "off") {
+  if (client_.settings().response_format != llm::ResponseFormat::kOff) {
     r.response_schema = answer_schema(available, text_field);
     r.response_schema_name = std::string("driving_") + text_field;
   }

@@ -12,6 +12,7 @@
 
 #include <memory>
 
+#include "base/key_table.h"
 #include "expert/expert.h"
 
 namespace sarad::expert {
@@ -29,6 +30,25 @@ struct RuleExpertOptions {
   int reflect_depth = 3;         // policy steps searched back from a crash
   int reflect_horizon = 2;       // steps after the crash step that must stay clean
 };
+
+// The options' [expert] keys.
+inline const KeyTable<RuleExpertOptions>& rule_expert_keys() {
+  using R = RuleExpertOptions;
+  static const KeyTable<R> keys = {
+      real_key<R>("time_gap", [](auto& r) -> auto& { return r.time_gap; }, Range::kPositive, "2.0", "rule: headway kept to the leader [s]"),
+      real_key<R>("min_gap", [](auto& r) -> auto& { return r.min_gap; }, Range::kPositive, "12.5", "rule: bumper gap never to go below [m]"),
+      real_key<R>("ttc_brake", [](auto& r) -> auto& { return r.ttc_brake; }, Range::kPositive, "4.0", "rule: slow down below this time to collision [s]"),
+      real_key<R>("side_gap_ahead", [](auto& r) -> auto& { return r.side_gap_ahead; }, Range::kPositive, "20.0", "rule: free space needed ahead in the target lane [m]"),
+      real_key<R>("side_gap_behind", [](auto& r) -> auto& { return r.side_gap_behind; }, Range::kPositive, "12.0", "rule: free space needed behind in the target lane [m]"),
+      real_key<R>("side_ttc_behind", [](auto& r) -> auto& { return r.side_ttc_behind; }, Range::kPositive, "4.0", "rule: the target lane's follower must not close faster [s]"),
+      real_key<R>("overtake_gain", [](auto& r) -> auto& { return r.overtake_gain; }, Range::kAny, "2.0", "rule: a side lane must be this much faster to overtake [m/s]"),
+      flag_key<R>("return_right", [](auto& r) -> auto& { return r.return_right; }, "rule: move back right when that lane is as good"),
+      whole_key<R>("lookahead_steps", [](auto& r) -> auto& { return r.lookahead_steps; }, 0, 10, "0", "rule: policy steps simulated to check a proposal (0: the rules alone)"),
+      whole_key<R>("reflect_depth", [](auto& r) -> auto& { return r.reflect_depth; }, 1, 4, "2", "rule: policy steps a reflection searches back from a crash"),
+      whole_key<R>("reflect_horizon", [](auto& r) -> auto& { return r.reflect_horizon; }, 0, 10, "3", "rule: steps after the crash step that must stay clean"),
+  };
+  return keys;
+}
 
 class RuleExpert : public Expert {
  public:

@@ -15,12 +15,24 @@
 #include <ostream>
 #include <vector>
 
+#include "base/key_table.h"
+
 namespace sarad::imitation {
 
 struct DiscriminatorOptions {
   double learning_rate = 1e-4;  // Adam
   double eta = 1e-8;            // keeps the log finite when D -> 1
 };
+
+// The options' [agent] keys.
+inline const KeyTable<DiscriminatorOptions>& discriminator_keys() {
+  using D = DiscriminatorOptions;
+  static const KeyTable<D> keys = {
+      real_key<D>("eta", [](auto& d) -> auto& { return d.eta; }, Range::kPositive, "1e-6", "keeps -log(1 - D + eta) finite"),
+      real_key<D>("discriminator_lr", [](auto& d) -> auto& { return d.learning_rate; }, Range::kPositive, "3e-4", "Adam's learning rate of the discriminator"),
+  };
+  return keys;
+}
 
 // n state-action pairs: obs is n x rows x channels, row-major.
 struct Pairs {

@@ -18,14 +18,7 @@ namespace sarad::llm {
 
 using nlohmann::json;
 
-const char* cache_mode_name(CacheMode mode) {
-  switch (mode) {
-    case CacheMode::kReadWrite: return "read-write";
-    case CacheMode::kReadOnly: return "read-only";
-    case CacheMode::kOff: return "off";
-  }
-  return "?";
-}
+const char* cache_mode_name(CacheMode mode) { return name_of(cache_mode_names(), mode); }
 
 const char* failure_kind_name(FailureKind kind) {
   switch (kind) {
@@ -154,13 +147,13 @@ void read_usage(const json& j, Completion* c) {
   c->completion_tokens = j["usage"].value("completion_tokens", int64_t{0});
 }
 
-// The messages as the server gets them: system_role "user" moves the system
+// The messages as the server gets them: SystemRole::kUser moves the system
 // messages' text to the head of the first user message (blank-line separated).
-json messages_json(const std::vector<Message>& messages, const std::string& system_role) {
+json messages_json(const std::vector<Message>& messages, SystemRole system_role) {
   json out = json::array();
   std::string system_text;
   for (const Message& m : messages) {
-    if (system_role == "user" && m.role == "system") {
+    if (system_role == SystemRole::kUser && m.role == "system") {
       system_text += m.content + "\n\n";
     } else if (!system_text.empty() && m.role == "user") {
       out.push_back({{"role", "user"}, {"content", system_text + m.content}});
@@ -312,7 +305,7 @@ Completion Client::chat_on(Transport& transport, const ChatRequest& request) {
   if (!request.response_schema.empty()) {
     const json schema = json::parse(request.response_schema);
     body["response_format"] =
-        settings_.response_format == "json_object"
+        settings_.response_format == ResponseFormat::kJsonObject
             ? json{{"type", "json_object"}, {"schema", schema}}  // llama-cpp-python's server
             : json{{"type", "json_schema"}, {"json_schema", {{"name", request.response_schema_name}, {"strict", true}, {"schema", schema}}}};
   }

@@ -52,7 +52,7 @@ std::optional<YesNo> yes_probability(const Completion& completion) {
 
 Completion ask_yes_no(Client& client, const std::string& system, const std::string& question, const std::string& model,
                       int alternatives) {
-  if (client.settings().predictor_endpoint == "completions") {
+  if (client.settings().predictor_endpoint == PredictorEndpoint::kCompletions) {
     const std::string head = system.empty() ? "" : system + "\n\n";
     return client.complete(head + question + "\nAnswer:", 1, alternatives, model);
   }

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "base/key_table.h"
+
 namespace sarad::memory {
 
 enum class Kind { kExperience, kReflection, kSeed };
@@ -59,6 +61,17 @@ struct RetrievalOptions {
   double lambda = 0.5;
   size_t exact_below = 1000;  // brute force while the memory is smaller
 };
+
+// The options' [memory] keys (exact_below is fixed).
+inline const KeyTable<RetrievalOptions>& retrieval_keys() {
+  using R = RetrievalOptions;
+  static const KeyTable<R> keys = {
+      whole_key<R>("k", [](auto& r) -> auto& { return r.k; }, 0, 64, "4", "entries retrieved per decision"),
+      whole_key<R>("fetch_k", [](auto& r) -> auto& { return r.fetch_k; }, 1, 4096, "40", "HNSW candidates MMR selects from (at least k)"),
+      real_key<R>("lambda", [](auto& r) -> auto& { return r.lambda; }, Range::kUnit, "0.7", "MMR's trade-off of relevance and diversity"),
+  };
+  return keys;
+}
 
 class Memory {
  public:

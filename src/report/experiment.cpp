@@ -389,11 +389,10 @@ void write_report(const Plan& plan, double start) {
 
 }  // namespace
 
-void run_experiment(const ExperimentOptions& o, const std::string& backend, const SlurmOptions& slurm) {
+void run_experiment(const ExperimentOptions& o, Backend backend, const SlurmOptions& slurm) {
   if (o.out.empty()) throw InputError("--out: required (the experiment directory)");
   if (o.seeds < 1 || o.jobs < 1 || o.steps < 1) throw InputError("--seeds, --jobs and --steps must be >= 1");
-  if (backend != "local" && backend != "slurm") throw InputError("--backend: expected local or slurm, got \"" + backend + "\"");
-  if (backend == "slurm") check_slurm_submission(o.out, slurm);
+  if (backend == Backend::kSlurm) check_slurm_submission(o.out, slurm);
   const double start = now_s();
   const Plan unfitted = make_plan(o, false);
   // one experiment at a time in OUT (its lock file, base/lock.h), held to
@@ -410,7 +409,7 @@ void run_experiment(const ExperimentOptions& o, const std::string& backend, cons
                      o.out);
   save_plan(unfitted);  // refuses another plan in OUT before anything is fitted or run
   check_runs_unchanged(unfitted);
-  if (backend == "slurm") {
+  if (backend == Backend::kSlurm) {
     submit_to_slurm(unfitted, slurm);
     return;
   }
@@ -419,14 +418,12 @@ void run_experiment(const ExperimentOptions& o, const std::string& backend, cons
   write_report(plan, start);
 }
 
-void run_stage(const std::string& out, const std::string& stage) {
+void run_stage(const std::string& out, Stage stage) {
   const double start = now_s();
-  if (stage == "predictors") {
+  if (stage == Stage::kPredictors) {
     load_plan(out, true);
-  } else if (stage == "report") {
-    write_report(load_plan(out, false), start);
   } else {
-    throw InputError("--stage: expected predictors or report, got \"" + stage + "\"");
+    write_report(load_plan(out, false), start);
   }
 }
 

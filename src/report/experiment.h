@@ -14,6 +14,7 @@
 
 #include <string>
 
+#include "base/key_table.h"
 #include "report/plan.h"
 #include "report/slurm.h"
 
@@ -22,14 +23,23 @@ namespace sarad::report {
 // Runs (local) or submits (slurm) the whole plan. Throws InputError on bad
 // options or configs, another plan in OUT, and (local) when runs failed,
 // naming them (re-running resumes); EnvironmentError when Slurm fails.
-void run_experiment(const ExperimentOptions& options, const std::string& backend = "local",
-                    const SlurmOptions& slurm = {});
+enum class Backend { kLocal, kSlurm };
+inline const Names<Backend>& backend_names() {
+  static const Names<Backend> names = {{"local", Backend::kLocal}, {"slurm", Backend::kSlurm}};
+  return names;
+}
+void run_experiment(const ExperimentOptions& options, Backend backend = Backend::kLocal, const SlurmOptions& slurm = {});
 
-// The stages of an experiment directory, as its Slurm jobs run them:
-// "predictors" collects and fits what the plan's shields need; "report"
-// evaluates and writes every table and the report (InputError naming the
-// runs not finished).
-void run_stage(const std::string& out, const std::string& stage);
+// The stages of an experiment directory, as its Slurm jobs run them
+// (--stage NAME): kPredictors collects and fits what the plan's shields
+// need; kReport evaluates and writes every table and the report (InputError
+// naming the runs not finished).
+enum class Stage { kPredictors, kReport };
+inline const Names<Stage>& stage_names() {
+  static const Names<Stage> names = {{"predictors", Stage::kPredictors}, {"report", Stage::kReport}};
+  return names;
+}
+void run_stage(const std::string& out, Stage stage);
 // Replaces this process by `sarad train` for run `task` of the plan (its
 // index in plan.json, the array task id), resuming from its checkpoint;
 // returns at once when the run is finished.

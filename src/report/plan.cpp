@@ -34,7 +34,7 @@ std::vector<std::string> split(const std::string& text) {
 
 // The predictor file of `kind` fitted on the default dataset, cached; with
 // fit_missing, collected and fitted when it is not there yet.
-std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& env, const std::string& kind,
+std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& env, safety::PredictorKind kind,
                              bool fit_missing) {
   safety::CollectOptions collect;
   collect.per_class = o.per_class;
@@ -48,7 +48,7 @@ std::string cached_predictor(const ExperimentOptions& o, const sim::EnvConfig& e
     safety::save_dataset(safety::collect(env, collect, safety::builtin_policy(collect.policy)), entry.dataset_dir);
   }
   if (fit_missing && !fs::exists(entry.predictor)) {
-    std::printf("fitting the %s predictor into %s\n", kind.c_str(), entry.predictor.c_str());
+    std::printf("fitting the %s predictor into %s\n", safety::predictor_kind_name(kind), entry.predictor.c_str());
     std::fflush(stdout);
     const std::string report = safety::fit_predictor(safety::load_dataset(entry.dataset_dir), fit, entry.predictor,
                                                      safety::builtin_policy(collect.policy));
@@ -244,7 +244,7 @@ PredictorCacheEntry predictor_cache_entry(const std::string& cache_dir, const si
   const std::string data_hash = llm::sha256_hex(safety::collect_identity_json(env, collect)).substr(0, 12);
   PredictorCacheEntry entry;
   entry.dataset_dir = cache_dir + "/collisions-" + data_hash;
-  entry.predictor = cache_dir + "/" + fit.kind + "-" +
+  entry.predictor = cache_dir + "/" + safety::predictor_kind_name(fit.kind) + "-" +
                     llm::sha256_hex(data_hash + "\n" + safety::fit_identity_json(fit)).substr(0, 12) + ".bin";
   return entry;
 }

@@ -14,6 +14,7 @@
 #include <ostream>
 #include <vector>
 
+#include "base/key_table.h"
 #include "rl/replay_buffer.h"
 
 namespace sarad::rl {
@@ -34,6 +35,22 @@ struct DqnOptions {
   double margin_weight = 0;
   double margin = 0.8;
 };
+
+// The options' [agent] keys (stable-baselines3's names; margin is expert_margin).
+inline const KeyTable<DqnOptions>& dqn_keys() {
+  using D = DqnOptions;
+  static const KeyTable<D> keys = {
+      real_key<D>("learning_rate", [](auto& d) -> auto& { return d.learning_rate; }, Range::kPositive, "5e-4", "Adam's learning rate of the Q-network"),
+      real_key<D>("gamma", [](auto& d) -> auto& { return d.gamma; }, Range::kUnit, "0.99", "discount"),
+      real_key<D>("max_grad_norm", [](auto& d) -> auto& { return d.max_grad_norm; }, Range::kPositive, "5.0", "gradient-norm clip"),
+      flag_key<D>("double_q", [](auto& d) -> auto& { return d.double_q; }, "Double DQN targets"),
+      flag_key<D>("dueling", [](auto& d) -> auto& { return d.dueling; }, "a dueling head: Q = V(s) + A(s, a) - mean_a A(s, a)"),
+      real_key<D>("margin_weight", [](auto& d) -> auto& { return d.margin_weight; }, Range::kAny, "1.0", "DQfD's large-margin loss on expert transitions, this weight (0: off)"),
+      real_key<D>("expert_margin", [](auto& d) -> auto& { return d.margin; }, Range::kPositive, "0.5", "the margin by which the expert's action must lead the others' Q"),
+      widths_key<D>("net_arch", [](auto& d) -> auto& { return d.net_arch; }, "[128, 64]", "hidden layer widths of the Q-network (ReLU)"),
+  };
+  return keys;
+}
 
 struct UpdateStats {
   double loss = 0;         // the minimised loss: weighted Huber plus the margin term

@@ -46,6 +46,33 @@ struct DqnLearnerOptions {
   ExplorationOptions exploration;
 };
 
+// The options' [agent] keys: the Q-network's, the learner's own,
+// prioritized replay's and the exploration's.
+inline const KeyTable<DqnLearnerOptions>& dqn_learner_keys() {
+  using L = DqnLearnerOptions;
+  static const KeyTable<L> keys = joined_keys<L>({
+      nested_keys<L>(dqn_keys(), [](auto& l) -> auto& { return l.dqn; }),
+      {
+          whole_key<L>("n_step", [](auto& l) -> auto& { return l.n_step; }, 1, 10, "3", "n-step targets: rewards summed over n env steps, bootstrapped gamma^n on"),
+          flag_key<L>("prioritized_replay", [](auto& l) -> auto& { return l.prioritized_replay; }, "draw transitions in proportion to their TD error (Schaul et al.), importance-weighted"),
+      },
+      nested_keys<L>(prioritized_replay_keys(), [](auto& l) -> auto& { return l.priority; }),
+      {
+          whole_key<L>("buffer_size", [](auto& l) -> auto& { return l.buffer_size; }, 1, kKeyMaxInt, "20000", "replay capacity [transitions]"),
+          whole_key<L>("learning_starts", [](auto& l) -> auto& { return l.learning_starts; }, 0, kKeyMaxInt, "500", "env steps of exploration only before learning"),
+          whole_key<L>("batch_size", [](auto& l) -> auto& { return l.batch_size; }, 1, 1 << 16, "64", "transitions per gradient step"),
+          whole_key<L>("train_freq", [](auto& l) -> auto& { return l.train_freq; }, 1, kKeyMaxInt, "2",
+                       "rounds between gradient phases (a round steps each of run.n_envs envs once: SB3's train_freq in steps)"),
+          whole_key<L>("gradient_steps", [](auto& l) -> auto& { return l.gradient_steps; }, -1, 1024, "-1",
+                       "gradient steps per phase (-1: as many as the phase's env steps, train_freq * n_envs)"),
+          whole_key<L>("target_update_interval", [](auto& l) -> auto& { return l.target_update_interval; }, 1, kKeyMaxInt, "100",
+                       "env steps between hard target updates (every max(this / n_envs, 1) rounds)"),
+      },
+      nested_keys<L>(exploration_keys(), [](auto& l) -> auto& { return l.exploration; }),
+  });
+  return keys;
+}
+
 // What the run sets around its learner (the run's and the shield's keys).
 struct DqnRun {
   int n_envs = 1;

@@ -15,6 +15,7 @@
 #include <random>
 #include <string>
 
+#include "base/key_table.h"
 #include "rl/replay_buffer.h"
 
 namespace sarad::rl {
@@ -26,6 +27,22 @@ struct ExplorationOptions {
   bool expert = false;        // epsilon-expert instead of epsilon-greedy
   std::optional<double> expert_final_eps;  // the expert's share decays to this floor instead
 };
+
+// The options' [agent] keys: stable-baselines3's names, and exploration =
+// "random" | "expert".
+inline const KeyTable<ExplorationOptions>& exploration_keys() {
+  using E = ExplorationOptions;
+  static const KeyTable<E> keys = {
+      real_key<E>("exploration_fraction", [](auto& e) -> auto& { return e.fraction; }, Range::kUnit, "0.2", "share of the run over which epsilon decays"),
+      real_key<E>("exploration_initial_eps", [](auto& e) -> auto& { return e.initial_eps; }, Range::kUnit, "0.9", "epsilon at the start"),
+      real_key<E>("exploration_final_eps", [](auto& e) -> auto& { return e.final_eps; }, Range::kUnit, "0.1", "epsilon after the decay"),
+      named_key<E>("exploration", [](auto& e) -> auto& { return e.expert; }, Names<bool>{{"random", false}, {"expert", true}}, "'expert'",
+                   "\"random\": epsilon-greedy; \"expert\": with probability epsilon the expert decides"),
+      real_key<E>("expert_final_eps", [](auto& e) -> auto& { return e.expert_final_eps; }, Range::kUnit, "0.01",
+                  "the expert's share decays to this floor instead (the rest of epsilon stays random); unset: all of epsilon"),
+  };
+  return keys;
+}
 
 struct ExplorationChoice {
   ActionSource source = ActionSource::kAgent;  // kAgent: the caller's greedy action

@@ -18,6 +18,7 @@
 #include <random>
 #include <vector>
 
+#include "base/key_table.h"
 #include "rl/algorithm.h"
 #include "rl/rollout.h"
 
@@ -46,6 +47,31 @@ struct PpoOptions {
   // of net_arch each (SB3's default).
   bool shared_network = false;
 };
+
+// The options' [algorithm] keys (stable-baselines3's names).
+inline const KeyTable<PpoOptions>& ppo_keys() {
+  using P = PpoOptions;
+  static const KeyTable<P> keys = {
+      whole_key<P>("n_steps", [](auto& p) -> auto& { return p.n_steps; }, 1, kKeyMaxInt, "128", "PPO: rounds per rollout (env steps per env between updates)"),
+      whole_key<P>("batch_size", [](auto& p) -> auto& { return p.batch_size; }, 1, kKeyMaxInt, "32", "PPO: minibatch rows; must divide n_steps * n_envs"),
+      whole_key<P>("n_epochs", [](auto& p) -> auto& { return p.n_epochs; }, 1, 1024, "4", "PPO: passes over each rollout"),
+      real_key<P>("gamma", [](auto& p) -> auto& { return p.gamma; }, Range::kUnit, "0.9", "PPO: discount"),
+      real_key<P>("gae_lambda", [](auto& p) -> auto& { return p.gae_lambda; }, Range::kUnit, "0.9", "PPO: GAE's lambda"),
+      real_key<P>("clip_range", [](auto& p) -> auto& { return p.clip_range; }, Range::kPositive, "0.1", "PPO: the probability ratio is clipped to 1 +- this"),
+      real_key<P>("clip_range_vf", [](auto& p) -> auto& { return p.clip_range_vf; }, Range::kPositive, "0.2",
+                  "PPO: the value prediction stays within this of the rollout's [reward units]; unset: no value clipping"),
+      real_key<P>("ent_coef", [](auto& p) -> auto& { return p.ent_coef; }, Range::kAny, "0.01", "PPO: weight of the entropy bonus"),
+      real_key<P>("vf_coef", [](auto& p) -> auto& { return p.vf_coef; }, Range::kAny, "1.0", "PPO: weight of the value loss"),
+      real_key<P>("max_grad_norm", [](auto& p) -> auto& { return p.max_grad_norm; }, Range::kPositive, "1.0", "PPO: gradient-norm clip"),
+      real_key<P>("learning_rate", [](auto& p) -> auto& { return p.learning_rate; }, Range::kPositive, "5e-4", "PPO: Adam's learning rate (at the start with the linear schedule)"),
+      named_key<P>("learning_rate_schedule", [](auto& p) -> auto& { return p.linear_schedule; }, Names<bool>{{"constant", false}, {"linear", true}}, "'linear'",
+                   "PPO: \"constant\", or \"linear\": falls to 0 over run.total_timesteps (SB3's progress_remaining)"),
+      flag_key<P>("normalize_advantage", [](auto& p) -> auto& { return p.normalize_advantage; }, "PPO: advantages normalized per minibatch"),
+      widths_key<P>("net_arch", [](auto& p) -> auto& { return p.net_arch; }, "[256, 256]", "PPO: hidden layer widths (tanh) of the policy and of the value network"),
+      flag_key<P>("shared_network", [](auto& p) -> auto& { return p.shared_network; }, "PPO: one net_arch trunk under the policy and value heads (false: two networks)"),
+  };
+  return keys;
+}
 
 // Means over the minibatches of the last update (SB3's train/ log keys).
 struct PpoStats {

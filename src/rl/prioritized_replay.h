@@ -18,6 +18,8 @@
 #include <random>
 #include <vector>
 
+#include "base/key_table.h"
+
 namespace sarad::rl {
 
 struct PrioritizedReplayOptions {
@@ -25,6 +27,16 @@ struct PrioritizedReplayOptions {
   double beta0 = 0.4;     // importance-weight exponent at the run's start, annealed to 1 at its end
   double epsilon = 1e-6;  // keeps a transition with zero error drawable
 };
+
+// The options' [agent] keys (epsilon is fixed).
+inline const KeyTable<PrioritizedReplayOptions>& prioritized_replay_keys() {
+  using P = PrioritizedReplayOptions;
+  static const KeyTable<P> keys = {
+      real_key<P>("priority_alpha", [](auto& p) -> auto& { return p.alpha; }, Range::kUnit, "0.7", "prioritized replay: how much priorities count (0: uniform)"),
+      real_key<P>("priority_beta0", [](auto& p) -> auto& { return p.beta0; }, Range::kUnit, "0.5", "prioritized replay: importance-weight exponent at the start, annealed to 1"),
+  };
+  return keys;
+}
 
 class PrioritizedReplay {
  public:

@@ -73,7 +73,7 @@ void halves(const Dataset& d, const std::vector<size_t>& rows, uint64_t seed, st
 }  // namespace
 
 std::string fit_identity_json(const FitOptions& o) {
-  return nlohmann::json{{"kind", o.kind},
+  return nlohmann::json{{"kind", predictor_kind_name(o.kind)},
                         {"predictor_format", kPredictorFormat},
                         {"feature_version", kFeatureVersion},
                         {"gbdt", {{"trees", o.gbdt.trees}, {"max_depth", o.gbdt.max_depth}, {"eta", o.gbdt.eta},
@@ -105,7 +105,7 @@ std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::stri
   std::unique_ptr<Predictor> model;
   std::map<std::string, std::string> sections;
   json details;
-  if (o.kind == "gbdt-lr") {
+  if (o.kind == PredictorKind::kGbdtLr) {
     std::vector<size_t> tree_rows, lr_rows;
     halves(d, train, o.gbdt.seed, &tree_rows, &lr_rows);
     auto gbdt = std::make_unique<GbdtLr>(GbdtLr::fit(d, tree_rows, lr_rows, o.gbdt, base_rate));
@@ -113,18 +113,16 @@ std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::stri
     details = {{"trees", o.gbdt.trees}, {"max_depth", o.gbdt.max_depth}, {"eta", o.gbdt.eta}, {"lr_c", o.gbdt.lr_c},
                {"tree_rows", tree_rows.size()}, {"lr_rows", lr_rows.size()}};
     model = std::move(gbdt);
-  } else if (o.kind == "neural") {
+  } else if (o.kind == PredictorKind::kNeural) {
     auto neural = NeuralPredictor::fit(d, train, validation, config, o.neural, base_rate);
     sections["network"] = neural->section();
     details = {{"epochs", o.neural.epochs}, {"batch_size", o.neural.batch_size}, {"learning_rate", o.neural.learning_rate}};
     model = std::move(neural);
-  } else if (o.kind == "llm") {
+  } else {
     if (o.llm == nullptr) throw InputError("--kind llm needs --llm FILE (the server of the collision model)");
     if (o.fallback.empty()) throw InputError("--kind llm needs --fallback FILE (a gbdt-lr predictor)");
     model = make_llm_predictor(*o.llm, o.fallback, config);
     details = {{"model", o.llm->predictor_model.empty() ? o.llm->model : o.llm->predictor_model}, {"fallback", o.fallback}};
-  } else {
-    throw InputError("--kind: unknown predictor '" + o.kind + "'; kinds: gbdt-lr, neural, llm");
   }
   const double fit_seconds = seconds_since(start);
   // scores: feature rows for the feature models, stored states for the llm
@@ -132,7 +130,7 @@ std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::stri
   const auto scores_of = [&](const std::vector<size_t>& rows) {
     std::vector<double> scores;
     for (size_t r : rows) {
-      if (o.kind != "llm") {
+      if (o.kind != PredictorKind::kLlm) {
         scores.push_back(model->risk_of_features(d.row(r)));
       } else {
         if (d.state_index[r] < 0) throw InputError("--kind llm: the dataset keeps no state for validation rows");
@@ -150,12 +148,12 @@ std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::stri
   // the llm is scored on the test split only (its states); its threshold is the fallback's
   const std::vector<uint8_t> validation_labels = labels_of(validation), test_labels = labels_of(test);
   const double threshold =
-      o.kind == "llm" ? model->threshold() : threshold_at_fpr(scores_of(validation), validation_labels, 0.05);
+      o.kind == PredictorKind::kLlm ? model->threshold() : threshold_at_fpr(scores_of(validation), validation_labels, 0.05);
   model->set_threshold(threshold);
   const auto infer_start = std::chrono::steady_clock::now();
   const std::vector<double> test_scores = scores_of(test);
   const double inference_us = seconds_since(infer_start) * 1e6 / static_cast<double>(test.size());
-  if (o.kind != "llm") save_predictor(out, o.kind, config, model->calibration_w(), threshold, sections);
+  if (o.kind != PredictorKind::kLlm) save_predictor(out, o.kind, config, model->calibration_w(), threshold, sections);
 
   double mean_p = 0, mean_q = 0;
   for (double p : test_scores) {
@@ -165,8 +163,8 @@ std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::stri
   mean_p /= static_cast<double>(test.size());
   mean_q /= static_cast<double>(test.size());
   const std::vector<double> ttc_validation = ttc_scores(d, validation, config);
-  json report = {{"kind", o.kind},
-                 {"predictor", o.kind == "llm" ? "" : out},
+  json report = {{"kind", predictor_kind_name(o.kind)},
+                 {"predictor", o.kind == PredictorKind::kLlm ? "" : out},
                  {"details", details},
                  {"rows", {{"train", train.size()}, {"validation", validation.size()}, {"test", test.size()}}},
                  {"fit_seconds", fit_seconds},
@@ -182,7 +180,7 @@ std::string fit_predictor(const Dataset& d, const FitOptions& o, const std::stri
                   {{"time_to_collision",
                     json::parse(metrics_json(ttc_scores(d, test, config), test_labels,
                                              threshold_at_fpr(ttc_validation, validation_labels, 0.05), false))}}}};
-  if (o.kind == "llm") report["llm_fallbacks"] = model->fallbacks();
+  if (o.kind == PredictorKind::kLlm) report["llm_fallbacks"] = model->fallbacks();
   bool states_for_all = true;
   for (size_t r : test) states_for_all = states_for_all && d.state_index[r] >= 0;
   if (oracle_policy && states_for_all) {

@@ -16,7 +16,7 @@
 namespace sarad::safety {
 
 struct FitOptions {
-  std::string kind = "gbdt-lr";  // "gbdt-lr", "neural" or "llm" (evaluates a served model)
+  PredictorKind kind = PredictorKind::kGbdtLr;  // kLlm evaluates a served model
   GbdtLrOptions gbdt;
   NeuralOptions neural;
   int oracle_rollouts = 32;  // 4 leave the oracle coarse (ROC-AUC 0.835 vs 0.942 with 32)

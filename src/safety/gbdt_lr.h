@@ -42,7 +42,7 @@ class GbdtLr : public Predictor {
   static GbdtLr from_sections(const std::string& trees, const std::string& lr, const std::string& xgboost_json,
                               int feature_count);
 
-  std::string kind() const override { return "gbdt-lr"; }
+  PredictorKind kind() const override { return PredictorKind::kGbdtLr; }
   double risk_of_features(const float* x) override;
 
   // XGBoost's own output for the trees alone (margin and node ids), from the

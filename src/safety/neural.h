@@ -35,7 +35,7 @@ class NeuralPredictor : public Predictor {
   static std::unique_ptr<NeuralPredictor> from_section(const std::string& network, const sim::EnvConfig& config);
   std::string section() const;  // the "network" section of its file
 
-  std::string kind() const override { return "neural"; }
+  PredictorKind kind() const override { return PredictorKind::kNeural; }
   double risk_of_features(const float* x) override;
 
  private:

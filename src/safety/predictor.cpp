@@ -44,7 +44,7 @@ class LlmPredictor : public Predictor {
     calibration_w_ = fallback_->calibration_w();
     threshold_ = fallback_->threshold();
   }
-  std::string kind() const override { return "llm"; }
+  PredictorKind kind() const override { return PredictorKind::kLlm; }
   double risk(const Situation& s, int action) override {
     const std::string user = std::string(kCollisionQuestion) + "\n" +
                              collision_query(scene::scene_text(*s.config, *s.state, s.available), action);
@@ -73,24 +73,38 @@ double Predictor::risk(const Situation& s, int action) {
   return risk_of_features(scratch_.data());
 }
 
-void save_predictor(const std::string& path, const std::string& kind, const sim::EnvConfig& config,
+void save_predictor(const std::string& path, PredictorKind kind, const sim::EnvConfig& config,
                     double calibration_w, double threshold, std::map<std::string, std::string> sections) {
   json meta = layout_of(config);
-  meta["kind"] = kind;
+  meta["kind"] = predictor_kind_name(kind);
   meta["calibration_w"] = calibration_w;
   meta["threshold"] = threshold;
   sections["meta"] = meta.dump();
   write_sections(path, kPredictorMagic, sections);
 }
 
-std::string predictor_file_kind(const std::string& path) {
+namespace {
+
+// The kind a predictor file's meta names; throws InputError naming `path`
+// when it is not a file's kind.
+PredictorKind file_kind(const std::string& path, const std::string& text) {
+  const std::optional<PredictorKind> kind = value_of(predictor_kind_names(), text);
+  if (!kind || *kind == PredictorKind::kLlm) throw InputError(path + ": unknown predictor kind '" + text + "'");
+  return *kind;
+}
+
+}  // namespace
+
+PredictorKind predictor_file_kind(const std::string& path) {
   if (!std::filesystem::exists(path)) throw MissingFile(path + ": missing predictor");
   const Sections s = read_sections(path, kPredictorMagic);
+  std::string text;
   try {
-    return json::parse(s.at("meta")).at("kind").get<std::string>();
+    text = json::parse(s.at("meta")).at("kind").get<std::string>();
   } catch (const std::exception& e) {
     throw InputError(path + ": corrupt predictor meta (" + e.what() + ")");
   }
+  return file_kind(path, text);
 }
 
 std::unique_ptr<Predictor> load_predictor(const std::string& path, const sim::EnvConfig& config) {
@@ -105,19 +119,17 @@ std::unique_ptr<Predictor> load_predictor(const std::string& path, const sim::En
       if (meta.value(key, json()) != value)
         throw InputError(path + ": made for " + key + " = " + meta.value(key, json()).dump() + ", this env has " + value.dump());
     }
-    const std::string kind = meta.at("kind").get<std::string>();
+    const PredictorKind kind = file_kind(path, meta.at("kind").get<std::string>());
     const auto section = [&](const char* name) -> const std::string& {
       if (!s.count(name)) throw CorruptData(std::string("no ") + name + " section");
       return s.at(name);
     };
     std::unique_ptr<Predictor> p;
-    if (kind == "gbdt-lr") {
+    if (kind == PredictorKind::kGbdtLr) {
       p = std::make_unique<GbdtLr>(
           GbdtLr::from_sections(section("trees"), section("lr"), section("xgboost.json"), feature_count(config)));
-    } else if (kind == "neural") {
-      p = NeuralPredictor::from_section(section("network"), config);
     } else {
-      throw InputError(path + ": unknown predictor kind '" + kind + "'");
+      p = NeuralPredictor::from_section(section("network"), config);
     }
     p->set_calibration_w(meta.at("calibration_w").get<double>());
     p->set_threshold(meta.at("threshold").get<double>());

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "base/key_table.h"
 #include "safety/features.h"
 #include "sim/highway_env.h"
 
@@ -23,10 +24,24 @@ struct Settings;
 
 namespace sarad::safety {
 
+// The kinds above; kGbdtLr and kNeural are predictor files (fit-predictor).
+enum class PredictorKind { kGbdtLr, kNeural, kLlm };
+inline const Names<PredictorKind>& predictor_kind_names() {
+  static const Names<PredictorKind> names = {{"gbdt-lr", PredictorKind::kGbdtLr}, {"neural", PredictorKind::kNeural}, {"llm", PredictorKind::kLlm}};
+  return names;
+}
+inline const char* predictor_kind_name(PredictorKind kind) { return name_of(predictor_kind_names(), kind); }
+// nlohmann::json writes a PredictorKind by its name (found by
+// argument-dependent lookup).
+template <typename Json>
+void to_json(Json& j, const PredictorKind& kind) {
+  j = predictor_kind_name(kind);
+}
+
 class Predictor {
  public:
   virtual ~Predictor() = default;
-  virtual std::string kind() const = 0;
+  virtual PredictorKind kind() const = 0;
   // P(collision | s, a) on the balanced scale, in [0, 1]. The default
   // computes the features and asks risk_of_features().
   virtual double risk(const Situation& s, int action);
@@ -51,15 +66,15 @@ class Predictor {
 
 // Writes a predictor file: a "meta" section (kind, feature layout,
 // calibration, threshold) and the kind's own sections.
-void save_predictor(const std::string& path, const std::string& kind, const sim::EnvConfig& config,
+void save_predictor(const std::string& path, PredictorKind kind, const sim::EnvConfig& config,
                     double calibration_w, double threshold, std::map<std::string, std::string> sections);
 
 // A predictor file written by fit-predictor. Throws InputError naming the
 // file when it is missing, corrupt, of an unknown kind or of another
 // feature layout than `config`'s.
 std::unique_ptr<Predictor> load_predictor(const std::string& path, const sim::EnvConfig& config);
-// The kind a predictor file holds ("gbdt-lr", "neural"). Throws InputError.
-std::string predictor_file_kind(const std::string& path);
+// The kind a predictor file holds (kGbdtLr or kNeural). Throws InputError.
+PredictorKind predictor_file_kind(const std::string& path);
 // The LLM predictor: asks `settings.predictor_model` (or `model`), falls back
 // to the feature model at `fallback_path`.
 std::unique_ptr<Predictor> make_llm_predictor(const llm::Settings& settings, const std::string& fallback_path,

@@ -10,21 +10,7 @@
 
 namespace sarad::safety {
 
-const char* shield_mode_name(ShieldMode m) {
-  switch (m) {
-    case ShieldMode::kOff: return "off";
-    case ShieldMode::kExpert: return "expert";
-    case ShieldMode::kAll: return "all";
-  }
-  return "?";
-}
-
-ShieldMode parse_shield_mode(const std::string& text) {
-  if (text == "off") return ShieldMode::kOff;
-  if (text == "expert") return ShieldMode::kExpert;
-  if (text == "all") return ShieldMode::kAll;
-  throw InputError("shield: expected \"off\", \"expert\" or \"all\", got \"" + text + "\"");
-}
+const char* shield_mode_name(ShieldMode m) { return name_of(shield_mode_names(), m); }
 
 const char* shield_reason_name(ShieldReason r) {
   switch (r) {
@@ -132,8 +118,8 @@ std::unique_ptr<Shield> make_shield(const ShieldOptions& options, const sim::Env
   } else {
     predictor = load_predictor(options.predictor, config);
     if (predictor->kind() != options.predictor_kind)
-      throw InputError(options.predictor + ": holds a " + predictor->kind() + " predictor; [shield] predictor_kind is " +
-                       options.predictor_kind);
+      throw InputError(options.predictor + ": holds a " + predictor_kind_name(predictor->kind()) +
+                       " predictor; [shield] predictor_kind is " + predictor_kind_name(options.predictor_kind));
   }
   ShieldOptions resolved = options;
   if (options.validated_threshold) resolved.threshold = predictor->threshold();

@@ -24,18 +24,22 @@
 #include <string>
 #include <vector>
 
+#include "base/key_table.h"
 #include "safety/predictor.h"
 
 namespace sarad::safety {
 
 enum class ShieldMode { kOff, kExpert, kAll };
+inline const Names<ShieldMode>& shield_mode_names() {
+  static const Names<ShieldMode> names = {{"off", ShieldMode::kOff}, {"expert", ShieldMode::kExpert}, {"all", ShieldMode::kAll}};
+  return names;
+}
 const char* shield_mode_name(ShieldMode m);
-ShieldMode parse_shield_mode(const std::string& text);  // throws InputError
 
 struct ShieldOptions {
   ShieldMode mode = ShieldMode::kOff;
   std::string predictor;            // predictor file (fit-predictor); "llm" kinds use it as their fallback
-  std::string predictor_kind = "gbdt-lr";  // what the file holds: "gbdt-lr" or "neural" (the experiment fits it)
+  PredictorKind predictor_kind = PredictorKind::kGbdtLr;  // what the file holds: kGbdtLr or kNeural (the experiment fits it)
   bool llm_predictor = false;       // ask the [llm] predictor_model, this file as fallback
   double threshold = 0.5;           // on the balanced scale (or calibrated, below)
   // threshold = "validated" in a config: the predictor file's own threshold
@@ -70,6 +74,46 @@ struct ShieldOptions {
   double risk_reference = 0.1;  // agent risk at and above which the threshold is `threshold`
   int risk_window = 1000;       // proposals the agent's risk averages over (exponentially)
 };
+
+// The options' [shield] keys.
+inline const KeyTable<ShieldOptions>& shield_keys() {
+  using S = ShieldOptions;
+  static const Names<PredictorKind> file_kinds = [] {
+    Names<PredictorKind> names = predictor_kind_names();
+    std::erase_if(names, [](const auto& entry) { return entry.second == PredictorKind::kLlm; });  // not a file's
+    return names;
+  }();
+  static const KeyTable<S> keys = {
+      named_key<S>("mode", [](auto& o) -> auto& { return o.mode; }, shield_mode_names(), "'all'", "which actions it screens: \"off\", \"expert\" or \"all\""),
+      text_key<S>("predictor", [](auto& o) -> auto& { return o.predictor; }, {}, "'models/neural.bin'", "the predictor file (sarad fit-predictor writes one)"),
+      named_key<S>("predictor_kind", [](auto& o) -> auto& { return o.predictor_kind; }, file_kinds, "'neural'", "what the predictor file holds (sarad experiment fits this kind)"),
+      flag_key<S>("llm_predictor", [](auto& o) -> auto& { return o.llm_predictor; }, "ask the [llm] predictor_model, the file as its fallback"),
+      {"threshold", RealKind{Range::kUnit, "validated", "the predictor file's own"},
+       [](const S& o) -> KeyValue {
+         if (o.validated_threshold) return std::string("validated");
+         return o.threshold;
+       },
+       [](S& o, const KeyValue& v) {
+         o.validated_threshold = std::holds_alternative<std::string>(v);
+         if (!o.validated_threshold) o.threshold = std::get<double>(v);
+       },
+       "'validated'", "P(collision) above which an action is replaced, or \"validated\": the predictor file's own (5 % FPR on its validation split)"},
+      real_key<S>("high_risk_threshold", [](auto& o) -> auto& { return o.high_risk_threshold; }, Range::kUnit, "0.95", "above it the fallback is emergency braking"),
+      flag_key<S>("calibrated", [](auto& o) -> auto& { return o.calibrated; }, "compare calibrated probabilities (the dataset's base rate)"),
+      real_key<S>("reaction_time", [](auto& o) -> auto& { return o.reaction_time; }, Range::kAny, "0.8", "RSS: the ego's reaction time [s]"),
+      real_key<S>("ego_brake", [](auto& o) -> auto& { return o.ego_brake; }, Range::kPositive, "4.0", "RSS: the ego's braking [m/s^2]"),
+      real_key<S>("lead_brake", [](auto& o) -> auto& { return o.lead_brake; }, Range::kPositive, "8.0", "RSS: the leader's braking [m/s^2]"),
+      real_key<S>("min_distance", [](auto& o) -> auto& { return o.min_distance; }, Range::kAny, "3.0", "RSS: the added margin [m]"),
+      flag_key<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with penalty_reward"),
+      real_key<S>("penalty_reward", [](auto& o) -> auto& { return o.penalty_reward; }, Range::kAny, "-0.5", "the penalty transition's reward (0: the lowest a real step scores)"),
+      real_key<S>("penalty_share", [](auto& o) -> auto& { return o.penalty_share; }, Range::kUnit, "0.25", "training: share of each batch drawn from the penalty transitions, kept in their own buffer (0: in the replay buffer)"),
+      real_key<S>("threshold_final", [](auto& o) -> auto& { return o.threshold_final; }, Range::kUnit, "0.9",
+                  "training: the threshold anneals to this as the agent's own predicted risk falls below risk_reference; unset: fixed"),
+      real_key<S>("risk_reference", [](auto& o) -> auto& { return o.risk_reference; }, Range::kPositive, "0.2", "annealing: the agent's mean proposal risk at and above which the threshold is `threshold`"),
+      whole_key<S>("risk_window", [](auto& o) -> auto& { return o.risk_window; }, 1, kKeyMaxInt, "500", "annealing: agent proposals its mean risk averages over (exponentially)"),
+  };
+  return keys;
+}
 
 // RSS's minimum safe gap [m] behind a leader.
 double min_safe_distance(double ego_speed, double lead_speed, const ShieldOptions& o);

@@ -1,7 +1,7 @@
 # The training loop, its config, metrics, checkpoints and evaluation. The
 # config reader is torch-free and compiled once (an object library): the
 # trainer and the Python extension (a run's [shield] settings) link it.
-add_library(sarad_train_config OBJECT config.cpp)
+add_library(sarad_train_config OBJECT config.cpp key_toml.cpp)
 target_include_directories(sarad_train_config PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(sarad_train_config PUBLIC sarad_sim sarad_llm PRIVATE nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus)
 if(NOT SARAD_WITH_TORCH)

@@ -1,9 +1,7 @@
 #include "train/config.h"
 
 #include <algorithm>
-#include <cmath>
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -14,429 +12,88 @@
 #include "base/files.h"
 #include "base/suggest.h"
 #include "safety/predictor.h"
+#include "train/key_toml.h"
 
 namespace sarad::train {
 namespace {
 
 using nlohmann::json;
 
-json to_json(const toml::node& node) {
-  if (const auto* t = node.as_table()) {
-    json out = json::object();
-    for (const auto& [key, value] : *t) out[std::string(key.str())] = to_json(value);
-    return out;
-  }
-  if (const auto* a = node.as_array()) {
-    json out = json::array();
-    for (const auto& value : *a) out.push_back(to_json(value));
-    return out;
-  }
-  if (const auto* v = node.as_integer()) return v->get();
-  if (const auto* v = node.as_floating_point()) return v->get();
-  if (const auto* v = node.as_boolean()) return v->get();
-  if (const auto* v = node.as_string()) return v->get();
-  throw InputError("unsupported TOML value (dates are not config values)");
-}
+// The sections' key tables: each module's, declared beside its options
+// struct, and train's own keys around them.
 
-void insert_json(toml::table* table, const std::string& key, const json& value);
-
-toml::array to_toml_array(const json& value) {
-  toml::array out;
-  for (const auto& e : value) {
-    if (e.is_number_integer()) out.push_back(e.get<int64_t>());
-    else if (e.is_number()) out.push_back(e.get<double>());
-    else if (e.is_boolean()) out.push_back(e.get<bool>());
-    else out.push_back(e.get<std::string>());
-  }
-  return out;
-}
-
-void insert_json(toml::table* table, const std::string& key, const json& value) {
-  if (value.is_object()) {
-    toml::table sub;
-    for (const auto& [k, v] : value.items()) insert_json(&sub, k, v);
-    table->insert_or_assign(key, std::move(sub));
-  } else if (value.is_array()) {
-    table->insert_or_assign(key, to_toml_array(value));
-  } else if (value.is_number_integer()) {
-    table->insert_or_assign(key, value.get<int64_t>());
-  } else if (value.is_number()) {
-    table->insert_or_assign(key, value.get<double>());
-  } else if (value.is_boolean()) {
-    table->insert_or_assign(key, value.get<bool>());
-  } else if (value.is_string()) {
-    table->insert_or_assign(key, value.get<std::string>());
-  }
-  // null (e.g. initial_lane_id = None) has no TOML form: the key is omitted
-}
-
-// Typed access to one table's values, naming "source: [table] key" in errors.
-class TableReader {
- public:
-  TableReader(std::string source, std::string table) : source_(std::move(source)), table_(std::move(table)) {}
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(source_ + ": [" + table_ + "] " + key + ": " + what);
-  }
-  double number(const std::string& key, const toml::node& n) const {
-    if (const auto* v = n.as_floating_point()) return v->get();
-    if (const auto* v = n.as_integer()) return static_cast<double>(v->get());
-    fail(key, "expected a number");
-  }
-  double positive(const std::string& key, const toml::node& n) const {
-    const double x = number(key, n);
-    if (!(x > 0) || !std::isfinite(x)) fail(key, "must be > 0, got " + std::to_string(x));
-    return x;
-  }
-  double unit(const std::string& key, const toml::node& n) const {
-    const double x = number(key, n);
-    if (!(x >= 0 && x <= 1)) fail(key, "must be in [0, 1], got " + std::to_string(x));
-    return x;
-  }
-  int64_t integer(const std::string& key, const toml::node& n, int64_t lo, int64_t hi) const {
-    const auto* v = n.as_integer();
-    if (v == nullptr) fail(key, "expected an integer");
-    if (v->get() < lo || v->get() > hi)
-      fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v->get()));
-    return v->get();
-  }
-  bool boolean(const std::string& key, const toml::node& n) const {
-    const auto* v = n.as_boolean();
-    if (v == nullptr) fail(key, "expected true or false");
-    return v->get();
-  }
-  // A string among `allowed` (any string when empty).
-  std::string choice(const std::string& key, const toml::node& n, const std::vector<std::string>& allowed) const {
-    const auto* v = n.as_string();
-    if (v == nullptr) fail(key, allowed.empty() ? "expected a string" : "expected " + quoted(allowed));
-    if (allowed.empty() || std::find(allowed.begin(), allowed.end(), v->get()) != allowed.end()) return v->get();
-    fail(key, "expected " + quoted(allowed) + ", got \"" + v->get() + "\"");
-  }
-  static std::string quoted(const std::vector<std::string>& names) {
-    std::string out;
-    for (size_t i = 0; i < names.size(); ++i)
-      out += std::string(i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + "\"" + names[i] + "\"";
-    return out;
-  }
-
- private:
-  std::string source_, table_;
-};
-
-// One declared key of a config table: its name, how it is read (checked)
-// and written, a valid non-default example (tests) and its one-line doc
-// (the README's tables). Each table below is the one place a key is declared.
-template <typename Section>
-struct Key {
-  std::string name;
-  std::string example;  // TOML value text
-  std::string doc;
-  std::function<void(Section&, const toml::node&, const TableReader&)> read;
-  std::function<void(const Section&, toml::table*)> write;  // an unset optional writes nothing
-};
-
-enum class Range { kAny, kPositive, kUnit };
-
-template <typename Section, typename Field>
-Key<Section> real(std::string name, Field field, Range range, std::string example, std::string doc) {
-  return {name, std::move(example), std::move(doc),
-          [=](Section& s, const toml::node& n, const TableReader& r) {
-            field(s) = range == Range::kUnit ? r.unit(name, n) : range == Range::kPositive ? r.positive(name, n) : r.number(name, n);
-          },
-          [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
-}
-
-template <typename Section, typename Field>
-Key<Section> whole(std::string name, Field field, int64_t lo, int64_t hi, std::string example, std::string doc) {
-  return {name, std::move(example), std::move(doc),
-          [=](Section& s, const toml::node& n, const TableReader& r) {
-            using Value = std::remove_reference_t<decltype(field(s))>;
-            field(s) = static_cast<Value>(r.integer(name, n, lo, hi));
-          },
-          [=](const Section& s, toml::table* t) { t->insert(name, static_cast<int64_t>(field(s))); }};
-}
-
-template <typename Section, typename Field>
-Key<Section> flag(std::string name, Field field, std::string doc) {
-  return {name, "", std::move(doc),  // the example is the default flipped
-          [=](Section& s, const toml::node& n, const TableReader& r) { field(s) = r.boolean(name, n); },
-          [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
-}
-
-template <typename Section, typename Field>
-Key<Section> text(std::string name, Field field, std::vector<std::string> allowed, std::string example, std::string doc) {
-  return {name, std::move(example), std::move(doc),
-          [=](Section& s, const toml::node& n, const TableReader& r) { field(s) = r.choice(name, n, allowed); },
-          [=](const Section& s, toml::table* t) { t->insert(name, field(s)); }};
-}
-
-// A mode: one of `names`, each an enum value's TOML spelling.
-template <typename Section, typename Field, typename Enum>
-Key<Section> named(std::string name, Field field, std::vector<std::pair<std::string, Enum>> names, std::string example,
-                   std::string doc) {
-  std::vector<std::string> allowed;
-  for (const auto& entry : names) allowed.push_back(entry.first);
-  return {name, std::move(example), std::move(doc),
-          [=](Section& s, const toml::node& n, const TableReader& r) {
-            const std::string chosen = r.choice(name, n, allowed);
-            for (const auto& [text, value] : names) {
-              if (text == chosen) field(s) = value;
-            }
-          },
-          [=](const Section& s, toml::table* t) {
-            for (const auto& [text, value] : names) {
-              if (value == field(s)) t->insert(name, text);
-            }
-          }};
-}
-
-// A non-empty list of layer widths.
-template <typename Section, typename Field>
-Key<Section> widths(std::string name, Field field, std::string example, std::string doc) {
-  return {name, std::move(example), std::move(doc),
-          [=](Section& s, const toml::node& n, const TableReader& r) {
-            const auto* arr = n.as_array();
-            if (arr == nullptr || arr->empty()) r.fail(name, "expected a list of layer widths, e.g. [256, 256]");
-            field(s).clear();
-            for (const auto& e : *arr) field(s).push_back(static_cast<int>(r.integer(name, e, 1, 1 << 16)));
-          },
-          [=](const Section& s, toml::table* t) {
-            toml::array arch;
-            for (int w : field(s)) arch.push_back(w);
-            t->insert(name, arch);
-          }};
-}
-
-constexpr int64_t kMaxInt = 1 << 30;
-constexpr int64_t kMaxSteps = int64_t{1} << 40;
-
-const std::vector<Key<AgentConfig>>& agent_keys() {
+const KeyTable<AgentConfig>& agent_keys() {
   using A = AgentConfig;
-  static const std::vector<Key<A>> keys = {
-      real<A>("learning_rate", [](auto& a) -> auto& { return a.dqn.learning_rate; }, Range::kPositive, "5e-4", "Adam's learning rate of the Q-network"),
-      real<A>("gamma", [](auto& a) -> auto& { return a.dqn.gamma; }, Range::kUnit, "0.99", "discount"),
-      real<A>("max_grad_norm", [](auto& a) -> auto& { return a.dqn.max_grad_norm; }, Range::kPositive, "5.0", "gradient-norm clip"),
-      flag<A>("double_q", [](auto& a) -> auto& { return a.dqn.double_q; }, "Double DQN targets"),
-      flag<A>("dueling", [](auto& a) -> auto& { return a.dqn.dueling; }, "a dueling head: Q = V(s) + A(s, a) - mean_a A(s, a)"),
-      whole<A>("n_step", [](auto& a) -> auto& { return a.n_step; }, 1, 10, "3", "n-step targets: rewards summed over n env steps, bootstrapped gamma^n on"),
-      flag<A>("prioritized_replay", [](auto& a) -> auto& { return a.prioritized_replay; }, "draw transitions in proportion to their TD error (Schaul et al.), importance-weighted"),
-      real<A>("priority_alpha", [](auto& a) -> auto& { return a.priority.alpha; }, Range::kUnit, "0.7", "prioritized replay: how much priorities count (0: uniform)"),
-      real<A>("priority_beta0", [](auto& a) -> auto& { return a.priority.beta0; }, Range::kUnit, "0.5", "prioritized replay: importance-weight exponent at the start, annealed to 1"),
-      real<A>("margin_weight", [](auto& a) -> auto& { return a.dqn.margin_weight; }, Range::kAny, "1.0", "DQfD's large-margin loss on expert transitions, this weight (0: off)"),
-      real<A>("risk_shaping", [](auto& a) -> auto& { return a.risk_shaping; }, Range::kAny, "0.5",
-              "potential-based shaping: Phi(s) = -this * min_a P(collision | s, a) by the shield's predictor (0: off)"),
-      real<A>("expert_margin", [](auto& a) -> auto& { return a.dqn.margin; }, Range::kPositive, "0.5", "the margin by which the expert's action must lead the others' Q"),
-      widths<A>("net_arch", [](auto& a) -> auto& { return a.dqn.net_arch; }, "[128, 64]", "hidden layer widths of the Q-network (ReLU)"),
-      whole<A>("buffer_size", [](auto& a) -> auto& { return a.buffer_size; }, 1, kMaxInt, "20000", "replay capacity [transitions]"),
-      whole<A>("learning_starts", [](auto& a) -> auto& { return a.learning_starts; }, 0, kMaxInt, "500", "env steps of exploration only before learning"),
-      whole<A>("batch_size", [](auto& a) -> auto& { return a.batch_size; }, 1, 1 << 16, "64", "transitions per gradient step"),
-      whole<A>("train_freq", [](auto& a) -> auto& { return a.train_freq; }, 1, kMaxInt, "2",
-               "rounds between gradient phases (a round steps each of run.n_envs envs once: SB3's train_freq in steps)"),
-      whole<A>("gradient_steps", [](auto& a) -> auto& { return a.gradient_steps; }, -1, 1024, "-1",
-               "gradient steps per phase (-1: as many as the phase's env steps, train_freq * n_envs)"),
-      whole<A>("target_update_interval", [](auto& a) -> auto& { return a.target_update_interval; }, 1, kMaxInt, "100",
-               "env steps between hard target updates (every max(this / n_envs, 1) rounds)"),
-      real<A>("exploration_fraction", [](auto& a) -> auto& { return a.exploration.fraction; }, Range::kUnit, "0.2", "share of the run over which epsilon decays"),
-      real<A>("exploration_initial_eps", [](auto& a) -> auto& { return a.exploration.initial_eps; }, Range::kUnit, "0.9", "epsilon at the start"),
-      real<A>("exploration_final_eps", [](auto& a) -> auto& { return a.exploration.final_eps; }, Range::kUnit, "0.1", "epsilon after the decay"),
-      {"exploration", "'expert'", "\"random\": epsilon-greedy; \"expert\": with probability epsilon the expert decides",
-       [](A& a, const toml::node& n, const TableReader& r) { a.exploration.expert = r.choice("exploration", n, {"random", "expert"}) == "expert"; },
-       [](const A& a, toml::table* t) { t->insert("exploration", a.exploration.expert ? "expert" : "random"); }},
-      {"expert_final_eps", "0.01", "the expert's share decays to this floor instead (the rest of epsilon stays random); unset: all of epsilon",
-       [](A& a, const toml::node& n, const TableReader& r) { a.exploration.expert_final_eps = r.unit("expert_final_eps", n); },
-       [](const A& a, toml::table* t) {
-         if (a.exploration.expert_final_eps) t->insert("expert_final_eps", *a.exploration.expert_final_eps);
-       }},
-      flag<A>("discriminator", [](auto& a) -> auto& { return a.discriminator; }, "the attention discriminator's imitation reward (needs exploration = \"expert\")"),
-      real<A>("beta", [](auto& a) -> auto& { return a.beta; }, Range::kAny, "0.5", "weight of the imitation reward"),
-      real<A>("eta", [](auto& a) -> auto& { return a.discriminator_options.eta; }, Range::kPositive, "1e-6", "keeps -log(1 - D + eta) finite"),
-      real<A>("discriminator_lr", [](auto& a) -> auto& { return a.discriminator_options.learning_rate; }, Range::kPositive, "3e-4", "Adam's learning rate of the discriminator"),
-  };
+  static const KeyTable<A> keys = joined_keys<A>({
+      nested_keys<A>(rl::dqn_learner_keys(), [](auto& a) -> auto& { return a; }),  // an AgentConfig is a DqnLearnerOptions
+      {
+          real_key<A>("risk_shaping", [](auto& a) -> auto& { return a.risk_shaping; }, Range::kAny, "0.5",
+                      "potential-based shaping: Phi(s) = -this * min_a P(collision | s, a) by the shield's predictor (0: off)"),
+          flag_key<A>("discriminator", [](auto& a) -> auto& { return a.discriminator; }, "the attention discriminator's imitation reward (needs exploration = \"expert\")"),
+          real_key<A>("beta", [](auto& a) -> auto& { return a.beta; }, Range::kAny, "0.5", "weight of the imitation reward"),
+      },
+      nested_keys<A>(imitation::discriminator_keys(), [](auto& a) -> auto& { return a.discriminator_options; }),
+  });
   return keys;
 }
 
-// [algorithm]: the learner's name, and PPO's keys (stable-baselines3's
-// names and defaults, rl/ppo.h).
-const std::vector<Key<AlgorithmConfig>>& algorithm_keys() {
+// [algorithm]: the learner's name, and PPO's keys.
+const KeyTable<AlgorithmConfig>& algorithm_keys() {
   using G = AlgorithmConfig;
-  static const std::vector<Key<G>> keys = {
-      {"name", "'ppo'", "the learner: \"dqn\" (the paper's, configured by [agent]) or \"ppo\" (configured by the keys below)",
-       [](G& g, const toml::node& n, const TableReader& r) {
-         g.name = r.choice("name", n, {"dqn", "ppo"}) == "ppo" ? AlgorithmName::kPpo : AlgorithmName::kDqn;
-       },
-       [](const G& g, toml::table* t) { t->insert("name", algorithm_name(g.name)); }},
-      whole<G>("n_steps", [](auto& g) -> auto& { return g.ppo.n_steps; }, 1, kMaxInt, "128", "PPO: rounds per rollout (env steps per env between updates)"),
-      whole<G>("batch_size", [](auto& g) -> auto& { return g.ppo.batch_size; }, 1, kMaxInt, "32", "PPO: minibatch rows; must divide n_steps * n_envs"),
-      whole<G>("n_epochs", [](auto& g) -> auto& { return g.ppo.n_epochs; }, 1, 1024, "4", "PPO: passes over each rollout"),
-      real<G>("gamma", [](auto& g) -> auto& { return g.ppo.gamma; }, Range::kUnit, "0.9", "PPO: discount"),
-      real<G>("gae_lambda", [](auto& g) -> auto& { return g.ppo.gae_lambda; }, Range::kUnit, "0.9", "PPO: GAE's lambda"),
-      real<G>("clip_range", [](auto& g) -> auto& { return g.ppo.clip_range; }, Range::kPositive, "0.1", "PPO: the probability ratio is clipped to 1 +- this"),
-      {"clip_range_vf", "0.2", "PPO: the value prediction stays within this of the rollout's [reward units]; unset: no value clipping",
-       [](G& g, const toml::node& n, const TableReader& r) { g.ppo.clip_range_vf = r.positive("clip_range_vf", n); },
-       [](const G& g, toml::table* t) {
-         if (g.ppo.clip_range_vf) t->insert("clip_range_vf", *g.ppo.clip_range_vf);
-       }},
-      real<G>("ent_coef", [](auto& g) -> auto& { return g.ppo.ent_coef; }, Range::kAny, "0.01", "PPO: weight of the entropy bonus"),
-      real<G>("vf_coef", [](auto& g) -> auto& { return g.ppo.vf_coef; }, Range::kAny, "1.0", "PPO: weight of the value loss"),
-      real<G>("max_grad_norm", [](auto& g) -> auto& { return g.ppo.max_grad_norm; }, Range::kPositive, "1.0", "PPO: gradient-norm clip"),
-      real<G>("learning_rate", [](auto& g) -> auto& { return g.ppo.learning_rate; }, Range::kPositive, "5e-4", "PPO: Adam's learning rate (at the start with the linear schedule)"),
-      {"learning_rate_schedule", "'linear'", "PPO: \"constant\", or \"linear\": falls to 0 over run.total_timesteps (SB3's progress_remaining)",
-       [](G& g, const toml::node& n, const TableReader& r) {
-         g.ppo.linear_schedule = r.choice("learning_rate_schedule", n, {"constant", "linear"}) == "linear";
-       },
-       [](const G& g, toml::table* t) { t->insert("learning_rate_schedule", g.ppo.linear_schedule ? "linear" : "constant"); }},
-      flag<G>("normalize_advantage", [](auto& g) -> auto& { return g.ppo.normalize_advantage; }, "PPO: advantages normalized per minibatch"),
-      widths<G>("net_arch", [](auto& g) -> auto& { return g.ppo.net_arch; }, "[256, 256]", "PPO: hidden layer widths (tanh) of the policy and of the value network"),
-      flag<G>("shared_network", [](auto& g) -> auto& { return g.ppo.shared_network; }, "PPO: one net_arch trunk under the policy and value heads (false: two networks)"),
-  };
+  static const KeyTable<G> keys = joined_keys<G>({
+      {named_key<G>("name", [](auto& g) -> auto& { return g.name; }, algorithm_names(), "'ppo'",
+                    "the learner: \"dqn\" (the paper's, configured by [agent]) or \"ppo\" (configured by the keys below)")},
+      nested_keys<G>(rl::ppo_keys(), [](auto& g) -> auto& { return g.ppo; }),
+  });
   return keys;
 }
 
-const std::vector<Key<ExpertConfig>>& expert_keys() {
+const KeyTable<ExpertConfig>& expert_keys() {
   using E = ExpertConfig;
-  static const std::vector<Key<E>> keys = {
-      named<E>("kind", [](auto& e) -> auto& { return e.kind; }, std::vector<std::pair<std::string, ExpertKind>>{{"rule", ExpertKind::kRule}, {"llm", ExpertKind::kLlm}}, "'llm'", "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback)"),
-      flag<E>("reask", [](auto& e) -> auto& { return e.reask; }, "LLM: one bounded re-ask after an unusable answer"),
-      real<E>("time_gap", [](auto& e) -> auto& { return e.rule.time_gap; }, Range::kPositive, "2.0", "rule: headway kept to the leader [s]"),
-      real<E>("min_gap", [](auto& e) -> auto& { return e.rule.min_gap; }, Range::kPositive, "12.5", "rule: bumper gap never to go below [m]"),
-      real<E>("ttc_brake", [](auto& e) -> auto& { return e.rule.ttc_brake; }, Range::kPositive, "4.0", "rule: slow down below this time to collision [s]"),
-      real<E>("side_gap_ahead", [](auto& e) -> auto& { return e.rule.side_gap_ahead; }, Range::kPositive, "20.0", "rule: free space needed ahead in the target lane [m]"),
-      real<E>("side_gap_behind", [](auto& e) -> auto& { return e.rule.side_gap_behind; }, Range::kPositive, "12.0", "rule: free space needed behind in the target lane [m]"),
-      real<E>("side_ttc_behind", [](auto& e) -> auto& { return e.rule.side_ttc_behind; }, Range::kPositive, "4.0", "rule: the target lane's follower must not close faster [s]"),
-      real<E>("overtake_gain", [](auto& e) -> auto& { return e.rule.overtake_gain; }, Range::kAny, "2.0", "rule: a side lane must be this much faster to overtake [m/s]"),
-      flag<E>("return_right", [](auto& e) -> auto& { return e.rule.return_right; }, "rule: move back right when that lane is as good"),
-      whole<E>("lookahead_steps", [](auto& e) -> auto& { return e.rule.lookahead_steps; }, 0, 10, "0", "rule: policy steps simulated to check a proposal (0: the rules alone)"),
-      whole<E>("reflect_depth", [](auto& e) -> auto& { return e.rule.reflect_depth; }, 1, 4, "2", "rule: policy steps a reflection searches back from a crash"),
-      whole<E>("reflect_horizon", [](auto& e) -> auto& { return e.rule.reflect_horizon; }, 0, 10, "3", "rule: steps after the crash step that must stay clean"),
-  };
+  static const KeyTable<E> keys = joined_keys<E>({
+      {
+          named_key<E>("kind", [](auto& e) -> auto& { return e.kind; }, Names<ExpertKind>{{"rule", ExpertKind::kRule}, {"llm", ExpertKind::kLlm}}, "'llm'",
+                       "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback)"),
+          flag_key<E>("reask", [](auto& e) -> auto& { return e.reask; }, "LLM: one bounded re-ask after an unusable answer"),
+      },
+      nested_keys<E>(expert::rule_expert_keys(), [](auto& e) -> auto& { return e.rule; }),
+  });
   return keys;
 }
 
-const std::vector<Key<llm::Settings>>& llm_keys() {
-  using L = llm::Settings;
-  static const std::vector<Key<L>> keys = {
-      text<L>("base_url", [](auto& s) -> auto& { return s.base_url; }, {}, "'http://127.0.0.1:8000/v1'", "the server up to /v1"),
-      text<L>("model", [](auto& s) -> auto& { return s.model; }, {}, "'qwen-plus'", "the model name"),
-      text<L>("api_key_env", [](auto& s) -> auto& { return s.api_key_env; }, {}, "'DASHSCOPE_API_KEY'", "the *name* of the variable holding the key; the key is never logged or written (an api_key key is refused)"),
-      real<L>("temperature", [](auto& s) -> auto& { return s.temperature; }, Range::kAny, "0.7", "sampling temperature"),
-      whole<L>("max_tokens", [](auto& s) -> auto& { return s.max_tokens; }, 1, 1 << 20, "256", "tokens per decision's answer"),
-      whole<L>("reflection_max_tokens", [](auto& s) -> auto& { return s.reflection_max_tokens; }, 1, 1 << 20, "512", "tokens per collision reflection"),
-      {"seed", "7", "sampling seed sent with every request; unset: none",
-       [](L& s, const toml::node& n, const TableReader& r) { s.seed = r.integer("seed", n, 0, kMaxSteps); },
-       [](const L& s, toml::table* t) {
-         if (s.seed) t->insert("seed", *s.seed);
-       }},
-      {"extra_body", "{ enable_thinking = false }", "fields merged into every request body",
-       [](L& s, const toml::node& n, const TableReader& r) {
-         if (!n.is_table()) r.fail("extra_body", "expected a table, e.g. extra_body = { enable_thinking = false }");
-         s.extra_body_json = to_json(n).dump();
-       },
-       [](const L& s, toml::table* t) {
-         toml::table extra;
-         const json body = json::parse(s.extra_body_json);  // outlives the loop over its items
-         for (const auto& [k, v] : body.items()) insert_json(&extra, k, v);
-         t->insert("extra_body", std::move(extra));
-       }},
-      real<L>("connect_timeout_s", [](auto& s) -> auto& { return s.connect_timeout_s; }, Range::kPositive, "2.0", "per attempt [s]"),
-      real<L>("read_timeout_s", [](auto& s) -> auto& { return s.read_timeout_s; }, Range::kPositive, "60.0", "per attempt, a decision's deadline [s]"),
-      whole<L>("max_retries", [](auto& s) -> auto& { return s.max_retries; }, 0, 20, "5", "retries of connection errors, timeouts, 5xx/408/409 and throttling 429s"),
-      real<L>("backoff_initial_s", [](auto& s) -> auto& { return s.backoff_initial_s; }, Range::kPositive, "1.0", "first retry delay, doubling with jitter [s]; Retry-After honoured"),
-      real<L>("backoff_max_s", [](auto& s) -> auto& { return s.backoff_max_s; }, Range::kPositive, "16.0", "longest retry delay [s]"),
-      whole<L>("max_in_flight", [](auto& s) -> auto& { return s.max_in_flight; }, 1, 256, "8", "requests at once, each on its own persistent connection"),
-      {"cache", "'read-only'", "SQLite response cache of answers that parsed: \"read-write\", \"read-only\" (a miss is a failure) or \"off\"",
-       [](L& s, const toml::node& n, const TableReader& r) {
-         const std::string mode = r.choice("cache", n, {"read-write", "read-only", "off"});
-         s.cache_mode = mode == "read-write" ? llm::CacheMode::kReadWrite : mode == "read-only" ? llm::CacheMode::kReadOnly : llm::CacheMode::kOff;
-       },
-       [](const L& s, toml::table* t) { t->insert("cache", llm::cache_mode_name(s.cache_mode)); }},
-      text<L>("cache_path", [](auto& s) -> auto& { return s.cache_path; }, {}, "'cache.sqlite'", "the cache file, keyed by SHA-256 of (base_url, endpoint, body)"),
-      flag<L>("decision_log", [](auto& s) -> auto& { return s.decision_log; }, "decisions.jsonl: per decision step, env, action, source, parse mode, fallback reason, re-ask, prompt hash, latency"),
-      text<L>("predictor_model", [](auto& s) -> auto& { return s.predictor_model; }, {}, "'collision-lora'", "the yes/no collision model of the llm predictor"),
-      text<L>("predictor_endpoint", [](auto& s) -> auto& { return s.predictor_endpoint; }, {"chat", "completions"}, "'completions'",
-              "how the llm predictor asks: \"chat\" (system and user messages) or \"completions\" (one prompt ending in \"Answer:\", for pretrained models)"),
-      text<L>("response_format", [](auto& s) -> auto& { return s.response_format; }, {"off", "json_schema", "json_object"}, "'json_schema'",
-              "structured answers, the action an enum of the available ids: \"json_schema\" (OpenAI, vLLM), \"json_object\" (llama-cpp-python); \"off\": free text, parsed"),
-      text<L>("system_role", [](auto& s) -> auto& { return s.system_role; }, {"system", "user"}, "'user'",
-              "\"system\": system messages as they are; \"user\": at the head of the first user message (models without a system role, e.g. Gemma)"),
-  };
-  return keys;
-}
-
-const std::vector<Key<MemoryConfig>>& memory_keys() {
+const KeyTable<MemoryConfig>& memory_keys() {
   using M = MemoryConfig;
-  static const std::vector<Key<M>> keys = {
-      named<M>("retrieval", [](auto& m) -> auto& { return m.retrieval; }, std::vector<std::pair<std::string, Retrieval>>{{"none", Retrieval::kNone}, {"hnsw-mmr", Retrieval::kHnswMmr}}, "'hnsw-mmr'", "\"hnsw-mmr\": retrieve and write; \"none\""),
-      text<M>("memory_path", [](auto& m) -> auto& { return m.memory_path; }, {}, "'runs/shared.sqlite'", "the memory file, shared across runs (relative to the working directory)"),
-      named<M>("embedder", [](auto& m) -> auto& { return m.embedder; }, std::vector<std::pair<std::string, EmbedderKind>>{{"scene", EmbedderKind::kScene}, {"openai", EmbedderKind::kOpenai}}, "'openai'", "\"scene\" (embedded) or \"openai\" (the [llm] server's /embeddings)"),
-      text<M>("embedding_model", [](auto& m) -> auto& { return m.embedding_model; }, {}, "'text-embedding-v3'", "the openai embedder's model"),
-      whole<M>("embedding_dimensions", [](auto& m) -> auto& { return m.embedding_dimensions; }, 1, 1 << 16, "1024", "the openai embedder's dimensions"),
-      whole<M>("embedding_batch", [](auto& m) -> auto& { return m.embedding_batch; }, 1, 2048, "10", "texts per /embeddings request"),
-      whole<M>("k", [](auto& m) -> auto& { return m.retrieval_options.k; }, 0, 64, "4", "entries retrieved per decision"),
-      whole<M>("fetch_k", [](auto& m) -> auto& { return m.retrieval_options.fetch_k; }, 1, 4096, "40", "HNSW candidates MMR selects from (at least k)"),
-      real<M>("lambda", [](auto& m) -> auto& { return m.retrieval_options.lambda; }, Range::kUnit, "0.7", "MMR's trade-off of relevance and diversity"),
-      real<M>("memory_write_prob", [](auto& m) -> auto& { return m.memory_write_prob; }, Range::kUnit, "0.3", "chance a collision-free expert step is kept"),
-      real<M>("memory_override_distance", [](auto& m) -> auto& { return m.memory_override_distance; }, Range::kUnit, "0.05", "rule expert: cosine distance within which a reflection decides"),
-  };
+  static const KeyTable<M> keys = joined_keys<M>({
+      {
+          named_key<M>("retrieval", [](auto& m) -> auto& { return m.retrieval; }, Names<Retrieval>{{"none", Retrieval::kNone}, {"hnsw-mmr", Retrieval::kHnswMmr}}, "'hnsw-mmr'", "\"hnsw-mmr\": retrieve and write; \"none\""),
+          text_key<M>("memory_path", [](auto& m) -> auto& { return m.memory_path; }, {}, "'runs/shared.sqlite'", "the memory file, shared across runs (relative to the working directory)"),
+          named_key<M>("embedder", [](auto& m) -> auto& { return m.embedder; }, Names<EmbedderKind>{{"scene", EmbedderKind::kScene}, {"openai", EmbedderKind::kOpenai}}, "'openai'", "\"scene\" (embedded) or \"openai\" (the [llm] server's /embeddings)"),
+          text_key<M>("embedding_model", [](auto& m) -> auto& { return m.embedding_model; }, {}, "'text-embedding-v3'", "the openai embedder's model"),
+          whole_key<M>("embedding_dimensions", [](auto& m) -> auto& { return m.embedding_dimensions; }, 1, 1 << 16, "1024", "the openai embedder's dimensions"),
+          whole_key<M>("embedding_batch", [](auto& m) -> auto& { return m.embedding_batch; }, 1, 2048, "10", "texts per /embeddings request"),
+      },
+      nested_keys<M>(memory::retrieval_keys(), [](auto& m) -> auto& { return m.retrieval_options; }),
+      {
+          real_key<M>("memory_write_prob", [](auto& m) -> auto& { return m.memory_write_prob; }, Range::kUnit, "0.3", "chance a collision-free expert step is kept"),
+          real_key<M>("memory_override_distance", [](auto& m) -> auto& { return m.memory_override_distance; }, Range::kUnit, "0.05", "rule expert: cosine distance within which a reflection decides"),
+      },
+  });
   return keys;
 }
 
-const std::vector<Key<safety::ShieldOptions>>& shield_keys() {
-  using S = safety::ShieldOptions;
-  static const std::vector<Key<S>> keys = {
-      {"mode", "'all'", "which actions it screens: \"off\", \"expert\" or \"all\"",
-       [](S& o, const toml::node& n, const TableReader& r) {
-         o.mode = safety::parse_shield_mode(r.choice("mode", n, {"off", "expert", "all"}));
-       },
-       [](const S& o, toml::table* t) { t->insert("mode", safety::shield_mode_name(o.mode)); }},
-      text<S>("predictor", [](auto& o) -> auto& { return o.predictor; }, {}, "'models/neural.bin'", "the predictor file (sarad fit-predictor writes one)"),
-      text<S>("predictor_kind", [](auto& o) -> auto& { return o.predictor_kind; }, {"gbdt-lr", "neural"}, "'neural'", "what the predictor file holds (sarad experiment fits this kind)"),
-      flag<S>("llm_predictor", [](auto& o) -> auto& { return o.llm_predictor; }, "ask the [llm] predictor_model, the file as its fallback"),
-      {"threshold", "'validated'", "P(collision) above which an action is replaced, or \"validated\": the predictor file's own (5 % FPR on its validation split)",
-       [](S& o, const toml::node& n, const TableReader& r) {
-         const auto* v = n.as_string();
-         if (v != nullptr && v->get() != "validated")
-           r.fail("threshold", "expected a number in [0, 1] or \"validated\" (the predictor file's own)");
-         o.validated_threshold = v != nullptr;
-         if (v == nullptr) o.threshold = r.unit("threshold", n);
-       },
-       [](const S& o, toml::table* t) {
-         if (o.validated_threshold) {
-           t->insert("threshold", "validated");
-         } else {
-           t->insert("threshold", o.threshold);
-         }
-       }},
-      real<S>("high_risk_threshold", [](auto& o) -> auto& { return o.high_risk_threshold; }, Range::kUnit, "0.95", "above it the fallback is emergency braking"),
-      flag<S>("calibrated", [](auto& o) -> auto& { return o.calibrated; }, "compare calibrated probabilities (the dataset's base rate)"),
-      real<S>("reaction_time", [](auto& o) -> auto& { return o.reaction_time; }, Range::kAny, "0.8", "RSS: the ego's reaction time [s]"),
-      real<S>("ego_brake", [](auto& o) -> auto& { return o.ego_brake; }, Range::kPositive, "4.0", "RSS: the ego's braking [m/s^2]"),
-      real<S>("lead_brake", [](auto& o) -> auto& { return o.lead_brake; }, Range::kPositive, "8.0", "RSS: the leader's braking [m/s^2]"),
-      real<S>("min_distance", [](auto& o) -> auto& { return o.min_distance; }, Range::kAny, "3.0", "RSS: the added margin [m]"),
-      flag<S>("penalize_proposals", [](auto& o) -> auto& { return o.penalize_proposals; }, "training: a replaced proposal also enters the replay buffer as a terminal transition with penalty_reward"),
-      real<S>("penalty_reward", [](auto& o) -> auto& { return o.penalty_reward; }, Range::kAny, "-0.5", "the penalty transition's reward (0: the lowest a real step scores)"),
-      real<S>("penalty_share", [](auto& o) -> auto& { return o.penalty_share; }, Range::kUnit, "0.25", "training: share of each batch drawn from the penalty transitions, kept in their own buffer (0: in the replay buffer)"),
-      {"threshold_final", "0.9", "training: the threshold anneals to this as the agent's own predicted risk falls below risk_reference; unset: fixed",
-       [](S& o, const toml::node& n, const TableReader& r) { o.threshold_final = r.unit("threshold_final", n); },
-       [](const S& o, toml::table* t) {
-         if (o.threshold_final) t->insert("threshold_final", *o.threshold_final);
-       }},
-      real<S>("risk_reference", [](auto& o) -> auto& { return o.risk_reference; }, Range::kPositive, "0.2", "annealing: the agent's mean proposal risk at and above which the threshold is `threshold`"),
-      whole<S>("risk_window", [](auto& o) -> auto& { return o.risk_window; }, 1, kMaxInt, "500", "annealing: agent proposals its mean risk averages over (exponentially)"),
-  };
-  return keys;
-}
-
-const std::vector<Key<RunConfig>>& run_keys() {
+// [run]: a resume may change how long it runs and what it writes.
+const KeyTable<RunConfig>& run_keys() {
   using R = RunConfig;
-  static const std::vector<Key<R>> keys = {
-      whole<R>("total_timesteps", [](auto& r) -> auto& { return r.total_timesteps; }, 1, kMaxSteps, "40000", "env steps of the run"),
-      whole<R>("seed", [](auto& r) -> auto& { return r.seed; }, 0, kMaxSteps, "3", "the run's seed (env i starts from seed + i)"),
-      whole<R>("checkpoint_interval", [](auto& r) -> auto& { return r.checkpoint_interval; }, 1, kMaxSteps, "5000", "env steps between checkpoints"),
-      whole<R>("log_interval", [](auto& r) -> auto& { return r.log_interval; }, 1, kMaxSteps, "1000", "env steps between plain progress lines in train.log"),
-      whole<R>("torch_threads", [](auto& r) -> auto& { return r.torch_threads; }, 1, 64, "2", "LibTorch intra-op threads per learner"),
-      whole<R>("learner_threads", [](auto& r) -> auto& { return r.learner_threads; }, 1, 2, "1", "with the discriminator: train it beside the Q-network (1: in turn)"),
-      whole<R>("summary_window", [](auto& r) -> auto& { return r.summary_window; }, 1, kMaxSteps, "40000", "the \"last N steps\" of summary.json (half the run when shorter)"),
-      whole<R>("n_envs", [](auto& r) -> auto& { return r.n_envs; }, 1, 256, "4", "envs stepped in lockstep; their expert calls go out together"),
-      whole<R>("env_threads", [](auto& r) -> auto& { return r.env_threads; }, 1, 64, "2", "threads stepping the envs (the results do not depend on it)"),
+  static const KeyTable<R> keys = {
+      resumable(whole_key<R>("total_timesteps", [](auto& r) -> auto& { return r.total_timesteps; }, 1, kKeyMaxSteps, "40000", "env steps of the run")),
+      whole_key<R>("seed", [](auto& r) -> auto& { return r.seed; }, 0, kKeyMaxSteps, "3", "the run's seed (env i starts from seed + i)"),
+      resumable(whole_key<R>("checkpoint_interval", [](auto& r) -> auto& { return r.checkpoint_interval; }, 1, kKeyMaxSteps, "5000", "env steps between checkpoints")),
+      resumable(whole_key<R>("log_interval", [](auto& r) -> auto& { return r.log_interval; }, 1, kKeyMaxSteps, "1000", "env steps between plain progress lines in train.log")),
+      whole_key<R>("torch_threads", [](auto& r) -> auto& { return r.torch_threads; }, 1, 64, "2", "LibTorch intra-op threads per learner"),
+      whole_key<R>("learner_threads", [](auto& r) -> auto& { return r.learner_threads; }, 1, 2, "1", "with the discriminator: train it beside the Q-network (1: in turn)"),
+      resumable(whole_key<R>("summary_window", [](auto& r) -> auto& { return r.summary_window; }, 1, kKeyMaxSteps, "40000", "the \"last N steps\" of summary.json (half the run when shorter)")),
+      whole_key<R>("n_envs", [](auto& r) -> auto& { return r.n_envs; }, 1, 256, "4", "envs stepped in lockstep; their expert calls go out together"),
+      resumable(whole_key<R>("env_threads", [](auto& r) -> auto& { return r.env_threads; }, 1, 64, "2", "threads stepping the envs (the results do not depend on it)")),
   };
   return keys;
 }
@@ -446,39 +103,6 @@ const std::map<std::string, std::string>& refused_llm_keys() {
   static const std::map<std::string, std::string> refused = {
       {"api_key", "keys never go into config files: export the key and name the variable with api_key_env"}};
   return refused;
-}
-
-// Reads `t` into `section` by its key table; an unknown key is named with
-// the closest declared one.
-template <typename Section>
-void read_table(const toml::table& t, const TableReader& r, const std::vector<Key<Section>>& keys, Section* section,
-                const std::map<std::string, std::string>& refused = {}) {
-  std::vector<std::string> names;
-  for (const Key<Section>& k : keys) names.push_back(k.name);
-  for (const auto& [key, value] : t) {
-    const std::string name(key.str());
-    if (refused.count(name)) r.fail(name, refused.at(name));
-    const auto it = std::find_if(keys.begin(), keys.end(), [&](const Key<Section>& k) { return k.name == name; });
-    if (it == keys.end()) r.fail(name, "unknown key" + did_you_mean(name, names));
-    it->read(*section, value, r);
-  }
-}
-
-template <typename Section>
-toml::table write_table(const Section& section, const std::vector<Key<Section>>& keys) {
-  toml::table t;
-  for (const Key<Section>& k : keys) k.write(section, &t);
-  return t;
-}
-
-// A TOML value as a config file would spell it after `key = ` (tables inline).
-std::string toml_text(const toml::node& n) {
-  toml::table holder{{"v", n}};
-  if (toml::table* t = holder["v"].as_table()) t->is_inline(true);
-  std::ostringstream out;
-  out << toml::toml_formatter(holder, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision);
-  const std::string line = out.str();
-  return line.substr(line.find(" = ") + 3);
 }
 
 // The leaves of `t` by their dotted names (arrays are leaves), in order.
@@ -503,8 +127,9 @@ bool same_value(const toml::node& a, const toml::node& b) {
   });
 }
 
+
 template <typename Section>
-void describe(const std::string& table, const std::vector<Key<Section>>& keys, std::vector<ConfigKeyInfo>* out) {
+void describe(const std::string& table, const KeyTable<Section>& keys, std::vector<ConfigKeyInfo>* out) {
   const toml::table defaults = write_table(Section{}, keys);
   for (const Key<Section>& k : keys) {
     ConfigKeyInfo info;
@@ -513,6 +138,7 @@ void describe(const std::string& table, const std::vector<Key<Section>>& keys, s
     info.default_toml = defaults.contains(k.name) ? toml_text(*defaults.get(k.name)) : "";
     info.example_toml = k.example.empty() ? (info.default_toml == "true" ? "false" : "true") : k.example;
     info.doc = k.doc;
+    info.resume_may_change = k.resume_may_change;
     out->push_back(std::move(info));
   }
 }
@@ -592,7 +218,7 @@ void check_algorithm(const toml::table& root, const TrainConfig& c, const std::s
 // ([algorithm] first when `root` names "ppo": its keys are PPO's).
 std::string table_of_bare_key(const toml::table& root, const std::string& key) {
   const auto* name = root["algorithm"]["name"].as_string();
-  const bool ppo = name != nullptr && name->get() == "ppo";
+  const bool ppo = name != nullptr && value_of(algorithm_names(), name->get()) == AlgorithmName::kPpo;
   for (const ConfigKeyInfo& k : config_keys()) {
     if (k.key == key && ppo && k.table == "algorithm") return k.table;
   }
@@ -638,9 +264,9 @@ const std::vector<ConfigKeyInfo>& config_keys() {
     describe("agent", agent_keys(), &out);
     describe("expert", expert_keys(), &out);
     describe("run", run_keys(), &out);
-    describe("shield", shield_keys(), &out);
+    describe("shield", safety::shield_keys(), &out);
     describe("memory", memory_keys(), &out);
-    describe("llm", llm_keys(), &out);
+    describe("llm", llm::settings_keys(), &out);
     describe("algorithm", algorithm_keys(), &out);
     return out;
   }();
@@ -691,8 +317,8 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (const auto* t = root["agent"].as_table()) read_table(*t, TableReader(source, "agent"), agent_keys(), &c.agent);
   if (const auto* t = root["expert"].as_table()) read_table(*t, TableReader(source, "expert"), expert_keys(), &c.expert);
   if (const auto* t = root["run"].as_table()) read_table(*t, TableReader(source, "run"), run_keys(), &c.run);
-  if (const auto* t = root["llm"].as_table()) read_table(*t, TableReader(source, "llm"), llm_keys(), &c.llm, refused_llm_keys());
-  if (const auto* t = root["shield"].as_table()) read_table(*t, TableReader(source, "shield"), shield_keys(), &c.shield);
+  if (const auto* t = root["llm"].as_table()) read_table(*t, TableReader(source, "llm"), llm::settings_keys(), &c.llm, refused_llm_keys());
+  if (const auto* t = root["shield"].as_table()) read_table(*t, TableReader(source, "shield"), safety::shield_keys(), &c.shield);
   if (const auto* t = root["memory"].as_table()) read_table(*t, TableReader(source, "memory"), memory_keys(), &c.memory);
   if (c.memory.retrieval_options.fetch_k < c.memory.retrieval_options.k) TableReader(source, "memory").fail("fetch_k", "must be at least k");
   if (c.memory.enabled() && c.memory.embedder == EmbedderKind::kOpenai && c.llm.model.empty())
@@ -772,7 +398,7 @@ llm::Settings load_llm_settings(const std::string& path, const std::vector<std::
     if (key.str() != "llm") throw InputError(path + ": [" + std::string(key.str()) + "]: an LLM config holds only [llm]");
   }
   llm::Settings s;
-  read_table(*table, TableReader(path, "llm"), llm_keys(), &s, refused_llm_keys());
+  read_table(*table, TableReader(path, "llm"), llm::settings_keys(), &s, refused_llm_keys());
   if (s.model.empty()) throw InputError(path + ": [llm] model: not set");
   return s;
 }
@@ -806,22 +432,21 @@ std::string variant_of(const std::string& config_path) {
 VariantName variant_name(const std::string& variant, const TrainConfig& config) {
   if (variant != "sarad-dlh" || config.shield.mode == safety::ShieldMode::kOff || config.shield.llm_predictor)
     return {variant, ""};
-  const bool neural = config.shield.predictor_kind == "neural";
+  const bool neural = config.shield.predictor_kind == safety::PredictorKind::kNeural;
   const std::string name = neural ? "sarad-dnh" : "sarad-dgh";
-  return {name, "sarad-dlh without an LLM predictor: the " + std::string(neural ? "neural" : "gbdt-lr") +
+  return {name, "sarad-dlh without an LLM predictor: the " + std::string(safety::predictor_kind_name(config.shield.predictor_kind)) +
                     " predictor screens, so the run is " + name +
                     " (--llm FILE naming a predictor_model asks the LLM predictor)"};
 }
 
 const std::vector<std::string>& keys_resume_may_change() {
-  // the budget, the output and logging, and where and how patiently the LLM
-  // server is reached (a local server restarted on another port): nothing the
-  // agent learns from (the model and every sampling key stay fixed)
-  static const std::vector<std::string> keys = {
-      "run.total_timesteps", "run.checkpoint_interval", "run.log_interval", "run.summary_window", "run.env_threads",
-      "llm.decision_log",
-      "llm.base_url",        "llm.api_key_env",         "llm.connect_timeout_s", "llm.read_timeout_s", "llm.max_retries",
-      "llm.backoff_initial_s", "llm.backoff_max_s",     "llm.max_in_flight"};
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> out;
+    for (const ConfigKeyInfo& k : config_keys()) {
+      if (k.resume_may_change) out.push_back(k.table + "." + k.key);
+    }
+    return out;
+  }();
   return keys;
 }
 
@@ -856,10 +481,10 @@ std::string to_toml(const TrainConfig& c) {
   toml::table root{{"env", env},
                    {"expert", write_table(c.expert, expert_keys())},
                    {"memory", write_table(c.memory, memory_keys())},
-                   {"shield", write_table(c.shield, shield_keys())},
+                   {"shield", write_table(c.shield, safety::shield_keys())},
                    {"run", write_table(c.run, run_keys())}};
   if (c.expert.kind == ExpertKind::kLlm || c.shield.llm_predictor || c.memory.embedder == EmbedderKind::kOpenai)
-    root.insert("llm", write_table(c.llm, llm_keys()));
+    root.insert("llm", write_table(c.llm, llm::settings_keys()));
   // the learner's own table: [agent] for DQN (so its file reads as before PPO), [algorithm] for PPO
   if (c.algorithm.name == AlgorithmName::kPpo) {
     root.insert("algorithm", write_table(c.algorithm, algorithm_keys()));

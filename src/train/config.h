@@ -29,6 +29,7 @@
 
 #include <optional>
 
+#include "base/key_table.h"
 #include "expert/rule_expert.h"
 #include "imitation/discriminator.h"
 #include "llm/settings.h"
@@ -56,7 +57,11 @@ struct AgentConfig : rl::DqnLearnerOptions {
 };
 
 enum class AlgorithmName { kDqn, kPpo };
-constexpr const char* algorithm_name(AlgorithmName a) { return a == AlgorithmName::kPpo ? "ppo" : "dqn"; }
+inline const Names<AlgorithmName>& algorithm_names() {
+  static const Names<AlgorithmName> names = {{"dqn", AlgorithmName::kDqn}, {"ppo", AlgorithmName::kPpo}};
+  return names;
+}
+inline const char* algorithm_name(AlgorithmName a) { return name_of(algorithm_names(), a); }
 
 // [algorithm]: which learner trains (rl/algorithm.h), and PPO's options.
 struct AlgorithmConfig {
@@ -184,11 +189,12 @@ VariantName variant_name(const std::string& variant, const TrainConfig& config);
 // a new budget).
 void check_total_timesteps(const TrainConfig& config, const std::string& source);
 
-// The keys a resumed run may change: how long it runs and what it writes
-// (checkpoints, the log, summary.json's window, the decision log), never
-// what it learns from: run.total_timesteps, run.checkpoint_interval,
-// run.log_interval, run.summary_window, run.env_threads and
-// llm.decision_log.
+// The keys a resumed run may change (their tables mark them): how long it
+// runs and what it writes (checkpoints, the log, summary.json's window, the
+// decision log) and how the LLM server is reached, never what it learns
+// from: run.total_timesteps, run.checkpoint_interval, run.log_interval,
+// run.summary_window, run.env_threads, llm.base_url, llm.api_key_env, the
+// connection's timeouts, retries and concurrency, and llm.decision_log.
 const std::vector<std::string>& keys_resume_may_change();
 // The keys in which config `now` differs from config `before` (both TOML
 // texts of to_toml), each as "table.key (old -> new)", but for
@@ -198,13 +204,14 @@ std::vector<std::string> changed_config_keys(const std::string& before, const st
 // Every key of [agent], [expert], [run], [shield], [memory], [llm] and
 // [algorithm], in that order (a bare --set key goes to the first table
 // declaring it; to [algorithm] first when the config names "ppo"). Each
-// is declared once, in config.cpp's key tables, which also parse, check and
-// write it.
+// is declared once, in the key table beside its options struct
+// (base/key_table.h), which config.cpp assembles, reads, checks and writes.
 struct ConfigKeyInfo {
   std::string table, key;
   std::string default_toml;  // TOML value text; "" when unset by default
   std::string example_toml;  // a valid value other than the default
   std::string doc;           // one line
+  bool resume_may_change = false;  // keys_resume_may_change() holds it
 };
 const std::vector<ConfigKeyInfo>& config_keys();
 // The README's configuration tables: per table | key | default | meaning |.

@@ -198,7 +198,7 @@ TEST_F(LlmExpertTest, ReflectsOnTheDecisiveFrame) {
 // The LLM expert asking the loopback server with a given [llm] response_format.
 class StructuredOutputTest : public ::testing::Test {
  protected:
-  LlmExpert& expert_with(const std::string& format) {
+  LlmExpert& expert_with(llm::ResponseFormat format) {
     llm::Settings settings = settings_for(server_);
     settings.response_format = format;
     client_ = std::make_unique<llm::Client>(settings);
@@ -214,7 +214,7 @@ class StructuredOutputTest : public ::testing::Test {
 };
 
 TEST_F(StructuredOutputTest, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAnswer) {
-  LlmExpert& expert = expert_with("json_schema");
+  LlmExpert& expert = expert_with(llm::ResponseFormat::kJsonSchema);
   const DecisionContext context = left_lane_context(&env_);
   server_.script({answer(R"({"action": 4, "reason": "the leader is close"})"), answer(R"({"action": 0, "reason": "x"})")});
   const Decision d = expert.decide(context);
@@ -232,7 +232,7 @@ TEST_F(StructuredOutputTest, AsksForTheAvailableIdsAsAnEnumAndReadsTheJsonAnswer
 }
 
 TEST_F(StructuredOutputTest, JsonObjectSendsLlamaCppPythonsForm) {
-  LlmExpert& expert = expert_with("json_object");
+  LlmExpert& expert = expert_with(llm::ResponseFormat::kJsonObject);
   server_.script({answer(R"({"action": 1, "reason": "keep"})")});
   EXPECT_EQ(expert.decide(left_lane_context(&env_)).parse_mode, "json");
   const nlohmann::json format = first_request()["response_format"];
@@ -241,7 +241,7 @@ TEST_F(StructuredOutputTest, JsonObjectSendsLlamaCppPythonsForm) {
 }
 
 TEST_F(StructuredOutputTest, OffSendsNoResponseFormat) {
-  expert_with("off").decide(left_lane_context(&env_));
+  expert_with(llm::ResponseFormat::kOff).decide(left_lane_context(&env_));
   EXPECT_FALSE(first_request().contains("response_format"));
 }
 

@@ -80,7 +80,7 @@ TEST(LlmClient, SystemRoleUserPutsTheSystemTextAtTheHeadOfTheFirstUserMessage) {
   StubServer server;
   server.script({{200, chat_reply("1"), "", 0, false}, {200, chat_reply("2"), "", 0, false}});
   Settings s = settings_for(server);
-  s.system_role = "user";
+  s.system_role = SystemRole::kUser;
   Client client(s);
   client.chat({{{"system", "be brief"}, {"user", "hello"}, {"assistant", "hi"}, {"user", "again"}}, 8, 0});
   client.chat({{{"system", "only a system message"}}, 8, 0});

@@ -276,7 +276,7 @@ TEST(ExperimentPredictorCache, KeysOnEveryOptionOfTheCollectionAndTheFit) {
   safety::FitOptions other_c = fit;
   other_c.gbdt.lr_c *= 2;
   safety::FitOptions neural = fit;
-  neural.kind = "neural";
+  neural.kind = safety::PredictorKind::kNeural;
   for (const safety::FitOptions& f : {more_trees, other_c, neural}) {
     const PredictorCacheEntry e = predictor_cache_entry("c", env, collect, f);
     EXPECT_EQ(e.dataset_dir, base.dataset_dir);

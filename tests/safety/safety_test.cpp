@@ -207,8 +207,8 @@ TEST_F(SafetyTest, ThePredictorKindComesFromTheConfigAndIsChecked) {
   ShieldOptions o;
   o.mode = ShieldMode::kAll;
   o.predictor = model_path();
-  EXPECT_EQ(predictor_file_kind(model_path()), "gbdt-lr");
-  o.predictor_kind = "neural";
+  EXPECT_EQ(predictor_file_kind(model_path()), PredictorKind::kGbdtLr);
+  o.predictor_kind = PredictorKind::kNeural;
   try {
     make_shield(o, sim::make_preset("sarad"), nullptr);
     FAIL() << "a gbdt-lr file served as a neural predictor";
@@ -293,7 +293,7 @@ TEST_F(SafetyTest, TheLlmPredictorAsksAPretrainedModelThroughCompletions) {
   s.base_url = server.base_url();
   s.model = "chat";
   s.predictor_model = "collision";
-  s.predictor_endpoint = "completions";
+  s.predictor_endpoint = llm::PredictorEndpoint::kCompletions;
   s.cache_mode = llm::CacheMode::kOff;
   const auto predictor = make_llm_predictor(s, model_path(), sim::make_preset("sarad"));
   const Scenes scene(R"({"ego": {"x": 200, "lane": 1, "speed": 30}, "others": [{"x": 212, "lane": 1, "speed": 20}]})");

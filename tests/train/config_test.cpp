@@ -13,6 +13,7 @@
 #include "base/files.h"
 #include "test_util.h"
 #include "train/config.h"
+#include "train/key_toml.h"
 
 namespace sarad::train {
 namespace {
@@ -326,7 +327,7 @@ TEST(TrainConfigTest, SaradDlhWithoutAnLlmPredictorIsNamedByItsPredictor) {
   EXPECT_EQ(variant_name("sarad-dlh", online).name, "sarad-dlh");
   EXPECT_EQ(variant_name("sarad-dlh", online).note, "");
   TrainConfig gbdt = dlh;
-  gbdt.shield.predictor_kind = "gbdt-lr";
+  gbdt.shield.predictor_kind = safety::PredictorKind::kGbdtLr;
   EXPECT_EQ(variant_name("sarad-dlh", gbdt).name, "sarad-dgh");
   EXPECT_EQ(variant_name("sarad-dgh", load_train_config(std::string(SARAD_SOURCE) + "/configs/sarad-dgh.toml", {})).name, "sarad-dgh");
   EXPECT_EQ(variant_name("dqn", parse("")).note, "");
@@ -373,6 +374,38 @@ TEST(TrainConfigTest, LlmTableIsReadCheckedAndRoundTrips) {
   EXPECT_NE(error_of("[llm]\nmodle = \"m\"\n").find("did you mean"), std::string::npos);
   EXPECT_NE(error_of("[run]\nn_envs = 0\n").find("n_envs"), std::string::npos);
 }
+
+
+// Defaults are declared once, in the options headers: an empty config holds,
+// key by key, the value of its module's default-constructed options struct,
+// and config_keys() (the docs' tables) gives that value. A default repeated
+// elsewhere (a member initializer in config.h, a value set while parsing)
+// shows here.
+TEST(TrainConfigTest, EveryDefaultIsItsOptionsStructsOwn) {
+  const TrainConfig parsed = parse("");
+  const auto documented = [](const std::string& table, const std::string& key) {
+    for (const ConfigKeyInfo& k : config_keys()) {
+      if (k.table == table && k.key == key) return k.default_toml;
+    }
+    return std::string("(not a key)");
+  };
+  const auto check = [&](const std::string& table, const auto& keys, const auto& in_config, const auto& fresh) {
+    const toml::table written = write_table(fresh, keys);
+    for (const auto& k : keys) {
+      EXPECT_TRUE(k.get(in_config) == k.get(fresh)) << table << "." << k.name << ": the config's default is not the struct's";
+      const toml::node* value = written.get(k.name);
+      EXPECT_EQ(documented(table, k.name), value ? toml_text(*value) : "") << table << "." << k.name;
+    }
+  };
+  check("agent", rl::dqn_learner_keys(), static_cast<const rl::DqnLearnerOptions&>(parsed.agent), rl::DqnLearnerOptions{});
+  check("agent", imitation::discriminator_keys(), parsed.agent.discriminator_options, imitation::DiscriminatorOptions{});
+  check("algorithm", rl::ppo_keys(), parsed.algorithm.ppo, rl::PpoOptions{});
+  check("expert", expert::rule_expert_keys(), parsed.expert.rule, expert::RuleExpertOptions{});
+  check("memory", memory::retrieval_keys(), parsed.memory.retrieval_options, memory::RetrievalOptions{});
+  check("shield", safety::shield_keys(), parsed.shield, safety::ShieldOptions{});
+  check("llm", llm::settings_keys(), parsed.llm, llm::Settings{});
+}
+
 
 }  // namespace
 }  // namespace sarad::train
