@@ -8,7 +8,7 @@
 namespace sarad::python {
 
 void bind_expert(py::module_& m) {
-  m.attr("RULE_EXPERT_LOOKAHEAD") = expert::RuleExpertOptions{}.lookahead_steps;
+  m.attr("RULE_EXPERT_LOOKAHEAD") = expert::RuleExpertOptions{}.lookahead_steps;  // the default, declared once
   // The rule expert as the library's one policy concept (policy/policy.h).
   py::class_<expert::ExpertPolicy>(m, "RuleExpert", "The embedded rule expert (expert/rule_expert.h) as a policy.")
       .def(py::init([](int lookahead) {

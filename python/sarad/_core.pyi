@@ -39,7 +39,7 @@ class VectorEnv:
         self, actions: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict]: ...
 
-RULE_EXPERT_LOOKAHEAD: int
+RULE_EXPERT_LOOKAHEAD: int  # RuleExpert's default lookahead (expert/rule_expert.h)
 
 class RuleExpert:
     """The embedded rule expert."""
