@@ -71,6 +71,7 @@ nav:
       - "Report: the SARAD+ ablation": results/sarad-plus-160k/report.md
       - "Report: the first ablation": results/sarad-plus-160k/first-ablation/report.md
       - "Report: PPO, 2M steps": results/ppo-2m/report.md
+      - "Report: PPO and sarad-plus, 500k steps": results/ppo-vs-plus-500k/report.md
   - Reference:
       - CLI: reference/cli.md
       - Python API: reference/python-api.md

@@ -30,11 +30,11 @@ struct Fixture {
     const safety::Dataset d = safety::collect(config, o, mixed_policy());
     const std::string dir = std::filesystem::temp_directory_path() / "sarad-safety-bench";
     std::filesystem::create_directories(dir);
-    for (const char* kind : {"gbdt-lr", "neural"}) {
+    for (const safety::PredictorKind kind : {safety::PredictorKind::kGbdtLr, safety::PredictorKind::kNeural}) {
       safety::FitOptions fit;
       fit.kind = kind;
       fit.neural.epochs = 3;
-      const std::string path = dir + "/" + kind + ".bin";
+      const std::string path = dir + "/" + safety::predictor_kind_name(kind) + ".bin";
       safety::fit_predictor(d, fit, path, {});
       models.push_back(safety::load_predictor(path, config));
     }

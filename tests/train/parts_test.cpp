@@ -13,6 +13,7 @@
 #include "test_util.h"
 #include "train/config.h"
 #include "train/part.h"
+#include "train/policy_registry.h"
 #include "train/run_directory.h"
 #include "train/trainer_loop.h"
 
@@ -29,8 +30,12 @@ class TrainerPartsTest : public ::testing::TestWithParam<const char*> {
     safety::CollectOptions o;
     o.per_class = 300;
     o.seed = 5;
-    const safety::Dataset d = safety::collect(sim::make_preset("sarad"), o, safety::builtin_policy("mixed"));
-    safety::fit_predictor(d, safety::FitOptions{}, predictor_path(), safety::builtin_policy("mixed"));
+    PolicyOptions mixed;  // the collision dataset's behaviour, from the registry
+    mixed.policy = "mixed";
+    sim::EnvConfig unused;
+    const policy::Factory behaviour = policy_factory(mixed, &unused);
+    const safety::Dataset d = safety::collect(sim::make_preset("sarad"), o, behaviour);
+    safety::fit_predictor(d, safety::FitOptions{}, predictor_path(), behaviour);
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::string predictor_path() { return dir_->path() + "/gbdt-lr.bin"; }
@@ -45,7 +50,7 @@ class TrainerPartsTest : public ::testing::TestWithParam<const char*> {
     }
     // every DQN-side part: the expert, its memory and reflections, the
     // discriminator, the shield with penalties and an annealed threshold, risk shaping
-    for (const std::string& s : {"run.n_envs=2", "shield.predictor=\"" + predictor_path() + "\"",
+    for (const std::string& s : std::vector<std::string>{"run.n_envs=2", "shield.predictor=\"" + predictor_path() + "\"",
                                  "shield.penalize_proposals=true", "shield.threshold_final=0.9", "agent.risk_shaping=0.5",
                                  "agent.learning_starts=50", "memory.memory_path=\"" + dir_->path() + "/" + name +
                                      ".sqlite\""})
