@@ -16,9 +16,14 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")
       ->capture_default_str();
   cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");
-  cmd->add_option("--shield", o->shield, "off, or all: the safety shield screens every action")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, train::ShieldUse>{{"off", train::ShieldUse::kOff},
-                                                                                {"all", train::ShieldUse::kAll}}))
+  cmd->add_option_function<std::string>(
+         "--shield",
+         [o](const std::string& v) {
+           if (v != "off" && v != "all") throw CLI::ValidationError("--shield", "expected off or all, got '" + v + "'");
+           o->shield = v == "all" ? train::ShieldUse::kAll : train::ShieldUse::kOff;
+         },
+         "off, or all: the safety shield screens every action")
+      ->type_name("off|all")
       ->default_str("off");
   cmd->add_option("--predictor", o->predictor, "Predictor file of the shield (default: the run's)");
   cmd->add_option("--threshold", o->threshold, "Shield threshold on P(collision) (default: the run's [shield] threshold, an annealed one where its checkpoint left it; 0.5 without a run)");

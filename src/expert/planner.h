@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "base/key_table.h"
 #include "expert/expert.h"
 
 namespace sarad::expert {
@@ -22,6 +23,17 @@ struct PlannerOptions {
   int budget = 200;    // leaf expansions per decision (each simulates every available action once)
   double gamma = 0.9;  // discount of later rewards
 };
+
+// The options' [expert] keys (a teacher of DAgger: kind = "planner").
+inline const KeyTable<PlannerOptions>& planner_keys() {
+  using P = PlannerOptions;
+  static const KeyTable<P> keys = {
+      whole_key<P>("planner_horizon", [](auto& p) -> auto& { return p.horizon; }, 1, 64, "4", "planner: deepest path searched [policy steps]"),
+      whole_key<P>("planner_budget", [](auto& p) -> auto& { return p.budget; }, 1, 1 << 20, "50", "planner: leaf expansions per decision"),
+      real_key<P>("planner_gamma", [](auto& p) -> auto& { return p.gamma; }, Range::kUnit, "0.8", "planner: discount of later rewards"),
+  };
+  return keys;
+}
 
 class Planner : public Expert {
  public:

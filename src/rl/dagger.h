@@ -20,6 +20,7 @@
 #include <random>
 #include <vector>
 
+#include "base/key_table.h"
 #include "rl/algorithm.h"
 
 namespace sarad::rl {
@@ -36,6 +37,24 @@ struct DaggerOptions {
   double learning_rate = 1e-3; // Adam
   std::vector<int> net_arch = {256, 256};  // hidden widths (ReLU)
 };
+
+// The options' [dagger] keys (the imitation library's names where it has them).
+inline const KeyTable<DaggerOptions>& dagger_keys() {
+  using D = DaggerOptions;
+  static const KeyTable<D> keys = {
+      real_key<D>("beta_start", [](auto& d) -> auto& { return d.beta_start; }, Range::kUnit, "0.5", "DAgger: share of steps the teacher drives at the start"),
+      real_key<D>("beta_end", [](auto& d) -> auto& { return d.beta_end; }, Range::kUnit, "0.1", "DAgger: ... from the end of its schedule on"),
+      real_key<D>("beta_fraction", [](auto& d) -> auto& { return d.beta_fraction; }, Range::kUnit, "0.5", "DAgger: share of the run over which beta falls linearly"),
+      whole_key<D>("buffer_size", [](auto& d) -> auto& { return d.buffer_size; }, 1, kKeyMaxInt, "200000", "DAgger: labelled states kept (the oldest overwritten)"),
+      whole_key<D>("learning_starts", [](auto& d) -> auto& { return d.learning_starts; }, 0, kKeyMaxInt, "5000", "DAgger: labels before the first update"),
+      whole_key<D>("train_freq", [](auto& d) -> auto& { return d.train_freq; }, 1, kKeyMaxInt, "500", "DAgger: env steps between updates"),
+      whole_key<D>("gradient_steps", [](auto& d) -> auto& { return d.gradient_steps; }, 1, kKeyMaxInt, "50", "DAgger: minibatches per update"),
+      whole_key<D>("batch_size", [](auto& d) -> auto& { return d.batch_size; }, 1, kKeyMaxInt, "128", "DAgger: rows per minibatch"),
+      real_key<D>("learning_rate", [](auto& d) -> auto& { return d.learning_rate; }, Range::kPositive, "3e-4", "DAgger: Adam's learning rate"),
+      widths_key<D>("net_arch", [](auto& d) -> auto& { return d.net_arch; }, "[64, 64]", "DAgger: hidden layer widths (ReLU) of the student"),
+  };
+  return keys;
+}
 
 // What the student learned, for summary.json and the evidence of the issue:
 // how often it already agrees with its teacher.

@@ -42,7 +42,8 @@ const KeyTable<AlgorithmConfig>& algorithm_keys() {
   using G = AlgorithmConfig;
   static const KeyTable<G> keys = joined_keys<G>({
       {named_key<G>("name", [](auto& g) -> auto& { return g.name; }, algorithm_names(), "'ppo'",
-                    "the learner: \"dqn\" (the paper's, configured by [agent]) or \"ppo\" (configured by the keys below)")},
+                    "the learner: \"dqn\" (the paper's, configured by [agent]), \"ppo\" (configured by the keys below) or "
+                    "\"dagger\" (a student imitating the expert on the states it visits, configured by [dagger])")},
       nested_keys<G>(rl::ppo_keys(), [](auto& g) -> auto& { return g.ppo; }),
   });
   return keys;
@@ -52,11 +53,14 @@ const KeyTable<ExpertConfig>& expert_keys() {
   using E = ExpertConfig;
   static const KeyTable<E> keys = joined_keys<E>({
       {
-          named_key<E>("kind", [](auto& e) -> auto& { return e.kind; }, Names<ExpertKind>{{"rule", ExpertKind::kRule}, {"llm", ExpertKind::kLlm}}, "'llm'",
-                       "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback)"),
+          named_key<E>("kind", [](auto& e) -> auto& { return e.kind; },
+                       Names<ExpertKind>{{"rule", ExpertKind::kRule}, {"llm", ExpertKind::kLlm}, {"planner", ExpertKind::kPlanner}}, "'llm'",
+                       "\"rule\": the embedded rule expert; \"llm\": the [llm] model (the rule expert is its fallback); "
+                       "\"planner\": the oracle planner (reads the future: a privileged teacher)"),
           flag_key<E>("reask", [](auto& e) -> auto& { return e.reask; }, "LLM: one bounded re-ask after an unusable answer"),
       },
       nested_keys<E>(expert::rule_expert_keys(), [](auto& e) -> auto& { return e.rule; }),
+      nested_keys<E>(expert::planner_keys(), [](auto& e) -> auto& { return e.planner; }),
   });
   return keys;
 }
@@ -190,10 +194,30 @@ toml::table resolve_extends(toml::table root, const std::string& source, std::ve
 }
 
 // Each learner's keys in its own table: a DQN run sets no [algorithm] key
-// but name, a PPO run no [agent] key and none of DQN's shield levers; PPO's
-// rollout splits into whole minibatches.
+// but name, a PPO run no [agent] key and none of DQN's shield levers, a
+// DAgger run its keys in [dagger] only; PPO's rollout splits into whole
+// minibatches.
 void check_algorithm(const toml::table& root, const TrainConfig& c, const std::string& source) {
   const TableReader algorithm(source, "algorithm");
+  const bool dagger = c.algorithm.name == AlgorithmName::kDagger;
+  if (const auto* t = root["dagger"].as_table(); t != nullptr && !t->empty() && !dagger)
+    TableReader(source, "dagger").fail(std::string(t->begin()->first.str()), "a DAgger key, but [algorithm] name is not \"dagger\"");
+  if (dagger) {
+    const char* why = "a DAgger run's keys are [dagger]'s";
+    if (const auto* t = root["algorithm"].as_table()) {
+      for (const auto& [key, _] : *t)
+        if (key.str() != "name") algorithm.fail(std::string(key.str()), why);
+    }
+    if (const auto* t = root["agent"].as_table(); t != nullptr && !t->empty())
+      TableReader(source, "agent").fail(std::string(t->begin()->first.str()), why);
+    if (c.shield.penalize_proposals)
+      TableReader(source, "shield").fail("penalize_proposals", "DQN only (penalty transitions enter its replay buffer), but [algorithm] name = \"dagger\"");
+    if (c.expert.kind == ExpertKind::kLlm)
+      TableReader(source, "expert").fail("kind", "DAgger asks its teacher at every step: \"rule\" or \"planner\", not \"llm\"");
+    return;
+  }
+  if (c.expert.kind == ExpertKind::kPlanner)
+    TableReader(source, "expert").fail("kind", "\"planner\" teaches DAgger only ([algorithm] name = \"dagger\")");
   if (c.algorithm.name == AlgorithmName::kDqn) {
     if (const auto* t = root["algorithm"].as_table()) {
       for (const auto& [key, _] : *t) {
@@ -268,6 +292,7 @@ const std::vector<ConfigKeyInfo>& config_keys() {
     describe("memory", memory_keys(), &out);
     describe("llm", llm::settings_keys(), &out);
     describe("algorithm", algorithm_keys(), &out);
+    describe("dagger", rl::dagger_keys(), &out);
     return out;
   }();
   return keys;
@@ -294,7 +319,7 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   for (const auto& [key, node] : root) {
     const std::string table(key.str());
     if (!node.is_table()) throw InputError(source + ": " + table + ": expected a table ([env], [agent] or [run])");
-    const std::vector<std::string> tables = {"env", "algorithm", "agent", "expert", "llm", "memory", "shield", "run"};
+    const std::vector<std::string> tables = {"env", "algorithm", "dagger", "agent", "expert", "llm", "memory", "shield", "run"};
     if (std::find(tables.begin(), tables.end(), table) == tables.end())
       throw InputError(source + ": [" + table + "]: unknown table" + did_you_mean(table, tables));
   }
@@ -314,6 +339,7 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   }
   sim::apply_config_json(&c.env, c.env_overrides_json, source + ": [env]");
   if (const auto* t = root["algorithm"].as_table()) read_table(*t, TableReader(source, "algorithm"), algorithm_keys(), &c.algorithm);
+  if (const auto* t = root["dagger"].as_table()) read_table(*t, TableReader(source, "dagger"), rl::dagger_keys(), &c.algorithm.dagger);
   if (const auto* t = root["agent"].as_table()) read_table(*t, TableReader(source, "agent"), agent_keys(), &c.agent);
   if (const auto* t = root["expert"].as_table()) read_table(*t, TableReader(source, "expert"), expert_keys(), &c.expert);
   if (const auto* t = root["run"].as_table()) read_table(*t, TableReader(source, "run"), run_keys(), &c.run);
@@ -467,8 +493,15 @@ std::vector<std::string> changed_config_keys(const std::string& before, const st
     changed.push_back(name + " (" + (was ? toml_text(*was) : "unset") + " -> " + (is ? toml_text(*is) : "unset") + ")");
   };
   for (const auto& [name, node] : old_leaves) compare(name, node, find(new_leaves, name));
+  // a key the checkpoint's config lacks and that holds its default now was
+  // added to sarad since: the run learned with that default
+  const auto is_default = [](const std::string& name, const toml::node& node) {
+    for (const ConfigKeyInfo& k : config_keys())
+      if (k.table + "." + k.key == name) return !k.default_toml.empty() && k.default_toml == toml_text(node);
+    return false;
+  };
   for (const auto& [name, node] : new_leaves) {
-    if (!find(old_leaves, name)) compare(name, nullptr, node);
+    if (!find(old_leaves, name) && !is_default(name, *node)) compare(name, nullptr, node);
   }
   return changed;
 }
@@ -488,6 +521,10 @@ std::string to_toml(const TrainConfig& c) {
   // the learner's own table: [agent] for DQN (so its file reads as before PPO), [algorithm] for PPO
   if (c.algorithm.name == AlgorithmName::kPpo) {
     root.insert("algorithm", write_table(c.algorithm, algorithm_keys()));
+  } else if (c.algorithm.name == AlgorithmName::kDagger) {
+    toml::table algorithm{{"name", algorithm_name(c.algorithm.name)}};
+    root.insert("algorithm", algorithm);
+    root.insert("dagger", write_table(c.algorithm.dagger, rl::dagger_keys()));
   } else {
     root.insert("agent", write_table(c.agent, agent_keys()));
   }

@@ -30,11 +30,13 @@
 #include <optional>
 
 #include "base/key_table.h"
+#include "expert/planner.h"
 #include "expert/rule_expert.h"
 #include "imitation/discriminator.h"
 #include "llm/settings.h"
 #include "memory/memory.h"
 #include "rl/dqn_learner.h"
+#include "rl/dagger.h"
 #include "rl/ppo.h"
 #include "safety/shield.h"
 #include "sim/config.h"
@@ -56,24 +58,29 @@ struct AgentConfig : rl::DqnLearnerOptions {
   imitation::DiscriminatorOptions discriminator_options;  // learning_rate (discriminator_lr), eta
 };
 
-enum class AlgorithmName { kDqn, kPpo };
+enum class AlgorithmName { kDqn, kPpo, kDagger };
 inline const Names<AlgorithmName>& algorithm_names() {
-  static const Names<AlgorithmName> names = {{"dqn", AlgorithmName::kDqn}, {"ppo", AlgorithmName::kPpo}};
+  static const Names<AlgorithmName> names = {
+      {"dqn", AlgorithmName::kDqn}, {"ppo", AlgorithmName::kPpo}, {"dagger", AlgorithmName::kDagger}};
   return names;
 }
 inline const char* algorithm_name(AlgorithmName a) { return name_of(algorithm_names(), a); }
 
 // [algorithm]: which learner trains (rl/algorithm.h), and PPO's options.
 struct AlgorithmConfig {
-  AlgorithmName name = AlgorithmName::kDqn;  // kDqn: [agent] configures it
+  AlgorithmName name = AlgorithmName::kDqn;  // kDqn: [agent] configures it; kDagger: [dagger]
   rl::PpoOptions ppo;                        // kPpo: SB3's defaults
+  rl::DaggerOptions dagger;                  // kDagger: its [dagger] table
 };
 
-enum class ExpertKind { kRule, kLlm };  // "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its fallback)
+// "rule": the embedded RuleExpert; "llm": LlmExpert over [llm] (rule = its
+// fallback); "planner": the oracle planner (a teacher that reads the future)
+enum class ExpertKind { kRule, kLlm, kPlanner };
 
 struct ExpertConfig {
   ExpertKind kind = ExpertKind::kRule;
   expert::RuleExpertOptions rule;
+  expert::PlannerOptions planner;
   bool reask = true;          // LLM: one bounded re-ask after an unusable answer
 };
 
@@ -117,6 +124,9 @@ struct TrainConfig {
   safety::ShieldOptions shield;  // [shield]
   MemoryConfig memory;           // [memory]
   RunConfig run;
+
+  // The run has an expert: epsilon-expert exploration, or DAgger's teacher.
+  bool asks_expert() const { return agent.exploration.expert || algorithm.name == AlgorithmName::kDagger; }
 };
 
 // Parses `path`, then applies each "key=value" of `sets` ("agent.gamma=0.99",

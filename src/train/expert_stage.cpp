@@ -6,6 +6,7 @@
 
 #include "expert/llm_expert.h"
 #include "expert/memory_guidance.h"
+#include "expert/planner.h"
 #include "expert/rule_expert.h"
 
 namespace sarad::train {
@@ -15,7 +16,9 @@ using nlohmann::json;
 ExpertStage::ExpertStage(const Run& run, EnvDriver& envs, llm::Client* llm, expert::MemoryGuidance* guidance)
     : run_(run), envs_(envs), logs_decisions_(run.dir.has_files() && llm && run.config.llm.decision_log) {
   const TrainConfig& c = run.config;
-  if (c.expert.kind == ExpertKind::kLlm) {
+  if (c.expert.kind == ExpertKind::kPlanner) {
+    expert_ = std::make_unique<expert::Planner>(c.expert.planner);
+  } else if (c.expert.kind == ExpertKind::kLlm) {
     expert::LlmExpertOptions options;
     options.reask = c.expert.reask;
     auto llm_expert = std::make_unique<expert::LlmExpert>(*llm, c.expert.rule, options);
@@ -29,11 +32,11 @@ ExpertStage::ExpertStage(const Run& run, EnvDriver& envs, llm::Client* llm, expe
 }
 
 void ExpertStage::before_step(Round* round) {
-  // the contexts of the turns that drew the expert, decided in one batch
+  // the contexts of the turns that drew the expert or want its label, decided in one batch
   std::vector<size_t> asking;
   std::vector<expert::DecisionContext> contexts;
   for (size_t i = 0; i < round->turns.size(); ++i) {
-    if (round->turns[i].source != rl::ActionSource::kExpert) continue;
+    if (round->turns[i].source != rl::ActionSource::kExpert && !round->turns[i].label) continue;
     asking.push_back(i);
     contexts.push_back(expert::context_of(envs_.env(i), round->first_step + static_cast<int64_t>(i)));
   }
@@ -44,9 +47,11 @@ void ExpertStage::before_step(Round* round) {
     const size_t i = asking[k];
     const expert::Decision& d = decisions[k];
     Turn& turn = round->turns[i];
+    tally_.add(d);
+    if (turn.label) turn.teacher_action = d.action;
+    if (turn.source != rl::ActionSource::kExpert) continue;  // a label only: the learner drives
     turn.action = d.action;
     turn.source = d.source;  // the expert's own answer, a memory's or a fallback
-    tally_.add(d);
     if (logs_decisions_) {
       lines += json{{"step", contexts[k].step + 1}, {"env", i}, {"action", d.action},
                     {"source", action_source_name(d.source)}, {"parse_mode", d.parse_mode},

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/rng.h"
+#include "rl/dagger.h"
 #include "rl/dqn_learner.h"
 #include "rl/ppo.h"
 #include "sim/vec_env.h"
@@ -25,6 +26,9 @@ rl::DqnRun dqn_run(const TrainConfig& c) {
 
 std::unique_ptr<rl::Algorithm> make_learner(const TrainConfig& c, rl::BatchCompanion* companion) {
   const uint64_t seed = c.run.seed;
+  if (c.algorithm.name == AlgorithmName::kDagger)
+    return std::make_unique<rl::DaggerLearner>(c.algorithm.dagger, obs_dim_of(c), sim::kNumActions, c.run.total_timesteps,
+                                               stream_seed(seed, kStreamTorch), stream_seed(seed, kStreamExploration));
   if (c.algorithm.name == AlgorithmName::kPpo)
     return std::make_unique<rl::PpoLearner>(c.algorithm.ppo, obs_dim_of(c), sim::kNumActions, c.run.n_envs,
                                             c.run.total_timesteps, stream_seed(seed, kStreamTorch),
@@ -48,6 +52,8 @@ void Learner::act(Round* round) {
     const rl::Choice& c = choices_[i];
     turn.epsilon = c.epsilon;
     turn.source = c.source;
+    turn.label = c.label;
+    turn.teacher_action = -1;
     if (c.source != rl::ActionSource::kExpert) turn.action = c.action;
   }
 }
@@ -78,16 +84,22 @@ void Learner::after_step(Round* round, size_t env) {
   t.next_obs = r.next_observation(i, obs_dim_of(run_.config));
   t.terminated = r.terminated[i];
   t.truncated = r.truncated[i];
+  t.teacher_action = turn.teacher_action;
   algorithm_->observe(t);
 }
 
 void Learner::summary(nlohmann::json* out) const {
   const TrainConfig& c = run_.config;
   (*out)["algorithm"] = algorithm_name(c.algorithm.name);
-  (*out)["exploration"] = c.algorithm.name == AlgorithmName::kPpo ? "policy" : c.agent.exploration.expert ? "expert" : "random";
+  (*out)["exploration"] = c.algorithm.name == AlgorithmName::kPpo      ? "policy"
+                          : c.algorithm.name == AlgorithmName::kDagger ? "teacher"
+                          : c.agent.exploration.expert                 ? "expert"
+                                                                       : "random";
   const nlohmann::json own = nlohmann::json::parse(algorithm_->summary_json());
   if (c.algorithm.name == AlgorithmName::kPpo) {
     (*out)["ppo"] = own;
+  } else if (c.algorithm.name == AlgorithmName::kDagger) {
+    out->update(own);  // "dagger"
   } else {
     out->update(own);  // replay_size (and penalty_replay_size) at the top, as before
   }

@@ -73,7 +73,7 @@ Trainer::Trainer(const TrainConfig& config, RunDirectory dir, const VariantName&
     : config_(config), dir_(std::move(dir)), run_{config_, dir_, {}, std::move(clock)} {
   rl::set_torch_threads(config_.run.torch_threads);
   run_.session_start = run_.clock();
-  const bool expert = config_.agent.exploration.expert;
+  const bool expert = config_.asks_expert();
   record_ = std::make_unique<RunRecord>(run_, variant);
   driver_ = std::make_unique<EnvDriver>(run_, expert ? CrashReflection::kFrames : 0);
   if (config_.shield.mode != safety::ShieldMode::kOff) shield_ = std::make_unique<ShieldStage>(run_, *driver_);

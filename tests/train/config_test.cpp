@@ -77,8 +77,11 @@ TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
   for (const auto& file : std::filesystem::directory_iterator(std::string(SARAD_SOURCE) + "/configs")) {
     if (file.path().extension() != ".toml") continue;  // configs/llm holds LLM settings
     const TrainConfig c = load_train_config(file.path().string(), {});
-    // the paper's budget; PPO, which learns at the simulator's speed, runs 2,000,000
-    EXPECT_EQ(c.run.total_timesteps, c.algorithm.name == AlgorithmName::kPpo ? 2000000 : 160000) << file.path();
+    // the paper's budget; PPO, which learns at the simulator's speed, runs 2,000,000, DAgger 200,000
+    const int64_t budget = c.algorithm.name == AlgorithmName::kPpo      ? 2000000
+                           : c.algorithm.name == AlgorithmName::kDagger ? 200000
+                                                                        : 160000;
+    EXPECT_EQ(c.run.total_timesteps, budget) << file.path();
     // SARAD+'s levers are taught by the fair expert: the rules alone
     if (file.path().filename().string().rfind("plus-", 0) == 0) EXPECT_EQ(c.expert.rule.lookahead_steps, 0) << file.path();
     ++loaded;
@@ -175,7 +178,7 @@ TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
             "test.toml: [run] total_timesteps: PPO steps every env each round: must be a multiple of n_envs (16), got 3000");
   EXPECT_EQ(error_of("[algorithm]\nname = \"ppo\"\n[shield]\nmode = \"all\"\npredictor = \"m.bin\"\npenalize_proposals = true\n"),
             "test.toml: [shield] penalize_proposals: DQN only (penalty transitions enter its replay buffer), but [algorithm] name = \"ppo\"");
-  EXPECT_EQ(error_of("[algorithm]\nname = \"a2c\"\n"), "test.toml: [algorithm] name: expected \"dqn\" or \"ppo\", got \"a2c\"");
+  EXPECT_EQ(error_of("[algorithm]\nname = \"a2c\"\n"), "test.toml: [algorithm] name: expected \"dqn\", \"ppo\" or \"dagger\", got \"a2c\"");
   // a bare key goes to [algorithm] when the config names PPO, to [agent] otherwise
   EXPECT_EQ(parse("[algorithm]\nname = \"ppo\"\n", {"gamma=0.8"}).algorithm.ppo.gamma, 0.8);
   EXPECT_EQ(parse("", {"gamma=0.8"}).agent.dqn.gamma, 0.8);

@@ -104,6 +104,49 @@ TEST(TrainCliTest, BatchedDqnTrainsPerRound) {
   EXPECT_EQ(grad_steps({"agent.train_freq=2", "agent.gradient_steps=-1"}), 175 * 8);
 }
 
+// DAgger's checkpoints hold the student, Adam's state, every label so far
+// and the teacher-draw stream; the rule expert (no lookahead) teaches.
+TEST(ResumeTest, KilledDaggerRunResumesToTheSameEpisodes) {
+  expect_killed_run_resumes_to_the_same_episodes(
+      {"train", "--config", std::string(SARAD_SOURCE) + "/configs/dagger-rule.toml", "--steps", "24000", "--seed", "3",
+       "--set", "run.checkpoint_interval=2000", "--set", "dagger.learning_starts=500", "--set", "dagger.train_freq=500",
+       "--set", "dagger.gradient_steps=10", "--set", "dagger.batch_size=64"});
+}
+
+// DAgger taught by the rule expert: the teacher labels every step (its
+// decisions in summary.json equal the env steps), drives a beta share of
+// them, and the student is a policy `sarad eval` drives.
+TEST(TrainCliTest, DaggerLabelsEveryStepAndItsStudentDrivesAlone) {
+  testing::TempDir dir;
+  const std::string run = dir.file("run");
+  const auto trained = run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/dagger-rule.toml", "--steps",
+                                  "4000", "--seed", "1", "--out", run, "--set", "dagger.learning_starts=500", "--set",
+                                  "dagger.train_freq=500", "--set", "dagger.gradient_steps=20", "--set",
+                                  "dagger.batch_size=64", "--set", "dagger.beta_fraction=0.5"});
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  const json summary = json::parse(testing::read_text(run + "/summary.json"));
+  EXPECT_EQ(summary["algorithm"], "dagger");
+  EXPECT_EQ(summary["exploration"], "teacher");
+  EXPECT_EQ(summary["dagger"]["labels"], 4000);
+  EXPECT_EQ(summary["expert"]["decisions"], 4000);
+  // beta falls from 1 to 0 over the first 2,000 steps: the teacher drove about 1,000 of them
+  EXPECT_NEAR(summary["dagger"]["teacher_steps"].get<double>(), 1000, 150);  // sd about 20
+  EXPECT_EQ(summary["dagger"]["updates"], 8);  // after the rounds ending at 504, 1,000, 1,504, ..., 4,000
+  EXPECT_GT(summary["dagger"]["agreement"].get<double>(), 0.5);
+  const std::string config = testing::read_text(run + "/config.toml");
+  EXPECT_NE(config.find("[dagger]"), std::string::npos) << config;
+  EXPECT_EQ(config.find("[agent]"), std::string::npos) << config;
+  const auto eval = run_sarad({"eval", "--run", run, "--episodes", "3"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  EXPECT_EQ(json::parse(eval.out)["episodes"], 3);
+  // a DAgger key without DAgger, and an LLM teacher, are refused by name
+  testing::expect_input_error({"train", "--steps", "100", "--out", dir.file("bad"), "--set", "dagger.batch_size=64"},
+                              "[dagger] batch_size: a DAgger key, but [algorithm] name is not \"dagger\"");
+  testing::expect_input_error({"train", "--config", std::string(SARAD_SOURCE) + "/configs/dagger.toml", "--steps", "100",
+                               "--out", dir.file("bad"), "--set", "expert.kind=\"llm\"", "--set", "llm.model=\"m\""},
+                              "DAgger asks its teacher at every step");
+}
+
 // PPO's checkpoints fall mid-rollout (every 1,000 steps of rollouts of 16 x
 // 64 = 1,024): the rollout so far, the sampling stream and Adam's state
 // are in them. Long enough that the kill comes before the end.
