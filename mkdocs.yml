@@ -72,6 +72,8 @@ nav:
       - "Report: the first ablation": results/sarad-plus-160k/first-ablation/report.md
       - "Report: PPO, 2M steps": results/ppo-2m/report.md
       - "Report: PPO and sarad-plus, 500k steps": results/ppo-vs-plus-500k/report.md
+      - "Report: DAgger, 200k steps": results/dagger-200k/report.md
+      - "Report: sarad-drive, 200k steps": results/sarad-drive/report.md
   - Reference:
       - CLI: reference/cli.md
       - Python API: reference/python-api.md
