@@ -57,8 +57,9 @@ def test_a_slurm_experiment_equals_the_local_backend_and_reports_its_status():
     wait_for_empty_queue()
     slurm, local = fresh("slurm-tables"), fresh("local-tables")
     started = time.monotonic()
-    # PPO beside the DQN variants: 4,500 steps are two of its rollouts (16 envs x 128 steps) and updates
-    variants = dict(variants="dqn,sarad-gp,ppo", steps=4500)
+    # PPO beside the DQN variants: 4,608 steps (whole rounds of its 16 envs) hold two of its rollouts
+    # (16 envs x 128 steps) and their updates
+    variants = dict(variants="dqn,sarad-gp,ppo", steps=4608)
     submitted = sarad(*experiment(slurm, "--backend", "slurm", "--max-concurrent", "2", **variants))
     assert submitted.returncode == 0, submitted.stderr
     assert "submitted 6 runs" in submitted.stdout
