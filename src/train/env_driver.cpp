@@ -22,7 +22,7 @@ void EnvDriver::start_fresh() {
 }
 
 void EnvDriver::begin_round(size_t n, Round* round) {
-  const size_t width = static_cast<size_t>(envs_.observation_size());
+  const size_t width = static_cast<size_t>(obs_dim_of(run_.config));
   observations_.resize(n * width);
   for (size_t i = 0; i < n; ++i)
     std::copy(env(i).observation().begin(), env(i).observation().end(), observations_.begin() + i * width);

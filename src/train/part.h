@@ -4,15 +4,18 @@
 // reflection, the memory writer, the LLM client, progress, the run record.
 // Adding a training option means adding one part.
 //
-// The loop runs the run in lockstep rounds over the first n <= n_envs envs:
-//   the env driver copies their observations, the learner chooses for each
+// The loop trains in lockstep rounds over the first n <= n_envs envs:
+//   the env driver copies their observations; the learner chooses for each
 //   every part's before_step(round), in part order (they may amend the choices)
 //   the env driver steps the envs
 //   per env, in env order: the loop counts its step, then every part's after_step
 //   the learner's update
 // and, between rounds, a checkpoint: every part's save, in part order (load
-// likewise on resume). At the end: every part's finish, the final checkpoint,
-// summary.json from every part's summary, then every part's log_totals.
+// likewise on resume, the run record first). At the end: every part's
+// finish, the final checkpoint, summary.json from every part's summary,
+// then every part's log_totals. The part order is the loop's
+// (train/trainer.cpp says why); a part that needs another (the env driver's
+// envs, the shield's risk) gets it at construction.
 //
 // Checkpoints: a part keeps its state in sections of its own (named
 // "<what>.v<version>[.<detail>]", the version bumped when the layout

@@ -4,13 +4,40 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "base/error.h"
 #include "base/files.h"
+#include "train/metrics.h"
 
 namespace sarad::train {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Keeps the lines of a step-stamped JSON-lines log (shield.jsonl, ...) at or
+// before `step`: the resumed run writes the later ones again.
+void drop_lines_after(const std::string& path, int64_t step) {
+  if (!fs::exists(path)) return;
+  std::istringstream in(read_file(path));
+  std::string kept;
+  int number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++number;
+    int64_t at = 0;
+    try {
+      at = nlohmann::json::parse(line).at("step").get<int64_t>();
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(path + ":" + std::to_string(number) + ": not a log line with a step (" + e.what() + ")");
+    }
+    if (at <= step) kept += line + "\n";
+  }
+  write_file_atomic(path, kept);
+}
+
+}  // namespace
 
 RunDirectory RunDirectory::create(const std::string& path) {
   if (fs::exists(path) && !fs::is_directory(path)) throw InputError(path + ": exists and is not a directory");
@@ -46,6 +73,15 @@ void RunDirectory::log(const std::string& line) const {
   if (!has_files()) return;
   std::fprintf(stderr, "%s%s\n", ::isatty(2) ? "\r\033[K" : "", line.c_str());
   append("train.log", line + "\n");
+}
+
+void RunDirectory::drop_rows_after(int64_t step) const {
+  std::string csv = episodes_csv_header() + "\n";
+  for (const EpisodeRecord& r : read_episodes_csv(file("episodes.csv"))) {
+    if (r.last_step <= step) csv += episodes_csv_row(r) + "\n";
+  }
+  write_file_atomic(file("episodes.csv"), csv);
+  for (const char* log : {"shield.jsonl", "reflections.jsonl", "decisions.jsonl"}) drop_lines_after(file(log), step);
 }
 
 }  // namespace sarad::train

@@ -13,6 +13,7 @@
 // silently. A RunDirectory without a path (benchmarks) writes nothing.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -43,6 +44,10 @@ class RunDirectory {
   void append(const std::string& name, const std::string& lines) const;
   // A line for train.log and stderr.
   void log(const std::string& line) const;
+  // Drops the rows of episodes.csv and the lines of the event logs of the
+  // steps after `step` (a killed run's, after its checkpoint). Throws
+  // InputError naming a file and line that are not a row or a log line.
+  void drop_rows_after(int64_t step) const;
 
  private:
   std::string path_;

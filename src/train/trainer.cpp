@@ -122,24 +122,29 @@ void Trainer::step_round(size_t n) {
   run_.counts.grad_steps += learner_->update();
 }
 
-TrainOutcome Trainer::run() {
+// Rounds until the budget is done or a stop is requested, with checkpoints
+// between them.
+void Trainer::train_rounds() {
   TrainerCounts& counts = run_.counts;
-  const int64_t total = config_.run.total_timesteps;
+  const int64_t total = config_.run.total_timesteps, interval = config_.run.checkpoint_interval;
+  while (counts.step < total) {
+    if (g_stop.load()) {
+      run_.interrupted = true;
+      return;
+    }
+    const int64_t round_first = counts.step;
+    step_round(static_cast<size_t>(std::min<int64_t>(static_cast<int64_t>(driver_->size()), total - counts.step)));
+    if (dir_.has_files() && counts.step / interval > round_first / interval && counts.step < total) save_checkpoint();
+  }
+}
+
+TrainOutcome Trainer::run() {
+  const TrainerCounts& counts = run_.counts;
   run_.session_start = run_.clock();
   run_.session_first_step = counts.step;
   const int64_t session_first_grad = counts.grad_steps;
   try {
-    while (counts.step < total) {
-      if (g_stop.load()) {
-        run_.interrupted = true;
-        break;
-      }
-      const int64_t round_first = counts.step;
-      step_round(static_cast<size_t>(std::min<int64_t>(static_cast<int64_t>(driver_->size()), total - counts.step)));
-      // checkpoints fall between rounds
-      const int64_t interval = config_.run.checkpoint_interval;
-      if (dir_.has_files() && counts.step / interval > round_first / interval && counts.step < total) save_checkpoint();
-    }
+    train_rounds();
   } catch (const EnvironmentError& e) {
     // a row could not be written (disk full, file-size limit, read-only):
     // stop at once; the last checkpoint and every row before it stay
@@ -163,15 +168,20 @@ TrainOutcome Trainer::run() {
   out.interrupted = run_.interrupted;
   out.env_steps_per_s = (counts.step - run_.session_first_step) / std::max(seconds, 1e-9);
   out.grad_steps_per_s = (counts.grad_steps - session_first_grad) / std::max(seconds, 1e-9);
-  for (Part* part : parts_) part->finish();
-  if (dir_.has_files()) {
-    save_checkpoint();
-    write_summary();
-    for (const Part* part : parts_) part->log_totals();
-    dir_.log(std::string(run_.interrupted ? "interrupted" : "finished") + " at step " + std::to_string(counts.step) +
-             "; checkpoint " + dir_.latest_checkpoint());
-  }
+  end_session();
   return out;
+}
+
+// Every part's finish, then (with files) the final checkpoint, summary.json
+// and the closing lines of train.log.
+void Trainer::end_session() {
+  for (Part* part : parts_) part->finish();
+  if (!dir_.has_files()) return;
+  save_checkpoint();
+  write_summary();
+  for (const Part* part : parts_) part->log_totals();
+  dir_.log(std::string(run_.interrupted ? "interrupted" : "finished") + " at step " + std::to_string(run_.counts.step) +
+           "; checkpoint " + dir_.latest_checkpoint());
 }
 
 void Trainer::write_summary() const {
@@ -222,29 +232,6 @@ TrainOutcome train(const TrainConfig& config, const std::string& run_dir, const 
   return trainer.run();
 }
 
-namespace {
-
-// Keeps the lines of a step-stamped JSON-lines log (shield.jsonl, ...) at or
-// before `step`: the resumed run writes the later ones again.
-void drop_lines_after(const std::string& path, int64_t step) {
-  if (!fs::exists(path)) return;
-  std::istringstream in(read_file(path));
-  std::string kept;
-  int number = 0;
-  for (std::string line; std::getline(in, line);) {
-    ++number;
-    int64_t at = 0;
-    try {
-      at = json::parse(line).at("step").get<int64_t>();
-    } catch (const json::exception& e) {
-      throw InputError(path + ":" + std::to_string(number) + ": not a log line with a step (" + e.what() + ")");
-    }
-    if (at <= step) kept += line + "\n";
-  }
-  write_file_atomic(path, kept);
-}
-
-}  // namespace
 
 TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_timesteps) {
   RunDirectory dir(run_dir);
@@ -277,14 +264,7 @@ TrainOutcome resume(const std::string& run_dir, std::optional<int64_t> total_tim
   if (config.run.total_timesteps < trainer.step())
     throw InputError("--steps " + std::to_string(config.run.total_timesteps) + " is below the checkpoint's step " +
                      std::to_string(trainer.step()));
-  // episodes finished after the checkpoint (a killed run) are replayed: drop their rows
-  std::vector<EpisodeRecord> rows = read_episodes_csv(dir.file("episodes.csv"));
-  std::string csv = episodes_csv_header() + "\n";
-  for (const EpisodeRecord& r : rows) {
-    if (r.last_step <= trainer.step()) csv += episodes_csv_row(r) + "\n";
-  }
-  write_file_atomic(dir.file("episodes.csv"), csv);
-  for (const char* log : {"shield.jsonl", "reflections.jsonl", "decisions.jsonl"}) drop_lines_after(dir.file(log), trainer.step());
+  dir.drop_rows_after(trainer.step());  // a killed run's, which the resumed run writes again
   if (total_timesteps) write_file_atomic(config_path, to_toml(config));
   dir.append("train.log", "resumed at step " + std::to_string(trainer.step()) + "\n");
   return trainer.run();

@@ -54,6 +54,8 @@ class Trainer {
 
  private:
   void step_round(size_t n);
+  void train_rounds();
+  void end_session();
   void save_checkpoint();
   void write_summary() const;
 

@@ -1,15 +1,20 @@
 // The parts of a training run (train/part.h) and their checkpoint sections:
 // each part's sections round-trip through a fresh run, no two parts share a
-// section, and a checkpoint that lacks any part's section is refused naming it.
+// section, and a checkpoint that lacks any part's section is refused naming
+// it, for a DQN run with every DQN-side part and for a PPO run.
 #include <gtest/gtest.h>
 
 #include <set>
 #include <string>
 #include <vector>
 
+#include "base/blob_file.h"
 #include "base/error.h"
 #include "safety/dataset.h"
 #include "safety/fit.h"
+#include "rl/algorithm.h"
+#include "sim/config.h"
+#include "sim/highway_env.h"
 #include "test_util.h"
 #include "train/config.h"
 #include "train/part.h"
@@ -30,7 +35,7 @@ class TrainerPartsTest : public ::testing::TestWithParam<const char*> {
     o.per_class = 300;
     o.seed = 5;
     const safety::Dataset d = safety::collect(sim::make_preset("sarad"), o, safety::builtin_policy("mixed"));
-    safety::fit_predictor(d, safety::FitOptions{}, predictor_path(), safety::builtin_policy("mixed"));
+    safety::fit_predictor(d, safety::FitOptions{}, predictor_path(), {});
   }
   static void TearDownTestSuite() { delete dir_; }
   static std::string predictor_path() { return dir_->path() + "/gbdt-lr.bin"; }
@@ -44,11 +49,14 @@ class TrainerPartsTest : public ::testing::TestWithParam<const char*> {
       return load_train_config(source + "/configs/ppo.toml", sets);
     }
     // every DQN-side part: the expert, its memory and reflections, the
-    // discriminator, the shield with penalties and an annealed threshold, risk shaping
-    for (const std::string& s : {"run.n_envs=2", "shield.predictor=\"" + predictor_path() + "\"",
-                                 "shield.penalize_proposals=true", "shield.threshold_final=0.9", "agent.risk_shaping=0.5",
-                                 "agent.learning_starts=50", "memory.memory_path=\"" + dir_->path() + "/" + name +
-                                     ".sqlite\""})
+    // discriminator, the shield with penalties (their own buffer) and an
+    // annealed threshold, risk shaping, n-step windows
+    const std::string memory = dir_->path() + "/" + name + ".sqlite";
+    for (const std::string& s : std::vector<std::string>{
+             "run.n_envs=2", "shield.predictor=\"" + predictor_path() + "\"", "shield.penalize_proposals=true",
+             "shield.threshold_final=0.9", "shield.penalty_share=0.25", "agent.risk_shaping=0.5",
+             "agent.learning_starts=50", "agent.n_step=3",
+             "memory.memory_path=\"" + memory + "\""})
       sets.push_back(s);
     return load_train_config(source + "/configs/sarad-dgh.toml", sets);
   }
@@ -64,6 +72,12 @@ std::set<std::string> names_of(const Sections& s) {
   for (const auto& [name, bytes] : s) names.insert(name);
   return names;
 }
+
+// The sections holding LibTorch archives: libtorch keys an optimizer's
+// state by the parameter's address, so the same state saved from two
+// objects differs in names and order. They are checked by the greedy
+// actions of the learner they hold (and the resume tests by continuing).
+const std::set<std::string> kTorchArchives = {"agent.v1", "imitation.v1.discriminator", "ppo.v1.network"};
 
 // A part saved, loaded into a fresh run's part and saved again gives the
 // same bytes; together the parts write every section but the format's, each once.
@@ -85,10 +99,21 @@ TEST_P(TrainerPartsTest, EveryPartsSectionsRoundTripThroughAFreshRun) {
     EXPECT_EQ(names_of(before), names_of(after)) << "part " << k;
     for (const auto& [name, bytes] : before) {
       EXPECT_TRUE(written.insert(name).second) << name << " is written by two parts";
+      if (kTorchArchives.count(name)) continue;
       EXPECT_TRUE(after.count(name) && after.at(name) == bytes) << name << " changed in the round trip (part " << k << ")";
     }
   }
   EXPECT_EQ(written, names_of(whole));
+
+  // the learner of each holds the same network
+  write_sections(dir_->file("trained.ckpt"), "SARADCKPT", whole);
+  write_sections(dir_->file("fresh.ckpt"), "SARADCKPT", fresh.checkpoint());
+  const auto a = load_checkpoint_learner(dir_->file("trained.ckpt"), c), b = load_checkpoint_learner(dir_->file("fresh.ckpt"), c);
+  sim::HighwayEnv env(c.env);
+  for (uint64_t seed = 0; seed < 20; ++seed) {
+    const float* obs = env.reset(seed).data();
+    EXPECT_EQ(a->greedy_action(obs), b->greedy_action(obs)) << "seed " << seed;
+  }
 }
 
 // Every section a part needs: without it the checkpoint is refused, naming it.
