@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "sim/highway_env.h"
 
@@ -35,7 +36,8 @@ class Env {
   // (observation, reward, terminated, truncated, info)
   py::tuple step(int64_t action);
   py::array_t<float> observation() const;
-  // (low, high), each (rows, columns): sim::feature_range per column
+  // (low, high), each of the observation's shape: Kinematics'
+  // sim::feature_range per column, TimeToCollision's [0, 1]
   py::tuple observation_bounds() const;
   // info of the current state as highway-env's reset gives it (without
   // "action", which highway-env samples at random there)
@@ -61,8 +63,8 @@ std::string preset_config_json(const std::string& preset);
 int checked_action(int64_t action);
 // Throws InputError on a negative seed (numpy's seeds are non-negative).
 uint64_t checked_seed(int64_t seed);
-// (rows, columns) copy of an observation.
-py::array_t<float> observation_array(const float* data, int rows, int columns);
+// A copy of an observation of `shape` (sim::HighwayEnv::observation_shape).
+py::array_t<float> observation_array(const float* data, const std::vector<int>& shape);
 // info["rewards"] as highway-env names its terms.
 py::dict rewards_dict(sim::Scenario scenario, const sim::RewardTerms& terms);
 

@@ -47,9 +47,9 @@ uint64_t checked_seed(int64_t seed) {
   return static_cast<uint64_t>(seed);
 }
 
-py::array_t<float> observation_array(const float* data, int rows, int columns) {
-  py::array_t<float> out({rows, columns});
-  std::copy(data, data + static_cast<size_t>(rows) * columns, out.mutable_data());
+py::array_t<float> observation_array(const float* data, const std::vector<int>& shape) {
+  py::array_t<float> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
+  std::copy(data, data + out.size(), out.mutable_data());
   return out;
 }
 
@@ -90,13 +90,19 @@ py::tuple Env::step(int64_t action) {
 }
 
 py::array_t<float> Env::observation() const {
-  return observation_array(env_->observation().data(), env_->observation_rows(), env_->observation_columns());
+  return observation_array(env_->observation().data(), env_->observation_shape());
 }
 
 py::tuple Env::observation_bounds() const {
   const sim::ObservationConfig& oc = env_->config().observation;
   const int rows = env_->observation_rows(), columns = env_->observation_columns();
-  py::array_t<float> low({rows, columns}), high({rows, columns});
+  const std::vector<py::ssize_t> shape(env_->observation_shape().begin(), env_->observation_shape().end());
+  py::array_t<float> low(shape), high(shape);
+  if (oc.type == sim::ObservationType::kTimeToCollision) {  // costs in {0, 0.5, 1}
+    std::fill(low.mutable_data(), low.mutable_data() + low.size(), 0.0f);
+    std::fill(high.mutable_data(), high.mutable_data() + high.size(), 1.0f);
+    return py::make_tuple(low, high);
+  }
   for (int row = 0; row < rows; ++row) {
     for (int col = 0; col < columns; ++col) {
       const sim::FeatureRange range = sim::feature_range(oc.features[col], oc);

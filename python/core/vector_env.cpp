@@ -16,8 +16,8 @@ class VectorEnv {
       : vec_(config_of(preset, config_json), checked_count(num_envs), 0, threads,
              same_step ? sim::Autoreset::kSameStep : sim::Autoreset::kNextStep),
         same_step_(same_step),
-        rows_(vec_.env(0).observation_rows()),
-        columns_(vec_.env(0).observation_columns()) {}
+        shape_(vec_.env(0).observation_shape()),
+        size_(static_cast<size_t>(vec_.observation_size())) {}
 
   int num_envs() const { return vec_.size(); }
 
@@ -67,7 +67,9 @@ class VectorEnv {
   const sim::VecStep& last() const { return vec_.last(); }
 
   py::array_t<float> batch(const std::vector<float>& data) const {
-    py::array_t<float> out({num_envs(), rows_, columns_});
+    std::vector<py::ssize_t> shape = {num_envs()};
+    shape.insert(shape.end(), shape_.begin(), shape_.end());
+    py::array_t<float> out(shape);
     std::copy(data.begin(), data.end(), out.mutable_data());
     return out;
   }
@@ -128,13 +130,12 @@ class VectorEnv {
     if (!any) return;
     py::array final_obs(py::dtype("O"), std::vector<py::ssize_t>{num_envs()});
     py::list per_env;
-    const size_t size = static_cast<size_t>(rows_) * columns_;
     py::dict final_info;
     py::array_t<double> speed = column<double>([&](int i) { return m[i] ? r.speed[i] : 0.0; });
     py::array_t<bool> crashed = column<bool>([&](int i) { return m[i] && r.crashed[i]; });
     for (int i = 0; i < num_envs(); ++i) {
       py::object value = py::none();
-      if (m[i]) value = observation_array(r.final_observation.data() + i * size, rows_, columns_);
+      if (m[i]) value = observation_array(r.final_observation.data() + i * size_, shape_);
       final_obs.attr("__setitem__")(i, value);
     }
     final_info["speed"] = speed;
@@ -151,7 +152,8 @@ class VectorEnv {
 
   sim::VecEnv vec_;
   bool same_step_;
-  int rows_, columns_;
+  std::vector<int> shape_;  // one env's observation
+  size_t size_;             // its floats
   std::vector<int> actions_;
   std::vector<sim::RewardTerms> terms_;  // scratch of infos()
 };

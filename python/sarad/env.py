@@ -27,8 +27,9 @@ class HighwayEnv(gymnasium.Env):
     whole sub-config, as in highway-env.
 
     Supported: the Kinematics observation (``vehicles_count``, ``features``, ``absolute``,
-    ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``) and the DiscreteMetaAction
-    action (``target_speeds``); other types raise ``ValueError`` naming what is supported.
+    ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``), the TimeToCollision
+    observation (``horizon``) and the DiscreteMetaAction action (``target_speeds``); other
+    types raise ``ValueError`` naming what is supported.
 
     ``info`` carries highway-env's keys: ``speed``, ``crashed``, ``action`` and ``rewards``
     (a dict of the reward terms). ``render()`` with ``render_mode="rgb_array"`` returns an
@@ -173,3 +174,20 @@ class MergeEnv(HighwayEnv):
 
     metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "merge-v0"
+
+
+class TwoWayEnv(HighwayEnv):
+    """highway-env's ``two-way-v0``: overtaking on a two-way road against oncoming traffic.
+
+    The observation is highway-env's TimeToCollision grid, float32 (3, 3, horizon x
+    policy_frequency) in [0, 1] (``{"type": "TimeToCollision", "horizon": 5}``; a Kinematics
+    observation can be configured instead). The config keys are TwoWayEnv's
+    (``high_speed_reward``, ``left_lane_reward``, ``collision_reward`` and
+    ``left_lane_constraint``, which TwoWayEnv never reads, and AbstractEnv's); a highway key
+    such as ``lanes_count`` raises ``ValueError``. An episode ends when the ego crashes and is
+    truncated after 15 steps (the TimeLimit highway-env registers two-way-v0 with, built in).
+    ``info["rewards"]`` holds TwoWayEnv's two terms. Not yet: rendering and ``scene_text()``.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 15}
+    PRESET = "two-way-v0"

@@ -86,10 +86,22 @@ class Reader {
 
 void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
   const Reader r(source, "observation.");
+  // the type first: it decides which keys are read
+  if (object.is_object() && object.contains("type")) {
+    const std::string type = r.string("type", object["type"]);
+    if (type == "Kinematics") obs->type = ObservationType::kKinematics;
+    else if (type == "TimeToCollision") obs->type = ObservationType::kTimeToCollision;
+    else r.fail("type", "only \"Kinematics\" and \"TimeToCollision\" are supported, got \"" + type + "\"");
+  }
+  if (obs->type == ObservationType::kTimeToCollision) {
+    for (const auto& [key, _] : object.items()) {
+      if (key != "type" && key != "horizon") r.fail(key, "not read by the TimeToCollision observation (keys: type, horizon)");
+    }
+    if (object.contains("horizon")) obs->horizon = r.positive("horizon", object["horizon"]);
+    return;
+  }
   r.apply(object, {
-      {"type", [&](const json& v) {
-         if (r.string("type", v) != "Kinematics") r.fail("type", "only \"Kinematics\" is supported, got " + v.dump());
-       }},
+      {"type", [](const json&) {}},  // read above
       {"vehicles_count", [&](const json& v) { obs->vehicles_count = r.integer("vehicles_count", v, 1, 1000); }},
       {"features", [&](const json& v) {
          if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
@@ -138,14 +150,25 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
   });
 }
 
-// The top-level keys a scenario's env class does not read (docs/spec/merge.md s.1).
+// Whether the env class of `scenario` reads the top-level `key`: the keys
+// below only some do, every other key all (docs/spec/merge.md s.1,
+// docs/spec/two-way.md s.1).
 bool key_read_by(Scenario scenario, const std::string& key) {
-  static const std::vector<std::string> highway_only = {
-      "lanes_count",      "vehicles_count",   "controlled_vehicles", "duration",       "ego_spacing",
-      "vehicles_density", "initial_lane_id",  "npc_collisions",      "normalize_reward", "offroad_terminal"};
-  static const std::vector<std::string> merge_only = {"merging_speed_reward"};
-  const std::vector<std::string>& unread = scenario == Scenario::kMerge ? highway_only : merge_only;
-  return std::find(unread.begin(), unread.end(), key) == unread.end();
+  using S = Scenario;
+  static const std::map<std::string, std::vector<Scenario>> readers = {
+      {"lanes_count", {S::kHighway}},          {"vehicles_count", {S::kHighway}},
+      {"controlled_vehicles", {S::kHighway}},  {"duration", {S::kHighway}},
+      {"ego_spacing", {S::kHighway}},          {"vehicles_density", {S::kHighway}},
+      {"initial_lane_id", {S::kHighway}},      {"npc_collisions", {S::kHighway}},
+      {"normalize_reward", {S::kHighway}},     {"offroad_terminal", {S::kHighway}},
+      {"right_lane_reward", {S::kHighway, S::kMerge}},
+      {"lane_change_reward", {S::kHighway, S::kMerge}},
+      {"reward_speed_range", {S::kHighway, S::kMerge}},
+      {"merging_speed_reward", {S::kMerge}},
+      {"left_lane_reward", {S::kTwoWay}},      {"left_lane_constraint", {S::kTwoWay}},
+  };
+  const auto it = readers.find(key);
+  return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
 }
 
 }  // namespace
@@ -158,7 +181,7 @@ const char* feature_name(Feature f) {
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0"};
+  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0"};
   return names;
 }
 
@@ -187,6 +210,15 @@ EnvConfig make_preset(std::string_view name) {
     c.scenario = Scenario::kMerge;
     c.high_speed_reward = 0.2;
     c.lane_change_reward = -0.05;
+    return c;
+  }
+  if (name == "two-way-v0") {  // TwoWayEnv.default_config and its registration (docs/spec/two-way.md s.1)
+    c.scenario = Scenario::kTwoWay;
+    c.observation.type = ObservationType::kTimeToCollision;
+    c.observation.horizon = 5;
+    c.collision_reward = 0;
+    c.high_speed_reward = 0.8;
+    c.max_episode_steps = 15;
     return c;
   }
   std::string presets;
@@ -234,6 +266,8 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"high_speed_reward", [&](const json& v) { c.high_speed_reward = r.number("high_speed_reward", v); }},
       {"lane_change_reward", [&](const json& v) { c.lane_change_reward = r.number("lane_change_reward", v); }},
       {"merging_speed_reward", [&](const json& v) { c.merging_speed_reward = r.number("merging_speed_reward", v); }},
+      {"left_lane_reward", [&](const json& v) { c.left_lane_reward = r.number("left_lane_reward", v); }},
+      {"left_lane_constraint", [&](const json& v) { c.left_lane_constraint = r.number("left_lane_constraint", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -259,8 +293,8 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
        }},
       {"neighbour_vehicles_connected_lanes", [&](const json& v) {
-         // no effect on highway's one road; merge-v1's connected-lane search is not implemented
-         if (r.boolean("neighbour_vehicles_connected_lanes", v) && c.scenario == Scenario::kMerge)
+         // no effect on highway's one road; the connected-lane search of the other roads is not implemented
+         if (r.boolean("neighbour_vehicles_connected_lanes", v) && c.scenario != Scenario::kHighway)
            r.fail("neighbour_vehicles_connected_lanes", "only false is supported");
        }},
       {"screen_width", [&](const json& v) { c.screen_width = r.integer("screen_width", v, 1, 100000); }},
@@ -289,6 +323,11 @@ void validate(const EnvConfig& c) {
     throw InputError("simulation_frequency (" + std::to_string(c.simulation_frequency) +
                      ") must be a multiple of policy_frequency (" + std::to_string(c.policy_frequency) + ")");
   }
+  if (c.observation.type == ObservationType::kTimeToCollision &&
+      static_cast<int>(c.observation.horizon / (1.0 / c.policy_frequency)) < 1) {
+    throw InputError("observation.horizon (" + std::to_string(c.observation.horizon) +
+                     " s) holds no time bin of 1/policy_frequency (" + std::to_string(c.policy_frequency) + " Hz)");
+  }
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
                      std::to_string(c.lanes_count) + "-lane road");
@@ -298,16 +337,19 @@ void validate(const EnvConfig& c) {
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
   for (Feature f : c.observation.features) features.push_back(feature_name(f));
+  const json observation =
+      c.observation.type == ObservationType::kTimeToCollision
+          ? json{{"type", "TimeToCollision"}, {"horizon", c.observation.horizon}}
+          : json{{"type", "Kinematics"},
+                 {"vehicles_count", c.observation.vehicles_count},
+                 {"features", features},
+                 {"absolute", c.observation.absolute},
+                 {"normalize", c.observation.normalize},
+                 {"clip", c.observation.clip},
+                 {"see_behind", c.observation.see_behind},
+                 {"order", "sorted"}};
   json out = {
-      {"observation",
-       {{"type", "Kinematics"},
-        {"vehicles_count", c.observation.vehicles_count},
-        {"features", features},
-        {"absolute", c.observation.absolute},
-        {"normalize", c.observation.normalize},
-        {"clip", c.observation.clip},
-        {"see_behind", c.observation.see_behind},
-        {"order", "sorted"}}},
+      {"observation", observation},
       {"action", {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}}},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
@@ -317,11 +359,19 @@ std::string config_to_json(const EnvConfig& c) {
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},
       {"scaling", c.scaling},
       {"collision_reward", c.collision_reward},
-      {"right_lane_reward", c.right_lane_reward},
       {"high_speed_reward", c.high_speed_reward},
+  };
+  if (c.scenario == Scenario::kTwoWay) {
+    out["neighbour_vehicles_connected_lanes"] = false;
+    out["left_lane_constraint"] = c.left_lane_constraint;
+    out["left_lane_reward"] = c.left_lane_reward;
+    return out.dump();
+  }
+  out.update({
+      {"right_lane_reward", c.right_lane_reward},
       {"lane_change_reward", c.lane_change_reward},
       {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
-  };
+  });
   if (!c.observation.include_obstacles) out["observation"]["include_obstacles"] = false;
   if (c.scenario == Scenario::kMerge) {
     out["neighbour_vehicles_connected_lanes"] = false;

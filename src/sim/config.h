@@ -14,12 +14,20 @@
 
 namespace sarad::sim {
 
+// The observation type (highway-env's observation "type"): Kinematics
+// (spec s.9) or TimeToCollision (docs/spec/road-network.md s.12).
+enum class ObservationType { kKinematics, kTimeToCollision };
+
 // Kinematics observation features (spec s.9).
 enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
 
 const char* feature_name(Feature f);
 
 struct ObservationConfig {
+  ObservationType type = ObservationType::kKinematics;
+  // TimeToCollision: the grid's time span [s] (time bins of 1 / policy_frequency)
+  double horizon = 10;
+  // Kinematics (the keys below)
   int vehicles_count = 5;  // rows, ego included
   std::vector<Feature> features = {Feature::kPresence, Feature::kX, Feature::kY, Feature::kVx,
                                    Feature::kVy};
@@ -33,8 +41,8 @@ struct ObservationConfig {
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
-// and termination (HighwayEnv, MergeEnv).
-enum class Scenario { kHighway, kMerge };
+// and termination (HighwayEnv, MergeEnv, TwoWayEnv).
+enum class Scenario { kHighway, kMerge, kTwoWay };
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -57,6 +65,8 @@ struct EnvConfig {
   double high_speed_reward = 0.4;
   double lane_change_reward = 0;  // highway: accepted for compatibility, never used; merge: a term
   double merging_speed_reward = -0.5;  // merge only
+  double left_lane_reward = 0.2;       // two-way only
+  double left_lane_constraint = 1;     // two-way: accepted for compatibility, never used
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
   bool normalize_reward = true;   // highway only (merge always normalises)
@@ -69,6 +79,11 @@ struct EnvConfig {
   int screen_height = 150;
   double centering_position[2] = {0.3, 0.5};
   double scaling = 5.5;
+
+  // The TimeLimit gym.make wraps the id in (register's max_episode_steps):
+  // truncated from this many policy steps on; 0: none. Set by the preset
+  // (two-way-v0: 15), not a highway-env config key.
+  int max_episode_steps = 0;
 
   // Number of simulation sub-steps per policy step.
   int frames_per_action() const { return simulation_frequency / policy_frequency; }

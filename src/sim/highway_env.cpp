@@ -8,7 +8,9 @@
 
 #include "base/error.h"
 #include "sim/collision.h"
+#include "sim/observation.h"
 #include "sim/state_io.h"
+#include "sim/two_way.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -70,7 +72,14 @@ const std::vector<RewardTermName>& reward_term_names(Scenario scenario) {
                                                     {"high_speed_reward", &RewardTerms::high_speed},
                                                     {"lane_change_reward", &RewardTerms::lane_change},
                                                     {"merging_speed_reward", &RewardTerms::merging_speed}};
-  return scenario == Scenario::kMerge ? merge : highway;
+  static const std::vector<RewardTermName> two_way = {{"high_speed_reward", &RewardTerms::high_speed},
+                                                      {"left_lane_reward", &RewardTerms::left_lane}};
+  switch (scenario) {
+    case Scenario::kMerge: return merge;
+    case Scenario::kTwoWay: return two_way;
+    case Scenario::kHighway: break;
+  }
+  return highway;
 }
 
 HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
@@ -78,10 +87,22 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   if (config_.scenario == Scenario::kMerge) {
     merge_ = std::make_shared<const MergeRoad>(merge_road());
     road_ = std::shared_ptr<const RoadNetwork>(merge_, &merge_->network);
+  } else if (config_.scenario == Scenario::kTwoWay) {
+    road_ = std::make_shared<const RoadNetwork>(two_way_road());
   } else {
     road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
   }
   state_.road = road_;
+  if (config_.observation.type == ObservationType::kTimeToCollision) {
+    const int bins = ttc_time_bins(config_);
+    observation_shape_ = {kTtcSpeeds, kTtcLanes, bins};
+    observation_rows_ = kTtcSpeeds * kTtcLanes;
+    observation_columns_ = bins;
+  } else {
+    observation_rows_ = config_.observation.vehicles_count;
+    observation_columns_ = static_cast<int>(config_.observation.features.size());
+    observation_shape_ = {observation_rows_, observation_columns_};
+  }
   observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
@@ -96,6 +117,8 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 const Observation& HighwayEnv::reset() {
   if (merge_) {
     state_.vehicles = merge_scene(*merge_, config_.target_speeds, &state_.rng);
+  } else if (config_.scenario == Scenario::kTwoWay) {
+    state_.vehicles = two_way_scene(*road_, config_.target_speeds, &state_.rng);
   } else {
     create_random_scene();
   }
@@ -113,7 +136,8 @@ void HighwayEnv::start_episode() {
 }
 
 const Observation& HighwayEnv::reset(const Scene& scene) {
-  if (merge_) throw InputError(scene.source + ": scene files place vehicles on highway's road, not " + config_.preset + "'s");
+  if (config_.scenario != Scenario::kHighway)
+    throw InputError(scene.source + ": scene files place vehicles on highway's road, not " + config_.preset + "'s");
   const RoadNetwork& road = *road_;
   std::vector<Vehicle> vehicles;
   auto place = [&](const SceneVehicle& s, const std::string& name) {
@@ -195,11 +219,17 @@ const StepResult& HighwayEnv::step(int action) {
   return result_;
 }
 
-// HighwayEnv._rewards, MergeEnv._rewards.
+// HighwayEnv._rewards, MergeEnv._rewards, TwoWayEnv._rewards.
 RewardTerms HighwayEnv::reward_terms(int action) const {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
   RewardTerms terms;
+  if (c.scenario == Scenario::kTwoWay) {
+    terms.high_speed = static_cast<double>(ego.speed_index) / static_cast<double>(c.target_speeds.size() - 1);
+    const double last = road_->lanes_on_road(ego.lane) - 1;
+    terms.left_lane = (last - road_->index(ego.target_lane).id) / last;
+    return terms;
+  }
   terms.collision = ego.crashed ? 1.0 : 0.0;
   if (merge_) {
     terms.right_lane = road_->index(ego.lane).id;
@@ -218,7 +248,8 @@ RewardTerms HighwayEnv::reward_terms(int action) const {
   return terms;
 }
 
-// HighwayEnv._reward / _is_terminated / _is_truncated / _info, and MergeEnv's.
+// HighwayEnv._reward / _is_terminated / _is_truncated / _info, and MergeEnv's
+// and TwoWayEnv's.
 void HighwayEnv::evaluate_step_outcome() {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
@@ -226,6 +257,12 @@ void HighwayEnv::evaluate_step_outcome() {
   const RewardTerms& terms = result_.rewards;
   result_.speed = ego.speed;
   result_.crashed = ego.crashed;
+  if (c.scenario == Scenario::kTwoWay) {  // config.get(name, 0) * term, nothing more
+    result_.reward = c.high_speed_reward * terms.high_speed + c.left_lane_reward * terms.left_lane;
+    result_.terminated = ego.crashed;
+    result_.truncated = c.max_episode_steps > 0 && state_.steps / c.frames_per_action() >= c.max_episode_steps;
+    return;
+  }
   if (merge_) {
     const double reward = c.collision_reward * terms.collision + c.right_lane_reward * terms.right_lane +
                           c.high_speed_reward * terms.high_speed + c.lane_change_reward * terms.lane_change +
@@ -315,9 +352,13 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
   return {-kInf, kInf};
 }
 
-// KinematicObservation.observe (spec s.9).
+// KinematicObservation.observe (spec s.9), or the configured other type.
 void HighwayEnv::observe() {
   const ObservationConfig& oc = config_.observation;
+  if (oc.type == ObservationType::kTimeToCollision) {
+    observe_time_to_collision(state_, config_, &ttc_grid_, observation_.data());
+    return;
+  }
   const std::vector<Vehicle>& vehicles = state_.vehicles;
   const Vehicle& ego = vehicles.front();
   const int columns = observation_columns();

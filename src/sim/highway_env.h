@@ -1,4 +1,4 @@
-// HighwayEnv: highway-env's highway-v0 / highway-fast-v0 and merge-v0, step
+// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0 and two-way-v0, step
 // for step: one engine, the scenario (EnvConfig::scenario) choosing the road,
 // the scene creation, the reward and the end of an episode.
 //
@@ -51,13 +51,16 @@ struct RewardTerms {
   // highway: target lane id / (lanes - 1); merge: the current lane's id
   double right_lane = 0;
   // highway: forward speed mapped from reward_speed_range onto [0, 1], clipped;
-  // merge: the speed so mapped, unclipped
+  // merge: the speed so mapped, unclipped; two-way: speed index / (speeds - 1)
   double high_speed = 0;
   double on_road = 0;      // highway: 1 if the ego is on its lane
   double lane_change = 0;  // merge: 1 if the action was LANE_LEFT or LANE_RIGHT
   // merge: sum of (target speed - speed) / target speed over the driven
   // vehicles on the merge lane (b, c, 2)
   double merging_speed = 0;
+  // two-way: (lanes - 1 - target lane id) / (lanes - 1), lanes of the ego's
+  // road (NaN or infinite on a one-lane road, where highway-env divides by zero)
+  double left_lane = 0;
 };
 
 // info["rewards"]' keys of `scenario` in highway-env's order, each with its term.
@@ -85,7 +88,8 @@ struct StepResult {
   // the ego crashed (or left the road with offroad_terminal; merge: passed
   // x = 370 m)
   bool terminated = false;
-  bool truncated = false;  // time >= duration (never in merge)
+  // time >= duration (never in merge), or max_episode_steps policy steps done (two-way)
+  bool truncated = false;
   // info
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
@@ -137,8 +141,12 @@ class HighwayEnv {
 
   void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
-  int observation_rows() const { return config_.observation.vehicles_count; }
-  int observation_columns() const { return static_cast<int>(config_.observation.features.size()); }
+  // The observation as a rows x columns matrix: Kinematics' vehicles x
+  // features; TimeToCollision's (speeds x lanes) x time bins.
+  int observation_rows() const { return observation_rows_; }
+  int observation_columns() const { return observation_columns_; }
+  // Its shape as highway-env's observation space has it (2 or 3 axes).
+  const std::vector<int>& observation_shape() const { return observation_shape_; }
 
  private:
   void create_random_scene();
@@ -149,6 +157,9 @@ class HighwayEnv {
   const EnvConfig config_;
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
   std::shared_ptr<const MergeRoad> merge_;    // merge: the road road_ points into; null otherwise
+  int observation_rows_ = 0, observation_columns_ = 0;
+  std::vector<int> observation_shape_;
+  std::vector<double> ttc_grid_;  // TimeToCollision's scratch
   // the observation's y range [m], fixed at the first observation (KinematicObservation)
   double y_range_ = 0;
   EnvState state_;

@@ -1,7 +1,10 @@
 #include "sim/numpy_random.h"
 
+#include <cmath>
 #include <random>
 #include <stdexcept>
+
+#include "sim/numpy_ziggurat.h"
 
 namespace sarad::sim {
 namespace {
@@ -135,6 +138,28 @@ int64_t NumpyGenerator::choice(int64_t n) {
     }
   }
   return static_cast<int64_t>(m >> 64);
+}
+
+double NumpyGenerator::normal() {
+  using namespace ziggurat;
+  for (;;) {
+    uint64_t r = next_uint64();
+    const int idx = static_cast<int>(r & 0xff);
+    r >>= 8;
+    const bool negative = r & 0x1;
+    const uint64_t rabs = (r >> 1) & 0x000fffffffffffffULL;
+    double x = static_cast<double>(rabs) * kWi[idx];
+    if (negative) x = -x;
+    if (rabs < kKi[idx]) return x;  // most draws
+    if (idx == 0) {  // the tail beyond kNormalR; 1 - U avoids log(0)
+      for (;;) {
+        const double xx = -kNormalInvR * std::log1p(-random());
+        const double yy = -std::log1p(-random());
+        if (yy + yy > xx * xx) return ((rabs >> 8) & 0x1) ? -(kNormalR + xx) : kNormalR + xx;
+      }
+    }
+    if ((kFi[idx - 1] - kFi[idx]) * random() + kFi[idx] < std::exp(-0.5 * x * x)) return x;
+  }
 }
 
 }  // namespace sarad::sim

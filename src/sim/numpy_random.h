@@ -1,7 +1,7 @@
 // numpy-compatible random numbers, bit for bit.
 //
 // Reproduces numpy's SeedSequence -> PCG64 -> Generator chain for exactly the
-// methods highway-env uses (random, uniform, choice/integers), including the
+// methods highway-env uses (random, uniform, choice/integers, normal), including the
 // buffered 32-bit half that PCG64 keeps between calls. See
 // spec/numpy-random.md. Build with -ffp-contract=off: uniform() must round
 // the multiply and the add separately.
@@ -67,6 +67,9 @@ class NumpyGenerator {
   // choice(n) == integers(0, n): unmasked Lemire on the buffered 32-bit
   // halves for n <= 2^32. REQUIRES: n >= 1.
   int64_t choice(int64_t n);
+  // standard_normal() == normal(): numpy's ziggurat (random_standard_normal)
+  // on whole 64-bit words, with its tables (numpy_ziggurat.h).
+  double normal();
 
   const Pcg64State& state() const { return state_; }
   void set_state(const Pcg64State& s) { state_ = s; }

@@ -187,4 +187,13 @@ LaneId RoadNetwork::next_lane(LaneId current, Vec2 p) const {
   return best;
 }
 
+bool RoadNetwork::roads_connected(int from, int to, const LaneIndex& other, int depth) const {
+  if ((other.from == from && other.to == to) || other.to == from) return true;
+  if (depth <= 0) return false;
+  for (const Edge& road : roads_) {  // the roads out of `to`, in graph order
+    if (road.from == to && roads_connected(to, road.to, other, depth - 1)) return true;
+  }
+  return false;
+}
+
 }  // namespace sarad::sim

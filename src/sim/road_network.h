@@ -89,6 +89,13 @@ class RoadNetwork {
   // next roads the closest, the first in graph order on ties; `current` itself
   // at a dead end.
   LaneId next_lane(LaneId current, Vec2 p) const;
+  // is_connected_road(l1, l2, route = None, same_lane = False, depth) (s.1):
+  // l2's road is l1's road or leads into it (ends at its from-node), or,
+  // with depth > 0, is so connected to a road starting at l1's to-node,
+  // within `depth` roads.
+  bool is_connected_road(LaneId l1, LaneId l2, int depth) const {
+    return roads_connected(indices_[l1].from, indices_[l1].to, indices_[l2], depth);
+  }
 
  private:
   struct Edge {  // a road: the lanes from -> to
@@ -98,6 +105,7 @@ class RoadNetwork {
   void renumber();
   // next_lane_given_next_road for the road `next` after `current`'s road: lane and distance.
   std::pair<LaneId, double> continuation(LaneId current, const Edge& next, Vec2 projected) const;
+  bool roads_connected(int from, int to, const LaneIndex& other, int depth) const;
 
   std::vector<std::string> nodes_;
   std::vector<int> node_rank_;  // [node]: order of first appearance as a from-node, -1 if never

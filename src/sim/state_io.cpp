@@ -12,15 +12,15 @@ namespace {
 
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
-// whatever the padding held); v3 adds is_obstacle.
-constexpr uint32_t kStateVersion = 3;
+// whatever the padding held); v3 adds is_obstacle, v4 enable_lane_change.
+constexpr uint32_t kStateVersion = 4;
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 or 3).
+// as of state `version` (2 to 4).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -32,6 +32,7 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   doubles(v.impact_x), doubles(v.impact_y), doubles(v.delta), doubles(v.timer);
   bools(v.is_ego);
   if (version >= 3) bools(v.is_obstacle);
+  if (version >= 4) bools(v.enable_lane_change);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -86,7 +87,7 @@ void write_state(std::ostream& out, const EnvState& state) {
 EnvState read_state(std::istream& in) {
   EnvState state;
   const auto version = read_pod<uint32_t>(in);
-  if (version == kStateVersion || version == kNoObjectsStateVersion) {
+  if (version >= kNoObjectsStateVersion && version <= kStateVersion) {
     const auto count = read_pod<uint64_t>(in);
     if (count > kMaxVehicles) throw CorruptData("implausible vehicle count " + std::to_string(count));
     state.vehicles.resize(count);

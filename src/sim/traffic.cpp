@@ -14,13 +14,6 @@ constexpr double kKpHeading = 1 / 0.2;    // 1 / TAU_HEADING
 constexpr double kKpLateral = 1 / 0.6;    // 1 / TAU_LATERAL
 constexpr double kTauPursuit = 0.5 * 0.2;  // [s] 0.5 TAU_HEADING
 
-// utils.not_zero
-double not_zero(double x) {
-  constexpr double eps = 1e-2;
-  if (std::fabs(x) > eps) return x;
-  return x >= 0 ? eps : -eps;
-}
-
 double clip(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
 // IDMVehicle.desired_gap with projected relative speed.
@@ -175,7 +168,7 @@ void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<
   if (me.crashed) return;
   follow_road(road, &me);
   DriverView view(road, *vehicles, occupancy, self);
-  change_lane_policy(road, vehicles, self, &view);
+  if (me.enable_lane_change) change_lane_policy(road, vehicles, self, &view);
   me.steering = clip(steering_control(road, me, me.target_lane), -kMaxSteering, kMaxSteering);
   double a = view.own_acceleration(view.neighbours(me.lane).front);
   if (me.lane != me.target_lane) a = std::min(a, view.own_acceleration(view.neighbours(me.target_lane).front));

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "sim/road.h"
@@ -27,6 +28,13 @@ struct IdmParams {
   static constexpr double kLaneChangeMaxBrakingImposed = 2;  // [m/s^2]
   static constexpr double kLaneChangeDelay = 1;              // [s]
 };
+
+// utils.not_zero: x, or +-0.01 when |x| <= 0.01 (a divisor kept off zero).
+inline double not_zero(double x) {
+  constexpr double eps = 1e-2;
+  if (std::fabs(x) > eps) return x;
+  return x >= 0 ? eps : -eps;
+}
 
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
 // Vehicles must be located (RoadOrder::locate) for their current positions.

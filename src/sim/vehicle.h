@@ -50,6 +50,8 @@ struct Vehicle {
   // A static road object (highway-env's Obstacle, in road.objects): 2 x 2 m,
   // speed 0; it never acts or moves. Objects follow every vehicle in the list.
   bool is_obstacle = false;
+  // MOBIL runs (IDMVehicle.enable_lane_change; two-way's vehicles: false)
+  bool enable_lane_change = true;
 
   Vec2 position() const { return {x, y}; }
   double vx() const { return speed * cos_heading; }

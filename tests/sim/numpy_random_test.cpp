@@ -78,6 +78,25 @@ TEST(GeneratorTest, HighwayResetDrawsMatchNumpy) {
   EXPECT_EQ(g.choice(4), 3);
 }
 
+// Generator.normal() (numpy 1.24.2's values), the ziggurat's fast path and
+// its other draws alike, and how it shares the stream with uniform.
+TEST(GeneratorTest, NormalMatchesNumpy) {
+  NumpyGenerator g(0);
+  for (double want : {0.1257302210933933, -0.1321048632913019, 0.6404226504432821, 0.10490011715303971,
+                      -0.535669373161111, 0.36159505490948474}) {
+    EXPECT_EQ(g.normal(), want);
+  }
+  NumpyGenerator h(5);
+  h.uniform(0, 1);
+  EXPECT_EQ(h.normal(), -1.324358995628145);
+  EXPECT_EQ(h.normal(), -0.24836162209524854);
+  EXPECT_EQ(h.normal(), 0.4204452380655215);
+  EXPECT_EQ(h.uniform(0, 1), 0.053930702381656426);
+  NumpyGenerator tail(755);  // its first draw lies in the tail, beyond 3.654
+  EXPECT_EQ(tail.normal(), -4.38237508460643);
+  EXPECT_EQ(tail.normal(), 0.7729502847855024);
+}
+
 TEST(GeneratorTest, ChoiceIsUniformForThreeLanes) {
   NumpyGenerator g(3);
   int counts[3] = {0, 0, 0};

@@ -1,0 +1,162 @@
+"""two-way-v0: sarad against highway-env 1.12.1's TwoWayEnv itself, live, plus its API and config."""
+
+from __future__ import annotations
+
+import random
+import warnings
+
+import gymnasium
+from gymnasium.utils.env_checker import check_env
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+
+CASES = 30
+TERMS = ["high_speed_reward", "left_lane_reward"]
+
+
+def random_config(rng: random.Random) -> dict:
+    """The default config, or one with the keys TwoWayEnv reads drawn anew."""
+    if rng.random() < 0.3:
+        return {}
+    config = {
+        "high_speed_reward": rng.choice([0.8, 0.4, 1.0]),
+        "left_lane_reward": rng.choice([0.2, 0, 0.5]),
+        "collision_reward": rng.choice([0, -1]),  # in the defaults, never read
+        "observation": {"type": "TimeToCollision", "horizon": rng.choice([5, 3, 10])},
+    }
+    if rng.random() < 0.4:
+        config["action"] = {"type": "DiscreteMetaAction", "target_speeds": rng.choice([[20, 25, 30], [10, 20, 30, 40]])}
+    if rng.random() < 0.3:
+        config["simulation_frequency"], config["policy_frequency"] = rng.choice([(10, 2), (15, 3), (5, 1)])
+    if rng.random() < 0.2:
+        config["observation"] = {"type": "TimeToCollision"}  # horizon 10 by default
+    return config
+
+
+def assert_info_equal(got: dict, want: dict, where: str) -> None:
+    assert got["speed"] == pytest.approx(want["speed"], abs=1e-6), where
+    assert got["crashed"] == want["crashed"], where
+    assert got["action"] == want["action"], where
+    assert list(got["rewards"]) == list(want["rewards"]) == TERMS, where
+    for term in TERMS:
+        assert got["rewards"][term] == pytest.approx(float(want["rewards"][term]), abs=1e-6), f"{where} {term}"
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_equals_highway_env(case):
+    require("highway_env")
+    rng = random.Random(case)
+    config, seed = random_config(rng), rng.randrange(10_000)
+    ours = sarad.make("two-way-v0", config=config)
+    theirs = gymnasium.make("two-way-v0", config=config)
+    assert ours.observation_space == theirs.observation_space
+    obs, _ = ours.reset(seed=seed)
+    expected, _ = theirs.reset(seed=seed)
+    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
+    for step in range(20):
+        # overtaking on the oncoming lane now and then
+        action = 1 if rng.random() < 0.4 else rng.randrange(5)
+        got = ours.step(action)
+        want = theirs.step(action)
+        where = f"case {case} (seed {seed}, config {config}) step {step}"
+        assert got[0].shape == want[0].shape and got[0].dtype == want[0].dtype, where
+        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
+        assert got[1] == pytest.approx(want[1], abs=1e-6), where
+        assert got[2:4] == want[2:4], where
+        assert_info_equal(got[4], want[4], where)
+        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), where
+        if got[2] or got[3]:
+            break
+    else:
+        pytest.fail("the episode outlived the TimeLimit of 15 steps")
+
+
+def test_reset_info_and_the_observation_space():
+    env = sarad.make("two-way-v0")
+    obs, info = env.reset(seed=0)
+    assert list(info) == ["speed", "crashed", "action", "rewards"]
+    assert info["rewards"] == {"high_speed_reward": 1.0, "left_lane_reward": 0.0} and info["speed"] == 30.0
+    assert env.observation_space == gymnasium.spaces.Box(0.0, 1.0, (3, 3, 5), np.float32)
+    assert obs.dtype == np.float32 and obs.shape == (3, 3, 5)
+    np.testing.assert_array_equal(obs[:, 2], np.ones((3, 5)))  # beyond the rightmost lane
+
+
+def test_default_config_holds_the_keys_two_way_env_reads():
+    config = sarad.TwoWayEnv.default_config()
+    for key, value in {"observation": {"type": "TimeToCollision", "horizon": 5}, "collision_reward": 0,
+                       "left_lane_constraint": 1, "left_lane_reward": 0.2, "high_speed_reward": 0.8,
+                       "simulation_frequency": 15, "policy_frequency": 1}.items():
+        assert config[key] == value, key
+    assert "lanes_count" not in config and "duration" not in config and "right_lane_reward" not in config
+    highway_env = require("highway_env")
+    assert set(config) <= set(highway_env.envs.TwoWayEnv.default_config())
+
+
+def test_keys_it_does_not_read_are_errors():
+    with pytest.raises(ValueError, match="lanes_count: not read by two-way-v0"):
+        sarad.make("two-way-v0", config={"lanes_count": 3})
+    with pytest.raises(ValueError, match="left_lane_reward: not read by highway-v0"):
+        sarad.make("highway-v0", config={"left_lane_reward": 0.5})
+    with pytest.raises(ValueError, match="observation.vehicles_count: not read by the TimeToCollision"):
+        sarad.make("two-way-v0", config={"observation": {"type": "TimeToCollision", "vehicles_count": 5}})
+    with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/two-way-v0'"):
+        sarad.make("two-way-v1")
+
+
+def test_time_to_collision_on_highway_equals_highway_env():
+    require("highway_env")
+    config = {"observation": {"type": "TimeToCollision", "horizon": 8}, "lanes_count": 3, "vehicles_count": 15}
+    ours = sarad.make("highway-v0", config=config)
+    theirs = gymnasium.make("highway-v0", config=config)
+    assert ours.observation_space == theirs.observation_space
+    np.testing.assert_array_equal(ours.reset(seed=4)[0], theirs.reset(seed=4)[0])
+    for action in [3, 0, 1, 2, 4, 1, 0, 1]:
+        got, want = ours.step(action), theirs.step(action)
+        np.testing.assert_array_equal(got[0], want[0])
+        if got[2] or got[3]:
+            break
+
+
+def test_gymnasium_env_checker_passes_without_warnings():
+    env = gymnasium.make("sarad/two-way-v0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_state_round_trips_mid_episode():
+    env = sarad.make("two-way-v0").unwrapped
+    env.reset(seed=2)
+    env.step(0)
+    saved = env.get_state()
+    want = [env.step(a) for a in (1, 3, 1)]
+    env.set_state(saved)
+    for a, w in zip((1, 3, 1), want):
+        got = env.step(a)
+        np.testing.assert_array_equal(got[0], w[0])
+        assert got[1:4] == w[1:4]
+
+
+def test_make_vec_steps_the_same_episodes_as_single_envs():
+    vec = gymnasium.make_vec("sarad/two-way-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert vec.single_observation_space.shape == (3, 3, 5)
+    assert vec.observation_space.shape == (3, 3, 3, 5)
+    obs, info = vec.reset(seed=7)
+    singles = [sarad.make("two-way-v0") for _ in range(3)]
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
+    assert set(info["rewards"]) >= set(TERMS)
+    rng = np.random.default_rng(0)
+    for _ in range(3):  # no two-way-v0 episode ends this soon from these seeds
+        actions = rng.integers(0, 5, size=3)
+        obs, reward, terminated, truncated, info = vec.step(actions)
+        for i, env in enumerate(singles):
+            want = env.step(int(actions[i]))
+            np.testing.assert_array_equal(obs[i], want[0])
+            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
+            for term in TERMS:
+                assert info["rewards"][term][i] == want[4]["rewards"][term]

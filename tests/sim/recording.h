@@ -1,0 +1,114 @@
+// Checking the simulator against highway-env 1.12.1's scenario recordings
+// (tests/data/highway-env/scn_<id>_seed<N>.jsonl; format in that folder's
+// README.md): the helpers every scenario's replay test shares.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sim/highway_env.h"
+#include "test_util.h"
+
+namespace sarad::sim::recording {
+
+using json = nlohmann::json;
+
+// The lines of a recording: header, reset, steps (the "end" line dropped).
+inline std::vector<json> read_recording(const std::string& name) {
+  std::vector<json> lines;
+  for (const std::string& line : testing::read_lines(testing::data_path("highway-env/" + name))) {
+    json j = json::parse(line);
+    if (j["kind"] != "end") lines.push_back(std::move(j));
+  }
+  return lines;
+}
+
+inline LaneId lane_of(const RoadNetwork& network, const json& index) {
+  return network.lane_id(index[0].get<std::string>(), index[1].get<std::string>(), index[2].get<int>());
+}
+
+// Field `name` of a recorded vehicle row (fields: the header's veh_fields).
+inline const json& field(const json& header, const json& row, const char* name) {
+  const json& fields = header["veh_fields"];
+  for (size_t k = 0; k < fields.size(); ++k) {
+    if (fields[k] == name) return row[k];
+  }
+  throw std::out_of_range(name);
+}
+
+// Within 1e-9 relative to max(1, |want|): the recordings are repr-exact.
+inline void expect_close(double got, double want, const std::string& what) {
+  EXPECT_NEAR(got, want, 1e-9 * std::max(1.0, std::fabs(want))) << what;
+}
+
+// The vehicles (then the road objects) of a reset or step line.
+inline void expect_vehicles(const json& header, const json& line, const EnvState& state, const std::string& where) {
+  const RoadNetwork& road = *state.road;
+  const json& rows = line["veh"];
+  const json& objects = line["obj"];
+  ASSERT_EQ(state.vehicles.size(), rows.size() + objects.size()) << where;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const std::string at = where + " vehicle " + std::to_string(k);
+    const Vehicle& v = state.vehicles[k];
+    const json& row = rows[k];
+    EXPECT_EQ(v.is_ego, k == 0) << at;
+    EXPECT_FALSE(v.is_obstacle) << at;
+    for (const auto& [name, value] : {std::pair{"x", v.x}, std::pair{"y", v.y}, std::pair{"vx", v.vx()},
+                                      std::pair{"vy", v.vy()}, std::pair{"heading", v.heading},
+                                      std::pair{"speed", v.speed}, std::pair{"target_speed", v.target_speed}}) {
+      expect_close(value, field(header, row, name).get<double>(), at + " " + name);
+    }
+    EXPECT_EQ(v.lane, lane_of(road, field(header, row, "lane"))) << at;
+    EXPECT_EQ(v.target_lane, lane_of(road, field(header, row, "target_lane"))) << at;
+    EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
+    if (k == 0) {
+      EXPECT_EQ(v.speed_index, field(header, row, "speed_index").get<int>()) << at;
+    } else {
+      expect_close(v.timer, field(header, row, "timer").get<double>(), at + " timer");
+      expect_close(v.delta, field(header, row, "delta").get<double>(), at + " delta");
+      EXPECT_EQ(v.enable_lane_change, field(header, row, "enable_lane_change").get<bool>()) << at;
+    }
+  }
+  for (size_t k = 0; k < objects.size(); ++k) {  // obj_fields: id, kind, x, y, heading, crashed, hit
+    const std::string at = where + " object " + std::to_string(k);
+    const Vehicle& o = state.vehicles[rows.size() + k];
+    EXPECT_TRUE(o.is_obstacle) << at;
+    EXPECT_EQ(o.x, objects[k][2].get<double>()) << at;
+    EXPECT_EQ(o.y, objects[k][3].get<double>()) << at;
+    EXPECT_EQ(o.heading, objects[k][4].get<double>()) << at;
+    EXPECT_EQ(o.speed, 0) << at;
+    EXPECT_EQ(o.crashed, objects[k][5].get<bool>()) << at;
+  }
+}
+
+// The recorded observation (nested lists of any depth, row-major) exactly.
+inline void expect_observation(const json& line, const Observation& obs, const std::string& where) {
+  std::vector<float> want;
+  auto flatten = [&](const json& j, auto&& self) -> void {
+    if (j.is_array()) {
+      for (const json& e : j) self(e, self);
+    } else {
+      want.push_back(j.get<float>());
+    }
+  };
+  flatten(line["obs"], flatten);
+  ASSERT_EQ(obs.size(), want.size()) << where;
+  for (size_t k = 0; k < want.size(); ++k) EXPECT_EQ(obs[k], want[k]) << where << " obs[" << k << "]";
+}
+
+// info["rewards"]: every term of the scenario, and no other.
+inline void expect_terms(Scenario scenario, const RewardTerms& terms, const json& want, const std::string& where) {
+  ASSERT_EQ(want.size(), reward_term_names(scenario).size()) << where;
+  for (const RewardTermName& t : reward_term_names(scenario)) {
+    const json& value = want.at(t.name);  // some terms are Python bools
+    expect_close(terms.*t.term, value.is_boolean() ? double{value.get<bool>()} : value.get<double>(), where + " " + t.name);
+  }
+}
+
+}  // namespace sarad::sim::recording
