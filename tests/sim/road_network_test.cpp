@@ -10,6 +10,8 @@
 
 #include "sim/merge.h"
 #include "sim/road_network.h"
+#include "sim/two_way.h"
+#include "sim/u_turn.h"
 #include "test_util.h"
 
 namespace sarad::sim {
@@ -154,23 +156,27 @@ TEST(StraightRoadTest, IsHighwayEnvsStraightRoadNetwork) {
 // merge_road() against the network and obstacle highway-env recorded for
 // merge-v0 (RoadNetwork.to_config() in the recording's header): the same
 // lanes in the same graph order, every parameter to the bit.
-TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
-  std::istringstream lines(testing::read_text(testing::data_path("highway-env/scn_merge-v0_seed0.jsonl")));
+// The header and reset lines of a scenario recording.
+std::pair<json, json> recording_start(const std::string& name) {
+  std::istringstream lines(testing::read_text(testing::data_path("highway-env/" + name)));
   std::string line;
   std::getline(lines, line);
   const json header = json::parse(line);
   std::getline(lines, line);
-  const json reset = json::parse(line);
-  const RoadNetwork expected = network_from_config(header["network"]);
-  const MergeRoad road = merge_road();
-  ASSERT_EQ(road.network.lane_count(), expected.lane_count());
+  return {header, json::parse(line)};
+}
+
+// `got` is the network highway-env recorded, lane by lane in graph order, bit for bit.
+void expect_network(const RoadNetwork& got_network, const json& recorded) {
+  const RoadNetwork expected = network_from_config(recorded);
+  ASSERT_EQ(got_network.lane_count(), expected.lane_count());
   for (LaneId id = 0; id < expected.lane_count(); ++id) {
     SCOPED_TRACE(id);
-    const Lane& got = road.network.lane(id);
+    const Lane& got = got_network.lane(id);
     const Lane& want = expected.lane(id);
-    EXPECT_EQ(road.network.node_name(road.network.index(id).from), expected.node_name(expected.index(id).from));
-    EXPECT_EQ(road.network.node_name(road.network.index(id).to), expected.node_name(expected.index(id).to));
-    EXPECT_EQ(road.network.index(id).id, expected.index(id).id);
+    EXPECT_EQ(got_network.node_name(got_network.index(id).from), expected.node_name(expected.index(id).from));
+    EXPECT_EQ(got_network.node_name(got_network.index(id).to), expected.node_name(expected.index(id).to));
+    EXPECT_EQ(got_network.index(id).id, expected.index(id).id);
     EXPECT_EQ(got.shape(), want.shape());
     EXPECT_EQ(got.start().x, want.start().x);
     EXPECT_EQ(got.start().y, want.start().y);
@@ -179,14 +185,33 @@ TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
     EXPECT_EQ(got.amplitude(), want.amplitude());
     EXPECT_EQ(got.pulsation(), want.pulsation());
     EXPECT_EQ(got.phase(), want.phase());
+    EXPECT_EQ(got.radius(), want.radius());
+    EXPECT_EQ(got.start_phase(), want.start_phase());
+    EXPECT_EQ(got.end_phase(), want.end_phase());
+    EXPECT_EQ(got.clockwise(), want.clockwise());
+    EXPECT_EQ(got.length(), want.length());
     EXPECT_EQ(got.forbidden(), want.forbidden());
     EXPECT_EQ(got.speed_limit(), want.speed_limit());
     EXPECT_EQ(got.properties().line_types, want.properties().line_types);
   }
+}
+
+TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
+  const auto [header, reset] = recording_start("scn_merge-v0_seed0.jsonl");
+  const MergeRoad road = merge_road();
+  expect_network(road.network, header["network"]);
   const json& obstacle = reset["obj"][0];  // [id, kind, x, y, heading, crashed, hit]
   ASSERT_EQ(obstacle[1], "Obstacle");
   EXPECT_EQ(road.obstacle.x, obstacle[2].get<double>());
   EXPECT_EQ(road.obstacle.y, obstacle[3].get<double>());
+}
+
+TEST(TwoWayRoadTest, IsTwoWayEnvsRecordedRoad) {
+  expect_network(two_way_road(), recording_start("scn_two-way-v0_seed0.jsonl").first["network"]);
+}
+
+TEST(UTurnRoadTest, IsUTurnEnvsRecordedRoad) {
+  expect_network(u_turn_road(), recording_start("scn_u-turn-v0_seed0.jsonl").first["network"]);
 }
 
 }  // namespace
