@@ -151,12 +151,13 @@ LaneId RoadNetwork::closest_lane(Vec2 p, double heading) const {
   return best;
 }
 
-std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Edge& next, Vec2 projected) const {
+std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Edge& next, int next_id,
+                                                    Vec2 projected) const {
   const LaneId first = lane_id({next.from, next.to, 0});
   const int n = static_cast<int>(next.lanes.size());
   LaneId chosen = first;
   if (road_size_[current] == n) {
-    chosen = first + indices_[current].id;
+    chosen = first + (next_id == LaneIndex::kAnyLane ? indices_[current].id : next_id);
   } else {
     double best = std::numeric_limits<double>::infinity();
     for (int i = 0; i < n; ++i) {
@@ -170,21 +171,67 @@ std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Edge& 
   return {chosen, lanes_[chosen].distance(projected)};
 }
 
-LaneId RoadNetwork::next_lane(LaneId current, Vec2 p) const {
+LaneId RoadNetwork::next_lane(LaneId current, Vec2 p, Route* route) const {
+  const LaneIndex& at = indices_[current];
+  const int t = at.to;
+  const LaneIndex* step = nullptr;  // the route's next road, starting at t
+  if (route != nullptr && !route->empty()) {
+    if (route->front().same_road(at)) route->erase(route->begin());
+    if (!route->empty() && route->front().from == t) step = &route->front();
+  }
   const Lane& lane = lanes_[current];
   const Vec2 projected = lane.position(lane.local_coordinates(p).s, 0);
-  const int t = indices_[current].to;
   LaneId best = current;
   double best_distance = std::numeric_limits<double>::infinity();
   for (const Edge& road : roads_) {
     if (road.from != t) continue;
-    const auto [id, distance] = continuation(current, road, projected);
+    if (step != nullptr) {
+      if (road.to == step->to) return continuation(current, road, step->id, projected).first;
+      continue;
+    }
+    const auto [id, distance] = continuation(current, road, LaneIndex::kAnyLane, projected);
     if (distance < best_distance) {
       best_distance = distance;
       best = id;
     }
   }
+  if (step != nullptr) throw std::out_of_range("route step to node " + node_name(step->to) + ": no such road");
   return best;
+}
+
+std::vector<int> RoadNetwork::shortest_path(int start, int goal) const {
+  // bfs_paths: a FIFO of paths; the goal test is made on each successor as it
+  // is generated, successors in sorted name order, none already on the path;
+  // only nodes with roads out are enqueued
+  std::vector<std::vector<int>> queue = {{start}};
+  std::vector<int> successors;
+  for (size_t head = 0; head < queue.size(); ++head) {
+    const std::vector<int> path = queue[head];
+    const int node = path.back();
+    if (node_rank_[node] < 0) return {};  // a dead end: bfs_paths yields []
+    successors.clear();
+    for (const Edge& road : roads_) {
+      if (road.from == node && std::find(path.begin(), path.end(), road.to) == path.end())
+        successors.push_back(road.to);
+    }
+    std::sort(successors.begin(), successors.end(), [&](int a, int b) { return nodes_[a] < nodes_[b]; });
+    for (const int next : successors) {
+      std::vector<int> longer = path;
+      longer.push_back(next);
+      if (next == goal) return longer;
+      if (node_rank_[next] >= 0) queue.push_back(std::move(longer));
+    }
+  }
+  return {};
+}
+
+Route RoadNetwork::plan_route(LaneId current, std::string_view destination) const {
+  Route route = {indices_[current]};
+  const int goal = node(destination);
+  if (goal < 0) return route;
+  const std::vector<int> path = shortest_path(indices_[current].to, goal);
+  for (size_t k = 0; k + 1 < path.size(); ++k) route.push_back({path[k], path[k + 1], LaneIndex::kAnyLane});
+  return route;
 }
 
 }  // namespace sarad::sim

@@ -20,11 +20,18 @@ namespace sarad::sim {
 using LaneId = int;  // position in graph order
 
 struct LaneIndex {
+  // In a Route, the id of a step that names only its road (highway-env's None).
+  static constexpr int kAnyLane = -1;
   int from = 0, to = 0;  // node ids (RoadNetwork::node_name)
   int id = 0;            // position on the road from -> to
   bool operator==(const LaneIndex&) const = default;
   bool same_road(const LaneIndex& o) const { return from == o.from && to == o.to; }
 };
+
+// A vehicle's planned route (ControlledVehicle.route): the roads it means to
+// drive, in order; route[0] is the road it is on (or has just left) until
+// next_lane drops it. Empty: no plan (highway-env's None and [] alike).
+using Route = std::vector<LaneIndex>;
 
 class RoadNetwork {
  public:
@@ -83,12 +90,26 @@ class RoadNetwork {
     if (indices_[id].id < road_size_[id] - 1) out.ids[out.count++] = id + 1;
     return out;
   }
-  // The lane to follow once `current` ends, for a vehicle at `p` without a
-  // route (next_lane): the continuation of the same id when the next road has
-  // as many lanes, else its closest lane to the projection of p; among several
-  // next roads the closest, the first in graph order on ties; `current` itself
-  // at a dead end.
-  LaneId next_lane(LaneId current, Vec2 p) const;
+  // The lane to follow once `current` ends, for a vehicle at `p` on `route`
+  // (next_lane; docs/spec/road-network.md s.3). Draws no random numbers:
+  // highway-env passes np_random but never uses it.
+  // A route whose first step is current's road loses that step; if the next
+  // step starts where current ends, its road is taken (with the step's id when
+  // both roads have as many lanes, else the lane closest to the projection of
+  // p on current). Otherwise (no route, or one that does not continue here)
+  // the continuation of the same id when the next road has as many lanes,
+  // else its closest lane; among several next roads the closest, the first
+  // in graph order on ties; `current` itself at a dead end.
+  LaneId next_lane(LaneId current, Vec2 p, Route* route = nullptr) const;
+
+  // The first shortest path of node ids from `start` to `goal` (shortest_path:
+  // the first of bfs_paths, which expands successors in sorted name order and
+  // never revisits a node of the path); empty when there is none.
+  std::vector<int> shortest_path(int start, int goal) const;
+  // ControlledVehicle.plan_route_to: `current` with its id, then the roads of
+  // the shortest path from current's end to the node `destination`, each with
+  // kAnyLane; just `current` when there is no path (or no such node).
+  Route plan_route(LaneId current, std::string_view destination) const;
 
  private:
   struct Edge {  // a road: the lanes from -> to
@@ -96,8 +117,9 @@ class RoadNetwork {
     std::vector<Lane> lanes;
   };
   void renumber();
-  // next_lane_given_next_road for the road `next` after `current`'s road: lane and distance.
-  std::pair<LaneId, double> continuation(LaneId current, const Edge& next, Vec2 projected) const;
+  // next_lane_given_next_road for the road `next` after `current`'s road, its
+  // lane `next_id` asked for (kAnyLane: none): lane and distance.
+  std::pair<LaneId, double> continuation(LaneId current, const Edge& next, int next_id, Vec2 projected) const;
 
   std::vector<std::string> nodes_;
   std::vector<int> node_rank_;  // [node]: order of first appearance as a from-node, -1 if never

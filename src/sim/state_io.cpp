@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -12,15 +13,17 @@ namespace {
 
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
-// whatever the padding held); v3 adds is_obstacle.
-constexpr uint32_t kStateVersion = 3;
+// whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route.
+constexpr uint32_t kStateVersion = 4;
+constexpr uint32_t kNoRoutesStateVersion = 3;
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
+constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 or 3).
+// as of state `version` (2 to 4; the route follows them, from v4).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -73,6 +76,12 @@ void write_state(std::ostream& out, const EnvState& state) {
     each_field(
         v, kStateVersion, [&](double x) { write_pod(out, x); }, [&](int x) { write_pod<int32_t>(out, x); },
         [&](bool x) { write_pod<uint8_t>(out, x); });
+    write_pod<uint32_t>(out, static_cast<uint32_t>(v.route.size()));
+    for (const LaneIndex& step : v.route) {
+      write_pod<int32_t>(out, step.from);
+      write_pod<int32_t>(out, step.to);
+      write_pod<int32_t>(out, step.id);
+    }
   }
   write_pod(out, state.time);
   write_pod(out, state.steps);
@@ -86,7 +95,7 @@ void write_state(std::ostream& out, const EnvState& state) {
 EnvState read_state(std::istream& in) {
   EnvState state;
   const auto version = read_pod<uint32_t>(in);
-  if (version == kStateVersion || version == kNoObjectsStateVersion) {
+  if (version == kStateVersion || version == kNoRoutesStateVersion || version == kNoObjectsStateVersion) {
     const auto count = read_pod<uint64_t>(in);
     if (count > kMaxVehicles) throw CorruptData("implausible vehicle count " + std::to_string(count));
     state.vehicles.resize(count);
@@ -94,6 +103,15 @@ EnvState read_state(std::istream& in) {
       each_field(
           v, version, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
           [&](bool& x) { x = read_flag(in); });
+      if (version < 4) continue;
+      const auto steps = read_pod<uint32_t>(in);
+      if (steps > kMaxRouteSteps) throw CorruptData("implausible route length " + std::to_string(steps));
+      v.route.resize(steps);
+      for (LaneIndex& step : v.route) {
+        step.from = read_pod<int32_t>(in);
+        step.to = read_pod<int32_t>(in);
+        step.id = read_pod<int32_t>(in);
+      }
     }
   } else if (version == kStructStateVersion) {  // checkpoints and datasets written before v2
     if (read_pod<uint32_t>(in) != sizeof(VehicleV1)) throw CorruptData("env state from another build");
@@ -143,6 +161,18 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
   }
   if (!road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
     return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
+  for (size_t k = 0; k < v.route.size(); ++k) {
+    const LaneIndex& step = v.route[k];
+    bool valid = step.id >= LaneIndex::kAnyLane && step.from >= 0 && step.to >= 0;
+    if (valid) {
+      try {
+        road.lane_id(LaneIndex{step.from, step.to, step.id == LaneIndex::kAnyLane ? 0 : step.id});
+      } catch (const std::out_of_range&) {
+        valid = false;
+      }
+    }
+    if (!valid) return "route step " + std::to_string(k) + " is not a lane or road of the network";
+  }
   return "";
 }
 

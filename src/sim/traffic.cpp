@@ -125,8 +125,15 @@ bool mobil(DriverView* view, LaneId lane) {
   const Neighbours target = view->neighbours(lane);
   const double new_following_pred_a = idm_acceleration(road, me, target.rear, &me);
   if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
-  const Neighbours current = view->neighbours(me.lane);
   const double self_pred_a = view->own_acceleration(target.front);
+  if (!me.route.empty() && me.route.front().id != LaneIndex::kAnyLane) {
+    // a route still on the lane it was planned from: only towards that lane, and safely
+    const int target_id = road.index(me.target_lane).id;
+    const auto sign = [](int x) { return (x > 0) - (x < 0); };
+    if (sign(road.index(lane).id - target_id) != sign(me.route.front().id - target_id)) return false;
+    return !(self_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed);
+  }
+  const Neighbours current = view->neighbours(me.lane);
   const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
   if (IdmParams::kPoliteness != 0) {

@@ -31,12 +31,13 @@ struct IdmParams {
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
 // Vehicles must be located (RoadOrder::locate) for their current positions.
 
-// At the end of its target lane a vehicle targets the next one (ControlledVehicle.follow_road).
+// At the end of its target lane a vehicle targets the next one, along its
+// route if it has one (ControlledVehicle.follow_road).
 // Inline: every vehicle checks it at every sub-step, and it rarely holds.
 inline void follow_road(const RoadNetwork& road, Vehicle* v) {
   const Lane& target = road.lane(v->target_lane);
   const double s = v->target_lane == v->lane ? v->coordinates.s : target.longitudinal(v->position());
-  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position());
+  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position(), &v->route);
 }
 
 // Vehicle construction (RoadObject, ControlledVehicle): at `position` with

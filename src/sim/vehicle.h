@@ -38,6 +38,8 @@ struct Vehicle {
   LaneCoordinates coordinates;
   double target_speed = 0;  // [m/s]
   int speed_index = 0;      // ego only: index into the target speeds
+  // the planned route (ControlledVehicle.route), consumed by follow_road; empty: none
+  Route route;
   // collisions
   bool crashed = false;
   bool check_collisions = true;

@@ -7,6 +7,7 @@
 #include <random>
 #include <sstream>
 
+#include "base/binary_io.h"
 #include "base/error.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
@@ -131,6 +132,31 @@ TEST(SnapshotTest, EqualStatesWriteEqualBytes) {
   restored.step(kIdle);
   EXPECT_EQ(restored.observation(), env.observation());
   EXPECT_EQ(restored.state().vehicles.size(), state.vehicles.size());
+}
+
+// A vehicle's route is part of the state: written, read back and checked
+// against the road (a step off the network is corrupt data).
+TEST(SnapshotTest, RoutesRoundTripAndAreChecked) {
+  HighwayEnv env(sarad_config());
+  env.reset(3);
+  EnvState state = env.state();
+  const RoadNetwork& road = env.road();
+  state.vehicles[1].route = {road.index(state.vehicles[1].lane), {road.index(0).to, road.index(0).to, LaneIndex::kAnyLane}};
+  std::ostringstream out;
+  write_state(out, state);
+  std::istringstream in(out.str());
+  const EnvState back = read_state(in);
+  EXPECT_EQ(back.vehicles[1].route, state.vehicles[1].route);
+  EXPECT_TRUE(back.vehicles[0].route.empty());
+  // highway has no road 1 -> 1
+  try {
+    check_state(back, env.config(), road);
+    FAIL() << "a route off the network was accepted";
+  } catch (const CorruptData& e) {
+    EXPECT_NE(std::string(e.what()).find("vehicle 1 route step 1"), std::string::npos) << e.what();
+  }
+  state.vehicles[1].route.pop_back();
+  EXPECT_NO_THROW(check_state(state, env.config(), road));
 }
 
 TEST(SceneTest, ScenesRoundTripThroughJson) {

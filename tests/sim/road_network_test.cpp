@@ -4,6 +4,7 @@
 // intersection, u-turn and exit, every lane type, bit for bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -128,6 +129,104 @@ TEST_F(RoadNetworkTest, SideAndNextLanes) {
       }
     }
   }
+}
+
+// A route as highway-env records it: [[from, to, id or null], ...].
+Route route_of(const RoadNetwork& network, const json& steps) {
+  Route route;
+  for (const json& step : steps) {
+    route.push_back({network.node(step[0].get<std::string>()), network.node(step[1].get<std::string>()),
+                     step[2].is_null() ? LaneIndex::kAnyLane : step[2].get<int>()});
+  }
+  return route;
+}
+
+// plan_route_to against every route highway-env planned at reset in the
+// recordings of roundabout, intersection and u-turn: each vehicle's route
+// whose first step still carries its lane id (none consumed yet) is
+// plan_route(that lane, the route's last node).
+TEST(RouteTest, PlansTheRoutesHighwayEnvPlanned) {
+  int planned = 0;
+  for (const char* id : {"roundabout-v0", "roundabout-generic-v0", "intersection-v0",
+                         "intersection-multi-agent-v0", "u-turn-v0"}) {
+    std::istringstream lines(
+        testing::read_text(testing::data_path(std::string("highway-env/scn_") + id + "_seed0.jsonl")));
+    std::string line;
+    std::getline(lines, line);
+    const json header = json::parse(line);
+    std::getline(lines, line);
+    const json reset = json::parse(line);
+    const RoadNetwork network = network_from_config(header["network"]);
+    const auto& fields = header["veh_fields"];
+    const size_t route_field = std::find(fields.begin(), fields.end(), "route") - fields.begin();
+    for (const json& row : reset["veh"]) {
+      const json& steps = row[route_field];
+      if (steps.is_null() || steps[0][2].is_null()) continue;
+      const Route want = route_of(network, steps);
+      const Route got = network.plan_route(lane_of(network, steps[0]), steps.back()[1].get<std::string>());
+      EXPECT_EQ(got, want) << id << ": " << steps;
+      ++planned;
+    }
+  }
+  EXPECT_GE(planned, 20);
+}
+
+TEST(RouteTest, ShortestPathIsTheFirstInSortedOrder) {
+  // two paths of two roads from a to d: via b and via c, added c first
+  RoadNetwork network;
+  network.add_lane("a", "c", Lane::straight({0, 4}, {10, 4}));
+  network.add_lane("a", "b", Lane::straight({0, 0}, {10, 0}));
+  network.add_lane("b", "d", Lane::straight({10, 0}, {20, 0}));
+  network.add_lane("c", "d", Lane::straight({10, 4}, {20, 0}));
+  network.add_lane("d", "a", Lane::straight({20, 0}, {0, 0}));
+  const int a = network.node("a"), b = network.node("b"), d = network.node("d");
+  EXPECT_EQ(network.shortest_path(a, d), (std::vector<int>{a, b, d}));
+  // the start is on the path, so no path leads back to it; nor to an unknown node
+  EXPECT_EQ(network.shortest_path(a, a), std::vector<int>{});
+  const LaneId da = network.lane_id("d", "a", 0);
+  EXPECT_EQ(network.plan_route(da, "a"), (Route{network.index(da)}));
+  EXPECT_EQ(network.plan_route(da, "nowhere"), (Route{network.index(da)}));
+  EXPECT_EQ(network.plan_route(da, "d"),
+            (Route{network.index(da), {a, b, LaneIndex::kAnyLane}, {b, d, LaneIndex::kAnyLane}}));
+}
+
+// next_lane on roundabout-v0's road with a route: the route's road wins over
+// the closer one, its first step is dropped as the vehicle leaves it, and a
+// route that does not continue at the lane's end is ignored.
+TEST_F(RoadNetworkTest, NextLaneFollowsTheRoute) {
+  const json* roundabout = nullptr;
+  for (const json& road : roads()) {
+    if (road["env"] == "roundabout-v0") roundabout = &road;
+  }
+  ASSERT_NE(roundabout, nullptr);
+  const RoadNetwork network = network_from_config((*roundabout)["network"]);
+  const LaneId ser_ses = network.lane_id("ser", "ses", 0);
+  Route route = network.plan_route(ser_ses, "nxs");
+  ASSERT_EQ(route.size(), 6u);  // ser-ses, ses-se, se-ex, ex-ee, ee-nx, nx-nxs
+  const LaneId ses_se = network.next_lane(ser_ses, network.lane(ser_ses).position(126, 0), &route);
+  EXPECT_EQ(ses_se, network.lane_id("ses", "se", 0));
+  ASSERT_EQ(route.size(), 5u);
+  EXPECT_EQ(route.front(), (LaneIndex{network.node("ses"), network.node("se"), LaneIndex::kAnyLane}));
+  // the ring's outer lane (se, ex, 1): without a route the ring continues
+  // (ex, ee, 1); routed to the exit, the one-lane sine (ex, exs, 0)
+  const LaneId se_ex = network.lane_id("se", "ex", 1);
+  const Vec2 end = network.lane(se_ex).position(network.lane(se_ex).length() - 1, 0);
+  EXPECT_EQ(network.next_lane(se_ex, end), network.lane_id("ex", "ee", 1));
+  Route to_exit = {network.index(se_ex), {network.node("ex"), network.node("exs"), LaneIndex::kAnyLane}};
+  EXPECT_EQ(network.next_lane(se_ex, end, &to_exit), network.lane_id("ex", "exs", 0));
+  EXPECT_EQ(to_exit.size(), 1u);
+  // a route step with an id on a road of as many lanes keeps that id
+  Route inner = {{network.node("ex"), network.node("ee"), 0}};
+  EXPECT_EQ(network.next_lane(se_ex, end, &inner), network.lane_id("ex", "ee", 0));
+  // a route elsewhere: ignored (and kept)
+  Route elsewhere = {{network.node("nx"), network.node("nxs"), LaneIndex::kAnyLane}};
+  EXPECT_EQ(network.next_lane(se_ex, end, &elsewhere), network.lane_id("ex", "ee", 1));
+  EXPECT_EQ(elsewhere.size(), 1u);
+  // at a dead end the vehicle keeps its lane, route or not
+  const LaneId exs_exr = network.lane_id("exs", "exr", 0);
+  Route done = {network.index(exs_exr)};
+  EXPECT_EQ(network.next_lane(exs_exr, network.lane(exs_exr).position(130, 0), &done), exs_exr);
+  EXPECT_TRUE(done.empty());
 }
 
 TEST(StraightRoadTest, IsHighwayEnvsStraightRoadNetwork) {
