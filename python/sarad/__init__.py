@@ -1,12 +1,13 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers five Gymnasium ids::
+Importing the package registers six Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
     sarad/sarad-v0          the SARAD paper's env (4 lanes, 10 cars, 10 x [x, y, vx, vy])
     sarad/merge-v0          highway-env's merge-v0 (the highway with an access ramp)
     sarad/two-way-v0        highway-env's two-way-v0 (overtaking against oncoming traffic)
+    sarad/u-turn-v0         highway-env's u-turn-v0 (a U-turn past slow vehicles)
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
 ``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
@@ -24,7 +25,7 @@ from typing import Any
 
 import gymnasium
 
-from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, SaradEnv, TwoWayEnv
+from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, SaradEnv, TwoWayEnv, UTurnEnv
 
 __version__ = "0.1.0"
 
@@ -35,6 +36,7 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/sarad-v0": SaradEnv,
     "sarad/merge-v0": MergeEnv,
     "sarad/two-way-v0": TwoWayEnv,
+    "sarad/u-turn-v0": UTurnEnv,
 }
 
 
@@ -67,4 +69,4 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 
 _register()
 
-__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "SaradEnv", "TwoWayEnv", "make", "__version__"]
+__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "SaradEnv", "TwoWayEnv", "UTurnEnv", "make", "__version__"]

@@ -191,3 +191,20 @@ class TwoWayEnv(HighwayEnv):
 
     metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "two-way-v0"
+
+
+class UTurnEnv(HighwayEnv):
+    """highway-env's ``u-turn-v0``: a two-lane U-turn with slow vehicles blocking the turn.
+
+    The observation is highway-env's TimeToCollision grid, float32 (3, 3, 16) in [0, 1]; the
+    actions' target speeds are [8, 16, 24]. Every vehicle follows its route to node d. The
+    config keys are UTurnEnv's (``collision_reward``, ``left_lane_reward``,
+    ``high_speed_reward``, ``reward_speed_range``, ``normalize_reward``, ``duration``,
+    ``offroad_terminal``, which UTurnEnv never reads, and AbstractEnv's). An episode ends when
+    the ego crashes and is truncated at ``duration`` (10 s). ``info["rewards"]`` holds
+    UTurnEnv's four terms. Not yet: u-turn-v1 (``neighbour_vehicles_connected_lanes``),
+    rendering and ``scene_text()``.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 15}
+    PRESET = "u-turn-v0"

@@ -157,15 +157,17 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway}},          {"vehicles_count", {S::kHighway}},
-      {"controlled_vehicles", {S::kHighway}},  {"duration", {S::kHighway}},
+      {"controlled_vehicles", {S::kHighway}},  {"duration", {S::kHighway, S::kUTurn}},
       {"ego_spacing", {S::kHighway}},          {"vehicles_density", {S::kHighway}},
       {"initial_lane_id", {S::kHighway}},      {"npc_collisions", {S::kHighway}},
-      {"normalize_reward", {S::kHighway}},     {"offroad_terminal", {S::kHighway}},
+      {"normalize_reward", {S::kHighway, S::kUTurn}},
+      {"offroad_terminal", {S::kHighway, S::kUTurn}},
       {"right_lane_reward", {S::kHighway, S::kMerge}},
       {"lane_change_reward", {S::kHighway, S::kMerge}},
-      {"reward_speed_range", {S::kHighway, S::kMerge}},
+      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn}},
       {"merging_speed_reward", {S::kMerge}},
-      {"left_lane_reward", {S::kTwoWay}},      {"left_lane_constraint", {S::kTwoWay}},
+      {"left_lane_reward", {S::kTwoWay, S::kUTurn}},
+      {"left_lane_constraint", {S::kTwoWay}},
   };
   const auto it = readers.find(key);
   return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
@@ -181,7 +183,7 @@ const char* feature_name(Feature f) {
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0"};
+  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0"};
   return names;
 }
 
@@ -219,6 +221,19 @@ EnvConfig make_preset(std::string_view name) {
     c.collision_reward = 0;
     c.high_speed_reward = 0.8;
     c.max_episode_steps = 15;
+    return c;
+  }
+  if (name == "u-turn-v0") {  // UTurnEnv.default_config (docs/spec/u-turn.md s.1)
+    c.scenario = Scenario::kUTurn;
+    c.observation.type = ObservationType::kTimeToCollision;
+    c.observation.horizon = 16;
+    c.target_speeds = {8, 16, 24};
+    c.screen_width = 789;
+    c.screen_height = 289;
+    c.duration = 10;
+    c.left_lane_reward = 0.1;
+    c.reward_speed_min = 8;
+    c.reward_speed_max = 24;
     return c;
   }
   std::string presets;
@@ -365,6 +380,15 @@ std::string config_to_json(const EnvConfig& c) {
     out["neighbour_vehicles_connected_lanes"] = false;
     out["left_lane_constraint"] = c.left_lane_constraint;
     out["left_lane_reward"] = c.left_lane_reward;
+    return out.dump();
+  }
+  if (c.scenario == Scenario::kUTurn) {
+    out.update({{"neighbour_vehicles_connected_lanes", false},
+                {"left_lane_reward", c.left_lane_reward},
+                {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
+                {"duration", c.duration},
+                {"normalize_reward", c.normalize_reward},
+                {"offroad_terminal", c.offroad_terminal}});
     return out.dump();
   }
   out.update({

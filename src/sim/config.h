@@ -41,8 +41,8 @@ struct ObservationConfig {
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
-// and termination (HighwayEnv, MergeEnv, TwoWayEnv).
-enum class Scenario { kHighway, kMerge, kTwoWay };
+// and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv).
+enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn };
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -52,7 +52,7 @@ struct EnvConfig {
   int policy_frequency = 1;       // [Hz]
   int lanes_count = 4;
   int vehicles_count = 50;  // other vehicles, the ego excluded
-  double duration = 40;     // [s] truncation time
+  double duration = 40;     // [s] truncation time (highway, u-turn)
   double ego_spacing = 2;
   double vehicles_density = 1;
   std::optional<int> initial_lane_id;  // random lane when empty
@@ -65,12 +65,12 @@ struct EnvConfig {
   double high_speed_reward = 0.4;
   double lane_change_reward = 0;  // highway: accepted for compatibility, never used; merge: a term
   double merging_speed_reward = -0.5;  // merge only
-  double left_lane_reward = 0.2;       // two-way only
+  double left_lane_reward = 0.2;       // two-way and u-turn only
   double left_lane_constraint = 1;     // two-way: accepted for compatibility, never used
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
-  bool normalize_reward = true;   // highway only (merge always normalises)
-  bool offroad_terminal = false;  // highway only
+  bool normalize_reward = true;   // highway and u-turn (merge always normalises)
+  bool offroad_terminal = false;  // highway (u-turn: accepted, never read)
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

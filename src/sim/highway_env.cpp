@@ -11,6 +11,7 @@
 #include "sim/observation.h"
 #include "sim/state_io.h"
 #include "sim/two_way.h"
+#include "sim/u_turn.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -74,9 +75,14 @@ const std::vector<RewardTermName>& reward_term_names(Scenario scenario) {
                                                     {"merging_speed_reward", &RewardTerms::merging_speed}};
   static const std::vector<RewardTermName> two_way = {{"high_speed_reward", &RewardTerms::high_speed},
                                                       {"left_lane_reward", &RewardTerms::left_lane}};
+  static const std::vector<RewardTermName> u_turn = {{"collision_reward", &RewardTerms::collision},
+                                                     {"left_lane_reward", &RewardTerms::left_lane},
+                                                     {"high_speed_reward", &RewardTerms::high_speed},
+                                                     {"on_road_reward", &RewardTerms::on_road}};
   switch (scenario) {
     case Scenario::kMerge: return merge;
     case Scenario::kTwoWay: return two_way;
+    case Scenario::kUTurn: return u_turn;
     case Scenario::kHighway: break;
   }
   return highway;
@@ -89,6 +95,8 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     road_ = std::shared_ptr<const RoadNetwork>(merge_, &merge_->network);
   } else if (config_.scenario == Scenario::kTwoWay) {
     road_ = std::make_shared<const RoadNetwork>(two_way_road());
+  } else if (config_.scenario == Scenario::kUTurn) {
+    road_ = std::make_shared<const RoadNetwork>(u_turn_road());
   } else {
     road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
   }
@@ -119,6 +127,8 @@ const Observation& HighwayEnv::reset() {
     state_.vehicles = merge_scene(*merge_, config_.target_speeds, &state_.rng);
   } else if (config_.scenario == Scenario::kTwoWay) {
     state_.vehicles = two_way_scene(*road_, config_.target_speeds, &state_.rng);
+  } else if (config_.scenario == Scenario::kUTurn) {
+    state_.vehicles = u_turn_scene(*road_, config_.target_speeds, &state_.rng);
   } else {
     create_random_scene();
   }
@@ -219,7 +229,7 @@ const StepResult& HighwayEnv::step(int action) {
   return result_;
 }
 
-// HighwayEnv._rewards, MergeEnv._rewards, TwoWayEnv._rewards.
+// HighwayEnv._rewards, MergeEnv._rewards, TwoWayEnv._rewards, UTurnEnv._rewards.
 RewardTerms HighwayEnv::reward_terms(int action) const {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
@@ -231,6 +241,12 @@ RewardTerms HighwayEnv::reward_terms(int action) const {
     return terms;
   }
   terms.collision = ego.crashed ? 1.0 : 0.0;
+  if (c.scenario == Scenario::kUTurn) {
+    terms.left_lane = static_cast<double>(road_->index(ego.lane).id) / std::max(road_->lanes_on_road(ego.lane) - 1, 1);
+    terms.high_speed = std::min(std::max(lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1), 0.0), 1.0);
+    terms.on_road = road_->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
+    return terms;
+  }
   if (merge_) {
     terms.right_lane = road_->index(ego.lane).id;
     terms.high_speed = lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
@@ -248,8 +264,8 @@ RewardTerms HighwayEnv::reward_terms(int action) const {
   return terms;
 }
 
-// HighwayEnv._reward / _is_terminated / _is_truncated / _info, and MergeEnv's
-// and TwoWayEnv's.
+// HighwayEnv._reward / _is_terminated / _is_truncated / _info, and MergeEnv's,
+// TwoWayEnv's and UTurnEnv's.
 void HighwayEnv::evaluate_step_outcome() {
   const Vehicle& ego = state_.vehicles.front();
   const EnvConfig& c = config_;
@@ -261,6 +277,15 @@ void HighwayEnv::evaluate_step_outcome() {
     result_.reward = c.high_speed_reward * terms.high_speed + c.left_lane_reward * terms.left_lane;
     result_.terminated = ego.crashed;
     result_.truncated = c.max_episode_steps > 0 && state_.steps / c.frames_per_action() >= c.max_episode_steps;
+    return;
+  }
+  if (c.scenario == Scenario::kUTurn) {  // the terms weighted, normalised, times on_road
+    double reward = c.collision_reward * terms.collision + c.left_lane_reward * terms.left_lane +
+                    c.high_speed_reward * terms.high_speed;
+    if (c.normalize_reward) reward = lmap(reward, c.collision_reward, c.high_speed_reward + c.left_lane_reward, 0, 1);
+    result_.reward = reward * terms.on_road;
+    result_.terminated = ego.crashed;
+    result_.truncated = state_.time >= c.duration;
     return;
   }
   if (merge_) {

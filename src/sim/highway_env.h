@@ -1,4 +1,4 @@
-// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0 and two-way-v0, step
+// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0, two-way-v0 and u-turn-v0, step
 // for step: one engine, the scenario (EnvConfig::scenario) choosing the road,
 // the scene creation, the reward and the end of an episode.
 //
@@ -51,15 +51,17 @@ struct RewardTerms {
   // highway: target lane id / (lanes - 1); merge: the current lane's id
   double right_lane = 0;
   // highway: forward speed mapped from reward_speed_range onto [0, 1], clipped;
-  // merge: the speed so mapped, unclipped; two-way: speed index / (speeds - 1)
+  // merge: the speed so mapped, unclipped; two-way: speed index / (speeds - 1);
+  // u-turn: the speed mapped and clipped
   double high_speed = 0;
-  double on_road = 0;      // highway: 1 if the ego is on its lane
+  double on_road = 0;      // highway, u-turn: 1 if the ego is on its lane
   double lane_change = 0;  // merge: 1 if the action was LANE_LEFT or LANE_RIGHT
   // merge: sum of (target speed - speed) / target speed over the driven
   // vehicles on the merge lane (b, c, 2)
   double merging_speed = 0;
   // two-way: (lanes - 1 - target lane id) / (lanes - 1), lanes of the ego's
-  // road (NaN or infinite on a one-lane road, where highway-env divides by zero)
+  // road (NaN or infinite on a one-lane road, where highway-env divides by zero);
+  // u-turn: the current lane's id / max(lanes - 1, 1)
   double left_lane = 0;
 };
 

@@ -35,7 +35,7 @@ void observe_time_to_collision(const EnvState& state, const EnvConfig& config, s
     const Vehicle& other = vehicles[j];
     if (other.is_obstacle) break;  // road objects come last, and are not road.vehicles
     // neither depends on the ego speed or the collision point
-    if (!road.is_connected_road(ego.lane, other.lane, 3)) continue;
+    if (!road.is_connected_road(ego.lane, other.lane, ego.route, 3)) continue;
     const bool own_lane = road.lanes_on_road(other.lane) == n_lanes;
     const int lane_id = road.index(other.lane).id;
     const double distance = lane_distance(road, ego, other);

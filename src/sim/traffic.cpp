@@ -118,8 +118,15 @@ bool mobil(DriverView* view, LaneId lane) {
   const Neighbours target = view->neighbours(lane);
   const double new_following_pred_a = idm_acceleration(road, me, target.rear, &me);
   if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
-  const Neighbours current = view->neighbours(me.lane);
   const double self_pred_a = view->own_acceleration(target.front);
+  if (!me.route.empty() && me.route.front().id != LaneIndex::kAnyLane) {
+    // a route still on the lane it was planned from: only towards that lane, and safely
+    const int target_id = road.index(me.target_lane).id;
+    const auto sign = [](int x) { return (x > 0) - (x < 0); };
+    if (sign(road.index(lane).id - target_id) != sign(me.route.front().id - target_id)) return false;
+    return !(self_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed);
+  }
+  const Neighbours current = view->neighbours(me.lane);
   const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
   if (IdmParams::kPoliteness != 0) {
@@ -225,6 +232,14 @@ Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, dou
   v.lane = road.closest_lane(v.position(), heading);
   v.target_lane = v.lane;
   v.target_speed = speed;
+  return v;
+}
+
+Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double speed) {
+  const Lane& l = road.lane(lane);
+  const Vec2 position = l.position(s, 0);
+  Vehicle v = make_vehicle(road, position, l.heading_at(s), speed);
+  v.timer = initial_timer(position);
   return v;
 }
 

@@ -39,18 +39,23 @@ inline double not_zero(double x) {
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
 // Vehicles must be located (RoadOrder::locate) for their current positions.
 
-// At the end of its target lane a vehicle targets the next one (ControlledVehicle.follow_road).
+// At the end of its target lane a vehicle targets the next one, along its
+// route if it has one (ControlledVehicle.follow_road).
 // Inline: every vehicle checks it at every sub-step, and it rarely holds.
 inline void follow_road(const RoadNetwork& road, Vehicle* v) {
   const Lane& target = road.lane(v->target_lane);
   const double s = v->target_lane == v->lane ? v->coordinates.s : target.longitudinal(v->position());
-  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position());
+  if (target.after_end(s)) v->target_lane = road.next_lane(v->target_lane, v->position(), &v->route);
 }
 
 // Vehicle construction (RoadObject, ControlledVehicle): at `position` with
 // `heading` [rad] and `speed` [m/s]; its lane and target lane are its closest
 // lane, its target speed its speed.
 Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, double speed);
+// Vehicle.make_on_lane (docs/spec/road-network.md s.5): an IDM vehicle at
+// `s` [m] along `lane`, heading as the lane there, at `speed` [m/s], with
+// its initial timer. Its lane is its closest lane, not necessarily `lane`.
+Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double speed);
 // Obstacle construction (docs/spec/road-network.md s.9): a road object at
 // `position`, heading 0, speed 0, on its closest lane.
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);

@@ -1,5 +1,7 @@
 #include "sim/u_turn.h"
 
+#include "sim/traffic.h"
+
 namespace sarad::sim {
 
 RoadNetwork u_turn_road() {
@@ -30,6 +32,35 @@ RoadNetwork u_turn_road() {
   net.add_lane("a", "b", Lane::straight({0, y0}, {kLength, y0}, lines(cl, s)));
   net.add_lane("a", "b", Lane::straight({0, y1}, {kLength, y1}, lines(n, cl)));
   return net;
+}
+
+std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
+                                  NumpyGenerator* rng) {
+  constexpr double kPositionDeviation = 2, kSpeedDeviation = 2;  // [m], [m/s]
+  constexpr const char* kDestination = "d";
+  std::vector<Vehicle> vehicles;
+  Vehicle ego = make_vehicle(road, road.lane(road.lane_id("a", "b", 0)).position(0, 0), 0, 16.0);
+  make_ego(target_speeds, &ego);
+  ego.route = road.plan_route(ego.lane, kDestination);
+  vehicles.push_back(ego);
+  struct Start {
+    const char* from;
+    const char* to;
+    int id;
+    double s, speed;  // [m], [m/s] before the noise
+  };
+  constexpr Start kStarts[6] = {{"a", "b", 0, 25.0, 13.5}, {"a", "b", 1, 56.0, 14.5}, {"b", "c", 1, 0.5, 4.5},
+                                {"b", "c", 0, 17.5, 5.5},  {"c", "d", 0, 1.0, 3.5},   {"c", "d", 1, 30.0, 5.5}};
+  for (int k = 0; k < 6; ++k) {
+    const Start& start = kStarts[k];
+    const double s = start.s + rng->normal() * kPositionDeviation;
+    const double speed = start.speed + rng->normal() * kSpeedDeviation;
+    Vehicle v = make_on_lane(road, road.lane_id(start.from, start.to, start.id), s, speed);
+    v.route = road.plan_route(v.lane, kDestination);
+    if (k == 0) v.delta = rng->uniform(3.5, 4.5);  // randomize_behavior
+    vehicles.push_back(v);
+  }
+  return vehicles;
 }
 
 }  // namespace sarad::sim

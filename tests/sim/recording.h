@@ -67,6 +67,13 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     EXPECT_EQ(v.lane, lane_of(road, field(header, row, "lane"))) << at;
     EXPECT_EQ(v.target_lane, lane_of(road, field(header, row, "target_lane"))) << at;
     EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
+    const json& route = field(header, row, "route");  // null: none; ids null: kAnyLane
+    ASSERT_EQ(v.route.size(), route.is_null() ? 0 : route.size()) << at << " route";
+    for (size_t r = 0; r < v.route.size(); ++r) {
+      EXPECT_EQ(road.node_name(v.route[r].from), route[r][0].get<std::string>()) << at << " route " << r;
+      EXPECT_EQ(road.node_name(v.route[r].to), route[r][1].get<std::string>()) << at << " route " << r;
+      EXPECT_EQ(v.route[r].id, route[r][2].is_null() ? LaneIndex::kAnyLane : route[r][2].get<int>()) << at << " route " << r;
+    }
     if (k == 0) {
       EXPECT_EQ(v.speed_index, field(header, row, "speed_index").get<int>()) << at;
     } else {

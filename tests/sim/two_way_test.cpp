@@ -1,6 +1,6 @@
-// two-way-v0 against highway-env 1.12.1's own recordings
-// (tests/data/highway-env/scn_two-way-v0_seed*.jsonl, docs/spec/two-way.md),
-// and the TimeToCollision observation's rules on their own.
+// two-way-v0's road, scene, config and end (docs/spec/two-way.md; its
+// recordings are replayed by scenario_recording_test.cpp), and the
+// TimeToCollision observation's rules on their own.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -21,44 +21,6 @@ namespace {
 
 using namespace recording;
 
-class TwoWayRecordingTest : public ::testing::TestWithParam<const char*> {};
-
-// The recorded episode from its seed and actions: every vehicle, the
-// TimeToCollision observation, reward, terms, end flags and available actions.
-TEST_P(TwoWayRecordingTest, ReplaysTheEpisodeFromTheSeed) {
-  const std::vector<json> lines = read_recording(GetParam());
-  const json& header = lines[0];
-  EnvConfig config = make_preset(header["env"].get<std::string>());
-  apply_config_json(&config, header["config"].dump(), "header");
-  HighwayEnv env(config);
-  EXPECT_EQ(env.observation_shape(), (std::vector<int>{3, 3, 5}));
-  env.reset(header["seed"].get<uint64_t>());
-  expect_vehicles(header, lines[1], env.state(), "reset");
-  expect_observation(lines[1], env.observation(), "reset");
-  expect_terms(Scenario::kTwoWay, env.reward_terms(), lines[1]["info"]["rewards"], "reset");
-  ASSERT_GT(lines.size(), 2u);
-  for (size_t k = 2; k < lines.size(); ++k) {
-    const json& line = lines[k];
-    const std::string where = "t=" + std::to_string(line["t"].get<int>());
-    const StepResult& r = env.step(line["action"].get<int>());
-    expect_vehicles(header, line, env.state(), where);
-    expect_observation(line, *r.observation, where);
-    expect_close(r.reward, line["reward"].get<double>(), where + " reward");
-    expect_terms(Scenario::kTwoWay, r.rewards, line["info"]["rewards"], where);
-    EXPECT_EQ(r.terminated, line["terminated"].get<bool>()) << where;
-    EXPECT_EQ(r.truncated, line["truncated"].get<bool>()) << where;
-    EXPECT_EQ(r.speed, line["info"]["speed"].get<double>()) << where;
-    EXPECT_EQ(r.crashed, line["info"]["crashed"].get<bool>()) << where;
-    const AvailableActions actions = env.available_actions();
-    const std::vector<int> available(actions.begin(), actions.end());
-    EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
-  }
-  EXPECT_TRUE(env.last_step().terminated) << "both recordings end in a crash";
-}
-
-INSTANTIATE_TEST_SUITE_P(Recordings, TwoWayRecordingTest,
-                         ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl"));
-
 // The road highway-env recorded: (a, b, 0), (a, b, 1), then (b, a, 0) on
 // lane 0's line the other way; the heading decides between the two.
 TEST(TwoWayRoadTest, OncomingLaneSharesLaneZerosLine) {
@@ -75,9 +37,9 @@ TEST(TwoWayRoadTest, OncomingLaneSharesLaneZerosLine) {
   EXPECT_EQ(road.closest_lane({400, 0.5}, 3.0), ba0);
   EXPECT_EQ(road.lanes_on_road(ba0), 1);
   // is_connected_road: (b, a) leads into (a, b) and back
-  EXPECT_TRUE(road.is_connected_road(ab1, ba0, 0));
-  EXPECT_TRUE(road.is_connected_road(ba0, ab0, 0));
-  EXPECT_TRUE(road.is_connected_road(ab1, ab0, 0));
+  EXPECT_TRUE(road.is_connected_road(ab1, ba0, {}, 0));
+  EXPECT_TRUE(road.is_connected_road(ba0, ab0, {}, 0));
+  EXPECT_TRUE(road.is_connected_road(ab1, ab0, {}, 0));
 }
 
 // reset(seed) draws highway-env's scene through two_way_scene alone.

@@ -1,0 +1,58 @@
+// two-way-v0 and u-turn-v0 against highway-env 1.12.1's own recordings
+// (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
+// docs/spec/u-turn.md), replayed from the seed bit for bit.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "sim/config.h"
+#include "sim/highway_env.h"
+#include "sim/recording.h"
+
+namespace sarad::sim {
+namespace {
+
+using namespace recording;
+
+class ScenarioRecordingTest : public ::testing::TestWithParam<const char*> {};
+
+// The recorded episode from its seed and actions: every vehicle, the
+// observation, reward, terms, end flags and available actions.
+TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
+  const std::vector<json> lines = read_recording(GetParam());
+  const json& header = lines[0];
+  EnvConfig config = make_preset(header["env"].get<std::string>());
+  apply_config_json(&config, header["config"].dump(), "header");
+  HighwayEnv env(config);
+  env.reset(header["seed"].get<uint64_t>());
+  expect_vehicles(header, lines[1], env.state(), "reset");
+  expect_observation(lines[1], env.observation(), "reset");
+  expect_terms(config.scenario, env.reward_terms(), lines[1]["info"]["rewards"], "reset");
+  ASSERT_GT(lines.size(), 2u);
+  for (size_t k = 2; k < lines.size(); ++k) {
+    const json& line = lines[k];
+    const std::string where = "t=" + std::to_string(line["t"].get<int>());
+    const StepResult& r = env.step(line["action"].get<int>());
+    expect_vehicles(header, line, env.state(), where);
+    expect_observation(line, *r.observation, where);
+    expect_close(r.reward, line["reward"].get<double>(), where + " reward");
+    expect_terms(config.scenario, r.rewards, line["info"]["rewards"], where);
+    EXPECT_EQ(r.terminated, line["terminated"].get<bool>()) << where;
+    EXPECT_EQ(r.truncated, line["truncated"].get<bool>()) << where;
+    EXPECT_EQ(r.speed, line["info"]["speed"].get<double>()) << where;
+    EXPECT_EQ(r.crashed, line["info"]["crashed"].get<bool>()) << where;
+    const AvailableActions actions = env.available_actions();
+    const std::vector<int> available(actions.begin(), actions.end());
+    EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
+  }
+  EXPECT_TRUE(env.last_step().terminated || env.last_step().truncated) << "a recording ends with its episode";
+}
+
+INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
+                         ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl",
+                                           "scn_u-turn-v0_seed0.jsonl"));
+
+}  // namespace
+}  // namespace sarad::sim
