@@ -31,6 +31,19 @@ TEST(SimCliTest, MergeRunsAndRefusesHighwayKeys) {
   EXPECT_NE(trajectory.out.find(R"("merging_speed_reward":0.0)"), std::string::npos) << trajectory.out;
 }
 
+TEST(SimCliTest, TwoWayAndUTurnRunAndRefuseHighwayKeys) {
+  for (const std::string env : {"two-way-v0", "u-turn-v0"}) {
+    expect_input_error({"sim", "--env", env, "--config", R"({"lanes_count": 3})", "--actions", "IDLE"},
+                       "--config: lanes_count: not read by " + env);
+    const auto run = testing::run_sarad({"bench", "sim", "--env", env, "--steps", "50"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find(R"("env":")" + env + "\""), std::string::npos) << run.out;
+    const auto trajectory = testing::run_sarad({"sim", "--env", env, "--seed", "0", "--actions", "IDLE"});
+    ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+    EXPECT_NE(trajectory.out.find(R"("left_lane_reward":)"), std::string::npos) << trajectory.out;
+  }
+}
+
 TEST(SimCliTest, UnknownConfigKeySuggestsTheClosest) {
   expect_input_error({"sim", "--config", R"({"vehicle_count": 9})", "--actions", "IDLE"},
                      "vehicle_count: unknown key (did you mean 'vehicles_count'?)");
