@@ -140,10 +140,12 @@ bool mobil(DriverView* view, LaneId lane) {
   return !(jerk < IdmParams::kLaneChangeMinAccGain);
 }
 
-// IDMVehicle.change_lane_policy.
+// IDMVehicle.change_lane_policy, run only with enable_lane_change (tested
+// on the two rare paths below, so that the common one stays as cheap).
 void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self, DriverView* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
+    if (!me.enable_lane_change) return;
     // abort if another vehicle is already changing into the same lane close ahead
     if (road.index(me.lane).same_road(road.index(me.target_lane))) {
       for (size_t k = 0; k < vehicles->size(); ++k) {
@@ -159,7 +161,7 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
     }
     return;
   }
-  if (!(IdmParams::kLaneChangeDelay < me.timer)) return;
+  if (!(IdmParams::kLaneChangeDelay < me.timer) || !me.enable_lane_change) return;
   me.timer = 0;
   const RoadNetwork::SideLanes sides = road.side_lanes(me.lane);
   for (int k = 0; k < sides.count; ++k) {
@@ -175,7 +177,7 @@ void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<
   if (me.crashed) return;
   follow_road(road, &me);
   DriverView view(road, *vehicles, occupancy, self);
-  if (me.enable_lane_change) change_lane_policy(road, vehicles, self, &view);
+  change_lane_policy(road, vehicles, self, &view);
   me.steering = clip(steering_control(road, me, me.target_lane), -kMaxSteering, kMaxSteering);
   double a = view.own_acceleration(view.neighbours(me.lane).front);
   if (me.lane != me.target_lane) a = std::min(a, view.own_acceleration(view.neighbours(me.target_lane).front));
