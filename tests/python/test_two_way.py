@@ -151,7 +151,7 @@ def test_make_vec_steps_the_same_episodes_as_single_envs():
         np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
     assert set(info["rewards"]) >= set(TERMS)
     rng = np.random.default_rng(0)
-    for _ in range(3):  # no two-way-v0 episode ends this soon from these seeds
+    for _ in range(3):  # until an episode ends (the vector env resets it at the next step)
         actions = rng.integers(0, 5, size=3)
         obs, reward, terminated, truncated, info = vec.step(actions)
         for i, env in enumerate(singles):
@@ -160,3 +160,5 @@ def test_make_vec_steps_the_same_episodes_as_single_envs():
             assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
             for term in TERMS:
                 assert info["rewards"][term][i] == want[4]["rewards"][term]
+        if terminated.any() or truncated.any():
+            break

@@ -114,7 +114,7 @@ inline void expect_terms(Scenario scenario, const RewardTerms& terms, const json
   ASSERT_EQ(want.size(), reward_term_names(scenario).size()) << where;
   for (const RewardTermName& t : reward_term_names(scenario)) {
     const json& value = want.at(t.name);  // some terms are Python bools
-    expect_close(terms.*t.term, value.is_boolean() ? double{value.get<bool>()} : value.get<double>(), where + " " + t.name);
+    expect_close(terms.*t.term, value.is_boolean() ? (value.get<bool>() ? 1.0 : 0.0) : value.get<double>(), where + " " + t.name);
   }
 }
 
