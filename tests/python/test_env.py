@@ -47,6 +47,14 @@ def test_gymnasium_env_checker_passes_without_warnings(env_id):
 # SB3's advice for any 2-D observation, highway-env's Kinematics included: it is about
 # the policy network (flatten, or a custom policy), not about the env.
 SB3_SHAPE_ADVICE = "has an unconventional shape (neither an image, nor a 1D vector)"
+# and for the TimeToCollision grid (speeds x lanes x time, as highway-env's): SB3 takes any
+# 3-D Box for an image and advises on CNN policies (uint8, [0, 255], 36 x 36 at least).
+SB3_IMAGE_ADVICE = ("is an image but its `dtype`", "is an image but the upper and lower bounds",
+                    "minimal resolution for an image")
+
+
+def is_policy_advice(message: str) -> bool:
+    return SB3_SHAPE_ADVICE in message or any(advice in message for advice in SB3_IMAGE_ADVICE)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -56,7 +64,7 @@ def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         checker.check_env(env.unwrapped, warn=True)
-    assert [str(w.message) for w in caught if SB3_SHAPE_ADVICE not in str(w.message)] == []
+    assert [str(w.message) for w in caught if not is_policy_advice(str(w.message))] == []
 
 
 def test_observation_bounds_hold_and_are_finite_where_the_config_bounds_them():
@@ -118,7 +126,7 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match='only "Kinematics" is supported'):
+    with pytest.raises(ValueError, match='only "Kinematics" and "TimeToCollision" are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction" is supported'):
         sarad.make("highway-v0", config={"action": {"type": "ContinuousAction"}})
