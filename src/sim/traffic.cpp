@@ -14,13 +14,6 @@ constexpr double kKpHeading = 1 / 0.2;    // 1 / TAU_HEADING
 constexpr double kKpLateral = 1 / 0.6;    // 1 / TAU_LATERAL
 constexpr double kTauPursuit = 0.5 * 0.2;  // [s] 0.5 TAU_HEADING
 
-// utils.not_zero
-double not_zero(double x) {
-  constexpr double eps = 1e-2;
-  if (std::fabs(x) > eps) return x;
-  return x >= 0 ? eps : -eps;
-}
-
 double clip(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
 // IDMVehicle.desired_gap with projected relative speed.
@@ -125,8 +118,15 @@ bool mobil(DriverView* view, LaneId lane) {
   const Neighbours target = view->neighbours(lane);
   const double new_following_pred_a = idm_acceleration(road, me, target.rear, &me);
   if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
-  const Neighbours current = view->neighbours(me.lane);
   const double self_pred_a = view->own_acceleration(target.front);
+  if (!me.route.empty() && me.route.front().id != LaneIndex::kAnyLane) {
+    // a route still on the lane it was planned from: only towards that lane, and safely
+    const int target_id = road.index(me.target_lane).id;
+    const auto sign = [](int x) { return (x > 0) - (x < 0); };
+    if (sign(road.index(lane).id - target_id) != sign(me.route.front().id - target_id)) return false;
+    return !(self_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed);
+  }
+  const Neighbours current = view->neighbours(me.lane);
   const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
   if (IdmParams::kPoliteness != 0) {
@@ -140,10 +140,12 @@ bool mobil(DriverView* view, LaneId lane) {
   return !(jerk < IdmParams::kLaneChangeMinAccGain);
 }
 
-// IDMVehicle.change_lane_policy.
+// IDMVehicle.change_lane_policy, run only with enable_lane_change (tested
+// on the two rare paths below, so that the common one stays as cheap).
 void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self, DriverView* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
+    if (!me.enable_lane_change) return;
     // abort if another vehicle is already changing into the same lane close ahead
     if (road.index(me.lane).same_road(road.index(me.target_lane))) {
       for (size_t k = 0; k < vehicles->size(); ++k) {
@@ -159,7 +161,7 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
     }
     return;
   }
-  if (!(IdmParams::kLaneChangeDelay < me.timer)) return;
+  if (!(IdmParams::kLaneChangeDelay < me.timer) || !me.enable_lane_change) return;
   me.timer = 0;
   const RoadNetwork::SideLanes sides = road.side_lanes(me.lane);
   for (int k = 0; k < sides.count; ++k) {
@@ -232,6 +234,14 @@ Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, dou
   v.lane = road.closest_lane(v.position(), heading);
   v.target_lane = v.lane;
   v.target_speed = speed;
+  return v;
+}
+
+Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double speed) {
+  const Lane& l = road.lane(lane);
+  const Vec2 position = l.position(s, 0);
+  Vehicle v = make_vehicle(road, position, l.heading_at(s), speed);
+  v.timer = initial_timer(position);
   return v;
 }
 

@@ -1,0 +1,84 @@
+"""u-turn-v0: sarad against highway-env 1.12.1's UTurnEnv itself, live, plus its API and config."""
+
+from __future__ import annotations
+
+import random
+import warnings
+
+import gymnasium
+from gymnasium.utils.env_checker import check_env
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+
+CASES = 20
+TERMS = ["collision_reward", "left_lane_reward", "high_speed_reward", "on_road_reward"]
+
+
+def random_config(rng: random.Random) -> dict:
+    """The default config, or one with the keys UTurnEnv reads drawn anew."""
+    if rng.random() < 0.3:
+        return {}
+    config = {
+        "collision_reward": rng.choice([-1, -0.5]),
+        "left_lane_reward": rng.choice([0.1, 0, 0.3]),
+        "high_speed_reward": rng.choice([0.4, 1.0]),
+        "reward_speed_range": rng.choice([[8, 24], [5, 20]]),
+        "normalize_reward": rng.choice([True, False]),
+        "duration": rng.choice([10, 6, 15]),
+    }
+    if rng.random() < 0.3:
+        config["observation"] = {"type": "TimeToCollision", "horizon": rng.choice([16, 8])}
+    return config
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_equals_highway_env(case):
+    require("highway_env")
+    rng = random.Random(case)
+    config, seed = random_config(rng), rng.randrange(10_000)
+    ours = sarad.make("u-turn-v0", config=config)
+    theirs = gymnasium.make("u-turn-v0", config=config)
+    assert ours.observation_space == theirs.observation_space
+    obs, _ = ours.reset(seed=seed)
+    expected, _ = theirs.reset(seed=seed)
+    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
+    for step in range(20):
+        action = 1 if rng.random() < 0.4 else rng.randrange(5)
+        got = ours.step(action)
+        want = theirs.step(action)
+        where = f"case {case} (seed {seed}, config {config}) step {step}"
+        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
+        assert got[1] == pytest.approx(want[1], abs=1e-6), where
+        assert got[2:4] == want[2:4], where
+        assert list(got[4]["rewards"]) == list(want[4]["rewards"]) == TERMS, where
+        for term in TERMS:
+            assert got[4]["rewards"][term] == pytest.approx(float(want[4]["rewards"][term]), abs=1e-6), where
+        assert got[4]["speed"] == pytest.approx(want[4]["speed"], abs=1e-6), where
+        assert got[4]["crashed"] == want[4]["crashed"], where
+        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), where
+        if got[2] or got[3]:
+            break
+    else:
+        pytest.fail("the episode outlived its duration")
+
+
+def test_keys_and_spaces():
+    env = sarad.make("u-turn-v0")
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (3, 3, 16) and list(info["rewards"]) == TERMS
+    assert env.observation_space == gymnasium.spaces.Box(0.0, 1.0, (3, 3, 16), np.float32)
+    with pytest.raises(ValueError, match="lanes_count: not read by u-turn-v0"):
+        sarad.make("u-turn-v0", config={"lanes_count": 3})
+    highway_env = require("highway_env")
+    assert set(sarad.UTurnEnv.default_config()) <= set(highway_env.envs.UTurnEnv.default_config())
+
+
+def test_gymnasium_env_checker_passes_without_warnings():
+    env = gymnasium.make("sarad/u-turn-v0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
