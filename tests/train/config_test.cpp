@@ -406,6 +406,5 @@ TEST(TrainConfigTest, EveryDefaultIsItsOptionsStructsOwn) {
   check("llm", llm::settings_keys(), parsed.llm, llm::Settings{});
 }
 
-
 }  // namespace
 }  // namespace sarad::train
