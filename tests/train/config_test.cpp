@@ -409,6 +409,5 @@ TEST(TrainConfigTest, EveryDefaultIsItsOptionsStructsOwn) {
   check("llm", llm::settings_keys(), parsed.llm, llm::Settings{});
 }
 
-
 }  // namespace
 }  // namespace sarad::train
