@@ -190,23 +190,31 @@ TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
 // Every declared key, set at once to a valid value other than its default,
 // is read, written to config.toml as set, and read back the same: DQN's
 // with every table but [algorithm], PPO's (its example name is "ppo") alone.
-class EveryKeyTest : public ::testing::TestWithParam<bool> {};
+// Every key set to its example, written out and read back as set: PPO's
+// [algorithm] keys, DAgger's [dagger] keys, and with DQN every other table.
+class EveryKeyTest : public ::testing::TestWithParam<AlgorithmName> {};
 
 TEST_P(EveryKeyTest, SetToANonDefaultValueRoundTrips) {
-  const bool ppo = GetParam();
-  const auto tested = [ppo](const ConfigKeyInfo& k) { return (k.table == "algorithm") == ppo; };
+  const AlgorithmName learner = GetParam();
+  const auto tested = [learner](const ConfigKeyInfo& k) {
+    if (k.table == "dagger") return learner == AlgorithmName::kDagger;
+    if (k.table == "algorithm") return learner == AlgorithmName::kPpo;
+    return learner == AlgorithmName::kDqn;
+  };
   std::map<std::string, std::string> tables;
   for (const ConfigKeyInfo& k : config_keys()) {
     ASSERT_NE(k.example_toml, k.default_toml) << k.table << "." << k.key;
     if (tested(k)) tables[k.table] += k.key + " = " + k.example_toml + "\n";
   }
+  if (learner == AlgorithmName::kDagger) tables["algorithm"] = "name = \"dagger\"\n";
   std::string text;
   for (const auto& [table, lines] : tables) text += "[" + table + "]\n" + lines;
   const std::string written = to_toml(parse(text));
   EXPECT_EQ(to_toml(parse(written)), written);
   const toml::table resolved = toml::parse(written);
-  EXPECT_EQ(resolved.contains("agent"), !ppo);  // the other learner's table is not written
-  EXPECT_EQ(resolved.contains("algorithm"), ppo);
+  EXPECT_EQ(resolved.contains("agent"), learner == AlgorithmName::kDqn);  // the other learners' tables are not written
+  EXPECT_EQ(resolved.contains("algorithm"), learner != AlgorithmName::kDqn);
+  EXPECT_EQ(resolved.contains("dagger"), learner == AlgorithmName::kDagger);
   const auto formatted = [](const toml::node& n) {  // the value's TOML, inline tables as plain ones
     toml::table holder{{"v", n}};
     if (toml::table* t = holder["v"].as_table()) t->is_inline(false);
@@ -223,8 +231,9 @@ TEST_P(EveryKeyTest, SetToANonDefaultValueRoundTrips) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Learners, EveryKeyTest, ::testing::Values(false, true),
-                         [](const auto& info) { return info.param ? "Ppo" : "Dqn"; });
+INSTANTIATE_TEST_SUITE_P(Learners, EveryKeyTest,
+                         ::testing::Values(AlgorithmName::kDqn, AlgorithmName::kPpo, AlgorithmName::kDagger),
+                         [](const auto& info) { return std::string(algorithm_name(info.param)); });
 
 // The key tables as the docs page shows them: a "|" inside a meaning (e.g.
 // "P(collision | s, a)") is escaped, else Markdown ends the cell there.
