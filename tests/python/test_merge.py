@@ -12,6 +12,7 @@ import pytest
 
 import sarad
 from conftest import require
+from live import step_alongside
 
 CASES = 30
 TERMS = ["collision_reward", "right_lane_reward", "high_speed_reward", "lane_change_reward", "merging_speed_reward"]
@@ -31,15 +32,6 @@ def random_config(rng: random.Random) -> dict:
     }
 
 
-def assert_info_equal(got: dict, want: dict, where: str) -> None:
-    assert got["speed"] == pytest.approx(want["speed"], abs=1e-6), where
-    assert got["crashed"] == want["crashed"], where
-    assert got["action"] == want["action"], where
-    assert list(got["rewards"]) == list(want["rewards"]) == TERMS, where
-    for term in TERMS:
-        assert got["rewards"][term] == pytest.approx(float(want["rewards"][term]), abs=1e-6), f"{where} {term}"
-
-
 @pytest.mark.parametrize("case", range(CASES))
 def test_every_step_equals_highway_env(case):
     require("highway_env")
@@ -50,20 +42,8 @@ def test_every_step_equals_highway_env(case):
     obs, _ = ours.reset(seed=seed)
     expected, _ = theirs.reset(seed=seed)
     np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
-    for step in range(200):
-        # mostly keep going, so that episodes reach the ramp and its end
-        action = 1 if rng.random() < 0.4 else rng.randrange(5)
-        got = ours.step(action)
-        want = theirs.step(action)
-        where = f"case {case} (seed {seed}, config {config}) step {step}"
-        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
-        assert got[1] == pytest.approx(want[1], abs=1e-6), where
-        assert got[2:4] == want[2:4], where
-        assert_info_equal(got[4], want[4], where)
-        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), where
-        if got[2] or got[3]:
-            break
-    else:
+    # mostly keep going, so that episodes reach the ramp and its end
+    if not step_alongside(ours, theirs, rng, 200, TERMS, f"case {case} (seed {seed}, config {config})"):
         pytest.fail("the episode never ended")
 
 

@@ -12,6 +12,7 @@ import pytest
 
 import sarad
 from conftest import require
+from live import step_alongside
 
 CASES = 20
 TERMS = ["collision_reward", "left_lane_reward", "high_speed_reward", "on_road_reward"]
@@ -45,23 +46,8 @@ def test_every_step_equals_highway_env(case):
     obs, _ = ours.reset(seed=seed)
     expected, _ = theirs.reset(seed=seed)
     np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
-    for step in range(20):
-        action = 1 if rng.random() < 0.4 else rng.randrange(5)
-        got = ours.step(action)
-        want = theirs.step(action)
-        where = f"case {case} (seed {seed}, config {config}) step {step}"
-        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
-        assert got[1] == pytest.approx(want[1], abs=1e-6), where
-        assert got[2:4] == want[2:4], where
-        assert list(got[4]["rewards"]) == list(want[4]["rewards"]) == TERMS, where
-        for term in TERMS:
-            assert got[4]["rewards"][term] == pytest.approx(float(want[4]["rewards"][term]), abs=1e-6), where
-        assert got[4]["speed"] == pytest.approx(want[4]["speed"], abs=1e-6), where
-        assert got[4]["crashed"] == want[4]["crashed"], where
-        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), where
-        if got[2] or got[3]:
-            break
-    else:
+    if not step_alongside(ours, theirs, rng, 20, TERMS, f"case {case} (seed {seed}, config {config})",
+                          compare_action=False):
         pytest.fail("the episode outlived its duration")
 
 

@@ -1,0 +1,36 @@
+"""Stepping a sarad env beside highway-env's own, live: the one comparison of the road tests."""
+
+from __future__ import annotations
+
+import random
+
+import numpy as np
+import pytest
+
+
+def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str], where: str,
+                   compare_action: bool = True) -> bool:
+    """Steps both (just reset) envs with the same actions, IDLE 40 % of the time, else uniform, until
+    the episode ends or `steps` steps pass. Every step's observation (shape, dtype, values), reward,
+    flags, info (speed, crashed, the action when `compare_action`, the reward `terms` in order) and
+    available actions agree within 1e-6. Returns whether the episode ended."""
+    for step in range(steps):
+        action = 1 if rng.random() < 0.4 else rng.randrange(5)
+        got, want = ours.step(action), theirs.step(action)
+        at = f"{where} step {step}"
+        assert got[0].shape == want[0].shape and got[0].dtype == want[0].dtype, at
+        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=at)
+        assert got[1] == pytest.approx(want[1], abs=1e-6), at
+        assert got[2:4] == want[2:4], at
+        info, expected = got[4], want[4]
+        assert info["speed"] == pytest.approx(expected["speed"], abs=1e-6), at
+        assert info["crashed"] == expected["crashed"], at
+        if compare_action:
+            assert info["action"] == expected["action"], at
+        assert list(info["rewards"]) == list(expected["rewards"]) == terms, at
+        for term in terms:
+            assert info["rewards"][term] == pytest.approx(float(expected["rewards"][term]), abs=1e-6), f"{at} {term}"
+        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), at
+        if got[2] or got[3]:
+            return True
+    return False
