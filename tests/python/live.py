@@ -4,8 +4,27 @@ from __future__ import annotations
 
 import random
 
+import gymnasium
 import numpy as np
 import pytest
+
+import sarad
+from conftest import require
+
+
+def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, steps: int, terms: list[str],
+                      compare_action: bool = True, compare_spaces: bool = True) -> bool:
+    """sarad's `env_id` and highway-env's, made with `config` and reset with `seed` (the same
+    observation space when `compare_spaces`, the same first observation), then step_alongside."""
+    require("highway_env")
+    ours = sarad.make(env_id, config=config)
+    theirs = gymnasium.make(env_id, config=config)
+    if compare_spaces:
+        assert ours.observation_space == theirs.observation_space
+    obs, _ = ours.reset(seed=seed)
+    expected, _ = theirs.reset(seed=seed)
+    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
+    return step_alongside(ours, theirs, rng, steps, terms, f"{env_id} (seed {seed}, config {config})", compare_action)
 
 
 def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str], where: str,

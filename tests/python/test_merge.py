@@ -12,7 +12,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import step_alongside
+from live import episode_alongside
 
 CASES = 30
 TERMS = ["collision_reward", "right_lane_reward", "high_speed_reward", "lane_change_reward", "merging_speed_reward"]
@@ -34,16 +34,10 @@ def random_config(rng: random.Random) -> dict:
 
 @pytest.mark.parametrize("case", range(CASES))
 def test_every_step_equals_highway_env(case):
-    require("highway_env")
     rng = random.Random(case)
     config, seed = random_config(rng), rng.randrange(10_000)
-    ours = sarad.make("merge-v0", config=config)
-    theirs = gymnasium.make("merge-v0", config=config)
-    obs, _ = ours.reset(seed=seed)
-    expected, _ = theirs.reset(seed=seed)
-    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
     # mostly keep going, so that episodes reach the ramp and its end
-    if not step_alongside(ours, theirs, rng, 200, TERMS, f"case {case} (seed {seed}, config {config})"):
+    if not episode_alongside("merge-v0", config, seed, rng, 200, TERMS, compare_spaces=False):
         pytest.fail("the episode never ended")
 
 

@@ -12,7 +12,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import step_alongside
+from live import episode_alongside
 
 CASES = 30
 TERMS = ["high_speed_reward", "left_lane_reward"]
@@ -39,17 +39,10 @@ def random_config(rng: random.Random) -> dict:
 
 @pytest.mark.parametrize("case", range(CASES))
 def test_every_step_equals_highway_env(case):
-    require("highway_env")
     rng = random.Random(case)
     config, seed = random_config(rng), rng.randrange(10_000)
-    ours = sarad.make("two-way-v0", config=config)
-    theirs = gymnasium.make("two-way-v0", config=config)
-    assert ours.observation_space == theirs.observation_space
-    obs, _ = ours.reset(seed=seed)
-    expected, _ = theirs.reset(seed=seed)
-    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
     # overtaking on the oncoming lane now and then
-    if not step_alongside(ours, theirs, rng, 20, TERMS, f"case {case} (seed {seed}, config {config})"):
+    if not episode_alongside("two-way-v0", config, seed, rng, 20, TERMS):
         pytest.fail("the episode outlived the TimeLimit of 15 steps")
 
 

@@ -12,7 +12,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import step_alongside
+from live import episode_alongside
 
 CASES = 20
 TERMS = ["collision_reward", "left_lane_reward", "high_speed_reward", "on_road_reward"]
@@ -37,17 +37,9 @@ def random_config(rng: random.Random) -> dict:
 
 @pytest.mark.parametrize("case", range(CASES))
 def test_every_step_equals_highway_env(case):
-    require("highway_env")
     rng = random.Random(case)
     config, seed = random_config(rng), rng.randrange(10_000)
-    ours = sarad.make("u-turn-v0", config=config)
-    theirs = gymnasium.make("u-turn-v0", config=config)
-    assert ours.observation_space == theirs.observation_space
-    obs, _ = ours.reset(seed=seed)
-    expected, _ = theirs.reset(seed=seed)
-    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
-    if not step_alongside(ours, theirs, rng, 20, TERMS, f"case {case} (seed {seed}, config {config})",
-                          compare_action=False):
+    if not episode_alongside("u-turn-v0", config, seed, rng, 20, TERMS, compare_action=False):
         pytest.fail("the episode outlived its duration")
 
 
