@@ -104,6 +104,26 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
            obs->features.push_back(it->first);
          }
        }},
+      {"features_range", [&](const json& v) {
+         obs->features_range.clear();
+         if (v.is_null()) return;
+         if (!v.is_object()) r.fail("features_range", "expected an object of feature: [min, max], got " + v.dump());
+         std::vector<std::string> names;
+         for (const auto& [_, name] : feature_table()) names.push_back(name);
+         for (const auto& [name, range] : v.items()) {
+           const auto& table = feature_table();
+           const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+           if (it == table.end())
+             r.fail("features_range", "unknown feature '" + name + "'" + did_you_mean(name, names));
+           const auto bounds = r.numbers("features_range." + name, range, 2);
+           if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
+             r.fail("features_range." + name, "needs finite min < max, got " + range.dump());
+           obs->features_range.push_back({it->first, bounds[0], bounds[1]});
+         }
+         // one order whatever the object's: each feature is scaled alone
+         std::sort(obs->features_range.begin(), obs->features_range.end(),
+                   [](const FeatureScale& x, const FeatureScale& y) { return x.feature < y.feature; });
+       }},
       {"absolute", [&](const json& v) { obs->absolute = r.boolean("absolute", v); }},
       {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
       {"clip", [&](const json& v) { obs->clip = r.boolean("clip", v); }},
@@ -138,13 +158,20 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
   });
 }
 
-// The top-level keys a scenario's env class does not read (docs/spec/merge.md s.1).
+// The top-level keys a scenario's env class does not read (docs/spec/merge.md
+// s.1, docs/spec/roundabout.md s.1).
 bool key_read_by(Scenario scenario, const std::string& key) {
-  static const std::vector<std::string> highway_only = {
-      "lanes_count",      "vehicles_count",   "controlled_vehicles", "duration",       "ego_spacing",
-      "vehicles_density", "initial_lane_id",  "npc_collisions",      "normalize_reward", "offroad_terminal"};
-  static const std::vector<std::string> merge_only = {"merging_speed_reward"};
-  const std::vector<std::string>& unread = scenario == Scenario::kMerge ? highway_only : merge_only;
+  static const std::vector<std::string> unread_by_highway = {"merging_speed_reward", "incoming_vehicle_destination"};
+  static const std::vector<std::string> unread_by_merge = {
+      "lanes_count",      "vehicles_count",   "controlled_vehicles", "duration",         "ego_spacing",
+      "vehicles_density", "initial_lane_id",  "npc_collisions",      "normalize_reward", "offroad_terminal",
+      "incoming_vehicle_destination"};
+  static const std::vector<std::string> unread_by_roundabout = {
+      "lanes_count",     "vehicles_count", "controlled_vehicles", "ego_spacing",         "vehicles_density",
+      "initial_lane_id", "npc_collisions", "offroad_terminal",    "merging_speed_reward", "reward_speed_range"};
+  const std::vector<std::string>& unread = scenario == Scenario::kMerge        ? unread_by_merge
+                                           : scenario == Scenario::kRoundabout ? unread_by_roundabout
+                                                                               : unread_by_highway;
   return std::find(unread.begin(), unread.end(), key) == unread.end();
 }
 
@@ -158,7 +185,7 @@ const char* feature_name(Feature f) {
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0"};
+  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "roundabout-v0"};
   return names;
 }
 
@@ -187,6 +214,24 @@ EnvConfig make_preset(std::string_view name) {
     c.scenario = Scenario::kMerge;
     c.high_speed_reward = 0.2;
     c.lane_change_reward = -0.05;
+    return c;
+  }
+  if (name == "roundabout-v0") {  // RoundaboutEnv.default_config (docs/spec/roundabout.md s.1)
+    c.scenario = Scenario::kRoundabout;
+    c.observation.absolute = true;
+    c.observation.features_range = {
+        {Feature::kX, -100, 100}, {Feature::kY, -100, 100}, {Feature::kVx, -15, 15}, {Feature::kVy, -15, 15}};
+    c.target_speeds = {0, 8, 16};
+    c.collision_reward = -1;
+    c.high_speed_reward = 0.2;
+    c.right_lane_reward = 0;
+    c.lane_change_reward = -0.05;
+    c.duration = 11;
+    c.normalize_reward = true;
+    c.screen_width = 600;
+    c.screen_height = 600;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.6;
     return c;
   }
   std::string presets;
@@ -241,6 +286,11 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          c.reward_speed_max = range[1];
        }},
       {"normalize_reward", [&](const json& v) { c.normalize_reward = r.boolean("normalize_reward", v); }},
+      {"incoming_vehicle_destination", [&](const json& v) {
+         // an index into ["exr", "sxr", "nxr"], Python's negative ones included
+         if (v.is_null()) c.incoming_vehicle_destination.reset();
+         else c.incoming_vehicle_destination = (r.integer("incoming_vehicle_destination", v, -3, 2) + 3) % 3;
+       }},
       {"offroad_terminal", [&](const json& v) { c.offroad_terminal = r.boolean("offroad_terminal", v); }},
       {"observation", [&](const json& v) {
          // highway-env's configure() replaces the whole sub-config
@@ -259,8 +309,8 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
        }},
       {"neighbour_vehicles_connected_lanes", [&](const json& v) {
-         // no effect on highway's one road; merge-v1's connected-lane search is not implemented
-         if (r.boolean("neighbour_vehicles_connected_lanes", v) && c.scenario == Scenario::kMerge)
+         // no effect on highway's one road; the -v1 connected-lane search is not implemented
+         if (r.boolean("neighbour_vehicles_connected_lanes", v) && c.scenario != Scenario::kHighway)
            r.fail("neighbour_vehicles_connected_lanes", "only false is supported");
        }},
       {"screen_width", [&](const json& v) { c.screen_width = r.integer("screen_width", v, 1, 100000); }},
@@ -323,6 +373,22 @@ std::string config_to_json(const EnvConfig& c) {
       {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
   };
   if (!c.observation.include_obstacles) out["observation"]["include_obstacles"] = false;
+  if (!c.observation.features_range.empty()) {
+    json ranges = json::object();
+    for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
+    out["observation"]["features_range"] = ranges;
+  }
+  if (c.scenario == Scenario::kRoundabout) {
+    out.update({
+        {"neighbour_vehicles_connected_lanes", false},
+        {"incoming_vehicle_destination",
+         c.incoming_vehicle_destination ? json(*c.incoming_vehicle_destination) : json(nullptr)},
+        {"duration", c.duration},
+        {"normalize_reward", c.normalize_reward},
+    });
+    out.erase("reward_speed_range");
+    return out.dump();
+  }
   if (c.scenario == Scenario::kMerge) {
     out["neighbour_vehicles_connected_lanes"] = false;
     out["merging_speed_reward"] = c.merging_speed_reward;

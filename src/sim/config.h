@@ -17,6 +17,13 @@ namespace sarad::sim {
 // Kinematics observation features (spec s.9).
 enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
 
+// features_range's entry for one feature: [low, high] maps onto [-1, 1].
+struct FeatureScale {
+  Feature feature;
+  double low, high;
+  bool operator==(const FeatureScale&) const = default;
+};
+
 const char* feature_name(Feature f);
 
 struct ObservationConfig {
@@ -24,7 +31,10 @@ struct ObservationConfig {
   std::vector<Feature> features = {Feature::kPresence, Feature::kX, Feature::kY, Feature::kVx,
                                    Feature::kVy};
   bool absolute = false;    // other rows relative to the ego when false
-  bool normalize = true;    // x/200, y/(4 lanes), vx, vy /80 onto [-1, 1]
+  bool normalize = true;    // each feature of features_range onto [-1, 1]
+  // Empty: highway-env's default, x +-200 m, y +-4 m per lane of the ego's
+  // road at reset, vx and vy +-80 m/s. Otherwise exactly these features.
+  std::vector<FeatureScale> features_range;
   bool clip = true;         // clip normalised features to [-1, 1]
   bool see_behind = false;  // when false, only vehicles with dx > -10 m
   bool include_obstacles = true;  // road objects as rows (always only those with dx > -10 m)
@@ -33,13 +43,13 @@ struct ObservationConfig {
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
-// and termination (HighwayEnv, MergeEnv).
-enum class Scenario { kHighway, kMerge };
+// and termination (HighwayEnv, MergeEnv, RoundaboutEnv).
+enum class Scenario { kHighway, kMerge, kRoundabout };
 
 struct EnvConfig {
   std::string preset = "highway-v0";
   Scenario scenario = Scenario::kHighway;  // set by the preset
-  // behaviour (lanes_count .. npc_collisions: highway only)
+  // behaviour (lanes_count .. npc_collisions but duration: highway only)
   int simulation_frequency = 15;  // [Hz]
   int policy_frequency = 1;       // [Hz]
   int lanes_count = 4;
@@ -59,8 +69,11 @@ struct EnvConfig {
   double merging_speed_reward = -0.5;  // merge only
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
-  bool normalize_reward = true;   // highway only (merge always normalises)
+  bool normalize_reward = true;   // highway, roundabout (merge always normalises)
   bool offroad_terminal = false;  // highway only
+  // roundabout: the exit (0 exr, 1 sxr, 2 nxr) of the vehicle coming round
+  // the ring; drawn when empty
+  std::optional<int> incoming_vehicle_destination;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

@@ -70,7 +70,16 @@ const std::vector<RewardTermName>& reward_term_names(Scenario scenario) {
                                                     {"high_speed_reward", &RewardTerms::high_speed},
                                                     {"lane_change_reward", &RewardTerms::lane_change},
                                                     {"merging_speed_reward", &RewardTerms::merging_speed}};
-  return scenario == Scenario::kMerge ? merge : highway;
+  static const std::vector<RewardTermName> roundabout = {{"collision_reward", &RewardTerms::collision},
+                                                         {"high_speed_reward", &RewardTerms::high_speed},
+                                                         {"lane_change_reward", &RewardTerms::lane_change},
+                                                         {"on_road_reward", &RewardTerms::on_road}};
+  switch (scenario) {
+    case Scenario::kMerge: return merge;
+    case Scenario::kRoundabout: return roundabout;
+    case Scenario::kHighway: break;
+  }
+  return highway;
 }
 
 HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
@@ -78,6 +87,8 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   if (config_.scenario == Scenario::kMerge) {
     merge_ = std::make_shared<const MergeRoad>(merge_road());
     road_ = std::shared_ptr<const RoadNetwork>(merge_, &merge_->network);
+  } else if (config_.scenario == Scenario::kRoundabout) {
+    road_ = std::make_shared<const RoadNetwork>(roundabout_road());
   } else {
     road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
   }
@@ -96,6 +107,9 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 const Observation& HighwayEnv::reset() {
   if (merge_) {
     state_.vehicles = merge_scene(*merge_, config_.target_speeds, &state_.rng);
+  } else if (config_.scenario == Scenario::kRoundabout) {
+    state_.vehicles =
+        roundabout_scene(*road_, config_.target_speeds, config_.incoming_vehicle_destination, &state_.rng);
   } else {
     create_random_scene();
   }
@@ -108,12 +122,37 @@ void HighwayEnv::start_episode() {
   state_.time = 0;
   state_.steps = 0;
   result_.action = kIdle;
-  y_range_ = Road::kLaneWidth * road_->lanes_on_road(state_.vehicles.front().lane);
+  set_column_scales();
   observe();
 }
 
+void HighwayEnv::set_column_scales() {
+  const ObservationConfig& oc = config_.observation;
+  column_scales_.assign(oc.features.size(), ColumnScale{});
+  for (size_t col = 0; col < oc.features.size(); ++col) {
+    const Feature f = oc.features[col];
+    ColumnScale& scale = column_scales_[col];
+    if (!oc.features_range.empty()) {
+      for (const FeatureScale& given : oc.features_range) {
+        if (given.feature == f) scale = {true, given.low, given.high};
+      }
+      continue;
+    }
+    // highway-env's default, from the ego's road at the first observation
+    const double y_range = Road::kLaneWidth * road_->lanes_on_road(state_.vehicles.front().lane);
+    switch (f) {
+      case Feature::kX: scale = {true, -kPerceptionDistance, kPerceptionDistance}; break;
+      case Feature::kY: scale = {true, -y_range, y_range}; break;
+      case Feature::kVx:
+      case Feature::kVy: scale = {true, -80.0, 80.0}; break;
+      default: break;
+    }
+  }
+}
+
 const Observation& HighwayEnv::reset(const Scene& scene) {
-  if (merge_) throw InputError(scene.source + ": scene files place vehicles on highway's road, not " + config_.preset + "'s");
+  if (config_.scenario != Scenario::kHighway)
+    throw InputError(scene.source + ": scene files place vehicles on highway's road, not " + config_.preset + "'s");
   const RoadNetwork& road = *road_;
   std::vector<Vehicle> vehicles;
   auto place = [&](const SceneVehicle& s, const std::string& name) {
@@ -210,6 +249,13 @@ RewardTerms HighwayEnv::reward_terms(int action) const {
     }
     return terms;
   }
+  if (c.scenario == Scenario::kRoundabout) {
+    // MDPVehicle.DEFAULT_TARGET_SPEEDS has 3 speeds, whatever the env's
+    terms.high_speed = ego.speed_index / 2.0;
+    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
+    terms.on_road = road_->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
+    return terms;
+  }
   terms.right_lane = static_cast<double>(road_->index(ego.target_lane).id) / std::max(road_->lanes_on_road(ego.lane) - 1, 1);
   const double forward_speed = ego.speed * std::cos(ego.heading);
   const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
@@ -234,6 +280,15 @@ void HighwayEnv::evaluate_step_outcome() {
                           c.high_speed_reward + c.right_lane_reward, 0, 1);
     result_.terminated = ego.crashed || ego.x > kMergeEndX;
     result_.truncated = false;
+    return;
+  }
+  if (c.scenario == Scenario::kRoundabout) {
+    double reward = c.collision_reward * terms.collision + c.high_speed_reward * terms.high_speed +
+                    c.lane_change_reward * terms.lane_change;
+    if (c.normalize_reward) reward = lmap(reward, c.collision_reward, c.high_speed_reward, 0, 1);
+    result_.reward = reward * terms.on_road;
+    result_.terminated = ego.crashed;
+    result_.truncated = state_.time >= c.duration;
     return;
   }
   double reward = c.collision_reward * terms.collision;
@@ -305,9 +360,13 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
     case Feature::kX:
     case Feature::kY:
     case Feature::kVx:
-    case Feature::kVy:
-      if (oc.normalize && oc.clip) return {-1, 1};
+    case Feature::kVy: {
+      const bool scaled = oc.features_range.empty() ||
+                          std::any_of(oc.features_range.begin(), oc.features_range.end(),
+                                      [f](const FeatureScale& s) { return s.feature == f; });
+      if (oc.normalize && oc.clip && scaled) return {-1, 1};
       return {-kInf, kInf};
+    }
     case Feature::kHeading:
     case Feature::kLongOff:
     case Feature::kLatOff: return {-kInf, kInf};
@@ -323,12 +382,7 @@ void HighwayEnv::observe() {
   const int columns = observation_columns();
   close_vehicles(state_, oc.see_behind, oc.include_obstacles, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
-  const double y_range = y_range_;
-  auto normalise = [&](double value, double range) {
-    double out = lmap(value, -range, range, -1, 1);
-    if (oc.clip) out = std::min(std::max(out, -1.0), 1.0);
-    return out;
-  };
+
   std::fill(observation_.begin(), observation_.end(), 0.0f);
   for (int row = 0; row < rows; ++row) {
     const Vehicle& v = row == 0 ? ego : vehicles[scratch_[row - 1]];
@@ -350,14 +404,9 @@ void HighwayEnv::observe() {
       }
       // Obstacle.to_dict has no heading or lane offsets: pandas fills NaN
       if (v.is_obstacle && is_vehicle_only(oc.features[col])) value = std::numeric_limits<double>::quiet_NaN();
-      if (oc.normalize) {
-        switch (oc.features[col]) {
-          case Feature::kX: value = normalise(value, kPerceptionDistance); break;
-          case Feature::kY: value = normalise(value, y_range); break;
-          case Feature::kVx:
-          case Feature::kVy: value = normalise(value, 80.0); break;
-          default: break;
-        }
+      if (oc.normalize && column_scales_[col].active) {
+        value = lmap(value, column_scales_[col].low, column_scales_[col].high, -1, 1);
+        if (oc.clip) value = std::min(std::max(value, -1.0), 1.0);
       }
       observation_[static_cast<size_t>(row) * columns + col] = static_cast<float>(value);
     }

@@ -1,6 +1,7 @@
-// HighwayEnv: highway-env's highway-v0 / highway-fast-v0 and merge-v0, step
-// for step: one engine, the scenario (EnvConfig::scenario) choosing the road,
-// the scene creation, the reward and the end of an episode.
+// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0 and
+// roundabout-v0, step for step: one engine, the scenario
+// (EnvConfig::scenario) choosing the road, the scene creation, the reward and
+// the end of an episode.
 //
 // Gym-style: reset(seed) draws the scene highway-env draws for
 // reset(seed=seed); step(action) runs the frames of one policy step and
@@ -20,6 +21,7 @@
 #include "sim/collision.h"
 #include "sim/config.h"
 #include "sim/merge.h"
+#include "sim/roundabout.h"
 #include "sim/scene.h"
 #include "sim/traffic.h"
 #include "sim/vehicle.h"
@@ -51,10 +53,10 @@ struct RewardTerms {
   // highway: target lane id / (lanes - 1); merge: the current lane's id
   double right_lane = 0;
   // highway: forward speed mapped from reward_speed_range onto [0, 1], clipped;
-  // merge: the speed so mapped, unclipped
+  // merge: the speed so mapped, unclipped; roundabout: the ego's speed index / 2
   double high_speed = 0;
-  double on_road = 0;      // highway: 1 if the ego is on its lane
-  double lane_change = 0;  // merge: 1 if the action was LANE_LEFT or LANE_RIGHT
+  double on_road = 0;      // highway, roundabout: 1 if the ego is on its lane
+  double lane_change = 0;  // merge, roundabout: 1 if the action was LANE_LEFT or LANE_RIGHT
   // merge: sum of (target speed - speed) / target speed over the driven
   // vehicles on the merge lane (b, c, 2)
   double merging_speed = 0;
@@ -145,12 +147,18 @@ class HighwayEnv {
   void start_episode();  // after the scene: time 0, located, observed
   void observe();
   void evaluate_step_outcome();
+  // How column `col` of the observation is scaled (normalize_obs): lmap from
+  // [low, high] onto [-1, 1] when active. Fixed at the start of an episode.
+  struct ColumnScale {
+    bool active = false;
+    double low = 0, high = 0;
+  };
+  void set_column_scales();
 
   const EnvConfig config_;
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
   std::shared_ptr<const MergeRoad> merge_;    // merge: the road road_ points into; null otherwise
-  // the observation's y range [m], fixed at the first observation (KinematicObservation)
-  double y_range_ = 0;
+  std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
   EnvState state_;
   Observation observation_;
   StepResult result_;

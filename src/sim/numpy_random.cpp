@@ -1,5 +1,7 @@
 #include "sim/numpy_random.h"
 
+#include <array>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 
@@ -30,7 +32,55 @@ uint32_t hashmix(uint32_t v, uint32_t* h) {
 
 uint64_t rotr64(uint64_t x, unsigned r) { return (x >> r) | (x << ((64 - r) & 63)); }
 
+// numpy's normal ziggurat: 256 layers; layer i > 0 spans |x| < x_i = w[i] 2^52
+// (x_255 = r, the tail's start), layer 0 is the base strip with the tail.
+// The widths are numpy's own (ziggurat_widths.inc, measured from numpy by
+// tools/ziggurat_tables.py); the magnitude bounds k and the heights
+// f(x_i) = exp(-x_i^2 / 2) follow from them as numpy's tables do, bit for bit.
+struct Ziggurat {
+  static constexpr double kR = 3.6541528853610087963519472518;     // x_255
+  static constexpr double kInvR = 0.27366123732975827203338247596;  // 1 / kR
+  std::array<double, 256> w;
+  std::array<uint64_t, 256> k;  // fast path iff the 52-bit magnitude < k[idx]
+  std::array<double, 256> f;
+  Ziggurat() : w{
+#include "sim/ziggurat_widths.inc"
+  } {
+    constexpr double kScale = 4503599627370496.0;  // 2^52
+    const double q = w[0] * kScale;  // the base strip's area over f(r)
+    k[0] = static_cast<uint64_t>((kR / q) * kScale);
+    k[1] = 0;
+    for (int i = 1; i < 255; ++i) k[i + 1] = static_cast<uint64_t>((w[i] * kScale) / (w[i + 1] * kScale) * kScale);
+    f[0] = 1;
+    for (int i = 1; i < 256; ++i) {
+      const double x = w[i] * kScale;
+      f[i] = std::exp(-0.5 * x * x);
+    }
+  }
+};
+
 }  // namespace
+
+double NumpyGenerator::standard_normal() {
+  static const Ziggurat z;
+  for (;;) {
+    const uint64_t bits = next_uint64();
+    const int idx = static_cast<int>(bits & 0xff);
+    const uint64_t rest = bits >> 8;
+    const uint64_t rabs = (rest >> 1) & 0x000fffffffffffffULL;
+    double x = static_cast<double>(rabs) * z.w[idx];
+    if (rest & 1) x = -x;
+    if (rabs < z.k[idx]) return x;
+    if (idx == 0) {  // the tail beyond r
+      for (;;) {
+        const double xx = -Ziggurat::kInvR * std::log1p(-random());
+        const double yy = -std::log1p(-random());
+        if (yy + yy > xx * xx) return ((rabs >> 8) & 1) ? -(Ziggurat::kR + xx) : Ziggurat::kR + xx;
+      }
+    }
+    if ((z.f[idx - 1] - z.f[idx]) * random() + z.f[idx] < std::exp(-0.5 * x * x)) return x;
+  }
+}
 
 SeedSequence::SeedSequence(uint64_t seed) {
   // entropy words, least significant first; no zero padding

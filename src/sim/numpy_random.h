@@ -67,6 +67,10 @@ class NumpyGenerator {
   // choice(n) == integers(0, n): unmasked Lemire on the buffered 32-bit
   // halves for n <= 2^32. REQUIRES: n >= 1.
   int64_t choice(int64_t n);
+  // standard_normal() (and normal() = normal(0, 1)): numpy's 256-layer
+  // ziggurat on whole 64-bit outputs (docs/spec/road-network.md s.16); never
+  // touches the buffered 32-bit half.
+  double standard_normal();
 
   const Pcg64State& state() const { return state_; }
   void set_state(const Pcg64State& s) { state_ = s; }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 namespace sarad::sim {
 namespace {
@@ -76,6 +77,54 @@ TEST(GeneratorTest, HighwayResetDrawsMatchNumpy) {
   EXPECT_EQ(g.uniform(0.9, 1.1), 1.0458993121967997);
   EXPECT_EQ(g.uniform(3.5, 4.5), 4.043624991465423);
   EXPECT_EQ(g.choice(4), 3);
+}
+
+// standard_normal against numpy 1.24's default_rng(seed).standard_normal:
+// the first draws to the bit, then 200,000 draws (about 60 of them in the
+// tail beyond r, about 2,000 through a layer's second test) hashed by their
+// bits (FNV-1a over 64-bit words), then the next raw output (the same
+// number of outputs consumed).
+TEST(GeneratorTest, StandardNormalMatchesNumpy) {
+  struct Expected {
+    uint64_t seed;
+    double first[3];
+    uint64_t hash, next;
+  };
+  const Expected cases[] = {
+      {0, {0.1257302210933933, -0.1321048632913019, 0.6404226504432821}, 0x1ed1c4bc6d6caf9fULL, 0x29840d98b08f0296ULL},
+      {1, {0.345584192064786, 0.8216181435011584, 0.33043707618338714}, 0x930c4c62cc8d5786ULL, 0x9a294c71270ebe8aULL},
+      {42, {0.30471707975443135, -1.0399841062404955, 0.7504511958064572}, 0xeefe3e225e340ba3ULL, 0xb8482f9cbbcc20feULL},
+  };
+  for (const Expected& e : cases) {
+    SCOPED_TRACE(e.seed);
+    NumpyGenerator first(e.seed);
+    for (double want : e.first) EXPECT_EQ(first.standard_normal(), want);
+    NumpyGenerator g(e.seed);
+    uint64_t hash = 14695981039346656037ULL;
+    int tail = 0;
+    for (int k = 0; k < 200000; ++k) {
+      const double x = g.standard_normal();
+      tail += std::fabs(x) > 3.6541528853610088;
+      uint64_t bits;
+      std::memcpy(&bits, &x, sizeof bits);
+      hash = (hash ^ bits) * 1099511628211ULL;
+    }
+    EXPECT_GT(tail, 40);
+    EXPECT_EQ(hash, e.hash);
+    EXPECT_EQ(g.next_uint64(), e.next);
+  }
+}
+
+// A normal draw leaves the buffered 32-bit half for the next bounded draw
+// (highway-env's roundabout interleaves them).
+TEST(GeneratorTest, StandardNormalKeepsTheBufferedHalf) {
+  NumpyGenerator a(5), b(5);
+  a.choice(3);
+  b.choice(3);
+  a.standard_normal();
+  const uint32_t pending = b.state().uinteger;
+  ASSERT_TRUE(a.state().has_uint32);
+  EXPECT_EQ(a.state().uinteger, pending);
 }
 
 TEST(GeneratorTest, ChoiceIsUniformForThreeLanes) {

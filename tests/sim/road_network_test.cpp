@@ -10,7 +10,9 @@
 #include <string>
 
 #include "sim/merge.h"
+#include "sim/recording.h"
 #include "sim/road_network.h"
+#include "sim/roundabout.h"
 #include "test_util.h"
 
 namespace sarad::sim {
@@ -52,9 +54,7 @@ RoadNetwork network_from_config(const json& graph) {
   return network;
 }
 
-LaneId lane_of(const RoadNetwork& network, const json& index) {
-  return network.lane_id(index[0].get<std::string>(), index[1].get<std::string>(), index[2].get<int>());
-}
+using recording::lane_of;
 
 class RoadNetworkTest : public ::testing::Test {
  protected:
@@ -131,16 +131,6 @@ TEST_F(RoadNetworkTest, SideAndNextLanes) {
   }
 }
 
-// A route as highway-env records it: [[from, to, id or null], ...].
-Route route_of(const RoadNetwork& network, const json& steps) {
-  Route route;
-  for (const json& step : steps) {
-    route.push_back({network.node(step[0].get<std::string>()), network.node(step[1].get<std::string>()),
-                     step[2].is_null() ? LaneIndex::kAnyLane : step[2].get<int>()});
-  }
-  return route;
-}
-
 // plan_route_to against every route highway-env planned at reset in the
 // recordings of roundabout, intersection and u-turn: each vehicle's route
 // whose first step still carries its lane id (none consumed yet) is
@@ -162,7 +152,7 @@ TEST(RouteTest, PlansTheRoutesHighwayEnvPlanned) {
     for (const json& row : reset["veh"]) {
       const json& steps = row[route_field];
       if (steps.is_null() || steps[0][2].is_null()) continue;
-      const Route want = route_of(network, steps);
+      const Route want = recording::route_of(network, steps);
       const Route got = network.plan_route(lane_of(network, steps[0]), steps.back()[1].get<std::string>());
       EXPECT_EQ(got, want) << id << ": " << steps;
       ++planned;
@@ -250,26 +240,17 @@ TEST(StraightRoadTest, IsHighwayEnvsStraightRoadNetwork) {
 }
 
 
-// merge_road() against the network and obstacle highway-env recorded for
-// merge-v0 (RoadNetwork.to_config() in the recording's header): the same
-// lanes in the same graph order, every parameter to the bit.
-TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
-  std::istringstream lines(testing::read_text(testing::data_path("highway-env/scn_merge-v0_seed0.jsonl")));
-  std::string line;
-  std::getline(lines, line);
-  const json header = json::parse(line);
-  std::getline(lines, line);
-  const json reset = json::parse(line);
-  const RoadNetwork expected = network_from_config(header["network"]);
-  const MergeRoad road = merge_road();
-  ASSERT_EQ(road.network.lane_count(), expected.lane_count());
+// `got` has the lanes of `want` (a recorded network) in the same graph
+// order, every parameter to the bit.
+void expect_same_network(const RoadNetwork& got_network, const RoadNetwork& expected) {
+  ASSERT_EQ(got_network.lane_count(), expected.lane_count());
   for (LaneId id = 0; id < expected.lane_count(); ++id) {
     SCOPED_TRACE(id);
-    const Lane& got = road.network.lane(id);
+    const Lane& got = got_network.lane(id);
     const Lane& want = expected.lane(id);
-    EXPECT_EQ(road.network.node_name(road.network.index(id).from), expected.node_name(expected.index(id).from));
-    EXPECT_EQ(road.network.node_name(road.network.index(id).to), expected.node_name(expected.index(id).to));
-    EXPECT_EQ(road.network.index(id).id, expected.index(id).id);
+    EXPECT_EQ(got_network.node_name(got_network.index(id).from), expected.node_name(expected.index(id).from));
+    EXPECT_EQ(got_network.node_name(got_network.index(id).to), expected.node_name(expected.index(id).to));
+    EXPECT_EQ(got_network.index(id).id, expected.index(id).id);
     EXPECT_EQ(got.shape(), want.shape());
     EXPECT_EQ(got.start().x, want.start().x);
     EXPECT_EQ(got.start().y, want.start().y);
@@ -278,14 +259,43 @@ TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
     EXPECT_EQ(got.amplitude(), want.amplitude());
     EXPECT_EQ(got.pulsation(), want.pulsation());
     EXPECT_EQ(got.phase(), want.phase());
+    EXPECT_EQ(got.radius(), want.radius());
+    EXPECT_EQ(got.start_phase(), want.start_phase());
+    EXPECT_EQ(got.end_phase(), want.end_phase());
+    EXPECT_EQ(got.clockwise(), want.clockwise());
+    EXPECT_EQ(got.length(), want.length());
     EXPECT_EQ(got.forbidden(), want.forbidden());
     EXPECT_EQ(got.speed_limit(), want.speed_limit());
     EXPECT_EQ(got.properties().line_types, want.properties().line_types);
   }
+}
+
+// The first two lines of a recording: header and reset.
+std::pair<json, json> recorded_start(const std::string& name) {
+  std::istringstream lines(testing::read_text(testing::data_path("highway-env/" + name)));
+  std::string line;
+  std::getline(lines, line);
+  const json header = json::parse(line);
+  std::getline(lines, line);
+  return {header, json::parse(line)};
+}
+
+// merge_road() against the network and obstacle highway-env recorded for
+// merge-v0 (RoadNetwork.to_config() in the recording's header).
+TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
+  const auto [header, reset] = recorded_start("scn_merge-v0_seed0.jsonl");
+  const MergeRoad road = merge_road();
+  expect_same_network(road.network, network_from_config(header["network"]));
   const json& obstacle = reset["obj"][0];  // [id, kind, x, y, heading, crashed, hit]
   ASSERT_EQ(obstacle[1], "Obstacle");
   EXPECT_EQ(road.obstacle.x, obstacle[2].get<double>());
   EXPECT_EQ(road.obstacle.y, obstacle[3].get<double>());
+}
+
+// roundabout_road() against the network highway-env recorded for roundabout-v0.
+TEST(RoundaboutRoadTest, IsRoundaboutEnvsRecordedRoad) {
+  const auto [header, reset] = recorded_start("scn_roundabout-v0_seed0.jsonl");
+  expect_same_network(roundabout_road(), network_from_config(header["network"]));
 }
 
 }  // namespace
