@@ -106,6 +106,36 @@ void RoadNetwork::renumber() {
     });
   }
   constexpr double kPi = 3.14159265358979323846;
+  // Bounding disks. A straight segment lies in the disk on it as diameter, a
+  // sine lane within its amplitude of its segment; a minor arc lies in the
+  // disk on its chord as diameter (its points see the chord at an angle of
+  // at least 90 degrees), a longer arc in its circle. distance(p) is at
+  // least the Euclidean distance from p to the centre line (it adds |r| and
+  // the overrun along the lane, an arc length on arcs), so at least the
+  // distance to the disk.
+  constexpr double kDiskAllowance = 1e-6;  // [m] rounding, for |coordinates| < 1e8 m
+  disks_.assign(n, Disk{});
+  for (LaneId a = 0; a < n; ++a) {
+    const Lane& lane = lanes_[a];
+    Vec2 from, to;
+    double widen = 0;
+    if (lane.shape() == Lane::Shape::kCircular) {
+      const double span = std::fabs(lane.end_phase() - lane.start_phase());
+      const Vec2 c = lane.center();
+      if (span > kPi) {
+        disks_[a] = {c, lane.radius() + kDiskAllowance};
+        continue;
+      }
+      from = {c.x + lane.radius() * std::cos(lane.start_phase()), c.y + lane.radius() * std::sin(lane.start_phase())};
+      to = {c.x + lane.radius() * std::cos(lane.end_phase()), c.y + lane.radius() * std::sin(lane.end_phase())};
+    } else {
+      from = lane.start();
+      to = lane.end();
+      if (lane.shape() == Lane::Shape::kSine) widen = std::fabs(lane.amplitude());
+    }
+    const double dx = to.x - from.x, dy = to.y - from.y;
+    disks_[a] = {{(from.x + to.x) / 2, (from.y + to.y) / 2}, std::sqrt(dx * dx + dy * dy) / 2 + widen + kDiskAllowance};
+  }
   sole_lane_radius_.assign(n, 0);
   for (LaneId a = 0; a < n; ++a) {
     const double own_reach = lanes_[a].width_at(0) / 2 + kNeighbourMargin;
@@ -142,6 +172,7 @@ LaneId RoadNetwork::closest_lane(Vec2 p, double heading) const {
   LaneId best = 0;
   double best_distance = std::numeric_limits<double>::infinity();
   for (LaneId id = 0; id < lane_count(); ++id) {
+    if (distance_lower_bound(id, p) > best_distance) continue;  // cannot be a smaller minimum
     const double d = lanes_[id].distance_with_heading(p, heading);
     if (d < best_distance) {
       best_distance = d;

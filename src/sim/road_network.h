@@ -9,6 +9,7 @@
 // once the network is complete: adding a lane renumbers those after it.
 #pragma once
 
+#include <cmath>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -72,6 +73,14 @@ class RoadNetwork {
   };
   const std::vector<NearbyLane>& lanes_near(LaneId a) const { return lanes_near_[a]; }
   double max_lane_width() const { return max_lane_width_; }  // [m]
+  // A lower bound of lane(id).distance(p) [m] (hence of distance_with_heading)
+  // from a disk that holds the lane's centre line (a sine lane's straight
+  // line widened by its amplitude): the searches skip curved lanes with it.
+  double distance_lower_bound(LaneId id, Vec2 p) const {
+    const Disk& d = disks_[id];
+    const double dx = p.x - d.center.x, dy = p.y - d.center.y;
+    return std::sqrt(dx * dx + dy * dy) - d.radius;
+  }
   // Road.neighbour_vehicles counts a vehicle on a lane within this margin [m] of on_lane.
   static constexpr double kNeighbourMargin = 1;
   // The |r| [m] below which a point at 0 <= s <= length on lane `a` has `a`
@@ -131,6 +140,11 @@ class RoadNetwork {
   std::vector<int> road_of_;  // [LaneId] -> position in roads_
   std::vector<std::vector<NearbyLane>> lanes_near_;  // [LaneId]
   std::vector<double> sole_lane_radius_;             // [LaneId]
+  struct Disk {
+    Vec2 center;
+    double radius;  // [m], a rounding allowance included
+  };
+  std::vector<Disk> disks_;  // [LaneId]
   double max_lane_width_ = 0;
 };
 

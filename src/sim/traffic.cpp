@@ -385,12 +385,17 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
     const double home_distance = home_lane.distance_with_heading(home, v.heading);
     const double reach = std::max(home_distance, on_lane_reach) + std::fabs(home.r);
+    // a lane farther than this is neither closer than home nor holds the
+    // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
+    const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
     double closest = std::numeric_limits<double>::infinity();
     LaneId closest_id = before_move;
     LaneCoordinates closest_coordinates = home;
     home_slot_[k] = -1;  // until a lane holding it is the closest
     for (const RoadNetwork::NearbyLane& near : nearby) {
       if (near.gap > reach) break;
+      // lanes not parallel to home (gap 0): bounded by their disks
+      if (near.gap == 0 && near.id != before_move && road.distance_lower_bound(near.id, p) > distance_reach) continue;
       const Lane& lane = road.lane(near.id);
       const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
       const double d = near.id == before_move ? home_distance : lane.distance_with_heading(c, v.heading);

@@ -21,7 +21,9 @@ namespace sarad::sim {
 inline constexpr double kMaxSpeed = 40;   // [m/s]
 inline constexpr double kMinSpeed = -40;  // [m/s]
 
-struct Vehicle {
+// Aligned so that sizeof is 192 = 3 x 64 bytes: vehicles[k] is one lea and
+// one shift (176 took three instructions at every indexed access).
+struct alignas(32) Vehicle {
   // kinematic state
   double x = 0, y = 0;  // [m] centre
   double heading = 0;   // [rad], never wrapped
