@@ -1,11 +1,12 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers four Gymnasium ids::
+Importing the package registers five Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
     sarad/sarad-v0          the SARAD paper's env (4 lanes, 10 cars, 10 x [x, y, vx, vy])
     sarad/merge-v0          highway-env's merge-v0 (the highway with an access ramp)
+    sarad/roundabout-v0     highway-env's roundabout-v0 (a two-lane roundabout with four entries)
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
 ``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
@@ -23,7 +24,7 @@ from typing import Any
 
 import gymnasium
 
-from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, SaradEnv
+from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, RoundaboutEnv, SaradEnv
 
 __version__ = "0.1.0"
 
@@ -33,6 +34,7 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/highway-fast-v0": HighwayFastEnv,
     "sarad/sarad-v0": SaradEnv,
     "sarad/merge-v0": MergeEnv,
+    "sarad/roundabout-v0": RoundaboutEnv,
 }
 
 
@@ -65,4 +67,4 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 
 _register()
 
-__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "SaradEnv", "make", "__version__"]
+__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "RoundaboutEnv", "SaradEnv", "make", "__version__"]

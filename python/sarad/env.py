@@ -173,3 +173,19 @@ class MergeEnv(HighwayEnv):
 
     metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "merge-v0"
+
+
+class RoundaboutEnv(HighwayEnv):
+    """highway-env's ``roundabout-v0``: a two-lane roundabout with four entries, on the same engine.
+
+    The config keys are RoundaboutEnv's (``incoming_vehicle_destination``, ``collision_reward``,
+    ``high_speed_reward``, ``right_lane_reward``, ``lane_change_reward``, ``duration``,
+    ``normalize_reward`` and AbstractEnv's); a highway key such as ``vehicles_count`` raises
+    ``ValueError``. The observation is absolute Kinematics with ``features_range``; the actions
+    target 0, 8 and 16 m/s. An episode ends by a crash or after ``duration`` seconds.
+    ``info["rewards"]`` holds RoundaboutEnv's four terms. Not yet: rendering (no render modes)
+    and ``scene_text()``.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 15}
+    PRESET = "roundabout-v0"

@@ -20,6 +20,23 @@ SOURCE = pathlib.Path(__file__).resolve().parents[2]
 THIRD_PARTY = SOURCE.parent / "shared" / "third_party" / "python"
 if THIRD_PARTY.is_dir() and str(THIRD_PARTY) not in sys.path:
     sys.path.append(str(THIRD_PARTY))
+
+
+def _has_avx512() -> bool:
+    try:
+        return " avx512f " in pathlib.Path("/proc/cpuinfo").read_text().replace("\n", " ")
+    except OSError:
+        return False
+
+
+# On an AVX-512 machine numpy's SVML sin, tan, arcsin, ... and OpenBLAS's AVX-512 dot (np.linalg.norm,
+# lane coordinates) differ from glibc's libm and plain x*x + y*y in the last bit; sarad and the
+# recordings use those (docs/spec/index.md, Numerics: an AVX2 machine). Set before anything imports
+# numpy, these keep highway-env on the AVX2 paths: where its dynamics amplify rounding (roundabout's
+# nearly stopped ego steering hard left and right) the last bit grows past the 1e-6 the tests allow.
+if _has_avx512():
+    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL")
+    os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 

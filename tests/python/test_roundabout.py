@@ -1,0 +1,158 @@
+"""roundabout-v0: sarad against highway-env 1.12.1's RoundaboutEnv itself, live, plus its API and config."""
+
+from __future__ import annotations
+
+import pickle
+import random
+import warnings
+
+import gymnasium
+from gymnasium.utils.env_checker import check_env
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+
+CASES = 30
+TERMS = ["collision_reward", "high_speed_reward", "lane_change_reward", "on_road_reward"]
+
+
+def random_config(rng: random.Random) -> dict:
+    """The default config, or one with RoundaboutEnv's own keys drawn anew."""
+    if rng.random() < 0.3:
+        return {}
+    config = {
+        "collision_reward": rng.choice([-1, -0.5, -2]),
+        "high_speed_reward": rng.choice([0.2, 0.4, 1.0]),
+        "lane_change_reward": rng.choice([-0.05, 0, -0.2]),
+        "incoming_vehicle_destination": rng.choice([None, 0, 1, 2]),
+        "duration": rng.choice([11, 20, 40]),
+        "normalize_reward": rng.choice([True, False]),
+    }
+    if rng.random() < 0.3:
+        config["action"] = {"type": "DiscreteMetaAction", "target_speeds": rng.choice([[0, 8, 16], [0, 5, 10, 15]])}
+    if rng.random() < 0.3:
+        config["observation"] = {
+            "type": "Kinematics",
+            "absolute": rng.choice([True, False]),
+            "vehicles_count": rng.choice([5, 8]),
+            "features": ["presence", "x", "y", "vx", "vy", "cos_h", "sin_h"],
+            "features_range": rng.choice([None, {"x": [-100, 100], "y": [-100, 100], "vx": [-15, 15], "vy": [-15, 15]}]),
+            "see_behind": rng.choice([True, False]),
+        }
+    return config
+
+
+def assert_info_equal(got: dict, want: dict, where: str) -> None:
+    assert got["speed"] == pytest.approx(want["speed"], abs=1e-6), where
+    assert got["crashed"] == want["crashed"], where
+    assert got["action"] == want["action"], where
+    assert list(got["rewards"]) == list(want["rewards"]) == TERMS, where
+    for term in TERMS:
+        assert got["rewards"][term] == pytest.approx(float(want["rewards"][term]), abs=1e-6), f"{where} {term}"
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_equals_highway_env(case):
+    require("highway_env")
+    rng = random.Random(case)
+    config, seed = random_config(rng), rng.randrange(10_000)
+    ours = sarad.make("roundabout-v0", config=config)
+    theirs = gymnasium.make("roundabout-v0", config=config)
+    obs, _ = ours.reset(seed=seed)
+    expected, _ = theirs.reset(seed=seed)
+    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
+    for step in range(100):
+        action = 1 if rng.random() < 0.4 else rng.randrange(5)
+        got = ours.step(action)
+        want = theirs.step(action)
+        where = f"case {case} (seed {seed}, config {config}) step {step}"
+        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
+        assert got[1] == pytest.approx(want[1], abs=1e-6), where
+        assert got[2:4] == want[2:4], where
+        assert_info_equal(got[4], want[4], where)
+        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), where
+        if got[2] or got[3]:
+            break
+    else:
+        pytest.fail("the episode never ended")
+
+
+def test_reset_info_reports_the_sampled_action_and_its_terms():
+    env = sarad.make("roundabout-v0")
+    _, info = env.reset(seed=0)
+    assert list(info) == ["speed", "crashed", "action", "rewards"]
+    assert list(info["rewards"]) == TERMS
+    assert info["rewards"]["lane_change_reward"] == float(info["action"] in (0, 2))
+    assert info["rewards"]["high_speed_reward"] == 0.5 and info["speed"] == 8.0
+
+
+def test_default_config_holds_the_keys_roundabout_env_reads():
+    config = sarad.RoundaboutEnv.default_config()
+    for key, value in {"collision_reward": -1, "high_speed_reward": 0.2, "right_lane_reward": 0,
+                       "lane_change_reward": -0.05, "duration": 11, "normalize_reward": True,
+                       "incoming_vehicle_destination": None, "screen_width": 600, "screen_height": 600,
+                       "centering_position": [0.5, 0.6]}.items():
+        assert config[key] == value, key
+    assert config["action"]["target_speeds"] == [0, 8, 16]
+    assert config["observation"]["absolute"] is True
+    assert config["observation"]["features_range"] == {"x": [-100, 100], "y": [-100, 100], "vx": [-15, 15], "vy": [-15, 15]}
+    assert "vehicles_count" not in config and "lanes_count" not in config
+    highway_env = require("highway_env")
+    theirs = highway_env.envs.RoundaboutEnv.default_config()
+    assert set(config) <= set(theirs)
+
+
+def test_keys_it_does_not_read_and_bad_values_are_errors():
+    with pytest.raises(ValueError, match="vehicles_count: not read by roundabout-v0"):
+        sarad.make("roundabout-v0", config={"vehicles_count": 3})
+    with pytest.raises(ValueError, match="incoming_vehicle_destination"):
+        sarad.make("roundabout-v0", config={"incoming_vehicle_destination": 5})
+    with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/roundabout-v0'"):
+        sarad.make("roundabout-v9")
+
+
+def test_gymnasium_env_checker_passes_without_warnings():
+    env = gymnasium.make("sarad/roundabout-v0")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_pickled_env_continues_exactly():
+    env = sarad.make("roundabout-v0").unwrapped
+    env.reset(seed=3)
+    env.step(1)
+    copy = pickle.loads(pickle.dumps(env))
+    for action in [3, 0, 1, 4, 2]:
+        got, want = copy.step(action), env.step(action)
+        np.testing.assert_array_equal(got[0], want[0])
+        assert got[1:4] == want[1:4]
+        if want[2] or want[3]:
+            break
+
+
+def test_make_vec_steps_the_same_episodes_as_single_envs():
+    vec = gymnasium.make_vec("sarad/roundabout-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert vec.observation_space.shape == (3, 5, 5)
+    obs, info = vec.reset(seed=7)
+    singles = [sarad.make("roundabout-v0") for _ in range(3)]
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
+    assert set(info["rewards"]) >= set(TERMS)
+    rng = np.random.default_rng(0)
+    done = [False] * 3
+    for _ in range(4):
+        actions = rng.integers(0, 5, size=3)
+        obs, reward, terminated, truncated, info = vec.step(actions)
+        for i, env in enumerate(singles):
+            if done[i]:
+                continue
+            want = env.step(int(actions[i]))
+            np.testing.assert_array_equal(obs[i], want[0])
+            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
+            for term in TERMS:
+                assert info["rewards"][term][i] == want[4]["rewards"][term]
+            done[i] = want[2] or want[3]
