@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers six Gymnasium ids::
+Importing the package registers seven Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -8,6 +8,7 @@ Importing the package registers six Gymnasium ids::
     sarad/merge-v0          highway-env's merge-v0 (the highway with an access ramp)
     sarad/two-way-v0        highway-env's two-way-v0 (overtaking against oncoming traffic)
     sarad/u-turn-v0         highway-env's u-turn-v0 (a U-turn past slow vehicles)
+    sarad/roundabout-v0     highway-env's roundabout-v0 (a two-lane roundabout with four entries)
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
 ``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
@@ -25,7 +26,7 @@ from typing import Any
 
 import gymnasium
 
-from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, SaradEnv, TwoWayEnv, UTurnEnv
+from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, RoundaboutEnv, SaradEnv, TwoWayEnv, UTurnEnv
 
 __version__ = "0.1.0"
 
@@ -37,6 +38,7 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/merge-v0": MergeEnv,
     "sarad/two-way-v0": TwoWayEnv,
     "sarad/u-turn-v0": UTurnEnv,
+    "sarad/roundabout-v0": RoundaboutEnv,
 }
 
 
@@ -69,4 +71,7 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 
 _register()
 
-__all__ = ["ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "SaradEnv", "TwoWayEnv", "UTurnEnv", "make", "__version__"]
+__all__ = [
+    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "RoundaboutEnv", "SaradEnv", "TwoWayEnv", "UTurnEnv", "make",
+    "__version__",
+]

@@ -33,6 +33,20 @@ inline LaneId lane_of(const RoadNetwork& network, const json& index) {
   return network.lane_id(index[0].get<std::string>(), index[1].get<std::string>(), index[2].get<int>());
 }
 
+// A recorded route ([[from, to, id or null], ...] or null: none) as a Route
+// (an id of null: LaneIndex::kAnyLane).
+template <typename Json>
+Route route_of(const RoadNetwork& network, const Json& steps) {
+  Route route;
+  if (steps.is_null()) return route;
+  for (const auto& step : steps) {
+    const std::string from = step[0], to = step[1];
+    const int id = step[2].is_null() ? LaneIndex::kAnyLane : static_cast<int>(step[2]);
+    route.push_back({network.node(from), network.node(to), id});
+  }
+  return route;
+}
+
 // Field `name` of a recorded vehicle row (fields: the header's veh_fields).
 inline const json& field(const json& header, const json& row, const char* name) {
   const json& fields = header["veh_fields"];
@@ -67,13 +81,7 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     EXPECT_EQ(v.lane, lane_of(road, field(header, row, "lane"))) << at;
     EXPECT_EQ(v.target_lane, lane_of(road, field(header, row, "target_lane"))) << at;
     EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
-    const json& route = field(header, row, "route");  // null: none; ids null: kAnyLane
-    ASSERT_EQ(v.route.size(), route.is_null() ? 0 : route.size()) << at << " route";
-    for (size_t r = 0; r < v.route.size(); ++r) {
-      EXPECT_EQ(road.node_name(v.route[r].from), route[r][0].get<std::string>()) << at << " route " << r;
-      EXPECT_EQ(road.node_name(v.route[r].to), route[r][1].get<std::string>()) << at << " route " << r;
-      EXPECT_EQ(v.route[r].id, route[r][2].is_null() ? LaneIndex::kAnyLane : route[r][2].get<int>()) << at << " route " << r;
-    }
+    EXPECT_EQ(v.route, route_of(road, field(header, row, "route"))) << at;
     if (k == 0) {
       EXPECT_EQ(v.speed_index, field(header, row, "speed_index").get<int>()) << at;
     } else {

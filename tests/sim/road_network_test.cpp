@@ -10,9 +10,11 @@
 #include <string>
 
 #include "sim/merge.h"
+#include "sim/recording.h"
 #include "sim/road_network.h"
 #include "sim/two_way.h"
 #include "sim/u_turn.h"
+#include "sim/roundabout.h"
 #include "test_util.h"
 
 namespace sarad::sim {
@@ -54,9 +56,7 @@ RoadNetwork network_from_config(const json& graph) {
   return network;
 }
 
-LaneId lane_of(const RoadNetwork& network, const json& index) {
-  return network.lane_id(index[0].get<std::string>(), index[1].get<std::string>(), index[2].get<int>());
-}
+using recording::lane_of;
 
 class RoadNetworkTest : public ::testing::Test {
  protected:
@@ -133,16 +133,6 @@ TEST_F(RoadNetworkTest, SideAndNextLanes) {
   }
 }
 
-// A route as highway-env records it: [[from, to, id or null], ...].
-Route route_of(const RoadNetwork& network, const json& steps) {
-  Route route;
-  for (const json& step : steps) {
-    route.push_back({network.node(step[0].get<std::string>()), network.node(step[1].get<std::string>()),
-                     step[2].is_null() ? LaneIndex::kAnyLane : step[2].get<int>()});
-  }
-  return route;
-}
-
 // plan_route_to against every route highway-env planned at reset in the
 // recordings of roundabout, intersection and u-turn: each vehicle's route
 // whose first step still carries its lane id (none consumed yet) is
@@ -164,7 +154,7 @@ TEST(RouteTest, PlansTheRoutesHighwayEnvPlanned) {
     for (const json& row : reset["veh"]) {
       const json& steps = row[route_field];
       if (steps.is_null() || steps[0][2].is_null()) continue;
-      const Route want = route_of(network, steps);
+      const Route want = recording::route_of(network, steps);
       const Route got = network.plan_route(lane_of(network, steps[0]), steps.back()[1].get<std::string>());
       EXPECT_EQ(got, want) << id << ": " << steps;
       ++planned;
@@ -311,6 +301,11 @@ TEST(TwoWayRoadTest, IsTwoWayEnvsRecordedRoad) {
 
 TEST(UTurnRoadTest, IsUTurnEnvsRecordedRoad) {
   expect_network(u_turn_road(), recording_start("scn_u-turn-v0_seed0.jsonl").first["network"]);
+}
+
+// roundabout_road() against the network highway-env recorded for roundabout-v0.
+TEST(RoundaboutRoadTest, IsRoundaboutEnvsRecordedRoad) {
+  expect_network(roundabout_road(), recording_start("scn_roundabout-v0_seed0.jsonl").first["network"]);
 }
 
 }  // namespace
