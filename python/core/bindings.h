@@ -66,7 +66,7 @@ uint64_t checked_seed(int64_t seed);
 // A copy of an observation of `shape` (sim::HighwayEnv::observation_shape).
 py::array_t<float> observation_array(const float* data, const std::vector<int>& shape);
 // info["rewards"] as highway-env names its terms.
-py::dict rewards_dict(sim::Scenario scenario, const sim::RewardTerms& terms);
+py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms);
 
 void bind_env(py::module_& m);
 void bind_vector_env(py::module_& m);

@@ -53,9 +53,9 @@ py::array_t<float> observation_array(const float* data, const std::vector<int>& 
   return out;
 }
 
-py::dict rewards_dict(sim::Scenario scenario, const sim::RewardTerms& terms) {
+py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms) {
   py::dict d;
-  for (const sim::RewardTermName& t : sim::reward_term_names(scenario)) d[t.name] = terms.*t.term;
+  for (const sim::RewardTermName& t : names) d[t.name] = terms.*t.term;
   return d;
 }
 
@@ -85,7 +85,7 @@ py::tuple Env::step(int64_t action) {
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
-  info["rewards"] = rewards_dict(env_->config().scenario, r->rewards);
+  info["rewards"] = rewards_dict(env_->reward_term_names(), r->rewards);
   return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
 }
 
@@ -119,7 +119,7 @@ py::dict Env::reset_info(int64_t action) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  info["rewards"] = rewards_dict(env_->config().scenario, env_->reward_terms(checked_action(action)));
+  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action)));
   return info;
 }
 

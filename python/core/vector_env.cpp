@@ -116,7 +116,7 @@ class VectorEnv {
       rewards[name] = column<double>([&](int i) { return present(i) ? terms[i].*field : 0.0; });
       rewards[(std::string("_") + name).c_str()] = mask;
     };
-    for (const sim::RewardTermName& t : sim::reward_term_names(vec_.env(0).config().scenario)) term(t.name, t.term);
+    for (const sim::RewardTermName& t : vec_.env(0).reward_term_names()) term(t.name, t.term);
     return rewards;
   }
 

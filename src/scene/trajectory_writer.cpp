@@ -81,7 +81,7 @@ void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
   json available = json::array();
   for (int a : env_.available_actions()) available.push_back(a);
   json rewards = json::object();
-  for (const sim::RewardTermName& term : sim::reward_term_names(env_.config().scenario)) {
+  for (const sim::RewardTermName& term : env_.reward_term_names()) {
     rewards[term.name] = r.rewards.*term.term;
   }
   json line = {{"kind", "step"},

@@ -19,95 +19,18 @@ namespace sarad::sim {
 namespace {
 
 constexpr double kPerceptionDistance = 5 * kMaxSpeed;  // [m]
-constexpr double kInitialEgoSpeed = 25;           // [m/s]
-constexpr const char* kActionNames[kNumActions] = {"LANE_LEFT", "IDLE", "LANE_RIGHT", "FASTER", "SLOWER"};
 
 // The features Vehicle.to_dict has and Obstacle.to_dict lacks.
 bool is_vehicle_only(Feature f) {
   return f == Feature::kHeading || f == Feature::kLongOff || f == Feature::kLatOff || f == Feature::kAngOff;
 }
 
-// utils.lmap
-double lmap(double v, double x0, double x1, double y0, double y1) { return y0 + (v - x0) * (y1 - y0) / (x1 - x0); }
-
-// Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
-// the lane's speed limit when empty), placed `spacing`-scaled ahead of the
-// foremost vehicle (along the lane) with one uniform draw (spec s.3).
-Vehicle create_random(const RoadNetwork& road, LaneId lane, std::optional<double> speed, double spacing,
-                      const std::vector<Vehicle>& vehicles, NumpyGenerator* rng) {
-  const Lane& l = road.lane(lane);
-  if (!speed) speed = rng->uniform(0.7 * l.speed_limit(), 0.8 * l.speed_limit());
-  const double offset = spacing * (12 + 1.0 * *speed) * std::exp(-5.0 / 40 * road.lanes_on_road(lane));
-  double x0 = 3 * offset;
-  if (!vehicles.empty()) {
-    x0 = l.local_coordinates(vehicles.front().position()).s;
-    for (const Vehicle& v : vehicles) x0 = std::max(x0, l.local_coordinates(v.position()).s);
-  }
-  x0 += offset * rng->uniform(0.9, 1.1);
-  const Vec2 p = l.position(x0, 0);
-  return make_vehicle(road, p, l.heading_at(x0), *speed);
-}
-
 }  // namespace
-
-const char* action_name(int action) {
-  return action >= 0 && action < kNumActions ? kActionNames[action] : "?";
-}
-
-int parse_action(std::string_view token) {
-  for (int a = 0; a < kNumActions; ++a) {
-    if (token == kActionNames[a] || token == std::to_string(a)) return a;
-  }
-  throw InputError("unknown action '" + std::string(token) +
-                   "'; actions: LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER or 0..4");
-}
-
-bool AvailableActions::contains(int action) const { return std::find(begin(), end(), action) != end(); }
-
-const std::vector<RewardTermName>& reward_term_names(Scenario scenario) {
-  static const std::vector<RewardTermName> highway = {{"collision_reward", &RewardTerms::collision},
-                                                      {"right_lane_reward", &RewardTerms::right_lane},
-                                                      {"high_speed_reward", &RewardTerms::high_speed},
-                                                      {"on_road_reward", &RewardTerms::on_road}};
-  static const std::vector<RewardTermName> merge = {{"collision_reward", &RewardTerms::collision},
-                                                    {"right_lane_reward", &RewardTerms::right_lane},
-                                                    {"high_speed_reward", &RewardTerms::high_speed},
-                                                    {"lane_change_reward", &RewardTerms::lane_change},
-                                                    {"merging_speed_reward", &RewardTerms::merging_speed}};
-  static const std::vector<RewardTermName> two_way = {{"high_speed_reward", &RewardTerms::high_speed},
-                                                      {"left_lane_reward", &RewardTerms::left_lane}};
-  static const std::vector<RewardTermName> u_turn = {{"collision_reward", &RewardTerms::collision},
-                                                     {"left_lane_reward", &RewardTerms::left_lane},
-                                                     {"high_speed_reward", &RewardTerms::high_speed},
-                                                     {"on_road_reward", &RewardTerms::on_road}};
-  static const std::vector<RewardTermName> roundabout = {{"collision_reward", &RewardTerms::collision},
-                                                         {"high_speed_reward", &RewardTerms::high_speed},
-                                                         {"lane_change_reward", &RewardTerms::lane_change},
-                                                         {"on_road_reward", &RewardTerms::on_road}};
-  switch (scenario) {
-    case Scenario::kMerge: return merge;
-    case Scenario::kTwoWay: return two_way;
-    case Scenario::kUTurn: return u_turn;
-    case Scenario::kRoundabout: return roundabout;
-    case Scenario::kHighway: break;
-  }
-  return highway;
-}
 
 HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   validate(config_);
-  if (config_.scenario == Scenario::kMerge) {
-    merge_ = std::make_shared<const MergeRoad>(merge_road());
-    road_ = std::shared_ptr<const RoadNetwork>(merge_, &merge_->network);
-  } else if (config_.scenario == Scenario::kTwoWay) {
-    road_ = std::make_shared<const RoadNetwork>(two_way_road());
-  } else if (config_.scenario == Scenario::kUTurn) {
-    road_ = std::make_shared<const RoadNetwork>(u_turn_road());
-  } else if (config_.scenario == Scenario::kRoundabout) {
-    road_ = std::make_shared<const RoadNetwork>(roundabout_road());
-  } else {
-    road_ = std::make_shared<const RoadNetwork>(RoadNetwork::straight_road(config_.lanes_count));
-  }
+  rules_ = make_scenario_rules(config_);
+  road_ = rules_->road();
   state_.road = road_;
   if (config_.observation.type == ObservationType::kTimeToCollision) {
     const int bins = ttc_time_bins(config_);
@@ -131,18 +54,7 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 }
 
 const Observation& HighwayEnv::reset() {
-  if (merge_) {
-    state_.vehicles = merge_scene(*merge_, config_.target_speeds, &state_.rng);
-  } else if (config_.scenario == Scenario::kTwoWay) {
-    state_.vehicles = two_way_scene(*road_, config_.target_speeds, &state_.rng);
-  } else if (config_.scenario == Scenario::kUTurn) {
-    state_.vehicles = u_turn_scene(*road_, config_.target_speeds, &state_.rng);
-  } else if (config_.scenario == Scenario::kRoundabout) {
-    state_.vehicles =
-        roundabout_scene(*road_, config_.target_speeds, config_.incoming_vehicle_destination, &state_.rng);
-  } else {
-    create_random_scene();
-  }
+  state_.vehicles = rules_->make_scene(config_, &state_.rng);
   start_episode();
   return observation_;
 }
@@ -221,28 +133,6 @@ void HighwayEnv::restore(const EnvState& state) {
 }
 
 
-// HighwayEnv._create_vehicles (spec s.3).
-void HighwayEnv::create_random_scene() {
-  const RoadNetwork& road = *road_;
-  NumpyGenerator& rng = state_.rng;
-  std::vector<Vehicle>& vehicles = state_.vehicles;
-  vehicles.clear();
-  // the one road "0" -> "1": its lanes are LaneIds 0..lanes_count-1
-  const LaneId ego_lane = config_.initial_lane_id ? *config_.initial_lane_id : static_cast<LaneId>(rng.choice(config_.lanes_count));
-  Vehicle ego = create_random(road, ego_lane, kInitialEgoSpeed, config_.ego_spacing, vehicles, &rng);
-  make_ego(config_.target_speeds, &ego);
-  vehicles.push_back(ego);
-  const double spacing = 1 / config_.vehicles_density;
-  for (int k = 0; k < config_.vehicles_count; ++k) {
-    const LaneId lane = static_cast<LaneId>(rng.choice(config_.lanes_count));
-    Vehicle v = create_random(road, lane, std::nullopt, spacing, vehicles, &rng);
-    v.delta = rng.uniform(3.5, 4.5);
-    v.timer = initial_timer(v.position());
-    v.check_collisions = config_.npc_collisions;
-    vehicles.push_back(v);
-  }
-}
-
 const StepResult& HighwayEnv::step(int action) {
   if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
   const RoadNetwork& road = *road_;
@@ -258,107 +148,24 @@ const StepResult& HighwayEnv::step(int action) {
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
   }
+  rules_->after_step(config_, &state_);
   observe();
   result_.action = action;
   evaluate_step_outcome();
   return result_;
 }
 
-// HighwayEnv._rewards, MergeEnv._rewards, TwoWayEnv._rewards, UTurnEnv._rewards.
-RewardTerms HighwayEnv::reward_terms(int action) const {
-  const Vehicle& ego = state_.vehicles.front();
-  const EnvConfig& c = config_;
-  RewardTerms terms;
-  if (c.scenario == Scenario::kTwoWay) {
-    terms.high_speed = static_cast<double>(ego.speed_index) / static_cast<double>(c.target_speeds.size() - 1);
-    const double last = road_->lanes_on_road(ego.lane) - 1;
-    terms.left_lane = (last - road_->index(ego.target_lane).id) / last;
-    return terms;
-  }
-  terms.collision = ego.crashed ? 1.0 : 0.0;
-  if (c.scenario == Scenario::kUTurn) {
-    terms.left_lane = static_cast<double>(road_->index(ego.lane).id) / std::max(road_->lanes_on_road(ego.lane) - 1, 1);
-    terms.high_speed = std::min(std::max(lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1), 0.0), 1.0);
-    terms.on_road = road_->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
-    return terms;
-  }
-  if (merge_) {
-    terms.right_lane = road_->index(ego.lane).id;
-    terms.high_speed = lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
-    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
-    for (const Vehicle& v : state_.vehicles) {
-      if (!v.is_obstacle && v.lane == merge_->merge_lane) terms.merging_speed += (v.target_speed - v.speed) / v.target_speed;
-    }
-    return terms;
-  }
-  if (c.scenario == Scenario::kRoundabout) {
-    // MDPVehicle.DEFAULT_TARGET_SPEEDS has 3 speeds, whatever the env's
-    terms.high_speed = ego.speed_index / 2.0;
-    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
-    terms.on_road = road_->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
-    return terms;
-  }
-  terms.right_lane = static_cast<double>(road_->index(ego.target_lane).id) / std::max(road_->lanes_on_road(ego.lane) - 1, 1);
-  const double forward_speed = ego.speed * std::cos(ego.heading);
-  const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
-  terms.high_speed = std::min(std::max(scaled, 0.0), 1.0);
-  terms.on_road = road_->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
-  return terms;
-}
+RewardTerms HighwayEnv::reward_terms(int action) const { return rules_->reward_terms(state_, config_, action); }
 
-// HighwayEnv._reward / _is_terminated / _is_truncated / _info, and MergeEnv's,
-// TwoWayEnv's and UTurnEnv's.
 void HighwayEnv::evaluate_step_outcome() {
   const Vehicle& ego = state_.vehicles.front();
-  const EnvConfig& c = config_;
   result_.rewards = reward_terms();
-  const RewardTerms& terms = result_.rewards;
+  const StepOutcome outcome = rules_->outcome(state_, config_, result_.rewards);
+  result_.reward = outcome.reward;
+  result_.terminated = outcome.terminated;
+  result_.truncated = outcome.truncated;
   result_.speed = ego.speed;
   result_.crashed = ego.crashed;
-  if (c.scenario == Scenario::kTwoWay) {  // config.get(name, 0) * term, nothing more
-    result_.reward = c.high_speed_reward * terms.high_speed + c.left_lane_reward * terms.left_lane;
-    result_.terminated = ego.crashed;
-    result_.truncated = c.max_episode_steps > 0 && state_.steps / c.frames_per_action() >= c.max_episode_steps;
-    return;
-  }
-  if (c.scenario == Scenario::kUTurn) {  // the terms weighted, normalised, times on_road
-    double reward = c.collision_reward * terms.collision + c.left_lane_reward * terms.left_lane +
-                    c.high_speed_reward * terms.high_speed;
-    if (c.normalize_reward) reward = lmap(reward, c.collision_reward, c.high_speed_reward + c.left_lane_reward, 0, 1);
-    result_.reward = reward * terms.on_road;
-    result_.terminated = ego.crashed;
-    result_.truncated = state_.time >= c.duration;
-    return;
-  }
-  if (merge_) {
-    const double reward = c.collision_reward * terms.collision + c.right_lane_reward * terms.right_lane +
-                          c.high_speed_reward * terms.high_speed + c.lane_change_reward * terms.lane_change +
-                          c.merging_speed_reward * terms.merging_speed;
-    result_.reward = lmap(reward, c.collision_reward + c.merging_speed_reward,
-                          c.high_speed_reward + c.right_lane_reward, 0, 1);
-    result_.terminated = ego.crashed || ego.x > kMergeEndX;
-    result_.truncated = false;
-    return;
-  }
-  if (c.scenario == Scenario::kRoundabout) {
-    double reward = c.collision_reward * terms.collision + c.high_speed_reward * terms.high_speed +
-                    c.lane_change_reward * terms.lane_change;
-    if (c.normalize_reward) reward = lmap(reward, c.collision_reward, c.high_speed_reward, 0, 1);
-    result_.reward = reward * terms.on_road;
-    result_.terminated = ego.crashed;
-    result_.truncated = state_.time >= c.duration;
-    return;
-  }
-  double reward = c.collision_reward * terms.collision;
-  reward += c.right_lane_reward * terms.right_lane;
-  reward += c.high_speed_reward * terms.high_speed;
-  if (c.normalize_reward) {
-    reward = lmap(reward, c.collision_reward, c.high_speed_reward + c.right_lane_reward, 0, 1);
-  }
-  reward *= terms.on_road;
-  result_.reward = reward;
-  result_.terminated = ego.crashed || (c.offroad_terminal && terms.on_road == 0);
-  result_.truncated = state_.time >= c.duration;
 }
 
 AvailableActions HighwayEnv::available_actions() const {

@@ -1,6 +1,7 @@
 // HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0, two-way-v0, u-turn-v0 and
-// roundabout-v0, step for step: one engine, the scenario (EnvConfig::scenario) choosing the road,
-// the scene creation, the reward and the end of an episode.
+// roundabout-v0, step for step: one engine (vehicles, controllers, collisions, observations,
+// actions), its ScenarioRules (sim/scenario.h, picked by EnvConfig::scenario) choosing the road,
+// the scene of a reset, the reward and the end of an episode.
 //
 // Gym-style: reset(seed) draws the scene highway-env draws for
 // reset(seed=seed); step(action) runs the frames of one policy step and
@@ -19,59 +20,13 @@
 
 #include "sim/collision.h"
 #include "sim/config.h"
-#include "sim/merge.h"
-#include "sim/roundabout.h"
+#include "sim/action.h"
+#include "sim/scenario.h"
 #include "sim/scene.h"
 #include "sim/traffic.h"
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
-
-// DiscreteMetaAction ids.
-enum Action : int { kLaneLeft = 0, kIdle = 1, kLaneRight = 2, kFaster = 3, kSlower = 4 };
-constexpr int kNumActions = 5;
-
-const char* action_name(int action);
-// "LANE_LEFT".."SLOWER" or "0".."4"; throws InputError naming the token.
-int parse_action(std::string_view token);
-
-// The actions highway-env reports as available, in its order
-// (IDLE, LANE_LEFT, LANE_RIGHT, FASTER, SLOWER when they apply).
-struct AvailableActions {
-  std::array<int, kNumActions> ids{};
-  int count = 0;
-  bool contains(int action) const;
-  const int* begin() const { return ids.data(); }
-  const int* end() const { return ids.data() + count; }
-};
-
-// Raw reward terms (info["rewards"]); which ones a scenario has:
-// reward_term_names.
-struct RewardTerms {
-  double collision = 0;   // 1 if the ego crashed
-  // highway: target lane id / (lanes - 1); merge: the current lane's id
-  double right_lane = 0;
-  // highway: forward speed mapped from reward_speed_range onto [0, 1], clipped;
-  // merge: the speed so mapped, unclipped; two-way: speed index / (speeds - 1);
-  // u-turn: the speed mapped and clipped; roundabout: the ego's speed index / 2
-  double high_speed = 0;
-  double on_road = 0;      // highway, u-turn, roundabout: 1 if the ego is on its lane
-  double lane_change = 0;  // merge, roundabout: 1 if the action was LANE_LEFT or LANE_RIGHT
-  // merge: sum of (target speed - speed) / target speed over the driven
-  // vehicles on the merge lane (b, c, 2)
-  double merging_speed = 0;
-  // two-way: (lanes - 1 - target lane id) / (lanes - 1), lanes of the ego's
-  // road (NaN or infinite on a one-lane road, where highway-env divides by zero);
-  // u-turn: the current lane's id / max(lanes - 1, 1)
-  double left_lane = 0;
-};
-
-// info["rewards"]' keys of `scenario` in highway-env's order, each with its term.
-struct RewardTermName {
-  const char* name;
-  double RewardTerms::*term;
-};
-const std::vector<RewardTermName>& reward_term_names(Scenario scenario);
 
 // Row-major observation: vehicles_count rows x features columns, float32.
 using Observation = std::vector<float>;
@@ -141,6 +96,9 @@ class HighwayEnv {
   const EnvState& state() const { return state_; }
   const EnvConfig& config() const { return config_; }
   const RoadNetwork& road() const { return *road_; }
+  const ScenarioRules& rules() const { return *rules_; }
+  // info["rewards"]' keys in highway-env's order.
+  const std::vector<RewardTermName>& reward_term_names() const { return rules_->reward_term_names(); }
 
   void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
@@ -152,7 +110,6 @@ class HighwayEnv {
   const std::vector<int>& observation_shape() const { return observation_shape_; }
 
  private:
-  void create_random_scene();
   void start_episode();  // after the scene: time 0, located, observed
   void observe();
   void evaluate_step_outcome();
@@ -166,7 +123,7 @@ class HighwayEnv {
 
   const EnvConfig config_;
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
-  std::shared_ptr<const MergeRoad> merge_;    // merge: the road road_ points into; null otherwise
+  std::shared_ptr<const ScenarioRules> rules_;  // config_.scenario's, shared by copies of the env
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;
   std::vector<double> ttc_grid_;  // TimeToCollision's scratch

@@ -1,5 +1,6 @@
 #include "sim/merge.h"
 
+#include "sim/action.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -68,6 +69,61 @@ std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double
   vehicles.push_back(merging);
   vehicles.push_back(make_obstacle(net, road.obstacle));
   return vehicles;
+}
+
+namespace {
+
+class MergeRules final : public ScenarioRules {
+ public:
+  explicit MergeRules(std::shared_ptr<const MergeRoad> merge)
+      : ScenarioRules(std::shared_ptr<const RoadNetwork>(merge, &merge->network)), merge_(std::move(merge)) {}
+
+  const std::vector<RewardTermName>& reward_term_names() const override {
+    static const std::vector<RewardTermName> names = {{"collision_reward", &RewardTerms::collision},
+                                                      {"right_lane_reward", &RewardTerms::right_lane},
+                                                      {"high_speed_reward", &RewardTerms::high_speed},
+                                                      {"lane_change_reward", &RewardTerms::lane_change},
+                                                      {"merging_speed_reward", &RewardTerms::merging_speed}};
+    return names;
+  }
+
+  std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
+    return merge_scene(*merge_, config.target_speeds, rng);
+  }
+
+  // MergeEnv._rewards.
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int action) const override {
+    const RoadNetwork& net = merge_->network;
+    const Vehicle& ego = state.vehicles.front();
+    RewardTerms terms;
+    terms.collision = ego.crashed ? 1.0 : 0.0;
+    terms.right_lane = net.index(ego.lane).id;
+    terms.high_speed = lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
+    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
+    for (const Vehicle& v : state.vehicles) {
+      if (!v.is_obstacle && v.lane == merge_->merge_lane) terms.merging_speed += (v.target_speed - v.speed) / v.target_speed;
+    }
+    return terms;
+  }
+
+  // MergeEnv._reward (always normalised), _is_terminated; never truncated.
+  StepOutcome outcome(const EnvState& state, const EnvConfig& c, const RewardTerms& terms) const override {
+    const double reward = c.collision_reward * terms.collision + c.right_lane_reward * terms.right_lane +
+                          c.high_speed_reward * terms.high_speed + c.lane_change_reward * terms.lane_change +
+                          c.merging_speed_reward * terms.merging_speed;
+    const Vehicle& ego = state.vehicles.front();
+    return {lmap(reward, c.collision_reward + c.merging_speed_reward, c.high_speed_reward + c.right_lane_reward, 0, 1),
+            ego.crashed || ego.x > kMergeEndX, false};
+  }
+
+ private:
+  std::shared_ptr<const MergeRoad> merge_;
+};
+
+}  // namespace
+
+std::unique_ptr<const ScenarioRules> make_merge_rules(const EnvConfig& /*config*/) {
+  return std::make_unique<const MergeRules>(std::make_shared<const MergeRoad>(merge_road()));
 }
 
 }  // namespace sarad::sim

@@ -5,9 +5,11 @@
 // obstacle. Every lane keeps StraightLane's speed limit, 20 m/s.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "sim/numpy_random.h"
+#include "sim/scenario.h"
 #include "sim/road_network.h"
 #include "sim/vehicle.h"
 
@@ -32,5 +34,8 @@ MergeRoad merge_road();
 // IDM vehicle from `rng`.
 std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double>& target_speeds,
                                  NumpyGenerator* rng);
+
+// MergeEnv's rules (docs/spec/merge.md s.4-5) on merge_road().
+std::unique_ptr<const ScenarioRules> make_merge_rules(const EnvConfig& config);
 
 }  // namespace sarad::sim

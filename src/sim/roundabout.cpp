@@ -1,5 +1,6 @@
 #include "sim/roundabout.h"
 
+#include "sim/action.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -88,6 +89,51 @@ std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector
   for (const int i : {1, -1}) add(road.lane_id("we", "sx", 0), 20.0 * i, std::nullopt);
   add(road.lane_id("eer", "ees", 0), 50.0, std::nullopt);
   return vehicles;
+}
+
+namespace {
+
+class RoundaboutRules final : public ScenarioRules {
+ public:
+  RoundaboutRules() : ScenarioRules(std::make_shared<const RoadNetwork>(roundabout_road())) {}
+
+  const std::vector<RewardTermName>& reward_term_names() const override {
+    static const std::vector<RewardTermName> names = {{"collision_reward", &RewardTerms::collision},
+                                                      {"high_speed_reward", &RewardTerms::high_speed},
+                                                      {"lane_change_reward", &RewardTerms::lane_change},
+                                                      {"on_road_reward", &RewardTerms::on_road}};
+    return names;
+  }
+
+  std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
+    return roundabout_scene(*road(), config.target_speeds, config.incoming_vehicle_destination, rng);
+  }
+
+  // RoundaboutEnv._rewards.
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& /*config*/, int action) const override {
+    const Vehicle& ego = state.vehicles.front();
+    RewardTerms terms;
+    terms.collision = ego.crashed ? 1.0 : 0.0;
+    // MDPVehicle.DEFAULT_TARGET_SPEEDS has 3 speeds, whatever the env's
+    terms.high_speed = ego.speed_index / 2.0;
+    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
+    terms.on_road = road()->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
+    return terms;
+  }
+
+  // RoundaboutEnv._reward: weighted, normalised, times on_road.
+  StepOutcome outcome(const EnvState& state, const EnvConfig& c, const RewardTerms& terms) const override {
+    double reward = c.collision_reward * terms.collision + c.high_speed_reward * terms.high_speed +
+                    c.lane_change_reward * terms.lane_change;
+    if (c.normalize_reward) reward = lmap(reward, c.collision_reward, c.high_speed_reward, 0, 1);
+    return {reward * terms.on_road, state.vehicles.front().crashed, state.time >= c.duration};
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<const ScenarioRules> make_roundabout_rules(const EnvConfig& /*config*/) {
+  return std::make_unique<const RoundaboutRules>();
 }
 
 }  // namespace sarad::sim

@@ -6,9 +6,11 @@
 #pragma once
 
 #include <optional>
+#include <memory>
 #include <vector>
 
 #include "sim/numpy_random.h"
+#include "sim/scenario.h"
 #include "sim/road_network.h"
 #include "sim/vehicle.h"
 
@@ -32,5 +34,8 @@ inline constexpr int kRoundaboutDestinations = 3;
 // starts on its closest lane, which need not be the lane it was placed along.
 std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
                                       std::optional<int> incoming_destination, NumpyGenerator* rng);
+
+// RoundaboutEnv's rules (docs/spec/roundabout.md s.4-5) on roundabout_road().
+std::unique_ptr<const ScenarioRules> make_roundabout_rules(const EnvConfig& config);
 
 }  // namespace sarad::sim

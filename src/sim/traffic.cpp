@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace sarad::sim {
 namespace {
@@ -449,6 +450,21 @@ void integrate_all(double dt, std::vector<Vehicle>* vehicles) {
     if (v.is_obstacle) break;  // objects come last and never move
     integrate(dt, &v);
   }
+}
+
+Vehicle create_random(const RoadNetwork& road, LaneId lane, std::optional<double> speed, double spacing,
+                      const std::vector<Vehicle>& vehicles, NumpyGenerator* rng) {
+  const Lane& l = road.lane(lane);
+  if (!speed) speed = rng->uniform(0.7 * l.speed_limit(), 0.8 * l.speed_limit());
+  const double offset = spacing * (12 + 1.0 * *speed) * std::exp(-5.0 / 40 * road.lanes_on_road(lane));
+  double x0 = 3 * offset;
+  if (!vehicles.empty()) {
+    x0 = l.local_coordinates(vehicles.front().position()).s;
+    for (const Vehicle& v : vehicles) x0 = std::max(x0, l.local_coordinates(v.position()).s);
+  }
+  x0 += offset * rng->uniform(0.9, 1.1);
+  const Vec2 p = l.position(x0, 0);
+  return make_vehicle(road, p, l.heading_at(x0), *speed);
 }
 
 }  // namespace sarad::sim

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "sim/road.h"
@@ -62,6 +63,12 @@ Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
 // MDPVehicle construction from such a vehicle: the ego, its target speed
 // snapped to the nearest of `target_speeds` (speed_to_index).
 void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
+// Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
+// the lane's speed limit when empty), placed `spacing`-scaled ahead of the
+// foremost of `vehicles` (along the lane) with one uniform draw
+// (spec/highway-env.md s.3).
+Vehicle create_random(const RoadNetwork& road, LaneId lane, std::optional<double> speed, double spacing,
+                      const std::vector<Vehicle>& vehicles, NumpyGenerator* rng);
 // IDMVehicle's initial lane-change timer: ((x + y) pi) mod LANE_CHANGE_DELAY [s].
 double initial_timer(Vec2 position);
 

@@ -46,4 +46,46 @@ std::vector<Vehicle> two_way_scene(const RoadNetwork& road, const std::vector<do
   return vehicles;
 }
 
+namespace {
+
+class TwoWayRules final : public ScenarioRules {
+ public:
+  TwoWayRules() : ScenarioRules(std::make_shared<const RoadNetwork>(two_way_road())) {}
+
+  const std::vector<RewardTermName>& reward_term_names() const override {
+    static const std::vector<RewardTermName> names = {{"high_speed_reward", &RewardTerms::high_speed},
+                                                      {"left_lane_reward", &RewardTerms::left_lane}};
+    return names;
+  }
+
+  std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
+    return two_way_scene(*road(), config.target_speeds, rng);
+  }
+
+  // TwoWayEnv._rewards.
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+    const RoadNetwork& net = *road();
+    const Vehicle& ego = state.vehicles.front();
+    RewardTerms terms;
+    terms.high_speed = static_cast<double>(ego.speed_index) / static_cast<double>(c.target_speeds.size() - 1);
+    const double last = net.lanes_on_road(ego.lane) - 1;
+    terms.left_lane = (last - net.index(ego.target_lane).id) / last;
+    return terms;
+  }
+
+  // TwoWayEnv._reward: config.get(name, 0) * term, nothing more; truncated
+  // after max_episode_steps policy steps (its registration).
+  StepOutcome outcome(const EnvState& state, const EnvConfig& c, const RewardTerms& terms) const override {
+    return {c.high_speed_reward * terms.high_speed + c.left_lane_reward * terms.left_lane,
+            state.vehicles.front().crashed,
+            c.max_episode_steps > 0 && state.steps / c.frames_per_action() >= c.max_episode_steps};
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<const ScenarioRules> make_two_way_rules(const EnvConfig& /*config*/) {
+  return std::make_unique<const TwoWayRules>();
+}
+
 }  // namespace sarad::sim

@@ -4,9 +4,11 @@
 // oncoming lane b -> a on lane 0's line, towards -x. Speed limits 20 m/s.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "sim/numpy_random.h"
+#include "sim/scenario.h"
 #include "sim/road_network.h"
 #include "sim/vehicle.h"
 
@@ -22,5 +24,8 @@ RoadNetwork two_way_road();
 // speed) from `rng`.
 std::vector<Vehicle> two_way_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
                                    NumpyGenerator* rng);
+
+// TwoWayEnv's rules (docs/spec/two-way.md s.4-5) on two_way_road().
+std::unique_ptr<const ScenarioRules> make_two_way_rules(const EnvConfig& config);
 
 }  // namespace sarad::sim

@@ -1,5 +1,7 @@
 #include "sim/u_turn.h"
 
+#include <algorithm>
+
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -61,6 +63,51 @@ std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<dou
     vehicles.push_back(v);
   }
   return vehicles;
+}
+
+namespace {
+
+class UTurnRules final : public ScenarioRules {
+ public:
+  UTurnRules() : ScenarioRules(std::make_shared<const RoadNetwork>(u_turn_road())) {}
+
+  const std::vector<RewardTermName>& reward_term_names() const override {
+    static const std::vector<RewardTermName> names = {{"collision_reward", &RewardTerms::collision},
+                                                      {"left_lane_reward", &RewardTerms::left_lane},
+                                                      {"high_speed_reward", &RewardTerms::high_speed},
+                                                      {"on_road_reward", &RewardTerms::on_road}};
+    return names;
+  }
+
+  std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
+    return u_turn_scene(*road(), config.target_speeds, rng);
+  }
+
+  // UTurnEnv._rewards.
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+    const RoadNetwork& net = *road();
+    const Vehicle& ego = state.vehicles.front();
+    RewardTerms terms;
+    terms.collision = ego.crashed ? 1.0 : 0.0;
+    terms.left_lane = static_cast<double>(net.index(ego.lane).id) / std::max(net.lanes_on_road(ego.lane) - 1, 1);
+    terms.high_speed = std::min(std::max(lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1), 0.0), 1.0);
+    terms.on_road = net.lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
+    return terms;
+  }
+
+  // UTurnEnv._reward: the terms weighted, normalised, times on_road.
+  StepOutcome outcome(const EnvState& state, const EnvConfig& c, const RewardTerms& terms) const override {
+    double reward = c.collision_reward * terms.collision + c.left_lane_reward * terms.left_lane +
+                    c.high_speed_reward * terms.high_speed;
+    if (c.normalize_reward) reward = lmap(reward, c.collision_reward, c.high_speed_reward + c.left_lane_reward, 0, 1);
+    return {reward * terms.on_road, state.vehicles.front().crashed, state.time >= c.duration};
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<const ScenarioRules> make_u_turn_rules(const EnvConfig& /*config*/) {
+  return std::make_unique<const UTurnRules>();
 }
 
 }  // namespace sarad::sim

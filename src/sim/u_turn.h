@@ -5,9 +5,11 @@
 // lane 0 is the inner lane of every road. Speed limits 20 m/s.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "sim/numpy_random.h"
+#include "sim/scenario.h"
 #include "sim/road_network.h"
 #include "sim/vehicle.h"
 
@@ -24,5 +26,8 @@ RoadNetwork u_turn_road();
 // and the uniform after the first vehicle's, from `rng`.
 std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
                                   NumpyGenerator* rng);
+
+// UTurnEnv's rules (docs/spec/u-turn.md s.4-5) on u_turn_road().
+std::unique_ptr<const ScenarioRules> make_u_turn_rules(const EnvConfig& config);
 
 }  // namespace sarad::sim

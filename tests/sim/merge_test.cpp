@@ -33,7 +33,7 @@ TEST_P(MergeRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   env.reset(header["seed"].get<uint64_t>());
   expect_vehicles(header, lines[1], env.state(), "reset");
   expect_observation(lines[1], env.observation(), "reset");
-  expect_terms(Scenario::kMerge, env.reward_terms(lines[1]["info"]["action"].get<int>()), lines[1]["info"]["rewards"], "reset");
+  expect_terms(env.reward_term_names(), env.reward_terms(lines[1]["info"]["action"].get<int>()), lines[1]["info"]["rewards"], "reset");
   ASSERT_GT(lines.size(), 2u);
   for (size_t k = 2; k < lines.size(); ++k) {
     const json& line = lines[k];
@@ -42,7 +42,7 @@ TEST_P(MergeRecordingTest, ReplaysTheEpisodeFromTheSeed) {
     expect_vehicles(header, line, env.state(), where);
     expect_observation(line, *r.observation, where);
     expect_close(r.reward, line["reward"].get<double>(), where + " reward");
-    expect_terms(Scenario::kMerge, r.rewards, line["info"]["rewards"], where);
+    expect_terms(env.reward_term_names(), r.rewards, line["info"]["rewards"], where);
     EXPECT_EQ(r.terminated, line["terminated"].get<bool>()) << where;
     EXPECT_EQ(r.truncated, line["truncated"].get<bool>()) << where;
     EXPECT_EQ(r.speed, line["info"]["speed"].get<double>()) << where;

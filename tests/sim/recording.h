@@ -118,9 +118,10 @@ inline void expect_observation(const json& line, const Observation& obs, const s
 }
 
 // info["rewards"]: every term of the scenario, and no other.
-inline void expect_terms(Scenario scenario, const RewardTerms& terms, const json& want, const std::string& where) {
-  ASSERT_EQ(want.size(), reward_term_names(scenario).size()) << where;
-  for (const RewardTermName& t : reward_term_names(scenario)) {
+inline void expect_terms(const std::vector<RewardTermName>& names, const RewardTerms& terms, const json& want,
+                         const std::string& where) {
+  ASSERT_EQ(want.size(), names.size()) << where;
+  for (const RewardTermName& t : names) {
     const json& value = want.at(t.name);  // some terms are Python bools
     expect_close(terms.*t.term, value.is_boolean() ? (value.get<bool>() ? 1.0 : 0.0) : value.get<double>(), where + " " + t.name);
   }

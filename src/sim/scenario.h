@@ -1,0 +1,89 @@
+// One highway-env env class's own rules: its road, the vehicles of a reset,
+// its reward terms, reward, termination and truncation, and what it does
+// after a step. Everything else (vehicles, controllers, collisions,
+// observations, actions) is the one engine every scenario shares
+// (HighwayEnv). Each scenario implements ScenarioRules in its own file
+// (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp);
+// make_scenario_rules picks one by EnvConfig::scenario.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "sim/config.h"
+#include "sim/numpy_random.h"
+#include "sim/road_network.h"
+#include "sim/vehicle.h"
+
+namespace sarad::sim {
+
+// Raw reward terms (info["rewards"]); which ones a scenario has:
+// ScenarioRules::reward_term_names.
+struct RewardTerms {
+  double collision = 0;   // 1 if the ego crashed
+  // highway: target lane id / (lanes - 1); merge: the current lane's id
+  double right_lane = 0;
+  // highway: forward speed mapped from reward_speed_range onto [0, 1], clipped;
+  // merge: the speed so mapped, unclipped; two-way: speed index / (speeds - 1);
+  // u-turn: the speed mapped and clipped; roundabout: the ego's speed index / 2
+  double high_speed = 0;
+  double on_road = 0;      // highway, u-turn, roundabout: 1 if the ego is on its lane
+  double lane_change = 0;  // merge, roundabout: 1 if the action was LANE_LEFT or LANE_RIGHT
+  // merge: sum of (target speed - speed) / target speed over the driven
+  // vehicles on the merge lane (b, c, 2)
+  double merging_speed = 0;
+  // two-way: (lanes - 1 - target lane id) / (lanes - 1), lanes of the ego's
+  // road (NaN or infinite on a one-lane road, where highway-env divides by zero);
+  // u-turn: the current lane's id / max(lanes - 1, 1)
+  double left_lane = 0;
+};
+
+// One key of info["rewards"] and its term.
+struct RewardTermName {
+  const char* name;
+  double RewardTerms::*term;
+};
+
+// _reward, _is_terminated and _is_truncated of one step.
+struct StepOutcome {
+  double reward = 0;
+  bool terminated = false;
+  bool truncated = false;
+};
+
+// utils.lmap: v mapped linearly from [x0, x1] onto [y0, y1], unclipped.
+inline double lmap(double v, double x0, double x1, double y0, double y1) {
+  return y0 + (v - x0) * (y1 - y0) / (x1 - x0);
+}
+
+// Contract: one instance per env, immutable after construction (copies of
+// an env share it); the road is built by the constructor from the config.
+// Every method is a pure function of its arguments, but make_scene's and
+// after_step's draws from the generator.
+class ScenarioRules {
+ public:
+  explicit ScenarioRules(std::shared_ptr<const RoadNetwork> road) : road_(std::move(road)) {}
+  virtual ~ScenarioRules() = default;
+
+  const std::shared_ptr<const RoadNetwork>& road() const { return road_; }
+
+  // info["rewards"]' keys in highway-env's order.
+  virtual const std::vector<RewardTermName>& reward_term_names() const = 0;
+  // _make_vehicles / _create_vehicles: the vehicles of a reset, the ego
+  // first, then highway-env's road order, road objects last.
+  virtual std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const = 0;
+  // _rewards of `state` after `action` (IDLE after a reset).
+  virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, int action) const = 0;
+  virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;
+  // After the frames of one policy step, before the observation (spawning
+  // and clearing vehicles); by default nothing.
+  virtual void after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
+
+ private:
+  std::shared_ptr<const RoadNetwork> road_;
+};
+
+// The rules of config.scenario, their road built from `config`.
+std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config);
+
+}  // namespace sarad::sim
