@@ -11,8 +11,15 @@ Prints one JSON line per measurement:
   sb3_ppo  Stable-Baselines3 PPO with configs/ppo.toml's hyper-parameters, learn() env steps/s
            on 16 sarad/highway-v0 envs and on one highway-env highway-v0 (the same 2,048-row
            rollouts), beside `sarad bench train --config configs/ppo.toml` (the sarad preset)
+
+With --roads it measures every id instead and prints one Markdown table: each id's default
+config, one env, random actions from its action space, resets included, from C++ (`sarad bench
+sim --env ID`), from Python (gymnasium.make("sarad/ID")) and highway-env's gymnasium.make(ID),
+with the multiples (issue 26's targets: 1,000x from C++, 500x from Python).
+
 Options: --sarad BINARY (default build/sarad), --seconds (per measurement), --sb3-steps,
---sb3-ppo-steps, --skip-highway-env (its SB3 runs take minutes).
+--sb3-ppo-steps, --skip-highway-env (its SB3 runs take minutes), --roads [ID ...] (all ids when
+none is given).
 """
 
 from __future__ import annotations
@@ -46,17 +53,38 @@ def cli_rate(binary: str, *args: str) -> float:
     return bench_rate(binary, "sim", "--env", "highway-v0", "--config", json.dumps(CONFIG), *args)
 
 
-def single_rate(env: gymnasium.Env, seconds: float) -> float:
-    rng = np.random.default_rng(0)
+def single_rate(env: gymnasium.Env, seconds: float, batch: int = 1000) -> float:
+    """env.step per second over about `seconds`, random actions from the env's action space
+    (seeded), reset on termination or truncation; checked every `batch` steps."""
+    env.action_space.seed(0)
     env.reset(seed=0)
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
-        for action in rng.integers(0, 5, size=1000):
-            _, _, terminated, truncated, _ = env.step(int(action))
+        for _ in range(batch):
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
             if terminated or truncated:
                 env.reset()
-        steps += 1000
+        steps += batch
     return steps / (time.perf_counter() - start)
+
+
+def roads_table(binary: str, ids: list[str], seconds: float, with_highway_env: bool) -> str:
+    """The Markdown table of --roads, one row per id (its default config)."""
+    rows = ["| id | C++ steps/s | Python steps/s | highway-env steps/s | C++ / highway-env | Python / highway-env |",
+            "|---|---|---|---|---|---|"]
+    for env_id in ids:
+        python = single_rate(gymnasium.make(f"sarad/{env_id}"), seconds)
+        cpp = bench_rate(binary, "sim", "--env", env_id, "--steps", str(max(int(python * seconds * 2), 10_000)))
+        theirs = float("nan")
+        if with_highway_env:
+            import highway_env  # noqa: F401
+
+            theirs = single_rate(gymnasium.make(env_id), seconds, batch=10)
+        rows.append(f"| `{env_id}` | {cpp:,.0f} | {python:,.0f} | {theirs:,.1f} | {cpp / theirs:,.0f}x | "
+                    f"{python / theirs:,.0f}x |")
+        print(json.dumps({"bench": "road", "env": env_id, "cpp_steps_per_s": cpp, "python_steps_per_s": python,
+                          "highway_env_steps_per_s": theirs}), file=sys.stderr, flush=True)
+    return "\n".join(rows)
 
 
 def vector_rate(num_envs: int, threads: int, seconds: float) -> float:
@@ -108,7 +136,15 @@ def main() -> None:
     parser.add_argument("--sb3-steps", type=int, default=5000)
     parser.add_argument("--sb3-ppo-steps", type=int, default=20480)
     parser.add_argument("--skip-highway-env", action="store_true")
+    parser.add_argument("--roads", nargs="*", metavar="ID", help="the per-id table (every id when none is given)")
     args = parser.parse_args()
+    if args.roads is not None:
+        ids = args.roads or [env_id.removeprefix("sarad/") for env_id in sarad.ENV_IDS if env_id != "sarad/sarad-v0"]
+        unknown = [env_id for env_id in ids if f"sarad/{env_id}" not in sarad.ENV_IDS]
+        if unknown:
+            parser.error(f"--roads: sarad has no env {unknown[0]!r}; ids: {', '.join(sarad.ENV_IDS)}")
+        print(roads_table(args.sarad, ids, args.seconds, not args.skip_highway_env), flush=True)
+        return
     import torch
 
     torch.set_num_threads(1)  # one LibTorch thread per learner is fastest here (README)
