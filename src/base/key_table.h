@@ -23,7 +23,8 @@ namespace sarad {
 // unset (an unset optional, which a config file leaves out).
 using KeyValue = std::variant<std::monostate, double, int64_t, bool, std::string, std::vector<int>>;
 
-enum class Range { kAny, kPositive, kUnit };  // kPositive: finite and > 0; kUnit: in [0, 1]
+// kPositive: finite and > 0; kNonNegative: finite and >= 0; kUnit: in [0, 1]
+enum class Range { kAny, kPositive, kNonNegative, kUnit };
 
 // Upper bounds of counts: of most integer keys, and of env steps.
 constexpr int64_t kKeyMaxInt = 1 << 30;

@@ -1,6 +1,8 @@
 #include "expert/planner.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -73,6 +75,13 @@ Decision Planner::decide(const DecisionContext& context) {
   }
   Decision d;
   d.action = best->first_action;
+  d.action_values.assign(sim::kNumActions, -std::numeric_limits<double>::infinity());
+  for (const Node& n : nodes) {
+    if (n.first_action >= 0) d.action_values[n.first_action] = std::max(d.action_values[n.first_action], n.value);
+  }
+  for (double& v : d.action_values) {
+    if (v == -std::numeric_limits<double>::infinity()) v = d.action_values[sim::kIdle];
+  }
   d.rationale = "planned " + std::to_string(best->depth) + " steps ahead over " + std::to_string(nodes.size() - 1) +
                 " simulated steps: discounted reward " + std::to_string(best->value);
   return d;

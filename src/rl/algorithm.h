@@ -47,6 +47,9 @@ struct Transition {
   // with the penalty reward (next_obs = obs), observed before the executed step.
   bool penalty = false;
   int teacher_action = -1;  // the expert's label of obs when the choice asked for one, else -1
+  // With the label, the expert's value of every action (num_actions entries),
+  // when it has values (the planner); else null.
+  const double* teacher_values = nullptr;
 };
 
 class Algorithm {

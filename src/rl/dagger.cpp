@@ -60,10 +60,12 @@ DaggerLearner::DaggerLearner(const DaggerOptions& options, int obs_dim, int num_
       options.learning_starts < 0)
     throw std::invalid_argument("DAgger: buffer_size, batch_size, train_freq and gradient_steps must be >= 1");
   if (options.net_arch.empty()) throw std::invalid_argument("DAgger: net_arch needs at least one layer");
+  if (!(options.regret_weight >= 0)) throw std::invalid_argument("DAgger: regret_weight must be >= 0");
   torch::manual_seed(torch_seed);
   impl_ = std::make_unique<Impl>(options, obs_dim, num_actions);
   obs_.resize(static_cast<size_t>(options.buffer_size) * obs_dim);
   label_.resize(static_cast<size_t>(options.buffer_size));
+  if (options.regret_weight > 0) regret_.resize(static_cast<size_t>(options.buffer_size) * num_actions);
   next_update_ = options.train_freq;
 }
 
@@ -91,6 +93,13 @@ void DaggerLearner::observe(const Transition& t) {
   const size_t slot = static_cast<size_t>(written_ % options_.buffer_size);
   std::copy(t.obs, t.obs + obs_dim_, obs_.begin() + slot * obs_dim_);
   label_[slot] = static_cast<uint8_t>(t.teacher_action);
+  if (!regret_.empty()) {
+    if (t.teacher_values == nullptr)
+      throw std::invalid_argument("DAgger: regret_weight > 0 needs a teacher with action values (the planner)");
+    const double best = *std::max_element(t.teacher_values, t.teacher_values + num_actions_);
+    for (int a = 0; a < num_actions_; ++a)
+      regret_[slot * num_actions_ + a] = static_cast<float>(best - t.teacher_values[a]);
+  }
   ++written_;
   ++stats_.labels;
   if (is_expert(t.source)) ++stats_.teacher_steps;
@@ -108,16 +117,24 @@ int DaggerLearner::update(int64_t step) {
   const int64_t b = options_.batch_size;
   std::vector<float> x(static_cast<size_t>(b) * obs_dim_);
   std::vector<int64_t> y(static_cast<size_t>(b));
+  std::vector<float> regrets(regret_.empty() ? 0 : static_cast<size_t>(b) * num_actions_);
   double loss_sum = 0, agree_sum = 0;
   for (int g = 0; g < options_.gradient_steps; ++g) {
     for (int64_t k = 0; k < b; ++k) {
       const size_t r = static_cast<size_t>(row(rng_));
       std::copy(obs_.begin() + r * obs_dim_, obs_.begin() + (r + 1) * obs_dim_, x.begin() + k * obs_dim_);
       y[static_cast<size_t>(k)] = label_[r];
+      if (!regrets.empty())
+        std::copy(regret_.begin() + r * num_actions_, regret_.begin() + (r + 1) * num_actions_,
+                  regrets.begin() + k * num_actions_);
     }
     const torch::Tensor logits = impl_->net->forward(torch::from_blob(x.data(), {b, obs_dim_}));
     const torch::Tensor labels = torch::from_blob(y.data(), {b}, torch::kInt64);
-    const torch::Tensor loss = torch::nn::functional::cross_entropy(logits, labels);
+    torch::Tensor loss = torch::nn::functional::cross_entropy(logits, labels);
+    if (!regrets.empty()) {
+      const torch::Tensor regret = torch::from_blob(regrets.data(), {b, num_actions_});
+      loss = loss + options_.regret_weight * (logits.softmax(1) * regret).sum(1).mean();
+    }
     impl_->optimizer.zero_grad();
     loss.backward();
     impl_->optimizer.step();
@@ -151,6 +168,11 @@ void DaggerLearner::save(Sections* s) const {
   write_vector(data, std::vector<float>(obs_.begin(), obs_.begin() + kept * obs_dim_));
   write_vector(data, std::vector<uint8_t>(label_.begin(), label_.begin() + kept));
   rng << rng_;
+  if (!regret_.empty()) {
+    std::ostringstream regrets;
+    write_vector(regrets, std::vector<float>(regret_.begin(), regret_.begin() + kept * num_actions_));
+    (*s)["dagger.v1.regrets"] = regrets.str();
+  }
   (*s)["dagger.v1.network"] = net.str();
   (*s)["dagger.v1.labels"] = data.str();
   (*s)["dagger.v1.rng"] = rng.str();
@@ -174,6 +196,12 @@ void DaggerLearner::load(const Sections& s) {
   if (obs.size() != kept * obs_dim_ || labels.size() != kept) throw CorruptData("DAgger labels of another size");
   std::copy(obs.begin(), obs.end(), obs_.begin());
   std::copy(labels.begin(), labels.end(), label_.begin());
+  if (!regret_.empty()) {
+    std::istringstream in(section_of(s, "dagger.v1.regrets"));
+    const std::vector<float> regrets = read_vector<float>(in, kept * num_actions_);
+    if (regrets.size() != kept * num_actions_) throw CorruptData("DAgger regrets of another size");
+    std::copy(regrets.begin(), regrets.end(), regret_.begin());
+  }
   rng >> rng_;
   if (!rng) throw CorruptData("DAgger generator state");
   stats_ = read_pod_section<DaggerStats>(s, "dagger.v1.stats");

@@ -11,7 +11,13 @@
 // labelled states aggregate in a buffer of buffer_size (the oldest
 // overwritten). Once learning_starts labels are in, every train_freq env
 // steps gradient_steps minibatches of batch_size rows lower the
-// cross-entropy between the student's policy and the labels (Adam).
+// cross-entropy between the student's policy and the labels (Adam), plus,
+// with regret_weight > 0, that weight times the student's expected regret
+// under the teacher's action values, sum_a pi(a) (max_b Q(b) - Q(a)):
+// cost-sensitive imitation after AggreVaTe (Ross and Bagnell 2014), which
+// learns from the teacher's cost-to-go how much each wrong action costs, so
+// that the rare fatal ones weigh more than the many harmless ones. It needs
+// a teacher with values (Transition::teacher_values: the planner).
 // LibTorch stays behind this header.
 #pragma once
 
@@ -36,6 +42,7 @@ struct DaggerOptions {
   int batch_size = 256;        // rows per minibatch
   double learning_rate = 1e-3; // Adam
   std::vector<int> net_arch = {256, 256};  // hidden widths (ReLU)
+  double regret_weight = 0;    // of the expected-regret term (0: plain DAgger)
 };
 
 // The options' [dagger] keys (the imitation library's names where it has them).
@@ -52,6 +59,7 @@ inline const KeyTable<DaggerOptions>& dagger_keys() {
       whole_key<D>("batch_size", [](auto& d) -> auto& { return d.batch_size; }, 1, kKeyMaxInt, "128", "DAgger: rows per minibatch"),
       real_key<D>("learning_rate", [](auto& d) -> auto& { return d.learning_rate; }, Range::kPositive, "3e-4", "DAgger: Adam's learning rate"),
       widths_key<D>("net_arch", [](auto& d) -> auto& { return d.net_arch; }, "[64, 64]", "DAgger: hidden layer widths (ReLU) of the student"),
+      real_key<D>("regret_weight", [](auto& d) -> auto& { return d.regret_weight; }, Range::kNonNegative, "1.0", "DAgger: weight of the student's expected regret under the teacher's action values, added to the cross-entropy (needs [expert] kind = \"planner\")"),
   };
   return keys;
 }
@@ -82,7 +90,9 @@ class DaggerLearner : public Algorithm {
   ~DaggerLearner() override;
 
   void act(const float* obs, int n, int64_t first_step, Choice* out) override;
-  // Keeps (obs, teacher_action) when the transition carries a label.
+  // Keeps (obs, teacher_action) when the transition carries a label, and the
+  // regrets of its teacher_values with regret_weight > 0 (std::invalid_argument
+  // when they are missing).
   void observe(const Transition& t) override;
   int update(int64_t step) override;
   // The student's argmax (lowest index on ties).
@@ -103,6 +113,7 @@ class DaggerLearner : public Algorithm {
   DaggerStats stats_;
   std::vector<float> obs_;      // buffer_size x obs_dim, a ring
   std::vector<uint8_t> label_;  // per slot
+  std::vector<float> regret_;   // buffer_size x num_actions: max value - value, per slot (regret_weight > 0 only)
   int64_t written_ = 0;         // labels written in all (the ring's next slot: written_ % buffer_size)
   int64_t next_update_ = 0;     // env step of the next update
   std::vector<int> student_action_;  // per env of the round: the student's argmax

@@ -214,6 +214,8 @@ void check_algorithm(const toml::table& root, const TrainConfig& c, const std::s
       TableReader(source, "shield").fail("penalize_proposals", "DQN only (penalty transitions enter its replay buffer), but [algorithm] name = \"dagger\"");
     if (c.expert.kind == ExpertKind::kLlm)
       TableReader(source, "expert").fail("kind", "DAgger asks its teacher at every step: \"rule\" or \"planner\", not \"llm\"");
+    if (c.algorithm.dagger.regret_weight > 0 && c.expert.kind != ExpertKind::kPlanner)
+      TableReader(source, "dagger").fail("regret_weight", "needs a teacher with action values: [expert] kind = \"planner\"");
     return;
   }
   if (c.expert.kind == ExpertKind::kPlanner)

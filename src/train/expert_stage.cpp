@@ -48,7 +48,10 @@ void ExpertStage::before_step(Round* round) {
     const expert::Decision& d = decisions[k];
     Turn& turn = round->turns[i];
     tally_.add(d);
-    if (turn.label) turn.teacher_action = d.action;
+    if (turn.label) {
+      turn.teacher_action = d.action;
+      turn.teacher_values = d.action_values;
+    }
     if (turn.source != rl::ActionSource::kExpert) continue;  // a label only: the learner drives
     turn.action = d.action;
     turn.source = d.source;  // the expert's own answer, a memory's or a fallback

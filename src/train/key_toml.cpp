@@ -26,6 +26,12 @@ double TableReader::positive(const std::string& key, const toml::node& n) const 
   return x;
 }
 
+double TableReader::non_negative(const std::string& key, const toml::node& n) const {
+  const double x = number(key, n);
+  if (!(x >= 0) || !std::isfinite(x)) fail(key, "must be >= 0, got " + std::to_string(x));
+  return x;
+}
+
 double TableReader::unit(const std::string& key, const toml::node& n) const {
   const double x = number(key, n);
   if (!(x >= 0 && x <= 1)) fail(key, "must be in [0, 1], got " + std::to_string(x));
@@ -56,7 +62,13 @@ std::string quoted(const std::vector<std::string>& names) {
 }
 
 const char* range_text(Range range) {
-  return range == Range::kUnit ? "a number in [0, 1]" : range == Range::kPositive ? "a number > 0" : "a number";
+  switch (range) {
+    case Range::kUnit: return "a number in [0, 1]";
+    case Range::kPositive: return "a number > 0";
+    case Range::kNonNegative: return "a number >= 0";
+    case Range::kAny: break;
+  }
+  return "a number";
 }
 
 toml::array to_toml_array(const json& value) {
@@ -87,7 +99,13 @@ KeyValue read_value(const std::string& name, const KeyKind& kind, const std::str
         r.fail(name, "expected " + std::string(range_text(real->range)) + " or \"" + real->word + "\" (" + real->word_doc + ")");
       return word->get();
     }
-    return real->range == Range::kUnit ? r.unit(name, n) : real->range == Range::kPositive ? r.positive(name, n) : r.number(name, n);
+    switch (real->range) {
+      case Range::kUnit: return r.unit(name, n);
+      case Range::kPositive: return r.positive(name, n);
+      case Range::kNonNegative: return r.non_negative(name, n);
+      case Range::kAny: break;
+    }
+    return r.number(name, n);
   }
   if (const auto* whole = std::get_if<WholeKind>(&kind)) return r.integer(name, n, whole->lo, whole->hi);
   if (std::holds_alternative<FlagKind>(kind)) return r.boolean(name, n);

@@ -23,6 +23,7 @@ class TableReader {
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
   double number(const std::string& key, const toml::node& n) const;
   double positive(const std::string& key, const toml::node& n) const;
+  double non_negative(const std::string& key, const toml::node& n) const;
   double unit(const std::string& key, const toml::node& n) const;
   int64_t integer(const std::string& key, const toml::node& n, int64_t lo, int64_t hi) const;
   bool boolean(const std::string& key, const toml::node& n) const;

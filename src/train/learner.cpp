@@ -54,6 +54,7 @@ void Learner::act(Round* round) {
     turn.source = c.source;
     turn.label = c.label;
     turn.teacher_action = -1;
+    turn.teacher_values.clear();
     if (c.source != rl::ActionSource::kExpert) turn.action = c.action;
   }
 }
@@ -85,6 +86,7 @@ void Learner::after_step(Round* round, size_t env) {
   t.terminated = r.terminated[i];
   t.truncated = r.truncated[i];
   t.teacher_action = turn.teacher_action;
+  t.teacher_values = turn.teacher_values.empty() ? nullptr : turn.teacher_values.data();
   algorithm_->observe(t);
 }
 

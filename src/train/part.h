@@ -67,6 +67,7 @@ struct Turn {
   double epsilon = 0;          // the exploration rate it was chosen with
   bool label = false;          // the learner wants the expert's label of obs (DAgger), whoever drives
   int teacher_action = -1;     // that label, once the expert stage has asked
+  std::vector<double> teacher_values;  // the expert's action values with the label (empty when it has none)
   // The proposal the shield replaced, which the learner learns as a penalty.
   std::optional<int> penalized_proposal;
   double reward = 0;           // after the step: the reward the learner learns (the env's, then shaped)

@@ -1,5 +1,6 @@
 // DAgger on hand-made data: the beta schedule, who drives, what is kept,
-// the student learning a rule from its labels, and an exact resume.
+// the student learning a rule from its labels, the regret term outweighing
+// a majority of costly labels, and an exact resume.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -138,6 +139,56 @@ TEST(Dagger, AResumeContinuesExactly) {
     for (float& v : x) v = feature(gen);
     ASSERT_EQ(straight.greedy_action(x), resumed.greedy_action(x)) << k;
   }
+}
+
+// One observation labelled 0 three times in five and 1 otherwise, by a
+// teacher whose values make 0 cost 5 and 1 nothing: plain DAgger follows the
+// majority, the regret term the values.
+int student_on_costly_majority(double regret_weight) {
+  DaggerOptions o = small();
+  o.regret_weight = regret_weight;
+  o.beta_start = o.beta_end = 1;
+  DaggerLearner learner(o, kObs, kActions, 2000, 1, 2);
+  const float x[kObs] = {0.5f, -0.5f, 0.25f, 1};
+  const double values[kActions] = {0, 5, 1};
+  Transition t;
+  t.obs = t.next_obs = x;
+  t.source = ActionSource::kExpert;
+  t.teacher_values = values;
+  for (int64_t step = 1; step <= 2000; ++step) {
+    t.teacher_action = step % 5 < 3 ? 0 : 1;
+    learner.observe(t);
+    learner.update(step);
+  }
+  return learner.greedy_action(x);
+}
+
+TEST(Dagger, TheRegretTermOutweighsAMajorityOfCostlyLabels) {
+  EXPECT_EQ(student_on_costly_majority(0), 0);
+  EXPECT_EQ(student_on_costly_majority(1), 1);
+}
+
+TEST(Dagger, TheRegretTermNeedsTheTeachersValuesAndResumesThem) {
+  DaggerOptions o = small();
+  o.regret_weight = 1;
+  DaggerLearner learner(o, kObs, kActions, 1000, 1, 2);
+  const float x[kObs] = {1, 0, 0, 0};
+  Transition t;
+  t.obs = t.next_obs = x;
+  t.teacher_action = 0;
+  EXPECT_THROW(learner.observe(t), std::invalid_argument);
+  const double values[kActions] = {2, 1, 0.5};
+  t.teacher_values = values;
+  learner.observe(t);
+  Sections sections;
+  learner.save(&sections);
+  DaggerLearner resumed(o, kObs, kActions, 1000, 1, 2);
+  resumed.load(sections);
+  Sections again;
+  resumed.save(&again);
+  EXPECT_TRUE(sections.at("dagger.v1.regrets") == again.at("dagger.v1.regrets"));
+  sections.erase("dagger.v1.regrets");
+  EXPECT_THROW(resumed.load(sections), CorruptData);
 }
 
 }  // namespace

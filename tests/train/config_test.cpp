@@ -187,6 +187,14 @@ TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
   EXPECT_EQ(parse(to_toml(parse("[algorithm]\nname = \"ppo\"\nclip_range_vf = 0.3\n"))).algorithm.ppo.clip_range_vf, 0.3);
 }
 
+TEST(TrainConfigTest, DaggerConfigErrorsNameTheKey) {
+  const std::string dagger = "[algorithm]\nname = \"dagger\"\n";
+  EXPECT_EQ(error_of(dagger + "[dagger]\nregret_weight = 1.0\n"),
+            "test.toml: [dagger] regret_weight: needs a teacher with action values: [expert] kind = \"planner\"");
+  EXPECT_EQ(error_of(dagger + "[dagger]\nregret_weight = -0.5\n"), "test.toml: [dagger] regret_weight: must be >= 0, got -0.500000");
+  EXPECT_EQ(parse(dagger + "[dagger]\nregret_weight = 2.0\n[expert]\nkind = \"planner\"\n").algorithm.dagger.regret_weight, 2.0);
+}
+
 // Every declared key, set at once to a valid value other than its default,
 // is read, written to config.toml as set, and read back the same: DQN's
 // with every table but [algorithm], PPO's (its example name is "ppo") alone.
