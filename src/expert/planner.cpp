@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "base/error.h"
+#include "sim/traffic_view.h"
 
 namespace sarad::expert {
 
@@ -27,6 +28,7 @@ Planner::Planner(PlannerOptions options) : options_(options) {
   if (options_.horizon < 1) throw InputError("planner: horizon must be >= 1");
   if (options_.budget < 1) throw InputError("planner: budget must be >= 1");
   if (!(options_.gamma > 0 && options_.gamma < 1)) throw InputError("planner: gamma must be in (0, 1)");
+  if (!(options_.margin >= 0)) throw InputError("planner: margin must be >= 0");
 }
 
 Planner::~Planner() = default;
@@ -63,9 +65,12 @@ Decision Planner::decide(const DecisionContext& context) {
       model.restore(parent.state);
       const sim::StepResult& r = model.step(action);
       ++steps_simulated_;
+      // too close counts as the crash it would be: its step scores nothing and nothing follows
+      const bool close_call = options_.margin > 0 && !r.terminated && sim::too_close(model.state(), options_.margin);
+      const double reward = close_call ? 0.0 : r.reward;
       nodes.push_back({model.state(), parent.first_action < 0 ? action : parent.first_action, parent.depth + 1,
-                       parent.value + std::pow(options_.gamma, parent.depth) * r.reward, r.terminated || r.truncated,
-                       false});
+                       parent.value + std::pow(options_.gamma, parent.depth) * reward,
+                       r.terminated || r.truncated || close_call, false});
     }
   }
   // The first action of the path with the highest discounted reward found.

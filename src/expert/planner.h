@@ -7,7 +7,9 @@
 // are normalised to [0, 1]), for `budget` expansions of at most `horizon`
 // policy steps, then takes the first action of the path whose discounted
 // reward is highest. It maximises highway-env's own reward and reads the
-// future: a reference, not a fair expert.
+// future: a reference, not a fair expert. With a margin it plans as if
+// coming closer than that to another vehicle were a crash: a teacher whose
+// plans keep room for a student's imperfect copy of them.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +24,10 @@ struct PlannerOptions {
   int horizon = 8;     // [policy steps] deepest path searched
   int budget = 200;    // leaf expansions per decision (each simulates every available action once)
   double gamma = 0.9;  // discount of later rewards
+  // [m] a simulated step ending with another vehicle's bumper nearer than
+  // this to the ego's, in its lane band (sim::too_close), ends the path as a
+  // crash does (0: only crashes)
+  double margin = 0;
 };
 
 // The options' [expert] keys (a teacher of DAgger: kind = "planner").
@@ -31,6 +37,7 @@ inline const KeyTable<PlannerOptions>& planner_keys() {
       whole_key<P>("planner_horizon", [](auto& p) -> auto& { return p.horizon; }, 1, 64, "4", "planner: deepest path searched [policy steps]"),
       whole_key<P>("planner_budget", [](auto& p) -> auto& { return p.budget; }, 1, 1 << 20, "50", "planner: leaf expansions per decision"),
       real_key<P>("planner_gamma", [](auto& p) -> auto& { return p.gamma; }, Range::kUnit, "0.8", "planner: discount of later rewards"),
+      real_key<P>("planner_margin", [](auto& p) -> auto& { return p.margin; }, Range::kNonNegative, "5.0", "planner: a step ending nearer than this to another vehicle ends its path as a crash [m] (0: crashes only)"),
   };
   return keys;
 }

@@ -16,6 +16,17 @@ Spacing spacing_of(const Vehicle& ego, const Vehicle& other) {
   return s;
 }
 
+bool too_close(const EnvState& state, double margin) {
+  constexpr double kLaneBand = 3;  // [m] across: the same lane, or half-way into it
+  const Vehicle& ego = state.vehicles.front();
+  for (size_t i = 1; i < state.vehicles.size(); ++i) {
+    const Vehicle& v = state.vehicles[i];
+    if (v.is_obstacle || std::fabs(v.y - ego.y) >= kLaneBand) continue;
+    if (spacing_of(ego, v).gap < margin) return true;
+  }
+  return false;
+}
+
 bool occupies_lane(const Vehicle& v, int lane) { return v.lane == lane || v.target_lane == lane; }
 
 TrafficView view_of(const EnvConfig& config, const EnvState& state) {

@@ -26,6 +26,11 @@ struct Spacing {
 };
 Spacing spacing_of(const Vehicle& ego, const Vehicle& other);
 
+// Whether another vehicle (not a road object) is within `margin` [m] bumper
+// to bumper of the ego and less than 3 m across from it (in its lane band,
+// or changing into it).
+bool too_close(const EnvState& state, double margin);
+
 // Whether `v` counts on `lane`: its current lane and, while it changes
 // lanes, its target lane too.
 bool occupies_lane(const Vehicle& v, int lane);
