@@ -95,6 +95,11 @@ Plan make_plan(const ExperimentOptions& o, bool fit_missing) {
     if (llm && train::load_train_config(config_path, o.sets).agent.exploration.expert) base.llm = o.llm;
     // as sarad train resolves it: --llm naming a predictor_model gives sarad-dlh the LLM predictor
     const train::TrainConfig config = train::resolve_train_request(base);
+    if (o.steps > 0) {  // what sarad train would refuse, refused before any run starts
+      train::TrainConfig stepped = config;
+      stepped.run.total_timesteps = o.steps;
+      train::check_total_timesteps(stepped, "--variants " + variant + " --steps " + std::to_string(o.steps));
+    }
     const bool llm_predictor = config.shield.llm_predictor;
     // no table claims an LLM that was not used: sarad-dlh offline is sarad-dnh (train::variant_name)
     const std::string name = train::variant_name(variant, config).name;

@@ -266,6 +266,28 @@ TEST(ExperimentPlan, SetsReachEveryRunAndNameTheExperiment) {
   EXPECT_NE(error_of(other).find("no_such_key: unknown key"), std::string::npos) << error_of(other);
 }
 
+// A step budget sarad train would refuse (PPO steps its n_envs envs each
+// round) fails the plan, naming the variant, before any run starts.
+TEST(ExperimentPlan, APpoStepBudgetNotAMultipleOfItsEnvsIsRefused) {
+  TempDir dir;
+  ExperimentOptions o;
+  o.variants = "dqn,ppo";
+  o.seeds = 1;
+  o.steps = 3000;
+  o.configs = std::string(SARAD_SOURCE) + "/configs";
+  o.out = dir.file("exp");
+  try {
+    make_plan(o, /*fit_missing=*/false);
+    ADD_FAILURE() << "a PPO budget of 3000 steps over 16 envs was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "--variants ppo --steps 3000: [run] total_timesteps: PPO steps every env each round: must be a multiple "
+              "of n_envs (16), got 3000");
+  }
+  o.steps = 3008;
+  EXPECT_EQ(make_plan(o, false).runs.size(), 2u);
+}
+
 // The predictor cache is keyed on every option that changes a dataset or a
 // fitted predictor: a changed fit default never reuses an old file.
 TEST(ExperimentPredictorCache, KeysOnEveryOptionOfTheCollectionAndTheFit) {
