@@ -13,6 +13,9 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_flag("!--no-reask", o->reask, "llm: no re-ask after an unusable answer (it falls back at once)");
   cmd->add_option("--horizon", o->planner.horizon, "planner: deepest path [policy steps]")->capture_default_str();
   cmd->add_option("--budget", o->planner.budget, "planner: leaf expansions per decision")->capture_default_str();
+  cmd->add_option("--samples", o->planner.samples,
+                  "planner: copies of the state with the other drivers' hidden parameters redrawn, their action values averaged")
+      ->capture_default_str();
   cmd->add_option("--margin", o->planner.margin, "planner: a step ending nearer than this to another vehicle ends its path as a crash [m]")
       ->capture_default_str();
   cmd->add_option("--lookahead", o->lookahead, "rule: policy steps its simulator lookahead checks (0: the rules alone)")

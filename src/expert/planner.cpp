@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "base/error.h"
+#include "sim/traffic.h"
 #include "sim/traffic_view.h"
 
 namespace sarad::expert {
@@ -29,22 +31,19 @@ Planner::Planner(PlannerOptions options) : options_(options) {
   if (options_.budget < 1) throw InputError("planner: budget must be >= 1");
   if (!(options_.gamma > 0 && options_.gamma < 1)) throw InputError("planner: gamma must be in (0, 1)");
   if (!(options_.margin >= 0)) throw InputError("planner: margin must be >= 0");
+  if (options_.samples < 1) throw InputError("planner: samples must be >= 1");
 }
 
 Planner::~Planner() = default;
 
-Decision Planner::decide(const DecisionContext& context) {
-  const sim::EnvConfig& config = *context.config;
-  if (!config.normalize_reward) throw InputError("planner: needs normalize_reward = true (its bounds take rewards in [0, 1])");
-  if (scratch_ == nullptr || !(scratch_->config() == config)) scratch_ = std::make_unique<sim::HighwayEnv>(config);
+Planner::Search Planner::search(const sim::EnvState& root) {
   sim::HighwayEnv& model = *scratch_;
-
   // The most the steps after depth d can add: sum over k >= d of gamma^k.
   const auto future_bound = [&](const Node& n) {
     return n.terminal || n.depth >= options_.horizon ? 0.0 : std::pow(options_.gamma, n.depth) / (1 - options_.gamma);
   };
   std::vector<Node> nodes;
-  nodes.push_back({context.state, -1, 0, 0, false, false});
+  nodes.push_back({root, -1, 0, 0, false, false});
   for (int expansion = 0; expansion < options_.budget; ++expansion) {
     int best = -1;
     double best_bound = -1;
@@ -73,22 +72,60 @@ Decision Planner::decide(const DecisionContext& context) {
                        r.terminated || r.truncated || close_call, false});
     }
   }
-  // The first action of the path with the highest discounted reward found.
-  const Node* best = nullptr;
+  constexpr double kNone = -std::numeric_limits<double>::infinity();
+  Search out;
+  out.values.assign(sim::kNumActions, kNone);
+  double best_value = kNone;
   for (const Node& n : nodes) {
-    if (n.first_action >= 0 && (best == nullptr || n.value > best->value)) best = &n;
+    if (n.first_action < 0) continue;
+    out.values[n.first_action] = std::max(out.values[n.first_action], n.value);
+    out.depth = std::max(out.depth, n.depth);
+    if (n.value > best_value) {  // the first path of the highest discounted reward found
+      best_value = n.value;
+      out.best_action = n.first_action;
+    }
   }
+  for (double& v : out.values) {
+    if (v == kNone) v = out.values[sim::kIdle];
+  }
+  return out;
+}
+
+Decision Planner::decide(const DecisionContext& context) {
+  const sim::EnvConfig& config = *context.config;
+  if (!config.normalize_reward) throw InputError("planner: needs normalize_reward = true (its bounds take rewards in [0, 1])");
+  if (scratch_ == nullptr || !(scratch_->config() == config)) scratch_ = std::make_unique<sim::HighwayEnv>(config);
   Decision d;
-  d.action = best->first_action;
-  d.action_values.assign(sim::kNumActions, -std::numeric_limits<double>::infinity());
-  for (const Node& n : nodes) {
-    if (n.first_action >= 0) d.action_values[n.first_action] = std::max(d.action_values[n.first_action], n.value);
+  int depth = 0;
+  if (options_.samples == 1) {
+    const Search s = search(context.state);
+    d.action = s.best_action;
+    d.action_values = s.values;
+    depth = s.depth;
+  } else {
+    // the draws of a decision follow from its env step alone: a run stays deterministic
+    std::mt19937_64 draws(static_cast<uint64_t>(context.step) * 0x9E3779B97F4A7C15ULL + 1);
+    std::uniform_real_distribution<double> delta(3.5, 4.5), timer(0, sim::IdmParams::kLaneChangeDelay);
+    d.action_values.assign(sim::kNumActions, 0);
+    for (int k = 0; k < options_.samples; ++k) {
+      sim::EnvState state = context.state;
+      for (sim::Vehicle& v : state.vehicles) {
+        if (v.is_ego || v.is_obstacle) continue;
+        v.delta = delta(draws);
+        v.timer = timer(draws);
+      }
+      const Search s = search(state);
+      for (int a = 0; a < sim::kNumActions; ++a) d.action_values[a] += s.values[a] / options_.samples;
+      depth = std::max(depth, s.depth);
+    }
+    // the highest mean value among the available actions, the first in their order on ties
+    d.action = *context.available.begin();
+    for (int action : context.available) {
+      if (d.action_values[action] > d.action_values[d.action]) d.action = action;
+    }
   }
-  for (double& v : d.action_values) {
-    if (v == -std::numeric_limits<double>::infinity()) v = d.action_values[sim::kIdle];
-  }
-  d.rationale = "planned " + std::to_string(best->depth) + " steps ahead over " + std::to_string(nodes.size() - 1) +
-                " simulated steps: discounted reward " + std::to_string(best->value);
+  d.rationale = "planned " + std::to_string(depth) + " steps ahead in " + std::to_string(options_.samples) +
+                " draw(s): value " + std::to_string(d.action_values[d.action]);
   return d;
 }
 

@@ -9,7 +9,11 @@
 // reward is highest. It maximises highway-env's own reward and reads the
 // future: a reference, not a fair expert. With a margin it plans as if
 // coming closer than that to another vehicle were a crash: a teacher whose
-// plans keep room for a student's imperfect copy of them.
+// plans keep room for a student's imperfect copy of them. With samples > 1
+// it plans in that many copies of the state whose other drivers' hidden
+// parameters (IDM exponent, lane-change timer) are drawn afresh, and takes
+// the action best on average: its choices depend on what an observation
+// shows, not on what only the simulator knows.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +32,10 @@ struct PlannerOptions {
   // this to the ego's, in its lane band (sim::too_close), ends the path as a
   // crash does (0: only crashes)
   double margin = 0;
+  // copies of the state with the other drivers' delta ~ U(3.5, 4.5) and
+  // timer ~ U(0, LANE_CHANGE_DELAY) redrawn, each searched with `budget`,
+  // their root action values averaged (1: the true state alone)
+  int samples = 1;
 };
 
 // The options' [expert] keys (a teacher of DAgger: kind = "planner").
@@ -37,6 +45,7 @@ inline const KeyTable<PlannerOptions>& planner_keys() {
       whole_key<P>("planner_horizon", [](auto& p) -> auto& { return p.horizon; }, 1, 64, "4", "planner: deepest path searched [policy steps]"),
       whole_key<P>("planner_budget", [](auto& p) -> auto& { return p.budget; }, 1, 1 << 20, "50", "planner: leaf expansions per decision"),
       real_key<P>("planner_gamma", [](auto& p) -> auto& { return p.gamma; }, Range::kUnit, "0.8", "planner: discount of later rewards"),
+      whole_key<P>("planner_samples", [](auto& p) -> auto& { return p.samples; }, 1, 1024, "4", "planner: copies of the state with the other drivers' hidden parameters redrawn, their action values averaged (1: the true state)"),
       real_key<P>("planner_margin", [](auto& p) -> auto& { return p.margin; }, Range::kNonNegative, "5.0", "planner: a step ending nearer than this to another vehicle ends its path as a crash [m] (0: crashes only)"),
   };
   return keys;
@@ -59,6 +68,15 @@ class Planner : public Expert {
   PlannerOptions options_;
   std::unique_ptr<sim::HighwayEnv> scratch_;  // the model: a copy of the env
   int64_t steps_simulated_ = 0;
+  // The best discounted reward found after each first action from `root`
+  // (an unavailable action: IDLE's), the first action of the first path of
+  // the highest, and the deepest path searched.
+  struct Search {
+    std::vector<double> values;
+    int best_action = sim::kIdle;
+    int depth = 0;
+  };
+  Search search(const sim::EnvState& root);
 };
 
 }  // namespace sarad::expert

@@ -91,7 +91,7 @@ class PlannerPolicy final : public expert::ExpertPolicy {
   std::string report() const override {
     const int64_t decisions = tally().decisions;
     const double n = static_cast<double>(std::max<int64_t>(decisions, 1));
-    return nlohmann::json{{"horizon", options_.horizon}, {"budget", options_.budget}, {"margin", options_.margin},
+    return nlohmann::json{{"horizon", options_.horizon}, {"budget", options_.budget}, {"margin", options_.margin}, {"samples", options_.samples},
                           {"decisions", decisions},
                           {"ms_per_decision", seconds() * 1000 / n},
                           {"steps_simulated_per_decision", static_cast<double>(planner_->steps_simulated()) / n}}
@@ -160,7 +160,7 @@ const std::vector<Entry>& registry() {
          return std::make_unique<LlmPolicy>(
              std::make_shared<LlmPolicy::Driver>(load_llm_settings(s.options.llm), fallback, options));
        }},
-      {{"planner", "the oracle planner, the ceiling (--horizon, --budget, --margin)"},
+      {{"planner", "the oracle planner, the ceiling (--horizon, --budget, --margin, --samples)"},
        [](const Source& s, std::mt19937_64*) -> std::unique_ptr<policy::Policy> {
          return std::make_unique<PlannerPolicy>(std::make_shared<expert::Planner>(s.options.planner), s.options.planner);
        }},

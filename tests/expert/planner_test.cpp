@@ -96,10 +96,54 @@ TEST(PlannerTest, SpendsItsBudgetAndDecidesAlikeTwice) {
   EXPECT_TRUE(env.available_actions().contains(action));
 }
 
+// Its values: the chosen action has the highest, an unavailable action has
+// IDLE's. With samples they are means over redrawn hidden parameters, which
+// repeat for the same env step and, where the other drivers' exponents and
+// timers decide a crash, differ from the true state's (the ego's own reward
+// does not depend on them otherwise).
+TEST(PlannerTest, GivesActionValuesAndAveragesThemOverHiddenDraws) {
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  env.reset(crafted_scene());
+  ASSERT_FALSE(env.available_actions().contains(sim::kLaneRight));  // the right lane already
+  expert::Planner planner({8, 20, 0.9});
+  const expert::Decision d = planner.decide(expert::context_of(env, 0));
+  ASSERT_EQ(d.action_values.size(), static_cast<size_t>(sim::kNumActions));
+  EXPECT_EQ(d.action_values[sim::kLaneRight], d.action_values[sim::kIdle]);
+  for (int action : env.available_actions()) EXPECT_LE(d.action_values[action], d.action_values[d.action]);
+  expert::Planner sampled({8, 20, 0.9, 0.0, 4});
+  int differing = 0;
+  for (uint64_t seed = 0; seed < 5 && differing == 0; ++seed) {
+    env.reset(seed);
+    for (int64_t step = 0; step < 40; ++step) {
+      const expert::DecisionContext context = expert::context_of(env, step);
+      const expert::Decision truth = planner.decide(context), mean = sampled.decide(context);
+      ASSERT_EQ(sampled.decide(context).action_values, mean.action_values) << "seed " << seed << " step " << step;
+      differing += truth.action_values != mean.action_values;
+      const sim::StepResult& r = env.step(truth.action);
+      if (r.terminated || r.truncated) break;
+    }
+  }
+  EXPECT_GT(differing, 0);
+  EXPECT_GT(sampled.steps_simulated(), 3 * planner.steps_simulated() / 2);
+}
+
+// With a margin, a plan that ends a step too near another car ends there:
+// the crafted scene's tailgating is worth less.
+TEST(PlannerTest, AMarginCountsCloseCallsAsCrashes) {
+  sim::HighwayEnv env(sim::make_preset("sarad"));
+  env.reset(crafted_scene());
+  const expert::DecisionContext context = expert::context_of(env, 0);
+  const expert::Decision plain = expert::Planner({8, 50, 0.9}).decide(context);
+  const expert::Decision careful = expert::Planner({8, 50, 0.9, 20.0}).decide(context);
+  EXPECT_LT(careful.action_values[sim::kFaster], plain.action_values[sim::kFaster]);
+}
+
 TEST(PlannerTest, BadOptionsAndUnnormalisedRewardsAreInputErrors) {
   EXPECT_THROW(expert::Planner({0, 10, 0.9}), InputError);
   EXPECT_THROW(expert::Planner({4, 0, 0.9}), InputError);
   EXPECT_THROW(expert::Planner({4, 10, 1.0}), InputError);
+  EXPECT_THROW(expert::Planner({4, 10, 0.9, -1.0}), InputError);    // margin
+  EXPECT_THROW(expert::Planner({4, 10, 0.9, 0.0, 0}), InputError);  // samples
   sim::EnvConfig config = sim::make_preset("sarad");
   config.normalize_reward = false;
   sim::HighwayEnv env(config);
