@@ -3,16 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <optional>
 #include <stdexcept>
 
 #include "base/error.h"
 #include "sim/collision.h"
 #include "sim/observation.h"
-#include "sim/roundabout.h"
 #include "sim/state_io.h"
-#include "sim/two_way.h"
-#include "sim/u_turn.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {

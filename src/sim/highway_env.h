@@ -18,9 +18,9 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/action.h"
 #include "sim/collision.h"
 #include "sim/config.h"
-#include "sim/action.h"
 #include "sim/scenario.h"
 #include "sim/scene.h"
 #include "sim/traffic.h"
