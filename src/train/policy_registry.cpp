@@ -118,9 +118,10 @@ class GreedyPolicy final : public policy::Policy {
   std::unique_ptr<rl::Algorithm> agent_;
 };
 
-// What the registry's makers read: the options, and the run they name.
+// What the registry's makers read: the options, and the run they name. A
+// copy: policy_factory's factories outlive the caller's options.
 struct Source {
-  const PolicyOptions& options;
+  PolicyOptions options;
   std::optional<TrainConfig> run;  // the run's config, when options.run is set
   std::string checkpoint() const { return options.checkpoint.empty() ? latest_checkpoint(options.run) : options.checkpoint; }
 };

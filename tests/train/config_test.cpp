@@ -214,7 +214,10 @@ TEST_P(EveryKeyTest, SetToANonDefaultValueRoundTrips) {
     ASSERT_NE(k.example_toml, k.default_toml) << k.table << "." << k.key;
     if (tested(k)) tables[k.table] += k.key + " = " + k.example_toml + "\n";
   }
-  if (learner == AlgorithmName::kDagger) tables["algorithm"] = "name = \"dagger\"\n";
+  if (learner == AlgorithmName::kDagger) {
+    tables["algorithm"] = "name = \"dagger\"\n";
+    tables["expert"] = "kind = \"planner\"\n";  // the teacher regret_weight needs
+  }
   std::string text;
   for (const auto& [table, lines] : tables) text += "[" + table + "]\n" + lines;
   const std::string written = to_toml(parse(text));
