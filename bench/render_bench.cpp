@@ -48,7 +48,7 @@ void BM_RenderFrame(benchmark::State& state) {
   render::Image image;
   size_t f = 0;
   for (auto _ : state) {
-    render::render_frame(r.lanes, r.frames[f], render::ViewOptions{}, &image);
+    render::render_frame(*r.road, r.frames[f], r.view, &image);
     benchmark::DoNotOptimize(image.pixels.data());
     f = (f + 1) % r.frames.size();
   }
@@ -58,7 +58,7 @@ BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMicrosecond);
 void BM_GifEncodeFrame(benchmark::State& state) {
   const render::Recording& r = episode();
   render::Image image;
-  render::render_frame(r.lanes, r.frames[200], render::ViewOptions{}, &image);
+  render::render_frame(*r.road, r.frames[200], r.view, &image);
   render::GifEncoder gif(image.width, image.height);
   for (auto _ : state) gif.add_frame(image, 7);
   benchmark::DoNotOptimize(gif.finish());

@@ -26,7 +26,7 @@ target_link_libraries(sim_tests PRIVATE sarad_sim GTest::gtest_main nlohmann_jso
 sarad_test(scene_tests scene/scene_test.cpp)
 target_link_libraries(scene_tests PRIVATE sarad_scene GTest::gtest_main nlohmann_json::nlohmann_json)
 
-sarad_test(render_tests render/render_test.cpp)
+sarad_test(render_tests render/render_test.cpp render/roads_test.cpp)
 target_link_libraries(render_tests PRIVATE sarad_render GTest::gtest_main)
 
 # The Python package's tests (pytest), one ctest entry per file. In CI the

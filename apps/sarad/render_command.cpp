@@ -34,7 +34,7 @@ void run_render(const RenderCommandOptions& o) {
   if (o.episode_seed.has_value() == !o.trajectory.empty())
     throw InputError("give either --episode-seed S (drive a policy) or --trajectory FILE (a recorded one)");
   render::check_render_path(o.out);
-  render::validate(o.render.view);
+  render::validate(o.render);
   const render::Recording recording = o.trajectory.empty() ? policy_episode(o) : render::read_trajectory(o.trajectory);
   render::write_recording(recording, o.out, o.render);
   const bool crashed = !recording.steps.empty() && recording.steps.back().crashed;

@@ -156,9 +156,9 @@ void run_episodes(const SimOptions& o) {
 }  // namespace
 
 void add_render_options(CLI::App* cmd, render::RenderOptions* options) {
-  cmd->add_option("--width", options->view.width, "Rendered view width [px]")->capture_default_str();
-  cmd->add_option("--height", options->view.height, "Rendered view height [px]")->capture_default_str();
-  cmd->add_option("--scaling", options->view.scaling, "Rendered pixels per metre")->capture_default_str();
+  cmd->add_option("--width", options->width, "Rendered view width [px] (default: the env's screen_width)");
+  cmd->add_option("--height", options->height, "Rendered view height [px] (default: the env's screen_height)");
+  cmd->add_option("--scaling", options->scaling, "Rendered pixels per metre (default: the env's scaling)");
   cmd->add_option("--frame", options->frame, ".png: the simulation frame to draw (negative: from the end)")
       ->capture_default_str();
 }
@@ -184,7 +184,7 @@ void register_sim_command(CLI::App& app) {
   cmd->callback([options] {
     if (!options->render.empty()) {
       render::check_render_path(options->render);
-      render::validate(options->render_options.view);
+      render::validate(options->render_options);
     }
     if (options->actions.empty()) {
       run_episodes(*options);

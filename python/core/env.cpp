@@ -15,15 +15,6 @@ namespace {
 
 constexpr const char* kStateMagic = "sarad-env-state-v1";
 
-render::ViewOptions view_of(const sim::EnvConfig& c) {
-  render::ViewOptions view;
-  view.width = c.screen_width;
-  view.height = c.screen_height;
-  view.scaling = c.scaling;
-  view.centering = c.centering_position[0];
-  return view;
-}
-
 }  // namespace
 
 sim::EnvConfig config_of(const std::string& preset, const std::string& config_json) {
@@ -125,13 +116,12 @@ py::dict Env::reset_info(int64_t action) const {
 
 py::array_t<uint8_t> Env::render() const {
   const sim::EnvConfig& c = env_->config();
-  if (c.scenario != sim::Scenario::kHighway) throw InputError("render: " + c.preset + " is not drawn yet (highway only)");
-  const render::ViewOptions view = view_of(c);
+  const render::ViewOptions view = render::view_of(c);
   render::validate(view);
   render::Image image;
   {
     py::gil_scoped_release release;
-    render::render_frame(c.lanes_count, render::frame_of(env_->state()), view, &image);
+    render::render_frame(env_->road(), render::frame_of(env_->state()), view, &image);
   }
   const render::RgbImage rgb = render::to_rgb(image);
   py::array_t<uint8_t> out({rgb.height, rgb.width, 3});

@@ -168,11 +168,9 @@ class MergeEnv(HighwayEnv):
     ``high_speed_reward``, ``reward_speed_range``, ``merging_speed_reward``,
     ``lane_change_reward`` and AbstractEnv's); a highway key such as ``lanes_count`` raises
     ``ValueError``. An episode ends only by termination (a crash, or the ego past x = 370 m).
-    ``info["rewards"]`` holds MergeEnv's five terms. Not yet: rendering (no render modes) and
-    ``scene_text()``.
+    ``info["rewards"]`` holds MergeEnv's five terms. Not yet: ``scene_text()``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "merge-v0"
 
 
@@ -186,10 +184,9 @@ class TwoWayEnv(HighwayEnv):
     ``left_lane_constraint``, which TwoWayEnv never reads, and AbstractEnv's); a highway key
     such as ``lanes_count`` raises ``ValueError``. An episode ends when the ego crashes and is
     truncated after 15 steps (the TimeLimit highway-env registers two-way-v0 with, built in).
-    ``info["rewards"]`` holds TwoWayEnv's two terms. Not yet: rendering and ``scene_text()``.
+    ``info["rewards"]`` holds TwoWayEnv's two terms. Not yet: ``scene_text()``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "two-way-v0"
 
 
@@ -202,11 +199,10 @@ class UTurnEnv(HighwayEnv):
     ``high_speed_reward``, ``reward_speed_range``, ``normalize_reward``, ``duration``,
     ``offroad_terminal``, which UTurnEnv never reads, and AbstractEnv's). An episode ends when
     the ego crashes and is truncated at ``duration`` (10 s). ``info["rewards"]`` holds
-    UTurnEnv's four terms. Not yet: u-turn-v1 (``neighbour_vehicles_connected_lanes``),
-    rendering and ``scene_text()``.
+    UTurnEnv's four terms. Not yet: u-turn-v1 (``neighbour_vehicles_connected_lanes``) and
+    ``scene_text()``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "u-turn-v0"
 
 
@@ -218,9 +214,7 @@ class RoundaboutEnv(HighwayEnv):
     ``normalize_reward`` and AbstractEnv's); a highway key such as ``vehicles_count`` raises
     ``ValueError``. The observation is absolute Kinematics with ``features_range``; the actions
     target 0, 8 and 16 m/s. An episode ends by a crash or after ``duration`` seconds.
-    ``info["rewards"]`` holds RoundaboutEnv's four terms. Not yet: rendering (no render modes)
-    and ``scene_text()``.
+    ``info["rewards"]`` holds RoundaboutEnv's four terms. Not yet: ``scene_text()``.
     """
 
-    metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "roundabout-v0"

@@ -1,16 +1,19 @@
-// Top-down frames of the highway in highway-env's look, from the state alone.
+// Top-down frames of any road network in highway-env's look, from the state
+// alone (road/graphics.py, vehicle/graphics.py, envs/common/graphics.py).
 //
-// A Frame is what a picture needs of one simulation sub-step (vehicle poses
-// and crash flags), so recorded episodes render as well as live ones. The
-// view follows the ego along the road: it sits at `centering` of the width,
-// as in highway-env's EnvViewer. Across the road the view stays centred on
-// the road when the road fits (highway-env follows the ego there too), so a
-// lane change shows as the ego moving.
+// A Frame is what a picture needs of one simulation sub-step (vehicle and
+// road-object poses, crash flags), so recorded episodes render as well as
+// live ones; the road is the sim::RoadNetwork they drive on, its lanes drawn
+// from their own geometry (sim::Lane::position). The view follows the ego at
+// `centering` of the picture, as highway-env's EnvViewer does, except across
+// y when the whole road fits in the picture's height: then the road stays
+// centred, so a lane change shows as the ego moving.
 #pragma once
 
 #include <vector>
 
 #include "render/image.h"
+#include "sim/config.h"
 #include "sim/vehicle.h"
 
 namespace sarad::render {
@@ -20,33 +23,57 @@ namespace sarad::render {
 constexpr double kStripeSpacing = 4.33, kStripeLength = 3, kStripeWidth = 0.3;  // dashed lane markings
 constexpr double kHeadlightLength = 0.72;  // along the vehicle
 constexpr double kHeadlightWidth = 0.6;    // fraction of half the vehicle's width
+constexpr double kObstacleSize = 2;        // [m] a road object's side (Obstacle: LENGTH = WIDTH = 2)
 
 struct VehiclePose {
   float x = 0, y = 0;   // [m] centre
   float heading = 0;    // [rad]
   bool ego = false;
   bool crashed = false;
+  bool obstacle = false;  // a static road object: a yellow 2 x 2 m square, red once hit
 };
 
 struct Frame {
-  std::vector<VehiclePose> vehicles;  // ego first
+  std::vector<VehiclePose> vehicles;  // ego first, road objects last
 };
 
 Frame frame_of(const sim::EnvState& state);
 
-// highway-env's screen defaults: 600 x 150 pixels, 5.5 pixels per metre, the
-// ego at 30 % of the width.
+// The picture: highway-env's screen_width, screen_height, scaling and
+// centering_position (defaults: highway-v0's).
 struct ViewOptions {
   int width = 600, height = 150;  // [px]
   double scaling = 5.5;           // [px/m]
-  double centering = 0.3;         // ego position as a fraction of the width
+  double centering_x = 0.3;       // ego position as a fraction of the width
+  double centering_y = 0.5;       // ... and of the height, when the road does not fit in it
 };
+
+// The env's own view (its config's screen and centering keys).
+ViewOptions view_of(const sim::EnvConfig& config);
 
 // Throws InputError naming the option when a size or the scaling is out of range.
 void validate(const ViewOptions& view);
 
-// Draws `frame` on the straight road of `lanes` lanes into `out` (resized to
-// the view). Stateless: equal arguments draw equal images.
-void render_frame(int lanes, const Frame& frame, const ViewOptions& view, Image* out);
+// World metres to pixels for one frame: (origin_x, origin_y) [m] is the top-left corner.
+struct Camera {
+  double origin_x = 0, origin_y = 0, scaling = 1;
+};
+Camera camera_for(const sim::RoadNetwork& road, const VehiclePose& ego, const ViewOptions& view);
+
+// A straight piece of lane marking, as highway-env draws them
+// (LaneGraphics): dash `piece` of side `side` (0 left, 1 right) of lane
+// `lane`, from `from` to `to` [m]; piece -1 for a whole continuous line.
+struct Marking {
+  sim::LaneId lane;
+  int side, piece;
+  sim::Vec2 from, to;
+};
+// The markings of `road` that may show in `camera`'s view (replacing `out`).
+void visible_markings(const sim::RoadNetwork& road, const Camera& camera, const ViewOptions& view,
+                      std::vector<Marking>* out);
+
+// Draws `frame` on `road` into `out` (resized to the view). Stateless: equal
+// arguments draw equal images.
+void render_frame(const sim::RoadNetwork& road, const Frame& frame, const ViewOptions& view, Image* out);
 
 }  // namespace sarad::render

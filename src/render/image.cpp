@@ -11,13 +11,13 @@ constexpr Rgb lighten(Rgb c) {
 }
 
 constexpr Rgb kGrey{100, 100, 100}, kWhite{255, 255, 255}, kBlack{60, 60, 60};
-constexpr Rgb kGreen{50, 200, 0}, kBlue{100, 200, 255}, kRed{255, 100, 100};
+constexpr Rgb kGreen{50, 200, 0}, kBlue{100, 200, 255}, kRed{255, 100, 100}, kYellow{200, 200, 0};
 
 }  // namespace
 
 const std::array<Rgb, kPaletteSize>& palette() {
   static const std::array<Rgb, kPaletteSize> colours = {
-      kGrey, kWhite, kBlack, kGreen, lighten(kGreen), kBlue, lighten(kBlue), kRed, lighten(kRed)};
+      kGrey, kWhite, kBlack, kGreen, lighten(kGreen), kBlue, lighten(kBlue), kRed, lighten(kRed), kYellow};
   return colours;
 }
 

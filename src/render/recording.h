@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,7 +30,8 @@ struct StepNote : policy::Decision {
 
 struct Recording {
   std::string title;
-  int lanes = 4;
+  std::shared_ptr<const sim::RoadNetwork> road;  // the road the frames are on
+  ViewOptions view;                              // the env's own (its config's screen keys)
   int simulation_frequency = 15;  // [Hz]
   int frames_per_step = 15;       // simulation frames per policy step
   std::vector<Frame> frames;      // frames[0]: the state at reset; then one per simulation sub-step

@@ -19,7 +19,7 @@ std::string gif_of(const Recording& r, const ViewOptions& view) {
   GifEncoder gif(view.width, view.height);
   Image image;
   for (size_t f = 0; f < r.frames.size(); ++f) {
-    render_frame(r.lanes, r.frames[f], view, &image);
+    render_frame(*r.road, r.frames[f], view, &image);
     gif.add_frame(image, frame_delay_centiseconds(static_cast<int>(f), r.simulation_frequency));
   }
   return gif.finish();
@@ -29,13 +29,23 @@ void write_mp4(const Recording& r, const std::string& path, const ViewOptions& v
   Mp4Writer mp4(path, view.width, view.height, r.simulation_frequency);
   Image image;
   for (const Frame& frame : r.frames) {
-    render_frame(r.lanes, frame, view, &image);
+    render_frame(*r.road, frame, view, &image);
     mp4.add_frame(image);
   }
   mp4.finish();
 }
 
 }  // namespace
+
+ViewOptions RenderOptions::view(const ViewOptions& base) const {
+  ViewOptions v = base;
+  if (width) v.width = *width;
+  if (height) v.height = *height;
+  if (scaling) v.scaling = *scaling;
+  return v;
+}
+
+void validate(const RenderOptions& options) { validate(options.view(ViewOptions{})); }
 
 void check_render_path(const std::string& path) {
   const std::string ext = extension_of(path);
@@ -45,7 +55,8 @@ void check_render_path(const std::string& path) {
 
 void write_recording(const Recording& recording, const std::string& path, const RenderOptions& options) {
   check_render_path(path);
-  validate(options.view);
+  const ViewOptions view = options.view(recording.view);
+  validate(view);
   if (recording.frames.empty()) throw InputError(path + ": the recording holds no frame");
   const std::string ext = extension_of(path);
   if (ext == ".png") {
@@ -55,14 +66,14 @@ void write_recording(const Recording& recording, const std::string& path, const 
       throw InputError("--frame " + std::to_string(options.frame) + ": the episode has frames 0.." +
                        std::to_string(count - 1));
     Image image;
-    render_frame(recording.lanes, recording.frames[index], options.view, &image);
+    render_frame(*recording.road, recording.frames[index], view, &image);
     write_file_atomic(path, encode_png(image));
   } else if (ext == ".gif") {
-    write_file_atomic(path, gif_of(recording, options.view));
+    write_file_atomic(path, gif_of(recording, view));
   } else if (ext == ".mp4") {
-    write_mp4(recording, path, options.view);
+    write_mp4(recording, path, view);
   } else {
-    write_file_atomic(path, viewer_html(recording, options.view));
+    write_file_atomic(path, viewer_html(recording, view));
   }
 }
 

@@ -6,6 +6,7 @@
 // Files appear whole or not at all (temp file + rename).
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "render/frame.h"
@@ -14,13 +15,21 @@
 namespace sarad::render {
 
 struct RenderOptions {
-  ViewOptions view;
+  // The picture, each unset one the recording's env's own (Recording::view).
+  std::optional<int> width, height;  // [px]
+  std::optional<double> scaling;     // [px/m]
   int frame = -1;  // .png: the frame index; < 0 counts from the end (-1: the last)
+
+  // `base` with the options that are set.
+  ViewOptions view(const ViewOptions& base) const;
 };
 
 // Throws InputError naming the path when the extension is none of the above
 // (before any work is done).
 void check_render_path(const std::string& path);
+
+// Throws InputError naming the option when a set size or scaling is out of range.
+void validate(const RenderOptions& options);
 
 // Throws InputError naming the path or option on a bad extension, frame or view.
 void write_recording(const Recording& recording, const std::string& path, const RenderOptions& options);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <map>
+#include <set>
+#include <tuple>
 #include <nlohmann/json.hpp>
 
 #include "render/viewer_assets.h"
@@ -22,17 +24,32 @@ std::string css_colour(Colour c) {
 // Millimetres and milliradians are finer than any pixel.
 double rounded(double v, double unit) { return std::round(v / unit) * unit; }
 
+// Per frame its camera's origin [m] and the vehicles (x, y, heading, flags);
+// the road as the lane markings any frame shows, each once (x0, y0, x1, y1 [m]).
 json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
-  json frames = json::array();
+  json frames = json::array(), cameras = json::array(), markings = json::array();
+  std::set<std::tuple<sim::LaneId, int, int>> drawn;
+  std::vector<Marking> visible;
   for (const Frame& f : r.frames) {
     json row = json::array();
     for (const VehiclePose& v : f.vehicles) {
       row.push_back(rounded(v.x, 1e-3));
       row.push_back(rounded(v.y, 1e-3));
       row.push_back(rounded(v.heading, 1e-4));
-      row.push_back((v.ego ? 1 : 0) | (v.crashed ? 2 : 0));
+      row.push_back((v.ego ? 1 : 0) | (v.crashed ? 2 : 0) | (v.obstacle ? 4 : 0));
     }
     frames.push_back(std::move(row));
+    if (f.vehicles.empty()) {
+      cameras.push_back({0, 0});
+      continue;
+    }
+    const Camera camera = camera_for(*r.road, f.vehicles.front(), view);
+    cameras.push_back({rounded(camera.origin_x, 1e-3), rounded(camera.origin_y, 1e-3)});
+    visible_markings(*r.road, camera, view, &visible);
+    for (const Marking& m : visible) {
+      if (!drawn.insert({m.lane, m.side, m.piece}).second) continue;
+      for (double v : {m.from.x, m.from.y, m.to.x, m.to.y}) markings.push_back(rounded(v, 1e-3));
+    }
   }
   json steps = json::array();
   for (const StepNote& s : r.steps) {
@@ -47,18 +64,13 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
                      {"crashed", s.crashed}});
   }
   return {{"title", r.title},
-          {"lanes", r.lanes},
           {"sim_hz", r.simulation_frequency},
           {"frames_per_step", r.frames_per_step},
-          {"view", {{"width", view.width * zoom}, {"height", view.height * zoom}, {"scaling", view.scaling * zoom},
-                    {"centering", view.centering}}},
+          {"view", {{"width", view.width * zoom}, {"height", view.height * zoom}, {"scaling", view.scaling * zoom}}},
           {"look",
-           {{"lane_width", sim::Road::kLaneWidth},
-            {"length", sim::Road::kVehicleLength},
+           {{"length", sim::Road::kVehicleLength},
             {"width", sim::Road::kVehicleWidth},
-            {"road_length", sim::Road::kLength},
-            {"stripe_spacing", kStripeSpacing},
-            {"stripe_length", kStripeLength},
+            {"obstacle_size", kObstacleSize},
             {"stripe_width", kStripeWidth},
             {"headlight_length", kHeadlightLength},
             {"headlight_width", kHeadlightWidth}}},
@@ -71,7 +83,10 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
             {"other", css_colour(kOther)},
             {"other_light", css_colour(kOtherLight)},
             {"crashed", css_colour(kCrashed)},
-            {"crashed_light", css_colour(kCrashedLight)}}},
+            {"crashed_light", css_colour(kCrashedLight)},
+            {"obstacle", css_colour(kObstacle)}}},
+          {"markings", std::move(markings)},
+          {"cameras", std::move(cameras)},
           {"frames", std::move(frames)},
           {"steps", std::move(steps)}};
 }

@@ -51,7 +51,11 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
   json names = json::array();
   for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
   json deltas = json::array();
-  for (const sim::Vehicle& v : state.vehicles) deltas.push_back(v.is_ego ? json(nullptr) : json(v.delta));
+  int objects = 0;  // road objects: the last rows of every vehicle list
+  for (const sim::Vehicle& v : state.vehicles) {
+    deltas.push_back(v.is_ego ? json(nullptr) : json(v.delta));
+    objects += v.is_obstacle;
+  }
   json header = {{"kind", "header"},
                  {"env", options_.env_name},
                  {"seed", options_.seed ? json(*options_.seed) : json(nullptr)},
@@ -62,7 +66,8 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
                                  "crashed", "timer"}},
                  {"config", json::parse(sim::config_to_json(env.config()))},
                  {"simulator", "sarad"},
-                 {"delta", deltas}};
+                 {"delta", deltas},
+                 {"objects", objects}};
   if (options_.scene_text) header["scene_text_version"] = kSceneTextVersion;
   if (options_.frames) header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
   text_ = header.dump() + "\n";

@@ -142,6 +142,23 @@ def test_render_returns_an_rgb_frame_of_the_configured_size():
     assert len(colours) >= 4
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_every_road_renders_in_its_own_screen_size(env_id):
+    env = gymnasium.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    config, crashed = env.unwrapped.config, False
+    for _ in range(3):
+        frame = env.render()
+        assert frame.shape == (config["screen_height"], config["screen_width"], 3)
+        assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
+        ego = (255, 100, 100) if crashed else (50, 200, 0)
+        assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
+        _, _, terminated, truncated, info = env.step(1)
+        if terminated or truncated:
+            break
+        crashed = info["crashed"]
+
+
 def test_scene_text_is_the_versioned_text_of_the_llm_expert():
     env = sarad.make("sarad-v0")
     env.reset(seed=4)

@@ -94,7 +94,7 @@ TEST(Frame, MatchesTheStoredReferenceImage) {
   view.height = 80;
   view.scaling = 4;
   Image image;
-  render_frame(r.lanes, r.frames.back(), view, &image);
+  render_frame(*r.road, r.frames.back(), view, &image);
   const std::string reference = data_path("render/seed3-crash-240x80.png");
   if (std::getenv("SARAD_UPDATE_RENDER_REFERENCE")) write_file_atomic(reference, encode_png(image));
   const RgbImage expected = read_png(reference), actual = to_rgb(image);
@@ -118,7 +118,7 @@ TEST(Frame, DrawsTheLookAndFollowsTheEgo) {
   Image image;
   const auto& p = palette();
   for (size_t f : {size_t{0}, size_t{40}}) {  // before and during the run: the ego stays at 30 % of the width
-    render_frame(r.lanes, r.frames[f], view, &image);
+    render_frame(*r.road, r.frames[f], view, &image);
     const RgbImage rgb = to_rgb(image);
     const Blob ego = find_colour(rgb, p[kEgo], 0);
     EXPECT_GT(ego.count, 100) << "frame " << f;
@@ -127,7 +127,7 @@ TEST(Frame, DrawsTheLookAndFollowsTheEgo) {
     EXPECT_GT(find_colour(rgb, p[kOther], 0).count, 100);        // blue traffic
     EXPECT_GT(find_colour(rgb, p[kMarking], 0).count, 4 * 500);  // edge lines and dashes
   }
-  render_frame(r.lanes, r.frames.back(), view, &image);
+  render_frame(*r.road, r.frames.back(), view, &image);
   const RgbImage crashed = to_rgb(image);
   EXPECT_EQ(find_colour(crashed, p[kEgo], 0).count, 0) << "a crashed ego is red";
   EXPECT_GT(find_colour(crashed, p[kCrashed], 0).count, 200) << "the ego and the vehicle it hit";
@@ -147,7 +147,7 @@ TEST(Recording, HasAFrameForEverySimulationStep) {
 TEST(Png, RoundTripsAndRejectsCorruptFiles) {
   const Recording r = scripted(kCrashActions);
   Image image;
-  render_frame(r.lanes, r.frames[20], ViewOptions{}, &image);
+  render_frame(*r.road, r.frames[20], ViewOptions{}, &image);
   const std::string png = encode_png(image);
   const RgbImage decoded = decode_png(png, "frame.png");
   EXPECT_EQ(decoded.rgb, to_rgb(image).rgb);
@@ -169,8 +169,8 @@ TEST(Gif, FfmpegDecodesEveryFrameAsRendered) {
   TempDir dir;
   const Recording r = scripted(kCrashActions);
   RenderOptions options;
-  options.view.width = 300;
-  options.view.height = 90;
+  options.width = 300;
+  options.height = 90;
   const std::string path = dir.file("episode.gif");
   write_recording(r, path, options);
   const std::string raw = command_output("ffmpeg -v error -i " + shell_quote(path) +
@@ -180,7 +180,7 @@ TEST(Gif, FfmpegDecodesEveryFrameAsRendered) {
   ASSERT_EQ(raw.size() / frame_bytes, r.frames.size());
   Image image;
   for (size_t f = 0; f < r.frames.size(); f += 7) {
-    render_frame(r.lanes, r.frames[f], options.view, &image);
+    render_frame(*r.road, r.frames[f], options.view(r.view), &image);
     const std::vector<uint8_t> expected = to_rgb(image).rgb;
     ASSERT_EQ(0, std::memcmp(raw.data() + f * frame_bytes, expected.data(), frame_bytes)) << "frame " << f;
   }
@@ -255,7 +255,7 @@ TEST(Trajectory, HighwayEnvRecordingsRenderFromTheStateAlone) {
   EXPECT_EQ(crash.frames.size(), 1 + 18 * 15u);
   EXPECT_TRUE(crash.steps.back().crashed);
   Image image;
-  render_frame(crash.lanes, crash.frames.back(), ViewOptions{}, &image);
+  render_frame(*crash.road, crash.frames.back(), ViewOptions{}, &image);
   EXPECT_GT(find_colour(to_rgb(image), palette()[kCrashed], 0).count, 200);
   // Without frames: one frame per policy step, played at the policy frequency.
   const Recording coarse = read_trajectory(data_path("highway-env/ref1_highway-v0_seed0.jsonl"));

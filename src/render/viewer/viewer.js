@@ -9,32 +9,26 @@ const speedSelect = document.getElementById("speed"), timeline = document.getEle
 slider.max = ep.steps.length;
 let frame = 0, timer = null;
 
-function camera(ego) {
-  const w = view.width / view.scaling, h = view.height / view.scaling;
-  const top = -look.lane_width / 2, bottom = (ep.lanes - 0.5) * look.lane_width;
-  const oy = bottom - top <= h ? (top + bottom - h) / 2 : ego.y - h / 2;
-  return { ox: ego.x - view.centering * w, oy: oy, s: view.scaling };
-}
+// The camera of frame f (origin [m], computed by the renderer) at the page's scaling.
+function camera(f) { return { ox: ep.cameras[f][0], oy: ep.cameras[f][1], s: view.scaling }; }
 
 function drawRoad(cam) {
   ctx.fillStyle = col.road;
   ctx.fillRect(0, 0, view.width, view.height);
-  ctx.fillStyle = col.marking;
-  const x0 = cam.ox, x1 = cam.ox + view.width / cam.s;
-  const thick = Math.max(1, Math.floor(look.stripe_width * cam.s));
-  const mark = (y, a, b) => {
-    a = Math.max(a, 0); b = Math.min(b, look.road_length);
-    if (b > a) ctx.fillRect((a - cam.ox) * cam.s, (y - cam.oy) * cam.s - thick / 2, (b - a) * cam.s, thick);
-  };
-  for (let k = 0; k <= ep.lanes; k++) {
-    const y = (k - 0.5) * look.lane_width;
-    if (k === 0 || k === ep.lanes) { mark(y, x0, x1); continue; }
-    for (let s = Math.floor(x0 / look.stripe_spacing) * look.stripe_spacing; s < x1; s += look.stripe_spacing)
-      mark(y, s, s + look.stripe_length);
+  ctx.strokeStyle = col.marking;
+  ctx.lineWidth = Math.max(1, Math.floor(look.stripe_width * cam.s));
+  ctx.lineCap = "butt";
+  ctx.beginPath();
+  const m = ep.markings;
+  for (let i = 0; i < m.length; i += 4) {
+    ctx.moveTo((m[i] - cam.ox) * cam.s, (m[i + 1] - cam.oy) * cam.s);
+    ctx.lineTo((m[i + 2] - cam.ox) * cam.s, (m[i + 3] - cam.oy) * cam.s);
   }
+  ctx.stroke();
 }
 
 function drawVehicle(cam, v) {
+  if (v.obstacle) return drawObstacle(cam, v);
   const body = v.crashed ? col.crashed : v.ego ? col.ego : col.other;
   const light = v.crashed ? col.crashed_light : v.ego ? col.ego_light : col.other_light;
   const hl = look.length / 2, hw = look.width / 2, px = 1 / cam.s;
@@ -51,10 +45,22 @@ function drawVehicle(cam, v) {
   ctx.restore();
 }
 
+function drawObstacle(cam, v) {
+  const h = look.obstacle_size / 2, px = 1 / cam.s;
+  ctx.save();
+  ctx.translate((v.x - cam.ox) * cam.s, (v.y - cam.oy) * cam.s);
+  ctx.rotate(v.heading);
+  ctx.scale(cam.s, cam.s);
+  ctx.fillStyle = col.outline; ctx.fillRect(-h, -h, 2 * h, 2 * h);
+  ctx.fillStyle = v.crashed ? col.crashed : col.obstacle; ctx.fillRect(-h + px, -h + px, 2 * h - 2 * px, 2 * h - 2 * px);
+  ctx.restore();
+}
+
 function vehicles(f) {
   const row = ep.frames[f], out = [];
   for (let i = 0; i < row.length; i += 4)
-    out.push({ x: row[i], y: row[i + 1], heading: row[i + 2], ego: (row[i + 3] & 1) !== 0, crashed: (row[i + 3] & 2) !== 0 });
+    out.push({ x: row[i], y: row[i + 1], heading: row[i + 2], ego: (row[i + 3] & 1) !== 0, crashed: (row[i + 3] & 2) !== 0,
+               obstacle: (row[i + 3] & 4) !== 0 });
   return out;
 }
 
@@ -83,7 +89,7 @@ function fmt(v, d) { return v === null || v === undefined ? "\u2014" : v.toFixed
 function show(id, text) { document.getElementById(id).textContent = text; }
 
 function draw() {
-  const vs = vehicles(frame), cam = camera(vs[0]);
+  const vs = vehicles(frame), cam = camera(frame);
   drawRoad(cam);
   for (let i = vs.length - 1; i >= 0; i--) drawVehicle(cam, vs[i]);
   slider.value = Math.floor(frame / fps);
