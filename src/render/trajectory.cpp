@@ -6,6 +6,7 @@
 #include "base/error.h"
 #include "base/files.h"
 #include "sim/highway_env.h"
+#include "sim/scenario.h"
 
 namespace sarad::render {
 
@@ -81,7 +82,7 @@ Recording read_trajectory(const std::string& path) {
       const std::string kind = j.at("kind").get<std::string>();
       if (kind == "header") {
         const sim::EnvConfig config = config_of(j, where);
-        r.road = sim::HighwayEnv(config).state().road;
+        r.road = sim::make_scenario_rules(config)->road();
         r.view = view_of(config);
         const int simulation = config.simulation_frequency, policy = config.policy_frequency;
         veh = columns_of(j.at("veh_fields"), where);

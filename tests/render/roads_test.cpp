@@ -15,7 +15,7 @@
 #include "render/render.h"
 #include "render/trajectory.h"
 #include "sim/highway_env.h"
-#include "sim/roundabout.h"
+#include "sim/scenario.h"
 #include "test_util.h"
 
 namespace sarad::render {
@@ -81,8 +81,10 @@ TEST(Roads, EveryPresetDrawsItsRoadAtEveryStepInItsOwnView) {
 // line of the ring is where sim::Lane::position puts the lane's side, and a
 // striped side has road between its dashes.
 TEST(Roads, CircularLaneMarkingsFollowTheLaneGeometry) {
-  const sim::RoadNetwork road = sim::roundabout_road();
-  const ViewOptions view = view_of(sim::make_preset("roundabout-v0"));
+  const sim::EnvConfig config = sim::make_preset("roundabout-v0");
+  const std::shared_ptr<const sim::RoadNetwork> network = sim::make_scenario_rules(config)->road();
+  const sim::RoadNetwork& road = *network;
+  const ViewOptions view = view_of(config);
   Frame frame;
   frame.vehicles.push_back({0, 0, 0, true, false, false});
   Image image;
