@@ -1,5 +1,6 @@
 // Rendering a 40 s episode at 15 Hz (601 frames, highway-env's 600 x 150
-// view) to GIF, and its parts: one frame, the GIF encoding of one frame.
+// view) to GIF, and its parts: one frame, the GIF encoding of one frame; one
+// frame of roundabout-v0 (600 x 600, circular and sine lanes).
 // Target: the whole episode to a GIF file in under 2 s.
 #include <benchmark/benchmark.h>
 
@@ -54,6 +55,27 @@ void BM_RenderFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMicrosecond);
+
+void BM_RenderRoundaboutFrame(benchmark::State& state) {
+  static const render::Recording r = [] {
+    sim::HighwayEnv env(sim::make_preset("roundabout-v0"));
+    env.reset(1);
+    render::EpisodeRecorder recorder(&env, "bench");
+    for (int step = 0; step < 6; ++step) {
+      env.step(sim::kIdle);
+      recorder.end_step(render::StepNote{});
+    }
+    return recorder.recording();
+  }();
+  render::Image image;
+  size_t f = 0;
+  for (auto _ : state) {
+    render::render_frame(*r.road, r.frames[f], r.view, &image);
+    benchmark::DoNotOptimize(image.pixels.data());
+    f = (f + 1) % r.frames.size();
+  }
+}
+BENCHMARK(BM_RenderRoundaboutFrame)->Unit(benchmark::kMicrosecond);
 
 void BM_GifEncodeFrame(benchmark::State& state) {
   const render::Recording& r = episode();

@@ -126,9 +126,20 @@ void draw_line(Point a, Point b, int thickness, Image* image) {
   const int major_size = x_major ? image->width : image->height, minor_size = x_major ? image->height : image->width;
   const int first = std::max(0, static_cast<int>(std::lround(std::min(a.x, b.x))));
   const int last = std::min(major_size, static_cast<int>(std::lround(std::max(a.x, b.x))));
+  const auto first_across = [thickness](double centre) {
+    return static_cast<int>(std::floor(centre - thickness / 2.0 + 0.5));
+  };
+  if (across == 0 && x_major) {  // a horizontal line (the common case): one run per row
+    const int row_first = first_across(a.y);
+    for (int row = std::max(0, row_first); row < std::min(minor_size, row_first + thickness) && first < last; ++row) {
+      uint8_t* line = image->pixels.data() + static_cast<size_t>(row) * image->width;
+      std::fill(line + first, line + last, kMarking);
+    }
+    return;
+  }
+  const double slope = across / along;
   for (int major = first; major < last; ++major) {
-    const double minor_centre = a.y + (major + 0.5 - a.x) * across / along;
-    const int minor_first = static_cast<int>(std::floor(minor_centre - thickness / 2.0 + 0.5));
+    const int minor_first = first_across(a.y + (major + 0.5 - a.x) * slope);
     for (int minor = std::max(0, minor_first); minor < std::min(minor_size, minor_first + thickness); ++minor) {
       const int x = x_major ? major : minor, y = x_major ? minor : major;
       image->pixels[static_cast<size_t>(y) * image->width + x] = kMarking;
