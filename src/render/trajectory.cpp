@@ -56,7 +56,12 @@ void add_objects(const json& rows, const Columns& c, const std::string& where, F
 
 // The env of a header: its preset with the recorded config.
 sim::EnvConfig config_of(const json& header, const std::string& where) {
-  sim::EnvConfig config = sim::make_preset(header.at("env").get<std::string>());
+  sim::EnvConfig config;
+  try {
+    config = sim::make_preset(header.at("env").get<std::string>());
+  } catch (const InputError& e) {
+    throw InputError(where + ": " + e.what());
+  }
   sim::apply_config_json(&config, header.at("config").dump(), where + ": config");
   sim::validate(config);
   return config;

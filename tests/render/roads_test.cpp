@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.h"
 #include "base/files.h"
 #include "render/frame.h"
 #include "render/png.h"
@@ -181,6 +182,16 @@ TEST(Roads, RecordedEpisodesRebuildTheirRoad) {
   EXPECT_EQ(roundabout.view.height, 600);
   render_frame(*roundabout.road, roundabout.frames.back(), roundabout.view, &image);
   EXPECT_GT(count_colour(image, kMarking), 500);
+  // A road sarad does not have yet is named with the file.
+  TempDir scratch;
+  const std::string unknown = scratch.file("unknown.jsonl");
+  write_file_atomic(unknown, R"({"kind": "header", "env": "racetrack-v9", "config": {}, "veh_fields": []})" "\n");
+  try {
+    read_trajectory(unknown);
+    ADD_FAILURE() << "an unknown env was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown.jsonl:1: unknown env preset 'racetrack-v9'"), std::string::npos) << e.what();
+  }
   // sarad's own: the obstacle is the last vehicle row, named by the header's "objects".
   TempDir dir;
   const std::string path = dir.file("merge.jsonl");
