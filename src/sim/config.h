@@ -84,6 +84,9 @@ struct EnvConfig {
   // roundabout: the exit (0 exr, 1 sxr, 2 nxr) of the vehicle coming round
   // the ring; drawn when empty
   std::optional<int> incoming_vehicle_destination;
+  // Road.neighbour_vehicles also searches the next and previous connected
+  // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
+  bool neighbour_vehicles_connected_lanes = false;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

@@ -1,4 +1,5 @@
-// two-way-v0, u-turn-v0 and roundabout-v0 against highway-env 1.12.1's own recordings
+// two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
+// connected-lane neighbour search) against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md), replayed from the seed bit for bit.
 #include <gtest/gtest.h>
@@ -52,7 +53,8 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
 
 INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                          ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl",
-                                           "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl"));
+                                           "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl",
+                                           "scn_u-turn-v1_seed0.jsonl", "scn_roundabout-v1_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
