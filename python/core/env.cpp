@@ -86,6 +86,7 @@ py::tuple Env::step(int64_t action) {
   info["crashed"] = r->crashed;
   info["action"] = r->action;
   info["rewards"] = rewards_dict(env_->reward_term_names(), r->rewards);
+  if (r->is_success) info["is_success"] = *r->is_success;
   return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
 }
 

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers ten Gymnasium ids::
+Importing the package registers twelve Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -9,7 +9,8 @@ Importing the package registers ten Gymnasium ids::
     sarad/two-way-v0        highway-env's two-way-v0 (overtaking against oncoming traffic)
     sarad/u-turn-v0         highway-env's u-turn-v0 (a U-turn past slow vehicles)
     sarad/roundabout-v0     highway-env's roundabout-v0 (a two-lane roundabout with four entries)
-    sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1
+    sarad/exit-v0           highway-env's exit-v0 (a highway with an exit lane and ramp)
+    sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1
                             their -v0 with the connected-lane neighbour search
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
@@ -28,7 +29,7 @@ from typing import Any
 
 import gymnasium
 
-from sarad.env import (HighwayEnv, HighwayFastEnv, MergeEnv, MergeV1Env, RoundaboutEnv, RoundaboutV1Env, SaradEnv,
+from sarad.env import (ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, MergeEnv, MergeV1Env, RoundaboutEnv, RoundaboutV1Env, SaradEnv,
                        TwoWayEnv, UTurnEnv, UTurnV1Env)
 
 __version__ = "0.1.0"
@@ -45,6 +46,8 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/merge-v1": MergeV1Env,
     "sarad/u-turn-v1": UTurnV1Env,
     "sarad/roundabout-v1": RoundaboutV1Env,
+    "sarad/exit-v0": ExitEnv,
+    "sarad/exit-v1": ExitV1Env,
 }
 
 
@@ -78,6 +81,6 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeV1Env", "RoundaboutEnv", "RoundaboutV1Env", "SaradEnv",
+    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeV1Env", "RoundaboutEnv", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

@@ -244,3 +244,29 @@ class RoundaboutV1Env(RoundaboutEnv):
     connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "roundabout-v1"
+
+
+class ExitEnv(HighwayEnv):
+    """highway-env's ``exit-v0``: a six-lane highway whose middle segment gains a seventh lane with an
+    exit ramp, on the same engine.
+
+    The observation is highway-env's ExitObservation: Kinematics of 15 vehicles x [presence, x, y,
+    vx, vy, cos_h, sin_h], unclipped, the ego's x its position along the exit lane. The actions
+    target 18, 24 and 30 m/s. The config keys are ExitEnv's (``lanes_count``, ``vehicles_count``,
+    ``vehicles_density``, ``ego_spacing``, ``duration``, ``collision_reward``,
+    ``high_speed_reward``, ``right_lane_reward``, ``goal_reward``, ``reward_speed_range``,
+    ``normalize_reward``; ``initial_lane_id``, ``lane_change_reward`` and ``offroad_terminal``,
+    which ExitEnv never reads, and AbstractEnv's). ``info`` adds ``is_success`` after a step
+    (the ego targets the exit lane or the ramp). An episode ends by a crash or after
+    ``duration`` seconds. Not yet: rendering and ``scene_text()``.
+    """
+
+    metadata = {"render_modes": [], "render_fps": 5}
+    PRESET = "exit-v0"
+
+
+class ExitV1Env(ExitEnv):
+    """highway-env's ``exit-v1`` (ConnectedLaneExitEnv): exit-v0 with the connected-lane neighbour
+    search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "exit-v1"

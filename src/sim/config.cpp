@@ -91,7 +91,8 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     const std::string type = r.string("type", object["type"]);
     if (type == "Kinematics") obs->type = ObservationType::kKinematics;
     else if (type == "TimeToCollision") obs->type = ObservationType::kTimeToCollision;
-    else r.fail("type", "only \"Kinematics\" and \"TimeToCollision\" are supported, got \"" + type + "\"");
+    else if (type == "ExitObservation") obs->type = ObservationType::kExit;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -172,23 +173,28 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
 
 // Whether the env class of `scenario` reads the top-level `key`: the keys
 // below only some do, every other key all (docs/spec/merge.md s.1,
-// docs/spec/two-way.md s.1, docs/spec/roundabout.md s.1).
+// docs/spec/two-way.md s.1, docs/spec/roundabout.md s.1, docs/spec/exit.md s.1).
 bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
   static const std::map<std::string, std::vector<Scenario>> readers = {
-      {"lanes_count", {S::kHighway}},          {"vehicles_count", {S::kHighway}},
-      {"controlled_vehicles", {S::kHighway}},  {"duration", {S::kHighway, S::kUTurn, S::kRoundabout}},
-      {"ego_spacing", {S::kHighway}},          {"vehicles_density", {S::kHighway}},
-      {"initial_lane_id", {S::kHighway}},      {"npc_collisions", {S::kHighway}},
-      {"normalize_reward", {S::kHighway, S::kUTurn, S::kRoundabout}},
-      {"offroad_terminal", {S::kHighway, S::kUTurn}},
-      {"right_lane_reward", {S::kHighway, S::kMerge, S::kRoundabout}},
-      {"lane_change_reward", {S::kHighway, S::kMerge, S::kRoundabout}},
-      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn}},
+      {"lanes_count", {S::kHighway, S::kExit}},
+      {"vehicles_count", {S::kHighway, S::kExit}},
+      {"controlled_vehicles", {S::kHighway, S::kExit}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit}},
+      {"ego_spacing", {S::kHighway, S::kExit}},
+      {"vehicles_density", {S::kHighway, S::kExit}},
+      {"initial_lane_id", {S::kHighway, S::kExit}},  // exit: accepted, never read
+      {"npc_collisions", {S::kHighway}},
+      {"normalize_reward", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit}},
+      {"offroad_terminal", {S::kHighway, S::kUTurn, S::kExit}},  // u-turn, exit: accepted, never read
+      {"right_lane_reward", {S::kHighway, S::kMerge, S::kRoundabout, S::kExit}},
+      {"lane_change_reward", {S::kHighway, S::kMerge, S::kRoundabout, S::kExit}},  // exit: accepted, never read
+      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn, S::kExit}},
       {"merging_speed_reward", {S::kMerge}},
       {"left_lane_reward", {S::kTwoWay, S::kUTurn}},
       {"left_lane_constraint", {S::kTwoWay}},
       {"incoming_vehicle_destination", {S::kRoundabout}},
+      {"goal_reward", {S::kExit}},
   };
   const auto it = readers.find(key);
   return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
@@ -205,13 +211,13 @@ const char* feature_name(Feature f) {
 
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
-                                                 "merge-v1",   "u-turn-v1",  "roundabout-v1"};
+                                                 "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1"};
   return names;
 }
 
 EnvConfig make_preset(std::string_view name) {
   // an id -v1 of these: the -v0 env class with ConnectedLaneNeighboursMixin
-  for (const std::string_view base : {"merge", "u-turn", "roundabout"}) {
+  for (const std::string_view base : {"merge", "u-turn", "roundabout", "exit"}) {
     if (name.size() == base.size() + 3 && name.substr(0, base.size()) == base && name.substr(base.size()) == "-v1") {
       EnvConfig c = make_preset(std::string(base) + "-v0");
       c.preset = std::string(name);
@@ -285,6 +291,27 @@ EnvConfig make_preset(std::string_view name) {
     c.centering_position[1] = 0.6;
     return c;
   }
+  if (name == "exit-v0") {  // ExitEnv.default_config (docs/spec/exit.md s.1)
+    c.scenario = Scenario::kExit;
+    c.observation.type = ObservationType::kExit;
+    c.observation.vehicles_count = 15;
+    c.observation.features = {Feature::kPresence, Feature::kX,    Feature::kY,   Feature::kVx,
+                              Feature::kVy,       Feature::kCosH, Feature::kSinH};
+    c.observation.clip = false;
+    c.target_speeds = {18, 24, 30};
+    c.lanes_count = 6;
+    c.collision_reward = 0;
+    c.high_speed_reward = 0.1;
+    c.right_lane_reward = 0;
+    c.normalize_reward = true;
+    c.goal_reward = 1;
+    c.vehicles_count = 20;
+    c.vehicles_density = 1.5;
+    c.duration = 18;
+    c.simulation_frequency = 5;
+    c.scaling = 5;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -332,6 +359,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"merging_speed_reward", [&](const json& v) { c.merging_speed_reward = r.number("merging_speed_reward", v); }},
       {"left_lane_reward", [&](const json& v) { c.left_lane_reward = r.number("left_lane_reward", v); }},
       {"left_lane_constraint", [&](const json& v) { c.left_lane_constraint = r.number("left_lane_constraint", v); }},
+      {"goal_reward", [&](const json& v) { c.goal_reward = r.number("goal_reward", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -395,6 +423,11 @@ void validate(const EnvConfig& c) {
     throw InputError("observation.horizon (" + std::to_string(c.observation.horizon) +
                      " s) holds no time bin of 1/policy_frequency (" + std::to_string(c.policy_frequency) + " Hz)");
   }
+  if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
+    throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.scenario == Scenario::kExit && c.lanes_count < 2)
+    throw InputError("lanes_count " + std::to_string(c.lanes_count) +
+                     ": exit draws the other vehicles' lanes with p(i) = i / sum(lanes), which needs 2 or more");
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
                      std::to_string(c.lanes_count) + "-lane road");
@@ -407,7 +440,7 @@ std::string config_to_json(const EnvConfig& c) {
   const json observation =
       c.observation.type == ObservationType::kTimeToCollision
           ? json{{"type", "TimeToCollision"}, {"horizon", c.observation.horizon}}
-          : json{{"type", "Kinematics"},
+          : json{{"type", c.observation.type == ObservationType::kExit ? "ExitObservation" : "Kinematics"},
                  {"vehicles_count", c.observation.vehicles_count},
                  {"features", features},
                  {"absolute", c.observation.absolute},
@@ -463,6 +496,22 @@ std::string config_to_json(const EnvConfig& c) {
         {"normalize_reward", c.normalize_reward},
     });
     out.erase("reward_speed_range");
+    return out.dump();
+  }
+  if (c.scenario == Scenario::kExit) {
+    out.update({
+        {"lanes_count", c.lanes_count},
+        {"vehicles_count", c.vehicles_count},
+        {"controlled_vehicles", 1},
+        {"initial_lane_id", c.initial_lane_id ? json(*c.initial_lane_id) : json(nullptr)},
+        {"offroad_terminal", c.offroad_terminal},
+        {"duration", c.duration},
+        {"ego_spacing", c.ego_spacing},
+        {"vehicles_density", c.vehicles_density},
+        {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+        {"normalize_reward", c.normalize_reward},
+        {"goal_reward", c.goal_reward},
+    });
     return out.dump();
   }
   if (c.scenario == Scenario::kMerge) {

@@ -15,8 +15,9 @@
 namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
-// (spec s.9) or TimeToCollision (docs/spec/road-network.md s.12).
-enum class ObservationType { kKinematics, kTimeToCollision };
+// (spec s.9), TimeToCollision (docs/spec/road-network.md s.12) or exit's
+// ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit };
 
 // Kinematics observation features (spec s.9).
 enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
@@ -51,8 +52,8 @@ struct ObservationConfig {
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
-// and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv).
-enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn, kRoundabout };
+// and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv).
+enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit };
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -65,7 +66,7 @@ struct EnvConfig {
   double duration = 40;     // [s] truncation time (highway, u-turn)
   double ego_spacing = 2;
   double vehicles_density = 1;
-  std::optional<int> initial_lane_id;  // random lane when empty
+  std::optional<int> initial_lane_id;  // random lane when empty (highway; exit: accepted, never read)
   // Collision checks between two non-ego vehicles. False in highway-fast-v0.
   // (A sarad key; highway-env sets it per env class.)
   bool npc_collisions = true;
@@ -73,14 +74,15 @@ struct EnvConfig {
   double collision_reward = -1;
   double right_lane_reward = 0.1;
   double high_speed_reward = 0.4;
-  double lane_change_reward = 0;  // highway: accepted for compatibility, never used; merge: a term
+  double lane_change_reward = 0;  // highway, exit: accepted for compatibility, never used; merge: a term
   double merging_speed_reward = -0.5;  // merge only
   double left_lane_reward = 0.2;       // two-way and u-turn only
   double left_lane_constraint = 1;     // two-way: accepted for compatibility, never used
+  double goal_reward = 1;              // exit only
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
   bool normalize_reward = true;   // highway, u-turn, roundabout (merge always normalises)
-  bool offroad_terminal = false;  // highway (u-turn: accepted, never read)
+  bool offroad_terminal = false;  // highway (u-turn, exit: accepted, never read)
   // roundabout: the exit (0 exr, 1 sxr, 2 nxr) of the vehicle coming round
   // the ring; drawn when empty
   std::optional<int> incoming_vehicle_destination;

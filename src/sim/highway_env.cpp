@@ -42,6 +42,10 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_columns_ = static_cast<int>(config_.observation.features.size());
     observation_shape_ = {observation_rows_, observation_columns_};
   }
+  if (config_.observation.type == ObservationType::kExit) {  // lane ("1", "2", -1)
+    const LaneId first = road_->lane_id("1", "2", 0);
+    ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
+  }
   observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
@@ -164,6 +168,7 @@ void HighwayEnv::evaluate_step_outcome() {
   result_.reward = outcome.reward;
   result_.terminated = outcome.terminated;
   result_.truncated = outcome.truncated;
+  result_.is_success = outcome.is_success;
   result_.speed = ego.speed;
   result_.crashed = ego.crashed;
 }
@@ -239,7 +244,8 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
   return {-kInf, kInf};
 }
 
-// KinematicObservation.observe (spec s.9), or the configured other type.
+// KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
+// only, the ego row's x its s on ego_x_lane_), or TimeToCollision.
 void HighwayEnv::observe() {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
@@ -249,7 +255,8 @@ void HighwayEnv::observe() {
   const std::vector<Vehicle>& vehicles = state_.vehicles;
   const Vehicle& ego = vehicles.front();
   const int columns = observation_columns();
-  close_vehicles(state_, oc.see_behind, oc.include_obstacles, &scratch_);
+  const bool exit = oc.type == ObservationType::kExit;
+  close_vehicles(state_, oc.see_behind, oc.include_obstacles && !exit, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
 
   std::fill(observation_.begin(), observation_.end(), 0.0f);
@@ -260,7 +267,10 @@ void HighwayEnv::observe() {
       double value = 0;
       switch (oc.features[col]) {
         case Feature::kPresence: value = 1; break;
-        case Feature::kX: value = relative ? v.x - ego.x : v.x; break;
+        case Feature::kX:
+          value = relative ? v.x - ego.x : v.x;
+          if (exit && row == 0) value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
+          break;
         case Feature::kY: value = relative ? v.y - ego.y : v.y; break;
         case Feature::kVx: value = relative ? v.vx() - ego.vx() : v.vx(); break;
         case Feature::kVy: value = relative ? v.vy() - ego.vy() : v.vy(); break;

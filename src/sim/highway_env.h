@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -53,6 +54,7 @@ struct StepResult {
   bool crashed = false;
   int action = kIdle;
   RewardTerms rewards;
+  std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
 };
 
 // Road.close_objects_to as the observation uses it: the other vehicles
@@ -133,6 +135,7 @@ class HighwayEnv {
   StepResult result_;
   FrameObserver frame_observer_;
   std::vector<int> scratch_;  // observation candidate indices
+  LaneId ego_x_lane_ = -1;    // ExitObservation: the lane the ego row's x is measured along
   // scratch of the traffic step, no state: vehicles by x, collision candidates
   RoadOrder road_order_;
   std::vector<std::pair<int, int>> collision_pairs_;

@@ -41,6 +41,10 @@ class RoadNetwork {
   // striped between lanes. Nodes "0" -> "1" unless named.
   static RoadNetwork straight_road(int lanes, double start = 0, double length = 10000, double speed_limit = 30,
                                    std::string_view from = "0", std::string_view to = "1");
+  // The same road appended to this network (straight_road_network's net=),
+  // lane i with speed limit speed_limit - speed_limit_drop i [m/s].
+  void add_straight_road(int lanes, double start, double length, double speed_limit, double speed_limit_drop,
+                         std::string_view from, std::string_view to);
 
   // Appends a lane to the road from -> to (RoadNetwork.add_lane).
   LaneId add_lane(std::string_view from, std::string_view to, const Lane& lane);

@@ -1,5 +1,6 @@
 #include "sim/scenario.h"
 
+#include "sim/exit.h"
 #include "sim/highway.h"
 #include "sim/merge.h"
 #include "sim/roundabout.h"
@@ -14,6 +15,7 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kTwoWay: return make_two_way_rules(config);
     case Scenario::kUTurn: return make_u_turn_rules(config);
     case Scenario::kRoundabout: return make_roundabout_rules(config);
+    case Scenario::kExit: return make_exit_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "sim/config.h"
@@ -36,6 +37,8 @@ struct RewardTerms {
   // road (NaN or infinite on a one-lane road, where highway-env divides by zero);
   // u-turn: the current lane's id / max(lanes - 1, 1)
   double left_lane = 0;
+  // exit: 1 if the ego's target lane is (1, 2, lanes_count) or the ramp (2, exit, 0)
+  double goal = 0;
 };
 
 // One key of info["rewards"] and its term.
@@ -49,6 +52,8 @@ struct StepOutcome {
   double reward = 0;
   bool terminated = false;
   bool truncated = false;
+  // info["is_success"] of the envs whose step() adds it (exit); empty: no such key
+  std::optional<bool> is_success;
 };
 
 // utils.lmap: v mapped linearly from [x0, x1] onto [y0, y1], unclipped.

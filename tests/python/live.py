@@ -31,7 +31,8 @@ def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str
                    compare_action: bool = True) -> bool:
     """Steps both (just reset) envs with the same actions, IDLE 40 % of the time, else uniform, until
     the episode ends or `steps` steps pass. Every step's observation (shape, dtype, values), reward,
-    flags, info (speed, crashed, the action when `compare_action`, the reward `terms` in order) and
+    flags, info (speed, crashed, is_success where highway-env has it, the action when `compare_action`,
+    the reward `terms` in order) and
     available actions agree within 1e-6. Returns whether the episode ended."""
     for step in range(steps):
         action = 1 if rng.random() < 0.4 else rng.randrange(5)
@@ -44,6 +45,9 @@ def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str
         info, expected = got[4], want[4]
         assert info["speed"] == pytest.approx(expected["speed"], abs=1e-6), at
         assert info["crashed"] == expected["crashed"], at
+        assert ("is_success" in info) == ("is_success" in expected), at
+        if "is_success" in expected:
+            assert info["is_success"] == expected["is_success"], at
         if compare_action:
             assert info["action"] == expected["action"], at
         assert list(info["rewards"]) == list(expected["rewards"]) == terms, at

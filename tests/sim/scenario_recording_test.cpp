@@ -1,5 +1,5 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
-// connected-lane neighbour search) against highway-env 1.12.1's own recordings
+// connected-lane neighbour search), exit-v0 and exit-v1 against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md), replayed from the seed bit for bit.
 #include <gtest/gtest.h>
@@ -44,6 +44,12 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
     EXPECT_EQ(r.truncated, line["truncated"].get<bool>()) << where;
     EXPECT_EQ(r.speed, line["info"]["speed"].get<double>()) << where;
     EXPECT_EQ(r.crashed, line["info"]["crashed"].get<bool>()) << where;
+    if (line["info"].contains("is_success")) {
+      ASSERT_TRUE(r.is_success) << where;
+      EXPECT_EQ(*r.is_success, line["info"]["is_success"].get<bool>()) << where;
+    } else {
+      EXPECT_FALSE(r.is_success) << where;
+    }
     const AvailableActions actions = env.available_actions();
     const std::vector<int> available(actions.begin(), actions.end());
     EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
@@ -54,7 +60,8 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
 INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                          ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl",
                                            "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl",
-                                           "scn_u-turn-v1_seed0.jsonl", "scn_roundabout-v1_seed0.jsonl"));
+                                           "scn_u-turn-v1_seed0.jsonl", "scn_roundabout-v1_seed0.jsonl",
+                                           "scn_exit-v0_seed0.jsonl", "scn_exit-v1_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
