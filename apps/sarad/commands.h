@@ -29,6 +29,9 @@ void register_llm_command(CLI::App& app);
 // --width, --height, --scaling and --frame of the commands that render.
 void add_render_options(CLI::App* cmd, render::RenderOptions* options);
 
+// --env's help: "Preset: " and every sim::preset_names() entry.
+std::string preset_help();
+
 // The preset overridden by `config_arg`: highway-env JSON text (starting
 // with '{') or the path of a JSON file holding it; "" leaves the preset.
 sim::EnvConfig make_env_config(const std::string& preset, const std::string& config_arg);

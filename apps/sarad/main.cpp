@@ -14,6 +14,16 @@
 
 namespace sarad::cli {
 
+std::string preset_help() {
+  std::string help = "Preset:";
+  const char* separator = " ";
+  for (const std::string& name : sim::preset_names()) {
+    help += separator + name;
+    separator = ", ";
+  }
+  return help;
+}
+
 sim::EnvConfig make_env_config(const std::string& preset, const std::string& config_arg) {
   sim::EnvConfig config = sim::make_preset(preset);
   if (config_arg.empty()) return config;

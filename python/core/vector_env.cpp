@@ -1,5 +1,7 @@
 #include <pybind11/stl.h>
 
+#include <algorithm>
+
 #include "base/error.h"
 #include "python/core/bindings.h"
 #include "sim/config.h"
@@ -46,6 +48,8 @@ class VectorEnv {
       r = &vec_.step(actions_);
     }
     py::dict info = infos();
+    // is_success where the info is a step's (not where same-step autoreset began a new episode)
+    add_is_success(*r, [&](int i) { return !(same_step_ && r->done(i)); }, &info);
     if (same_step_) add_final(*r, &info);
     return py::make_tuple(batch(r->observation), py::array_t<double>(r->reward.size(), r->reward.data()),
                           flags(r->terminated), flags(r->truncated), info);
@@ -120,6 +124,16 @@ class VectorEnv {
     return rewards;
   }
 
+  // info["is_success"] and its mask where the step has one and `wanted`; no key when none has
+  template <typename Wanted>
+  void add_is_success(const sim::VecStep& r, Wanted wanted, py::dict* info) const {
+    py::array_t<bool> mask = column<bool>([&](int i) { return wanted(i) && r.is_success[i] >= 0; });
+    const bool* m = mask.data();
+    if (std::none_of(m, m + num_envs(), [](bool b) { return b; })) return;
+    (*info)["is_success"] = column<bool>([&](int i) { return m[i] && r.is_success[i] == 1; });
+    (*info)["_is_success"] = mask;
+  }
+
   // Gymnasium 1.1's same-step autoreset: the ended episodes' last
   // observations and infos under "final_obs" / "final_info".
   void add_final(const sim::VecStep& r, py::dict* info) const {
@@ -144,6 +158,7 @@ class VectorEnv {
     final_info["_crashed"] = mask;
     final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
     final_info["_rewards"] = mask;
+    add_is_success(r, [&](int i) { return m[i]; }, &final_info);
     (*info)["final_obs"] = final_obs;
     (*info)["_final_obs"] = mask;
     (*info)["final_info"] = final_info;

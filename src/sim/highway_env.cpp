@@ -68,6 +68,7 @@ void HighwayEnv::start_episode() {
   state_.time = 0;
   state_.steps = 0;
   result_.action = kIdle;
+  result_.is_success.reset();
   set_column_scales();
   observe();
 }

@@ -25,18 +25,20 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   result_.forward_speed.assign(n, 0.0);
   result_.lane.assign(n, 0);
   result_.rewards.assign(n, RewardTerms{});
+  result_.is_success.assign(n, -1);
   needs_reset_.assign(n, 0);
 }
 
 VecEnv::~VecEnv() = default;
 
-void VecEnv::record_info(int i, const RewardTerms& rewards) {
+void VecEnv::record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success) {
   const Vehicle& ego = envs_[i]->state().vehicles.front();
   result_.crashed[i] = ego.crashed;
   result_.speed[i] = ego.speed;
   result_.forward_speed[i] = ego.speed * std::cos(ego.heading);
   result_.lane[i] = ego.lane;
   result_.rewards[i] = rewards;
+  result_.is_success[i] = is_success ? static_cast<int8_t>(*is_success) : int8_t{-1};
 }
 
 void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) {
@@ -46,7 +48,7 @@ void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) 
     result_.reward[i] = 0;
     result_.terminated[i] = result_.truncated[i] = 0;
     needs_reset_[i] = 0;
-    record_info(i, envs_[i]->reward_terms());
+    record_info(i, envs_[i]->reward_terms(), std::nullopt);
   });
 }
 
@@ -77,13 +79,13 @@ const VecStep& VecEnv::step(const std::vector<int>& actions) {
       obs = &env.reset();
       result_.reward[i] = 0;
       result_.terminated[i] = result_.truncated[i] = 0;
-      record_info(i, env.reward_terms());
+      record_info(i, env.reward_terms(), std::nullopt);
     } else {
       const StepResult& r = env.step(actions[i]);
       result_.reward[i] = r.reward;
       result_.terminated[i] = r.terminated;
       result_.truncated[i] = r.truncated;
-      record_info(i, r.rewards);
+      record_info(i, r.rewards, r.is_success);
       obs = r.observation;
       if (r.terminated || r.truncated) {
         if (autoreset_ == Autoreset::kSameStep) {

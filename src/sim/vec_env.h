@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "sim/highway_env.h"
@@ -41,6 +42,8 @@ struct VecStep {
   std::vector<double> forward_speed;  // [m/s] the ego's v cos(heading)
   std::vector<int> lane;              // the ego's lane index
   std::vector<RewardTerms> rewards;   // info["rewards"]
+  // info["is_success"] (exit): 1 or 0; -1 where the info has none (a reset, another scenario)
+  std::vector<int8_t> is_success;
   bool done(int i) const { return terminated[i] || truncated[i]; }
   // The observation the step of env i ended in: final_observation where done.
   const float* next_observation(int i, int obs_size) const {
@@ -81,7 +84,7 @@ class VecEnv {
  private:
   std::vector<std::unique_ptr<HighwayEnv>> envs_;
   std::unique_ptr<ThreadPool> pool_;
-  void record_info(int i, const RewardTerms& rewards);
+  void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
   void reset_all(const std::function<const Observation&(int)>& reset_env);
 
   uint64_t seed_;

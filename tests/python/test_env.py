@@ -34,6 +34,16 @@ def run(env, actions, seed):
     return out
 
 
+# The checker's advice on an unbounded observation space, which highway-env's own space of an
+# unclipped observation (exit's) draws too.
+UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
+
+
+def is_unbounded_advice(env, message: str) -> bool:
+    clipped = env.unwrapped.config["observation"].get("clip", True)
+    return not clipped and any(advice in message for advice in UNBOUNDED_ADVICE)
+
+
 @pytest.mark.parametrize("env_id", IDS)
 def test_gymnasium_env_checker_passes_without_warnings(env_id):
     rendered = "rgb_array" in sarad.ENV_IDS[env_id].metadata["render_modes"]
@@ -41,7 +51,7 @@ def test_gymnasium_env_checker_passes_without_warnings(env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
+    assert [str(w.message) for w in caught if not is_unbounded_advice(env, str(w.message))] == []
 
 
 # SB3's advice for any 2-D observation, highway-env's Kinematics included: it is about
@@ -64,7 +74,8 @@ def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         checker.check_env(env.unwrapped, warn=True)
-    assert [str(w.message) for w in caught if not is_policy_advice(str(w.message))] == []
+    assert [str(w.message) for w in caught
+            if not is_policy_advice(str(w.message)) and not is_unbounded_advice(env, str(w.message))] == []
 
 
 def test_observation_bounds_hold_and_are_finite_where_the_config_bounds_them():
@@ -126,7 +137,7 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match='only "Kinematics" and "TimeToCollision" are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision" and "ExitObservation" \(exit\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction" is supported'):
         sarad.make("highway-v0", config={"action": {"type": "ContinuousAction"}})

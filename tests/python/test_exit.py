@@ -99,12 +99,24 @@ def test_keys_it_does_not_read_and_bad_values_are_errors():
         sarad.make("exti-v0")
 
 
+# ExitObservation is unclipped (highway-env's exit config), so its x, y, vx and vy are
+# unbounded, as in highway-env's own space: the checker's only advice is about that.
+UNBOUNDED_ADVICE = "observation space minimum value is -infinity", "observation space maximum value is infinity"
+
+
 @pytest.mark.parametrize("env_id", ["sarad/exit-v0", "sarad/exit-v1"])
-def test_gymnasium_env_checker_passes_without_warnings(env_id):
+def test_gymnasium_env_checker_passes_without_warnings_but_the_unbounded_observation(env_id):
     env = gymnasium.make(env_id)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
+    assert sorted(advice for advice in UNBOUNDED_ADVICE if any(advice in str(w.message) for w in caught)) == sorted(
+        UNBOUNDED_ADVICE)
+    assert [str(w.message) for w in caught if not any(advice in str(w.message) for advice in UNBOUNDED_ADVICE)] == []
+    clipped = gymnasium.make(env_id, config={"observation": {"type": "ExitObservation", "clip": True}})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(clipped.unwrapped)
     assert [str(w.message) for w in caught] == []
 
 
@@ -128,7 +140,7 @@ def test_make_vec_steps_the_same_episodes_as_single_envs():
     singles = [sarad.make("exit-v0") for _ in range(3)]
     for i, env in enumerate(singles):
         np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
-    assert set(info["rewards"]) >= set(TERMS)
+    assert set(info["rewards"]) >= set(TERMS) and "is_success" not in info
     rng = np.random.default_rng(0)
     for _ in range(4):  # no exit-v0 episode ends this soon from these seeds
         actions = rng.integers(0, 5, size=3)
@@ -139,3 +151,4 @@ def test_make_vec_steps_the_same_episodes_as_single_envs():
             assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
             for term in TERMS:
                 assert info["rewards"][term][i] == want[4]["rewards"][term]
+            assert info["_is_success"][i] and info["is_success"][i] == want[4]["is_success"]

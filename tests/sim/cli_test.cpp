@@ -44,6 +44,24 @@ TEST(SimCliTest, TwoWayAndUTurnRunAndRefuseHighwayKeys) {
   }
 }
 
+TEST(SimCliTest, ExitAndTheV1IdsRunAndRefuseKeysTheyDoNotRead) {
+  for (const std::string env : {"exit-v0", "exit-v1"}) {
+    expect_input_error({"sim", "--env", env, "--config", R"({"npc_collisions": false})", "--actions", "IDLE"},
+                       "--config: npc_collisions: not read by " + env);
+    expect_input_error({"sim", "--env", env, "--config", R"({"lanes_count": 1})", "--actions", "IDLE"},
+                       "lanes_count 1");
+  }
+  for (const std::string env : {"exit-v0", "exit-v1", "merge-v1", "u-turn-v1", "roundabout-v1"}) {
+    const auto run = testing::run_sarad({"bench", "sim", "--env", env, "--steps", "50"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find(R"("env":")" + env + "\""), std::string::npos) << run.out;
+    const auto trajectory = testing::run_sarad({"sim", "--env", env, "--seed", "0", "--actions", "IDLE"});
+    ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+  }
+  const auto trajectory = testing::run_sarad({"sim", "--env", "exit-v0", "--seed", "0", "--actions", "IDLE"});
+  EXPECT_NE(trajectory.out.find(R"("goal_reward":0.0)"), std::string::npos) << trajectory.out;
+}
+
 TEST(SimCliTest, UnknownConfigKeySuggestsTheClosest) {
   expect_input_error({"sim", "--config", R"({"vehicle_count": 9})", "--actions", "IDLE"},
                      "vehicle_count: unknown key (did you mean 'vehicles_count'?)");
