@@ -199,8 +199,7 @@ class UTurnEnv(HighwayEnv):
     ``high_speed_reward``, ``reward_speed_range``, ``normalize_reward``, ``duration``,
     ``offroad_terminal``, which UTurnEnv never reads, and AbstractEnv's). An episode ends when
     the ego crashes and is truncated at ``duration`` (10 s). ``info["rewards"]`` holds
-    UTurnEnv's four terms. Not yet: u-turn-v1 (``neighbour_vehicles_connected_lanes``) and
-    ``scene_text()``.
+    UTurnEnv's four terms. Not yet: ``scene_text()``.
     """
 
     PRESET = "u-turn-v0"
@@ -218,3 +217,50 @@ class RoundaboutEnv(HighwayEnv):
     """
 
     PRESET = "roundabout-v0"
+
+
+class MergeV1Env(MergeEnv):
+    """highway-env's ``merge-v1`` (ConnectedLaneMergeEnv): merge-v0 whose vehicles also find their
+    front and rear vehicles on the next and previous roads (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "merge-v1"
+
+
+class UTurnV1Env(UTurnEnv):
+    """highway-env's ``u-turn-v1`` (ConnectedLaneUTurnEnv): u-turn-v0 with the connected-lane
+    neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "u-turn-v1"
+
+
+class RoundaboutV1Env(RoundaboutEnv):
+    """highway-env's ``roundabout-v1`` (ConnectedLaneRoundaboutEnv): roundabout-v0 with the
+    connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "roundabout-v1"
+
+
+class ExitEnv(HighwayEnv):
+    """highway-env's ``exit-v0``: a six-lane highway whose middle segment gains a seventh lane with an
+    exit ramp, on the same engine.
+
+    The observation is highway-env's ExitObservation: Kinematics of 15 vehicles x [presence, x, y,
+    vx, vy, cos_h, sin_h], unclipped, the ego's x its position along the exit lane. The actions
+    target 18, 24 and 30 m/s. The config keys are ExitEnv's (``lanes_count``, ``vehicles_count``,
+    ``vehicles_density``, ``ego_spacing``, ``duration``, ``collision_reward``,
+    ``high_speed_reward``, ``right_lane_reward``, ``goal_reward``, ``reward_speed_range``,
+    ``normalize_reward``; ``initial_lane_id``, ``lane_change_reward`` and ``offroad_terminal``,
+    which ExitEnv never reads, and AbstractEnv's). ``info`` adds ``is_success`` after a step
+    (the ego targets the exit lane or the ramp). An episode ends by a crash or after
+    ``duration`` seconds. Not yet: ``scene_text()``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+    PRESET = "exit-v0"
+
+
+class ExitV1Env(ExitEnv):
+    """highway-env's ``exit-v1`` (ConnectedLaneExitEnv): exit-v0 with the connected-lane neighbour
+    search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "exit-v1"

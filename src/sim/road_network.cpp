@@ -10,15 +10,20 @@ namespace sarad::sim {
 RoadNetwork RoadNetwork::straight_road(int lanes, double start, double length, double speed_limit,
                                        std::string_view from, std::string_view to) {
   RoadNetwork network;
+  network.add_straight_road(lanes, start, length, speed_limit, 0, from, to);
+  return network;
+}
+
+void RoadNetwork::add_straight_road(int lanes, double start, double length, double speed_limit,
+                                    double speed_limit_drop, std::string_view from, std::string_view to) {
   for (int i = 0; i < lanes; ++i) {
     LaneProperties p;
     p.line_types = {i == 0 ? LineType::kContinuousLine : LineType::kStriped,
                     i == lanes - 1 ? LineType::kContinuousLine : LineType::kNone};
-    p.speed_limit = speed_limit;
+    p.speed_limit = speed_limit - speed_limit_drop * i;
     const double y = i * 4.0;  // StraightLane.DEFAULT_WIDTH
-    network.add_lane(from, to, Lane::straight({start, y}, {start + length, y}, p));
+    add_lane(from, to, Lane::straight({start, y}, {start + length, y}, p));
   }
-  return network;
 }
 
 int RoadNetwork::node(std::string_view name) const {
@@ -135,6 +140,22 @@ void RoadNetwork::renumber() {
     }
     const double dx = to.x - from.x, dy = to.y - from.y;
     disks_[a] = {{(from.x + to.x) / 2, (from.y + to.y) / 2}, std::sqrt(dx * dx + dy * dy) / 2 + widen + kDiskAllowance};
+  }
+  connected_lanes_.assign(n, {});
+  for (LaneId a = 0; a < n; ++a) {
+    const LaneIndex& at = indices_[a];
+    // the lane of a's index on `road`, its first one if it has fewer
+    auto lane_on = [&](const Edge& road) {
+      return lane_id({road.from, road.to, at.id < static_cast<int>(road.lanes.size()) ? at.id : 0});
+    };
+    for (const Edge& road : roads_) {
+      if (road.from == at.to && !road.lanes.empty()) connected_lanes_[a].push_back({lane_on(road), lanes_[a].length()});
+    }
+    for (const Edge& road : roads_) {
+      if (road.to != at.from || road.lanes.empty()) continue;
+      const LaneId prev = lane_on(road);
+      connected_lanes_[a].push_back({prev, -lanes_[prev].length()});
+    }
   }
   sole_lane_radius_.assign(n, 0);
   for (LaneId a = 0; a < n; ++a) {

@@ -41,6 +41,10 @@ class RoadNetwork {
   // striped between lanes. Nodes "0" -> "1" unless named.
   static RoadNetwork straight_road(int lanes, double start = 0, double length = 10000, double speed_limit = 30,
                                    std::string_view from = "0", std::string_view to = "1");
+  // The same road appended to this network (straight_road_network's net=),
+  // lane i with speed limit speed_limit - speed_limit_drop i [m/s].
+  void add_straight_road(int lanes, double start, double length, double speed_limit, double speed_limit_drop,
+                         std::string_view from, std::string_view to);
 
   // Appends a lane to the road from -> to (RoadNetwork.add_lane).
   LaneId add_lane(std::string_view from, std::string_view to, const Lane& lane);
@@ -88,6 +92,18 @@ class RoadNetwork {
   // most |r| + pi, another lane's at least gap - |r|), is on `a` within
   // kNeighbourMargin and on no other lane even within that margin.
   double sole_lane_radius(LaneId a) const { return sole_lane_radius_[a]; }
+  // The lanes Road.neighbour_vehicles also searches with
+  // neighbour_vehicles_connected_lanes (docs/spec/road-network.md s.4), in
+  // its order: on each road out of id's to-node, the lane of id's index (lane
+  // 0 if that road has fewer), offset [m] = +id's length; then on each road
+  // into id's from-node, likewise, offset = -that lane's length. Roads in
+  // graph order. A vehicle's s on one of them plus the offset is its s in
+  // id's frame.
+  struct ConnectedLane {
+    LaneId id;
+    double offset;  // [m]
+  };
+  const std::vector<ConnectedLane>& connected_lanes(LaneId id) const { return connected_lanes_[id]; }
   // The lanes beside `id` on its road, left (id - 1) first (side_lanes); count 0..2.
   struct SideLanes {
     LaneId ids[2];
@@ -152,6 +168,7 @@ class RoadNetwork {
   std::vector<int> road_of_;  // [LaneId] -> position in roads_
   std::vector<std::vector<NearbyLane>> lanes_near_;  // [LaneId]
   std::vector<double> sole_lane_radius_;             // [LaneId]
+  std::vector<std::vector<ConnectedLane>> connected_lanes_;  // [LaneId]
   struct Disk {
     Vec2 center;
     double radius;  // [m], a rounding allowance included
