@@ -83,7 +83,7 @@ void register_bench_command(CLI::App& app) {
   bench->require_subcommand(1);
   auto sim_options = std::make_shared<BenchSimOptions>();
   CLI::App* sim = bench->add_subcommand("sim", "Simulator policy steps per second under random actions");
-  sim->add_option("--env", sim_options->env, "Preset: highway-v0, highway-fast-v0, sarad, merge-v0, two-way-v0, u-turn-v0, roundabout-v0")->capture_default_str();
+  sim->add_option("--env", sim_options->env, "Preset: highway-v0, highway-fast-v0, sarad, merge-v0, two-way-v0, u-turn-v0, roundabout-v0, merge-generic-v0, roundabout-generic-v0")->capture_default_str();
   sim->add_option("--config", sim_options->config,
                   std::string("highway-env config overrides (JSON text or file); default on highway presets: ") +
                       kHighwayBenchConfig);

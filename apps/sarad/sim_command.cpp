@@ -166,7 +166,7 @@ void add_render_options(CLI::App* cmd, render::RenderOptions* options) {
 void register_sim_command(CLI::App& app) {
   auto options = std::make_shared<SimOptions>();
   CLI::App* cmd = app.add_subcommand("sim", "Run the highway simulator: a reference trajectory or episodes");
-  cmd->add_option("--env", options->env, "Preset: highway-v0, highway-fast-v0, sarad, merge-v0, two-way-v0, u-turn-v0, roundabout-v0")->capture_default_str();
+  cmd->add_option("--env", options->env, "Preset: highway-v0, highway-fast-v0, sarad, merge-v0, two-way-v0, u-turn-v0, roundabout-v0, merge-generic-v0, roundabout-generic-v0")->capture_default_str();
   cmd->add_option("--config", options->config, "highway-env config overrides: JSON text or a JSON file");
   cmd->add_option("--seed", options->seed, "reset(seed=...) of the first episode")->capture_default_str();
   cmd->add_option("--init", options->init, "Start from this scene file instead of a seeded scene");

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers seven Gymnasium ids::
+Importing the package registers nine Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -9,6 +9,8 @@ Importing the package registers seven Gymnasium ids::
     sarad/two-way-v0        highway-env's two-way-v0 (overtaking against oncoming traffic)
     sarad/u-turn-v0         highway-env's u-turn-v0 (a U-turn past slow vehicles)
     sarad/roundabout-v0     highway-env's roundabout-v0 (a two-lane roundabout with four entries)
+    sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
+    sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
 ``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
@@ -26,7 +28,10 @@ from typing import Any
 
 import gymnasium
 
-from sarad.env import HighwayEnv, HighwayFastEnv, MergeEnv, RoundaboutEnv, SaradEnv, TwoWayEnv, UTurnEnv
+from sarad.env import (
+    HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, RoundaboutEnv, RoundaboutGenericEnv, SaradEnv, TwoWayEnv,
+    UTurnEnv,
+)
 
 __version__ = "0.1.0"
 
@@ -39,6 +44,8 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/two-way-v0": TwoWayEnv,
     "sarad/u-turn-v0": UTurnEnv,
     "sarad/roundabout-v0": RoundaboutEnv,
+    "sarad/merge-generic-v0": MergeGenericEnv,
+    "sarad/roundabout-generic-v0": RoundaboutGenericEnv,
 }
 
 
@@ -72,6 +79,7 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "RoundaboutEnv", "SaradEnv", "TwoWayEnv", "UTurnEnv", "make",
+    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "RoundaboutEnv", "RoundaboutGenericEnv",
+    "SaradEnv", "TwoWayEnv", "UTurnEnv", "make",
     "__version__",
 ]

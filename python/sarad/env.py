@@ -224,3 +224,27 @@ class RoundaboutEnv(HighwayEnv):
 
     metadata = {"render_modes": [], "render_fps": 15}
     PRESET = "roundabout-v0"
+
+
+class MergeGenericEnv(MergeEnv):
+    """highway-env's ``merge-generic-v0``: merge-v0's reward and end on a road of configurable size.
+
+    Beyond MergeEnv's keys it reads ``lanes_count`` (2), ``vehicles_count`` (3, placed at random
+    along the highway at least 15 m apart on a lane) and the sections' lengths
+    ``before_merge_length`` (150), ``converge_merge_length`` (80), ``parallel_merge_length`` (80),
+    each > 0, and ``after_merge_length`` (150, at least 90); a bad value raises ``ValueError``
+    naming the key. An episode ends by a crash or once the ego is 90 m short of the road's end.
+    """
+
+    PRESET = "merge-generic-v0"
+
+
+class RoundaboutGenericEnv(RoundaboutEnv):
+    """highway-env's ``roundabout-generic-v0``: roundabout-v0's reward and end on a configurable ring.
+
+    Beyond RoundaboutEnv's keys it reads ``roundabout_radius`` (20 m, > 0), ``roundabout_lanes``
+    (2, at least 1) and ``vehicles_count`` (5, placed at random on seven spawn roads, routed to
+    one of four exits, ``incoming_vehicle_destination`` if set); ``duration`` is 17 s.
+    """
+
+    PRESET = "roundabout-generic-v0"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -172,23 +173,32 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
 
 // Whether the env class of `scenario` reads the top-level `key`: the keys
 // below only some do, every other key all (docs/spec/merge.md s.1,
-// docs/spec/two-way.md s.1, docs/spec/roundabout.md s.1).
+// docs/spec/two-way.md s.1, docs/spec/roundabout.md s.1; the generic
+// variants read their parent's keys and their own, s.11 of each).
 bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
   static const std::map<std::string, std::vector<Scenario>> readers = {
-      {"lanes_count", {S::kHighway}},          {"vehicles_count", {S::kHighway}},
-      {"controlled_vehicles", {S::kHighway}},  {"duration", {S::kHighway, S::kUTurn, S::kRoundabout}},
+      {"lanes_count", {S::kHighway, S::kMergeGeneric}},
+      {"vehicles_count", {S::kHighway, S::kMergeGeneric, S::kRoundaboutGeneric}},
+      {"controlled_vehicles", {S::kHighway}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kRoundaboutGeneric}},
       {"ego_spacing", {S::kHighway}},          {"vehicles_density", {S::kHighway}},
       {"initial_lane_id", {S::kHighway}},      {"npc_collisions", {S::kHighway}},
-      {"normalize_reward", {S::kHighway, S::kUTurn, S::kRoundabout}},
+      {"normalize_reward", {S::kHighway, S::kUTurn, S::kRoundabout, S::kRoundaboutGeneric}},
       {"offroad_terminal", {S::kHighway, S::kUTurn}},
-      {"right_lane_reward", {S::kHighway, S::kMerge, S::kRoundabout}},
-      {"lane_change_reward", {S::kHighway, S::kMerge, S::kRoundabout}},
-      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn}},
-      {"merging_speed_reward", {S::kMerge}},
+      {"right_lane_reward", {S::kHighway, S::kMerge, S::kRoundabout, S::kMergeGeneric, S::kRoundaboutGeneric}},
+      {"lane_change_reward", {S::kHighway, S::kMerge, S::kRoundabout, S::kMergeGeneric, S::kRoundaboutGeneric}},
+      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn, S::kMergeGeneric}},
+      {"merging_speed_reward", {S::kMerge, S::kMergeGeneric}},
       {"left_lane_reward", {S::kTwoWay, S::kUTurn}},
       {"left_lane_constraint", {S::kTwoWay}},
-      {"incoming_vehicle_destination", {S::kRoundabout}},
+      {"incoming_vehicle_destination", {S::kRoundabout, S::kRoundaboutGeneric}},
+      {"before_merge_length", {S::kMergeGeneric}},
+      {"converge_merge_length", {S::kMergeGeneric}},
+      {"parallel_merge_length", {S::kMergeGeneric}},
+      {"after_merge_length", {S::kMergeGeneric}},
+      {"roundabout_radius", {S::kRoundaboutGeneric}},
+      {"roundabout_lanes", {S::kRoundaboutGeneric}},
   };
   const auto it = readers.find(key);
   return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
@@ -204,7 +214,8 @@ const char* feature_name(Feature f) {
 }
 
 const std::vector<std::string>& preset_names() {
-  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0"};
+  static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
+                                                 "merge-generic-v0", "roundabout-generic-v0"};
   return names;
 }
 
@@ -229,10 +240,15 @@ EnvConfig make_preset(std::string_view name) {
     c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy};
     return c;
   }
-  if (name == "merge-v0") {  // MergeEnv.default_config (docs/spec/merge.md s.1)
+  if (name == "merge-v0" || name == "merge-generic-v0") {  // MergeEnv.default_config (docs/spec/merge.md s.1)
     c.scenario = Scenario::kMerge;
     c.high_speed_reward = 0.2;
     c.lane_change_reward = -0.05;
+    if (name == "merge-v0") return c;
+    // MergeGenericEnv's own keys (docs/spec/merge.md s.1, s.11)
+    c.scenario = Scenario::kMergeGeneric;
+    c.lanes_count = 2;
+    c.vehicles_count = 3;
     return c;
   }
   if (name == "two-way-v0") {  // TwoWayEnv.default_config and its registration (docs/spec/two-way.md s.1)
@@ -257,7 +273,7 @@ EnvConfig make_preset(std::string_view name) {
     c.reward_speed_max = 24;
     return c;
   }
-  if (name == "roundabout-v0") {  // RoundaboutEnv.default_config (docs/spec/roundabout.md s.1)
+  if (name == "roundabout-v0" || name == "roundabout-generic-v0") {  // RoundaboutEnv.default_config (docs/spec/roundabout.md s.1)
     c.scenario = Scenario::kRoundabout;
     c.observation.absolute = true;
     c.observation.features_range = {
@@ -273,6 +289,13 @@ EnvConfig make_preset(std::string_view name) {
     c.screen_height = 600;
     c.centering_position[0] = 0.5;
     c.centering_position[1] = 0.6;
+    if (name == "roundabout-v0") return c;
+    // RoundaboutGenericEnv's own keys (docs/spec/roundabout.md s.1, s.11)
+    c.scenario = Scenario::kRoundaboutGeneric;
+    c.roundabout_radius = 20;
+    c.roundabout_lanes = 2;
+    c.vehicles_count = 5;
+    c.duration = 17;
     return c;
   }
   std::string presets;
@@ -330,10 +353,27 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
        }},
       {"normalize_reward", [&](const json& v) { c.normalize_reward = r.boolean("normalize_reward", v); }},
       {"incoming_vehicle_destination", [&](const json& v) {
-         // an index into ["exr", "sxr", "nxr"], Python's negative ones included
-         if (v.is_null()) c.incoming_vehicle_destination.reset();
-         else c.incoming_vehicle_destination = (r.integer("incoming_vehicle_destination", v, -3, 2) + 3) % 3;
+         if (v.is_null()) {
+           c.incoming_vehicle_destination.reset();
+         } else if (c.scenario == Scenario::kRoundabout) {
+           // an index into ["exr", "sxr", "nxr"], Python's negative ones included
+           c.incoming_vehicle_destination = (r.integer("incoming_vehicle_destination", v, -3, 2) + 3) % 3;
+         } else {
+           // min(value, 3) indexes ["exr", "sxr", "nxr", "wxr"], Python's negative ones included
+           const int i = r.integer("incoming_vehicle_destination", v, -4, std::numeric_limits<int>::max());
+           c.incoming_vehicle_destination = i < 0 ? i + 4 : std::min(i, 3);
+         }
        }},
+      {"before_merge_length", [&](const json& v) { c.before_merge_length = r.positive("before_merge_length", v); }},
+      {"converge_merge_length", [&](const json& v) { c.converge_merge_length = r.positive("converge_merge_length", v); }},
+      {"parallel_merge_length", [&](const json& v) { c.parallel_merge_length = r.positive("parallel_merge_length", v); }},
+      {"after_merge_length", [&](const json& v) {
+         c.after_merge_length = r.number("after_merge_length", v);
+         if (!(c.after_merge_length >= 90) || !std::isfinite(c.after_merge_length))
+           r.fail("after_merge_length", "must be a finite number >= 90, got " + v.dump());
+       }},
+      {"roundabout_radius", [&](const json& v) { c.roundabout_radius = r.positive("roundabout_radius", v); }},
+      {"roundabout_lanes", [&](const json& v) { c.roundabout_lanes = r.integer("roundabout_lanes", v, 1, 100); }},
       {"offroad_terminal", [&](const json& v) { c.offroad_terminal = r.boolean("offroad_terminal", v); }},
       {"observation", [&](const json& v) {
          // highway-env's configure() replaces the whole sub-config
@@ -446,7 +486,7 @@ std::string config_to_json(const EnvConfig& c) {
     for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
     out["observation"]["features_range"] = ranges;
   }
-  if (c.scenario == Scenario::kRoundabout) {
+  if (c.scenario == Scenario::kRoundabout || c.scenario == Scenario::kRoundaboutGeneric) {
     out.update({
         {"neighbour_vehicles_connected_lanes", false},
         {"incoming_vehicle_destination",
@@ -455,11 +495,24 @@ std::string config_to_json(const EnvConfig& c) {
         {"normalize_reward", c.normalize_reward},
     });
     out.erase("reward_speed_range");
+    if (c.scenario == Scenario::kRoundaboutGeneric) {
+      out.update({{"roundabout_radius", c.roundabout_radius},
+                  {"roundabout_lanes", c.roundabout_lanes},
+                  {"vehicles_count", c.vehicles_count}});
+    }
     return out.dump();
   }
-  if (c.scenario == Scenario::kMerge) {
+  if (c.scenario == Scenario::kMerge || c.scenario == Scenario::kMergeGeneric) {
     out["neighbour_vehicles_connected_lanes"] = false;
     out["merging_speed_reward"] = c.merging_speed_reward;
+    if (c.scenario == Scenario::kMergeGeneric) {
+      out.update({{"lanes_count", c.lanes_count},
+                  {"vehicles_count", c.vehicles_count},
+                  {"before_merge_length", c.before_merge_length},
+                  {"converge_merge_length", c.converge_merge_length},
+                  {"parallel_merge_length", c.parallel_merge_length},
+                  {"after_merge_length", c.after_merge_length}});
+    }
     return out.dump();
   }
   out.update({

@@ -1,7 +1,7 @@
 // Configuration of a highway environment, with highway-env's key names.
 //
 // An EnvConfig is built from a preset (highway-v0, highway-fast-v0, sarad,
-// merge-v0) and then overridden key by key with highway-env's own JSON config
+// merge-v0, ...) and then overridden key by key with highway-env's own JSON config
 // (nested "observation" and "action" objects included); a key the preset's
 // scenario does not read is an error. See spec/highway-env.md s.1 and
 // docs/spec/merge.md s.1.
@@ -51,8 +51,9 @@ struct ObservationConfig {
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
-// and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv).
-enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn, kRoundabout };
+// and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv,
+// MergeGenericEnv, RoundaboutGenericEnv).
+enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kMergeGeneric, kRoundaboutGeneric };
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -60,8 +61,8 @@ struct EnvConfig {
   // behaviour (lanes_count .. npc_collisions but duration: highway only)
   int simulation_frequency = 15;  // [Hz]
   int policy_frequency = 1;       // [Hz]
-  int lanes_count = 4;
-  int vehicles_count = 50;  // other vehicles, the ego excluded
+  int lanes_count = 4;      // highway, merge-generic (its highway lanes)
+  int vehicles_count = 50;  // other vehicles, the ego excluded (highway; the generic roads: at most so many)
   double duration = 40;     // [s] truncation time (highway, u-turn)
   double ego_spacing = 2;
   double vehicles_density = 1;
@@ -82,8 +83,17 @@ struct EnvConfig {
   bool normalize_reward = true;   // highway, u-turn, roundabout (merge always normalises)
   bool offroad_terminal = false;  // highway (u-turn: accepted, never read)
   // roundabout: the exit (0 exr, 1 sxr, 2 nxr) of the vehicle coming round
-  // the ring; drawn when empty
+  // the ring; roundabout-generic: of every other vehicle (3 wxr too); drawn
+  // when empty
   std::optional<int> incoming_vehicle_destination;
+  // merge-generic: the sections of the road [m] (docs/spec/merge.md s.2, s.11)
+  double before_merge_length = 150;    // > 0
+  double converge_merge_length = 80;   // > 0
+  double parallel_merge_length = 80;   // > 0
+  double after_merge_length = 150;     // >= 90
+  // roundabout-generic: the inner lane's radius [m] (> 0) and the ring's lanes (>= 1)
+  double roundabout_radius = 20;
+  int roundabout_lanes = 2;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

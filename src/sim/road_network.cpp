@@ -10,15 +10,20 @@ namespace sarad::sim {
 RoadNetwork RoadNetwork::straight_road(int lanes, double start, double length, double speed_limit,
                                        std::string_view from, std::string_view to) {
   RoadNetwork network;
+  network.add_straight_road(lanes, start, length, speed_limit, from, to);
+  return network;
+}
+
+void RoadNetwork::add_straight_road(int lanes, double start, double length, double speed_limit,
+                                    std::string_view from, std::string_view to) {
   for (int i = 0; i < lanes; ++i) {
     LaneProperties p;
     p.line_types = {i == 0 ? LineType::kContinuousLine : LineType::kStriped,
                     i == lanes - 1 ? LineType::kContinuousLine : LineType::kNone};
     p.speed_limit = speed_limit;
     const double y = i * 4.0;  // StraightLane.DEFAULT_WIDTH
-    network.add_lane(from, to, Lane::straight({start, y}, {start + length, y}, p));
+    add_lane(from, to, Lane::straight({start, y}, {start + length, y}, p));
   }
-  return network;
 }
 
 int RoadNetwork::node(std::string_view name) const {

@@ -41,6 +41,9 @@ class RoadNetwork {
   // striped between lanes. Nodes "0" -> "1" unless named.
   static RoadNetwork straight_road(int lanes, double start = 0, double length = 10000, double speed_limit = 30,
                                    std::string_view from = "0", std::string_view to = "1");
+  // The same lanes added to this network (straight_road_network's `net`).
+  void add_straight_road(int lanes, double start, double length, double speed_limit, std::string_view from,
+                         std::string_view to);
 
   // Appends a lane to the road from -> to (RoadNetwork.add_lane).
   LaneId add_lane(std::string_view from, std::string_view to, const Lane& lane);

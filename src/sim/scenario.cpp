@@ -10,10 +10,12 @@ namespace sarad::sim {
 
 std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config) {
   switch (config.scenario) {
-    case Scenario::kMerge: return make_merge_rules(config);
+    case Scenario::kMerge:
+    case Scenario::kMergeGeneric: return make_merge_rules(config);
     case Scenario::kTwoWay: return make_two_way_rules(config);
     case Scenario::kUTurn: return make_u_turn_rules(config);
-    case Scenario::kRoundabout: return make_roundabout_rules(config);
+    case Scenario::kRoundabout:
+    case Scenario::kRoundaboutGeneric: return make_roundabout_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

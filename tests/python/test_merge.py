@@ -1,4 +1,5 @@
-"""merge-v0: sarad against highway-env 1.12.1's MergeEnv itself, live, plus its API and config."""
+"""merge-v0 and merge-generic-v0: sarad against highway-env 1.12.1's MergeEnv and MergeGenericEnv
+themselves, live, plus their API and config."""
 
 from __future__ import annotations
 
@@ -30,6 +31,32 @@ def random_config(rng: random.Random) -> dict:
         "merging_speed_reward": rng.choice([-0.5, -1, 0]),
         "lane_change_reward": rng.choice([-0.05, 0, -0.2]),
     }
+
+
+def random_generic_config(rng: random.Random) -> dict:
+    """MergeGenericEnv's default config, or one with its own keys (the road's size and traffic) and
+    MergeEnv's reward keys drawn anew."""
+    if rng.random() < 0.2:
+        return {}
+    config = {
+        "lanes_count": rng.choice([1, 2, 3, 4]),
+        "vehicles_count": rng.choice([0, 3, 6, 12]),
+        "before_merge_length": rng.choice([60, 150, 220.5]),
+        "converge_merge_length": rng.choice([40, 80, 130]),
+        "parallel_merge_length": rng.choice([30, 80, 160]),
+        "after_merge_length": rng.choice([90, 150, 300]),
+    }
+    if rng.random() < 0.5:
+        config.update(random_config(rng) or {"merging_speed_reward": -1})
+    return config
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_of_the_generic_road_equals_highway_env(case):
+    rng = random.Random(1000 + case)
+    config, seed = random_generic_config(rng), rng.randrange(10_000)
+    if not episode_alongside("merge-generic-v0", config, seed, rng, 200, TERMS, compare_spaces=False):
+        pytest.fail("the episode never ended")
 
 
 @pytest.mark.parametrize("case", range(CASES))
@@ -68,6 +95,40 @@ def test_keys_it_does_not_read_and_unknown_ids_are_errors():
         sarad.make("highway-v0", config={"merging_speed_reward": -1})
     with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/merge-v0'"):
         sarad.make("merge-v9")
+
+
+def test_generic_default_config_holds_the_keys_merge_generic_env_reads():
+    config = sarad.MergeGenericEnv.default_config()
+    for key, value in {"lanes_count": 2, "vehicles_count": 3, "before_merge_length": 150,
+                       "converge_merge_length": 80, "parallel_merge_length": 80, "after_merge_length": 150,
+                       "merging_speed_reward": -0.5, "lane_change_reward": -0.05}.items():
+        assert config[key] == value, key
+    assert "duration" not in config
+    highway_env = require("highway_env")
+    theirs = highway_env.envs.MergeGenericEnv.default_config()
+    assert set(config) <= set(theirs)
+    assert {k: v for k, v in theirs.items() if k in config and k not in ("observation", "action")} == {
+        k: v for k, v in config.items() if k not in ("observation", "action")}
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("before_merge_length", -10, "before_merge_length: must be a finite number > 0, got -10"),
+    ("converge_merge_length", 0, "converge_merge_length: must be a finite number > 0, got 0"),
+    ("parallel_merge_length", "80", "parallel_merge_length: expected a number"),
+    ("after_merge_length", 89.5, "after_merge_length: must be a finite number >= 90, got 89.5"),
+    ("lanes_count", 0, "lanes_count: must be in \\[1, 100\\], got 0"),
+    ("vehicles_count", -1, "vehicles_count: must be in \\[0, 10000\\], got -1"),
+    ("duration", 10, "duration: not read by merge-generic-v0"),
+])
+def test_generic_bad_values_are_one_line_errors_naming_the_key(key, value, message):
+    with pytest.raises(ValueError, match=message) as error:
+        sarad.make("merge-generic-v0", config={key: value})
+    assert "\n" not in str(error.value)
+
+
+def test_generic_keys_are_not_read_by_merge_v0():
+    with pytest.raises(ValueError, match="after_merge_length: not read by merge-v0"):
+        sarad.make("merge-v0", config={"after_merge_length": 200})
 
 
 def test_gymnasium_env_checker_passes_without_warnings():

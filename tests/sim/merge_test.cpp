@@ -60,7 +60,7 @@ INSTANTIATE_TEST_SUITE_P(Recordings, MergeRecordingTest,
 // reset(seed) draws highway-env's scene through merge_scene alone.
 TEST(MergeSceneTest, DrawsTheRecordedScene) {
   const std::vector<json> lines = read_recording("scn_merge-v0_seed0.jsonl");
-  const MergeRoad road = merge_road();
+  const MergeRoad road = merge_road(kMergeV0);
   NumpyGenerator rng(0);
   EnvState state;
   state.road = std::shared_ptr<const RoadNetwork>(&road.network, [](const RoadNetwork*) {});

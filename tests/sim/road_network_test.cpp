@@ -242,7 +242,7 @@ TEST(StraightRoadTest, IsHighwayEnvsStraightRoadNetwork) {
 }
 
 
-// merge_road() against the network and obstacle highway-env recorded for
+// merge_road(kMergeV0) against the network and obstacle highway-env recorded for
 // merge-v0 (RoadNetwork.to_config() in the recording's header): the same
 // lanes in the same graph order, every parameter to the bit.
 // The header and reset lines of a scenario recording.
@@ -287,12 +287,38 @@ void expect_network(const RoadNetwork& got_network, const json& recorded) {
 
 TEST(MergeRoadTest, IsMergeEnvsRecordedRoad) {
   const auto [header, reset] = recording_start("scn_merge-v0_seed0.jsonl");
-  const MergeRoad road = merge_road();
+  const MergeRoad road = merge_road(kMergeV0);
   expect_network(road.network, header["network"]);
   const json& obstacle = reset["obj"][0];  // [id, kind, x, y, heading, crashed, hit]
   ASSERT_EQ(obstacle[1], "Obstacle");
   EXPECT_EQ(road.obstacle.x, obstacle[2].get<double>());
   EXPECT_EQ(road.obstacle.y, obstacle[3].get<double>());
+}
+
+// merge_road of MergeGenericEnv's default keys against its recorded road:
+// straight_road_network's lines, 30 m/s everywhere, the obstacle where
+// MergeEnv's is.
+TEST(MergeRoadTest, IsMergeGenericEnvsRecordedRoad) {
+  const auto [header, reset] = recording_start("scn_merge-generic-v0_seed0.jsonl");
+  const MergeRoad road = merge_road(MergeLayout{});
+  expect_network(road.network, header["network"]);
+  const json& obstacle = reset["obj"][0];
+  EXPECT_EQ(road.obstacle.x, obstacle[2].get<double>());
+  EXPECT_EQ(road.obstacle.y, obstacle[3].get<double>());
+  EXPECT_EQ(MergeLayout{}.end_x(), kMergeV0.end_x());
+}
+
+// More lanes move the ramp out by a lane each; (b, c, 2), the lane the
+// merging term watches, is then a highway lane; one lane has none.
+TEST(MergeRoadTest, GenericLayoutsPlaceTheRampBesideTheLastLane) {
+  const MergeRoad three = merge_road(MergeLayout{3, 100, 50, 60, 90});
+  EXPECT_EQ(three.network.lanes_on_road(three.network.lane_id("b", "c", 0)), 4);
+  EXPECT_EQ(three.obstacle.x, 210);
+  EXPECT_EQ(three.obstacle.y, 12);
+  EXPECT_FALSE(three.network.lane(three.merge_lane).forbidden());
+  EXPECT_TRUE(three.network.lane(three.network.lane_id("b", "c", 3)).forbidden());
+  EXPECT_EQ(merge_road(MergeLayout{1}).merge_lane, -1);
+  EXPECT_EQ((MergeLayout{3, 100, 50, 60, 90}).end_x(), 210);
 }
 
 TEST(TwoWayRoadTest, IsTwoWayEnvsRecordedRoad) {
@@ -306,6 +332,13 @@ TEST(UTurnRoadTest, IsUTurnEnvsRecordedRoad) {
 // roundabout_road() against the network highway-env recorded for roundabout-v0.
 TEST(RoundaboutRoadTest, IsRoundaboutEnvsRecordedRoad) {
   expect_network(roundabout_road(), recording_start("scn_roundabout-v0_seed0.jsonl").first["network"]);
+}
+
+// roundabout_generic_road of RoundaboutGenericEnv's default keys (radius
+// 20 m, two lanes) against its recorded road.
+TEST(RoundaboutRoadTest, IsRoundaboutGenericEnvsRecordedRoad) {
+  expect_network(roundabout_generic_road(20, 2),
+                 recording_start("scn_roundabout-generic-v0_seed0.jsonl").first["network"]);
 }
 
 }  // namespace

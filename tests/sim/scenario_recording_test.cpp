@@ -1,6 +1,8 @@
-// two-way-v0, u-turn-v0 and roundabout-v0 against highway-env 1.12.1's own recordings
+// two-way-v0, u-turn-v0, roundabout-v0, merge-generic-v0 and
+// roundabout-generic-v0 against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
-// docs/spec/u-turn.md), replayed from the seed bit for bit.
+// docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
+// replayed from the seed bit for bit.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -29,7 +31,9 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   env.reset(header["seed"].get<uint64_t>());
   expect_vehicles(header, lines[1], env.state(), "reset");
   expect_observation(lines[1], env.observation(), "reset");
-  expect_terms(env.reward_term_names(), env.reward_terms(), lines[1]["info"]["rewards"], "reset");
+  // reset's info holds the terms for a sampled action (the lane change term's)
+  expect_terms(env.reward_term_names(), env.reward_terms(lines[1]["info"]["action"].get<int>()),
+               lines[1]["info"]["rewards"], "reset");
   ASSERT_GT(lines.size(), 2u);
   for (size_t k = 2; k < lines.size(); ++k) {
     const json& line = lines[k];
@@ -52,7 +56,9 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
 
 INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                          ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl",
-                                           "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl"));
+                                           "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl",
+                                           "scn_merge-generic-v0_seed0.jsonl",
+                                           "scn_roundabout-generic-v0_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
