@@ -3,6 +3,7 @@ themselves, live, plus their API and config."""
 
 from __future__ import annotations
 
+import importlib
 import random
 import warnings
 
@@ -104,8 +105,8 @@ def test_generic_default_config_holds_the_keys_merge_generic_env_reads():
                        "merging_speed_reward": -0.5, "lane_change_reward": -0.05}.items():
         assert config[key] == value, key
     assert "duration" not in config
-    highway_env = require("highway_env")
-    theirs = highway_env.envs.MergeGenericEnv.default_config()
+    require("highway_env")
+    theirs = importlib.import_module("highway_env.envs.merge_env").MergeGenericEnv.default_config()
     assert set(config) <= set(theirs)
     assert {k: v for k, v in theirs.items() if k in config and k not in ("observation", "action")} == {
         k: v for k, v in config.items() if k not in ("observation", "action")}

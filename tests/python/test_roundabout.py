@@ -1,7 +1,9 @@
-"""roundabout-v0: sarad against highway-env 1.12.1's RoundaboutEnv itself, live, plus its API and config."""
+"""roundabout-v0 and roundabout-generic-v0: sarad against highway-env 1.12.1's RoundaboutEnv and
+RoundaboutGenericEnv themselves, live, plus their API and config."""
 
 from __future__ import annotations
 
+import importlib
 import pickle
 import random
 import warnings
@@ -13,6 +15,7 @@ import pytest
 
 import sarad
 from conftest import require
+from live import episode_alongside
 
 CASES = 30
 TERMS = ["collision_reward", "high_speed_reward", "lane_change_reward", "on_road_reward"]
@@ -42,6 +45,31 @@ def random_config(rng: random.Random) -> dict:
             "see_behind": rng.choice([True, False]),
         }
     return config
+
+
+def random_generic_config(rng: random.Random) -> dict:
+    """RoundaboutGenericEnv's default config, or one with its own keys (the ring, the traffic) and
+    RoundaboutEnv's drawn anew (every NPC's destination, Python's negative and clamped indices included)."""
+    if rng.random() < 0.2:
+        return {}
+    config = {
+        "roundabout_radius": rng.choice([12, 20, 31.5, 45]),
+        "roundabout_lanes": rng.choice([1, 2, 3]),
+        "vehicles_count": rng.choice([0, 5, 10, 16]),
+    }
+    if rng.random() < 0.6:
+        config.update(random_config(rng))
+        config["incoming_vehicle_destination"] = rng.choice([None, 0, 1, 2, 3, -1, -4, 7])
+        config["duration"] = rng.choice([17, 25])
+    return config
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_of_the_generic_ring_equals_highway_env(case):
+    rng = random.Random(1000 + case)
+    config, seed = random_generic_config(rng), rng.randrange(10_000)
+    if not episode_alongside("roundabout-generic-v0", config, seed, rng, 100, TERMS, compare_spaces=False):
+        pytest.fail("the episode never ended")
 
 
 def assert_info_equal(got: dict, want: dict, where: str) -> None:
@@ -111,6 +139,51 @@ def test_keys_it_does_not_read_and_bad_values_are_errors():
         sarad.make("roundabout-v0", config={"incoming_vehicle_destination": 5})
     with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/roundabout-v0'"):
         sarad.make("roundabout-v9")
+
+
+def test_generic_default_config_holds_the_keys_roundabout_generic_env_reads():
+    config = sarad.RoundaboutGenericEnv.default_config()
+    for key, value in {"roundabout_radius": 20, "roundabout_lanes": 2, "vehicles_count": 5, "duration": 17,
+                       "incoming_vehicle_destination": None, "normalize_reward": True}.items():
+        assert config[key] == value, key
+    assert "lanes_count" not in config
+    require("highway_env")
+    theirs = importlib.import_module("highway_env.envs.roundabout_env").RoundaboutGenericEnv.default_config()
+    assert set(config) <= set(theirs)
+    assert {k: v for k, v in theirs.items() if k in config and k not in ("observation", "action")} == {
+        k: v for k, v in config.items() if k not in ("observation", "action")}
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("roundabout_radius", -5, "roundabout_radius: must be a finite number > 0, got -5"),
+    ("roundabout_lanes", 0, "roundabout_lanes: must be in \\[1, 100\\], got 0"),
+    ("roundabout_lanes", 1.5, "roundabout_lanes: expected an integer, got 1.5"),
+    ("vehicles_count", -2, "vehicles_count: must be in \\[0, 10000\\], got -2"),
+    ("incoming_vehicle_destination", -5, "incoming_vehicle_destination: must be in \\[-4, "),
+    ("lanes_count", 2, "lanes_count: not read by roundabout-generic-v0"),
+])
+def test_generic_bad_values_are_one_line_errors_naming_the_key(key, value, message):
+    with pytest.raises(ValueError, match=message) as error:
+        sarad.make("roundabout-generic-v0", config={key: value})
+    assert "\n" not in str(error.value)
+
+
+def test_generic_keys_are_not_read_by_roundabout_v0():
+    with pytest.raises(ValueError, match="roundabout_radius: not read by roundabout-v0"):
+        sarad.make("roundabout-v0", config={"roundabout_radius": 30})
+
+
+def test_generic_pickled_env_continues_exactly():
+    env = sarad.make("roundabout-generic-v0", config={"roundabout_lanes": 3, "vehicles_count": 8}).unwrapped
+    env.reset(seed=5)
+    env.step(3)
+    copy = pickle.loads(pickle.dumps(env))
+    for action in [3, 0, 1, 4, 2, 1, 1]:
+        got, want = copy.step(action), env.step(action)
+        np.testing.assert_array_equal(got[0], want[0])
+        assert got[1:4] == want[1:4]
+        if want[2] or want[3]:
+            break
 
 
 def test_gymnasium_env_checker_passes_without_warnings():
