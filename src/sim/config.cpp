@@ -215,11 +215,21 @@ const char* feature_name(Feature f) {
 
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
+                                                 "merge-v1",   "u-turn-v1",  "roundabout-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0"};
   return names;
 }
 
 EnvConfig make_preset(std::string_view name) {
+  // an id -v1 of these: the -v0 env class with ConnectedLaneNeighboursMixin
+  for (const std::string_view base : {"merge", "u-turn", "roundabout"}) {
+    if (name.size() == base.size() + 3 && name.substr(0, base.size()) == base && name.substr(base.size()) == "-v1") {
+      EnvConfig c = make_preset(std::string(base) + "-v0");
+      c.preset = std::string(name);
+      c.neighbour_vehicles_connected_lanes = true;
+      return c;
+    }
+  }
   EnvConfig c;
   c.preset = std::string(name);
   if (name == "highway-v0") return c;
@@ -392,9 +402,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
        }},
       {"neighbour_vehicles_connected_lanes", [&](const json& v) {
-         // no effect on highway's one road; the connected-lane search of the other roads (-v1) is not implemented
-         if (r.boolean("neighbour_vehicles_connected_lanes", v) && c.scenario != Scenario::kHighway)
-           r.fail("neighbour_vehicles_connected_lanes", "only false is supported");
+         c.neighbour_vehicles_connected_lanes = r.boolean("neighbour_vehicles_connected_lanes", v);
        }},
       {"screen_width", [&](const json& v) { c.screen_width = r.integer("screen_width", v, 1, 100000); }},
       {"screen_height", [&](const json& v) { c.screen_height = r.integer("screen_height", v, 1, 100000); }},
@@ -461,13 +469,13 @@ std::string config_to_json(const EnvConfig& c) {
       {"high_speed_reward", c.high_speed_reward},
   };
   if (c.scenario == Scenario::kTwoWay) {
-    out["neighbour_vehicles_connected_lanes"] = false;
+    out["neighbour_vehicles_connected_lanes"] = c.neighbour_vehicles_connected_lanes;
     out["left_lane_constraint"] = c.left_lane_constraint;
     out["left_lane_reward"] = c.left_lane_reward;
     return out.dump();
   }
   if (c.scenario == Scenario::kUTurn) {
-    out.update({{"neighbour_vehicles_connected_lanes", false},
+    out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
                 {"left_lane_reward", c.left_lane_reward},
                 {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
                 {"duration", c.duration},
@@ -488,7 +496,7 @@ std::string config_to_json(const EnvConfig& c) {
   }
   if (c.scenario == Scenario::kRoundabout || c.scenario == Scenario::kRoundaboutGeneric) {
     out.update({
-        {"neighbour_vehicles_connected_lanes", false},
+        {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
         {"incoming_vehicle_destination",
          c.incoming_vehicle_destination ? json(*c.incoming_vehicle_destination) : json(nullptr)},
         {"duration", c.duration},
@@ -503,7 +511,7 @@ std::string config_to_json(const EnvConfig& c) {
     return out.dump();
   }
   if (c.scenario == Scenario::kMerge || c.scenario == Scenario::kMergeGeneric) {
-    out["neighbour_vehicles_connected_lanes"] = false;
+    out["neighbour_vehicles_connected_lanes"] = c.neighbour_vehicles_connected_lanes;
     out["merging_speed_reward"] = c.merging_speed_reward;
     if (c.scenario == Scenario::kMergeGeneric) {
       out.update({{"lanes_count", c.lanes_count},
@@ -524,6 +532,7 @@ std::string config_to_json(const EnvConfig& c) {
       {"ego_spacing", c.ego_spacing},
       {"vehicles_density", c.vehicles_density},
       {"npc_collisions", c.npc_collisions},
+      {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
       {"normalize_reward", c.normalize_reward},
       {"offroad_terminal", c.offroad_terminal},
   });

@@ -94,6 +94,9 @@ struct EnvConfig {
   // roundabout-generic: the inner lane's radius [m] (> 0) and the ring's lanes (>= 1)
   double roundabout_radius = 20;
   int roundabout_lanes = 2;
+  // Road.neighbour_vehicles also searches the next and previous connected
+  // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
+  bool neighbour_vehicles_connected_lanes = false;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

@@ -141,7 +141,7 @@ const StepResult& HighwayEnv::step(int action) {
   state_.time += 1.0 / config_.policy_frequency;
   for (int frame = 0; frame < frames; ++frame) {
     if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
-    act_all(road, &state_.vehicles, road_order_);
+    act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes);
     integrate_all(dt, &state_.vehicles);
     road_order_.locate(road, &state_.vehicles);
     resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);

@@ -141,6 +141,22 @@ void RoadNetwork::renumber() {
     const double dx = to.x - from.x, dy = to.y - from.y;
     disks_[a] = {{(from.x + to.x) / 2, (from.y + to.y) / 2}, std::sqrt(dx * dx + dy * dy) / 2 + widen + kDiskAllowance};
   }
+  connected_lanes_.assign(n, {});
+  for (LaneId a = 0; a < n; ++a) {
+    const LaneIndex& at = indices_[a];
+    // the lane of a's index on `road`, its first one if it has fewer
+    auto lane_on = [&](const Edge& road) {
+      return lane_id({road.from, road.to, at.id < static_cast<int>(road.lanes.size()) ? at.id : 0});
+    };
+    for (const Edge& road : roads_) {
+      if (road.from == at.to && !road.lanes.empty()) connected_lanes_[a].push_back({lane_on(road), lanes_[a].length()});
+    }
+    for (const Edge& road : roads_) {
+      if (road.to != at.from || road.lanes.empty()) continue;
+      const LaneId prev = lane_on(road);
+      connected_lanes_[a].push_back({prev, -lanes_[prev].length()});
+    }
+  }
   sole_lane_radius_.assign(n, 0);
   for (LaneId a = 0; a < n; ++a) {
     const double own_reach = lanes_[a].width_at(0) / 2 + kNeighbourMargin;

@@ -91,6 +91,18 @@ class RoadNetwork {
   // most |r| + pi, another lane's at least gap - |r|), is on `a` within
   // kNeighbourMargin and on no other lane even within that margin.
   double sole_lane_radius(LaneId a) const { return sole_lane_radius_[a]; }
+  // The lanes Road.neighbour_vehicles also searches with
+  // neighbour_vehicles_connected_lanes (docs/spec/road-network.md s.4), in
+  // its order: on each road out of id's to-node, the lane of id's index (lane
+  // 0 if that road has fewer), offset [m] = +id's length; then on each road
+  // into id's from-node, likewise, offset = -that lane's length. Roads in
+  // graph order. A vehicle's s on one of them plus the offset is its s in
+  // id's frame.
+  struct ConnectedLane {
+    LaneId id;
+    double offset;  // [m]
+  };
+  const std::vector<ConnectedLane>& connected_lanes(LaneId id) const { return connected_lanes_[id]; }
   // The lanes beside `id` on its road, left (id - 1) first (side_lanes); count 0..2.
   struct SideLanes {
     LaneId ids[2];
@@ -155,6 +167,7 @@ class RoadNetwork {
   std::vector<int> road_of_;  // [LaneId] -> position in roads_
   std::vector<std::vector<NearbyLane>> lanes_near_;  // [LaneId]
   std::vector<double> sole_lane_radius_;             // [LaneId]
+  std::vector<std::vector<ConnectedLane>> connected_lanes_;  // [LaneId]
   struct Disk {
     Vec2 center;
     double radius;  // [m], a rounding allowance included

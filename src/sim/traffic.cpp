@@ -70,7 +70,10 @@ double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed
 
 // One NPC's view of the road during its act(): positions do not change while
 // vehicles act, so neighbours per lane and the NPC's own free-road IDM term
-// are computed once and reused by MOBIL and IDM.
+// are computed once and reused by MOBIL and IDM. kConnected: the search of
+// neighbour_vehicles_connected_lanes (a template argument, so that the
+// plain search pays nothing for it).
+template <bool kConnected>
 class DriverView {
  public:
   DriverView(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, const RoadOrder& occupancy, int self)
@@ -86,11 +89,11 @@ class DriverView {
   const Neighbours& neighbours(LaneId lane) {
     const int slot = lane - me_.lane + 1;  // lanes lane-1, lane, lane+1 are cached
     if (slot < 0 || slot > 2) {
-      extra_ = occupancy_.neighbours(road_, vehicles_, self_, lane);
+      extra_ = search(lane);
       return extra_;
     }
     if (!known_[slot]) {
-      cache_[slot] = occupancy_.neighbours(road_, vehicles_, self_, lane);
+      cache_[slot] = search(lane);
       known_[slot] = true;
     }
     return cache_[slot];
@@ -106,6 +109,11 @@ class DriverView {
   const RoadOrder& occupancy_;
   const int self_;
   const Vehicle& me_;
+  Neighbours search(LaneId lane) const {
+    if constexpr (kConnected) return occupancy_.connected_neighbours(road_, vehicles_, self_, lane);
+    return occupancy_.neighbours(road_, vehicles_, self_, lane);
+  }
+
   const double free_term_;
   Neighbours cache_[3];
   bool known_[3] = {false, false, false};
@@ -113,7 +121,8 @@ class DriverView {
 };
 
 // IDMVehicle.mobil: does moving to `lane` gain enough without hurting the new follower?
-bool mobil(DriverView* view, LaneId lane) {
+template <bool kConnected>
+bool mobil(DriverView<kConnected>* view, LaneId lane) {
   const Vehicle& me = view->me();
   const RoadNetwork& road = view->road();
   const Neighbours target = view->neighbours(lane);
@@ -143,7 +152,9 @@ bool mobil(DriverView* view, LaneId lane) {
 
 // IDMVehicle.change_lane_policy, run only with enable_lane_change (tested
 // on the two rare paths below, so that the common one stays as cheap).
-void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self, DriverView* view) {
+template <bool kConnected>
+void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self,
+                        DriverView<kConnected>* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
     if (!me.enable_lane_change) return;
@@ -173,11 +184,12 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
   }
 }
 
+template <bool kConnected>
 void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles, int self) {
   Vehicle& me = (*vehicles)[self];
   if (me.crashed) return;
   follow_road(road, &me);
-  DriverView view(road, *vehicles, occupancy, self);
+  DriverView<kConnected> view(road, *vehicles, occupancy, self);
   change_lane_policy(road, vehicles, self, &view);
   me.steering = clip(steering_control(road, me, me.target_lane), -kMaxSteering, kMaxSteering);
   double a = view.own_acceleration(view.neighbours(me.lane).front);
@@ -300,26 +312,92 @@ double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Ve
   return front ? free - idm_interaction_term(road, *ego, *front) : free;
 }
 
-Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane) {
+Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane,
+                              bool connected) {
   const Lane& l = road.lane(lane);
   const double s = l.local_coordinates(vehicles[self].position()).s;
+  std::vector<RoadNetwork::ConnectedLane> search = {{lane, 0}};
+  if (connected) {
+    const std::vector<RoadNetwork::ConnectedLane>& more = road.connected_lanes(lane);
+    search.insert(search.end(), more.begin(), more.end());
+  }
   Neighbours n;
   double s_front = 0, s_rear = 0;
   for (size_t k = 0; k < vehicles.size(); ++k) {
     if (static_cast<int>(k) == self) continue;
     const Vehicle& v = vehicles[k];
-    const LaneCoordinates c = l.local_coordinates(v.position());
-    if (!l.on_lane(c, RoadNetwork::kNeighbourMargin)) continue;
-    const double s_v = c.s;
-    if (s <= s_v && (n.front == nullptr || s_v <= s_front)) {  // ties: the later vehicle
-      s_front = s_v;
-      n.front = &v;
-    }
-    if (s_v < s && (n.rear == nullptr || s_v > s_rear)) {  // ties: the earlier vehicle
-      s_rear = s_v;
-      n.rear = &v;
+    for (const RoadNetwork::ConnectedLane& at : search) {
+      const Lane& on = road.lane(at.id);
+      const LaneCoordinates c = on.local_coordinates(v.position());
+      if (!on.on_lane(c, RoadNetwork::kNeighbourMargin)) continue;
+      const double s_v = c.s + at.offset;
+      if (s <= s_v && (n.front == nullptr || s_v <= s_front)) {  // ties: the later vehicle
+        s_front = s_v;
+        n.front = &v;
+      }
+      if (s_v < s && (n.rear == nullptr || s_v > s_rear)) {  // ties: the earlier vehicle
+        s_rear = s_v;
+        n.rear = &v;
+      }
+      break;  // the first lane holding it
     }
   }
+  return n;
+}
+
+Neighbours RoadOrder::connected_neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
+                                           LaneId lane) const {
+  const Vehicle& me = vehicles[self];
+  const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
+  const std::vector<RoadNetwork::ConnectedLane>& connected = road.connected_lanes(lane);
+  const int searched = 1 + static_cast<int>(connected.size());
+  auto search_lane = [&](int k) { return k == 0 ? lane : connected[k - 1].id; };
+  // vehicle id counts on an earlier search lane than k (which then holds it)
+  auto held_before = [&](int k, int id) {
+    const Vec2 p = vehicles[id].position();
+    for (int j = 0; j < k; ++j) {
+      const Lane& on = road.lane(search_lane(j));
+      if (on.on_lane(on.local_coordinates(p), RoadNetwork::kNeighbourMargin)) return true;
+    }
+    return false;
+  };
+  Neighbours n;
+  double s_front = 0, s_rear = 0;
+  int front_id = -1, rear_id = -1;
+  for (int k = 0; k < searched; ++k) {
+    const LaneId at = search_lane(k);
+    const double offset = k == 0 ? 0 : connected[k - 1].offset;
+    const Entry* list = &lane_list_[static_cast<size_t>(at) * capacity_];
+    const int size = lane_tally_[at].size;
+    // s_v + offset is monotone in s_v: the entries with s_v + offset >= s follow the others
+    const int first_ahead = static_cast<int>(
+        std::lower_bound(list, list + size, s, [&](const Entry& e, double value) { return e.s + offset < value; }) -
+        list);
+    // front: the smallest s_v >= s, the latest vehicle among equals
+    for (int i = first_ahead; i < size; ++i) {
+      const double s_v = list[i].s + offset;
+      const int id = list[i].id;
+      if (front_id >= 0 && s_v > s_front) break;
+      if (id == self || (k > 0 && held_before(k, id))) continue;
+      if (front_id < 0 || s_v < s_front || id > front_id) {
+        s_front = s_v;
+        front_id = id;
+      }
+    }
+    // rear: the largest s_v < s, the earliest vehicle among equals
+    for (int i = first_ahead - 1; i >= 0; --i) {
+      const double s_v = list[i].s + offset;
+      const int id = list[i].id;
+      if (rear_id >= 0 && s_v < s_rear) break;
+      if (id == self || (k > 0 && held_before(k, id))) continue;
+      if (rear_id < 0 || s_v > s_rear || id < rear_id) {
+        s_rear = s_v;
+        rear_id = id;
+      }
+    }
+  }
+  if (front_id >= 0) n.front = &vehicles[front_id];
+  if (rear_id >= 0) n.rear = &vehicles[rear_id];
   return n;
 }
 
@@ -431,7 +509,10 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
   }
 }
 
-void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {
+namespace {
+
+template <bool kConnected>
+void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
@@ -440,8 +521,18 @@ void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const Road
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
     } else {
-      act_other(road, order, vehicles, static_cast<int>(k));
+      act_other<kConnected>(road, order, vehicles, static_cast<int>(k));
     }
+  }
+}
+
+}  // namespace
+
+void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes) {
+  if (connected_lanes) {
+    act_all_with<true>(road, vehicles, order);
+  } else {
+    act_all_with<false>(road, vehicles, order);
   }
 }
 

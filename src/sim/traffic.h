@@ -91,13 +91,19 @@ double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Ve
 
 // Nearest vehicles ahead (s_v >= s) and behind (s_v < s) of vehicles[self]
 // on `lane`, s measured on that lane, among the vehicles on it with margin 1.
+// With neighbour_vehicles_connected_lanes (`connected`), also among those on
+// its connected lanes (RoadNetwork::connected_lanes), s_v then that lane's s
+// plus its offset; each vehicle counts on the first of [lane, connected...]
+// that holds it. Ties: the later vehicle in front, the earlier behind.
 struct Neighbours {
   const Vehicle* front = nullptr;
   const Vehicle* rear = nullptr;
 };
-// The plain scan of Road.neighbour_vehicles; RoadOrder::neighbours is the
-// fast path the step uses, and tests check it against this.
-Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane);
+// The plain scan of Road.neighbour_vehicles; RoadOrder::neighbours and
+// RoadOrder::connected_neighbours are the fast paths the step uses, and
+// tests check them against this.
+Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane,
+                              bool connected = false);
 
 // Where the vehicles are: sorted by (x, road order), kept up to date by
 // insertion sort (the order barely changes between sub-steps), and each
@@ -115,6 +121,9 @@ class RoadOrder {
   // Same answer as neighbour_vehicles(road, vehicles, self, lane). Inline:
   // every vehicle asks at every sub-step.
   Neighbours neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane) const;
+  // Same answer as neighbour_vehicles(road, vehicles, self, lane, true).
+  Neighbours connected_neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
+                                  LaneId lane) const;
 
  private:
   struct Entry {
@@ -167,9 +176,10 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 }
 
 // road.act(): every vehicle computes its command from the current state
-// (road objects do not act).
+// (road objects do not act); `connected_lanes`: IDM and MOBIL find their
+// neighbours with neighbour_vehicles_connected_lanes.
 // REQUIRES: `order` located for the current positions.
-void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order);
+void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes);
 
 // Vehicle.step(dt) for every vehicle (timer first for the others; road
 // objects stay); then

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "sim/highway_env.h"
+#include "sim/roundabout.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -259,6 +260,81 @@ TEST(NeighbourTest, IndexedSearchMatchesScan) {
       for (int lane = 0; lane < 4; ++lane) {
         const Neighbours want = neighbour_vehicles(road, vs, self, lane);
         const Neighbours got = order.neighbours(road, vs, self, lane);
+        ASSERT_EQ(want.front, got.front) << trial << " " << self << " " << lane;
+        ASSERT_EQ(want.rear, got.rear) << trial << " " << self << " " << lane;
+      }
+    }
+  }
+}
+
+// A chain of roads a -> b -> c -> d with 2, 3 and 2 lanes, 50, 30 and 50 m
+// long: lane 2 of (b, c) continues on lane 0 of (c, d) in the connected search.
+RoadNetwork chain_road() {
+  RoadNetwork road;
+  const char* nodes[] = {"a", "b", "c", "d"};
+  const int lanes[] = {2, 3, 2};
+  const double starts[] = {0, 50, 80}, lengths[] = {50, 30, 50};
+  for (int k = 0; k < 3; ++k) {
+    for (int i = 0; i < lanes[k]; ++i)
+      road.add_lane(nodes[k], nodes[k + 1], Lane::straight({starts[k], 4.0 * i}, {starts[k] + lengths[k], 4.0 * i}));
+  }
+  return road;
+}
+
+TEST(NeighbourTest, ConnectedLanesInHighwayEnvsOrder) {
+  const RoadNetwork road = chain_road();
+  const LaneId b_c_2 = road.lane_id("b", "c", 2);
+  const std::vector<RoadNetwork::ConnectedLane>& connected = road.connected_lanes(b_c_2);
+  ASSERT_EQ(connected.size(), 2u);
+  EXPECT_EQ(connected[0].id, road.lane_id("c", "d", 0));  // (c, d) has no lane 2
+  EXPECT_EQ(connected[0].offset, 30);
+  EXPECT_EQ(connected[1].id, road.lane_id("a", "b", 0));
+  EXPECT_EQ(connected[1].offset, -50);
+  EXPECT_TRUE(road.connected_lanes(road.lane_id("a", "b", 1)).size() == 1);  // nothing leads into a
+}
+
+// A vehicle more than 5 m into the next road is the front vehicle only with the connected search.
+TEST(NeighbourTest, ConnectedSearchSeesPastTheLanesEnd) {
+  const RoadNetwork road = chain_road();
+  std::vector<Vehicle> vs(2);
+  vs[0].x = 40;   // on (a, b, 0)
+  vs[1].x = 60;   // 10 m along (b, c, 0)
+  for (Vehicle& v : vs) v.lane = road.closest_lane(v.position(), 0);
+  RoadOrder order;
+  order.locate(road, &vs);
+  EXPECT_EQ(neighbour_vehicles(road, vs, 0, vs[0].lane).front, nullptr);
+  EXPECT_EQ(neighbour_vehicles(road, vs, 0, vs[0].lane, true).front, &vs[1]);
+  EXPECT_EQ(order.connected_neighbours(road, vs, 0, vs[0].lane).front, &vs[1]);
+  EXPECT_EQ(order.connected_neighbours(road, vs, 1, vs[1].lane).rear, &vs[0]);
+}
+
+// The indexed connected search agrees with the plain scan, on straight
+// roads of different lane counts (many exact ties) and on the roundabout.
+TEST(NeighbourTest, IndexedConnectedSearchMatchesScan) {
+  NumpyGenerator g(12);
+  const RoadNetwork chain = chain_road();
+  const RoadNetwork ring = roundabout_road();
+  for (int trial = 0; trial < 400; ++trial) {
+    const RoadNetwork& road = trial % 2 ? ring : chain;
+    std::vector<Vehicle> vs(14);
+    for (auto& v : vs) {
+      if (&road == &chain) {
+        v.x = std::floor(g.uniform(-10, 140));
+        v.y = g.choice(3) * 4.0 + (g.random() < 0.3 ? g.uniform(-2, 2) : 0);
+      } else {
+        const LaneId lane = static_cast<LaneId>(g.choice(road.lane_count()));
+        const Vec2 p = road.lane(lane).position(g.uniform(-8, road.lane(lane).length() + 8), g.uniform(-1, 1));
+        v.x = p.x;
+        v.y = p.y;
+      }
+      v.lane = road.closest_lane(v.position(), 0);
+    }
+    RoadOrder order;
+    order.locate(road, &vs);
+    for (int self = 0; self < static_cast<int>(vs.size()); ++self) {
+      for (LaneId lane = 0; lane < road.lane_count(); ++lane) {
+        const Neighbours want = neighbour_vehicles(road, vs, self, lane, true);
+        const Neighbours got = order.connected_neighbours(road, vs, self, lane);
         ASSERT_EQ(want.front, got.front) << trial << " " << self << " " << lane;
         ASSERT_EQ(want.rear, got.rear) << trial << " " << self << " " << lane;
       }

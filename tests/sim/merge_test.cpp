@@ -1,5 +1,5 @@
-// merge-v0 against highway-env 1.12.1's own recordings
-// (tests/data/highway-env/scn_merge-v0_seed*.jsonl, docs/spec/merge.md).
+// merge-v0 and merge-v1 (the connected-lane neighbour search) against highway-env 1.12.1's own
+// recordings (tests/data/highway-env/scn_merge-v*_seed*.jsonl, docs/spec/merge.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -55,7 +55,8 @@ TEST_P(MergeRecordingTest, ReplaysTheEpisodeFromTheSeed) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Recordings, MergeRecordingTest,
-                         ::testing::Values("scn_merge-v0_seed0.jsonl", "scn_merge-v0_seed5.jsonl"));
+                         ::testing::Values("scn_merge-v0_seed0.jsonl", "scn_merge-v0_seed5.jsonl",
+                                           "scn_merge-v1_seed0.jsonl", "scn_merge-v1_seed5.jsonl"));
 
 // reset(seed) draws highway-env's scene through merge_scene alone.
 TEST(MergeSceneTest, DrawsTheRecordedScene) {
@@ -101,7 +102,11 @@ TEST(MergeConfigTest, KeysMergeEnvDoesNotReadAreErrors) {
   } catch (const InputError& e) {
     EXPECT_STREQ(e.what(), "--config: lanes_count: not read by merge-v0");
   }
-  EXPECT_THROW(apply_config_json(&config, R"({"neighbour_vehicles_connected_lanes": true})", "c"), InputError);
+  EXPECT_THROW(apply_config_json(&config, R"({"neighbour_vehicles_connected_lanes": 1})", "c"), InputError);
+  apply_config_json(&config, R"({"neighbour_vehicles_connected_lanes": true})", "c");
+  EXPECT_TRUE(config.neighbour_vehicles_connected_lanes);
+  EXPECT_TRUE(make_preset("merge-v1").neighbour_vehicles_connected_lanes);
+  EXPECT_FALSE(make_preset("merge-v0").neighbour_vehicles_connected_lanes);
   apply_config_json(&config, R"({"merging_speed_reward": -1, "lane_change_reward": 0})", "c");
   EXPECT_EQ(config.merging_speed_reward, -1);
   EnvConfig highway = make_preset("highway-v0");

@@ -1,5 +1,6 @@
-// two-way-v0, u-turn-v0, roundabout-v0, merge-generic-v0 and
-// roundabout-generic-v0 against highway-env 1.12.1's own recordings
+// two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
+// connected-lane neighbour search), merge-generic-v0 and roundabout-generic-v0
+// against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
 // replayed from the seed bit for bit.
@@ -57,6 +58,7 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
 INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                          ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl",
                                            "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl",
+                                           "scn_u-turn-v1_seed0.jsonl", "scn_roundabout-v1_seed0.jsonl",
                                            "scn_merge-generic-v0_seed0.jsonl",
                                            "scn_roundabout-generic-v0_seed0.jsonl"));
 
