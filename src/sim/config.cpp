@@ -216,13 +216,14 @@ const char* feature_name(Feature f) {
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1",
-                                                 "merge-generic-v0", "roundabout-generic-v0"};
+                                                 "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
+                                                 "roundabout-generic-v1"};
   return names;
 }
 
 EnvConfig make_preset(std::string_view name) {
   // an id -v1 of these: the -v0 env class with ConnectedLaneNeighboursMixin
-  for (const std::string_view base : {"merge", "u-turn", "roundabout"}) {
+  for (const std::string_view base : {"merge", "u-turn", "roundabout", "merge-generic", "roundabout-generic"}) {
     if (name.size() == base.size() + 3 && name.substr(0, base.size()) == base && name.substr(base.size()) == "-v1") {
       EnvConfig c = make_preset(std::string(base) + "-v0");
       c.preset = std::string(name);

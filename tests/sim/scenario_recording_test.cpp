@@ -1,6 +1,6 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
-// connected-lane neighbour search), merge-generic-v0 and roundabout-generic-v0
-// against highway-env 1.12.1's own recordings
+// connected-lane neighbour search), merge-generic-v0, roundabout-generic-v0 and
+// their -v1 against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
 // replayed from the seed bit for bit.
@@ -60,7 +60,9 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl",
                                            "scn_u-turn-v1_seed0.jsonl", "scn_roundabout-v1_seed0.jsonl",
                                            "scn_merge-generic-v0_seed0.jsonl",
-                                           "scn_roundabout-generic-v0_seed0.jsonl"));
+                                           "scn_roundabout-generic-v0_seed0.jsonl",
+                                           "scn_merge-generic-v1_seed0.jsonl",
+                                           "scn_roundabout-generic-v1_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
