@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers nine Gymnasium ids::
+Importing the package registers twelve Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -9,6 +9,8 @@ Importing the package registers nine Gymnasium ids::
     sarad/two-way-v0        highway-env's two-way-v0 (overtaking against oncoming traffic)
     sarad/u-turn-v0         highway-env's u-turn-v0 (a U-turn past slow vehicles)
     sarad/roundabout-v0     highway-env's roundabout-v0 (a two-lane roundabout with four entries)
+    sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1
+                            their -v0 with the connected-lane neighbour search
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
 
@@ -29,8 +31,8 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, RoundaboutEnv, RoundaboutGenericEnv, SaradEnv, TwoWayEnv,
-    UTurnEnv,
+    HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, MergeV1Env, RoundaboutEnv, RoundaboutGenericEnv,
+    RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv, UTurnV1Env,
 )
 
 __version__ = "0.1.0"
@@ -44,6 +46,9 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/two-way-v0": TwoWayEnv,
     "sarad/u-turn-v0": UTurnEnv,
     "sarad/roundabout-v0": RoundaboutEnv,
+    "sarad/merge-v1": MergeV1Env,
+    "sarad/u-turn-v1": UTurnV1Env,
+    "sarad/roundabout-v1": RoundaboutV1Env,
     "sarad/merge-generic-v0": MergeGenericEnv,
     "sarad/roundabout-generic-v0": RoundaboutGenericEnv,
 }
@@ -79,7 +84,6 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "RoundaboutEnv", "RoundaboutGenericEnv",
-    "SaradEnv", "TwoWayEnv", "UTurnEnv", "make",
-    "__version__",
+    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeV1Env", "RoundaboutEnv",
+    "RoundaboutGenericEnv", "RoundaboutV1Env", "SaradEnv", "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

@@ -202,8 +202,7 @@ class UTurnEnv(HighwayEnv):
     ``high_speed_reward``, ``reward_speed_range``, ``normalize_reward``, ``duration``,
     ``offroad_terminal``, which UTurnEnv never reads, and AbstractEnv's). An episode ends when
     the ego crashes and is truncated at ``duration`` (10 s). ``info["rewards"]`` holds
-    UTurnEnv's four terms. Not yet: u-turn-v1 (``neighbour_vehicles_connected_lanes``),
-    rendering and ``scene_text()``.
+    UTurnEnv's four terms. Not yet: rendering and ``scene_text()``.
     """
 
     metadata = {"render_modes": [], "render_fps": 15}
@@ -248,3 +247,24 @@ class RoundaboutGenericEnv(RoundaboutEnv):
     """
 
     PRESET = "roundabout-generic-v0"
+
+
+class MergeV1Env(MergeEnv):
+    """highway-env's ``merge-v1`` (ConnectedLaneMergeEnv): merge-v0 whose vehicles also find their
+    front and rear vehicles on the next and previous roads (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "merge-v1"
+
+
+class UTurnV1Env(UTurnEnv):
+    """highway-env's ``u-turn-v1`` (ConnectedLaneUTurnEnv): u-turn-v0 with the connected-lane
+    neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "u-turn-v1"
+
+
+class RoundaboutV1Env(RoundaboutEnv):
+    """highway-env's ``roundabout-v1`` (ConnectedLaneRoundaboutEnv): roundabout-v0 with the
+    connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "roundabout-v1"

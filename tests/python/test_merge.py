@@ -1,5 +1,5 @@
-"""merge-v0 and merge-generic-v0: sarad against highway-env 1.12.1's MergeEnv and MergeGenericEnv
-themselves, live, plus their API and config."""
+"""merge-v0, merge-v1 and merge-generic-v0: sarad against highway-env 1.12.1's MergeEnv and
+MergeGenericEnv themselves, live, plus their API and config."""
 
 from __future__ import annotations
 
@@ -60,12 +60,13 @@ def test_every_step_of_the_generic_road_equals_highway_env(case):
         pytest.fail("the episode never ended")
 
 
+@pytest.mark.parametrize("env_id", ["merge-v0", "merge-v1"])
 @pytest.mark.parametrize("case", range(CASES))
-def test_every_step_equals_highway_env(case):
+def test_every_step_equals_highway_env(env_id, case):
     rng = random.Random(case)
     config, seed = random_config(rng), rng.randrange(10_000)
     # mostly keep going, so that episodes reach the ramp and its end
-    if not episode_alongside("merge-v0", config, seed, rng, 200, TERMS, compare_spaces=False):
+    if not episode_alongside(env_id, config, seed, rng, 200, TERMS, compare_spaces=False):
         pytest.fail("the episode never ended")
 
 
@@ -87,6 +88,9 @@ def test_default_config_holds_the_keys_merge_env_reads():
     highway_env = require("highway_env")
     theirs = highway_env.envs.MergeEnv.default_config()
     assert set(config) <= set(theirs)
+    assert config["neighbour_vehicles_connected_lanes"] is False
+    assert sarad.MergeV1Env.default_config() == {**config, "neighbour_vehicles_connected_lanes": True}
+    assert highway_env.envs.merge_env.ConnectedLaneMergeEnv.default_config()["neighbour_vehicles_connected_lanes"]
 
 
 def test_keys_it_does_not_read_and_unknown_ids_are_errors():
@@ -95,7 +99,7 @@ def test_keys_it_does_not_read_and_unknown_ids_are_errors():
     with pytest.raises(ValueError, match="merging_speed_reward: not read by highway-v0"):
         sarad.make("highway-v0", config={"merging_speed_reward": -1})
     with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/merge-v0'"):
-        sarad.make("merge-v9")
+        sarad.make("merg-v0")
 
 
 def test_generic_default_config_holds_the_keys_merge_generic_env_reads():

@@ -1,5 +1,5 @@
-"""roundabout-v0 and roundabout-generic-v0: sarad against highway-env 1.12.1's RoundaboutEnv and
-RoundaboutGenericEnv themselves, live, plus their API and config."""
+"""roundabout-v0, roundabout-v1 and roundabout-generic-v0: sarad against highway-env 1.12.1's
+RoundaboutEnv and RoundaboutGenericEnv themselves, live, plus their API and config."""
 
 from __future__ import annotations
 
@@ -81,13 +81,14 @@ def assert_info_equal(got: dict, want: dict, where: str) -> None:
         assert got["rewards"][term] == pytest.approx(float(want["rewards"][term]), abs=1e-6), f"{where} {term}"
 
 
+@pytest.mark.parametrize("env_id", ["roundabout-v0", "roundabout-v1"])
 @pytest.mark.parametrize("case", range(CASES))
-def test_every_step_equals_highway_env(case):
+def test_every_step_equals_highway_env(env_id, case):
     require("highway_env")
     rng = random.Random(case)
     config, seed = random_config(rng), rng.randrange(10_000)
-    ours = sarad.make("roundabout-v0", config=config)
-    theirs = gymnasium.make("roundabout-v0", config=config)
+    ours = sarad.make(env_id, config=config)
+    theirs = gymnasium.make(env_id, config=config)
     obs, _ = ours.reset(seed=seed)
     expected, _ = theirs.reset(seed=seed)
     np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
@@ -95,7 +96,7 @@ def test_every_step_equals_highway_env(case):
         action = 1 if rng.random() < 0.4 else rng.randrange(5)
         got = ours.step(action)
         want = theirs.step(action)
-        where = f"case {case} (seed {seed}, config {config}) step {step}"
+        where = f"{env_id} case {case} (seed {seed}, config {config}) step {step}"
         np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=where)
         assert got[1] == pytest.approx(want[1], abs=1e-6), where
         assert got[2:4] == want[2:4], where
@@ -130,6 +131,7 @@ def test_default_config_holds_the_keys_roundabout_env_reads():
     highway_env = require("highway_env")
     theirs = highway_env.envs.RoundaboutEnv.default_config()
     assert set(config) <= set(theirs)
+    assert sarad.RoundaboutV1Env.default_config() == {**config, "neighbour_vehicles_connected_lanes": True}
 
 
 def test_keys_it_does_not_read_and_bad_values_are_errors():
@@ -138,7 +140,7 @@ def test_keys_it_does_not_read_and_bad_values_are_errors():
     with pytest.raises(ValueError, match="incoming_vehicle_destination"):
         sarad.make("roundabout-v0", config={"incoming_vehicle_destination": 5})
     with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/roundabout-v0'"):
-        sarad.make("roundabout-v9")
+        sarad.make("roundabot-v0")
 
 
 def test_generic_default_config_holds_the_keys_roundabout_generic_env_reads():

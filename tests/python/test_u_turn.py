@@ -1,4 +1,4 @@
-"""u-turn-v0: sarad against highway-env 1.12.1's UTurnEnv itself, live, plus its API and config."""
+"""u-turn-v0 and u-turn-v1: sarad against highway-env 1.12.1's UTurnEnv itself, live, plus its API and config."""
 
 from __future__ import annotations
 
@@ -35,11 +35,12 @@ def random_config(rng: random.Random) -> dict:
     return config
 
 
+@pytest.mark.parametrize("env_id", ["u-turn-v0", "u-turn-v1"])
 @pytest.mark.parametrize("case", range(CASES))
-def test_every_step_equals_highway_env(case):
+def test_every_step_equals_highway_env(env_id, case):
     rng = random.Random(case)
     config, seed = random_config(rng), rng.randrange(10_000)
-    if not episode_alongside("u-turn-v0", config, seed, rng, 20, TERMS, compare_action=False):
+    if not episode_alongside(env_id, config, seed, rng, 20, TERMS, compare_action=False):
         pytest.fail("the episode outlived its duration")
 
 
@@ -52,6 +53,8 @@ def test_keys_and_spaces():
         sarad.make("u-turn-v0", config={"lanes_count": 3})
     highway_env = require("highway_env")
     assert set(sarad.UTurnEnv.default_config()) <= set(highway_env.envs.UTurnEnv.default_config())
+    assert sarad.UTurnV1Env.default_config() == {**sarad.UTurnEnv.default_config(),
+                                                 "neighbour_vehicles_connected_lanes": True}
 
 
 def test_gymnasium_env_checker_passes_without_warnings():
