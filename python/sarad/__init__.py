@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twelve Gymnasium ids::
+Importing the package registers fourteen Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,6 +13,8 @@ Importing the package registers twelve Gymnasium ids::
                             their -v0 with the connected-lane neighbour search
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
+    sarad/merge-generic-v1, sarad/roundabout-generic-v1
+                            their -v0 with the connected-lane neighbour search
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
 ``gymnasium.make("highway-v0", ...)`` does; without the import, Gymnasium 1.x's module syntax
@@ -31,8 +33,8 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, MergeV1Env, RoundaboutEnv, RoundaboutGenericEnv,
-    RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv, UTurnV1Env,
+    HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env, RoundaboutEnv,
+    RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv, UTurnV1Env,
 )
 
 __version__ = "0.1.0"
@@ -51,6 +53,8 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-v1": RoundaboutV1Env,
     "sarad/merge-generic-v0": MergeGenericEnv,
     "sarad/roundabout-generic-v0": RoundaboutGenericEnv,
+    "sarad/merge-generic-v1": MergeGenericV1Env,
+    "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
 }
 
 
@@ -84,6 +88,7 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeV1Env", "RoundaboutEnv",
-    "RoundaboutGenericEnv", "RoundaboutV1Env", "SaradEnv", "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
+    "ENV_IDS", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env", "MergeV1Env",
+    "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv", "TwoWayEnv",
+    "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

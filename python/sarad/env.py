@@ -268,3 +268,17 @@ class RoundaboutV1Env(RoundaboutEnv):
     connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "roundabout-v1"
+
+
+class MergeGenericV1Env(MergeGenericEnv):
+    """highway-env's ``merge-generic-v1`` (ConnectedLaneMergeGenericEnv): merge-generic-v0 with the
+    connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "merge-generic-v1"
+
+
+class RoundaboutGenericV1Env(RoundaboutGenericEnv):
+    """highway-env's ``roundabout-generic-v1`` (ConnectedLaneRoundaboutGenericEnv):
+    roundabout-generic-v0 with the connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "roundabout-generic-v1"

@@ -1,4 +1,4 @@
-"""merge-v0, merge-v1 and merge-generic-v0: sarad against highway-env 1.12.1's MergeEnv and
+"""merge-v0, merge-v1, merge-generic-v0 and merge-generic-v1: sarad against highway-env 1.12.1's MergeEnv and
 MergeGenericEnv themselves, live, plus their API and config."""
 
 from __future__ import annotations
@@ -52,11 +52,12 @@ def random_generic_config(rng: random.Random) -> dict:
     return config
 
 
+@pytest.mark.parametrize("env_id", ["merge-generic-v0", "merge-generic-v1"])
 @pytest.mark.parametrize("case", range(CASES))
-def test_every_step_of_the_generic_road_equals_highway_env(case):
+def test_every_step_of_the_generic_road_equals_highway_env(env_id, case):
     rng = random.Random(1000 + case)
     config, seed = random_generic_config(rng), rng.randrange(10_000)
-    if not episode_alongside("merge-generic-v0", config, seed, rng, 200, TERMS, compare_spaces=False):
+    if not episode_alongside(env_id, config, seed, rng, 200, TERMS, compare_spaces=False):
         pytest.fail("the episode never ended")
 
 
@@ -114,6 +115,7 @@ def test_generic_default_config_holds_the_keys_merge_generic_env_reads():
     assert set(config) <= set(theirs)
     assert {k: v for k, v in theirs.items() if k in config and k not in ("observation", "action")} == {
         k: v for k, v in config.items() if k not in ("observation", "action")}
+    assert sarad.MergeGenericV1Env.default_config() == {**config, "neighbour_vehicles_connected_lanes": True}
 
 
 @pytest.mark.parametrize("key, value, message", [

@@ -1,4 +1,4 @@
-"""roundabout-v0, roundabout-v1 and roundabout-generic-v0: sarad against highway-env 1.12.1's
+"""roundabout-v0, roundabout-v1, roundabout-generic-v0 and roundabout-generic-v1: sarad against highway-env 1.12.1's
 RoundaboutEnv and RoundaboutGenericEnv themselves, live, plus their API and config."""
 
 from __future__ import annotations
@@ -64,11 +64,12 @@ def random_generic_config(rng: random.Random) -> dict:
     return config
 
 
+@pytest.mark.parametrize("env_id", ["roundabout-generic-v0", "roundabout-generic-v1"])
 @pytest.mark.parametrize("case", range(CASES))
-def test_every_step_of_the_generic_ring_equals_highway_env(case):
+def test_every_step_of_the_generic_ring_equals_highway_env(env_id, case):
     rng = random.Random(1000 + case)
     config, seed = random_generic_config(rng), rng.randrange(10_000)
-    if not episode_alongside("roundabout-generic-v0", config, seed, rng, 100, TERMS, compare_spaces=False):
+    if not episode_alongside(env_id, config, seed, rng, 100, TERMS, compare_spaces=False):
         pytest.fail("the episode never ended")
 
 
@@ -154,6 +155,7 @@ def test_generic_default_config_holds_the_keys_roundabout_generic_env_reads():
     assert set(config) <= set(theirs)
     assert {k: v for k, v in theirs.items() if k in config and k not in ("observation", "action")} == {
         k: v for k, v in config.items() if k not in ("observation", "action")}
+    assert sarad.RoundaboutGenericV1Env.default_config() == {**config, "neighbour_vehicles_connected_lanes": True}
 
 
 @pytest.mark.parametrize("key, value, message", [

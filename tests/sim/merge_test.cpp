@@ -1,5 +1,6 @@
 // merge-v0 and merge-v1 (the connected-lane neighbour search) against highway-env 1.12.1's own
-// recordings (tests/data/highway-env/scn_merge-v*_seed*.jsonl, docs/spec/merge.md).
+// recordings (tests/data/highway-env/scn_merge-v*_seed*.jsonl, docs/spec/merge.md); the
+// generic variant's keys, scene and end (its recordings: scenario_recording_test.cpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -120,6 +121,92 @@ TEST(MergeConfigTest, UnknownPresetSuggestsTheNearest) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("merge-v0"), std::string::npos) << e.what();
   }
+}
+
+// The message InputError gives for `json` on `preset`.
+std::string config_error(const std::string& preset, const std::string& json) {
+  EnvConfig config = make_preset(preset);
+  try {
+    apply_config_json(&config, json, "--config");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+TEST(MergeGenericConfigTest, BadSizesAreOneLineErrorsNamingTheKey) {
+  EXPECT_EQ(config_error("merge-generic-v0", R"({"before_merge_length": -10})"),
+            "--config: before_merge_length: must be a finite number > 0, got -10");
+  EXPECT_EQ(config_error("merge-generic-v0", R"({"converge_merge_length": 0})"),
+            "--config: converge_merge_length: must be a finite number > 0, got 0");
+  EXPECT_EQ(config_error("merge-generic-v0", R"({"after_merge_length": 89.9})"),
+            "--config: after_merge_length: must be a finite number >= 90, got 89.9");
+  EXPECT_EQ(config_error("merge-generic-v0", R"({"lanes_count": 0})"), "--config: lanes_count: must be in [1, 100], got 0");
+  EXPECT_EQ(config_error("merge-generic-v0", R"({"duration": 10})"), "--config: duration: not read by merge-generic-v0");
+  EXPECT_EQ(config_error("merge-v0", R"({"parallel_merge_length": 50})"),
+            "--config: parallel_merge_length: not read by merge-v0");
+  EXPECT_EQ(config_error("merge-generic-v0", R"({"after_merge_length": 90, "lanes_count": 1})"), "accepted");
+}
+
+// Every key written out reads back as the same config.
+TEST(MergeGenericConfigTest, ConfigRoundTrips) {
+  EnvConfig config = make_preset("merge-generic-v1");
+  apply_config_json(&config, R"({"lanes_count": 3, "vehicles_count": 7, "before_merge_length": 99.5,
+                                 "converge_merge_length": 40, "parallel_merge_length": 60, "after_merge_length": 95})",
+                    "c");
+  EnvConfig again = make_preset("merge-generic-v1");
+  apply_config_json(&again, config_to_json(config), "json");
+  EXPECT_EQ(again, config);
+  EXPECT_TRUE(again.neighbour_vehicles_connected_lanes);
+}
+
+// MergeGenericEnv's scene on three lanes: the ego on the last lane at 30 m,
+// the others on a -> b (or past it, on b -> c) more than 15 m apart on a lane
+// and never beyond before + converge + parallel, the merging vehicle 60 m
+// along the ramp, the obstacle last.
+TEST(MergeGenericSceneTest, PlacesTheVehiclesApartAlongTheirLanes) {
+  const MergeLayout layout{3, 100, 50, 60, 90};
+  const MergeRoad road = merge_road(layout);
+  NumpyGenerator rng(11);
+  const std::vector<Vehicle> vehicles = merge_generic_scene(road, layout, 40, {20, 25, 30}, &rng);
+  ASSERT_GE(vehicles.size(), 3u + 5u);
+  EXPECT_LT(vehicles.size(), 3u + 40u) << "40 vehicles do not fit 15 m apart on 3 x 210 m";
+  EXPECT_EQ(vehicles.front().x, 30);
+  EXPECT_EQ(vehicles.front().y, 8);
+  const Vehicle& merging = vehicles[vehicles.size() - 2];
+  EXPECT_EQ(merging.x, 60);
+  EXPECT_EQ(merging.y, 18.5);
+  EXPECT_EQ(merging.target_speed, 30);
+  EXPECT_TRUE(vehicles.back().is_obstacle);
+  EXPECT_EQ(vehicles.back().x, 210);
+  for (size_t i = 0; i + 2 < vehicles.size(); ++i) {
+    EXPECT_LE(vehicles[i].x, 210);
+    for (size_t j = 0; j < i; ++j) {
+      if (vehicles[i].y == vehicles[j].y) EXPECT_GT(std::fabs(vehicles[i].x - vehicles[j].x), 15) << i << " " << j;
+    }
+  }
+}
+
+// The end is the road's length less 90 m; on three lanes the merging term
+// watches (b, c, 2), a highway lane.
+TEST(MergeGenericEnvTest, EndsPastTheLayoutsEndAndWatchesLaneTwoOfTheParallelSection) {
+  EnvConfig config = make_preset("merge-generic-v0");
+  apply_config_json(&config, R"({"lanes_count": 3, "vehicles_count": 0, "before_merge_length": 60,
+                                 "converge_merge_length": 30, "parallel_merge_length": 30, "after_merge_length": 90})",
+                    "c");
+  HighwayEnv env(config);
+  env.reset(1);
+  const double end_x = 60 + 30 + 30 + 90 - 90;
+  for (int step = 0; step < 20; ++step) {
+    const StepResult& r = env.step(kIdle);
+    const Vehicle& ego = env.state().vehicles.front();
+    EXPECT_EQ(r.terminated, ego.crashed || ego.x > end_x) << step;
+    if (ego.lane == env.road().lane_id("b", "c", 2)) {
+      EXPECT_EQ(r.rewards.merging_speed, (ego.target_speed - ego.speed) / ego.target_speed) << step;
+    }
+    if (r.terminated) return;
+  }
+  FAIL() << "the ego at 30 m/s passes x = " << end_x << " within 20 s";
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
-// roundabout-v0's scene, reward and keys (docs/spec/roundabout.md); its
-// recording is replayed by scenario_recording_test.cpp.
+// roundabout-v0's and roundabout-generic-v0's scenes, reward and keys
+// (docs/spec/roundabout.md); their recordings are replayed by
+// scenario_recording_test.cpp.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -100,6 +102,58 @@ TEST(RoundaboutConfigTest, KeysRoundaboutEnvDoesNotReadAreErrors) {
   EnvConfig again = make_preset("roundabout-v0");
   apply_config_json(&again, config_to_json(make_preset("roundabout-v0")), "json");
   EXPECT_EQ(again, make_preset("roundabout-v0"));
+}
+
+TEST(RoundaboutGenericConfigTest, KeysAndValuesAreCheckedAndTheDestinationIndexedAsPythonDoes) {
+  auto error = [](const std::string& json) {
+    EnvConfig config = make_preset("roundabout-generic-v0");
+    try {
+      apply_config_json(&config, json, "--config");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error(R"({"roundabout_radius": -5})"), "--config: roundabout_radius: must be a finite number > 0, got -5");
+  EXPECT_EQ(error(R"({"roundabout_lanes": 0})"), "--config: roundabout_lanes: must be in [1, 100], got 0");
+  EXPECT_EQ(error(R"({"lanes_count": 2})"), "--config: lanes_count: not read by roundabout-generic-v0");
+  EXPECT_NE(error(R"({"incoming_vehicle_destination": -5})").find("incoming_vehicle_destination: must be in [-4, "),
+            std::string::npos);
+  // destinations[min(value, 3)], Python's negative indices included
+  for (const auto& [given, index] : std::vector<std::pair<int, int>>{{0, 0}, {3, 3}, {7, 3}, {-1, 3}, {-4, 0}}) {
+    EnvConfig config = make_preset("roundabout-generic-v0");
+    apply_config_json(&config, R"({"incoming_vehicle_destination": )" + std::to_string(given) + "}", "c");
+    EXPECT_EQ(config.incoming_vehicle_destination, index) << given;
+  }
+  EnvConfig v0 = make_preset("roundabout-v0");
+  EXPECT_THROW(apply_config_json(&v0, R"({"roundabout_lanes": 3})", "c"), InputError);
+  EnvConfig config = make_preset("roundabout-generic-v0");
+  apply_config_json(&config, R"({"roundabout_radius": 31.5, "roundabout_lanes": 3, "vehicles_count": 9})", "c");
+  EnvConfig again = make_preset("roundabout-generic-v0");
+  apply_config_json(&again, config_to_json(config), "json");
+  EXPECT_EQ(again, config);
+}
+
+// RoundaboutGenericEnv's scene: every vehicle at least 7 m from the others,
+// each routed to the configured exit, on a ring of three lanes.
+TEST(RoundaboutGenericSceneTest, PlacesTheVehiclesApartAndRoutesThemToTheExit) {
+  const RoadNetwork road = roundabout_generic_road(25, 3);
+  EXPECT_EQ(road.lanes_on_road(road.lane_id("se", "ex", 0)), 3);
+  EXPECT_EQ(road.lane(road.lane_id("se", "ex", 2)).radius(), 33);
+  NumpyGenerator rng(4);
+  const std::vector<Vehicle> vehicles = roundabout_generic_scene(road, 12, {0, 8, 16}, 3, &rng);
+  ASSERT_GE(vehicles.size(), 6u);
+  EXPECT_LE(vehicles.size(), 13u);
+  EXPECT_EQ(road.node_name(vehicles.front().route.back().to), "nxs");
+  for (size_t i = 1; i < vehicles.size(); ++i) {
+    EXPECT_EQ(road.node_name(vehicles[i].route.back().to), "wxr") << i;
+    EXPECT_GE(vehicles[i].delta, 3.5);
+    EXPECT_LT(vehicles[i].delta, 4.5);
+    for (size_t j = 0; j < i; ++j) {
+      const double dx = vehicles[i].x - vehicles[j].x, dy = vehicles[i].y - vehicles[j].y;
+      EXPECT_GE(std::sqrt(dx * dx + dy * dy), 7) << i << " " << j;
+    }
+  }
 }
 
 }  // namespace
