@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twelve Gymnasium ids::
+Importing the package registers sixteen Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -10,7 +10,10 @@ Importing the package registers twelve Gymnasium ids::
     sarad/u-turn-v0         highway-env's u-turn-v0 (a U-turn past slow vehicles)
     sarad/roundabout-v0     highway-env's roundabout-v0 (a two-lane roundabout with four entries)
     sarad/exit-v0           highway-env's exit-v0 (a highway with an exit lane and ramp)
-    sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1
+    sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
+    sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
+    sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
+    sarad/merge-generic-v1, sarad/roundabout-generic-v1
                             their -v0 with the connected-lane neighbour search
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
@@ -29,8 +32,11 @@ from typing import Any
 
 import gymnasium
 
-from sarad.env import (ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, MergeEnv, MergeV1Env, RoundaboutEnv, RoundaboutV1Env, SaradEnv,
-                       TwoWayEnv, UTurnEnv, UTurnV1Env)
+from sarad.env import (
+    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
+    UTurnV1Env,
+)
 
 __version__ = "0.1.0"
 
@@ -48,6 +54,10 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-v1": RoundaboutV1Env,
     "sarad/exit-v0": ExitEnv,
     "sarad/exit-v1": ExitV1Env,
+    "sarad/merge-generic-v0": MergeGenericEnv,
+    "sarad/roundabout-generic-v0": RoundaboutGenericEnv,
+    "sarad/merge-generic-v1": MergeGenericV1Env,
+    "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
 }
 
 
@@ -81,6 +91,7 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeV1Env", "RoundaboutEnv", "RoundaboutV1Env", "SaradEnv",
+    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "MergeV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

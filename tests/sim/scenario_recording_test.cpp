@@ -1,7 +1,9 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
-// connected-lane neighbour search), exit-v0 and exit-v1 against highway-env 1.12.1's own recordings
+// connected-lane neighbour search), exit-v0 and exit-v1, merge-generic-v0, roundabout-generic-v0
+// and their -v1 against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
-// docs/spec/u-turn.md), replayed from the seed bit for bit.
+// docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
+// replayed from the seed bit for bit.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -30,7 +32,9 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   env.reset(header["seed"].get<uint64_t>());
   expect_vehicles(header, lines[1], env.state(), "reset");
   expect_observation(lines[1], env.observation(), "reset");
-  expect_terms(env.reward_term_names(), env.reward_terms(), lines[1]["info"]["rewards"], "reset");
+  // reset's info holds the terms for a sampled action (the lane change term's)
+  expect_terms(env.reward_term_names(), env.reward_terms(lines[1]["info"]["action"].get<int>()),
+               lines[1]["info"]["rewards"], "reset");
   ASSERT_GT(lines.size(), 2u);
   for (size_t k = 2; k < lines.size(); ++k) {
     const json& line = lines[k];
@@ -61,7 +65,11 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                          ::testing::Values("scn_two-way-v0_seed0.jsonl", "scn_two-way-v0_seed1.jsonl",
                                            "scn_u-turn-v0_seed0.jsonl", "scn_roundabout-v0_seed0.jsonl",
                                            "scn_u-turn-v1_seed0.jsonl", "scn_roundabout-v1_seed0.jsonl",
-                                           "scn_exit-v0_seed0.jsonl", "scn_exit-v1_seed0.jsonl"));
+                                           "scn_exit-v0_seed0.jsonl", "scn_exit-v1_seed0.jsonl",
+                                           "scn_merge-generic-v0_seed0.jsonl",
+                                           "scn_roundabout-generic-v0_seed0.jsonl",
+                                           "scn_merge-generic-v1_seed0.jsonl",
+                                           "scn_roundabout-generic-v1_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
