@@ -105,7 +105,8 @@ Decision Planner::decide(const DecisionContext& context) {
   } else {
     // the draws of a decision follow from its env step alone: a run stays deterministic
     std::mt19937_64 draws(static_cast<uint64_t>(context.step) * 0x9E3779B97F4A7C15ULL + 1);
-    std::uniform_real_distribution<double> delta(3.5, 4.5), timer(0, sim::IdmParams::kLaneChangeDelay);
+    std::uniform_real_distribution<double> delta(sim::IdmParams::kDeltaMin, sim::IdmParams::kDeltaMax),
+        timer(0, sim::IdmParams::kLaneChangeDelay);
     d.action_values.assign(sim::kNumActions, 0);
     for (int k = 0; k < options_.samples; ++k) {
       sim::EnvState state = context.state;

@@ -32,7 +32,7 @@ struct PlannerOptions {
   // this to the ego's, in its lane band (sim::too_close), ends the path as a
   // crash does (0: only crashes)
   double margin = 0;
-  // copies of the state with the other drivers' delta ~ U(3.5, 4.5) and
+  // copies of the state with the other drivers' delta ~ U(DELTA_RANGE) and
   // timer ~ U(0, LANE_CHANGE_DELAY) redrawn, each searched with `budget`,
   // their root action values averaged (1: the true state alone)
   int samples = 1;

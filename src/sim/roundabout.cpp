@@ -51,7 +51,7 @@ void add_ring(double radius, int lanes, RoadNetwork* net) {
 Vehicle routed_vehicle(const RoadNetwork& road, LaneId lane, double s, double speed, int exit, NumpyGenerator* rng) {
   Vehicle v = make_on_lane(road, lane, s, speed);
   v.route = road.plan_route(v.lane, kDestinations[exit]);
-  v.delta = rng->uniform(3.5, 4.5);
+  v.delta = random_delta(rng);
   return v;
 }
 

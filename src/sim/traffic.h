@@ -28,6 +28,7 @@ struct IdmParams {
   static constexpr double kLaneChangeMinAccGain = 0.2;       // [m/s^2]
   static constexpr double kLaneChangeMaxBrakingImposed = 2;  // [m/s^2]
   static constexpr double kLaneChangeDelay = 1;              // [s]
+  static constexpr double kDeltaMin = 3.5, kDeltaMax = 4.5;  // DELTA_RANGE of randomize_behavior
 };
 
 // utils.not_zero: x, or +-0.01 when |x| <= 0.01 (a divisor kept off zero).
@@ -69,6 +70,8 @@ void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
 // (spec/highway-env.md s.3).
 Vehicle create_random(const RoadNetwork& road, LaneId lane, std::optional<double> speed, double spacing,
                       const std::vector<Vehicle>& vehicles, NumpyGenerator* rng);
+// IDMVehicle.randomize_behavior: an IDM exponent drawn uniform in DELTA_RANGE.
+inline double random_delta(NumpyGenerator* rng) { return rng->uniform(IdmParams::kDeltaMin, IdmParams::kDeltaMax); }
 // IDMVehicle's initial lane-change timer: ((x + y) pi) mod LANE_CHANGE_DELAY [s].
 double initial_timer(Vec2 position);
 

@@ -59,7 +59,7 @@ std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<dou
     const double speed = start.speed + rng->normal() * kSpeedDeviation;
     Vehicle v = make_on_lane(road, road.lane_id(start.from, start.to, start.id), s, speed);
     v.route = road.plan_route(v.lane, kDestination);
-    if (k == 0) v.delta = rng->uniform(3.5, 4.5);  // randomize_behavior
+    if (k == 0) v.delta = random_delta(rng);
     vehicles.push_back(v);
   }
   return vehicles;
