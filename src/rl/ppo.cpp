@@ -131,7 +131,9 @@ PpoLearner::PpoLearner(const PpoOptions& options, int obs_dim, int num_actions, 
       rng_(sample_seed),
       actions_(static_cast<size_t>(n_envs)),
       log_probs_(static_cast<size_t>(n_envs)),
-      values_(static_cast<size_t>(n_envs)) {
+      values_(static_cast<size_t>(n_envs)),
+      greedy_(static_cast<size_t>(n_envs)),
+      teacher_labels_(options.bc_coef > 0 ? static_cast<size_t>(rollout_.size()) : 0, -1) {
   if (options.net_arch.empty()) throw std::invalid_argument("PPO: net_arch needs at least one layer");
   if (rollout_.size() % options.batch_size != 0)
     throw std::invalid_argument("PPO: batch_size must divide n_steps * n_envs");
@@ -166,7 +168,8 @@ void PpoLearner::act(const float* obs, int n, int64_t /*first_step*/, Choice* ou
     actions_[i] = a;
     log_probs_[i] = row[a];
     values_[i] = v.data_ptr<float>()[i];
-    out[i] = {a, ActionSource::kAgent, 0};
+    greedy_[i] = static_cast<int>(std::max_element(row, row + num_actions_) - row);
+    out[i] = {a, ActionSource::kAgent, 0, options_.bc_coef > 0};
   }
   rollout_.add_round(obs, actions_.data(), log_probs_.data(), values_.data());
 }
@@ -174,6 +177,11 @@ void PpoLearner::act(const float* obs, int n, int64_t /*first_step*/, Choice* ou
 void PpoLearner::observe(const Transition& t) {
   if (t.penalty) throw std::logic_error("PpoLearner::observe: PPO learns no penalty transitions");
   rollout_.add_outcome(t.env, t.reward, t.terminated, t.truncated, t.next_obs);
+  if (options_.bc_coef > 0) {
+    if (t.teacher_action < 0) throw std::logic_error("PpoLearner::observe: bc_coef > 0 needs the teacher's label of every step");
+    teacher_labels_[static_cast<size_t>(rollout_.rounds() - 1) * n_envs_ + t.env] = t.teacher_action;
+    teacher_agreed_ += greedy_[t.env] == t.teacher_action;
+  }
 }
 
 int PpoLearner::update(int64_t step) {
@@ -183,7 +191,8 @@ int PpoLearner::update(int64_t step) {
 }
 
 // SB3's train(): the bootstrap values in one batch, GAE, then n_epochs
-// passes over shuffled minibatches.
+// passes over shuffled minibatches (each with the teacher's cross-entropy
+// when bc_coef > 0).
 void PpoLearner::train(int64_t step) {
   const PpoOptions& o = options_;
   torch::nn::Module& net = *impl_->net;
@@ -197,14 +206,18 @@ void PpoLearner::train(int64_t step) {
   const double progress_remaining = 1.0 - static_cast<double>(step) / static_cast<double>(std::max<int64_t>(total_timesteps_, 1));
   const double lr = o.linear_schedule ? o.learning_rate * std::max(0.0, progress_remaining) : o.learning_rate;
   for (auto& group : impl_->optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+  const double bc_coef = o.bc_linear_schedule ? o.bc_coef * std::max(0.0, progress_remaining) : o.bc_coef;
+  const bool cloning = o.bc_coef > 0;
 
   const int64_t rows = rollout_.size();
   const torch::Tensor obs = torch::from_blob(const_cast<float*>(rollout_.obs().data()), {rows, obs_dim_});
   const torch::Tensor actions = torch::from_blob(const_cast<int64_t*>(rollout_.actions().data()), {rows, 1}, torch::kInt64);
   const torch::Tensor old_log_prob = rows_of(rollout_.log_probs()), old_value = rows_of(rollout_.values());
   const torch::Tensor advantage = rows_of(rollout_.advantages()), returns = rows_of(rollout_.returns());
+  const torch::Tensor labels =
+      cloning ? torch::from_blob(teacher_labels_.data(), {rows, 1}, torch::kInt64) : torch::Tensor();
   std::vector<int64_t> order(static_cast<size_t>(rows));
-  double sums[5] = {0, 0, 0, 0, 0};  // policy, value, entropy, clip fraction, approx kl
+  double sums[6] = {0, 0, 0, 0, 0, 0};  // policy, value, entropy, clip fraction, approx kl, bc
   int minibatches = 0;
   for (int epoch = 0; epoch < o.n_epochs; ++epoch) {
     std::iota(order.begin(), order.end(), 0);
@@ -218,13 +231,15 @@ void PpoLearner::train(int64_t step) {
       const torch::Tensor entropy = -(log_all.exp() * log_all).sum(1);
       const LossTensors t = loss_terms(log_prob, old_log_prob.index_select(0, idx), advantage.index_select(0, idx), value,
                                        old_value.index_select(0, idx), returns.index_select(0, idx), entropy, o);
+      const torch::Tensor bc =
+          cloning ? -log_all.gather(1, labels.index_select(0, idx)).mean() : torch::zeros({}, torch::kFloat32);
       impl_->optimizer.zero_grad();
-      t.total.backward();
+      (cloning ? t.total + bc_coef * bc : t.total).backward();
       torch::nn::utils::clip_grad_norm_(net.parameters(), o.max_grad_norm);
       impl_->optimizer.step();
-      const torch::Tensor terms = torch::stack({t.policy, t.value, t.entropy, t.clip_fraction, t.approx_kl}).detach();
+      const torch::Tensor terms = torch::stack({t.policy, t.value, t.entropy, t.clip_fraction, t.approx_kl, bc}).detach();
       const float* values = terms.data_ptr<float>();
-      for (int k = 0; k < 5; ++k) sums[k] += values[k];
+      for (int k = 0; k < 6; ++k) sums[k] += values[k];
       ++minibatches;
     }
   }
@@ -236,6 +251,13 @@ void PpoLearner::train(int64_t step) {
   stats_.clip_fraction = sums[3] / minibatches;
   stats_.approx_kl = sums[4] / minibatches;
   stats_.explained_variance = explained_variance(rollout_.values(), rollout_.returns());
+  if (cloning) {
+    stats_.bc_coef = bc_coef;
+    stats_.bc_loss = sums[5] / minibatches;
+    stats_.teacher_agreement = static_cast<double>(teacher_agreed_) / static_cast<double>(rows);
+    std::fill(teacher_labels_.begin(), teacher_labels_.end(), -1);
+    teacher_agreed_ = 0;
+  }
   rollout_.clear();
 }
 
@@ -264,7 +286,13 @@ void PpoLearner::save(Sections* s) const {
   (*s)["ppo.v1.network"] = net.str();
   (*s)["ppo.v1.rollout"] = rollout.str();
   (*s)["ppo.v1.rng"] = rng.str();
-  (*s)["ppo.v1.stats"] = pod_section(stats_);
+  (*s)["ppo.v2.stats"] = pod_section(stats_);
+  if (options_.bc_coef > 0) {
+    std::ostringstream teacher;
+    write_vector(teacher, teacher_labels_);
+    write_pod<int64_t>(teacher, teacher_agreed_);
+    (*s)["ppo.v1.teacher"] = teacher.str();
+  }
 }
 
 void PpoLearner::load(const Sections& s) {
@@ -277,7 +305,14 @@ void PpoLearner::load(const Sections& s) {
   rollout_.load(rollout);
   rng >> rng_;
   if (!rng) throw CorruptData("PPO random generator state");
-  stats_ = read_pod_section<PpoStats>(s, "ppo.v1.stats");
+  stats_ = read_pod_section<PpoStats>(s, "ppo.v2.stats");
+  if (options_.bc_coef > 0) {
+    std::istringstream teacher(section_of(s, "ppo.v1.teacher"));
+    teacher_labels_ = read_vector<int64_t>(teacher, teacher_labels_.size());
+    teacher_agreed_ = read_pod<int64_t>(teacher);
+    if (!teacher || teacher_labels_.size() != static_cast<size_t>(rollout_.size()))
+      throw CorruptData("PPO teacher labels of another rollout");
+  }
 }
 
 std::string PpoLearner::summary_json() const {
@@ -289,7 +324,10 @@ std::string PpoLearner::summary_json() const {
                         {"entropy_loss", finite(stats_.entropy_loss)},
                         {"clip_fraction", finite(stats_.clip_fraction)},
                         {"approx_kl", finite(stats_.approx_kl)},
-                        {"explained_variance", finite(stats_.explained_variance)}}
+                        {"explained_variance", finite(stats_.explained_variance)},
+                        {"bc_coef", stats_.bc_coef},
+                        {"bc_loss", finite(stats_.bc_loss)},
+                        {"teacher_agreement", finite(stats_.teacher_agreement)}}
       .dump();
 }
 

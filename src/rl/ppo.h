@@ -8,8 +8,15 @@
 // pass (which also gives the values); once the rollout is full, n_epochs
 // passes of minibatches of batch_size rows train on it, and it starts over.
 // The shield, when one screens, is part of the env for PPO: the rollout
-// keeps the action the policy sampled, not its replacement. LibTorch stays
-// behind this header.
+// keeps the action the policy sampled, not its replacement.
+//
+// With bc_coef > 0 PPO also learns from a teacher (behaviour cloning beside
+// the surrogate, as in DAPG or "PPO + BC" of Rajeswaran et al. 2018 and
+// Nair et al. 2018): each round asks the caller for the teacher's label of
+// every observation (Choice::label, as DAgger does), and each minibatch adds
+// bc_coef times the cross-entropy between the policy and those labels,
+// bc_coef falling linearly to 0 over the run with the linear schedule.
+// LibTorch stays behind this header.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +53,10 @@ struct PpoOptions {
   // One trunk of net_arch under both heads; false: a policy and a value MLP
   // of net_arch each (SB3's default).
   bool shared_network = false;
+  // Weight of the cross-entropy between the policy and the teacher's label
+  // of each rollout state (0: plain PPO, no teacher asked).
+  double bc_coef = 0.0;
+  bool bc_linear_schedule = false;  // bc_coef falls linearly to 0 over the run; false: constant
 };
 
 // The options' [algorithm] keys (stable-baselines3's names).
@@ -69,6 +80,10 @@ inline const KeyTable<PpoOptions>& ppo_keys() {
       flag_key<P>("normalize_advantage", [](auto& p) -> auto& { return p.normalize_advantage; }, "PPO: advantages normalized per minibatch"),
       widths_key<P>("net_arch", [](auto& p) -> auto& { return p.net_arch; }, "[256, 256]", "PPO: hidden layer widths (tanh) of the policy and of the value network"),
       flag_key<P>("shared_network", [](auto& p) -> auto& { return p.shared_network; }, "PPO: one net_arch trunk under the policy and value heads (false: two networks)"),
+      real_key<P>("bc_coef", [](auto& p) -> auto& { return p.bc_coef; }, Range::kNonNegative, "1.0",
+                  "PPO: weight of the cross-entropy between the policy and the teacher's label of each rollout state (needs [expert] kind = \"rule\" or \"planner\"; 0: no teacher)"),
+      named_key<P>("bc_coef_schedule", [](auto& p) -> auto& { return p.bc_linear_schedule; }, Names<bool>{{"constant", false}, {"linear", true}}, "'linear'",
+                   "PPO: \"constant\", or \"linear\": bc_coef falls to 0 over run.total_timesteps"),
   };
   return keys;
 }
@@ -83,6 +98,12 @@ struct PpoStats {
   double clip_fraction = 0;     // share of rows whose ratio left 1 +- clip_range
   double approx_kl = 0;         // mean (r - 1) - log r
   double explained_variance = 0;  // of the rollout's returns by its values
+  // With a teacher (bc_coef > 0):
+  double bc_coef = 0;            // of the last update (after its schedule)
+  double bc_loss = 0;            // mean cross-entropy to the teacher's labels
+  // share of the last rollout's states whose greedy action (the policy's
+  // argmax when it acted) was the teacher's label
+  double teacher_agreement = 0;
 };
 
 // One minibatch's terms of the loss, on plain vectors (for tests; training
@@ -134,6 +155,9 @@ class PpoLearner : public Algorithm {
   PpoStats stats_;
   std::vector<int> actions_;  // this round's
   std::vector<float> log_probs_, values_;
+  std::vector<int> greedy_;              // this round's argmax per env (the teacher's agreement)
+  std::vector<int64_t> teacher_labels_;  // per rollout row (bc_coef > 0), -1 until observed
+  int64_t teacher_agreed_ = 0;           // rows of this rollout whose greedy action was the label
 };
 
 }  // namespace sarad::rl

@@ -218,8 +218,11 @@ void check_algorithm(const toml::table& root, const TrainConfig& c, const std::s
       TableReader(source, "dagger").fail("regret_weight", "needs a teacher with action values: [expert] kind = \"planner\"");
     return;
   }
-  if (c.expert.kind == ExpertKind::kPlanner)
-    TableReader(source, "expert").fail("kind", "\"planner\" teaches DAgger only ([algorithm] name = \"dagger\")");
+  const bool cloning = c.algorithm.name == AlgorithmName::kPpo && c.algorithm.ppo.bc_coef > 0;
+  if (c.expert.kind == ExpertKind::kPlanner && !cloning)
+    TableReader(source, "expert").fail("kind", "\"planner\" teaches DAgger or PPO's bc_coef only ([algorithm] name = \"dagger\", or \"ppo\" with bc_coef > 0)");
+  if (cloning && c.expert.kind == ExpertKind::kLlm)
+    algorithm.fail("bc_coef", "PPO asks its teacher at every step: [expert] kind = \"rule\" or \"planner\", not \"llm\"");
   if (c.algorithm.name == AlgorithmName::kDqn) {
     if (const auto* t = root["algorithm"].as_table()) {
       for (const auto& [key, _] : *t) {

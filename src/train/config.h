@@ -125,8 +125,12 @@ struct TrainConfig {
   MemoryConfig memory;           // [memory]
   RunConfig run;
 
-  // The run has an expert: epsilon-expert exploration, or DAgger's teacher.
-  bool asks_expert() const { return agent.exploration.expert || algorithm.name == AlgorithmName::kDagger; }
+  // The run has an expert: epsilon-expert exploration, DAgger's teacher, or
+  // PPO's behaviour-cloning teacher.
+  bool asks_expert() const {
+    return agent.exploration.expert || algorithm.name == AlgorithmName::kDagger ||
+           (algorithm.name == AlgorithmName::kPpo && algorithm.ppo.bc_coef > 0);
+  }
 };
 
 // Parses `path`, then applies each "key=value" of `sets` ("agent.gamma=0.99",

@@ -145,8 +145,9 @@ PpoOptions tiny_ppo() {
   return o;
 }
 
-// A two-env, one-step bandit: action 2 pays 1, the others 0 (obs 1, 0).
-void play_rounds(PpoLearner* ppo, int rounds, int64_t* step) {
+// A two-env, one-step bandit: action 2 pays 1, the others 0 (obs 1, 0); a
+// teacher, when `teacher` >= 0, labels every state with that action.
+void play_rounds(PpoLearner* ppo, int rounds, int64_t* step, int teacher = -1) {
   const float obs[4] = {1, 0, 1, 0};
   Choice choices[2];
   for (int r = 0; r < rounds; ++r) {
@@ -158,6 +159,7 @@ void play_rounds(PpoLearner* ppo, int rounds, int64_t* step) {
       t.action = choices[e].action;
       t.reward = choices[e].action == 2 ? 1.0f : 0.0f;
       t.terminated = true;
+      t.teacher_action = teacher;
       ppo->observe(t);
       ++*step;
       ppo->update(*step);
@@ -196,6 +198,58 @@ TEST(PpoLearnerTest, ACheckpointMidRolloutContinuesExactly) {
   wider.net_arch = {16};
   PpoLearner other(wider, 2, 5, 2, 4000, 0, 1);
   EXPECT_THROW(other.load(s), CorruptData);
+}
+
+PpoOptions cloning_ppo() {
+  PpoOptions o = tiny_ppo();
+  o.bc_coef = 5;
+  return o;
+}
+
+TEST(PpoLearnerTest, TheTeachersLabelsOutweighTheRewardWithALargeBcCoef) {
+  PpoLearner ppo(cloning_ppo(), 2, 5, 2, 4000, 0, 1);
+  const float obs[4] = {1, 0, 1, 0};
+  Choice choices[2];
+  ppo.act(obs, 2, 0, choices);
+  EXPECT_TRUE(choices[0].label && choices[1].label);  // it asks for the teacher's label
+  Transition unlabelled;
+  unlabelled.obs = unlabelled.next_obs = obs;
+  EXPECT_THROW(ppo.observe(unlabelled), std::logic_error);
+
+  PpoLearner taught(cloning_ppo(), 2, 5, 2, 4000, 0, 1);
+  int64_t step = 0;
+  play_rounds(&taught, 400, &step, /*teacher=*/4);
+  EXPECT_EQ(taught.greedy_action(obs), 4);  // plain PPO learns 2 here (TheRewardedActionBecomesGreedy)
+  EXPECT_EQ(taught.stats().teacher_agreement, 1.0);
+  EXPECT_LT(taught.stats().bc_loss, 0.5);
+  EXPECT_EQ(taught.stats().bc_coef, 5.0);
+}
+
+TEST(PpoLearnerTest, TheLinearBcScheduleFallsToZeroOverTheRun) {
+  PpoOptions o = cloning_ppo();
+  o.bc_linear_schedule = true;
+  PpoLearner ppo(o, 2, 5, 2, /*total_timesteps=*/400, 0, 1);
+  int64_t step = 0;
+  play_rounds(&ppo, 100, &step, /*teacher=*/4);
+  EXPECT_EQ(ppo.stats().bc_coef, 5.0 * (1 - 200.0 / 400));  // its last update at step 200
+  play_rounds(&ppo, 150, &step, /*teacher=*/4);
+  EXPECT_EQ(ppo.stats().bc_coef, 0.0);  // at step 500, past the schedule's end
+}
+
+TEST(PpoLearnerTest, ACheckpointKeepsTheTeachersLabels) {
+  PpoLearner straight(cloning_ppo(), 2, 5, 2, 4000, 0, 1), split(cloning_ppo(), 2, 5, 2, 4000, 0, 1);
+  int64_t a = 0, b = 0;
+  play_rounds(&straight, 6, &a, 3);
+  play_rounds(&split, 6, &b, 3);
+  Sections s;
+  split.save(&s);
+  PpoLearner resumed(cloning_ppo(), 2, 5, 2, 4000, 7, 8);
+  resumed.load(s);
+  play_rounds(&straight, 10, &a, 3);
+  play_rounds(&resumed, 10, &b, 3);
+  EXPECT_EQ(resumed.summary_json(), straight.summary_json());
+  s.erase("ppo.v1.teacher");
+  EXPECT_THROW(resumed.load(s), CorruptData);
 }
 
 }  // namespace

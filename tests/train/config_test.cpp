@@ -178,6 +178,15 @@ TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
             "test.toml: [run] total_timesteps: PPO steps every env each round: must be a multiple of n_envs (16), got 3000");
   EXPECT_EQ(error_of("[algorithm]\nname = \"ppo\"\n[shield]\nmode = \"all\"\npredictor = \"m.bin\"\npenalize_proposals = true\n"),
             "test.toml: [shield] penalize_proposals: DQN only (penalty transitions enter its replay buffer), but [algorithm] name = \"ppo\"");
+  // PPO's teacher: the rule expert or the planner, and only with bc_coef > 0
+  const std::string ppo = "[algorithm]\nname = \"ppo\"\n";
+  EXPECT_EQ(error_of(ppo + "[expert]\nkind = \"planner\"\n"),
+            "test.toml: [expert] kind: \"planner\" teaches DAgger or PPO's bc_coef only ([algorithm] name = \"dagger\", or \"ppo\" with bc_coef > 0)");
+  EXPECT_EQ(error_of(ppo + "bc_coef = 1.0\n[expert]\nkind = \"llm\"\n[llm]\nmodel = \"m\"\n"),
+            "test.toml: [algorithm] bc_coef: PPO asks its teacher at every step: [expert] kind = \"rule\" or \"planner\", not \"llm\"");
+  EXPECT_EQ(error_of(ppo + "bc_coef = -1.0\n"), "test.toml: [algorithm] bc_coef: must be >= 0, got -1.000000");
+  EXPECT_TRUE(parse(ppo + "bc_coef = 0.5\n[expert]\nkind = \"planner\"\n").asks_expert());
+  EXPECT_FALSE(parse(ppo).asks_expert());
   EXPECT_EQ(error_of("[algorithm]\nname = \"a2c\"\n"), "test.toml: [algorithm] name: expected \"dqn\", \"ppo\" or \"dagger\", got \"a2c\"");
   // a bare key goes to [algorithm] when the config names PPO, to [agent] otherwise
   EXPECT_EQ(parse("[algorithm]\nname = \"ppo\"\n", {"gamma=0.8"}).algorithm.ppo.gamma, 0.8);
