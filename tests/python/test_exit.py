@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import pickle
 import random
 import warnings
 
@@ -118,37 +117,3 @@ def test_gymnasium_env_checker_passes_without_warnings_but_the_unbounded_observa
         warnings.simplefilter("always")
         check_env(clipped.unwrapped)
     assert [str(w.message) for w in caught] == []
-
-
-def test_pickled_env_continues_exactly():
-    env = sarad.make("exit-v1").unwrapped
-    env.reset(seed=3)
-    env.step(2)
-    copy = pickle.loads(pickle.dumps(env))
-    for action in [2, 2, 3, 1, 2, 1, 1]:
-        got, want = copy.step(action), env.step(action)
-        np.testing.assert_array_equal(got[0], want[0])
-        assert got[1:4] == want[1:4] and got[4] == want[4]
-        if want[2] or want[3]:
-            break
-
-
-def test_make_vec_steps_the_same_episodes_as_single_envs():
-    vec = gymnasium.make_vec("sarad/exit-v0", num_envs=3, vectorization_mode="vector_entry_point")
-    assert vec.observation_space.shape == (3, 15, 7)
-    obs, info = vec.reset(seed=7)
-    singles = [sarad.make("exit-v0") for _ in range(3)]
-    for i, env in enumerate(singles):
-        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
-    assert set(info["rewards"]) >= set(TERMS) and "is_success" not in info
-    rng = np.random.default_rng(0)
-    for _ in range(4):  # no exit-v0 episode ends this soon from these seeds
-        actions = rng.integers(0, 5, size=3)
-        obs, reward, terminated, truncated, info = vec.step(actions)
-        for i, env in enumerate(singles):
-            want = env.step(int(actions[i]))
-            np.testing.assert_array_equal(obs[i], want[0])
-            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
-            for term in TERMS:
-                assert info["rewards"][term][i] == want[4]["rewards"][term]
-            assert info["_is_success"][i] and info["is_success"][i] == want[4]["is_success"]

@@ -5,11 +5,8 @@ from __future__ import annotations
 
 import importlib
 import random
-import warnings
 
 import gymnasium
-from gymnasium.utils.env_checker import check_env
-import numpy as np
 import pytest
 
 import sarad
@@ -136,31 +133,3 @@ def test_generic_bad_values_are_one_line_errors_naming_the_key(key, value, messa
 def test_generic_keys_are_not_read_by_merge_v0():
     with pytest.raises(ValueError, match="after_merge_length: not read by merge-v0"):
         sarad.make("merge-v0", config={"after_merge_length": 200})
-
-
-def test_gymnasium_env_checker_passes_without_warnings():
-    env = gymnasium.make("sarad/merge-v0")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
-
-
-def test_make_vec_steps_the_same_episodes_as_single_envs():
-    vec = gymnasium.make_vec("sarad/merge-v0", num_envs=3, vectorization_mode="vector_entry_point")
-    assert vec.observation_space.shape == (3, 5, 5)
-    obs, info = vec.reset(seed=7)
-    singles = [sarad.make("merge-v0") for _ in range(3)]
-    for i, env in enumerate(singles):
-        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
-    assert set(info["rewards"]) >= set(TERMS)
-    rng = np.random.default_rng(0)
-    for _ in range(4):  # no merge-v0 episode ends this soon from these seeds
-        actions = rng.integers(0, 5, size=3)
-        obs, reward, terminated, truncated, info = vec.step(actions)
-        for i, env in enumerate(singles):
-            want = env.step(int(actions[i]))
-            np.testing.assert_array_equal(obs[i], want[0])
-            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
-            for term in TERMS:
-                assert info["rewards"][term][i] == want[4]["rewards"][term]

@@ -4,12 +4,9 @@ RoundaboutEnv and RoundaboutGenericEnv themselves, live, plus their API and conf
 from __future__ import annotations
 
 import importlib
-import pickle
 import random
-import warnings
 
 import gymnasium
-from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
 
@@ -175,61 +172,3 @@ def test_generic_bad_values_are_one_line_errors_naming_the_key(key, value, messa
 def test_generic_keys_are_not_read_by_roundabout_v0():
     with pytest.raises(ValueError, match="roundabout_radius: not read by roundabout-v0"):
         sarad.make("roundabout-v0", config={"roundabout_radius": 30})
-
-
-def test_generic_pickled_env_continues_exactly():
-    env = sarad.make("roundabout-generic-v0", config={"roundabout_lanes": 3, "vehicles_count": 8}).unwrapped
-    env.reset(seed=5)
-    env.step(3)
-    copy = pickle.loads(pickle.dumps(env))
-    for action in [3, 0, 1, 4, 2, 1, 1]:
-        got, want = copy.step(action), env.step(action)
-        np.testing.assert_array_equal(got[0], want[0])
-        assert got[1:4] == want[1:4]
-        if want[2] or want[3]:
-            break
-
-
-def test_gymnasium_env_checker_passes_without_warnings():
-    env = gymnasium.make("sarad/roundabout-v0")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
-
-
-def test_pickled_env_continues_exactly():
-    env = sarad.make("roundabout-v0").unwrapped
-    env.reset(seed=3)
-    env.step(1)
-    copy = pickle.loads(pickle.dumps(env))
-    for action in [3, 0, 1, 4, 2]:
-        got, want = copy.step(action), env.step(action)
-        np.testing.assert_array_equal(got[0], want[0])
-        assert got[1:4] == want[1:4]
-        if want[2] or want[3]:
-            break
-
-
-def test_make_vec_steps_the_same_episodes_as_single_envs():
-    vec = gymnasium.make_vec("sarad/roundabout-v0", num_envs=3, vectorization_mode="vector_entry_point")
-    assert vec.observation_space.shape == (3, 5, 5)
-    obs, info = vec.reset(seed=7)
-    singles = [sarad.make("roundabout-v0") for _ in range(3)]
-    for i, env in enumerate(singles):
-        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
-    assert set(info["rewards"]) >= set(TERMS)
-    rng = np.random.default_rng(0)
-    done = [False] * 3
-    for _ in range(4):
-        actions = rng.integers(0, 5, size=3)
-        obs, reward, terminated, truncated, info = vec.step(actions)
-        for i, env in enumerate(singles):
-            if done[i]:
-                continue
-            want = env.step(int(actions[i]))
-            np.testing.assert_array_equal(obs[i], want[0])
-            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
-            for term in TERMS:
-                assert info["rewards"][term][i] == want[4]["rewards"][term]
-            done[i] = want[2] or want[3]

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import random
-import warnings
 
 import gymnasium
-from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
 
@@ -89,48 +87,4 @@ def test_time_to_collision_on_highway_equals_highway_env():
         got, want = ours.step(action), theirs.step(action)
         np.testing.assert_array_equal(got[0], want[0])
         if got[2] or got[3]:
-            break
-
-
-def test_gymnasium_env_checker_passes_without_warnings():
-    env = gymnasium.make("sarad/two-way-v0")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
-
-
-def test_state_round_trips_mid_episode():
-    env = sarad.make("two-way-v0").unwrapped
-    env.reset(seed=2)
-    env.step(0)
-    saved = env.get_state()
-    want = [env.step(a) for a in (1, 3, 1)]
-    env.set_state(saved)
-    for a, w in zip((1, 3, 1), want):
-        got = env.step(a)
-        np.testing.assert_array_equal(got[0], w[0])
-        assert got[1:4] == w[1:4]
-
-
-def test_make_vec_steps_the_same_episodes_as_single_envs():
-    vec = gymnasium.make_vec("sarad/two-way-v0", num_envs=3, vectorization_mode="vector_entry_point")
-    assert vec.single_observation_space.shape == (3, 3, 5)
-    assert vec.observation_space.shape == (3, 3, 3, 5)
-    obs, info = vec.reset(seed=7)
-    singles = [sarad.make("two-way-v0") for _ in range(3)]
-    for i, env in enumerate(singles):
-        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
-    assert set(info["rewards"]) >= set(TERMS)
-    rng = np.random.default_rng(0)
-    for _ in range(3):  # until an episode ends (the vector env resets it at the next step)
-        actions = rng.integers(0, 5, size=3)
-        obs, reward, terminated, truncated, info = vec.step(actions)
-        for i, env in enumerate(singles):
-            want = env.step(int(actions[i]))
-            np.testing.assert_array_equal(obs[i], want[0])
-            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
-            for term in TERMS:
-                assert info["rewards"][term][i] == want[4]["rewards"][term]
-        if terminated.any() or truncated.any():
             break

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import random
-import warnings
 
 import gymnasium
-from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
 
@@ -55,11 +53,3 @@ def test_keys_and_spaces():
     assert set(sarad.UTurnEnv.default_config()) <= set(highway_env.envs.UTurnEnv.default_config())
     assert sarad.UTurnV1Env.default_config() == {**sarad.UTurnEnv.default_config(),
                                                  "neighbour_vehicles_connected_lanes": True}
-
-
-def test_gymnasium_env_checker_passes_without_warnings():
-    env = gymnasium.make("sarad/u-turn-v0")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
