@@ -59,8 +59,9 @@ class Env {
 sim::EnvConfig config_of(const std::string& preset, const std::string& config_json);
 // The preset's config as highway-env's JSON.
 std::string preset_config_json(const std::string& preset);
-// Throws InputError unless 0 <= action < 5.
-int checked_action(int64_t action);
+// Throws InputError unless `action` is an id of `actions` (0..4, or 0..2
+// without longitudinal or lateral actions).
+int checked_action(int64_t action, const sim::ActionSet& actions);
 // Throws InputError on a negative seed (numpy's seeds are non-negative).
 uint64_t checked_seed(int64_t seed);
 // A copy of an observation of `shape` (sim::HighwayEnv::observation_shape).

@@ -26,12 +26,29 @@ sim::EnvConfig config_of(const std::string& preset, const std::string& config_js
 
 std::string preset_config_json(const std::string& preset) { return sim::config_to_json(sim::make_preset(preset)); }
 
-int checked_action(int64_t action) {
-  if (action < 0 || action >= sim::kNumActions)
-    throw InputError("action " + std::to_string(action) +
-                     " is not one of 0..4 (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)");
+int checked_action(int64_t action, const sim::ActionSet& actions) {
+  if (action < 0 || action >= actions.count) {
+    std::string names;
+    for (int a = 0; a < actions.count; ++a) names += std::string(a ? ", " : "") + sim::action_name(actions.meta[a]);
+    throw InputError("action " + std::to_string(action) + " is not one of 0.." + std::to_string(actions.count - 1) +
+                     " (" + names + ")");
+  }
   return static_cast<int>(action);
 }
+
+namespace {
+
+// info["agents_rewards"] and info["agents_terminated"] as tuples, where the env has them (intersection).
+void add_agents_info(const std::vector<double>& rewards, const std::vector<bool>& terminated, py::dict* info) {
+  if (rewards.empty()) return;
+  py::tuple r(rewards.size()), t(terminated.size());
+  for (size_t k = 0; k < rewards.size(); ++k) r[k] = rewards[k];
+  for (size_t k = 0; k < terminated.size(); ++k) t[k] = static_cast<bool>(terminated[k]);
+  (*info)["agents_rewards"] = r;
+  (*info)["agents_terminated"] = t;
+}
+
+}  // namespace
 
 uint64_t checked_seed(int64_t seed) {
   if (seed < 0) throw InputError("seed " + std::to_string(seed) + " is negative (seeds are integers >= 0)");
@@ -66,7 +83,7 @@ py::array_t<float> Env::reset(std::optional<int64_t> seed) {
 }
 
 py::tuple Env::step(int64_t action) {
-  const int a = checked_action(action);
+  const int a = checked_action(action, env_->action_set());
   const sim::StepResult* r = nullptr;
   {
     py::gil_scoped_release release;
@@ -78,6 +95,7 @@ py::tuple Env::step(int64_t action) {
   info["action"] = r->action;
   info["rewards"] = rewards_dict(env_->reward_term_names(), r->rewards);
   if (r->is_success) info["is_success"] = *r->is_success;
+  add_agents_info(r->agents_rewards, r->agents_terminated, &info);
   return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
 }
 
@@ -106,12 +124,15 @@ py::tuple Env::observation_bounds() const {
 }
 
 py::dict Env::reset_info(int64_t action) const {
-  const sim::Vehicle& ego = env_->state().vehicles.front();
+  const sim::Vehicle& ego = env_->state().ego();
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action)));
+  info["rewards"] = rewards_dict(env_->reward_term_names(),
+                                 env_->reward_terms(checked_action(action, env_->action_set())));
+  const sim::StepOutcome outcome = env_->outcome();
+  add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
 }
 
@@ -187,6 +208,8 @@ void bind_env(py::module_& m) {
       .def("render", &Env::render, "An (H, W, 3) uint8 frame of the current state.")
       .def("scene_text", &Env::scene_text, "The versioned scene text the LLM expert is shown.")
       .def("available_actions", &Env::available_actions)
+      .def("action_count", [](const Env& e) { return e.sim().action_set().count; },
+           "The number of action ids (5, or 3 without longitudinal or lateral actions).")
       .def("config_json", &Env::config_json)
       .def("get_state", &Env::get_state)
       .def("set_state", &Env::set_state, py::arg("state"));

@@ -34,14 +34,14 @@ class Shield {
   }
 
   double risk(const Env& env, int64_t action) {
-    const int a = checked_action(action);
+    const int a = checked_action(action, env.sim().action_set());
     safety::Shield& shield = for_env(env);
     py::gil_scoped_release release;
     return shield.risk(safety::situation_of(env.sim()), a);
   }
 
   py::tuple screen(const Env& env, int64_t action) {
-    const int a = checked_action(action);
+    const int a = checked_action(action, env.sim().action_set());
     safety::Shield& shield = for_env(env);
     safety::ShieldVerdict v;
     {

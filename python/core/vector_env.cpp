@@ -41,7 +41,7 @@ class VectorEnv {
       throw InputError("actions: expected shape (" + std::to_string(num_envs()) + ",), got " + shape_text(actions));
     actions_.resize(static_cast<size_t>(num_envs()));
     const int64_t* a = actions.data();
-    for (int i = 0; i < num_envs(); ++i) actions_[i] = checked_action(a[i]);
+    for (int i = 0; i < num_envs(); ++i) actions_[i] = checked_action(a[i], vec_.env(i).action_set());
     const sim::VecStep* r = nullptr;
     {
       py::gil_scoped_release release;

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers sixteen Gymnasium ids::
+Importing the package registers eighteen Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -12,8 +12,9 @@ Importing the package registers sixteen Gymnasium ids::
     sarad/exit-v0           highway-env's exit-v0 (a highway with an exit lane and ramp)
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
+    sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
-    sarad/merge-generic-v1, sarad/roundabout-generic-v1
+    sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2
                             their -v0 with the connected-lane neighbour search
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
@@ -33,7 +34,7 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
 )
@@ -58,6 +59,8 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v0": RoundaboutGenericEnv,
     "sarad/merge-generic-v1": MergeGenericV1Env,
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
+    "sarad/intersection-v0": IntersectionEnv,
+    "sarad/intersection-v2": IntersectionV2Env,
 }
 
 

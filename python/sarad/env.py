@@ -82,7 +82,8 @@ class HighwayEnv(gymnasium.Env):
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
         self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self.action_space = spaces.Discrete(len(ACTIONS_ALL))
+        # DiscreteMetaAction's ids: ACTIONS_ALL, or 3 of them without longitudinal or lateral actions
+        self.action_space = spaces.Discrete(self._core.action_count())
         # highway-env's update_metadata: two frames a policy step
         self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}
 
@@ -110,7 +111,7 @@ class HighwayEnv(gymnasium.Env):
         try:
             index = int(action)
         except (TypeError, ValueError):
-            raise ValueError(f"action must be an integer 0..4, got {action!r}") from None
+            raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
         return self._core.step(index)
 
     def render(self) -> np.ndarray | None:
@@ -302,3 +303,27 @@ class RoundaboutGenericV1Env(RoundaboutGenericEnv):
     roundabout-generic-v0 with the connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "roundabout-generic-v1"
+
+
+class IntersectionEnv(HighwayEnv):
+    """highway-env's ``intersection-v0``: a four-way crossing of one-lane roads with right of way
+    (RegulatedRoad), traffic spawned during the episode and cleared as it leaves, on the same engine.
+
+    The observation is Kinematics of 15 vehicles x [presence, x, y, vx, vy, cos_h, sin_h], absolute.
+    Three actions (DiscreteMetaAction without lateral actions): 0 SLOWER, 1 IDLE, 2 FASTER, towards
+    0, 4.5 and 9 m/s. The config keys are IntersectionEnv's (``destination``, ``controlled_vehicles``
+    (1), ``initial_vehicle_count``, ``spawn_probability``, ``duration``, ``collision_reward``,
+    ``high_speed_reward``, ``arrived_reward``, ``reward_speed_range``, ``normalize_reward``,
+    ``offroad_terminal``) and AbstractEnv's. ``info`` adds ``agents_rewards`` and
+    ``agents_terminated`` (tuples, one entry per ego). An episode ends by a crash, by the ego's arrival
+    25 m into an exit, or after ``duration`` seconds. Not yet: ``scene_text()``.
+    """
+
+    PRESET = "intersection-v0"
+
+
+class IntersectionV2Env(IntersectionEnv):
+    """highway-env's ``intersection-v2`` (ConnectedLaneIntersectionEnv): intersection-v0 with the
+    connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "intersection-v2"

@@ -14,11 +14,14 @@ Decision chosen(int action, const char* source) {
   return d;
 }
 
-int uniform_action(std::mt19937_64* rng) { return static_cast<int>((*rng)() % sim::kNumActions); }
+// One of the env's action ids (5, or 3 without longitudinal or lateral actions).
+int uniform_action(const sim::HighwayEnv& env, std::mt19937_64* rng) {
+  return static_cast<int>((*rng)() % static_cast<uint64_t>(env.action_set().count));
+}
 
 }  // namespace
 
-Decision RandomPolicy::decide(const sim::HighwayEnv&) { return chosen(uniform_action(rng_), "random"); }
+Decision RandomPolicy::decide(const sim::HighwayEnv& env) { return chosen(uniform_action(env, rng_), "random"); }
 
 Decision IdlePolicy::decide(const sim::HighwayEnv&) { return chosen(sim::kIdle, "idle"); }
 
@@ -33,7 +36,7 @@ MixedPolicy::MixedPolicy(std::unique_ptr<Policy> inner, uint64_t seed, double ra
 
 Decision MixedPolicy::decide(const sim::HighwayEnv& env) {
   const double u = std::uniform_real_distribution<double>(0, 1)(*rng_);
-  if (u < random_below_) return chosen(uniform_action(rng_), "random");
+  if (u < random_below_) return chosen(uniform_action(env, rng_), "random");
   if (u < idle_below_) return chosen(sim::kIdle, "idle");
   return inner_->decide(env);
 }

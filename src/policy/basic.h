@@ -11,7 +11,7 @@
 
 namespace sarad::policy {
 
-// A uniform action, (*rng)() % kNumActions, source "random".
+// A uniform action id, (*rng)() % the env's action count (5 on highway), source "random".
 class RandomPolicy final : public Policy {
  public:
   explicit RandomPolicy(std::mt19937_64* rng) : rng_(rng) {}

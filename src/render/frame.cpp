@@ -240,7 +240,7 @@ void visible_markings(const sim::RoadNetwork& road, const Camera& camera, const 
 void render_frame(const sim::RoadNetwork& road, const Frame& frame, const ViewOptions& view, Image* out) {
   out->resize(view.width, view.height);
   if (frame.vehicles.empty()) return;
-  const Camera camera = camera_for(road, frame.vehicles.front(), view);
+  const Camera camera = camera_for(road, frame.ego(), view);
   thread_local std::vector<Marking> markings;  // reused storage
   visible_markings(road, camera, view, &markings);
   const int thickness = std::max(1, static_cast<int>(kStripeWidth * camera.scaling));

@@ -34,7 +34,14 @@ struct VehiclePose {
 };
 
 struct Frame {
-  std::vector<VehiclePose> vehicles;  // ego first, road objects last
+  std::vector<VehiclePose> vehicles;  // road order (the ego first but in intersection), road objects last
+  // The first ego (the camera's), vehicles[0] when none is marked.
+  const VehiclePose& ego() const {
+    for (const VehiclePose& v : vehicles) {
+      if (v.ego) return v;
+    }
+    return vehicles.front();
+  }
 };
 
 Frame frame_of(const sim::EnvState& state);

@@ -123,7 +123,7 @@ Recording read_trajectory(const std::string& path) {
         note.source = "recorded";
         note.reward = j.at("reward").get<double>();
         note.speed = j.at("veh").at(0).at(veh.speed).get<double>();
-        note.crashed = r.frames.back().vehicles.front().crashed;
+        note.crashed = r.frames.back().ego().crashed;
         note.scene_text = std::move(scene_text);
         scene_text = j.value("scene_text", "");
         r.steps.push_back(std::move(note));

@@ -43,7 +43,7 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
       cameras.push_back({0, 0});
       continue;
     }
-    const Camera camera = camera_for(*r.road, f.vehicles.front(), view);
+    const Camera camera = camera_for(*r.road, f.ego(), view);
     cameras.push_back({rounded(camera.origin_x, 1e-3), rounded(camera.origin_y, 1e-3)});
     visible_markings(*r.road, camera, view, &visible);
     for (const Marking& m : visible) {

@@ -71,7 +71,7 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
   if (options_.scene_text) header["scene_text_version"] = kSceneTextVersion;
   if (options_.frames) header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
   text_ = header.dump() + "\n";
-  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
+  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.ego().speed_index},
                 {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
   if (options_.scene_text) reset["scene_text"] = scene_text(env.config(), state, env.available_actions());
   text_ += reset.dump() + "\n";
@@ -96,7 +96,7 @@ void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
                {"terminated", r.terminated},
                {"truncated", r.truncated},
                {"rewards", rewards},
-               {"speed_index", state.vehicles.front().speed_index},
+               {"speed_index", state.ego().speed_index},
                {"available", available}};
   if (options_.frames) line["frames"] = std::move(frames_->rows);
   frames_->rows = json::array();

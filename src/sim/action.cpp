@@ -24,6 +24,26 @@ int parse_action(std::string_view token) {
                    "'; actions: LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER or 0..4");
 }
 
+ActionSet action_set(bool longitudinal, bool lateral) {
+  ActionSet set;
+  auto add = [&](int action) { set.meta[set.count++] = action; };
+  if (longitudinal && lateral) {
+    for (int a = 0; a < kNumActions; ++a) add(a);
+  } else if (longitudinal) {
+    add(kSlower), add(kIdle), add(kFaster);
+  } else {
+    add(kLaneLeft), add(kIdle), add(kLaneRight);
+  }
+  return set;
+}
+
+int ActionSet::id_of(int action) const {
+  for (int id = 0; id < count; ++id) {
+    if (meta[id] == action) return id;
+  }
+  return -1;
+}
+
 bool AvailableActions::contains(int action) const { return std::find(begin(), end(), action) != end(); }
 
 }  // namespace sarad::sim

@@ -15,6 +15,19 @@ const char* action_name(int action);
 // "LANE_LEFT".."SLOWER" or "0".."4"; throws InputError naming the token.
 int parse_action(std::string_view token);
 
+// DiscreteMetaAction's action ids for its `longitudinal` and `lateral`
+// options (docs/spec/road-network.md s.13): both, the five above; only
+// longitudinal, 0 SLOWER, 1 IDLE, 2 FASTER (intersection); only lateral,
+// 0 LANE_LEFT, 1 IDLE, 2 LANE_RIGHT.
+struct ActionSet {
+  std::array<int, kNumActions> meta{};  // [action id] -> the meta action (Action)
+  int count = 0;
+  // The id of meta action `action`, -1 when the set lacks it.
+  int id_of(int action) const;
+};
+// REQUIRES: longitudinal or lateral.
+ActionSet action_set(bool longitudinal, bool lateral);
+
 // The actions highway-env reports as available, in its order
 // (IDLE, LANE_LEFT, LANE_RIGHT, FASTER, SLOWER when they apply).
 struct AvailableActions {

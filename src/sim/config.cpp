@@ -145,6 +145,7 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
       {"order", [&](const json& v) {
          if (r.string("order", v) != "sorted") r.fail("order", "only \"sorted\" is supported, got " + v.dump());
        }},
+      {"flatten", [&](const json& v) { r.boolean("flatten", v); }},  // in intersection's config; no observation reads it
       {"observe_intentions", [&](const json& v) {
          if (r.boolean("observe_intentions", v)) r.fail("observe_intentions", "only false is supported");
        }},
@@ -163,13 +164,11 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
          config->target_speeds = r.numbers("target_speeds", v, 0);
          if (config->target_speeds.size() < 2) r.fail("target_speeds", "needs at least 2 speeds");
        }},
-      {"longitudinal", [&](const json& v) {
-         if (!r.boolean("longitudinal", v)) r.fail("longitudinal", "only true is supported");
-       }},
-      {"lateral", [&](const json& v) {
-         if (!r.boolean("lateral", v)) r.fail("lateral", "only true is supported");
-       }},
+      {"longitudinal", [&](const json& v) { config->longitudinal_actions = r.boolean("longitudinal", v); }},
+      {"lateral", [&](const json& v) { config->lateral_actions = r.boolean("lateral", v); }},
   });
+  if (!config->longitudinal_actions && !config->lateral_actions)
+    r.fail("lateral", "longitudinal and lateral are both false: DiscreteMetaAction has no actions then");
 }
 
 // Whether the env class of `scenario` reads the top-level `key`: the keys
@@ -181,18 +180,19 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
       {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"controlled_vehicles", {S::kHighway, S::kExit}},
-      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric}},
+      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection}},
       {"ego_spacing", {S::kHighway, S::kExit}},
       {"vehicles_density", {S::kHighway, S::kExit}},
       {"initial_lane_id", {S::kHighway, S::kExit}},  // exit: accepted, never read
       {"npc_collisions", {S::kHighway}},
-      {"normalize_reward", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric}},
-      {"offroad_terminal", {S::kHighway, S::kUTurn, S::kExit}},  // u-turn, exit: accepted, never read
+      {"normalize_reward", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection}},
+      // u-turn, exit: accepted, never read
+      {"offroad_terminal", {S::kHighway, S::kUTurn, S::kExit, S::kIntersection}},
       {"right_lane_reward", {S::kHighway, S::kMerge, S::kRoundabout, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
       // exit: accepted, never read
       {"lane_change_reward", {S::kHighway, S::kMerge, S::kRoundabout, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn, S::kExit, S::kMergeGeneric}},
+      {"reward_speed_range", {S::kHighway, S::kMerge, S::kUTurn, S::kExit, S::kMergeGeneric, S::kIntersection}},
       {"merging_speed_reward", {S::kMerge, S::kMergeGeneric}},
       {"left_lane_reward", {S::kTwoWay, S::kUTurn}},
       {"left_lane_constraint", {S::kTwoWay}},
@@ -204,6 +204,10 @@ bool key_read_by(Scenario scenario, const std::string& key) {
       {"after_merge_length", {S::kMergeGeneric}},
       {"roundabout_radius", {S::kRoundaboutGeneric}},
       {"roundabout_lanes", {S::kRoundaboutGeneric}},
+      {"destination", {S::kIntersection}},
+      {"initial_vehicle_count", {S::kIntersection}},
+      {"spawn_probability", {S::kIntersection}},
+      {"arrived_reward", {S::kIntersection}},
   };
   const auto it = readers.find(key);
   return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
@@ -222,7 +226,7 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1"};
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2"};
   return names;
 }
 
@@ -235,6 +239,12 @@ EnvConfig make_preset(std::string_view name) {
       c.neighbour_vehicles_connected_lanes = true;
       return c;
     }
+  }
+  if (name == "intersection-v2") {  // ConnectedLaneIntersectionEnv
+    EnvConfig c = make_preset("intersection-v0");
+    c.preset = std::string(name);
+    c.neighbour_vehicles_connected_lanes = true;
+    return c;
   }
   EnvConfig c;
   c.preset = std::string(name);
@@ -335,6 +345,35 @@ EnvConfig make_preset(std::string_view name) {
     c.scaling = 5;
     return c;
   }
+  if (name == "intersection-v0") {  // IntersectionEnv.default_config (docs/spec/intersection.md s.1)
+    c.scenario = Scenario::kIntersection;
+    c.observation.vehicles_count = 15;
+    c.observation.features = {Feature::kPresence, Feature::kX,    Feature::kY,   Feature::kVx,
+                              Feature::kVy,       Feature::kCosH, Feature::kSinH};
+    c.observation.features_range = {
+        {Feature::kX, -100, 100}, {Feature::kY, -100, 100}, {Feature::kVx, -20, 20}, {Feature::kVy, -20, 20}};
+    c.observation.absolute = true;
+    c.target_speeds = {0, 4.5, 9};
+    c.lateral_actions = false;
+    c.duration = 13;
+    c.destination = "o1";
+    c.controlled_vehicles = 1;
+    c.initial_vehicle_count = 10;
+    c.spawn_probability = 0.6;
+    c.screen_width = 600;
+    c.screen_height = 600;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.6;
+    c.scaling = 5.5 * 1.3;
+    c.collision_reward = -5;
+    c.high_speed_reward = 1;
+    c.arrived_reward = 1;
+    c.reward_speed_min = 7;
+    c.reward_speed_max = 9;
+    c.normalize_reward = false;
+    c.offroad_terminal = false;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -366,7 +405,25 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"policy_frequency", [&](const json& v) { c.policy_frequency = r.integer("policy_frequency", v, 1, 1000); }},
       {"lanes_count", [&](const json& v) { c.lanes_count = r.integer("lanes_count", v, 1, 100); }},
       {"vehicles_count", [&](const json& v) { c.vehicles_count = r.integer("vehicles_count", v, 0, 10000); }},
-      {"controlled_vehicles", [&](const json& v) { r.integer("controlled_vehicles", v, 1, 1); }},
+      {"controlled_vehicles", [&](const json& v) { c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, 1); }},
+      {"destination", [&](const json& v) {
+         if (v.is_null() || (v.is_string() && v.get<std::string>().empty())) {
+           c.destination.clear();
+           return;
+         }
+         const std::string d = r.string("destination", v);
+         if (d != "o0" && d != "o1" && d != "o2" && d != "o3")
+           r.fail("destination", "must be one of \"o0\", \"o1\", \"o2\", \"o3\", null or \"\" (drawn), got " + v.dump());
+         c.destination = d;
+       }},
+      {"initial_vehicle_count", [&](const json& v) {
+         c.initial_vehicle_count = r.integer("initial_vehicle_count", v, 0, 10000);
+       }},
+      {"spawn_probability", [&](const json& v) {
+         c.spawn_probability = r.number("spawn_probability", v);
+         if (!std::isfinite(c.spawn_probability)) r.fail("spawn_probability", "must be finite, got " + v.dump());
+       }},
+      {"arrived_reward", [&](const json& v) { c.arrived_reward = r.number("arrived_reward", v); }},
       {"duration", [&](const json& v) { c.duration = r.positive("duration", v); }},
       {"ego_spacing", [&](const json& v) { c.ego_spacing = r.positive("ego_spacing", v); }},
       {"vehicles_density", [&](const json& v) { c.vehicles_density = r.positive("vehicles_density", v); }},
@@ -420,6 +477,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
        }},
       {"action", [&](const json& v) {
          c.target_speeds = EnvConfig{}.target_speeds;
+         c.longitudinal_actions = c.lateral_actions = true;
          apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
@@ -468,6 +526,9 @@ void validate(const EnvConfig& c) {
   if (c.scenario == Scenario::kExit && c.lanes_count < 2)
     throw InputError("lanes_count " + std::to_string(c.lanes_count) +
                      ": exit draws the other vehicles' lanes with p(i) = i / sum(lanes), which needs 2 or more");
+  if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
+    throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
+                     ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
                      std::to_string(c.lanes_count) + "-lane road");
@@ -501,6 +562,24 @@ std::string config_to_json(const EnvConfig& c) {
       {"collision_reward", c.collision_reward},
       {"high_speed_reward", c.high_speed_reward},
   };
+  if (!c.longitudinal_actions) out["action"]["longitudinal"] = false;
+  if (!c.lateral_actions) out["action"]["lateral"] = false;
+  if (c.scenario == Scenario::kIntersection) {
+    json ranges = json::object();
+    for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
+    if (!c.observation.features_range.empty()) out["observation"]["features_range"] = ranges;
+    out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+                {"duration", c.duration},
+                {"destination", c.destination.empty() ? json(nullptr) : json(c.destination)},
+                {"controlled_vehicles", c.controlled_vehicles},
+                {"initial_vehicle_count", c.initial_vehicle_count},
+                {"spawn_probability", c.spawn_probability},
+                {"arrived_reward", c.arrived_reward},
+                {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
+                {"normalize_reward", c.normalize_reward},
+                {"offroad_terminal", c.offroad_terminal}});
+    return out.dump();
+  }
   if (c.scenario == Scenario::kTwoWay) {
     out["neighbour_vehicles_connected_lanes"] = c.neighbour_vehicles_connected_lanes;
     out["left_lane_constraint"] = c.left_lane_constraint;

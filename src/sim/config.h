@@ -53,8 +53,10 @@ struct ObservationConfig {
 
 // The highway-env scenario an env runs: its road, scene creation, reward
 // and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv,
-// MergeGenericEnv, RoundaboutGenericEnv).
-enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric };
+// MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv).
+enum class Scenario {
+  kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection
+};
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -64,7 +66,7 @@ struct EnvConfig {
   int policy_frequency = 1;       // [Hz]
   int lanes_count = 4;      // highway, merge-generic (its highway lanes)
   int vehicles_count = 50;  // other vehicles, the ego excluded (highway; the generic roads: at most so many)
-  double duration = 40;     // [s] truncation time (highway, u-turn)
+  double duration = 40;     // [s] truncation time (highway, u-turn, roundabout, exit, intersection)
   double ego_spacing = 2;
   double vehicles_density = 1;
   std::optional<int> initial_lane_id;  // random lane when empty (highway; exit: accepted, never read)
@@ -80,10 +82,11 @@ struct EnvConfig {
   double left_lane_reward = 0.2;       // two-way and u-turn only
   double left_lane_constraint = 1;     // two-way: accepted for compatibility, never used
   double goal_reward = 1;              // exit only
+  double arrived_reward = 1;           // intersection only: the reward once arrived
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
-  bool normalize_reward = true;   // highway, u-turn, roundabout (merge always normalises)
-  bool offroad_terminal = false;  // highway (u-turn, exit: accepted, never read)
+  bool normalize_reward = true;   // highway, u-turn, roundabout, exit, intersection (merge always normalises)
+  bool offroad_terminal = false;  // highway, intersection (u-turn, exit: accepted, never read)
   // roundabout: the exit (0 exr, 1 sxr, 2 nxr) of the vehicle coming round
   // the ring; roundabout-generic: of every other vehicle (3 wxr too); drawn
   // when empty
@@ -96,12 +99,24 @@ struct EnvConfig {
   // roundabout-generic: the inner lane's radius [m] (> 0) and the ring's lanes (>= 1)
   double roundabout_radius = 20;
   int roundabout_lanes = 2;
+  // intersection (docs/spec/intersection.md s.1): the egos' destination node
+  // ("o0".."o3"; empty: "o" + integers(1, 4) drawn per ego), the scene's
+  // spawn attempts before the warm-up plus one, the per-step spawn
+  // probability and the controlled vehicles (the egos)
+  std::string destination = "o1";
+  int initial_vehicle_count = 10;
+  double spawn_probability = 0.6;
+  int controlled_vehicles = 1;
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]
+  // DiscreteMetaAction's longitudinal and lateral options: which meta actions
+  // it has (action_set); not both false
+  bool longitudinal_actions = true;
+  bool lateral_actions = true;
   // rendering keys kept so a highway-env config round-trips (used by renderers)
   int screen_width = 600;
   int screen_height = 150;

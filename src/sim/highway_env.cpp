@@ -27,6 +27,9 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   validate(config_);
   rules_ = make_scenario_rules(config_);
   road_ = rules_->road();
+  actions_ = sim::action_set(config_.longitudinal_actions, config_.lateral_actions);
+  driver_constants_ = rules_->driver_constants();
+  warm_up_substeps_ = rules_->warm_up_substeps(config_);
   state_.road = road_;
   if (config_.observation.type == ObservationType::kTimeToCollision) {
     const int bins = ttc_time_bins(config_);
@@ -55,6 +58,12 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 
 const Observation& HighwayEnv::reset() {
   state_.vehicles = rules_->make_scene(config_, &state_.rng);
+  if (warm_up_substeps_ > 0) {
+    road_order_.locate(*road_, &state_.vehicles);
+    const double dt = 1.0 / config_.simulation_frequency;
+    for (int k = 1; k <= warm_up_substeps_; ++k) substep(dt, k);
+    rules_->finish_scene(config_, &state_);
+  }
   start_episode();
   return observation_;
 }
@@ -82,7 +91,7 @@ void HighwayEnv::set_column_scales() {
       continue;
     }
     // highway-env's default, from the ego's road at the first observation
-    const double y_range = Road::kLaneWidth * road_->lanes_on_road(state_.vehicles.front().lane);
+    const double y_range = Road::kLaneWidth * road_->lanes_on_road(state_.ego().lane);
     switch (f) {
       case Feature::kX: scale = {true, -kPerceptionDistance, kPerceptionDistance}; break;
       case Feature::kY: scale = {true, -y_range, y_range}; break;
@@ -135,64 +144,83 @@ void HighwayEnv::restore(const EnvState& state) {
 
 
 const StepResult& HighwayEnv::step(int action) {
-  if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
+  if (action < 0 || action >= actions_.count)
+    throw std::out_of_range("action must be in 0.." + std::to_string(actions_.count - 1));
   const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
+  const int ego = state_.ego_index();
   for (int frame = 0; frame < frames; ++frame) {
-    if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
-    act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes);
-    integrate_all(dt, &state_.vehicles);
-    road_order_.locate(road, &state_.vehicles);
-    resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
+    if (frame == 0) apply_meta_action(road, config_.target_speeds, actions_.meta[action], &state_.vehicles[ego]);
+    substep(dt, warm_up_substeps_ + state_.steps + 1);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
   }
-  rules_->after_step(config_, &state_);
   observe();
   result_.action = action;
   evaluate_step_outcome();
+  rules_->after_step(config_, &state_);
+  road_order_.locate(road, &state_.vehicles);
   return result_;
 }
 
-RewardTerms HighwayEnv::reward_terms(int action) const { return rules_->reward_terms(state_, config_, action); }
+void HighwayEnv::substep(double dt, int64_t road_step) {
+  const RoadNetwork& road = *road_;
+  act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, driver_constants_);
+  rules_->before_move(config_, road_step, &state_);
+  integrate_all(dt, &state_.vehicles);
+  road_order_.locate(road, &state_.vehicles);
+  resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
+}
+
+RewardTerms HighwayEnv::reward_terms(int action) const {
+  return rules_->reward_terms(state_, config_, actions_.meta[action]);
+}
 
 void HighwayEnv::evaluate_step_outcome() {
-  const Vehicle& ego = state_.vehicles.front();
+  const Vehicle& ego = state_.ego();
   result_.rewards = reward_terms();
   const StepOutcome outcome = rules_->outcome(state_, config_, result_.rewards);
   result_.reward = outcome.reward;
   result_.terminated = outcome.terminated;
   result_.truncated = outcome.truncated;
   result_.is_success = outcome.is_success;
+  result_.agents_rewards = outcome.agents_rewards;
+  result_.agents_terminated = outcome.agents_terminated;
   result_.speed = ego.speed;
   result_.crashed = ego.crashed;
 }
 
 AvailableActions HighwayEnv::available_actions() const {
-  const Vehicle& ego = state_.vehicles.front();
+  const Vehicle& ego = state_.ego();
   AvailableActions out;
-  out.ids[out.count++] = kIdle;
+  auto add = [&](int meta) {
+    const int id = actions_.id_of(meta);
+    if (id >= 0) out.ids[out.count++] = id;
+  };
+  add(kIdle);
   const RoadNetwork::SideLanes sides = road_->side_lanes(ego.lane);
   for (int k = 0; k < sides.count; ++k) {
     if (!road_->lane(sides.ids[k]).is_reachable_from(ego.position())) continue;
-    out.ids[out.count++] = sides.ids[k] < ego.lane ? kLaneLeft : kLaneRight;
+    add(sides.ids[k] < ego.lane ? kLaneLeft : kLaneRight);
   }
-  if (ego.speed_index < static_cast<int>(config_.target_speeds.size()) - 1) out.ids[out.count++] = kFaster;
-  if (ego.speed_index > 0) out.ids[out.count++] = kSlower;
+  if (ego.speed_index < static_cast<int>(config_.target_speeds.size()) - 1) add(kFaster);
+  if (ego.speed_index > 0) add(kSlower);
   return out;
 }
 
 void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacles, std::vector<int>* out) {
   const std::vector<Vehicle>& vehicles = state.vehicles;
-  const Vehicle& ego = vehicles.front();
+  const int observer = state.ego_index();
+  const Vehicle& ego = vehicles[observer];
   const RoadNetwork& road = *state.road;
   // |lane distance| of each candidate, the sort key, computed once
   thread_local std::vector<double> keys;
   out->clear();
   keys.clear();
-  for (int k = 1; k < static_cast<int>(vehicles.size()); ++k) {
+  for (int k = 0; k < static_cast<int>(vehicles.size()); ++k) {
+    if (k == observer) continue;
     const Vehicle& v = vehicles[k];
     if (v.is_obstacle && !include_obstacles) break;  // objects come last
     const double dx = v.x - ego.x, dy = v.y - ego.y;
@@ -250,7 +278,7 @@ void HighwayEnv::observe() {
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;
-  const Vehicle& ego = vehicles.front();
+  const Vehicle& ego = state_.ego();
   const int columns = observation_columns();
   const bool exit = oc.type == ObservationType::kExit;
   close_vehicles(state_, oc.see_behind, oc.include_obstacles && !exit, &scratch_);

@@ -1,5 +1,5 @@
-// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0, two-way-v0, u-turn-v0 and
-// roundabout-v0, step for step: one engine (vehicles, controllers, collisions, observations,
+// HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0, two-way-v0, u-turn-v0,
+// roundabout-v0, exit-v0, intersection-v0 and their variants, step for step: one engine (vehicles, controllers, collisions, observations,
 // actions), its ScenarioRules (sim/scenario.h, picked by EnvConfig::scenario) choosing the road,
 // the scene of a reset, the reward and the end of an episode.
 //
@@ -52,13 +52,16 @@ struct StepResult {
   // info
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
-  int action = kIdle;
+  int action = kIdle;  // the action id (of action_set())
   RewardTerms rewards;
   std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
+  // intersection: info["agents_rewards"], info["agents_terminated"] per ego; empty for the others
+  std::vector<double> agents_rewards;
+  std::vector<bool> agents_terminated;
 };
 
 // Road.close_objects_to as the observation uses it: the other vehicles
-// within 200 m of the ego (and, unless see_behind, less than 10 m behind),
+// within 200 m of the ego (state.ego()) (and, unless see_behind, less than 10 m behind),
 // then, if include_obstacles, the road objects within 200 m and less than
 // 10 m behind; nearest first by |lane distance|, ties in that order. Fills
 // `out` (reused storage).
@@ -81,15 +84,21 @@ class HighwayEnv {
   // Throws InputError when a vehicle is off the road.
   const Observation& reset(const Scene& scene);
 
-  // REQUIRES: 0 <= action < kNumActions (throws std::out_of_range otherwise).
+  // REQUIRES: 0 <= action < action_set().count (throws std::out_of_range otherwise).
   const StepResult& step(int action);
+  // The action ids and their meta actions (DiscreteMetaAction's longitudinal
+  // and lateral options).
+  const ActionSet& action_set() const { return actions_; }
 
   AvailableActions available_actions() const;
   // The reward terms of the current state (info["rewards"]; after a step
-  // they equal last_step().rewards), for `action` (merge's lane change term)
+  // they equal last_step().rewards), for action id `action` (merge's lane change term)
   // or, without one, the last step's action (IDLE after a reset).
   RewardTerms reward_terms(int action) const;
   RewardTerms reward_terms() const { return reward_terms(result_.action); }
+  // Reward, end flags and the per-agent info of the current state (a
+  // step's, or reset's for its info).
+  StepOutcome outcome() const { return rules_->outcome(state_, config_, reward_terms()); }
   const Observation& observation() const { return observation_; }
   const StepResult& last_step() const { return result_; }
 
@@ -115,6 +124,8 @@ class HighwayEnv {
   void start_episode();  // after the scene: time 0, located, observed
   void observe();
   void evaluate_step_outcome();
+  // One simulation sub-step of dt [s], the road's `road_step`-th (ScenarioRules::before_move).
+  void substep(double dt, int64_t road_step);
   // How column `col` of the observation is scaled (normalize_obs): lmap from
   // [low, high] onto [-1, 1] when active. Fixed at the start of an episode.
   struct ColumnScale {
@@ -126,6 +137,9 @@ class HighwayEnv {
   const EnvConfig config_;
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
   std::shared_ptr<const ScenarioRules> rules_;  // config_.scenario's, shared by copies of the env
+  ActionSet actions_;
+  DriverConstants driver_constants_ = DriverConstants::kIdmVehicle;  // rules_'s
+  int warm_up_substeps_ = 0;  // rules_'s for config_
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;
   std::vector<double> ttc_grid_;  // TimeToCollision's scratch

@@ -2,6 +2,7 @@
 
 #include "sim/exit.h"
 #include "sim/highway.h"
+#include "sim/intersection.h"
 #include "sim/merge.h"
 #include "sim/roundabout.h"
 #include "sim/two_way.h"
@@ -18,6 +19,7 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kRoundabout:
     case Scenario::kRoundaboutGeneric: return make_roundabout_rules(config);
     case Scenario::kExit: return make_exit_rules(config);
+    case Scenario::kIntersection: return make_intersection_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

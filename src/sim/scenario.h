@@ -1,12 +1,14 @@
 // One highway-env env class's own rules: its road, the vehicles of a reset,
 // its reward terms, reward, termination and truncation, and what it does
-// after a step. Everything else (vehicles, controllers, collisions,
+// around the simulation (warm-up, regulation, spawning). Everything else (vehicles, controllers, collisions,
 // observations, actions) is the one engine every scenario shares
 // (HighwayEnv). Each scenario implements ScenarioRules in its own file
-// (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp);
+// (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp, exit.cpp,
+// intersection.cpp);
 // make_scenario_rules picks one by EnvConfig::scenario.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "sim/config.h"
 #include "sim/numpy_random.h"
 #include "sim/road_network.h"
+#include "sim/traffic.h"
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
@@ -39,6 +42,8 @@ struct RewardTerms {
   double left_lane = 0;
   // exit: 1 if the ego's target lane is (1, 2, lanes_count) or the ramp (2, exit, 0)
   double goal = 0;
+  // intersection: 1 if the ego is 25 m or more along an exit lane (il*, o*), any exit
+  double arrived = 0;
 };
 
 // One key of info["rewards"] and its term.
@@ -54,6 +59,10 @@ struct StepOutcome {
   bool truncated = false;
   // info["is_success"] of the envs whose step() adds it (exit); empty: no such key
   std::optional<bool> is_success;
+  // info["agents_rewards"] and info["agents_terminated"] (intersection): per
+  // ego in road order, _agent_reward and _agent_is_terminal; empty: no such keys
+  std::vector<double> agents_rewards;
+  std::vector<bool> agents_terminated;
 };
 
 // utils.lmap: v mapped linearly from [x0, x1] onto [y0, y1], unclipped.
@@ -63,8 +72,12 @@ inline double lmap(double v, double x0, double x1, double y0, double y1) {
 
 // Contract: one instance per env, immutable after construction (copies of
 // an env share it); the road is built by the constructor from the config.
-// Every method is a pure function of its arguments, but make_scene's and
-// after_step's draws from the generator.
+// Every method is a pure function of its arguments, but make_scene's,
+// finish_scene's and after_step's draws from the generator.
+// A reset is make_scene, warm_up_substeps simulation sub-steps, finish_scene;
+// a simulation sub-step is road.act(), before_move, the vehicles' step and
+// the collisions; a policy step is its sub-steps, the observation and
+// outcome, then after_step.
 class ScenarioRules {
  public:
   explicit ScenarioRules(std::shared_ptr<const RoadNetwork> road) : road_(std::move(road)) {}
@@ -74,14 +87,26 @@ class ScenarioRules {
 
   // info["rewards"]' keys in highway-env's order.
   virtual const std::vector<RewardTermName>& reward_term_names() const = 0;
-  // _make_vehicles / _create_vehicles: the vehicles of a reset, the ego
-  // first, then highway-env's road order, road objects last.
+  // _make_vehicles / _create_vehicles: the vehicles of a reset (those
+  // before the warm-up, if any), in highway-env's road order, road objects
+  // last.
   virtual std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const = 0;
+  // The simulation sub-steps between make_scene and finish_scene; by default none.
+  virtual int warm_up_substeps(const EnvConfig& /*config*/) const { return 0; }
+  // The rest of the scene after the warm-up, drawn from state->rng; by default nothing.
+  virtual void finish_scene(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
+  // The IDM constants the other vehicles drive with; by default IDMVehicle's.
+  virtual DriverConstants driver_constants() const { return DriverConstants::kIdmVehicle; }
+  // In every simulation sub-step, after every vehicle acted and before they
+  // move (RegulatedRoad.step); `road_step` counts the sub-steps since the
+  // road was built, the warm-up's and this one included. By default nothing.
+  virtual void before_move(const EnvConfig& /*config*/, int64_t /*road_step*/, EnvState* /*state*/) const {}
   // _rewards of `state` after `action` (IDLE after a reset).
   virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, int action) const = 0;
   virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;
-  // After the frames of one policy step, before the observation (spawning
-  // and clearing vehicles); by default nothing.
+  // After one policy step's observation and outcome (clearing and spawning
+  // vehicles; the returned observation and info never show them); by
+  // default nothing.
   virtual void after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
 
  private:

@@ -14,8 +14,8 @@ namespace {
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
-// v5 enable_lane_change.
-constexpr uint32_t kStateVersion = 5;
+// v5 enable_lane_change, v6 is_yielding.
+constexpr uint32_t kStateVersion = 6;
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
@@ -24,7 +24,7 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 5; the route follows them, from v4).
+// as of state `version` (2 to 6; the route follows them, from v4).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -37,6 +37,7 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   bools(v.is_ego);
   if (version >= 3) bools(v.is_obstacle);
   if (version >= 5) bools(v.enable_lane_change);
+  if (version >= 6) bools(v.is_yielding);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -182,18 +183,25 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   if (!std::isfinite(state.time) || state.time < 0) throw CorruptData("env state: time is not a finite time");
   if (state.steps < 0) throw CorruptData("env state: negative step count");
   const int speeds = static_cast<int>(config.target_speeds.size());
+  // the egos: vehicles[0] alone, but in intersection (controlled_vehicles of them, after other vehicles)
+  const bool ego_first = config.scenario != Scenario::kIntersection;
+  int egos = 0;
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
     if (const std::string problem = vehicle_problem(v, road); !problem.empty())
       throw CorruptData(name + problem);
-    if (v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
-    if (v.is_obstacle && (k == 0 || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
+    if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
+    if (v.is_obstacle && (v.is_ego || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
     if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
       throw CorruptData(name + "follows a road object");
-    if (k == 0 && (v.speed_index < 0 || v.speed_index >= speeds))
+    if (v.is_ego && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
+    egos += v.is_ego ? 1 : 0;
   }
+  if (egos != config.controlled_vehicles)
+    throw CorruptData("env state: " + std::to_string(egos) + " egos, the config controls " +
+                      std::to_string(config.controlled_vehicles));
 }
 
 }  // namespace sarad::sim

@@ -17,30 +17,41 @@ constexpr double kTauPursuit = 0.5 * 0.2;  // [s] 0.5 TAU_HEADING
 
 double clip(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
-// IDMVehicle.desired_gap with projected relative speed.
+// IDMVehicle.desired_gap with projected relative speed, P's constants.
+template <class P>
 double desired_gap(const Vehicle& ego, const Vehicle& front) {
-  constexpr double ab = -IdmParams::kComfortAccMax * IdmParams::kComfortAccMin;
+  constexpr double ab = -P::kComfortAccMax * P::kComfortAccMin;
   const double dv = (ego.vx() - front.vx()) * ego.cos_heading + (ego.vy() - front.vy()) * ego.sin_heading;
-  return IdmParams::kDistanceWanted + ego.speed * IdmParams::kTimeWanted +
+  return P::kDistanceWanted + ego.speed * P::kTimeWanted +
          ego.speed * dv / (2 * std::sqrt(ab));
 }
 
 // 3 (1 - (max(v, 0) / |v0|)^delta), v0 the target speed clipped to the speed
 // limit of ego's lane [m/s^2].
+template <class P>
 double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
   const double v0 = clip(ego.target_speed, 0, road.lane(ego.lane).speed_limit());
   const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));
   const double power = ratio == 1 ? 1 : std::pow(ratio, caller.delta);
-  return IdmParams::kComfortAccMax * (1 - power);
+  return P::kComfortAccMax * (1 - power);
 }
 
 // 3 (d* / d)^2 with d* the desired gap and d the lane distance [m/s^2].
 // Inline: every NPC's IDM asks it for its leader at every sub-step.
+template <class P>
 [[gnu::always_inline]] inline double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego,
                                                           const Vehicle& front) {
   const double d = lane_distance(road, ego, front);
-  const double ratio = desired_gap(ego, front) / not_zero(d);
-  return IdmParams::kComfortAccMax * (ratio * ratio);
+  const double ratio = desired_gap<P>(ego, front) / not_zero(d);
+  return P::kComfortAccMax * (ratio * ratio);
+}
+
+// idm_acceleration with P's constants.
+template <class P>
+double idm_acceleration_with(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
+  if (ego == nullptr || ego->is_obstacle) return 0;  // (isinstance(ego_vehicle, Vehicle))
+  const double free = idm_free_term<P>(road, caller, *ego);
+  return front ? free - idm_interaction_term<P>(road, *ego, *front) : free;
 }
 
 // steering_control off the centre line or misaligned: the full law, with r
@@ -72,8 +83,8 @@ double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed
 // vehicles act, so neighbours per lane and the NPC's own free-road IDM term
 // are computed once and reused by MOBIL and IDM. kConnected: the search of
 // neighbour_vehicles_connected_lanes (a template argument, so that the
-// plain search pays nothing for it).
-template <bool kConnected>
+// plain search pays nothing for it); P: the IDM constants.
+template <bool kConnected, class P>
 class DriverView {
  public:
   DriverView(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, const RoadOrder& occupancy, int self)
@@ -82,7 +93,7 @@ class DriverView {
         occupancy_(occupancy),
         self_(self),
         me_(vehicles[self]),
-        free_term_(idm_free_term(road, me_, me_)) {}
+        free_term_(idm_free_term<P>(road, me_, me_)) {}
 
   const RoadNetwork& road() const { return road_; }
   const Vehicle& me() const { return me_; }
@@ -100,7 +111,7 @@ class DriverView {
   }
   // idm_acceleration(road, me, &me, front)
   double own_acceleration(const Vehicle* front) const {
-    return front ? free_term_ - idm_interaction_term(road_, me_, *front) : free_term_;
+    return front ? free_term_ - idm_interaction_term<P>(road_, me_, *front) : free_term_;
   }
 
  private:
@@ -121,40 +132,40 @@ class DriverView {
 };
 
 // IDMVehicle.mobil: does moving to `lane` gain enough without hurting the new follower?
-template <bool kConnected>
-bool mobil(DriverView<kConnected>* view, LaneId lane) {
+template <bool kConnected, class P>
+bool mobil(DriverView<kConnected, P>* view, LaneId lane) {
   const Vehicle& me = view->me();
   const RoadNetwork& road = view->road();
   const Neighbours target = view->neighbours(lane);
-  const double new_following_pred_a = idm_acceleration(road, me, target.rear, &me);
-  if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
+  const double new_following_pred_a = idm_acceleration_with<P>(road, me, target.rear, &me);
+  if (new_following_pred_a < -P::kLaneChangeMaxBrakingImposed) return false;
   const double self_pred_a = view->own_acceleration(target.front);
   if (!me.route.empty() && me.route.front().id != LaneIndex::kAnyLane) {
     // a route still on the lane it was planned from: only towards that lane, and safely
     const int target_id = road.index(me.target_lane).id;
     const auto sign = [](int x) { return (x > 0) - (x < 0); };
     if (sign(road.index(lane).id - target_id) != sign(me.route.front().id - target_id)) return false;
-    return !(self_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed);
+    return !(self_pred_a < -P::kLaneChangeMaxBrakingImposed);
   }
   const Neighbours current = view->neighbours(me.lane);
   const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
-  if (IdmParams::kPoliteness != 0) {
-    const double new_following_a = idm_acceleration(road, me, target.rear, target.front);
-    const double old_following_a = idm_acceleration(road, me, current.rear, &me);
-    const double old_following_pred_a = idm_acceleration(road, me, current.rear, current.front);
-    courtesy = IdmParams::kPoliteness *
+  if (P::kPoliteness != 0) {
+    const double new_following_a = idm_acceleration_with<P>(road, me, target.rear, target.front);
+    const double old_following_a = idm_acceleration_with<P>(road, me, current.rear, &me);
+    const double old_following_pred_a = idm_acceleration_with<P>(road, me, current.rear, current.front);
+    courtesy = P::kPoliteness *
                (new_following_pred_a - new_following_a + old_following_pred_a - old_following_a);
   }
   const double jerk = self_pred_a - self_a + courtesy;
-  return !(jerk < IdmParams::kLaneChangeMinAccGain);
+  return !(jerk < P::kLaneChangeMinAccGain);
 }
 
 // IDMVehicle.change_lane_policy, run only with enable_lane_change (tested
 // on the two rare paths below, so that the common one stays as cheap).
-template <bool kConnected>
+template <bool kConnected, class P>
 void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self,
-                        DriverView<kConnected>* view) {
+                        DriverView<kConnected, P>* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
     if (!me.enable_lane_change) return;
@@ -164,7 +175,7 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
         const Vehicle& v = (*vehicles)[k];
         if (static_cast<int>(k) == self || v.lane == me.target_lane || v.target_lane != me.target_lane) continue;
         const double d = lane_distance(road, me, v);
-        const double d_star = desired_gap(me, v);
+        const double d_star = desired_gap<P>(me, v);
         if (0 < d && d < d_star) {
           me.target_lane = me.lane;
           break;
@@ -173,7 +184,7 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
     }
     return;
   }
-  if (!(IdmParams::kLaneChangeDelay < me.timer) || !me.enable_lane_change) return;
+  if (!(P::kLaneChangeDelay < me.timer) || !me.enable_lane_change) return;
   me.timer = 0;
   const RoadNetwork::SideLanes sides = road.side_lanes(me.lane);
   for (int k = 0; k < sides.count; ++k) {
@@ -184,17 +195,17 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
   }
 }
 
-template <bool kConnected>
+template <bool kConnected, class P>
 void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles, int self) {
   Vehicle& me = (*vehicles)[self];
   if (me.crashed) return;
   follow_road(road, &me);
-  DriverView<kConnected> view(road, *vehicles, occupancy, self);
+  DriverView<kConnected, P> view(road, *vehicles, occupancy, self);
   change_lane_policy(road, vehicles, self, &view);
   me.steering = clip(steering_control(road, me, me.target_lane), -kMaxSteering, kMaxSteering);
   double a = view.own_acceleration(view.neighbours(me.lane).front);
   if (me.lane != me.target_lane) a = std::min(a, view.own_acceleration(view.neighbours(me.target_lane).front));
-  me.acceleration = clip(a, -IdmParams::kAccMax, IdmParams::kAccMax);
+  me.acceleration = clip(a, -P::kAccMax, P::kAccMax);
 }
 
 // Vehicle.step(dt).
@@ -307,9 +318,7 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
 
 
 double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
-  if (ego == nullptr || ego->is_obstacle) return 0;  // (isinstance(ego_vehicle, Vehicle))
-  const double free = idm_free_term(road, caller, *ego);
-  return front ? free - idm_interaction_term(road, *ego, *front) : free;
+  return idm_acceleration_with<IdmParams>(road, caller, ego, front);
 }
 
 Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane,
@@ -511,7 +520,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
 
 namespace {
 
-template <bool kConnected>
+template <bool kConnected, class P>
 void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];
@@ -521,18 +530,25 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
     } else {
-      act_other<kConnected>(road, order, vehicles, static_cast<int>(k));
+      act_other<kConnected, P>(road, order, vehicles, static_cast<int>(k));
     }
   }
 }
 
 }  // namespace
 
-void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes) {
-  if (connected_lanes) {
-    act_all_with<true>(road, vehicles, order);
+void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes,
+             DriverConstants constants) {
+  if (constants == DriverConstants::kIntersection) {
+    if (connected_lanes) {
+      act_all_with<true, IntersectionIdmParams>(road, vehicles, order);
+    } else {
+      act_all_with<false, IntersectionIdmParams>(road, vehicles, order);
+    }
+  } else if (connected_lanes) {
+    act_all_with<true, IdmParams>(road, vehicles, order);
   } else {
-    act_all_with<false>(road, vehicles, order);
+    act_all_with<false, IdmParams>(road, vehicles, order);
   }
 }
 

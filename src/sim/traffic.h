@@ -31,6 +31,17 @@ struct IdmParams {
   static constexpr double kDeltaMin = 3.5, kDeltaMax = 4.5;  // DELTA_RANGE of randomize_behavior
 };
 
+// The IDMVehicle class constants IntersectionEnv._make_vehicles sets
+// (docs/spec/intersection.md s.3), confined here to the intersection envs.
+struct IntersectionIdmParams : IdmParams {
+  static constexpr double kComfortAccMax = 6;    // [m/s^2]
+  static constexpr double kComfortAccMin = -3;   // [m/s^2]
+  static constexpr double kDistanceWanted = 7;   // [m]
+};
+
+// Which IDM constants the other vehicles drive with.
+enum class DriverConstants { kIdmVehicle, kIntersection };
+
 // utils.not_zero: x, or +-0.01 when |x| <= 0.01 (a divisor kept off zero).
 inline double not_zero(double x) {
   constexpr double eps = 1e-2;
@@ -180,9 +191,11 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 
 // road.act(): every vehicle computes its command from the current state
 // (road objects do not act); `connected_lanes`: IDM and MOBIL find their
-// neighbours with neighbour_vehicles_connected_lanes.
+// neighbours with neighbour_vehicles_connected_lanes; `constants`: the IDM
+// constants of the other vehicles.
 // REQUIRES: `order` located for the current positions.
-void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes);
+void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes,
+             DriverConstants constants = DriverConstants::kIdmVehicle);
 
 // Vehicle.step(dt) for every vehicle (timer first for the others; road
 // objects stay); then

@@ -32,7 +32,7 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
 VecEnv::~VecEnv() = default;
 
 void VecEnv::record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success) {
-  const Vehicle& ego = envs_[i]->state().vehicles.front();
+  const Vehicle& ego = envs_[i]->state().ego();
   result_.crashed[i] = ego.crashed;
   result_.speed[i] = ego.speed;
   result_.forward_speed[i] = ego.speed * std::cos(ego.heading);

@@ -56,6 +56,9 @@ struct alignas(32) Vehicle {
   bool is_obstacle = false;
   // MOBIL runs (IDMVehicle.enable_lane_change; two-way's vehicles: false)
   bool enable_lane_change = true;
+  // RegulatedRoad (intersection): made to give way (target speed 0) at the
+  // last enforcement, released at the next
+  bool is_yielding = false;
 
   Vec2 position() const { return {x, y}; }
   double vx() const { return speed * cos_heading; }
@@ -64,10 +67,20 @@ struct alignas(32) Vehicle {
 
 struct EnvState {
   std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)
-  std::vector<Vehicle> vehicles;  // [0] is the ego, then road order, then road objects
+  std::vector<Vehicle> vehicles;  // highway-env's road order (the ego first but in intersection), then road objects
   double time = 0;                // [s] policy time since reset
   int64_t steps = 0;              // simulation sub-steps since reset
   NumpyGenerator rng{0};          // the scene generator (env.np_random)
+
+  // The first controlled vehicle (the observer, highway-env's env.vehicle):
+  // vehicles[0], except in intersection, where the egos follow the other
+  // vehicles in road order. REQUIRES: one vehicle is_ego.
+  int ego_index() const {
+    int k = 0;
+    while (!vehicles[k].is_ego) ++k;
+    return k;
+  }
+  const Vehicle& ego() const { return vehicles[ego_index()]; }
 };
 
 }  // namespace sarad::sim

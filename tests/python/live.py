@@ -29,13 +29,14 @@ def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, 
 
 def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str], where: str,
                    compare_action: bool = True) -> bool:
-    """Steps both (just reset) envs with the same actions, IDLE 40 % of the time, else uniform, until
-    the episode ends or `steps` steps pass. Every step's observation (shape, dtype, values), reward,
-    flags, info (speed, crashed, is_success where highway-env has it, the action when `compare_action`,
-    the reward `terms` in order) and
-    available actions agree within 1e-6. Returns whether the episode ended."""
+    """Steps both (just reset) envs with the same actions, IDLE 40 % of the time, else uniform over
+    the action space, until the episode ends or `steps` steps pass. Every step's observation (shape,
+    dtype, values), reward, flags, info (speed, crashed, is_success, agents_rewards and
+    agents_terminated where highway-env has them, the action when `compare_action`, the reward
+    `terms` in order) and available actions agree within 1e-6. Returns whether the episode ended."""
+    assert ours.action_space == theirs.action_space, where
     for step in range(steps):
-        action = 1 if rng.random() < 0.4 else rng.randrange(5)
+        action = 1 if rng.random() < 0.4 else rng.randrange(ours.action_space.n)
         got, want = ours.step(action), theirs.step(action)
         at = f"{where} step {step}"
         assert got[0].shape == want[0].shape and got[0].dtype == want[0].dtype, at
@@ -48,6 +49,12 @@ def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str
         assert ("is_success" in info) == ("is_success" in expected), at
         if "is_success" in expected:
             assert info["is_success"] == expected["is_success"], at
+        for key in ("agents_rewards", "agents_terminated"):
+            assert (key in info) == (key in expected), f"{at} {key}"
+            if key in expected:
+                assert isinstance(info[key], tuple) and len(info[key]) == len(expected[key]), f"{at} {key}"
+                np.testing.assert_allclose(np.array(info[key], dtype=float), np.array(expected[key], dtype=float),
+                                           atol=1e-6, rtol=0, err_msg=f"{at} {key}")
         if compare_action:
             assert info["action"] == expected["action"], at
         assert list(info["rewards"]) == list(expected["rewards"]) == terms, at

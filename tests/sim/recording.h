@@ -71,7 +71,8 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     const std::string at = where + " vehicle " + std::to_string(k);
     const Vehicle& v = state.vehicles[k];
     const json& row = rows[k];
-    EXPECT_EQ(v.is_ego, k == 0) << at;
+    const bool ego = field(header, row, "kind") == "MDPVehicle";  // first, but in intersection
+    EXPECT_EQ(v.is_ego, ego) << at;
     EXPECT_FALSE(v.is_obstacle) << at;
     for (const auto& [name, value] : {std::pair{"x", v.x}, std::pair{"y", v.y}, std::pair{"vx", v.vx()},
                                       std::pair{"vy", v.vy()}, std::pair{"heading", v.heading},
@@ -82,9 +83,10 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     EXPECT_EQ(v.target_lane, lane_of(road, field(header, row, "target_lane"))) << at;
     EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
     EXPECT_EQ(v.route, route_of(road, field(header, row, "route"))) << at;
-    if (k == 0) {
+    if (ego) {
       EXPECT_EQ(v.speed_index, field(header, row, "speed_index").get<int>()) << at;
     } else {
+      EXPECT_EQ(v.is_yielding, field(header, row, "is_yielding").get<bool>()) << at;
       expect_close(v.timer, field(header, row, "timer").get<double>(), at + " timer");
       expect_close(v.delta, field(header, row, "delta").get<double>(), at + " delta");
       EXPECT_EQ(v.enable_lane_change, field(header, row, "enable_lane_change").get<bool>()) << at;

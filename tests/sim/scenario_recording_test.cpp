@@ -1,8 +1,8 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
 // connected-lane neighbour search), exit-v0 and exit-v1, merge-generic-v0, roundabout-generic-v0
-// and their -v1 against highway-env 1.12.1's own recordings
+// and their -v1, intersection-v0 and intersection-v2 against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
-// docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
+// docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md, docs/spec/intersection.md),
 // replayed from the seed bit for bit.
 #include <gtest/gtest.h>
 
@@ -69,7 +69,8 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_merge-generic-v0_seed0.jsonl",
                                            "scn_roundabout-generic-v0_seed0.jsonl",
                                            "scn_merge-generic-v1_seed0.jsonl",
-                                           "scn_roundabout-generic-v1_seed0.jsonl"));
+                                           "scn_roundabout-generic-v1_seed0.jsonl",
+                                           "scn_intersection-v0_seed0.jsonl", "scn_intersection-v2_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim

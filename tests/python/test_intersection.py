@@ -1,0 +1,174 @@
+"""intersection-v0 and intersection-v2: sarad against highway-env 1.12.1's IntersectionEnv and
+ConnectedLaneIntersectionEnv themselves, live, plus their API and config (test_env.py runs
+Gymnasium's and SB3's env checkers on every id)."""
+
+from __future__ import annotations
+
+import os
+import pickle
+import random
+
+import gymnasium
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+from live import episode_alongside
+
+CASES = int(os.environ.get("SARAD_INTERSECTION_CASES", "12"))
+TERMS = ["collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward"]
+IDS = ["intersection-v0", "intersection-v2"]
+
+
+@pytest.fixture(autouse=True)
+def idm_class_constants_restored():
+    """IntersectionEnv sets DISTANCE_WANTED, COMFORT_ACC_MAX and COMFORT_ACC_MIN on highway-env's
+    IDMVehicle class for the rest of the process; put them back for whatever runs next."""
+    behavior = require("highway_env.vehicle.behavior")
+    saved = {k: getattr(behavior.IDMVehicle, k) for k in ("DISTANCE_WANTED", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN")}
+    yield
+    for key, value in saved.items():
+        setattr(behavior.IDMVehicle, key, value)
+
+
+def random_config(rng: random.Random) -> dict:
+    """The default config, or one with IntersectionEnv's own keys drawn anew."""
+    if rng.random() < 0.25:
+        return {}
+    config = {
+        "destination": rng.choice(["o1", "o2", "o3", None, ""]),
+        "initial_vehicle_count": rng.choice([0, 1, 5, 10, 14]),
+        "spawn_probability": rng.choice([0, 0.3, 0.6, 1]),
+        "collision_reward": rng.choice([-5, -1]),
+        "high_speed_reward": rng.choice([1, 0.5]),
+        "arrived_reward": rng.choice([1, 2]),
+        "reward_speed_range": rng.choice([[7.0, 9.0], [4.0, 8.0]]),
+        "normalize_reward": rng.choice([True, False]),
+        "offroad_terminal": rng.choice([True, False]),
+        "duration": rng.choice([13, 20]),
+    }
+    if rng.random() < 0.3:
+        config["action"] = {"type": "DiscreteMetaAction", "longitudinal": True, "lateral": False,
+                            "target_speeds": rng.choice([[0, 4.5, 9], [0, 3, 6, 9]])}
+    if rng.random() < 0.2:
+        config["simulation_frequency"] = rng.choice([10, 15])
+    if rng.random() < 0.3:
+        config["observation"] = {
+            "type": "Kinematics",
+            "absolute": rng.choice([True, False]),
+            "vehicles_count": rng.choice([5, 15]),
+            "features": ["presence", "x", "y", "vx", "vy", "cos_h", "sin_h"],
+            "features_range": {"x": [-100, 100], "y": [-100, 100], "vx": [-20, 20], "vy": [-20, 20]},
+            "see_behind": rng.choice([True, False]),
+        }
+    return config
+
+
+@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_step_equals_highway_env(env_id, case):
+    rng = random.Random(2600 + case)
+    config, seed = random_config(rng), rng.randrange(10_000)
+    if not episode_alongside(env_id, config, seed, rng, 100, TERMS, compare_spaces=False):
+        pytest.fail("the episode never ended")
+
+
+def test_reset_info_has_the_agent_keys():
+    env = sarad.make("intersection-v0")
+    _, info = env.reset(seed=0)
+    assert list(info) == ["speed", "crashed", "action", "rewards", "agents_rewards", "agents_terminated"]
+    assert list(info["rewards"]) == TERMS
+    assert info["speed"] == 10.0 and info["agents_rewards"] == (1.0,) and info["agents_terminated"] == (False,)
+    assert env.action_space == gymnasium.spaces.Discrete(3)
+
+
+def test_default_config_holds_the_keys_intersection_env_reads():
+    config = sarad.IntersectionEnv.default_config()
+    for key, value in {"destination": "o1", "controlled_vehicles": 1, "initial_vehicle_count": 10,
+                       "spawn_probability": 0.6, "duration": 13, "collision_reward": -5, "high_speed_reward": 1,
+                       "arrived_reward": 1, "reward_speed_range": [7.0, 9.0], "normalize_reward": False,
+                       "offroad_terminal": False, "screen_width": 600, "screen_height": 600,
+                       "centering_position": [0.5, 0.6]}.items():
+        assert config[key] == value, key
+    assert config["action"] == {"type": "DiscreteMetaAction", "target_speeds": [0, 4.5, 9], "lateral": False}
+    assert config["observation"]["absolute"] is True
+    assert "vehicles_count" not in config and "lanes_count" not in config
+    highway_env = require("highway_env")
+    theirs = highway_env.envs.IntersectionEnv.default_config()
+    assert set(config) <= set(theirs)
+    assert {k: v for k, v in theirs.items() if k in config and k not in ("observation", "action")} == {
+        k: v for k, v in config.items() if k not in ("observation", "action")}
+    assert sarad.IntersectionV2Env.default_config() == {**config, "neighbour_vehicles_connected_lanes": True}
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("destination", "o7", "destination: must be one of"),
+    ("initial_vehicle_count", -1, "initial_vehicle_count: must be in \\[0, 10000\\], got -1"),
+    ("spawn_probability", "often", "spawn_probability: expected a number"),
+    ("controlled_vehicles", 2, "controlled_vehicles: must be in \\[1, 1\\], got 2"),
+    ("vehicles_count", 3, "vehicles_count: not read by intersection-v0"),
+    ("lane_change_reward", 0, "lane_change_reward: not read by intersection-v0"),
+    ("simulation_frequency", 1, "simulation_frequency 1: intersection's regulation"),
+])
+def test_bad_values_are_one_line_errors_naming_the_key(key, value, message):
+    with pytest.raises(ValueError, match=message) as error:
+        sarad.make("intersection-v0", config={key: value})
+    assert "\n" not in str(error.value)
+
+
+def test_intersection_keys_are_not_read_elsewhere_and_bad_actions_fail():
+    with pytest.raises(ValueError, match="arrived_reward: not read by highway-v0"):
+        sarad.make("highway-v0", config={"arrived_reward": 1})
+    env = sarad.make("intersection-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action 3 is not one of 0..2 \\(SLOWER, IDLE, FASTER\\)"):
+        env.step(3)
+    with pytest.raises(gymnasium.error.NameNotFound, match="did you mean 'sarad/intersection-v0'"):
+        sarad.make("intersecton-v0")
+
+
+def test_pickled_env_continues_exactly_through_spawns_and_yields():
+    env = sarad.make("intersection-v0", config={"spawn_probability": 1}).unwrapped
+    env.reset(seed=3)
+    env.step(1)
+    copy = pickle.loads(pickle.dumps(env))
+    for action in [2, 0, 1, 1, 2, 1, 0, 2]:
+        got, want = copy.step(action), env.step(action)
+        np.testing.assert_array_equal(got[0], want[0])
+        assert got[1:4] == want[1:4]
+        assert got[4]["agents_rewards"] == want[4]["agents_rewards"]
+        if want[2] or want[3]:
+            break
+
+
+def test_renders_the_crossing():
+    env = sarad.make("intersection-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (600, 600, 3) and frame.dtype == np.uint8
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3  # road, lane marks and vehicles, not a blank
+
+
+def test_make_vec_steps_the_same_episodes_as_single_envs():
+    vec = gymnasium.make_vec("sarad/intersection-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert vec.observation_space.shape == (3, 15, 7)
+    obs, info = vec.reset(seed=7)
+    singles = [sarad.make("intersection-v0") for _ in range(3)]
+    for i, env in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
+    assert set(info["rewards"]) >= set(TERMS)
+    rng = np.random.default_rng(0)
+    done = [False] * 3
+    for _ in range(5):
+        actions = rng.integers(0, 3, size=3)
+        obs, reward, terminated, truncated, info = vec.step(actions)
+        for i, env in enumerate(singles):
+            if done[i]:
+                continue
+            want = env.step(int(actions[i]))
+            np.testing.assert_array_equal(obs[i], want[0])
+            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
+            for term in TERMS:
+                assert info["rewards"][term][i] == want[4]["rewards"][term]
+            done[i] = want[2] or want[3]
