@@ -34,7 +34,7 @@ struct BenchSimOptions {
 double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::HighwayEnv env(config);
   std::mt19937_64 rng(o.seed);
-  std::uniform_int_distribution<int> action(0, sim::kNumActions - 1);
+  std::uniform_int_distribution<int> action(0, env.action_set().count - 1);
   const auto start = std::chrono::steady_clock::now();
   env.reset(o.seed);
   for (int64_t t = 0; t < o.steps; ++t) {
@@ -47,7 +47,7 @@ double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
 double bench_vector(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::VecEnv envs(config, o.envs, o.seed, o.threads);
   std::mt19937_64 rng(o.seed);
-  std::uniform_int_distribution<int> action(0, sim::kNumActions - 1);
+  std::uniform_int_distribution<int> action(0, envs.env(0).action_set().count - 1);
   std::vector<int> actions(o.envs);
   const int64_t batches = (o.steps + o.envs - 1) / o.envs;
   const auto start = std::chrono::steady_clock::now();

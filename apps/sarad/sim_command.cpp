@@ -6,6 +6,7 @@
 // Without: --episodes under --policy, then a summary with the speed.
 // With --render FILE: the trajectory (or the first episode) as a picture,
 // an animation or the replay viewer.
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -44,13 +45,21 @@ struct SimOptions {
   render::RenderOptions render_options;
 };
 
-std::vector<int> parse_actions(const std::string& list) {
+// The env's action ids of a comma-separated list of names or ids.
+std::vector<int> parse_actions(const std::string& list, const sim::ActionSet& set) {
+  std::string names;
+  for (int a = 0; a < set.count; ++a) names += std::string(a ? ", " : "") + sim::action_name(set.meta[a]);
   std::vector<int> actions;
   std::stringstream in(list);
   std::string token;
   while (std::getline(in, token, ',')) {
     if (token.empty()) throw InputError("--actions: empty action in '" + list + "'");
-    actions.push_back(sim::parse_action(token));
+    const int meta = sim::parse_action(token);  // a name, or 0..4
+    const int id = std::isdigit(static_cast<unsigned char>(token[0])) ? meta : set.id_of(meta);
+    if (id < 0 || id >= set.count)
+      throw InputError("--actions: '" + token + "' is not an action of this env (" + names + ", or 0.." +
+                       std::to_string(set.count - 1) + ")");
+    actions.push_back(id);
   }
   return actions;
 }
@@ -77,10 +86,10 @@ void run_trajectory(const SimOptions& o) {
   t.env_name = o.env;
   if (o.init.empty()) t.seed = o.seed;
   t.init = o.init;
-  t.actions = parse_actions(o.actions);
   t.frames = o.frames;
   t.scene_text = o.scene_text;
   sim::HighwayEnv env(make_env_config(o.env, o.config));
+  t.actions = parse_actions(o.actions, env.action_set());
   reset_env(&env, o);
   scene::TrajectoryWriter writer(env, t);
   std::optional<render::EpisodeRecorder> recorder;

@@ -49,7 +49,8 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
     : env_(env), options_(std::move(options)), frames_(std::make_unique<Frames>()) {
   const sim::EnvState& state = env.state();
   json names = json::array();
-  for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
+  const sim::ActionSet& actions = env.action_set();  // the env's action ids, in order
+  for (int a = 0; a < actions.count; ++a) names.push_back(sim::action_name(actions.meta[a]));
   json deltas = json::array();
   int objects = 0;  // road objects: the last rows of every vehicle list
   for (const sim::Vehicle& v : state.vehicles) {

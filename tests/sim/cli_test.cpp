@@ -62,6 +62,22 @@ TEST(SimCliTest, ExitAndTheV1IdsRunAndRefuseKeysTheyDoNotRead) {
   EXPECT_NE(trajectory.out.find(R"("goal_reward":0.0)"), std::string::npos) << trajectory.out;
 }
 
+TEST(SimCliTest, IntersectionRunsWithItsThreeActionsAndRefusesKeysItDoesNotRead) {
+  for (const std::string env : {"intersection-v0", "intersection-v2"}) {
+    expect_input_error({"sim", "--env", env, "--config", R"({"lanes_count": 3})", "--actions", "IDLE"},
+                       "--config: lanes_count: not read by " + env);
+    expect_input_error({"sim", "--env", env, "--actions", "IDLE,LANE_LEFT"},
+                       "--actions: 'LANE_LEFT' is not an action of this env (SLOWER, IDLE, FASTER, or 0..2)");
+    const auto run = testing::run_sarad({"bench", "sim", "--env", env, "--steps", "50"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_NE(run.out.find(R"("env":")" + env + "\""), std::string::npos) << run.out;
+    const auto trajectory = testing::run_sarad({"sim", "--env", env, "--seed", "0", "--actions", "FASTER,IDLE,SLOWER,2"});
+    ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+    EXPECT_NE(trajectory.out.find(R"("action_names":["SLOWER","IDLE","FASTER"])"), std::string::npos) << trajectory.out;
+    EXPECT_NE(trajectory.out.find(R"("arrived_reward":)"), std::string::npos) << trajectory.out;
+  }
+}
+
 TEST(SimCliTest, UnknownConfigKeySuggestsTheClosest) {
   expect_input_error({"sim", "--config", R"({"vehicle_count": 9})", "--actions", "IDLE"},
                      "vehicle_count: unknown key (did you mean 'vehicles_count'?)");
