@@ -108,9 +108,28 @@ class VectorEnv {
     for (int i = 0; i < num_envs(); ++i) terms_[i] = vec_.env(i).reward_terms();
     d["rewards"] = rewards_of(terms_, all_true(), [](int) { return true; });
     d["_rewards"] = all_true();
+    if (!vec_.env(0).outcome().agents_rewards.empty()) add_agents(&d);
     return d;
   }
-  const sim::Vehicle& ego(int i) { return vec_.env(i).state().vehicles.front(); }
+  const sim::Vehicle& ego(int i) { return vec_.env(i).state().ego(); }
+
+  // info["agents_rewards"] and info["agents_terminated"] (intersection): object arrays of one tuple per env
+  void add_agents(py::dict* d) {
+    const std::vector<py::ssize_t> shape = {num_envs()};
+    py::array rewards(py::dtype("O"), shape), terminated(py::dtype("O"), shape);
+    for (int i = 0; i < num_envs(); ++i) {
+      const sim::StepOutcome o = vec_.env(i).outcome();
+      py::tuple r(o.agents_rewards.size()), t(o.agents_terminated.size());
+      for (size_t k = 0; k < o.agents_rewards.size(); ++k) r[k] = o.agents_rewards[k];
+      for (size_t k = 0; k < o.agents_terminated.size(); ++k) t[k] = static_cast<bool>(o.agents_terminated[k]);
+      rewards.attr("__setitem__")(i, r);
+      terminated.attr("__setitem__")(i, t);
+    }
+    (*d)["agents_rewards"] = rewards;
+    (*d)["_agents_rewards"] = all_true();
+    (*d)["agents_terminated"] = terminated;
+    (*d)["_agents_terminated"] = all_true();
+  }
 
   // {"collision_reward": array, "_collision_reward": mask, ...}; 0 where not `present`.
   template <typename Present>

@@ -1,11 +1,10 @@
 """intersection-v0 and intersection-v2: sarad against highway-env 1.12.1's IntersectionEnv and
 ConnectedLaneIntersectionEnv themselves, live, plus their API and config (test_env.py runs
-Gymnasium's and SB3's env checkers on every id)."""
+Gymnasium's and SB3's env checkers on every id, test_every_id.py snapshots and make_vec)."""
 
 from __future__ import annotations
 
 import os
-import pickle
 import random
 
 import gymnasium
@@ -128,47 +127,9 @@ def test_intersection_keys_are_not_read_elsewhere_and_bad_actions_fail():
         sarad.make("intersecton-v0")
 
 
-def test_pickled_env_continues_exactly_through_spawns_and_yields():
-    env = sarad.make("intersection-v0", config={"spawn_probability": 1}).unwrapped
-    env.reset(seed=3)
-    env.step(1)
-    copy = pickle.loads(pickle.dumps(env))
-    for action in [2, 0, 1, 1, 2, 1, 0, 2]:
-        got, want = copy.step(action), env.step(action)
-        np.testing.assert_array_equal(got[0], want[0])
-        assert got[1:4] == want[1:4]
-        assert got[4]["agents_rewards"] == want[4]["agents_rewards"]
-        if want[2] or want[3]:
-            break
-
-
 def test_renders_the_crossing():
     env = sarad.make("intersection-v0", render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (600, 600, 3) and frame.dtype == np.uint8
     assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 3  # road, lane marks and vehicles, not a blank
-
-
-def test_make_vec_steps_the_same_episodes_as_single_envs():
-    vec = gymnasium.make_vec("sarad/intersection-v0", num_envs=3, vectorization_mode="vector_entry_point")
-    assert vec.observation_space.shape == (3, 15, 7)
-    obs, info = vec.reset(seed=7)
-    singles = [sarad.make("intersection-v0") for _ in range(3)]
-    for i, env in enumerate(singles):
-        np.testing.assert_array_equal(obs[i], env.reset(seed=7 + i)[0])
-    assert set(info["rewards"]) >= set(TERMS)
-    rng = np.random.default_rng(0)
-    done = [False] * 3
-    for _ in range(5):
-        actions = rng.integers(0, 3, size=3)
-        obs, reward, terminated, truncated, info = vec.step(actions)
-        for i, env in enumerate(singles):
-            if done[i]:
-                continue
-            want = env.step(int(actions[i]))
-            np.testing.assert_array_equal(obs[i], want[0])
-            assert reward[i] == want[1] and terminated[i] == want[2] and truncated[i] == want[3]
-            for term in TERMS:
-                assert info["rewards"][term][i] == want[4]["rewards"][term]
-            done[i] = want[2] or want[3]
