@@ -166,7 +166,15 @@ void RoadNetwork::renumber() {
     }
     const double gap = lanes_near_[a][1].gap;
     const double reach = max_lane_width_ / 2 + kNeighbourMargin;
-    sole_lane_radius_[a] = std::max(std::min({(gap - kPi) / 2, gap - reach, own_reach}), 0.0);
+    // a's distance_with_heading is below another lane's when |r| + its
+    // heading term is below gap - |r| + that lane's. The terms are at most pi
+    // each; on lanes of one heading (to the bit) they are equal, and a is
+    // the closer lane for any |r| below gap / 2 (less the allowance: the
+    // two distances then differ by far more than their rounding).
+    bool one_heading = true;
+    for (const NearbyLane& near : lanes_near_[a]) one_heading &= lanes_[near.id].heading_at(0) == lanes_[a].heading_at(0);
+    const double closer = one_heading ? gap / 2 - kRoundingAllowance : (gap - kPi) / 2;
+    sole_lane_radius_[a] = std::max(std::min({closer, gap - reach, own_reach}), 0.0);
   }
 }
 

@@ -88,9 +88,11 @@ class RoadNetwork {
   // Road.neighbour_vehicles counts a vehicle on a lane within this margin [m] of on_lane.
   static constexpr double kNeighbourMargin = 1;
   // The |r| [m] below which a point at 0 <= s <= length on lane `a` has `a`
-  // as its closest lane whatever its heading (its distance_with_heading is at
-  // most |r| + pi, another lane's at least gap - |r|), is on `a` within
-  // kNeighbourMargin and on no other lane even within that margin.
+  // as its closest lane whatever its heading (its distance_with_heading is
+  // |r| plus a heading term of at most pi, another lane's at least gap - |r|
+  // plus its own; on lanes that all share a's heading the two terms are
+  // equal), is on `a` within kNeighbourMargin and on no other lane even
+  // within that margin.
   double sole_lane_radius(LaneId a) const { return sole_lane_radius_[a]; }
   // The lanes Road.neighbour_vehicles also searches with
   // neighbour_vehicles_connected_lanes (docs/spec/road-network.md s.4), in

@@ -513,7 +513,8 @@ namespace {
 
 template <bool kConnected>
 void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order) {
-  for (size_t k = 0; k < vehicles->size(); ++k) {
+  const int n = static_cast<int>(vehicles->size());  // acting adds or removes none
+  for (int k = 0; k < n; ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
     if (v.is_ego) {
@@ -521,7 +522,7 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
     } else {
-      act_other<kConnected>(road, order, vehicles, static_cast<int>(k));
+      act_other<kConnected>(road, order, vehicles, k);
     }
   }
 }
