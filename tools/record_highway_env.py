@@ -15,6 +15,11 @@ per agent per step (agents in order) IDLE if `random() < 0.5`, else `integers(n)
 truncated (the gym.make wrappers included, so two-way-v0 stops at its TimeLimit of 15), capped at
 the env's own duration in policy steps (or MAX_STEPS when the env has no time limit).
 Floats are written with repr (round-trip exact); observations are the float32 values.
+
+With --config JSON --tag TAG (both or neither), the env is made with that config (gym.make(id, config=...)),
+which may name another action type: a ContinuousAction's actions are then
+rng.uniform(-1, 1, size).astype(float32) per step (random continuous actions), a DiscreteAction's
+rng.integers(n); the file is <out>/scn_<id>_<TAG>_seed<N>.jsonl and its header holds the config given.
 """
 from __future__ import annotations
 
@@ -35,7 +40,7 @@ from highway_env.vehicle.controller import ControlledVehicle, MDPVehicle  # noqa
 from highway_env.vehicle.behavior import IDMVehicle, LinearVehicle  # noqa: E402
 
 IDS = [
-    "merge-v0", "merge-v1", "merge-generic-v0", "merge-generic-v1",
+    "highway-v0", "merge-v0", "merge-v1", "merge-generic-v0", "merge-generic-v1",
     "roundabout-v0", "roundabout-v1", "roundabout-generic-v0", "roundabout-generic-v1",
     "intersection-v0", "intersection-v2",
     "intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2",
@@ -148,14 +153,18 @@ def one(rng, n):
     return int(rng.integers(n))
 
 
-def policy(rng, space):
+def policy(rng, space, config_given=False):
     if isinstance(space, gym.spaces.Tuple):
         return tuple(one(rng, s.n) for s in space.spaces)
+    if isinstance(space, gym.spaces.Box):  # ContinuousAction: uniform in [-1, 1], as float32
+        return rng.uniform(-1.0, 1.0, space.shape).astype(np.float32)
+    if config_given:  # any other action type given by --config (DiscreteAction): uniform ids
+        return int(rng.integers(space.n))
     return one(rng, space.n)
 
 
-def record(env_id, seed, out_dir, speed_seconds):
-    env = gym.make(env_id)
+def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None):
+    env = gym.make(env_id, config=config) if config is not None else gym.make(env_id)
     u = env.unwrapped
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
@@ -186,8 +195,11 @@ def record(env_id, seed, out_dir, speed_seconds):
         "max_episode_steps": env.spec.max_episode_steps,
         "additional_wrappers": [w.name for w in (env.spec.additional_wrappers or ())],
         "seed": seed,
-        "action_rng": f"numpy.random.default_rng({seed + 1000}); per agent per step: IDLE (1) if "
-                      "random() < 0.5 else integers(n)",
+        "action_rng": f"numpy.random.default_rng({seed + 1000}); " + (
+            "per step: uniform(-1, 1, size).astype(float32)" if isinstance(env.action_space, gym.spaces.Box)
+            else "per step: integers(n)" if config is not None
+            else "per agent per step: IDLE (1) if random() < 0.5 else integers(n)"),
+        "config_given": config,
         "step_cap": cap,
         "highway_env": "1.12.1",
         "gymnasium": gym.__version__,
@@ -196,7 +208,7 @@ def record(env_id, seed, out_dir, speed_seconds):
         "action_space": str(env.action_space),
         "observation_space": str(env.observation_space),
         "action_names": js(getattr(u.action_type, "actions", None)
-                           or getattr(u.action_type.agents_action_types[0], "actions", None)),
+                           or getattr(getattr(u.action_type, "agents_action_types", [None])[0], "actions", None)),
         "veh_fields": VEH_FIELDS,
         "obj_fields": ["id", "kind", "x", "y", "heading", "crashed", "hit"],
         "network": js(u.road.network.to_config()),
@@ -217,7 +229,7 @@ def record(env_id, seed, out_dir, speed_seconds):
     n = 0
     terminated = truncated = False
     while n < cap:
-        a = policy(rng, env.action_space)
+        a = policy(rng, env.action_space, config is not None)
         t0 = time.perf_counter()
         obs, reward, terminated, truncated, info = env.step(a)
         t_steps += time.perf_counter() - t0
@@ -245,7 +257,8 @@ def record(env_id, seed, out_dir, speed_seconds):
             break
     end = "terminated" if (u._is_terminated()) else ("truncated" if truncated else "cap")
     lines.append({"kind": "end", "steps": n, "reason": end})
-    path = os.path.join(out_dir, f"scn_{env_id}_seed{seed}.jsonl")
+    name = f"scn_{env_id}_{tag}_seed{seed}.jsonl" if tag else f"scn_{env_id}_seed{seed}.jsonl"
+    path = os.path.join(out_dir, name)
     with open(path, "w") as f:
         for line in lines:
             f.write(json.dumps(line, allow_nan=False) + "\n")
@@ -258,7 +271,7 @@ def record(env_id, seed, out_dir, speed_seconds):
     t_step = t_res = 0.0
     wall0 = time.perf_counter()
     while speed_seconds > 0 and (time.perf_counter() - wall0 < speed_seconds or steps < 20):
-        a = policy(rng2, env.action_space)
+        a = policy(rng2, env.action_space, config is not None)
         t0 = time.perf_counter()
         _, _, te, tr, _ = env.step(a)
         t_step += time.perf_counter() - t0
@@ -287,10 +300,15 @@ def main():
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "..", "tests", "data", "highway-env"))
     p.add_argument("--speed-seconds", type=float, default=10.0)
+    p.add_argument("--config", help="a JSON config for gym.make (e.g. another action type); needs --tag")
+    p.add_argument("--tag", help="the file's tag with --config: scn_<id>_<tag>_seed<N>.jsonl")
     args = p.parse_args()
     if args.env == "all":
         sys.exit("run one id per process (intersection changes IDMVehicle class attributes)")
-    res = record(args.env, args.seed, args.out, args.speed_seconds)
+    if (args.config is None) != (args.tag is None):
+        sys.exit("--config and --tag go together")
+    config = json.loads(args.config) if args.config is not None else None
+    res = record(args.env, args.seed, args.out, args.speed_seconds, config, args.tag)
     print(json.dumps(res))
 
 

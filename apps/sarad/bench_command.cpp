@@ -4,6 +4,7 @@
 // (bench train lives with the training commands.)
 // One env stepped directly, or --envs K stepped through a VecEnv on
 // --threads T threads; "steps" counts env steps over all envs.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -31,15 +32,26 @@ struct BenchSimOptions {
   uint64_t seed = 0;
 };
 
+// Uniform actions: ids of a discrete type, ContinuousAction's values in [-1, 1].
 double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::HighwayEnv env(config);
   std::mt19937_64 rng(o.seed);
-  std::uniform_int_distribution<int> action(0, sim::kNumActions - 1);
+  const int count = sim::discrete_action_count(config.action);
+  std::uniform_int_distribution<int> action(0, std::max(count, 1) - 1);
+  std::uniform_real_distribution<double> value(-1.0, 1.0);
+  sim::ContinuousValues values;
+  values.size = sim::continuous_size(config.action);
   const auto start = std::chrono::steady_clock::now();
   env.reset(o.seed);
   for (int64_t t = 0; t < o.steps; ++t) {
-    const sim::StepResult& r = env.step(action(rng));
-    if (r.terminated || r.truncated) env.reset();
+    const sim::StepResult* r = nullptr;
+    if (count) {
+      r = &env.step(action(rng));
+    } else {
+      for (int k = 0; k < values.size; ++k) values.values[k] = value(rng);
+      r = &env.step(values);
+    }
+    if (r->terminated || r->truncated) env.reset();
   }
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -66,6 +78,9 @@ void run_bench_sim(const BenchSimOptions& o) {
   const bool highway = sim::make_preset(o.env).scenario == sim::Scenario::kHighway;
   const sim::EnvConfig config = make_env_config(o.env, o.config.empty() && highway ? kHighwayBenchConfig : o.config);
   const bool vector = o.envs > 1 || o.threads > 1;
+  if (vector && config.action.type != sim::ActionType::kDiscreteMeta)
+    throw InputError(std::string("--envs/--threads: a ") + sim::action_type_name(config.action.type) +
+                     " env is benchmarked one env at a time (VecEnv steps DiscreteMetaAction ids)");
   const double seconds = vector ? bench_vector(config, o) : bench_single(config, o);
   const int64_t steps = vector ? (o.steps + o.envs - 1) / o.envs * o.envs : o.steps;
   nlohmann::json line = {{"bench", "sim"},          {"env", o.env},

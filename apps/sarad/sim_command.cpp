@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <random>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -44,14 +45,62 @@ struct SimOptions {
   render::RenderOptions render_options;
 };
 
-std::vector<int> parse_actions(const std::string& list) {
+// --actions of a discrete action type: DiscreteMetaAction's names or ids,
+// DiscreteAction's ids.
+std::vector<int> parse_actions(const std::string& list, const sim::ActionConfig& config) {
+  const int count = sim::discrete_action_count(config);
   std::vector<int> actions;
   std::stringstream in(list);
   std::string token;
   while (std::getline(in, token, ',')) {
     if (token.empty()) throw InputError("--actions: empty action in '" + list + "'");
-    actions.push_back(sim::parse_action(token));
+    if (config.type == sim::ActionType::kDiscreteMeta) {
+      actions.push_back(sim::parse_action(token));
+      continue;
+    }
+    size_t used = 0;
+    int id = -1;
+    try {
+      id = std::stoi(token, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != token.size() || id < 0 || id >= count)
+      throw InputError("--actions: '" + token + "' is not a DiscreteAction id 0.." + std::to_string(count - 1));
+    actions.push_back(id);
   }
+  return actions;
+}
+
+// A ContinuousAction env's --actions: steps separated by ',', each step's
+// values by ':' ("0.5:-0.1,1:0"), every one in the env's action space.
+std::vector<sim::ContinuousValues> parse_continuous_actions(const std::string& list, const sim::ActionConfig& config) {
+  std::vector<sim::ContinuousValues> actions;
+  std::stringstream in(list);
+  std::string step;
+  while (std::getline(in, step, ',')) {
+    const std::string where = "--actions: step " + std::to_string(actions.size() + 1) + " '" + step + "'";
+    sim::ContinuousValues action;
+    std::stringstream values(step);
+    std::string token;
+    while (std::getline(values, token, ':')) {
+      size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(token, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != token.size()) throw InputError(where + ": '" + token + "' is not a number");
+      if (action.size == static_cast<int>(action.values.size()))
+        throw InputError(where + ": a ContinuousAction has at most 2 values");
+      action.values[action.size++] = v;
+    }
+    if (const std::string problem = sim::continuous_action_problem(config, action); !problem.empty())
+      throw InputError(where + ": " + problem);
+    actions.push_back(action);
+  }
+  if (actions.empty()) throw InputError("--actions: no action in '" + list + "'");
   return actions;
 }
 
@@ -77,10 +126,16 @@ void run_trajectory(const SimOptions& o) {
   t.env_name = o.env;
   if (o.init.empty()) t.seed = o.seed;
   t.init = o.init;
-  t.actions = parse_actions(o.actions);
   t.frames = o.frames;
   t.scene_text = o.scene_text;
   sim::HighwayEnv env(make_env_config(o.env, o.config));
+  const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
+  if (continuous) {
+    if (!o.render.empty()) throw InputError("--render: a ContinuousAction trajectory cannot be rendered yet");
+    t.continuous_actions = parse_continuous_actions(o.actions, env.config().action);
+  } else {
+    t.actions = parse_actions(o.actions, env.config().action);
+  }
   reset_env(&env, o);
   scene::TrajectoryWriter writer(env, t);
   std::optional<render::EpisodeRecorder> recorder;
@@ -90,6 +145,11 @@ void run_trajectory(const SimOptions& o) {
       writer.add_frame(s);
       if (recorder) recorder->add_frame(s);
     });
+  }
+  for (size_t k = 0; continuous && k < t.continuous_actions.size(); ++k) {
+    const sim::StepResult& r = env.step(t.continuous_actions[k]);
+    writer.add_step(static_cast<int>(k) + 1, t.continuous_actions[k], r);
+    if (r.terminated || r.truncated) break;
   }
   for (size_t k = 0; k < t.actions.size(); ++k) {
     render::StepNote note;
@@ -110,6 +170,27 @@ void run_episodes(const SimOptions& o) {
   const std::unique_ptr<policy::Policy> policy = policy::make_basic_policy(o.policy, o.seed);
   if (o.episodes < 1) throw InputError("--episodes: must be >= 1");
   sim::HighwayEnv env(make_env_config(o.env, o.config));
+  // DiscreteMetaAction: the policy; the other types: random draws (uniform
+  // ids or values in [-1, 1]), or idle (ContinuousAction's zeros)
+  const sim::ActionConfig& action = env.config().action;
+  const bool meta = action.type == sim::ActionType::kDiscreteMeta;
+  if (!meta && o.policy != "random" && (o.policy != "idle" || action.type != sim::ActionType::kContinuous))
+    throw InputError("--policy " + o.policy + ": a " + sim::action_type_name(action.type) + " env runs under " +
+                     (action.type == sim::ActionType::kContinuous ? "random or idle" : "random"));
+  if (!meta && !o.render.empty())
+    throw InputError(std::string("--render: a ") + sim::action_type_name(action.type) + " episode cannot be rendered yet");
+  std::mt19937_64 action_rng(o.seed);
+  auto other_action = [&]() -> const sim::StepResult& {
+    if (action.type == sim::ActionType::kDiscrete) {
+      std::uniform_int_distribution<int> id(0, sim::discrete_action_count(action) - 1);
+      return env.step(id(action_rng));
+    }
+    sim::ContinuousValues values;
+    values.size = sim::continuous_size(action);
+    std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+    for (int k = 0; k < values.size; ++k) values.values[k] = o.policy == "idle" ? 0.0 : uniform(action_rng);
+    return env.step(values);
+  };
   int64_t steps = 0, crashes = 0;
   double total_reward = 0, speed_sum = 0;
   const auto start = std::chrono::steady_clock::now();
@@ -124,9 +205,15 @@ void run_episodes(const SimOptions& o) {
     std::optional<render::EpisodeRecorder> recorder;  // the first episode, with --render
     if (e == 0 && !o.render.empty()) recorder.emplace(&env, "sarad sim --seed " + std::to_string(o.seed) + " --policy " + o.policy);
     while (true) {
-      render::StepNote note(policy->decide(env));
-      const sim::StepResult& r = env.step(note.action);
-      if (recorder) recorder->end_step(std::move(note));
+      const sim::StepResult* step = nullptr;
+      if (meta) {
+        render::StepNote note(policy->decide(env));
+        step = &env.step(note.action);
+        if (recorder) recorder->end_step(std::move(note));
+      } else {
+        step = &other_action();
+      }
+      const sim::StepResult& r = *step;
       ++steps;
       total_reward += r.reward;
       speed_sum += r.speed;
@@ -171,7 +258,8 @@ void register_sim_command(CLI::App& app) {
   cmd->add_option("--seed", options->seed, "reset(seed=...) of the first episode")->capture_default_str();
   cmd->add_option("--init", options->init, "Start from this scene file instead of a seeded scene");
   cmd->add_option("--actions", options->actions,
-                  "Comma-separated actions (names or ids 0..4): write a reference trajectory");
+                  "Comma-separated actions (names or ids 0..4; DiscreteAction: ids; ContinuousAction: "
+                  "each step's values joined by ':', e.g. 0.5:-0.1,1:0): write a reference trajectory");
   cmd->add_flag("--frames", options->frames, "With --actions: record every simulation sub-step");
   cmd->add_flag("--scene-text", options->scene_text, "With --actions: add the LLM expert's scene text to each line");
   cmd->add_option("--out", options->out, "Write the output to this file instead of stdout");

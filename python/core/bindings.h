@@ -33,15 +33,26 @@ class Env {
   const std::string& preset() const { return preset_; }
 
   py::array_t<float> reset(std::optional<int64_t> seed);
-  // (observation, reward, terminated, truncated, info)
+  // (observation, reward, terminated, truncated, info): a DiscreteMetaAction
+  // or DiscreteAction id (InputError outside 0..discrete_actions()-1), or
+  // ContinuousAction values (InputError when not in the space; info's
+  // "action" is then their sim::reward_action, the caller puts the array there).
   py::tuple step(int64_t action);
+  py::tuple step_continuous(const std::vector<double>& values);
+  // The action space: the number of ids of a discrete type (0 for
+  // ContinuousAction), and ContinuousAction's values per action (0 for the
+  // discrete types).
+  int discrete_actions() const { return sim::discrete_action_count(env_->config().action); }
+  int continuous_size() const;
   py::array_t<float> observation() const;
   // (low, high), each of the observation's shape: Kinematics'
   // sim::feature_range per column, TimeToCollision's [0, 1]
   py::tuple observation_bounds() const;
   // info of the current state as highway-env's reset gives it (without
   // "action", which highway-env samples at random there)
+  // `action`: an id of a discrete type; reset_info_continuous: ContinuousAction's values.
   py::dict reset_info(int64_t action) const;
+  py::dict reset_info_continuous(const std::vector<double>& values) const;
   py::array_t<uint8_t> render() const;
   std::string scene_text() const;
   py::list available_actions() const;
@@ -59,8 +70,8 @@ class Env {
 sim::EnvConfig config_of(const std::string& preset, const std::string& config_json);
 // The preset's config as highway-env's JSON.
 std::string preset_config_json(const std::string& preset);
-// Throws InputError unless 0 <= action < 5.
-int checked_action(int64_t action);
+// Throws InputError unless 0 <= action < count (DiscreteMetaAction's 5 by default).
+int checked_action(int64_t action, int count = sim::kNumActions);
 // Throws InputError on a negative seed (numpy's seeds are non-negative).
 uint64_t checked_seed(int64_t seed);
 // A copy of an observation of `shape` (sim::HighwayEnv::observation_shape).

@@ -26,10 +26,12 @@ sim::EnvConfig config_of(const std::string& preset, const std::string& config_js
 
 std::string preset_config_json(const std::string& preset) { return sim::config_to_json(sim::make_preset(preset)); }
 
-int checked_action(int64_t action) {
-  if (action < 0 || action >= sim::kNumActions)
+int checked_action(int64_t action, int count) {
+  if (count == sim::kNumActions && (action < 0 || action >= count))
     throw InputError("action " + std::to_string(action) +
                      " is not one of 0..4 (LANE_LEFT, IDLE, LANE_RIGHT, FASTER, SLOWER)");
+  if (action < 0 || action >= count)
+    throw InputError("action " + std::to_string(action) + " is not one of 0.." + std::to_string(count - 1));
   return static_cast<int>(action);
 }
 
@@ -65,20 +67,60 @@ py::array_t<float> Env::reset(std::optional<int64_t> seed) {
   return observation();
 }
 
+namespace {
+
+// The step's (observation, reward, terminated, truncated, info).
+py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::array_t<float> observation) {
+  py::dict info;
+  info["speed"] = r->speed;
+  info["crashed"] = r->crashed;
+  info["action"] = r->action;
+  info["rewards"] = rewards_dict(env.reward_term_names(), r->rewards);
+  if (r->is_success) info["is_success"] = *r->is_success;
+  return py::make_tuple(observation, r->reward, r->terminated, r->truncated, info);
+}
+
+// `values` as an action of `config`'s space; InputError when it is not one.
+sim::ContinuousValues continuous_values(const sim::ActionConfig& config, const std::vector<double>& values) {
+  sim::ContinuousValues action;
+  action.size = static_cast<int>(std::min(values.size(), action.values.size()));
+  std::copy(values.begin(), values.begin() + action.size, action.values.begin());
+  if (values.size() > action.values.size()) action.size = static_cast<int>(values.size());  // refused below
+  if (const std::string problem = sim::continuous_action_problem(config, action); !problem.empty())
+    throw InputError(problem);
+  return action;
+}
+
+}  // namespace
+
 py::tuple Env::step(int64_t action) {
-  const int a = checked_action(action);
+  if (discrete_actions() == 0)
+    throw InputError("a ContinuousAction env takes values in [-1, 1], not the id " + std::to_string(action));
+  const int a = checked_action(action, discrete_actions());
   const sim::StepResult* r = nullptr;
   {
     py::gil_scoped_release release;
     r = &env_->step(a);
   }
-  py::dict info;
-  info["speed"] = r->speed;
-  info["crashed"] = r->crashed;
-  info["action"] = r->action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), r->rewards);
-  if (r->is_success) info["is_success"] = *r->is_success;
-  return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
+  return step_tuple(*env_, r, observation());
+}
+
+py::tuple Env::step_continuous(const std::vector<double>& values) {
+  if (discrete_actions() != 0)
+    throw InputError(std::string("a ") + sim::action_type_name(env_->config().action.type) +
+                     " env takes an action id, not continuous values");
+  const sim::ContinuousValues action = continuous_values(env_->config().action, values);
+  const sim::StepResult* r = nullptr;
+  {
+    py::gil_scoped_release release;
+    r = &env_->step(action);  // InputError, nothing stepped, when not in the space
+  }
+  return step_tuple(*env_, r, observation());
+}
+
+int Env::continuous_size() const {
+  const sim::ActionConfig& a = env_->config().action;
+  return a.type == sim::ActionType::kDiscreteMeta ? 0 : sim::continuous_size(a);
 }
 
 py::array_t<float> Env::observation() const {
@@ -111,7 +153,17 @@ py::dict Env::reset_info(int64_t action) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action)));
+  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action, discrete_actions())));
+  return info;
+}
+
+py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
+  const sim::ContinuousValues action = continuous_values(env_->config().action, values);
+  const sim::Vehicle& ego = env_->state().vehicles.front();
+  py::dict info;
+  info["speed"] = ego.speed;
+  info["crashed"] = ego.crashed;
+  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
   return info;
 }
 
@@ -180,8 +232,14 @@ void bind_env(py::module_& m) {
       .def("reset", &Env::reset, py::arg("seed") = py::none(),
            "A new episode: from a fresh generator of `seed`, or continuing the env's own generator.")
       .def("step", &Env::step, py::arg("action"), "(observation, reward, terminated, truncated, info)")
+      .def("step_continuous", &Env::step_continuous, py::arg("values"),
+           "A ContinuousAction step: (observation, reward, terminated, truncated, info without its action)")
+      .def("discrete_actions", &Env::discrete_actions, "Ids of a discrete action type; 0 for ContinuousAction")
+      .def("continuous_size", &Env::continuous_size, "Values of a ContinuousAction (and DiscreteAction's axes)")
       .def("observation", &Env::observation)
       .def("observation_bounds", &Env::observation_bounds, "(low, high) of every observation entry")
+      .def("reset_info_continuous", &Env::reset_info_continuous, py::arg("values"),
+           "reset_info for a ContinuousAction's sampled values (info without its action)")
       .def("reset_info", &Env::reset_info, py::arg("action"),
            "info of the state after reset, its reward terms for `action` (the one reported)")
       .def("render", &Env::render, "An (H, W, 3) uint8 frame of the current state.")

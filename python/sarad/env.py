@@ -28,8 +28,13 @@ class HighwayEnv(gymnasium.Env):
 
     Supported: the Kinematics observation (``vehicles_count``, ``features``, ``absolute``,
     ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``), the TimeToCollision
-    observation (``horizon``) and the DiscreteMetaAction action (``target_speeds``); other
-    types raise ``ValueError`` naming what is supported.
+    observation (``horizon``), and the actions DiscreteMetaAction (``target_speeds``),
+    ContinuousAction (a ``Box(-1, 1, (2,) or (1,), float32)``: ``acceleration_range``,
+    ``steering_range``, ``speed_range``, ``longitudinal``, ``lateral``, ``clip``) and DiscreteAction
+    (its quantised form, ``actions_per_axis``), on every road where highway-env runs them
+    (docs/spec/continuous-actions.md); other types raise ``ValueError`` naming what is supported,
+    and so does an action outside the action space (a NaN, a value outside [-1, 1], another shape),
+    with nothing stepped.
 
     ``info`` carries highway-env's keys: ``speed``, ``crashed``, ``action`` and ``rewards``
     (a dict of the reward terms). ``render()`` with ``render_mode="rgb_array"`` returns an
@@ -82,7 +87,11 @@ class HighwayEnv(gymnasium.Env):
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
         self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        self.action_space = spaces.Discrete(len(ACTIONS_ALL))
+        discrete = self._core.discrete_actions()
+        if discrete:
+            self.action_space = spaces.Discrete(discrete)
+        else:  # ContinuousAction.space()
+            self.action_space = spaces.Box(-1.0, 1.0, shape=(self._core.continuous_size(),), dtype=np.float32)
         # highway-env's update_metadata: two frames a policy step
         self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}
 
@@ -100,17 +109,33 @@ class HighwayEnv(gymnasium.Env):
         obs = self._core.reset(seed)
         self._needs_reset = False
         # highway-env reports a sampled action (and its reward terms) at reset
-        info = self._core.reset_info(int(self.action_space.sample()))
+        sample = self.action_space.sample()
+        if isinstance(self.action_space, spaces.Box):
+            info = self._core.reset_info_continuous(sample.astype(np.float64).tolist())
+            info["action"] = sample
+        else:
+            info = self._core.reset_info(int(sample))
         return obs, info
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        if isinstance(self.action_space, spaces.Box):
+            size = self.action_space.shape[0]
+            try:
+                values = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"action must be {size} numbers in [-1, 1], got {action!r}") from None
+            if values.shape != (size,):
+                raise ValueError(f"action must have shape ({size},), got {values.shape}: {action!r}")
+            result = self._core.step_continuous(values.tolist())
+            result[4]["action"] = action  # highway-env's info holds the action as given
+            return result
         try:
             index = int(action)
         except (TypeError, ValueError):
-            raise ValueError(f"action must be an integer 0..4, got {action!r}") from None
+            raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
         return self._core.step(index)
 
     def render(self) -> np.ndarray | None:
@@ -121,7 +146,10 @@ class HighwayEnv(gymnasium.Env):
         return self._core.render()
 
     def get_available_actions(self) -> list[int]:
-        """The actions highway-env reports as available, in its order."""
+        """The actions highway-env reports as available, in its order (DiscreteMetaAction only: the other
+        action types raise NotImplementedError, as highway-env's do)."""
+        if self.config["action"]["type"] != "DiscreteMetaAction":
+            raise NotImplementedError(f"{self.config['action']['type']} has no available actions")
         return self._core.available_actions()
 
     def scene_text(self) -> str:

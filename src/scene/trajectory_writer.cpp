@@ -39,6 +39,10 @@ json obs_rows(const sim::HighwayEnv& env) {
   return rows;
 }
 
+json continuous_json(const sim::ContinuousValues& action) {
+  return json(std::vector<double>(action.values.begin(), action.values.begin() + action.size));
+}
+
 }  // namespace
 
 struct TrajectoryWriter::Frames {
@@ -49,7 +53,14 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
     : env_(env), options_(std::move(options)), frames_(std::make_unique<Frames>()) {
   const sim::EnvState& state = env.state();
   json names = json::array();
-  for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
+  if (env.config().action.type == sim::ActionType::kDiscreteMeta) {
+    for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
+  }
+  json actions = options_.actions;
+  if (!options_.continuous_actions.empty()) {
+    actions = json::array();
+    for (const sim::ContinuousValues& v : options_.continuous_actions) actions.push_back(continuous_json(v));
+  }
   json deltas = json::array();
   int objects = 0;  // road objects: the last rows of every vehicle list
   for (const sim::Vehicle& v : state.vehicles) {
@@ -60,7 +71,7 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
                  {"env", options_.env_name},
                  {"seed", options_.seed ? json(*options_.seed) : json(nullptr)},
                  {"init", options_.init.empty() ? json(nullptr) : json(options_.init)},
-                 {"actions", options_.actions},
+                 {"actions", actions},
                  {"action_names", names},
                  {"veh_fields", {"x", "y", "vx", "vy", "heading", "speed", "lane", "target_lane", "target_speed",
                                  "crashed", "timer"}},
@@ -81,7 +92,13 @@ TrajectoryWriter::~TrajectoryWriter() = default;
 
 void TrajectoryWriter::add_frame(const sim::EnvState& state) { frames_->rows.push_back(frame_rows(state)); }
 
-void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
+void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) { write_step(t, action, nullptr, r); }
+
+void TrajectoryWriter::add_step(int t, const sim::ContinuousValues& action, const sim::StepResult& r) {
+  write_step(t, r.action, &action, r);
+}
+
+void TrajectoryWriter::write_step(int t, int id, const sim::ContinuousValues* values, const sim::StepResult& r) {
   const sim::EnvState& state = env_.state();
   json available = json::array();
   for (int a : env_.available_actions()) available.push_back(a);
@@ -91,7 +108,7 @@ void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
   }
   json line = {{"kind", "step"},
                {"t", t},
-               {"action", action},
+               {"action", values ? continuous_json(*values) : json(id)},
                {"reward", r.reward},
                {"terminated", r.terminated},
                {"truncated", r.truncated},

@@ -19,7 +19,8 @@ struct TrajectoryOptions {
   std::string env_name;          // the preset, as the header names it
   std::optional<uint64_t> seed;  // reset(seed), or
   std::string init;              // the scene file it started from
-  std::vector<int> actions;      // the scripted actions
+  std::vector<int> actions;      // the scripted action ids (DiscreteMetaAction, DiscreteAction), or
+  std::vector<sim::ContinuousValues> continuous_actions;  // a ContinuousAction env's scripted values
   bool frames = false;           // every simulation frame of each step
   bool scene_text = false;       // the scene text of each line
 };
@@ -34,11 +35,14 @@ class TrajectoryWriter {
   void add_frame(const sim::EnvState& state);
   // The step `t` (1-based) that executed `action` and returned `r`.
   void add_step(int t, int action, const sim::StepResult& r);
+  void add_step(int t, const sim::ContinuousValues& action, const sim::StepResult& r);
   // The whole file so far.
   const std::string& text() const { return text_; }
 
  private:
   struct Frames;
+  // The step line, its action the id or, when given, the values.
+  void write_step(int t, int id, const sim::ContinuousValues* values, const sim::StepResult& r);
   const sim::HighwayEnv& env_;
   TrajectoryOptions options_;
   std::unique_ptr<Frames> frames_;  // of the step under way

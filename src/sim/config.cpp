@@ -1,6 +1,7 @@
 #include "sim/config.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -152,24 +153,67 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
   });
 }
 
+std::array<double, 2> range_of(const Reader& r, const std::string& key, const json& v) {
+  const auto bounds = r.numbers(key, v, 2);
+  if (!std::isfinite(bounds[0]) || !std::isfinite(bounds[1])) r.fail(key, "needs two finite numbers, got " + v.dump());
+  return {bounds[0], bounds[1]};
+}
+
+// The action sub-config: DiscreteMetaAction's keys, or ContinuousAction's and
+// DiscreteAction's (each type reads its own; docs/spec/continuous-actions.md s.1).
 void apply_action(EnvConfig* config, const json& object, std::string_view source) {
   const Reader r(source, "action.");
-  r.apply(object, {
-      {"type", [&](const json& v) {
-         if (r.string("type", v) != "DiscreteMetaAction")
-           r.fail("type", "only \"DiscreteMetaAction\" is supported, got " + v.dump());
-       }},
-      {"target_speeds", [&](const json& v) {
-         config->target_speeds = r.numbers("target_speeds", v, 0);
-         if (config->target_speeds.size() < 2) r.fail("target_speeds", "needs at least 2 speeds");
-       }},
-      {"longitudinal", [&](const json& v) {
-         if (!r.boolean("longitudinal", v)) r.fail("longitudinal", "only true is supported");
-       }},
-      {"lateral", [&](const json& v) {
-         if (!r.boolean("lateral", v)) r.fail("lateral", "only true is supported");
-       }},
-  });
+  ActionConfig& a = config->action;
+  a = ActionConfig{};
+  if (object.is_object() && object.contains("type")) {
+    const std::string type = r.string("type", object["type"]);
+    if (type == "DiscreteMetaAction") a.type = ActionType::kDiscreteMeta;
+    else if (type == "ContinuousAction") a.type = ActionType::kContinuous;
+    else if (type == "DiscreteAction") a.type = ActionType::kDiscrete;
+    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\" and \"DiscreteAction\" are supported, got \"" + type + "\"");
+  }
+  std::map<std::string, std::function<void(const json&)>> setters = {
+      {"type", [](const json&) {}},  // read above
+      {"longitudinal", [&](const json& v) { a.longitudinal = r.boolean("longitudinal", v); }},
+      {"lateral", [&](const json& v) { a.lateral = r.boolean("lateral", v); }},
+  };
+  if (a.type == ActionType::kDiscreteMeta) {
+    setters["target_speeds"] = [&](const json& v) {
+      config->target_speeds = r.numbers("target_speeds", v, 0);
+      if (config->target_speeds.size() < 2) r.fail("target_speeds", "needs at least 2 speeds");
+    };
+  } else {
+    // None (or an empty list, falsy in Python) keeps the class's default range
+    auto range_setter = [&](const char* key, double* out) {
+      return [&r, key, out](const json& v) {
+        if (v.is_null() || (v.is_array() && v.empty())) return;
+        const std::array<double, 2> range = range_of(r, key, v);
+        out[0] = range[0];
+        out[1] = range[1];
+      };
+    };
+    setters["acceleration_range"] = range_setter("acceleration_range", a.acceleration_range);
+    setters["steering_range"] = range_setter("steering_range", a.steering_range);
+    setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
+    setters["dynamical"] = [&](const json& v) {
+      if (r.boolean("dynamical", v)) r.fail("dynamical", "true (a BicycleVehicle ego) is not supported on this road");
+    };
+    if (a.type == ActionType::kContinuous) {
+      setters["speed_range"] = [&](const json& v) {
+        if (v.is_null() || (v.is_array() && v.empty())) a.speed_range.reset();
+        else a.speed_range = range_of(r, "speed_range", v);
+      };
+    } else {
+      setters["actions_per_axis"] = [&](const json& v) { a.actions_per_axis = r.integer("actions_per_axis", v, 1, 1000); };
+    }
+  }
+  r.apply(object, setters);
+  if (a.type == ActionType::kDiscreteMeta) {
+    if (!a.longitudinal) r.fail("longitudinal", "only true is supported for DiscreteMetaAction");
+    if (!a.lateral) r.fail("lateral", "only true is supported for DiscreteMetaAction");
+  } else if (!a.longitudinal && !a.lateral) {
+    r.fail("lateral", "longitudinal and lateral are both false: at least one axis must be enabled");
+  }
 }
 
 // Whether the env class of `scenario` reads the top-level `key`: the keys
@@ -207,6 +251,27 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   };
   const auto it = readers.find(key);
   return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
+}
+
+// Where highway-env 1.12.1 itself raises for an action type on a road: its
+// reward or observation reads what the plain Vehicle of ContinuousAction and
+// DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
+std::string action_problem(const EnvConfig& c) {
+  const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta) return "";
+  const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
+  if (c.observation.type == ObservationType::kTimeToCollision)
+    return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
+           "'s Vehicle lacks (highway-env raises AttributeError); observe Kinematics instead";
+  if (c.scenario == Scenario::kTwoWay)
+    return type + c.preset + "'s rewards read the ego's speed_index and target lane, which a " +
+           action_type_name(a.type) + "'s Vehicle lacks (highway-env raises AttributeError)";
+  const bool lane_change_term = c.scenario == Scenario::kMerge || c.scenario == Scenario::kMergeGeneric ||
+                                c.scenario == Scenario::kRoundabout || c.scenario == Scenario::kRoundaboutGeneric;
+  if (lane_change_term && a.type == ActionType::kContinuous && continuous_size(a) == 2)
+    return type + c.preset + "'s lane_change_reward is `action in [0, 2]`, which highway-env cannot evaluate for a "
+           "two-value action (numpy raises); set longitudinal or lateral to false, or use DiscreteAction";
+  return "";
 }
 
 }  // namespace
@@ -419,6 +484,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          apply_observation(&c.observation, v, source);
        }},
       {"action", [&](const json& v) {
+         // configure() replaces the whole sub-config: without target_speeds, MDPVehicle's default
          c.target_speeds = EnvConfig{}.target_speeds;
          apply_action(&c, v, source);
        }},
@@ -468,11 +534,34 @@ void validate(const EnvConfig& c) {
   if (c.scenario == Scenario::kExit && c.lanes_count < 2)
     throw InputError("lanes_count " + std::to_string(c.lanes_count) +
                      ": exit draws the other vehicles' lanes with p(i) = i / sum(lanes), which needs 2 or more");
+  if (const std::string problem = action_problem(c); !problem.empty()) throw InputError(problem);
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
                      std::to_string(c.lanes_count) + "-lane road");
   }
 }
+
+namespace {
+
+// The action sub-config with every key its type reads.
+json action_json(const EnvConfig& c) {
+  const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta) return {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}};
+  json out = {{"type", action_type_name(a.type)},
+              {"acceleration_range", {a.acceleration_range[0], a.acceleration_range[1]}},
+              {"steering_range", {a.steering_range[0], a.steering_range[1]}},
+              {"longitudinal", a.longitudinal},
+              {"lateral", a.lateral},
+              {"dynamical", false},
+              {"clip", a.clip}};
+  if (a.type == ActionType::kContinuous)
+    out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
+  else
+    out["actions_per_axis"] = a.actions_per_axis;
+  return out;
+}
+
+}  // namespace
 
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
@@ -490,7 +579,7 @@ std::string config_to_json(const EnvConfig& c) {
                  {"order", "sorted"}};
   json out = {
       {"observation", observation},
-      {"action", {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}}},
+      {"action", action_json(c)},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
       {"other_vehicles_type", kIdmVehicleType},

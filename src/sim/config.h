@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/action.h"
+
 namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
@@ -102,6 +104,7 @@ struct EnvConfig {
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]
+  ActionConfig action;  // the action type and ContinuousAction's / DiscreteAction's keys
   // rendering keys kept so a highway-env config round-trips (used by renderers)
   int screen_width = 600;
   int screen_height = 150;

@@ -84,7 +84,7 @@ class ExitRules final : public ScenarioRules {
     terms.collision = ego.crashed ? 1.0 : 0.0;
     terms.goal = is_success(ego) ? 1.0 : 0.0;
     terms.high_speed = std::clamp(lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1), 0.0, 1.0);
-    terms.right_lane = road()->index(ego.target_lane).id;
+    terms.right_lane = road()->index(ego.reward_lane()).id;
     return terms;
   }
 
@@ -101,7 +101,7 @@ class ExitRules final : public ScenarioRules {
 
  private:
   // ExitEnv._is_success: the target lane is the extra lane of (1, 2) or the ramp
-  bool is_success(const Vehicle& ego) const { return ego.target_lane == extra_lane_ || ego.target_lane == ramp_; }
+  bool is_success(const Vehicle& ego) const { return ego.reward_lane() == extra_lane_ || ego.reward_lane() == ramp_; }
 
   const LaneId extra_lane_, ramp_;
 };

@@ -52,7 +52,7 @@ class HighwayRules final : public ScenarioRules {
     RewardTerms terms;
     terms.collision = ego.crashed ? 1.0 : 0.0;
     terms.right_lane =
-        static_cast<double>(net.index(ego.target_lane).id) / std::max(net.lanes_on_road(ego.lane) - 1, 1);
+        static_cast<double>(net.index(ego.reward_lane()).id) / std::max(net.lanes_on_road(ego.lane) - 1, 1);
     const double forward_speed = ego.speed * std::cos(ego.heading);
     const double scaled = lmap(forward_speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
     terms.high_speed = std::min(std::max(scaled, 0.0), 1.0);

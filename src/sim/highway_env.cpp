@@ -42,6 +42,7 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     const LaneId first = road_->lane_id("1", "2", 0);
     ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
   }
+  if (config_.action.speed_range) ego_speeds_ = {(*config_.action.speed_range)[0], (*config_.action.speed_range)[1]};
   observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
@@ -60,6 +61,8 @@ const Observation& HighwayEnv::reset() {
 }
 
 void HighwayEnv::start_episode() {
+  // the scenario made an MDPVehicle ego; action_type.vehicle_class is a plain Vehicle for the others
+  if (config_.action.type != ActionType::kDiscreteMeta) make_plain_ego(&state_.vehicles.front());
   road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
@@ -134,16 +137,16 @@ void HighwayEnv::restore(const EnvState& state) {
 }
 
 
-const StepResult& HighwayEnv::step(int action) {
-  if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
+template <typename Act>
+const StepResult& HighwayEnv::run_step(int action, const Act& act) {
   const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
   for (int frame = 0; frame < frames; ++frame) {
-    if (frame == 0) apply_meta_action(road, config_.target_speeds, action, &state_.vehicles.front());
+    if (frame == 0) act(&state_.vehicles.front());
     act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes);
-    integrate_all(dt, &state_.vehicles);
+    integrate_all(dt, ego_speeds_, &state_.vehicles);
     road_order_.locate(road, &state_.vehicles);
     resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
     ++state_.steps;
@@ -154,6 +157,37 @@ const StepResult& HighwayEnv::step(int action) {
   result_.action = action;
   evaluate_step_outcome();
   return result_;
+}
+
+const StepResult& HighwayEnv::step(int action) {
+  if (config_.action.type == ActionType::kDiscreteMeta) {
+    if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
+    return run_step(action, [&](Vehicle* ego) { apply_meta_action(*road_, config_.target_speeds, action, ego); });
+  }
+  if (config_.action.type == ActionType::kContinuous)
+    throw InputError("a ContinuousAction env takes its action as values in [-1, 1], not the id " +
+                     std::to_string(action));
+  const int count = discrete_action_count(config_.action);
+  if (action < 0 || action >= count)
+    throw std::out_of_range("action must be in 0.." + std::to_string(count - 1));
+  return step_command(action, discrete_action_values(config_.action, action));
+}
+
+const StepResult& HighwayEnv::step(const ContinuousValues& action) {
+  if (config_.action.type != ActionType::kContinuous)
+    throw InputError(std::string("a ") + action_type_name(config_.action.type) +
+                     " env takes an action id, not continuous values");
+  if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
+    throw InputError(problem);
+  return step_command(reward_action(action), action);
+}
+
+const StepResult& HighwayEnv::step_command(int action, const ContinuousValues& values) {
+  const Command command = continuous_command(config_.action, values);
+  return run_step(action, [&](Vehicle* ego) {  // Vehicle.act(action): the command held until the next
+    ego->acceleration = command.acceleration;
+    ego->steering = command.steering;
+  });
 }
 
 RewardTerms HighwayEnv::reward_terms(int action) const { return rules_->reward_terms(state_, config_, action); }
@@ -173,6 +207,7 @@ void HighwayEnv::evaluate_step_outcome() {
 AvailableActions HighwayEnv::available_actions() const {
   const Vehicle& ego = state_.vehicles.front();
   AvailableActions out;
+  if (config_.action.type != ActionType::kDiscreteMeta) return out;
   out.ids[out.count++] = kIdle;
   const RoadNetwork::SideLanes sides = road_->side_lanes(ego.lane);
   for (int k = 0; k < sides.count; ++k) {

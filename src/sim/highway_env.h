@@ -52,6 +52,8 @@ struct StepResult {
   // info
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
+  // The id stepped (DiscreteMetaAction, DiscreteAction); for a
+  // ContinuousAction, reward_action of its values.
   int action = kIdle;
   RewardTerms rewards;
   std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
@@ -81,9 +83,17 @@ class HighwayEnv {
   // Throws InputError when a vehicle is off the road.
   const Observation& reset(const Scene& scene);
 
-  // REQUIRES: 0 <= action < kNumActions (throws std::out_of_range otherwise).
+  // A DiscreteMetaAction or DiscreteAction id.
+  // REQUIRES: 0 <= action < discrete_action_count(config().action) (throws
+  // std::out_of_range otherwise); not a ContinuousAction env (throws InputError).
   const StepResult& step(int action);
+  // A ContinuousAction: throws InputError, stepping nothing, when `action`
+  // is not in the space (continuous_action_problem) or the env's actions
+  // are not continuous.
+  const StepResult& step(const ContinuousValues& action);
 
+  // DiscreteMetaAction's available actions; empty for the other action types
+  // (highway-env's get_available_actions raises NotImplementedError there).
   AvailableActions available_actions() const;
   // The reward terms of the current state (info["rewards"]; after a step
   // they equal last_step().rewards), for `action` (merge's lane change term)
@@ -113,6 +123,11 @@ class HighwayEnv {
 
  private:
   void start_episode();  // after the scene: time 0, located, observed
+  // The frames of one policy step, `act` applying the action to the ego at the first.
+  template <typename Act>
+  const StepResult& run_step(int action, const Act& act);
+  // The ego's command for the step (ContinuousAction, DiscreteAction).
+  const StepResult& step_command(int action, const ContinuousValues& values);
   void observe();
   void evaluate_step_outcome();
   // How column `col` of the observation is scaled (normalize_obs): lmap from
@@ -139,6 +154,7 @@ class HighwayEnv {
   // scratch of the traffic step, no state: vehicles by x, collision candidates
   RoadOrder road_order_;
   std::vector<std::pair<int, int>> collision_pairs_;
+  SpeedBounds ego_speeds_;  // the ego's MIN_SPEED, MAX_SPEED (ContinuousAction's speed_range)
 };
 
 }  // namespace sarad::sim

@@ -152,7 +152,7 @@ class MergeRules : public ScenarioRules {
     terms.high_speed = lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
     terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
     for (const Vehicle& v : state.vehicles) {
-      if (!v.is_obstacle && v.lane == merge_->merge_lane) terms.merging_speed += (v.target_speed - v.speed) / v.target_speed;
+      if (!v.is_obstacle && v.controlled && v.lane == merge_->merge_lane) terms.merging_speed += (v.target_speed - v.speed) / v.target_speed;
     }
     return terms;
   }

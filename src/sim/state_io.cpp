@@ -14,8 +14,8 @@ namespace {
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
-// v5 enable_lane_change.
-constexpr uint32_t kStateVersion = 5;
+// v5 enable_lane_change, v6 controlled.
+constexpr uint32_t kStateVersion = 6;
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
@@ -24,7 +24,7 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 5; the route follows them, from v4).
+// as of state `version` (2 to 6; the route follows them, from v4).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -37,6 +37,7 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   bools(v.is_ego);
   if (version >= 3) bools(v.is_obstacle);
   if (version >= 5) bools(v.enable_lane_change);
+  if (version >= 6) bools(v.controlled);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -191,6 +192,9 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
     if (v.is_obstacle && (k == 0 || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
     if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
       throw CorruptData(name + "follows a road object");
+    if (v.controlled != (k > 0 || config.action.type == ActionType::kDiscreteMeta))
+      throw CorruptData(name + (v.controlled ? "is an MDPVehicle under a continuous action type"
+                                             : "is a plain Vehicle, which only the ego of a continuous action type is"));
     if (k == 0 && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
   }

@@ -162,7 +162,9 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
     if (road.index(me.lane).same_road(road.index(me.target_lane))) {
       for (size_t k = 0; k < vehicles->size(); ++k) {
         const Vehicle& v = (*vehicles)[k];
-        if (static_cast<int>(k) == self || v.lane == me.target_lane || v.target_lane != me.target_lane) continue;
+        if (static_cast<int>(k) == self || !v.controlled || v.lane == me.target_lane ||
+            v.target_lane != me.target_lane)
+          continue;
         const double d = lane_distance(road, me, v);
         const double d_star = desired_gap(me, v);
         if (0 < d && d < d_star) {
@@ -198,17 +200,17 @@ void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<
 }
 
 // Vehicle.step(dt).
-void integrate(double dt, Vehicle* v) {
+void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
   if (!v->is_ego) v->timer += dt;
   // clip_actions
   if (v->crashed) {
     v->steering = 0;
     v->acceleration = -1.0 * v->speed;
   }
-  if (v->speed > kMaxSpeed) {
-    v->acceleration = std::min(v->acceleration, 1.0 * (kMaxSpeed - v->speed));
-  } else if (v->speed < kMinSpeed) {
-    v->acceleration = std::max(v->acceleration, 1.0 * (kMinSpeed - v->speed));
+  if (v->speed > speeds.max) {
+    v->acceleration = std::min(v->acceleration, 1.0 * (speeds.max - v->speed));
+  } else if (v->speed < speeds.min) {
+    v->acceleration = std::max(v->acceleration, 1.0 * (speeds.min - v->speed));
   }
   if (v->steering == 0) {
     // beta = 0 exactly: cos/sin(heading + beta) are the cached ones, heading is unchanged
@@ -268,6 +270,16 @@ void make_ego(const std::vector<double>& target_speeds, Vehicle* v) {
   v->is_ego = true;
   v->speed_index = speed_to_index(target_speeds, v->target_speed);
   v->target_speed = target_speeds[v->speed_index];
+}
+
+void make_plain_ego(Vehicle* v) {
+  v->controlled = false;
+  v->route.clear();
+  v->target_speed = 0;
+  v->speed_index = 0;
+  v->target_lane = v->lane;
+  v->steering = 0;
+  v->acceleration = 0;
 }
 
 double initial_timer(Vec2 position) {
@@ -517,6 +529,7 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
     if (v.is_ego) {
+      if (!v.controlled) continue;  // Vehicle.act(None): the command its action set stays
       follow_road(road, &v);
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
@@ -536,10 +549,12 @@ void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const Road
   }
 }
 
-void integrate_all(double dt, std::vector<Vehicle>* vehicles) {
-  for (Vehicle& v : *vehicles) {
+void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
+  const size_t n = vehicles->size();
+  for (size_t k = 0; k < n; ++k) {
+    Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never move
-    integrate(dt, &v);
+    integrate(dt, k == 0 ? ego_speeds : SpeedBounds{}, &v);
   }
 }
 

@@ -38,6 +38,9 @@ inline double not_zero(double x) {
   return x >= 0 ? eps : -eps;
 }
 
+// MDPVehicle.DEFAULT_TARGET_SPEEDS [m/s].
+inline const std::vector<double> kDefaultTargetSpeeds = {20, 25, 30};
+
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
 // Vehicles must be located (RoadOrder::locate) for their current positions.
 
@@ -64,6 +67,10 @@ Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
 // MDPVehicle construction from such a vehicle: the ego, its target speed
 // snapped to the nearest of `target_speeds` (speed_to_index).
 void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
+// The ego of ContinuousAction and DiscreteAction (Vehicle::controlled false),
+// from the ego a scene was made with: the same position, heading and speed;
+// no route, target speed 0 (what IDM's getattr(v, "target_speed", 0) reads).
+void make_plain_ego(Vehicle* v);
 // Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
 // the lane's speed limit when empty), placed `spacing`-scaled ahead of the
 // foremost of `vehicles` (along the lane) with one uniform draw
@@ -179,14 +186,20 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 }
 
 // road.act(): every vehicle computes its command from the current state
-// (road objects do not act); `connected_lanes`: IDM and MOBIL find their
+// (road objects and a plain ego, Vehicle::controlled false, do not act); `connected_lanes`: IDM and MOBIL find their
 // neighbours with neighbour_vehicles_connected_lanes.
 // REQUIRES: `order` located for the current positions.
 void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes);
 
+// The speeds Vehicle.clip_actions holds a vehicle within [m/s]: its
+// MIN_SPEED and MAX_SPEED.
+struct SpeedBounds {
+  double min = kMinSpeed, max = kMaxSpeed;
+};
+
 // Vehicle.step(dt) for every vehicle (timer first for the others; road
-// objects stay); then
-// RoadOrder::locate updates their lanes.
-void integrate_all(double dt, std::vector<Vehicle>* vehicles);
+// objects stay), the ego (vehicles[0]) within `ego_speeds`, the others
+// within Vehicle's; then RoadOrder::locate updates their lanes.
+void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles);
 
 }  // namespace sarad::sim

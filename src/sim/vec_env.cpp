@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "base/error.h"
 #include "base/thread_pool.h"
 
 namespace sarad::sim {
@@ -11,6 +12,8 @@ namespace sarad::sim {
 VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads, Autoreset autoreset)
     : seed_(seed), autoreset_(autoreset) {
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
+  if (config.action.type == ActionType::kContinuous)
+    throw InputError("VecEnv steps action ids: a ContinuousAction env is stepped alone (HighwayEnv)");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
   obs_size_ = envs_[0]->observation_rows() * envs_[0]->observation_columns();

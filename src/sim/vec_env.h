@@ -53,6 +53,7 @@ struct VecStep {
 
 class VecEnv {
  public:
+  // Throws InputError for a ContinuousAction config (steps take action ids).
   VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads,
          Autoreset autoreset = Autoreset::kSameStep);
   ~VecEnv();

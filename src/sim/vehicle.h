@@ -17,7 +17,8 @@
 namespace sarad::sim {
 
 // highway-env's Vehicle.MAX_SPEED and MIN_SPEED: the controllers never drive
-// past them, so no state a step produced holds a speed outside.
+// past them, so no state a step produced holds a speed outside (but the
+// ContinuousAction ego's, whose speed_range may replace them).
 inline constexpr double kMaxSpeed = 40;   // [m/s]
 inline constexpr double kMinSpeed = -40;  // [m/s]
 
@@ -56,8 +57,15 @@ struct alignas(32) Vehicle {
   bool is_obstacle = false;
   // MOBIL runs (IDMVehicle.enable_lane_change; two-way's vehicles: false)
   bool enable_lane_change = true;
+  // A ControlledVehicle (the MDPVehicle ego, IDM vehicles): it steers to
+  // target_lane and tracks target_speed. False: the plain Vehicle ego of
+  // ContinuousAction and DiscreteAction, driven by steering and acceleration
+  // as its action set them; no route, target_speed 0, target_lane unused.
+  bool controlled = true;
 
   Vec2 position() const { return {x, y}; }
+  // highway-env's `target_lane_index if isinstance(v, ControlledVehicle) else lane_index`
+  LaneId reward_lane() const { return controlled ? target_lane : lane; }
   double vx() const { return speed * cos_heading; }
   double vy() const { return speed * sin_heading; }
 };

@@ -75,10 +75,20 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     EXPECT_FALSE(v.is_obstacle) << at;
     for (const auto& [name, value] : {std::pair{"x", v.x}, std::pair{"y", v.y}, std::pair{"vx", v.vx()},
                                       std::pair{"vy", v.vy()}, std::pair{"heading", v.heading},
-                                      std::pair{"speed", v.speed}, std::pair{"target_speed", v.target_speed}}) {
+                                      std::pair{"speed", v.speed}}) {
       expect_close(value, field(header, row, name).get<double>(), at + " " + name);
     }
     EXPECT_EQ(v.lane, lane_of(road, field(header, row, "lane"))) << at;
+    // a plain Vehicle (the ego of ContinuousAction, DiscreteAction) has no target lane, speed or speed index
+    const bool plain = field(header, row, "kind") == "Vehicle";
+    EXPECT_EQ(v.controlled, !plain) << at;
+    if (plain) {
+      EXPECT_TRUE(field(header, row, "target_lane").is_null() && field(header, row, "target_speed").is_null()) << at;
+      EXPECT_TRUE(v.route.empty()) << at;
+      EXPECT_EQ(v.target_speed, 0) << at << " (IDM's getattr(v, 'target_speed', 0))";
+      continue;
+    }
+    expect_close(v.target_speed, field(header, row, "target_speed").get<double>(), at + " target_speed");
     EXPECT_EQ(v.target_lane, lane_of(road, field(header, row, "target_lane"))) << at;
     EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
     EXPECT_EQ(v.route, route_of(road, field(header, row, "route"))) << at;
@@ -115,6 +125,18 @@ inline void expect_observation(const json& line, const Observation& obs, const s
   flatten(line["obs"], flatten);
   ASSERT_EQ(obs.size(), want.size()) << where;
   for (size_t k = 0; k < want.size(); ++k) EXPECT_EQ(obs[k], want[k]) << where << " obs[" << k << "]";
+}
+
+// A recorded action: a ContinuousAction's list of values.
+inline ContinuousValues continuous_values(const json& action) {
+  ContinuousValues values;
+  for (const json& v : action) values.values.at(values.size++) = v.get<double>();
+  return values;
+}
+
+// The recorded action stepped: an id, or a ContinuousAction's values.
+inline const StepResult& step_recorded(HighwayEnv* env, const json& action) {
+  return action.is_array() ? env->step(continuous_values(action)) : env->step(action.get<int>());
 }
 
 // info["rewards"]: every term of the scenario, and no other.

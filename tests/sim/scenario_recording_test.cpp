@@ -3,7 +3,8 @@
 // and their -v1 against highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
-// replayed from the seed bit for bit.
+// replayed from the seed bit for bit; and highway-v0, exit-v0 and merge-v0
+// under ContinuousAction and DiscreteAction.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -33,13 +34,15 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   expect_vehicles(header, lines[1], env.state(), "reset");
   expect_observation(lines[1], env.observation(), "reset");
   // reset's info holds the terms for a sampled action (the lane change term's)
-  expect_terms(env.reward_term_names(), env.reward_terms(lines[1]["info"]["action"].get<int>()),
+  const json& sampled = lines[1]["info"]["action"];
+  expect_terms(env.reward_term_names(),
+               env.reward_terms(sampled.is_array() ? reward_action(continuous_values(sampled)) : sampled.get<int>()),
                lines[1]["info"]["rewards"], "reset");
   ASSERT_GT(lines.size(), 2u);
   for (size_t k = 2; k < lines.size(); ++k) {
     const json& line = lines[k];
     const std::string where = "t=" + std::to_string(line["t"].get<int>());
-    const StepResult& r = env.step(line["action"].get<int>());
+    const StepResult& r = step_recorded(&env, line["action"]);
     expect_vehicles(header, line, env.state(), where);
     expect_observation(line, *r.observation, where);
     expect_close(r.reward, line["reward"].get<double>(), where + " reward");
@@ -56,7 +59,11 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
     }
     const AvailableActions actions = env.available_actions();
     const std::vector<int> available(actions.begin(), actions.end());
-    EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
+    if (line["available_actions"].is_string()) {  // NotImplementedError() of the continuous action types
+      EXPECT_TRUE(available.empty()) << where;
+    } else {
+      EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
+    }
   }
   EXPECT_TRUE(env.last_step().terminated || env.last_step().truncated) << "a recording ends with its episode";
 }
@@ -69,7 +76,11 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_merge-generic-v0_seed0.jsonl",
                                            "scn_roundabout-generic-v0_seed0.jsonl",
                                            "scn_merge-generic-v1_seed0.jsonl",
-                                           "scn_roundabout-generic-v1_seed0.jsonl"));
+                                           "scn_roundabout-generic-v1_seed0.jsonl",
+                                           // ContinuousAction and DiscreteAction (docs/spec/continuous-actions.md)
+                                           "scn_highway-v0_ContinuousAction_seed0.jsonl",
+                                           "scn_exit-v0_ContinuousAction_seed1.jsonl",
+                                           "scn_merge-v0_DiscreteAction_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
