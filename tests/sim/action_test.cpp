@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <sstream>
 
+#include "base/binary_io.h"
 #include "base/error.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"

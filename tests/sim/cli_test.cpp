@@ -62,6 +62,28 @@ TEST(SimCliTest, ExitAndTheV1IdsRunAndRefuseKeysTheyDoNotRead) {
   EXPECT_NE(trajectory.out.find(R"("goal_reward":0.0)"), std::string::npos) << trajectory.out;
 }
 
+TEST(SimCliTest, ContinuousAndDiscreteActionsRunAndBadOnesAreNamed) {
+  const std::string continuous = R"({"vehicles_count": 5, "action": {"type": "ContinuousAction"}})";
+  const auto trajectory =
+      testing::run_sarad({"sim", "--config", continuous, "--seed", "0", "--actions", "0.5:-0.1,1:0"});
+  ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+  EXPECT_NE(trajectory.out.find(R"("action":[0.5,-0.1])"), std::string::npos) << trajectory.out;
+  expect_input_error({"sim", "--config", continuous, "--actions", "0.5:-0.1,1:2"},
+                     "--actions: step 2 '1:2': action[1] 2 is outside [-1, 1]");
+  expect_input_error({"sim", "--config", continuous, "--actions", "0.5"}, "has 2 values, got 1");
+  expect_input_error({"sim", "--config", continuous, "--actions", "0.5:x"}, "'x' is not a number");
+  expect_input_error({"sim", "--config", R"({"action": {"type": "ContinuousAction", "steer": 1}})", "--actions", "0:0"},
+                     "--config: action.steer: unknown key");
+  expect_input_error({"sim", "--config", R"({"action": {"type": "DiscreteAction"}})", "--actions", "9"},
+                     "'9' is not a DiscreteAction id 0..8");
+  for (const std::string& config : {continuous, std::string(R"({"action": {"type": "DiscreteAction"}})")}) {
+    const auto bench = testing::run_sarad({"bench", "sim", "--config", config, "--steps", "50"});
+    ASSERT_EQ(bench.exit_code, 0) << bench.err;
+    const auto episodes = testing::run_sarad({"sim", "--config", config, "--episodes", "2"});
+    ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
+  }
+}
+
 TEST(SimCliTest, UnknownConfigKeySuggestsTheClosest) {
   expect_input_error({"sim", "--config", R"({"vehicle_count": 9})", "--actions", "IDLE"},
                      "vehicle_count: unknown key (did you mean 'vehicles_count'?)");
