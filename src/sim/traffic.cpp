@@ -200,7 +200,8 @@ void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<
 }
 
 // Vehicle.step(dt).
-void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
+// Inline at both calls: the other vehicles' bounds are then constants.
+[[gnu::always_inline]] inline void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
   if (!v->is_ego) v->timer += dt;
   // clip_actions
   if (v->crashed) {
@@ -550,11 +551,12 @@ void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const Road
 }
 
 void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
-  const size_t n = vehicles->size();
-  for (size_t k = 0; k < n; ++k) {
-    Vehicle& v = (*vehicles)[k];
-    if (v.is_obstacle) break;  // objects come last and never move
-    integrate(dt, k == 0 ? ego_speeds : SpeedBounds{}, &v);
+  std::vector<Vehicle>& v = *vehicles;
+  if (v.empty()) return;
+  integrate(dt, ego_speeds, &v[0]);  // the ego is never a road object
+  for (size_t k = 1; k < v.size(); ++k) {
+    if (v[k].is_obstacle) break;  // objects come last and never move
+    integrate(dt, SpeedBounds{}, &v[k]);
   }
 }
 

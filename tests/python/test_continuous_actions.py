@@ -120,12 +120,13 @@ def test_the_action_spaces_are_highway_envs():
 
 
 def test_the_continuous_ego_is_driven_by_its_command():
-    """Full throttle straight ahead: the ego speeds up by 5 m/s per second; hard steering turns it."""
+    """Full throttle straight ahead: the ego speeds up by 5 m/s per second; a little right steering
+    turns it right (hard steering would spin it round within the second)."""
     env = sarad.make("highway-v0", config={"vehicles_count": 0, "action": {"type": "ContinuousAction"}})
     env.reset(seed=3)
     _, _, _, _, info = env.step(np.array([1, 0], dtype=np.float32))
     assert info["speed"] == pytest.approx(25 + 5, abs=1e-9)  # created at 25 m/s
-    obs, _, _, _, info = env.step([0.0, 1.0])
+    obs, _, _, _, info = env.step([0.0, 0.1])
     assert info["speed"] == pytest.approx(30, abs=1e-9)
     assert obs[0, 4] > 0  # vy: turned right (y grows to the right)
 
@@ -214,4 +215,5 @@ def test_gymnasium_and_sb3_env_checkers_pass(kind):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         sb3_check_env(env.unwrapped, warn=True)
-    assert [str(w.message) for w in caught] == []
+    # SB3 recommends flattening the 2-D Kinematics observation, whatever the actions
+    assert [str(w.message) for w in caught if "unconventional shape" not in str(w.message)] == []
