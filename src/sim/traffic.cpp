@@ -200,7 +200,7 @@ void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<
 }
 
 // Vehicle.step(dt).
-// Inline at both calls: the other vehicles' bounds are then constants.
+// Inline: Vehicle's own bounds are then constants.
 [[gnu::always_inline]] inline void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
   if (!v->is_ego) v->timer += dt;
   // clip_actions
@@ -550,13 +550,27 @@ void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const Road
   }
 }
 
+namespace {
+
+// kEgoBounds: the ego has speed bounds of its own (a template argument, so
+// that the usual case pays nothing for them).
+template <bool kEgoBounds>
+void integrate_all_with(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
+  const size_t n = vehicles->size();
+  for (size_t k = 0; k < n; ++k) {
+    Vehicle& v = (*vehicles)[k];
+    if (v.is_obstacle) break;  // objects come last and never move
+    integrate(dt, kEgoBounds && k == 0 ? ego_speeds : SpeedBounds{}, &v);
+  }
+}
+
+}  // namespace
+
 void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
-  std::vector<Vehicle>& v = *vehicles;
-  if (v.empty()) return;
-  integrate(dt, ego_speeds, &v[0]);  // the ego is never a road object
-  for (size_t k = 1; k < v.size(); ++k) {
-    if (v[k].is_obstacle) break;  // objects come last and never move
-    integrate(dt, SpeedBounds{}, &v[k]);
+  if (ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {
+    integrate_all_with<false>(dt, ego_speeds, vehicles);
+  } else {
+    integrate_all_with<true>(dt, ego_speeds, vehicles);
   }
 }
 
