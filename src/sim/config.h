@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/action.h"
+
 namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
@@ -113,10 +115,9 @@ struct EnvConfig {
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]
-  // DiscreteMetaAction's longitudinal and lateral options: which meta actions
-  // it has (action_set); not both false
-  bool longitudinal_actions = true;
-  bool lateral_actions = true;
+  // the action type and its keys (DiscreteMetaAction's longitudinal and
+  // lateral options too: which meta actions it has; not both false)
+  ActionConfig action;
   // rendering keys kept so a highway-env config round-trips (used by renderers)
   int screen_width = 600;
   int screen_height = 150;

@@ -52,7 +52,9 @@ struct StepResult {
   // info
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
-  int action = kIdle;  // the action id (of action_set())
+  // The id stepped (DiscreteMetaAction: of action_set(); DiscreteAction);
+  // for a ContinuousAction, reward_action of its values.
+  int action = kIdle;
   RewardTerms rewards;
   std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
   // intersection: info["agents_rewards"], info["agents_terminated"] per ego; empty for the others
@@ -84,12 +86,21 @@ class HighwayEnv {
   // Throws InputError when a vehicle is off the road.
   const Observation& reset(const Scene& scene);
 
-  // REQUIRES: 0 <= action < action_set().count (throws std::out_of_range otherwise).
+  // A DiscreteMetaAction id (of action_set()) or a DiscreteAction id.
+  // REQUIRES: 0 <= action < the type's action count (action_set().count,
+  // discrete_action_count) (throws std::out_of_range otherwise); not a
+  // ContinuousAction env (throws InputError).
   const StepResult& step(int action);
-  // The action ids and their meta actions (DiscreteMetaAction's longitudinal
+  // A ContinuousAction: throws InputError, stepping nothing, when `action`
+  // is not in the space (continuous_action_problem) or the env's actions
+  // are not continuous.
+  const StepResult& step(const ContinuousValues& action);
+  // DiscreteMetaAction's action ids and their meta actions (its longitudinal
   // and lateral options).
   const ActionSet& action_set() const { return actions_; }
 
+  // DiscreteMetaAction's available actions; empty for the other action types
+  // (highway-env's get_available_actions raises NotImplementedError there).
   AvailableActions available_actions() const;
   // The reward terms of the current state (info["rewards"]; after a step
   // they equal last_step().rewards), for action id `action` (merge's lane change term)
@@ -122,6 +133,11 @@ class HighwayEnv {
 
  private:
   void start_episode();  // after the scene: time 0, located, observed
+  // The frames of one policy step, `act` applying the action to the ego at the first.
+  template <typename Act>
+  const StepResult& run_step(int action, const Act& act);
+  // The ego's command for the step (ContinuousAction, DiscreteAction).
+  const StepResult& step_command(int action, const ContinuousValues& values);
   void observe();
   void evaluate_step_outcome();
   // One simulation sub-step of dt [s], the road's `road_step`-th (ScenarioRules::before_move).
@@ -153,6 +169,7 @@ class HighwayEnv {
   // scratch of the traffic step, no state: vehicles by x, collision candidates
   RoadOrder road_order_;
   std::vector<std::pair<int, int>> collision_pairs_;
+  SpeedBounds ego_speeds_;  // the ego's MIN_SPEED, MAX_SPEED (ContinuousAction's speed_range)
 };
 
 }  // namespace sarad::sim

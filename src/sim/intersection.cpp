@@ -165,12 +165,14 @@ class IntersectionRules final : public ScenarioRules {
   }
 
   // IntersectionEnv.step after AbstractEnv.step: _clear_vehicles, then _spawn_vehicle.
-  void after_step(const EnvConfig& config, EnvState* state) const override {
+  bool after_step(const EnvConfig& config, EnvState* state) const override {
     const RoadNetwork& net = *road();
-    std::erase_if(state->vehicles, [&](const Vehicle& v) {
+    const size_t before = state->vehicles.size();
+    const size_t cleared = std::erase_if(state->vehicles, [&](const Vehicle& v) {
       return !v.is_ego && exit_lane_[v.lane] && v.coordinates.s >= net.lane(v.lane).length() - kLeavingMargin;
     });
     spawn(0, 1, 1, config.spawn_probability, false, &state->vehicles, &state->rng);
+    return cleared > 0 || state->vehicles.size() != before - cleared;
   }
 
  private:

@@ -105,9 +105,10 @@ class ScenarioRules {
   virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, int action) const = 0;
   virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;
   // After one policy step's observation and outcome (clearing and spawning
-  // vehicles; the returned observation and info never show them); by
-  // default nothing.
-  virtual void after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
+  // vehicles; the returned observation and info never show them); returns
+  // whether it added or removed vehicles (the env then locates them again).
+  // By default nothing.
+  virtual bool after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const { return false; }
 
  private:
   std::shared_ptr<const RoadNetwork> road_;

@@ -17,7 +17,8 @@
 namespace sarad::sim {
 
 // highway-env's Vehicle.MAX_SPEED and MIN_SPEED: the controllers never drive
-// past them, so no state a step produced holds a speed outside.
+// past them, so no state a step produced holds a speed outside (but the
+// ContinuousAction ego's, whose speed_range may replace them).
 inline constexpr double kMaxSpeed = 40;   // [m/s]
 inline constexpr double kMinSpeed = -40;  // [m/s]
 
@@ -59,8 +60,15 @@ struct alignas(32) Vehicle {
   // RegulatedRoad (intersection): made to give way (target speed 0) at the
   // last enforcement, released at the next
   bool is_yielding = false;
+  // A ControlledVehicle (the MDPVehicle ego, IDM vehicles): it steers to
+  // target_lane and tracks target_speed. False: the plain Vehicle ego of
+  // ContinuousAction and DiscreteAction, driven by steering and acceleration
+  // as its action set them; no route, target_speed 0, target_lane unused.
+  bool controlled = true;
 
   Vec2 position() const { return {x, y}; }
+  // highway-env's `target_lane_index if isinstance(v, ControlledVehicle) else lane_index`
+  LaneId reward_lane() const { return controlled ? target_lane : lane; }
   double vx() const { return speed * cos_heading; }
   double vy() const { return speed * sin_heading; }
 };
@@ -81,6 +89,7 @@ struct EnvState {
     return k;
   }
   const Vehicle& ego() const { return vehicles[ego_index()]; }
+  Vehicle& ego() { return vehicles[ego_index()]; }
 };
 
 }  // namespace sarad::sim
