@@ -5,9 +5,11 @@ Run with Debian's python3 and the vendored packages, one id per process (interse
 mutates IDMVehicle class attributes, so ids must not share a process):
 
     PYTHONPATH=/work/shared/third_party/python PYTHONDONTWRITEBYTECODE=1 SDL_VIDEODRIVER=dummy \
-        /usr/bin/python3 tools/record_highway_env.py merge-v0 [--seed 0] [--out tests/data/highway-env]
+        /usr/bin/python3 tools/record_highway_env.py merge-v0 [--seed 0] [--out tests/data/highway-env] \
+        [--config '{"other_vehicles_type": "highway_env.vehicle.behavior.LinearVehicle"}' --tag linear]
 
-Writes <out>/scn_<id>_seed<N>.jsonl (format: tests/data/highway-env/README.md, section
+Writes <out>/scn_<id>_seed<N>.jsonl (with --config: gym.make(id, config=CONFIG), written to
+<out>/scn_<id>_<TAG>_seed<N>.jsonl; format: tests/data/highway-env/README.md, section
 "Network scenarios") and prints one JSON line with the timing of highway-env on this id.
 
 Deterministic: reset(seed=N); the policy's actions come from numpy.random.default_rng(N + 1000):
@@ -35,6 +37,7 @@ from highway_env.vehicle.controller import ControlledVehicle, MDPVehicle  # noqa
 from highway_env.vehicle.behavior import IDMVehicle, LinearVehicle  # noqa: E402
 
 IDS = [
+    "highway-v0",
     "merge-v0", "merge-v1", "merge-generic-v0", "merge-generic-v1",
     "roundabout-v0", "roundabout-v1", "roundabout-generic-v0", "roundabout-generic-v1",
     "intersection-v0", "intersection-v2",
@@ -46,7 +49,7 @@ MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own 
 VEH_FIELDS = [
     "id", "kind", "x", "y", "vx", "vy", "heading", "speed", "lane", "target_lane",
     "target_speed", "crashed", "route", "timer", "delta", "speed_index", "is_yielding",
-    "enable_lane_change",
+    "enable_lane_change", "linear_parameters",
 ]
 
 
@@ -114,6 +117,9 @@ def veh_row(v, ids):
         js(getattr(v, "speed_index", None)) if isinstance(v, MDPVehicle) else None,
         bool(getattr(v, "is_yielding", False)),
         js(getattr(v, "enable_lane_change", None)),
+        # LinearVehicle and its subclasses: ACCELERATION_PARAMETERS then STEERING_PARAMETERS
+        js([float(x) for x in v.ACCELERATION_PARAMETERS] + [float(x) for x in v.STEERING_PARAMETERS])
+        if isinstance(v, LinearVehicle) else None,
     ]
     return row
 
@@ -154,8 +160,8 @@ def policy(rng, space):
     return one(rng, space.n)
 
 
-def record(env_id, seed, out_dir, speed_seconds):
-    env = gym.make(env_id)
+def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None):
+    env = gym.make(env_id, config=config) if config else gym.make(env_id)
     u = env.unwrapped
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
@@ -245,7 +251,7 @@ def record(env_id, seed, out_dir, speed_seconds):
             break
     end = "terminated" if (u._is_terminated()) else ("truncated" if truncated else "cap")
     lines.append({"kind": "end", "steps": n, "reason": end})
-    path = os.path.join(out_dir, f"scn_{env_id}_seed{seed}.jsonl")
+    path = os.path.join(out_dir, f"scn_{env_id}_{tag}_seed{seed}.jsonl" if tag else f"scn_{env_id}_seed{seed}.jsonl")
     with open(path, "w") as f:
         for line in lines:
             f.write(json.dumps(line, allow_nan=False) + "\n")
@@ -287,10 +293,14 @@ def main():
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "..", "tests", "data", "highway-env"))
     p.add_argument("--speed-seconds", type=float, default=10.0)
+    p.add_argument("--config", type=json.loads, help="a JSON object of config keys for gym.make (needs --tag)")
+    p.add_argument("--tag", help="the file name's tag for a --config recording")
     args = p.parse_args()
+    if bool(args.config) != bool(args.tag):
+        sys.exit("--config and --tag go together")
     if args.env == "all":
         sys.exit("run one id per process (intersection changes IDMVehicle class attributes)")
-    res = record(args.env, args.seed, args.out, args.speed_seconds)
+    res = record(args.env, args.seed, args.out, args.speed_seconds, args.config, args.tag)
     print(json.dumps(res))
 
 

@@ -97,7 +97,7 @@ void draw_vehicle(const Camera& camera, const VehiclePose& v, Image* image) {
                 v.crashed ? kCrashed : kObstacle, image);
     return;
   }
-  const uint8_t body = v.crashed ? kCrashed : (v.ego ? kEgo : kOther);
+  const uint8_t body = v.crashed ? kCrashed : (v.ego ? kEgo : (v.linear ? kLinear : kOther));
   const uint8_t light = static_cast<uint8_t>(body + 1);  // each body colour is followed by its lightened one
   const double half_l = Road::kVehicleLength / 2, half_w = Road::kVehicleWidth / 2;
   fill_convex(vehicle_rectangle(camera, v, -half_l, half_l, -half_w, half_w), kOutline, image);
@@ -180,7 +180,7 @@ Frame frame_of(const sim::EnvState& state) {
   frame.vehicles.reserve(state.vehicles.size());
   for (const sim::Vehicle& v : state.vehicles) {
     frame.vehicles.push_back({static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.heading), v.is_ego,
-                              v.crashed, v.is_obstacle});
+                              v.crashed, v.is_obstacle, v.driver != sim::DriverClass::kIdm});
   }
   return frame;
 }

@@ -31,6 +31,7 @@ struct VehiclePose {
   bool ego = false;
   bool crashed = false;
   bool obstacle = false;  // a static road object: a yellow 2 x 2 m square, red once hit
+  bool linear = false;    // a LinearVehicle (or subclass): yellow, not blue (graphics.py get_color)
 };
 
 struct Frame {

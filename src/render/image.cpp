@@ -17,7 +17,7 @@ constexpr Rgb kGreen{50, 200, 0}, kBlue{100, 200, 255}, kRed{255, 100, 100}, kYe
 
 const std::array<Rgb, kPaletteSize>& palette() {
   static const std::array<Rgb, kPaletteSize> colours = {
-      kGrey, kWhite, kBlack, kGreen, lighten(kGreen), kBlue, lighten(kBlue), kRed, lighten(kRed), kYellow};
+      kGrey, kWhite, kBlack, kGreen, lighten(kGreen), kBlue, lighten(kBlue), kRed, lighten(kRed), kYellow, kYellow, lighten(kYellow)};
   return colours;
 }
 

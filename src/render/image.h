@@ -15,8 +15,8 @@ struct Rgb {
 
 // Palette indices. The colours are highway-env's (graphics.py, road/graphics.py):
 // the road GREY, WHITE markings, the vehicles' dark outline, the ego GREEN,
-// other (IDM) vehicles BLUE, crashed vehicles RED, headlights lightened,
-// road objects (obstacles) YELLOW.
+// other (IDM) vehicles BLUE, the LinearVehicle family YELLOW, crashed vehicles
+// RED, headlights lightened, road objects (obstacles) YELLOW.
 enum Colour : uint8_t {
   kRoad,
   kMarking,
@@ -28,6 +28,8 @@ enum Colour : uint8_t {
   kCrashed,
   kCrashedLight,
   kObstacle,
+  kLinear,
+  kLinearLight,
 };
 constexpr int kPaletteSize = 16;  // a power of two for GIF; unused entries are black
 const std::array<Rgb, kPaletteSize>& palette();

@@ -24,7 +24,8 @@ std::string css_colour(Colour c) {
 // Millimetres and milliradians are finer than any pixel.
 double rounded(double v, double unit) { return std::round(v / unit) * unit; }
 
-// Per frame its camera's origin [m] and the vehicles (x, y, heading, flags);
+// Per frame its camera's origin [m] and the vehicles (x, y, heading, flags:
+// 1 ego, 2 crashed, 4 road object, 8 LinearVehicle family);
 // the road as the lane markings any frame shows, each once (x0, y0, x1, y1 [m]).
 json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
   json frames = json::array(), cameras = json::array(), markings = json::array();
@@ -36,7 +37,7 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
       row.push_back(rounded(v.x, 1e-3));
       row.push_back(rounded(v.y, 1e-3));
       row.push_back(rounded(v.heading, 1e-4));
-      row.push_back((v.ego ? 1 : 0) | (v.crashed ? 2 : 0) | (v.obstacle ? 4 : 0));
+      row.push_back((v.ego ? 1 : 0) | (v.crashed ? 2 : 0) | (v.obstacle ? 4 : 0) | (v.linear ? 8 : 0));
     }
     frames.push_back(std::move(row));
     if (f.vehicles.empty()) {
@@ -84,7 +85,9 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
             {"other_light", css_colour(kOtherLight)},
             {"crashed", css_colour(kCrashed)},
             {"crashed_light", css_colour(kCrashedLight)},
-            {"obstacle", css_colour(kObstacle)}}},
+            {"obstacle", css_colour(kObstacle)},
+            {"linear", css_colour(kLinear)},
+            {"linear_light", css_colour(kLinearLight)}}},
           {"markings", std::move(markings)},
           {"cameras", std::move(cameras)},
           {"frames", std::move(frames)},

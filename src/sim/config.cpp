@@ -15,7 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-constexpr const char* kIdmVehicleType = "highway_env.vehicle.behavior.IDMVehicle";
 
 const std::vector<std::pair<Feature, const char*>>& feature_table() {
   static const std::vector<std::pair<Feature, const char*>> table = {
@@ -423,8 +422,9 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
-         if (r.string("other_vehicles_type", v) != kIdmVehicleType)
-           r.fail("other_vehicles_type", std::string("only \"") + kIdmVehicleType + "\" is supported, got " + v.dump());
+         const std::optional<DriverClass> driver = driver_class_from_path(r.string("other_vehicles_type", v));
+         if (!driver) r.fail("other_vehicles_type", "unknown class " + v.dump() + "; known: " + driver_class_paths());
+         c.other_vehicles_type = *driver;
        }},
       {"manual_control", [&](const json& v) {
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
@@ -493,7 +493,7 @@ std::string config_to_json(const EnvConfig& c) {
       {"action", {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}}},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
-      {"other_vehicles_type", kIdmVehicleType},
+      {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
       {"screen_width", c.screen_width},
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},

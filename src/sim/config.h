@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/driver_class.h"
+
 namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
@@ -99,6 +101,8 @@ struct EnvConfig {
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;
+  // the other vehicles' class (other_vehicles_type; every scenario)
+  DriverClass other_vehicles_type = DriverClass::kIdm;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

@@ -48,6 +48,7 @@ std::vector<Vehicle> exit_scene(const RoadNetwork& road, const EnvConfig& config
     const double u = rng->random();
     const LaneId lane = first + static_cast<int>(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
     Vehicle v = create_random(road, lane, road.lane(lane).speed_limit(), spacing, vehicles, rng);
+    set_driver_class(config.other_vehicles_type, &v);
     v.timer = initial_timer(v.position());
     v.route = road.plan_route(v.lane, "3");
     v.enable_lane_change = false;

@@ -37,7 +37,7 @@ class HighwayRules final : public ScenarioRules {
     for (int k = 0; k < config.vehicles_count; ++k) {
       const LaneId lane = static_cast<LaneId>(rng->choice(config.lanes_count));
       Vehicle v = create_random(net, lane, std::nullopt, spacing, vehicles, rng);
-      v.delta = random_delta(rng);
+      randomize_behavior(config.other_vehicles_type, rng, &v);
       v.timer = initial_timer(v.position());
       v.check_collisions = config.npc_collisions;
       vehicles.push_back(v);

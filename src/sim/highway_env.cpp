@@ -116,6 +116,7 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
   for (size_t k = 0; k < scene.others.size(); ++k) {
     const SceneVehicle& s = scene.others[k];
     Vehicle v = place(s, scene.source + ": others[" + std::to_string(k) + "]");
+    set_driver_class(config_.other_vehicles_type, &v);  // the class's parameters, not drawn
     v.delta = s.delta.value_or(4.0);
     v.timer = s.timer ? *s.timer : initial_timer(v.position());
     v.check_collisions = config_.npc_collisions;

@@ -54,9 +54,11 @@ MergeRoad merge_road(const MergeLayout& layout) {
 
 namespace {
 
-// An IDMVehicle(road, position, speed=speed): heading 0, its initial timer.
-Vehicle idm_vehicle(const RoadNetwork& net, Vec2 position, double speed) {
+// An other_vehicles_type(road, position, speed=speed) of class `driver`:
+// heading 0, its initial timer.
+Vehicle idm_vehicle(const RoadNetwork& net, Vec2 position, double speed, DriverClass driver) {
   Vehicle v = make_vehicle(net, position, 0, speed);
+  set_driver_class(driver, &v);
   v.timer = initial_timer(position);
   return v;
 }
@@ -68,8 +70,8 @@ Vehicle merge_ego(const RoadNetwork& net, LaneId lane, double s, const std::vect
   make_ego(target_speeds, &ego);
   return ego;
 }
-Vehicle merging_vehicle(const RoadNetwork& net, double ramp_s) {
-  Vehicle merging = idm_vehicle(net, net.lane(net.lane_id("j", "k", 0)).position(ramp_s, 0.0), 20.0);
+Vehicle merging_vehicle(const RoadNetwork& net, double ramp_s, DriverClass driver) {
+  Vehicle merging = idm_vehicle(net, net.lane(net.lane_id("j", "k", 0)).position(ramp_s, 0.0), 20.0, driver);
   merging.target_speed = 30.0;
   return merging;
 }
@@ -77,7 +79,7 @@ Vehicle merging_vehicle(const RoadNetwork& net, double ramp_s) {
 }  // namespace
 
 std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double>& target_speeds,
-                                 NumpyGenerator* rng) {
+                                 NumpyGenerator* rng, DriverClass drivers) {
   const RoadNetwork& net = road.network;
   std::vector<Vehicle> vehicles = {merge_ego(net, net.lane_id("a", "b", 1), 30.0, target_speeds)};
   struct Start {
@@ -87,15 +89,16 @@ std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double
     const Lane& lane = net.lane(net.lane_id("a", "b", static_cast<int>(rng->choice(2))));
     const Vec2 position = lane.position(start.s + rng->uniform(-5.0, 5.0), 0.0);
     const double speed = start.speed + rng->uniform(-1.0, 1.0);
-    vehicles.push_back(idm_vehicle(net, position, speed));
+    vehicles.push_back(idm_vehicle(net, position, speed, drivers));
   }
-  vehicles.push_back(merging_vehicle(net, 110.0));
+  vehicles.push_back(merging_vehicle(net, 110.0, drivers));
   vehicles.push_back(make_obstacle(net, road.obstacle));
   return vehicles;
 }
 
 std::vector<Vehicle> merge_generic_scene(const MergeRoad& road, const MergeLayout& layout, int vehicles_count,
-                                         const std::vector<double>& target_speeds, NumpyGenerator* rng) {
+                                         const std::vector<double>& target_speeds, NumpyGenerator* rng,
+                                         DriverClass drivers) {
   constexpr double kEgoS = 30;          // [m] along its lane
   constexpr double kSafeDistance = 15;  // [m] between vehicles placed on one lane
   constexpr int kTries = 10;
@@ -112,12 +115,12 @@ std::vector<Vehicle> merge_generic_scene(const MergeRoad& road, const MergeLayou
       for (const double other : placed[lane]) clear = clear && std::fabs(s - other) > kSafeDistance;
       if (!clear) continue;
       const Vec2 position = net.lane(net.lane_id("a", "b", lane)).position(s, 0.0);
-      vehicles.push_back(idm_vehicle(net, position, 30.0 + rng->uniform(-2.0, 2.0)));
+      vehicles.push_back(idm_vehicle(net, position, 30.0 + rng->uniform(-2.0, 2.0), drivers));
       placed[lane].push_back(s);
       break;
     }
   }
-  vehicles.push_back(merging_vehicle(net, kEgoS + 30));
+  vehicles.push_back(merging_vehicle(net, kEgoS + 30, drivers));
   vehicles.push_back(make_obstacle(net, road.obstacle));
   return vehicles;
 }
@@ -139,7 +142,7 @@ class MergeRules : public ScenarioRules {
   }
 
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
-    return merge_scene(*merge_, config.target_speeds, rng);
+    return merge_scene(*merge_, config.target_speeds, rng, config.other_vehicles_type);
   }
 
   // MergeEnv._rewards.
@@ -182,7 +185,8 @@ class MergeGenericRules final : public MergeRules {
   using MergeRules::MergeRules;
 
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
-    return merge_generic_scene(*merge_, layout_, config.vehicles_count, config.target_speeds, rng);
+    return merge_generic_scene(*merge_, layout_, config.vehicles_count, config.target_speeds, rng,
+                               config.other_vehicles_type);
   }
 };
 

@@ -52,8 +52,9 @@ MergeRoad merge_road(const MergeLayout& layout);
 // 31.5 m/s; the merging vehicle 110 m along the ramp (j, k, 0) at 20 m/s,
 // targeting 30; then the obstacle. Draws integers(2), uniform, uniform per
 // IDM vehicle from `rng`.
+// `drivers`: the other vehicles' class (set_driver_class).
 std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double>& target_speeds,
-                                 NumpyGenerator* rng);
+                                 NumpyGenerator* rng, DriverClass drivers = DriverClass::kIdm);
 
 // MergeGenericEnv._make_vehicles (docs/spec/merge.md s.3, s.11), in road order: the
 // ego 30 m along (a, b, lanes - 1) at 30 m/s; up to `vehicles_count` IDM
@@ -62,7 +63,8 @@ std::vector<Vehicle> merge_scene(const MergeRoad& road, const std::vector<double
 // every vehicle placed on that lane, at 30 + uniform(-2, 2) m/s; the merging
 // vehicle 60 m along the ramp at 20 m/s, targeting 30; then the obstacle.
 std::vector<Vehicle> merge_generic_scene(const MergeRoad& road, const MergeLayout& layout, int vehicles_count,
-                                         const std::vector<double>& target_speeds, NumpyGenerator* rng);
+                                         const std::vector<double>& target_speeds, NumpyGenerator* rng,
+                                         DriverClass drivers = DriverClass::kIdm);
 
 // MergeEnv's rules (docs/spec/merge.md s.7) on merge_road(kMergeV0) with
 // merge_scene, or, for Scenario::kMergeGeneric, MergeGenericEnv's: the same

@@ -46,12 +46,13 @@ void add_ring(double radius, int lanes, RoadNetwork* net) {
   }
 }
 
-// An IDM vehicle `s` along `lane` at `speed`, routed to exit `exit` (an
-// index into kDestinations), its IDM exponent drawn (randomize_behavior).
-Vehicle routed_vehicle(const RoadNetwork& road, LaneId lane, double s, double speed, int exit, NumpyGenerator* rng) {
+// A vehicle of class `driver` `s` along `lane` at `speed`, routed to exit
+// `exit` (an index into kDestinations), its behaviour drawn (randomize_behavior).
+Vehicle routed_vehicle(const RoadNetwork& road, LaneId lane, double s, double speed, int exit, DriverClass driver,
+                       NumpyGenerator* rng) {
   Vehicle v = make_on_lane(road, lane, s, speed);
   v.route = road.plan_route(v.lane, kDestinations[exit]);
-  v.delta = random_delta(rng);
+  randomize_behavior(driver, rng, &v);
   return v;
 }
 
@@ -140,7 +141,8 @@ RoadNetwork roundabout_generic_road(double radius, int lanes) {
 }
 
 std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
-                                      std::optional<int> incoming_destination, NumpyGenerator* rng) {
+                                      std::optional<int> incoming_destination, NumpyGenerator* rng,
+                                      DriverClass drivers) {
   constexpr double kPositionDeviation = 2, kSpeedDeviation = 2;  // [m], [m/s]
   std::vector<Vehicle> vehicles = {roundabout_ego(road, 125.0, 140.0, target_speeds)};
   // an other vehicle near `s` along `lane`, routed to `destination` (drawn when empty)
@@ -148,7 +150,7 @@ std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector
     const double at = s + rng->normal() * kPositionDeviation;
     const double speed = 16.0 + rng->normal() * kSpeedDeviation;
     const int exit = destination ? *destination : static_cast<int>(rng->choice(kRoundaboutDestinations));
-    vehicles.push_back(routed_vehicle(road, lane, at, speed, exit, rng));
+    vehicles.push_back(routed_vehicle(road, lane, at, speed, exit, drivers, rng));
   };
   add(road.lane_id("we", "sx", 1), 5.0, incoming_destination);
   for (const int i : {1, -1}) add(road.lane_id("we", "sx", 0), 20.0 * i, std::nullopt);
@@ -158,7 +160,8 @@ std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector
 
 std::vector<Vehicle> roundabout_generic_scene(const RoadNetwork& road, int vehicles_count,
                                               const std::vector<double>& target_speeds,
-                                              std::optional<int> destination, NumpyGenerator* rng) {
+                                              std::optional<int> destination, NumpyGenerator* rng,
+                                              DriverClass drivers) {
   constexpr double kSpeedDeviation = 2;  // [m/s]
   constexpr double kSafeDistance = 7;    // [m] between the points of placed vehicles
   constexpr int kTries = 10;
@@ -188,7 +191,7 @@ std::vector<Vehicle> roundabout_generic_scene(const RoadNetwork& road, int vehic
       if (!clear) continue;
       const double speed = 14.0 + rng->normal() * kSpeedDeviation;
       const int exit = destination ? *destination : static_cast<int>(rng->choice(kRoundaboutGenericDestinations));
-      vehicles.push_back(routed_vehicle(road, lane, s, speed, exit, rng));
+      vehicles.push_back(routed_vehicle(road, lane, s, speed, exit, drivers, rng));
       placed.push_back(p);
       break;
     }
@@ -212,7 +215,8 @@ class RoundaboutRules : public ScenarioRules {
   }
 
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
-    return roundabout_scene(*road(), config.target_speeds, config.incoming_vehicle_destination, rng);
+    return roundabout_scene(*road(), config.target_speeds, config.incoming_vehicle_destination, rng,
+                            config.other_vehicles_type);
   }
 
   // RoundaboutEnv._rewards.
@@ -243,7 +247,7 @@ class RoundaboutGenericRules final : public RoundaboutRules {
 
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
     return roundabout_generic_scene(*road(), config.vehicles_count, config.target_speeds,
-                                    config.incoming_vehicle_destination, rng);
+                                    config.incoming_vehicle_destination, rng, config.other_vehicles_type);
   }
 };
 

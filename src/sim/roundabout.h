@@ -43,7 +43,8 @@ inline constexpr int kRoundaboutGenericDestinations = 4;
 // (integers(3)) and its IDM exponent (uniform(3.5, 4.5)) from `rng`, and
 // starts on its closest lane, which need not be the lane it was placed along.
 std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
-                                      std::optional<int> incoming_destination, NumpyGenerator* rng);
+                                      std::optional<int> incoming_destination, NumpyGenerator* rng,
+                                      DriverClass drivers = DriverClass::kIdm);
 
 // RoundaboutGenericEnv._make_vehicles (docs/spec/roundabout.md s.3, s.11), in road
 // order: the ego (8 m/s) 2.5 m before the end of (ser, ses, 0), routed to
@@ -54,7 +55,8 @@ std::vector<Vehicle> roundabout_scene(const RoadNetwork& road, const std::vector
 // the four; empty: integers(4)), its IDM exponent uniform(3.5, 4.5).
 std::vector<Vehicle> roundabout_generic_scene(const RoadNetwork& road, int vehicles_count,
                                               const std::vector<double>& target_speeds,
-                                              std::optional<int> destination, NumpyGenerator* rng);
+                                              std::optional<int> destination, NumpyGenerator* rng,
+                                              DriverClass drivers = DriverClass::kIdm);
 
 // RoundaboutEnv's rules (docs/spec/roundabout.md s.7) on roundabout_road()
 // with roundabout_scene, or, for Scenario::kRoundaboutGeneric,

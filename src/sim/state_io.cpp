@@ -14,9 +14,11 @@ namespace {
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
-// v5 enable_lane_change.
-constexpr uint32_t kStateVersion = 5;
+// v5 enable_lane_change, v6 each vehicle's driver class (and a LinearVehicle's
+// parameters).
+constexpr uint32_t kStateVersion = 6;
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
+constexpr uint32_t kDriverClassStateVersion = 6;  // the first with driver classes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
@@ -24,7 +26,8 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 5; the route follows them, from v4).
+// as of state `version` (2 to 6; the route follows them, from v4, then the
+// driver class, from v6).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -84,6 +87,11 @@ void write_state(std::ostream& out, const EnvState& state) {
       write_pod<int32_t>(out, step.to);
       write_pod<int32_t>(out, step.id);
     }
+    write_pod<uint8_t>(out, static_cast<uint8_t>(v.driver));
+    if (v.driver != DriverClass::kIdm) {
+      for (const double x : v.linear->acceleration) write_pod(out, x);
+      for (const double x : v.linear->steering) write_pod(out, x);
+    }
   }
   write_pod(out, state.time);
   write_pod(out, state.steps);
@@ -114,6 +122,15 @@ EnvState read_state(std::istream& in) {
         step.to = read_pod<int32_t>(in);
         step.id = read_pod<int32_t>(in);
       }
+      if (version < kDriverClassStateVersion) continue;
+      const auto driver = read_pod<uint8_t>(in);
+      if (driver > static_cast<uint8_t>(DriverClass::kDefensive)) throw CorruptData("env state: unknown driver class");
+      v.driver = static_cast<DriverClass>(driver);
+      if (v.driver == DriverClass::kIdm) continue;
+      LinearParameters parameters;
+      for (double& x : parameters.acceleration) x = read_pod<double>(in);
+      for (double& x : parameters.steering) x = read_pod<double>(in);
+      v.linear = std::make_shared<const LinearParameters>(parameters);
     }
   } else if (version == kStructStateVersion) {  // checkpoints and datasets written before v2
     if (read_pod<uint32_t>(in) != sizeof(VehicleV1)) throw CorruptData("env state from another build");
@@ -145,6 +162,14 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
       {"impact_y", v.impact_y}, {"delta", v.delta},  {"timer", v.timer}};
   for (const auto& [field, value] : numbers) {
     if (!std::isfinite(value)) return std::string(field) + " is not a finite number";
+  }
+  if ((v.driver != DriverClass::kIdm) != (v.linear != nullptr))
+    return std::string(driver_class_path(v.driver)) + (v.linear ? " has" : " lacks") + " linear parameters";
+  if (v.linear) {
+    for (const double x : {v.linear->acceleration[0], v.linear->acceleration[1], v.linear->acceleration[2],
+                           v.linear->steering[0], v.linear->steering[1]}) {
+      if (!std::isfinite(x)) return "a linear parameter is not a finite number";
+    }
   }
   const auto number = [](double value) {
     std::ostringstream out;

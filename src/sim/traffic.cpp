@@ -17,30 +17,73 @@ constexpr double kTauPursuit = 0.5 * 0.2;  // [s] 0.5 TAU_HEADING
 
 double clip(double x, double lo, double hi) { return std::min(std::max(x, lo), hi); }
 
-// IDMVehicle.desired_gap with projected relative speed.
+// IDMVehicle.desired_gap with projected relative speed, with class K's constants.
+template <DriverConstants K = kIdmVehicle>
 double desired_gap(const Vehicle& ego, const Vehicle& front) {
-  constexpr double ab = -IdmParams::kComfortAccMax * IdmParams::kComfortAccMin;
+  constexpr double ab = -K.comfort_acc_max * K.comfort_acc_min;
   const double dv = (ego.vx() - front.vx()) * ego.cos_heading + (ego.vy() - front.vy()) * ego.sin_heading;
-  return IdmParams::kDistanceWanted + ego.speed * IdmParams::kTimeWanted +
-         ego.speed * dv / (2 * std::sqrt(ab));
+  return K.distance_wanted + ego.speed * K.time_wanted + ego.speed * dv / (2 * std::sqrt(ab));
 }
 
 // 3 (1 - (max(v, 0) / |v0|)^delta), v0 the target speed clipped to the speed
 // limit of ego's lane [m/s^2].
+template <DriverConstants K = kIdmVehicle>
 double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehicle& ego) {
   const double v0 = clip(ego.target_speed, 0, road.lane(ego.lane).speed_limit());
   const double ratio = std::max(ego.speed, 0.0) / std::fabs(not_zero(v0));
   const double power = ratio == 1 ? 1 : std::pow(ratio, caller.delta);
-  return IdmParams::kComfortAccMax * (1 - power);
+  return K.comfort_acc_max * (1 - power);
 }
 
 // 3 (d* / d)^2 with d* the desired gap and d the lane distance [m/s^2].
 // Inline: every NPC's IDM asks it for its leader at every sub-step.
+template <DriverConstants K = kIdmVehicle>
 [[gnu::always_inline]] inline double idm_interaction_term(const RoadNetwork& road, const Vehicle& ego,
                                                           const Vehicle& front) {
   const double d = lane_distance(road, ego, front);
-  const double ratio = desired_gap(ego, front) / not_zero(d);
-  return IdmParams::kComfortAccMax * (ratio * ratio);
+  const double ratio = desired_gap<K>(ego, front) / not_zero(d);
+  return K.comfort_acc_max * (ratio * ratio);
+}
+
+// LinearVehicle.acceleration(ego, front) with caller's parameters:
+// theta . [vt, dv, dp] summed left to right (np.dot), vt = target speed -
+// speed (not clipped to the speed limit), dv = min(v_front - v, 0), dp =
+// min(d - d_safe, 0) with d_safe = DISTANCE_WANTED + max(v, 0) TIME_WANTED;
+// 0 without ego. A road object as ego counts (its target speed is its speed, 0).
+template <DriverConstants K>
+double linear_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
+  double vt = 0, dv = 0, dp = 0;
+  if (ego != nullptr) {
+    vt = ego->target_speed - ego->speed;
+    const double d_safe = K.distance_wanted + std::max(ego->speed, 0.0) * K.time_wanted;
+    if (front != nullptr) {
+      const double d = lane_distance(road, *ego, *front);
+      dv = std::min(front->speed - ego->speed, 0.0);
+      dp = std::min(d - d_safe, 0.0);
+    }
+  }
+  const double* theta = caller.linear->acceleration;
+  return theta[0] * vt + theta[1] * dv + theta[2] * dp;
+}
+
+// Class K's acceleration(ego, front) as `caller` computes it (IDM's or the linear law).
+template <DriverConstants K>
+double class_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
+  if constexpr (K.linear) {
+    return linear_acceleration<K>(road, caller, ego, front);
+  } else {
+    if (ego == nullptr || ego->is_obstacle) return 0;  // (isinstance(ego_vehicle, Vehicle))
+    const double free = idm_free_term<K>(road, caller, *ego);
+    return front ? free - idm_interaction_term<K>(road, *ego, *front) : free;
+  }
+}
+
+// x ** 2 as Python computes it for a float: libm's pow, which is not always
+// x * x rounded (the compiler folds pow(x, 2.0) into x * x, so the exponent is
+// hidden from it).
+double python_square(double x) {
+  static volatile double two = 2;
+  return std::pow(x, two);
 }
 
 // steering_control off the centre line or misaligned: the full law, with r
@@ -65,6 +108,19 @@ double idm_free_term(const RoadNetwork& road, const Vehicle& caller, const Vehic
   return steering_towards(v, c.r, lane_heading);
 }
 
+// LinearVehicle.steering_control: theta_s . [wrap_to_pi(psi_lane(s + v 0.1) - psi) LENGTH / v,
+// -r LENGTH / v^2] (v kept off zero), unclipped.
+double linear_steering(const RoadNetwork& road, const Vehicle& v, LaneId target_lane) {
+  const Lane& lane = road.lane(target_lane);
+  const LaneCoordinates c = target_lane == v.lane ? v.coordinates : lane.local_coordinates(v.position());
+  const double lane_future_heading = lane.heading_at(c.s + v.speed * kTauPursuit);
+  const double speed = not_zero(v.speed);
+  const double heading_feature = wrap_to_pi(lane_future_heading - v.heading) * Road::kVehicleLength / speed;
+  const double lateral_feature = -c.r * Road::kVehicleLength / python_square(speed);
+  const double* theta = v.linear->steering;
+  return theta[0] * heading_feature + theta[1] * lateral_feature;
+}
+
 // Acceleration command towards the target speed (ControlledVehicle.speed_control).
 double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed); }
 
@@ -72,8 +128,9 @@ double speed_control(const Vehicle& v) { return kKpA * (v.target_speed - v.speed
 // vehicles act, so neighbours per lane and the NPC's own free-road IDM term
 // are computed once and reused by MOBIL and IDM. kConnected: the search of
 // neighbour_vehicles_connected_lanes (a template argument, so that the
-// plain search pays nothing for it).
-template <bool kConnected>
+// plain search pays nothing for it); K: the NPC's class (the free-road term
+// is IDM's only).
+template <bool kConnected, DriverConstants K>
 class DriverView {
  public:
   DriverView(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, const RoadOrder& occupancy, int self)
@@ -82,7 +139,7 @@ class DriverView {
         occupancy_(occupancy),
         self_(self),
         me_(vehicles[self]),
-        free_term_(idm_free_term(road, me_, me_)) {}
+        free_term_(K.linear ? 0 : idm_free_term<K>(road, me_, me_)) {}
 
   const RoadNetwork& road() const { return road_; }
   const Vehicle& me() const { return me_; }
@@ -98,9 +155,10 @@ class DriverView {
     }
     return cache_[slot];
   }
-  // idm_acceleration(road, me, &me, front)
+  // class_acceleration<K>(road, me, &me, front)
   double own_acceleration(const Vehicle* front) const {
-    return front ? free_term_ - idm_interaction_term(road_, me_, *front) : free_term_;
+    if constexpr (K.linear) return linear_acceleration<K>(road_, me_, &me_, front);
+    return front ? free_term_ - idm_interaction_term<K>(road_, me_, *front) : free_term_;
   }
 
  private:
@@ -121,40 +179,40 @@ class DriverView {
 };
 
 // IDMVehicle.mobil: does moving to `lane` gain enough without hurting the new follower?
-template <bool kConnected>
-bool mobil(DriverView<kConnected>* view, LaneId lane) {
+template <bool kConnected, DriverConstants K>
+bool mobil(DriverView<kConnected, K>* view, LaneId lane) {
   const Vehicle& me = view->me();
   const RoadNetwork& road = view->road();
   const Neighbours target = view->neighbours(lane);
-  const double new_following_pred_a = idm_acceleration(road, me, target.rear, &me);
-  if (new_following_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed) return false;
+  const double new_following_pred_a = class_acceleration<K>(road, me, target.rear, &me);
+  if (new_following_pred_a < -K.lane_change_max_braking_imposed) return false;
   const double self_pred_a = view->own_acceleration(target.front);
   if (!me.route.empty() && me.route.front().id != LaneIndex::kAnyLane) {
     // a route still on the lane it was planned from: only towards that lane, and safely
     const int target_id = road.index(me.target_lane).id;
     const auto sign = [](int x) { return (x > 0) - (x < 0); };
     if (sign(road.index(lane).id - target_id) != sign(me.route.front().id - target_id)) return false;
-    return !(self_pred_a < -IdmParams::kLaneChangeMaxBrakingImposed);
+    return !(self_pred_a < -K.lane_change_max_braking_imposed);
   }
   const Neighbours current = view->neighbours(me.lane);
   const double self_a = view->own_acceleration(current.front);
   double courtesy = 0;
-  if (IdmParams::kPoliteness != 0) {
-    const double new_following_a = idm_acceleration(road, me, target.rear, target.front);
-    const double old_following_a = idm_acceleration(road, me, current.rear, &me);
-    const double old_following_pred_a = idm_acceleration(road, me, current.rear, current.front);
-    courtesy = IdmParams::kPoliteness *
+  if constexpr (K.politeness != 0) {
+    const double new_following_a = class_acceleration<K>(road, me, target.rear, target.front);
+    const double old_following_a = class_acceleration<K>(road, me, current.rear, &me);
+    const double old_following_pred_a = class_acceleration<K>(road, me, current.rear, current.front);
+    courtesy = K.politeness *
                (new_following_pred_a - new_following_a + old_following_pred_a - old_following_a);
   }
   const double jerk = self_pred_a - self_a + courtesy;
-  return !(jerk < IdmParams::kLaneChangeMinAccGain);
+  return !(jerk < K.lane_change_min_acc_gain);
 }
 
 // IDMVehicle.change_lane_policy, run only with enable_lane_change (tested
 // on the two rare paths below, so that the common one stays as cheap).
-template <bool kConnected>
+template <bool kConnected, DriverConstants K>
 void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles, int self,
-                        DriverView<kConnected>* view) {
+                        DriverView<kConnected, K>* view) {
   Vehicle& me = (*vehicles)[self];
   if (me.lane != me.target_lane) {
     if (!me.enable_lane_change) return;
@@ -164,7 +222,7 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
         const Vehicle& v = (*vehicles)[k];
         if (static_cast<int>(k) == self || v.lane == me.target_lane || v.target_lane != me.target_lane) continue;
         const double d = lane_distance(road, me, v);
-        const double d_star = desired_gap(me, v);
+        const double d_star = desired_gap<K>(me, v);
         if (0 < d && d < d_star) {
           me.target_lane = me.lane;
           break;
@@ -173,7 +231,7 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
     }
     return;
   }
-  if (!(IdmParams::kLaneChangeDelay < me.timer) || !me.enable_lane_change) return;
+  if (!(K.lane_change_delay < me.timer) || !me.enable_lane_change) return;
   me.timer = 0;
   const RoadNetwork::SideLanes sides = road.side_lanes(me.lane);
   for (int k = 0; k < sides.count; ++k) {
@@ -184,17 +242,36 @@ void change_lane_policy(const RoadNetwork& road, std::vector<Vehicle>* vehicles,
   }
 }
 
-template <bool kConnected>
+// IDMVehicle.act of an NPC of class K (LinearVehicle.act's regression data
+// changes no state and is not kept).
+template <bool kConnected, DriverConstants K>
 void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles, int self) {
   Vehicle& me = (*vehicles)[self];
   if (me.crashed) return;
   follow_road(road, &me);
-  DriverView<kConnected> view(road, *vehicles, occupancy, self);
+  DriverView<kConnected, K> view(road, *vehicles, occupancy, self);
   change_lane_policy(road, vehicles, self, &view);
-  me.steering = clip(steering_control(road, me, me.target_lane), -kMaxSteering, kMaxSteering);
+  const double steering =
+      K.linear ? linear_steering(road, me, me.target_lane) : steering_control(road, me, me.target_lane);
+  me.steering = clip(steering, -kMaxSteering, kMaxSteering);
   double a = view.own_acceleration(view.neighbours(me.lane).front);
   if (me.lane != me.target_lane) a = std::min(a, view.own_acceleration(view.neighbours(me.target_lane).front));
-  me.acceleration = clip(a, -IdmParams::kAccMax, IdmParams::kAccMax);
+  me.acceleration = clip(a, -K.acc_max, K.acc_max);
+}
+
+// act_other with the constants of `me`'s class.
+template <bool kConnected>
+void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles,
+                        int self) {
+  switch ((*vehicles)[self].driver) {
+    case DriverClass::kIdm:
+      return act_other<kConnected, kIdmVehicle>(road, occupancy, vehicles, self);
+    case DriverClass::kLinear:
+      return act_other<kConnected, kLinearVehicle>(road, occupancy, vehicles, self);
+    case DriverClass::kAggressive:
+    case DriverClass::kDefensive:
+      return act_other<kConnected, kAggressiveOrDefensiveVehicle>(road, occupancy, vehicles, self);
+  }
 }
 
 // Vehicle.step(dt).
@@ -270,6 +347,69 @@ void make_ego(const std::vector<double>& target_speeds, Vehicle* v) {
   v->target_speed = target_speeds[v->speed_index];
 }
 
+namespace {
+
+// LinearVehicle's class attributes (behavior.py): its parameters, and the
+// ranges randomize_behavior draws them from (0.5 to 1.5 times its own
+// acceleration parameters, +-[0.07, 1.5] about its steering ones), which
+// AggressiveVehicle and DefensiveVehicle inherit.
+constexpr double kLinearAcceleration[3] = {0.3, 0.3, 2.0};
+constexpr double kLinearSteering[2] = {kKpHeading, kKpHeading * kKpLateral};
+constexpr double kSteeringSpread[2] = {0.07, 1.5};
+// AggressiveVehicle's and DefensiveVehicle's acceleration parameters from
+// MERGE_ACC_GAIN (0.8, 1.2), MERGE_VEL_RATIO 0.75 and MERGE_TARGET_VEL 30.
+constexpr LinearParameters merge_parameters(double merge_acc_gain, double distance_parameter) {
+  return {{merge_acc_gain / ((1 - 0.75) * 30), merge_acc_gain / (0.75 * 30), distance_parameter},
+          {kLinearSteering[0], kLinearSteering[1]}};
+}
+constexpr LinearParameters kLinearDefaults = {{kLinearAcceleration[0], kLinearAcceleration[1], kLinearAcceleration[2]},
+                                              {kLinearSteering[0], kLinearSteering[1]}};
+constexpr LinearParameters kAggressiveDefaults = merge_parameters(0.8, 0.5);
+constexpr LinearParameters kDefensiveDefaults = merge_parameters(1.2, 2.0);
+
+}  // namespace
+
+std::shared_ptr<const LinearParameters> default_linear_parameters(DriverClass driver) {
+  const LinearParameters* defaults = nullptr;
+  switch (driver) {
+    case DriverClass::kIdm:
+      return nullptr;
+    case DriverClass::kLinear:
+      defaults = &kLinearDefaults;
+      break;
+    case DriverClass::kAggressive:
+      defaults = &kAggressiveDefaults;
+      break;
+    case DriverClass::kDefensive:
+      defaults = &kDefensiveDefaults;
+      break;
+  }
+  return std::shared_ptr<const LinearParameters>(std::shared_ptr<const LinearParameters>(), defaults);  // not owned
+}
+
+void set_driver_class(DriverClass driver, Vehicle* v) {
+  v->driver = driver;
+  v->linear = default_linear_parameters(driver);
+  v->delta = 4;
+}
+
+void randomize_behavior(DriverClass driver, NumpyGenerator* rng, Vehicle* v) {
+  set_driver_class(driver, v);
+  if (driver != DriverClass::kIdm) {
+    LinearParameters drawn;
+    for (int i = 0; i < 3; ++i) {
+      const double low = 0.5 * kLinearAcceleration[i], high = 1.5 * kLinearAcceleration[i];
+      drawn.acceleration[i] = low + rng->uniform(0.0, 1.0) * (high - low);
+    }
+    for (int i = 0; i < 2; ++i) {
+      const double low = kLinearSteering[i] - kSteeringSpread[i], high = kLinearSteering[i] + kSteeringSpread[i];
+      drawn.steering[i] = low + rng->uniform(0.0, 1.0) * (high - low);
+    }
+    v->linear = std::make_shared<const LinearParameters>(drawn);
+  }
+  v->delta = random_delta(rng);
+}
+
 double initial_timer(Vec2 position) {
   const double m = std::fmod((position.x + position.y) * kPi, IdmParams::kLaneChangeDelay);
   return m < 0 ? m + IdmParams::kLaneChangeDelay : m;
@@ -307,9 +447,7 @@ void apply_meta_action(const RoadNetwork& road, const std::vector<double>& targe
 
 
 double idm_acceleration(const RoadNetwork& road, const Vehicle& caller, const Vehicle* ego, const Vehicle* front) {
-  if (ego == nullptr || ego->is_obstacle) return 0;  // (isinstance(ego_vehicle, Vehicle))
-  const double free = idm_free_term(road, caller, *ego);
-  return front ? free - idm_interaction_term(road, *ego, *front) : free;
+  return class_acceleration<kIdmVehicle>(road, caller, ego, front);
 }
 
 Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self, LaneId lane,
@@ -521,7 +659,7 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
     } else {
-      act_other<kConnected>(road, order, vehicles, static_cast<int>(k));
+      act_other_of_class<kConnected>(road, order, vehicles, static_cast<int>(k));
     }
   }
 }

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -30,6 +31,40 @@ struct IdmParams {
   static constexpr double kLaneChangeDelay = 1;              // [s]
   static constexpr double kDeltaMin = 3.5, kDeltaMax = 4.5;  // DELTA_RANGE of randomize_behavior
 };
+
+// A driver class's constants (the class attributes of behavior.py that
+// IDMVehicle's act reads); IdmParams are IDMVehicle's, and each other class
+// overrides a few. `linear`: the LinearVehicle family's acceleration and
+// steering laws instead of IDM's and the steering controller's.
+struct DriverConstants {
+  double acc_max = IdmParams::kAccMax;
+  double comfort_acc_max = IdmParams::kComfortAccMax;
+  double comfort_acc_min = IdmParams::kComfortAccMin;
+  double distance_wanted = IdmParams::kDistanceWanted;
+  double time_wanted = IdmParams::kTimeWanted;
+  double politeness = IdmParams::kPoliteness;
+  double lane_change_min_acc_gain = IdmParams::kLaneChangeMinAccGain;
+  double lane_change_max_braking_imposed = IdmParams::kLaneChangeMaxBrakingImposed;
+  double lane_change_delay = IdmParams::kLaneChangeDelay;
+  bool linear = false;
+};
+inline constexpr DriverConstants kIdmVehicle{};
+inline constexpr DriverConstants kLinearVehicle{.time_wanted = 2.5, .linear = true};
+// AggressiveVehicle and DefensiveVehicle: their constants are the same (their
+// default acceleration parameters differ)
+inline constexpr DriverConstants kAggressiveOrDefensiveVehicle{
+    .time_wanted = 2.5, .lane_change_min_acc_gain = 1, .linear = true};
+
+// The class's parameters before randomize_behavior (null for kIdm): shared
+// static data, so copies of them count no references.
+std::shared_ptr<const LinearParameters> default_linear_parameters(DriverClass driver);
+// Makes `v` a vehicle of class `driver` with the class's parameters (delta 4,
+// or the LinearVehicle family's defaults); draws nothing.
+void set_driver_class(DriverClass driver, Vehicle* v);
+// set_driver_class, then randomize_behavior with the env's generator:
+// IDMVehicle draws delta (1 double); the LinearVehicle family draws its
+// acceleration (3) and steering (2) parameters, then delta (6 doubles).
+void randomize_behavior(DriverClass driver, NumpyGenerator* rng, Vehicle* v);
 
 // utils.not_zero: x, or +-0.01 when |x| <= 0.01 (a divisor kept off zero).
 inline double not_zero(double x) {

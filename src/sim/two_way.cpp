@@ -21,7 +21,7 @@ RoadNetwork two_way_road() {
 }
 
 std::vector<Vehicle> two_way_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
-                                   NumpyGenerator* rng) {
+                                   NumpyGenerator* rng, DriverClass drivers) {
   const Lane& ahead = road.lane(road.lane_id("a", "b", 1));
   const LaneId oncoming_id = road.lane_id("b", "a", 0);
   const Lane& oncoming = road.lane(oncoming_id);
@@ -34,6 +34,7 @@ std::vector<Vehicle> two_way_scene(const RoadNetwork& road, const std::vector<do
     const Vec2 position = lane.position(s0 + 10.0 * rng->normal(), 0.0);
     const double speed = v0 + dv * rng->normal();
     Vehicle v = make_vehicle(road, position, lane.heading_at(s0), speed);
+    set_driver_class(drivers, &v);
     v.timer = initial_timer(position);
     v.enable_lane_change = false;
     vehicles.push_back(v);
@@ -59,7 +60,7 @@ class TwoWayRules final : public ScenarioRules {
   }
 
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
-    return two_way_scene(*road(), config.target_speeds, rng);
+    return two_way_scene(*road(), config.target_speeds, rng, config.other_vehicles_type);
   }
 
   // TwoWayEnv._rewards.

@@ -23,7 +23,7 @@ RoadNetwork two_way_road();
 // them changes lanes. Draws two normals per IDM vehicle (position, then
 // speed) from `rng`.
 std::vector<Vehicle> two_way_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
-                                   NumpyGenerator* rng);
+                                   NumpyGenerator* rng, DriverClass drivers = DriverClass::kIdm);
 
 // TwoWayEnv's rules (docs/spec/two-way.md s.4-5) on two_way_road().
 std::unique_ptr<const ScenarioRules> make_two_way_rules(const EnvConfig& config);

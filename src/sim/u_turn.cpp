@@ -37,7 +37,7 @@ RoadNetwork u_turn_road() {
 }
 
 std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
-                                  NumpyGenerator* rng) {
+                                  NumpyGenerator* rng, DriverClass drivers) {
   constexpr double kPositionDeviation = 2, kSpeedDeviation = 2;  // [m], [m/s]
   constexpr const char* kDestination = "d";
   std::vector<Vehicle> vehicles;
@@ -59,7 +59,11 @@ std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<dou
     const double speed = start.speed + rng->normal() * kSpeedDeviation;
     Vehicle v = make_on_lane(road, road.lane_id(start.from, start.to, start.id), s, speed);
     v.route = road.plan_route(v.lane, kDestination);
-    if (k == 0) v.delta = random_delta(rng);
+    if (k == 0) {
+      randomize_behavior(drivers, rng, &v);
+    } else {
+      set_driver_class(drivers, &v);
+    }
     vehicles.push_back(v);
   }
   return vehicles;
@@ -80,7 +84,7 @@ class UTurnRules final : public ScenarioRules {
   }
 
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
-    return u_turn_scene(*road(), config.target_speeds, rng);
+    return u_turn_scene(*road(), config.target_speeds, rng, config.other_vehicles_type);
   }
 
   // UTurnEnv._rewards.

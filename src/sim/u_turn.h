@@ -25,7 +25,7 @@ RoadNetwork u_turn_road();
 // route to node d from its closest lane. Draws normal, normal per vehicle,
 // and the uniform after the first vehicle's, from `rng`.
 std::vector<Vehicle> u_turn_scene(const RoadNetwork& road, const std::vector<double>& target_speeds,
-                                  NumpyGenerator* rng);
+                                  NumpyGenerator* rng, DriverClass drivers = DriverClass::kIdm);
 
 // UTurnEnv's rules (docs/spec/u-turn.md s.4-5) on u_turn_road().
 std::unique_ptr<const ScenarioRules> make_u_turn_rules(const EnvConfig& config);

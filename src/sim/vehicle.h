@@ -11,6 +11,7 @@
 #include <memory>
 #include <vector>
 
+#include "sim/driver_class.h"
 #include "sim/numpy_random.h"
 #include "sim/road_network.h"
 
@@ -20,6 +21,15 @@ namespace sarad::sim {
 // past them, so no state a step produced holds a speed outside.
 inline constexpr double kMaxSpeed = 40;   // [m/s]
 inline constexpr double kMinSpeed = -40;  // [m/s]
+
+// A LinearVehicle's parameter vectors: its acceleration is
+// acceleration . [vt, dv, dp] [m/s^2], its steering steering . [heading
+// feature, lateral feature] [rad] (ACCELERATION_PARAMETERS, STEERING_PARAMETERS).
+struct LinearParameters {
+  double acceleration[3];
+  double steering[2];
+  bool operator==(const LinearParameters&) const = default;
+};
 
 // Aligned so that sizeof is 192 = 3 x 64 bytes: vehicles[k] is one lea and
 // one shift (176 took three instructions at every indexed access).
@@ -50,6 +60,11 @@ struct alignas(32) Vehicle {
   // IDM / MOBIL parameters and state (other vehicles only)
   double delta = 4;  // IDM acceleration exponent
   double timer = 0;  // [s] since the last lane-change decision
+  // The LinearVehicle family's parameters (null for kIdm): shared and
+  // immutable, so that the IDM vehicles' copies stay as cheap and
+  // sizeof(Vehicle) stays 192.
+  std::shared_ptr<const LinearParameters> linear;
+  DriverClass driver = DriverClass::kIdm;
   bool is_ego = false;
   // A static road object (highway-env's Obstacle, in road.objects): 2 x 2 m,
   // speed 0; it never acts or moves. Objects follow every vehicle in the list.
@@ -61,6 +76,7 @@ struct alignas(32) Vehicle {
   double vx() const { return speed * cos_heading; }
   double vy() const { return speed * sin_heading; }
 };
+static_assert(sizeof(Vehicle) == 192, "three cache lines: see above");
 
 struct EnvState {
   std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)

@@ -83,6 +83,15 @@ TEST(SimCliTest, WrongTypeAndRangeAreNamed) {
   expect_input_error({"sim", "--config", R"({"lanes_count": 4)", "--actions", "IDLE"}, "--config: not valid JSON");
 }
 
+// other_vehicles_type: an unknown class is named with the four known ones (exit status 2).
+TEST(SimCliTest, UnknownVehicleClassIsNamedWithTheKnownOnes) {
+  expect_input_error({"sim", "--env", "roundabout-v0", "--config",
+                      R"({"other_vehicles_type": "highway_env.vehicle.behavior.MDPVehicle"})", "--actions", "IDLE"},
+                     "--config: other_vehicles_type: unknown class \"highway_env.vehicle.behavior.MDPVehicle\"; known: "
+                     "highway_env.vehicle.behavior.IDMVehicle, highway_env.vehicle.behavior.LinearVehicle, "
+                     "highway_env.vehicle.behavior.AggressiveVehicle, highway_env.vehicle.behavior.DefensiveVehicle");
+}
+
 TEST(SimCliTest, UnknownActionIsNamed) {
   expect_input_error({"sim", "--actions", "IDLE,JUMP"}, "unknown action 'JUMP'");
   expect_input_error({"sim", "--actions", "1,7"}, "unknown action '7'");

@@ -11,6 +11,7 @@
 #include "base/error.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
+#include "sim/traffic.h"
 #include "sim/vec_env.h"
 
 namespace sarad::sim {
@@ -157,6 +158,39 @@ TEST(SnapshotTest, RoutesRoundTripAndAreChecked) {
   }
   state.vehicles[1].route.pop_back();
   EXPECT_NO_THROW(check_state(state, env.config(), road));
+}
+
+// State v6: each vehicle's driver class and a LinearVehicle's drawn
+// parameters come back; a class without its parameters is refused.
+TEST(SnapshotTest, DriverClassesAndLinearParametersRoundTripAndAreChecked) {
+  EnvConfig config = make_preset("roundabout-v0");
+  apply_config_json(&config, R"({"other_vehicles_type": "highway_env.vehicle.behavior.LinearVehicle"})", "test");
+  HighwayEnv env(config);
+  env.reset(4);
+  const EnvState& state = env.state();
+  ASSERT_GE(state.vehicles.size(), 2u);
+  EXPECT_EQ(state.vehicles[0].driver, DriverClass::kIdm);
+  EXPECT_EQ(state.vehicles[0].linear, nullptr);
+  std::ostringstream out;
+  write_state(out, state);
+  std::istringstream in(out.str());
+  const EnvState back = read_state(in);
+  for (size_t k = 1; k < state.vehicles.size(); ++k) {
+    EXPECT_EQ(back.vehicles[k].driver, DriverClass::kLinear);
+    ASSERT_NE(back.vehicles[k].linear, nullptr);
+    EXPECT_EQ(*back.vehicles[k].linear, *state.vehicles[k].linear);  // drawn: not the class's defaults
+    EXPECT_NE(*back.vehicles[k].linear, *default_linear_parameters(DriverClass::kLinear));
+  }
+  EnvState broken = back;
+  broken.vehicles[1].linear = nullptr;
+  try {
+    check_state(broken, env.config(), env.road());
+    FAIL() << "a LinearVehicle without parameters was accepted";
+  } catch (const CorruptData& e) {
+    EXPECT_NE(std::string(e.what()).find("vehicle 1 highway_env.vehicle.behavior.LinearVehicle lacks linear parameters"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(SceneTest, ScenesRoundTripThroughJson) {

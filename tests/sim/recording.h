@@ -61,6 +61,11 @@ inline void expect_close(double got, double want, const std::string& what) {
   EXPECT_NEAR(got, want, 1e-9 * std::max(1.0, std::fabs(want))) << what;
 }
 
+inline bool has_field(const json& header, const char* name) {
+  const json& fields = header["veh_fields"];
+  return std::find(fields.begin(), fields.end(), name) != fields.end();
+}
+
 // The vehicles (then the road objects) of a reset or step line.
 inline void expect_vehicles(const json& header, const json& line, const EnvState& state, const std::string& where) {
   const RoadNetwork& road = *state.road;
@@ -88,6 +93,18 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
       expect_close(v.timer, field(header, row, "timer").get<double>(), at + " timer");
       expect_close(v.delta, field(header, row, "delta").get<double>(), at + " delta");
       EXPECT_EQ(v.enable_lane_change, field(header, row, "enable_lane_change").get<bool>()) << at;
+      // the class (kind: its name) and a LinearVehicle's parameters, where the recording has them
+      const std::string path = driver_class_path(v.driver);
+      EXPECT_EQ(path.substr(path.rfind('.') + 1), field(header, row, "kind").get<std::string>()) << at;
+      if (has_field(header, "linear_parameters")) {
+        const json& recorded = field(header, row, "linear_parameters");
+        ASSERT_EQ(v.linear != nullptr, !recorded.is_null()) << at;
+        if (v.linear) {
+          const double* p[5] = {&v.linear->acceleration[0], &v.linear->acceleration[1], &v.linear->acceleration[2],
+                                &v.linear->steering[0], &v.linear->steering[1]};
+          for (int i = 0; i < 5; ++i) EXPECT_EQ(*p[i], recorded[i].get<double>()) << at << " linear parameter " << i;
+        }
+      }
     }
   }
   for (size_t k = 0; k < objects.size(); ++k) {  // obj_fields: id, kind, x, y, heading, crashed, hit

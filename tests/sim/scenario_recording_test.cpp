@@ -1,6 +1,8 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
 // connected-lane neighbour search), exit-v0 and exit-v1, merge-generic-v0, roundabout-generic-v0
-// and their -v1 against highway-env 1.12.1's own recordings
+// and their -v1, and highway-v0, roundabout-v0, merge-v0 and u-turn-v0 with
+// LinearVehicle, AggressiveVehicle or DefensiveVehicle traffic, against
+// highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md),
 // replayed from the seed bit for bit.
@@ -69,7 +71,11 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_merge-generic-v0_seed0.jsonl",
                                            "scn_roundabout-generic-v0_seed0.jsonl",
                                            "scn_merge-generic-v1_seed0.jsonl",
-                                           "scn_roundabout-generic-v1_seed0.jsonl"));
+                                           "scn_roundabout-generic-v1_seed0.jsonl",
+                                           // other_vehicles_type: each class, randomised or not
+                                           "scn_highway-v0_linear_seed0.jsonl", "scn_highway-v0_linear_seed1.jsonl",
+                                           "scn_roundabout-v0_aggressive_seed0.jsonl",
+                                           "scn_merge-v0_defensive_seed1.jsonl", "scn_u-turn-v0_linear_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim

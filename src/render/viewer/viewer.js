@@ -29,8 +29,8 @@ function drawRoad(cam) {
 
 function drawVehicle(cam, v) {
   if (v.obstacle) return drawObstacle(cam, v);
-  const body = v.crashed ? col.crashed : v.ego ? col.ego : col.other;
-  const light = v.crashed ? col.crashed_light : v.ego ? col.ego_light : col.other_light;
+  const body = v.crashed ? col.crashed : v.ego ? col.ego : v.linear ? col.linear : col.other;
+  const light = v.crashed ? col.crashed_light : v.ego ? col.ego_light : v.linear ? col.linear_light : col.other_light;
   const hl = look.length / 2, hw = look.width / 2, px = 1 / cam.s;
   ctx.save();
   ctx.translate((v.x - cam.ox) * cam.s, (v.y - cam.oy) * cam.s);
@@ -60,7 +60,7 @@ function vehicles(f) {
   const row = ep.frames[f], out = [];
   for (let i = 0; i < row.length; i += 4)
     out.push({ x: row[i], y: row[i + 1], heading: row[i + 2], ego: (row[i + 3] & 1) !== 0, crashed: (row[i + 3] & 2) !== 0,
-               obstacle: (row[i + 3] & 4) !== 0 });
+               obstacle: (row[i + 3] & 4) !== 0, linear: (row[i + 3] & 8) !== 0 });
   return out;
 }
 
