@@ -29,6 +29,21 @@ import time
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
+
+def _has_avx512() -> bool:
+    try:
+        with open("/proc/cpuinfo") as f:
+            return " avx512f " in f.read().replace("\n", " ")
+    except OSError:
+        return False
+
+
+# As tests/python/conftest.py: on an AVX-512 machine numpy's SVML transcendental functions and OpenBLAS's
+# AVX-512 dot differ from glibc's libm in the last bit, which the recordings (and sarad) must not see.
+if _has_avx512():
+    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL")
+    os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
+
 import numpy as np  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
