@@ -259,6 +259,14 @@ void act_other(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<
   me.acceleration = clip(a, -K.acc_max, K.acc_max);
 }
 
+// act_other of a LinearVehicle-family class, kept out of line so that the
+// IDM path inlined into act_all stays as it was.
+template <bool kConnected, DriverConstants K>
+[[gnu::noinline]] void act_other_out_of_line(const RoadNetwork& road, const RoadOrder& occupancy,
+                                             std::vector<Vehicle>* vehicles, int self) {
+  act_other<kConnected, K>(road, occupancy, vehicles, self);
+}
+
 // act_other with the constants of `me`'s class.
 template <bool kConnected>
 void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std::vector<Vehicle>* vehicles,
@@ -267,10 +275,10 @@ void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std
     case DriverClass::kIdm:
       return act_other<kConnected, kIdmVehicle>(road, occupancy, vehicles, self);
     case DriverClass::kLinear:
-      return act_other<kConnected, kLinearVehicle>(road, occupancy, vehicles, self);
+      return act_other_out_of_line<kConnected, kLinearVehicle>(road, occupancy, vehicles, self);
     case DriverClass::kAggressive:
     case DriverClass::kDefensive:
-      return act_other<kConnected, kAggressiveOrDefensiveVehicle>(road, occupancy, vehicles, self);
+      return act_other_out_of_line<kConnected, kAggressiveOrDefensiveVehicle>(road, occupancy, vehicles, self);
   }
 }
 
