@@ -16,7 +16,6 @@ namespace {
 
 using nlohmann::json;
 
-constexpr const char* kIdmVehicleType = "highway_env.vehicle.behavior.IDMVehicle";
 
 const std::vector<std::pair<Feature, const char*>>& feature_table() {
   static const std::vector<std::pair<Feature, const char*>> table = {
@@ -547,8 +546,9 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
-         if (r.string("other_vehicles_type", v) != kIdmVehicleType)
-           r.fail("other_vehicles_type", std::string("only \"") + kIdmVehicleType + "\" is supported, got " + v.dump());
+         const std::optional<DriverClass> driver = driver_class_from_path(r.string("other_vehicles_type", v));
+         if (!driver) r.fail("other_vehicles_type", "unknown class " + v.dump() + "; known: " + driver_class_paths());
+         c.other_vehicles_type = *driver;
        }},
       {"manual_control", [&](const json& v) {
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
@@ -592,6 +592,10 @@ void validate(const EnvConfig& c) {
   if (c.scenario == Scenario::kExit && c.lanes_count < 2)
     throw InputError("lanes_count " + std::to_string(c.lanes_count) +
                      ": exit draws the other vehicles' lanes with p(i) = i / sum(lanes), which needs 2 or more");
+  if (c.scenario == Scenario::kIntersection && c.other_vehicles_type != DriverClass::kIdm)
+    throw InputError(std::string("other_vehicles_type ") + driver_class_path(c.other_vehicles_type) +
+                     ": intersection sets its IDM constants on the class (DISTANCE_WANTED 7, COMFORT_ACC_MAX 6, "
+                     "COMFORT_ACC_MIN -3); only IDMVehicle is supported there");
   if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
     throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
@@ -648,7 +652,7 @@ std::string config_to_json(const EnvConfig& c) {
       {"action", action_json(c)},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
-      {"other_vehicles_type", kIdmVehicleType},
+      {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
       {"screen_width", c.screen_width},
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sim/action.h"
+#include "sim/driver_class.h"
 
 namespace sarad::sim {
 
@@ -112,6 +113,8 @@ struct EnvConfig {
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;
+  // the other vehicles' class (other_vehicles_type; every scenario)
+  DriverClass other_vehicles_type = DriverClass::kIdm;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]

@@ -30,7 +30,7 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   // DiscreteMetaAction's ids (the other types have ids or values of their own)
   actions_ = config_.action.type == ActionType::kDiscreteMeta ? sim::action_set(config_.action.longitudinal, config_.action.lateral)
                                                               : sim::action_set(true, true);
-  driver_constants_ = rules_->driver_constants();
+  idm_constants_ = rules_->idm_constants();
   warm_up_substeps_ = rules_->warm_up_substeps(config_);
   state_.road = road_;
   if (config_.observation.type == ObservationType::kTimeToCollision) {
@@ -130,6 +130,7 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
   for (size_t k = 0; k < scene.others.size(); ++k) {
     const SceneVehicle& s = scene.others[k];
     Vehicle v = place(s, scene.source + ": others[" + std::to_string(k) + "]");
+    set_driver_class(config_.other_vehicles_type, &v);  // the class's parameters, not drawn
     v.delta = s.delta.value_or(4.0);
     v.timer = s.timer ? *s.timer : initial_timer(v.position());
     v.check_collisions = config_.npc_collisions;
@@ -170,7 +171,7 @@ const StepResult& HighwayEnv::run_step(int action, const Act& act) {
 
 void HighwayEnv::substep(double dt, int64_t road_step) {
   const RoadNetwork& road = *road_;
-  act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, driver_constants_);
+  act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, idm_constants_);
   rules_->before_move(config_, road_step, &state_);
   integrate_all(dt, ego_speeds_, &state_.vehicles);
   road_order_.locate(road, &state_.vehicles);

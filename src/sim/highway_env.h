@@ -154,7 +154,7 @@ class HighwayEnv {
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
   std::shared_ptr<const ScenarioRules> rules_;  // config_.scenario's, shared by copies of the env
   ActionSet actions_;
-  DriverConstants driver_constants_ = DriverConstants::kIdmVehicle;  // rules_'s
+  IdmConstants idm_constants_ = IdmConstants::kIdmVehicle;  // rules_'s
   int warm_up_substeps_ = 0;  // rules_'s for config_
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;

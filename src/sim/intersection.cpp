@@ -92,7 +92,7 @@ class IntersectionRules final : public ScenarioRules {
     return names;
   }
 
-  DriverConstants driver_constants() const override { return DriverConstants::kIntersection; }
+  IdmConstants idm_constants() const override { return IdmConstants::kIntersection; }
 
   // _make_vehicles up to the warm-up: spawn attempts at linspace(0, 80, n)[t], t < n - 1.
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {

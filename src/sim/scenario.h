@@ -96,7 +96,7 @@ class ScenarioRules {
   // The rest of the scene after the warm-up, drawn from state->rng; by default nothing.
   virtual void finish_scene(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
   // The IDM constants the other vehicles drive with; by default IDMVehicle's.
-  virtual DriverConstants driver_constants() const { return DriverConstants::kIdmVehicle; }
+  virtual IdmConstants idm_constants() const { return IdmConstants::kIdmVehicle; }
   // In every simulation sub-step, after every vehicle acted and before they
   // move (RegulatedRoad.step); `road_step` counts the sub-steps since the
   // road was built, the warm-up's and this one included. By default nothing.
