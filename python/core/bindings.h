@@ -32,12 +32,13 @@ class Env {
   const sim::HighwayEnv& sim() const { return *env_; }
   const std::string& preset() const { return preset_; }
 
-  py::array_t<float> reset(std::optional<int64_t> seed);
+  py::array reset(std::optional<int64_t> seed);
   // (observation, reward, terminated, truncated, info)
   py::tuple step(int64_t action);
-  py::array_t<float> observation() const;
-  // (low, high), each of the observation's shape: Kinematics'
-  // sim::feature_range per column, TimeToCollision's [0, 1]
+  py::array observation() const;
+  // (low, high), each of the observation's shape and dtype: Kinematics'
+  // sim::feature_range per column, TimeToCollision's [0, 1], OccupancyGrid's
+  // +-infinity (as_image: uint8 [0, 255]), Lidar's +-1 (+-maximum_range unnormalised)
   py::tuple observation_bounds() const;
   // info of the current state as highway-env's reset gives it (without
   // "action", which highway-env samples at random there)
@@ -63,8 +64,10 @@ std::string preset_config_json(const std::string& preset);
 int checked_action(int64_t action);
 // Throws InputError on a negative seed (numpy's seeds are non-negative).
 uint64_t checked_seed(int64_t seed);
-// A copy of an observation of `shape` (sim::HighwayEnv::observation_shape).
-py::array_t<float> observation_array(const float* data, const std::vector<int>& shape);
+// A copy of an observation of `shape` (sim::HighwayEnv::observation_shape),
+// float32, or uint8 when `as_uint8` (sim::observation_is_uint8); a leading
+// axis of `batch` observations when batch > 0.
+py::array observation_array(const float* data, const std::vector<int>& shape, bool as_uint8, int batch = 0);
 // info["rewards"] as highway-env names its terms.
 py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms);
 

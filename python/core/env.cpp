@@ -1,5 +1,7 @@
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "base/binary_io.h"
@@ -8,6 +10,7 @@
 #include "render/frame.h"
 #include "scene/scene_text.h"
 #include "sim/config.h"
+#include "sim/observation.h"
 #include "sim/state_io.h"
 
 namespace sarad::python {
@@ -38,8 +41,15 @@ uint64_t checked_seed(int64_t seed) {
   return static_cast<uint64_t>(seed);
 }
 
-py::array_t<float> observation_array(const float* data, const std::vector<int>& shape) {
-  py::array_t<float> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
+py::array observation_array(const float* data, const std::vector<int>& shape, bool as_uint8, int batch) {
+  std::vector<py::ssize_t> dims(shape.begin(), shape.end());
+  if (batch > 0) dims.insert(dims.begin(), batch);
+  if (as_uint8) {
+    py::array_t<uint8_t> out(dims);
+    std::transform(data, data + out.size(), out.mutable_data(), [](float v) { return static_cast<uint8_t>(v); });
+    return out;
+  }
+  py::array_t<float> out(dims);
   std::copy(data, data + out.size(), out.mutable_data());
   return out;
 }
@@ -53,7 +63,7 @@ py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::
 Env::Env(const std::string& preset, const std::string& config_json)
     : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
 
-py::array_t<float> Env::reset(std::optional<int64_t> seed) {
+py::array Env::reset(std::optional<int64_t> seed) {
   if (seed) {
     const uint64_t s = checked_seed(*seed);
     py::gil_scoped_release release;
@@ -81,15 +91,33 @@ py::tuple Env::step(int64_t action) {
   return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
 }
 
-py::array_t<float> Env::observation() const {
-  return observation_array(env_->observation().data(), env_->observation_shape());
+py::array Env::observation() const {
+  return observation_array(env_->observation().data(), env_->observation_shape(),
+                           sim::observation_is_uint8(env_->config().observation));
 }
 
 py::tuple Env::observation_bounds() const {
   const sim::ObservationConfig& oc = env_->config().observation;
   const int rows = env_->observation_rows(), columns = env_->observation_columns();
   const std::vector<py::ssize_t> shape(env_->observation_shape().begin(), env_->observation_shape().end());
+  if (sim::observation_is_uint8(oc)) {
+    py::array_t<uint8_t> low(shape), high(shape);
+    std::fill(low.mutable_data(), low.mutable_data() + low.size(), uint8_t{0});
+    std::fill(high.mutable_data(), high.mutable_data() + high.size(), uint8_t{255});
+    return py::make_tuple(low, high);
+  }
   py::array_t<float> low(shape), high(shape);
+  if (oc.type == sim::ObservationType::kOccupancyGrid) {  // highway-env declares +-infinity
+    std::fill(low.mutable_data(), low.mutable_data() + low.size(), -std::numeric_limits<float>::infinity());
+    std::fill(high.mutable_data(), high.mutable_data() + high.size(), std::numeric_limits<float>::infinity());
+    return py::make_tuple(low, high);
+  }
+  if (oc.type == sim::ObservationType::kLidar) {  // +-1, or +-maximum_range unnormalised
+    const float bound = oc.normalize ? 1.0f : static_cast<float>(oc.maximum_range);
+    std::fill(low.mutable_data(), low.mutable_data() + low.size(), -bound);
+    std::fill(high.mutable_data(), high.mutable_data() + high.size(), bound);
+    return py::make_tuple(low, high);
+  }
   if (oc.type == sim::ObservationType::kTimeToCollision) {  // costs in {0, 0.5, 1}
     std::fill(low.mutable_data(), low.mutable_data() + low.size(), 0.0f);
     std::fill(high.mutable_data(), high.mutable_data() + high.size(), 1.0f);

@@ -5,6 +5,7 @@
 #include "base/error.h"
 #include "python/core/bindings.h"
 #include "sim/config.h"
+#include "sim/observation.h"
 #include "sim/vec_env.h"
 
 namespace sarad::python {
@@ -19,7 +20,8 @@ class VectorEnv {
              same_step ? sim::Autoreset::kSameStep : sim::Autoreset::kNextStep),
         same_step_(same_step),
         shape_(vec_.env(0).observation_shape()),
-        size_(static_cast<size_t>(vec_.observation_size())) {}
+        size_(static_cast<size_t>(vec_.observation_size())),
+        as_uint8_(sim::observation_is_uint8(vec_.env(0).config().observation)) {}
 
   int num_envs() const { return vec_.size(); }
 
@@ -70,12 +72,8 @@ class VectorEnv {
   // The reset results live in the same buffers as a step's.
   const sim::VecStep& last() const { return vec_.last(); }
 
-  py::array_t<float> batch(const std::vector<float>& data) const {
-    std::vector<py::ssize_t> shape = {num_envs()};
-    shape.insert(shape.end(), shape_.begin(), shape_.end());
-    py::array_t<float> out(shape);
-    std::copy(data.begin(), data.end(), out.mutable_data());
-    return out;
+  py::array batch(const std::vector<float>& data) const {
+    return observation_array(data.data(), shape_, as_uint8_, num_envs());
   }
   static py::array_t<bool> flags(const std::vector<uint8_t>& v) {
     py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
@@ -149,7 +147,7 @@ class VectorEnv {
     py::array_t<bool> crashed = column<bool>([&](int i) { return m[i] && r.crashed[i]; });
     for (int i = 0; i < num_envs(); ++i) {
       py::object value = py::none();
-      if (m[i]) value = observation_array(r.final_observation.data() + i * size_, shape_);
+      if (m[i]) value = observation_array(r.final_observation.data() + i * size_, shape_, as_uint8_);
       final_obs.attr("__setitem__")(i, value);
     }
     final_info["speed"] = speed;
@@ -169,6 +167,7 @@ class VectorEnv {
   bool same_step_;
   std::vector<int> shape_;  // one env's observation
   size_t size_;             // its floats
+  bool as_uint8_;           // uint8 observations (sim::observation_is_uint8)
   std::vector<int> actions_;
   std::vector<sim::RewardTerms> terms_;  // scratch of infos()
 };

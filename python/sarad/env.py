@@ -28,7 +28,10 @@ class HighwayEnv(gymnasium.Env):
 
     Supported: the Kinematics observation (``vehicles_count``, ``features``, ``absolute``,
     ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``), the TimeToCollision
-    observation (``horizon``) and the DiscreteMetaAction action (``target_speeds``); other
+    observation (``horizon``), the OccupancyGrid observation (``features`` with ``on_road``,
+    ``features_range``, ``grid_size``, ``grid_step``, ``align_to_vehicle_axes``, ``clip``,
+    ``as_image``; ``absolute`` only False), the LidarObservation (``cells``, ``maximum_range``,
+    ``normalize``) and the DiscreteMetaAction action (``target_speeds``); other
     types raise ``ValueError`` naming what is supported.
 
     ``info`` carries highway-env's keys: ``speed``, ``crashed``, ``action`` and ``rewards``
@@ -81,7 +84,7 @@ class HighwayEnv(gymnasium.Env):
         self.config = json.loads(self._core.config_json())
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.observation_space = spaces.Box(low=low, high=high, dtype=low.dtype)
         self.action_space = spaces.Discrete(len(ACTIONS_ALL))
         # highway-env's update_metadata: two frames a policy step
         self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}

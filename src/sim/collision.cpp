@@ -10,7 +10,6 @@ namespace sarad::sim {
 namespace {
 
 constexpr double kDiagonal = 5.385164807134504;  // [m] a vehicle's sqrt(LENGTH^2 + WIDTH^2)
-constexpr double kObstacleSize = 2;                // [m] RoadObject.LENGTH = WIDTH
 constexpr double kObstacleDiagonal = 2.8284271247461903;  // [m] sqrt(8)
 
 struct Point {
@@ -23,14 +22,9 @@ struct Polygon {
 };
 
 [[gnu::always_inline]] inline Polygon polygon_of(const Vehicle& v) {
-  const double hl = (v.is_obstacle ? kObstacleSize : Road::kVehicleLength) / 2;
-  const double hw = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
-  const double c = v.cos_heading, s = v.sin_heading;
-  const Point local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
+  const std::array<Vec2, 4> corners = rectangle_corners(v);
   Polygon poly;
-  for (int k = 0; k < 4; ++k) {
-    poly.p[k] = {c * local[k].x + (-s) * local[k].y + v.x, s * local[k].x + c * local[k].y + v.y};
-  }
+  for (int k = 0; k < 4; ++k) poly.p[k] = {corners[k].x, corners[k].y};
   poly.p[4] = poly.p[0];
   return poly;
 }

@@ -1,6 +1,7 @@
 // Swept separating-axis collisions between vehicles (spec/highway-env.md s.8).
 #pragma once
 
+#include <array>
 #include <utility>
 #include <vector>
 
@@ -8,6 +9,22 @@
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
+
+// RoadObject.LENGTH = WIDTH [m]: a road object is a 2 m square.
+inline constexpr double kObstacleSize = 2;
+
+// utils.rect_corners of a vehicle's (5 x 2 m) or road object's rectangle at
+// its heading: rear-right, rear-left, front-left, front-right in the
+// vehicle's frame (y to its right), rotated and moved as upstream does it.
+[[gnu::always_inline]] inline std::array<Vec2, 4> rectangle_corners(const Vehicle& v) {
+  const double hl = (v.is_obstacle ? kObstacleSize : Road::kVehicleLength) / 2;
+  const double hw = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
+  const double c = v.cos_heading, s = v.sin_heading;
+  const Vec2 local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
+  std::array<Vec2, 4> out;
+  for (int k = 0; k < 4; ++k) out[k] = {c * local[k].x + (-s) * local[k].y + v.x, s * local[k].x + c * local[k].y + v.y};
+  return out;
+}
 
 // Road.step's pairwise pass, after every vehicle has stepped: for each pair
 // i < j where either checks collisions, flags overlapping rectangles as

@@ -9,6 +9,7 @@
 
 #include "base/error.h"
 #include "base/suggest.h"
+#include "sim/observation.h"
 
 namespace sarad::sim {
 namespace {
@@ -22,7 +23,7 @@ const std::vector<std::pair<Feature, const char*>>& feature_table() {
       {Feature::kPresence, "presence"}, {Feature::kX, "x"},           {Feature::kY, "y"},
       {Feature::kVx, "vx"},             {Feature::kVy, "vy"},         {Feature::kHeading, "heading"},
       {Feature::kCosH, "cos_h"},        {Feature::kSinH, "sin_h"},    {Feature::kLongOff, "long_off"},
-      {Feature::kLatOff, "lat_off"},    {Feature::kAngOff, "ang_off"}};
+      {Feature::kLatOff, "lat_off"},    {Feature::kAngOff, "ang_off"},  {Feature::kOnRoad, "on_road"}};
   return table;
 }
 
@@ -85,6 +86,80 @@ class Reader {
   std::string prefix_;
 };
 
+// A feature name of feature_table; on_road only where `on_road_allowed` (an OccupancyGrid layer).
+Feature feature_of(const Reader& r, const std::string& key, const std::string& name, bool on_road_allowed) {
+  std::vector<std::string> names;
+  for (const auto& [feature, n] : feature_table()) {
+    if (feature != Feature::kOnRoad || on_road_allowed) names.push_back(n);
+  }
+  const auto& table = feature_table();
+  const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+  if (it == table.end() || (it->first == Feature::kOnRoad && !on_road_allowed)) {
+    const std::string why = it == table.end() ? "" : " (on_road is an OccupancyGrid layer, not a vehicle feature)";
+    r.fail(key, "unknown feature '" + name + "'" + why + did_you_mean(name, names));
+  }
+  return it->first;
+}
+
+std::vector<Feature> features_of(const Reader& r, const json& v, bool on_road_allowed) {
+  if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
+  std::vector<Feature> out;
+  for (const auto& e : v) out.push_back(feature_of(r, "features", r.string("features", e), on_road_allowed));
+  return out;
+}
+
+// features_range: {feature: [min, max]}, in feature order; null or {} empty.
+std::vector<FeatureScale> features_range_of(const Reader& r, const json& v) {
+  std::vector<FeatureScale> out;
+  if (v.is_null()) return out;
+  if (!v.is_object()) r.fail("features_range", "expected an object of feature: [min, max], got " + v.dump());
+  for (const auto& [name, range] : v.items()) {
+    const Feature f = feature_of(r, "features_range", name, false);
+    const auto bounds = r.numbers("features_range." + name, range, 2);
+    if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
+      r.fail("features_range." + name, "needs finite min < max, got " + range.dump());
+    out.push_back({f, bounds[0], bounds[1]});
+  }
+  // one order whatever the object's: each feature is scaled alone
+  std::sort(out.begin(), out.end(), [](const FeatureScale& x, const FeatureScale& y) { return x.feature < y.feature; });
+  return out;
+}
+
+// OccupancyGridObservation's keys (docs/spec/road-network.md s.17).
+void apply_occupancy_grid(ObservationConfig* obs, const json& object, const Reader& r) {
+  obs->features = {Feature::kPresence, Feature::kVx, Feature::kVy, Feature::kOnRoad};
+  r.apply(object, {
+      {"type", [](const json&) {}},  // read by the caller
+      {"features", [&](const json& v) { obs->features = features_of(r, v, true); }},
+      {"features_range", [&](const json& v) { obs->features_range = features_range_of(r, v); }},
+      {"grid_size", [&](const json& v) {
+         if (!v.is_array() || v.size() != 2) r.fail("grid_size", "expected [[x min, x max], [y min, y max]], got " + v.dump());
+         for (int axis = 0; axis < 2; ++axis) {
+           const auto bounds = r.numbers("grid_size", v[axis], 2);
+           if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
+             r.fail("grid_size", "needs finite min < max on each axis, got " + v.dump());
+           obs->grid_size[axis][0] = bounds[0];
+           obs->grid_size[axis][1] = bounds[1];
+         }
+       }},
+      {"grid_step", [&](const json& v) {
+         const auto step = r.numbers("grid_step", v, 2);
+         for (double x : step) {
+           if (!(x > 0) || !std::isfinite(x)) r.fail("grid_step", "needs finite steps > 0, got " + v.dump());
+         }
+         obs->grid_step[0] = step[0];
+         obs->grid_step[1] = step[1];
+       }},
+      {"absolute", [&](const json& v) {
+         if (r.boolean("absolute", v))
+           r.fail("absolute", "only false is supported (highway-env's OccupancyGrid raises NotImplementedError)");
+       }},
+      {"align_to_vehicle_axes", [&](const json& v) { obs->align_to_vehicle_axes = r.boolean("align_to_vehicle_axes", v); }},
+      {"clip", [&](const json& v) { obs->clip = r.boolean("clip", v); }},
+      {"as_image", [&](const json& v) { obs->as_image = r.boolean("as_image", v); }},
+  });
+}
+
 void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
   const Reader r(source, "observation.");
   // the type first: it decides which keys are read
@@ -93,7 +168,9 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     if (type == "Kinematics") obs->type = ObservationType::kKinematics;
     else if (type == "TimeToCollision") obs->type = ObservationType::kTimeToCollision;
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
+    else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
+    else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -102,42 +179,24 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     if (object.contains("horizon")) obs->horizon = r.positive("horizon", object["horizon"]);
     return;
   }
+  if (obs->type == ObservationType::kOccupancyGrid) {
+    apply_occupancy_grid(obs, object, r);
+    return;
+  }
+  if (obs->type == ObservationType::kLidar) {  // LidarObservation's keys (docs/spec/road-network.md s.18)
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"cells", [&](const json& v) { obs->cells = r.integer("cells", v, 1, 100000); }},
+        {"maximum_range", [&](const json& v) { obs->maximum_range = r.positive("maximum_range", v); }},
+        {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
+    });
+    return;
+  }
   r.apply(object, {
       {"type", [](const json&) {}},  // read above
       {"vehicles_count", [&](const json& v) { obs->vehicles_count = r.integer("vehicles_count", v, 1, 1000); }},
-      {"features", [&](const json& v) {
-         if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
-         obs->features.clear();
-         std::vector<std::string> names;
-         for (const auto& [_, name] : feature_table()) names.push_back(name);
-         for (const auto& e : v) {
-           const std::string name = r.string("features", e);
-           const auto& table = feature_table();
-           const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
-           if (it == table.end()) r.fail("features", "unknown feature '" + name + "'" + did_you_mean(name, names));
-           obs->features.push_back(it->first);
-         }
-       }},
-      {"features_range", [&](const json& v) {
-         obs->features_range.clear();
-         if (v.is_null()) return;
-         if (!v.is_object()) r.fail("features_range", "expected an object of feature: [min, max], got " + v.dump());
-         std::vector<std::string> names;
-         for (const auto& [_, name] : feature_table()) names.push_back(name);
-         for (const auto& [name, range] : v.items()) {
-           const auto& table = feature_table();
-           const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
-           if (it == table.end())
-             r.fail("features_range", "unknown feature '" + name + "'" + did_you_mean(name, names));
-           const auto bounds = r.numbers("features_range." + name, range, 2);
-           if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
-             r.fail("features_range." + name, "needs finite min < max, got " + range.dump());
-           obs->features_range.push_back({it->first, bounds[0], bounds[1]});
-         }
-         // one order whatever the object's: each feature is scaled alone
-         std::sort(obs->features_range.begin(), obs->features_range.end(),
-                   [](const FeatureScale& x, const FeatureScale& y) { return x.feature < y.feature; });
-       }},
+      {"features", [&](const json& v) { obs->features = features_of(r, v, false); }},
+      {"features_range", [&](const json& v) { obs->features_range = features_range_of(r, v); }},
       {"absolute", [&](const json& v) { obs->absolute = r.boolean("absolute", v); }},
       {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
       {"clip", [&](const json& v) { obs->clip = r.boolean("clip", v); }},
@@ -465,6 +524,12 @@ void validate(const EnvConfig& c) {
   }
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.observation.type == ObservationType::kOccupancyGrid) {
+    const GridShape grid = occupancy_grid_shape(c.observation);
+    if (grid.x_cells < 1 || grid.y_cells < 1 || static_cast<double>(grid.x_cells) * grid.y_cells * grid.layers > 1e7)
+      throw InputError("observation.grid_size / grid_step: " + std::to_string(grid.x_cells) + " x " +
+                       std::to_string(grid.y_cells) + " cells; the grid needs 1 to 10^7 cells in all its layers");
+  }
   if (c.scenario == Scenario::kExit && c.lanes_count < 2)
     throw InputError("lanes_count " + std::to_string(c.lanes_count) +
                      ": exit draws the other vehicles' lanes with p(i) = i / sum(lanes), which needs 2 or more");
@@ -477,17 +542,38 @@ void validate(const EnvConfig& c) {
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
   for (Feature f : c.observation.features) features.push_back(feature_name(f));
-  const json observation =
-      c.observation.type == ObservationType::kTimeToCollision
-          ? json{{"type", "TimeToCollision"}, {"horizon", c.observation.horizon}}
-          : json{{"type", c.observation.type == ObservationType::kExit ? "ExitObservation" : "Kinematics"},
-                 {"vehicles_count", c.observation.vehicles_count},
-                 {"features", features},
-                 {"absolute", c.observation.absolute},
-                 {"normalize", c.observation.normalize},
-                 {"clip", c.observation.clip},
-                 {"see_behind", c.observation.see_behind},
-                 {"order", "sorted"}};
+  const ObservationConfig& oc = c.observation;
+  json observation;
+  if (oc.type == ObservationType::kTimeToCollision) {
+    observation = {{"type", "TimeToCollision"}, {"horizon", oc.horizon}};
+  } else if (oc.type == ObservationType::kLidar) {
+    observation = {{"type", "LidarObservation"}, {"cells", oc.cells}, {"maximum_range", oc.maximum_range},
+                   {"normalize", oc.normalize}};
+  } else if (oc.type == ObservationType::kOccupancyGrid) {
+    observation = {{"type", "OccupancyGrid"},
+                   {"features", features},
+                   {"grid_size", {{oc.grid_size[0][0], oc.grid_size[0][1]}, {oc.grid_size[1][0], oc.grid_size[1][1]}}},
+                   {"grid_step", {oc.grid_step[0], oc.grid_step[1]}},
+                   {"features_range", nullptr},
+                   {"absolute", false},
+                   {"align_to_vehicle_axes", oc.align_to_vehicle_axes},
+                   {"clip", oc.clip},
+                   {"as_image", oc.as_image}};
+  } else {
+    observation = {{"type", oc.type == ObservationType::kExit ? "ExitObservation" : "Kinematics"},
+                   {"vehicles_count", oc.vehicles_count},
+                   {"features", features},
+                   {"absolute", oc.absolute},
+                   {"normalize", oc.normalize},
+                   {"clip", oc.clip},
+                   {"see_behind", oc.see_behind},
+                   {"order", "sorted"}};
+  }
+  if (!oc.features_range.empty()) {
+    json ranges = json::object();
+    for (const FeatureScale& f : oc.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
+    observation["features_range"] = ranges;
+  }
   json out = {
       {"observation", observation},
       {"action", {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}}},
@@ -522,11 +608,6 @@ std::string config_to_json(const EnvConfig& c) {
       {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
   });
   if (!c.observation.include_obstacles) out["observation"]["include_obstacles"] = false;
-  if (!c.observation.features_range.empty()) {
-    json ranges = json::object();
-    for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
-    out["observation"]["features_range"] = ranges;
-  }
   if (c.scenario == Scenario::kRoundabout || c.scenario == Scenario::kRoundaboutGeneric) {
     out.update({
         {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},

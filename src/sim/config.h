@@ -15,12 +15,14 @@
 namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
-// (spec s.9), TimeToCollision (docs/spec/road-network.md s.12) or exit's
-// ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit };
+// (spec s.9), TimeToCollision (docs/spec/road-network.md s.12), exit's
+// ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
+// OccupancyGrid (docs/spec/road-network.md s.17) or LidarObservation (s.18).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar };
 
-// Kinematics observation features (spec s.9).
-enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
+// Vehicle features (Vehicle.to_dict; spec s.9), and OccupancyGrid's on-road
+// layer (no vehicle feature: only OccupancyGrid's features may name it).
+enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff, kOnRoad };
 
 // features_range's entry for one feature: [low, high] maps onto [-1, 1].
 struct FeatureScale {
@@ -40,13 +42,23 @@ struct ObservationConfig {
   std::vector<Feature> features = {Feature::kPresence, Feature::kX, Feature::kY, Feature::kVx,
                                    Feature::kVy};
   bool absolute = false;    // other rows relative to the ego when false
-  bool normalize = true;    // each feature of features_range onto [-1, 1]
+  bool normalize = true;    // each feature of features_range onto [-1, 1] (Lidar: see below)
   // Empty: highway-env's default, x +-200 m, y +-4 m per lane of the ego's
   // road at reset, vx and vy +-80 m/s. Otherwise exactly these features.
   std::vector<FeatureScale> features_range;
   bool clip = true;         // clip normalised features to [-1, 1]
   bool see_behind = false;  // when false, only vehicles with dx > -10 m
   bool include_obstacles = true;  // road objects as rows (always only those with dx > -10 m)
+  // OccupancyGrid (with features, features_range, absolute = false and clip
+  // above; its features default to presence, vx, vy, on_road and an empty
+  // features_range means vx and vy +-80 m/s)
+  double grid_size[2][2] = {{-27.5, 27.5}, {-27.5, 27.5}};  // [m] [[x min, x max], [y min, y max]]
+  double grid_step[2] = {5, 5};                            // [m] a cell's size along x and y
+  bool align_to_vehicle_axes = false;  // the grid in the ego's frame (else the world's axes)
+  bool as_image = false;               // uint8 cells (clip(v, -1, 1) + 1) / 2 * 255
+  // LidarObservation (with normalize above: distances and speeds / maximum_range)
+  int cells = 16;             // rays, evenly spaced from angle 0
+  double maximum_range = 60;  // [m]
 
   bool operator==(const ObservationConfig&) const = default;
 };

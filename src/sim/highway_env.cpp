@@ -33,6 +33,15 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {kTtcSpeeds, kTtcLanes, bins};
     observation_rows_ = kTtcSpeeds * kTtcLanes;
     observation_columns_ = bins;
+  } else if (config_.observation.type == ObservationType::kLidar) {
+    observation_shape_ = {config_.observation.cells, 2};
+    observation_rows_ = config_.observation.cells;
+    observation_columns_ = 2;
+  } else if (config_.observation.type == ObservationType::kOccupancyGrid) {
+    const GridShape grid = occupancy_grid_shape(config_.observation);
+    observation_shape_ = {grid.layers, grid.x_cells, grid.y_cells};
+    observation_rows_ = grid.layers * grid.x_cells;
+    observation_columns_ = grid.y_cells;
   } else {
     observation_rows_ = config_.observation.vehicles_count;
     observation_columns_ = static_cast<int>(config_.observation.features.size());
@@ -236,7 +245,8 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
     }
     case Feature::kHeading:
     case Feature::kLongOff:
-    case Feature::kLatOff: return {-kInf, kInf};
+    case Feature::kLatOff:
+    case Feature::kOnRoad: return {-kInf, kInf};
   }
   return {-kInf, kInf};
 }
@@ -246,7 +256,15 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
 void HighwayEnv::observe() {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
-    observe_time_to_collision(state_, config_, &ttc_grid_, observation_.data());
+    observe_time_to_collision(state_, config_, &grid_, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kOccupancyGrid) {
+    observe_occupancy_grid(state_, oc, &grid_, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kLidar) {
+    observe_lidar(state_, oc, observation_.data());
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;
@@ -261,23 +279,9 @@ void HighwayEnv::observe() {
     const Vehicle& v = row == 0 ? ego : vehicles[scratch_[row - 1]];
     const bool relative = row > 0 && !oc.absolute;
     for (int col = 0; col < columns; ++col) {
-      double value = 0;
-      switch (oc.features[col]) {
-        case Feature::kPresence: value = 1; break;
-        case Feature::kX:
-          value = relative ? v.x - ego.x : v.x;
-          if (exit && row == 0) value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
-          break;
-        case Feature::kY: value = relative ? v.y - ego.y : v.y; break;
-        case Feature::kVx: value = relative ? v.vx() - ego.vx() : v.vx(); break;
-        case Feature::kVy: value = relative ? v.vy() - ego.vy() : v.vy(); break;
-        case Feature::kHeading: value = v.heading; break;
-        case Feature::kCosH: value = v.cos_heading; break;
-        case Feature::kSinH: value = v.sin_heading; break;
-        case Feature::kLongOff: value = v.coordinates.s; break;
-        case Feature::kLatOff: value = v.coordinates.r; break;
-        case Feature::kAngOff: value = road_->lane(v.lane).local_angle(v.heading, v.coordinates.s); break;
-      }
+      double value = vehicle_feature(oc.features[col], v, ego, relative, *road_);
+      if (exit && row == 0 && oc.features[col] == Feature::kX)
+        value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
       // Obstacle.to_dict has no heading or lane offsets: pandas fills NaN
       if (v.is_obstacle && is_vehicle_only(oc.features[col])) value = std::numeric_limits<double>::quiet_NaN();
       if (oc.normalize && column_scales_[col].active) {

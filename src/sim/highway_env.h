@@ -105,7 +105,8 @@ class HighwayEnv {
   void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
   // The observation as a rows x columns matrix: Kinematics' vehicles x
-  // features; TimeToCollision's (speeds x lanes) x time bins.
+  // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
+  // (layers x x cells) x y cells; Lidar's cells x [distance, speed].
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes).
@@ -128,7 +129,7 @@ class HighwayEnv {
   std::shared_ptr<const ScenarioRules> rules_;  // config_.scenario's, shared by copies of the env
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;
-  std::vector<double> ttc_grid_;  // TimeToCollision's scratch
+  std::vector<double> grid_;  // TimeToCollision's and OccupancyGrid's scratch
   std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
   EnvState state_;
   Observation observation_;

@@ -1,9 +1,12 @@
 // Observation types other than Kinematics (HighwayEnv::observe holds that
 // one): highway-env's TimeToCollisionObservation
 // (envs/common/observation.py, envs/common/finite_mdp.py: compute_ttc_grid;
-// docs/spec/road-network.md s.12), on any road.
+// docs/spec/road-network.md s.12), OccupancyGridObservation (s.17) and
+// LidarObservation (s.18), on any road; and the vehicle features (Vehicle.to_dict) they share with
+// Kinematics.
 #pragma once
 
+#include <limits>
 #include <vector>
 
 #include "sim/config.h"
@@ -29,5 +32,64 @@ inline constexpr int kTtcSpeeds = 3, kTtcLanes = 3;
 // `grid` is scratch storage.
 void observe_time_to_collision(const EnvState& state, const EnvConfig& config, std::vector<double>* grid,
                                float* out);
+
+// Vehicle.to_dict(ego)[f] of `v` (a road object's x .. sin_h alike), before any
+// normalisation: x, y, vx, vy relative to the ego when `relative`; heading
+// unwrapped; long_off, lat_off (v.coordinates) and ang_off on v's lane.
+// REQUIRES: f != Feature::kOnRoad.
+inline double vehicle_feature(Feature f, const Vehicle& v, const Vehicle& ego, bool relative, const RoadNetwork& road) {
+  switch (f) {
+    case Feature::kPresence: return 1;
+    case Feature::kX: return relative ? v.x - ego.x : v.x;
+    case Feature::kY: return relative ? v.y - ego.y : v.y;
+    case Feature::kVx: return relative ? v.vx() - ego.vx() : v.vx();
+    case Feature::kVy: return relative ? v.vy() - ego.vy() : v.vy();
+    case Feature::kHeading: return v.heading;
+    case Feature::kCosH: return v.cos_heading;
+    case Feature::kSinH: return v.sin_heading;
+    case Feature::kLongOff: return v.coordinates.s;
+    case Feature::kLatOff: return v.coordinates.r;
+    case Feature::kAngOff: return road.lane(v.lane).local_angle(v.heading, v.coordinates.s);
+    case Feature::kOnRoad: break;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// Whether the observation holds uint8 values (0..255, as floats here):
+// OccupancyGrid's as_image; highway-env's space then has dtype uint8.
+inline bool observation_is_uint8(const ObservationConfig& observation) {
+  return observation.type == ObservationType::kOccupancyGrid && observation.as_image;
+}
+
+// OccupancyGrid's shape: a layer per feature x floor((x max - x min) / x
+// step) cells along x x floor((y max - y min) / y step) along y.
+struct GridShape {
+  int layers = 0, x_cells = 0, y_cells = 0;
+};
+GridShape occupancy_grid_shape(const ObservationConfig& observation);
+
+// OccupancyGridObservation.observe for the ego (state.vehicles[0]): every
+// vehicle (the ego included, road objects not) fills the cell its relative
+// position falls in (the grid's axes the ego's when align_to_vehicle_axes)
+// with its features, normalised by features_range (empty: vx and vy over
+// +-80 m/s); of several in one cell, the first in road order. The on_road
+// layer is 1 at the cells of every lane's centre-line points s = its s of
+// the ego +- 100 m every min(grid_step) m, clipped to [0, length]. Then
+// clipped to [-1, 1] if clip, empty cells 0, and as_image maps [-1, 1] onto
+// 0..255 (uint8 truncation; empty cells 0). Writes layers x x_cells x
+// y_cells floats, row-major, to `out`. `grid` is scratch storage.
+void observe_occupancy_grid(const EnvState& state, const ObservationConfig& observation, std::vector<double>* grid,
+                            float* out);
+
+// LidarObservation.observe for the ego: `cells` rays from its centre at
+// angles k 2 pi / cells; for each, the distance [m] to the nearest other
+// vehicle or road object (maximum_range when none) and that one's speed
+// relative to the ego along the ray [m/s], both divided by maximum_range
+// when normalize. An object within maximum_range of the ego (centre to
+// centre) counts on the ray of its centre at its centre distance - 1 m,
+// and on every ray of the sector its corners span at the ray's distance to
+// its rectangle. float32 as upstream: the distances kept and compared as
+// floats. Writes cells x 2 floats, row-major, to `out`.
+void observe_lidar(const EnvState& state, const ObservationConfig& observation, float* out);
 
 }  // namespace sarad::sim
