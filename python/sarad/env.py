@@ -28,7 +28,10 @@ class HighwayEnv(gymnasium.Env):
 
     Supported: the Kinematics observation (``vehicles_count``, ``features``, ``absolute``,
     ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``), the TimeToCollision
-    observation (``horizon``), and the actions DiscreteMetaAction (``target_speeds``),
+    observation (``horizon``), the OccupancyGrid observation (``features`` with ``on_road``,
+    ``features_range``, ``grid_size``, ``grid_step``, ``align_to_vehicle_axes``, ``clip``,
+    ``as_image``; ``absolute`` only False), the LidarObservation (``cells``, ``maximum_range``,
+    ``normalize``), and the actions DiscreteMetaAction (``target_speeds``),
     ContinuousAction (a ``Box(-1, 1, (2,) or (1,), float32)``: ``acceleration_range``,
     ``steering_range``, ``speed_range``, ``longitudinal``, ``lateral``, ``clip``) and DiscreteAction
     (its quantised form, ``actions_per_axis``), on every road where highway-env runs them
@@ -86,7 +89,7 @@ class HighwayEnv(gymnasium.Env):
         self.config = json.loads(self._core.config_json())
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
+        self.observation_space = spaces.Box(low=low, high=high, dtype=low.dtype)
         # DiscreteMetaAction's ids (ACTIONS_ALL, or 3 of them without longitudinal or lateral actions),
         # DiscreteAction's, or ContinuousAction.space()
         discrete = self._core.discrete_actions()

@@ -125,7 +125,8 @@ class HighwayEnv {
   void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
   // The observation as a rows x columns matrix: Kinematics' vehicles x
-  // features; TimeToCollision's (speeds x lanes) x time bins.
+  // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
+  // (layers x x cells) x y cells; Lidar's cells x [distance, speed].
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes).
@@ -158,7 +159,7 @@ class HighwayEnv {
   int warm_up_substeps_ = 0;  // rules_'s for config_
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;
-  std::vector<double> ttc_grid_;  // TimeToCollision's scratch
+  std::vector<double> grid_;  // TimeToCollision's and OccupancyGrid's scratch
   std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
   EnvState state_;
   Observation observation_;
