@@ -20,6 +20,7 @@ import pytest
 
 import sarad
 from conftest import require
+from live import assert_same_step
 
 CASES = int(os.environ.get("SARAD_LIVE_CASES", "2"))
 
@@ -64,21 +65,7 @@ def run_alongside(env_id: str, config: dict, seed: int, steps: int, action_seed:
         else:
             action = int(rng.integers(ours.action_space.n))
         got, want = ours.step(action), theirs.step(action)
-        at = f"{where} step {step} action {action!r}"
-        assert got[0].shape == want[0].shape and got[0].dtype == want[0].dtype, at
-        np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=at)
-        assert got[1] == pytest.approx(want[1], abs=1e-6), at
-        assert got[2:4] == want[2:4], at
-        info, expected_info = got[4], want[4]
-        assert info["speed"] == pytest.approx(expected_info["speed"], abs=1e-6), at
-        assert info["crashed"] == expected_info["crashed"], at
-        assert np.array_equal(info["action"], expected_info["action"]), at
-        assert ("is_success" in info) == ("is_success" in expected_info), at
-        if "is_success" in expected_info:
-            assert info["is_success"] == expected_info["is_success"], at
-        assert list(info["rewards"]) == list(expected_info["rewards"]), at
-        for term, value in expected_info["rewards"].items():
-            assert info["rewards"][term] == pytest.approx(float(value), abs=1e-6), f"{at} {term}"
+        assert_same_step(got, want, f"{where} step {step} action {action!r}")
         if got[2] or got[3]:
             return True
     return False
