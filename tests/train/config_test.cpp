@@ -77,8 +77,11 @@ TEST(TrainConfigTest, EveryShippedVariantConfigLoads) {
   for (const auto& file : std::filesystem::directory_iterator(std::string(SARAD_SOURCE) + "/configs")) {
     if (file.path().extension() != ".toml") continue;  // configs/llm holds LLM settings
     const TrainConfig c = load_train_config(file.path().string(), {});
-    // the paper's budget; PPO, which learns at the simulator's speed, runs 2,000,000, DAgger 200,000
-    const int64_t budget = c.algorithm.name == AlgorithmName::kPpo      ? 2000000
+    // the paper's budget; PPO, which learns at the simulator's speed, runs 2,000,000 (5,000,000
+    // with a teacher: sarad-drive), DAgger 200,000
+    const bool taught_ppo = c.algorithm.name == AlgorithmName::kPpo && c.algorithm.ppo.bc_coef > 0;
+    const int64_t budget = taught_ppo                                   ? 5000000
+                           : c.algorithm.name == AlgorithmName::kPpo    ? 2000000
                            : c.algorithm.name == AlgorithmName::kDagger ? 200000
                                                                         : 160000;
     EXPECT_EQ(c.run.total_timesteps, budget) << file.path();
