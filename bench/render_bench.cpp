@@ -6,7 +6,7 @@
 
 #include <filesystem>
 
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "render/gif.h"
 #include "render/recording.h"
 #include "render/render.h"
@@ -46,10 +46,10 @@ BENCHMARK(BM_EpisodeToGifFile)->Unit(benchmark::kMillisecond);
 
 void BM_RenderFrame(benchmark::State& state) {
   const render::Recording& r = episode();
-  render::Image image;
+  sim::Image image;
   size_t f = 0;
   for (auto _ : state) {
-    render::render_frame(*r.road, r.frames[f], r.view, &image);
+    sim::render_frame(*r.road, r.frames[f], r.view, &image);
     benchmark::DoNotOptimize(image.pixels.data());
     f = (f + 1) % r.frames.size();
   }
@@ -67,10 +67,10 @@ void BM_RenderRoundaboutFrame(benchmark::State& state) {
     }
     return recorder.recording();
   }();
-  render::Image image;
+  sim::Image image;
   size_t f = 0;
   for (auto _ : state) {
-    render::render_frame(*r.road, r.frames[f], r.view, &image);
+    sim::render_frame(*r.road, r.frames[f], r.view, &image);
     benchmark::DoNotOptimize(image.pixels.data());
     f = (f + 1) % r.frames.size();
   }
@@ -79,8 +79,8 @@ BENCHMARK(BM_RenderRoundaboutFrame)->Unit(benchmark::kMicrosecond);
 
 void BM_GifEncodeFrame(benchmark::State& state) {
   const render::Recording& r = episode();
-  render::Image image;
-  render::render_frame(*r.road, r.frames[200], r.view, &image);
+  sim::Image image;
+  sim::render_frame(*r.road, r.frames[200], r.view, &image);
   render::GifEncoder gif(image.width, image.height);
   for (auto _ : state) gif.add_frame(image, 7);
   benchmark::DoNotOptimize(gif.finish());

@@ -7,7 +7,7 @@
 #include "base/binary_io.h"
 #include "base/error.h"
 #include "python/core/bindings.h"
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "scene/scene_text.h"
 #include "sim/config.h"
 #include "sim/observation.h"
@@ -219,14 +219,14 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
 
 py::array_t<uint8_t> Env::render() const {
   const sim::EnvConfig& c = env_->config();
-  const render::ViewOptions view = render::view_of(c);
-  render::validate(view);
-  render::Image image;
+  const sim::ViewOptions view = sim::view_of(c);
+  sim::validate(view);
+  sim::Image image;
   {
     py::gil_scoped_release release;
-    render::render_frame(env_->road(), render::frame_of(env_->state()), view, &image);
+    sim::render_frame(env_->road(), sim::frame_of(env_->state()), view, &image);
   }
-  const render::RgbImage rgb = render::to_rgb(image);
+  const sim::RgbImage rgb = sim::to_rgb(image);
   py::array_t<uint8_t> out({rgb.height, rgb.width, 3});
   std::copy(rgb.rgb.begin(), rgb.rgb.end(), out.mutable_data());
   return out;

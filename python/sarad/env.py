@@ -31,7 +31,10 @@ class HighwayEnv(gymnasium.Env):
     observation (``horizon``), the OccupancyGrid observation (``features`` with ``on_road``,
     ``features_range``, ``grid_size``, ``grid_step``, ``align_to_vehicle_axes``, ``clip``,
     ``as_image``; ``absolute`` only False), the LidarObservation (``cells``, ``maximum_range``,
-    ``normalize``), and the actions DiscreteMetaAction (``target_speeds``),
+    ``normalize``), the GrayscaleObservation (``observation_shape``, ``stack_size``, ``weights``,
+    ``scaling``, ``centering_position``: a ``Box(0, 255, (stack_size, W, H), uint8)`` of frames drawn
+    by sarad's renderer in highway-env's look, not pixel-exact; the stack rides in ``get_state()``),
+    and the actions DiscreteMetaAction (``target_speeds``),
     ContinuousAction (a ``Box(-1, 1, (2,) or (1,), float32)``: ``acceleration_range``,
     ``steering_range``, ``speed_range``, ``longitudinal``, ``lateral``, ``clip``) and DiscreteAction
     (its quantised form, ``actions_per_axis``), on every road where highway-env runs them

@@ -12,6 +12,6 @@ foreach(kind HTML CSS JS)
   file(READ viewer/viewer.${extension} SARAD_VIEWER_${kind})
 endforeach()
 configure_file(viewer_assets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/viewer_assets.cpp @ONLY)
-sarad_library(sarad_render image.cpp frame.cpp recording.cpp png.cpp gif.cpp video.cpp viewer.cpp render.cpp trajectory.cpp
+sarad_library(sarad_render recording.cpp png.cpp gif.cpp video.cpp viewer.cpp render.cpp trajectory.cpp
               ${CMAKE_CURRENT_BINARY_DIR}/viewer_assets.cpp)
 target_link_libraries(sarad_render PUBLIC sarad_sim sarad_policy PRIVATE PNG::PNG GIF::GIF nlohmann_json::nlohmann_json)

@@ -28,8 +28,8 @@ GifEncoder::GifEncoder(int width, int height) : width_(width), height_(height) {
   if (gif_ == nullptr) throw std::runtime_error(std::string("giflib: EGifOpen: ") + GifErrorString(error));
   EGifSetGifVersion(gif_, true);  // GIF89a: delays and the loop
   std::vector<GifColorType> colours;
-  for (const Rgb& c : palette()) colours.push_back({c.r, c.g, c.b});
-  ColorMapObject* map = GifMakeMapObject(kPaletteSize, colours.data());
+  for (const sim::Rgb& c : sim::palette()) colours.push_back({c.r, c.g, c.b});
+  ColorMapObject* map = GifMakeMapObject(sim::kPaletteSize, colours.data());
   const int described = EGifPutScreenDesc(gif_, width, height, 8, 0, map);
   GifFreeMapObject(map);
   check(described, "EGifPutScreenDesc");
@@ -45,7 +45,7 @@ GifEncoder::~GifEncoder() {
   if (gif_ != nullptr) EGifCloseFile(gif_, nullptr);
 }
 
-void GifEncoder::add_frame(const Image& frame, int delay_centiseconds) {
+void GifEncoder::add_frame(const sim::Image& frame, int delay_centiseconds) {
   GraphicsControlBlock control{};
   control.DisposalMode = DISPOSE_DO_NOT;
   control.UserInputFlag = false;

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "render/image.h"
+#include "sim/image.h"
 
 struct GifFileType;  // giflib's
 
@@ -18,7 +18,7 @@ class GifEncoder {
   GifEncoder(const GifEncoder&) = delete;
   GifEncoder& operator=(const GifEncoder&) = delete;
   // REQUIRES: frame is width x height. delay in 1/100 s (GIF's unit).
-  void add_frame(const Image& frame, int delay_centiseconds);
+  void add_frame(const sim::Image& frame, int delay_centiseconds);
   // The file; the encoder is spent afterwards.
   std::string finish();
 

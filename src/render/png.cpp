@@ -10,15 +10,15 @@
 
 namespace sarad::render {
 
-std::string encode_png(const Image& image) {
+std::string encode_png(const sim::Image& image) {
   std::vector<uint8_t> colours;
-  for (const Rgb& c : palette()) colours.insert(colours.end(), {c.r, c.g, c.b});
+  for (const sim::Rgb& c : sim::palette()) colours.insert(colours.end(), {c.r, c.g, c.b});
   png_image png{};
   png.version = PNG_IMAGE_VERSION;
   png.width = static_cast<png_uint_32>(image.width);
   png.height = static_cast<png_uint_32>(image.height);
   png.format = PNG_FORMAT_RGB_COLORMAP;
-  png.colormap_entries = kPaletteSize;
+  png.colormap_entries = sim::kPaletteSize;
   png_alloc_size_t size = 0;
   // the first call measures, the second writes
   if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.pixels.data(), image.width, colours.data()))
@@ -30,7 +30,7 @@ std::string encode_png(const Image& image) {
   return out;
 }
 
-RgbImage decode_png(const std::string& data, const std::string& what) {
+sim::RgbImage decode_png(const std::string& data, const std::string& what) {
   png_image png{};
   png.version = PNG_IMAGE_VERSION;
   const auto fail = [&] {
@@ -40,7 +40,7 @@ RgbImage decode_png(const std::string& data, const std::string& what) {
   };
   if (!png_image_begin_read_from_memory(&png, data.data(), data.size())) throw fail();
   png.format = PNG_FORMAT_RGB;
-  RgbImage out;
+  sim::RgbImage out;
   out.width = static_cast<int>(png.width);
   out.height = static_cast<int>(png.height);
   out.rgb.resize(PNG_IMAGE_SIZE(png));
@@ -48,6 +48,6 @@ RgbImage decode_png(const std::string& data, const std::string& what) {
   return out;
 }
 
-RgbImage read_png(const std::string& path) { return decode_png(read_file(path), path); }
+sim::RgbImage read_png(const std::string& path) { return decode_png(read_file(path), path); }
 
 }  // namespace sarad::render

@@ -14,7 +14,7 @@ EpisodeRecorder::EpisodeRecorder(sim::HighwayEnv* env, std::string title) : env_
   const sim::EnvConfig& config = env->config();
   recording_.title = std::move(title);
   recording_.road = env->state().road;
-  recording_.view = view_of(config);
+  recording_.view = sim::view_of(config);
   recording_.simulation_frequency = config.simulation_frequency;
   recording_.frames_per_step = config.frames_per_action();
   add_frame(env->state());

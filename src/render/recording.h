@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "policy/policy.h"
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "sim/highway_env.h"
 
 namespace sarad::render {
@@ -31,10 +31,10 @@ struct StepNote : policy::Decision {
 struct Recording {
   std::string title;
   std::shared_ptr<const sim::RoadNetwork> road;  // the road the frames are on
-  ViewOptions view;                              // the env's own (its config's screen keys)
+  sim::ViewOptions view;                              // the env's own (its config's screen keys)
   int simulation_frequency = 15;  // [Hz]
   int frames_per_step = 15;       // simulation frames per policy step
-  std::vector<Frame> frames;      // frames[0]: the state at reset; then one per simulation sub-step
+  std::vector<sim::Frame> frames;      // frames[0]: the state at reset; then one per simulation sub-step
   std::vector<StepNote> steps;
 
   double total_reward() const;
@@ -51,7 +51,7 @@ class EpisodeRecorder {
   EpisodeRecorder& operator=(const EpisodeRecorder&) = delete;
 
   // For callers that install their own frame observer: forward the states here.
-  void add_frame(const sim::EnvState& state) { recording_.frames.push_back(frame_of(state)); }
+  void add_frame(const sim::EnvState& state) { recording_.frames.push_back(sim::frame_of(state)); }
   // After env.step(note.action): fills the outcome from the env's last step.
   void end_step(StepNote note);
   const Recording& recording() const { return recording_; }

@@ -15,9 +15,9 @@ namespace {
 
 std::string extension_of(const std::string& path) { return std::filesystem::path(path).extension().string(); }
 
-std::string gif_of(const Recording& r, const ViewOptions& view) {
+std::string gif_of(const Recording& r, const sim::ViewOptions& view) {
   GifEncoder gif(view.width, view.height);
-  Image image;
+  sim::Image image;
   for (size_t f = 0; f < r.frames.size(); ++f) {
     render_frame(*r.road, r.frames[f], view, &image);
     gif.add_frame(image, frame_delay_centiseconds(static_cast<int>(f), r.simulation_frequency));
@@ -25,10 +25,10 @@ std::string gif_of(const Recording& r, const ViewOptions& view) {
   return gif.finish();
 }
 
-void write_mp4(const Recording& r, const std::string& path, const ViewOptions& view) {
+void write_mp4(const Recording& r, const std::string& path, const sim::ViewOptions& view) {
   Mp4Writer mp4(path, view.width, view.height, r.simulation_frequency);
-  Image image;
-  for (const Frame& frame : r.frames) {
+  sim::Image image;
+  for (const sim::Frame& frame : r.frames) {
     render_frame(*r.road, frame, view, &image);
     mp4.add_frame(image);
   }
@@ -37,15 +37,15 @@ void write_mp4(const Recording& r, const std::string& path, const ViewOptions& v
 
 }  // namespace
 
-ViewOptions RenderOptions::view(const ViewOptions& base) const {
-  ViewOptions v = base;
+sim::ViewOptions RenderOptions::view(const sim::ViewOptions& base) const {
+  sim::ViewOptions v = base;
   if (width) v.width = *width;
   if (height) v.height = *height;
   if (scaling) v.scaling = *scaling;
   return v;
 }
 
-void validate(const RenderOptions& options) { validate(options.view(ViewOptions{})); }
+void validate(const RenderOptions& options) { validate(options.view(sim::ViewOptions{})); }
 
 void check_render_path(const std::string& path) {
   const std::string ext = extension_of(path);
@@ -55,7 +55,7 @@ void check_render_path(const std::string& path) {
 
 void write_recording(const Recording& recording, const std::string& path, const RenderOptions& options) {
   check_render_path(path);
-  const ViewOptions view = options.view(recording.view);
+  const sim::ViewOptions view = options.view(recording.view);
   validate(view);
   if (recording.frames.empty()) throw InputError(path + ": the recording holds no frame");
   const std::string ext = extension_of(path);
@@ -65,7 +65,7 @@ void write_recording(const Recording& recording, const std::string& path, const 
     if (index < 0 || index >= count)
       throw InputError("--frame " + std::to_string(options.frame) + ": the episode has frames 0.." +
                        std::to_string(count - 1));
-    Image image;
+    sim::Image image;
     render_frame(*recording.road, recording.frames[index], view, &image);
     write_file_atomic(path, encode_png(image));
   } else if (ext == ".gif") {

@@ -9,7 +9,7 @@
 #include <optional>
 #include <string>
 
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "render/recording.h"
 
 namespace sarad::render {
@@ -21,7 +21,7 @@ struct RenderOptions {
   int frame = -1;  // .png: the frame index; < 0 counts from the end (-1: the last)
 
   // `base` with the options that are set.
-  ViewOptions view(const ViewOptions& base) const;
+  sim::ViewOptions view(const sim::ViewOptions& base) const;
 };
 
 // Throws InputError naming the path when the extension is none of the above

@@ -33,9 +33,9 @@ Columns columns_of(const json& fields, const std::string& where, bool with_speed
 
 // Vehicle rows (the ego first; the last `objects` of them road objects), then
 // road-object rows (highway-env's "obj").
-Frame frame_from(const json& rows, const Columns& c, int objects, const std::string& where) {
+sim::Frame frame_from(const json& rows, const Columns& c, int objects, const std::string& where) {
   if (!rows.is_array() || rows.empty()) throw InputError(where + ": expected vehicle rows");
-  Frame frame;
+  sim::Frame frame;
   for (size_t i = 0; i < rows.size(); ++i) {
     const json& row = rows[i];
     if (!row.is_array() || row.size() != c.width) throw InputError(where + ": a vehicle row of the wrong length");
@@ -45,7 +45,7 @@ Frame frame_from(const json& rows, const Columns& c, int objects, const std::str
   return frame;
 }
 
-void add_objects(const json& rows, const Columns& c, const std::string& where, Frame* frame) {
+void add_objects(const json& rows, const Columns& c, const std::string& where, sim::Frame* frame) {
   if (!rows.is_array()) throw InputError(where + ": expected road-object rows");
   for (const json& row : rows) {
     if (!row.is_array() || row.size() != c.width) throw InputError(where + ": a road-object row of the wrong length");
@@ -88,7 +88,7 @@ Recording read_trajectory(const std::string& path) {
       if (kind == "header") {
         const sim::EnvConfig config = config_of(j, where);
         r.road = sim::make_scenario_rules(config)->road();
-        r.view = view_of(config);
+        r.view = sim::view_of(config);
         const int simulation = config.simulation_frequency, policy = config.policy_frequency;
         veh = columns_of(j.at("veh_fields"), where);
         has_frames = j.contains("frame_fields");

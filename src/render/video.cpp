@@ -73,7 +73,7 @@ Mp4Writer::~Mp4Writer() {
   std::filesystem::remove(log_, ec);
 }
 
-void Mp4Writer::add_frame(const Image& frame) {
+void Mp4Writer::add_frame(const sim::Image& frame) {
   rgb_.clear();
   frame.append_rgb(&rgb_);
   std::fwrite(rgb_.data(), 1, rgb_.size(), pipe_);  // failures show in finish()

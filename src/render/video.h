@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <string>
 
-#include "render/image.h"
+#include "sim/image.h"
 
 namespace sarad::render {
 
@@ -17,7 +17,7 @@ class Mp4Writer {
   Mp4Writer(const Mp4Writer&) = delete;
   Mp4Writer& operator=(const Mp4Writer&) = delete;
 
-  void add_frame(const Image& frame);
+  void add_frame(const sim::Image& frame);
   // Waits for ffmpeg and renames the file into place; throws InputError with
   // ffmpeg's last message when it failed.
   void finish();

@@ -16,8 +16,8 @@ namespace {
 
 using nlohmann::json;
 
-std::string css_colour(Colour c) {
-  const Rgb& rgb = palette()[c];
+std::string css_colour(sim::Colour c) {
+  const sim::Rgb& rgb = sim::palette()[c];
   return "rgb(" + std::to_string(rgb.r) + "," + std::to_string(rgb.g) + "," + std::to_string(rgb.b) + ")";
 }
 
@@ -27,13 +27,13 @@ double rounded(double v, double unit) { return std::round(v / unit) * unit; }
 // Per frame its camera's origin [m] and the vehicles (x, y, heading, flags:
 // 1 ego, 2 crashed, 4 road object, 8 LinearVehicle family);
 // the road as the lane markings any frame shows, each once (x0, y0, x1, y1 [m]).
-json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
+json episode_json(const Recording& r, const sim::ViewOptions& view, int zoom) {
   json frames = json::array(), cameras = json::array(), markings = json::array();
   std::set<std::tuple<sim::LaneId, int, int>> drawn;
-  std::vector<Marking> visible;
-  for (const Frame& f : r.frames) {
+  std::vector<sim::Marking> visible;
+  for (const sim::Frame& f : r.frames) {
     json row = json::array();
-    for (const VehiclePose& v : f.vehicles) {
+    for (const sim::VehiclePose& v : f.vehicles) {
       row.push_back(rounded(v.x, 1e-3));
       row.push_back(rounded(v.y, 1e-3));
       row.push_back(rounded(v.heading, 1e-4));
@@ -44,10 +44,10 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
       cameras.push_back({0, 0});
       continue;
     }
-    const Camera camera = camera_for(*r.road, f.ego(), view);
+    const sim::Camera camera = sim::camera_for(*r.road, f.ego(), view);
     cameras.push_back({rounded(camera.origin_x, 1e-3), rounded(camera.origin_y, 1e-3)});
-    visible_markings(*r.road, camera, view, &visible);
-    for (const Marking& m : visible) {
+    sim::visible_markings(*r.road, camera, view, &visible);
+    for (const sim::Marking& m : visible) {
       if (!drawn.insert({m.lane, m.side, m.piece}).second) continue;
       for (double v : {m.from.x, m.from.y, m.to.x, m.to.y}) markings.push_back(rounded(v, 1e-3));
     }
@@ -71,23 +71,23 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
           {"look",
            {{"length", sim::Road::kVehicleLength},
             {"width", sim::Road::kVehicleWidth},
-            {"obstacle_size", kObstacleSize},
-            {"stripe_width", kStripeWidth},
-            {"headlight_length", kHeadlightLength},
-            {"headlight_width", kHeadlightWidth}}},
+            {"obstacle_size", sim::kObstacleSize},
+            {"stripe_width", sim::kStripeWidth},
+            {"headlight_length", sim::kHeadlightLength},
+            {"headlight_width", sim::kHeadlightWidth}}},
           {"colours",
-           {{"road", css_colour(kRoad)},
-            {"marking", css_colour(kMarking)},
-            {"outline", css_colour(kOutline)},
-            {"ego", css_colour(kEgo)},
-            {"ego_light", css_colour(kEgoLight)},
-            {"other", css_colour(kOther)},
-            {"other_light", css_colour(kOtherLight)},
-            {"crashed", css_colour(kCrashed)},
-            {"crashed_light", css_colour(kCrashedLight)},
-            {"obstacle", css_colour(kObstacle)},
-            {"linear", css_colour(kLinear)},
-            {"linear_light", css_colour(kLinearLight)}}},
+           {{"road", css_colour(sim::kRoad)},
+            {"marking", css_colour(sim::kMarking)},
+            {"outline", css_colour(sim::kOutline)},
+            {"ego", css_colour(sim::kEgo)},
+            {"ego_light", css_colour(sim::kEgoLight)},
+            {"other", css_colour(sim::kOther)},
+            {"other_light", css_colour(sim::kOtherLight)},
+            {"crashed", css_colour(sim::kCrashed)},
+            {"crashed_light", css_colour(sim::kCrashedLight)},
+            {"obstacle", css_colour(sim::kObstacle)},
+            {"linear", css_colour(sim::kLinear)},
+            {"linear_light", css_colour(sim::kLinearLight)}}},
           {"markings", std::move(markings)},
           {"cameras", std::move(cameras)},
           {"frames", std::move(frames)},
@@ -139,7 +139,7 @@ std::string fill(const std::string& page, const std::map<std::string, std::strin
 
 }  // namespace
 
-std::string viewer_html(const Recording& recording, const ViewOptions& view, int zoom) {
+std::string viewer_html(const Recording& recording, const sim::ViewOptions& view, int zoom) {
   return fill(kViewerPage, {{"style", kViewerStyle},
                             {"script", kViewerScript},
                             {"episode", script_safe(episode_json(recording, view, zoom).dump())},

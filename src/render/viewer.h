@@ -8,12 +8,12 @@
 
 #include <string>
 
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "render/recording.h"
 
 namespace sarad::render {
 
 // `zoom` scales the view's pixels (the page draws vectors, so a zoomed view stays sharp).
-std::string viewer_html(const Recording& recording, const ViewOptions& view, int zoom = 2);
+std::string viewer_html(const Recording& recording, const sim::ViewOptions& view, int zoom = 2);
 
 }  // namespace sarad::render

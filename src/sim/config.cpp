@@ -160,6 +160,45 @@ void apply_occupancy_grid(ObservationConfig* obs, const json& object, const Read
   });
 }
 
+// GrayscaleObservation's keys (docs/spec/road-network.md s.19).
+void apply_grayscale(ObservationConfig* obs, const json& object, const Reader& r) {
+  r.apply(object, {
+      {"type", [](const json&) {}},  // read by the caller
+      {"observation_shape", [&](const json& v) {
+         if (!v.is_array() || v.size() != 2) r.fail("observation_shape", "expected [width, height] in pixels, got " + v.dump());
+         obs->image_width = r.integer("observation_shape", v[0], 1, 4096);
+         obs->image_height = r.integer("observation_shape", v[1], 1, 4096);
+       }},
+      {"stack_size", [&](const json& v) { obs->stack_size = r.integer("stack_size", v, 1, 64); }},
+      {"weights", [&](const json& v) {
+         const auto w = r.numbers("weights", v, 3);
+         for (double x : w) {
+           if (!std::isfinite(x)) r.fail("weights", "needs 3 finite numbers (r, g, b), got " + v.dump());
+         }
+         obs->weights = {w[0], w[1], w[2]};
+       }},
+      // highway-env: `scaling or env's`, `centering_position or env's`
+      {"scaling", [&](const json& v) {
+         if (v.is_null()) obs->image_scaling.reset();
+         else obs->image_scaling = r.positive("scaling", v);
+       }},
+      {"centering_position", [&](const json& v) {
+         if (v.is_null()) {
+           obs->image_centering.reset();
+           return;
+         }
+         const auto c = r.numbers("centering_position", v, 2);
+         if (!std::isfinite(c[0]) || !std::isfinite(c[1])) r.fail("centering_position", "needs 2 finite numbers, got " + v.dump());
+         obs->image_centering = std::array<double, 2>{c[0], c[1]};
+       }},
+  });
+  const char* missing = obs->image_width == 0 ? "observation_shape"
+                        : obs->stack_size == 0 ? "stack_size"
+                        : !obs->weights ? "weights"
+                                        : nullptr;
+  if (missing) r.fail(missing, "GrayscaleObservation needs it (highway-env has no default), e.g. \"observation_shape\": [128, 64], \"stack_size\": 4, \"weights\": [0.2989, 0.587, 0.114]");
+}
+
 void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
   const Reader r(source, "observation.");
   // the type first: it decides which keys are read
@@ -170,7 +209,8 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
+    else if (type == "GrayscaleObservation") obs->type = ObservationType::kGrayscale;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"GrayscaleObservation\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -181,6 +221,10 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
   }
   if (obs->type == ObservationType::kOccupancyGrid) {
     apply_occupancy_grid(obs, object, r);
+    return;
+  }
+  if (obs->type == ObservationType::kGrayscale) {
+    apply_grayscale(obs, object, r);
     return;
   }
   if (obs->type == ObservationType::kLidar) {  // LidarObservation's keys (docs/spec/road-network.md s.18)
@@ -648,6 +692,11 @@ void validate(const EnvConfig& c) {
   }
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.observation.type == ObservationType::kGrayscale &&
+      static_cast<double>(c.observation.stack_size) * c.observation.image_width * c.observation.image_height > 1e8)
+    throw InputError("observation.observation_shape / stack_size: " + std::to_string(c.observation.stack_size) + " x " +
+                     std::to_string(c.observation.image_width) + " x " + std::to_string(c.observation.image_height) +
+                     " pixels; the stack holds at most 10^8");
   if (c.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(c.observation);
     if (grid.x_cells < 1 || grid.y_cells < 1 || static_cast<double>(grid.x_cells) * grid.y_cells * grid.layers > 1e7)
@@ -705,6 +754,13 @@ std::string config_to_json(const EnvConfig& c) {
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {
     observation = {{"type", "TimeToCollision"}, {"horizon", oc.horizon}};
+  } else if (oc.type == ObservationType::kGrayscale) {
+    observation = {{"type", "GrayscaleObservation"},
+                   {"observation_shape", {oc.image_width, oc.image_height}},
+                   {"stack_size", oc.stack_size},
+                   {"weights", *oc.weights},
+                   {"scaling", oc.image_scaling ? json(*oc.image_scaling) : json(nullptr)},
+                   {"centering_position", oc.image_centering ? json(*oc.image_centering) : json(nullptr)}};
   } else if (oc.type == ObservationType::kLidar) {
     observation = {{"type", "LidarObservation"}, {"cells", oc.cells}, {"maximum_range", oc.maximum_range},
                    {"normalize", oc.normalize}};

@@ -7,6 +7,7 @@
 // docs/spec/merge.md s.1.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,8 +21,9 @@ namespace sarad::sim {
 // The observation type (highway-env's observation "type"): Kinematics
 // (spec s.9), TimeToCollision (docs/spec/road-network.md s.12), exit's
 // ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
-// OccupancyGrid (docs/spec/road-network.md s.17) or LidarObservation (s.18).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar };
+// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18) or
+// GrayscaleObservation (s.19).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kGrayscale };
 
 // Vehicle features (Vehicle.to_dict; spec s.9), and OccupancyGrid's on-road
 // layer (no vehicle feature: only OccupancyGrid's features may name it).
@@ -62,6 +64,13 @@ struct ObservationConfig {
   // LidarObservation (with normalize above: distances and speeds / maximum_range)
   int cells = 16;             // rays, evenly spaced from angle 0
   double maximum_range = 60;  // [m]
+  // GrayscaleObservation (observation_shape, stack_size and weights have no
+  // default there: a config must give them)
+  int image_width = 0, image_height = 0;  // [px] observation_shape (W, H); 0: not given
+  int stack_size = 0;                     // frames stacked, the newest last; 0: not given
+  std::optional<std::array<double, 3>> weights;  // a pixel's grey: weights . (r, g, b)
+  std::optional<double> image_scaling;         // [px/m] scaling; empty: the env's
+  std::optional<std::array<double, 2>> image_centering;  // centering_position; empty: the env's
 
   bool operator==(const ObservationConfig&) const = default;
 };

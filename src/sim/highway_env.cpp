@@ -42,6 +42,11 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {config_.observation.cells, 2};
     observation_rows_ = config_.observation.cells;
     observation_columns_ = 2;
+  } else if (config_.observation.type == ObservationType::kGrayscale) {
+    const ObservationConfig& oc = config_.observation;
+    observation_shape_ = {oc.stack_size, oc.image_width, oc.image_height};
+    observation_rows_ = oc.stack_size * oc.image_width;
+    observation_columns_ = oc.image_height;
   } else if (config_.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(config_.observation);
     observation_shape_ = {grid.layers, grid.x_cells, grid.y_cells};
@@ -86,6 +91,7 @@ void HighwayEnv::start_episode() {
   road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
+  state_.frames.clear();  // a fresh frame stack (highway-env makes a new observation at reset)
   result_.action = kIdle;
   result_.is_success.reset();
   set_column_scales();
@@ -154,7 +160,13 @@ void HighwayEnv::restore(const EnvState& state) {
   state_ = state;
   state_.road = road_;
   road_order_.locate(*road_, &state_.vehicles);
-  observe();
+  const ObservationConfig& oc = config_.observation;
+  if (oc.type == ObservationType::kGrayscale &&
+      state_.frames.size() == static_cast<size_t>(oc.stack_size) * oc.image_width * oc.image_height) {
+    std::copy(state_.frames.begin(), state_.frames.end(), observation_.begin());  // the stack as it was
+    return;
+  }
+  observe();  // (a state without this env's stack starts a fresh one)
 }
 
 
@@ -333,6 +345,11 @@ void HighwayEnv::observe() {
   }
   if (oc.type == ObservationType::kLidar) {
     observe_lidar(state_, oc, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kGrayscale) {
+    observe_grayscale(config_, &state_, &picture_);
+    std::copy(state_.frames.begin(), state_.frames.end(), observation_.begin());
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;

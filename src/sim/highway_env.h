@@ -22,6 +22,7 @@
 #include "sim/action.h"
 #include "sim/collision.h"
 #include "sim/config.h"
+#include "sim/image.h"
 #include "sim/scenario.h"
 #include "sim/scene.h"
 #include "sim/traffic.h"
@@ -126,7 +127,8 @@ class HighwayEnv {
 
   // The observation as a rows x columns matrix: Kinematics' vehicles x
   // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
-  // (layers x x cells) x y cells; Lidar's cells x [distance, speed].
+  // (layers x x cells) x y cells; Lidar's cells x [distance, speed];
+  // Grayscale's (stack x W) x H.
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes).
@@ -160,6 +162,7 @@ class HighwayEnv {
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;
   std::vector<double> grid_;  // TimeToCollision's and OccupancyGrid's scratch
+  Image picture_;             // GrayscaleObservation's scratch
   std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
   EnvState state_;
   Observation observation_;

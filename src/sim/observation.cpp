@@ -275,3 +275,46 @@ void observe_lidar(const EnvState& state, const ObservationConfig& oc, float* ou
 }
 
 }  // namespace sarad::sim
+
+namespace sarad::sim {
+
+ViewOptions grayscale_view(const EnvConfig& config) {
+  const ObservationConfig& oc = config.observation;
+  ViewOptions view = view_of(config);
+  view.width = oc.image_width;
+  view.height = oc.image_height;
+  if (oc.image_scaling) view.scaling = *oc.image_scaling;
+  if (oc.image_centering) {
+    view.centering_x = (*oc.image_centering)[0];
+    view.centering_y = (*oc.image_centering)[1];
+  }
+  view.road_centred = false;
+  return view;
+}
+
+void observe_grayscale(const EnvConfig& config, EnvState* state, Image* picture) {
+  const ObservationConfig& oc = config.observation;
+  const size_t frame = static_cast<size_t>(oc.image_width) * oc.image_height;
+  std::vector<uint8_t>& stack = state->frames;
+  if (stack.size() != frame * oc.stack_size) {
+    stack.assign(frame * oc.stack_size, 0);
+  } else {  // np.roll(obs, -1, axis=0)
+    std::copy(stack.begin() + static_cast<std::ptrdiff_t>(frame), stack.end(), stack.begin());
+  }
+  // each palette colour's grey: np.dot(rgb, weights).clip(0, 255).astype(uint8)
+  std::array<uint8_t, kPaletteSize> grey{};
+  const std::array<double, 3>& w = *oc.weights;
+  for (int i = 0; i < kPaletteSize; ++i) {
+    const Rgb& c = palette()[i];
+    grey[i] = static_cast<uint8_t>(std::clamp(c.r * w[0] + c.g * w[1] + c.b * w[2], 0.0, 255.0));
+  }
+  render_frame(*state->road, frame_of(*state), grayscale_view(config), picture);
+  uint8_t* newest = stack.data() + frame * (oc.stack_size - 1);
+  // the picture is row-major (y, x); the observation x-major (x, y)
+  for (int y = 0; y < oc.image_height; ++y) {
+    const uint8_t* row = picture->pixels.data() + static_cast<size_t>(y) * oc.image_width;
+    for (int x = 0; x < oc.image_width; ++x) newest[static_cast<size_t>(x) * oc.image_height + y] = grey[row[x]];
+  }
+}
+
+}  // namespace sarad::sim

@@ -2,7 +2,7 @@
 // one): highway-env's TimeToCollisionObservation
 // (envs/common/observation.py, envs/common/finite_mdp.py: compute_ttc_grid;
 // docs/spec/road-network.md s.12), OccupancyGridObservation (s.17) and
-// LidarObservation (s.18), on any road; and the vehicle features (Vehicle.to_dict) they share with
+// LidarObservation (s.18) and GrayscaleObservation (s.19), on any road; and the vehicle features (Vehicle.to_dict) they share with
 // Kinematics.
 #pragma once
 
@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "sim/config.h"
+#include "sim/image.h"
+#include "sim/top_down.h"
 #include "sim/vehicle.h"
 
 namespace sarad::sim {
@@ -56,9 +58,10 @@ inline double vehicle_feature(Feature f, const Vehicle& v, const Vehicle& ego, b
 }
 
 // Whether the observation holds uint8 values (0..255, as floats here):
-// OccupancyGrid's as_image; highway-env's space then has dtype uint8.
+// OccupancyGrid's as_image, GrayscaleObservation; highway-env's space then has dtype uint8.
 inline bool observation_is_uint8(const ObservationConfig& observation) {
-  return observation.type == ObservationType::kOccupancyGrid && observation.as_image;
+  return (observation.type == ObservationType::kOccupancyGrid && observation.as_image) ||
+         observation.type == ObservationType::kGrayscale;
 }
 
 // OccupancyGrid's shape: a layer per feature x floor((x max - x min) / x
@@ -91,5 +94,18 @@ void observe_occupancy_grid(const EnvState& state, const ObservationConfig& obse
 // its rectangle. float32 as upstream: the distances kept and compared as
 // floats. Writes cells x 2 floats, row-major, to `out`.
 void observe_lidar(const EnvState& state, const ObservationConfig& observation, float* out);
+
+// GrayscaleObservation's view (its EnvViewer): observation_shape pixels,
+// its scaling and centering_position or else the env's, the ego always at
+// the centering (no road_centred).
+ViewOptions grayscale_view(const EnvConfig& config);
+
+// GrayscaleObservation.observe for the observer (state.ego()): the stack
+// (stack_size x W x H, highway-env's axes: x then y) rolls one frame
+// toward the front and the newest, state's picture in grayscale_view, goes
+// last; each pixel trunc(clip(weights . (r, g, b), 0, 255)). A stack of
+// another size (a fresh state) starts as zeros, as highway-env's observation
+// does at every reset. `picture` is scratch storage.
+void observe_grayscale(const EnvConfig& config, EnvState* state, Image* picture);
 
 }  // namespace sarad::sim

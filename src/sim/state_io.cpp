@@ -15,8 +15,11 @@ namespace {
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
 // v5 enable_lane_change, v6 is_yielding, v7 controlled, v8 each vehicle's
-// driver class (and a LinearVehicle's parameters).
-constexpr uint32_t kStateVersion = 8;
+// driver class (and a LinearVehicle's parameters), v9 GrayscaleObservation's
+// frame stack.
+constexpr uint32_t kStateVersion = 9;
+constexpr uint32_t kFramesStateVersion = 9;  // the first with the frame stack
+constexpr uint64_t kMaxFrameBytes = 100'000'000;  // the largest stack a config allows
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kDriverClassStateVersion = 8;  // the first with driver classes
 constexpr uint32_t kNoObjectsStateVersion = 2;
@@ -102,6 +105,7 @@ void write_state(std::ostream& out, const EnvState& state) {
   write_pod(out, rng.inc);
   write_pod<uint8_t>(out, rng.has_uint32);
   write_pod(out, rng.uinteger);
+  write_vector(out, state.frames);
 }
 
 EnvState read_state(std::istream& in) {
@@ -153,6 +157,7 @@ EnvState read_state(std::istream& in) {
     rng.uinteger = read_pod<uint32_t>(in);
     state.rng.set_state(rng);
   }
+  if (version >= kFramesStateVersion) state.frames = read_vector<uint8_t>(in, kMaxFrameBytes);
   return state;
 }
 
@@ -231,6 +236,11 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   if (egos != config.controlled_vehicles)
     throw CorruptData("env state: " + std::to_string(egos) + " egos, the config controls " +
                       std::to_string(config.controlled_vehicles));
+  const ObservationConfig& oc = config.observation;
+  const size_t stack = static_cast<size_t>(oc.stack_size) * oc.image_width * oc.image_height;
+  if (oc.type == ObservationType::kGrayscale && !state.frames.empty() && state.frames.size() != stack)
+    throw CorruptData("env state: a frame stack of " + std::to_string(state.frames.size()) +
+                      " pixels; the env's GrayscaleObservation stacks " + std::to_string(stack));
 }
 
 }  // namespace sarad::sim

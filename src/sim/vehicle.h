@@ -95,6 +95,9 @@ struct EnvState {
   double time = 0;                // [s] policy time since reset
   int64_t steps = 0;              // simulation sub-steps since reset
   NumpyGenerator rng{0};          // the scene generator (env.np_random)
+  // GrayscaleObservation's frame stack (sim/observation.h: observe_grayscale),
+  // stack_size x W x H grey levels, the oldest first; empty for the other observation types.
+  std::vector<uint8_t> frames;
 
   // The first controlled vehicle (the observer, highway-env's env.vehicle):
   // vehicles[0], except in intersection, where the egos follow the other

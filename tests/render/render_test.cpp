@@ -10,7 +10,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "render/gif.h"
 #include "render/png.h"
 #include "render/recording.h"
@@ -56,11 +56,11 @@ struct Blob {
   double x = 0, y = 0;  // centroid [px]
 };
 
-Blob find_colour(const RgbImage& image, Rgb c, int tolerance = 3) {
+Blob find_colour(const sim::RgbImage& image, sim::Rgb c, int tolerance = 3) {
   Blob b;
   for (int y = 0; y < image.height; ++y) {
     for (int x = 0; x < image.width; ++x) {
-      const Rgb p = image.at(x, y);
+      const sim::Rgb p = image.at(x, y);
       if (std::abs(p.r - c.r) <= tolerance && std::abs(p.g - c.g) <= tolerance && std::abs(p.b - c.b) <= tolerance) {
         ++b.count;
         b.x += x;
@@ -89,15 +89,15 @@ std::string command_output(const std::string& command) {
 TEST(Frame, MatchesTheStoredReferenceImage) {
   const Recording r = scripted(kCrashActions);
   ASSERT_TRUE(r.steps.back().crashed);
-  ViewOptions view;
+  sim::ViewOptions view;
   view.width = 240;
   view.height = 80;
   view.scaling = 4;
-  Image image;
+  sim::Image image;
   render_frame(*r.road, r.frames.back(), view, &image);
   const std::string reference = data_path("render/seed3-crash-240x80.png");
   if (std::getenv("SARAD_UPDATE_RENDER_REFERENCE")) write_file_atomic(reference, encode_png(image));
-  const RgbImage expected = read_png(reference), actual = to_rgb(image);
+  const sim::RgbImage expected = read_png(reference), actual = to_rgb(image);
   ASSERT_EQ(expected.width, actual.width);
   ASSERT_EQ(expected.height, actual.height);
   int differing = 0;
@@ -114,23 +114,23 @@ TEST(Frame, MatchesTheStoredReferenceImage) {
 
 TEST(Frame, DrawsTheLookAndFollowsTheEgo) {
   const Recording r = scripted(kCrashActions);
-  const ViewOptions view;  // highway-env's 600 x 150 at 5.5 px/m, ego at 30 %
-  Image image;
-  const auto& p = palette();
+  const sim::ViewOptions view;  // highway-env's 600 x 150 at 5.5 px/m, ego at 30 %
+  sim::Image image;
+  const auto& p = sim::palette();
   for (size_t f : {size_t{0}, size_t{40}}) {  // before and during the run: the ego stays at 30 % of the width
     render_frame(*r.road, r.frames[f], view, &image);
-    const RgbImage rgb = to_rgb(image);
-    const Blob ego = find_colour(rgb, p[kEgo], 0);
+    const sim::RgbImage rgb = to_rgb(image);
+    const Blob ego = find_colour(rgb, p[sim::kEgo], 0);
     EXPECT_GT(ego.count, 100) << "frame " << f;
     EXPECT_NEAR(ego.x, 0.3 * view.width, 2) << "frame " << f;
-    EXPECT_EQ(rgb.at(1, 1).r, p[kRoad].r);                       // grey road
-    EXPECT_GT(find_colour(rgb, p[kOther], 0).count, 100);        // blue traffic
-    EXPECT_GT(find_colour(rgb, p[kMarking], 0).count, 4 * 500);  // edge lines and dashes
+    EXPECT_EQ(rgb.at(1, 1).r, p[sim::kRoad].r);                       // grey road
+    EXPECT_GT(find_colour(rgb, p[sim::kOther], 0).count, 100);        // blue traffic
+    EXPECT_GT(find_colour(rgb, p[sim::kMarking], 0).count, 4 * 500);  // edge lines and dashes
   }
   render_frame(*r.road, r.frames.back(), view, &image);
-  const RgbImage crashed = to_rgb(image);
-  EXPECT_EQ(find_colour(crashed, p[kEgo], 0).count, 0) << "a crashed ego is red";
-  EXPECT_GT(find_colour(crashed, p[kCrashed], 0).count, 200) << "the ego and the vehicle it hit";
+  const sim::RgbImage crashed = to_rgb(image);
+  EXPECT_EQ(find_colour(crashed, p[sim::kEgo], 0).count, 0) << "a crashed ego is red";
+  EXPECT_GT(find_colour(crashed, p[sim::kCrashed], 0).count, 200) << "the ego and the vehicle it hit";
 }
 
 TEST(Recording, HasAFrameForEverySimulationStep) {
@@ -146,10 +146,10 @@ TEST(Recording, HasAFrameForEverySimulationStep) {
 
 TEST(Png, RoundTripsAndRejectsCorruptFiles) {
   const Recording r = scripted(kCrashActions);
-  Image image;
-  render_frame(*r.road, r.frames[20], ViewOptions{}, &image);
+  sim::Image image;
+  render_frame(*r.road, r.frames[20], sim::ViewOptions{}, &image);
   const std::string png = encode_png(image);
-  const RgbImage decoded = decode_png(png, "frame.png");
+  const sim::RgbImage decoded = decode_png(png, "frame.png");
   EXPECT_EQ(decoded.rgb, to_rgb(image).rgb);
   std::string corrupt = png;
   corrupt[png.size() / 2] ^= 0x5a;  // inside IDAT
@@ -178,7 +178,7 @@ TEST(Gif, FfmpegDecodesEveryFrameAsRendered) {
   const size_t frame_bytes = 300 * 90 * 3;
   ASSERT_EQ(raw.size() % frame_bytes, 0u) << "ffmpeg output: " << raw.size() << " bytes";
   ASSERT_EQ(raw.size() / frame_bytes, r.frames.size());
-  Image image;
+  sim::Image image;
   for (size_t f = 0; f < r.frames.size(); f += 7) {
     render_frame(*r.road, r.frames[f], options.view(r.view), &image);
     const std::vector<uint8_t> expected = to_rgb(image).rgb;
@@ -206,7 +206,7 @@ TEST(Mp4, HasEveryFrame) {
 // Chromium's screenshot of the page; `hash` picks the start ("frame=N") or
 // plays ("play"). The window is taller than the page: headless Chromium
 // leaves part of a scrolled page unpainted in screenshots.
-RgbImage screenshot(const std::string& html, const std::string& hash, int virtual_ms, const TempDir& dir) {
+sim::RgbImage screenshot(const std::string& html, const std::string& hash, int virtual_ms, const TempDir& dir) {
   const std::string shot = dir.file("shot-" + std::to_string(virtual_ms) + ".png");
   const std::string command = "chromium --headless --no-sandbox --disable-gpu --disable-background-networking "
                               "--window-size=1300,1400 --virtual-time-budget=" +
@@ -220,7 +220,7 @@ TEST(Viewer, IsSelfContained) {
   Recording r = scripted(kLaneChangeActions);
   r.title = "</script><b>title</b>";
   r.steps[0].scene_text = "a </script> in the scene text";
-  const std::string html = viewer_html(r, ViewOptions{});
+  const std::string html = viewer_html(r, sim::ViewOptions{});
   EXPECT_NE(html.find("Content-Security-Policy\" content=\"default-src 'none'"), std::string::npos);
   for (const char* network : {"http://", "https://", "src=", "href=", "url(", "fetch(", "XMLHttpRequest", "import "})
     EXPECT_EQ(html.find(network), std::string::npos) << network;
@@ -235,12 +235,12 @@ TEST(Viewer, ChromiumShowsTheRoadAndTheEgoMovesWhenPlayed) {
   const Recording r = scripted(kLaneChangeActions);
   const std::string html = dir.file("replay.html");
   write_recording(r, html, RenderOptions{});
-  const RgbImage still = screenshot(html, "frame=0", 500, dir);
-  const RgbImage played = screenshot(html, "play", 8000, dir);  // the 6 s episode plays to its end: two lane changes
-  const auto& p = palette();
-  const Blob road_still = find_colour(still, p[kRoad], 1);
+  const sim::RgbImage still = screenshot(html, "frame=0", 500, dir);
+  const sim::RgbImage played = screenshot(html, "play", 8000, dir);  // the 6 s episode plays to its end: two lane changes
+  const auto& p = sim::palette();
+  const Blob road_still = find_colour(still, p[sim::kRoad], 1);
   EXPECT_GT(road_still.count, 1200 * 300 / 2) << "the road canvas (600 x 150 at zoom 2)";
-  const Blob ego_still = find_colour(still, p[kEgo]), ego_played = find_colour(played, p[kEgo]);
+  const Blob ego_still = find_colour(still, p[sim::kEgo]), ego_played = find_colour(played, p[sim::kEgo]);
   ASSERT_GT(ego_still.count, 500);
   ASSERT_GT(ego_played.count, 500);
   // Two lanes to the left at 5.5 px/m x zoom 2: the ego rises by about 88 px on the page.
@@ -254,9 +254,9 @@ TEST(Trajectory, HighwayEnvRecordingsRenderFromTheStateAlone) {
   EXPECT_EQ(crash.steps.size(), 18u);
   EXPECT_EQ(crash.frames.size(), 1 + 18 * 15u);
   EXPECT_TRUE(crash.steps.back().crashed);
-  Image image;
-  render_frame(*crash.road, crash.frames.back(), ViewOptions{}, &image);
-  EXPECT_GT(find_colour(to_rgb(image), palette()[kCrashed], 0).count, 200);
+  sim::Image image;
+  render_frame(*crash.road, crash.frames.back(), sim::ViewOptions{}, &image);
+  EXPECT_GT(find_colour(to_rgb(image), sim::palette()[sim::kCrashed], 0).count, 200);
   // Without frames: one frame per policy step, played at the policy frequency.
   const Recording coarse = read_trajectory(data_path("highway-env/ref1_highway-v0_seed0.jsonl"));
   EXPECT_EQ(coarse.frames.size(), 1 + coarse.steps.size());

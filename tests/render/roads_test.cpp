@@ -10,7 +10,7 @@
 
 #include "base/error.h"
 #include "base/files.h"
-#include "render/frame.h"
+#include "sim/top_down.h"
 #include "render/png.h"
 #include "render/recording.h"
 #include "render/render.h"
@@ -26,14 +26,14 @@ using sarad::testing::data_path;
 using sarad::testing::run_sarad;
 using sarad::testing::TempDir;
 
-int count_colour(const Image& image, Colour c) {
+int count_colour(const sim::Image& image, sim::Colour c) {
   int n = 0;
   for (uint8_t p : image.pixels) n += p == c;
   return n;
 }
 
 // `image` holds colour `c` within `radius` pixels of the pixel at p [px].
-bool near_colour(const Image& image, double px, double py, Colour c, int radius) {
+bool near_colour(const sim::Image& image, double px, double py, sim::Colour c, int radius) {
   const int x0 = static_cast<int>(std::floor(px)), y0 = static_cast<int>(std::floor(py));
   for (int y = y0 - radius; y <= y0 + radius; ++y) {
     for (int x = x0 - radius; x <= x0 + radius; ++x) {
@@ -62,17 +62,17 @@ TEST(Roads, EveryPresetDrawsItsRoadAtEveryStepInItsOwnView) {
     const sim::EnvConfig config = sim::make_preset(preset);
     EXPECT_EQ(r.view.width, config.screen_width) << preset;
     EXPECT_EQ(r.view.height, config.screen_height) << preset;
-    Image image;
+    sim::Image image;
     for (size_t f = 0; f < r.frames.size(); f += 15) {
       render_frame(*r.road, r.frames[f], r.view, &image);
       const std::string where = preset + " frame " + std::to_string(f);
       ASSERT_EQ(image.width, config.screen_width) << where;
       ASSERT_EQ(image.height, config.screen_height) << where;
-      const VehiclePose& ego = r.frames[f].vehicles.front();
-      EXPECT_GT(count_colour(image, ego.crashed ? kCrashed : kEgo), 40) << where << ": the ego is in view";
-      EXPECT_GT(count_colour(image, kMarking), 100) << where << ": lane markings";
+      const sim::VehiclePose& ego = r.frames[f].vehicles.front();
+      EXPECT_GT(count_colour(image, ego.crashed ? sim::kCrashed : sim::kEgo), 40) << where << ": the ego is in view";
+      EXPECT_GT(count_colour(image, sim::kMarking), 100) << where << ": lane markings";
       // The ego at centering_x of the width, whatever the road.
-      const Camera camera = camera_for(*r.road, ego, r.view);
+      const sim::Camera camera = sim::camera_for(*r.road, ego, r.view);
       EXPECT_NEAR((ego.x - camera.origin_x) * r.view.scaling, config.centering_position[0] * r.view.width, 1e-6) << where;
     }
   }
@@ -85,12 +85,12 @@ TEST(Roads, CircularLaneMarkingsFollowTheLaneGeometry) {
   const sim::EnvConfig config = sim::make_preset("roundabout-v0");
   const std::shared_ptr<const sim::RoadNetwork> network = sim::make_scenario_rules(config)->road();
   const sim::RoadNetwork& road = *network;
-  const ViewOptions view = view_of(config);
-  Frame frame;
+  const sim::ViewOptions view = sim::view_of(config);
+  sim::Frame frame;
   frame.vehicles.push_back({0, 0, 0, true, false, false});
-  Image image;
+  sim::Image image;
   render_frame(road, frame, view, &image);
-  const Camera camera = camera_for(road, frame.vehicles.front(), view);
+  const sim::Camera camera = sim::camera_for(road, frame.vehicles.front(), view);
   const auto pixel = [&](sim::Vec2 p) {
     return std::pair{(p.x - camera.origin_x) * camera.scaling, (p.y - camera.origin_y) * camera.scaling};
   };
@@ -103,21 +103,21 @@ TEST(Roads, CircularLaneMarkingsFollowTheLaneGeometry) {
       const sim::LineType type = lane.properties().line_types[side];
       if (type == sim::LineType::kNone) continue;
       const double r = (side - 0.5) * lane.width_at(0);
-      const double piece = type == sim::LineType::kStriped ? kStripeLength : kStripeSpacing;
-      for (int k = 0; k * kStripeSpacing + piece <= lane.length(); ++k) {
-        const double s = k * kStripeSpacing;
+      const double piece = type == sim::LineType::kStriped ? sim::kStripeLength : sim::kStripeSpacing;
+      for (int k = 0; k * sim::kStripeSpacing + piece <= lane.length(); ++k) {
+        const double s = k * sim::kStripeSpacing;
         const auto [x, y] = pixel(lane.position(s + piece / 2, r));
-        EXPECT_TRUE(near_colour(image, x, y, kMarking, 1)) << "lane " << id << " side " << side << " piece " << k;
+        EXPECT_TRUE(near_colour(image, x, y, sim::kMarking, 1)) << "lane " << id << " side " << side << " piece " << k;
         ++dashes;
-        if (type != sim::LineType::kStriped || s + kStripeSpacing > lane.length()) continue;
-        const auto [gx, gy] = pixel(lane.position(s + (kStripeLength + kStripeSpacing) / 2, r));
-        EXPECT_EQ(image.at(static_cast<int>(gx), static_cast<int>(gy)), kRoad) << "lane " << id << " gap " << k;
+        if (type != sim::LineType::kStriped || s + sim::kStripeSpacing > lane.length()) continue;
+        const auto [gx, gy] = pixel(lane.position(s + (sim::kStripeLength + sim::kStripeSpacing) / 2, r));
+        EXPECT_EQ(image.at(static_cast<int>(gx), static_cast<int>(gy)), sim::kRoad) << "lane " << id << " gap " << k;
         ++gaps;
       }
     }
     // Nothing is drawn along the middle of a lane.
     const auto [cx, cy] = pixel(lane.position(lane.length() / 2, 0));
-    EXPECT_FALSE(near_colour(image, cx, cy, kMarking, 1)) << "lane " << id;
+    EXPECT_FALSE(near_colour(image, cx, cy, sim::kMarking, 1)) << "lane " << id;
   }
   EXPECT_EQ(circular, 16) << "the ring's 8 arcs x 2 lanes";
   EXPECT_GT(dashes, 50);
@@ -126,18 +126,18 @@ TEST(Roads, CircularLaneMarkingsFollowTheLaneGeometry) {
 
 TEST(Roads, RoadObjectsAreYellowSquares) {
   const sim::RoadNetwork road = sim::RoadNetwork::straight_road(2);
-  Frame frame;
+  sim::Frame frame;
   frame.vehicles.push_back({50, 0, 0, true, false, false});
   frame.vehicles.push_back({70, 4, 0, false, false, true});
-  ViewOptions view;
-  Image image;
+  sim::ViewOptions view;
+  sim::Image image;
   render_frame(road, frame, view, &image);
-  const int side = static_cast<int>(kObstacleSize * view.scaling) - 2;  // inside its one-pixel outline
-  EXPECT_NEAR(count_colour(image, kObstacle), side * side, 2 * side + 1);
+  const int side = static_cast<int>(sim::kObstacleSize * view.scaling) - 2;  // inside its one-pixel outline
+  EXPECT_NEAR(count_colour(image, sim::kObstacle), side * side, 2 * side + 1);
   frame.vehicles[1].crashed = true;
   render_frame(road, frame, view, &image);
-  EXPECT_EQ(count_colour(image, kObstacle), 0);
-  EXPECT_GT(count_colour(image, kCrashed), side * side - 2 * side);
+  EXPECT_EQ(count_colour(image, sim::kObstacle), 0);
+  EXPECT_GT(count_colour(image, sim::kCrashed), side * side - 2 * side);
 }
 
 // `sarad sim --render` draws highway-v0 exactly as before road networks were
@@ -160,7 +160,7 @@ TEST(Roads, HighwayV0IsDrawnAsBefore) {
     args.insert(args.end(), c.options.begin(), c.options.end());
     const auto r = run_sarad(args);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const RgbImage got = read_png(png), want = read_png(data_path(std::string("render/") + c.reference));
+    const sim::RgbImage got = read_png(png), want = read_png(data_path(std::string("render/") + c.reference));
     ASSERT_EQ(got.width, want.width) << c.reference;
     ASSERT_EQ(got.height, want.height) << c.reference;
     EXPECT_TRUE(got.rgb == want.rgb) << c.reference;
@@ -173,15 +173,15 @@ TEST(Roads, RecordedEpisodesRebuildTheirRoad) {
   ASSERT_NE(merge.road, nullptr);
   EXPECT_EQ(merge.road->lane_count(), 9);
   ASSERT_TRUE(merge.frames[0].vehicles.back().obstacle);
-  Image image;
+  sim::Image image;
   const Recording passing = read_trajectory(data_path("highway-env/scn_merge-v0_seed5.jsonl"));
   render_frame(*passing.road, passing.frames[9], passing.view, &image);  // the ego 22 m before the obstacle
-  EXPECT_EQ(count_colour(image, kObstacle), 9 * 9) << "2 m at 5.5 px/m, inside its outline";
+  EXPECT_EQ(count_colour(image, sim::kObstacle), 9 * 9) << "2 m at 5.5 px/m, inside its outline";
   const Recording roundabout = read_trajectory(data_path("highway-env/scn_roundabout-v0_seed0.jsonl"));
   EXPECT_EQ(roundabout.view.width, 600);
   EXPECT_EQ(roundabout.view.height, 600);
   render_frame(*roundabout.road, roundabout.frames.back(), roundabout.view, &image);
-  EXPECT_GT(count_colour(image, kMarking), 500);
+  EXPECT_GT(count_colour(image, sim::kMarking), 500);
   // A road sarad does not have yet is named with the file.
   TempDir scratch;
   const std::string unknown = scratch.file("unknown.jsonl");
@@ -199,7 +199,7 @@ TEST(Roads, RecordedEpisodesRebuildTheirRoad) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Recording read = read_trajectory(path);
   ASSERT_EQ(read.frames.size(), 31u);
-  for (const Frame& f : read.frames) {
+  for (const sim::Frame& f : read.frames) {
     EXPECT_TRUE(f.vehicles.back().obstacle);
     EXPECT_FALSE(f.vehicles[f.vehicles.size() - 2].obstacle);
   }
@@ -210,7 +210,7 @@ TEST(Roads, CliRendersEveryRoadInItsEnvsView) {
   const auto sim = run_sarad({"sim", "--env", "roundabout-v0", "--seed", "0", "--actions", "IDLE,FASTER", "--out",
                               dir.file("t.jsonl"), "--render", dir.file("r.png")});
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
-  const RgbImage png = read_png(dir.file("r.png"));
+  const sim::RgbImage png = read_png(dir.file("r.png"));
   EXPECT_EQ(png.width, 600);
   EXPECT_EQ(png.height, 600);
   const auto episodes = run_sarad({"sim", "--env", "merge-v0", "--episodes", "1", "--out", dir.file("s.json"), "--render",

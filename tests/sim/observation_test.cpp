@@ -1,10 +1,13 @@
-// OccupancyGrid and Lidar observations on a hand-made highway scene, and
-// their config errors (the live tests against highway-env are
-// tests/python/test_observations.py).
+// OccupancyGrid, Lidar and Grayscale observations on a hand-made highway
+// scene, and their config errors (the live tests against highway-env are
+// tests/python/test_observations.py and test_grayscale.py).
 #include <gtest/gtest.h>
+
+#include <sstream>
 
 #include "base/error.h"
 #include "sim/highway_env.h"
+#include "sim/state_io.h"
 
 namespace sarad::sim {
 namespace {
@@ -79,6 +82,9 @@ TEST(LidarTest, TheRayOfACarAheadAndTheEmptyOnes) {
   EXPECT_EQ(n[2], 1.0f);
 }
 
+constexpr const char* kGrayscale =
+    R"({"type": "GrayscaleObservation", "observation_shape": [128, 64], "stack_size": 4, "weights": [0.2989, 0.587, 0.114]})";
+
 TEST(ObservationConfigTest, BadOptionsAreErrorsNamingThem) {
   auto error_of = [](const std::string& json) {
     try {
@@ -98,12 +104,86 @@ TEST(ObservationConfigTest, BadOptionsAreErrorsNamingThem) {
             std::string::npos);
   EXPECT_NE(error_of(R"({"type": "LidarObservation", "cells": 0})").find("observation.cells"), std::string::npos);
   EXPECT_NE(error_of(R"({"type": "Grayscale"})").find("observation.type"), std::string::npos);
+  const std::string grey = R"("type": "GrayscaleObservation", )";
+  const std::string shape = R"("observation_shape": [128, 64], )", stack = R"("stack_size": 4, )",
+                    weights = R"("weights": [0.2989, 0.587, 0.114])";
+  EXPECT_NE(error_of("{" + grey + stack + weights + "}").find("observation.observation_shape: GrayscaleObservation needs it"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + shape + weights + "}").find("observation.stack_size: GrayscaleObservation needs it"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + shape + stack.substr(0, stack.size() - 2) + "}").find("observation.weights: GrayscaleObservation needs it"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + R"("observation_shape": [0, 64], )" + stack + weights + "}").find("observation.observation_shape: must be in"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + shape + R"("stack_size": 0, )" + weights + "}").find("observation.stack_size: must be in"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + shape + stack + R"("weights": [1, 2]})").find("observation.weights: expected a list of 3"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + shape + stack + weights + R"(, "scaling": -1})").find("observation.scaling: must be"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + shape + stack + weights + R"(, "features": ["x"]})").find("observation.features: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_of("{" + grey + R"("observation_shape": [4096, 4096], "stack_size": 64, )" + weights + "}")
+                .find("the stack holds at most 10^8"),
+            std::string::npos);
+}
+
+TEST(GrayscaleTest, TheStackRollsTowardTheFrontAndStartsAsZerosAtEveryReset) {
+  HighwayEnv env(with_observation(kGrayscale));
+  ASSERT_EQ(env.observation_shape(), (std::vector<int>{4, 128, 64}));
+  const size_t frame = 128 * 64;
+  auto frame_of = [&](const Observation& obs, int k) {
+    return std::vector<float>(obs.begin() + k * frame, obs.begin() + (k + 1) * frame);
+  };
+  Observation obs = env.reset(3);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(frame_of(obs, k), std::vector<float>(frame, 0.0f)) << "frame " << k;
+  // the road's grey (100, 100, 100) . weights = 99.99 -> 99 at the picture's corner; the ego's green in the centre
+  const std::vector<float> first = frame_of(obs, 3);
+  EXPECT_EQ(first[0], 99.0f);
+  EXPECT_EQ(first[static_cast<size_t>(0.3 * 128 + 1) * 64 + 32], 132.0f);  // (50, 200, 0) . weights = 132.3
+  std::vector<Observation> seen = {obs};
+  for (int step = 0; step < 5; ++step) {
+    obs = *env.step(kIdle).observation;
+    const Observation& before = seen.back();
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(frame_of(obs, k), frame_of(before, k + 1)) << "step " << step << " frame " << k;
+    EXPECT_NE(frame_of(obs, 3), frame_of(before, 3)) << "the traffic moved in the newest frame, step " << step;
+    seen.push_back(obs);
+  }
+  obs = env.reset(3);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(frame_of(obs, k), std::vector<float>(frame, 0.0f)) << "after reset, frame " << k;
+  EXPECT_EQ(frame_of(obs, 3), first) << "the same seed draws the same first frame";
+}
+
+TEST(GrayscaleTest, SnapshotsAndSavedStatesCarryTheStack) {
+  HighwayEnv env(with_observation(kGrayscale));
+  env.reset(5);
+  for (int step = 0; step < 2; ++step) env.step(kFaster);
+  const EnvState snapshot = env.snapshot();
+  std::stringstream bytes;
+  write_state(bytes, snapshot);
+  const Observation at_snapshot = env.observation();
+  const Observation next = *env.step(kLaneLeft).observation;
+
+  HighwayEnv other(with_observation(kGrayscale));
+  const EnvState saved = read_state(bytes);
+  EXPECT_EQ(saved.frames, snapshot.frames);
+  check_state(saved, other.config(), other.road());
+  other.restore(saved);
+  EXPECT_EQ(other.observation(), at_snapshot) << "restored as it was, not rolled";
+  EXPECT_EQ(*other.step(kLaneLeft).observation, next);
+
+  EnvState wrong = saved;
+  wrong.frames.resize(10);
+  EXPECT_THROW(check_state(wrong, other.config(), other.road()), CorruptData);
 }
 
 TEST(ObservationConfigTest, TheConfigRoundTripsThroughJson) {
   for (const char* json : {R"({"type": "OccupancyGrid", "features": ["presence", "on_road"], "clip": false,
                                "align_to_vehicle_axes": true, "features_range": {"vx": [-10, 10]}})",
-                           R"({"type": "LidarObservation", "cells": 12, "maximum_range": 33.5, "normalize": false})"}) {
+                           R"({"type": "LidarObservation", "cells": 12, "maximum_range": 33.5, "normalize": false})",
+                           R"({"type": "GrayscaleObservation", "observation_shape": [84, 84], "stack_size": 2,
+                               "weights": [0.3, 0.6, 0.1], "scaling": 3.5, "centering_position": [0.5, 0.5]})",
+                           kGrayscale}) {
     const EnvConfig c = with_observation(json);
     EnvConfig back = make_preset("highway-v0");
     apply_config_json(&back, config_to_json(c), "round trip");

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace sarad::render {
+namespace sarad::sim {
 
 struct Rgb {
   uint8_t r = 0, g = 0, b = 0;
@@ -62,4 +62,4 @@ struct RgbImage {
 
 RgbImage to_rgb(const Image& image);
 
-}  // namespace sarad::render
+}  // namespace sarad::sim

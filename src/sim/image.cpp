@@ -1,6 +1,6 @@
-#include "render/image.h"
+#include "sim/image.h"
 
-namespace sarad::render {
+namespace sarad::sim {
 
 namespace {
 
@@ -37,4 +37,4 @@ RgbImage to_rgb(const Image& image) {
   return rgb;
 }
 
-}  // namespace sarad::render
+}  // namespace sarad::sim

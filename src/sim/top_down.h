@@ -5,25 +5,28 @@
 // road-object poses, crash flags), so recorded episodes render as well as
 // live ones; the road is the sim::RoadNetwork they drive on, its lanes drawn
 // from their own geometry (sim::Lane::position). The view follows the ego at
-// `centering` of the picture, as highway-env's EnvViewer does, except across
-// y when the whole road fits in the picture's height: then the road stays
-// centred, so a lane change shows as the ego moving.
+// `centering` of the picture, as highway-env's EnvViewer does, except (in
+// episode pictures, ViewOptions::road_centred) across y when the whole road
+// fits in the picture's height: then the road stays centred, so a lane
+// change shows as the ego moving. The one drawing of a state: episode
+// pictures (render/), env.render() and GrayscaleObservation
+// (sim/observation.h) all come from render_frame.
 #pragma once
 
 #include <vector>
 
-#include "render/image.h"
+#include "sim/collision.h"
 #include "sim/config.h"
+#include "sim/image.h"
 #include "sim/vehicle.h"
 
-namespace sarad::render {
+namespace sarad::sim {
 
 // highway-env's drawing constants [m] (road/graphics.py, graphics.py); the
 // HTML viewer draws with the same ones.
 constexpr double kStripeSpacing = 4.33, kStripeLength = 3, kStripeWidth = 0.3;  // dashed lane markings
 constexpr double kHeadlightLength = 0.72;  // along the vehicle
-constexpr double kHeadlightWidth = 0.6;    // fraction of half the vehicle's width
-constexpr double kObstacleSize = 2;        // [m] a road object's side (Obstacle: LENGTH = WIDTH = 2)
+constexpr double kHeadlightWidth = 0.6;    // [m] across (the viewer: 0.6 of the 2 m width's half)
 
 struct VehiclePose {
   float x = 0, y = 0;   // [m] centre
@@ -32,6 +35,7 @@ struct VehiclePose {
   bool crashed = false;
   bool obstacle = false;  // a static road object: a yellow 2 x 2 m square, red once hit
   bool linear = false;    // a LinearVehicle (or subclass): yellow, not blue (graphics.py get_color)
+  bool plain = false;     // a plain Vehicle (ContinuousAction's ego): highway-env's default yellow, with tyres
 };
 
 struct Frame {
@@ -53,7 +57,11 @@ struct ViewOptions {
   int width = 600, height = 150;  // [px]
   double scaling = 5.5;           // [px/m]
   double centering_x = 0.3;       // ego position as a fraction of the width
-  double centering_y = 0.5;       // ... and of the height, when the road does not fit in it
+  double centering_y = 0.5;       // ... and of the height (when the road does not fit in it, if road_centred)
+  // Across y, the road stays centred when it fits in the height (episode
+  // pictures); false: the ego always at centering_y, as in highway-env's
+  // EnvViewer (GrayscaleObservation's view).
+  bool road_centred = true;
 };
 
 // The env's own view (its config's screen and centering keys).
@@ -84,4 +92,4 @@ void visible_markings(const sim::RoadNetwork& road, const Camera& camera, const 
 // arguments draw equal images.
 void render_frame(const sim::RoadNetwork& road, const Frame& frame, const ViewOptions& view, Image* out);
 
-}  // namespace sarad::render
+}  // namespace sarad::sim

@@ -1,0 +1,115 @@
+"""GrayscaleObservation beside highway-env's (pygame draws its frames): the space, the frame stack,
+the per-pixel difference of the frames on the same states (tools/grayscale_difference.py), pickles
+carrying the stack, and bad options refused."""
+
+from __future__ import annotations
+
+import pathlib
+import pickle
+import sys
+
+import gymnasium
+import numpy as np
+import pytest
+
+import sarad
+from conftest import require
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "tools"))
+import grayscale_difference  # noqa: E402
+
+OBSERVATION = grayscale_difference.OBSERVATION
+
+# The measured difference on these roads and seeds (tools/grayscale_difference.py, 21 frames per
+# seed: reset and 20 steps), and the bound asserted: the measured value plus a margin of about a
+# quarter, enough for a vehicle's outline pixel or a lane dash landing one pixel over after a
+# harmless change of rounding, too little for a drawing rule gone wrong (a missing lane marking or
+# a vehicle drawn in the wrong place or colour adds 2 % of the pixels or more).
+# road: (seeds, mean |difference| bound, fraction of pixels > LEVEL bound)
+BOUNDS = {
+    "highway-v0": ((0, 1), 0.6, 0.004),
+    "merge-v0": ((0,), 0.6, 0.004),
+    "roundabout-v0": ((0,), 0.6, 0.004),
+}
+
+
+@pytest.fixture(autouse=True)
+def _pygame_draws(monkeypatch):
+    require("highway_env")
+    require("pygame")
+    monkeypatch.setenv("SDL_VIDEODRIVER", "offscreen")  # "dummy" turns highway-env's viewer off
+
+
+def test_the_space_and_dtype_are_highway_envs():
+    ours = sarad.make("highway-v0", config={"observation": OBSERVATION})
+    theirs = gymnasium.make("highway-v0", config={"observation": OBSERVATION})
+    assert ours.observation_space == theirs.observation_space
+    assert ours.observation_space == gymnasium.spaces.Box(0, 255, (4, 128, 64), np.uint8)
+    obs, _ = ours.reset(seed=0)
+    assert obs.dtype == np.uint8 and obs.shape == (4, 128, 64)
+    assert ours.observation_space.contains(obs)
+
+
+def test_the_stack_shifts_as_highway_envs():
+    ours = sarad.make("highway-v0", config={"observation": OBSERVATION})
+    theirs = gymnasium.make("highway-v0", config={"observation": OBSERVATION})
+    got, _ = ours.reset(seed=2)
+    want, _ = theirs.reset(seed=2)
+
+    def blank(stack: np.ndarray) -> list[bool]:
+        return [not frame.any() for frame in stack]
+
+    assert blank(got) == blank(want) == [True, True, True, False], "three zero frames, the first frame last"
+    for step in range(4):
+        previous, previous_theirs = got, want
+        got, want = ours.step(3)[0], theirs.step(3)[0]
+        np.testing.assert_array_equal(got[:3], previous[1:], err_msg=f"step {step}")
+        np.testing.assert_array_equal(want[:3], previous_theirs[1:], err_msg=f"highway-env, step {step}")
+        assert not np.array_equal(got[3], previous[3]), f"step {step}: the newest frame is new"
+        zeros = max(0, 2 - step)
+        assert blank(got) == blank(want) == [True] * zeros + [False] * (4 - zeros), f"step {step}"
+    got, _ = ours.reset(seed=2)
+    assert not got[:3].any(), "a reset starts a fresh stack"
+
+
+@pytest.mark.parametrize("road", sorted(BOUNDS))
+def test_the_frames_stay_close_to_highway_envs(road):
+    seeds, mean_bound, fraction_bound = BOUNDS[road]
+    diffs = [d for seed in seeds for d in grayscale_difference.frame_differences(road, OBSERVATION, seed, 20)]
+    mean, fraction, _ = grayscale_difference.summary(diffs)
+    assert mean <= mean_bound, f"{road}: mean |difference| {mean:.3f} grey levels"
+    assert fraction <= fraction_bound, f"{road}: {100 * fraction:.3f} % of the pixels differ by > {grayscale_difference.LEVEL}"
+
+
+def test_pickles_and_states_carry_the_stack():
+    env = sarad.make("highway-v0", config={"observation": OBSERVATION})
+    env.reset(seed=4)
+    for _ in range(2):
+        env.step(3)
+    copy = pickle.loads(pickle.dumps(env))
+    restored = sarad.make("highway-v0", config={"observation": OBSERVATION})
+    restored.reset(seed=9)
+    restored.set_state(env.get_state())
+    want = env.step(0)[0]
+    for other in (copy, restored):
+        np.testing.assert_array_equal(other.step(0)[0], want)
+
+
+@pytest.mark.parametrize(
+    "change, key",
+    [
+        ({"observation_shape": None}, "observation.observation_shape"),
+        ({"observation_shape": [128]}, "observation.observation_shape"),
+        ({"stack_size": 0}, "observation.stack_size"),
+        ({"weights": [0.3, 0.6]}, "observation.weights"),
+        ({"scaling": 0}, "observation.scaling"),
+        ({"centering_position": [0.5]}, "observation.centering_position"),
+        ({"vehicles_count": 5}, "observation.vehicles_count: unknown key"),
+    ],
+)
+def test_bad_options_are_refused(change, key):
+    observation = {**OBSERVATION, **change}
+    if change.get("observation_shape", 0) is None:
+        del observation["observation_shape"]
+    with pytest.raises(ValueError, match=key):
+        sarad.make("highway-v0", config={"observation": observation})
