@@ -6,7 +6,7 @@ JOBS ?= $(shell nproc)
 # once into ~/.cache/sarad/llm-local): make test LLM_TESTS=OFF leaves them out.
 LLM_TESTS ?= ON
 
-.PHONY: deps build python run test test-llm-long python-install-check bench clean
+.PHONY: deps build python run test test-llm-long test-live python-install-check bench clean
 
 deps:
 	./tools/install-deps.sh
@@ -52,6 +52,11 @@ test: deps
 # 20 minutes on 2 cores; `make test` runs the same paths at a few minutes).
 test-llm-long: build
 	cd $(BUILD) && ctest --output-on-failure -L llm-long
+
+# The Python tests with 5 times the live cases beside highway-env (drawn
+# seeds and configs per id); `make test` runs the defaults.
+test-live: build
+	cd $(BUILD) && SARAD_LIVE_SCALE=5 ctest --output-on-failure -j $(JOBS) -R '^python\.'
 
 # `pip install .` into a fresh virtual environment (Debian's Python, its
 # numpy; gymnasium from ../shared/third_party/python when present, else

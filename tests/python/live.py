@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import random
 
 import gymnasium
@@ -10,6 +11,15 @@ import pytest
 
 import sarad
 from conftest import require
+
+
+def cases(default: int) -> int:
+    """How many drawn cases (seeds and configs) a live test runs: `default` under `make test`, times
+    SARAD_LIVE_SCALE (a whole number; `make test-live` runs 5 times as many)."""
+    scale = os.environ.get("SARAD_LIVE_SCALE", "1")
+    if not scale.isdigit() or int(scale) < 1:
+        raise ValueError(f"SARAD_LIVE_SCALE: {scale!r} is not a whole number of at least 1")
+    return default * int(scale)
 
 
 def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, steps: int, terms: list[str],

@@ -2,13 +2,12 @@
 continuous actions, random seeds, drawn action configs, to each episode's end), the action spaces,
 the errors, and Gymnasium's and Stable-Baselines3's env checkers.
 
-SARAD_LIVE_CASES (default 2) sets the episodes per road; each case is a short episode (few vehicles,
+Each road runs 2 episodes (times SARAD_LIVE_SCALE, as every live test); each case is a short episode (few vehicles,
 a short duration), as highway-env steps a few times per second here.
 """
 
 from __future__ import annotations
 
-import os
 import random
 import warnings
 
@@ -20,9 +19,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step
+from live import assert_same_step, cases
 
-CASES = int(os.environ.get("SARAD_LIVE_CASES", "2"))
+CASES = cases(2)
 
 
 def random_action_config(rng: random.Random, kind: str, axes: str = "any") -> dict:

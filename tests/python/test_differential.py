@@ -10,9 +10,10 @@ import pytest
 
 import sarad
 from conftest import require
+from live import cases
 
 FEATURES = ["presence", "x", "y", "vx", "vy", "heading", "cos_h", "sin_h", "long_off", "lat_off", "ang_off"]
-CASES = 36
+CASES = cases(24)
 
 
 def random_case(rng: random.Random) -> tuple[str, dict, int]:

@@ -12,9 +12,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = 20
+CASES = cases(10)
 TERMS = ["collision_reward", "goal_reward", "high_speed_reward", "right_lane_reward"]
 FEATURES = ["presence", "x", "y", "vx", "vy", "cos_h", "sin_h"]
 

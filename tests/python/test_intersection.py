@@ -4,7 +4,6 @@ Gymnasium's and SB3's env checkers on every id, test_every_id.py snapshots and m
 
 from __future__ import annotations
 
-import os
 import random
 
 import gymnasium
@@ -13,9 +12,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = int(os.environ.get("SARAD_INTERSECTION_CASES", "12"))
+CASES = cases(6)
 TERMS = ["collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward"]
 IDS = ["intersection-v0", "intersection-v2"]
 

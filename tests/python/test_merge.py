@@ -11,9 +11,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = 30
+CASES = cases(12)
 TERMS = ["collision_reward", "right_lane_reward", "high_speed_reward", "lane_change_reward", "merging_speed_reward"]
 
 

@@ -1,11 +1,10 @@
 """highway-env's OccupancyGrid and LidarObservation on sarad's roads, live against highway-env
 1.12.1 itself (drawn options, every step to the episode's end), plus their spaces and errors.
 
-SARAD_OBSERVATION_CASES (default 3) sets the live cases per road."""
+Each road runs 3 live cases (times SARAD_LIVE_SCALE, as every live test)."""
 
 from __future__ import annotations
 
-import os
 import random
 
 import gymnasium
@@ -13,9 +12,9 @@ import numpy as np
 import pytest
 
 import sarad
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = int(os.environ.get("SARAD_OBSERVATION_CASES", "3"))
+CASES = cases(3)
 VEHICLE_FEATURES = ["presence", "x", "y", "vx", "vy", "heading", "cos_h", "sin_h", "long_off", "lat_off", "ang_off"]
 # each road: its reward terms and a config of its own keys kept small for highway-env's speed
 ROADS = {

@@ -12,9 +12,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = 30
+CASES = cases(8)
 TERMS = ["collision_reward", "high_speed_reward", "lane_change_reward", "on_road_reward"]
 
 

@@ -10,9 +10,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = 30
+CASES = cases(15)
 TERMS = ["high_speed_reward", "left_lane_reward"]
 
 

@@ -10,9 +10,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = 20
+CASES = cases(10)
 TERMS = ["collision_reward", "left_lane_reward", "high_speed_reward", "on_road_reward"]
 
 

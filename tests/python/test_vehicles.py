@@ -3,7 +3,6 @@ against highway-env 1.12.1 itself, live, plus the bad class name, snapshots and 
 
 from __future__ import annotations
 
-import os
 import pickle
 import random
 import zlib
@@ -12,7 +11,7 @@ import numpy as np
 import pytest
 
 import sarad
-from live import episode_alongside
+from live import cases, episode_alongside
 
 PATH = "highway_env.vehicle.behavior."
 CLASSES = ["IDMVehicle", "LinearVehicle", "AggressiveVehicle", "DefensiveVehicle"]
@@ -32,8 +31,8 @@ ROADS = {
     "exit-v0": (["collision_reward", "goal_reward", "high_speed_reward", "right_lane_reward"],
                 {"vehicles_count": 10, "duration": 12}),
 }
-# Seeds per (road, class); SARAD_LIVE_VEHICLE_SEEDS=N for a longer run.
-SEEDS = int(os.environ.get("SARAD_LIVE_VEHICLE_SEEDS", "1"))
+# Seeds per (road, class), times SARAD_LIVE_SCALE as every live test.
+SEEDS = cases(1)
 
 
 def every_vehicle_observed(count: int) -> dict:
