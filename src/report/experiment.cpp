@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -192,16 +193,28 @@ train::DrivingPolicy greedy_policy(const Run& r, const std::string& predictor) {
 
 // The reference policies of an experiment, not trained variants: the
 // oracle planner (the ceiling of this env) and the rule expert alone (the
-// fair teacher: no simulator lookahead), in the first run's env.
-std::vector<std::pair<std::string, train::DrivingPolicy>> reference_policies(const std::vector<Run>& runs) {
-  std::vector<std::pair<std::string, train::DrivingPolicy>> out;
+// fair teacher: no simulator lookahead), in the first run's env; each
+// either a policy or why it cannot drive that env.
+struct Reference {
+  std::string label;
+  std::optional<train::DrivingPolicy> policy;
+  std::string not_applicable;  // InputError's text when no policy
+};
+std::vector<Reference> reference_policies(const std::vector<Run>& runs) {
+  std::vector<Reference> out;
   for (const auto& [label, policy] : {std::pair<const char*, const char*>{"planner (oracle ceiling)", "planner"},
                                       std::pair<const char*, const char*>{"rule expert (no lookahead)", "rule"}}) {
     train::PolicyOptions o;
     o.run = runs.front().dir;
     o.policy = policy;
     o.lookahead = 0;
-    out.emplace_back(label, train::make_driving_policy(o));
+    Reference r{label, std::nullopt, ""};
+    try {
+      r.policy = train::make_driving_policy(o);
+    } catch (const InputError& e) {
+      r.not_applicable = e.what();
+    }
+    out.push_back(std::move(r));
   }
   return out;
 }
@@ -235,7 +248,7 @@ std::string episode_gallery(const std::vector<Run>& runs, const std::string& out
     show(r.name, greedy_policy(r, r.predictor), r.name + " seed " + std::to_string(r.seed));
   }
   auto references = reference_policies(runs);
-  show("planner", std::move(references.front().second), references.front().first);
+  if (references.front().policy) show("planner", std::move(*references.front().policy), references.front().label);
   return md;
 }
 
@@ -288,6 +301,8 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
     if (!by_variant.count(r.name)) order.push_back(r.name);
     by_variant[r.name].push_back(std::move(results));
   }
+  // the roads that define success (exit, intersection) get its column
+  const bool success = !runs.empty() && by_variant[runs.front().name].front().first.success.has_value();
   std::string md = "# Greedy evaluation of the final policies\n\n" + std::to_string(o.eval_episodes) +
                    " episodes per run from reset(" + std::to_string(kEvalSeed) +
                    " + i), the same for every run; mean ± 95 % CI over seeds of each run's mean.\n"
@@ -297,8 +312,8 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
                    "left it).\n"
                    "The last two rows are references, not trained variants: the oracle planner (the true simulator as "
                    "its model: the ceiling) and the rule expert alone, without lookahead (the fair teacher).\n\n"
-                   "| variant | shield | collision rate | steps / episode | total reward / episode | speed [m/s] |\n"
-                   "|---|---|---|---|---|---|\n";
+                   "| variant | shield | collision rate | steps / episode | total reward / episode | speed [m/s] |" +
+                   std::string(success ? " success rate |\n|---|---|---|---|---|---|---|\n" : "\n|---|---|---|---|---|---|\n");
   const auto cell = [](const std::vector<double>& v, int decimals) {
     const train::MeanCi m = train::mean_ci(v);
     char text[64];
@@ -307,7 +322,7 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
   };
   for (const std::string& name : order) {
     for (int shielded = 0; shielded < 2; ++shielded) {
-      std::vector<double> collision, steps, reward, speed;
+      std::vector<double> collision, steps, reward, speed, successes;
       for (const auto& [plain, with_shield] : by_variant[name]) {
         const train::EvalResult& e = shielded ? with_shield : plain;
         if (e.episodes.empty()) continue;
@@ -315,17 +330,24 @@ std::string evaluation(const std::vector<Run>& runs, const ExperimentOptions& o)
         steps.push_back(e.steps.mean);
         reward.push_back(e.total_reward.mean);
         speed.push_back(e.mean_speed.mean);
+        if (e.success) successes.push_back(e.success->mean);
       }
       if (collision.empty()) continue;
       md += "| " + name + " | " + (shielded ? shield_settings_text(shield_settings[name]) : "off") + " | " + cell(collision, 3) + " | " + cell(steps, 1) + " | " +
-            cell(reward, 1) + " | " + cell(speed, 1) + " |\n";
+            cell(reward, 1) + " | " + cell(speed, 1) + " |" + (success ? " " + cell(successes, 3) + " |" : "") + "\n";
     }
   }
   // the same episodes under the reference policies (one evaluation each: no interval over seeds)
-  for (auto& [label, policy] : reference_policies(runs)) {
+  for (Reference& reference : reference_policies(runs)) {
+    if (!reference.policy) {
+      md += "| " + reference.label + " | | not applicable: " + reference.not_applicable + " | | | |" + (success ? " |" : "") + "\n";
+      continue;
+    }
+    const train::DrivingPolicy& policy = *reference.policy;
     const train::EvalResult e = train::evaluate(policy.env, *policy.policy, policy.name, o.eval_episodes, kEvalSeed);
-    md += "| " + label + " | off | " + cell({e.collision.mean}, 3) + " | " + cell({e.steps.mean}, 1) + " | " +
-          cell({e.total_reward.mean}, 1) + " | " + cell({e.mean_speed.mean}, 1) + " |\n";
+    md += "| " + reference.label + " | off | " + cell({e.collision.mean}, 3) + " | " + cell({e.steps.mean}, 1) + " | " +
+          cell({e.total_reward.mean}, 1) + " | " + cell({e.mean_speed.mean}, 1) + " |" +
+          (success ? " " + (e.success ? cell({e.success->mean}, 3) : std::string()) + " |" : "") + "\n";
   }
   return md;
 }

@@ -197,6 +197,25 @@ toml::table resolve_extends(toml::table root, const std::string& source, std::ve
 // but name, a PPO run no [agent] key and none of DQN's shield levers, a
 // DAgger run its keys in [dagger] only; PPO's rollout splits into whole
 // minibatches.
+// What the env must offer the run's parts: the learners read an observation
+// of Kinematics rows (Kinematics, ExitObservation) and choose among discrete
+// actions (any count); the expert, the shield's features and the
+// discriminator reason in the five meta-actions of DiscreteMetaAction.
+void check_env(const TrainConfig& c, const std::string& source) {
+  using sim::ObservationType;
+  const ObservationType observation = c.env.observation.type;
+  if (observation != ObservationType::kKinematics && observation != ObservationType::kExit)
+    TableReader(source, "env.observation").fail("type", "the learners read Kinematics rows: \"Kinematics\" or \"ExitObservation\"");
+  if (c.env.action.type == sim::ActionType::kContinuous)
+    TableReader(source, "env.action").fail("type", "the learners choose discrete actions: \"DiscreteMetaAction\" or \"DiscreteAction\"");
+  const bool meta_actions = c.env.action.type == sim::ActionType::kDiscreteMeta && sim::discrete_action_count(c.env.action) == sim::kNumActions;
+  if (meta_actions) return;
+  const char* part = c.asks_expert() ? "an expert" : c.shield.mode != safety::ShieldMode::kOff ? "a shield" : c.agent.discriminator ? "the discriminator" : nullptr;
+  if (part)
+    TableReader(source, "env.action").fail("type", std::string(part) + " decides among DiscreteMetaAction's five meta-actions, but this env has " +
+                                                        std::to_string(sim::discrete_action_count(c.env.action)) + " " + sim::action_type_name(c.env.action.type) + " actions");
+}
+
 void check_algorithm(const toml::table& root, const TrainConfig& c, const std::string& source) {
   const TableReader algorithm(source, "algorithm");
   const bool dagger = c.algorithm.name == AlgorithmName::kDagger;
@@ -383,6 +402,7 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   if (c.agent.batch_size > c.agent.buffer_size)
     throw InputError(source + ": [agent] batch_size (" + std::to_string(c.agent.batch_size) +
                      ") must not exceed buffer_size (" + std::to_string(c.agent.buffer_size) + ")");
+  check_env(c, source);
   check_algorithm(root, c, source);
   return c;
 }

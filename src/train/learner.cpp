@@ -27,13 +27,13 @@ rl::DqnRun dqn_run(const TrainConfig& c) {
 std::unique_ptr<rl::Algorithm> make_learner(const TrainConfig& c, rl::BatchCompanion* companion) {
   const uint64_t seed = c.run.seed;
   if (c.algorithm.name == AlgorithmName::kDagger)
-    return std::make_unique<rl::DaggerLearner>(c.algorithm.dagger, obs_dim_of(c), sim::kNumActions, c.run.total_timesteps,
+    return std::make_unique<rl::DaggerLearner>(c.algorithm.dagger, obs_dim_of(c), action_count_of(c), c.run.total_timesteps,
                                                stream_seed(seed, kStreamTorch), stream_seed(seed, kStreamExploration));
   if (c.algorithm.name == AlgorithmName::kPpo)
-    return std::make_unique<rl::PpoLearner>(c.algorithm.ppo, obs_dim_of(c), sim::kNumActions, c.run.n_envs,
+    return std::make_unique<rl::PpoLearner>(c.algorithm.ppo, obs_dim_of(c), action_count_of(c), c.run.n_envs,
                                             c.run.total_timesteps, stream_seed(seed, kStreamTorch),
                                             stream_seed(seed, kStreamExploration));
-  return std::make_unique<rl::DqnLearner>(c.agent, dqn_run(c), obs_dim_of(c), sim::kNumActions,
+  return std::make_unique<rl::DqnLearner>(c.agent, dqn_run(c), obs_dim_of(c), action_count_of(c),
                                           stream_seed(seed, kStreamTorch), stream_seed(seed, kStreamExploration),
                                           stream_seed(seed, kStreamReplay), companion);
 }

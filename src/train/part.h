@@ -48,6 +48,9 @@ inline int obs_dim_of(const TrainConfig& c) {
   return c.env.observation.vehicles_count * static_cast<int>(c.env.observation.features.size());
 }
 
+// Actions the learner chooses among (check_env: a discrete action type).
+inline int action_count_of(const TrainConfig& c) { return sim::discrete_action_count(c.env.action); }
+
 // What the loop shares with its parts; they hold it by reference.
 struct Run {
   const TrainConfig& config;

@@ -182,6 +182,16 @@ const Entry& entry_of(const std::string& name) {
   throw InputError("--policy: unknown policy '" + name + "'; policies: " + policy_names_text());
 }
 
+// The trained agent chooses among its env's actions, whatever their number;
+// every other policy, and the shield, decide among DiscreteMetaAction's five.
+void check_actions(const PolicyOptions& o, const sim::EnvConfig& env) {
+  if (env.action.type == sim::ActionType::kDiscreteMeta && sim::discrete_action_count(env.action) == sim::kNumActions) return;
+  const std::string what = o.policy != "greedy" ? "--policy " + o.policy : o.shield != ShieldUse::kOff ? std::string("the shield") : "";
+  if (what.empty()) return;
+  throw InputError(what + " decides among DiscreteMetaAction's five meta-actions, but the env has " +
+                   std::to_string(sim::discrete_action_count(env.action)) + " " + sim::action_type_name(env.action.type) + " actions");
+}
+
 // The options' run, and the checks of options that only some policies read.
 Source source_of(const PolicyOptions& o) {
   Source s{o, std::nullopt};
@@ -216,6 +226,7 @@ DrivingPolicy make_driving_policy(const PolicyOptions& o) {
   DrivingPolicy p;
   p.name = o.policy;
   p.env = s.run ? s.run->env : sim::make_preset(o.env);
+  check_actions(o, p.env);
   if (s.run) rl::set_torch_threads(s.run->run.torch_threads);
   p.policy = entry.make(s, nullptr);
   if (!o.memory.empty()) p.name += "+memory";
@@ -243,6 +254,7 @@ policy::Factory policy_factory(const PolicyOptions& o, sim::EnvConfig* env) {
     *env = s->run->env;
     rl::set_torch_threads(1);
   }
+  check_actions(o, *env);
   std::mt19937_64 probe;
   entry.make(*s, &probe);  // fails early on a bad run, checkpoint or option
   const bool greedy = o.policy == "greedy";

@@ -323,7 +323,7 @@ std::unique_ptr<rl::Algorithm> load_checkpoint_learner(const std::string& path, 
 std::unique_ptr<rl::DqnAgent> load_checkpoint_agent(const std::string& path, const TrainConfig& config) {
   const Sections s = read_sections(path, kCheckpointMagic);
   if (!s.count("agent.v1")) throw InputError(path + ": corrupt (no agent section)");
-  auto agent = std::make_unique<rl::DqnAgent>(config.agent.dqn, obs_dim_of(config), sim::kNumActions, 0);
+  auto agent = std::make_unique<rl::DqnAgent>(config.agent.dqn, obs_dim_of(config), action_count_of(config), 0);
   std::istringstream a(s.at("agent.v1"));
   try {
     agent->load(a);

@@ -189,6 +189,14 @@ TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
             "test.toml: [algorithm] bc_coef: PPO asks its teacher at every step: [expert] kind = \"rule\" or \"planner\", not \"llm\"");
   EXPECT_EQ(error_of(ppo + "bc_coef = -1.0\n"), "test.toml: [algorithm] bc_coef: must be >= 0, got -1.000000");
   EXPECT_TRUE(parse(ppo + "bc_coef = 0.5\n[expert]\nkind = \"planner\"\n").asks_expert());
+  // the env: Kinematics rows and discrete actions for the learners, the five meta-actions for an expert
+  EXPECT_EQ(error_of(ppo + "[env]\npreset = \"two-way-v0\"\n"),
+            "test.toml: [env.observation] type: the learners read Kinematics rows: \"Kinematics\" or \"ExitObservation\"");
+  EXPECT_EQ(error_of(ppo + "[env.action]\ntype = \"ContinuousAction\"\n"),
+            "test.toml: [env.action] type: the learners choose discrete actions: \"DiscreteMetaAction\" or \"DiscreteAction\"");
+  EXPECT_EQ(error_of(ppo + "bc_coef = 1.0\n[env]\npreset = \"intersection-v0\"\n"),
+            "test.toml: [env.action] type: an expert decides among DiscreteMetaAction's five meta-actions, but this env has 3 DiscreteMetaAction actions");
+  EXPECT_EQ(parse(ppo + "[env]\npreset = \"intersection-v0\"\n").env.scenario, sim::Scenario::kIntersection);
   EXPECT_FALSE(parse(ppo).asks_expert());
   EXPECT_EQ(error_of("[algorithm]\nname = \"a2c\"\n"), "test.toml: [algorithm] name: expected \"dqn\", \"ppo\" or \"dagger\", got \"a2c\"");
   // a bare key goes to [algorithm] when the config names PPO, to [agent] otherwise

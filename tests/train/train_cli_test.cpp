@@ -147,6 +147,26 @@ TEST(TrainCliTest, DaggerLabelsEveryStepAndItsStudentDrivesAlone) {
                               "DAgger asks its teacher at every step");
 }
 
+// The learners on a road of fewer actions: PPO on intersection-v0 (3 actions)
+// trains and drives, and its evaluation reports the road's success (arrival).
+TEST(TrainCliTest, PpoLearnsOnTheIntersectionsThreeActionsAndReportsArrivals) {
+  testing::TempDir dir;
+  const std::string run = dir.file("run");
+  const auto trained = run_sarad({"train", "--config", std::string(SARAD_SOURCE) + "/configs/ppo.toml", "--steps", "2048",
+                                  "--out", run, "--set", "env.preset=\"intersection-v0\""});
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  const auto eval = run_sarad({"eval", "--run", run, "--episodes", "4"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json result = json::parse(eval.out);
+  ASSERT_TRUE(result.contains("success_rate")) << eval.out;
+  const double success = result["success_rate"]["mean"].get<double>();
+  EXPECT_TRUE(success >= 0 && success <= 1) << success;
+  // highway defines no success
+  const auto highway = run_sarad({"eval", "--policy", "idle", "--episodes", "1"});
+  ASSERT_EQ(highway.exit_code, 0) << highway.err;
+  EXPECT_FALSE(json::parse(highway.out).contains("success_rate"));
+}
+
 // PPO's checkpoints fall mid-rollout (every 1,000 steps of rollouts of 16 x
 // 64 = 1,024): the rollout so far, the sampling stream and Adam's state
 // are in them. Long enough that the kill comes before the end.
