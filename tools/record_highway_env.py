@@ -15,7 +15,7 @@ Writes <out>/scn_<id>_seed<N>.jsonl (with --config: gym.make(id, config=CONFIG),
 Deterministic: reset(seed=N); the policy's actions come from numpy.random.default_rng(N + 1000):
 per agent per step (agents in order) IDLE if `random() < 0.5`, else `integers(n)`; the episode runs until terminated or
 truncated (the gym.make wrappers included, so two-way-v0 stops at its TimeLimit of 15), capped at
-the env's own duration in policy steps (or MAX_STEPS when the env has no time limit).
+the env's own duration in policy steps (or MAX_STEPS when the env has no time limit), or at --max-steps.
 Floats are written with repr (round-trip exact); observations are the float32 values.
 
 With --config JSON --tag TAG (both or neither), the env is made with that config (gym.make(id, config=...)),
@@ -63,6 +63,8 @@ IDS = [
     "intersection-v0", "intersection-v2",
     "intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2",
     "exit-v0", "exit-v1", "two-way-v0", "u-turn-v0", "u-turn-v1",
+    "racetrack-v0", "racetrack-v1", "racetrack-large-v0", "racetrack-large-v1",
+    "racetrack-oval-v0", "racetrack-oval-v1",
 ]
 MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own env)
 
@@ -177,14 +179,14 @@ def one(rng, n):
 def policy(rng, space, config_given=False):
     if isinstance(space, gym.spaces.Tuple):
         return tuple(one(rng, s.n) for s in space.spaces)
-    if isinstance(space, gym.spaces.Box):  # ContinuousAction: uniform in [-1, 1], as float32
+    if isinstance(space, gym.spaces.Box):  # ContinuousAction (the racetracks' default too): uniform in [-1, 1], float32
         return rng.uniform(-1.0, 1.0, space.shape).astype(np.float32)
     if config_given:  # any other action type given by --config (DiscreteAction): uniform ids
         return int(rng.integers(space.n))
     return one(rng, space.n)
 
 
-def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None):
+def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None, max_steps=None):
     env = gym.make(env_id, config=config) if config else gym.make(env_id)
     u = env.unwrapped
     t0 = time.perf_counter()
@@ -208,6 +210,8 @@ def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None):
     cap = int(round(dur * pf)) if dur is not None else MAX_STEPS
     if env.spec.max_episode_steps:
         cap = min(cap, env.spec.max_episode_steps) if dur is not None else env.spec.max_episode_steps
+    if max_steps is not None:
+        cap = min(cap, max_steps)
     header = {
         "kind": "header",
         "env": env_id,
@@ -322,12 +326,13 @@ def main():
     p.add_argument("--speed-seconds", type=float, default=10.0)
     p.add_argument("--config", type=json.loads, help="a JSON object of config keys for gym.make (needs --tag)")
     p.add_argument("--tag", help="the file name's tag for a --config recording")
+    p.add_argument("--max-steps", type=int, help="cap the recorded episode at this many policy steps")
     args = p.parse_args()
     if bool(args.config) != bool(args.tag):
         sys.exit("--config and --tag go together")
     if args.env == "all":
         sys.exit("run one id per process (intersection changes IDMVehicle class attributes)")
-    res = record(args.env, args.seed, args.out, args.speed_seconds, args.config, args.tag)
+    res = record(args.env, args.seed, args.out, args.speed_seconds, args.config, args.tag, args.max_steps)
     print(json.dumps(res))
 
 
