@@ -17,9 +17,14 @@ config, one env, random actions from its action space, resets included, from C++
 sim --env ID`), from Python (gymnasium.make("sarad/ID")) and highway-env's gymnasium.make(ID),
 with the multiples (issue 26's targets: 1,000x from C++, 500x from Python).
 
+With --grayscale it measures GrayscaleObservation instead (tools/grayscale_difference.py's
+128 x 64 x 4 stack, highway-v0's default config otherwise): env.step per second of sarad/highway-v0
+and of highway-env's highway-v0 (pygame drawing offscreen), one JSON line; the rates are per
+second of the process's CPU time, so that other jobs on the machine do not skew the ratio.
+
 Options: --sarad BINARY (default build/sarad), --seconds (per measurement), --sb3-steps,
 --sb3-ppo-steps, --skip-highway-env (its SB3 runs take minutes), --roads [ID ...] (all ids when
-none is given).
+none is given), --grayscale.
 """
 
 from __future__ import annotations
@@ -53,19 +58,34 @@ def cli_rate(binary: str, *args: str) -> float:
     return bench_rate(binary, "sim", "--env", "highway-v0", "--config", json.dumps(CONFIG), *args)
 
 
-def single_rate(env: gymnasium.Env, seconds: float, batch: int = 1000) -> float:
-    """env.step per second over about `seconds`, random actions from the env's action space
-    (seeded), reset on termination or truncation; checked every `batch` steps."""
+def single_rate(env: gymnasium.Env, seconds: float, batch: int = 1000, clock=time.perf_counter) -> float:
+    """env.step per second of `clock` over about `seconds`, random actions from the env's action
+    space (seeded), reset on termination or truncation; checked every `batch` steps."""
     env.action_space.seed(0)
     env.reset(seed=0)
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    steps, start = 0, clock()
+    while clock() - start < seconds:
         for _ in range(batch):
             _, _, terminated, truncated, _ = env.step(env.action_space.sample())
             if terminated or truncated:
                 env.reset()
         steps += batch
-    return steps / (time.perf_counter() - start)
+    return steps / (clock() - start)
+
+
+def grayscale_line(seconds: float) -> dict:
+    """--grayscale's measurement (CPU time; see the module's docstring)."""
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tools"))
+    import highway_env  # noqa: F401
+    from grayscale_difference import OBSERVATION
+
+    os.environ["SDL_VIDEODRIVER"] = "offscreen"  # "dummy" turns highway-env's viewer off
+    config = {"observation": OBSERVATION}
+    ours = single_rate(gymnasium.make("sarad/highway-v0", config=config), seconds, batch=100, clock=time.process_time)
+    theirs = single_rate(gymnasium.make("highway-v0", config=config), seconds, batch=5, clock=time.process_time)
+    return {"bench": "python_grayscale", "env": "highway-v0", "observation_shape": OBSERVATION["observation_shape"],
+            "stack_size": OBSERVATION["stack_size"], "steps_per_cpu_s": ours, "highway_env_steps_per_cpu_s": theirs,
+            "speedup_over_highway_env": ours / theirs}
 
 
 def roads_table(binary: str, ids: list[str], seconds: float, with_highway_env: bool) -> str:
@@ -137,7 +157,11 @@ def main() -> None:
     parser.add_argument("--sb3-ppo-steps", type=int, default=20480)
     parser.add_argument("--skip-highway-env", action="store_true")
     parser.add_argument("--roads", nargs="*", metavar="ID", help="the per-id table (every id when none is given)")
+    parser.add_argument("--grayscale", action="store_true", help="GrayscaleObservation's steps/s beside highway-env's")
     args = parser.parse_args()
+    if args.grayscale:
+        print(json.dumps(grayscale_line(args.seconds)), flush=True)
+        return
     if args.roads is not None:
         ids = args.roads or [env_id.removeprefix("sarad/") for env_id in sarad.ENV_IDS if env_id != "sarad/sarad-v0"]
         unknown = [env_id for env_id in ids if f"sarad/{env_id}" not in sarad.ENV_IDS]

@@ -90,8 +90,12 @@ int pix(double metres, double scaling) { return static_cast<int>(metres * scalin
 // How highway-env places a sprite (VehicleGraphics / RoadObjectGraphics:
 // blit_rotate): a square surface of `size` pixels whose centre lands on
 // the object's pixel, turned by its heading, snapped to 0 within 2 degrees.
+// Unturned, the surface's top-left corner is the pixel minus half the size,
+// truncated (pygame's blit of a float position), so an odd size sits half a
+// pixel up-left as pygame's does.
 struct Sprite {
-  Pixel centre;
+  Pixel centre;      // the object's pixel (WorldSurface.pos2pix)
+  Point pivot;       // [px] where the surface's centre lands
   double half_size;  // [px] half the surface's side
   double cos_h, sin_h;
 
@@ -99,7 +103,7 @@ struct Sprite {
   std::array<Point, 4> rectangle(int x, int y, int w, int h) const {
     const auto corner = [&](double u, double v) {
       const double du = u - half_size, dv = v - half_size;
-      return Point{centre.x + du * cos_h - dv * sin_h, centre.y + du * sin_h + dv * cos_h};
+      return Point{pivot.x + du * cos_h - dv * sin_h, pivot.y + du * sin_h + dv * cos_h};
     };
     return {corner(x, y), corner(x + w, y), corner(x + w, y + h), corner(x, y + h)};
   }
@@ -111,7 +115,12 @@ struct Sprite {
 
 Sprite sprite_of(const Camera& camera, const VehiclePose& v, int size) {
   const double heading = std::fabs(v.heading) > 2 * std::numbers::pi / 180 ? v.heading : 0;
-  return {pixel_of(camera, {v.x, v.y}), size / 2.0, std::cos(heading), std::sin(heading)};
+  const Pixel centre = pixel_of(camera, {v.x, v.y});
+  const double half = size / 2.0;
+  const auto unturned = [half](int c) { return static_cast<int>(c - half) + half; };
+  const Point pivot = heading == 0 ? Point{unturned(centre.x), unturned(centre.y)}
+                                   : Point{static_cast<double>(centre.x), static_cast<double>(centre.y)};
+  return {centre, pivot, half, std::cos(heading), std::sin(heading)};
 }
 
 // VehicleGraphics.display: within 50 px of the picture, a body of LENGTH x

@@ -20,17 +20,20 @@ import grayscale_difference  # noqa: E402
 
 OBSERVATION = grayscale_difference.OBSERVATION
 
-# The measured difference on these roads and seeds (tools/grayscale_difference.py, 21 frames per
-# seed: reset and 20 steps), and the bound asserted: the measured value plus a margin of about a
-# quarter, enough for a vehicle's outline pixel or a lane dash landing one pixel over after a
-# harmless change of rounding, too little for a drawing rule gone wrong (a missing lane marking or
-# a vehicle drawn in the wrong place or colour adds 2 % of the pixels or more).
-# road: (seeds, mean |difference| bound, fraction of pixels > LEVEL bound)
+# The difference measured on these roads and seeds (tools/grayscale_difference.py --seeds 0,1
+# --steps 20; mean |difference| in grey levels, share of pixels differing by more than LEVEL):
+# highway-v0 0.11 and 0.18 %, merge-v0 0.10 and 0.16 %, roundabout-v0 1.28 and 1.59 % (its curved
+# markings). The bounds are 2.5 to 3 times those (roundabout-v0's 1.6 times); the two regressions the tool draws, a frame
+# flipped across y and a scaling 10 % off, measure 10 to 14 and 8 to 12 % on every road, and the
+# renderer's rules before it followed pygame's pixel rounding measured 2.5 and 2.8 % on highway-v0
+# (3.2 and 3.4 % on roundabout-v0).
+# road: (mean |difference| bound, share of pixels > LEVEL bound)
 BOUNDS = {
-    "highway-v0": ((0, 1), 0.6, 0.004),
-    "merge-v0": ((0,), 0.6, 0.004),
-    "roundabout-v0": ((0,), 0.6, 0.004),
+    "highway-v0": (0.3, 0.005),
+    "merge-v0": (0.3, 0.005),
+    "roundabout-v0": (2.0, 0.025),
 }
+SEEDS = (0, 1)
 
 
 @pytest.fixture(autouse=True)
@@ -74,11 +77,21 @@ def test_the_stack_shifts_as_highway_envs():
 
 @pytest.mark.parametrize("road", sorted(BOUNDS))
 def test_the_frames_stay_close_to_highway_envs(road):
-    seeds, mean_bound, fraction_bound = BOUNDS[road]
-    diffs = [d for seed in seeds for d in grayscale_difference.frame_differences(road, OBSERVATION, seed, 20)]
-    mean, fraction, _ = grayscale_difference.summary(diffs)
+    mean_bound, share_bound = BOUNDS[road]
+    theirs: list[np.ndarray] = []
+    ours: dict[str, list[np.ndarray]] = {}
+    for seed in SEEDS:
+        want, got = grayscale_difference.paired_frames(road, seed, 20)
+        theirs += want
+        for name, frames in got.items():
+            ours.setdefault(name, []).extend(frames)
+    mean, share, _ = grayscale_difference.summary(ours["sarad"], theirs)
+    level = grayscale_difference.LEVEL
     assert mean <= mean_bound, f"{road}: mean |difference| {mean:.3f} grey levels"
-    assert fraction <= fraction_bound, f"{road}: {100 * fraction:.3f} % of the pixels differ by > {grayscale_difference.LEVEL}"
+    assert share <= share_bound, f"{road}: {100 * share:.3f} % of the pixels differ by > {level}"
+    for wrong in ("flipped", "scaled"):  # the bounds catch a real regression, by a wide margin
+        mean, share, _ = grayscale_difference.summary(ours[wrong], theirs)
+        assert mean > 2 * mean_bound and share > 2 * share_bound, f"{road}, {wrong}: {mean:.2f}, {100 * share:.2f} %"
 
 
 def test_pickles_and_states_carry_the_stack():
@@ -89,7 +102,7 @@ def test_pickles_and_states_carry_the_stack():
     copy = pickle.loads(pickle.dumps(env))
     restored = sarad.make("highway-v0", config={"observation": OBSERVATION})
     restored.reset(seed=9)
-    restored.set_state(env.get_state())
+    restored.unwrapped.set_state(env.unwrapped.get_state())
     want = env.step(0)[0]
     for other in (copy, restored):
         np.testing.assert_array_equal(other.step(0)[0], want)

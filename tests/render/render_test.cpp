@@ -120,9 +120,12 @@ TEST(Frame, DrawsTheLookAndFollowsTheEgo) {
   for (size_t f : {size_t{0}, size_t{40}}) {  // before and during the run: the ego stays at 30 % of the width
     render_frame(*r.road, r.frames[f], view, &image);
     const sim::RgbImage rgb = to_rgb(image);
-    const Blob ego = find_colour(rgb, p[sim::kEgo], 0);
-    EXPECT_GT(ego.count, 100) << "frame " << f;
-    EXPECT_NEAR(ego.x, 0.3 * view.width, 2) << "frame " << f;
+    // the ego's body and headlights (their centroid: the body's centre, up to pixel rounding)
+    const Blob body = find_colour(rgb, p[sim::kEgo], 0), lights = find_colour(rgb, p[sim::kEgoLight], 0);
+    EXPECT_GT(body.count, 100) << "frame " << f;
+    EXPECT_GT(lights.count, 10) << "frame " << f;
+    const double ego_x = (body.x * body.count + lights.x * lights.count) / (body.count + lights.count);
+    EXPECT_NEAR(ego_x, 0.3 * view.width, 2) << "frame " << f;
     EXPECT_EQ(rgb.at(1, 1).r, p[sim::kRoad].r);                       // grey road
     EXPECT_GT(find_colour(rgb, p[sim::kOther], 0).count, 100);        // blue traffic
     EXPECT_GT(find_colour(rgb, p[sim::kMarking], 0).count, 4 * 500);  // edge lines and dashes

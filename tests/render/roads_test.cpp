@@ -140,8 +140,10 @@ TEST(Roads, RoadObjectsAreYellowSquares) {
   EXPECT_GT(count_colour(image, sim::kCrashed), side * side - 2 * side);
 }
 
-// `sarad sim --render` draws highway-v0 exactly as before road networks were
-// drawn (the references are main's pictures of commit 81a2187).
+// `sarad sim --render` draws highway-v0 exactly as the references (this
+// renderer's pictures since it follows pygame's pixel rules for
+// GrayscaleObservation: docs/render.md; regenerate them only for a change of
+// drawing rule).
 TEST(Roads, HighwayV0IsDrawnAsBefore) {
   TempDir dir;
   struct Case {

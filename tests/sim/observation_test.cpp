@@ -3,8 +3,10 @@
 // tests/python/test_observations.py and test_grayscale.py).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
+#include "base/binary_io.h"
 #include "base/error.h"
 #include "sim/highway_env.h"
 #include "sim/state_io.h"
@@ -137,9 +139,9 @@ TEST(GrayscaleTest, TheStackRollsTowardTheFrontAndStartsAsZerosAtEveryReset) {
   };
   Observation obs = env.reset(3);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(frame_of(obs, k), std::vector<float>(frame, 0.0f)) << "frame " << k;
-  // the road's grey (100, 100, 100) . weights = 99.99 -> 99 at the picture's corner; the ego's green in the centre
+  // mostly the road's grey (100, 100, 100) . weights = 99.99 -> 99; the ego's green at its pixel (x-major)
   const std::vector<float> first = frame_of(obs, 3);
-  EXPECT_EQ(first[0], 99.0f);
+  EXPECT_GT(std::count(first.begin(), first.end(), 99.0f), static_cast<long>(frame / 2));
   EXPECT_EQ(first[static_cast<size_t>(0.3 * 128 + 1) * 64 + 32], 132.0f);  // (50, 200, 0) . weights = 132.3
   std::vector<Observation> seen = {obs};
   for (int step = 0; step < 5; ++step) {
