@@ -39,7 +39,7 @@ struct Decision {
   std::string fallback_reason; // why the LLM's answer was not used (source kFallback)
   bool reasked = false;        // a second, bounded question was needed
   double latency_s = 0;        // LLM time of the decision
-  // The expert's value of each action id (sim::kNumActions entries), when it
+  // The expert's value of each action id (one per discrete env action), when it
   // has values: the planner's best discounted reward found after taking it
   // (an unavailable action, which drives as IDLE, has IDLE's). Empty otherwise.
   std::vector<double> action_values;

@@ -74,7 +74,7 @@ Planner::Search Planner::search(const sim::EnvState& root) {
   }
   constexpr double kNone = -std::numeric_limits<double>::infinity();
   Search out;
-  out.values.assign(sim::kNumActions, kNone);
+  out.values.assign(static_cast<size_t>(sim::discrete_action_count(model.config().action)), kNone);
   double best_value = kNone;
   for (const Node& n : nodes) {
     if (n.first_action < 0) continue;
@@ -92,8 +92,9 @@ Planner::Search Planner::search(const sim::EnvState& root) {
 }
 
 Decision Planner::decide(const DecisionContext& context) {
-  const sim::EnvConfig& config = *context.config;
-  if (!config.normalize_reward) throw InputError("planner: needs normalize_reward = true (its bounds take rewards in [0, 1])");
+  // its model: the env with the reward normalised to [0, 1] (the bounds need it; the env may keep its raw reward)
+  sim::EnvConfig config = *context.config;
+  config.normalize_reward = true;
   if (scratch_ == nullptr || !(scratch_->config() == config)) scratch_ = std::make_unique<sim::HighwayEnv>(config);
   Decision d;
   int depth = 0;
@@ -107,7 +108,8 @@ Decision Planner::decide(const DecisionContext& context) {
     std::mt19937_64 draws(static_cast<uint64_t>(context.step) * 0x9E3779B97F4A7C15ULL + 1);
     std::uniform_real_distribution<double> delta(sim::IdmParams::kDeltaMin, sim::IdmParams::kDeltaMax),
         timer(0, sim::IdmParams::kLaneChangeDelay);
-    d.action_values.assign(sim::kNumActions, 0);
+    const int actions = sim::discrete_action_count(config.action);
+    d.action_values.assign(static_cast<size_t>(actions), 0);
     for (int k = 0; k < options_.samples; ++k) {
       sim::EnvState state = context.state;
       for (sim::Vehicle& v : state.vehicles) {
@@ -116,7 +118,7 @@ Decision Planner::decide(const DecisionContext& context) {
         v.timer = timer(draws);
       }
       const Search s = search(state);
-      for (int a = 0; a < sim::kNumActions; ++a) d.action_values[a] += s.values[a] / options_.samples;
+      for (int a = 0; a < actions; ++a) d.action_values[a] += s.values[a] / options_.samples;
       depth = std::max(depth, s.depth);
     }
     // the highest mean value among the available actions, the first in their order on ties

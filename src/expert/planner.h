@@ -1,10 +1,11 @@
 // Planner: the oracle ceiling of what a policy can reach in this env.
 //
-// Deterministic optimistic planning (Hren & Munos 2008) over the five
-// meta-actions with the true simulator as its model: a best-first search
-// that expands the leaf with the highest upper bound, its discounted reward
-// so far plus the most the rest could add (gamma^d / (1 - gamma): rewards
-// are normalised to [0, 1]), for `budget` expansions of at most `horizon`
+// Deterministic optimistic planning (Hren & Munos 2008) over the env's
+// meta-actions (5, or intersection's 3) with the true simulator as its
+// model: a best-first search that expands the leaf with the highest upper
+// bound, its discounted reward so far plus the most the rest could add
+// (gamma^d / (1 - gamma): the model's rewards are normalised to [0, 1],
+// whatever the env's normalize_reward), for `budget` expansions of at most `horizon`
 // policy steps, then takes the first action of the path whose discounted
 // reward is highest. It maximises highway-env's own reward and reads the
 // future: a reference, not a fair expert. With a margin it plans as if

@@ -182,11 +182,15 @@ const Entry& entry_of(const std::string& name) {
   throw InputError("--policy: unknown policy '" + name + "'; policies: " + policy_names_text());
 }
 
-// The trained agent chooses among its env's actions, whatever their number;
-// every other policy, and the shield, decide among DiscreteMetaAction's five.
+// The trained agent chooses among its env's actions, whatever their number,
+// and the planner, random and idle among any DiscreteMetaAction set; the
+// rule, mixed and LLM experts, and the shield, decide among its five.
 void check_actions(const PolicyOptions& o, const sim::EnvConfig& env) {
-  if (env.action.type == sim::ActionType::kDiscreteMeta && sim::discrete_action_count(env.action) == sim::kNumActions) return;
-  const std::string what = o.policy != "greedy" ? "--policy " + o.policy : o.shield != ShieldUse::kOff ? std::string("the shield") : "";
+  const bool meta = env.action.type == sim::ActionType::kDiscreteMeta;
+  if (meta && sim::discrete_action_count(env.action) == sim::kNumActions) return;
+  const bool any_meta_set = o.policy == "planner" || o.policy == "random" || o.policy == "idle";
+  const bool any_count = o.policy == "greedy" || (any_meta_set && meta);
+  const std::string what = !any_count ? "--policy " + o.policy : o.shield != ShieldUse::kOff ? std::string("the shield") : "";
   if (what.empty()) return;
   throw InputError(what + " decides among DiscreteMetaAction's five meta-actions, but the env has " +
                    std::to_string(sim::discrete_action_count(env.action)) + " " + sim::action_type_name(env.action.type) + " actions");

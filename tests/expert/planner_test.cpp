@@ -138,18 +138,28 @@ TEST(PlannerTest, AMarginCountsCloseCallsAsCrashes) {
   EXPECT_LT(careful.action_values[sim::kFaster], plain.action_values[sim::kFaster]);
 }
 
-TEST(PlannerTest, BadOptionsAndUnnormalisedRewardsAreInputErrors) {
+TEST(PlannerTest, BadOptionsAreInputErrors) {
   EXPECT_THROW(expert::Planner({0, 10, 0.9}), InputError);
-  EXPECT_THROW(expert::Planner({4, 0, 0.9}), InputError);
   EXPECT_THROW(expert::Planner({4, 10, 1.0}), InputError);
+  EXPECT_THROW(expert::Planner({4, 0, 0.9}), InputError);
   EXPECT_THROW(expert::Planner({4, 10, 0.9, -1.0}), InputError);    // margin
   EXPECT_THROW(expert::Planner({4, 10, 0.9, 0.0, 0}), InputError);  // samples
-  sim::EnvConfig config = sim::make_preset("sarad");
-  config.normalize_reward = false;
-  sim::HighwayEnv env(config);
-  env.reset(0);
-  expert::Planner planner;
-  EXPECT_THROW(planner.decide(expert::context_of(env, 0)), InputError);
+}
+
+// The planner's model normalises the reward whatever the env does: the same
+// state gets the same values from an env with raw rewards.
+TEST(PlannerTest, PlansOnTheNormalisedRewardWhateverTheEnvReports) {
+  sim::EnvConfig raw_config = sim::make_preset("sarad");
+  raw_config.normalize_reward = false;
+  sim::EnvConfig normalised_config = raw_config;
+  normalised_config.normalize_reward = true;
+  sim::HighwayEnv raw(raw_config), normalised(normalised_config);
+  raw.reset(3);
+  normalised.reset(3);
+  const expert::Decision from_raw = expert::Planner({6, 30, 0.9}).decide(expert::context_of(raw, 0));
+  const expert::Decision from_normalised = expert::Planner({6, 30, 0.9}).decide(expert::context_of(normalised, 0));
+  EXPECT_EQ(from_raw.action, from_normalised.action);
+  EXPECT_EQ(from_raw.action_values, from_normalised.action_values);
 }
 
 }  // namespace

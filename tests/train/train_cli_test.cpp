@@ -161,6 +161,12 @@ TEST(TrainCliTest, PpoLearnsOnTheIntersectionsThreeActionsAndReportsArrivals) {
   ASSERT_TRUE(result.contains("success_rate")) << eval.out;
   const double success = result["success_rate"]["mean"].get<double>();
   EXPECT_TRUE(success >= 0 && success <= 1) << success;
+  // the planner plans among the 3 actions on the normalised reward; the rule expert knows only the highway's 5
+  const auto planner = run_sarad({"eval", "--policy", "planner", "--budget", "5", "--env", "intersection-v0", "--episodes", "1"});
+  ASSERT_EQ(planner.exit_code, 0) << planner.err;
+  EXPECT_TRUE(json::parse(planner.out).contains("success_rate")) << planner.out;
+  testing::expect_input_error({"eval", "--policy", "rule", "--env", "intersection-v0", "--episodes", "1"},
+                              "--policy rule decides among DiscreteMetaAction's five meta-actions, but the env has 3 DiscreteMetaAction actions");
   // highway defines no success
   const auto highway = run_sarad({"eval", "--policy", "idle", "--episodes", "1"});
   ASSERT_EQ(highway.exit_code, 0) << highway.err;
