@@ -30,7 +30,9 @@ run: build
 # The whole suite (the Python package's tests and, with LLM_TESTS=ON, the
 # real-LLM tests included: ctest starts the server), then the simulator
 # side alone without LibTorch (-DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF:
-# sim, scene, render, `sarad sim`, their tests), then `pip install .`.
+# sim, scene, render and `sarad sim` build; its command-line tests run, the
+# libraries' own tests having run in the full build on the same sources),
+# then `pip install .`.
 #
 # With LLM_TESTS=ON the LLM server's environment (llama.cpp compiled once into
 # the cache) is built beside sarad, at a lower priority so that it takes the
@@ -44,7 +46,7 @@ test: deps
 	$(if $(filter ON,$(LLM_TESTS)),cd $(BUILD) && ctest --output-on-failure -L llm -LE llm-long)
 	cmake -S . -B $(BUILD)-light -DCMAKE_BUILD_TYPE=Release -DSARAD_WITH_TORCH=OFF -DSARAD_PYTHON=OFF
 	cmake --build $(BUILD)-light -j $(JOBS)
-	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD)-light && ctest --output-on-failure -j $(JOBS) -R 'Cli'
 	$(MAKE) python-install-check
 	$(MAKE) docs
 
