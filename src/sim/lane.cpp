@@ -11,6 +11,10 @@ constexpr double kPi = 3.14159265358979323846;
 
 double python_mod(double a, double b) {
   if (0 <= a && a < b) return a;  // what fmod returns, without the call
+  if (b > 0) {  // one period off: fmod is exact, so its result is a - b (exact too) or a itself
+    if (b <= a && a < 2 * b) return a - b;
+    if (-b <= a && a < 0) return a + b;  // fmod(-b, b) = -0: Python's +0, a + b's too
+  }
   double m = std::fmod(a, b);
   if (m != 0) {
     if ((b < 0) != (m < 0)) m += b;

@@ -105,6 +105,11 @@ class Lane {
     const double angle = std::fabs(local_angle(heading, c.s));
     return distance(c) + angle;
   }
+  // |local_coordinates(p).r| of a circular lane alone (no angle: no atan2), to the bit.
+  double circular_offset(Vec2 p) const {
+    const double dx = p.x - start_.x, dy = p.y - start_.y;
+    return std::fabs(radius_ - std::sqrt(dx * dx + dy * dy));
+  }
   // local_coordinates(p).s alone.
   double longitudinal(Vec2 p) const {
     return shape_ == Shape::kStraight ? (p.x - start_.x) * direction_x_ + (p.y - start_.y) * direction_y_

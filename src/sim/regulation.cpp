@@ -1,5 +1,6 @@
 #include "sim/regulation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "sim/road.h"
@@ -44,6 +45,28 @@ bool first_yields(const RoadNetwork& road, const Vehicle& v1, const Vehicle& v2)
   return d12 > d21;
 }
 
+// The bounding box of some poses' positions [m].
+struct Box {
+  double min_x, max_x, min_y, max_y;
+};
+Box bounding_box(const std::vector<Pose>& poses) {
+  Box box{poses[0].position.x, poses[0].position.x, poses[0].position.y, poses[0].position.y};
+  for (const Pose& p : poses) {
+    box.min_x = std::min(box.min_x, p.position.x), box.max_x = std::max(box.max_x, p.position.x);
+    box.min_y = std::min(box.min_y, p.position.y), box.max_y = std::max(box.max_y, p.position.y);
+  }
+  return box;
+}
+
+// Boxes more than a vehicle length apart along x or y: every pair of their
+// positions differs by more than that along it (rounded differences are
+// monotone), so conflict_possible's pre-check rejects every time.
+bool apart(const Box& a, const Box& b) {
+  constexpr double kApart = Road::kVehicleLength + 1e-6;  // [m]
+  return b.min_x - a.max_x > kApart || a.min_x - b.max_x > kApart || b.min_y - a.max_y > kApart ||
+         a.min_y - b.max_y > kApart;
+}
+
 }  // namespace
 
 bool regulation_due(int64_t road_step, int simulation_frequency) {
@@ -52,30 +75,63 @@ bool regulation_due(int64_t road_step, int simulation_frequency) {
   return road_step % period == 0;
 }
 
-Pose predict_constant_speed(const RoadNetwork& road, const Vehicle& v, double t) {
-  // position_heading_along_route(route or [lane], s0 + v t, 0, lane)
-  const LaneIndex current = road.index(v.lane);
-  auto head = [&](const LaneIndex& step) {
-    LaneIndex index = step;
-    if (index.id == LaneIndex::kAnyLane) index.id = current.id;  // the current id fits its own road: always taken
-    return road.lane_id(index);
-  };
-  const LaneIndex* step = v.route.empty() ? &current : v.route.data();
-  const LaneIndex* const last = v.route.empty() ? &current : v.route.data() + v.route.size() - 1;
-  double s = v.coordinates.s + v.speed * t;
-  LaneId lane = head(*step);
-  while (step != last && s > road.lane(lane).length()) {
-    s -= road.lane(lane).length();
-    lane = head(*++step);
+namespace {
+
+// The lanes position_heading_along_route walks for a vehicle: its route's
+// (its lane without one), a step naming only its road taken with the
+// vehicle's lane id (the current id fits its own road: always taken); each
+// looked up once, when first reached.
+class RouteLanes {
+ public:
+  RouteLanes(const RoadNetwork& road, const Vehicle& v, std::vector<LaneId>* cache)
+      : road_(road), v_(v), current_id_(road.index(v.lane).id), lanes_(*cache) {
+    lanes_.clear();
   }
-  const Lane& l = road.lane(lane);
+  size_t count() const { return v_.route.empty() ? 1 : v_.route.size(); }
+  LaneId operator[](size_t k) {
+    while (lanes_.size() <= k) {
+      if (v_.route.empty()) {
+        lanes_.push_back(v_.lane);
+        continue;
+      }
+      LaneIndex step = v_.route[lanes_.size()];
+      if (step.id == LaneIndex::kAnyLane) step.id = current_id_;
+      lanes_.push_back(road_.lane_id(step));
+    }
+    return lanes_[k];
+  }
+
+ private:
+  const RoadNetwork& road_;
+  const Vehicle& v_;
+  const int current_id_;
+  std::vector<LaneId>& lanes_;
+};
+
+// position_heading_along_route(lanes, s, 0): s [m] along the first lane,
+// carried over to the next ones past each one's length, the last extended.
+Pose along_route(const RoadNetwork& road, RouteLanes& lanes, double s) {
+  size_t k = 0;
+  while (k + 1 < lanes.count() && s > road.lane(lanes[k]).length()) s -= road.lane(lanes[k++]).length();
+  const Lane& l = road.lane(lanes[k]);
   return {l.position(s, 0), l.heading_at(s)};
+}
+
+}  // namespace
+
+Pose predict_constant_speed(const RoadNetwork& road, const Vehicle& v, double t) {
+  std::vector<LaneId> cache;
+  RouteLanes lanes(road, v, &cache);
+  return along_route(road, lanes, v.coordinates.s + v.speed * t);
 }
 
 bool conflict_possible(const std::vector<Pose>& a, const std::vector<Pose>& b) {
   for (size_t k = 0; k < a.size() && k < b.size(); ++k) {
     const double dx = b[k].position.x - a[k].position.x, dy = b[k].position.y - a[k].position.y;
-    if (std::sqrt(dx * dx + dy * dy) > Road::kVehicleLength) continue;  // the spherical pre-check
+    // the spherical pre-check; a squared distance above 26 has a root above 5 whatever its rounding
+    const double squared = dx * dx + dy * dy;
+    static_assert(Road::kVehicleLength * Road::kVehicleLength < 26);
+    if (squared > 26 || std::sqrt(squared) > Road::kVehicleLength) continue;
     if (has_corner_inside(a[k], b[k]) || has_corner_inside(b[k], a[k])) return true;
   }
   return false;
@@ -89,17 +145,23 @@ void enforce_road_rules(const RoadNetwork& road, std::vector<Vehicle>* vehicles)
   }
   // each vehicle's predictions, once (is_conflict_possible recomputes them per pair: the same values)
   thread_local std::vector<std::vector<Pose>> predictions;
+  thread_local std::vector<Box> boxes;  // [k]: the bounding box of predictions[k]'s positions
   size_t n = 0;  // road.vehicles: road objects come last
   while (n < vehicles->size() && !(*vehicles)[n].is_obstacle) ++n;
   predictions.resize(n);
+  boxes.resize(n);
+  thread_local std::vector<LaneId> lanes;
   for (size_t k = 0; k < n; ++k) {
+    const Vehicle& v = (*vehicles)[k];
+    RouteLanes route(road, v, &lanes);
     predictions[k].clear();
-    for (int i = 1; i <= kPredictions; ++i) predictions[k].push_back(predict_constant_speed(road, (*vehicles)[k], i * kTimeStep));
+    for (int i = 1; i <= kPredictions; ++i) predictions[k].push_back(along_route(road, route, v.coordinates.s + v.speed * (i * kTimeStep)));
+    boxes[k] = bounding_box(predictions[k]);
   }
   static_assert(kPredictions * kTimeStep < kHorizon && (kPredictions + 1) * kTimeStep >= kHorizon);
   for (size_t i = 0; i + 1 < n; ++i) {
     for (size_t j = i + 1; j < n; ++j) {
-      if (!conflict_possible(predictions[i], predictions[j])) continue;
+      if (apart(boxes[i], boxes[j]) || !conflict_possible(predictions[i], predictions[j])) continue;
       Vehicle& yielding = (*vehicles)[first_yields(road, (*vehicles)[i], (*vehicles)[j]) ? i : j];
       if (yielding.is_ego) continue;  // an MDPVehicle never yields
       yielding.target_speed = 0;

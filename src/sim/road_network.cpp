@@ -74,8 +74,11 @@ void RoadNetwork::renumber() {
   indices_.clear();
   road_size_.clear();
   road_of_.clear();
+  const size_t nodes = nodes_.size();
+  road_first_.assign(nodes * nodes, -1);
   for (size_t k = 0; k < roads_.size(); ++k) {
     const Edge& road = roads_[k];
+    if (!road.lanes.empty()) road_first_[static_cast<size_t>(road.from) * nodes + road.to] = static_cast<LaneId>(lanes_.size());
     for (size_t i = 0; i < road.lanes.size(); ++i) {
       lanes_.push_back(road.lanes[i]);
       indices_.push_back({road.from, road.to, static_cast<int>(i)});
@@ -157,6 +160,7 @@ void RoadNetwork::renumber() {
       connected_lanes_[a].push_back({prev, -lanes_[prev].length()});
     }
   }
+  sole_stretches_ = std::make_shared<LazySoleStretches>();
   sole_lane_radius_.assign(n, 0);
   for (LaneId a = 0; a < n; ++a) {
     const double own_reach = lanes_[a].width_at(0) / 2 + kNeighbourMargin;
@@ -178,14 +182,116 @@ void RoadNetwork::renumber() {
   }
 }
 
-LaneId RoadNetwork::lane_id(const LaneIndex& index) const {
-  LaneId first = 0;
-  for (const Edge& road : roads_) {
-    if (road.from == index.from && road.to == index.to) {
-      if (index.id < 0 || index.id >= static_cast<int>(road.lanes.size())) break;
-      return first + index.id;
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A bound of |d position(s, 0) / ds| on the lane: 1 on straight and
+// circular lanes (s is their arc length), sqrt(1 + (amplitude pulsation)^2)
+// on sine lanes.
+double centre_speed_bound(const Lane& lane) {
+  if (lane.shape() != Lane::Shape::kSine) return 1;
+  const double slope = lane.amplitude() * lane.pulsation();
+  return std::sqrt(1 + slope * slope);
+}
+
+double norm(double dx, double dy) { return std::sqrt(dx * dx + dy * dy); }
+
+// A lower bound of the Euclidean distance [m] from p to the lane's centre
+// line position(s, 0) for s in [-extension, length + extension] (a sine lane:
+// its straight segment's, less the amplitude). Not bit-exact: callers allow
+// for rounding.
+double centre_line_distance(const Lane& lane, Vec2 p, double extension) {
+  if (lane.shape() == Lane::Shape::kCircular) {
+    const Vec2 c = lane.center();
+    const double radius = lane.radius();
+    const double span = (lane.length() + 2 * extension) / radius;  // [rad]
+    const double from_centre = norm(p.x - c.x, p.y - c.y);
+    if (span >= 2 * kPi) return std::fabs(from_centre - radius);
+    const double direction = lane.clockwise() ? 1 : -1;
+    const double first = lane.start_phase() - direction * extension / radius;
+    const double low = std::min(first, first + direction * span);
+    double angle = std::fmod(std::atan2(p.y - c.y, p.x - c.x) - low, 2 * kPi);
+    if (angle < 0) angle += 2 * kPi;
+    if (angle <= span) return std::fabs(from_centre - radius);
+    auto to_end = [&](double phase) {
+      return norm(p.x - (c.x + radius * std::cos(phase)), p.y - (c.y + radius * std::sin(phase)));
+    };
+    return std::min(to_end(low), to_end(low + span));
+  }
+  const Vec2 a = lane.start(), d = lane.direction();
+  const double t = std::clamp((p.x - a.x) * d.x + (p.y - a.y) * d.y, -extension, lane.length() + extension);
+  const double straight = norm(p.x - (a.x + t * d.x), p.y - (a.y + t * d.y));
+  return lane.shape() == Lane::Shape::kSine ? std::max(straight - std::fabs(lane.amplitude()), 0.0) : straight;
+}
+
+}  // namespace
+
+// For each lane a, stretches of at most kStretchLength: with m the middle of
+// a stretch's centre line and `slack` the farthest its centre line gets from
+// m, a point q at |r| <= rho on the stretch is within rho of a centre-line
+// point, so at least e_b - rho from lane b's centre line, e_b =
+// centre_line_distance(b, m) - slack. distance_with_heading on b is at least
+// that over b's centre_speed_bound (|r_b| plus the overrun along b, which
+// is at least the chord on b's centre line over its speed bound), and b
+// holds q within the margin only if q is within b's width / 2 + margin of
+// b's centre line extended by 5 m at either end. So rho = min(a's own reach,
+// min_b extended e_b - b's reach) and distance = min_b (e_b - rho) / speed bound.
+void RoadNetwork::compute_sole_stretches(SoleStretches* out) const {
+  constexpr double kStretchLength = 1;   // [m]
+  constexpr int kMostStretches = 128;    // per lane: longer lanes get longer stretches, up to
+  constexpr double kLongestStretch = 4;  // [m]
+  constexpr double kAllowance = 1e-6;    // [m] rounding, for |coordinates| < 1e8 m
+  const int n = lane_count();
+  out->spans_.assign(n, {});
+  out->stretches_.clear();
+  for (LaneId a = 0; a < n; ++a) {
+    const Lane& lane = lanes_[a];
+    if (!(lane.length() > 0) || n < 2) continue;
+    const int count = static_cast<int>(std::clamp(std::ceil(lane.length() / kStretchLength), 1.0,
+                                                  static_cast<double>(kMostStretches)));
+    const double stretch = lane.length() / count;
+    if (stretch > kLongestStretch) continue;
+    const double slack = centre_speed_bound(lane) * stretch / 2 + kAllowance;
+    const double own_reach = lane.width_at(0) / 2 + kNeighbourMargin;
+    // a lane b farther than this from m bounds neither rho nor a useful distance (above own_reach + pi)
+    const double useful = slack + own_reach + Lane::kVehicleLength + (own_reach + kPi + 1) * 2;
+    const size_t first = out->stretches_.size();
+    bool any = false;
+    for (int j = 0; j < count; ++j) {
+      const Vec2 m = lane.position((j + 0.5) * stretch, 0);
+      double rho = own_reach;
+      thread_local std::vector<std::pair<double, double>> bounds;  // (e_b, speed bound of b)
+      bounds.clear();
+      for (LaneId b = 0; b < n; ++b) {
+        if (b == a || distance_lower_bound(b, m) - Lane::kVehicleLength > useful * centre_speed_bound(lanes_[b])) continue;
+        const Lane& other = lanes_[b];
+        const double extended = centre_line_distance(other, m, Lane::kVehicleLength) - slack;
+        rho = std::min(rho, extended - (other.width_at(0) / 2 + kNeighbourMargin) - kAllowance);
+        bounds.push_back({centre_line_distance(other, m, 0) - slack, centre_speed_bound(other)});
+      }
+      SoleStretch sole;
+      if (rho > 0) {
+        double distance = own_reach + kPi + 1;  // no lane nearby: any distance_with_heading on a (|r| + pi at most) is below
+        for (const auto& [e, speed] : bounds) distance = std::min(distance, (e - rho) / speed - kAllowance);
+        if (distance > 0) sole = {rho, distance};
+      }
+      any = any || sole.radius > 0;
+      out->stretches_.push_back(sole);
     }
-    first += static_cast<int>(road.lanes.size());
+    if (!any) {
+      out->stretches_.resize(first);
+      continue;
+    }
+    out->spans_[a] = {static_cast<int>(first), count, count / lane.length()};
+  }
+}
+
+LaneId RoadNetwork::lane_id(const LaneIndex& index) const {
+  const int nodes = static_cast<int>(nodes_.size());
+  if (0 <= index.from && index.from < nodes && 0 <= index.to && index.to < nodes) {
+    const LaneId first = road_first_[static_cast<size_t>(index.from) * nodes + index.to];
+    if (first >= 0 && 0 <= index.id && index.id < road_size_[first]) return first + index.id;
   }
   throw std::out_of_range("no lane " + std::to_string(index.id) + " on a road " + std::to_string(index.from) +
                           " -> " + std::to_string(index.to));

@@ -9,7 +9,11 @@
 // once the network is complete: adding a lane renumbers those after it.
 #pragma once
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -94,6 +98,47 @@ class RoadNetwork {
   // equal), is on `a` within kNeighbourMargin and on no other lane even
   // within that margin.
   double sole_lane_radius(LaneId a) const { return sole_lane_radius_[a]; }
+  // The same per stretch of a lane, for lanes that are alone only in parts
+  // (the roads of a crossing, a ring, a half turn): a point at 0 <= s <=
+  // length on lane `a`, |r| below the stretch's `radius` and
+  // distance_with_heading below its `distance`, has `a` as its closest lane,
+  // is on `a` within kNeighbourMargin and on no other lane even within that
+  // margin. Bounds from the Euclidean distance of the stretch to each other
+  // lane's centre line (which distance_with_heading never undercuts). Lanes
+  // longer than 512 m have none (their stretches would be too long to help).
+  struct SoleStretch {
+    double radius = 0;    // [m]; 0: none
+    double distance = 0;  // [m]
+  };
+  class SoleStretches {
+   public:
+    // The stretch of lane `a` at 0 <= s <= its length; null when `a` has none.
+    const SoleStretch* find(LaneId a, double s) const {
+      const Span& span = spans_[a];
+      if (span.count == 0) return nullptr;
+      return &stretches_[span.first + std::min(static_cast<int>(s * span.per_metre), span.count - 1)];
+    }
+
+   private:
+    friend class RoadNetwork;
+    struct Span {  // lane a's stretches, equally long: stretches_[first, first + count)
+      int first = 0, count = 0;
+      double per_metre = 0;  // [1/m] stretches per metre of s
+    };
+    std::vector<Span> spans_;  // [LaneId]
+    std::vector<SoleStretch> stretches_;
+  };
+  // Computed at the first call on a complete network (thread-safe).
+  const SoleStretches& sole_stretches() const {
+    LazySoleStretches& lazy = *sole_stretches_;
+    if (!lazy.ready.load(std::memory_order_acquire)) {
+      std::call_once(lazy.once, [&] {
+        compute_sole_stretches(&lazy.table);
+        lazy.ready.store(true, std::memory_order_release);
+      });
+    }
+    return lazy.table;
+  }
   // The lanes Road.neighbour_vehicles also searches with
   // neighbour_vehicles_connected_lanes (docs/spec/road-network.md s.4), in
   // its order: on each road out of id's to-node, the lane of id's index (lane
@@ -153,6 +198,7 @@ class RoadNetwork {
     std::vector<Lane> lanes;
   };
   void renumber();
+  void compute_sole_stretches(SoleStretches* out) const;
   // next_lane_given_next_road for the road `next` after `current`'s road, its
   // lane `next_id` asked for (kAnyLane: none): lane and distance.
   std::pair<LaneId, double> continuation(LaneId current, const Edge& next, int next_id, Vec2 projected) const;
@@ -168,6 +214,7 @@ class RoadNetwork {
   std::vector<LaneIndex> indices_;
   std::vector<int> road_size_;
   std::vector<int> road_of_;  // [LaneId] -> position in roads_
+  std::vector<LaneId> road_first_;  // [from * node count + to]: the road's first LaneId, -1 if no such road
   std::vector<std::vector<NearbyLane>> lanes_near_;  // [LaneId]
   std::vector<double> sole_lane_radius_;             // [LaneId]
   std::vector<std::vector<ConnectedLane>> connected_lanes_;  // [LaneId]
@@ -176,6 +223,13 @@ class RoadNetwork {
     double radius;  // [m], a rounding allowance included
   };
   std::vector<Disk> disks_;  // [LaneId]
+  struct LazySoleStretches {
+    std::atomic<bool> ready{false};  // table computed (call_once's own check costs more)
+    std::once_flag once;
+    SoleStretches table;
+  };
+  // new for every renumbering; shared by copies made after it
+  std::shared_ptr<LazySoleStretches> sole_stretches_ = std::make_shared<LazySoleStretches>();
   double max_lane_width_ = 0;
 };
 

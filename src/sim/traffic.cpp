@@ -604,6 +604,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     if (slot > 0 && before(list[slot], list[slot - 1])) tally.sorted = false;
     return slot;
   };
+  const RoadNetwork::SoleStretches& stretches = road.sole_stretches();
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
   // out sorted by s already and only the others need the insertion sort below.
   for (const int k : order_) {
@@ -621,10 +622,19 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       home_slot_[k] = append(before_move, home.s, k);
       continue;
     }
+    const double home_distance = home_lane.distance_with_heading(home, v.heading);
+    // Alone on this stretch of its lane: the same.
+    if (0 <= home.s && home.s <= home_lane.length()) {
+      const RoadNetwork::SoleStretch* sole = stretches.find(before_move, home.s);
+      if (sole != nullptr && std::fabs(home.r) < sole->radius && home_distance < sole->distance) {
+        v.coordinates = home;
+        home_slot_[k] = append(before_move, home.s, k);
+        continue;
+      }
+    }
     const Vec2 p = v.position();
     const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
     const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
-    const double home_distance = home_lane.distance_with_heading(home, v.heading);
     const double reach = std::max(home_distance, on_lane_reach) + std::fabs(home.r);
     // a lane farther than this is neither closer than home nor holds the
     // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
@@ -638,6 +648,11 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       // lanes not parallel to home (gap 0): bounded by their disks
       if (near.gap == 0 && near.id != before_move && road.distance_lower_bound(near.id, p) > distance_reach) continue;
       const Lane& lane = road.lane(near.id);
+      // a circular lane's |r| (a lower bound of its distance) beyond on_lane's reach and the closest so far
+      if (near.id != before_move && lane.shape() == Lane::Shape::kCircular) {
+        const double offset = lane.circular_offset(p);
+        if (offset > on_lane_reach && offset > closest) continue;
+      }
       const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
       const double d = near.id == before_move ? home_distance : lane.distance_with_heading(c, v.heading);
       const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(near.id, c.s, k) : -1;

@@ -6,9 +6,12 @@
 
 #include <algorithm>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 
+#include "sim/exit.h"
+#include "sim/intersection.h"
 #include "sim/merge.h"
 #include "sim/recording.h"
 #include "sim/road_network.h"
@@ -339,6 +342,46 @@ TEST(RoundaboutRoadTest, IsRoundaboutEnvsRecordedRoad) {
 TEST(RoundaboutRoadTest, IsRoundaboutGenericEnvsRecordedRoad) {
   expect_network(roundabout_generic_road(20, 2),
                  recording_start("scn_roundabout-generic-v0_seed0.jsonl").first["network"]);
+}
+
+// Points drawn on the sole stretches of every road's lanes (|r| below the
+// stretch's radius, any heading whose distance_with_heading is below its
+// distance) have that lane as their closest (the search over every lane) and
+// are on it, and on no other lane, within the neighbour margin.
+TEST(SoleStretchTest, HoldOnlyTheirLaneOnEveryRoad) {
+  const std::vector<std::pair<std::string, RoadNetwork>> roads = {
+      {"highway", RoadNetwork::straight_road(4)}, {"merge", merge_road(kMergeV0).network},
+      {"two-way", two_way_road()},                {"u-turn", u_turn_road()},
+      {"roundabout", roundabout_road()},          {"roundabout-generic", roundabout_generic_road(30, 3)},
+      {"intersection", intersection_road()},      {"exit", exit_road(6)}};
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (const auto& [name, road] : roads) {
+    const RoadNetwork::SoleStretches& stretches = road.sole_stretches();
+    int tested = 0;
+    for (LaneId a = 0; a < road.lane_count(); ++a) {
+      const Lane& lane = road.lane(a);
+      for (int draw = 0; draw < 400; ++draw) {
+        const double s = unit(rng) * lane.length();
+        const RoadNetwork::SoleStretch* sole = stretches.find(a, s);
+        if (sole == nullptr || sole->radius == 0) continue;
+        const double r = (2 * unit(rng) - 1) * sole->radius;
+        const double heading = lane.heading_at(s) + (2 * unit(rng) - 1) * 3.2;
+        const Vec2 p = lane.position(s, r);
+        const LaneCoordinates c = lane.local_coordinates(p);
+        if (!(0 <= c.s && c.s <= lane.length() && std::fabs(c.r) < sole->radius &&
+              lane.distance_with_heading(c, heading) < sole->distance))
+          continue;
+        ++tested;
+        EXPECT_EQ(road.closest_lane(p, heading), a) << name << " lane " << a << " s " << s << " r " << r;
+        for (LaneId b = 0; b < road.lane_count(); ++b)
+          EXPECT_EQ(road.lane(b).on_lane(p, RoadNetwork::kNeighbourMargin), b == a) << name << " lane " << a << " on " << b;
+      }
+    }
+    // the crossing's, the ring's and the half turn's lanes have sole stretches; highway's 10 km lanes none
+    if (name == "highway") EXPECT_EQ(tested, 0);
+    if (name == "intersection" || name.starts_with("roundabout") || name == "u-turn") EXPECT_GT(tested, 100) << name;
+  }
 }
 
 }  // namespace
