@@ -80,7 +80,7 @@ void run_bench_sim(const BenchSimOptions& o) {
   const bool vector = o.envs > 1 || o.threads > 1;
   if (vector && config.action.type != sim::ActionType::kDiscreteMeta)
     throw InputError(std::string("--envs/--threads: a ") + sim::action_type_name(config.action.type) +
-                     " env is benchmarked one env at a time (VecEnv steps DiscreteMetaAction ids)");
+                     " env is benchmarked one env at a time (the vector bench draws action ids)");
   const double seconds = vector ? bench_vector(config, o) : bench_single(config, o);
   const int64_t steps = vector ? (o.steps + o.envs - 1) / o.envs * o.envs : o.steps;
   nlohmann::json line = {{"bench", "sim"},          {"env", o.env},

@@ -213,7 +213,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
+  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(action));
   return info;
 }
 

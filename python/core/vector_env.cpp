@@ -49,16 +49,41 @@ class VectorEnv {
       py::gil_scoped_release release;
       r = &vec_.step(actions_);
     }
-    py::dict info = infos();
-    // is_success where the info is a step's (not where same-step autoreset began a new episode)
-    add_is_success(*r, [&](int i) { return !(same_step_ && r->done(i)); }, &info);
-    if (same_step_) add_final(*r, &info);
-    return py::make_tuple(batch(r->observation), py::array_t<double>(r->reward.size(), r->reward.data()),
-                          flags(r->terminated), flags(r->truncated), info);
+    return results(*r);
+  }
+
+  // ContinuousAction envs: one row of values per env.
+  py::tuple step_continuous(py::array_t<double, py::array::c_style | py::array::forcecast> actions) {
+    const int size = sim::continuous_size(vec_.env(0).config().action);
+    if (actions.ndim() != 2 || actions.shape(0) != num_envs() || actions.shape(1) != size)
+      throw InputError("actions: expected shape (" + std::to_string(num_envs()) + ", " + std::to_string(size) +
+                       "), got " + shape_text(actions));
+    values_.resize(static_cast<size_t>(num_envs()));
+    const double* a = actions.data();
+    for (int i = 0; i < num_envs(); ++i) {
+      values_[i].size = size;
+      for (int k = 0; k < size; ++k) values_[i].values[k] = a[static_cast<size_t>(i) * size + k];
+    }
+    const sim::VecStep* r = nullptr;
+    {
+      py::gil_scoped_release release;
+      r = &vec_.step(values_);
+    }
+    return results(*r);
   }
 
 
  private:
+  // A step's batch: observations, rewards, flags, infos.
+  py::tuple results(const sim::VecStep& r) {
+    py::dict info = infos();
+    // is_success where the info is a step's (not where same-step autoreset began a new episode)
+    add_is_success(r, [&](int i) { return !(same_step_ && r.done(i)); }, &info);
+    if (same_step_) add_final(r, &info);
+    return py::make_tuple(batch(r.observation), py::array_t<double>(r.reward.size(), r.reward.data()),
+                          flags(r.terminated), flags(r.truncated), info);
+  }
+
   static int checked_count(int num_envs) {
     if (num_envs < 1) throw InputError("num_envs must be >= 1, got " + std::to_string(num_envs));
     return num_envs;
@@ -188,6 +213,7 @@ class VectorEnv {
   size_t size_;             // its floats
   bool as_uint8_;           // uint8 observations (sim::observation_is_uint8)
   std::vector<int> actions_;
+  std::vector<sim::ContinuousValues> values_;
   std::vector<sim::RewardTerms> terms_;  // scratch of infos()
 };
 
@@ -200,6 +226,8 @@ void bind_vector_env(py::module_& m) {
       .def_property_readonly("num_envs", &VectorEnv::num_envs)
       .def("reset", &VectorEnv::reset, py::arg("seed") = py::none(),
            "(observations, infos); env i is seeded seed + i, or continues its own generator")
+      .def("step_continuous", &VectorEnv::step_continuous, py::arg("actions"),
+           "ContinuousAction values, shape (num_envs, size): (observations, rewards, terminated, truncated, infos)")
       .def("step", &VectorEnv::step, py::arg("actions"),
            "(observations, rewards, terminations, truncations, infos)");
 }

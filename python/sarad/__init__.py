@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers eighteen Gymnasium ids::
+Importing the package registers twenty-four Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,8 +13,12 @@ Importing the package registers eighteen Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/racetrack-v0      highway-env's racetrack-v0 (continuous steering round a two-lane track)
+    sarad/racetrack-large-v0  highway-env's racetrack-large-v0 (a longer three-lane track)
+    sarad/racetrack-oval-v0   highway-env's racetrack-oval-v0 (an oval of configurable lanes and length)
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
-    sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2
+    sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2,
+    sarad/racetrack-v1, sarad/racetrack-large-v1, sarad/racetrack-oval-v1
                             their -v0 with the connected-lane neighbour search
 
 ``gymnasium.make("sarad/highway-v0", config={...}, render_mode="rgb_array")`` then works as
@@ -35,6 +39,7 @@ import gymnasium
 
 from sarad.env import (
     ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
 )
@@ -61,6 +66,12 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
     "sarad/intersection-v2": IntersectionV2Env,
+    "sarad/racetrack-v0": RacetrackEnv,
+    "sarad/racetrack-v1": RacetrackV1Env,
+    "sarad/racetrack-large-v0": RacetrackLargeEnv,
+    "sarad/racetrack-large-v1": RacetrackLargeV1Env,
+    "sarad/racetrack-oval-v0": RacetrackOvalEnv,
+    "sarad/racetrack-oval-v1": RacetrackOvalV1Env,
 }
 
 
@@ -95,6 +106,7 @@ _register()
 
 __all__ = [
     "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
-    "MergeV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
+    "MergeV1Env", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
+    "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

@@ -38,6 +38,9 @@ class VectorEnv:
     def step(
         self, actions: npt.ArrayLike
     ) -> tuple[npt.NDArray[np.float32 | np.uint8], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict]: ...
+    def step_continuous(
+        self, actions: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float32 | np.uint8], npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict]: ...
 
 RULE_EXPERT_LOOKAHEAD: int  # RuleExpert's default lookahead (expert/rule_expert.h)
 

@@ -359,3 +359,59 @@ class IntersectionV2Env(IntersectionEnv):
     connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "intersection-v2"
+
+
+class RacetrackEnv(HighwayEnv):
+    """highway-env's ``racetrack-v0``: a two-lane closed track of straights and arcs (10 m/s), on the
+    same engine; continuous steering, the speed held.
+
+    The observation is an OccupancyGrid of [presence, on_road] over 12 x 12 cells of 3 m round the ego,
+    in its axes. The action is ContinuousAction with the steering axis only (``lateral``). The reward
+    is ``lane_centering_reward / (1 + lane_centering_cost r^2) + action_reward |action|`` (r the ego's
+    lateral offset on its lane) mapped from [``collision_reward``, 1] onto [0, 1], times on_road. The
+    config keys are RacetrackEnv's (``other_vehicles``, ``controlled_vehicles`` (1), ``duration``,
+    ``collision_reward``, ``lane_centering_cost``, ``lane_centering_reward``, ``action_reward``,
+    ``terminate_off_road``; ``speed_limit``, which only the large track reads) and AbstractEnv's.
+    An episode ends by a crash, by leaving the road (``terminate_off_road``), or after ``duration``
+    seconds. Not yet: ``scene_text()``.
+    """
+
+    PRESET = "racetrack-v0"
+
+
+class RacetrackV1Env(RacetrackEnv):
+    """highway-env's ``racetrack-v1`` (ConnectedLaneRacetrackEnv): racetrack-v0 with the connected-lane
+    neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "racetrack-v1"
+
+
+class RacetrackLargeEnv(RacetrackEnv):
+    """highway-env's ``racetrack-large-v0`` (RacetrackEnvLarge): a longer three-lane track whose lanes
+    all have the config's ``speed_limit``; otherwise racetrack-v0 (the ego still starts on one of the
+    first two lanes)."""
+
+    PRESET = "racetrack-large-v0"
+
+
+class RacetrackLargeV1Env(RacetrackLargeEnv):
+    """highway-env's ``racetrack-large-v1`` (ConnectedLaneRacetrackEnvLarge): racetrack-large-v0 with
+    the connected-lane neighbour search."""
+
+    PRESET = "racetrack-large-v1"
+
+
+class RacetrackOvalEnv(RacetrackEnv):
+    """highway-env's ``racetrack-oval-v0`` (RacetrackEnvOval): an oval of ``no_lanes`` lanes whose two long
+    straights are ``length`` + 1 m, with optional obstacles (``block_lane``: the middle lane,
+    ``force_decision``: the first and third lanes); otherwise racetrack-v0. ``length`` 0 and
+    ``no_lanes`` 0, which highway-env draws from an unseeded generator, are refused."""
+
+    PRESET = "racetrack-oval-v0"
+
+
+class RacetrackOvalV1Env(RacetrackOvalEnv):
+    """highway-env's ``racetrack-oval-v1`` (ConnectedLaneRacetrackEnvOval): racetrack-oval-v0 with the
+    connected-lane neighbour search."""
+
+    PRESET = "racetrack-oval-v1"

@@ -98,4 +98,6 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
         """Steps every env with its action; one call into C++ for all of them."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call step() before calling reset()")
+        if isinstance(self.single_action_space, gymnasium.spaces.Box):  # ContinuousAction
+            return self._core.step_continuous(np.asarray(actions, dtype=np.float64))
         return self._core.step(np.asarray(actions))

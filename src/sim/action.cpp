@@ -122,4 +122,16 @@ int reward_action(const ContinuousValues& action) {
   return action.size == 1 && action.values[0] == 0 ? kLaneLeft : kIdle;
 }
 
+TakenAction taken_action(int id) { return {id, static_cast<double>(id < 0 ? -id : id)}; }
+
+TakenAction taken_action(const ContinuousValues& action) {
+  float squares = 0;
+  for (int k = 0; k < action.size; ++k) {
+    const float v = static_cast<float>(action.values[k]);
+    const float square = v * v;
+    squares = k == 0 ? square : squares + square;
+  }
+  return {reward_action(action), static_cast<double>(std::sqrt(squares))};
+}
+
 }  // namespace sarad::sim

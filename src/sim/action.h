@@ -108,4 +108,17 @@ Command continuous_command(const ActionConfig& c, const ContinuousValues& action
 // action makes numpy raise; such configs are refused, EnvConfig's validate.)
 int reward_action(const ContinuousValues& action);
 
+// The action as a step's reward terms read it (_rewards(action)).
+struct TakenAction {
+  // A DiscreteMetaAction or DiscreteAction id as given; for ContinuousAction
+  // values, reward_action of them.
+  int id = kIdle;
+  // np.linalg.norm of the action as given (racetrack's action_reward): |id|
+  // for an id; for values, their Euclidean norm in float32, the Box's dtype
+  // (squares, sum and square root each rounded to float32, as numpy does).
+  double norm = 0;
+};
+TakenAction taken_action(int id);
+TakenAction taken_action(const ContinuousValues& action);
+
 }  // namespace sarad::sim

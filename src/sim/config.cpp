@@ -257,6 +257,9 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     setters["dynamical"] = [&](const json& v) {
       if (r.boolean("dynamical", v)) r.fail("dynamical", "true (a BicycleVehicle ego) is not supported on this road");
     };
+    if (is_racetrack(config->scenario)) {  // in racetrack's default action config; the plain Vehicle ego never reads it
+      setters["target_speeds"] = [&](const json& v) { config->target_speeds = r.numbers("target_speeds", v, 0); };
+    }
     if (a.type == ActionType::kContinuous) {
       setters["speed_range"] = [&](const json& v) {
         if (v.is_null() || (v.is_array() && v.empty())) a.speed_range.reset();
@@ -281,8 +284,22 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
       {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection}},
-      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection}},
+      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection,
+                    S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"high_speed_reward", {S::kHighway, S::kMerge, S::kTwoWay, S::kUTurn, S::kRoundabout, S::kExit, S::kMergeGeneric,
+                             S::kRoundaboutGeneric, S::kIntersection}},
+      // racetrack (docs/spec/racetrack.md s.1); speed_limit: only the large track reads it
+      {"lane_centering_cost", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"lane_centering_reward", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"action_reward", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"other_vehicles", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"speed_limit", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"terminate_off_road", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
+      {"length", {S::kRacetrackOval}},
+      {"no_lanes", {S::kRacetrackOval}},
+      {"block_lane", {S::kRacetrackOval}},
+      {"force_decision", {S::kRacetrackOval}},
       {"ego_spacing", {S::kHighway, S::kExit}},
       {"vehicles_density", {S::kHighway, S::kExit}},
       {"initial_lane_id", {S::kHighway, S::kExit}},  // exit: accepted, never read
@@ -319,6 +336,9 @@ bool key_read_by(Scenario scenario, const std::string& key) {
 // DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
 std::string action_problem(const EnvConfig& c) {
   const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta && is_racetrack(c.scenario))
+    return "action.type \"DiscreteMetaAction\": " + c.preset + " makes its ego with vehicle_class.make_on_lane, which "
+           "DiscreteMetaAction's MDPVehicle partial lacks (highway-env raises AttributeError); use ContinuousAction or DiscreteAction";
   if (a.type == ActionType::kDiscreteMeta) return "";
   const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
   if (c.observation.type == ObservationType::kTimeToCollision)
@@ -350,13 +370,16 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2"};
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2",
+                                                 "racetrack-v0", "racetrack-v1", "racetrack-large-v0",
+                                                 "racetrack-large-v1", "racetrack-oval-v0", "racetrack-oval-v1"};
   return names;
 }
 
 EnvConfig make_preset(std::string_view name) {
   // an id -v1 of these: the -v0 env class with ConnectedLaneNeighboursMixin
-  for (const std::string_view base : {"merge", "u-turn", "roundabout", "exit", "merge-generic", "roundabout-generic"}) {
+  for (const std::string_view base : {"merge", "u-turn", "roundabout", "exit", "merge-generic", "roundabout-generic",
+                                      "racetrack", "racetrack-large", "racetrack-oval"}) {
     if (name.size() == base.size() + 3 && name.substr(0, base.size()) == base && name.substr(base.size()) == "-v1") {
       EnvConfig c = make_preset(std::string(base) + "-v0");
       c.preset = std::string(name);
@@ -498,6 +521,43 @@ EnvConfig make_preset(std::string_view name) {
     c.offroad_terminal = false;
     return c;
   }
+  if (name == "racetrack-v0" || name == "racetrack-large-v0" || name == "racetrack-oval-v0") {
+    // RacetrackEnv.default_config (docs/spec/racetrack.md s.1); the large and oval tracks inherit it
+    c.scenario = name == "racetrack-v0" ? Scenario::kRacetrack
+                 : name == "racetrack-large-v0" ? Scenario::kRacetrackLarge : Scenario::kRacetrackOval;
+    c.observation.type = ObservationType::kOccupancyGrid;
+    c.observation.features = {Feature::kPresence, Feature::kOnRoad};
+    c.observation.grid_size[0][0] = c.observation.grid_size[1][0] = -18;
+    c.observation.grid_size[0][1] = c.observation.grid_size[1][1] = 18;
+    c.observation.grid_step[0] = c.observation.grid_step[1] = 3;
+    c.observation.as_image = false;
+    c.observation.align_to_vehicle_axes = true;
+    c.action.type = ActionType::kContinuous;
+    c.action.longitudinal = false;
+    c.action.lateral = true;
+    c.target_speeds = {0, 5, 10};
+    c.simulation_frequency = 15;
+    c.policy_frequency = 5;
+    c.duration = 300;
+    c.collision_reward = -1;
+    c.lane_centering_cost = 4;
+    c.lane_centering_reward = 1;
+    c.action_reward = -0.3;
+    c.controlled_vehicles = 1;
+    c.other_vehicles = 1;
+    c.screen_width = 600;
+    c.screen_height = 600;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.5;
+    c.speed_limit = 10;
+    c.terminate_off_road = true;
+    // RacetrackEnvOval's own keys
+    c.oval_length = 100;
+    c.oval_lanes = 3;
+    c.block_lane = false;
+    c.force_decision = false;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -594,6 +654,27 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"roundabout_radius", [&](const json& v) { c.roundabout_radius = r.positive("roundabout_radius", v); }},
       {"roundabout_lanes", [&](const json& v) { c.roundabout_lanes = r.integer("roundabout_lanes", v, 1, 100); }},
       {"offroad_terminal", [&](const json& v) { c.offroad_terminal = r.boolean("offroad_terminal", v); }},
+      {"lane_centering_cost", [&](const json& v) { c.lane_centering_cost = r.number("lane_centering_cost", v); }},
+      {"lane_centering_reward", [&](const json& v) { c.lane_centering_reward = r.number("lane_centering_reward", v); }},
+      {"action_reward", [&](const json& v) { c.action_reward = r.number("action_reward", v); }},
+      {"other_vehicles", [&](const json& v) { c.other_vehicles = r.integer("other_vehicles", v, 0, 10000); }},
+      {"speed_limit", [&](const json& v) { c.speed_limit = r.positive("speed_limit", v); }},
+      {"terminate_off_road", [&](const json& v) { c.terminate_off_road = r.boolean("terminate_off_road", v); }},
+      {"length", [&](const json& v) {
+         const double length = r.number("length", v);
+         if (length == 0)
+           r.fail("length", "0 (a length drawn from numpy.random.default_rng() without a seed in highway-env, so not "
+                  "reproducible) is not supported; give the straights' length in m");
+         c.oval_length = r.positive("length", v);
+       }},
+      {"no_lanes", [&](const json& v) {
+         if (v.is_number() && v.get<double>() == 0)
+           r.fail("no_lanes", "0 (drawn from an unseeded generator in highway-env, whose reset then raises in "
+                  "integers(0)) is not supported; give 1 or more lanes");
+         c.oval_lanes = r.integer("no_lanes", v, 1, 100);
+       }},
+      {"block_lane", [&](const json& v) { c.block_lane = r.boolean("block_lane", v); }},
+      {"force_decision", [&](const json& v) { c.force_decision = r.boolean("force_decision", v); }},
       {"observation", [&](const json& v) {
          // highway-env's configure() replaces the whole sub-config
          c.observation = ObservationConfig{};
@@ -661,6 +742,9 @@ void validate(const EnvConfig& c) {
     throw InputError(std::string("other_vehicles_type ") + driver_class_path(c.other_vehicles_type) +
                      ": intersection sets its IDM constants on the class (DISTANCE_WANTED 7, COMFORT_ACC_MAX 6, "
                      "COMFORT_ACC_MIN -3); only IDMVehicle is supported there");
+  if (is_racetrack(c.scenario) && c.other_vehicles_type != DriverClass::kIdm)
+    throw InputError(std::string("other_vehicles_type ") + driver_class_path(c.other_vehicles_type) + ": " + c.preset +
+                     " makes its other vehicles IDMVehicles whatever other_vehicles_type says; only IDMVehicle is accepted");
   if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
     throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
@@ -693,6 +777,7 @@ json action_json(const EnvConfig& c) {
     out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
   else
     out["actions_per_axis"] = a.actions_per_axis;
+  if (is_racetrack(c.scenario)) out["target_speeds"] = c.target_speeds;
   return out;
 }
 
@@ -760,6 +845,23 @@ std::string config_to_json(const EnvConfig& c) {
                 {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
                 {"normalize_reward", c.normalize_reward},
                 {"offroad_terminal", c.offroad_terminal}});
+    return out.dump();
+  }
+  if (is_racetrack(c.scenario)) {
+    out.erase("high_speed_reward");
+    out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+                {"duration", c.duration},
+                {"lane_centering_cost", c.lane_centering_cost},
+                {"lane_centering_reward", c.lane_centering_reward},
+                {"action_reward", c.action_reward},
+                {"controlled_vehicles", c.controlled_vehicles},
+                {"other_vehicles", c.other_vehicles},
+                {"speed_limit", c.speed_limit},
+                {"terminate_off_road", c.terminate_off_road}});
+    if (c.scenario == Scenario::kRacetrackOval) {
+      out.update({{"length", c.oval_length}, {"no_lanes", c.oval_lanes}, {"block_lane", c.block_lane},
+                  {"force_decision", c.force_decision}});
+    }
     return out.dump();
   }
   if (c.scenario == Scenario::kTwoWay) {

@@ -68,10 +68,15 @@ struct ObservationConfig {
 
 // The highway-env scenario an env runs: its road, scene creation, reward
 // and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv,
-// MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv).
+// MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv, RacetrackEnv,
+// RacetrackEnvLarge, RacetrackEnvOval).
 enum class Scenario {
-  kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection
+  kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection,
+  kRacetrack, kRacetrackLarge, kRacetrackOval
 };
+inline bool is_racetrack(Scenario s) {
+  return s == Scenario::kRacetrack || s == Scenario::kRacetrackLarge || s == Scenario::kRacetrackOval;
+}
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -122,6 +127,21 @@ struct EnvConfig {
   int initial_vehicle_count = 10;
   double spawn_probability = 0.6;
   int controlled_vehicles = 1;
+  // racetrack (docs/spec/racetrack.md s.1): the reward's weights and the
+  // lane centring cost, the other vehicles (at most this many; 0: none, not
+  // even the front vehicle), the large track's speed limit [m/s] (the
+  // others: accepted, never read), whether leaving the road terminates; the
+  // oval's straight length [m] (> 0), lanes (>= 1) and its obstacles
+  double lane_centering_cost = 4;
+  double lane_centering_reward = 1;
+  double action_reward = -0.3;
+  int other_vehicles = 1;
+  double speed_limit = 10;
+  bool terminate_off_road = true;
+  double oval_length = 100;  // "length"
+  int oval_lanes = 3;        // "no_lanes"
+  bool block_lane = false;      // 8 obstacles on the middle lane
+  bool force_decision = false;  // 4 obstacles on the first and third lanes
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;

@@ -79,7 +79,7 @@ class ExitRules final : public ScenarioRules {
   }
 
   // ExitEnv._rewards: of the ego's target lane.
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, const TakenAction& /*action*/) const override {
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;
     terms.collision = ego.crashed ? 1.0 : 0.0;

@@ -46,7 +46,7 @@ class HighwayRules final : public ScenarioRules {
   }
 
   // HighwayEnv._rewards.
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, const TakenAction& /*action*/) const override {
     const RoadNetwork& net = *road();
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;

@@ -87,6 +87,7 @@ void HighwayEnv::start_episode() {
   state_.time = 0;
   state_.steps = 0;
   result_.action = kIdle;
+  result_.action_norm = 0;
   result_.is_success.reset();
   set_column_scales();
   observe();
@@ -159,7 +160,7 @@ void HighwayEnv::restore(const EnvState& state) {
 
 
 template <typename Act>
-const StepResult& HighwayEnv::run_step(int action, const Act& act) {
+const StepResult& HighwayEnv::run_step(const TakenAction& action, const Act& act) {
   const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
@@ -172,7 +173,8 @@ const StepResult& HighwayEnv::run_step(int action, const Act& act) {
     if (frame_observer_) frame_observer_(state_);
   }
   observe();
-  result_.action = action;
+  result_.action = action.id;
+  result_.action_norm = action.norm;
   evaluate_step_outcome();
   if (rules_->after_step(config_, &state_)) road_order_.locate(road, &state_.vehicles);
   return result_;
@@ -191,7 +193,7 @@ const StepResult& HighwayEnv::step(int action) {
   if (config_.action.type == ActionType::kDiscreteMeta) {
     if (action < 0 || action >= actions_.count)
       throw std::out_of_range("action must be in 0.." + std::to_string(actions_.count - 1));
-    return run_step(action, [&](Vehicle* ego) { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
+    return run_step(taken_action(action), [&](Vehicle* ego) { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
   }
   if (config_.action.type == ActionType::kContinuous)
     throw InputError("a ContinuousAction env takes its action as values in [-1, 1], not the id " +
@@ -199,7 +201,7 @@ const StepResult& HighwayEnv::step(int action) {
   const int count = discrete_action_count(config_.action);
   if (action < 0 || action >= count)
     throw std::out_of_range("action must be in 0.." + std::to_string(count - 1));
-  return step_command(action, discrete_action_values(config_.action, action));
+  return step_command(taken_action(action), discrete_action_values(config_.action, action));
 }
 
 const StepResult& HighwayEnv::step(const ContinuousValues& action) {
@@ -208,10 +210,10 @@ const StepResult& HighwayEnv::step(const ContinuousValues& action) {
                      " env takes an action id, not continuous values");
   if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
     throw InputError(problem);
-  return step_command(reward_action(action), action);
+  return step_command(taken_action(action), action);
 }
 
-const StepResult& HighwayEnv::step_command(int action, const ContinuousValues& values) {
+const StepResult& HighwayEnv::step_command(const TakenAction& action, const ContinuousValues& values) {
   const Command command = continuous_command(config_.action, values);
   return run_step(action, [&](Vehicle* ego) {  // Vehicle.act(action): the command held until the next
     ego->acceleration = command.acceleration;
@@ -221,9 +223,9 @@ const StepResult& HighwayEnv::step_command(int action, const ContinuousValues& v
 
 // DiscreteMetaAction ids stand for the meta actions of action_set(); the other
 // types' ids (and reward_action of continuous values) reach the rules as they are.
-RewardTerms HighwayEnv::reward_terms(int action) const {
-  return rules_->reward_terms(state_, config_,
-                              config_.action.type == ActionType::kDiscreteMeta ? actions_.meta[action] : action);
+RewardTerms HighwayEnv::reward_terms(const TakenAction& action) const {
+  if (config_.action.type != ActionType::kDiscreteMeta) return rules_->reward_terms(state_, config_, action);
+  return rules_->reward_terms(state_, config_, {actions_.meta[action.id], action.norm});
 }
 
 void HighwayEnv::evaluate_step_outcome() {

@@ -55,6 +55,8 @@ struct StepResult {
   // The id stepped (DiscreteMetaAction: of action_set(); DiscreteAction);
   // for a ContinuousAction, reward_action of its values.
   int action = kIdle;
+  // np.linalg.norm of the action stepped (TakenAction::norm; 0 after a reset)
+  double action_norm = 0;
   RewardTerms rewards;
   std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
   // intersection: info["agents_rewards"], info["agents_terminated"] per ego; empty for the others
@@ -103,10 +105,12 @@ class HighwayEnv {
   // (highway-env's get_available_actions raises NotImplementedError there).
   AvailableActions available_actions() const;
   // The reward terms of the current state (info["rewards"]; after a step
-  // they equal last_step().rewards), for action id `action` (merge's lane change term)
-  // or, without one, the last step's action (IDLE after a reset).
-  RewardTerms reward_terms(int action) const;
-  RewardTerms reward_terms() const { return reward_terms(result_.action); }
+  // they equal last_step().rewards), for action id `action` or ContinuousAction
+  // values (merge's lane change term, racetrack's action term) or, without
+  // one, the last step's action (IDLE after a reset).
+  RewardTerms reward_terms(int action) const { return reward_terms(taken_action(action)); }
+  RewardTerms reward_terms(const ContinuousValues& action) const { return reward_terms(taken_action(action)); }
+  RewardTerms reward_terms() const { return reward_terms(TakenAction{result_.action, result_.action_norm}); }
   // Reward, end flags and the per-agent info of the current state (a
   // step's, or reset's for its info).
   StepOutcome outcome() const { return rules_->outcome(state_, config_, reward_terms()); }
@@ -136,10 +140,12 @@ class HighwayEnv {
   void start_episode();  // after the scene: time 0, located, observed
   // The frames of one policy step, `act` applying the action to the ego at the first.
   template <typename Act>
-  const StepResult& run_step(int action, const Act& act);
+  const StepResult& run_step(const TakenAction& action, const Act& act);
   // The ego's command for the step (ContinuousAction, DiscreteAction).
-  const StepResult& step_command(int action, const ContinuousValues& values);
+  const StepResult& step_command(const TakenAction& action, const ContinuousValues& values);
   void observe();
+  // The rules' terms for `action` as given (a DiscreteMetaAction id turned into its meta action).
+  RewardTerms reward_terms(const TakenAction& action) const;
   void evaluate_step_outcome();
   // One simulation sub-step of dt [s], the road's `road_step`-th (ScenarioRules::before_move).
   void substep(double dt, int64_t road_step);

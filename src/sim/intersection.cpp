@@ -130,7 +130,7 @@ class IntersectionRules final : public ScenarioRules {
   }
 
   // _rewards: each term's mean over the egos.
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, const TakenAction& /*action*/) const override {
     RewardTerms sum;
     int egos = 0;
     for (const Vehicle& v : state.vehicles) {

@@ -146,14 +146,14 @@ class MergeRules : public ScenarioRules {
   }
 
   // MergeEnv._rewards.
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int action) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, const TakenAction& action) const override {
     const RoadNetwork& net = merge_->network;
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;
     terms.collision = ego.crashed ? 1.0 : 0.0;
     terms.right_lane = net.index(ego.lane).id;
     terms.high_speed = lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1);
-    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
+    terms.lane_change = action.id == kLaneLeft || action.id == kLaneRight ? 1.0 : 0.0;
     for (const Vehicle& v : state.vehicles) {
       if (!v.is_obstacle && v.controlled && v.lane == merge_->merge_lane) terms.merging_speed += (v.target_speed - v.speed) / v.target_speed;
     }

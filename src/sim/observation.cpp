@@ -151,18 +151,35 @@ void observe_occupancy_grid(const EnvState& state, const ObservationConfig& oc, 
     if (f == Feature::kOnRoad) {  // fill_road_layer_by_lanes
       constexpr double kPerception = 100;  // [m] lane_perception_distance
       const double spacing = std::min(oc.grid_step[0], oc.grid_step[1]);
+      // No point farther than `reach` [m] from the ego falls in a cell, whatever the grid's axes (a
+      // rounding allowance included): lanes and waypoints known to lie beyond it are skipped, which
+      // leaves the layer as it is.
+      const double reach_x = std::max(std::fabs(oc.grid_size[0][0]), std::fabs(oc.grid_size[0][1]));
+      const double reach_y = std::max(std::fabs(oc.grid_size[1][0]), std::fabs(oc.grid_size[1][1]));
+      const double reach = std::sqrt(reach_x * reach_x + reach_y * reach_y) * (1 + 1e-9) + 1e-6;
       for (LaneId id = 0; id < road.lane_count(); ++id) {
+        if (road.distance_lower_bound(id, ego.position()) > reach) continue;
         const Lane& lane = road.lane(id);
         const double origin = lane.local_coordinates(ego.position()).s;
         // np.arange(start, stop, spacing): start, start + spacing, then start + k ((start + spacing) - start)
         const double start = origin - kPerception, stop = origin + kPerception;
         const double count = std::ceil((stop - start) / spacing);
         const double delta = (start + spacing) - start;
+        // a bound of |position(s) - position(s')| / |s - s'| (1: s is the arc length; a sine lane's
+        // offset adds amplitude x pulsation), times a bound of the waypoints' spacing in s
+        const double slope = lane.shape() == Lane::Shape::kSine
+                                 ? std::sqrt(1 + std::pow(lane.amplitude() * lane.pulsation(), 2))
+                                 : 1.0;
+        const double stride = slope * std::max(delta, spacing) * (1 + 1e-9);
         for (int k = 0; k < count; ++k) {
           const double s = std::clamp(k == 0 ? start : k == 1 ? start + spacing : start + k * delta, 0.0, lane.length());
           const Vec2 p = lane.position(s, 0);
-          const Cell c = grid_cell(oc, shape, ego, p.x - ego.x, p.y - ego.y);
+          const double dx = p.x - ego.x, dy = p.y - ego.y;
+          const Cell c = grid_cell(oc, shape, ego, dx, dy);
           if (c.i >= 0) at(layer, c) = 1;
+          // the next waypoints within (distance - reach) / stride of this one lie beyond reach too
+          const double beyond = std::sqrt(dx * dx + dy * dy) - reach;
+          if (beyond > stride) k += static_cast<int>(std::min(std::floor(beyond / stride) - 1, count));
         }
       }
       continue;

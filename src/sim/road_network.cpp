@@ -231,6 +231,21 @@ std::pair<LaneId, double> RoadNetwork::continuation(LaneId current, const Edge& 
   return {chosen, lanes_[chosen].distance(projected)};
 }
 
+LaneId RoadNetwork::random_lane(NumpyGenerator* rng) const {
+  // roads_ is in graph order: the roads of one from-node are contiguous
+  std::vector<size_t> firsts;  // the first road of each from-node
+  for (size_t k = 0; k < roads_.size(); ++k) {
+    if (k == 0 || roads_[k].from != roads_[k - 1].from) firsts.push_back(k);
+  }
+  const size_t from = static_cast<size_t>(rng->choice(static_cast<int64_t>(firsts.size())));
+  const size_t end = from + 1 < firsts.size() ? firsts[from + 1] : roads_.size();
+  const size_t road = firsts[from] + static_cast<size_t>(rng->choice(static_cast<int64_t>(end - firsts[from])));
+  const int id = static_cast<int>(rng->choice(static_cast<int64_t>(roads_[road].lanes.size())));
+  LaneId first = 0;
+  for (size_t k = 0; k < road; ++k) first += static_cast<LaneId>(roads_[k].lanes.size());
+  return first + id;
+}
+
 LaneId RoadNetwork::next_lane(LaneId current, Vec2 p, Route* route) const {
   const LaneIndex& at = indices_[current];
   const int t = at.to;

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "sim/lane.h"
+#include "sim/numpy_random.h"
 
 namespace sarad::sim {
 
@@ -128,6 +129,10 @@ class RoadNetwork {
   // else its closest lane; among several next roads the closest, the first
   // in graph order on ties; `current` itself at a dead end.
   LaneId next_lane(LaneId current, Vec2 p, Route* route = nullptr) const;
+  // random_lane_index: a from-node (choice over the from-nodes in graph
+  // order), a road out of it (choice over its to-nodes), a lane of that road
+  // (integers(lanes)), each drawn from `rng` (choice(1) draws nothing).
+  LaneId random_lane(NumpyGenerator* rng) const;
 
   // The first shortest path of node ids from `start` to `goal` (shortest_path:
   // the first of bfs_paths, which expands successors in sorted name order and

@@ -220,14 +220,14 @@ class RoundaboutRules : public ScenarioRules {
   }
 
   // RoundaboutEnv._rewards.
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& /*config*/, int action) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& /*config*/, const TakenAction& action) const override {
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;
     terms.collision = ego.crashed ? 1.0 : 0.0;
     // MDPVehicle.DEFAULT_TARGET_SPEEDS has 3 speeds, whatever the env's
     // MDPVehicle.get_speed_index: the ego's, or a plain Vehicle's speed on the default target speeds
     terms.high_speed = (ego.controlled ? ego.speed_index : speed_to_index(kDefaultTargetSpeeds, ego.speed)) / 2.0;
-    terms.lane_change = action == kLaneLeft || action == kLaneRight ? 1.0 : 0.0;
+    terms.lane_change = action.id == kLaneLeft || action.id == kLaneRight ? 1.0 : 0.0;
     terms.on_road = road()->lane(ego.lane).on_lane(ego.position()) ? 1.0 : 0.0;
     return terms;
   }

@@ -4,6 +4,7 @@
 #include "sim/highway.h"
 #include "sim/intersection.h"
 #include "sim/merge.h"
+#include "sim/racetrack.h"
 #include "sim/roundabout.h"
 #include "sim/two_way.h"
 #include "sim/u_turn.h"
@@ -20,6 +21,9 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kRoundaboutGeneric: return make_roundabout_rules(config);
     case Scenario::kExit: return make_exit_rules(config);
     case Scenario::kIntersection: return make_intersection_rules(config);
+    case Scenario::kRacetrack:
+    case Scenario::kRacetrackLarge:
+    case Scenario::kRacetrackOval: return make_racetrack_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

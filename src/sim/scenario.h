@@ -4,7 +4,7 @@
 // observations, actions) is the one engine every scenario shares
 // (HighwayEnv). Each scenario implements ScenarioRules in its own file
 // (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp, exit.cpp,
-// intersection.cpp);
+// intersection.cpp, racetrack.cpp);
 // make_scenario_rules picks one by EnvConfig::scenario.
 #pragma once
 
@@ -13,6 +13,7 @@
 #include <optional>
 #include <vector>
 
+#include "sim/action.h"
 #include "sim/config.h"
 #include "sim/numpy_random.h"
 #include "sim/road_network.h"
@@ -44,6 +45,11 @@ struct RewardTerms {
   double goal = 0;
   // intersection: 1 if the ego is 25 m or more along an exit lane (il*, o*), any exit
   double arrived = 0;
+  // racetrack: 1 / (1 + lane_centering_cost r^2), r [m] the ego's lateral
+  // coordinate on its lane
+  double lane_centering = 0;
+  // racetrack: the action's norm (TakenAction::norm)
+  double action = 0;
 };
 
 // One key of info["rewards"] and its term.
@@ -101,8 +107,9 @@ class ScenarioRules {
   // move (RegulatedRoad.step); `road_step` counts the sub-steps since the
   // road was built, the warm-up's and this one included. By default nothing.
   virtual void before_move(const EnvConfig& /*config*/, int64_t /*road_step*/, EnvState* /*state*/) const {}
-  // _rewards of `state` after `action` (IDLE after a reset).
-  virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, int action) const = 0;
+  // _rewards of `state` after `action` (its id a meta action for
+  // DiscreteMetaAction; IDLE after a reset).
+  virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, const TakenAction& action) const = 0;
   virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;
   // After one policy step's observation and outcome (clearing and spawning
   // vehicles; the returned observation and info never show them); returns

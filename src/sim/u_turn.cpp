@@ -88,7 +88,7 @@ class UTurnRules final : public ScenarioRules {
   }
 
   // UTurnEnv._rewards.
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, const TakenAction& /*action*/) const override {
     const RoadNetwork& net = *road();
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;

@@ -12,8 +12,6 @@ namespace sarad::sim {
 VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads, Autoreset autoreset)
     : seed_(seed), autoreset_(autoreset) {
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
-  if (config.action.type == ActionType::kContinuous)
-    throw InputError("VecEnv steps action ids: a ContinuousAction env is stepped alone (HighwayEnv)");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
   obs_size_ = envs_[0]->observation_rows() * envs_[0]->observation_columns();
@@ -71,7 +69,22 @@ void VecEnv::run(const std::function<void(int, HighwayEnv&)>& work) {
   pool_->run(size(), [&](int i) { work(i, *envs_[i]); });
 }
 
-const VecStep& VecEnv::step(const std::vector<int>& actions) {
+const VecStep& VecEnv::step(const std::vector<int>& actions) { return step_each(actions); }
+
+const VecStep& VecEnv::step(const std::vector<ContinuousValues>& actions) {
+  // refused before anything steps (an exception must not leave a worker thread)
+  for (size_t i = 0; i < actions.size() && i < envs_.size(); ++i) {
+    const ActionConfig& action = envs_[i]->config().action;
+    if (action.type != ActionType::kContinuous)
+      throw InputError(std::string("a ") + action_type_name(action.type) + " env takes action ids, not continuous values");
+    if (const std::string problem = continuous_action_problem(action, actions[i]); !problem.empty())
+      throw InputError("env " + std::to_string(i) + ": " + problem);
+  }
+  return step_each(actions);
+}
+
+template <typename Action>
+const VecStep& VecEnv::step_each(const std::vector<Action>& actions) {
   if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
   pool_->run(static_cast<int>(actions.size()), [&](int i) {
     HighwayEnv& env = *envs_[i];

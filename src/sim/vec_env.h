@@ -53,7 +53,6 @@ struct VecStep {
 
 class VecEnv {
  public:
-  // Throws InputError for a ContinuousAction config (steps take action ids).
   VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads,
          Autoreset autoreset = Autoreset::kSameStep);
   ~VecEnv();
@@ -72,8 +71,11 @@ class VecEnv {
   const std::vector<float>& reset_unseeded();
   // Steps envs 0 .. actions.size()-1 with their actions (the others, and
   // their entries in the result, stay as they are).
-  // REQUIRES: 1 <= actions.size() <= size().
+  // REQUIRES: 1 <= actions.size() <= size(). Ids for a discrete action
+  // type (REQUIRES: valid ids), values for ContinuousAction (InputError,
+  // nothing stepped, when one is not in the space).
   const VecStep& step(const std::vector<int>& actions);
+  const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
   // run whole episodes independently (sarad collect: each episode seeded by
   // its index, each env's behaviour policy on its own thread).
@@ -87,6 +89,8 @@ class VecEnv {
   std::unique_ptr<ThreadPool> pool_;
   void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
   void reset_all(const std::function<const Observation&(int)>& reset_env);
+  template <typename Action>
+  const VecStep& step_each(const std::vector<Action>& actions);
 
   uint64_t seed_;
   Autoreset autoreset_;

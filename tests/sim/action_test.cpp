@@ -155,10 +155,31 @@ TEST(ContinuousEgoTest, WrongActionsStepNothing) {
   EXPECT_NE(input_error([&] { meta.step(values({0, 0})); }), "");
   HighwayEnv discrete(config_with("highway-v0", R"({"action": {"type": "DiscreteAction"}})"));
   EXPECT_THROW(discrete.step(9), std::out_of_range);
-  EXPECT_NE(input_error([&] {
-              VecEnv(config_with("highway-v0", R"({"action": {"type": "ContinuousAction"}})"), 2, 0, 1);
-            }),
-            "");
+}
+
+// A VecEnv of ContinuousAction envs steps each as a single env would, and
+// refuses a bad action before anything steps.
+TEST(ContinuousEgoTest, VecEnvStepsContinuousValuesAsSingleEnvs) {
+  const EnvConfig config = config_with("racetrack-v0", R"({"other_vehicles": 4})");
+  VecEnv vec(config, 2, 5, 2);
+  vec.reset();
+  HighwayEnv single0(config), single1(config);
+  single0.reset(5);
+  single1.reset(6);
+  for (int t = 0; t < 3; ++t) {
+    const std::vector<ContinuousValues> actions = {values({0.1 * t}), values({-0.2})};
+    const VecStep& r = vec.step(actions);
+    const StepResult& r0 = single0.step(actions[0]);
+    EXPECT_EQ(r.reward[0], r0.reward) << t;
+    EXPECT_EQ(r.reward[1], single1.step(actions[1]).reward) << t;
+    EXPECT_EQ(vec.env(0).state().ego().y, single0.state().ego().y) << t;
+  }
+  std::ostringstream before, after;
+  write_state(before, vec.env(0).state());
+  EXPECT_EQ(input_error([&] { vec.step(std::vector<ContinuousValues>{values({0.5}), values({2})}); }),
+            "env 1: action[0] 2 is outside [-1, 1]");
+  write_state(after, vec.env(0).state());
+  EXPECT_EQ(before.str(), after.str());
 }
 
 TEST(ContinuousEgoTest, SnapshotsKeepThePlainEgo) {

@@ -5,8 +5,8 @@
 // highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md, docs/spec/intersection.md),
-// replayed from the seed bit for bit; and highway-v0, exit-v0 and merge-v0
-// under ContinuousAction and DiscreteAction.
+// replayed from the seed bit for bit; highway-v0, exit-v0 and merge-v0
+// under ContinuousAction and DiscreteAction; and the six racetrack ids.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -38,7 +38,7 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   // reset's info holds the terms for a sampled action (the lane change term's)
   const json& sampled = lines[1]["info"]["action"];
   expect_terms(env.reward_term_names(),
-               env.reward_terms(sampled.is_array() ? reward_action(continuous_values(sampled)) : sampled.get<int>()),
+               sampled.is_array() ? env.reward_terms(continuous_values(sampled)) : env.reward_terms(sampled.get<int>()),
                lines[1]["info"]["rewards"], "reset");
   ASSERT_GT(lines.size(), 2u);
   for (size_t k = 2; k < lines.size(); ++k) {
@@ -87,7 +87,11 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            // other_vehicles_type: each class, randomised or not
                                            "scn_highway-v0_linear_seed0.jsonl", "scn_highway-v0_linear_seed1.jsonl",
                                            "scn_roundabout-v0_aggressive_seed0.jsonl",
-                                           "scn_merge-v0_defensive_seed1.jsonl", "scn_u-turn-v0_linear_seed0.jsonl"));
+                                           "scn_merge-v0_defensive_seed1.jsonl", "scn_u-turn-v0_linear_seed0.jsonl",
+                                           // the racetracks (docs/spec/racetrack.md): ContinuousAction steering
+                                           "scn_racetrack-v0_seed0.jsonl", "scn_racetrack-v1_seed0.jsonl",
+                                           "scn_racetrack-large-v0_seed0.jsonl", "scn_racetrack-large-v1_seed0.jsonl",
+                                           "scn_racetrack-oval-v0_seed0.jsonl", "scn_racetrack-oval-v1_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
