@@ -91,7 +91,9 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            // the racetracks (docs/spec/racetrack.md): ContinuousAction steering
                                            "scn_racetrack-v0_seed0.jsonl", "scn_racetrack-v1_seed0.jsonl",
                                            "scn_racetrack-large-v0_seed0.jsonl", "scn_racetrack-large-v1_seed0.jsonl",
-                                           "scn_racetrack-oval-v0_seed0.jsonl", "scn_racetrack-oval-v1_seed0.jsonl"));
+                                           "scn_racetrack-oval-v0_seed0.jsonl", "scn_racetrack-oval-v1_seed0.jsonl",
+                                           "scn_racetrack-v0_traffic_seed1.jsonl",
+                                           "scn_racetrack-oval-v0_obstacles_seed2.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
