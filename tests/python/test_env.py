@@ -34,14 +34,15 @@ def run(env, actions, seed):
     return out
 
 
-# The checker's advice on an unbounded observation space, which highway-env's own space of an
-# unclipped observation (exit's) draws too.
+# The checker's advice on an unbounded observation space, which highway-env's own space draws too:
+# an unclipped observation's (exit's) and OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks').
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
-    clipped = env.unwrapped.config["observation"].get("clip", True)
-    return not clipped and any(advice in message for advice in UNBOUNDED_ADVICE)
+    observation = env.unwrapped.config["observation"]
+    unbounded = observation["type"] == "OccupancyGrid" or not observation.get("clip", True)
+    return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -158,13 +159,15 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
     env = gymnasium.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     config, crashed = env.unwrapped.config, False
+    # IDLE, or no steering and no acceleration for a ContinuousAction env
+    idle = np.zeros(env.action_space.shape, np.float32) if isinstance(env.action_space, gymnasium.spaces.Box) else 1
     for _ in range(3):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
         ego = (255, 100, 100) if crashed else (50, 200, 0)
         assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
-        _, _, terminated, truncated, info = env.step(1)
+        _, _, terminated, truncated, info = env.step(idle)
         if terminated or truncated:
             break
         crashed = info["crashed"]

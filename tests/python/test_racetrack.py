@@ -150,3 +150,20 @@ def test_the_oval_refuses_its_unseeded_draws_and_bad_sizes(config, words):
     with pytest.raises(ValueError, match=words):
         sarad.make("racetrack-oval-v0", config=config)
 
+
+
+@pytest.mark.parametrize("env_id", ["racetrack-v0", "racetrack-large-v1", "racetrack-oval-v0"])
+@pytest.mark.parametrize("action, message", [
+    (np.array([np.nan], dtype=np.float32), "action[0] is NaN"),
+    ([1.5], "action[0] 1.5 is outside [-1, 1]"),
+    ([-1.0000001], "action[0] -1.0000001 is outside [-1, 1]"),
+    ([0.5, 0.5], "must have shape (1,)"),
+])
+def test_a_bad_steering_action_is_refused_and_nothing_steps(env_id, action, message):
+    env = sarad.make(env_id, config={"other_vehicles": 4})
+    env.reset(seed=0)
+    before = env.unwrapped.get_state()
+    with pytest.raises(ValueError) as error:
+        env.step(action)
+    assert message in str(error.value) and "\n" not in str(error.value)
+    assert env.unwrapped.get_state() == before

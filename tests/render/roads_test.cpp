@@ -43,13 +43,17 @@ bool near_colour(const Image& image, double px, double py, Colour c, int radius)
   return false;
 }
 
-// An episode of IDLE from reset(seed=0): at most `steps` policy steps.
+// An episode of IDLE (a ContinuousAction env's: zero values) from
+// reset(seed=0): at most `steps` policy steps.
 Recording idle_episode(const std::string& preset, int steps) {
   sim::HighwayEnv env(sim::make_preset(preset));
   env.reset(0);
   EpisodeRecorder recorder(&env, preset);
+  sim::ContinuousValues zero;
+  zero.size = sim::continuous_size(env.config().action);
+  const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
   for (int k = 0; k < steps; ++k) {
-    const sim::StepResult& r = env.step(sim::kIdle);
+    const sim::StepResult& r = continuous ? env.step(zero) : env.step(sim::kIdle);
     recorder.end_step(StepNote{});
     if (r.terminated || r.truncated) break;
   }
