@@ -73,7 +73,9 @@ TEST(Roads, EveryPresetDrawsItsRoadAtEveryStepInItsOwnView) {
       ASSERT_EQ(image.width, config.screen_width) << where;
       ASSERT_EQ(image.height, config.screen_height) << where;
       const sim::VehiclePose& ego = r.frames[f].vehicles.front();
-      EXPECT_GT(count_colour(image, ego.crashed ? sim::kCrashed : sim::kEgo), 40) << where << ": the ego is in view";
+      // (a plain Vehicle ego, ContinuousAction's on the racetracks, in highway-env's default yellow)
+      const sim::Colour body = ego.crashed ? sim::kCrashed : ego.plain ? sim::kLinear : sim::kEgo;
+      EXPECT_GT(count_colour(image, body), 40) << where << ": the ego is in view";
       EXPECT_GT(count_colour(image, sim::kMarking), 100) << where << ": lane markings";
       // The ego at centering_x of the width, whatever the road.
       const sim::Camera camera = sim::camera_for(*r.road, ego, r.view);
