@@ -138,8 +138,8 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation" and "ExitObservation" \(exit\) are supported'):
-        sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", "GrayscaleObservation" and "ExitObservation" \(exit\) are supported'):
+        sarad.make("highway-v0", config={"observation": {"type": "KinematicsGoal"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction" and "DiscreteAction" are supported'):
         sarad.make("highway-v0", config={"action": {"type": "MultiAgentAction"}})
 
@@ -165,8 +165,10 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
-        ego = (255, 100, 100) if crashed else (50, 200, 0)
-        assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
+        # a plain Vehicle ego (ContinuousAction's) in highway-env's default yellow
+        plain = isinstance(env.action_space, gymnasium.spaces.Box)
+        ego = (255, 100, 100) if crashed else (200, 200, 0) if plain else (50, 200, 0)
+        assert (frame == ego).all(axis=2).sum() > 40, "the ego, green or yellow (red once crashed)"
         _, _, terminated, truncated, info = env.step(idle)
         if terminated or truncated:
             break
