@@ -11,7 +11,8 @@ Writes <out>/scn_<id>_seed<N>.jsonl (format: tests/data/highway-env/README.md, s
 "Network scenarios") and prints one JSON line with the timing of highway-env on this id.
 
 Deterministic: reset(seed=N); the policy's actions come from numpy.random.default_rng(N + 1000):
-per agent per step (agents in order) IDLE if `random() < 0.5`, else `integers(n)`; the episode runs until terminated or
+per agent per step (agents in order) IDLE if `random() < 0.5`, else `integers(n)`; a continuous (Box) action
+is `uniform(low, high)` of the box as float32; the episode runs until terminated or
 truncated (the gym.make wrappers included, so two-way-v0 stops at its TimeLimit of 15), capped at
 the env's own duration in policy steps (or MAX_STEPS when the env has no time limit).
 Floats are written with repr (round-trip exact); observations are the float32 values.
@@ -40,6 +41,7 @@ IDS = [
     "intersection-v0", "intersection-v2",
     "intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2",
     "exit-v0", "exit-v1", "two-way-v0", "u-turn-v0", "u-turn-v1",
+    "parking-v0", "parking-ActionRepeat-v0", "parking-parked-v0",
 ]
 MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own env)
 
@@ -150,7 +152,9 @@ def one(rng, n):
 
 def policy(rng, space):
     if isinstance(space, gym.spaces.Tuple):
-        return tuple(one(rng, s.n) for s in space.spaces)
+        return tuple(policy(rng, s) for s in space.spaces)
+    if isinstance(space, gym.spaces.Box):  # continuous: uniform in the box, as float32
+        return rng.uniform(space.low, space.high).astype(np.float32)
     return one(rng, space.n)
 
 
@@ -187,7 +191,7 @@ def record(env_id, seed, out_dir, speed_seconds):
         "additional_wrappers": [w.name for w in (env.spec.additional_wrappers or ())],
         "seed": seed,
         "action_rng": f"numpy.random.default_rng({seed + 1000}); per agent per step: IDLE (1) if "
-                      "random() < 0.5 else integers(n)",
+                      "random() < 0.5 else integers(n); a Box action: uniform(low, high) as float32",
         "step_cap": cap,
         "highway_env": "1.12.1",
         "gymnasium": gym.__version__,
@@ -196,7 +200,7 @@ def record(env_id, seed, out_dir, speed_seconds):
         "action_space": str(env.action_space),
         "observation_space": str(env.observation_space),
         "action_names": js(getattr(u.action_type, "actions", None)
-                           or getattr(u.action_type.agents_action_types[0], "actions", None)),
+                           or getattr(getattr(u.action_type, "agents_action_types", [None])[0], "actions", None)),
         "veh_fields": VEH_FIELDS,
         "obj_fields": ["id", "kind", "x", "y", "heading", "crashed", "hit"],
         "network": js(u.road.network.to_config()),

@@ -76,7 +76,7 @@ py::tuple Env::step(int64_t action) {
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), r->rewards);
+  if (!env_->reward_term_names().empty()) info["rewards"] = rewards_dict(env_->reward_term_names(), r->rewards);
   if (r->is_success) info["is_success"] = *r->is_success;
   return py::make_tuple(observation(), r->reward, r->terminated, r->truncated, info);
 }
@@ -111,7 +111,10 @@ py::dict Env::reset_info(int64_t action) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action)));
+  const sim::RewardTerms terms = env_->reward_terms(checked_action(action));
+  if (!env_->reward_term_names().empty()) info["rewards"] = rewards_dict(env_->reward_term_names(), terms);
+  if (env_->rules().success_in_reset_info())
+    info["is_success"] = *env_->rules().outcome(env_->state(), env_->config(), terms).is_success;
   return info;
 }
 

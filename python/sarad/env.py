@@ -101,7 +101,11 @@ class HighwayEnv(gymnasium.Env):
         self._needs_reset = False
         # highway-env reports a sampled action (and its reward terms) at reset
         info = self._core.reset_info(int(self.action_space.sample()))
-        return obs, info
+        return self._observation(obs), info
+
+    def _observation(self, obs: np.ndarray) -> Any:
+        """The observation as highway-env's type has it, from the simulator's array."""
+        return obs
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
@@ -111,7 +115,8 @@ class HighwayEnv(gymnasium.Env):
             index = int(action)
         except (TypeError, ValueError):
             raise ValueError(f"action must be an integer 0..4, got {action!r}") from None
-        return self._core.step(index)
+        obs, reward, terminated, truncated, info = self._core.step(index)
+        return self._observation(obs), reward, terminated, truncated, info
 
     def render(self) -> np.ndarray | None:
         """An (H, W, 3) uint8 frame in highway-env's look (``render_mode="rgb_array"``)."""
@@ -302,3 +307,67 @@ class RoundaboutGenericV1Env(RoundaboutGenericEnv):
     roundabout-generic-v0 with the connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "roundabout-generic-v1"
+
+
+class GoalEnv(gymnasium.Env):
+    """highway-env's GoalEnv interface (what SB3's HER needs): a dict observation of
+    ``observation``, ``achieved_goal`` and ``desired_goal``, and ``compute_reward``."""
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> Any:
+        """The reward of reaching ``achieved_goal`` when ``desired_goal`` was asked for."""
+        raise NotImplementedError
+
+
+class ParkingEnv(HighwayEnv, GoalEnv):
+    """highway-env's ``parking-v0``: park in a goal spot of a walled lot, by continuous control.
+
+    The observation is highway-env's KinematicsGoal, a dict of three float32 arrays of the
+    features [x, y, vx, vy, cos_h, sin_h] over their ``scales`` [100, 100, 5, 5, 1, 1]:
+    ``observation`` and ``achieved_goal`` (the ego's), ``desired_goal`` (the goal's, at rest).
+    ``compute_reward(achieved_goal, desired_goal, info)`` is highway-env's,
+    ``-(|achieved - desired| . reward_weights) ** 0.5``, on one goal or on batches (rows), so
+    SB3's ``HerReplayBuffer`` works. The step's reward adds ``collision_reward`` (-5) on a
+    crash; ``info`` has ``speed``, ``crashed``, ``action`` and ``is_success`` (compute_reward
+    above ``-success_goal_reward``), no ``rewards``. An episode ends by a crash or success and
+    is truncated after ``duration`` (100 s). The config keys are ParkingEnv's
+    (``reward_weights``, ``success_goal_reward``, ``collision_reward``, ``steering_range``,
+    which ParkingEnv never reads, ``duration``, ``controlled_vehicles`` (1 only),
+    ``vehicles_count``, ``add_walls`` and AbstractEnv's). Not yet: ``scene_text()``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    PRESET = "parking-v0"
+
+    def _adopt_core_config(self) -> None:
+        super()._adopt_core_config()
+        low, high = self._core.observation_bounds()
+        self.observation_space = spaces.Dict({
+            key: spaces.Box(low=low[row], high=high[row], dtype=np.float32) for row, key in enumerate(self.GOAL_KEYS)
+        })
+
+    #: The rows of the simulator's observation, in order.
+    GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+    def _observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        return {key: obs[row] for row, key in enumerate(self.GOAL_KEYS)}
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, p: float = 0.5) -> Any:
+        """-(sum_i w_i |achieved_i - desired_i|) ** p over the last axis (w: ``reward_weights``):
+        a float for one goal, an array for a batch of rows; ``info`` is not read."""
+        distance = np.abs(np.asarray(achieved_goal) - np.asarray(desired_goal))
+        return -np.power(distance @ np.asarray(self.config["reward_weights"], dtype=np.float64), p)
+
+
+class ParkingActionRepeatEnv(ParkingEnv):
+    """highway-env's ``parking-ActionRepeat-v0`` (ParkingEnvActionRepeat): parking-v0 with one
+    action a second (``policy_frequency`` 1) for 20 s."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    PRESET = "parking-ActionRepeat-v0"
+
+
+class ParkingParkedEnv(ParkingEnv):
+    """highway-env's ``parking-parked-v0``: parking-v0 with 10 parked vehicles in drawn free spots
+    (``vehicles_count``)."""
+
+    PRESET = "parking-parked-v0"

@@ -10,8 +10,11 @@ namespace sarad::sim {
 namespace {
 
 constexpr double kDiagonal = 5.385164807134504;  // [m] a vehicle's sqrt(LENGTH^2 + WIDTH^2)
-constexpr double kObstacleSize = 2;                // [m] RoadObject.LENGTH = WIDTH
-constexpr double kObstacleDiagonal = 2.8284271247461903;  // [m] sqrt(8)
+
+// RoadObject.diagonal [m]: sqrt(LENGTH^2 + WIDTH^2) (a vehicle's is the constant).
+inline double diagonal(const Vehicle& v) {
+  return v.is_obstacle ? std::sqrt(v.length * v.length + v.width * v.width) : kDiagonal;
+}
 
 struct Point {
   double x, y;
@@ -23,8 +26,8 @@ struct Polygon {
 };
 
 [[gnu::always_inline]] inline Polygon polygon_of(const Vehicle& v) {
-  const double hl = (v.is_obstacle ? kObstacleSize : Road::kVehicleLength) / 2;
-  const double hw = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
+  const double hl = v.length / 2;
+  const double hw = v.width / 2;
   const double c = v.cos_heading, s = v.sin_heading;
   const Point local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
   Polygon poly;
@@ -97,17 +100,16 @@ Contact polygons_intersecting(const Polygon& a, const Polygon& b, Point displace
   return out;
 }
 
-// RoadObject.handle_collisions(other, dt) for vehicle a against b (a vehicle
-// or a road object).
+// RoadObject.handle_collisions(other, dt) for vehicle a (never an object)
+// against b (a vehicle or a solid road object).
 void handle_collision(double dt, Vehicle* a, Vehicle* b) {
   const double dx = b->x - a->x, dy = b->y - a->y;
-  const double reach = b->is_obstacle ? (kDiagonal + kObstacleDiagonal) / 2 : kDiagonal;
+  const double reach = b->is_obstacle ? (kDiagonal + diagonal(*b)) / 2 : kDiagonal;
   if (std::sqrt(dx * dx + dy * dy) > reach + a->speed * dt) return;
   // Both aligned with the road (heading exactly 0, so no lateral motion) and
-  // more than a car width apart sideways (every object is 2 m wide): the
-  // SAT's y axis separates the rectangles and their sweeps, so it reports
-  // nothing. Exact shortcut.
-  if (a->heading == 0 && b->heading == 0 && std::fabs(dy) > Road::kVehicleWidth + 1e-6) return;
+  // more than their half widths apart sideways: the SAT's y axis separates
+  // the rectangles and their sweeps, so it reports nothing. Exact shortcut.
+  if (a->heading == 0 && b->heading == 0 && std::fabs(dy) > (a->width + b->width) / 2 + 1e-6) return;
   const Contact c = polygons_intersecting(polygon_of(*a), polygon_of(*b), {a->vx() * dt, a->vy() * dt},
                                           {b->vx() * dt, b->vy() * dt});
   if (c.will_intersect && b->is_obstacle) {  // the vehicle takes the whole translation
@@ -130,16 +132,18 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
                         std::vector<std::pair<int, int>>* pairs) {
   // Find the pairs close enough along x for the pre-check, then handle them
   // in upstream's (i, j) order: with the objects last, vehicle i meets the
-  // later vehicles, then the objects, as Road.step; two objects never meet.
+  // later vehicles, then the objects, as Road.step; two objects never meet,
+  // and a landmark meets nothing (not solid, it only marks itself hit).
   const int n = static_cast<int>(vehicles->size());
   Vehicle* v = vehicles->data();
-  double max_speed = 0;
+  double max_speed = 0, max_diagonal = kDiagonal;
   int checking = 0;
   for (int k = 0; k < n; ++k) {
     max_speed = std::max(max_speed, v[k].speed);
     checking += v[k].check_collisions;
+    if (v[k].is_obstacle) max_diagonal = std::max(max_diagonal, diagonal(v[k]));
   }
-  const double reach = kDiagonal + max_speed * dt + 1;  // >= any pair's pre-check radius
+  const double reach = max_diagonal + max_speed * dt + 1;  // >= any pair's pre-check radius
   pairs->clear();
   if (2 * checking < n) {
     // few vehicles check (highway-fast-v0: the ego only): pair each with all
@@ -147,7 +151,7 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
       if (!v[c].check_collisions) continue;
       for (int j = 0; j < n; ++j) {
         if (j == c || (v[j].check_collisions && j < c) || std::fabs(v[j].x - v[c].x) > reach) continue;
-        if (v[j].is_obstacle && v[c].is_obstacle) continue;
+        if ((v[j].is_obstacle && v[c].is_obstacle) || v[j].is_landmark) continue;
         pairs->emplace_back(std::min(c, j), std::max(c, j));
       }
     }
@@ -159,7 +163,7 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
       for (int m = k + 1; m < n && v[order[m]].x - v[i].x <= reach; ++m) {
         const int j = order[m];
         if (!v[i].check_collisions && !v[j].check_collisions) continue;
-        if (v[i].is_obstacle && v[j].is_obstacle) continue;
+        if ((v[i].is_obstacle && v[j].is_obstacle) || v[i].is_landmark || v[j].is_landmark) continue;
         pairs->emplace_back(std::min(i, j), std::max(i, j));
       }
     }

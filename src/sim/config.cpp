@@ -85,6 +85,13 @@ class Reader {
   std::string prefix_;
 };
 
+// The features RoadObject.to_dict has (a KinematicsGoal observation reads
+// each one of the goal too).
+bool is_goal_feature(Feature f) {
+  return f == Feature::kPresence || f == Feature::kX || f == Feature::kY || f == Feature::kVx || f == Feature::kVy ||
+         f == Feature::kCosH || f == Feature::kSinH;
+}
+
 void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
   const Reader r(source, "observation.");
   // the type first: it decides which keys are read
@@ -93,7 +100,8 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     if (type == "Kinematics") obs->type = ObservationType::kKinematics;
     else if (type == "TimeToCollision") obs->type = ObservationType::kTimeToCollision;
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
+    else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"ExitObservation\" (exit) and \"KinematicsGoal\" (parking) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -102,21 +110,50 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     if (object.contains("horizon")) obs->horizon = r.positive("horizon", object["horizon"]);
     return;
   }
+  auto read_features = [&](const json& v) {
+    if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
+    obs->features.clear();
+    std::vector<std::string> names;
+    for (const auto& [_, name] : feature_table()) names.push_back(name);
+    for (const auto& e : v) {
+      const std::string name = r.string("features", e);
+      const auto& table = feature_table();
+      const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+      if (it == table.end()) r.fail("features", "unknown feature '" + name + "'" + did_you_mean(name, names));
+      obs->features.push_back(it->first);
+    }
+  };
+  if (obs->type == ObservationType::kKinematicsGoal) {
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"features", [&](const json& v) {
+           read_features(v);
+           for (Feature f : obs->features) {
+             if (!is_goal_feature(f))
+               r.fail("features", std::string("'") + feature_name(f) +
+                                      "' is not a feature of the goal (RoadObject.to_dict): KinematicsGoal reads "
+                                      "presence, x, y, vx, vy, cos_h, sin_h");
+           }
+         }},
+        {"scales", [&](const json& v) {
+           obs->scales = r.numbers("scales", v, 0);
+           for (double x : obs->scales) {
+             if (!(x != 0) || !std::isfinite(x)) r.fail("scales", "every scale must be finite and non-zero, got " + v.dump());
+           }
+         }},
+        {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},  // kept, never read
+    });
+    if (!object.contains("scales")) r.fail("scales", "KinematicsGoal needs one scale per feature");
+    if (obs->scales.size() != obs->features.size())
+      r.fail("scales", "needs one scale per feature (" + std::to_string(obs->features.size()) + "), got " +
+                           std::to_string(obs->scales.size()));
+    return;
+  }
   r.apply(object, {
       {"type", [](const json&) {}},  // read above
       {"vehicles_count", [&](const json& v) { obs->vehicles_count = r.integer("vehicles_count", v, 1, 1000); }},
       {"features", [&](const json& v) {
-         if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
-         obs->features.clear();
-         std::vector<std::string> names;
-         for (const auto& [_, name] : feature_table()) names.push_back(name);
-         for (const auto& e : v) {
-           const std::string name = r.string("features", e);
-           const auto& table = feature_table();
-           const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
-           if (it == table.end()) r.fail("features", "unknown feature '" + name + "'" + did_you_mean(name, names));
-           obs->features.push_back(it->first);
-         }
+         read_features(v);
        }},
       {"features_range", [&](const json& v) {
          obs->features_range.clear();
@@ -180,9 +217,15 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
-      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"controlled_vehicles", {S::kHighway, S::kExit}},
-      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric}},
+      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric, S::kParking}},
+      {"controlled_vehicles", {S::kHighway, S::kExit, S::kParking}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kParking}},
+      {"high_speed_reward", {S::kHighway, S::kMerge, S::kTwoWay, S::kUTurn, S::kRoundabout, S::kExit, S::kMergeGeneric,
+                             S::kRoundaboutGeneric}},
+      {"reward_weights", {S::kParking}},
+      {"success_goal_reward", {S::kParking}},
+      {"steering_range", {S::kParking}},  // accepted, never read (ContinuousAction has its own)
+      {"add_walls", {S::kParking}},
       {"ego_spacing", {S::kHighway, S::kExit}},
       {"vehicles_density", {S::kHighway, S::kExit}},
       {"initial_lane_id", {S::kHighway, S::kExit}},  // exit: accepted, never read
@@ -222,7 +265,8 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1"};
+                                                 "roundabout-generic-v1", "parking-v0", "parking-ActionRepeat-v0",
+                                                 "parking-parked-v0"};
   return names;
 }
 
@@ -335,6 +379,31 @@ EnvConfig make_preset(std::string_view name) {
     c.scaling = 5;
     return c;
   }
+  if (name == "parking-v0" || name == "parking-ActionRepeat-v0" || name == "parking-parked-v0") {
+    // ParkingEnv.default_config and its two subclasses' (docs/spec/parking.md s.1)
+    c.scenario = Scenario::kParking;
+    c.observation = ObservationConfig{};
+    c.observation.type = ObservationType::kKinematicsGoal;
+    c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy, Feature::kCosH, Feature::kSinH};
+    c.observation.scales = {100, 100, 5, 5, 1, 1};
+    c.observation.normalize = false;
+    c.collision_reward = -5;
+    c.simulation_frequency = 15;
+    c.policy_frequency = 5;
+    c.duration = 100;
+    c.screen_width = 600;
+    c.screen_height = 300;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.5;
+    c.scaling = 7;
+    c.vehicles_count = 0;
+    if (name == "parking-ActionRepeat-v0") {
+      c.policy_frequency = 1;
+      c.duration = 20;
+    }
+    if (name == "parking-parked-v0") c.vehicles_count = 10;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -383,6 +452,12 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"left_lane_reward", [&](const json& v) { c.left_lane_reward = r.number("left_lane_reward", v); }},
       {"left_lane_constraint", [&](const json& v) { c.left_lane_constraint = r.number("left_lane_constraint", v); }},
       {"goal_reward", [&](const json& v) { c.goal_reward = r.number("goal_reward", v); }},
+      {"reward_weights", [&](const json& v) {
+         c.reward_weights = r.numbers("reward_weights", v, 6);  // one per PARKING_OBS feature
+       }},
+      {"success_goal_reward", [&](const json& v) { c.success_goal_reward = r.number("success_goal_reward", v); }},
+      {"steering_range", [&](const json& v) { r.number("steering_range", v); }},
+      {"add_walls", [&](const json& v) { c.add_walls = r.boolean("add_walls", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -463,6 +538,10 @@ void validate(const EnvConfig& c) {
     throw InputError("observation.horizon (" + std::to_string(c.observation.horizon) +
                      " s) holds no time bin of 1/policy_frequency (" + std::to_string(c.policy_frequency) + " Hz)");
   }
+  if ((c.observation.type == ObservationType::kKinematicsGoal) != (c.scenario == Scenario::kParking))
+    throw InputError(c.scenario == Scenario::kParking
+                         ? "observation.type: parking observes with \"KinematicsGoal\" only (its goal's features)"
+                         : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
   if (c.scenario == Scenario::kExit && c.lanes_count < 2)
@@ -477,6 +556,30 @@ void validate(const EnvConfig& c) {
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
   for (Feature f : c.observation.features) features.push_back(feature_name(f));
+  if (c.scenario == Scenario::kParking) {
+    return json{
+        {"observation",
+         {{"type", "KinematicsGoal"}, {"features", features}, {"scales", c.observation.scales},
+          {"normalize", c.observation.normalize}}},
+        {"action", {{"type", "ContinuousAction"}}},
+        {"simulation_frequency", c.simulation_frequency},
+        {"policy_frequency", c.policy_frequency},
+        {"other_vehicles_type", kIdmVehicleType},
+        {"screen_width", c.screen_width},
+        {"screen_height", c.screen_height},
+        {"centering_position", {c.centering_position[0], c.centering_position[1]}},
+        {"scaling", c.scaling},
+        {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+        {"reward_weights", c.reward_weights},
+        {"success_goal_reward", c.success_goal_reward},
+        {"collision_reward", c.collision_reward},
+        {"steering_range", 0.7853981633974483},  // np.deg2rad(45), never read
+        {"duration", c.duration},
+        {"controlled_vehicles", 1},
+        {"vehicles_count", c.vehicles_count},
+        {"add_walls", c.add_walls},
+    }.dump();
+  }
   const json observation =
       c.observation.type == ObservationType::kTimeToCollision
           ? json{{"type", "TimeToCollision"}, {"horizon", c.observation.horizon}}

@@ -16,8 +16,10 @@ namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
 // (spec s.9), TimeToCollision (docs/spec/road-network.md s.12) or exit's
-// ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit };
+// ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
+// or parking's KinematicsGoal (docs/spec/parking.md s.4: the ego's features
+// and its goal's, each over its scale).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kKinematicsGoal };
 
 // Kinematics observation features (spec s.9).
 enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
@@ -47,14 +49,19 @@ struct ObservationConfig {
   bool clip = true;         // clip normalised features to [-1, 1]
   bool see_behind = false;  // when false, only vehicles with dx > -10 m
   bool include_obstacles = true;  // road objects as rows (always only those with dx > -10 m)
+  // KinematicsGoal: each feature is divided by its scale (one per feature;
+  // features and scales are the only keys it reads)
+  std::vector<double> scales;
 
   bool operator==(const ObservationConfig&) const = default;
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
 // and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv,
-// MergeGenericEnv, RoundaboutGenericEnv).
-enum class Scenario { kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric };
+// MergeGenericEnv, RoundaboutGenericEnv, ParkingEnv).
+enum class Scenario {
+  kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kParking
+};
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -80,6 +87,12 @@ struct EnvConfig {
   double left_lane_reward = 0.2;       // two-way and u-turn only
   double left_lane_constraint = 1;     // two-way: accepted for compatibility, never used
   double goal_reward = 1;              // exit only
+  // parking (docs/spec/parking.md s.1): compute_reward's weights of x, y,
+  // vx, vy, cos_h, sin_h; success while compute_reward > -success_goal_reward;
+  // the four walls
+  std::vector<double> reward_weights = {1, 0.3, 0, 0, 0.02, 0.02};
+  double success_goal_reward = 0.12;
+  bool add_walls = true;
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
   bool normalize_reward = true;   // highway, u-turn, roundabout (merge always normalises)

@@ -33,6 +33,10 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {kTtcSpeeds, kTtcLanes, bins};
     observation_rows_ = kTtcSpeeds * kTtcLanes;
     observation_columns_ = bins;
+  } else if (config_.observation.type == ObservationType::kKinematicsGoal) {
+    observation_rows_ = kGoalObservationRows;
+    observation_columns_ = static_cast<int>(config_.observation.features.size());
+    observation_shape_ = {observation_rows_, observation_columns_};
   } else {
     observation_rows_ = config_.observation.vehicles_count;
     observation_columns_ = static_cast<int>(config_.observation.features.size());
@@ -242,11 +246,15 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
 }
 
 // KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
-// only, the ego row's x its s on ego_x_lane_), or TimeToCollision.
+// only, the ego row's x its s on ego_x_lane_), TimeToCollision or KinematicsGoal.
 void HighwayEnv::observe() {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
     observe_time_to_collision(state_, config_, &ttc_grid_, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kKinematicsGoal) {
+    observe_kinematics_goal(state_, oc, observation_.data());
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sim/parking.h"
 #include "sim/traffic.h"
 
 namespace sarad::sim {
@@ -68,6 +69,31 @@ void observe_time_to_collision(const EnvState& state, const EnvConfig& config, s
       float* row = out + (static_cast<size_t>(i) * kTtcLanes + l) * bins;
       for (int b = 0; b < bins; ++b) row[b] = on_road ? static_cast<float>(cell(k, lane, b)) : 1.0f;
     }
+  }
+}
+
+double goal_feature(const Vehicle& v, Feature f) {
+  switch (f) {
+    case Feature::kPresence: return 1;
+    case Feature::kX: return v.x;
+    case Feature::kY: return v.y;
+    case Feature::kVx: return v.is_obstacle ? 0.0 : v.vx();
+    case Feature::kVy: return v.is_obstacle ? 0.0 : v.vy();
+    case Feature::kCosH: return v.cos_heading;
+    case Feature::kSinH: return v.sin_heading;
+    default: break;  // the config admits no other (RoadObject.to_dict has none)
+  }
+  return 0;
+}
+
+void observe_kinematics_goal(const EnvState& state, const ObservationConfig& oc, float* out) {
+  const Vehicle& ego = state.vehicles.front();
+  const Vehicle& goal = parking_goal(state.vehicles);
+  const size_t n = oc.features.size();
+  for (size_t col = 0; col < n; ++col) {
+    const double achieved = goal_feature(ego, oc.features[col]) / oc.scales[col];
+    out[col] = out[n + col] = static_cast<float>(achieved);
+    out[2 * n + col] = static_cast<float>(goal_feature(goal, oc.features[col]) / oc.scales[col]);
   }
 }
 

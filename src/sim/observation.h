@@ -1,7 +1,8 @@
 // Observation types other than Kinematics (HighwayEnv::observe holds that
 // one): highway-env's TimeToCollisionObservation
 // (envs/common/observation.py, envs/common/finite_mdp.py: compute_ttc_grid;
-// docs/spec/road-network.md s.12), on any road.
+// docs/spec/road-network.md s.12), on any road, and parking's
+// KinematicsGoalObservation.
 #pragma once
 
 #include <vector>
@@ -29,5 +30,18 @@ inline constexpr int kTtcSpeeds = 3, kTtcLanes = 3;
 // `grid` is scratch storage.
 void observe_time_to_collision(const EnvState& state, const EnvConfig& config, std::vector<double>* grid,
                                float* out);
+
+// KinematicsGoalObservation.observe (docs/spec/parking.md s.4) as
+// kGoalObservationRows rows of the configured features: observation and
+// achieved_goal (both the ego's features over `scales`), then desired_goal
+// (its goal landmark's: RoadObject.to_dict, so vx = vy = 0). Writes
+// 3 x features floats, row-major, to `out`.
+// REQUIRES: state.vehicles holds a landmark (parking's goal).
+inline constexpr int kGoalObservationRows = 3;
+// Feature f of Vehicle.to_dict (vx, vy = speed (cos, sin) heading) or, for
+// a road object, of RoadObject.to_dict (vx = vy = 0). REQUIRES: f is one
+// RoadObject.to_dict has (presence, x, y, vx, vy, cos_h, sin_h).
+double goal_feature(const Vehicle& v, Feature f);
+void observe_kinematics_goal(const EnvState& state, const ObservationConfig& observation, float* out);
 
 }  // namespace sarad::sim

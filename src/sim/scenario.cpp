@@ -3,6 +3,7 @@
 #include "sim/exit.h"
 #include "sim/highway.h"
 #include "sim/merge.h"
+#include "sim/parking.h"
 #include "sim/roundabout.h"
 #include "sim/two_way.h"
 #include "sim/u_turn.h"
@@ -18,6 +19,7 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kRoundabout:
     case Scenario::kRoundaboutGeneric: return make_roundabout_rules(config);
     case Scenario::kExit: return make_exit_rules(config);
+    case Scenario::kParking: return make_parking_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

@@ -3,7 +3,7 @@
 // after a step. Everything else (vehicles, controllers, collisions,
 // observations, actions) is the one engine every scenario shares
 // (HighwayEnv). Each scenario implements ScenarioRules in its own file
-// (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp);
+// (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp, exit.cpp, parking.cpp);
 // make_scenario_rules picks one by EnvConfig::scenario.
 #pragma once
 
@@ -39,6 +39,9 @@ struct RewardTerms {
   double left_lane = 0;
   // exit: 1 if the ego's target lane is (1, 2, lanes_count) or the ramp (2, exit, 0)
   double goal = 0;
+  // parking: compute_reward of the ego (achieved) and its goal (desired),
+  // -(sum_i reward_weights_i |achieved_i - desired_i|)^0.5 (not in info)
+  double goal_proximity = 0;
 };
 
 // One key of info["rewards"] and its term.
@@ -52,7 +55,7 @@ struct StepOutcome {
   double reward = 0;
   bool terminated = false;
   bool truncated = false;
-  // info["is_success"] of the envs whose step() adds it (exit); empty: no such key
+  // info["is_success"] of the envs whose step() adds it (exit, parking); empty: no such key
   std::optional<bool> is_success;
 };
 
@@ -80,6 +83,9 @@ class ScenarioRules {
   // _rewards of `state` after `action` (IDLE after a reset).
   virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, int action) const = 0;
   virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;
+  // Whether reset's info has is_success too (the envs whose _info adds it,
+  // as parking's; exit's step() adds it, so its reset info has none).
+  virtual bool success_in_reset_info() const { return false; }
   // After the frames of one policy step, before the observation (spawning
   // and clearing vehicles); by default nothing.
   virtual void after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const {}

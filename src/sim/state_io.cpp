@@ -14,8 +14,8 @@ namespace {
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
-// v5 enable_lane_change.
-constexpr uint32_t kStateVersion = 5;
+// v5 enable_lane_change, v6 is_parked, is_landmark and each object's size.
+constexpr uint32_t kStateVersion = 6;
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
@@ -24,7 +24,7 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 5; the route follows them, from v4).
+// as of state `version` (2 to 6; the route follows them, from v4).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -37,6 +37,7 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   bools(v.is_ego);
   if (version >= 3) bools(v.is_obstacle);
   if (version >= 5) bools(v.enable_lane_change);
+  if (version >= 6) bools(v.is_parked), bools(v.is_landmark), doubles(v.length), doubles(v.width);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane

@@ -261,6 +261,7 @@ Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double spee
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position) {
   Vehicle v = make_vehicle(road, position, 0, 0);
   v.is_obstacle = true;
+  v.length = v.width = 2;  // RoadObject.LENGTH, WIDTH
   return v;
 }
 
@@ -516,6 +517,7 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
   for (size_t k = 0; k < vehicles->size(); ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
+    if (v.is_parked) continue;  // no driver: its command stays steering 0, acceleration 0
     if (v.is_ego) {
       follow_road(road, &v);
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);

@@ -58,8 +58,8 @@ Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, dou
 // `s` [m] along `lane`, heading as the lane there, at `speed` [m/s], with
 // its initial timer. Its lane is its closest lane, not necessarily `lane`.
 Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double speed);
-// Obstacle construction (docs/spec/road-network.md s.9): a road object at
-// `position`, heading 0, speed 0, on its closest lane.
+// Obstacle construction (docs/spec/road-network.md s.9): a road object of
+// 2 x 2 m at `position`, heading 0, speed 0, on its closest lane.
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
 // MDPVehicle construction from such a vehicle: the ego, its target speed
 // snapped to the nearest of `target_speeds` (speed_to_index).
@@ -179,7 +179,7 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 }
 
 // road.act(): every vehicle computes its command from the current state
-// (road objects do not act); `connected_lanes`: IDM and MOBIL find their
+// (road objects and parked vehicles do not act); `connected_lanes`: IDM and MOBIL find their
 // neighbours with neighbour_vehicles_connected_lanes.
 // REQUIRES: `order` located for the current positions.
 void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes);

@@ -46,16 +46,26 @@ struct alignas(32) Vehicle {
   bool crashed = false;
   bool check_collisions = true;
   bool has_impact = false;  // push applied (and crash set) at the next step
+  // highway-env's plain Vehicle with no driver (parking's parked cars): it
+  // never acts, so it keeps steering 0 and acceleration 0 and moves only
+  // when a collision pushes it
+  bool is_parked = false;
+  // A road object that is not solid (highway-env's Landmark: parking's goal):
+  // it takes part in no collision (upstream it only sets its own `hit` flag)
+  bool is_landmark = false;
   double impact_x = 0, impact_y = 0;  // [m]
   // IDM / MOBIL parameters and state (other vehicles only)
   double delta = 4;  // IDM acceleration exponent
   double timer = 0;  // [s] since the last lane-change decision
   bool is_ego = false;
-  // A static road object (highway-env's Obstacle, in road.objects): 2 x 2 m,
+  // A static road object (highway-env's Obstacle or Landmark, in road.objects):
   // speed 0; it never acts or moves. Objects follow every vehicle in the list.
   bool is_obstacle = false;
   // MOBIL runs (IDMVehicle.enable_lane_change; two-way's vehicles: false)
   bool enable_lane_change = true;
+  // The rectangle [m] (RoadObject.LENGTH, WIDTH): a vehicle's 5 x 2, an
+  // object's 2 x 2 unless its scenario sizes it (parking's walls)
+  double length = 5, width = 2;
 
   Vec2 position() const { return {x, y}; }
   double vx() const { return speed * cos_heading; }

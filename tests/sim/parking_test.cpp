@@ -1,0 +1,189 @@
+// parking-v0, parking-ActionRepeat-v0 and parking-parked-v0 (docs/spec/parking.md):
+// the scene of highway-env 1.12.1's recordings (tests/data/highway-env/scn_parking*_seed0.jsonl)
+// from the seed bit for bit, the KinematicsGoal observation, compute_reward,
+// the walls' collisions and the config's errors.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "base/error.h"
+#include "sim/config.h"
+#include "sim/highway_env.h"
+#include "sim/parking.h"
+#include "sim/recording.h"
+
+namespace sarad::sim {
+namespace {
+
+using namespace recording;
+
+// The vehicles (ego, parked), then the road objects (goal, walls) of a line, exactly.
+void expect_parking_vehicles(const json& line, const EnvState& state, const std::string& where) {
+  const RoadNetwork& road = *state.road;
+  const json& rows = line["veh"];    // id, kind, x, y, vx, vy, heading, speed, lane, ..., crashed (11)
+  const json& objects = line["obj"];  // id, kind, x, y, heading, crashed, hit
+  ASSERT_EQ(state.vehicles.size(), rows.size() + objects.size()) << where;
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const std::string at = where + " vehicle " + std::to_string(k);
+    const Vehicle& v = state.vehicles[k];
+    const json& row = rows[k];
+    EXPECT_EQ(v.is_ego, k == 0) << at;
+    EXPECT_EQ(v.is_parked, k > 0) << at;
+    EXPECT_EQ(v.x, row[2].get<double>()) << at;
+    EXPECT_EQ(v.y, row[3].get<double>()) << at;
+    EXPECT_EQ(v.vx(), row[4].get<double>()) << at;
+    EXPECT_EQ(v.vy(), row[5].get<double>()) << at;
+    EXPECT_EQ(v.heading, row[6].get<double>()) << at;
+    EXPECT_EQ(v.speed, row[7].get<double>()) << at;
+    EXPECT_EQ(v.lane, lane_of(road, row[8])) << at;
+    EXPECT_EQ(v.crashed, row[11].get<bool>()) << at;
+  }
+  for (size_t k = 0; k < objects.size(); ++k) {
+    const std::string at = where + " object " + std::to_string(k);
+    const Vehicle& o = state.vehicles[rows.size() + k];
+    EXPECT_TRUE(o.is_obstacle) << at;
+    EXPECT_EQ(o.is_landmark, objects[k][1] == "Landmark") << at;
+    EXPECT_EQ(o.x, objects[k][2].get<double>()) << at;
+    EXPECT_EQ(o.y, objects[k][3].get<double>()) << at;
+    EXPECT_EQ(o.heading, objects[k][4].get<double>()) << at;
+    if (!o.is_landmark) EXPECT_EQ(o.crashed, objects[k][5].get<bool>()) << at;  // a landmark's is never set
+  }
+}
+
+// The dict observation, row by row (observation, achieved_goal, desired_goal), as float32.
+void expect_goal_observation(const json& line, const Observation& obs, const std::string& where) {
+  const char* keys[] = {"observation", "achieved_goal", "desired_goal"};
+  const size_t columns = line["obs"]["observation"].size();
+  ASSERT_EQ(obs.size(), 3 * columns) << where;
+  for (size_t row = 0; row < 3; ++row) {
+    for (size_t col = 0; col < columns; ++col) {
+      EXPECT_EQ(obs[row * columns + col], line["obs"][keys[row]][col].get<float>())
+          << where << " " << keys[row] << "[" << col << "]";
+    }
+  }
+}
+
+HighwayEnv env_of(const json& header) {
+  EnvConfig config = make_preset(header["env"].get<std::string>());
+  return HighwayEnv(config);
+}
+
+class ParkingRecordingTest : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ParkingRecordingTest, DrawsTheRecordedSceneFromTheSeed) {
+  const std::vector<json> lines = read_recording(GetParam());
+  HighwayEnv env = env_of(lines[0]);
+  env.reset(lines[0]["seed"].get<uint64_t>());
+  expect_parking_vehicles(lines[1], env.state(), "reset");
+  expect_goal_observation(lines[1], env.observation(), "reset");
+  const StepOutcome outcome = env.rules().outcome(env.state(), env.config(), env.reward_terms());
+  ASSERT_TRUE(outcome.is_success);
+  EXPECT_EQ(*outcome.is_success, lines[1]["info"]["is_success"].get<bool>());
+  EXPECT_TRUE(env.reward_term_names().empty()) << "ParkingEnv's info has no rewards";
+}
+
+INSTANTIATE_TEST_SUITE_P(Recordings, ParkingRecordingTest,
+                         ::testing::Values("scn_parking-v0_seed0.jsonl", "scn_parking-ActionRepeat-v0_seed0.jsonl",
+                                           "scn_parking-parked-v0_seed0.jsonl"));
+
+TEST(ParkingTest, TheLotHas28SpotsInGraphOrder) {
+  const RoadNetwork road = parking_road();
+  ASSERT_EQ(road.lane_count(), 28);
+  for (int k = 0; k < 14; ++k) {
+    const Lane& up = road.lane(road.lane_id("a", "b", k));
+    const Lane& down = road.lane(road.lane_id("b", "c", k));
+    EXPECT_EQ(road.lane_id("a", "b", k), k);
+    EXPECT_EQ(road.lane_id("b", "c", k), 14 + k);
+    EXPECT_EQ(up.position(0, 0).x, 4.0 * k - 26);
+    EXPECT_EQ(up.position(0, 0).y, 10);
+    EXPECT_EQ(down.position(8, 0).y, -18);
+    EXPECT_EQ(up.length(), 8);
+  }
+}
+
+TEST(ParkingTest, ComputeRewardIsTheWeightedRootDistance) {
+  const std::vector<double> weights = {1, 0.3, 0, 0, 0.02, 0.02};
+  const ParkingGoal achieved = {0, 0, 0.4, -0.2, 1, 0};
+  const ParkingGoal desired = {0.26, 0.14, 0, 0, 0, 1};
+  // |dx| + 0.3 |dy| + 0.02 (|dcos| + |dsin|); velocities unweighted
+  EXPECT_DOUBLE_EQ(parking_goal_reward(achieved, desired, weights), -std::sqrt(0.26 + 0.3 * 0.14 + 0.02 + 0.02));
+  EXPECT_EQ(parking_goal_reward(desired, desired, weights), -0.0);
+}
+
+TEST(ParkingTest, ParkedVehiclesFillDrawnFreeSpotsUntilNoneIsLeft) {
+  EnvConfig config = make_preset("parking-parked-v0");
+  apply_config_json(&config, R"({"vehicles_count": 40})", "test");
+  HighwayEnv env(config);
+  env.reset(3);
+  // 28 spots: the ego's and the goal's are taken, 26 parked vehicles, then the goal and 4 walls
+  ASSERT_EQ(env.state().vehicles.size(), 1u + 26 + 1 + 4);
+  std::vector<int> spots;
+  for (size_t k = 0; k < env.state().vehicles.size(); ++k) {
+    const Vehicle& v = env.state().vehicles[k];
+    if (v.is_parked || v.is_landmark || v.is_ego) spots.push_back(v.lane);
+  }
+  std::sort(spots.begin(), spots.end());
+  EXPECT_EQ(std::unique(spots.begin(), spots.end()), spots.end()) << "one vehicle or goal per spot";
+}
+
+TEST(ParkingTest, WallsAreOptional) {
+  EnvConfig config = make_preset("parking-v0");
+  apply_config_json(&config, R"({"add_walls": false})", "test");
+  HighwayEnv env(config);
+  env.reset(0);
+  ASSERT_EQ(env.state().vehicles.size(), 2u);  // the ego and its goal
+  EXPECT_TRUE(env.state().vehicles[1].is_landmark);
+}
+
+TEST(ParkingTest, TheConfigNamesWhatParkingDoesNotRead) {
+  auto error_of = [](const std::string& json_text) {
+    EnvConfig config = make_preset("parking-v0");
+    try {
+      apply_config_json(&config, json_text, "cfg");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error_of(R"({"lanes_count": 3})").find("lanes_count: not read by parking-v0"), std::string::npos);
+  EXPECT_NE(error_of(R"({"high_speed_reward": 1})").find("high_speed_reward"), std::string::npos);
+  EXPECT_NE(error_of(R"({"controlled_vehicles": 2})").find("controlled_vehicles"), std::string::npos);
+  EXPECT_NE(error_of(R"({"reward_weights": [1, 2]})").find("reward_weights"), std::string::npos);
+  EXPECT_NE(error_of(R"({"observation": {"type": "Kinematics"}})").find("KinematicsGoal"), std::string::npos);
+  EXPECT_NE(error_of(R"({"observation": {"type": "KinematicsGoal", "features": ["x", "y"], "scales": [1]}})")
+                .find("one scale per feature"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"observation": {"type": "KinematicsGoal", "features": ["heading"], "scales": [1]}})")
+                .find("'heading' is not a feature of the goal"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"observation": {"type": "KinematicsGoal", "features": ["x"], "scales": [1], "clip": true}})")
+                .find("observation.clip: unknown key"),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({"success_goal_reward": 0.2, "add_walls": false, "steering_range": 0.5})"), "");
+  EnvConfig highway = make_preset("highway-v0");
+  EXPECT_THROW(apply_config_json(&highway, R"({"observation": {"type": "KinematicsGoal", "scales": [1, 1, 1, 1, 1]}})",
+                                 "cfg"),
+               InputError);
+}
+
+TEST(ParkingTest, AConfiguredGoalObservationScalesEachFeature) {
+  EnvConfig config = make_preset("parking-v0");
+  apply_config_json(&config, R"({"observation": {"type": "KinematicsGoal", "features": ["presence", "x", "y"], "scales": [2, 10, 10]}})",
+                    "test");
+  HighwayEnv env(config);
+  env.reset(0);
+  const Vehicle& goal = parking_goal(env.state().vehicles);
+  const Observation& obs = env.observation();
+  ASSERT_EQ(obs.size(), 9u);
+  EXPECT_EQ(obs[0], 0.5f);  // presence / 2
+  EXPECT_EQ(obs[3], 0.5f);
+  EXPECT_EQ(obs[7], static_cast<float>(goal.x / 10));
+  EXPECT_EQ(obs[8], static_cast<float>(goal.y / 10));
+}
+
+}  // namespace
+}  // namespace sarad::sim
