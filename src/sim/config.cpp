@@ -193,6 +193,8 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
   const Reader r(source, "action.");
   r.apply(object, {
       {"type", [&](const json& v) {
+         // parking's own action (stepping it waits for the engine's ContinuousAction)
+         if (config->scenario == Scenario::kParking && r.string("type", v) == "ContinuousAction") return;
          if (r.string("type", v) != "DiscreteMetaAction")
            r.fail("type", "only \"DiscreteMetaAction\" is supported, got " + v.dump());
        }},

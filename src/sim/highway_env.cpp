@@ -139,6 +139,8 @@ void HighwayEnv::restore(const EnvState& state) {
 
 
 const StepResult& HighwayEnv::step(int action) {
+  if (config_.scenario == Scenario::kParking)
+    throw InputError(config_.preset + " is driven by ContinuousAction values, which this engine does not take yet");
   if (action < 0 || action >= kNumActions) throw std::out_of_range("action must be in 0..4");
   const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
