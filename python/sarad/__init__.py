@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers nineteen Gymnasium ids::
+Importing the package registers sixteen Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -12,9 +12,6 @@ Importing the package registers nineteen Gymnasium ids::
     sarad/exit-v0           highway-env's exit-v0 (a highway with an exit lane and ramp)
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
-    sarad/parking-v0        highway-env's parking-v0 (a goal spot in a walled lot, continuous control, HER-ready)
-    sarad/parking-ActionRepeat-v0, sarad/parking-parked-v0
-                            parking at 1 Hz for 20 s; with 10 parked vehicles
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1
                             their -v0 with the connected-lane neighbour search
@@ -61,10 +58,10 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v0": RoundaboutGenericEnv,
     "sarad/merge-generic-v1": MergeGenericV1Env,
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
-    "sarad/parking-v0": ParkingEnv,
-    "sarad/parking-ActionRepeat-v0": ParkingActionRepeatEnv,
-    "sarad/parking-parked-v0": ParkingParkedEnv,
 }
+# Not registered yet (their step waits for the engine's ContinuousAction): parking-v0,
+# parking-ActionRepeat-v0 and parking-parked-v0 as ParkingEnv, ParkingActionRepeatEnv and
+# ParkingParkedEnv (reset, the dict observation and compute_reward work).
 
 
 def _register() -> None:

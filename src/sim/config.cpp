@@ -267,8 +267,9 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "parking-v0", "parking-ActionRepeat-v0",
-                                                 "parking-parked-v0"};
+                                                 "roundabout-generic-v1"};
+  // parking-v0, parking-ActionRepeat-v0 and parking-parked-v0 are made by
+  // make_preset but listed once they step (their ContinuousAction).
   return names;
 }
 

@@ -137,7 +137,7 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision" and "ExitObservation" \(exit\) are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "ExitObservation" \(exit\) and "KinematicsGoal" \(parking\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction" is supported'):
         sarad.make("highway-v0", config={"action": {"type": "ContinuousAction"}})

@@ -13,7 +13,10 @@ import pytest
 import sarad
 from conftest import require
 
-IDS = ["parking-v0", "parking-ActionRepeat-v0", "parking-parked-v0"]
+# not registered yet (their step waits for ContinuousAction): the classes themselves
+CLASSES = {"parking-v0": sarad.ParkingEnv, "parking-ActionRepeat-v0": sarad.ParkingActionRepeatEnv,
+           "parking-parked-v0": sarad.ParkingParkedEnv}
+IDS = list(CLASSES)
 KEYS = ["observation", "achieved_goal", "desired_goal"]
 
 
@@ -53,7 +56,7 @@ def test_every_reset_equals_highway_env():
         env_id = IDS[case % 3]
         config = random_config(rng) if env_id == "parking-v0" else {}
         seed = rng.randrange(10_000)
-        ours = sarad.make(env_id, config=config)
+        ours = CLASSES[env_id](config=config)
         theirs = gymnasium.make(env_id, config=config) if config else gymnasium.make(env_id)
         obs, info = ours.reset(seed=seed)
         expected, expected_info = theirs.reset(seed=seed)
@@ -65,7 +68,7 @@ def test_every_reset_equals_highway_env():
 def test_compute_reward_on_batches_equals_highway_env(weights):
     require("highway_env")
     config = {"reward_weights": weights} if weights else {}
-    ours = sarad.make("parking-v0", config=config).unwrapped
+    ours = sarad.ParkingEnv(config=config)
     theirs = gymnasium.make("parking-v0", config=config).unwrapped
     rng = np.random.default_rng(0)
     for batch in [1, 7, 256]:
@@ -79,8 +82,8 @@ def test_compute_reward_on_batches_equals_highway_env(weights):
 
 
 def test_spaces_info_and_goal_reward():
-    env = sarad.make("parking-v0")
-    assert isinstance(env.unwrapped, sarad.GoalEnv)
+    env = sarad.ParkingEnv()
+    assert isinstance(env, sarad.GoalEnv)
     assert set(env.observation_space.spaces) == set(KEYS)
     assert env.observation_space["desired_goal"].shape == (6,)
     obs, info = env.reset(seed=0)
@@ -88,14 +91,21 @@ def test_spaces_info_and_goal_reward():
     assert "rewards" not in info and info["is_success"] is False
     np.testing.assert_array_equal(obs["observation"], obs["achieved_goal"])
     assert obs["desired_goal"][2] == 0 and obs["desired_goal"][3] == 0  # the goal is at rest
-    assert env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == pytest.approx(
+    assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == pytest.approx(
         -np.sqrt(0.26 + 0.3 * 0.14 + 0.02 * (abs(obs["achieved_goal"][4]) + abs(obs["achieved_goal"][5] - 1))), abs=1e-6)
 
 
 def test_the_config_names_what_parking_does_not_read():
     with pytest.raises(ValueError, match="lanes_count: not read by parking-v0"):
-        sarad.make("parking-v0", config={"lanes_count": 2})
+        sarad.ParkingEnv(config={"lanes_count": 2})
     with pytest.raises(ValueError, match="one scale per feature"):
-        sarad.make("parking-v0", config={"observation": {"type": "KinematicsGoal", "features": ["x"], "scales": [1, 2]}})
+        sarad.ParkingEnv(config={"observation": {"type": "KinematicsGoal", "features": ["x"], "scales": [1, 2]}})
     with pytest.raises(ValueError, match="KinematicsGoal"):
-        sarad.make("parking-v0", config={"observation": {"type": "Kinematics"}})
+        sarad.ParkingEnv(config={"observation": {"type": "Kinematics"}})
+
+
+def test_a_step_is_refused_until_continuous_action_lands():
+    env = sarad.ParkingEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="parking-v0 is driven by ContinuousAction values"):
+        env.step(1)
