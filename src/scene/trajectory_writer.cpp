@@ -49,7 +49,8 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
     : env_(env), options_(std::move(options)), frames_(std::make_unique<Frames>()) {
   const sim::EnvState& state = env.state();
   json names = json::array();
-  for (int a = 0; a < sim::kNumActions; ++a) names.push_back(sim::action_name(a));
+  const sim::ActionSet& actions = env.action_set();  // the env's action ids, in order
+  for (int a = 0; a < actions.count; ++a) names.push_back(sim::action_name(actions.meta[a]));
   json deltas = json::array();
   int objects = 0;  // road objects: the last rows of every vehicle list
   for (const sim::Vehicle& v : state.vehicles) {
@@ -71,7 +72,7 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
   if (options_.scene_text) header["scene_text_version"] = kSceneTextVersion;
   if (options_.frames) header["frame_fields"] = {"x", "y", "heading", "speed", "steering", "acceleration", "lane", "crashed"};
   text_ = header.dump() + "\n";
-  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.vehicles.front().speed_index},
+  json reset = {{"kind", "reset"}, {"t", 0}, {"speed_index", state.ego().speed_index},
                 {"veh", veh_rows(state)}, {"obs", obs_rows(env)}};
   if (options_.scene_text) reset["scene_text"] = scene_text(env.config(), state, env.available_actions());
   text_ += reset.dump() + "\n";
@@ -96,7 +97,7 @@ void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) {
                {"terminated", r.terminated},
                {"truncated", r.truncated},
                {"rewards", rewards},
-               {"speed_index", state.vehicles.front().speed_index},
+               {"speed_index", state.ego().speed_index},
                {"available", available}};
   if (options_.frames) line["frames"] = std::move(frames_->rows);
   frames_->rows = json::array();
