@@ -5,17 +5,23 @@ Run with Debian's python3 and the vendored packages, one id per process (interse
 mutates IDMVehicle class attributes, so ids must not share a process):
 
     PYTHONPATH=/work/shared/third_party/python PYTHONDONTWRITEBYTECODE=1 SDL_VIDEODRIVER=dummy \
-        /usr/bin/python3 tools/record_highway_env.py merge-v0 [--seed 0] [--out tests/data/highway-env]
+        /usr/bin/python3 tools/record_highway_env.py merge-v0 [--seed 0] [--out tests/data/highway-env] \
+        [--config '{"other_vehicles_type": "highway_env.vehicle.behavior.LinearVehicle"}' --tag linear]
 
-Writes <out>/scn_<id>_seed<N>.jsonl (format: tests/data/highway-env/README.md, section
+Writes <out>/scn_<id>_seed<N>.jsonl (with --config: gym.make(id, config=CONFIG), written to
+<out>/scn_<id>_<TAG>_seed<N>.jsonl; format: tests/data/highway-env/README.md, section
 "Network scenarios") and prints one JSON line with the timing of highway-env on this id.
 
 Deterministic: reset(seed=N); the policy's actions come from numpy.random.default_rng(N + 1000):
-per agent per step (agents in order) IDLE if `random() < 0.5`, else `integers(n)`; a continuous (Box) action
-is `uniform(low, high)` of the box as float32; the episode runs until terminated or
+per agent per step (agents in order) IDLE if `random() < 0.5`, else `integers(n)`; the episode runs until terminated or
 truncated (the gym.make wrappers included, so two-way-v0 stops at its TimeLimit of 15), capped at
-the env's own duration in policy steps (or MAX_STEPS when the env has no time limit).
+the env's own duration in policy steps (or MAX_STEPS when the env has no time limit), or at --max-steps.
 Floats are written with repr (round-trip exact); observations are the float32 values.
+
+With --config JSON --tag TAG (both or neither), the env is made with that config (gym.make(id, config=...)),
+which may name another action type: a ContinuousAction's actions are then
+rng.uniform(-1, 1, size).astype(float32) per step (random continuous actions), a DiscreteAction's
+rng.integers(n); the file is <out>/scn_<id>_<TAG>_seed<N>.jsonl and its header holds the config given.
 """
 from __future__ import annotations
 
@@ -28,6 +34,21 @@ import time
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
+
+def _has_avx512() -> bool:
+    try:
+        with open("/proc/cpuinfo") as f:
+            return " avx512f " in f.read().replace("\n", " ")
+    except OSError:
+        return False
+
+
+# As tests/python/conftest.py: on an AVX-512 machine numpy's SVML transcendental functions and OpenBLAS's
+# AVX-512 dot differ from glibc's libm in the last bit, which the recordings (and sarad) must not see.
+if _has_avx512():
+    os.environ.setdefault("NPY_DISABLE_CPU_FEATURES", "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL")
+    os.environ.setdefault("OPENBLAS_CORETYPE", "Haswell")
+
 import numpy as np  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
@@ -36,11 +57,14 @@ from highway_env.vehicle.controller import ControlledVehicle, MDPVehicle  # noqa
 from highway_env.vehicle.behavior import IDMVehicle, LinearVehicle  # noqa: E402
 
 IDS = [
+    "highway-v0",
     "merge-v0", "merge-v1", "merge-generic-v0", "merge-generic-v1",
     "roundabout-v0", "roundabout-v1", "roundabout-generic-v0", "roundabout-generic-v1",
     "intersection-v0", "intersection-v2",
     "intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2",
     "exit-v0", "exit-v1", "two-way-v0", "u-turn-v0", "u-turn-v1",
+    "racetrack-v0", "racetrack-v1", "racetrack-large-v0", "racetrack-large-v1",
+    "racetrack-oval-v0", "racetrack-oval-v1",
     "parking-v0", "parking-ActionRepeat-v0", "parking-parked-v0",
 ]
 MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own env)
@@ -48,7 +72,7 @@ MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own 
 VEH_FIELDS = [
     "id", "kind", "x", "y", "vx", "vy", "heading", "speed", "lane", "target_lane",
     "target_speed", "crashed", "route", "timer", "delta", "speed_index", "is_yielding",
-    "enable_lane_change",
+    "enable_lane_change", "linear_parameters",
 ]
 
 
@@ -116,6 +140,9 @@ def veh_row(v, ids):
         js(getattr(v, "speed_index", None)) if isinstance(v, MDPVehicle) else None,
         bool(getattr(v, "is_yielding", False)),
         js(getattr(v, "enable_lane_change", None)),
+        # LinearVehicle and its subclasses: ACCELERATION_PARAMETERS then STEERING_PARAMETERS
+        js([float(x) for x in v.ACCELERATION_PARAMETERS] + [float(x) for x in v.STEERING_PARAMETERS])
+        if isinstance(v, LinearVehicle) else None,
     ]
     return row
 
@@ -150,16 +177,18 @@ def one(rng, n):
     return int(rng.integers(n))
 
 
-def policy(rng, space):
+def policy(rng, space, config_given=False):
     if isinstance(space, gym.spaces.Tuple):
-        return tuple(policy(rng, s) for s in space.spaces)
-    if isinstance(space, gym.spaces.Box):  # continuous: uniform in the box, as float32
-        return rng.uniform(space.low, space.high).astype(np.float32)
+        return tuple(one(rng, s.n) for s in space.spaces)
+    if isinstance(space, gym.spaces.Box):  # ContinuousAction (the racetracks' default too): uniform in [-1, 1], float32
+        return rng.uniform(-1.0, 1.0, space.shape).astype(np.float32)
+    if config_given:  # any other action type given by --config (DiscreteAction): uniform ids
+        return int(rng.integers(space.n))
     return one(rng, space.n)
 
 
-def record(env_id, seed, out_dir, speed_seconds):
-    env = gym.make(env_id)
+def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None, max_steps=None):
+    env = gym.make(env_id, config=config) if config else gym.make(env_id)
     u = env.unwrapped
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed)
@@ -182,6 +211,8 @@ def record(env_id, seed, out_dir, speed_seconds):
     cap = int(round(dur * pf)) if dur is not None else MAX_STEPS
     if env.spec.max_episode_steps:
         cap = min(cap, env.spec.max_episode_steps) if dur is not None else env.spec.max_episode_steps
+    if max_steps is not None:
+        cap = min(cap, max_steps)
     header = {
         "kind": "header",
         "env": env_id,
@@ -190,8 +221,11 @@ def record(env_id, seed, out_dir, speed_seconds):
         "max_episode_steps": env.spec.max_episode_steps,
         "additional_wrappers": [w.name for w in (env.spec.additional_wrappers or ())],
         "seed": seed,
-        "action_rng": f"numpy.random.default_rng({seed + 1000}); per agent per step: IDLE (1) if "
-                      "random() < 0.5 else integers(n); a Box action: uniform(low, high) as float32",
+        "action_rng": f"numpy.random.default_rng({seed + 1000}); " + (
+            "per step: uniform(-1, 1, size).astype(float32)" if isinstance(env.action_space, gym.spaces.Box)
+            else "per step: integers(n)" if config is not None
+            else "per agent per step: IDLE (1) if random() < 0.5 else integers(n)"),
+        "config_given": config,
         "step_cap": cap,
         "highway_env": "1.12.1",
         "gymnasium": gym.__version__,
@@ -221,7 +255,7 @@ def record(env_id, seed, out_dir, speed_seconds):
     n = 0
     terminated = truncated = False
     while n < cap:
-        a = policy(rng, env.action_space)
+        a = policy(rng, env.action_space, config is not None)
         t0 = time.perf_counter()
         obs, reward, terminated, truncated, info = env.step(a)
         t_steps += time.perf_counter() - t0
@@ -249,7 +283,7 @@ def record(env_id, seed, out_dir, speed_seconds):
             break
     end = "terminated" if (u._is_terminated()) else ("truncated" if truncated else "cap")
     lines.append({"kind": "end", "steps": n, "reason": end})
-    path = os.path.join(out_dir, f"scn_{env_id}_seed{seed}.jsonl")
+    path = os.path.join(out_dir, f"scn_{env_id}_{tag}_seed{seed}.jsonl" if tag else f"scn_{env_id}_seed{seed}.jsonl")
     with open(path, "w") as f:
         for line in lines:
             f.write(json.dumps(line, allow_nan=False) + "\n")
@@ -262,7 +296,7 @@ def record(env_id, seed, out_dir, speed_seconds):
     t_step = t_res = 0.0
     wall0 = time.perf_counter()
     while speed_seconds > 0 and (time.perf_counter() - wall0 < speed_seconds or steps < 20):
-        a = policy(rng2, env.action_space)
+        a = policy(rng2, env.action_space, config is not None)
         t0 = time.perf_counter()
         _, _, te, tr, _ = env.step(a)
         t_step += time.perf_counter() - t0
@@ -291,10 +325,15 @@ def main():
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "..", "tests", "data", "highway-env"))
     p.add_argument("--speed-seconds", type=float, default=10.0)
+    p.add_argument("--config", type=json.loads, help="a JSON object of config keys for gym.make (needs --tag)")
+    p.add_argument("--tag", help="the file name's tag for a --config recording")
+    p.add_argument("--max-steps", type=int, help="cap the recorded episode at this many policy steps")
     args = p.parse_args()
+    if bool(args.config) != bool(args.tag):
+        sys.exit("--config and --tag go together")
     if args.env == "all":
         sys.exit("run one id per process (intersection changes IDMVehicle class attributes)")
-    res = record(args.env, args.seed, args.out, args.speed_seconds)
+    res = record(args.env, args.seed, args.out, args.speed_seconds, args.config, args.tag, args.max_steps)
     print(json.dumps(res))
 
 

@@ -32,16 +32,28 @@ class Env {
   const sim::HighwayEnv& sim() const { return *env_; }
   const std::string& preset() const { return preset_; }
 
-  py::array_t<float> reset(std::optional<int64_t> seed);
-  // (observation, reward, terminated, truncated, info)
+  py::array reset(std::optional<int64_t> seed);
+  // (observation, reward, terminated, truncated, info): a DiscreteMetaAction
+  // or DiscreteAction id (InputError outside 0..discrete_actions()-1), or
+  // ContinuousAction values (InputError when not in the space; info's
+  // "action" is then their sim::reward_action, the caller puts the array there).
   py::tuple step(int64_t action);
-  py::array_t<float> observation() const;
-  // (low, high), each of the observation's shape: Kinematics'
-  // sim::feature_range per column, TimeToCollision's [0, 1]
+  py::tuple step_continuous(const std::vector<double>& values);
+  // The action space: the number of ids of a discrete type (0 for
+  // ContinuousAction), and ContinuousAction's values per action (0 for the
+  // discrete types).
+  int discrete_actions() const { return sim::discrete_action_count(env_->config().action); }
+  int continuous_size() const;
+  py::array observation() const;
+  // (low, high), each of the observation's shape and dtype: Kinematics'
+  // sim::feature_range per column, TimeToCollision's [0, 1], OccupancyGrid's
+  // +-infinity (as_image: uint8 [0, 255]), Lidar's +-1 (+-maximum_range unnormalised)
   py::tuple observation_bounds() const;
   // info of the current state as highway-env's reset gives it (without
   // "action", which highway-env samples at random there)
+  // `action`: an id of a discrete type; reset_info_continuous: ContinuousAction's values.
   py::dict reset_info(int64_t action) const;
+  py::dict reset_info_continuous(const std::vector<double>& values) const;
   py::array_t<uint8_t> render() const;
   std::string scene_text() const;
   py::list available_actions() const;
@@ -59,13 +71,18 @@ class Env {
 sim::EnvConfig config_of(const std::string& preset, const std::string& config_json);
 // The preset's config as highway-env's JSON.
 std::string preset_config_json(const std::string& preset);
-// Throws InputError unless `action` is an id of `actions` (0..4, or 0..2
-// without longitudinal or lateral actions).
-int checked_action(int64_t action, const sim::ActionSet& actions);
+// Throws InputError unless `action` is an id of `env`'s discrete action type
+// (DiscreteMetaAction: 0..4, or 0..2 without longitudinal or lateral
+// actions; DiscreteAction: 0..actions_per_axis^size - 1).
+int checked_action(int64_t action, const sim::HighwayEnv& env);
 // Throws InputError on a negative seed (numpy's seeds are non-negative).
 uint64_t checked_seed(int64_t seed);
-// A copy of an observation of `shape` (sim::HighwayEnv::observation_shape).
-py::array_t<float> observation_array(const float* data, const std::vector<int>& shape);
+// A copy of an observation of `shape` (sim::HighwayEnv::observation_shape),
+// float32, or uint8 when `as_uint8` (sim::observation_is_uint8); a leading
+// axis of `batch` observations when batch > 0.
+py::array observation_array(const float* data, const std::vector<int>& shape, bool as_uint8, int batch = 0);
+// The same of a float64 observation (KinematicsGoal's, sim::HighwayEnv::goal_observation).
+py::array observation_array(const double* data, const std::vector<int>& shape, int batch = 0);
 // info["rewards"] as highway-env names its terms.
 py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms);
 

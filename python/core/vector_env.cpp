@@ -5,6 +5,7 @@
 #include "base/error.h"
 #include "python/core/bindings.h"
 #include "sim/config.h"
+#include "sim/observation.h"
 #include "sim/vec_env.h"
 
 namespace sarad::python {
@@ -19,7 +20,8 @@ class VectorEnv {
              same_step ? sim::Autoreset::kSameStep : sim::Autoreset::kNextStep),
         same_step_(same_step),
         shape_(vec_.env(0).observation_shape()),
-        size_(static_cast<size_t>(vec_.observation_size())) {}
+        size_(static_cast<size_t>(vec_.observation_size())),
+        as_uint8_(sim::observation_is_uint8(vec_.env(0).config().observation)) {}
 
   int num_envs() const { return vec_.size(); }
 
@@ -33,7 +35,9 @@ class VectorEnv {
       vec_.reset_unseeded();
     }
     const sim::VecStep& r = last();
-    return py::make_tuple(batch(r.observation), infos());
+    py::dict info = infos();
+    add_is_success(r, [](int) { return true; }, &info);  // where the reset info has it (parking)
+    return py::make_tuple(batch(r, false), info);
   }
 
   py::tuple step(py::array_t<int64_t, py::array::c_style | py::array::forcecast> actions) {
@@ -41,22 +45,49 @@ class VectorEnv {
       throw InputError("actions: expected shape (" + std::to_string(num_envs()) + ",), got " + shape_text(actions));
     actions_.resize(static_cast<size_t>(num_envs()));
     const int64_t* a = actions.data();
-    for (int i = 0; i < num_envs(); ++i) actions_[i] = checked_action(a[i], vec_.env(i).action_set());
+    for (int i = 0; i < num_envs(); ++i) actions_[i] = checked_action(a[i], vec_.env(i));
     const sim::VecStep* r = nullptr;
     {
       py::gil_scoped_release release;
       r = &vec_.step(actions_);
     }
+    return step_results(*r);
+  }
+
+  // ContinuousAction values, one row per env (InputError, nothing stepped,
+  // when a row is not in the action space).
+  py::tuple step_continuous(py::array_t<double, py::array::c_style | py::array::forcecast> actions) {
+    const sim::ActionConfig& config = vec_.env(0).config().action;
+    if (config.type != sim::ActionType::kContinuous)
+      throw InputError(std::string("a ") + sim::action_type_name(config.type) + " env takes action ids, not values");
+    const int size = sim::continuous_size(config);
+    if (actions.ndim() != 2 || actions.shape(0) != num_envs() || actions.shape(1) != size)
+      throw InputError("actions: expected shape (" + std::to_string(num_envs()) + ", " + std::to_string(size) +
+                       "), got " + shape_text(actions));
+    values_.resize(static_cast<size_t>(num_envs()));
+    for (int i = 0; i < num_envs(); ++i) {
+      values_[i].size = size;
+      for (int k = 0; k < size; ++k) values_[i].values[k] = actions.at(i, k);
+    }
+    const sim::VecStep* r = nullptr;
+    {
+      py::gil_scoped_release release;
+      r = &vec_.step(values_);
+    }
+    return step_results(*r);
+  }
+
+ private:
+  py::tuple step_results(const sim::VecStep& step) {
+    const sim::VecStep* r = &step;
     py::dict info = infos();
     // is_success where the info is a step's (not where same-step autoreset began a new episode)
     add_is_success(*r, [&](int i) { return !(same_step_ && r->done(i)); }, &info);
     if (same_step_) add_final(*r, &info);
-    return py::make_tuple(batch(r->observation), py::array_t<double>(r->reward.size(), r->reward.data()),
+    return py::make_tuple(batch(*r, false), py::array_t<double>(r->reward.size(), r->reward.data()),
                           flags(r->terminated), flags(r->truncated), info);
   }
 
-
- private:
   static int checked_count(int num_envs) {
     if (num_envs < 1) throw InputError("num_envs must be >= 1, got " + std::to_string(num_envs));
     return num_envs;
@@ -70,12 +101,13 @@ class VectorEnv {
   // The reset results live in the same buffers as a step's.
   const sim::VecStep& last() const { return vec_.last(); }
 
-  py::array_t<float> batch(const std::vector<float>& data) const {
-    std::vector<py::ssize_t> shape = {num_envs()};
-    shape.insert(shape.end(), shape_.begin(), shape_.end());
-    py::array_t<float> out(shape);
-    std::copy(data.begin(), data.end(), out.mutable_data());
-    return out;
+  // The step's (or its final) observations: all envs' (env < 0), or env's alone.
+  py::array batch(const sim::VecStep& r, bool final, int env = -1) const {
+    const size_t at = env < 0 ? 0 : static_cast<size_t>(env) * size_;
+    const int count = env < 0 ? num_envs() : 0;
+    if (!r.goal_observation.empty())
+      return observation_array((final ? r.final_goal_observation : r.goal_observation).data() + at, shape_, count);
+    return observation_array((final ? r.final_observation : r.observation).data() + at, shape_, as_uint8_, count);
   }
   static py::array_t<bool> flags(const std::vector<uint8_t>& v) {
     py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
@@ -106,8 +138,10 @@ class VectorEnv {
     d["_crashed"] = all_true();
     terms_.resize(static_cast<size_t>(num_envs()));
     for (int i = 0; i < num_envs(); ++i) terms_[i] = vec_.env(i).reward_terms();
-    d["rewards"] = rewards_of(terms_, all_true(), [](int) { return true; });
-    d["_rewards"] = all_true();
+    if (!vec_.env(0).reward_term_names().empty()) {  // the envs with _rewards
+      d["rewards"] = rewards_of(terms_, all_true(), [](int) { return true; });
+      d["_rewards"] = all_true();
+    }
     if (!vec_.env(0).outcome().agents_rewards.empty()) add_agents(&d);
     return d;
   }
@@ -168,15 +202,17 @@ class VectorEnv {
     py::array_t<bool> crashed = column<bool>([&](int i) { return m[i] && r.crashed[i]; });
     for (int i = 0; i < num_envs(); ++i) {
       py::object value = py::none();
-      if (m[i]) value = observation_array(r.final_observation.data() + i * size_, shape_);
+      if (m[i]) value = batch(r, true, i);
       final_obs.attr("__setitem__")(i, value);
     }
     final_info["speed"] = speed;
     final_info["_speed"] = mask;
     final_info["crashed"] = crashed;
     final_info["_crashed"] = mask;
-    final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
-    final_info["_rewards"] = mask;
+    if (!vec_.env(0).reward_term_names().empty()) {
+      final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
+      final_info["_rewards"] = mask;
+    }
     add_is_success(r, [&](int i) { return m[i]; }, &final_info);
     (*info)["final_obs"] = final_obs;
     (*info)["_final_obs"] = mask;
@@ -188,7 +224,9 @@ class VectorEnv {
   bool same_step_;
   std::vector<int> shape_;  // one env's observation
   size_t size_;             // its floats
+  bool as_uint8_;           // uint8 observations (sim::observation_is_uint8)
   std::vector<int> actions_;
+  std::vector<sim::ContinuousValues> values_;
   std::vector<sim::RewardTerms> terms_;  // scratch of infos()
 };
 
@@ -201,6 +239,8 @@ void bind_vector_env(py::module_& m) {
       .def_property_readonly("num_envs", &VectorEnv::num_envs)
       .def("reset", &VectorEnv::reset, py::arg("seed") = py::none(),
            "(observations, infos); env i is seeded seed + i, or continues its own generator")
+      .def("step_continuous", &VectorEnv::step_continuous, py::arg("actions"),
+           "Steps every env with its row of ContinuousAction values (num_envs x size).")
       .def("step", &VectorEnv::step, py::arg("actions"),
            "(observations, rewards, terminations, truncations, infos)");
 }

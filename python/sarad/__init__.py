@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers eighteen Gymnasium ids::
+Importing the package registers twenty-one Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,6 +13,9 @@ Importing the package registers eighteen Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/parking-v0        highway-env's parking-v0 (a GoalEnv: park in a goal spot, continuous control)
+    sarad/parking-ActionRepeat-v0  parking-v0 with one action a second for 20 s
+    sarad/parking-parked-v0 parking-v0 with 10 parked vehicles
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2
                             their -v0 with the connected-lane neighbour search
@@ -62,10 +65,10 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
     "sarad/intersection-v2": IntersectionV2Env,
+    "sarad/parking-v0": ParkingEnv,
+    "sarad/parking-ActionRepeat-v0": ParkingActionRepeatEnv,
+    "sarad/parking-parked-v0": ParkingParkedEnv,
 }
-# Not registered yet (their step waits for the engine's ContinuousAction): parking-v0,
-# parking-ActionRepeat-v0 and parking-parked-v0 as ParkingEnv, ParkingActionRepeatEnv and
-# ParkingParkedEnv (reset, the dict observation and compute_reward work).
 
 
 def _register() -> None:

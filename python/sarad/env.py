@@ -28,8 +28,16 @@ class HighwayEnv(gymnasium.Env):
 
     Supported: the Kinematics observation (``vehicles_count``, ``features``, ``absolute``,
     ``normalize``, ``clip``, ``see_behind``, ``order="sorted"``), the TimeToCollision
-    observation (``horizon``) and the DiscreteMetaAction action (``target_speeds``); other
-    types raise ``ValueError`` naming what is supported.
+    observation (``horizon``), the OccupancyGrid observation (``features`` with ``on_road``,
+    ``features_range``, ``grid_size``, ``grid_step``, ``align_to_vehicle_axes``, ``clip``,
+    ``as_image``; ``absolute`` only False), the LidarObservation (``cells``, ``maximum_range``,
+    ``normalize``), and the actions DiscreteMetaAction (``target_speeds``),
+    ContinuousAction (a ``Box(-1, 1, (2,) or (1,), float32)``: ``acceleration_range``,
+    ``steering_range``, ``speed_range``, ``longitudinal``, ``lateral``, ``clip``) and DiscreteAction
+    (its quantised form, ``actions_per_axis``), on every road where highway-env runs them
+    (docs/spec/continuous-actions.md); other types raise ``ValueError`` naming what is supported,
+    and so does an action outside the action space (a NaN, a value outside [-1, 1], another shape),
+    with nothing stepped.
 
     ``info`` carries highway-env's keys: ``speed``, ``crashed``, ``action`` and ``rewards``
     (a dict of the reward terms). ``render()`` with ``render_mode="rgb_array"`` returns an
@@ -81,9 +89,14 @@ class HighwayEnv(gymnasium.Env):
         self.config = json.loads(self._core.config_json())
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Box(low=low, high=high, dtype=np.float32)
-        # DiscreteMetaAction's ids: ACTIONS_ALL, or 3 of them without longitudinal or lateral actions
-        self.action_space = spaces.Discrete(self._core.action_count())
+        self.observation_space = spaces.Box(low=low, high=high, dtype=low.dtype)
+        # DiscreteMetaAction's ids (ACTIONS_ALL, or 3 of them without longitudinal or lateral actions),
+        # DiscreteAction's, or ContinuousAction.space()
+        discrete = self._core.discrete_actions()
+        if discrete:
+            self.action_space = spaces.Discrete(discrete)
+        else:
+            self.action_space = spaces.Box(-1.0, 1.0, shape=(self._core.continuous_size(),), dtype=np.float32)
         # highway-env's update_metadata: two frames a policy step
         self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}
 
@@ -101,17 +114,34 @@ class HighwayEnv(gymnasium.Env):
         obs = self._core.reset(seed)
         self._needs_reset = False
         # highway-env reports a sampled action (and its reward terms) at reset
-        info = self._core.reset_info(int(self.action_space.sample()))
+        sample = self.action_space.sample()
+        if isinstance(self.action_space, spaces.Box):
+            info = self._core.reset_info_continuous(sample.astype(np.float64).tolist())
+            info["action"] = sample
+        else:
+            info = self._core.reset_info(int(sample))
         return self._observation(obs), info
 
     def _observation(self, obs: np.ndarray) -> Any:
-        """The observation as highway-env's type has it, from the simulator's array."""
+        """The observation as highway-env's type has it, from the simulator's array (one env's, or
+        a vector env's batch of them)."""
         return obs
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        if isinstance(self.action_space, spaces.Box):
+            size = self.action_space.shape[0]
+            try:
+                values = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"action must be {size} numbers in [-1, 1], got {action!r}") from None
+            if values.shape != (size,):
+                raise ValueError(f"action must have shape ({size},), got {values.shape}: {action!r}")
+            obs, reward, terminated, truncated, info = self._core.step_continuous(values.tolist())
+            info["action"] = action  # highway-env's info holds the action as given
+            return self._observation(obs), reward, terminated, truncated, info
         try:
             index = int(action)
         except (TypeError, ValueError):
@@ -127,7 +157,10 @@ class HighwayEnv(gymnasium.Env):
         return self._core.render()
 
     def get_available_actions(self) -> list[int]:
-        """The actions highway-env reports as available, in its order."""
+        """The actions highway-env reports as available, in its order (DiscreteMetaAction only: the other
+        action types raise NotImplementedError, as highway-env's do)."""
+        if self.config["action"]["type"] != "DiscreteMetaAction":
+            raise NotImplementedError(f"{self.config['action']['type']} has no available actions")
         return self._core.available_actions()
 
     def scene_text(self) -> str:
@@ -346,41 +379,52 @@ class GoalEnv(gymnasium.Env):
 class ParkingEnv(HighwayEnv, GoalEnv):
     """highway-env's ``parking-v0``: park in a goal spot of a walled lot, by continuous control.
 
-    The observation is highway-env's KinematicsGoal, a dict of three float32 arrays of the
-    features [x, y, vx, vy, cos_h, sin_h] over their ``scales`` [100, 100, 5, 5, 1, 1]:
+    The action is ContinuousAction's [acceleration, steering] in [-1, 1] (highway-env's default;
+    DiscreteAction too). The observation is highway-env's KinematicsGoal, a dict of three float64
+    arrays of the features [x, y, vx, vy, cos_h, sin_h] over their ``scales`` [100, 100, 5, 5, 1, 1]:
     ``observation`` and ``achieved_goal`` (the ego's), ``desired_goal`` (the goal's, at rest).
     ``compute_reward(achieved_goal, desired_goal, info)`` is highway-env's,
     ``-(|achieved - desired| . reward_weights) ** 0.5``, on one goal or on batches (rows), so
     SB3's ``HerReplayBuffer`` works. The step's reward adds ``collision_reward`` (-5) on a
-    crash; ``info`` has ``speed``, ``crashed``, ``action`` and ``is_success`` (compute_reward
-    above ``-success_goal_reward``), no ``rewards``. An episode ends by a crash or success and
-    is truncated after ``duration`` (100 s). The config keys are ParkingEnv's
-    (``reward_weights``, ``success_goal_reward``, ``collision_reward``, ``steering_range``,
-    which ParkingEnv never reads, ``duration``, ``controlled_vehicles`` (1 only),
-    ``vehicles_count``, ``add_walls`` and AbstractEnv's). Not yet: ``scene_text()``.
+    crash (walls and parked vehicles are solid, the goal is not); ``info`` has ``speed``,
+    ``crashed``, ``action`` and ``is_success`` (compute_reward above ``-success_goal_reward``), no
+    ``rewards``. An episode ends by a crash or success and is truncated after ``duration``
+    (100 s). The config keys are ParkingEnv's (``reward_weights``, ``success_goal_reward``,
+    ``collision_reward``, ``steering_range``, which ParkingEnv never reads, ``duration``,
+    ``controlled_vehicles`` (1 only), ``vehicles_count``, ``add_walls`` and AbstractEnv's).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
     PRESET = "parking-v0"
 
-    def _adopt_core_config(self) -> None:
-        super()._adopt_core_config()
-        low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Dict({
-            key: spaces.Box(low=low[row], high=high[row], dtype=np.float32) for row, key in enumerate(self.GOAL_KEYS)
-        })
-
     #: The rows of the simulator's observation, in order.
     GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
 
+    def _adopt_core_config(self) -> None:
+        super()._adopt_core_config()
+        # highway-env's: Box(-inf, inf, (features,), float64) each (gymnasium's Dict sorts the keys)
+        size = len(self.config["observation"]["features"])
+        self.observation_space = spaces.Dict({
+            key: spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64) for key in self.GOAL_KEYS
+        })
+
     def _observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        return {key: obs[row] for row, key in enumerate(self.GOAL_KEYS)}
+        """The dict of the simulator's rows (..., 3, features): one env's, or a vector env's batch."""
+        return {key: obs[..., row, :].copy() for row, key in enumerate(self.GOAL_KEYS)}
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, p: float = 0.5) -> Any:
         """-(sum_i w_i |achieved_i - desired_i|) ** p over the last axis (w: ``reward_weights``):
-        a float for one goal, an array for a batch of rows; ``info`` is not read."""
-        distance = np.abs(np.asarray(achieved_goal) - np.asarray(desired_goal))
-        return -np.power(distance @ np.asarray(self.config["reward_weights"], dtype=np.float64), p)
+        a float for one goal, an array for a batch of rows; ``info`` is not read.
+
+        The sum runs over i in order, as the simulator's step reward and highway-env's np.dot on one
+        goal do, so a batch row's reward is bit for bit its goal's alone (SB3's env checker asks
+        that; highway-env's np.dot on a batch may sum in another order, within 1e-15)."""
+        terms = np.abs(np.asarray(achieved_goal) - np.asarray(desired_goal)) * np.asarray(
+            self.config["reward_weights"], dtype=np.float64)
+        total = terms[..., 0]
+        for i in range(1, terms.shape[-1]):
+            total = total + terms[..., i]
+        return -np.power(total, p)
 
 
 class ParkingActionRepeatEnv(ParkingEnv):

@@ -13,7 +13,8 @@ constexpr double kDiagonal = 5.385164807134504;  // [m] a vehicle's sqrt(LENGTH^
 
 // RoadObject.diagonal [m]: sqrt(LENGTH^2 + WIDTH^2) (a vehicle's is the constant).
 inline double diagonal(const Vehicle& v) {
-  return v.is_obstacle ? std::sqrt(v.length * v.length + v.width * v.width) : kDiagonal;
+  const double length = v.length, width = v.width;
+  return v.is_obstacle ? std::sqrt(length * length + width * width) : kDiagonal;
 }
 
 struct Point {
@@ -26,14 +27,9 @@ struct Polygon {
 };
 
 [[gnu::always_inline]] inline Polygon polygon_of(const Vehicle& v) {
-  const double hl = v.length / 2;
-  const double hw = v.width / 2;
-  const double c = v.cos_heading, s = v.sin_heading;
-  const Point local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
+  const std::array<Vec2, 4> corners = rectangle_corners(v);
   Polygon poly;
-  for (int k = 0; k < 4; ++k) {
-    poly.p[k] = {c * local[k].x + (-s) * local[k].y + v.x, s * local[k].x + c * local[k].y + v.y};
-  }
+  for (int k = 0; k < 4; ++k) poly.p[k] = {corners[k].x, corners[k].y};
   poly.p[4] = poly.p[0];
   return poly;
 }

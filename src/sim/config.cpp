@@ -1,6 +1,7 @@
 #include "sim/config.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -9,20 +10,20 @@
 
 #include "base/error.h"
 #include "base/suggest.h"
+#include "sim/observation.h"
 
 namespace sarad::sim {
 namespace {
 
 using nlohmann::json;
 
-constexpr const char* kIdmVehicleType = "highway_env.vehicle.behavior.IDMVehicle";
 
 const std::vector<std::pair<Feature, const char*>>& feature_table() {
   static const std::vector<std::pair<Feature, const char*>> table = {
       {Feature::kPresence, "presence"}, {Feature::kX, "x"},           {Feature::kY, "y"},
       {Feature::kVx, "vx"},             {Feature::kVy, "vy"},         {Feature::kHeading, "heading"},
       {Feature::kCosH, "cos_h"},        {Feature::kSinH, "sin_h"},    {Feature::kLongOff, "long_off"},
-      {Feature::kLatOff, "lat_off"},    {Feature::kAngOff, "ang_off"}};
+      {Feature::kLatOff, "lat_off"},    {Feature::kAngOff, "ang_off"},  {Feature::kOnRoad, "on_road"}};
   return table;
 }
 
@@ -92,6 +93,80 @@ bool is_goal_feature(Feature f) {
          f == Feature::kCosH || f == Feature::kSinH;
 }
 
+// A feature name of feature_table; on_road only where `on_road_allowed` (an OccupancyGrid layer).
+Feature feature_of(const Reader& r, const std::string& key, const std::string& name, bool on_road_allowed) {
+  std::vector<std::string> names;
+  for (const auto& [feature, n] : feature_table()) {
+    if (feature != Feature::kOnRoad || on_road_allowed) names.push_back(n);
+  }
+  const auto& table = feature_table();
+  const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+  if (it == table.end() || (it->first == Feature::kOnRoad && !on_road_allowed)) {
+    const std::string why = it == table.end() ? "" : " (on_road is an OccupancyGrid layer, not a vehicle feature)";
+    r.fail(key, "unknown feature '" + name + "'" + why + did_you_mean(name, names));
+  }
+  return it->first;
+}
+
+std::vector<Feature> features_of(const Reader& r, const json& v, bool on_road_allowed) {
+  if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
+  std::vector<Feature> out;
+  for (const auto& e : v) out.push_back(feature_of(r, "features", r.string("features", e), on_road_allowed));
+  return out;
+}
+
+// features_range: {feature: [min, max]}, in feature order; null or {} empty.
+std::vector<FeatureScale> features_range_of(const Reader& r, const json& v) {
+  std::vector<FeatureScale> out;
+  if (v.is_null()) return out;
+  if (!v.is_object()) r.fail("features_range", "expected an object of feature: [min, max], got " + v.dump());
+  for (const auto& [name, range] : v.items()) {
+    const Feature f = feature_of(r, "features_range", name, false);
+    const auto bounds = r.numbers("features_range." + name, range, 2);
+    if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
+      r.fail("features_range." + name, "needs finite min < max, got " + range.dump());
+    out.push_back({f, bounds[0], bounds[1]});
+  }
+  // one order whatever the object's: each feature is scaled alone
+  std::sort(out.begin(), out.end(), [](const FeatureScale& x, const FeatureScale& y) { return x.feature < y.feature; });
+  return out;
+}
+
+// OccupancyGridObservation's keys (docs/spec/road-network.md s.17).
+void apply_occupancy_grid(ObservationConfig* obs, const json& object, const Reader& r) {
+  obs->features = {Feature::kPresence, Feature::kVx, Feature::kVy, Feature::kOnRoad};
+  r.apply(object, {
+      {"type", [](const json&) {}},  // read by the caller
+      {"features", [&](const json& v) { obs->features = features_of(r, v, true); }},
+      {"features_range", [&](const json& v) { obs->features_range = features_range_of(r, v); }},
+      {"grid_size", [&](const json& v) {
+         if (!v.is_array() || v.size() != 2) r.fail("grid_size", "expected [[x min, x max], [y min, y max]], got " + v.dump());
+         for (int axis = 0; axis < 2; ++axis) {
+           const auto bounds = r.numbers("grid_size", v[axis], 2);
+           if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
+             r.fail("grid_size", "needs finite min < max on each axis, got " + v.dump());
+           obs->grid_size[axis][0] = bounds[0];
+           obs->grid_size[axis][1] = bounds[1];
+         }
+       }},
+      {"grid_step", [&](const json& v) {
+         const auto step = r.numbers("grid_step", v, 2);
+         for (double x : step) {
+           if (!(x > 0) || !std::isfinite(x)) r.fail("grid_step", "needs finite steps > 0, got " + v.dump());
+         }
+         obs->grid_step[0] = step[0];
+         obs->grid_step[1] = step[1];
+       }},
+      {"absolute", [&](const json& v) {
+         if (r.boolean("absolute", v))
+           r.fail("absolute", "only false is supported (highway-env's OccupancyGrid raises NotImplementedError)");
+       }},
+      {"align_to_vehicle_axes", [&](const json& v) { obs->align_to_vehicle_axes = r.boolean("align_to_vehicle_axes", v); }},
+      {"clip", [&](const json& v) { obs->clip = r.boolean("clip", v); }},
+      {"as_image", [&](const json& v) { obs->as_image = r.boolean("as_image", v); }},
+  });
+}
+
 void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
   const Reader r(source, "observation.");
   // the type first: it decides which keys are read
@@ -100,8 +175,10 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     if (type == "Kinematics") obs->type = ObservationType::kKinematics;
     else if (type == "TimeToCollision") obs->type = ObservationType::kTimeToCollision;
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
+    else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
+    else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
     else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"ExitObservation\" (exit) and \"KinematicsGoal\" (parking) are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit) and \"KinematicsGoal\" (parking) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -110,24 +187,24 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     if (object.contains("horizon")) obs->horizon = r.positive("horizon", object["horizon"]);
     return;
   }
-  auto read_features = [&](const json& v) {
-    if (!v.is_array() || v.empty()) r.fail("features", "expected a non-empty list of names, got " + v.dump());
-    obs->features.clear();
-    std::vector<std::string> names;
-    for (const auto& [_, name] : feature_table()) names.push_back(name);
-    for (const auto& e : v) {
-      const std::string name = r.string("features", e);
-      const auto& table = feature_table();
-      const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
-      if (it == table.end()) r.fail("features", "unknown feature '" + name + "'" + did_you_mean(name, names));
-      obs->features.push_back(it->first);
-    }
-  };
-  if (obs->type == ObservationType::kKinematicsGoal) {
+  if (obs->type == ObservationType::kOccupancyGrid) {
+    apply_occupancy_grid(obs, object, r);
+    return;
+  }
+  if (obs->type == ObservationType::kLidar) {  // LidarObservation's keys (docs/spec/road-network.md s.18)
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"cells", [&](const json& v) { obs->cells = r.integer("cells", v, 1, 100000); }},
+        {"maximum_range", [&](const json& v) { obs->maximum_range = r.positive("maximum_range", v); }},
+        {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
+    });
+    return;
+  }
+  if (obs->type == ObservationType::kKinematicsGoal) {  // docs/spec/parking.md s.4
     r.apply(object, {
         {"type", [](const json&) {}},  // read above
         {"features", [&](const json& v) {
-           read_features(v);
+           obs->features = features_of(r, v, false);
            for (Feature f : obs->features) {
              if (!is_goal_feature(f))
                r.fail("features", std::string("'") + feature_name(f) +
@@ -152,29 +229,8 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
   r.apply(object, {
       {"type", [](const json&) {}},  // read above
       {"vehicles_count", [&](const json& v) { obs->vehicles_count = r.integer("vehicles_count", v, 1, 1000); }},
-      {"features", [&](const json& v) {
-         read_features(v);
-       }},
-      {"features_range", [&](const json& v) {
-         obs->features_range.clear();
-         if (v.is_null()) return;
-         if (!v.is_object()) r.fail("features_range", "expected an object of feature: [min, max], got " + v.dump());
-         std::vector<std::string> names;
-         for (const auto& [_, name] : feature_table()) names.push_back(name);
-         for (const auto& [name, range] : v.items()) {
-           const auto& table = feature_table();
-           const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
-           if (it == table.end())
-             r.fail("features_range", "unknown feature '" + name + "'" + did_you_mean(name, names));
-           const auto bounds = r.numbers("features_range." + name, range, 2);
-           if (!(bounds[0] < bounds[1]) || !std::isfinite(bounds[0]) || !std::isfinite(bounds[1]))
-             r.fail("features_range." + name, "needs finite min < max, got " + range.dump());
-           obs->features_range.push_back({it->first, bounds[0], bounds[1]});
-         }
-         // one order whatever the object's: each feature is scaled alone
-         std::sort(obs->features_range.begin(), obs->features_range.end(),
-                   [](const FeatureScale& x, const FeatureScale& y) { return x.feature < y.feature; });
-       }},
+      {"features", [&](const json& v) { obs->features = features_of(r, v, false); }},
+      {"features_range", [&](const json& v) { obs->features_range = features_range_of(r, v); }},
       {"absolute", [&](const json& v) { obs->absolute = r.boolean("absolute", v); }},
       {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
       {"clip", [&](const json& v) { obs->clip = r.boolean("clip", v); }},
@@ -190,24 +246,64 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
   });
 }
 
+std::array<double, 2> range_of(const Reader& r, const std::string& key, const json& v) {
+  const auto bounds = r.numbers(key, v, 2);
+  if (!std::isfinite(bounds[0]) || !std::isfinite(bounds[1])) r.fail(key, "needs two finite numbers, got " + v.dump());
+  return {bounds[0], bounds[1]};
+}
+
+// The action sub-config: DiscreteMetaAction's keys, or ContinuousAction's and
+// DiscreteAction's (each type reads its own; docs/spec/continuous-actions.md s.1).
 void apply_action(EnvConfig* config, const json& object, std::string_view source) {
   const Reader r(source, "action.");
-  r.apply(object, {
-      {"type", [&](const json& v) {
-         // parking's own action (stepping it waits for the engine's ContinuousAction)
-         if (config->scenario == Scenario::kParking && r.string("type", v) == "ContinuousAction") return;
-         if (r.string("type", v) != "DiscreteMetaAction")
-           r.fail("type", "only \"DiscreteMetaAction\" is supported, got " + v.dump());
-       }},
-      {"target_speeds", [&](const json& v) {
-         config->target_speeds = r.numbers("target_speeds", v, 0);
-         if (config->target_speeds.size() < 2) r.fail("target_speeds", "needs at least 2 speeds");
-       }},
-      {"longitudinal", [&](const json& v) { config->longitudinal_actions = r.boolean("longitudinal", v); }},
-      {"lateral", [&](const json& v) { config->lateral_actions = r.boolean("lateral", v); }},
-  });
-  if (!config->longitudinal_actions && !config->lateral_actions)
-    r.fail("lateral", "longitudinal and lateral are both false: DiscreteMetaAction has no actions then");
+  ActionConfig& a = config->action;
+  a = ActionConfig{};
+  if (object.is_object() && object.contains("type")) {
+    const std::string type = r.string("type", object["type"]);
+    if (type == "DiscreteMetaAction") a.type = ActionType::kDiscreteMeta;
+    else if (type == "ContinuousAction") a.type = ActionType::kContinuous;
+    else if (type == "DiscreteAction") a.type = ActionType::kDiscrete;
+    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\" and \"DiscreteAction\" are supported, got \"" + type + "\"");
+  }
+  std::map<std::string, std::function<void(const json&)>> setters = {
+      {"type", [](const json&) {}},  // read above
+      {"longitudinal", [&](const json& v) { a.longitudinal = r.boolean("longitudinal", v); }},
+      {"lateral", [&](const json& v) { a.lateral = r.boolean("lateral", v); }},
+  };
+  if (a.type == ActionType::kDiscreteMeta) {
+    setters["target_speeds"] = [&](const json& v) {
+      config->target_speeds = r.numbers("target_speeds", v, 0);
+      if (config->target_speeds.size() < 2) r.fail("target_speeds", "needs at least 2 speeds");
+    };
+  } else {
+    // None (or an empty list, falsy in Python) keeps the class's default range
+    auto range_setter = [&](const char* key, double* out) {
+      return [&r, key, out](const json& v) {
+        if (v.is_null() || (v.is_array() && v.empty())) return;
+        const std::array<double, 2> range = range_of(r, key, v);
+        out[0] = range[0];
+        out[1] = range[1];
+      };
+    };
+    setters["acceleration_range"] = range_setter("acceleration_range", a.acceleration_range);
+    setters["steering_range"] = range_setter("steering_range", a.steering_range);
+    setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
+    setters["dynamical"] = [&](const json& v) {
+      if (r.boolean("dynamical", v)) r.fail("dynamical", "true (a BicycleVehicle ego) is not supported on this road");
+    };
+    if (a.type == ActionType::kContinuous) {
+      setters["speed_range"] = [&](const json& v) {
+        if (v.is_null() || (v.is_array() && v.empty())) a.speed_range.reset();
+        else a.speed_range = range_of(r, "speed_range", v);
+      };
+    } else {
+      setters["actions_per_axis"] = [&](const json& v) { a.actions_per_axis = r.integer("actions_per_axis", v, 1, 1000); };
+    }
+  }
+  r.apply(object, setters);
+  if (!a.longitudinal && !a.lateral)
+    r.fail("lateral", a.type == ActionType::kDiscreteMeta ? "longitudinal and lateral are both false: DiscreteMetaAction has no actions then"
+                                                          : "longitudinal and lateral are both false: at least one axis must be enabled");
 }
 
 // Whether the env class of `scenario` reads the top-level `key`: the keys
@@ -258,6 +354,33 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   return it == readers.end() || std::find(it->second.begin(), it->second.end(), scenario) != it->second.end();
 }
 
+// Where highway-env 1.12.1 itself raises for an action type on a road: its
+// reward or observation reads what the plain Vehicle of ContinuousAction and
+// DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
+std::string action_problem(const EnvConfig& c) {
+  const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta) {
+    if (c.scenario == Scenario::kParking)
+      return "action.type \"DiscreteMetaAction\": parking's ego is a plain Vehicle here (ContinuousAction or DiscreteAction)";
+    return "";
+  }
+  const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
+  if (c.observation.type == ObservationType::kTimeToCollision)
+    return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
+           "'s Vehicle lacks (highway-env raises AttributeError); observe Kinematics instead";
+  if (c.scenario == Scenario::kIntersection)
+    return type + "the intersection's ego is an MDPVehicle on its route here (intersection-v1's continuous ego is not supported yet)";
+  if (c.scenario == Scenario::kTwoWay)
+    return type + c.preset + "'s rewards read the ego's speed_index and target lane, which a " +
+           action_type_name(a.type) + "'s Vehicle lacks (highway-env raises AttributeError)";
+  const bool lane_change_term = c.scenario == Scenario::kMerge || c.scenario == Scenario::kMergeGeneric ||
+                                c.scenario == Scenario::kRoundabout || c.scenario == Scenario::kRoundaboutGeneric;
+  if (lane_change_term && a.type == ActionType::kContinuous && continuous_size(a) == 2)
+    return type + c.preset + "'s lane_change_reward is `action in [0, 2]`, which highway-env cannot evaluate for a "
+           "two-value action (numpy raises); set longitudinal or lateral to false, or use DiscreteAction";
+  return "";
+}
+
 }  // namespace
 
 const char* feature_name(Feature f) {
@@ -271,9 +394,8 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2"};
-  // parking-v0, parking-ActionRepeat-v0 and parking-parked-v0 are made by
-  // make_preset but listed once they step (their ContinuousAction).
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2",
+                                                 "parking-v0", "parking-ActionRepeat-v0", "parking-parked-v0"};
   return names;
 }
 
@@ -400,6 +522,7 @@ EnvConfig make_preset(std::string_view name) {
     c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy, Feature::kCosH, Feature::kSinH};
     c.observation.scales = {100, 100, 5, 5, 1, 1};
     c.observation.normalize = false;
+    c.action.type = ActionType::kContinuous;
     c.collision_reward = -5;
     c.simulation_frequency = 15;
     c.policy_frequency = 5;
@@ -426,7 +549,7 @@ EnvConfig make_preset(std::string_view name) {
         {Feature::kX, -100, 100}, {Feature::kY, -100, 100}, {Feature::kVx, -20, 20}, {Feature::kVy, -20, 20}};
     c.observation.absolute = true;
     c.target_speeds = {0, 4.5, 9};
-    c.lateral_actions = false;
+    c.action.lateral = false;
     c.duration = 13;
     c.destination = "o1";
     c.controlled_vehicles = 1;
@@ -554,13 +677,14 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          apply_observation(&c.observation, v, source);
        }},
       {"action", [&](const json& v) {
+         // configure() replaces the whole sub-config: without target_speeds, MDPVehicle's default
          c.target_speeds = EnvConfig{}.target_speeds;
-         c.longitudinal_actions = c.lateral_actions = true;
          apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
-         if (r.string("other_vehicles_type", v) != kIdmVehicleType)
-           r.fail("other_vehicles_type", std::string("only \"") + kIdmVehicleType + "\" is supported, got " + v.dump());
+         const std::optional<DriverClass> driver = driver_class_from_path(r.string("other_vehicles_type", v));
+         if (!driver) r.fail("other_vehicles_type", "unknown class " + v.dump() + "; known: " + driver_class_paths());
+         c.other_vehicles_type = *driver;
        }},
       {"manual_control", [&](const json& v) {
          if (r.boolean("manual_control", v)) r.fail("manual_control", "only false is supported");
@@ -605,17 +729,55 @@ void validate(const EnvConfig& c) {
                          : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.observation.type == ObservationType::kOccupancyGrid) {
+    const GridShape grid = occupancy_grid_shape(c.observation);
+    if (grid.x_cells < 1 || grid.y_cells < 1 || static_cast<double>(grid.x_cells) * grid.y_cells * grid.layers > 1e7)
+      throw InputError("observation.grid_size / grid_step: " + std::to_string(grid.x_cells) + " x " +
+                       std::to_string(grid.y_cells) + " cells; the grid needs 1 to 10^7 cells in all its layers");
+  }
   if (c.scenario == Scenario::kExit && c.lanes_count < 2)
     throw InputError("lanes_count " + std::to_string(c.lanes_count) +
                      ": exit draws the other vehicles' lanes with p(i) = i / sum(lanes), which needs 2 or more");
+  if (c.scenario == Scenario::kIntersection && c.other_vehicles_type != DriverClass::kIdm)
+    throw InputError(std::string("other_vehicles_type ") + driver_class_path(c.other_vehicles_type) +
+                     ": intersection sets its IDM constants on the class (DISTANCE_WANTED 7, COMFORT_ACC_MAX 6, "
+                     "COMFORT_ACC_MIN -3); only IDMVehicle is supported there");
   if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
     throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
+  if (const std::string problem = action_problem(c); !problem.empty()) throw InputError(problem);
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
                      std::to_string(c.lanes_count) + "-lane road");
   }
 }
+
+namespace {
+
+// The action sub-config with every key its type reads.
+json action_json(const EnvConfig& c) {
+  const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta) {
+    json out = {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}};
+    if (!a.longitudinal) out["longitudinal"] = false;  // intersection's 3 actions
+    if (!a.lateral) out["lateral"] = false;
+    return out;
+  }
+  json out = {{"type", action_type_name(a.type)},
+              {"acceleration_range", {a.acceleration_range[0], a.acceleration_range[1]}},
+              {"steering_range", {a.steering_range[0], a.steering_range[1]}},
+              {"longitudinal", a.longitudinal},
+              {"lateral", a.lateral},
+              {"dynamical", false},
+              {"clip", a.clip}};
+  if (a.type == ActionType::kContinuous)
+    out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
+  else
+    out["actions_per_axis"] = a.actions_per_axis;
+  return out;
+}
+
+}  // namespace
 
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
@@ -625,10 +787,10 @@ std::string config_to_json(const EnvConfig& c) {
         {"observation",
          {{"type", "KinematicsGoal"}, {"features", features}, {"scales", c.observation.scales},
           {"normalize", c.observation.normalize}}},
-        {"action", {{"type", "ContinuousAction"}}},
+        {"action", action_json(c)},
         {"simulation_frequency", c.simulation_frequency},
         {"policy_frequency", c.policy_frequency},
-        {"other_vehicles_type", kIdmVehicleType},
+        {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
         {"screen_width", c.screen_width},
         {"screen_height", c.screen_height},
         {"centering_position", {c.centering_position[0], c.centering_position[1]}},
@@ -644,23 +806,44 @@ std::string config_to_json(const EnvConfig& c) {
         {"add_walls", c.add_walls},
     }.dump();
   }
-  const json observation =
-      c.observation.type == ObservationType::kTimeToCollision
-          ? json{{"type", "TimeToCollision"}, {"horizon", c.observation.horizon}}
-          : json{{"type", c.observation.type == ObservationType::kExit ? "ExitObservation" : "Kinematics"},
-                 {"vehicles_count", c.observation.vehicles_count},
-                 {"features", features},
-                 {"absolute", c.observation.absolute},
-                 {"normalize", c.observation.normalize},
-                 {"clip", c.observation.clip},
-                 {"see_behind", c.observation.see_behind},
-                 {"order", "sorted"}};
+  const ObservationConfig& oc = c.observation;
+  json observation;
+  if (oc.type == ObservationType::kTimeToCollision) {
+    observation = {{"type", "TimeToCollision"}, {"horizon", oc.horizon}};
+  } else if (oc.type == ObservationType::kLidar) {
+    observation = {{"type", "LidarObservation"}, {"cells", oc.cells}, {"maximum_range", oc.maximum_range},
+                   {"normalize", oc.normalize}};
+  } else if (oc.type == ObservationType::kOccupancyGrid) {
+    observation = {{"type", "OccupancyGrid"},
+                   {"features", features},
+                   {"grid_size", {{oc.grid_size[0][0], oc.grid_size[0][1]}, {oc.grid_size[1][0], oc.grid_size[1][1]}}},
+                   {"grid_step", {oc.grid_step[0], oc.grid_step[1]}},
+                   {"features_range", nullptr},
+                   {"absolute", false},
+                   {"align_to_vehicle_axes", oc.align_to_vehicle_axes},
+                   {"clip", oc.clip},
+                   {"as_image", oc.as_image}};
+  } else {
+    observation = {{"type", oc.type == ObservationType::kExit ? "ExitObservation" : "Kinematics"},
+                   {"vehicles_count", oc.vehicles_count},
+                   {"features", features},
+                   {"absolute", oc.absolute},
+                   {"normalize", oc.normalize},
+                   {"clip", oc.clip},
+                   {"see_behind", oc.see_behind},
+                   {"order", "sorted"}};
+  }
+  if (!oc.features_range.empty()) {
+    json ranges = json::object();
+    for (const FeatureScale& f : oc.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
+    observation["features_range"] = ranges;
+  }
   json out = {
       {"observation", observation},
-      {"action", {{"type", "DiscreteMetaAction"}, {"target_speeds", c.target_speeds}}},
+      {"action", action_json(c)},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
-      {"other_vehicles_type", kIdmVehicleType},
+      {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
       {"screen_width", c.screen_width},
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},
@@ -668,8 +851,6 @@ std::string config_to_json(const EnvConfig& c) {
       {"collision_reward", c.collision_reward},
       {"high_speed_reward", c.high_speed_reward},
   };
-  if (!c.longitudinal_actions) out["action"]["longitudinal"] = false;
-  if (!c.lateral_actions) out["action"]["lateral"] = false;
   if (c.scenario == Scenario::kIntersection) {
     json ranges = json::object();
     for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
@@ -707,11 +888,6 @@ std::string config_to_json(const EnvConfig& c) {
       {"reward_speed_range", {c.reward_speed_min, c.reward_speed_max}},
   });
   if (!c.observation.include_obstacles) out["observation"]["include_obstacles"] = false;
-  if (!c.observation.features_range.empty()) {
-    json ranges = json::object();
-    for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
-    out["observation"]["features_range"] = ranges;
-  }
   if (c.scenario == Scenario::kRoundabout || c.scenario == Scenario::kRoundaboutGeneric) {
     out.update({
         {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},

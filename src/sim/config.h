@@ -12,17 +12,22 @@
 #include <string_view>
 #include <vector>
 
+#include "sim/action.h"
+#include "sim/driver_class.h"
+
 namespace sarad::sim {
 
 // The observation type (highway-env's observation "type"): Kinematics
-// (spec s.9), TimeToCollision (docs/spec/road-network.md s.12) or exit's
+// (spec s.9), TimeToCollision (docs/spec/road-network.md s.12), exit's
 // ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
-// or parking's KinematicsGoal (docs/spec/parking.md s.4: the ego's features
-// and its goal's, each over its scale).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit, kKinematicsGoal };
+// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18) or
+// parking's KinematicsGoal (docs/spec/parking.md s.4: the ego's features and
+// its goal's, each over its scale).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kKinematicsGoal };
 
-// Kinematics observation features (spec s.9).
-enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff };
+// Vehicle features (Vehicle.to_dict; spec s.9), and OccupancyGrid's on-road
+// layer (no vehicle feature: only OccupancyGrid's features may name it).
+enum class Feature { kPresence, kX, kY, kVx, kVy, kHeading, kCosH, kSinH, kLongOff, kLatOff, kAngOff, kOnRoad };
 
 // features_range's entry for one feature: [low, high] maps onto [-1, 1].
 struct FeatureScale {
@@ -42,7 +47,7 @@ struct ObservationConfig {
   std::vector<Feature> features = {Feature::kPresence, Feature::kX, Feature::kY, Feature::kVx,
                                    Feature::kVy};
   bool absolute = false;    // other rows relative to the ego when false
-  bool normalize = true;    // each feature of features_range onto [-1, 1]
+  bool normalize = true;    // each feature of features_range onto [-1, 1] (Lidar: see below)
   // Empty: highway-env's default, x +-200 m, y +-4 m per lane of the ego's
   // road at reset, vx and vy +-80 m/s. Otherwise exactly these features.
   std::vector<FeatureScale> features_range;
@@ -52,6 +57,16 @@ struct ObservationConfig {
   // KinematicsGoal: each feature is divided by its scale (one per feature;
   // features and scales are the only keys it reads)
   std::vector<double> scales;
+  // OccupancyGrid (with features, features_range, absolute = false and clip
+  // above; its features default to presence, vx, vy, on_road and an empty
+  // features_range means vx and vy +-80 m/s)
+  double grid_size[2][2] = {{-27.5, 27.5}, {-27.5, 27.5}};  // [m] [[x min, x max], [y min, y max]]
+  double grid_step[2] = {5, 5};                            // [m] a cell's size along x and y
+  bool align_to_vehicle_axes = false;  // the grid in the ego's frame (else the world's axes)
+  bool as_image = false;               // uint8 cells (clip(v, -1, 1) + 1) / 2 * 255
+  // LidarObservation (with normalize above: distances and speeds / maximum_range)
+  int cells = 16;             // rays, evenly spaced from angle 0
+  double maximum_range = 60;  // [m]
 
   bool operator==(const ObservationConfig&) const = default;
 };
@@ -121,13 +136,14 @@ struct EnvConfig {
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;
+  // the other vehicles' class (other_vehicles_type; every scenario)
+  DriverClass other_vehicles_type = DriverClass::kIdm;
   // observation and action
   ObservationConfig observation;
   std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]
-  // DiscreteMetaAction's longitudinal and lateral options: which meta actions
-  // it has (action_set); not both false
-  bool longitudinal_actions = true;
-  bool lateral_actions = true;
+  // the action type and its keys (DiscreteMetaAction's longitudinal and
+  // lateral options too: which meta actions it has; not both false)
+  ActionConfig action;
   // rendering keys kept so a highway-env config round-trips (used by renderers)
   int screen_width = 600;
   int screen_height = 150;

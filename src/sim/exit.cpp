@@ -48,6 +48,7 @@ std::vector<Vehicle> exit_scene(const RoadNetwork& road, const EnvConfig& config
     const double u = rng->random();
     const LaneId lane = first + static_cast<int>(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin());
     Vehicle v = create_random(road, lane, road.lane(lane).speed_limit(), spacing, vehicles, rng);
+    set_driver_class(config.other_vehicles_type, &v);
     v.timer = initial_timer(v.position());
     v.route = road.plan_route(v.lane, "3");
     v.enable_lane_change = false;
@@ -84,7 +85,7 @@ class ExitRules final : public ScenarioRules {
     terms.collision = ego.crashed ? 1.0 : 0.0;
     terms.goal = is_success(ego) ? 1.0 : 0.0;
     terms.high_speed = std::clamp(lmap(ego.speed, c.reward_speed_min, c.reward_speed_max, 0, 1), 0.0, 1.0);
-    terms.right_lane = road()->index(ego.target_lane).id;
+    terms.right_lane = road()->index(ego.reward_lane()).id;
     return terms;
   }
 
@@ -101,7 +102,7 @@ class ExitRules final : public ScenarioRules {
 
  private:
   // ExitEnv._is_success: the target lane is the extra lane of (1, 2) or the ramp
-  bool is_success(const Vehicle& ego) const { return ego.target_lane == extra_lane_ || ego.target_lane == ramp_; }
+  bool is_success(const Vehicle& ego) const { return ego.reward_lane() == extra_lane_ || ego.reward_lane() == ramp_; }
 
   const LaneId extra_lane_, ramp_;
 };

@@ -27,8 +27,10 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
   validate(config_);
   rules_ = make_scenario_rules(config_);
   road_ = rules_->road();
-  actions_ = sim::action_set(config_.longitudinal_actions, config_.lateral_actions);
-  driver_constants_ = rules_->driver_constants();
+  // DiscreteMetaAction's ids (the other types have ids or values of their own)
+  actions_ = config_.action.type == ActionType::kDiscreteMeta ? sim::action_set(config_.action.longitudinal, config_.action.lateral)
+                                                              : sim::action_set(true, true);
+  idm_constants_ = rules_->idm_constants();
   warm_up_substeps_ = rules_->warm_up_substeps(config_);
   state_.road = road_;
   if (config_.observation.type == ObservationType::kTimeToCollision) {
@@ -36,6 +38,15 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {kTtcSpeeds, kTtcLanes, bins};
     observation_rows_ = kTtcSpeeds * kTtcLanes;
     observation_columns_ = bins;
+  } else if (config_.observation.type == ObservationType::kLidar) {
+    observation_shape_ = {config_.observation.cells, 2};
+    observation_rows_ = config_.observation.cells;
+    observation_columns_ = 2;
+  } else if (config_.observation.type == ObservationType::kOccupancyGrid) {
+    const GridShape grid = occupancy_grid_shape(config_.observation);
+    observation_shape_ = {grid.layers, grid.x_cells, grid.y_cells};
+    observation_rows_ = grid.layers * grid.x_cells;
+    observation_columns_ = grid.y_cells;
   } else if (config_.observation.type == ObservationType::kKinematicsGoal) {
     observation_rows_ = kGoalObservationRows;
     observation_columns_ = static_cast<int>(config_.observation.features.size());
@@ -49,7 +60,9 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     const LaneId first = road_->lane_id("1", "2", 0);
     ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
   }
+  if (config_.action.speed_range) ego_speeds_ = {(*config_.action.speed_range)[0], (*config_.action.speed_range)[1]};
   observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
+  if (config_.observation.type == ObservationType::kKinematicsGoal) goal_observation_.assign(observation_.size(), 0.0);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
   reset();
@@ -73,6 +86,8 @@ const Observation& HighwayEnv::reset() {
 }
 
 void HighwayEnv::start_episode() {
+  // the scenario made an MDPVehicle ego; action_type.vehicle_class is a plain Vehicle for the others
+  if (config_.action.type != ActionType::kDiscreteMeta) make_plain_vehicle(&state_.ego());
   road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
@@ -129,6 +144,7 @@ const Observation& HighwayEnv::reset(const Scene& scene) {
   for (size_t k = 0; k < scene.others.size(); ++k) {
     const SceneVehicle& s = scene.others[k];
     Vehicle v = place(s, scene.source + ": others[" + std::to_string(k) + "]");
+    set_driver_class(config_.other_vehicles_type, &v);  // the class's parameters, not drawn
     v.delta = s.delta.value_or(4.0);
     v.timer = s.timer ? *s.timer : initial_timer(v.position());
     v.check_collisions = config_.npc_collisions;
@@ -147,18 +163,15 @@ void HighwayEnv::restore(const EnvState& state) {
 }
 
 
-const StepResult& HighwayEnv::step(int action) {
-  if (config_.scenario == Scenario::kParking)
-    throw InputError(config_.preset + " is driven by ContinuousAction values, which this engine does not take yet");
-  if (action < 0 || action >= actions_.count)
-    throw std::out_of_range("action must be in 0.." + std::to_string(actions_.count - 1));
+template <typename Act>
+const StepResult& HighwayEnv::run_step(int action, const Act& act) {
   const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
   const int ego = state_.ego_index();
   for (int frame = 0; frame < frames; ++frame) {
-    if (frame == 0) apply_meta_action(road, config_.target_speeds, actions_.meta[action], &state_.vehicles[ego]);
+    if (frame == 0) act(&state_.vehicles[ego]);
     substep(dt, warm_up_substeps_ + state_.steps + 1);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
@@ -166,22 +179,56 @@ const StepResult& HighwayEnv::step(int action) {
   observe();
   result_.action = action;
   evaluate_step_outcome();
-  rules_->after_step(config_, &state_);
-  road_order_.locate(road, &state_.vehicles);
+  if (rules_->after_step(config_, &state_)) road_order_.locate(road, &state_.vehicles);
   return result_;
 }
 
 void HighwayEnv::substep(double dt, int64_t road_step) {
   const RoadNetwork& road = *road_;
-  act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, driver_constants_);
+  act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, idm_constants_);
   rules_->before_move(config_, road_step, &state_);
-  integrate_all(dt, &state_.vehicles);
+  integrate_all(dt, ego_speeds_, &state_.vehicles);
   road_order_.locate(road, &state_.vehicles);
   resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
 }
 
+const StepResult& HighwayEnv::step(int action) {
+  if (config_.action.type == ActionType::kDiscreteMeta) {
+    if (action < 0 || action >= actions_.count)
+      throw std::out_of_range("action must be in 0.." + std::to_string(actions_.count - 1));
+    return run_step(action, [&](Vehicle* ego) { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
+  }
+  if (config_.action.type == ActionType::kContinuous)
+    throw InputError("a ContinuousAction env takes its action as values in [-1, 1], not the id " +
+                     std::to_string(action));
+  const int count = discrete_action_count(config_.action);
+  if (action < 0 || action >= count)
+    throw std::out_of_range("action must be in 0.." + std::to_string(count - 1));
+  return step_command(action, discrete_action_values(config_.action, action));
+}
+
+const StepResult& HighwayEnv::step(const ContinuousValues& action) {
+  if (config_.action.type != ActionType::kContinuous)
+    throw InputError(std::string("a ") + action_type_name(config_.action.type) +
+                     " env takes an action id, not continuous values");
+  if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
+    throw InputError(problem);
+  return step_command(reward_action(action), action);
+}
+
+const StepResult& HighwayEnv::step_command(int action, const ContinuousValues& values) {
+  const Command command = continuous_command(config_.action, values);
+  return run_step(action, [&](Vehicle* ego) {  // Vehicle.act(action): the command held until the next
+    ego->acceleration = command.acceleration;
+    ego->steering = command.steering;
+  });
+}
+
+// DiscreteMetaAction ids stand for the meta actions of action_set(); the other
+// types' ids (and reward_action of continuous values) reach the rules as they are.
 RewardTerms HighwayEnv::reward_terms(int action) const {
-  return rules_->reward_terms(state_, config_, actions_.meta[action]);
+  return rules_->reward_terms(state_, config_,
+                              config_.action.type == ActionType::kDiscreteMeta ? actions_.meta[action] : action);
 }
 
 void HighwayEnv::evaluate_step_outcome() {
@@ -201,6 +248,7 @@ void HighwayEnv::evaluate_step_outcome() {
 AvailableActions HighwayEnv::available_actions() const {
   const Vehicle& ego = state_.ego();
   AvailableActions out;
+  if (config_.action.type != ActionType::kDiscreteMeta) return out;
   auto add = [&](int meta) {
     const int id = actions_.id_of(meta);
     if (id >= 0) out.ids[out.count++] = id;
@@ -270,7 +318,8 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
     }
     case Feature::kHeading:
     case Feature::kLongOff:
-    case Feature::kLatOff: return {-kInf, kInf};
+    case Feature::kLatOff:
+    case Feature::kOnRoad: return {-kInf, kInf};
   }
   return {-kInf, kInf};
 }
@@ -280,11 +329,20 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
 void HighwayEnv::observe() {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
-    observe_time_to_collision(state_, config_, &ttc_grid_, observation_.data());
+    observe_time_to_collision(state_, config_, &grid_, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kOccupancyGrid) {
+    observe_occupancy_grid(state_, oc, &grid_, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kLidar) {
+    observe_lidar(state_, oc, observation_.data());
     return;
   }
   if (oc.type == ObservationType::kKinematicsGoal) {
-    observe_kinematics_goal(state_, oc, observation_.data());
+    observe_kinematics_goal(state_, oc, goal_observation_.data());
+    std::copy(goal_observation_.begin(), goal_observation_.end(), observation_.begin());  // to float
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;
@@ -299,23 +357,9 @@ void HighwayEnv::observe() {
     const Vehicle& v = row == 0 ? ego : vehicles[scratch_[row - 1]];
     const bool relative = row > 0 && !oc.absolute;
     for (int col = 0; col < columns; ++col) {
-      double value = 0;
-      switch (oc.features[col]) {
-        case Feature::kPresence: value = 1; break;
-        case Feature::kX:
-          value = relative ? v.x - ego.x : v.x;
-          if (exit && row == 0) value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
-          break;
-        case Feature::kY: value = relative ? v.y - ego.y : v.y; break;
-        case Feature::kVx: value = relative ? v.vx() - ego.vx() : v.vx(); break;
-        case Feature::kVy: value = relative ? v.vy() - ego.vy() : v.vy(); break;
-        case Feature::kHeading: value = v.heading; break;
-        case Feature::kCosH: value = v.cos_heading; break;
-        case Feature::kSinH: value = v.sin_heading; break;
-        case Feature::kLongOff: value = v.coordinates.s; break;
-        case Feature::kLatOff: value = v.coordinates.r; break;
-        case Feature::kAngOff: value = road_->lane(v.lane).local_angle(v.heading, v.coordinates.s); break;
-      }
+      double value = vehicle_feature(oc.features[col], v, ego, relative, *road_);
+      if (exit && row == 0 && oc.features[col] == Feature::kX)
+        value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
       // Obstacle.to_dict has no heading or lane offsets: pandas fills NaN
       if (v.is_obstacle && is_vehicle_only(oc.features[col])) value = std::numeric_limits<double>::quiet_NaN();
       if (oc.normalize && column_scales_[col].active) {

@@ -52,7 +52,9 @@ struct StepResult {
   // info
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
-  int action = kIdle;  // the action id (of action_set())
+  // The id stepped (DiscreteMetaAction: of action_set(); DiscreteAction);
+  // for a ContinuousAction, reward_action of its values.
+  int action = kIdle;
   RewardTerms rewards;
   std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
   // intersection: info["agents_rewards"], info["agents_terminated"] per ego; empty for the others
@@ -84,12 +86,21 @@ class HighwayEnv {
   // Throws InputError when a vehicle is off the road.
   const Observation& reset(const Scene& scene);
 
-  // REQUIRES: 0 <= action < action_set().count (throws std::out_of_range otherwise).
+  // A DiscreteMetaAction id (of action_set()) or a DiscreteAction id.
+  // REQUIRES: 0 <= action < the type's action count (action_set().count,
+  // discrete_action_count) (throws std::out_of_range otherwise); not a
+  // ContinuousAction env (throws InputError).
   const StepResult& step(int action);
-  // The action ids and their meta actions (DiscreteMetaAction's longitudinal
+  // A ContinuousAction: throws InputError, stepping nothing, when `action`
+  // is not in the space (continuous_action_problem) or the env's actions
+  // are not continuous.
+  const StepResult& step(const ContinuousValues& action);
+  // DiscreteMetaAction's action ids and their meta actions (its longitudinal
   // and lateral options).
   const ActionSet& action_set() const { return actions_; }
 
+  // DiscreteMetaAction's available actions; empty for the other action types
+  // (highway-env's get_available_actions raises NotImplementedError there).
   AvailableActions available_actions() const;
   // The reward terms of the current state (info["rewards"]; after a step
   // they equal last_step().rewards), for action id `action` (merge's lane change term)
@@ -100,6 +111,9 @@ class HighwayEnv {
   // step's, or reset's for its info).
   StepOutcome outcome() const { return rules_->outcome(state_, config_, reward_terms()); }
   const Observation& observation() const { return observation_; }
+  // KinematicsGoal's observation (the same rows) in double, highway-env's
+  // float64 values; empty for the other observation types.
+  const std::vector<double>& goal_observation() const { return goal_observation_; }
   const StepResult& last_step() const { return result_; }
 
   EnvState snapshot() const { return state_; }
@@ -114,7 +128,8 @@ class HighwayEnv {
   void set_frame_observer(FrameObserver observer) { frame_observer_ = std::move(observer); }
 
   // The observation as a rows x columns matrix: Kinematics' vehicles x
-  // features; TimeToCollision's (speeds x lanes) x time bins.
+  // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
+  // (layers x x cells) x y cells; Lidar's cells x [distance, speed].
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes).
@@ -122,6 +137,11 @@ class HighwayEnv {
 
  private:
   void start_episode();  // after the scene: time 0, located, observed
+  // The frames of one policy step, `act` applying the action to the ego at the first.
+  template <typename Act>
+  const StepResult& run_step(int action, const Act& act);
+  // The ego's command for the step (ContinuousAction, DiscreteAction).
+  const StepResult& step_command(int action, const ContinuousValues& values);
   void observe();
   void evaluate_step_outcome();
   // One simulation sub-step of dt [s], the road's `road_step`-th (ScenarioRules::before_move).
@@ -138,14 +158,15 @@ class HighwayEnv {
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
   std::shared_ptr<const ScenarioRules> rules_;  // config_.scenario's, shared by copies of the env
   ActionSet actions_;
-  DriverConstants driver_constants_ = DriverConstants::kIdmVehicle;  // rules_'s
+  IdmConstants idm_constants_ = IdmConstants::kIdmVehicle;  // rules_'s
   int warm_up_substeps_ = 0;  // rules_'s for config_
   int observation_rows_ = 0, observation_columns_ = 0;
   std::vector<int> observation_shape_;
-  std::vector<double> ttc_grid_;  // TimeToCollision's scratch
+  std::vector<double> grid_;  // TimeToCollision's and OccupancyGrid's scratch
   std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
   EnvState state_;
   Observation observation_;
+  std::vector<double> goal_observation_;  // KinematicsGoal only
   StepResult result_;
   FrameObserver frame_observer_;
   std::vector<int> scratch_;  // observation candidate indices
@@ -153,6 +174,7 @@ class HighwayEnv {
   // scratch of the traffic step, no state: vehicles by x, collision candidates
   RoadOrder road_order_;
   std::vector<std::pair<int, int>> collision_pairs_;
+  SpeedBounds ego_speeds_;  // the ego's MIN_SPEED, MAX_SPEED (ContinuousAction's speed_range)
 };
 
 }  // namespace sarad::sim

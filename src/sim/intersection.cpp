@@ -92,7 +92,7 @@ class IntersectionRules final : public ScenarioRules {
     return names;
   }
 
-  DriverConstants driver_constants() const override { return DriverConstants::kIntersection; }
+  IdmConstants idm_constants() const override { return IdmConstants::kIntersection; }
 
   // _make_vehicles up to the warm-up: spawn attempts at linspace(0, 80, n)[t], t < n - 1.
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
@@ -165,12 +165,14 @@ class IntersectionRules final : public ScenarioRules {
   }
 
   // IntersectionEnv.step after AbstractEnv.step: _clear_vehicles, then _spawn_vehicle.
-  void after_step(const EnvConfig& config, EnvState* state) const override {
+  bool after_step(const EnvConfig& config, EnvState* state) const override {
     const RoadNetwork& net = *road();
-    std::erase_if(state->vehicles, [&](const Vehicle& v) {
+    const size_t before = state->vehicles.size();
+    const size_t cleared = std::erase_if(state->vehicles, [&](const Vehicle& v) {
       return !v.is_ego && exit_lane_[v.lane] && v.coordinates.s >= net.lane(v.lane).length() - kLeavingMargin;
     });
     spawn(0, 1, 1, config.spawn_probability, false, &state->vehicles, &state->rng);
+    return cleared > 0 || state->vehicles.size() != before - cleared;
   }
 
  private:

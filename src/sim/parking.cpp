@@ -74,8 +74,8 @@ std::vector<Vehicle> parking_scene(const RoadNetwork& road, const EnvConfig& con
   for (int k = 0; k < config.vehicles_count && !empty_spots.empty(); ++k) {
     const LaneId spot = take(static_cast<size_t>(rng->choice(static_cast<int64_t>(empty_spots.size()))));
     Vehicle parked = make_on_lane(road, spot, kParkedLongitudinal, 0.0);
-    parked.is_parked = true;
-    parked.enable_lane_change = false;
+    make_plain_vehicle(&parked);  // highway-env's Vehicle: it never acts
+
     vehicles.push_back(parked);
   }
   vehicles.push_back(goal);
@@ -88,9 +88,9 @@ std::vector<Vehicle> parking_scene(const RoadNetwork& road, const EnvConfig& con
   return vehicles;
 }
 
-ParkingGoal parking_goal_features(const Vehicle& v) {
+ParkingGoal parking_goal_features(const Vehicle& v, const RoadNetwork& road) {
   ParkingGoal out;
-  for (int k = 0; k < kParkingGoalFeatures; ++k) out[k] = goal_feature(v, kGoalFeatures[k]) / kGoalScales[k];
+  for (int k = 0; k < kParkingGoalFeatures; ++k) out[k] = vehicle_feature(kGoalFeatures[k], v, v, false, road) / kGoalScales[k];
   return out;
 }
 
@@ -125,8 +125,9 @@ class ParkingRules final : public ScenarioRules {
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;
     terms.collision = ego.crashed ? 1.0 : 0.0;
-    terms.goal_proximity = parking_goal_reward(parking_goal_features(ego),
-                                               parking_goal_features(parking_goal(state.vehicles)), c.reward_weights);
+    terms.goal_proximity = parking_goal_reward(parking_goal_features(ego, *state.road),
+                                               parking_goal_features(parking_goal(state.vehicles), *state.road),
+                                               c.reward_weights);
     return terms;
   }
 

@@ -35,7 +35,7 @@ std::vector<Vehicle> parking_scene(const RoadNetwork& road, const EnvConfig& con
 inline constexpr int kParkingGoalFeatures = 6;
 using ParkingGoal = std::array<double, kParkingGoalFeatures>;
 // The ego's (achieved) or the goal landmark's (desired) PARKING_OBS features.
-ParkingGoal parking_goal_features(const Vehicle& v);
+ParkingGoal parking_goal_features(const Vehicle& v, const RoadNetwork& road);
 
 // ParkingEnv.compute_reward(achieved, desired, info, p = 0.5):
 // -(sum_i weights_i |achieved_i - desired_i|)^p.

@@ -99,7 +99,7 @@ class ScenarioRules {
   // The rest of the scene after the warm-up, drawn from state->rng; by default nothing.
   virtual void finish_scene(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
   // The IDM constants the other vehicles drive with; by default IDMVehicle's.
-  virtual DriverConstants driver_constants() const { return DriverConstants::kIdmVehicle; }
+  virtual IdmConstants idm_constants() const { return IdmConstants::kIdmVehicle; }
   // In every simulation sub-step, after every vehicle acted and before they
   // move (RegulatedRoad.step); `road_step` counts the sub-steps since the
   // road was built, the warm-up's and this one included. By default nothing.
@@ -111,9 +111,10 @@ class ScenarioRules {
   // as parking's; exit's step() adds it, so its reset info has none).
   virtual bool success_in_reset_info() const { return false; }
   // After one policy step's observation and outcome (clearing and spawning
-  // vehicles; the returned observation and info never show them); by
-  // default nothing.
-  virtual void after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
+  // vehicles; the returned observation and info never show them); returns
+  // whether it added or removed vehicles (the env then locates them again).
+  // By default nothing.
+  virtual bool after_step(const EnvConfig& /*config*/, EnvState* /*state*/) const { return false; }
 
  private:
   std::shared_ptr<const RoadNetwork> road_;

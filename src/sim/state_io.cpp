@@ -4,9 +4,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "base/binary_io.h"
+#include "sim/collision.h"
 
 namespace sarad::sim {
 namespace {
@@ -14,9 +16,13 @@ namespace {
 // v2 writes every field of the vehicles and the generator one by one, so
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
-// v5 enable_lane_change, v6 is_yielding, v7 is_parked, is_landmark and each object's size.
-constexpr uint32_t kStateVersion = 7;
+// v5 enable_lane_change, v6 is_yielding, v7 controlled, v8 each vehicle's
+// driver class (and a LinearVehicle's parameters), v9 is_landmark and each
+// vehicle's length and width (before: 2 x 2 m objects, 5 x 2 m vehicles).
+constexpr uint32_t kStateVersion = 9;
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
+constexpr uint32_t kDriverClassStateVersion = 8;  // the first with driver classes
+constexpr uint32_t kObjectSizeStateVersion = 9;   // the first with sizes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
@@ -24,7 +30,8 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 7; the route follows them, from v4).
+// as of state `version` (2 to 9; the route follows them, from v4, then the
+// driver class, from v8).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -38,7 +45,8 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   if (version >= 3) bools(v.is_obstacle);
   if (version >= 5) bools(v.enable_lane_change);
   if (version >= 6) bools(v.is_yielding);
-  if (version >= 7) bools(v.is_parked), bools(v.is_landmark), doubles(v.length), doubles(v.width);
+  if (version >= 7) bools(v.controlled);
+  if (version >= 9) bools(v.is_landmark), doubles(v.length), doubles(v.width);  // floats, written as doubles
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -86,6 +94,11 @@ void write_state(std::ostream& out, const EnvState& state) {
       write_pod<int32_t>(out, step.to);
       write_pod<int32_t>(out, step.id);
     }
+    write_pod<uint8_t>(out, static_cast<uint8_t>(v.driver));
+    if (v.driver != DriverClass::kIdm) {
+      for (const double x : v.linear->acceleration) write_pod(out, x);
+      for (const double x : v.linear->steering) write_pod(out, x);
+    }
   }
   write_pod(out, state.time);
   write_pod(out, state.steps);
@@ -105,8 +118,9 @@ EnvState read_state(std::istream& in) {
     state.vehicles.resize(count);
     for (Vehicle& v : state.vehicles) {
       each_field(
-          v, version, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
-          [&](bool& x) { x = read_flag(in); });
+          v, version, [&](auto& x) { x = static_cast<std::remove_reference_t<decltype(x)>>(read_pod<double>(in)); },
+          [&](int& x) { x = read_pod<int32_t>(in); }, [&](bool& x) { x = read_flag(in); });
+      if (version < kObjectSizeStateVersion && v.is_obstacle) v.length = v.width = kObstacleSize;
       if (version < kRoutesStateVersion) continue;
       const auto steps = read_pod<uint32_t>(in);
       if (steps > kMaxRouteSteps) throw CorruptData("implausible route length " + std::to_string(steps));
@@ -116,6 +130,15 @@ EnvState read_state(std::istream& in) {
         step.to = read_pod<int32_t>(in);
         step.id = read_pod<int32_t>(in);
       }
+      if (version < kDriverClassStateVersion) continue;
+      const auto driver = read_pod<uint8_t>(in);
+      if (driver > static_cast<uint8_t>(DriverClass::kDefensive)) throw CorruptData("env state: unknown driver class");
+      v.driver = static_cast<DriverClass>(driver);
+      if (v.driver == DriverClass::kIdm) continue;
+      LinearParameters parameters;
+      for (double& x : parameters.acceleration) x = read_pod<double>(in);
+      for (double& x : parameters.steering) x = read_pod<double>(in);
+      v.linear = std::make_shared<const LinearParameters>(parameters);
     }
   } else if (version == kStructStateVersion) {  // checkpoints and datasets written before v2
     if (read_pod<uint32_t>(in) != sizeof(VehicleV1)) throw CorruptData("env state from another build");
@@ -139,7 +162,7 @@ EnvState read_state(std::istream& in) {
   return state;
 }
 
-std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
+std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool anywhere) {
   const std::pair<const char*, double> numbers[] = {
       {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
       {"cos_heading", v.cos_heading}, {"sin_heading", v.sin_heading}, {"steering", v.steering},
@@ -147,6 +170,17 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
       {"impact_y", v.impact_y}, {"delta", v.delta},  {"timer", v.timer}};
   for (const auto& [field, value] : numbers) {
     if (!std::isfinite(value)) return std::string(field) + " is not a finite number";
+  }
+  if (!(v.length > 0 && v.width > 0 && std::isfinite(v.length) && std::isfinite(v.width)))
+    return "length and width are not finite sizes > 0";
+  if (v.is_landmark && !v.is_obstacle) return "is a landmark but not a road object";
+  if ((v.driver != DriverClass::kIdm) != (v.linear != nullptr))
+    return std::string(driver_class_path(v.driver)) + (v.linear ? " has" : " lacks") + " linear parameters";
+  if (v.linear) {
+    for (const double x : {v.linear->acceleration[0], v.linear->acceleration[1], v.linear->acceleration[2],
+                           v.linear->steering[0], v.linear->steering[1]}) {
+      if (!std::isfinite(x)) return "a linear parameter is not a finite number";
+    }
   }
   const auto number = [](double value) {
     std::ostringstream out;
@@ -163,7 +197,7 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
       return std::string(field) + " " + std::to_string(value) + " is not on a " + std::to_string(road.lane_count()) +
              "-lane road";
   }
-  if (!road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
+  if (!anywhere && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
     return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
   for (size_t k = 0; k < v.route.size(); ++k) {
     const LaneIndex& step = v.route[k];
@@ -190,12 +224,19 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    if (const std::string problem = vehicle_problem(v, road); !problem.empty())
+    if (const std::string problem = vehicle_problem(v, road, config.scenario == Scenario::kParking); !problem.empty())
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
     if (v.is_obstacle && (v.is_ego || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
     if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
       throw CorruptData(name + "follows a road object");
+    // plain Vehicles: the ego of a continuous action type, parking's parked cars
+    const bool parked = config.scenario == Scenario::kParking && !v.is_ego && !v.is_obstacle;
+    if (v.controlled != (v.is_ego ? config.action.type == ActionType::kDiscreteMeta : !parked))
+      throw CorruptData(name + (v.controlled ? v.is_ego ? "is an MDPVehicle under a continuous action type"
+                                                        : "is a driven vehicle in parking's lot, where only the ego drives"
+                                             : "is a plain Vehicle, which only the ego of a continuous action type "
+                                               "and parking's parked cars are"));
     if (v.is_ego && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
     egos += v.is_ego ? 1 : 0;

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -31,16 +32,46 @@ struct IdmParams {
   static constexpr double kDeltaMin = 3.5, kDeltaMax = 4.5;  // DELTA_RANGE of randomize_behavior
 };
 
+// A driver class's constants (the class attributes of behavior.py that
+// IDMVehicle's act reads); IdmParams are IDMVehicle's, and each other class
+// overrides a few. `linear`: the LinearVehicle family's acceleration and
+// steering laws instead of IDM's and the steering controller's.
+struct DriverConstants {
+  double acc_max = IdmParams::kAccMax;
+  double comfort_acc_max = IdmParams::kComfortAccMax;
+  double comfort_acc_min = IdmParams::kComfortAccMin;
+  double distance_wanted = IdmParams::kDistanceWanted;
+  double time_wanted = IdmParams::kTimeWanted;
+  double politeness = IdmParams::kPoliteness;
+  double lane_change_min_acc_gain = IdmParams::kLaneChangeMinAccGain;
+  double lane_change_max_braking_imposed = IdmParams::kLaneChangeMaxBrakingImposed;
+  double lane_change_delay = IdmParams::kLaneChangeDelay;
+  bool linear = false;
+};
+inline constexpr DriverConstants kIdmVehicle{};
+inline constexpr DriverConstants kLinearVehicle{.time_wanted = 2.5, .linear = true};
+// AggressiveVehicle and DefensiveVehicle: their constants are the same (their
+// default acceleration parameters differ)
+inline constexpr DriverConstants kAggressiveOrDefensiveVehicle{
+    .time_wanted = 2.5, .lane_change_min_acc_gain = 1, .linear = true};
 // The IDMVehicle class constants IntersectionEnv._make_vehicles sets
 // (docs/spec/intersection.md s.3), confined here to the intersection envs.
-struct IntersectionIdmParams : IdmParams {
-  static constexpr double kComfortAccMax = 6;    // [m/s^2]
-  static constexpr double kComfortAccMin = -3;   // [m/s^2]
-  static constexpr double kDistanceWanted = 7;   // [m]
-};
+inline constexpr DriverConstants kIntersectionIdmVehicle{
+    .comfort_acc_max = 6, .comfort_acc_min = -3, .distance_wanted = 7};
 
-// Which IDM constants the other vehicles drive with.
-enum class DriverConstants { kIdmVehicle, kIntersection };
+// Which constants the IDMVehicles among the other vehicles drive with.
+enum class IdmConstants { kIdmVehicle, kIntersection };
+
+// The class's parameters before randomize_behavior (null for kIdm): shared
+// static data, so copies of them count no references.
+std::shared_ptr<const LinearParameters> default_linear_parameters(DriverClass driver);
+// Makes `v` a vehicle of class `driver` with the class's parameters (delta 4,
+// or the LinearVehicle family's defaults); draws nothing.
+void set_driver_class(DriverClass driver, Vehicle* v);
+// set_driver_class, then randomize_behavior with the env's generator:
+// IDMVehicle draws delta (1 double); the LinearVehicle family draws its
+// acceleration (3) and steering (2) parameters, then delta (6 doubles).
+void randomize_behavior(DriverClass driver, NumpyGenerator* rng, Vehicle* v);
 
 // utils.not_zero: x, or +-0.01 when |x| <= 0.01 (a divisor kept off zero).
 inline double not_zero(double x) {
@@ -48,6 +79,9 @@ inline double not_zero(double x) {
   if (std::fabs(x) > eps) return x;
   return x >= 0 ? eps : -eps;
 }
+
+// MDPVehicle.DEFAULT_TARGET_SPEEDS [m/s].
+inline const std::vector<double> kDefaultTargetSpeeds = {20, 25, 30};
 
 // Every function takes the road the vehicles drive on; lanes are LaneIds of it.
 // Vehicles must be located (RoadOrder::locate) for their current positions.
@@ -75,6 +109,11 @@ Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
 // MDPVehicle construction from such a vehicle: the ego, its target speed
 // snapped to the nearest of `target_speeds` (speed_to_index).
 void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
+// highway-env's plain Vehicle (Vehicle::controlled false): the ego of
+// ContinuousAction and DiscreteAction, from the ego a scene was made with, or
+// parking's parked cars: the same position, heading and speed; no route,
+// target speed 0 (what IDM's getattr(v, "target_speed", 0) reads), command 0.
+void make_plain_vehicle(Vehicle* v);
 // Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
 // the lane's speed limit when empty), placed `spacing`-scaled ahead of the
 // foremost of `vehicles` (along the lane) with one uniform draw
@@ -190,16 +229,24 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 }
 
 // road.act(): every vehicle computes its command from the current state
-// (road objects and parked vehicles do not act); `connected_lanes`: IDM and MOBIL find their
-// neighbours with neighbour_vehicles_connected_lanes; `constants`: the IDM
-// constants of the other vehicles.
+// (road objects and plain Vehicles, Vehicle::controlled false: a
+// ContinuousAction or DiscreteAction ego, parking's parked cars, do not
+// act); `connected_lanes`: IDM and MOBIL find their neighbours with
+// neighbour_vehicles_connected_lanes; `constants`: the IDM constants of the
+// other vehicles.
 // REQUIRES: `order` located for the current positions.
 void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const RoadOrder& order, bool connected_lanes,
-             DriverConstants constants = DriverConstants::kIdmVehicle);
+             IdmConstants idm = IdmConstants::kIdmVehicle);
+
+// The speeds Vehicle.clip_actions holds a vehicle within [m/s]: its
+// MIN_SPEED and MAX_SPEED.
+struct SpeedBounds {
+  double min = kMinSpeed, max = kMaxSpeed;
+};
 
 // Vehicle.step(dt) for every vehicle (timer first for the others; road
-// objects stay); then
-// RoadOrder::locate updates their lanes.
-void integrate_all(double dt, std::vector<Vehicle>* vehicles);
+// objects stay), the ego (Vehicle::is_ego) within `ego_speeds`, the others
+// within Vehicle's; then RoadOrder::locate updates their lanes.
+void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles);
 
 }  // namespace sarad::sim

@@ -4,9 +4,19 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "base/error.h"
 #include "base/thread_pool.h"
 
 namespace sarad::sim {
+namespace {
+
+// info["is_success"] of a reset: the envs whose reset info has it (parking).
+std::optional<bool> reset_success(const HighwayEnv& env) {
+  if (!env.rules().success_in_reset_info()) return std::nullopt;
+  return env.outcome().is_success;
+}
+
+}  // namespace
 
 VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads, Autoreset autoreset)
     : seed_(seed), autoreset_(autoreset) {
@@ -17,6 +27,10 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   const size_t n = static_cast<size_t>(num_envs);
   result_.observation.assign(n * obs_size_, 0.0f);
   result_.final_observation.assign(n * obs_size_, 0.0f);
+  if (!envs_[0]->goal_observation().empty()) {
+    result_.goal_observation.assign(n * obs_size_, 0.0);
+    result_.final_goal_observation.assign(n * obs_size_, 0.0);
+  }
   result_.reward.assign(n, 0.0);
   result_.terminated.assign(n, 0);
   result_.truncated.assign(n, 0);
@@ -41,14 +55,22 @@ void VecEnv::record_info(int i, const RewardTerms& rewards, std::optional<bool> 
   result_.is_success[i] = is_success ? static_cast<int8_t>(*is_success) : int8_t{-1};
 }
 
+void VecEnv::store_observation(int i, bool final) {
+  const size_t at = static_cast<size_t>(i) * obs_size_;
+  const Observation& obs = envs_[i]->observation();
+  std::copy(obs.begin(), obs.end(), (final ? result_.final_observation : result_.observation).begin() + at);
+  const std::vector<double>& goal = envs_[i]->goal_observation();
+  std::copy(goal.begin(), goal.end(), (final ? result_.final_goal_observation : result_.goal_observation).begin() + at);
+}
+
 void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) {
   pool_->run(size(), [&](int i) {
-    const Observation& obs = reset_env(i);
-    std::copy(obs.begin(), obs.end(), result_.observation.begin() + static_cast<size_t>(i) * obs_size_);
+    reset_env(i);
+    store_observation(i, false);
     result_.reward[i] = 0;
     result_.terminated[i] = result_.truncated[i] = 0;
     needs_reset_[i] = 0;
-    record_info(i, envs_[i]->reward_terms(), std::nullopt);
+    record_info(i, envs_[i]->reward_terms(), reset_success(*envs_[i]));
   });
 }
 
@@ -69,34 +91,49 @@ void VecEnv::run(const std::function<void(int, HighwayEnv&)>& work) {
 }
 
 const VecStep& VecEnv::step(const std::vector<int>& actions) {
+  if (envs_[0]->config().action.type == ActionType::kContinuous)
+    throw InputError("a ContinuousAction env takes its actions as values in [-1, 1], not ids");
+  return step_all(actions);
+}
+
+const VecStep& VecEnv::step(const std::vector<ContinuousValues>& actions) {
+  for (size_t i = 0; i < actions.size() && i < envs_.size(); ++i) {
+    if (envs_[i]->config().action.type != ActionType::kContinuous)
+      throw InputError(std::string("a ") + action_type_name(envs_[i]->config().action.type) +
+                       " env takes an action id, not continuous values");
+    if (const std::string problem = continuous_action_problem(envs_[i]->config().action, actions[i]); !problem.empty())
+      throw InputError("env " + std::to_string(i) + ": " + problem);
+  }
+  return step_all(actions);
+}
+
+template <typename Action>
+const VecStep& VecEnv::step_all(const std::vector<Action>& actions) {
   if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
   pool_->run(static_cast<int>(actions.size()), [&](int i) {
     HighwayEnv& env = *envs_[i];
-    const size_t at = static_cast<size_t>(i) * obs_size_;
-    const Observation* obs = nullptr;
     if (needs_reset_[i]) {
       needs_reset_[i] = 0;
-      obs = &env.reset();
+      env.reset();
       result_.reward[i] = 0;
       result_.terminated[i] = result_.truncated[i] = 0;
-      record_info(i, env.reward_terms(), std::nullopt);
+      record_info(i, env.reward_terms(), reset_success(env));
     } else {
       const StepResult& r = env.step(actions[i]);
       result_.reward[i] = r.reward;
       result_.terminated[i] = r.terminated;
       result_.truncated[i] = r.truncated;
       record_info(i, r.rewards, r.is_success);
-      obs = r.observation;
       if (r.terminated || r.truncated) {
         if (autoreset_ == Autoreset::kSameStep) {
-          std::copy(obs->begin(), obs->end(), result_.final_observation.begin() + at);
-          obs = &env.reset();
+          store_observation(i, true);
+          env.reset();
         } else {
           needs_reset_[i] = 1;
         }
       }
     }
-    std::copy(obs->begin(), obs->end(), result_.observation.begin() + at);
+    store_observation(i, false);
   });
   return result_;
 }

@@ -33,6 +33,9 @@ enum class Autoreset { kSameStep, kNextStep };
 struct VecStep {
   std::vector<float> observation;        // num_envs x obs_size, after any reset
   std::vector<float> final_observation;  // num_envs x obs_size, valid where done
+  // The same in double for KinematicsGoal (HighwayEnv::goal_observation);
+  // empty for the other observation types.
+  std::vector<double> goal_observation, final_goal_observation;
   std::vector<double> reward;
   std::vector<uint8_t> terminated;
   std::vector<uint8_t> truncated;
@@ -42,7 +45,7 @@ struct VecStep {
   std::vector<double> forward_speed;  // [m/s] the ego's v cos(heading)
   std::vector<int> lane;              // the ego's lane index
   std::vector<RewardTerms> rewards;   // info["rewards"]
-  // info["is_success"] (exit): 1 or 0; -1 where the info has none (a reset, another scenario)
+  // info["is_success"] (exit, parking): 1 or 0; -1 where the info has none (exit's reset, another scenario)
   std::vector<int8_t> is_success;
   bool done(int i) const { return terminated[i] || truncated[i]; }
   // The observation the step of env i ended in: final_observation where done.
@@ -70,9 +73,12 @@ class VecEnv {
   // reset(seed=None)).
   const std::vector<float>& reset_unseeded();
   // Steps envs 0 .. actions.size()-1 with their actions (the others, and
-  // their entries in the result, stay as they are).
+  // their entries in the result, stay as they are): ids, or ContinuousAction
+  // values (HighwayEnv::step's InputError when one is outside the space:
+  // then none is stepped).
   // REQUIRES: 1 <= actions.size() <= size().
   const VecStep& step(const std::vector<int>& actions);
+  const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
   // run whole episodes independently (sarad collect: each episode seeded by
   // its index, each env's behaviour policy on its own thread).
@@ -86,6 +92,11 @@ class VecEnv {
   std::unique_ptr<ThreadPool> pool_;
   void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
   void reset_all(const std::function<const Observation&(int)>& reset_env);
+  // Copies env i's current observation (and goal observation) into row i of
+  // the result's observation, or of its final observation.
+  void store_observation(int i, bool final);
+  template <typename Action>
+  const VecStep& step_all(const std::vector<Action>& actions);
 
   uint64_t seed_;
   Autoreset autoreset_;

@@ -11,15 +11,26 @@
 #include <memory>
 #include <vector>
 
+#include "sim/driver_class.h"
 #include "sim/numpy_random.h"
 #include "sim/road_network.h"
 
 namespace sarad::sim {
 
 // highway-env's Vehicle.MAX_SPEED and MIN_SPEED: the controllers never drive
-// past them, so no state a step produced holds a speed outside.
+// past them, so no state a step produced holds a speed outside (but the
+// ContinuousAction ego's, whose speed_range may replace them).
 inline constexpr double kMaxSpeed = 40;   // [m/s]
 inline constexpr double kMinSpeed = -40;  // [m/s]
+
+// A LinearVehicle's parameter vectors: its acceleration is
+// acceleration . [vt, dv, dp] [m/s^2], its steering steering . [heading
+// feature, lateral feature] [rad] (ACCELERATION_PARAMETERS, STEERING_PARAMETERS).
+struct LinearParameters {
+  double acceleration[3];
+  double steering[2];
+  bool operator==(const LinearParameters&) const = default;
+};
 
 // Aligned so that sizeof is 192 = 3 x 64 bytes: vehicles[k] is one lea and
 // one shift (176 took three instructions at every indexed access).
@@ -39,24 +50,26 @@ struct alignas(32) Vehicle {
   // RoadOrder::locate (after every sub-step, reset and restore)
   LaneCoordinates coordinates;
   double target_speed = 0;  // [m/s]
-  int speed_index = 0;      // ego only: index into the target speeds
+  // The rectangle [m] (RoadObject.LENGTH, WIDTH): a vehicle's 5 x 2, an
+  // object's 2 x 2 unless its scenario sizes it (parking's walls). Floats,
+  // so that sizeof stays 192: every size a scenario sets is whole metres, exact.
+  float length = 5, width = 2;
   // the planned route (ControlledVehicle.route), consumed by follow_road; empty: none
   Route route;
   // collisions
   bool crashed = false;
   bool check_collisions = true;
   bool has_impact = false;  // push applied (and crash set) at the next step
-  // highway-env's plain Vehicle with no driver (parking's parked cars): it
-  // never acts, so it keeps steering 0 and acceleration 0 and moves only
-  // when a collision pushes it
-  bool is_parked = false;
-  // A road object that is not solid (highway-env's Landmark: parking's goal):
-  // it takes part in no collision (upstream it only sets its own `hit` flag)
-  bool is_landmark = false;
+  int speed_index = 0;      // ego only: index into the target speeds
   double impact_x = 0, impact_y = 0;  // [m]
   // IDM / MOBIL parameters and state (other vehicles only)
   double delta = 4;  // IDM acceleration exponent
   double timer = 0;  // [s] since the last lane-change decision
+  // The LinearVehicle family's parameters (null for kIdm): shared and
+  // immutable, so that the IDM vehicles' copies stay as cheap and
+  // sizeof(Vehicle) stays 192.
+  std::shared_ptr<const LinearParameters> linear;
+  DriverClass driver = DriverClass::kIdm;
   bool is_ego = false;
   // A static road object (highway-env's Obstacle or Landmark, in road.objects):
   // speed 0; it never acts or moves. Objects follow every vehicle in the list.
@@ -66,14 +79,23 @@ struct alignas(32) Vehicle {
   // RegulatedRoad (intersection): made to give way (target speed 0) at the
   // last enforcement, released at the next
   bool is_yielding = false;
-  // The rectangle [m] (RoadObject.LENGTH, WIDTH): a vehicle's 5 x 2, an
-  // object's 2 x 2 unless its scenario sizes it (parking's walls)
-  double length = 5, width = 2;
+  // A ControlledVehicle (the MDPVehicle ego, IDM vehicles): it steers to
+  // target_lane and tracks target_speed. False: the plain Vehicle ego of
+  // ContinuousAction and DiscreteAction, driven by steering and acceleration
+  // as its action set them; no route, target_speed 0, target_lane unused;
+  // also parking's parked cars (no action: steering and acceleration 0).
+  bool controlled = true;
+  // A road object that is not solid (highway-env's Landmark: parking's goal):
+  // it takes part in no collision (upstream it only sets its own `hit` flag)
+  bool is_landmark = false;
 
   Vec2 position() const { return {x, y}; }
+  // highway-env's `target_lane_index if isinstance(v, ControlledVehicle) else lane_index`
+  LaneId reward_lane() const { return controlled ? target_lane : lane; }
   double vx() const { return speed * cos_heading; }
   double vy() const { return speed * sin_heading; }
 };
+static_assert(sizeof(Vehicle) == 192, "three cache lines: see above");
 
 struct EnvState {
   std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)
@@ -91,6 +113,7 @@ struct EnvState {
     return k;
   }
   const Vehicle& ego() const { return vehicles[ego_index()]; }
+  Vehicle& ego() { return vehicles[ego_index()]; }
 };
 
 }  // namespace sarad::sim

@@ -35,12 +35,13 @@ def run(env, actions, seed):
 
 
 # The checker's advice on an unbounded observation space, which highway-env's own space of an
-# unclipped observation (exit's) draws too.
+# unclipped observation (exit's) and of KinematicsGoal (parking's, never clipped) draws too.
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
-    clipped = env.unwrapped.config["observation"].get("clip", True)
+    observation = env.unwrapped.config["observation"]
+    clipped = observation.get("clip", True) and observation["type"] != "KinematicsGoal"
     return not clipped and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
@@ -137,10 +138,10 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "ExitObservation" \(exit\) and "KinematicsGoal" \(parking\) are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", "ExitObservation" \(exit\) and "KinematicsGoal" \(parking\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
-    with pytest.raises(ValueError, match='only "DiscreteMetaAction" is supported'):
-        sarad.make("highway-v0", config={"action": {"type": "ContinuousAction"}})
+    with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction" and "DiscreteAction" are supported'):
+        sarad.make("highway-v0", config={"action": {"type": "MultiAgentAction"}})
 
 
 def test_render_returns_an_rgb_frame_of_the_configured_size():
@@ -158,13 +159,15 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
     env = gymnasium.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     config, crashed = env.unwrapped.config, False
+    space = env.action_space  # IDLE, or no acceleration nor steering (a Box)
+    idle = np.zeros(space.shape, space.dtype) if isinstance(space, gymnasium.spaces.Box) else 1
     for _ in range(3):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
         ego = (255, 100, 100) if crashed else (50, 200, 0)
         assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
-        _, _, terminated, truncated, info = env.step(1)
+        _, _, terminated, truncated, info = env.step(idle)
         if terminated or truncated:
             break
         crashed = info["crashed"]
@@ -214,7 +217,7 @@ def test_step_before_reset_and_bad_actions_raise():
 
 def test_unknown_ids_keys_and_wrong_types_raise_with_the_cli_message():
     with pytest.raises(gymnasium.error.NameNotFound):
-        sarad.make("intersection-v0")
+        sarad.make("highway-v9")
     with pytest.raises(ValueError, match="lanes_countt: unknown key.*lanes_count"):
         sarad.make("highway-v0", config={"lanes_countt": 3})
     with pytest.raises(ValueError, match="vehicles_count: expected an integer"):

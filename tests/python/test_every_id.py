@@ -17,9 +17,10 @@ IDS = list(sarad.ENV_IDS)
 
 
 def assert_same(got, want, where="obs"):
-    """Equal observations or infos, element for element: arrays, numbers, and dicts or tuples of them."""
+    """Equal observations or infos, element for element: arrays, numbers, and dicts or tuples of them
+    (dicts with the same keys: gymnasium's iterate over a Dict space yields them in its sorted order)."""
     if isinstance(want, dict):
-        assert list(got) == list(want), where
+        assert sorted(got) == sorted(want), where
         for key in want:
             assert_same(got[key], want[key], f"{where}[{key!r}]")
     elif isinstance(want, tuple):

@@ -43,13 +43,15 @@ bool near_colour(const Image& image, double px, double py, Colour c, int radius)
   return false;
 }
 
-// An episode of IDLE from reset(seed=0): at most `steps` policy steps.
+// An episode of IDLE (or zero continuous actions) from reset(seed=0): at most `steps` policy steps.
 Recording idle_episode(const std::string& preset, int steps) {
   sim::HighwayEnv env(sim::make_preset(preset));
   env.reset(0);
   EpisodeRecorder recorder(&env, preset);
   for (int k = 0; k < steps; ++k) {
-    const sim::StepResult& r = env.step(sim::kIdle);
+    // IDLE, or no acceleration nor steering (parking's ContinuousAction)
+    const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
+    const sim::StepResult& r = continuous ? env.step(sim::ContinuousValues{{0, 0}, 2}) : env.step(sim::kIdle);
     recorder.end_step(StepNote{});
     if (r.terminated || r.truncated) break;
   }

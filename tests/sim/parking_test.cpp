@@ -1,7 +1,9 @@
 // parking-v0, parking-ActionRepeat-v0 and parking-parked-v0 (docs/spec/parking.md):
-// the scene of highway-env 1.12.1's recordings (tests/data/highway-env/scn_parking*_seed0.jsonl)
-// from the seed bit for bit, the KinematicsGoal observation, compute_reward,
-// the walls' collisions and the config's errors.
+// highway-env 1.12.1's recordings (tests/data/highway-env/scn_parking*_seed0.jsonl)
+// replayed from the seed and their ContinuousAction values bit for bit to
+// their end (the scene, the KinematicsGoal observation, reward, flags and
+// is_success), compute_reward, collisions with the walls and parked vehicles,
+// and the config's errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -32,7 +34,7 @@ void expect_parking_vehicles(const json& line, const EnvState& state, const std:
     const Vehicle& v = state.vehicles[k];
     const json& row = rows[k];
     EXPECT_EQ(v.is_ego, k == 0) << at;
-    EXPECT_EQ(v.is_parked, k > 0) << at;
+    EXPECT_FALSE(v.controlled) << at;  // a plain Vehicle: the ContinuousAction ego, or parked
     EXPECT_EQ(v.x, row[2].get<double>()) << at;
     EXPECT_EQ(v.y, row[3].get<double>()) << at;
     EXPECT_EQ(v.vx(), row[4].get<double>()) << at;
@@ -50,7 +52,9 @@ void expect_parking_vehicles(const json& line, const EnvState& state, const std:
     EXPECT_EQ(o.x, objects[k][2].get<double>()) << at;
     EXPECT_EQ(o.y, objects[k][3].get<double>()) << at;
     EXPECT_EQ(o.heading, objects[k][4].get<double>()) << at;
-    if (!o.is_landmark) EXPECT_EQ(o.crashed, objects[k][5].get<bool>()) << at;  // a landmark's is never set
+    if (!o.is_landmark) {  // a landmark's is never set
+      EXPECT_EQ(o.crashed, objects[k][5].get<bool>()) << at;
+    }
   }
 }
 
@@ -74,7 +78,7 @@ HighwayEnv env_of(const json& header) {
 
 class ParkingRecordingTest : public ::testing::TestWithParam<const char*> {};
 
-TEST_P(ParkingRecordingTest, DrawsTheRecordedSceneFromTheSeed) {
+TEST_P(ParkingRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   const std::vector<json> lines = read_recording(GetParam());
   HighwayEnv env = env_of(lines[0]);
   env.reset(lines[0]["seed"].get<uint64_t>());
@@ -84,6 +88,23 @@ TEST_P(ParkingRecordingTest, DrawsTheRecordedSceneFromTheSeed) {
   ASSERT_TRUE(outcome.is_success);
   EXPECT_EQ(*outcome.is_success, lines[1]["info"]["is_success"].get<bool>());
   EXPECT_TRUE(env.reward_term_names().empty()) << "ParkingEnv's info has no rewards";
+  ASSERT_GT(lines.size(), 2u);
+  for (size_t k = 2; k < lines.size(); ++k) {
+    const json& line = lines[k];
+    const std::string where = "t=" + std::to_string(line["t"].get<int>());
+    const StepResult& r = step_recorded(&env, line["action"]);
+    expect_parking_vehicles(line, env.state(), where);
+    expect_goal_observation(line, *r.observation, where);
+    EXPECT_EQ(r.reward, line["reward"].get<double>()) << where;
+    EXPECT_EQ(r.terminated, line["terminated"].get<bool>()) << where;
+    EXPECT_EQ(r.truncated, line["truncated"].get<bool>()) << where;
+    EXPECT_EQ(r.speed, line["info"]["speed"].get<double>()) << where;
+    EXPECT_EQ(r.crashed, line["info"]["crashed"].get<bool>()) << where;
+    ASSERT_TRUE(r.is_success) << where;
+    EXPECT_EQ(*r.is_success, line["info"]["is_success"].get<bool>()) << where;
+    EXPECT_EQ(env.available_actions().count, 0) << where << ": ContinuousAction has none";
+  }
+  EXPECT_TRUE(env.last_step().terminated || env.last_step().truncated) << "a recording ends with its episode";
 }
 
 INSTANTIATE_TEST_SUITE_P(Recordings, ParkingRecordingTest,
@@ -124,7 +145,7 @@ TEST(ParkingTest, ParkedVehiclesFillDrawnFreeSpotsUntilNoneIsLeft) {
   std::vector<int> spots;
   for (size_t k = 0; k < env.state().vehicles.size(); ++k) {
     const Vehicle& v = env.state().vehicles[k];
-    if (v.is_parked || v.is_landmark || v.is_ego) spots.push_back(v.lane);
+    if (!v.is_obstacle || v.is_landmark) spots.push_back(v.lane);  // the ego, parked vehicles, the goal
   }
   std::sort(spots.begin(), spots.end());
   EXPECT_EQ(std::unique(spots.begin(), spots.end()), spots.end()) << "one vehicle or goal per spot";

@@ -1,9 +1,12 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
 // connected-lane neighbour search), exit-v0 and exit-v1, merge-generic-v0, roundabout-generic-v0
-// and their -v1, intersection-v0 and intersection-v2 against highway-env 1.12.1's own recordings
+// and their -v1, intersection-v0 and intersection-v2, and highway-v0, roundabout-v0, merge-v0 and u-turn-v0 with
+// LinearVehicle, AggressiveVehicle or DefensiveVehicle traffic, against
+// highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
 // docs/spec/u-turn.md, docs/spec/roundabout.md, docs/spec/merge.md, docs/spec/intersection.md),
-// replayed from the seed bit for bit.
+// replayed from the seed bit for bit; and highway-v0, exit-v0 and merge-v0
+// under ContinuousAction and DiscreteAction.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -33,13 +36,15 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   expect_vehicles(header, lines[1], env.state(), "reset");
   expect_observation(lines[1], env.observation(), "reset");
   // reset's info holds the terms for a sampled action (the lane change term's)
-  expect_terms(env.reward_term_names(), env.reward_terms(lines[1]["info"]["action"].get<int>()),
+  const json& sampled = lines[1]["info"]["action"];
+  expect_terms(env.reward_term_names(),
+               env.reward_terms(sampled.is_array() ? reward_action(continuous_values(sampled)) : sampled.get<int>()),
                lines[1]["info"]["rewards"], "reset");
   ASSERT_GT(lines.size(), 2u);
   for (size_t k = 2; k < lines.size(); ++k) {
     const json& line = lines[k];
     const std::string where = "t=" + std::to_string(line["t"].get<int>());
-    const StepResult& r = env.step(line["action"].get<int>());
+    const StepResult& r = step_recorded(&env, line["action"]);
     expect_vehicles(header, line, env.state(), where);
     expect_observation(line, *r.observation, where);
     expect_close(r.reward, line["reward"].get<double>(), where + " reward");
@@ -56,7 +61,11 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
     }
     const AvailableActions actions = env.available_actions();
     const std::vector<int> available(actions.begin(), actions.end());
-    EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
+    if (line["available_actions"].is_string()) {  // NotImplementedError() of the continuous action types
+      EXPECT_TRUE(available.empty()) << where;
+    } else {
+      EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
+    }
   }
   EXPECT_TRUE(env.last_step().terminated || env.last_step().truncated) << "a recording ends with its episode";
 }
@@ -70,7 +79,15 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_roundabout-generic-v0_seed0.jsonl",
                                            "scn_merge-generic-v1_seed0.jsonl",
                                            "scn_roundabout-generic-v1_seed0.jsonl",
-                                           "scn_intersection-v0_seed0.jsonl", "scn_intersection-v2_seed0.jsonl"));
+                                           "scn_intersection-v0_seed0.jsonl", "scn_intersection-v2_seed0.jsonl",
+                                           // ContinuousAction and DiscreteAction (docs/spec/continuous-actions.md)
+                                           "scn_highway-v0_ContinuousAction_seed0.jsonl",
+                                           "scn_exit-v0_ContinuousAction_seed1.jsonl",
+                                           "scn_merge-v0_DiscreteAction_seed0.jsonl",
+                                           // other_vehicles_type: each class, randomised or not
+                                           "scn_highway-v0_linear_seed0.jsonl", "scn_highway-v0_linear_seed1.jsonl",
+                                           "scn_roundabout-v0_aggressive_seed0.jsonl",
+                                           "scn_merge-v0_defensive_seed1.jsonl", "scn_u-turn-v0_linear_seed0.jsonl"));
 
 }  // namespace
 }  // namespace sarad::sim
