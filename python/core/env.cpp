@@ -231,7 +231,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  add_reset_terms(*env_, env_->reward_terms(sim::reward_action(action)), &info);
+  add_reset_terms(*env_, env_->reward_terms(action), &info);
   return info;
 }
 

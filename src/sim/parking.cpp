@@ -121,7 +121,7 @@ class ParkingRules final : public ScenarioRules {
     return parking_scene(*road(), config, rng);
   }
 
-  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, int /*action*/) const override {
+  RewardTerms reward_terms(const EnvState& state, const EnvConfig& c, const TakenAction& /*action*/) const override {
     const Vehicle& ego = state.vehicles.front();
     RewardTerms terms;
     terms.collision = ego.crashed ? 1.0 : 0.0;

@@ -5,6 +5,7 @@
 #include "sim/intersection.h"
 #include "sim/merge.h"
 #include "sim/parking.h"
+#include "sim/racetrack.h"
 #include "sim/roundabout.h"
 #include "sim/two_way.h"
 #include "sim/u_turn.h"
@@ -22,6 +23,9 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kExit: return make_exit_rules(config);
     case Scenario::kIntersection: return make_intersection_rules(config);
     case Scenario::kParking: return make_parking_rules(config);
+    case Scenario::kRacetrack:
+    case Scenario::kRacetrackLarge:
+    case Scenario::kRacetrackOval: return make_racetrack_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

@@ -91,24 +91,26 @@ void VecEnv::run(const std::function<void(int, HighwayEnv&)>& work) {
 }
 
 const VecStep& VecEnv::step(const std::vector<int>& actions) {
+  // refused before anything steps (an exception must not leave a worker thread)
   if (envs_[0]->config().action.type == ActionType::kContinuous)
     throw InputError("a ContinuousAction env takes its actions as values in [-1, 1], not ids");
-  return step_all(actions);
+  return step_each(actions);
 }
 
 const VecStep& VecEnv::step(const std::vector<ContinuousValues>& actions) {
+  // refused before anything steps (an exception must not leave a worker thread)
   for (size_t i = 0; i < actions.size() && i < envs_.size(); ++i) {
-    if (envs_[i]->config().action.type != ActionType::kContinuous)
-      throw InputError(std::string("a ") + action_type_name(envs_[i]->config().action.type) +
-                       " env takes an action id, not continuous values");
-    if (const std::string problem = continuous_action_problem(envs_[i]->config().action, actions[i]); !problem.empty())
+    const ActionConfig& action = envs_[i]->config().action;
+    if (action.type != ActionType::kContinuous)
+      throw InputError(std::string("a ") + action_type_name(action.type) + " env takes action ids, not continuous values");
+    if (const std::string problem = continuous_action_problem(action, actions[i]); !problem.empty())
       throw InputError("env " + std::to_string(i) + ": " + problem);
   }
-  return step_all(actions);
+  return step_each(actions);
 }
 
 template <typename Action>
-const VecStep& VecEnv::step_all(const std::vector<Action>& actions) {
+const VecStep& VecEnv::step_each(const std::vector<Action>& actions) {
   if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
   pool_->run(static_cast<int>(actions.size()), [&](int i) {
     HighwayEnv& env = *envs_[i];

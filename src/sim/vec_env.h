@@ -73,10 +73,10 @@ class VecEnv {
   // reset(seed=None)).
   const std::vector<float>& reset_unseeded();
   // Steps envs 0 .. actions.size()-1 with their actions (the others, and
-  // their entries in the result, stay as they are): ids, or ContinuousAction
-  // values (HighwayEnv::step's InputError when one is outside the space:
-  // then none is stepped).
-  // REQUIRES: 1 <= actions.size() <= size().
+  // their entries in the result, stay as they are).
+  // REQUIRES: 1 <= actions.size() <= size(). Ids for a discrete action
+  // type (REQUIRES: valid ids), values for ContinuousAction (InputError,
+  // nothing stepped, when one is not in the space, or ids are given).
   const VecStep& step(const std::vector<int>& actions);
   const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
@@ -96,7 +96,7 @@ class VecEnv {
   // the result's observation, or of its final observation.
   void store_observation(int i, bool final);
   template <typename Action>
-  const VecStep& step_all(const std::vector<Action>& actions);
+  const VecStep& step_each(const std::vector<Action>& actions);
 
   uint64_t seed_;
   Autoreset autoreset_;

@@ -34,15 +34,16 @@ def run(env, actions, seed):
     return out
 
 
-# The checker's advice on an unbounded observation space, which highway-env's own space of an
-# unclipped observation (exit's) and of KinematicsGoal (parking's, never clipped) draws too.
+# The checker's advice on an unbounded observation space, which highway-env's own space draws too:
+# an unclipped observation's (exit's), OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks'),
+# and KinematicsGoal's (parking's, never clipped).
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
     observation = env.unwrapped.config["observation"]
-    clipped = observation.get("clip", True) and observation["type"] != "KinematicsGoal"
-    return not clipped and any(advice in message for advice in UNBOUNDED_ADVICE)
+    unbounded = observation["type"] in ("OccupancyGrid", "KinematicsGoal") or not observation.get("clip", True)
+    return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -159,8 +160,8 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
     env = gymnasium.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     config, crashed = env.unwrapped.config, False
-    space = env.action_space  # IDLE, or no acceleration nor steering (a Box)
-    idle = np.zeros(space.shape, space.dtype) if isinstance(space, gymnasium.spaces.Box) else 1
+    # IDLE, or no steering and no acceleration for a ContinuousAction env
+    idle = np.zeros(env.action_space.shape, np.float32) if isinstance(env.action_space, gymnasium.spaces.Box) else 1
     for _ in range(3):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
