@@ -175,7 +175,7 @@ std::vector<Vehicle> racetrack_scene(const RoadNetwork& road, int ego_lanes, int
   const double ego_s = rng->uniform(20, 50);
   Vehicle ego = make_on_lane(road, ego_lane, ego_s, road.lane(ego_lane).speed_limit());
   ego.is_ego = true;
-  make_plain_ego(&ego);
+  make_plain_vehicle(&ego);
   std::vector<Vehicle> vehicles = {ego};
   if (other_vehicles <= 0) return vehicles;
   // an IDMVehicle `s` along `lane` at 6 + uniform(0, 3) m/s
