@@ -141,7 +141,6 @@ void run_trajectory(const SimOptions& o) {
   sim::HighwayEnv env(make_env_config(o.env, o.config));
   const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
   if (continuous) {
-    if (!o.render.empty()) throw InputError("--render: a ContinuousAction trajectory cannot be rendered yet");
     t.continuous_actions = parse_continuous_actions(o.actions, env.config().action);
   } else {
     t.actions = parse_actions(o.actions, env);
@@ -158,12 +157,19 @@ void run_trajectory(const SimOptions& o) {
   }
   for (size_t k = 0; continuous && k < t.continuous_actions.size(); ++k) {
     const sim::StepResult& r = env.step(t.continuous_actions[k]);
+    if (recorder) {
+      render::StepNote note;
+      note.action_label = render::action_label(t.continuous_actions[k]);
+      note.source = "scripted";
+      recorder->end_step(std::move(note));
+    }
     writer.add_step(static_cast<int>(k) + 1, t.continuous_actions[k], r);
     if (r.terminated || r.truncated) break;
   }
   for (size_t k = 0; k < t.actions.size(); ++k) {
     render::StepNote note;
     note.action = t.actions[k];
+    if (env.config().action.type == sim::ActionType::kDiscrete) note.action_label = render::action_label(t.actions[k]);
     note.source = "scripted";
     if (o.scene_text) note.scene_text = scene::scene_text(env.config(), env.state(), env.available_actions());
     const sim::StepResult& r = env.step(t.actions[k]);
@@ -187,18 +193,21 @@ void run_episodes(const SimOptions& o) {
   if (!meta && o.policy != "random" && (o.policy != "idle" || action.type != sim::ActionType::kContinuous))
     throw InputError("--policy " + o.policy + ": a " + sim::action_type_name(action.type) + " env runs under " +
                      (action.type == sim::ActionType::kContinuous ? "random or idle" : "random"));
-  if (!meta && !o.render.empty())
-    throw InputError(std::string("--render: a ") + sim::action_type_name(action.type) + " episode cannot be rendered yet");
   std::mt19937_64 action_rng(o.seed);
-  auto other_action = [&]() -> const sim::StepResult& {
+  // Steps the env with the next drawn action and describes it in *note (when recording: not null).
+  auto other_action = [&](render::StepNote* note) -> const sim::StepResult& {
+    if (note) note->source = o.policy;
     if (action.type == sim::ActionType::kDiscrete) {
-      std::uniform_int_distribution<int> id(0, sim::discrete_action_count(action) - 1);
-      return env.step(id(action_rng));
+      std::uniform_int_distribution<int> draw(0, sim::discrete_action_count(action) - 1);
+      const int id = draw(action_rng);
+      if (note) note->action_label = render::action_label(id);
+      return env.step(id);
     }
     sim::ContinuousValues values;
     values.size = sim::continuous_size(action);
     std::uniform_real_distribution<double> uniform(-1.0, 1.0);
     for (int k = 0; k < values.size; ++k) values.values[k] = o.policy == "idle" ? 0.0 : uniform(action_rng);
+    if (note) note->action_label = render::action_label(values);
     return env.step(values);
   };
   int64_t steps = 0, crashes = 0;
@@ -215,14 +224,15 @@ void run_episodes(const SimOptions& o) {
     std::optional<render::EpisodeRecorder> recorder;  // the first episode, with --render
     if (e == 0 && !o.render.empty()) recorder.emplace(&env, "sarad sim --seed " + std::to_string(o.seed) + " --policy " + o.policy);
     while (true) {
+      render::StepNote note;
       const sim::StepResult* step = nullptr;
       if (meta) {
-        render::StepNote note(policy->decide(env));
+        note = render::StepNote(policy->decide(env));
         step = &env.step(note.action);
-        if (recorder) recorder->end_step(std::move(note));
       } else {
-        step = &other_action();
+        step = &other_action(recorder ? &note : nullptr);
       }
+      if (recorder) recorder->end_step(std::move(note));
       const sim::StepResult& r = *step;
       ++steps;
       total_reward += r.reward;

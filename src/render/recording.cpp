@@ -1,5 +1,7 @@
 #include "render/recording.h"
 
+#include <cstdio>
+#include <string>
 #include <utility>
 
 namespace sarad::render {
@@ -29,6 +31,18 @@ void EpisodeRecorder::end_step(StepNote note) {
   note.speed = r.speed;
   note.crashed = r.crashed;
   recording_.steps.push_back(std::move(note));
+}
+
+std::string action_label(int id) { return std::to_string(id); }
+
+std::string action_label(const sim::ContinuousValues& values) {
+  std::string text = "[";
+  for (int k = 0; k < values.size; ++k) {
+    char number[32];
+    std::snprintf(number, sizeof number, "%.3g", values.values[k]);
+    text += (k ? ", " : "") + std::string(number);
+  }
+  return text + "]";
 }
 
 Recording record_episode(sim::HighwayEnv* env, uint64_t seed, policy::Policy& policy, const std::string& title,

@@ -22,6 +22,10 @@ struct StepNote : policy::Decision {
   StepNote() = default;
   explicit StepNote(policy::Decision decision) : Decision(std::move(decision)) {}
   std::string scene_text;  // the LLM expert's description of the state; may be empty
+  // The action as shown when it is not a DiscreteMetaAction id (a
+  // DiscreteAction id, ContinuousAction values: action_label); empty: the
+  // name of Decision::action.
+  std::string action_label;
   // the outcome (EpisodeRecorder::end_step fills these from the env)
   double reward = 0;
   double speed = 0;  // [m/s] ego after the step
@@ -60,6 +64,10 @@ class EpisodeRecorder {
   sim::HighwayEnv* env_;
   Recording recording_;
 };
+
+// A DiscreteAction id as text ("7"), or ContinuousAction values ("[0.31, -0.2]", 3 significant digits).
+std::string action_label(int id);
+std::string action_label(const sim::ContinuousValues& values);
 
 // The scene text of a state, for the notes of record_episode; may be empty.
 using Describe = std::function<std::string(const sim::HighwayEnv&)>;

@@ -54,7 +54,7 @@ json episode_json(const Recording& r, const ViewOptions& view, int zoom) {
   }
   json steps = json::array();
   for (const StepNote& s : r.steps) {
-    steps.push_back({{"action", sim::action_name(s.action)},
+    steps.push_back({{"action", s.action_label.empty() ? sim::action_name(s.action) : s.action_label},
                      {"proposed", s.proposed >= 0 ? json(sim::action_name(s.proposed)) : json(nullptr)},
                      {"source", s.source},
                      {"risk", std::isnan(s.risk) ? json(nullptr) : json(rounded(s.risk, 1e-4))},

@@ -223,5 +223,22 @@ TEST(Roads, CliRendersEveryRoadInItsEnvsView) {
   EXPECT_GT(read_file(dir.file("m.gif")).size(), 1000u);
 }
 
+// A ContinuousAction trajectory and episode render too, each step labelled with its values.
+TEST(Roads, CliRendersContinuousActionEpisodes) {
+  TempDir dir;
+  const auto sim = run_sarad({"sim", "--env", "racetrack-oval-v0", "--actions", "0.1,0,-0.25", "--out",
+                              dir.file("t.jsonl"), "--render", dir.file("r.html")});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const std::string scripted = read_file(dir.file("r.html"));
+  EXPECT_NE(scripted.find(R"("action":"[0.1]")"), std::string::npos);
+  EXPECT_NE(scripted.find(R"("action":"[-0.25]")"), std::string::npos);
+  const auto episodes = run_sarad({"sim", "--env", "racetrack-v0", "--episodes", "2", "--out", dir.file("s.json"),
+                                   "--render", dir.file("r.png")});
+  ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
+  const RgbImage png = read_png(dir.file("r.png"));
+  EXPECT_EQ(png.width, 600);
+  EXPECT_EQ(png.height, 600);
+}
+
 }  // namespace
 }  // namespace sarad::render
