@@ -21,7 +21,7 @@ sarad_test(sim_tests
   sim/numpy_random_test.cpp sim/reference_replay_test.cpp sim/dynamics_test.cpp
   sim/env_test.cpp sim/cli_test.cpp sim/road_network_test.cpp sim/merge_test.cpp sim/roundabout_test.cpp sim/two_way_test.cpp
   sim/traffic_view_test.cpp sim/observation_test.cpp
-  sim/scenario_recording_test.cpp sim/action_test.cpp)
+  sim/scenario_recording_test.cpp sim/action_test.cpp sim/lane_keeping_test.cpp)
 target_link_libraries(sim_tests PRIVATE sarad_sim GTest::gtest_main nlohmann_json::nlohmann_json)
 
 sarad_test(scene_tests scene/scene_test.cpp)

@@ -55,6 +55,7 @@ import gymnasium as gym  # noqa: E402
 import highway_env  # noqa: E402,F401  (registers the ids)
 from highway_env.vehicle.controller import ControlledVehicle, MDPVehicle  # noqa: E402
 from highway_env.vehicle.behavior import IDMVehicle, LinearVehicle  # noqa: E402
+from highway_env.vehicle.dynamics import BicycleVehicle  # noqa: E402
 
 IDS = [
     "highway-v0",
@@ -63,6 +64,7 @@ IDS = [
     "intersection-v0", "intersection-v2",
     "intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2",
     "exit-v0", "exit-v1", "two-way-v0", "u-turn-v0", "u-turn-v1",
+    "lane-keeping-v0",
 ]
 MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own env)
 
@@ -142,6 +144,21 @@ def veh_row(v, ids):
         if isinstance(v, LinearVehicle) else None,
     ]
     return row
+
+
+def bicycle_rows(road):
+    """BicycleVehicle's own state beyond veh_row (lane-keeping-v0): per such vehicle in road order,
+    [lateral_speed, yaw_rate, action steering, action acceleration]."""
+    return [[float(v.lateral_speed), float(v.yaw_rate), float(v.action["steering"]),
+             float(v.action["acceleration"])] for v in road.vehicles if isinstance(v, BicycleVehicle)]
+
+
+def reference_lane(u):
+    """LaneKeepingEnv's reference lane (`u.lane`, the lane of its reward and reference_state), else None."""
+    lane = getattr(u, "lane", None)
+    if lane is None:
+        return None
+    return [lane_id(i) for i in u.road.network.lanes_dict() if u.road.network.get_lane(i) is lane][0]
 
 
 def obj_rows(road, ids):
@@ -246,6 +263,9 @@ def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None):
         "obj": obj_rows(u.road, ids),
         "obs": js(obs),
     })
+    if hasattr(u, "lanes"):  # LaneKeepingEnv
+        lines[-1]["bicycle"] = bicycle_rows(u.road)
+        lines[-1]["reference_lane"] = reference_lane(u)
     t_steps = 0.0
     n = 0
     terminated = truncated = False
@@ -271,6 +291,9 @@ def record(env_id, seed, out_dir, speed_seconds, config=None, tag=None):
         })
         if pre:
             lines[-1]["veh_obs"] = pre.pop("veh")
+        if hasattr(u, "lanes"):  # LaneKeepingEnv
+            lines[-1]["bicycle"] = bicycle_rows(u.road)
+            lines[-1]["reference_lane"] = reference_lane(u)
         # MultiAgentWrapper replaces terminated by the per-agent tuple; the episode ends on the
         # env's own aggregate rule (any crashed or all arrived), as for the unwrapped env.
         ended = u._is_terminated() if isinstance(terminated, (tuple, list)) else bool(terminated)

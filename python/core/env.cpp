@@ -101,6 +101,7 @@ namespace {
 // The step's (observation, reward, terminated, truncated, info).
 py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::array observation) {
   py::dict info;
+  if (!env.rules().reports_step_info()) return py::make_tuple(observation, r->reward, r->terminated, r->truncated, info);
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
@@ -154,6 +155,12 @@ int Env::continuous_size() const {
 }
 
 py::array Env::observation() const {
+  if (env_->config().observation.type == sim::ObservationType::kAttributes) {  // float64, (attributes, 4, 1)
+    const std::vector<int>& shape = env_->observation_shape();
+    py::array_t<double> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
+    std::copy(env_->attribute_observation().begin(), env_->attribute_observation().end(), out.mutable_data());
+    return out;
+  }
   return observation_array(env_->observation().data(), env_->observation_shape(),
                            sim::observation_is_uint8(env_->config().observation));
 }
@@ -166,6 +173,12 @@ py::tuple Env::observation_bounds() const {
     py::array_t<uint8_t> low(shape), high(shape);
     std::fill(low.mutable_data(), low.mutable_data() + low.size(), uint8_t{0});
     std::fill(high.mutable_data(), high.mutable_data() + high.size(), uint8_t{255});
+    return py::make_tuple(low, high);
+  }
+  if (oc.type == sim::ObservationType::kAttributes) {  // highway-env declares +-infinity, float64
+    py::array_t<double> low(shape), high(shape);
+    std::fill(low.mutable_data(), low.mutable_data() + low.size(), -std::numeric_limits<double>::infinity());
+    std::fill(high.mutable_data(), high.mutable_data() + high.size(), std::numeric_limits<double>::infinity());
     return py::make_tuple(low, high);
   }
   py::array_t<float> low(shape), high(shape);
@@ -213,7 +226,9 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
+  // an env without _rewards (lane-keeping) reports none
+  if (!env_->reward_term_names().empty())
+    info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
   return info;
 }
 

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers eighteen Gymnasium ids::
+Importing the package registers nineteen Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,6 +13,7 @@ Importing the package registers eighteen Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/lane-keeping-v0   highway-env's lane-keeping-v0 (steering a bicycle model along a sine lane)
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2
                             their -v0 with the connected-lane neighbour search
@@ -34,7 +35,7 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
 )
@@ -61,19 +62,22 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
     "sarad/intersection-v2": IntersectionV2Env,
+    "sarad/lane-keeping-v0": LaneKeepingEnv,
 }
 
 
 def _register() -> None:
-    from sarad.vector import HighwayVectorEnv
+    from sarad.vector import HighwayVectorEnv, sync_vector_env
 
     for env_id, env_class in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
+        # sarad's threaded vector env steps action ids; a continuous id's is Gymnasium's SyncVectorEnv
+        vector = HighwayVectorEnv if env_class.DISCRETE_ACTIONS else sync_vector_env
         gymnasium.register(
             id=env_id,
             entry_point=f"{env_class.__module__}:{env_class.__name__}",
-            vector_entry_point=functools.partial(HighwayVectorEnv, env_id),
+            vector_entry_point=functools.partial(vector, env_id),
         )
 
 
@@ -94,7 +98,7 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "LaneKeepingEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
     "MergeV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

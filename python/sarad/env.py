@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+from collections import OrderedDict
 from typing import Any
 
 import gymnasium
@@ -51,6 +52,8 @@ class HighwayEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
     #: The simulator preset this class starts from.
     PRESET = "highway-v0"
+    #: Whether the preset's actions are ids (its vector env is then sarad's threaded one).
+    DISCRETE_ACTIONS = True
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -111,7 +114,7 @@ class HighwayEnv(gymnasium.Env):
             self.configure(options["config"])
         if self.config != self._built_config:
             self._build()
-        obs = self._core.reset(seed)
+        obs = self._observation(self._core.reset(seed))
         self._needs_reset = False
         # highway-env reports a sampled action (and its reward terms) at reset
         sample = self.action_space.sample()
@@ -134,14 +137,19 @@ class HighwayEnv(gymnasium.Env):
                 raise ValueError(f"action must be {size} numbers in [-1, 1], got {action!r}") from None
             if values.shape != (size,):
                 raise ValueError(f"action must have shape ({size},), got {values.shape}: {action!r}")
-            result = self._core.step_continuous(values.tolist())
-            result[4]["action"] = action  # highway-env's info holds the action as given
-            return result
+            obs, reward, terminated, truncated, info = self._core.step_continuous(values.tolist())
+            if info:  # highway-env's info holds the action as given (lane-keeping's step builds an empty one)
+                info["action"] = action
+            return self._observation(obs), reward, terminated, truncated, info
         try:
             index = int(action)
         except (TypeError, ValueError):
             raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
         return self._core.step(index)
+
+    def _observation(self, values: np.ndarray) -> Any:
+        """The observation as highway-env returns it, from the simulator's array (the same by default)."""
+        return values
 
     def render(self) -> np.ndarray | None:
         """An (H, W, 3) uint8 frame in highway-env's look (``render_mode="rgb_array"``)."""
@@ -359,3 +367,41 @@ class IntersectionV2Env(IntersectionEnv):
     connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "intersection-v2"
+
+
+class LaneKeepingEnv(HighwayEnv):
+    """highway-env's ``lane-keeping-v0``: steering a dynamical bicycle model (BicycleVehicle: lateral slip
+    and yaw rate) along a sine lane, alone, on the same engine.
+
+    The observation is highway-env's AttributesObservation: an ``OrderedDict`` of float64 (4, 1) arrays
+    in the order of ``observation["attributes"]`` (``state``: y, heading, lateral speed, yaw rate;
+    ``derivative``: their rates; ``reference_state``: the reference lane's y and heading), ``state``
+    and ``derivative`` with uniform noise of ``state_noise`` and ``derivative_noise`` (>= 0) drawn
+    from the env's generator at every observation. The action is a ContinuousAction of the steering
+    alone (``Box(-1, 1, (1,))`` onto [-pi/3, pi/3]) with ``dynamical: true``; a DiscreteAction or
+    both axes can be configured, but not a kinematic ego (highway-env raises there). The reward is
+    1 - (lat / 10)^2 on the reference lane; episodes are never terminated and are truncated after 200
+    steps (the TimeLimit highway-env registers the id with, built in). The config keys are
+    AbstractEnv's and ``state_noise``, ``derivative_noise``; any other raises ``ValueError``. A step's
+    info is ``{}`` and reset's has no ``rewards``, as in highway-env. Its ``gymnasium.make_vec`` is
+    Gymnasium's SyncVectorEnv (sarad's threaded vector env steps action ids). Not yet:
+    ``scene_text()``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    PRESET = "lane-keeping-v0"
+    DISCRETE_ACTIONS = False
+
+    def _adopt_core_config(self) -> None:
+        super()._adopt_core_config()
+        observation = self.config["observation"]
+        if observation["type"] == "AttributesObservation":
+            self.observation_space = spaces.Dict(
+                {name: spaces.Box(-np.inf, np.inf, shape=(4, 1), dtype=np.float64) for name in observation["attributes"]}
+            )
+
+    def _observation(self, values: np.ndarray) -> Any:
+        observation = self._built_config["observation"]
+        if observation["type"] != "AttributesObservation":
+            return values
+        return OrderedDict((name, values[k]) for k, name in enumerate(observation["attributes"]))

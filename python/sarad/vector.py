@@ -99,3 +99,19 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call step() before calling reset()")
         return self._core.step(np.asarray(actions))
+
+
+def sync_vector_env(env_id: str, num_envs: int, config: dict | None = None, **kwargs: Any) -> gymnasium.vector.SyncVectorEnv:
+    """``num_envs`` envs of a continuous-action id (lane-keeping-v0) in Gymnasium's ``SyncVectorEnv``
+    (next-step autoreset; ``reset(seed=s)`` seeds env i with ``s + i``): HighwayVectorEnv's C++ vector
+    env steps action ids only. What ``gymnasium.make_vec(env_id, vectorization_mode="vector_entry_point")``
+    makes for such an id; ``kwargs`` go to SyncVectorEnv."""
+    from sarad import ENV_IDS
+
+    if env_id not in ENV_IDS:
+        raise gymnasium.error.NameNotFound(f"sarad has no env {env_id!r}; ids: {', '.join(ENV_IDS)}")
+    if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    env_class = ENV_IDS[env_id]
+    return gymnasium.vector.SyncVectorEnv([lambda: env_class(config=copy.deepcopy(config)) for _ in range(int(num_envs))],
+                                          **kwargs)

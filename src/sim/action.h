@@ -71,6 +71,9 @@ struct ActionConfig {
   bool longitudinal = true;  // an acceleration axis
   bool lateral = true;       // a steering axis
   bool clip = true;          // np.clip to [-1, 1]: a no-op, actions outside the space are refused
+  // The ego is a BicycleVehicle (vehicle/dynamics.py: lateral slip and yaw
+  // rate, EnvState::bicycle) instead of a kinematic Vehicle.
+  bool dynamical = false;
   int actions_per_axis = 3;  // DiscreteAction, >= 1
 
   bool operator==(const ActionConfig&) const = default;

@@ -86,6 +86,30 @@ class Reader {
   std::string prefix_;
 };
 
+const std::vector<std::pair<Attribute, const char*>>& attribute_table() {
+  static const std::vector<std::pair<Attribute, const char*>> table = {
+      {Attribute::kState, "state"}, {Attribute::kDerivative, "derivative"}, {Attribute::kReferenceState, "reference_state"}};
+  return table;
+}
+
+// AttributesObservation's attributes: a non-empty list of distinct names of attribute_table.
+std::vector<Attribute> attributes_of(const Reader& r, const json& v) {
+  if (!v.is_array() || v.empty()) r.fail("attributes", "expected a non-empty list of names, got " + v.dump());
+  std::vector<std::string> names;
+  for (const auto& [_, n] : attribute_table()) names.push_back(n);
+  std::vector<Attribute> out;
+  for (const auto& e : v) {
+    const std::string name = r.string("attributes", e);
+    const auto& table = attribute_table();
+    const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+    if (it == table.end()) r.fail("attributes", "unknown attribute '" + name + "'" + did_you_mean(name, names));
+    if (std::find(out.begin(), out.end(), it->first) != out.end())
+      r.fail("attributes", "'" + name + "' is listed twice (the observation is a Dict of them)");
+    out.push_back(it->first);
+  }
+  return out;
+}
+
 // A feature name of feature_table; on_road only where `on_road_allowed` (an OccupancyGrid layer).
 Feature feature_of(const Reader& r, const std::string& key, const std::string& name, bool on_road_allowed) {
   std::vector<std::string> names;
@@ -170,7 +194,16 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
+    else if (type == "AttributesObservation") obs->type = ObservationType::kAttributes;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit) and \"AttributesObservation\" (lane-keeping) are supported, got \"" + type + "\"");
+  }
+  if (obs->type == ObservationType::kAttributes) {  // AttributesObservation's one key (docs/spec/lane-keeping.md s.4)
+    if (!object.contains("attributes")) r.fail("attributes", "AttributesObservation needs its list of attributes");
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"attributes", [&](const json& v) { obs->attributes = attributes_of(r, v); }},
+    });
+    return;
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -254,9 +287,7 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     setters["acceleration_range"] = range_setter("acceleration_range", a.acceleration_range);
     setters["steering_range"] = range_setter("steering_range", a.steering_range);
     setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
-    setters["dynamical"] = [&](const json& v) {
-      if (r.boolean("dynamical", v)) r.fail("dynamical", "true (a BicycleVehicle ego) is not supported on this road");
-    };
+    setters["dynamical"] = [&](const json& v) { a.dynamical = r.boolean("dynamical", v); };
     if (a.type == ActionType::kContinuous) {
       setters["speed_range"] = [&](const json& v) {
         if (v.is_null() || (v.is_array() && v.empty())) a.speed_range.reset();
@@ -278,6 +309,15 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
 // variants read their parent's keys and their own, s.11 of merge.md and roundabout.md).
 bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
+  // LaneKeepingEnv: AbstractEnv's keys and its own two (docs/spec/lane-keeping.md s.1)
+  static const std::vector<std::string> lane_keeping_keys = {
+      "observation", "action", "simulation_frequency", "policy_frequency", "other_vehicles_type",
+      "screen_width", "screen_height", "centering_position", "scaling", "show_trajectories", "render_agent",
+      "offscreen_rendering", "manual_control", "real_time_rendering", "neighbour_vehicles_connected_lanes",
+      "render_mode", "state_noise", "derivative_noise"};
+  if (scenario == S::kLaneKeeping)
+    return std::find(lane_keeping_keys.begin(), lane_keeping_keys.end(), key) != lane_keeping_keys.end();
+  if (key == "state_noise" || key == "derivative_noise") return false;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
       {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
@@ -319,7 +359,14 @@ bool key_read_by(Scenario scenario, const std::string& key) {
 // DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
 std::string action_problem(const EnvConfig& c) {
   const ActionConfig& a = c.action;
+  if (c.scenario == Scenario::kLaneKeeping && (a.type == ActionType::kDiscreteMeta || !a.dynamical))
+    return std::string("action: lane-keeping's observation and reward read the ego's BicycleVehicle state, "
+                       "which needs a ContinuousAction or DiscreteAction with dynamical true (highway-env raises "
+                       "AttributeError otherwise), got ") + action_type_name(a.type) +
+           (a.type == ActionType::kDiscreteMeta ? "" : " with dynamical false");
   if (a.type == ActionType::kDiscreteMeta) return "";
+  if (a.dynamical && c.scenario != Scenario::kLaneKeeping)
+    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 only, not on " + c.preset;
   const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
   if (c.observation.type == ObservationType::kTimeToCollision)
     return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
@@ -346,11 +393,19 @@ const char* feature_name(Feature f) {
   return "?";
 }
 
+const char* attribute_name(Attribute a) {
+  for (const auto& [attribute, name] : attribute_table()) {
+    if (attribute == a) return name;
+  }
+  return "?";
+}
+
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2"};
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2",
+                                                 "lane-keeping-v0"};
   return names;
 }
 
@@ -498,6 +553,28 @@ EnvConfig make_preset(std::string_view name) {
     c.offroad_terminal = false;
     return c;
   }
+  if (name == "lane-keeping-v0") {  // LaneKeepingEnv.default_config and its registration (docs/spec/lane-keeping.md s.1)
+    constexpr double kPi = 3.14159265358979323846;
+    c.scenario = Scenario::kLaneKeeping;
+    c.observation.type = ObservationType::kAttributes;
+    c.action.type = ActionType::kContinuous;
+    c.action.steering_range[0] = -kPi / 3;
+    c.action.steering_range[1] = kPi / 3;
+    c.action.longitudinal = false;
+    c.action.lateral = true;
+    c.action.dynamical = true;
+    c.simulation_frequency = 10;
+    c.policy_frequency = 10;
+    c.state_noise = 0.05;
+    c.derivative_noise = 0.05;
+    c.screen_width = 600;
+    c.screen_height = 250;
+    c.scaling = 7;
+    c.centering_position[0] = 0.4;
+    c.centering_position[1] = 0.5;
+    c.max_episode_steps = 200;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -518,6 +595,11 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
   };
   auto ignored_bool = [&](const char* key) {
     return [&r, key](const json& v) { r.boolean(key, v); };
+  };
+  auto noise = [&](const char* key, const json& v) {  // a uniform's half-width
+    const double x = r.number(key, v);
+    if (!(x >= 0) || !std::isfinite(x)) r.fail(key, "must be a finite number >= 0, got " + v.dump());
+    return x;
   };
   if (object.is_object()) {
     for (const auto& [key, _] : object.items()) {
@@ -548,6 +630,8 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          if (!std::isfinite(c.spawn_probability)) r.fail("spawn_probability", "must be finite, got " + v.dump());
        }},
       {"arrived_reward", [&](const json& v) { c.arrived_reward = r.number("arrived_reward", v); }},
+      {"state_noise", [&](const json& v) { c.state_noise = noise("state_noise", v); }},
+      {"derivative_noise", [&](const json& v) { c.derivative_noise = noise("derivative_noise", v); }},
       {"duration", [&](const json& v) { c.duration = r.positive("duration", v); }},
       {"ego_spacing", [&](const json& v) { c.ego_spacing = r.positive("ego_spacing", v); }},
       {"vehicles_density", [&](const json& v) { c.vehicles_density = r.positive("vehicles_density", v); }},
@@ -648,6 +732,9 @@ void validate(const EnvConfig& c) {
   }
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.observation.type == ObservationType::kAttributes && c.scenario != Scenario::kLaneKeeping)
+    throw InputError("observation.type: \"AttributesObservation\" reads LaneKeepingEnv's state, derivative and "
+                     "reference_state, which " + c.preset + " lacks");
   if (c.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(c.observation);
     if (grid.x_cells < 1 || grid.y_cells < 1 || static_cast<double>(grid.x_cells) * grid.y_cells * grid.layers > 1e7)
@@ -687,7 +774,7 @@ json action_json(const EnvConfig& c) {
               {"steering_range", {a.steering_range[0], a.steering_range[1]}},
               {"longitudinal", a.longitudinal},
               {"lateral", a.lateral},
-              {"dynamical", false},
+              {"dynamical", a.dynamical},
               {"clip", a.clip}};
   if (a.type == ActionType::kContinuous)
     out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
@@ -705,6 +792,10 @@ std::string config_to_json(const EnvConfig& c) {
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {
     observation = {{"type", "TimeToCollision"}, {"horizon", oc.horizon}};
+  } else if (oc.type == ObservationType::kAttributes) {
+    json attributes = json::array();
+    for (Attribute a : oc.attributes) attributes.push_back(attribute_name(a));
+    observation = {{"type", "AttributesObservation"}, {"attributes", attributes}};
   } else if (oc.type == ObservationType::kLidar) {
     observation = {{"type", "LidarObservation"}, {"cells", oc.cells}, {"maximum_range", oc.maximum_range},
                    {"normalize", oc.normalize}};
@@ -743,9 +834,14 @@ std::string config_to_json(const EnvConfig& c) {
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},
       {"scaling", c.scaling},
-      {"collision_reward", c.collision_reward},
-      {"high_speed_reward", c.high_speed_reward},
   };
+  if (c.scenario == Scenario::kLaneKeeping) {
+    out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+                {"state_noise", c.state_noise},
+                {"derivative_noise", c.derivative_noise}});
+    return out.dump();
+  }
+  out.update({{"collision_reward", c.collision_reward}, {"high_speed_reward", c.high_speed_reward}});
   if (c.scenario == Scenario::kIntersection) {
     json ranges = json::object();
     for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};

@@ -20,8 +20,14 @@ namespace sarad::sim {
 // The observation type (highway-env's observation "type"): Kinematics
 // (spec s.9), TimeToCollision (docs/spec/road-network.md s.12), exit's
 // ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
-// OccupancyGrid (docs/spec/road-network.md s.17) or LidarObservation (s.18).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar };
+// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18) or
+// lane-keeping's AttributesObservation (docs/spec/lane-keeping.md s.4).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kAttributes };
+
+// AttributesObservation's attributes: LaneKeepingEnv's properties of those
+// names, each a (4, 1) float64 array.
+enum class Attribute { kState, kDerivative, kReferenceState };
+const char* attribute_name(Attribute a);
 
 // Vehicle features (Vehicle.to_dict; spec s.9), and OccupancyGrid's on-road
 // layer (no vehicle feature: only OccupancyGrid's features may name it).
@@ -62,15 +68,18 @@ struct ObservationConfig {
   // LidarObservation (with normalize above: distances and speeds / maximum_range)
   int cells = 16;             // rays, evenly spaced from angle 0
   double maximum_range = 60;  // [m]
+  // AttributesObservation: the attributes in the observation's (the Dict's) order, distinct
+  std::vector<Attribute> attributes = {Attribute::kState, Attribute::kDerivative, Attribute::kReferenceState};
 
   bool operator==(const ObservationConfig&) const = default;
 };
 
 // The highway-env scenario an env runs: its road, scene creation, reward
 // and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv,
-// MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv).
+// MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv, LaneKeepingEnv).
 enum class Scenario {
-  kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection
+  kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection,
+  kLaneKeeping
 };
 
 struct EnvConfig {
@@ -122,6 +131,10 @@ struct EnvConfig {
   int initial_vehicle_count = 10;
   double spawn_probability = 0.6;
   int controlled_vehicles = 1;
+  // lane-keeping: the half-widths of the uniform noise on the state and
+  // derivative attributes (>= 0)
+  double state_noise = 0.05;
+  double derivative_noise = 0.05;
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;

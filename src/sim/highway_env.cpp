@@ -42,6 +42,12 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {config_.observation.cells, 2};
     observation_rows_ = config_.observation.cells;
     observation_columns_ = 2;
+  } else if (config_.observation.type == ObservationType::kAttributes) {
+    const int attributes = static_cast<int>(config_.observation.attributes.size());
+    observation_shape_ = {attributes, kAttributeRows, 1};
+    observation_rows_ = attributes * kAttributeRows;
+    observation_columns_ = 1;
+    attribute_values_.assign(static_cast<size_t>(observation_rows_), 0.0);
   } else if (config_.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(config_.observation);
     observation_shape_ = {grid.layers, grid.x_cells, grid.y_cells};
@@ -69,13 +75,18 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 }
 
 const Observation& HighwayEnv::reset() {
+  // AbstractEnv.reset's two define_spaces() before its observation: each
+  // observes (AttributesObservation.space()), drawing its noise
+  if (config_.observation.type == ObservationType::kAttributes) {
+    for (int k = 0; k < 2 * attribute_draws(config_.observation); ++k) state_.rng.random();
+  }
   state_.vehicles = rules_->make_scene(config_, &state_.rng);
   if (warm_up_substeps_ > 0) {
     road_order_.locate(*road_, &state_.vehicles);
     const double dt = 1.0 / config_.simulation_frequency;
     for (int k = 1; k <= warm_up_substeps_; ++k) substep(dt, k);
-    rules_->finish_scene(config_, &state_);
   }
+  rules_->finish_scene(config_, &state_);
   start_episode();
   return observation_;
 }
@@ -86,9 +97,15 @@ void HighwayEnv::start_episode() {
   road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
+  state_.bicycle = {};
   result_.action = kIdle;
   result_.is_success.reset();
   set_column_scales();
+  take_observation();
+}
+
+void HighwayEnv::take_observation() {
+  if (config_.observation.type == ObservationType::kAttributes) observe_attributes(config_, &state_);
   observe();
 }
 
@@ -164,14 +181,16 @@ const StepResult& HighwayEnv::run_step(int action, const Act& act) {
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
-  const int ego = state_.ego_index();
+  rules_->before_action(config_, &state_);
+  act(&state_.ego());
+  const bool observe_first = rules_->observes_before_moving();
+  if (observe_first) take_observation();
   for (int frame = 0; frame < frames; ++frame) {
-    if (frame == 0) act(&state_.vehicles[ego]);
     substep(dt, warm_up_substeps_ + state_.steps + 1);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
   }
-  observe();
+  if (!observe_first) take_observation();
   result_.action = action;
   evaluate_step_outcome();
   if (rules_->after_step(config_, &state_)) road_order_.locate(road, &state_.vehicles);
@@ -182,7 +201,7 @@ void HighwayEnv::substep(double dt, int64_t road_step) {
   const RoadNetwork& road = *road_;
   act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, idm_constants_);
   rules_->before_move(config_, road_step, &state_);
-  integrate_all(dt, ego_speeds_, &state_.vehicles);
+  integrate_all(dt, ego_speeds_, config_.action.dynamical ? &state_.bicycle : nullptr, &state_.vehicles);
   road_order_.locate(road, &state_.vehicles);
   resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
 }
@@ -333,6 +352,11 @@ void HighwayEnv::observe() {
   }
   if (oc.type == ObservationType::kLidar) {
     observe_lidar(state_, oc, observation_.data());
+    return;
+  }
+  if (oc.type == ObservationType::kAttributes) {  // taken by take_observation, kept in the state
+    std::copy_n(state_.attribute_observation.begin(), attribute_values_.size(), attribute_values_.begin());
+    std::copy(attribute_values_.begin(), attribute_values_.end(), observation_.begin());
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;

@@ -1,5 +1,5 @@
 // HighwayEnv: highway-env's highway-v0 / highway-fast-v0, merge-v0, two-way-v0, u-turn-v0,
-// roundabout-v0, exit-v0, intersection-v0 and their variants, step for step: one engine (vehicles, controllers, collisions, observations,
+// roundabout-v0, exit-v0, intersection-v0, lane-keeping-v0 and their variants, step for step: one engine (vehicles, controllers, collisions, observations,
 // actions), its ScenarioRules (sim/scenario.h, picked by EnvConfig::scenario) choosing the road,
 // the scene of a reset, the reward and the end of an episode.
 //
@@ -111,6 +111,9 @@ class HighwayEnv {
   // step's, or reset's for its info).
   StepOutcome outcome() const { return rules_->outcome(state_, config_, reward_terms()); }
   const Observation& observation() const { return observation_; }
+  // AttributesObservation's float64 values (observation() holds them as
+  // float32), observation_shape() of them; empty for the other types.
+  const std::vector<double>& attribute_observation() const { return attribute_values_; }
   const StepResult& last_step() const { return result_; }
 
   EnvState snapshot() const { return state_; }
@@ -126,7 +129,8 @@ class HighwayEnv {
 
   // The observation as a rows x columns matrix: Kinematics' vehicles x
   // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
-  // (layers x x cells) x y cells; Lidar's cells x [distance, speed].
+  // (layers x x cells) x y cells; Lidar's cells x [distance, speed];
+  // AttributesObservation's (attributes x 4) x 1.
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes).
@@ -139,7 +143,11 @@ class HighwayEnv {
   const StepResult& run_step(int action, const Act& act);
   // The ego's command for the step (ContinuousAction, DiscreteAction).
   const StepResult& step_command(int action, const ContinuousValues& values);
+  // The observation of the current state (AttributesObservation's as the
+  // state holds it): draws nothing, so restore() reproduces an observation.
   void observe();
+  // highway-env's observe(): AttributesObservation's draws and values into the state, then observe().
+  void take_observation();
   void evaluate_step_outcome();
   // One simulation sub-step of dt [s], the road's `road_step`-th (ScenarioRules::before_move).
   void substep(double dt, int64_t road_step);
@@ -163,6 +171,7 @@ class HighwayEnv {
   std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
   EnvState state_;
   Observation observation_;
+  std::vector<double> attribute_values_;  // AttributesObservation's values
   StepResult result_;
   FrameObserver frame_observer_;
   std::vector<int> scratch_;  // observation candidate indices

@@ -274,4 +274,42 @@ void observe_lidar(const EnvState& state, const ObservationConfig& oc, float* ou
   }
 }
 
+int attribute_draws(const ObservationConfig& observation) {
+  int draws = 0;
+  for (Attribute a : observation.attributes) draws += a == Attribute::kReferenceState ? 0 : kAttributeRows;
+  return draws;
+}
+
+void observe_attributes(const EnvConfig& config, EnvState* state) {
+  const Vehicle& ego = state->ego();
+  const BicycleState& b = state->bicycle;
+  double* out = state->attribute_observation.data();
+  state->attribute_observation.fill(0);
+  // value + uniform(-noise, noise), 4 draws
+  auto noisy = [&](const double (&values)[kAttributeRows], double noise) {
+    for (int i = 0; i < kAttributeRows; ++i) *out++ = values[i] + state->rng.uniform(-noise, noise);
+  };
+  for (Attribute a : config.observation.attributes) {
+    switch (a) {
+      case Attribute::kState:
+        noisy({ego.y, ego.heading, b.lateral_speed, b.yaw_rate}, config.state_noise);
+        break;
+      case Attribute::kDerivative: {
+        const BicycleDerivative d = bicycle_derivative(ego.heading, ego.speed, b, ego.steering, ego.acceleration);
+        noisy({d.y, d.heading, d.lateral_speed, d.yaw_rate}, config.derivative_noise);
+        break;
+      }
+      case Attribute::kReferenceState: {
+        const Lane& lane = state->road->lane(state->reference_lane);
+        const LaneCoordinates c = lane.local_coordinates(ego.position());
+        *out++ = ego.y - c.r;
+        *out++ = lane.heading_at(c.s);
+        *out++ = 0;
+        *out++ = 0;
+        break;
+      }
+    }
+  }
+}
+
 }  // namespace sarad::sim

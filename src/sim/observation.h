@@ -2,8 +2,9 @@
 // one): highway-env's TimeToCollisionObservation
 // (envs/common/observation.py, envs/common/finite_mdp.py: compute_ttc_grid;
 // docs/spec/road-network.md s.12), OccupancyGridObservation (s.17) and
-// LidarObservation (s.18), on any road; and the vehicle features (Vehicle.to_dict) they share with
-// Kinematics.
+// LidarObservation (s.18), on any road, and lane-keeping's
+// AttributesObservation (docs/spec/lane-keeping.md s.4); and the vehicle
+// features (Vehicle.to_dict) they share with Kinematics.
 #pragma once
 
 #include <limits>
@@ -91,5 +92,23 @@ void observe_occupancy_grid(const EnvState& state, const ObservationConfig& obse
 // its rectangle. float32 as upstream: the distances kept and compared as
 // floats. Writes cells x 2 floats, row-major, to `out`.
 void observe_lidar(const EnvState& state, const ObservationConfig& observation, float* out);
+
+// AttributesObservation of lane-keeping: per attribute of
+// `config.observation.attributes`, in that order, kAttributeRows float64
+// values (highway-env's (4, 1) arrays), of the ego (a BicycleVehicle):
+// - state: [y, heading, lateral_speed, yaw_rate] + the attribute's noise;
+// - derivative: bicycle_derivative of the state and the ego's command as its
+//   action set it, [dy, dheading, dlateral_speed, dyaw_rate], + its noise;
+// - reference_state: [y - lat, heading_at(s) of the reference lane, 0, 0],
+//   (s, lat) the ego's coordinates on state.reference_lane.
+// Each noise is 4 uniform(-n, n) draws from state->rng, n the config's
+// state_noise or derivative_noise, drawn attribute by attribute in the
+// observation's order (as every observe() of highway-env's draws them).
+// Writes attributes x kAttributeRows doubles to state->attribute_observation
+// (the rest zero).
+void observe_attributes(const EnvConfig& config, EnvState* state);
+// The uniform draws one AttributesObservation takes: 4 per state or
+// derivative attribute.
+int attribute_draws(const ObservationConfig& observation);
 
 }  // namespace sarad::sim

@@ -3,6 +3,7 @@
 #include "sim/exit.h"
 #include "sim/highway.h"
 #include "sim/intersection.h"
+#include "sim/lane_keeping.h"
 #include "sim/merge.h"
 #include "sim/roundabout.h"
 #include "sim/two_way.h"
@@ -20,6 +21,7 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kRoundaboutGeneric: return make_roundabout_rules(config);
     case Scenario::kExit: return make_exit_rules(config);
     case Scenario::kIntersection: return make_intersection_rules(config);
+    case Scenario::kLaneKeeping: return make_lane_keeping_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

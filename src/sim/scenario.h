@@ -4,7 +4,7 @@
 // observations, actions) is the one engine every scenario shares
 // (HighwayEnv). Each scenario implements ScenarioRules in its own file
 // (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp, exit.cpp,
-// intersection.cpp);
+// intersection.cpp, lane_keeping.cpp);
 // make_scenario_rules picks one by EnvConfig::scenario.
 #pragma once
 
@@ -76,7 +76,8 @@ inline double lmap(double v, double x0, double x1, double y0, double y1) {
 // finish_scene's and after_step's draws from the generator.
 // A reset is make_scene, warm_up_substeps simulation sub-steps, finish_scene;
 // a simulation sub-step is road.act(), before_move, the vehicles' step and
-// the collisions; a policy step is its sub-steps, the observation and
+// the collisions; a policy step is before_action, the action, its sub-steps,
+// the observation (before the sub-steps with observes_before_moving) and
 // outcome, then after_step.
 class ScenarioRules {
  public:
@@ -93,7 +94,7 @@ class ScenarioRules {
   virtual std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const = 0;
   // The simulation sub-steps between make_scene and finish_scene; by default none.
   virtual int warm_up_substeps(const EnvConfig& /*config*/) const { return 0; }
-  // The rest of the scene after the warm-up, drawn from state->rng; by default nothing.
+  // The rest of the scene after the warm-up (if any), drawn from state->rng; by default nothing.
   virtual void finish_scene(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
   // The IDM constants the other vehicles drive with; by default IDMVehicle's.
   virtual IdmConstants idm_constants() const { return IdmConstants::kIdmVehicle; }
@@ -101,6 +102,14 @@ class ScenarioRules {
   // move (RegulatedRoad.step); `road_step` counts the sub-steps since the
   // road was built, the warm-up's and this one included. By default nothing.
   virtual void before_move(const EnvConfig& /*config*/, int64_t /*road_step*/, EnvState* /*state*/) const {}
+  // At the start of a policy step, before the action is applied; by default nothing.
+  virtual void before_action(const EnvConfig& /*config*/, EnvState* /*state*/) const {}
+  // Whether a step's observation is taken after the action and before the
+  // sub-steps (LaneKeepingEnv.step) instead of after them.
+  virtual bool observes_before_moving() const { return false; }
+  // Whether a step's info holds AbstractEnv._info's keys (speed, crashed,
+  // action, rewards); LaneKeepingEnv.step's info is {}.
+  virtual bool reports_step_info() const { return true; }
   // _rewards of `state` after `action` (IDLE after a reset).
   virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, int action) const = 0;
   virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;

@@ -15,8 +15,10 @@ namespace {
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
 // v5 enable_lane_change, v6 is_yielding, v7 controlled, v8 each vehicle's
-// driver class (and a LinearVehicle's parameters).
-constexpr uint32_t kStateVersion = 8;
+// driver class (and a LinearVehicle's parameters), v9 the ego's bicycle
+// state, the AttributesObservation and the reference lane (lane-keeping).
+constexpr uint32_t kStateVersion = 9;
+constexpr uint32_t kBicycleStateVersion = 9;  // the first with the bicycle state
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kDriverClassStateVersion = 8;  // the first with driver classes
 constexpr uint32_t kNoObjectsStateVersion = 2;
@@ -102,6 +104,10 @@ void write_state(std::ostream& out, const EnvState& state) {
   write_pod(out, rng.inc);
   write_pod<uint8_t>(out, rng.has_uint32);
   write_pod(out, rng.uinteger);
+  write_pod(out, state.bicycle.lateral_speed);
+  write_pod(out, state.bicycle.yaw_rate);
+  for (const double x : state.attribute_observation) write_pod(out, x);
+  write_pod<int32_t>(out, state.reference_lane);
 }
 
 EnvState read_state(std::istream& in) {
@@ -153,10 +159,16 @@ EnvState read_state(std::istream& in) {
     rng.uinteger = read_pod<uint32_t>(in);
     state.rng.set_state(rng);
   }
+  if (version >= kBicycleStateVersion) {
+    state.bicycle.lateral_speed = read_pod<double>(in);
+    state.bicycle.yaw_rate = read_pod<double>(in);
+    for (double& x : state.attribute_observation) x = read_pod<double>(in);
+    state.reference_lane = read_pod<int32_t>(in);
+  }
   return state;
 }
 
-std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
+std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_road_allowed) {
   const std::pair<const char*, double> numbers[] = {
       {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
       {"cos_heading", v.cos_heading}, {"sin_heading", v.sin_heading}, {"steering", v.steering},
@@ -188,7 +200,7 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
       return std::string(field) + " " + std::to_string(value) + " is not on a " + std::to_string(road.lane_count()) +
              "-lane road";
   }
-  if (!road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
+  if (!off_road_allowed && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
     return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
   for (size_t k = 0; k < v.route.size(); ++k) {
     const LaneIndex& step = v.route[k];
@@ -207,6 +219,17 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
 
 void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwork& road) {
   if (!std::isfinite(state.time) || state.time < 0) throw CorruptData("env state: time is not a finite time");
+  if (!std::isfinite(state.bicycle.lateral_speed) || !std::isfinite(state.bicycle.yaw_rate))
+    throw CorruptData("env state: the bicycle state is not finite");
+  if ((state.bicycle != BicycleState{}) && !config.action.dynamical)
+    throw CorruptData("env state: a bicycle state without a dynamical ego");
+  for (const double x : state.attribute_observation) {
+    if (!std::isfinite(x)) throw CorruptData("env state: an attribute observation is not finite");
+  }
+  if ((config.scenario == Scenario::kLaneKeeping) != (state.reference_lane >= 0) ||
+      state.reference_lane >= road.lane_count())
+    throw CorruptData("env state: reference lane " + std::to_string(state.reference_lane) + " is not one of " +
+                      config.preset + "'s");
   if (state.steps < 0) throw CorruptData("env state: negative step count");
   const int speeds = static_cast<int>(config.target_speeds.size());
   // the egos: vehicles[0] alone, but in intersection (controlled_vehicles of them, after other vehicles)
@@ -215,7 +238,9 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    if (const std::string problem = vehicle_problem(v, road); !problem.empty())
+    // lane-keeping: nothing keeps the ego on the road
+    if (const std::string problem = vehicle_problem(v, road, config.scenario == Scenario::kLaneKeeping);
+        !problem.empty())
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
     if (v.is_obstacle && (v.is_ego || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");

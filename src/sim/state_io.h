@@ -16,8 +16,8 @@ void write_state(std::ostream& out, const EnvState& state);
 // when there is none. The one rule for a state given
 // from outside (a scene file, a restored state): numbers are finite, speeds
 // and target speeds within [kMinSpeed, kMaxSpeed], lanes on the road, the
-// position on it (on_lane of its closest lane).
-std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road);
+// position on it (on_lane of its closest lane) unless `off_road_allowed`.
+std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_road_allowed = false);
 // Throws CorruptData on a malformed stream.
 EnvState read_state(std::istream& in);
 // Throws CorruptData naming the vehicle and the first field that no step of

@@ -1,6 +1,7 @@
 #include "sim/traffic.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -709,23 +710,90 @@ namespace {
 
 // kEgoBounds: the ego has speed bounds of its own (a template argument, so
 // that the usual case pays nothing for them).
-template <bool kEgoBounds>
-void integrate_all_with(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
+template <bool kEgoOwnRules>
+void integrate_all_with(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles) {
   const size_t n = vehicles->size();
   for (size_t k = 0; k < n; ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never move
-    integrate(dt, kEgoBounds && v.is_ego ? ego_speeds : SpeedBounds{}, &v);
+    if (kEgoOwnRules && v.is_ego && bicycle) {
+      bicycle_step(dt, ego_speeds, &v, bicycle);
+    } else {
+      integrate(dt, kEgoOwnRules && v.is_ego ? ego_speeds : SpeedBounds{}, &v);
+    }
   }
 }
 
 }  // namespace
 
-void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
-  if (ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {
-    integrate_all_with<false>(dt, ego_speeds, vehicles);
+BicycleDerivative bicycle_derivative(double heading, double speed, const BicycleState& bicycle, double steering,
+                                     double acceleration) {
+  // BicycleVehicle's constants, as the class computes them
+  constexpr double kMass = 1;                                      // [kg]
+  constexpr double kLengthA = 5.0 / 2, kLengthB = 5.0 / 2;         // [m] Vehicle.LENGTH / 2
+  constexpr double kInertiaZ = 1.0 / 12 * kMass * (5.0 * 5.0 + 2.0 * 2.0);  // [kg m^2]
+  constexpr double kFrictionFront = 15.0 * kMass, kFrictionRear = 15.0 * kMass;  // [N]
+  const double lateral_speed = bicycle.lateral_speed, yaw_rate = bicycle.yaw_rate;
+  const double delta_f = steering, delta_r = 0;
+  const double theta_vf = std::atan2(lateral_speed + kLengthA * yaw_rate, speed);
+  const double theta_vr = std::atan2(lateral_speed - kLengthB * yaw_rate, speed);
+  double f_yf = 2 * kFrictionFront * (delta_f - theta_vf);
+  double f_yr = 2 * kFrictionRear * (delta_r - theta_vr);
+  if (std::fabs(speed) < 1) {  // low speed: damping of the lateral speed and yaw rate
+    f_yf = -kMass * lateral_speed - kInertiaZ / kLengthA * yaw_rate;
+    f_yr = -kMass * lateral_speed + kInertiaZ / kLengthA * yaw_rate;
+  }
+  const double d_lateral_speed = 1 / kMass * (f_yf + f_yr) - yaw_rate * speed;
+  const double d_yaw_rate = 1 / kInertiaZ * (kLengthA * f_yf - kLengthB * f_yr);
+  const double c = std::cos(heading), s = std::sin(heading);
+  return {std::fma(c, speed, -s * lateral_speed), std::fma(s, speed, c * lateral_speed), yaw_rate, acceleration,
+          d_lateral_speed, d_yaw_rate};
+}
+
+void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicycle) {
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kMaxAngularSpeed = 2 * kPi;  // [rad/s]
+  // clip_actions: Vehicle's, then the linearisation's bounds
+  if (v->crashed) {
+    v->steering = 0;
+    v->acceleration = -1.0 * v->speed;
+  }
+  if (v->speed > speeds.max) {
+    v->acceleration = std::min(v->acceleration, 1.0 * (speeds.max - v->speed));
+  } else if (v->speed < speeds.min) {
+    v->acceleration = std::max(v->acceleration, 1.0 * (speeds.min - v->speed));
+  }
+  v->steering = std::min(std::max(v->steering, -kPi / 2), kPi / 2);
+  bicycle->yaw_rate = std::min(std::max(bicycle->yaw_rate, -kMaxAngularSpeed), kMaxAngularSpeed);
+  // rk4 over the state column [x, y, heading, speed, lateral_speed, yaw_rate], numpy's elementwise order
+  using State = std::array<double, 6>;
+  const State s0 = {v->x, v->y, v->heading, v->speed, bicycle->lateral_speed, bicycle->yaw_rate};
+  auto f = [&](const State& s) {
+    const BicycleDerivative d = bicycle_derivative(s[2], s[3], {s[4], s[5]}, v->steering, v->acceleration);
+    return State{d.x, d.y, d.heading, d.speed, d.lateral_speed, d.yaw_rate};
+  };
+  auto along = [&](const State& d, double h) {  // state + d * h
+    State out;
+    for (int i = 0; i < 6; ++i) out[i] = s0[i] + d[i] * h;
+    return out;
+  };
+  const State f1 = f(s0);
+  const State f2 = f(along(f1, dt / 2));
+  const State f3 = f(along(f2, dt / 2));
+  const State f4 = f(along(f3, dt));
+  State s1;
+  for (int i = 0; i < 6; ++i) s1[i] = s0[i] + dt / 6 * (f1[i] + 2 * f2[i] + 2 * f3[i] + f4[i]);
+  v->x = s1[0], v->y = s1[1], v->heading = s1[2], v->speed = s1[3];
+  bicycle->lateral_speed = s1[4], bicycle->yaw_rate = s1[5];
+  v->cos_heading = std::cos(v->heading);
+  v->sin_heading = std::sin(v->heading);
+}
+
+void integrate_all(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles) {
+  if (!bicycle && ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {
+    integrate_all_with<false>(dt, ego_speeds, bicycle, vehicles);
   } else {
-    integrate_all_with<true>(dt, ego_speeds, vehicles);
+    integrate_all_with<true>(dt, ego_speeds, bicycle, vehicles);
   }
 }
 

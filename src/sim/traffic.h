@@ -242,9 +242,37 @@ struct SpeedBounds {
   double min = kMinSpeed, max = kMaxSpeed;
 };
 
+// BicycleVehicle (vehicle/dynamics.py): the ego of an action type with
+// `dynamical`, its state [x, y, heading, speed, lateral_speed, yaw_rate]
+// (Vehicle's x .. speed and BicycleState), a single-track model with tyre
+// slip (Rajamani, Vehicle Dynamics and Control, ch. 2): mass 1 kg, both axles
+// 2.5 m from the centre, yaw inertia (5^2 + 2^2) / 12 kg m^2, cornering
+// friction 15 N per axle; below |speed| 1 m/s the tyre forces only damp the
+// lateral speed and yaw rate.
+struct BicycleDerivative {
+  double x, y;           // [m/s] the world-frame velocity: R(heading) [speed, lateral_speed]
+  double heading;        // [rad/s] the yaw rate
+  double speed;          // [m/s^2] the command's acceleration
+  double lateral_speed;  // [m/s^2]
+  double yaw_rate;       // [rad/s^2]
+};
+// derivative_func at the state (x, y, heading, speed, `bicycle`) with the
+// front wheel steered by `steering` [rad] (the rear one straight) and
+// `acceleration` [m/s^2]. The world-frame velocity rounds as numpy's R @ v
+// (OpenBLAS's dgemv: each row fma(R[i][0], v0, R[i][1] v1)).
+BicycleDerivative bicycle_derivative(double heading, double speed, const BicycleState& bicycle, double steering,
+                                     double acceleration);
+// BicycleVehicle.step(dt): Vehicle.clip_actions within `speeds` (a crashed
+// one steers 0 and brakes by its speed), the steering clipped to +-pi/2 and
+// the yaw rate to +-2 pi rad/s, then one RK4 step of bicycle_derivative.
+// An impact is not applied (BicycleVehicle.step does not); the lane is left
+// to RoadOrder::locate.
+void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicycle);
+
 // Vehicle.step(dt) for every vehicle (timer first for the others; road
 // objects stay), the ego (Vehicle::is_ego) within `ego_speeds`, the others
-// within Vehicle's; then RoadOrder::locate updates their lanes.
-void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles);
+// within Vehicle's, the ego a BicycleVehicle (bicycle_step) when `bicycle`
+// is not null; then RoadOrder::locate updates their lanes.
+void integrate_all(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles);
 
 }  // namespace sarad::sim

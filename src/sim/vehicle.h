@@ -7,6 +7,7 @@
 // lane i is centred on y = 4 i: spec/highway-env.md s.2).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -89,12 +90,32 @@ struct alignas(32) Vehicle {
 };
 static_assert(sizeof(Vehicle) == 192, "three cache lines: see above");
 
+// The state a BicycleVehicle (vehicle/dynamics.py) has beyond a Vehicle's:
+// the ego's under an action type with `dynamical` (ActionConfig::dynamical).
+struct BicycleState {
+  double lateral_speed = 0;  // [m/s] v_y, the body-frame speed along heading + pi/2
+  double yaw_rate = 0;       // [rad/s] r, the heading's rate
+  bool operator==(const BicycleState&) const = default;
+};
+
+// AttributesObservation's values (lane-keeping's; observation.h): 4 per
+// attribute, at most 3 attributes. Part of the state: they carry noise drawn
+// when they were taken, before the step moved the ego, so no later state
+// reproduces them.
+inline constexpr int kAttributeRows = 4;  // an attribute's (4, 1) entries
+using AttributeValues = std::array<double, 3 * kAttributeRows>;
+
 struct EnvState {
   std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)
   std::vector<Vehicle> vehicles;  // highway-env's road order (the ego first but in intersection), then road objects
   double time = 0;                // [s] policy time since reset
   int64_t steps = 0;              // simulation sub-steps since reset
   NumpyGenerator rng{0};          // the scene generator (env.np_random)
+  // the ego's BicycleVehicle state (ActionConfig::dynamical); zero otherwise
+  BicycleState bicycle;
+  AttributeValues attribute_observation{};  // the current AttributesObservation; zero for the other types
+  // LaneKeepingEnv.lane: the lane its reward and reference_state follow; -1 on the other roads
+  LaneId reference_lane = -1;
 
   // The first controlled vehicle (the observer, highway-env's env.vehicle):
   // vehicles[0], except in intersection, where the egos follow the other
