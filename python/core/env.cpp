@@ -81,6 +81,17 @@ py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::
   return d;
 }
 
+namespace {
+
+// reset's info["rewards"], AbstractEnv._info's terms of the sampled `action`
+// (a reward action id); none for an env without _rewards (lane-keeping).
+void add_reset_rewards(const sim::HighwayEnv& env, int action, py::dict* info) {
+  if (env.reward_term_names().empty()) return;
+  (*info)["rewards"] = rewards_dict(env.reward_term_names(), env.reward_terms(action));
+}
+
+}  // namespace
+
 Env::Env(const std::string& preset, const std::string& config_json)
     : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
 
@@ -214,7 +225,7 @@ py::dict Env::reset_info(int64_t action) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action, *env_)));
+  add_reset_rewards(*env_, checked_action(action, *env_), &info);
   const sim::StepOutcome outcome = env_->outcome();
   add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
@@ -226,9 +237,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  // an env without _rewards (lane-keeping) reports none
-  if (!env_->reward_term_names().empty())
-    info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
+  add_reset_rewards(*env_, sim::reward_action(action), &info);
   return info;
 }
 

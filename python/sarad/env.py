@@ -145,7 +145,8 @@ class HighwayEnv(gymnasium.Env):
             index = int(action)
         except (TypeError, ValueError):
             raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
-        return self._core.step(index)
+        obs, reward, terminated, truncated, info = self._core.step(index)
+        return self._observation(obs), reward, terminated, truncated, info
 
     def _observation(self, values: np.ndarray) -> Any:
         """The observation as highway-env returns it, from the simulator's array (the same by default)."""

@@ -35,13 +35,14 @@ def run(env, actions, seed):
 
 
 # The checker's advice on an unbounded observation space, which highway-env's own space of an
-# unclipped observation (exit's) draws too.
+# unclipped observation (exit's) and of AttributesObservation (lane-keeping's) draws too.
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
-    clipped = env.unwrapped.config["observation"].get("clip", True)
-    return not clipped and any(advice in message for advice in UNBOUNDED_ADVICE)
+    observation = env.unwrapped.config["observation"]
+    unbounded = not observation.get("clip", True) or observation["type"] == "AttributesObservation"
+    return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -137,7 +138,7 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation" and "ExitObservation" \(exit\) are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", "ExitObservation" \(exit\) and "AttributesObservation" \(lane-keeping\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction" and "DiscreteAction" are supported'):
         sarad.make("highway-v0", config={"action": {"type": "MultiAgentAction"}})
@@ -158,16 +159,18 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
     env = gymnasium.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     config, crashed = env.unwrapped.config, False
+    space = env.action_space  # IDLE, or no command (lane-keeping's steering)
+    idle = 1 if isinstance(space, gymnasium.spaces.Discrete) else np.zeros(space.shape, space.dtype)
     for _ in range(3):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
         ego = (255, 100, 100) if crashed else (50, 200, 0)
         assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
-        _, _, terminated, truncated, info = env.step(1)
+        _, _, terminated, truncated, info = env.step(idle)
         if terminated or truncated:
             break
-        crashed = info["crashed"]
+        crashed = info.get("crashed", False)  # lane-keeping's info is {}: it has nothing to crash into
 
 
 def test_scene_text_is_the_versioned_text_of_the_llm_expert():

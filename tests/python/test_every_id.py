@@ -16,12 +16,14 @@ import sarad
 IDS = list(sarad.ENV_IDS)
 
 
-def assert_same(got, want, where="obs"):
-    """Equal observations or infos, element for element: arrays, numbers, and dicts or tuples of them."""
+def assert_same(got, want, where="obs", ordered=True):
+    """Equal observations or infos, element for element: arrays, numbers, and dicts or tuples of them;
+    dict keys in the same order when `ordered` (a vector env's Dict batches follow its space's sorted
+    keys, a single env's highway-env's order)."""
     if isinstance(want, dict):
-        assert list(got) == list(want), where
+        assert (list(got) == list(want)) if ordered else (sorted(got) == sorted(want)), where
         for key in want:
-            assert_same(got[key], want[key], f"{where}[{key!r}]")
+            assert_same(got[key], want[key], f"{where}[{key!r}]", ordered)
     elif isinstance(want, tuple):
         assert isinstance(got, tuple) and len(got) == len(want), where
         for i, (g, w) in enumerate(zip(got, want)):
@@ -92,7 +94,7 @@ def test_make_vec_steps_the_same_episodes_as_single_envs(env_id):
     obs, infos = vec.reset(seed=7)
     for i, env in enumerate(singles):
         o, info = env.reset(seed=7 + i)
-        assert_same(each(obs)[i], o)
+        assert_same(each(obs)[i], o, ordered=False)
         assert_vector_info(infos, i, info, omits=VECTOR_RESET_INFO_OMITS)
     action_rows = seeded_actions(vec.single_action_space, 4 * n, seed=0)
     for step in range(4):
@@ -102,7 +104,7 @@ def test_make_vec_steps_the_same_episodes_as_single_envs(env_id):
         obs, reward, terminated, truncated, infos = vec.step(actions)
         for i, env in enumerate(singles):
             o, r, te, tr, info = env.step(rows[i])
-            assert_same(each(obs)[i], o)
+            assert_same(each(obs)[i], o, ordered=False)
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
             assert_vector_info(infos, i, info)
         if terminated.any() or truncated.any():

@@ -1,32 +1,31 @@
 """lane-keeping-v0 (docs/spec/lane-keeping.md) live against highway-env 1.12.1: random seeds, random
-continuous (or discrete) actions and config overrides drawn from the env's own default keys (the
-noise, the frequencies, the action and observation sub-configs), every step to the episode's end
-(its TimeLimit of 200 steps); the spaces, the errors, snapshots and the env checkers.
+float32 steering (or action ids of a drawn DiscreteAction), config overrides drawn from the keys
+LaneKeepingEnv reads (the noise, the frequencies, the action and observation sub-configs), every
+step to the episode's end (the registration's TimeLimit of 200 steps); its spaces and its errors.
+Snapshots, make_vec, rendering and the env checkers of every id are in test_every_id.py and
+test_env.py.
 
-SARAD_LIVE_CASES (default 3) sets the number of drawn episodes.
+live.cases(20) episodes (about 0.1 s each beside highway-env).
 """
 
 from __future__ import annotations
 
-import os
-import pickle
 import random
-import warnings
 
 import gymnasium
-from gymnasium.utils.env_checker import check_env
 import numpy as np
 import pytest
 
 import sarad
 from conftest import require
+from live import cases
 
-CASES = int(os.environ.get("SARAD_LIVE_CASES", "3"))
+CASES = cases(20)
 ATTRIBUTES = ["state", "derivative", "reference_state"]
 
 
 def random_config(rng: random.Random) -> dict:
-    """Overrides of LaneKeepingEnv's default keys, each drawn or left to its default."""
+    """Overrides of LaneKeepingEnv's keys, each drawn or left to its default."""
     config: dict = {}
     if rng.random() < 0.6:
         config["state_noise"] = rng.choice([0.0, 0.01, 0.2, 1.5])
@@ -39,9 +38,9 @@ def random_config(rng: random.Random) -> dict:
     if rng.random() < 0.6:
         action: dict = {"type": rng.choice(["ContinuousAction", "ContinuousAction", "DiscreteAction"]),
                         "dynamical": True, "longitudinal": rng.random() < 0.4, "lateral": True}
-        if rng.random() < 0.6:
+        if rng.random() < 0.6:  # [-2, 2] steers past BicycleVehicle's clip at +-pi/2
             action["steering_range"] = rng.choice([[-0.3, 0.3], [-np.pi / 2, np.pi / 4], [-2.0, 2.0]])
-        if action["longitudinal"] and rng.random() < 0.7:
+        if action["longitudinal"] and rng.random() < 0.7:  # [-9, 1] stops and reverses (low-speed dynamics)
             action["acceleration_range"] = rng.choice([[-5, 5], [-9, 1], [-2, 4]])
         if action["type"] == "ContinuousAction" and action["longitudinal"] and rng.random() < 0.4:
             action["speed_range"] = rng.choice([[0, 12], [-3, 20]])
@@ -49,12 +48,13 @@ def random_config(rng: random.Random) -> dict:
             action["actions_per_axis"] = rng.choice([2, 3, 5])
         config["action"] = action
     if rng.random() < 0.4:
-        attributes = rng.sample(ATTRIBUTES, rng.randint(1, 3))
-        config["observation"] = {"type": "AttributesObservation", "attributes": attributes}
+        config["observation"] = {"type": "AttributesObservation",
+                                 "attributes": rng.sample(ATTRIBUTES, rng.randint(1, 3))}
     return config
 
 
 def assert_same_observation(got, want, at: str) -> None:
+    """The same OrderedDict: keys in order, each a float64 (4, 1) array within 1e-6."""
     assert list(got) == list(want), at
     for key in want:
         assert got[key].shape == want[key].shape == (4, 1) and got[key].dtype == want[key].dtype, f"{at} {key}"
@@ -63,8 +63,8 @@ def assert_same_observation(got, want, at: str) -> None:
 
 def run_alongside(config: dict, seed: int, action_seed: int) -> int:
     """sarad's lane-keeping-v0 and highway-env's, made with `config`, reset with `seed` and stepped with
-    the same random actions to the episode's end: the spaces, every observation (keys in order, shape,
-    dtype, values), reward, flags and info agree within 1e-6. Returns the steps."""
+    the same random actions to the episode's end: the spaces, every observation, reward, flags and
+    info agree within 1e-6 (reset's info but its sampled action). Returns the steps."""
     require("highway_env")
     ours = sarad.make("lane-keeping-v0", config=config)
     theirs = gymnasium.make("lane-keeping-v0", config=config)
@@ -75,7 +75,7 @@ def run_alongside(config: dict, seed: int, action_seed: int) -> int:
     expected, expected_info = theirs.reset(seed=seed)
     assert_same_observation(obs, expected, f"{where} reset")
     assert list(info) == list(expected_info) == ["speed", "crashed", "action"], where
-    assert info["speed"] == pytest.approx(expected_info["speed"], abs=1e-6) and not info["crashed"], where
+    assert (info["speed"], info["crashed"]) == (expected_info["speed"], expected_info["crashed"]), where
     rng = np.random.default_rng(action_seed)
     for step in range(1000):
         if isinstance(ours.action_space, gymnasium.spaces.Box):
@@ -107,8 +107,24 @@ def test_the_spaces_are_highway_envs():
     assert env.observation_space == gymnasium.spaces.Dict(
         {name: gymnasium.spaces.Box(-np.inf, np.inf, (4, 1), np.float64) for name in ATTRIBUTES})
     obs, _ = env.reset(seed=0)
-    assert list(obs) == ATTRIBUTES
+    assert list(obs) == ATTRIBUTES, "highway-env's OrderedDict, in the attributes' order"
     assert obs in env.observation_space
+
+
+@pytest.mark.parametrize("action, message", [
+    (np.array([np.nan], dtype=np.float32), "action[0] is NaN"),
+    ([1.5], "action[0] 1.5 is outside [-1, 1]"),
+    ([0.1, 0.2], "must have shape (1,)"),
+    ("left", "must be 1 numbers"),
+])
+def test_a_bad_action_is_refused_and_nothing_steps(action, message):
+    env = sarad.make("lane-keeping-v0")
+    env.reset(seed=4)
+    before = env.unwrapped.get_state()
+    with pytest.raises(ValueError) as error:
+        env.step(action)
+    assert message in str(error.value) and "\n" not in str(error.value)
+    assert env.unwrapped.get_state() == before, "no draw, no motion"
 
 
 @pytest.mark.parametrize("config, message", [
@@ -122,8 +138,9 @@ def test_the_spaces_are_highway_envs():
     ({"action": {"type": "DiscreteMetaAction"}}, "dynamical true"),
 ])
 def test_keys_it_does_not_read_and_values_out_of_range_raise_value_error(config, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError) as error:
         sarad.make("lane-keeping-v0", config=config)
+    assert message in str(error.value) and "\n" not in str(error.value)
 
 
 def test_the_bicycle_and_its_observation_are_lane_keepings_alone():
@@ -131,49 +148,3 @@ def test_the_bicycle_and_its_observation_are_lane_keepings_alone():
         sarad.make("highway-v0", config={"action": {"type": "ContinuousAction", "dynamical": True}})
     with pytest.raises(ValueError, match="AttributesObservation"):
         sarad.make("highway-v0", config={"observation": {"type": "AttributesObservation", "attributes": ["state"]}})
-
-
-def test_snapshots_carry_the_bicycle_and_the_noise():
-    env = sarad.make("lane-keeping-v0", config={"state_noise": 0.3}).unwrapped
-    env.reset(seed=11)
-    for value in np.linspace(-1, 1, 25):
-        env.step(np.array([value], dtype=np.float32))
-    saved = env.get_state()
-    copy = pickle.loads(pickle.dumps(env))
-    actions = [np.array([a], dtype=np.float32) for a in np.random.default_rng(3).uniform(-1, 1, 30)]
-    want = [env.step(a) for a in actions]
-    env.set_state(saved)
-    for replay in (env, copy):
-        for action, expected in zip(actions, want):
-            got = replay.step(action)
-            for key in expected[0]:
-                np.testing.assert_array_equal(got[0][key], expected[0][key])
-            assert got[1:] == expected[1:]
-
-
-def test_a_random_episode_renders():
-    env = sarad.make("lane-keeping-v0", render_mode="rgb_array")
-    env.reset(seed=2)
-    frames = [env.render()]
-    for _ in range(20):
-        env.step(env.action_space.sample())
-    frames.append(env.render())
-    for frame in frames:
-        assert frame.shape == (250, 600, 3) and frame.dtype == np.uint8
-    assert not np.array_equal(frames[0], frames[1]), "the ego moved"
-
-
-def test_gymnasium_and_sb3_env_checkers_pass():
-    env = gymnasium.make("sarad/lane-keeping-v0")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        check_env(env.unwrapped)
-    assert [str(w.message) for w in caught] == []
-    require("stable_baselines3")
-    from stable_baselines3.common.env_checker import check_env as sb3_check_env
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        sb3_check_env(env.unwrapped, warn=True)
-    # SB3 recommends flattening the (4, 1) entries of a Dict observation
-    assert [str(w.message) for w in caught if "unconventional shape" not in str(w.message)] == []
