@@ -1,6 +1,7 @@
 """lane-keeping-v0 (docs/spec/lane-keeping.md) live against highway-env 1.12.1: random seeds, random
 float32 steering (or action ids of a drawn DiscreteAction), config overrides drawn from the keys
-LaneKeepingEnv reads (the noise, the frequencies, the action and observation sub-configs), every
+LaneKeepingEnv reads (the noise, the frequencies, the action and observation sub-configs, other
+roads' observation types included), every
 step to the episode's end (the registration's TimeLimit of 200 steps); its spaces and its errors.
 Snapshots, make_vec, rendering and the env checkers of every id are in test_every_id.py and
 test_env.py.
@@ -50,11 +51,17 @@ def random_config(rng: random.Random) -> dict:
     if rng.random() < 0.4:
         config["observation"] = {"type": "AttributesObservation",
                                  "attributes": rng.sample(ATTRIBUTES, rng.randint(1, 3))}
+    elif rng.random() < 0.2:  # any road's observations, of the bicycle
+        config["observation"] = {"type": rng.choice(["Kinematics", "OccupancyGrid", "LidarObservation"])}
     return config
 
 
 def assert_same_observation(got, want, at: str) -> None:
-    """The same OrderedDict: keys in order, each a float64 (4, 1) array within 1e-6."""
+    """The same OrderedDict (keys in order, each a float64 (4, 1) array) or array (shape, dtype), within 1e-6."""
+    if not isinstance(want, dict):
+        assert got.shape == want.shape and got.dtype == want.dtype, at
+        np.testing.assert_allclose(got, want, atol=1e-6, rtol=0, err_msg=at)
+        return
     assert list(got) == list(want), at
     for key in want:
         assert got[key].shape == want[key].shape == (4, 1) and got[key].dtype == want[key].dtype, f"{at} {key}"
@@ -63,13 +70,17 @@ def assert_same_observation(got, want, at: str) -> None:
 
 def run_alongside(config: dict, seed: int, action_seed: int) -> int:
     """sarad's lane-keeping-v0 and highway-env's, made with `config`, reset with `seed` and stepped with
-    the same random actions to the episode's end: the spaces, every observation, reward, flags and
-    info agree within 1e-6 (reset's info but its sampled action). Returns the steps."""
+    the same random actions to the episode's end: the spaces (AttributesObservation's; the shape of the
+    others), every observation, reward, flags and info agree within 1e-6 (reset's info but its
+    sampled action). Returns the steps."""
     require("highway_env")
     ours = sarad.make("lane-keeping-v0", config=config)
     theirs = gymnasium.make("lane-keeping-v0", config=config)
     where = f"lane-keeping-v0 (seed {seed}, config {config})"
-    assert ours.observation_space == theirs.observation_space, where
+    if config.get("observation", {}).get("type", "AttributesObservation") == "AttributesObservation":
+        assert ours.observation_space == theirs.observation_space, where
+    else:  # sarad bounds a Kinematics space by its features' ranges (highway-env: +-inf)
+        assert ours.observation_space.shape == theirs.observation_space.shape, where
     assert ours.action_space == theirs.action_space, where
     obs, info = ours.reset(seed=seed)
     expected, expected_info = theirs.reset(seed=seed)
