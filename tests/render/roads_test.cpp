@@ -43,13 +43,16 @@ bool near_colour(const Image& image, double px, double py, Colour c, int radius)
   return false;
 }
 
-// An episode of IDLE from reset(seed=0): at most `steps` policy steps.
+// An episode of IDLE (a ContinuousAction's zero command) from reset(seed=0):
+// at most `steps` policy steps.
 Recording idle_episode(const std::string& preset, int steps) {
   sim::HighwayEnv env(sim::make_preset(preset));
   env.reset(0);
   EpisodeRecorder recorder(&env, preset);
+  const sim::ActionConfig& action = env.config().action;
+  const sim::ContinuousValues zero{{}, sim::continuous_size(action)};
   for (int k = 0; k < steps; ++k) {
-    const sim::StepResult& r = env.step(sim::kIdle);
+    const sim::StepResult& r = sim::discrete_action_count(action) > 0 ? env.step(sim::kIdle) : env.step(zero);
     recorder.end_step(StepNote{});
     if (r.terminated || r.truncated) break;
   }
