@@ -84,8 +84,9 @@ py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::
 namespace {
 
 // reset's info["rewards"], AbstractEnv._info's terms of the sampled `action`
-// (a reward action id); none for an env without _rewards (lane-keeping).
-void add_reset_rewards(const sim::HighwayEnv& env, int action, py::dict* info) {
+// (an id or ContinuousValues); none for an env without _rewards (lane-keeping).
+template <typename Action>
+void add_reset_rewards(const sim::HighwayEnv& env, const Action& action, py::dict* info) {
   if (env.reward_term_names().empty()) return;
   (*info)["rewards"] = rewards_dict(env.reward_term_names(), env.reward_terms(action));
 }
@@ -237,7 +238,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  add_reset_rewards(*env_, sim::reward_action(action), &info);
+  add_reset_rewards(*env_, action, &info);
   return info;
 }
 

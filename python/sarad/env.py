@@ -52,8 +52,9 @@ class HighwayEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
     #: The simulator preset this class starts from.
     PRESET = "highway-v0"
-    #: Whether the preset's actions are ids (its vector env is then sarad's threaded one).
-    DISCRETE_ACTIONS = True
+    #: Whether sarad's threaded vector env (sarad.vector.HighwayVectorEnv, float32 observation arrays and
+    #: AbstractEnv's info) steps this id; else its make_vec is Gymnasium's SyncVectorEnv of single envs.
+    THREADED_VECTOR_ENV = True
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -370,6 +371,60 @@ class IntersectionV2Env(IntersectionEnv):
     PRESET = "intersection-v2"
 
 
+class RacetrackEnv(HighwayEnv):
+    """highway-env's ``racetrack-v0``: a two-lane closed track of straights and arcs (10 m/s), on the
+    same engine; continuous steering, the speed held.
+
+    The observation is an OccupancyGrid of [presence, on_road] over 12 x 12 cells of 3 m round the ego,
+    in its axes. The action is ContinuousAction with the steering axis only (``lateral``). The reward
+    is ``lane_centering_reward / (1 + lane_centering_cost r^2) + action_reward |action|`` (r the ego's
+    lateral offset on its lane) mapped from [``collision_reward``, 1] onto [0, 1], times on_road. The
+    config keys are RacetrackEnv's (``other_vehicles``, ``controlled_vehicles`` (1), ``duration``,
+    ``collision_reward``, ``lane_centering_cost``, ``lane_centering_reward``, ``action_reward``,
+    ``terminate_off_road``; ``speed_limit``, which only the large track reads) and AbstractEnv's.
+    An episode ends by a crash, by leaving the road (``terminate_off_road``), or after ``duration``
+    seconds. Not yet: ``scene_text()``.
+    """
+
+    PRESET = "racetrack-v0"
+
+
+class RacetrackV1Env(RacetrackEnv):
+    """highway-env's ``racetrack-v1`` (ConnectedLaneRacetrackEnv): racetrack-v0 with the connected-lane
+    neighbour search (``neighbour_vehicles_connected_lanes``)."""
+
+    PRESET = "racetrack-v1"
+
+
+class RacetrackLargeEnv(RacetrackEnv):
+    """highway-env's ``racetrack-large-v0`` (RacetrackEnvLarge): a longer three-lane track whose lanes
+    all have the config's ``speed_limit``; otherwise racetrack-v0 (the ego still starts on one of the
+    first two lanes)."""
+
+    PRESET = "racetrack-large-v0"
+
+
+class RacetrackLargeV1Env(RacetrackLargeEnv):
+    """highway-env's ``racetrack-large-v1`` (ConnectedLaneRacetrackEnvLarge): racetrack-large-v0 with
+    the connected-lane neighbour search."""
+
+    PRESET = "racetrack-large-v1"
+
+
+class RacetrackOvalEnv(RacetrackEnv):
+    """highway-env's ``racetrack-oval-v0`` (RacetrackEnvOval): an oval of ``no_lanes`` lanes whose two long
+    straights are ``length`` + 1 m, with optional obstacles (``block_lane``: the middle lane,
+    ``force_decision``: the first and third lanes); otherwise racetrack-v0. ``length`` 0 and
+    ``no_lanes`` 0, which highway-env draws from an unseeded generator, are refused."""
+
+    PRESET = "racetrack-oval-v0"
+
+
+class RacetrackOvalV1Env(RacetrackOvalEnv):
+    """highway-env's ``racetrack-oval-v1`` (ConnectedLaneRacetrackEnvOval): racetrack-oval-v0 with the
+    connected-lane neighbour search."""
+
+    PRESET = "racetrack-oval-v1"
 class LaneKeepingEnv(HighwayEnv):
     """highway-env's ``lane-keeping-v0``: steering a dynamical bicycle model (BicycleVehicle: lateral slip
     and yaw rate) along a sine lane, alone, on the same engine.
@@ -385,13 +440,13 @@ class LaneKeepingEnv(HighwayEnv):
     steps (the TimeLimit highway-env registers the id with, built in). The config keys are
     AbstractEnv's and ``state_noise``, ``derivative_noise``; any other raises ``ValueError``. A step's
     info is ``{}`` and reset's has no ``rewards``, as in highway-env. Its ``gymnasium.make_vec`` is
-    Gymnasium's SyncVectorEnv (sarad's threaded vector env steps action ids). Not yet:
-    ``scene_text()``.
+    Gymnasium's SyncVectorEnv (sarad's threaded vector env batches float32 arrays and AbstractEnv's
+    info). Not yet: ``scene_text()``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
     PRESET = "lane-keeping-v0"
-    DISCRETE_ACTIONS = False
+    THREADED_VECTOR_ENV = False
 
     def _adopt_core_config(self) -> None:
         super()._adopt_core_config()

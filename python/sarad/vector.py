@@ -60,6 +60,9 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
         elif not isinstance(threads, (int, np.integer)) or threads < 1:
             raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         env_class = ENV_IDS[env_id]
+        if not env_class.THREADED_VECTOR_ENV:
+            raise ValueError(f"{env_id}'s observations and info are not HighwayVectorEnv's arrays; "
+                             f"use gymnasium.make_vec({env_id!r}, ...) (a SyncVectorEnv)")
         full_config = env_class.default_config()
         if config:
             if not isinstance(config, dict):
@@ -98,14 +101,16 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
         """Steps every env with its action; one call into C++ for all of them."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call step() before calling reset()")
+        if isinstance(self.single_action_space, gymnasium.spaces.Box):  # ContinuousAction
+            return self._core.step_continuous(np.asarray(actions, dtype=np.float64))
         return self._core.step(np.asarray(actions))
 
 
 def sync_vector_env(env_id: str, num_envs: int, config: dict | None = None, **kwargs: Any) -> gymnasium.vector.SyncVectorEnv:
-    """``num_envs`` envs of a continuous-action id (lane-keeping-v0) in Gymnasium's ``SyncVectorEnv``
-    (next-step autoreset; ``reset(seed=s)`` seeds env i with ``s + i``): HighwayVectorEnv's C++ vector
-    env steps action ids only. What ``gymnasium.make_vec(env_id, vectorization_mode="vector_entry_point")``
-    makes for such an id; ``kwargs`` go to SyncVectorEnv."""
+    """``num_envs`` envs of an id HighwayVectorEnv does not step (lane-keeping-v0's Dict observation and
+    empty info) in Gymnasium's ``SyncVectorEnv`` (next-step autoreset; ``reset(seed=s)`` seeds env i with
+    ``s + i``). What ``gymnasium.make_vec(env_id, vectorization_mode="vector_entry_point")`` makes for
+    such an id; ``kwargs`` go to SyncVectorEnv."""
     from sarad import ENV_IDS
 
     if env_id not in ENV_IDS:

@@ -57,7 +57,7 @@ class LaneKeepingRules final : public ScenarioRules {
   bool observes_before_moving() const override { return true; }
   bool reports_step_info() const override { return false; }
 
-  RewardTerms reward_terms(const EnvState& /*state*/, const EnvConfig& /*config*/, int /*action*/) const override {
+  RewardTerms reward_terms(const EnvState& /*state*/, const EnvConfig& /*config*/, const TakenAction& /*action*/) const override {
     return {};
   }
 

@@ -34,14 +34,15 @@ def run(env, actions, seed):
     return out
 
 
-# The checker's advice on an unbounded observation space, which highway-env's own space of an
-# unclipped observation (exit's) and of AttributesObservation (lane-keeping's) draws too.
+# The checker's advice on an unbounded observation space, which highway-env's own space draws too:
+# an unclipped observation's (exit's), OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks'),
+# and AttributesObservation's (lane-keeping's).
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
     observation = env.unwrapped.config["observation"]
-    unbounded = not observation.get("clip", True) or observation["type"] == "AttributesObservation"
+    unbounded = observation["type"] in ("OccupancyGrid", "AttributesObservation") or not observation.get("clip", True)
     return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
@@ -159,8 +160,8 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
     env = gymnasium.make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
     config, crashed = env.unwrapped.config, False
-    space = env.action_space  # IDLE, or no command (lane-keeping's steering)
-    idle = 1 if isinstance(space, gymnasium.spaces.Discrete) else np.zeros(space.shape, space.dtype)
+    # IDLE, or no steering and no acceleration for a ContinuousAction env
+    idle = np.zeros(env.action_space.shape, np.float32) if isinstance(env.action_space, gymnasium.spaces.Box) else 1
     for _ in range(3):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
