@@ -81,6 +81,18 @@ py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::
   return d;
 }
 
+namespace {
+
+// reset's info["rewards"], AbstractEnv._info's terms of the sampled `action`
+// (an id or ContinuousValues); none for an env without _rewards (lane-keeping).
+template <typename Action>
+void add_reset_rewards(const sim::HighwayEnv& env, const Action& action, py::dict* info) {
+  if (env.reward_term_names().empty()) return;
+  (*info)["rewards"] = rewards_dict(env.reward_term_names(), env.reward_terms(action));
+}
+
+}  // namespace
+
 Env::Env(const std::string& preset, const std::string& config_json)
     : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
 
@@ -101,6 +113,7 @@ namespace {
 // The step's (observation, reward, terminated, truncated, info).
 py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::array observation) {
   py::dict info;
+  if (!env.rules().reports_step_info()) return py::make_tuple(observation, r->reward, r->terminated, r->truncated, info);
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
@@ -154,6 +167,12 @@ int Env::continuous_size() const {
 }
 
 py::array Env::observation() const {
+  if (env_->config().observation.type == sim::ObservationType::kAttributes) {  // float64, (attributes, 4, 1)
+    const std::vector<int>& shape = env_->observation_shape();
+    py::array_t<double> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
+    std::copy(env_->attribute_observation().begin(), env_->attribute_observation().end(), out.mutable_data());
+    return out;
+  }
   return observation_array(env_->observation().data(), env_->observation_shape(),
                            sim::observation_is_uint8(env_->config().observation));
 }
@@ -166,6 +185,12 @@ py::tuple Env::observation_bounds() const {
     py::array_t<uint8_t> low(shape), high(shape);
     std::fill(low.mutable_data(), low.mutable_data() + low.size(), uint8_t{0});
     std::fill(high.mutable_data(), high.mutable_data() + high.size(), uint8_t{255});
+    return py::make_tuple(low, high);
+  }
+  if (oc.type == sim::ObservationType::kAttributes) {  // highway-env declares +-infinity, float64
+    py::array_t<double> low(shape), high(shape);
+    std::fill(low.mutable_data(), low.mutable_data() + low.size(), -std::numeric_limits<double>::infinity());
+    std::fill(high.mutable_data(), high.mutable_data() + high.size(), std::numeric_limits<double>::infinity());
     return py::make_tuple(low, high);
   }
   py::array_t<float> low(shape), high(shape);
@@ -201,7 +226,7 @@ py::dict Env::reset_info(int64_t action) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(checked_action(action, *env_)));
+  add_reset_rewards(*env_, checked_action(action, *env_), &info);
   const sim::StepOutcome outcome = env_->outcome();
   add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
@@ -213,7 +238,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(action));
+  add_reset_rewards(*env_, action, &info);
   return info;
 }
 

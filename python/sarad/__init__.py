@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twenty-four Gymnasium ids::
+Importing the package registers twenty-five Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -16,6 +16,7 @@ Importing the package registers twenty-four Gymnasium ids::
     sarad/racetrack-v0      highway-env's racetrack-v0 (continuous steering round a two-lane track)
     sarad/racetrack-large-v0  highway-env's racetrack-large-v0 (a longer three-lane track)
     sarad/racetrack-oval-v0   highway-env's racetrack-oval-v0 (an oval of configurable lanes and length)
+    sarad/lane-keeping-v0   highway-env's lane-keeping-v0 (steering a bicycle model along a sine lane)
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2,
     sarad/racetrack-v1, sarad/racetrack-large-v1, sarad/racetrack-oval-v1
@@ -38,7 +39,7 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
     RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
@@ -72,19 +73,21 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/racetrack-large-v1": RacetrackLargeV1Env,
     "sarad/racetrack-oval-v0": RacetrackOvalEnv,
     "sarad/racetrack-oval-v1": RacetrackOvalV1Env,
+    "sarad/lane-keeping-v0": LaneKeepingEnv,
 }
 
 
 def _register() -> None:
-    from sarad.vector import HighwayVectorEnv
+    from sarad.vector import HighwayVectorEnv, sync_vector_env
 
     for env_id, env_class in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
+        vector = HighwayVectorEnv if env_class.THREADED_VECTOR_ENV else sync_vector_env
         gymnasium.register(
             id=env_id,
             entry_point=f"{env_class.__module__}:{env_class.__name__}",
-            vector_entry_point=functools.partial(HighwayVectorEnv, env_id),
+            vector_entry_point=functools.partial(vector, env_id),
         )
 
 
@@ -105,7 +108,7 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "LaneKeepingEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
     "MergeV1Env", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
     "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",

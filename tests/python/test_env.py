@@ -35,13 +35,14 @@ def run(env, actions, seed):
 
 
 # The checker's advice on an unbounded observation space, which highway-env's own space draws too:
-# an unclipped observation's (exit's) and OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks').
+# an unclipped observation's (exit's), OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks'),
+# and AttributesObservation's (lane-keeping's).
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
     observation = env.unwrapped.config["observation"]
-    unbounded = observation["type"] == "OccupancyGrid" or not observation.get("clip", True)
+    unbounded = observation["type"] in ("OccupancyGrid", "AttributesObservation") or not observation.get("clip", True)
     return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
@@ -138,7 +139,7 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation" and "ExitObservation" \(exit\) are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", "ExitObservation" \(exit\) and "AttributesObservation" \(lane-keeping\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction" and "DiscreteAction" are supported'):
         sarad.make("highway-v0", config={"action": {"type": "MultiAgentAction"}})
@@ -170,7 +171,7 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
         _, _, terminated, truncated, info = env.step(idle)
         if terminated or truncated:
             break
-        crashed = info["crashed"]
+        crashed = info.get("crashed", False)  # lane-keeping's info is {}: it has nothing to crash into
 
 
 def test_scene_text_is_the_versioned_text_of_the_llm_expert():
