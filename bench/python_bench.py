@@ -55,14 +55,16 @@ def cli_rate(binary: str, *args: str) -> float:
 
 def single_rate(env: gymnasium.Env, seconds: float, batch: int = 1000) -> float:
     """env.step per second over about `seconds`, random actions from the env's action space
-    (seeded), reset on termination or truncation; checked every `batch` steps."""
+    (seeded), reset on termination (every agent's, under the MultiAgentWrapper) or truncation;
+    checked every `batch` steps."""
     env.action_space.seed(0)
     env.reset(seed=0)
     steps, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds:
         for _ in range(batch):
             _, _, terminated, truncated, _ = env.step(env.action_space.sample())
-            if terminated or truncated:
+            # the MultiAgentWrapper's terminated is a tuple per agent: reset once all are done
+            if (all(terminated) if isinstance(terminated, tuple) else terminated) or truncated:
                 env.reset()
         steps += batch
     return steps / (time.perf_counter() - start)

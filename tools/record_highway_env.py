@@ -60,7 +60,7 @@ IDS = [
     "highway-v0",
     "merge-v0", "merge-v1", "merge-generic-v0", "merge-generic-v1",
     "roundabout-v0", "roundabout-v1", "roundabout-generic-v0", "roundabout-generic-v1",
-    "intersection-v0", "intersection-v2",
+    "intersection-v0", "intersection-v1", "intersection-v2",
     "intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2",
     "exit-v0", "exit-v1", "two-way-v0", "u-turn-v0", "u-turn-v1",
 ]

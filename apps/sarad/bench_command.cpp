@@ -32,7 +32,7 @@ struct BenchSimOptions {
   uint64_t seed = 0;
 };
 
-// Uniform actions: ids of a discrete type, ContinuousAction's values in [-1, 1].
+// Uniform actions: ids of a discrete type (MultiAgentAction: one per agent), ContinuousAction's values in [-1, 1].
 double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::HighwayEnv env(config);
   std::mt19937_64 rng(o.seed);
@@ -41,11 +41,15 @@ double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
   std::uniform_real_distribution<double> value(-1.0, 1.0);
   sim::ContinuousValues values;
   values.size = sim::continuous_size(config.action);
+  std::vector<int> agent_actions(env.action_agents());
   const auto start = std::chrono::steady_clock::now();
   env.reset(o.seed);
   for (int64_t t = 0; t < o.steps; ++t) {
     const sim::StepResult* r = nullptr;
-    if (count) {
+    if (config.multi_agent_action) {
+      for (int& a : agent_actions) a = action(rng);
+      r = &env.step(agent_actions);
+    } else if (count) {
       r = &env.step(action(rng));
     } else {
       for (int k = 0; k < values.size; ++k) values.values[k] = value(rng);
@@ -78,6 +82,9 @@ void run_bench_sim(const BenchSimOptions& o) {
   const bool highway = sim::make_preset(o.env).scenario == sim::Scenario::kHighway;
   const sim::EnvConfig config = make_env_config(o.env, o.config.empty() && highway ? kHighwayBenchConfig : o.config);
   const bool vector = o.envs > 1 || o.threads > 1;
+  if (vector && config.multi_agent_action)
+    throw InputError("--envs/--threads: a MultiAgentAction env is benchmarked one env at a time (VecEnv steps one "
+                     "action id per env)");
   if (vector && config.action.type != sim::ActionType::kDiscreteMeta)
     throw InputError(std::string("--envs/--threads: a ") + sim::action_type_name(config.action.type) +
                      " env is benchmarked one env at a time (VecEnv steps DiscreteMetaAction ids)");

@@ -114,6 +114,31 @@ std::vector<sim::ContinuousValues> parse_continuous_actions(const std::string& l
   return actions;
 }
 
+// A MultiAgentAction env's --actions: steps separated by ',', each step's
+// agents by '/' ("FASTER/IDLE,SLOWER/FASTER"), one action of parse_actions per agent.
+std::vector<std::vector<int>> parse_agent_actions(const std::string& list, const sim::HighwayEnv& env) {
+  std::vector<std::vector<int>> steps;
+  std::stringstream in(list);
+  std::string step;
+  const int agents = env.action_agents();
+  while (std::getline(in, step, ',')) {
+    const std::string where = "--actions: step " + std::to_string(steps.size() + 1) + " '" + step + "'";
+    std::vector<int> actions;
+    std::stringstream parts(step);
+    std::string token;
+    while (std::getline(parts, token, '/')) {
+      if (token.empty()) throw InputError(where + ": an empty agent action");
+      actions.push_back(parse_actions(token, env).at(0));
+    }
+    if (static_cast<int>(actions.size()) != agents)
+      throw InputError(where + ": " + std::to_string(agents) + " agents take one action each, joined by '/' (e.g. " +
+                       "IDLE/FASTER), got " + std::to_string(actions.size()));
+    steps.push_back(std::move(actions));
+  }
+  if (steps.empty()) throw InputError("--actions: no action in '" + list + "'");
+  return steps;
+}
+
 void reset_env(sim::HighwayEnv* env, const SimOptions& o) {
   if (o.init.empty()) {
     env->reset(o.seed);
@@ -140,7 +165,11 @@ void run_trajectory(const SimOptions& o) {
   t.scene_text = o.scene_text;
   sim::HighwayEnv env(make_env_config(o.env, o.config));
   const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
-  if (continuous) {
+  if (env.config().multi_agent_action) {
+    if (!o.render.empty()) throw InputError("--render: a MultiAgentAction trajectory cannot be rendered yet");
+    if (o.scene_text) throw InputError("--scene-text: the scene text describes one ego, not a MultiAgentAction env's");
+    t.agent_actions = parse_agent_actions(o.actions, env);
+  } else if (continuous) {
     if (!o.render.empty()) throw InputError("--render: a ContinuousAction trajectory cannot be rendered yet");
     t.continuous_actions = parse_continuous_actions(o.actions, env.config().action);
   } else {
@@ -159,6 +188,11 @@ void run_trajectory(const SimOptions& o) {
   for (size_t k = 0; continuous && k < t.continuous_actions.size(); ++k) {
     const sim::StepResult& r = env.step(t.continuous_actions[k]);
     writer.add_step(static_cast<int>(k) + 1, t.continuous_actions[k], r);
+    if (r.terminated || r.truncated) break;
+  }
+  for (size_t k = 0; k < t.agent_actions.size(); ++k) {
+    const sim::StepResult& r = env.step(t.agent_actions[k]);
+    writer.add_step(static_cast<int>(k) + 1, t.agent_actions[k], r);
     if (r.terminated || r.truncated) break;
   }
   for (size_t k = 0; k < t.actions.size(); ++k) {
@@ -183,14 +217,24 @@ void run_episodes(const SimOptions& o) {
   // DiscreteMetaAction: the policy; the other types: random draws (uniform
   // ids or values in [-1, 1]), or idle (ContinuousAction's zeros)
   const sim::ActionConfig& action = env.config().action;
-  const bool meta = action.type == sim::ActionType::kDiscreteMeta;
+  const bool meta = action.type == sim::ActionType::kDiscreteMeta && !env.config().multi_agent_action;
+  if (env.config().multi_agent_action && o.policy != "random")
+    throw InputError("--policy " + o.policy + ": a MultiAgentAction env runs under random (uniform ids per agent)");
   if (!meta && o.policy != "random" && (o.policy != "idle" || action.type != sim::ActionType::kContinuous))
     throw InputError("--policy " + o.policy + ": a " + sim::action_type_name(action.type) + " env runs under " +
                      (action.type == sim::ActionType::kContinuous ? "random or idle" : "random"));
   if (!meta && !o.render.empty())
-    throw InputError(std::string("--render: a ") + sim::action_type_name(action.type) + " episode cannot be rendered yet");
+    throw InputError(std::string("--render: a ") +
+                     (env.config().multi_agent_action ? "MultiAgentAction" : sim::action_type_name(action.type)) +
+                     " episode cannot be rendered yet");
   std::mt19937_64 action_rng(o.seed);
+  std::vector<int> agent_actions(env.action_agents());
   auto other_action = [&]() -> const sim::StepResult& {
+    if (env.config().multi_agent_action) {
+      std::uniform_int_distribution<int> id(0, sim::discrete_action_count(action) - 1);
+      for (int& a : agent_actions) a = id(action_rng);
+      return env.step(agent_actions);
+    }
     if (action.type == sim::ActionType::kDiscrete) {
       std::uniform_int_distribution<int> id(0, sim::discrete_action_count(action) - 1);
       return env.step(id(action_rng));
@@ -269,7 +313,8 @@ void register_sim_command(CLI::App& app) {
   cmd->add_option("--init", options->init, "Start from this scene file instead of a seeded scene");
   cmd->add_option("--actions", options->actions,
                   "Comma-separated actions (names or ids 0..4; DiscreteAction: ids; ContinuousAction: "
-                  "each step's values joined by ':', e.g. 0.5:-0.1,1:0): write a reference trajectory");
+                  "each step's values joined by ':', e.g. 0.5:-0.1,1:0; MultiAgentAction: each step's agents' "
+                  "actions joined by '/', e.g. FASTER/IDLE,IDLE/SLOWER): write a reference trajectory");
   cmd->add_flag("--frames", options->frames, "With --actions: record every simulation sub-step");
   cmd->add_flag("--scene-text", options->scene_text, "With --actions: add the LLM expert's scene text to each line");
   cmd->add_option("--out", options->out, "Write the output to this file instead of stdout");

@@ -32,20 +32,29 @@ class Env {
   const sim::HighwayEnv& sim() const { return *env_; }
   const std::string& preset() const { return preset_; }
 
-  py::array reset(std::optional<int64_t> seed);
+  py::object reset(std::optional<int64_t> seed);
   // (observation, reward, terminated, truncated, info): a DiscreteMetaAction
   // or DiscreteAction id (InputError outside 0..discrete_actions()-1), or
   // ContinuousAction values (InputError when not in the space; info's
   // "action" is then their sim::reward_action, the caller puts the array there).
   py::tuple step(int64_t action);
   py::tuple step_continuous(const std::vector<double>& values);
+  // MultiAgentAction: one id per agent (InputError, nothing stepped, for
+  // another count or an id outside 0..discrete_actions()-1); reward and
+  // terminated the env's own (sarad.env.MultiAgentWrapper makes the tuples).
+  py::tuple step_agents(const std::vector<int64_t>& actions);
+  // The agents of an action (1 but with MultiAgentAction) and of an
+  // observation (1 but with MultiAgentObservation, whose observation() is
+  // then a tuple of one array per agent).
+  int action_agents() const { return env_->action_agents(); }
+  int observation_agents() const { return env_->observation_agents(); }
   // The action space: the number of ids of a discrete type (0 for
   // ContinuousAction), and ContinuousAction's values per action (0 for the
   // discrete types).
   int discrete_actions() const { return sim::discrete_action_count(env_->config().action); }
   int continuous_size() const;
-  py::array observation() const;
-  // (low, high), each of the observation's shape and dtype: Kinematics'
+  py::object observation() const;
+  // (low, high), each of one agent's observation's shape and dtype: Kinematics'
   // sim::feature_range per column, TimeToCollision's [0, 1], OccupancyGrid's
   // +-infinity (as_image: uint8 [0, 255]), Lidar's +-1 (+-maximum_range unnormalised)
   py::tuple observation_bounds() const;
@@ -57,6 +66,8 @@ class Env {
   py::array_t<uint8_t> render() const;
   std::string scene_text() const;
   py::list available_actions() const;
+  // MultiAgentAction: agent `agent`'s (0-based)
+  py::list agent_available_actions(int agent) const;
   std::string config_json() const;
   // The complete state: preset, config and simulator state.
   py::bytes get_state() const;

@@ -84,7 +84,7 @@ py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::
 Env::Env(const std::string& preset, const std::string& config_json)
     : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
 
-py::array Env::reset(std::optional<int64_t> seed) {
+py::object Env::reset(std::optional<int64_t> seed) {
   if (seed) {
     const uint64_t s = checked_seed(*seed);
     py::gil_scoped_release release;
@@ -98,8 +98,9 @@ py::array Env::reset(std::optional<int64_t> seed) {
 
 namespace {
 
-// The step's (observation, reward, terminated, truncated, info).
-py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::array observation) {
+// The step's (observation, reward, terminated, truncated, info): the env's
+// own (the MultiAgentWrapper of -v1/-v2 is a Python wrapper, as in highway-env).
+py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::object observation) {
   py::dict info;
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
@@ -124,6 +125,9 @@ sim::ContinuousValues continuous_values(const sim::ActionConfig& config, const s
 }  // namespace
 
 py::tuple Env::step(int64_t action) {
+  if (env_->config().multi_agent_action)
+    throw InputError("a MultiAgentAction env takes a tuple of " + std::to_string(action_agents()) +
+                     " actions, one per agent, not " + std::to_string(action));
   if (discrete_actions() == 0)
     throw InputError("a ContinuousAction env takes values in [-1, 1], not the id " + std::to_string(action));
   const int a = checked_action(action, *env_);
@@ -136,6 +140,9 @@ py::tuple Env::step(int64_t action) {
 }
 
 py::tuple Env::step_continuous(const std::vector<double>& values) {
+  if (env_->config().multi_agent_action)
+    throw InputError("a MultiAgentAction env takes a tuple of " + std::to_string(action_agents()) +
+                     " actions, one per agent");
   if (discrete_actions() != 0)
     throw InputError(std::string("a ") + sim::action_type_name(env_->config().action.type) +
                      " env takes an action id, not continuous values");
@@ -148,14 +155,39 @@ py::tuple Env::step_continuous(const std::vector<double>& values) {
   return step_tuple(*env_, r, observation());
 }
 
+py::tuple Env::step_agents(const std::vector<int64_t>& actions) {
+  if (discrete_actions() == 0)
+    throw InputError("a ContinuousAction env takes each agent's action as values in [-1, 1], not ids");
+  std::vector<int> ids(actions.size());
+  for (size_t k = 0; k < actions.size(); ++k) {
+    if (actions[k] < 0 || actions[k] >= discrete_actions())
+      throw InputError("action of agent " + std::to_string(k) + ": " + std::to_string(actions[k]) + " is not one of 0.." +
+                       std::to_string(discrete_actions() - 1));
+    ids[k] = static_cast<int>(actions[k]);
+  }
+  const sim::StepResult* r = nullptr;
+  {
+    py::gil_scoped_release release;
+    r = &env_->step(ids);  // InputError, nothing stepped, for another count
+  }
+  return step_tuple(*env_, r, observation());
+}
+
 int Env::continuous_size() const {
   const sim::ActionConfig& a = env_->config().action;
   return a.type == sim::ActionType::kDiscreteMeta ? 0 : sim::continuous_size(a);
 }
 
-py::array Env::observation() const {
-  return observation_array(env_->observation().data(), env_->observation_shape(),
-                           sim::observation_is_uint8(env_->config().observation));
+py::object Env::observation() const {
+  const bool as_uint8 = sim::observation_is_uint8(env_->config().observation);
+  if (!env_->config().multi_agent_observation)
+    return observation_array(env_->observation().data(), env_->observation_shape(), as_uint8);
+  // MultiAgentObservation: a tuple of each agent's array
+  const size_t block = static_cast<size_t>(env_->observation_rows()) * env_->observation_columns();
+  py::tuple out(env_->observation_agents());
+  for (int agent = 0; agent < env_->observation_agents(); ++agent)
+    out[agent] = observation_array(env_->observation().data() + agent * block, env_->observation_shape(), as_uint8);
+  return out;
 }
 
 py::tuple Env::observation_bounds() const {
@@ -214,6 +246,8 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
+  const sim::StepOutcome outcome = env_->outcome();
+  add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
 }
 
@@ -239,6 +273,14 @@ std::string Env::scene_text() const {
 py::list Env::available_actions() const {
   py::list out;
   for (int a : env_->available_actions()) out.append(a);
+  return out;
+}
+
+py::list Env::agent_available_actions(int agent) const {
+  if (agent < 0 || agent >= env_->action_agents())
+    throw InputError("agent " + std::to_string(agent) + " is not one of 0.." + std::to_string(env_->action_agents() - 1));
+  py::list out;
+  for (int a : env_->available_actions(agent)) out.append(a);
   return out;
 }
 
@@ -284,6 +326,10 @@ void bind_env(py::module_& m) {
       .def("step", &Env::step, py::arg("action"), "(observation, reward, terminated, truncated, info)")
       .def("step_continuous", &Env::step_continuous, py::arg("values"),
            "A ContinuousAction step: (observation, reward, terminated, truncated, info without its action)")
+      .def("step_agents", &Env::step_agents, py::arg("actions"), "A MultiAgentAction step: one id per agent")
+      .def("action_agents", &Env::action_agents, "Agents of an action: 1 but with MultiAgentAction")
+      .def("observation_agents", &Env::observation_agents, "Agents observed: 1 but with MultiAgentObservation")
+      .def("agent_available_actions", &Env::agent_available_actions, py::arg("agent"))
       .def("discrete_actions", &Env::discrete_actions, "Ids of a discrete action type; 0 for ContinuousAction")
       .def("continuous_size", &Env::continuous_size, "Values of a ContinuousAction (and DiscreteAction's axes)")
       .def("observation", &Env::observation)

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers eighteen Gymnasium ids::
+Importing the package registers twenty-one Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,6 +13,10 @@ Importing the package registers eighteen Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/intersection-multi-agent-v0  intersection-v0 with two egos: tuples of observations and actions
+    sarad/intersection-multi-agent-v1, sarad/intersection-multi-agent-v2
+                            the same registered with the MultiAgentWrapper as highway-env's are (tuple
+                            rewards and terminated; -v2 with the connected-lane neighbour search)
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2
                             their -v0 with the connected-lane neighbour search
@@ -35,6 +39,7 @@ import gymnasium
 
 from sarad.env import (
     ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    ConnectedLaneMultiAgentIntersectionEnv, MultiAgentIntersectionEnv, MultiAgentWrapper,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
 )
@@ -61,7 +66,20 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
     "sarad/intersection-v2": IntersectionV2Env,
+    "sarad/intersection-multi-agent-v0": MultiAgentIntersectionEnv,
+    "sarad/intersection-multi-agent-v1": MultiAgentIntersectionEnv,
+    "sarad/intersection-multi-agent-v2": ConnectedLaneMultiAgentIntersectionEnv,
 }
+
+#: The ids registered with highway-env's MultiAgentWrapper (additional_wrappers), as highway-env registers them.
+MULTI_AGENT_WRAPPER_IDS = ("sarad/intersection-multi-agent-v1", "sarad/intersection-multi-agent-v2")
+
+
+def _sync_vector_env(env_id: str, num_envs: int, **kwargs: Any) -> gymnasium.vector.VectorEnv:
+    """make_vec of a MultiAgentAction id: Gymnasium's SyncVectorEnv of the single envs (sarad's threaded
+    vector env steps one action id per env)."""
+    kwargs.pop("max_episode_steps", None)
+    return gymnasium.vector.SyncVectorEnv([functools.partial(gymnasium.make, env_id, **kwargs)] * num_envs)
 
 
 def _register() -> None:
@@ -70,10 +88,13 @@ def _register() -> None:
     for env_id, env_class in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
+        wrappers = (MultiAgentWrapper.wrapper_spec(),) if env_id in MULTI_AGENT_WRAPPER_IDS else ()
         gymnasium.register(
             id=env_id,
             entry_point=f"{env_class.__module__}:{env_class.__name__}",
-            vector_entry_point=functools.partial(HighwayVectorEnv, env_id),
+            additional_wrappers=wrappers,
+            vector_entry_point=functools.partial(
+                _sync_vector_env if "multi-agent" in env_id else HighwayVectorEnv, env_id),
         )
 
 
@@ -95,6 +116,7 @@ _register()
 
 __all__ = [
     "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "ConnectedLaneMultiAgentIntersectionEnv", "MULTI_AGENT_WRAPPER_IDS", "MultiAgentIntersectionEnv", "MultiAgentWrapper",
     "MergeV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import itertools
 import json
 from typing import Any
 
@@ -89,14 +90,20 @@ class HighwayEnv(gymnasium.Env):
         self.config = json.loads(self._core.config_json())
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Box(low=low, high=high, dtype=low.dtype)
+        # MultiAgentObservation, MultiAgentAction: highway-env's Tuple of every agent's space
+        self._observation_agents = self._core.observation_agents() if self._multi_agent("observation") else 0
+        self._action_agents = self._core.action_agents() if self._multi_agent("action") else 0
+        agent_observation = spaces.Box(low=low, high=high, dtype=low.dtype)
+        self.observation_space = (spaces.Tuple([agent_observation] * self._observation_agents)
+                                  if self._observation_agents else agent_observation)
         # DiscreteMetaAction's ids (ACTIONS_ALL, or 3 of them without longitudinal or lateral actions),
         # DiscreteAction's, or ContinuousAction.space()
         discrete = self._core.discrete_actions()
         if discrete:
-            self.action_space = spaces.Discrete(discrete)
+            agent_action = spaces.Discrete(discrete)
         else:
-            self.action_space = spaces.Box(-1.0, 1.0, shape=(self._core.continuous_size(),), dtype=np.float32)
+            agent_action = spaces.Box(-1.0, 1.0, shape=(self._core.continuous_size(),), dtype=np.float32)
+        self.action_space = spaces.Tuple([agent_action] * self._action_agents) if self._action_agents else agent_action
         # highway-env's update_metadata: two frames a policy step
         self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}
 
@@ -115,7 +122,10 @@ class HighwayEnv(gymnasium.Env):
         self._needs_reset = False
         # highway-env reports a sampled action (and its reward terms) at reset
         sample = self.action_space.sample()
-        if isinstance(self.action_space, spaces.Box):
+        if self._action_agents:  # the first agent's action is the one the terms read (none does on intersection)
+            info = self._core.reset_info(int(sample[0]))
+            info["action"] = sample
+        elif isinstance(self.action_space, spaces.Box):
             info = self._core.reset_info_continuous(sample.astype(np.float64).tolist())
             info["action"] = sample
         else:
@@ -126,6 +136,8 @@ class HighwayEnv(gymnasium.Env):
         """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        if self._action_agents:
+            return self._step_agents(action)
         if isinstance(self.action_space, spaces.Box):
             size = self.action_space.shape[0]
             try:
@@ -143,6 +155,24 @@ class HighwayEnv(gymnasium.Env):
             raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
         return self._core.step(index)
 
+    def _step_agents(self, action: Any) -> tuple:
+        """MultiAgentAction: a tuple (or list) of one action per agent, each in its agent's space."""
+        n = self._action_agents
+        agent_space = self.action_space.spaces[0]
+        if not isinstance(action, (tuple, list, np.ndarray)) or len(action) != n:
+            raise ValueError(f"action must be a tuple of {n} actions, one per agent, got {action!r}")
+        ids = []  # the agents' action_config is DiscreteMetaAction (the only one intersection takes)
+        for k, a in enumerate(action):
+            try:
+                if isinstance(a, (bool, np.bool_)) or int(a) != a:
+                    raise TypeError
+                ids.append(int(a))
+            except (TypeError, ValueError):
+                raise ValueError(f"action of agent {k} must be an integer 0..{agent_space.n - 1}, got {a!r}") from None
+        result = self._core.step_agents(ids)
+        result[4]["action"] = action  # highway-env's info holds the action as given
+        return result
+
     def render(self) -> np.ndarray | None:
         """An (H, W, 3) uint8 frame in highway-env's look (``render_mode="rgb_array"``)."""
         if self.render_mode is None:
@@ -153,9 +183,18 @@ class HighwayEnv(gymnasium.Env):
     def get_available_actions(self) -> list[int]:
         """The actions highway-env reports as available, in its order (DiscreteMetaAction only: the other
         action types raise NotImplementedError, as highway-env's do)."""
-        if self.config["action"]["type"] != "DiscreteMetaAction":
-            raise NotImplementedError(f"{self.config['action']['type']} has no available actions")
+        action = self.config["action"]
+        if self._action_agents:  # MultiAgentAction's: the product of every agent's, as tuples
+            if action["action_config"]["type"] != "DiscreteMetaAction":
+                raise NotImplementedError(f"{action['action_config']['type']} has no available actions")
+            return list(itertools.product(*(self._core.agent_available_actions(k) for k in range(self._action_agents))))
+        if action["type"] != "DiscreteMetaAction":
+            raise NotImplementedError(f"{action['type']} has no available actions")
         return self._core.available_actions()
+
+    def _multi_agent(self, kind: str) -> bool:
+        """Whether the config's observation (or action) is highway-env's MultiAgentObservation (MultiAgentAction)."""
+        return self.config[kind]["type"] == ("MultiAgentObservation" if kind == "observation" else "MultiAgentAction")
 
     def scene_text(self) -> str:
         """The versioned scene text sarad's LLM expert sees (for prompting your own LLM)."""
@@ -359,3 +398,42 @@ class IntersectionV2Env(IntersectionEnv):
     connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "intersection-v2"
+
+
+class MultiAgentIntersectionEnv(IntersectionEnv):
+    """highway-env's ``intersection-multi-agent-v0`` (MultiAgentIntersectionEnv): intersection-v0 with
+    ``controlled_vehicles`` egos (2), ego k entering from corner k mod 4, each observing (a
+    ``MultiAgentObservation``: a tuple of one Kinematics array per agent, its own row first) and acting
+    (a ``MultiAgentAction``: a tuple of one action per agent, a ``Tuple`` of ``Discrete(3)``; a tuple of
+    another length raises ``ValueError``, nothing stepped). Reward: the mean of the agents' rewards;
+    terminated: any ego crashed or all arrived; ``info`` adds ``agents_rewards`` and ``agents_terminated``.
+    ``get_available_actions()`` is the product of every agent's, as tuples. ``gymnasium.make_vec`` gives
+    Gymnasium's ``SyncVectorEnv`` of these envs (sarad's threaded vector env steps one action per env).
+    ``sarad/intersection-multi-agent-v1`` is this env under :class:`MultiAgentWrapper`, as highway-env
+    registers it.
+    """
+
+    PRESET = "intersection-multi-agent-v0"
+
+
+class ConnectedLaneMultiAgentIntersectionEnv(MultiAgentIntersectionEnv):
+    """highway-env's ConnectedLaneMultiAgentIntersectionEnv: intersection-multi-agent-v0 with the
+    connected-lane neighbour search; ``sarad/intersection-multi-agent-v2`` is it under
+    :class:`MultiAgentWrapper`."""
+
+    PRESET = "intersection-multi-agent-v2"
+
+
+class MultiAgentWrapper(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
+    """highway-env's MultiAgentWrapper (envs/common/abstract.py), which gymnasium.make adds to
+    ``intersection-multi-agent-v1`` and ``-v2``: ``step`` returns ``info["agents_rewards"]`` as the reward
+    and ``info["agents_terminated"]`` as terminated (tuples, one entry per agent); truncated stays a bool.
+    Like every registered wrapper it rules out ``make_vec(..., vectorization_mode="vector_entry_point")``."""
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        gymnasium.Wrapper.__init__(self, env)
+        gymnasium.utils.RecordConstructorArgs.__init__(self)
+
+    def step(self, action: Any) -> tuple:
+        obs, _, _, truncated, info = super().step(action)
+        return obs, info["agents_rewards"], info["agents_terminated"], truncated, info

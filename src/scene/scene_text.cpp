@@ -39,7 +39,7 @@ const char* kActionLines[sim::kNumActions] = {
 }  // namespace
 
 std::string scene_description(const sim::EnvConfig& config, const sim::EnvState& state) {
-  const sim::Vehicle& ego = state.vehicles.front();
+  const sim::Vehicle& ego = state.ego();
   std::string text = "You are driving on a road with " + std::to_string(config.lanes_count) +
                      " lanes, and you are currently driving in " + ordinal_lane(ego.lane, config.lanes_count) + ". ";
   text += "Your current position is (" + fixed2(ego.x) + ", " + fixed2(ego.y) + ") m, speed is " + fixed2(ego.speed) +
@@ -50,7 +50,7 @@ std::string scene_description(const sim::EnvConfig& config, const sim::EnvState&
   text += "\n";
   // the closest vehicles within the perception distance, nearest ahead and behind per lane group
   std::vector<int> close;
-  sim::close_vehicles(state, /*see_behind=*/true, /*include_obstacles=*/false, &close);
+  sim::close_vehicles(state, state.ego_index(), /*see_behind=*/true, /*include_obstacles=*/false, &close);
   if (close.size() > kNeighbours) close.resize(kNeighbours);
   struct Group {
     int lane;

@@ -27,16 +27,31 @@ json frame_rows(const sim::EnvState& state) {
   return rows;
 }
 
+// The observation's rows; MultiAgentObservation: a list of them per agent.
 json obs_rows(const sim::HighwayEnv& env) {
-  json rows = json::array();
   const auto& obs = env.observation();
   const int columns = env.observation_columns();
-  for (int r = 0; r < env.observation_rows(); ++r) {
-    json row = json::array();
-    for (int c = 0; c < columns; ++c) row.push_back(obs[static_cast<size_t>(r) * columns + c]);
-    rows.push_back(row);
+  json agents = json::array();
+  for (int agent = 0; agent < env.observation_agents(); ++agent) {
+    json rows = json::array();
+    for (int r = 0; r < env.observation_rows(); ++r) {
+      json row = json::array();
+      const size_t at = (static_cast<size_t>(agent) * env.observation_rows() + r) * columns;
+      for (int c = 0; c < columns; ++c) row.push_back(obs[at + c]);
+      rows.push_back(row);
+    }
+    agents.push_back(rows);
   }
-  return rows;
+  return env.config().multi_agent_observation ? agents : agents[0];
+}
+
+// The available action ids; MultiAgentAction: a list of them per agent.
+json available_json(const sim::HighwayEnv& env) {
+  auto ids = [](const sim::AvailableActions& a) { return json(std::vector<int>(a.begin(), a.end())); };
+  if (!env.config().multi_agent_action) return ids(env.available_actions());
+  json agents = json::array();
+  for (int agent = 0; agent < env.action_agents(); ++agent) agents.push_back(ids(env.available_actions(agent)));
+  return agents;
 }
 
 json continuous_json(const sim::ContinuousValues& action) {
@@ -58,6 +73,7 @@ TrajectoryWriter::TrajectoryWriter(const sim::HighwayEnv& env, TrajectoryOptions
     for (int a = 0; a < ids.count; ++a) names.push_back(sim::action_name(ids.meta[a]));
   }
   json actions = options_.actions;
+  if (!options_.agent_actions.empty()) actions = options_.agent_actions;
   if (!options_.continuous_actions.empty()) {
     actions = json::array();
     for (const sim::ContinuousValues& v : options_.continuous_actions) actions.push_back(continuous_json(v));
@@ -93,29 +109,39 @@ TrajectoryWriter::~TrajectoryWriter() = default;
 
 void TrajectoryWriter::add_frame(const sim::EnvState& state) { frames_->rows.push_back(frame_rows(state)); }
 
-void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) { write_step(t, action, nullptr, r); }
+void TrajectoryWriter::add_step(int t, int action, const sim::StepResult& r) { write_step(t, action, r); }
 
 void TrajectoryWriter::add_step(int t, const sim::ContinuousValues& action, const sim::StepResult& r) {
-  write_step(t, r.action, &action, r);
+  write_step(t, continuous_json(action), r);
 }
 
-void TrajectoryWriter::write_step(int t, int id, const sim::ContinuousValues* values, const sim::StepResult& r) {
+void TrajectoryWriter::add_step(int t, const std::vector<int>& agent_actions, const sim::StepResult& r) {
+  write_step(t, agent_actions, r);
+}
+
+void TrajectoryWriter::write_step(int t, const json& action, const sim::StepResult& r) {
   const sim::EnvState& state = env_.state();
-  json available = json::array();
-  for (int a : env_.available_actions()) available.push_back(a);
   json rewards = json::object();
   for (const sim::RewardTermName& term : env_.reward_term_names()) {
     rewards[term.name] = r.rewards.*term.term;
   }
   json line = {{"kind", "step"},
                {"t", t},
-               {"action", values ? continuous_json(*values) : json(id)},
+               {"action", action},
                {"reward", r.reward},
                {"terminated", r.terminated},
                {"truncated", r.truncated},
                {"rewards", rewards},
                {"speed_index", state.ego().speed_index},
-               {"available", available}};
+               {"available", available_json(env_)}};
+  if (!r.agents_rewards.empty()) {  // intersection's info; the MultiAgentWrapper's reward and terminated
+    line["agents_rewards"] = r.agents_rewards;
+    line["agents_terminated"] = r.agents_terminated;
+    if (env_.config().agents_wrapper) {
+      line["reward"] = r.agents_rewards;
+      line["terminated"] = r.agents_terminated;
+    }
+  }
   if (options_.frames) line["frames"] = std::move(frames_->rows);
   frames_->rows = json::array();
   line["veh"] = veh_rows(state);

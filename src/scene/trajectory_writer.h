@@ -2,7 +2,8 @@
 // reset, then one line per policy step, as tests/data/highway-env/README.md
 // describes it and highway-env's own recordings have it; optionally every
 // simulation frame of a step and the scene text the LLM expert would read.
-// `sarad sim --out` writes it, render::read_trajectory reads it back.
+// `sarad sim --out` writes it, render::read_trajectory reads it back (not
+// yet a MultiAgentAction env's: its action, reward and observation per agent).
 #pragma once
 
 #include <cstdint>
@@ -10,6 +11,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "sim/highway_env.h"
 
@@ -20,7 +23,8 @@ struct TrajectoryOptions {
   std::optional<uint64_t> seed;  // reset(seed), or
   std::string init;              // the scene file it started from
   std::vector<int> actions;      // the scripted action ids (DiscreteMetaAction, DiscreteAction), or
-  std::vector<sim::ContinuousValues> continuous_actions;  // a ContinuousAction env's scripted values
+  std::vector<sim::ContinuousValues> continuous_actions;  // a ContinuousAction env's scripted values, or
+  std::vector<std::vector<int>> agent_actions;  // a MultiAgentAction env's: one id per agent a step
   bool frames = false;           // every simulation frame of each step
   bool scene_text = false;       // the scene text of each line
 };
@@ -36,13 +40,14 @@ class TrajectoryWriter {
   // The step `t` (1-based) that executed `action` and returned `r`.
   void add_step(int t, int action, const sim::StepResult& r);
   void add_step(int t, const sim::ContinuousValues& action, const sim::StepResult& r);
+  void add_step(int t, const std::vector<int>& agent_actions, const sim::StepResult& r);
   // The whole file so far.
   const std::string& text() const { return text_; }
 
  private:
   struct Frames;
-  // The step line, its action the id or, when given, the values.
-  void write_step(int t, int id, const sim::ContinuousValues* values, const sim::StepResult& r);
+  // The step line, of `action` (an id, values, or a list of ids per agent).
+  void write_step(int t, const nlohmann::json& action, const sim::StepResult& r);
   const sim::HighwayEnv& env_;
   TrajectoryOptions options_;
   std::unique_ptr<Frames> frames_;  // of the step under way

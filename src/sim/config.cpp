@@ -160,8 +160,9 @@ void apply_occupancy_grid(ObservationConfig* obs, const json& object, const Read
   });
 }
 
-void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
-  const Reader r(source, "observation.");
+void apply_observation(ObservationConfig* obs, const json& object, std::string_view source,
+                       const std::string& prefix = "observation.") {
+  const Reader r(source, prefix);
   // the type first: it decides which keys are read
   if (object.is_object() && object.contains("type")) {
     const std::string type = r.string("type", object["type"]);
@@ -170,7 +171,7 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -220,8 +221,9 @@ std::array<double, 2> range_of(const Reader& r, const std::string& key, const js
 
 // The action sub-config: DiscreteMetaAction's keys, or ContinuousAction's and
 // DiscreteAction's (each type reads its own; docs/spec/continuous-actions.md s.1).
-void apply_action(EnvConfig* config, const json& object, std::string_view source) {
-  const Reader r(source, "action.");
+void apply_action(EnvConfig* config, const json& object, std::string_view source,
+                  const std::string& prefix = "action.") {
+  const Reader r(source, prefix);
   ActionConfig& a = config->action;
   a = ActionConfig{};
   if (object.is_object() && object.contains("type")) {
@@ -229,7 +231,7 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     if (type == "DiscreteMetaAction") a.type = ActionType::kDiscreteMeta;
     else if (type == "ContinuousAction") a.type = ActionType::kContinuous;
     else if (type == "DiscreteAction") a.type = ActionType::kDiscrete;
-    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\" and \"DiscreteAction\" are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\", \"DiscreteAction\" and \"MultiAgentAction\" (of one of them) are supported, got \"" + type + "\"");
   }
   std::map<std::string, std::function<void(const json&)>> setters = {
       {"type", [](const json&) {}},  // read above
@@ -270,6 +272,30 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
   if (!a.longitudinal && !a.lateral)
     r.fail("lateral", a.type == ActionType::kDiscreteMeta ? "longitudinal and lateral are both false: DiscreteMetaAction has no actions then"
                                                           : "longitudinal and lateral are both false: at least one axis must be enabled");
+}
+
+// Why `type` (MultiAgentObservation, MultiAgentAction) is refused on c's road.
+std::string several_agents_problem(const EnvConfig& c, const char* type) {
+  return std::string("\"") + type + "\": sarad runs several agents on intersection only, not on " + c.preset + "'s road";
+}
+
+// MultiAgentObservation's and MultiAgentAction's dicts: {"type": `type`,
+// `inner_key`: the sub-config every agent's type is built from}. Returns the
+// sub-config when `object` is one (its other keys refused), null otherwise.
+const json* multi_agent_config(const EnvConfig& c, const json& object, const char* type, const char* inner_key,
+                               std::string_view source, const std::string& prefix) {
+  if (!object.is_object() || !object.contains("type") || object["type"] != type) return nullptr;
+  const Reader r(source, prefix);
+  if (c.scenario != Scenario::kIntersection) r.fail("type", several_agents_problem(c, type));
+  for (const auto& [key, _] : object.items()) {
+    if (key != "type" && key != inner_key) r.fail(key, std::string("not read by ") + type + " (keys: type, " + inner_key + ")");
+  }
+  if (!object.contains(inner_key) || !object[inner_key].is_object())
+    r.fail(inner_key, std::string("required: the ") + (std::string(inner_key) == "action_config" ? "action" : "observation") +
+                          " config of every agent, a JSON object");
+  if (!object[inner_key].contains("type"))
+    r.fail(std::string(inner_key) + ".type", "required (highway-env's factory reads it)");
+  return &object[inner_key];
 }
 
 // Whether the env class of `scenario` reads the top-level `key`: the keys
@@ -350,7 +376,9 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2"};
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2",
+                                                 "intersection-multi-agent-v0", "intersection-multi-agent-v1",
+                                                 "intersection-multi-agent-v2"};
   return names;
 }
 
@@ -364,10 +392,21 @@ EnvConfig make_preset(std::string_view name) {
       return c;
     }
   }
-  if (name == "intersection-v2") {  // ConnectedLaneIntersectionEnv
-    EnvConfig c = make_preset("intersection-v0");
+  if (name == "intersection-v2" || name == "intersection-multi-agent-v2") {  // the ConnectedLane classes
+    EnvConfig c = make_preset(name == "intersection-v2" ? "intersection-v0" : "intersection-multi-agent-v1");
     c.preset = std::string(name);
     c.neighbour_vehicles_connected_lanes = true;
+    return c;
+  }
+  // MultiAgentIntersectionEnv (docs/spec/intersection.md s.1): two egos, a tuple of observations and of
+  // actions; -v1 (and -v2) registered with the MultiAgentWrapper
+  if (name == "intersection-multi-agent-v0" || name == "intersection-multi-agent-v1") {
+    EnvConfig c = make_preset("intersection-v0");
+    c.preset = std::string(name);
+    c.multi_agent_observation = true;
+    c.multi_agent_action = true;
+    c.controlled_vehicles = 2;
+    c.agents_wrapper = name == "intersection-multi-agent-v1";
     return c;
   }
   EnvConfig c;
@@ -529,7 +568,9 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"policy_frequency", [&](const json& v) { c.policy_frequency = r.integer("policy_frequency", v, 1, 1000); }},
       {"lanes_count", [&](const json& v) { c.lanes_count = r.integer("lanes_count", v, 1, 100); }},
       {"vehicles_count", [&](const json& v) { c.vehicles_count = r.integer("vehicles_count", v, 0, 10000); }},
-      {"controlled_vehicles", [&](const json& v) { c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, 1); }},
+      {"controlled_vehicles", [&](const json& v) {  // several egos: intersection only
+         c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, c.scenario == Scenario::kIntersection ? kMaxControlledVehicles : 1);
+       }},
       {"destination", [&](const json& v) {
          if (v.is_null() || (v.is_string() && v.get<std::string>().empty())) {
            c.destination.clear();
@@ -597,12 +638,18 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"observation", [&](const json& v) {
          // highway-env's configure() replaces the whole sub-config
          c.observation = ObservationConfig{};
-         apply_observation(&c.observation, v, source);
+         const json* agents = multi_agent_config(c, v, "MultiAgentObservation", "observation_config", source, "observation.");
+         c.multi_agent_observation = agents != nullptr;
+         if (agents) apply_observation(&c.observation, *agents, source, "observation.observation_config.");
+         else apply_observation(&c.observation, v, source);
        }},
       {"action", [&](const json& v) {
          // configure() replaces the whole sub-config: without target_speeds, MDPVehicle's default
          c.target_speeds = EnvConfig{}.target_speeds;
-         apply_action(&c, v, source);
+         const json* agents = multi_agent_config(c, v, "MultiAgentAction", "action_config", source, "action.");
+         c.multi_agent_action = agents != nullptr;
+         if (agents) apply_action(&c, *agents, source, "action.action_config.");
+         else apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
          const std::optional<DriverClass> driver = driver_class_from_path(r.string("other_vehicles_type", v));
@@ -664,6 +711,10 @@ void validate(const EnvConfig& c) {
   if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
     throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
+  if (c.multi_agent_observation && c.scenario != Scenario::kIntersection)
+    throw InputError("observation.type: " + several_agents_problem(c, "MultiAgentObservation"));
+  if (c.multi_agent_action && c.scenario != Scenario::kIntersection)
+    throw InputError("action.type: " + several_agents_problem(c, "MultiAgentAction"));
   if (const std::string problem = action_problem(c); !problem.empty()) throw InputError(problem);
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
@@ -735,7 +786,7 @@ std::string config_to_json(const EnvConfig& c) {
   }
   json out = {
       {"observation", observation},
-      {"action", action_json(c)},
+      {"action", c.multi_agent_action ? json{{"type", "MultiAgentAction"}, {"action_config", action_json(c)}} : action_json(c)},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
       {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
@@ -750,6 +801,8 @@ std::string config_to_json(const EnvConfig& c) {
     json ranges = json::object();
     for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
     if (!c.observation.features_range.empty()) out["observation"]["features_range"] = ranges;
+    if (c.multi_agent_observation)
+      out["observation"] = {{"type", "MultiAgentObservation"}, {"observation_config", out["observation"]}};
     out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
                 {"duration", c.duration},
                 {"destination", c.destination.empty() ? json(nullptr) : json(c.destination)},

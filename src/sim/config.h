@@ -73,6 +73,9 @@ enum class Scenario {
   kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection
 };
 
+// The most egos an intersection config may ask for (controlled_vehicles).
+inline constexpr int kMaxControlledVehicles = 16;
+
 struct EnvConfig {
   std::string preset = "highway-v0";
   Scenario scenario = Scenario::kHighway;  // set by the preset
@@ -121,7 +124,7 @@ struct EnvConfig {
   std::string destination = "o1";
   int initial_vehicle_count = 10;
   double spawn_probability = 0.6;
-  int controlled_vehicles = 1;
+  int controlled_vehicles = 1;  // 1 but on intersection (1..kMaxControlledVehicles there)
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;
@@ -133,6 +136,16 @@ struct EnvConfig {
   // the action type and its keys (DiscreteMetaAction's longitudinal and
   // lateral options too: which meta actions it has; not both false)
   ActionConfig action;
+  // MultiAgentObservation: `observation` is its observation_config, observed
+  // by every controlled vehicle (HighwayEnv::observation_agents blocks).
+  // MultiAgentAction: `action` is its action_config, one action per
+  // controlled vehicle (HighwayEnv::step of a vector of actions).
+  bool multi_agent_observation = false;
+  bool multi_agent_action = false;
+  // The MultiAgentWrapper gym.make adds (intersection-multi-agent-v1, -v2):
+  // the step's reward and terminated are agents_rewards and
+  // agents_terminated. Set by the preset, not a highway-env config key.
+  bool agents_wrapper = false;
   // rendering keys kept so a highway-env config round-trips (used by renderers)
   int screen_width = 600;
   int screen_height = 150;

@@ -57,7 +57,8 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
   }
   if (config_.action.speed_range) ego_speeds_ = {(*config_.action.speed_range)[0], (*config_.action.speed_range)[1]};
-  observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
+  observation_agents_ = config_.multi_agent_observation ? config_.controlled_vehicles : 1;
+  observation_.assign(static_cast<size_t>(observation_agents_) * observation_rows() * observation_columns(), 0.0f);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
   reset();
@@ -81,8 +82,12 @@ const Observation& HighwayEnv::reset() {
 }
 
 void HighwayEnv::start_episode() {
-  // the scenario made an MDPVehicle ego; action_type.vehicle_class is a plain Vehicle for the others
-  if (config_.action.type != ActionType::kDiscreteMeta) make_plain_ego(&state_.ego());
+  // the scenario made MDPVehicle egos; action_type.vehicle_class is a plain Vehicle for the others
+  if (config_.action.type != ActionType::kDiscreteMeta) {
+    for (Vehicle& v : state_.vehicles) {
+      if (v.is_ego) make_plain_ego(&v);
+    }
+  }
   road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
@@ -94,18 +99,22 @@ void HighwayEnv::start_episode() {
 
 void HighwayEnv::set_column_scales() {
   const ObservationConfig& oc = config_.observation;
-  column_scales_.assign(oc.features.size(), ColumnScale{});
-  for (size_t col = 0; col < oc.features.size(); ++col) {
+  const size_t columns = oc.features.size();
+  column_scales_.assign(observation_agents_ * columns, ColumnScale{});
+  for (size_t k = 0; k < column_scales_.size(); ++k) {
+    const size_t col = k % columns;
     const Feature f = oc.features[col];
-    ColumnScale& scale = column_scales_[col];
+    ColumnScale& scale = column_scales_[k];
     if (!oc.features_range.empty()) {
       for (const FeatureScale& given : oc.features_range) {
         if (given.feature == f) scale = {true, given.low, given.high};
       }
       continue;
     }
-    // highway-env's default, from the ego's road at the first observation
-    const double y_range = Road::kLaneWidth * road_->lanes_on_road(state_.ego().lane);
+    // highway-env's default, from the observer's road at the first observation
+    const Vehicle& observer = state_.vehicles[observation_agents_ > 1 ? state_.ego_index(static_cast<int>(k / columns))
+                                                                      : state_.ego_index()];
+    const double y_range = Road::kLaneWidth * road_->lanes_on_road(observer.lane);
     switch (f) {
       case Feature::kX: scale = {true, -kPerceptionDistance, kPerceptionDistance}; break;
       case Feature::kY: scale = {true, -y_range, y_range}; break;
@@ -164,9 +173,8 @@ const StepResult& HighwayEnv::run_step(int action, const Act& act) {
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
-  const int ego = state_.ego_index();
   for (int frame = 0; frame < frames; ++frame) {
-    if (frame == 0) act(&state_.vehicles[ego]);
+    if (frame == 0) act();
     substep(dt, warm_up_substeps_ + state_.steps + 1);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
@@ -187,36 +195,82 @@ void HighwayEnv::substep(double dt, int64_t road_step) {
   resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
 }
 
-const StepResult& HighwayEnv::step(int action) {
-  if (config_.action.type == ActionType::kDiscreteMeta) {
-    if (action < 0 || action >= actions_.count)
-      throw std::out_of_range("action must be in 0.." + std::to_string(actions_.count - 1));
-    return run_step(action, [&](Vehicle* ego) { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
-  }
+void HighwayEnv::check_action_id(int action, int agent) const {
+  const std::string who = agent < 0 ? "action" : "action of agent " + std::to_string(agent);
   if (config_.action.type == ActionType::kContinuous)
-    throw InputError("a ContinuousAction env takes its action as values in [-1, 1], not the id " +
+    throw InputError("a ContinuousAction env takes its " + who + " as values in [-1, 1], not the id " +
                      std::to_string(action));
-  const int count = discrete_action_count(config_.action);
-  if (action < 0 || action >= count)
-    throw std::out_of_range("action must be in 0.." + std::to_string(count - 1));
-  return step_command(action, discrete_action_values(config_.action, action));
+  const int count = config_.action.type == ActionType::kDiscreteMeta ? actions_.count : discrete_action_count(config_.action);
+  if (action < 0 || action >= count) {
+    const std::string range = who + " must be in 0.." + std::to_string(count - 1) + ", got " + std::to_string(action);
+    if (agent < 0) throw std::out_of_range(range);
+    throw InputError(range);
+  }
+}
+
+void HighwayEnv::check_action_values(const ContinuousValues& action, int agent) const {
+  if (config_.action.type != ActionType::kContinuous)
+    throw InputError(std::string("a ") + action_type_name(config_.action.type) + " env takes " +
+                     (agent < 0 ? "an action id" : "action ids") + ", not continuous values");
+  if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
+    throw InputError(agent < 0 ? problem : "action of agent " + std::to_string(agent) + ": " + problem);
+}
+
+void HighwayEnv::refuse_multi_agent_action() const {
+  if (config_.multi_agent_action)
+    throw InputError("a MultiAgentAction env takes one action per agent (" + std::to_string(action_agents()) +
+                     "), not a single action");
+}
+
+const StepResult& HighwayEnv::step(int action) {
+  refuse_multi_agent_action();
+  check_action_id(action, -1);
+  Vehicle* ego = &state_.ego();
+  if (config_.action.type == ActionType::kDiscreteMeta)
+    return run_step(action, [&] { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
+  const ContinuousValues values = discrete_action_values(config_.action, action);
+  return run_step(action, [&] { apply_command(values, ego); });
 }
 
 const StepResult& HighwayEnv::step(const ContinuousValues& action) {
-  if (config_.action.type != ActionType::kContinuous)
-    throw InputError(std::string("a ") + action_type_name(config_.action.type) +
-                     " env takes an action id, not continuous values");
-  if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
-    throw InputError(problem);
-  return step_command(reward_action(action), action);
+  refuse_multi_agent_action();
+  check_action_values(action, -1);
+  Vehicle* ego = &state_.ego();
+  return run_step(reward_action(action), [&] { apply_command(action, ego); });
 }
 
-const StepResult& HighwayEnv::step_command(int action, const ContinuousValues& values) {
-  const Command command = continuous_command(config_.action, values);
-  return run_step(action, [&](Vehicle* ego) {  // Vehicle.act(action): the command held until the next
-    ego->acceleration = command.acceleration;
-    ego->steering = command.steering;
+namespace {
+
+// The action count a MultiAgentAction step needs.
+void check_agent_count(size_t given, int agents) {
+  if (given != static_cast<size_t>(agents))
+    throw InputError("a MultiAgentAction step takes one action per agent: " + std::to_string(agents) + " actions, got " +
+                     std::to_string(given));
+}
+
+}  // namespace
+
+const StepResult& HighwayEnv::step(const std::vector<int>& actions) {
+  if (!config_.multi_agent_action) throw InputError("one action per agent is for a MultiAgentAction env");
+  check_agent_count(actions.size(), action_agents());
+  for (size_t k = 0; k < actions.size(); ++k) check_action_id(actions[k], static_cast<int>(k));
+  // MultiAgentAction.act: each agent's action type acts on its vehicle, in order
+  return run_step(actions[0], [&] {
+    for (int k = 0; k < static_cast<int>(actions.size()); ++k) {
+      Vehicle* ego = &state_.vehicles[state_.ego_index(k)];
+      if (config_.action.type == ActionType::kDiscreteMeta)
+        apply_meta_action(*road_, config_.target_speeds, actions_.meta[actions[k]], ego);
+      else
+        apply_command(discrete_action_values(config_.action, actions[k]), ego);
+    }
   });
+}
+
+// Vehicle.act(action): the command held until the next.
+void HighwayEnv::apply_command(const ContinuousValues& values, Vehicle* ego) const {
+  const Command command = continuous_command(config_.action, values);
+  ego->acceleration = command.acceleration;
+  ego->steering = command.steering;
 }
 
 // DiscreteMetaAction ids stand for the meta actions of action_set(); the other
@@ -240,8 +294,13 @@ void HighwayEnv::evaluate_step_outcome() {
   result_.crashed = ego.crashed;
 }
 
-AvailableActions HighwayEnv::available_actions() const {
-  const Vehicle& ego = state_.ego();
+AvailableActions HighwayEnv::available_actions() const { return available_actions_of(state_.ego()); }
+
+AvailableActions HighwayEnv::available_actions(int agent) const {
+  return available_actions_of(state_.vehicles[state_.ego_index(agent)]);
+}
+
+AvailableActions HighwayEnv::available_actions_of(const Vehicle& ego) const {
   AvailableActions out;
   if (config_.action.type != ActionType::kDiscreteMeta) return out;
   auto add = [&](int meta) {
@@ -259,9 +318,9 @@ AvailableActions HighwayEnv::available_actions() const {
   return out;
 }
 
-void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacles, std::vector<int>* out) {
+void close_vehicles(const EnvState& state, int observer, bool see_behind, bool include_obstacles,
+                    std::vector<int>* out) {
   const std::vector<Vehicle>& vehicles = state.vehicles;
-  const int observer = state.ego_index();
   const Vehicle& ego = vehicles[observer];
   const RoadNetwork& road = *state.road;
   // |lane distance| of each candidate, the sort key, computed once
@@ -319,30 +378,43 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
   return {-kInf, kInf};
 }
 
-// KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
-// only, the ego row's x its s on ego_x_lane_), or TimeToCollision.
+// MultiAgentObservation: each agent's observation, agent after agent; else the first ego's.
 void HighwayEnv::observe() {
+  if (observation_agents_ == 1) {
+    observe_one(0, state_.ego_index(), observation_.data());
+    return;
+  }
+  const size_t block = static_cast<size_t>(observation_rows_) * observation_columns_;
+  for (int agent = 0; agent < observation_agents_; ++agent)
+    observe_one(agent, state_.ego_index(agent), observation_.data() + agent * block);
+}
+
+// KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
+// only, the ego row's x its s on ego_x_lane_), or TimeToCollision, for the
+// observer_vehicle `observer`.
+void HighwayEnv::observe_one(int agent, int observer, float* out) {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
-    observe_time_to_collision(state_, config_, &grid_, observation_.data());
+    observe_time_to_collision(state_, observer, config_, &grid_, out);
     return;
   }
   if (oc.type == ObservationType::kOccupancyGrid) {
-    observe_occupancy_grid(state_, oc, &grid_, observation_.data());
+    observe_occupancy_grid(state_, observer, oc, &grid_, out);
     return;
   }
   if (oc.type == ObservationType::kLidar) {
-    observe_lidar(state_, oc, observation_.data());
+    observe_lidar(state_, observer, oc, out);
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;
-  const Vehicle& ego = state_.ego();
+  const Vehicle& ego = vehicles[observer];
   const int columns = observation_columns();
+  const ColumnScale* scales = column_scales_.data() + static_cast<size_t>(agent) * columns;
   const bool exit = oc.type == ObservationType::kExit;
-  close_vehicles(state_, oc.see_behind, oc.include_obstacles && !exit, &scratch_);
+  close_vehicles(state_, observer, oc.see_behind, oc.include_obstacles && !exit, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
 
-  std::fill(observation_.begin(), observation_.end(), 0.0f);
+  std::fill(out, out + static_cast<size_t>(observation_rows_) * columns, 0.0f);
   for (int row = 0; row < rows; ++row) {
     const Vehicle& v = row == 0 ? ego : vehicles[scratch_[row - 1]];
     const bool relative = row > 0 && !oc.absolute;
@@ -352,11 +424,11 @@ void HighwayEnv::observe() {
         value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
       // Obstacle.to_dict has no heading or lane offsets: pandas fills NaN
       if (v.is_obstacle && is_vehicle_only(oc.features[col])) value = std::numeric_limits<double>::quiet_NaN();
-      if (oc.normalize && column_scales_[col].active) {
-        value = lmap(value, column_scales_[col].low, column_scales_[col].high, -1, 1);
+      if (oc.normalize && scales[col].active) {
+        value = lmap(value, scales[col].low, scales[col].high, -1, 1);
         if (oc.clip) value = std::min(std::max(value, -1.0), 1.0);
       }
-      observation_[static_cast<size_t>(row) * columns + col] = static_cast<float>(value);
+      out[static_cast<size_t>(row) * columns + col] = static_cast<float>(value);
     }
   }
 }

@@ -29,7 +29,9 @@
 
 namespace sarad::sim {
 
-// Row-major observation: vehicles_count rows x features columns, float32.
+// Row-major observation: vehicles_count rows x features columns, float32
+// (of each observation type its own shape, HighwayEnv::observation_shape);
+// with MultiAgentObservation, one such block per agent, agent after agent.
 using Observation = std::vector<float>;
 
 // What the observation can hold in a column of feature `f` (rows of absent
@@ -53,7 +55,8 @@ struct StepResult {
   double speed = 0;  // ego speed [m/s]
   bool crashed = false;
   // The id stepped (DiscreteMetaAction: of action_set(); DiscreteAction);
-  // for a ContinuousAction, reward_action of its values.
+  // for a ContinuousAction, reward_action of its values; with
+  // MultiAgentAction, the first agent's (the reward terms' action).
   int action = kIdle;
   RewardTerms rewards;
   std::optional<bool> is_success;  // exit: info["is_success"]; empty for the other scenarios
@@ -63,11 +66,12 @@ struct StepResult {
 };
 
 // Road.close_objects_to as the observation uses it: the other vehicles
-// within 200 m of the ego (state.ego()) (and, unless see_behind, less than 10 m behind),
+// within 200 m of vehicle `observer` (an ego) (and, unless see_behind, less than 10 m behind),
 // then, if include_obstacles, the road objects within 200 m and less than
 // 10 m behind; nearest first by |lane distance|, ties in that order. Fills
 // `out` (reused storage).
-void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacles, std::vector<int>* out);
+void close_vehicles(const EnvState& state, int observer, bool see_behind, bool include_obstacles,
+                    std::vector<int>* out);
 
 class HighwayEnv {
  public:
@@ -95,6 +99,14 @@ class HighwayEnv {
   // is not in the space (continuous_action_problem) or the env's actions
   // are not continuous.
   const StepResult& step(const ContinuousValues& action);
+  // MultiAgentAction: one action id per controlled vehicle, in their order
+  // (its action_config is DiscreteMetaAction: the only type validate lets
+  // intersection have). Throws InputError, stepping nothing, for another
+  // count, an id out of range, or an env without MultiAgentAction (whose
+  // step(int) and step(ContinuousValues) refuse a MultiAgentAction env in turn).
+  const StepResult& step(const std::vector<int>& actions);
+  // The agents an action is for: controlled_vehicles with MultiAgentAction, else 1.
+  int action_agents() const { return config_.multi_agent_action ? config_.controlled_vehicles : 1; }
   // DiscreteMetaAction's action ids and their meta actions (its longitudinal
   // and lateral options).
   const ActionSet& action_set() const { return actions_; }
@@ -102,6 +114,8 @@ class HighwayEnv {
   // DiscreteMetaAction's available actions; empty for the other action types
   // (highway-env's get_available_actions raises NotImplementedError there).
   AvailableActions available_actions() const;
+  // Those of the `agent`-th controlled vehicle (MultiAgentAction's per agent).
+  AvailableActions available_actions(int agent) const;
   // The reward terms of the current state (info["rewards"]; after a step
   // they equal last_step().rewards), for action id `action` (merge's lane change term)
   // or, without one, the last step's action (IDLE after a reset).
@@ -129,17 +143,28 @@ class HighwayEnv {
   // (layers x x cells) x y cells; Lidar's cells x [distance, speed].
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
-  // Its shape as highway-env's observation space has it (2 or 3 axes).
+  // Its shape as highway-env's observation space has it (2 or 3 axes): one agent's.
   const std::vector<int>& observation_shape() const { return observation_shape_; }
+  // The agents observed (MultiAgentObservation: controlled_vehicles; else 1,
+  // the first ego), each a block of observation_rows() x observation_columns().
+  int observation_agents() const { return observation_agents_; }
 
  private:
   void start_episode();  // after the scene: time 0, located, observed
-  // The frames of one policy step, `act` applying the action to the ego at the first.
+  // The frames of one policy step, `act()` applying the actions to the egos at the first.
   template <typename Act>
   const StepResult& run_step(int action, const Act& act);
-  // The ego's command for the step (ContinuousAction, DiscreteAction).
-  const StepResult& step_command(int action, const ContinuousValues& values);
+  // An ego's command for the step (ContinuousAction, DiscreteAction).
+  void apply_command(const ContinuousValues& values, Vehicle* ego) const;
+  // The checks of step(int) and step(ContinuousValues) for one agent's
+  // action (out_of_range, InputError), `agent` naming it in the message (-1: the only one).
+  void check_action_id(int action, int agent) const;
+  void check_action_values(const ContinuousValues& action, int agent) const;
+  void refuse_multi_agent_action() const;
+  AvailableActions available_actions_of(const Vehicle& ego) const;
   void observe();
+  // The observation of vehicle `observer` into `out`, with agent `agent`'s column scales.
+  void observe_one(int agent, int observer, float* out);
   void evaluate_step_outcome();
   // One simulation sub-step of dt [s], the road's `road_step`-th (ScenarioRules::before_move).
   void substep(double dt, int64_t road_step);
@@ -149,7 +174,7 @@ class HighwayEnv {
     bool active = false;
     double low = 0, high = 0;
   };
-  void set_column_scales();
+  void set_column_scales();  // every agent's
 
   const EnvConfig config_;
   std::shared_ptr<const RoadNetwork> road_;  // the road of config_, shared with every snapshot
@@ -157,10 +182,11 @@ class HighwayEnv {
   ActionSet actions_;
   IdmConstants idm_constants_ = IdmConstants::kIdmVehicle;  // rules_'s
   int warm_up_substeps_ = 0;  // rules_'s for config_
-  int observation_rows_ = 0, observation_columns_ = 0;
+  int observation_rows_ = 0, observation_columns_ = 0, observation_agents_ = 1;
   std::vector<int> observation_shape_;
   std::vector<double> grid_;  // TimeToCollision's and OccupancyGrid's scratch
-  std::vector<ColumnScale> column_scales_;  // [column], set at the first observation (KinematicObservation)
+  // [agent * columns + column], set at the first observation (KinematicObservation)
+  std::vector<ColumnScale> column_scales_;
   EnvState state_;
   Observation observation_;
   StepResult result_;

@@ -14,11 +14,11 @@ int ttc_time_bins(const EnvConfig& config) {
   return static_cast<int>(config.observation.horizon / (1.0 / config.policy_frequency));
 }
 
-void observe_time_to_collision(const EnvState& state, const EnvConfig& config, std::vector<double>* grid,
-                               float* out) {
+void observe_time_to_collision(const EnvState& state, int observer, const EnvConfig& config,
+                               std::vector<double>* grid, float* out) {
   const RoadNetwork& road = *state.road;
   const std::vector<Vehicle>& vehicles = state.vehicles;
-  const Vehicle& ego = vehicles.front();
+  const Vehicle& ego = vehicles[observer];
   const std::vector<double>& speeds = config.target_speeds;
   const int n_speeds = static_cast<int>(speeds.size());
   const int n_lanes = road.lanes_on_road(ego.lane);
@@ -34,9 +34,10 @@ void observe_time_to_collision(const EnvState& state, const EnvConfig& config, s
   auto cell = [&](int k, int lane, int bin) -> double& {
     return (*grid)[(static_cast<size_t>(k) * n_lanes + lane) * bins + bin];
   };
-  for (size_t j = 1; j < vehicles.size(); ++j) {
+  for (size_t j = 0; j < vehicles.size(); ++j) {
     const Vehicle& other = vehicles[j];
     if (other.is_obstacle) break;  // road objects come last, and are not road.vehicles
+    if (static_cast<int>(j) == observer) continue;
     // neither depends on the ego speed or the collision point
     if (!road.is_connected_road(ego.lane, other.lane, ego.route, 3)) continue;
     const bool own_lane = road.lanes_on_road(other.lane) == n_lanes;
@@ -119,11 +120,11 @@ Cell grid_cell(const ObservationConfig& oc, const GridShape& shape, const Vehicl
 
 }  // namespace
 
-void observe_occupancy_grid(const EnvState& state, const ObservationConfig& oc, std::vector<double>* grid,
-                            float* out) {
+void observe_occupancy_grid(const EnvState& state, int observer, const ObservationConfig& oc,
+                            std::vector<double>* grid, float* out) {
   const RoadNetwork& road = *state.road;
   const std::vector<Vehicle>& vehicles = state.vehicles;
-  const Vehicle& ego = vehicles.front();
+  const Vehicle& ego = vehicles[observer];
   const GridShape shape = occupancy_grid_shape(oc);
   const size_t layer_size = static_cast<size_t>(shape.x_cells) * shape.y_cells;
   grid->assign(layer_size * shape.layers, std::numeric_limits<double>::quiet_NaN());
@@ -214,9 +215,9 @@ double distance_to_rectangle(Vec2 r, Vec2 q, const std::array<Vec2, 4>& rect) {
 
 }  // namespace
 
-void observe_lidar(const EnvState& state, const ObservationConfig& oc, float* out) {
+void observe_lidar(const EnvState& state, int observer, const ObservationConfig& oc, float* out) {
   const std::vector<Vehicle>& vehicles = state.vehicles;
-  const Vehicle& ego = vehicles.front();
+  const Vehicle& ego = vehicles[observer];
   const int cells = oc.cells;
   const double range = oc.maximum_range;
   const double angle = 2 * M_PI / cells;  // [rad] a ray's sector
@@ -239,7 +240,8 @@ void observe_lidar(const EnvState& state, const ObservationConfig& oc, float* ou
     out[2 * k] = static_cast<float>(distance);
     out[2 * k + 1] = static_cast<float>(speed);
   };
-  for (size_t j = 1; j < vehicles.size(); ++j) {  // road.vehicles + road.objects but the ego
+  for (size_t j = 0; j < vehicles.size(); ++j) {  // road.vehicles + road.objects but the observer
+    if (static_cast<int>(j) == observer) continue;
     const Vehicle& v = vehicles[j];
     const double dx = v.x - origin.x, dy = v.y - origin.y;
     const double center_distance = std::sqrt(dx * dx + dy * dy);

@@ -22,7 +22,8 @@ int ttc_time_bins(const EnvConfig& config);
 // itself, + 1 on its road; 1 beyond the road) x ttc_time_bins(config).
 inline constexpr int kTtcSpeeds = 3, kTtcLanes = 3;
 
-// TimeToCollisionObservation.observe for the ego (state.vehicles[0]): for
+// TimeToCollisionObservation.observe for vehicle `observer` (an ego, the
+// observer_vehicle; state.ego_index() but with MultiAgentObservation): for
 // each of those speeds and lanes, the cost in {0, 0.5, 1} of meeting a
 // vehicle in each time bin of 1 / policy_frequency s: 1 for its centre,
 // 0.5 for its ends (+-5 m), at constant speeds along the ego's lane, for
@@ -30,8 +31,8 @@ inline constexpr int kTtcSpeeds = 3, kTtcLanes = 3;
 // road with another lane count: every lane). Road objects are not counted.
 // Writes kTtcSpeeds x kTtcLanes x ttc_time_bins floats, row-major, to `out`.
 // `grid` is scratch storage.
-void observe_time_to_collision(const EnvState& state, const EnvConfig& config, std::vector<double>* grid,
-                               float* out);
+void observe_time_to_collision(const EnvState& state, int observer, const EnvConfig& config,
+                               std::vector<double>* grid, float* out);
 
 // Vehicle.to_dict(ego)[f] of `v` (a road object's x .. sin_h alike), before any
 // normalisation: x, y, vx, vy relative to the ego when `relative`; heading
@@ -68,7 +69,7 @@ struct GridShape {
 };
 GridShape occupancy_grid_shape(const ObservationConfig& observation);
 
-// OccupancyGridObservation.observe for the ego (state.vehicles[0]): every
+// OccupancyGridObservation.observe for vehicle `observer` (the ego): every
 // vehicle (the ego included, road objects not) fills the cell its relative
 // position falls in (the grid's axes the ego's when align_to_vehicle_axes)
 // with its features, normalised by features_range (empty: vx and vy over
@@ -78,10 +79,10 @@ GridShape occupancy_grid_shape(const ObservationConfig& observation);
 // clipped to [-1, 1] if clip, empty cells 0, and as_image maps [-1, 1] onto
 // 0..255 (uint8 truncation; empty cells 0). Writes layers x x_cells x
 // y_cells floats, row-major, to `out`. `grid` is scratch storage.
-void observe_occupancy_grid(const EnvState& state, const ObservationConfig& observation, std::vector<double>* grid,
-                            float* out);
+void observe_occupancy_grid(const EnvState& state, int observer, const ObservationConfig& observation,
+                            std::vector<double>* grid, float* out);
 
-// LidarObservation.observe for the ego: `cells` rays from its centre at
+// LidarObservation.observe for vehicle `observer` (the ego): `cells` rays from its centre at
 // angles k 2 pi / cells; for each, the distance [m] to the nearest other
 // vehicle or road object (maximum_range when none) and that one's speed
 // relative to the ego along the ray [m/s], both divided by maximum_range
@@ -90,6 +91,6 @@ void observe_occupancy_grid(const EnvState& state, const ObservationConfig& obse
 // and on every ray of the sector its corners span at the ray's distance to
 // its rectangle. float32 as upstream: the distances kept and compared as
 // floats. Writes cells x 2 floats, row-major, to `out`.
-void observe_lidar(const EnvState& state, const ObservationConfig& observation, float* out);
+void observe_lidar(const EnvState& state, int observer, const ObservationConfig& observation, float* out);
 
 }  // namespace sarad::sim

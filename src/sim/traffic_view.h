@@ -2,6 +2,8 @@
 // the one rule for how far another vehicle is and how soon it is reached.
 // The rule expert, the shield's fallbacks, the safety features, the scene
 // embedder and the scene text the LLM reads all take it from here.
+// Highway only, one ego: it reads the straight road of lanes_count lanes and
+// takes vehicles[0] as the ego (as highway's road order has it).
 #pragma once
 
 #include <array>

@@ -14,6 +14,8 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
   if (config.action.type == ActionType::kContinuous)
     throw InputError("VecEnv steps action ids: a ContinuousAction env is stepped alone (HighwayEnv)");
+  if (config.multi_agent_action || config.multi_agent_observation)
+    throw InputError("VecEnv steps one action id and one observation per env: a multi-agent env is stepped alone (HighwayEnv)");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
   obs_size_ = envs_[0]->observation_rows() * envs_[0]->observation_columns();

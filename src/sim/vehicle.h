@@ -106,6 +106,14 @@ struct EnvState {
   }
   const Vehicle& ego() const { return vehicles[ego_index()]; }
   Vehicle& ego() { return vehicles[ego_index()]; }
+  // The `agent`-th controlled vehicle (highway-env's controlled_vehicles[agent]):
+  // the egos keep their road order. REQUIRES: that many vehicles is_ego.
+  int ego_index(int agent) const {
+    int k = 0;
+    for (int seen = -1;; ++k) {
+      if (vehicles[k].is_ego && ++seen == agent) return k;
+    }
+  }
 };
 
 }  // namespace sarad::sim

@@ -23,27 +23,44 @@ def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, 
         assert ours.observation_space == theirs.observation_space
     obs, _ = ours.reset(seed=seed)
     expected, _ = theirs.reset(seed=seed)
-    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0)
+    assert_same_observation(obs, expected, f"{env_id} reset")
     return step_alongside(ours, theirs, rng, steps, terms, f"{env_id} (seed {seed}, config {config})", compare_action)
 
 
 def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str], where: str,
                    compare_action: bool = True) -> bool:
     """Steps both (just reset) envs with the same actions, IDLE 40 % of the time, else uniform over
-    the action space, until the episode ends or `steps` steps pass. Every step's observation (shape,
+    the action space (a Tuple's: so for each agent), until the episode ends or `steps` steps pass. Every step's observation (shape,
     dtype, values), reward, flags, info (speed, crashed, is_success, agents_rewards and
     agents_terminated where highway-env has them, the action when `compare_action`, the reward
     `terms` in order) and available actions agree within 1e-6. Returns whether the episode ended."""
     assert ours.action_space == theirs.action_space, where
+    def draw(space):
+        return 1 if rng.random() < 0.4 else rng.randrange(space.n)
+
     for step in range(steps):
-        action = 1 if rng.random() < 0.4 else rng.randrange(ours.action_space.n)
+        space = ours.action_space
+        action = tuple(draw(s) for s in space.spaces) if isinstance(space, gymnasium.spaces.Tuple) else draw(space)
         got, want = ours.step(action), theirs.step(action)
         at = f"{where} step {step}"
         assert_same_step(got, want, at, terms, compare_action)
-        assert ours.unwrapped.get_available_actions() == theirs.unwrapped.get_available_actions(), at
-        if got[2] or got[3]:
+        assert list(ours.unwrapped.get_available_actions()) == list(theirs.unwrapped.get_available_actions()), at
+        # under the MultiAgentWrapper terminated is a tuple per agent: the env's own rule ends the episode
+        terminated = theirs.unwrapped._is_terminated() if isinstance(got[2], tuple) else got[2]
+        if terminated or got[3]:
             return True
     return False
+
+
+def assert_same_observation(got, want, at: str) -> None:
+    """Equal observations within 1e-6 (shape, dtype, values): arrays, or tuples of them (MultiAgentObservation)."""
+    if isinstance(want, tuple):
+        assert isinstance(got, tuple) and len(got) == len(want), at
+        for k, (g, w) in enumerate(zip(got, want)):
+            assert_same_observation(g, w, f"{at} agent {k}")
+        return
+    assert got.shape == want.shape and got.dtype == want.dtype, at
+    np.testing.assert_allclose(got, want, atol=1e-6, rtol=0, err_msg=at)
 
 
 def assert_same_step(got: tuple, want: tuple, at: str, terms: list[str] | None = None,
@@ -52,9 +69,9 @@ def assert_same_step(got: tuple, want: tuple, at: str, terms: list[str] | None =
     (speed, crashed, is_success, agents_rewards and agents_terminated where highway-env has them,
     the action when `compare_action`, the reward `terms` in order, or highway-env's own when None)
     within 1e-6."""
-    assert got[0].shape == want[0].shape and got[0].dtype == want[0].dtype, at
-    np.testing.assert_allclose(got[0], want[0], atol=1e-6, rtol=0, err_msg=at)
-    assert got[1] == pytest.approx(want[1], abs=1e-6), at
+    assert_same_observation(got[0], want[0], at)
+    assert type(got[1]) is type(want[1]) or not isinstance(want[1], tuple), f"{at} reward"
+    assert got[1] == pytest.approx(want[1], abs=1e-6), at  # a float, or the MultiAgentWrapper's tuple
     assert got[2:4] == want[2:4], at
     info, expected = got[4], want[4]
     assert info["speed"] == pytest.approx(expected["speed"], abs=1e-6), at
@@ -69,7 +86,7 @@ def assert_same_step(got: tuple, want: tuple, at: str, terms: list[str] | None =
             np.testing.assert_allclose(np.array(info[key], dtype=float), np.array(expected[key], dtype=float),
                                        atol=1e-6, rtol=0, err_msg=f"{at} {key}")
     if compare_action:
-        assert np.array_equal(info["action"], expected["action"]), at
+        assert np.array_equal(np.asarray(info["action"]), np.asarray(expected["action"])), at
     if terms is None:
         terms = list(expected["rewards"])
     assert list(info["rewards"]) == list(expected["rewards"]) == terms, at

@@ -67,6 +67,12 @@ def is_policy_advice(message: str) -> bool:
     return SB3_SHAPE_ADVICE in message or any(advice in message for advice in SB3_IMAGE_ADVICE)
 
 
+# SB3 takes no Tuple spaces, which the multi-agent ids have (highway-env's own MultiAgentObservation and
+# MultiAgentAction): its checker says so, as highway-env users see it, and checks the rest.
+SB3_TUPLE_STATEMENTS = ("The observation space is a Tuple, this is currently not supported by Stable Baselines3",
+                        "This type of action space is currently not supported by Stable Baselines 3")
+
+
 @pytest.mark.parametrize("env_id", IDS)
 def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
     checker = require("stable_baselines3.common.env_checker")
@@ -74,8 +80,12 @@ def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         checker.check_env(env.unwrapped, warn=True)
-    assert [str(w.message) for w in caught
-            if not is_policy_advice(str(w.message)) and not is_unbounded_advice(env, str(w.message))] == []
+    messages = [str(w.message) for w in caught]
+    tuples = isinstance(env.observation_space, gymnasium.spaces.Tuple)
+    for statement in SB3_TUPLE_STATEMENTS:
+        assert any(statement in m for m in messages) == tuples, statement
+    assert [m for m in messages if not is_policy_advice(m) and not is_unbounded_advice(env, m)
+            and not any(statement in m for statement in SB3_TUPLE_STATEMENTS)] == []
 
 
 def test_observation_bounds_hold_and_are_finite_where_the_config_bounds_them():
@@ -137,9 +147,12 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation" and "ExitObservation" \(exit\) are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", '
+                                         r'"ExitObservation" \(exit\) and "MultiAgentObservation" \(of one of them\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
-    with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction" and "DiscreteAction" are supported'):
+    with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction", "DiscreteAction" and "MultiAgentAction"'):
+        sarad.make("highway-v0", config={"action": {"type": "TupleAction"}})
+    with pytest.raises(ValueError, match='action.type: "MultiAgentAction": sarad runs several agents on intersection only'):
         sarad.make("highway-v0", config={"action": {"type": "MultiAgentAction"}})
 
 

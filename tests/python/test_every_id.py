@@ -30,6 +30,11 @@ def assert_same(got, want, where="obs"):
         np.testing.assert_array_equal(got, want, err_msg=where)
 
 
+def ended(terminated, truncated) -> bool:
+    """A step's end flags (the MultiAgentWrapper's terminated: a tuple per agent, any of them)."""
+    return bool((any(terminated) if isinstance(terminated, tuple) else terminated) or truncated)
+
+
 def seeded_actions(space: gymnasium.Space, n: int, seed: int) -> list:
     space.seed(seed)
     return [space.sample() for _ in range(n)]
@@ -41,14 +46,14 @@ def test_snapshots_and_pickled_envs_continue_exactly(env_id):
     env.reset(seed=3)
     for action in seeded_actions(env.action_space, 2, seed=1):
         _, _, terminated, truncated, _ = env.step(action)
-        assert not (terminated or truncated), "a seed whose episode lasts past the snapshot"
+        assert not ended(terminated, truncated), "a seed whose episode lasts past the snapshot"
     state = env.get_state()
     copy = pickle.loads(pickle.dumps(env))
     actions = seeded_actions(env.action_space, 8, seed=2)
     want = []
     for action in actions:
         want.append(env.step(action))
-        if want[-1][2] or want[-1][3]:
+        if ended(*want[-1][2:4]):
             break
     for replay in (copy, env):
         if replay is env:
@@ -81,6 +86,12 @@ def assert_vector_info(infos: dict, i: int, info: dict, where="info", omits=VECT
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_make_vec_steps_the_same_episodes_as_single_envs(env_id):
+    if env_id in sarad.MULTI_AGENT_WRAPPER_IDS:
+        # registered with the MultiAgentWrapper, as highway-env's ids are: Gymnasium refuses (a tuple reward
+        # per agent is nothing a vector env holds either)
+        with pytest.raises(gymnasium.error.Error, match="additional_wrappers"):
+            gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+        return
     n = 3
     vec = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
     singles = [gymnasium.make(env_id) for _ in range(n)]

@@ -1,6 +1,8 @@
-"""intersection-v0 and intersection-v2: sarad against highway-env 1.12.1's IntersectionEnv and
-ConnectedLaneIntersectionEnv themselves, live, plus their API and config (test_env.py runs
-Gymnasium's and SB3's env checkers on every id, test_every_id.py snapshots and make_vec)."""
+"""intersection-v0, intersection-v2 and intersection-multi-agent-v0/-v1/-v2: sarad against highway-env
+1.12.1's IntersectionEnv, ConnectedLaneIntersectionEnv, MultiAgentIntersectionEnv (-v1 and -v2 under its
+MultiAgentWrapper) and ConnectedLaneMultiAgentIntersectionEnv themselves, live, plus their API and config
+(test_env.py runs Gymnasium's and SB3's env checkers on every id, test_every_id.py snapshots and make_vec).
+SARAD_INTERSECTION_CASES and SARAD_INTERSECTION_MULTI_AGENT_CASES set the episodes per id."""
 
 from __future__ import annotations
 
@@ -18,6 +20,8 @@ from live import episode_alongside
 CASES = int(os.environ.get("SARAD_INTERSECTION_CASES", "12"))
 TERMS = ["collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward"]
 IDS = ["intersection-v0", "intersection-v2"]
+MULTI_AGENT_CASES = int(os.environ.get("SARAD_INTERSECTION_MULTI_AGENT_CASES", "4"))
+MULTI_AGENT_IDS = ["intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2"]
 
 
 @pytest.fixture(autouse=True)
@@ -64,6 +68,18 @@ def random_config(rng: random.Random) -> dict:
     return config
 
 
+def random_multi_agent_config(rng: random.Random) -> dict:
+    """random_config with 1 to 4 egos, its observation and action inside MultiAgentObservation and MultiAgentAction."""
+    config = random_config(rng)
+    if rng.random() < 0.5:
+        config["controlled_vehicles"] = rng.choice([1, 2, 3, 4])
+    if "observation" in config:
+        config["observation"] = {"type": "MultiAgentObservation", "observation_config": config["observation"]}
+    if "action" in config:
+        config["action"] = {"type": "MultiAgentAction", "action_config": config["action"]}
+    return config
+
+
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("case", range(CASES))
 def test_every_step_equals_highway_env(env_id, case):
@@ -71,6 +87,63 @@ def test_every_step_equals_highway_env(env_id, case):
     config, seed = random_config(rng), rng.randrange(10_000)
     if not episode_alongside(env_id, config, seed, rng, 100, TERMS, compare_spaces=False):
         pytest.fail("the episode never ended")
+
+
+@pytest.mark.parametrize("env_id", MULTI_AGENT_IDS)
+@pytest.mark.parametrize("case", range(MULTI_AGENT_CASES))
+def test_every_multi_agent_step_equals_highway_env(env_id, case):
+    """Tuples of observations and actions (random per agent), the wrapper's tuple rewards and terminated."""
+    rng = random.Random(2700 + 100 * MULTI_AGENT_IDS.index(env_id) + case)
+    config, seed = random_multi_agent_config(rng), rng.randrange(10_000)
+    if not episode_alongside(env_id, config, seed, rng, 100, TERMS, compare_spaces=False):
+        pytest.fail("the episode never ended")
+
+
+def test_multi_agent_spaces_steps_and_bad_tuples():
+    highway_env = require("highway_env")
+    theirs = highway_env.envs.MultiAgentIntersectionEnv.default_config()
+    for env_id in MULTI_AGENT_IDS:
+        env = sarad.make(env_id)
+        assert env.action_space == gymnasium.spaces.Tuple([gymnasium.spaces.Discrete(3)] * 2)
+        assert isinstance(env.observation_space, gymnasium.spaces.Tuple) and len(env.observation_space) == 2
+        assert all(space.shape == (15, 7) and space.dtype == np.float32 for space in env.observation_space)
+        config = env.unwrapped.config
+        assert config["controlled_vehicles"] == 2
+        assert config["observation"]["type"] == "MultiAgentObservation"
+        assert config["action"] == {"type": "MultiAgentAction", "action_config": {
+            "type": "DiscreteMetaAction", "target_speeds": [0, 4.5, 9], "lateral": False}}
+        skip = ("observation", "action", "neighbour_vehicles_connected_lanes")
+        assert {k: v for k, v in theirs.items() if k in config and k not in skip} == {
+            k: v for k, v in config.items() if k not in skip}
+        assert config["neighbour_vehicles_connected_lanes"] == (env_id == "intersection-multi-agent-v2")
+        obs, info = env.reset(seed=0)
+        assert isinstance(obs, tuple) and len(obs) == 2 and env.observation_space.contains(obs)
+        assert obs[0][0, 1:3].tolist() != obs[1][0, 1:3].tolist(), "each agent's own row first"
+        assert isinstance(info["action"], tuple) and len(info["agents_rewards"]) == 2
+        state = env.unwrapped.get_state()
+        for bad, message in [(1, "a tuple of 2 actions"), ((1,), "a tuple of 2 actions"), ((1, 1, 1), "a tuple of 2"),
+                             ((1, 3), "action of agent 1: 3 is not one of 0..2"), ((1, "x"), "action of agent 1")]:
+            with pytest.raises(ValueError, match=message):
+                env.step(bad)
+            assert env.unwrapped.get_state() == state, f"{bad!r} stepped"
+        obs, reward, terminated, truncated, info = env.step((2, 0))
+        wrapped = env_id != "intersection-multi-agent-v0"
+        assert reward == (info["agents_rewards"] if wrapped else pytest.approx(sum(info["agents_rewards"]) / 2))
+        assert terminated == info["agents_terminated"] if wrapped else isinstance(terminated, bool)
+        assert info["action"] == (2, 0) and isinstance(truncated, bool)
+        assert env.unwrapped.get_available_actions() == [(1, 1), (1, 0), (0, 1), (0, 0)]
+    with pytest.raises(ValueError, match="controlled_vehicles: must be in \\[1, 16\\], got 17"):
+        sarad.make("intersection-multi-agent-v0", config={"controlled_vehicles": 17})
+    with pytest.raises(ValueError, match="observation.observation_config: required"):
+        sarad.make("intersection-multi-agent-v0", config={"observation": {"type": "MultiAgentObservation"}})
+    with pytest.raises(ValueError, match="action.features: not read by MultiAgentAction"):
+        sarad.make("intersection-multi-agent-v0", config={"action": {"type": "MultiAgentAction", "features": [],
+                                                                      "action_config": {"type": "DiscreteMetaAction"}}})
+    with pytest.raises(ValueError, match="observation.observation_config.vehicle_count: unknown key"):
+        sarad.make("intersection-multi-agent-v0", config={"observation": {
+            "type": "MultiAgentObservation", "observation_config": {"type": "Kinematics", "vehicle_count": 3}}})
+    with pytest.raises(ValueError, match="takes a tuple of 2 actions"):
+        env.unwrapped._core.step(1)  # the core refuses a single id too
 
 
 def test_reset_info_has_the_agent_keys():
@@ -105,7 +178,7 @@ def test_default_config_holds_the_keys_intersection_env_reads():
     ("destination", "o7", "destination: must be one of"),
     ("initial_vehicle_count", -1, "initial_vehicle_count: must be in \\[0, 10000\\], got -1"),
     ("spawn_probability", "often", "spawn_probability: expected a number"),
-    ("controlled_vehicles", 2, "controlled_vehicles: must be in \\[1, 1\\], got 2"),
+    ("controlled_vehicles", 17, "controlled_vehicles: must be in \\[1, 16\\], got 17"),
     ("vehicles_count", 3, "vehicles_count: not read by intersection-v0"),
     ("lane_change_reward", 0, "lane_change_reward: not read by intersection-v0"),
     ("simulation_frequency", 1, "simulation_frequency 1: intersection's regulation"),

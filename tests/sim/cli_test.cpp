@@ -78,6 +78,38 @@ TEST(SimCliTest, IntersectionRunsWithItsThreeActionsAndRefusesKeysItDoesNotRead)
   }
 }
 
+TEST(SimCliTest, MultiAgentIntersectionTakesOneActionPerAgentJoinedBySlashes) {
+  for (const std::string env : {"intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2"}) {
+    const auto trajectory = testing::run_sarad({"sim", "--env", env, "--seed", "0", "--actions", "FASTER/IDLE,0/2"});
+    ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+    EXPECT_NE(trajectory.out.find(R"("action":[2,1])"), std::string::npos) << trajectory.out;
+    EXPECT_NE(trajectory.out.find(R"("available":[[)"), std::string::npos) << trajectory.out;  // per agent
+    EXPECT_NE(trajectory.out.find(R"("obs":[[[)"), std::string::npos) << trajectory.out;        // per agent
+    // the MultiAgentWrapper's reward per agent (-v1, -v2); -v0's the mean
+    const bool wrapped = env != "intersection-multi-agent-v0";
+    EXPECT_EQ(trajectory.out.find(R"("reward":[)") != std::string::npos, wrapped) << trajectory.out;
+    expect_input_error({"sim", "--env", env, "--actions", "IDLE/IDLE,FASTER"},
+                       "--actions: step 2 'FASTER': 2 agents take one action each, joined by '/' (e.g. IDLE/FASTER), got 1");
+    expect_input_error({"sim", "--env", env, "--actions", "IDLE/LANE_LEFT"}, "'LANE_LEFT' is not an action of this env");
+    expect_input_error({"sim", "--env", env, "--episodes", "1", "--policy", "idle"},
+                       "--policy idle: a MultiAgentAction env runs under random (uniform ids per agent)");
+    const auto episodes = testing::run_sarad({"sim", "--env", env, "--episodes", "2"});
+    ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
+    const auto bench = testing::run_sarad({"bench", "sim", "--env", env, "--steps", "50"});
+    ASSERT_EQ(bench.exit_code, 0) << bench.err;
+    expect_input_error({"bench", "sim", "--env", env, "--steps", "50", "--envs", "2"},
+                       "--envs/--threads: a MultiAgentAction env is benchmarked one env at a time");
+  }
+  const auto three = testing::run_sarad({"sim", "--env", "intersection-multi-agent-v0", "--config",
+                                         R"({"controlled_vehicles": 3})", "--seed", "1", "--actions", "1/1/1"});
+  ASSERT_EQ(three.exit_code, 0) << three.err;
+  expect_input_error({"sim", "--env", "intersection-v0", "--config", R"({"controlled_vehicles": 17})", "--actions", "IDLE"},
+                     "--config: controlled_vehicles: must be in [1, 16], got 17");
+  expect_input_error({"sim", "--config", R"({"action": {"type": "MultiAgentAction", "action_config": {"type": "DiscreteMetaAction"}}})",
+                      "--actions", "IDLE"},
+                     "--config: action.type: \"MultiAgentAction\": sarad runs several agents on intersection only, not on highway-v0's road");
+}
+
 TEST(SimCliTest, ContinuousAndDiscreteActionsRunAndBadOnesAreNamed) {
   const std::string continuous = R"({"vehicles_count": 5, "action": {"type": "ContinuousAction"}})";
   const auto trajectory =

@@ -308,6 +308,40 @@ TEST(EpisodeTest, AvailableActionsFollowLaneAndSpeed) {
   EXPECT_EQ(std::vector<int>(a.begin(), a.end()), (std::vector<int>{kIdle, kLaneRight, kSlower}));
 }
 
+// MultiAgentAction and MultiAgentObservation (intersection-multi-agent-v0): each agent observed from
+// its own ego, one action per ego; a wrong count or id is refused with nothing stepped.
+TEST(MultiAgentTest, EachEgoObservesItselfFirstAndBadActionTuplesStepNothing) {
+  EnvConfig config = make_preset("intersection-multi-agent-v0");
+  apply_config_json(&config, R"({"controlled_vehicles": 3})", "test");
+  HighwayEnv env(config);
+  env.reset(4);
+  ASSERT_EQ(env.observation_agents(), 3);
+  ASSERT_EQ(env.action_agents(), 3);
+  const size_t block = static_cast<size_t>(env.observation_rows()) * env.observation_columns();
+  ASSERT_EQ(env.observation().size(), 3 * block);
+  for (int agent = 0; agent < 3; ++agent) {
+    const Vehicle& ego = env.state().vehicles[env.state().ego_index(agent)];
+    // row 0 of the agent's block: presence 1, x / 100, y / 100 (absolute)
+    EXPECT_FLOAT_EQ(env.observation()[agent * block + 1], static_cast<float>(ego.x / 100)) << agent;
+    EXPECT_FLOAT_EQ(env.observation()[agent * block + 2], static_cast<float>(ego.y / 100)) << agent;
+  }
+  const EnvState before = env.snapshot();
+  EXPECT_THROW(env.step(std::vector<int>{1, 1}), InputError);
+  EXPECT_THROW(env.step(std::vector<int>{1, 1, 3}), InputError);
+  EXPECT_THROW(env.step(1), InputError);
+  EXPECT_EQ(env.state().time, before.time);
+  EXPECT_TRUE(env.state().rng.state().state == before.rng.state().state);
+  EXPECT_EQ(env.state().vehicles.size(), before.vehicles.size());
+  EXPECT_EQ(env.state().vehicles[0].x, before.vehicles[0].x);
+  const StepResult& r = env.step(std::vector<int>{2, 0, 1});
+  EXPECT_EQ(r.agents_rewards.size(), 3u);
+  EXPECT_EQ(env.state().vehicles[env.state().ego_index(0)].target_speed, 9);  // FASTER holds the top speed
+  EXPECT_EQ(env.state().vehicles[env.state().ego_index(1)].speed_index, 1);   // SLOWER from index 2
+  HighwayEnv single(make_preset("intersection-v0"));
+  single.reset(0);
+  EXPECT_THROW(single.step(std::vector<int>{1}), InputError);
+}
+
 TEST(VecEnvTest, EnvIIsSeededWithSeedPlusI) {
   VecEnv vec(sarad_config(), 3, 100, 2);
   const std::vector<float>& obs = vec.reset();

@@ -154,9 +154,38 @@ inline ContinuousValues continuous_values(const json& action) {
   return values;
 }
 
-// The recorded action stepped: an id, or a ContinuousAction's values.
+// The recorded action stepped: an id, or a ContinuousAction's values; with
+// MultiAgentAction, a list of either, one per agent.
 inline const StepResult& step_recorded(HighwayEnv* env, const json& action) {
+  if (env->config().multi_agent_action) {
+    if (env->config().action.type != ActionType::kContinuous) return env->step(action.get<std::vector<int>>());
+    std::vector<ContinuousValues> values;
+    for (const json& a : action) values.push_back(continuous_values(a));
+    return env->step(values);
+  }
   return action.is_array() ? env->step(continuous_values(action)) : env->step(action.get<int>());
+}
+
+// The recorded available actions (MultiAgentAction: the product of every
+// agent's, as lists, the first agent's varying slowest).
+inline json available_actions_json(const HighwayEnv& env) {
+  if (!env.config().multi_agent_action) {
+    const AvailableActions actions = env.available_actions();
+    return std::vector<int>(actions.begin(), actions.end());
+  }
+  json product = json::array({json::array()});
+  for (int agent = 0; agent < env.action_agents(); ++agent) {
+    json next = json::array();
+    for (const json& head : product) {
+      for (int a : env.available_actions(agent)) {
+        json row = head;
+        row.push_back(a);
+        next.push_back(row);
+      }
+    }
+    product = next;
+  }
+  return product;
 }
 
 // info["rewards"]: every term of the scenario, and no other.

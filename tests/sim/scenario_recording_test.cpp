@@ -1,6 +1,6 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
 // connected-lane neighbour search), exit-v0 and exit-v1, merge-generic-v0, roundabout-generic-v0
-// and their -v1, intersection-v0 and intersection-v2, and highway-v0, roundabout-v0, merge-v0 and u-turn-v0 with
+// and their -v1, intersection-v0, intersection-v2 and intersection-multi-agent-v0/-v1/-v2, and highway-v0, roundabout-v0, merge-v0 and u-turn-v0 with
 // LinearVehicle, AggressiveVehicle or DefensiveVehicle traffic, against
 // highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
@@ -35,8 +35,8 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
   env.reset(header["seed"].get<uint64_t>());
   expect_vehicles(header, lines[1], env.state(), "reset");
   expect_observation(lines[1], env.observation(), "reset");
-  // reset's info holds the terms for a sampled action (the lane change term's)
-  const json& sampled = lines[1]["info"]["action"];
+  // reset's info holds the terms for a sampled action (the lane change term's; MultiAgentAction: the first agent's)
+  const json& sampled = env.config().multi_agent_action ? lines[1]["info"]["action"][0] : lines[1]["info"]["action"];
   expect_terms(env.reward_term_names(),
                env.reward_terms(sampled.is_array() ? reward_action(continuous_values(sampled)) : sampled.get<int>()),
                lines[1]["info"]["rewards"], "reset");
@@ -47,9 +47,24 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
     const StepResult& r = step_recorded(&env, line["action"]);
     expect_vehicles(header, line, env.state(), where);
     expect_observation(line, *r.observation, where);
-    expect_close(r.reward, line["reward"].get<double>(), where + " reward");
     expect_terms(env.reward_term_names(), r.rewards, line["info"]["rewards"], where);
-    EXPECT_EQ(r.terminated, line["terminated"].get<bool>()) << where;
+    if (line["info"].contains("agents_rewards")) {
+      ASSERT_EQ(r.agents_rewards.size(), line["info"]["agents_rewards"].size()) << where;
+      for (size_t k = 0; k < r.agents_rewards.size(); ++k)
+        expect_close(r.agents_rewards[k], line["info"]["agents_rewards"][k].get<double>(), where + " agents_rewards");
+      EXPECT_EQ(r.agents_terminated, line["info"]["agents_terminated"].get<std::vector<bool>>()) << where;
+    } else {
+      EXPECT_TRUE(r.agents_rewards.empty() && r.agents_terminated.empty()) << where;
+    }
+    // the MultiAgentWrapper's reward and terminated are those tuples
+    EXPECT_EQ(env.config().agents_wrapper, line["reward"].is_array()) << where;
+    if (env.config().agents_wrapper) {
+      EXPECT_EQ(line["reward"], line["info"]["agents_rewards"]) << where;
+      EXPECT_EQ(line["terminated"], line["info"]["agents_terminated"]) << where;
+    } else {
+      expect_close(r.reward, line["reward"].get<double>(), where + " reward");
+      EXPECT_EQ(r.terminated, line["terminated"].get<bool>()) << where;
+    }
     EXPECT_EQ(r.truncated, line["truncated"].get<bool>()) << where;
     EXPECT_EQ(r.speed, line["info"]["speed"].get<double>()) << where;
     EXPECT_EQ(r.crashed, line["info"]["crashed"].get<bool>()) << where;
@@ -59,12 +74,10 @@ TEST_P(ScenarioRecordingTest, ReplaysTheEpisodeFromTheSeed) {
     } else {
       EXPECT_FALSE(r.is_success) << where;
     }
-    const AvailableActions actions = env.available_actions();
-    const std::vector<int> available(actions.begin(), actions.end());
     if (line["available_actions"].is_string()) {  // NotImplementedError() of the continuous action types
-      EXPECT_TRUE(available.empty()) << where;
+      EXPECT_TRUE(env.available_actions().count == 0) << where;
     } else {
-      EXPECT_EQ(available, line["available_actions"].get<std::vector<int>>()) << where;
+      EXPECT_EQ(available_actions_json(env), line["available_actions"]) << where;
     }
   }
   EXPECT_TRUE(env.last_step().terminated || env.last_step().truncated) << "a recording ends with its episode";
@@ -80,6 +93,10 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_merge-generic-v1_seed0.jsonl",
                                            "scn_roundabout-generic-v1_seed0.jsonl",
                                            "scn_intersection-v0_seed0.jsonl", "scn_intersection-v2_seed0.jsonl",
+                                           // two egos: MultiAgentObservation, MultiAgentAction, the wrapper's tuples
+                                           "scn_intersection-multi-agent-v0_seed0.jsonl",
+                                           "scn_intersection-multi-agent-v1_seed0.jsonl",
+                                           "scn_intersection-multi-agent-v2_seed0.jsonl",
                                            // ContinuousAction and DiscreteAction (docs/spec/continuous-actions.md)
                                            "scn_highway-v0_ContinuousAction_seed0.jsonl",
                                            "scn_exit-v0_ContinuousAction_seed1.jsonl",
