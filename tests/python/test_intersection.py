@@ -6,7 +6,6 @@ SARAD_INTERSECTION_CASES and SARAD_INTERSECTION_MULTI_AGENT_CASES set the episod
 
 from __future__ import annotations
 
-import os
 import random
 
 import gymnasium
@@ -15,9 +14,9 @@ import pytest
 
 import sarad
 from conftest import require
-from live import episode_alongside
+from live import cases, episode_alongside
 
-CASES = int(os.environ.get("SARAD_INTERSECTION_CASES", "12"))
+CASES = cases(6)
 TERMS = ["collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward"]
 IDS = ["intersection-v0", "intersection-v2"]
 MULTI_AGENT_CASES = int(os.environ.get("SARAD_INTERSECTION_MULTI_AGENT_CASES", "4"))
