@@ -71,8 +71,11 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/intersection-multi-agent-v2": ConnectedLaneMultiAgentIntersectionEnv,
 }
 
-#: The ids registered with highway-env's MultiAgentWrapper (additional_wrappers), as highway-env registers them.
-MULTI_AGENT_WRAPPER_IDS = ("sarad/intersection-multi-agent-v1", "sarad/intersection-multi-agent-v2")
+#: The ids whose default config has MultiAgentObservation and MultiAgentAction (Tuple spaces).
+MULTI_AGENT_IDS = ("sarad/intersection-multi-agent-v0", "sarad/intersection-multi-agent-v1",
+                   "sarad/intersection-multi-agent-v2")
+#: Those registered with highway-env's MultiAgentWrapper (additional_wrappers), as highway-env registers them.
+MULTI_AGENT_WRAPPER_IDS = MULTI_AGENT_IDS[1:]
 
 
 def _sync_vector_env(env_id: str, num_envs: int, **kwargs: Any) -> gymnasium.vector.VectorEnv:
@@ -94,7 +97,7 @@ def _register() -> None:
             entry_point=f"{env_class.__module__}:{env_class.__name__}",
             additional_wrappers=wrappers,
             vector_entry_point=functools.partial(
-                _sync_vector_env if "multi-agent" in env_id else HighwayVectorEnv, env_id),
+                _sync_vector_env if env_id in MULTI_AGENT_IDS else HighwayVectorEnv, env_id),
         )
 
 
@@ -116,7 +119,7 @@ _register()
 
 __all__ = [
     "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
-    "ConnectedLaneMultiAgentIntersectionEnv", "MULTI_AGENT_WRAPPER_IDS", "MultiAgentIntersectionEnv", "MultiAgentWrapper",
+    "ConnectedLaneMultiAgentIntersectionEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MultiAgentIntersectionEnv", "MultiAgentWrapper",
     "MergeV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

@@ -196,13 +196,13 @@ void HighwayEnv::substep(double dt, int64_t road_step) {
 }
 
 void HighwayEnv::check_action_id(int action, int agent) const {
-  const std::string who = agent < 0 ? "action" : "action of agent " + std::to_string(agent);
+  auto who = [agent] { return agent < 0 ? std::string("action") : "action of agent " + std::to_string(agent); };
   if (config_.action.type == ActionType::kContinuous)
-    throw InputError("a ContinuousAction env takes its " + who + " as values in [-1, 1], not the id " +
+    throw InputError("a ContinuousAction env takes its " + who() + " as values in [-1, 1], not the id " +
                      std::to_string(action));
   const int count = config_.action.type == ActionType::kDiscreteMeta ? actions_.count : discrete_action_count(config_.action);
   if (action < 0 || action >= count) {
-    const std::string range = who + " must be in 0.." + std::to_string(count - 1) + ", got " + std::to_string(action);
+    const std::string range = who() + " must be in 0.." + std::to_string(count - 1) + ", got " + std::to_string(action);
     if (agent < 0) throw std::out_of_range(range);
     throw InputError(range);
   }

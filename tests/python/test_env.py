@@ -88,6 +88,23 @@ def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
             and not any(statement in m for statement in SB3_TUPLE_STATEMENTS)] == []
 
 
+@pytest.mark.parametrize("env_id", sarad.MULTI_AGENT_IDS)
+def test_stable_baselines3_env_checker_passes_on_the_single_agent_view(env_id):
+    """What SB3 can check of a multi-agent id (above, it refuses the Tuple spaces): the same env with one ego
+    and its agents' own observation and action configs in place of MultiAgentObservation and MultiAgentAction."""
+    checker = require("stable_baselines3.common.env_checker")
+    config = sarad.make(env_id).unwrapped.config
+    single = {"controlled_vehicles": 1, "observation": config["observation"]["observation_config"],
+              "action": config["action"]["action_config"]}
+    env = gymnasium.make(env_id, config=single)
+    assert isinstance(env.observation_space, gymnasium.spaces.Box)
+    assert isinstance(env.action_space, gymnasium.spaces.Discrete)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        checker.check_env(env.unwrapped, warn=True)
+    assert [str(w.message) for w in caught if not is_policy_advice(str(w.message))] == []
+
+
 def test_observation_bounds_hold_and_are_finite_where_the_config_bounds_them():
     env = sarad.make("highway-v0", config={"observation": {"type": "Kinematics", "features": [
         "presence", "x", "y", "vx", "vy", "heading", "cos_h", "sin_h", "long_off", "lat_off", "ang_off"]}})
@@ -177,8 +194,10 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
         ego = (255, 100, 100) if crashed else (50, 200, 0)
         assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
-        _, _, terminated, truncated, info = env.step(1)
-        if terminated or truncated:
+        # IDLE (every agent's, with MultiAgentAction; the MultiAgentWrapper's terminated is a tuple per agent)
+        idle = (1,) * len(env.action_space) if isinstance(env.action_space, gymnasium.spaces.Tuple) else 1
+        _, _, terminated, truncated, info = env.step(idle)
+        if np.any(terminated) or truncated:
             break
         crashed = info["crashed"]
 

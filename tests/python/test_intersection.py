@@ -2,7 +2,7 @@
 1.12.1's IntersectionEnv, ConnectedLaneIntersectionEnv, MultiAgentIntersectionEnv (-v1 and -v2 under its
 MultiAgentWrapper) and ConnectedLaneMultiAgentIntersectionEnv themselves, live, plus their API and config
 (test_env.py runs Gymnasium's and SB3's env checkers on every id, test_every_id.py snapshots and make_vec).
-SARAD_INTERSECTION_CASES and SARAD_INTERSECTION_MULTI_AGENT_CASES set the episodes per id."""
+SARAD_LIVE_SCALE multiplies the episodes per id (live.cases)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from live import cases, episode_alongside
 CASES = cases(6)
 TERMS = ["collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward"]
 IDS = ["intersection-v0", "intersection-v2"]
-MULTI_AGENT_CASES = int(os.environ.get("SARAD_INTERSECTION_MULTI_AGENT_CASES", "4"))
+MULTI_AGENT_CASES = cases(3)
 MULTI_AGENT_IDS = ["intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2"]
 
 
@@ -130,7 +130,9 @@ def test_multi_agent_spaces_steps_and_bad_tuples():
         assert reward == (info["agents_rewards"] if wrapped else pytest.approx(sum(info["agents_rewards"]) / 2))
         assert terminated == info["agents_terminated"] if wrapped else isinstance(terminated, bool)
         assert info["action"] == (2, 0) and isinstance(truncated, bool)
-        assert env.unwrapped.get_available_actions() == [(1, 1), (1, 0), (0, 1), (0, 0)]
+        # highway-env's: an itertools.product of the agents' lists (here a list of its tuples); agent 0 at the top
+        # speed (FASTER unavailable), agent 1 braking from the middle one
+        assert env.unwrapped.get_available_actions() == [(1, 1), (1, 2), (1, 0), (0, 1), (0, 2), (0, 0)]
     with pytest.raises(ValueError, match="controlled_vehicles: must be in \\[1, 16\\], got 17"):
         sarad.make("intersection-multi-agent-v0", config={"controlled_vehicles": 17})
     with pytest.raises(ValueError, match="observation.observation_config: required"):

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "base/error.h"
 #include "base/files.h"
@@ -43,13 +44,14 @@ bool near_colour(const Image& image, double px, double py, Colour c, int radius)
   return false;
 }
 
-// An episode of IDLE from reset(seed=0): at most `steps` policy steps.
+// An episode of IDLE (every agent's, with MultiAgentAction) from reset(seed=0): at most `steps` policy steps.
 Recording idle_episode(const std::string& preset, int steps) {
   sim::HighwayEnv env(sim::make_preset(preset));
   env.reset(0);
   EpisodeRecorder recorder(&env, preset);
+  const std::vector<int> idle(env.action_agents(), sim::kIdle);
   for (int k = 0; k < steps; ++k) {
-    const sim::StepResult& r = env.step(sim::kIdle);
+    const sim::StepResult& r = env.config().multi_agent_action ? env.step(idle) : env.step(sim::kIdle);
     recorder.end_step(StepNote{});
     if (r.terminated || r.truncated) break;
   }
@@ -68,7 +70,7 @@ TEST(Roads, EveryPresetDrawsItsRoadAtEveryStepInItsOwnView) {
       const std::string where = preset + " frame " + std::to_string(f);
       ASSERT_EQ(image.width, config.screen_width) << where;
       ASSERT_EQ(image.height, config.screen_height) << where;
-      const VehiclePose& ego = r.frames[f].vehicles.front();
+      const VehiclePose& ego = r.frames[f].ego();  // the camera's: the first ego
       EXPECT_GT(count_colour(image, ego.crashed ? kCrashed : kEgo), 40) << where << ": the ego is in view";
       EXPECT_GT(count_colour(image, kMarking), 100) << where << ": lane markings";
       // The ego at centering_x of the width, whatever the road.

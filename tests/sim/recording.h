@@ -155,14 +155,9 @@ inline ContinuousValues continuous_values(const json& action) {
 }
 
 // The recorded action stepped: an id, or a ContinuousAction's values; with
-// MultiAgentAction, a list of either, one per agent.
+// MultiAgentAction, a list of ids, one per agent.
 inline const StepResult& step_recorded(HighwayEnv* env, const json& action) {
-  if (env->config().multi_agent_action) {
-    if (env->config().action.type != ActionType::kContinuous) return env->step(action.get<std::vector<int>>());
-    std::vector<ContinuousValues> values;
-    for (const json& a : action) values.push_back(continuous_values(a));
-    return env->step(values);
-  }
+  if (env->config().multi_agent_action) return env->step(action.get<std::vector<int>>());
   return action.is_array() ? env->step(continuous_values(action)) : env->step(action.get<int>());
 }
 
