@@ -64,7 +64,7 @@ double bench_vector(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::VecEnv envs(config, o.envs, o.seed, o.threads);
   std::mt19937_64 rng(o.seed);
   std::uniform_int_distribution<int> action(0, sim::discrete_action_count(config.action) - 1);
-  std::vector<int> actions(o.envs);
+  std::vector<int> actions(static_cast<size_t>(o.envs) * envs.action_agents());  // MultiAgentAction: ids per agent
   const int64_t batches = (o.steps + o.envs - 1) / o.envs;
   const auto start = std::chrono::steady_clock::now();
   envs.reset();
@@ -82,9 +82,6 @@ void run_bench_sim(const BenchSimOptions& o) {
   const bool highway = sim::make_preset(o.env).scenario == sim::Scenario::kHighway;
   const sim::EnvConfig config = make_env_config(o.env, o.config.empty() && highway ? kHighwayBenchConfig : o.config);
   const bool vector = o.envs > 1 || o.threads > 1;
-  if (vector && config.multi_agent_action)
-    throw InputError("--envs/--threads: a MultiAgentAction env is benchmarked one env at a time (VecEnv steps one "
-                     "action id per env)");
   if (vector && config.action.type != sim::ActionType::kDiscreteMeta)
     throw InputError(std::string("--envs/--threads: a ") + sim::action_type_name(config.action.type) +
                      " env is benchmarked one env at a time (VecEnv steps DiscreteMetaAction ids)");

@@ -21,7 +21,13 @@ class VectorEnv {
         same_step_(same_step),
         shape_(vec_.env(0).observation_shape()),
         size_(static_cast<size_t>(vec_.observation_size())),
-        as_uint8_(sim::observation_is_uint8(vec_.env(0).config().observation)) {}
+        as_uint8_(sim::observation_is_uint8(vec_.env(0).config().observation)) {
+    const sim::EnvConfig& config = vec_.env(0).config();
+    if (config.multi_agent_action || config.multi_agent_observation)
+      throw InputError("HighwayVectorEnv batches one observation array and one action id per env, not a multi-agent "
+                       "env's tuples: gymnasium.make_vec(\"sarad/intersection-multi-agent-v0\") gives Gymnasium's "
+                       "SyncVectorEnv of them");
+  }
 
   int num_envs() const { return vec_.size(); }
 

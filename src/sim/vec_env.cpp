@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 
 #include "base/error.h"
@@ -14,12 +15,12 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
   if (config.action.type == ActionType::kContinuous)
     throw InputError("VecEnv steps action ids: a ContinuousAction env is stepped alone (HighwayEnv)");
-  if (config.multi_agent_action || config.multi_agent_observation)
-    throw InputError("VecEnv steps one action id and one observation per env: a multi-agent env is stepped alone (HighwayEnv)");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
-  obs_size_ = envs_[0]->observation_rows() * envs_[0]->observation_columns();
+  obs_size_ = static_cast<int>(envs_[0]->observation().size());
+  agents_ = envs_[0]->action_agents();
   const size_t n = static_cast<size_t>(num_envs);
+  if (config.multi_agent_action) agent_actions_.assign(n, std::vector<int>(agents_));
   result_.observation.assign(n * obs_size_, 0.0f);
   result_.final_observation.assign(n * obs_size_, 0.0f);
   result_.reward.assign(n, 0.0);
@@ -74,8 +75,10 @@ void VecEnv::run(const std::function<void(int, HighwayEnv&)>& work) {
 }
 
 const VecStep& VecEnv::step(const std::vector<int>& actions) {
-  if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
-  pool_->run(static_cast<int>(actions.size()), [&](int i) {
+  const size_t agents = static_cast<size_t>(agents_);
+  if (actions.empty() || actions.size() > envs_.size() * agents || actions.size() % agents != 0)
+    throw std::invalid_argument("VecEnv::step: 1 to size() envs' actions of action_agents() ids each");
+  pool_->run(static_cast<int>(actions.size() / agents), [&](int i) {
     HighwayEnv& env = *envs_[i];
     const size_t at = static_cast<size_t>(i) * obs_size_;
     const Observation* obs = nullptr;
@@ -86,7 +89,12 @@ const VecStep& VecEnv::step(const std::vector<int>& actions) {
       result_.terminated[i] = result_.truncated[i] = 0;
       record_info(i, env.reward_terms(), std::nullopt);
     } else {
-      const StepResult& r = env.step(actions[i]);
+      auto step_env = [&]() -> const StepResult& {
+        if (agent_actions_.empty()) return env.step(actions[i]);
+        std::copy_n(actions.begin() + static_cast<ptrdiff_t>(i * agents), agents, agent_actions_[i].begin());
+        return env.step(agent_actions_[i]);
+      };
+      const StepResult& r = step_env();
       result_.reward[i] = r.reward;
       result_.terminated[i] = r.terminated;
       result_.truncated[i] = r.truncated;

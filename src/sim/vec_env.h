@@ -54,12 +54,19 @@ struct VecStep {
 class VecEnv {
  public:
   // Throws InputError for a ContinuousAction config (steps take action ids).
+  // A multi-agent config (intersection-multi-agent-*) steps too: an env's
+  // observation is its every agent's (HighwayEnv::observation), its action
+  // one id per agent, its reward and terminated the env's own (the mean
+  // and any crash or all arrived; agents_rewards have no place here).
   VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads,
          Autoreset autoreset = Autoreset::kSameStep);
   ~VecEnv();
 
   int size() const { return static_cast<int>(envs_.size()); }
+  // Floats of one env's observation: agents x rows x columns.
   int observation_size() const { return obs_size_; }
+  // Ids of one env's action: HighwayEnv::action_agents() (1 but with MultiAgentAction).
+  int action_agents() const { return agents_; }
   HighwayEnv& env(int i) { return *envs_[i]; }
   const HighwayEnv& env(int i) const { return *envs_[i]; }
 
@@ -70,9 +77,10 @@ class VecEnv {
   // Resets every env continuing its own generator (Gymnasium's
   // reset(seed=None)).
   const std::vector<float>& reset_unseeded();
-  // Steps envs 0 .. actions.size()-1 with their actions (the others, and
-  // their entries in the result, stay as they are).
-  // REQUIRES: 1 <= actions.size() <= size().
+  // Steps envs 0 .. actions.size() / action_agents() - 1, env i with the ids
+  // actions[i * action_agents() ..] (the others, and their entries in the
+  // result, stay as they are). Throws std::invalid_argument unless
+  // actions.size() is 1 to size() times action_agents().
   const VecStep& step(const std::vector<int>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
   // run whole episodes independently (sarad collect: each episode seeded by
@@ -91,6 +99,8 @@ class VecEnv {
   uint64_t seed_;
   Autoreset autoreset_;
   int obs_size_;
+  int agents_;
+  std::vector<std::vector<int>> agent_actions_;  // [env]: its agents' ids of the step (MultiAgentAction)
   std::vector<uint8_t> needs_reset_;  // kNextStep: env i's episode ended
   VecStep result_;
 };

@@ -68,10 +68,10 @@ def random_config(rng: random.Random) -> dict:
 
 
 def random_multi_agent_config(rng: random.Random) -> dict:
-    """random_config with 1 to 4 egos, its observation and action inside MultiAgentObservation and MultiAgentAction."""
+    """random_config with 1 to 4 or 6 egos, its observation and action inside MultiAgentObservation and MultiAgentAction."""
     config = random_config(rng)
     if rng.random() < 0.5:
-        config["controlled_vehicles"] = rng.choice([1, 2, 3, 4])
+        config["controlled_vehicles"] = rng.choice([1, 2, 3, 4, 6])  # 6: two egos share a corner
     if "observation" in config:
         config["observation"] = {"type": "MultiAgentObservation", "observation_config": config["observation"]}
     if "action" in config:

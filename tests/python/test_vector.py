@@ -119,3 +119,6 @@ def test_bad_arguments_raise():
         vec.step([1, 7])
     with pytest.raises(ValueError, match="unknown key"):
         HighwayVectorEnv("sarad/highway-v0", 2, config={"lanez": 3})
+    # a multi-agent env's tuples are Gymnasium's SyncVectorEnv's to batch (make_vec gives it)
+    with pytest.raises(ValueError, match="not a multi-agent env's tuples"):
+        HighwayVectorEnv("sarad/intersection-multi-agent-v0", 2)

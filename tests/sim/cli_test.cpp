@@ -97,8 +97,8 @@ TEST(SimCliTest, MultiAgentIntersectionTakesOneActionPerAgentJoinedBySlashes) {
     ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
     const auto bench = testing::run_sarad({"bench", "sim", "--env", env, "--steps", "50"});
     ASSERT_EQ(bench.exit_code, 0) << bench.err;
-    expect_input_error({"bench", "sim", "--env", env, "--steps", "50", "--envs", "2"},
-                       "--envs/--threads: a MultiAgentAction env is benchmarked one env at a time");
+    const auto vector = testing::run_sarad({"bench", "sim", "--env", env, "--steps", "50", "--envs", "2"});
+    ASSERT_EQ(vector.exit_code, 0) << vector.err;
   }
   const auto three = testing::run_sarad({"sim", "--env", "intersection-multi-agent-v0", "--config",
                                          R"({"controlled_vehicles": 3})", "--seed", "1", "--actions", "1/1/1"});

@@ -342,6 +342,40 @@ TEST(MultiAgentTest, EachEgoObservesItselfFirstAndBadActionTuplesStepNothing) {
   EXPECT_THROW(single.step(std::vector<int>{1}), InputError);
 }
 
+// A multi-agent env in a VecEnv: env i steps as a HighwayEnv of seed + i fed the same ids per agent,
+// through its episode's end and the reset after it.
+TEST(VecEnvTest, StepsMultiAgentEnvsWithOneIdPerAgent) {
+  EnvConfig config = make_preset("intersection-multi-agent-v0");
+  apply_config_json(&config, R"({"controlled_vehicles": 3})", "test");
+  VecEnv vec(config, 2, 20, 2);
+  ASSERT_EQ(vec.action_agents(), 3);
+  HighwayEnv single(config);
+  const Observation& first = single.reset(21);
+  ASSERT_EQ(vec.observation_size(), static_cast<int>(first.size()));
+  ASSERT_EQ(first.size(), 3u * single.observation_rows() * single.observation_columns());
+  const std::vector<float> reset = vec.reset();
+  EXPECT_TRUE(std::equal(first.begin(), first.end(), reset.begin() + vec.observation_size()));
+  std::mt19937 rng(5);
+  int ends = 0;
+  for (int t = 0; t < 40; ++t) {
+    std::vector<int> actions(6);
+    for (int& a : actions) a = static_cast<int>(rng() % 3);
+    const VecStep& r = vec.step(actions);
+    const StepResult& want = single.step(std::vector<int>(actions.begin() + 3, actions.end()));
+    ASSERT_EQ(r.reward[1], want.reward) << t;
+    ASSERT_EQ(r.terminated[1], want.terminated) << t;
+    const float* got = r.next_observation(1, vec.observation_size());
+    ASSERT_TRUE(std::equal(want.observation->begin(), want.observation->end(), got)) << t;
+    if (want.terminated || want.truncated) {
+      ++ends;
+      single.reset();  // the VecEnv's same-step reset continues the env's generator
+    }
+  }
+  EXPECT_GT(ends, 0);
+  EXPECT_THROW(vec.step(std::vector<int>(5, 1)), std::invalid_argument);  // not a whole env's ids
+  EXPECT_THROW(vec.step(std::vector<int>(9, 1)), std::invalid_argument);  // more than two envs'
+}
+
 TEST(VecEnvTest, EnvIIsSeededWithSeedPlusI) {
   VecEnv vec(sarad_config(), 3, 100, 2);
   const std::vector<float>& obs = vec.reset();
