@@ -245,9 +245,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(sim::reward_action(action)));
-  const sim::StepOutcome outcome = env_->outcome();
-  add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
+  info["rewards"] = rewards_dict(env_->reward_term_names(), env_->reward_terms(action));
   return info;
 }
 

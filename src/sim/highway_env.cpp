@@ -92,6 +92,7 @@ void HighwayEnv::start_episode() {
   state_.time = 0;
   state_.steps = 0;
   result_.action = kIdle;
+  result_.action_norm = 0;
   result_.is_success.reset();
   set_column_scales();
   observe();
@@ -168,7 +169,7 @@ void HighwayEnv::restore(const EnvState& state) {
 
 
 template <typename Act>
-const StepResult& HighwayEnv::run_step(int action, const Act& act) {
+const StepResult& HighwayEnv::run_step(const TakenAction& action, const Act& act) {
   const RoadNetwork& road = *road_;
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
@@ -180,7 +181,8 @@ const StepResult& HighwayEnv::run_step(int action, const Act& act) {
     if (frame_observer_) frame_observer_(state_);
   }
   observe();
-  result_.action = action;
+  result_.action = action.id;
+  result_.action_norm = action.norm;
   evaluate_step_outcome();
   if (rules_->after_step(config_, &state_)) road_order_.locate(road, &state_.vehicles);
   return result_;
@@ -227,16 +229,16 @@ const StepResult& HighwayEnv::step(int action) {
   check_action_id(action, -1);
   Vehicle* ego = &state_.ego();
   if (config_.action.type == ActionType::kDiscreteMeta)
-    return run_step(action, [&] { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
+    return run_step(taken_action(action), [&] { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
   const ContinuousValues values = discrete_action_values(config_.action, action);
-  return run_step(action, [&] { apply_command(values, ego); });
+  return run_step(taken_action(action), [&] { apply_command(values, ego); });
 }
 
 const StepResult& HighwayEnv::step(const ContinuousValues& action) {
   refuse_multi_agent_action();
   check_action_values(action, -1);
   Vehicle* ego = &state_.ego();
-  return run_step(reward_action(action), [&] { apply_command(action, ego); });
+  return run_step(taken_action(action), [&] { apply_command(action, ego); });
 }
 
 namespace {
@@ -254,8 +256,9 @@ const StepResult& HighwayEnv::step(const std::vector<int>& actions) {
   if (!config_.multi_agent_action) throw InputError("one action per agent is for a MultiAgentAction env");
   check_agent_count(actions.size(), action_agents());
   for (size_t k = 0; k < actions.size(); ++k) check_action_id(actions[k], static_cast<int>(k));
-  // MultiAgentAction.act: each agent's action type acts on its vehicle, in order
-  return run_step(actions[0], [&] {
+  // MultiAgentAction.act: each agent's action type acts on its vehicle, in order; the reward terms' action
+  // the first agent's (intersection's terms read none)
+  return run_step(taken_action(actions[0]), [&] {
     for (int k = 0; k < static_cast<int>(actions.size()); ++k) {
       Vehicle* ego = &state_.vehicles[state_.ego_index(k)];
       if (config_.action.type == ActionType::kDiscreteMeta)
@@ -275,9 +278,9 @@ void HighwayEnv::apply_command(const ContinuousValues& values, Vehicle* ego) con
 
 // DiscreteMetaAction ids stand for the meta actions of action_set(); the other
 // types' ids (and reward_action of continuous values) reach the rules as they are.
-RewardTerms HighwayEnv::reward_terms(int action) const {
-  return rules_->reward_terms(state_, config_,
-                              config_.action.type == ActionType::kDiscreteMeta ? actions_.meta[action] : action);
+RewardTerms HighwayEnv::reward_terms(const TakenAction& action) const {
+  if (config_.action.type != ActionType::kDiscreteMeta) return rules_->reward_terms(state_, config_, action);
+  return rules_->reward_terms(state_, config_, {actions_.meta[action.id], action.norm});
 }
 
 void HighwayEnv::evaluate_step_outcome() {

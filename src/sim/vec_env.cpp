@@ -13,14 +13,12 @@ namespace sarad::sim {
 VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads, Autoreset autoreset)
     : seed_(seed), autoreset_(autoreset) {
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
-  if (config.action.type == ActionType::kContinuous)
-    throw InputError("VecEnv steps action ids: a ContinuousAction env is stepped alone (HighwayEnv)");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
   obs_size_ = static_cast<int>(envs_[0]->observation().size());
   agents_ = envs_[0]->action_agents();
+  multi_agent_action_ = config.multi_agent_action;
   const size_t n = static_cast<size_t>(num_envs);
-  if (config.multi_agent_action) agent_actions_.assign(n, std::vector<int>(agents_));
   result_.observation.assign(n * obs_size_, 0.0f);
   result_.final_observation.assign(n * obs_size_, 0.0f);
   result_.reward.assign(n, 0.0);
@@ -75,10 +73,34 @@ void VecEnv::run(const std::function<void(int, HighwayEnv&)>& work) {
 }
 
 const VecStep& VecEnv::step(const std::vector<int>& actions) {
+  if (!multi_agent_action_) return step_each(actions);
+  // MultiAgentAction: each env's action_agents() consecutive ids, one HighwayEnv::step of them
   const size_t agents = static_cast<size_t>(agents_);
   if (actions.empty() || actions.size() > envs_.size() * agents || actions.size() % agents != 0)
     throw std::invalid_argument("VecEnv::step: 1 to size() envs' actions of action_agents() ids each");
-  pool_->run(static_cast<int>(actions.size() / agents), [&](int i) {
+  agent_actions_.resize(actions.size() / agents);
+  for (size_t i = 0; i < agent_actions_.size(); ++i)
+    agent_actions_[i].assign(actions.begin() + static_cast<ptrdiff_t>(i * agents),
+                             actions.begin() + static_cast<ptrdiff_t>((i + 1) * agents));
+  return step_each(agent_actions_);
+}
+
+const VecStep& VecEnv::step(const std::vector<ContinuousValues>& actions) {
+  // refused before anything steps (an exception must not leave a worker thread)
+  for (size_t i = 0; i < actions.size() && i < envs_.size(); ++i) {
+    const ActionConfig& action = envs_[i]->config().action;
+    if (action.type != ActionType::kContinuous)
+      throw InputError(std::string("a ") + action_type_name(action.type) + " env takes action ids, not continuous values");
+    if (const std::string problem = continuous_action_problem(action, actions[i]); !problem.empty())
+      throw InputError("env " + std::to_string(i) + ": " + problem);
+  }
+  return step_each(actions);
+}
+
+template <typename Action>
+const VecStep& VecEnv::step_each(const std::vector<Action>& actions) {
+  if (actions.empty() || actions.size() > envs_.size()) throw std::invalid_argument("VecEnv::step: 1 to size() actions");
+  pool_->run(static_cast<int>(actions.size()), [&](int i) {
     HighwayEnv& env = *envs_[i];
     const size_t at = static_cast<size_t>(i) * obs_size_;
     const Observation* obs = nullptr;
@@ -89,12 +111,7 @@ const VecStep& VecEnv::step(const std::vector<int>& actions) {
       result_.terminated[i] = result_.truncated[i] = 0;
       record_info(i, env.reward_terms(), std::nullopt);
     } else {
-      auto step_env = [&]() -> const StepResult& {
-        if (agent_actions_.empty()) return env.step(actions[i]);
-        std::copy_n(actions.begin() + static_cast<ptrdiff_t>(i * agents), agents, agent_actions_[i].begin());
-        return env.step(agent_actions_[i]);
-      };
-      const StepResult& r = step_env();
+      const StepResult& r = env.step(actions[i]);
       result_.reward[i] = r.reward;
       result_.terminated[i] = r.terminated;
       result_.truncated[i] = r.truncated;

@@ -53,7 +53,6 @@ struct VecStep {
 
 class VecEnv {
  public:
-  // Throws InputError for a ContinuousAction config (steps take action ids).
   // A multi-agent config (intersection-multi-agent-*) steps too: an env's
   // observation is its every agent's (HighwayEnv::observation), its action
   // one id per agent, its reward and terminated the env's own (the mean
@@ -77,11 +76,16 @@ class VecEnv {
   // Resets every env continuing its own generator (Gymnasium's
   // reset(seed=None)).
   const std::vector<float>& reset_unseeded();
-  // Steps envs 0 .. actions.size() / action_agents() - 1, env i with the ids
-  // actions[i * action_agents() ..] (the others, and their entries in the
-  // result, stay as they are). Throws std::invalid_argument unless
-  // actions.size() is 1 to size() times action_agents().
+  // Steps envs 0 .. actions.size()-1 with their actions (the others, and
+  // their entries in the result, stay as they are).
+  // REQUIRES: 1 <= actions.size() <= size(). Ids for a discrete action
+  // type (REQUIRES: valid ids), values for ContinuousAction (InputError,
+  // nothing stepped, when one is not in the space). MultiAgentAction:
+  // action_agents() consecutive ids per env, envs 0 .. actions.size() /
+  // action_agents() - 1 stepped (std::invalid_argument unless a whole
+  // number of envs' ids, 1 to size()).
   const VecStep& step(const std::vector<int>& actions);
+  const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
   // run whole episodes independently (sarad collect: each episode seeded by
   // its index, each env's behaviour policy on its own thread).
@@ -95,11 +99,14 @@ class VecEnv {
   std::unique_ptr<ThreadPool> pool_;
   void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
   void reset_all(const std::function<const Observation&(int)>& reset_env);
+  template <typename Action>
+  const VecStep& step_each(const std::vector<Action>& actions);
 
   uint64_t seed_;
   Autoreset autoreset_;
   int obs_size_;
   int agents_;
+  bool multi_agent_action_;
   std::vector<std::vector<int>> agent_actions_;  // [env]: its agents' ids of the step (MultiAgentAction)
   std::vector<uint8_t> needs_reset_;  // kNextStep: env i's episode ended
   VecStep result_;
