@@ -53,12 +53,19 @@ struct VecStep {
 
 class VecEnv {
  public:
+  // A multi-agent config (intersection-multi-agent-*) steps too: an env's
+  // observation is its every agent's (HighwayEnv::observation), its action
+  // one id per agent, its reward and terminated the env's own (the mean
+  // and any crash or all arrived; agents_rewards have no place here).
   VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads,
          Autoreset autoreset = Autoreset::kSameStep);
   ~VecEnv();
 
   int size() const { return static_cast<int>(envs_.size()); }
+  // Floats of one env's observation: agents x rows x columns.
   int observation_size() const { return obs_size_; }
+  // Ids of one env's action: HighwayEnv::action_agents() (1 but with MultiAgentAction).
+  int action_agents() const { return agents_; }
   HighwayEnv& env(int i) { return *envs_[i]; }
   const HighwayEnv& env(int i) const { return *envs_[i]; }
 
@@ -73,7 +80,10 @@ class VecEnv {
   // their entries in the result, stay as they are).
   // REQUIRES: 1 <= actions.size() <= size(). Ids for a discrete action
   // type (REQUIRES: valid ids), values for ContinuousAction (InputError,
-  // nothing stepped, when one is not in the space).
+  // nothing stepped, when one is not in the space). MultiAgentAction:
+  // action_agents() consecutive ids per env, envs 0 .. actions.size() /
+  // action_agents() - 1 stepped (std::invalid_argument unless a whole
+  // number of envs' ids, 1 to size()).
   const VecStep& step(const std::vector<int>& actions);
   const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
@@ -95,6 +105,9 @@ class VecEnv {
   uint64_t seed_;
   Autoreset autoreset_;
   int obs_size_;
+  int agents_;
+  bool multi_agent_action_;
+  std::vector<std::vector<int>> agent_actions_;  // [env]: its agents' ids of the step (MultiAgentAction)
   std::vector<uint8_t> needs_reset_;  // kNextStep: env i's episode ended
   VecStep result_;
 };

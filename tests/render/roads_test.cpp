@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "base/error.h"
 #include "base/files.h"
@@ -43,8 +44,8 @@ bool near_colour(const Image& image, double px, double py, Colour c, int radius)
   return false;
 }
 
-// An episode of IDLE (a ContinuousAction env's: zero values) from
-// reset(seed=0): at most `steps` policy steps.
+// An episode of IDLE (a ContinuousAction env's: zero values; every agent's
+// with MultiAgentAction) from reset(seed=0): at most `steps` policy steps.
 Recording idle_episode(const std::string& preset, int steps) {
   sim::HighwayEnv env(sim::make_preset(preset));
   env.reset(0);
@@ -52,8 +53,11 @@ Recording idle_episode(const std::string& preset, int steps) {
   sim::ContinuousValues zero;
   zero.size = sim::continuous_size(env.config().action);
   const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
+  const std::vector<int> idle(env.action_agents(), sim::kIdle);
   for (int k = 0; k < steps; ++k) {
-    const sim::StepResult& r = continuous ? env.step(zero) : env.step(sim::kIdle);
+    const sim::StepResult& r = env.config().multi_agent_action ? env.step(idle)
+                               : continuous                    ? env.step(zero)
+                                                               : env.step(sim::kIdle);
     recorder.end_step(StepNote{});
     if (r.terminated || r.truncated) break;
   }
@@ -72,7 +76,7 @@ TEST(Roads, EveryPresetDrawsItsRoadAtEveryStepInItsOwnView) {
       const std::string where = preset + " frame " + std::to_string(f);
       ASSERT_EQ(image.width, config.screen_width) << where;
       ASSERT_EQ(image.height, config.screen_height) << where;
-      const VehiclePose& ego = r.frames[f].vehicles.front();
+      const VehiclePose& ego = r.frames[f].ego();  // the camera's: the first ego
       EXPECT_GT(count_colour(image, ego.crashed ? kCrashed : kEgo), 40) << where << ": the ego is in view";
       EXPECT_GT(count_colour(image, kMarking), 100) << where << ": lane markings";
       // The ego at centering_x of the width, whatever the road.
