@@ -160,7 +160,7 @@ void RoadNetwork::renumber() {
       connected_lanes_[a].push_back({prev, -lanes_[prev].length()});
     }
   }
-  sole_stretches_ = std::make_shared<LazySoleStretches>();
+  stretches_ = std::make_shared<LazyStretches>();
   sole_lane_radius_.assign(n, 0);
   for (LaneId a = 0; a < n; ++a) {
     const double own_reach = lanes_[a].width_at(0) / 2 + kNeighbourMargin;
@@ -229,15 +229,16 @@ double centre_line_distance(const Lane& lane, Vec2 p, double extension) {
 
 // For each lane a, stretches of at most kStretchLength: with m the middle of
 // a stretch's centre line and `slack` the farthest its centre line gets from
-// m, a point q at |r| <= rho on the stretch is within rho of a centre-line
-// point, so at least e_b - rho from lane b's centre line, e_b =
-// centre_line_distance(b, m) - slack. distance_with_heading on b is at least
-// that over b's centre_speed_bound (|r_b| plus the overrun along b, which
-// is at least the chord on b's centre line over its speed bound), and b
-// holds q within the margin only if q is within b's width / 2 + margin of
-// b's centre line extended by 5 m at either end. So rho = min(a's own reach,
-// min_b extended e_b - b's reach) and distance = min_b (e_b - rho) / speed bound.
-void RoadNetwork::compute_sole_stretches(SoleStretches* out) const {
+// m, a point q at |r| on the stretch is within |r| of a centre-line point, so
+// at least e_b - |r| from lane b's centre line, e_b = centre_line_distance(b,
+// m) - slack. distance_with_heading on b is at least that over b's
+// centre_speed_bound (|r_b| plus the overrun along b, which is at least the
+// chord on b's centre line over its speed bound), and b holds q within the
+// margin only if q is within b's width / 2 + margin of b's centre line
+// extended by 5 m at either end. A point at |r| below a's reach has
+// distance_with_heading on a below reach + pi: lanes that can neither hold
+// it nor come that close are left out.
+void RoadNetwork::compute_stretches(LaneStretches* out) const {
   constexpr double kStretchLength = 1;   // [m]
   constexpr int kMostStretches = 128;    // per lane: longer lanes get longer stretches, up to
   constexpr double kLongestStretch = 4;  // [m]
@@ -245,45 +246,35 @@ void RoadNetwork::compute_sole_stretches(SoleStretches* out) const {
   const int n = lane_count();
   out->spans_.assign(n, {});
   out->stretches_.clear();
+  out->lanes_.clear();
   for (LaneId a = 0; a < n; ++a) {
     const Lane& lane = lanes_[a];
-    if (!(lane.length() > 0) || n < 2) continue;
+    if (!(lane.length() > 0)) continue;
     const int count = static_cast<int>(std::clamp(std::ceil(lane.length() / kStretchLength), 1.0,
                                                   static_cast<double>(kMostStretches)));
     const double stretch = lane.length() / count;
     if (stretch > kLongestStretch) continue;
     const double slack = centre_speed_bound(lane) * stretch / 2 + kAllowance;
-    const double own_reach = lane.width_at(0) / 2 + kNeighbourMargin;
-    // a lane b farther than this from m bounds neither rho nor a useful distance (above own_reach + pi)
-    const double useful = slack + own_reach + Lane::kVehicleLength + (own_reach + kPi + 1) * 2;
-    const size_t first = out->stretches_.size();
-    bool any = false;
+    const double reach = lane.width_at(0) / 2 + kNeighbourMargin;
+    const double farthest_a = reach + kPi + kAllowance;  // a's distance_with_heading is below it
+    out->spans_[a] = {static_cast<int>(out->stretches_.size()), count, count / lane.length(), reach};
     for (int j = 0; j < count; ++j) {
       const Vec2 m = lane.position((j + 0.5) * stretch, 0);
-      double rho = own_reach;
-      thread_local std::vector<std::pair<double, double>> bounds;  // (e_b, speed bound of b)
-      bounds.clear();
+      const int first = static_cast<int>(out->lanes_.size());
       for (LaneId b = 0; b < n; ++b) {
-        if (b == a || distance_lower_bound(b, m) - Lane::kVehicleLength > useful * centre_speed_bound(lanes_[b])) continue;
         const Lane& other = lanes_[b];
-        const double extended = centre_line_distance(other, m, Lane::kVehicleLength) - slack;
-        rho = std::min(rho, extended - (other.width_at(0) / 2 + kNeighbourMargin) - kAllowance);
-        bounds.push_back({centre_line_distance(other, m, 0) - slack, centre_speed_bound(other)});
+        const double speed = centre_speed_bound(other);
+        const double b_reach = other.width_at(0) / 2 + kNeighbourMargin;
+        // the disk holds b's centre line: a lane beyond it by more than these matters nowhere on the stretch
+        const double beyond = distance_lower_bound(b, m) - Lane::kVehicleLength - slack - reach;
+        if (b == a || (beyond > b_reach && beyond > farthest_a * speed)) continue;
+        const StretchLane near{b, centre_line_distance(other, m, Lane::kVehicleLength) - slack - b_reach - kAllowance,
+                               centre_line_distance(other, m, 0) - slack - kAllowance, speed};
+        if (near.hold_radius >= reach && near.centre - reach > farthest_a * speed) continue;
+        out->lanes_.push_back(near);
       }
-      SoleStretch sole;
-      if (rho > 0) {
-        double distance = own_reach + kPi + 1;  // no lane nearby: any distance_with_heading on a (|r| + pi at most) is below
-        for (const auto& [e, speed] : bounds) distance = std::min(distance, (e - rho) / speed - kAllowance);
-        if (distance > 0) sole = {rho, distance};
-      }
-      any = any || sole.radius > 0;
-      out->stretches_.push_back(sole);
+      out->stretches_.push_back({first, static_cast<int>(out->lanes_.size()) - first});
     }
-    if (!any) {
-      out->stretches_.resize(first);
-      continue;
-    }
-    out->spans_[a] = {static_cast<int>(first), count, count / lane.length()};
   }
 }
 

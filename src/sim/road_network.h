@@ -99,25 +99,36 @@ class RoadNetwork {
   // equal), is on `a` within kNeighbourMargin and on no other lane even
   // within that margin.
   double sole_lane_radius(LaneId a) const { return sole_lane_radius_[a]; }
-  // The same per stretch of a lane, for lanes that are alone only in parts
-  // (the roads of a crossing, a ring, a half turn): a point at 0 <= s <=
-  // length on lane `a`, |r| below the stretch's `radius` and
-  // distance_with_heading below its `distance`, has `a` as its closest lane,
-  // is on `a` within kNeighbourMargin and on no other lane even within that
-  // margin. Bounds from the Euclidean distance of the stretch to each other
-  // lane's centre line (which distance_with_heading never undercuts). Lanes
-  // longer than 512 m have none (their stretches would be too long to help).
-  struct SoleStretch {
-    double radius = 0;    // [m]; 0: none
-    double distance = 0;  // [m]
+  // The closest-lane search of a point near a lane's centre line, narrowed
+  // per stretch of the lane (of 1 to 4 m: lanes longer than 512 m have none):
+  // for a point at 0 <= s <= length on lane `a` with |r| below a's reach
+  // (width / 2 + kNeighbourMargin), the other lanes that may hold it
+  // (on_lane with kNeighbourMargin) or whose distance_with_heading may be no
+  // more than a's. Bounds from the Euclidean distance of the stretch to each
+  // lane's centre line (which distance_with_heading never undercuts).
+  struct StretchLane {
+    LaneId id;
+    double hold_radius;  // [m] holds no point of the stretch with |r| on `a` below this
+    double centre;       // [m] at |r| on `a`: distance_with_heading on it >= (centre - |r|) / speed
+    double speed;        // its centre_speed_bound (>= 1)
+    // Whether the lane may hold, or be no farther than `a` from, a point of
+    // the stretch at |r| = abs_r on `a` whose distance_with_heading there is
+    // a_distance.
+    bool may_matter(double abs_r, double a_distance) const {
+      return !(abs_r < hold_radius && centre - abs_r > a_distance * speed);
+    }
   };
-  class SoleStretches {
+  class LaneStretches {
    public:
-    // The stretch of lane `a` at 0 <= s <= its length; null when `a` has none.
-    const SoleStretch* find(LaneId a, double s) const {
+    // The lanes near lane `a` at s, for a point at |r| = abs_r: false when
+    // `a` has no stretches or abs_r is not below its reach.
+    bool near(LaneId a, double s, double abs_r, const StretchLane** begin, const StretchLane** end) const {
       const Span& span = spans_[a];
-      if (span.count == 0) return nullptr;
-      return &stretches_[span.first + std::min(static_cast<int>(s * span.per_metre), span.count - 1)];
+      if (span.count == 0 || !(abs_r < span.reach)) return false;
+      const Stretch& stretch = stretches_[span.first + std::min(static_cast<int>(s * span.per_metre), span.count - 1)];
+      *begin = lanes_.data() + stretch.first;
+      *end = *begin + stretch.count;
+      return true;
     }
 
    private:
@@ -125,16 +136,21 @@ class RoadNetwork {
     struct Span {  // lane a's stretches, equally long: stretches_[first, first + count)
       int first = 0, count = 0;
       double per_metre = 0;  // [1/m] stretches per metre of s
+      double reach = 0;      // [m] a's width / 2 + kNeighbourMargin
+    };
+    struct Stretch {  // its lanes: lanes_[first, first + count)
+      int first = 0, count = 0;
     };
     std::vector<Span> spans_;  // [LaneId]
-    std::vector<SoleStretch> stretches_;
+    std::vector<Stretch> stretches_;
+    std::vector<StretchLane> lanes_;
   };
   // Computed at the first call on a complete network (thread-safe).
-  const SoleStretches& sole_stretches() const {
-    LazySoleStretches& lazy = *sole_stretches_;
+  const LaneStretches& lane_stretches() const {
+    LazyStretches& lazy = *stretches_;
     if (!lazy.ready.load(std::memory_order_acquire)) {
       std::call_once(lazy.once, [&] {
-        compute_sole_stretches(&lazy.table);
+        compute_stretches(&lazy.table);
         lazy.ready.store(true, std::memory_order_release);
       });
     }
@@ -203,7 +219,7 @@ class RoadNetwork {
     std::vector<Lane> lanes;
   };
   void renumber();
-  void compute_sole_stretches(SoleStretches* out) const;
+  void compute_stretches(LaneStretches* out) const;
   // next_lane_given_next_road for the road `next` after `current`'s road, its
   // lane `next_id` asked for (kAnyLane: none): lane and distance.
   std::pair<LaneId, double> continuation(LaneId current, const Edge& next, int next_id, Vec2 projected) const;
@@ -228,13 +244,13 @@ class RoadNetwork {
     double radius;  // [m], a rounding allowance included
   };
   std::vector<Disk> disks_;  // [LaneId]
-  struct LazySoleStretches {
+  struct LazyStretches {
     std::atomic<bool> ready{false};  // table computed (call_once's own check costs more)
     std::once_flag once;
-    SoleStretches table;
+    LaneStretches table;
   };
   // new for every renumbering; shared by copies made after it
-  std::shared_ptr<LazySoleStretches> sole_stretches_ = std::make_shared<LazySoleStretches>();
+  std::shared_ptr<LazyStretches> stretches_ = std::make_shared<LazyStretches>();
   double max_lane_width_ = 0;
 };
 

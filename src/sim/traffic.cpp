@@ -604,7 +604,8 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     if (slot > 0 && before(list[slot], list[slot - 1])) tally.sorted = false;
     return slot;
   };
-  const RoadNetwork::SoleStretches& stretches = road.sole_stretches();
+  const RoadNetwork::LaneStretches& stretches = road.lane_stretches();
+  const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
   // out sorted by s already and only the others need the insertion sort below.
   for (const int k : order_) {
@@ -615,53 +616,58 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     const LaneId before_move = v.lane;
     const Lane& home_lane = road.lane(before_move);
     const LaneCoordinates home = home_lane.local_coordinates(v.position());
+    const bool within_home = 0 <= home.s && home.s <= home_lane.length();
     // Alone on its lane: the home lane stays the closest and holds it (on_lane
     // with the margin), no other lane does.
-    if (std::fabs(home.r) < road.sole_lane_radius(before_move) && 0 <= home.s && home.s <= home_lane.length()) {
+    if (std::fabs(home.r) < road.sole_lane_radius(before_move) && within_home) {
       v.coordinates = home;
       home_slot_[k] = append(before_move, home.s, k);
       continue;
     }
-    const double home_distance = home_lane.distance_with_heading(home, v.heading);
-    // Alone on this stretch of its lane: the same.
-    if (0 <= home.s && home.s <= home_lane.length()) {
-      const RoadNetwork::SoleStretch* sole = stretches.find(before_move, home.s);
-      if (sole != nullptr && std::fabs(home.r) < sole->radius && home_distance < sole->distance) {
-        v.coordinates = home;
-        home_slot_[k] = append(before_move, home.s, k);
-        continue;
-      }
-    }
     const Vec2 p = v.position();
-    const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
-    const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
-    const double reach = std::max(home_distance, on_lane_reach) + std::fabs(home.r);
-    // a lane farther than this is neither closer than home nor holds the
-    // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
-    const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
-    double closest = std::numeric_limits<double>::infinity();
+    const double home_distance = home_lane.distance_with_heading(home, v.heading);
+    // home first: the first minimum in graph order, as RoadNetwork::closest_lane
+    double closest = home_distance;
     LaneId closest_id = before_move;
     LaneCoordinates closest_coordinates = home;
-    home_slot_[k] = -1;  // until a lane holding it is the closest
-    for (const RoadNetwork::NearbyLane& near : nearby) {
-      if (near.gap > reach) break;
-      // lanes not parallel to home (gap 0): bounded by their disks
-      if (near.gap == 0 && near.id != before_move && road.distance_lower_bound(near.id, p) > distance_reach) continue;
-      const Lane& lane = road.lane(near.id);
+    home_slot_[k] = home_lane.on_lane(home, RoadNetwork::kNeighbourMargin) ? append(before_move, home.s, k) : -1;
+    // lane `id` (not home): listed if it holds the vehicle, the closest if it is
+    auto consider = [&](LaneId id) {
+      const Lane& lane = road.lane(id);
       // a circular lane's |r| (a lower bound of its distance) beyond on_lane's reach and the closest so far
-      if (near.id != before_move && lane.shape() == Lane::Shape::kCircular) {
+      if (lane.shape() == Lane::Shape::kCircular) {
         const double offset = lane.circular_offset(p);
-        if (offset > on_lane_reach && offset > closest) continue;
+        if (offset > on_lane_reach && offset > closest) return;
       }
-      const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
-      const double d = near.id == before_move ? home_distance : lane.distance_with_heading(c, v.heading);
-      const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(near.id, c.s, k) : -1;
-      // the first minimum in graph order, as RoadNetwork::closest_lane
-      if (d < closest || (d == closest && near.id < closest_id)) {
+      const LaneCoordinates c = lane.local_coordinates(p);
+      const double d = lane.distance_with_heading(c, v.heading);
+      const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(id, c.s, k) : -1;
+      if (d < closest || (d == closest && id < closest_id)) {
         closest = d;
-        closest_id = near.id;
+        closest_id = id;
         closest_coordinates = c;
         home_slot_[k] = slot;
+      }
+    };
+    const RoadNetwork::StretchLane *near_begin, *near_end;
+    const double abs_r = std::fabs(home.r);
+    if (within_home && stretches.near(before_move, home.s, abs_r, &near_begin, &near_end)) {
+      // near its lane's centre line: the lanes near this stretch that may matter
+      for (const RoadNetwork::StretchLane* near = near_begin; near != near_end; ++near) {
+        if (near->may_matter(abs_r, home_distance)) consider(near->id);
+      }
+    } else {
+      const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
+      const double reach = std::max(home_distance, on_lane_reach) + abs_r;
+      // a lane farther than this is neither closer than home nor holds the
+      // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
+      const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
+      for (size_t i = 1; i < nearby.size(); ++i) {
+        const RoadNetwork::NearbyLane& near = nearby[i];
+        if (near.gap > reach) break;
+        // lanes not parallel to home (gap 0): bounded by their disks
+        if (near.gap == 0 && road.distance_lower_bound(near.id, p) > distance_reach) continue;
+        consider(near.id);
       }
     }
     v.lane = closest_id;

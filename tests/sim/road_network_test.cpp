@@ -344,11 +344,12 @@ TEST(RoundaboutRoadTest, IsRoundaboutGenericEnvsRecordedRoad) {
                  recording_start("scn_roundabout-generic-v0_seed0.jsonl").first["network"]);
 }
 
-// Points drawn on the sole stretches of every road's lanes (|r| below the
-// stretch's radius, any heading whose distance_with_heading is below its
-// distance) have that lane as their closest (the search over every lane) and
-// are on it, and on no other lane, within the neighbour margin.
-TEST(SoleStretchTest, HoldOnlyTheirLaneOnEveryRoad) {
+// Points drawn near every road's lanes (0 <= s <= length, |r| below the
+// lane's reach, any heading): each lane a stretch leaves out, or lists but
+// rules out by may_matter, neither holds the point within the neighbour
+// margin nor is as close as the point's own lane; what is left holds the
+// closest lane (the search over every lane).
+TEST(LaneStretchTest, LeaveOutOnlyLanesThatCannotMatter) {
   const std::vector<std::pair<std::string, RoadNetwork>> roads = {
       {"highway", RoadNetwork::straight_road(4)}, {"merge", merge_road(kMergeV0).network},
       {"two-way", two_way_road()},                {"u-turn", u_turn_road()},
@@ -357,30 +358,40 @@ TEST(SoleStretchTest, HoldOnlyTheirLaneOnEveryRoad) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> unit(0, 1);
   for (const auto& [name, road] : roads) {
-    const RoadNetwork::SoleStretches& stretches = road.sole_stretches();
-    int tested = 0;
+    const RoadNetwork::LaneStretches& stretches = road.lane_stretches();
+    int tested = 0, left_out = 0;
     for (LaneId a = 0; a < road.lane_count(); ++a) {
       const Lane& lane = road.lane(a);
+      const double reach = lane.width_at(0) / 2 + RoadNetwork::kNeighbourMargin;
       for (int draw = 0; draw < 400; ++draw) {
         const double s = unit(rng) * lane.length();
-        const RoadNetwork::SoleStretch* sole = stretches.find(a, s);
-        if (sole == nullptr || sole->radius == 0) continue;
-        const double r = (2 * unit(rng) - 1) * sole->radius;
         const double heading = lane.heading_at(s) + (2 * unit(rng) - 1) * 3.2;
-        const Vec2 p = lane.position(s, r);
+        const Vec2 p = lane.position(s, (2 * unit(rng) - 1) * reach);
         const LaneCoordinates c = lane.local_coordinates(p);
-        if (!(0 <= c.s && c.s <= lane.length() && std::fabs(c.r) < sole->radius &&
-              lane.distance_with_heading(c, heading) < sole->distance))
-          continue;
+        const RoadNetwork::StretchLane *begin, *end;
+        if (!(0 <= c.s && c.s <= lane.length()) || !stretches.near(a, c.s, std::fabs(c.r), &begin, &end)) continue;
         ++tested;
-        EXPECT_EQ(road.closest_lane(p, heading), a) << name << " lane " << a << " s " << s << " r " << r;
-        for (LaneId b = 0; b < road.lane_count(); ++b)
-          EXPECT_EQ(road.lane(b).on_lane(p, RoadNetwork::kNeighbourMargin), b == a) << name << " lane " << a << " on " << b;
+        const double own = lane.distance_with_heading(c, heading);
+        std::vector<bool> may_matter(road.lane_count(), false);
+        may_matter[a] = true;
+        for (const RoadNetwork::StretchLane* near = begin; near != end; ++near)
+          may_matter[near->id] = near->may_matter(std::fabs(c.r), own);
+        for (LaneId b = 0; b < road.lane_count(); ++b) {
+          if (may_matter[b]) continue;
+          ++left_out;
+          EXPECT_FALSE(road.lane(b).on_lane(p, RoadNetwork::kNeighbourMargin)) << name << " lane " << a << " on " << b;
+          EXPECT_GT(road.lane(b).distance_with_heading(p, heading), own) << name << " lane " << a << " vs " << b;
+        }
+        EXPECT_TRUE(may_matter[road.closest_lane(p, heading)]) << name << " lane " << a << " s " << s;
       }
     }
-    // the crossing's, the ring's and the half turn's lanes have sole stretches; highway's 10 km lanes none
+    // highway's 10 km lanes have no stretches; the crossing's, the ring's and
+    // the half turn's have, and leave most lanes out
     if (name == "highway") EXPECT_EQ(tested, 0);
-    if (name == "intersection" || name.starts_with("roundabout") || name == "u-turn") EXPECT_GT(tested, 100) << name;
+    if (name == "intersection" || name.starts_with("roundabout") || name == "u-turn") {
+      EXPECT_GT(tested, 1000) << name;
+      EXPECT_GT(left_out, tested * (road.lane_count() - 1) / 2) << name;
+    }
   }
 }
 
