@@ -120,5 +120,5 @@ def test_bad_arguments_raise():
     with pytest.raises(ValueError, match="unknown key"):
         HighwayVectorEnv("sarad/highway-v0", 2, config={"lanez": 3})
     # a multi-agent env's tuples are Gymnasium's SyncVectorEnv's to batch (make_vec gives it)
-    with pytest.raises(ValueError, match="not a multi-agent env's tuples"):
+    with pytest.raises(ValueError, match="observations and info are not HighwayVectorEnv's arrays"):
         HighwayVectorEnv("sarad/intersection-multi-agent-v0", 2)
