@@ -285,11 +285,8 @@ void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std
   }
 }
 
-// Vehicle.step(dt).
-// Inline: Vehicle's own bounds are then constants.
-[[gnu::always_inline]] inline void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
-  if (!v->is_ego) v->timer += dt;
-  // clip_actions
+// Vehicle.clip_actions: a crashed vehicle brakes to a stop, the speed held within `speeds`.
+[[gnu::always_inline]] inline void clip_actions(SpeedBounds speeds, Vehicle* v) {
   if (v->crashed) {
     v->steering = 0;
     v->acceleration = -1.0 * v->speed;
@@ -299,6 +296,13 @@ void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std
   } else if (v->speed < speeds.min) {
     v->acceleration = std::max(v->acceleration, 1.0 * (speeds.min - v->speed));
   }
+}
+
+// Vehicle.step(dt).
+// Inline: Vehicle's own bounds are then constants.
+[[gnu::always_inline]] inline void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
+  if (!v->is_ego) v->timer += dt;
+  clip_actions(speeds, v);
   if (v->steering == 0) {
     // beta = 0 exactly: cos/sin(heading + beta) are the cached ones, heading is unchanged
     v->x += v->speed * v->cos_heading * dt;
@@ -775,15 +779,7 @@ void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicyc
   constexpr double kPi = 3.14159265358979323846;
   constexpr double kMaxAngularSpeed = 2 * kPi;  // [rad/s]
   // clip_actions: Vehicle's, then the linearisation's bounds
-  if (v->crashed) {
-    v->steering = 0;
-    v->acceleration = -1.0 * v->speed;
-  }
-  if (v->speed > speeds.max) {
-    v->acceleration = std::min(v->acceleration, 1.0 * (speeds.max - v->speed));
-  } else if (v->speed < speeds.min) {
-    v->acceleration = std::max(v->acceleration, 1.0 * (speeds.min - v->speed));
-  }
+  clip_actions(speeds, v);
   v->steering = std::min(std::max(v->steering, -kPi / 2), kPi / 2);
   bicycle->yaw_rate = std::min(std::max(bicycle->yaw_rate, -kMaxAngularSpeed), kMaxAngularSpeed);
   // rk4 over the state column [x, y, heading, speed, lateral_speed, yaw_rate], numpy's elementwise order
