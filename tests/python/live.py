@@ -22,6 +22,13 @@ def cases(default: int) -> int:
     return default * int(scale)
 
 
+def random_action(space: gymnasium.Space, rng: np.random.Generator):
+    """A uniform draw from a Box (float32 in [-1, 1], the continuous actions' range) or a Discrete space."""
+    if isinstance(space, gymnasium.spaces.Box):
+        return rng.uniform(-1, 1, space.shape).astype(np.float32)
+    return int(rng.integers(space.n))
+
+
 def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, steps: int, terms: list[str],
                       compare_action: bool = True, compare_spaces: bool = True) -> bool:
     """sarad's `env_id` and highway-env's, made with `config` and reset with `seed` (the same

@@ -19,7 +19,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, cases
+from live import assert_same_step, cases, random_action
 
 CASES = cases(2)
 
@@ -59,10 +59,7 @@ def run_alongside(env_id: str, config: dict, seed: int, steps: int, action_seed:
     np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0, err_msg=where)
     rng = np.random.default_rng(action_seed)
     for step in range(steps):
-        if isinstance(ours.action_space, spaces.Box):
-            action = rng.uniform(-1, 1, ours.action_space.shape).astype(np.float32)
-        else:
-            action = int(rng.integers(ours.action_space.n))
+        action = random_action(ours.action_space, rng)
         got, want = ours.step(action), theirs.step(action)
         assert_same_step(got, want, f"{where} step {step} action {action!r}")
         if got[2] or got[3]:

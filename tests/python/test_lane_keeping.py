@@ -19,7 +19,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import cases
+from live import cases, random_action
 
 CASES = cases(20)
 ATTRIBUTES = ["state", "derivative", "reference_state"]
@@ -89,10 +89,7 @@ def run_alongside(config: dict, seed: int, action_seed: int) -> int:
     assert (info["speed"], info["crashed"]) == (expected_info["speed"], expected_info["crashed"]), where
     rng = np.random.default_rng(action_seed)
     for step in range(1000):
-        if isinstance(ours.action_space, gymnasium.spaces.Box):
-            action = rng.uniform(-1, 1, ours.action_space.shape).astype(np.float32)
-        else:
-            action = int(rng.integers(ours.action_space.n))
+        action = random_action(ours.action_space, rng)
         got, want = ours.step(action), theirs.step(action)
         at = f"{where} step {step} action {action!r}"
         assert_same_observation(got[0], want[0], at)

@@ -12,13 +12,12 @@ from __future__ import annotations
 import random
 
 import gymnasium
-from gymnasium import spaces
 import numpy as np
 import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, cases
+from live import assert_same_step, cases, random_action
 
 CASES = cases(2)
 IDS = ["racetrack-v0", "racetrack-v1", "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
@@ -94,10 +93,7 @@ def run_alongside(env_id: str, config: dict, seed: int, action_seed: int, steps:
     assert list(info["rewards"]) == list(expected_info["rewards"]) == TERMS, where
     rng = np.random.default_rng(action_seed)
     for step in range(steps):
-        if isinstance(ours.action_space, spaces.Box):
-            action = rng.uniform(-1, 1, ours.action_space.shape).astype(np.float32)
-        else:
-            action = int(rng.integers(ours.action_space.n))
+        action = random_action(ours.action_space, rng)
         got, want = ours.step(action), theirs.step(action)
         assert_same_step(got, want, f"{where} step {step} action {action!r}", TERMS)
         if got[2] or got[3]:
