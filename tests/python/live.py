@@ -29,6 +29,15 @@ def random_action(space: gymnasium.Space, rng: np.random.Generator):
     return int(rng.integers(space.n))
 
 
+def assert_step_refused(env, action, message: str) -> None:
+    """env.step(action) raises a one-line ValueError containing `message` and changes nothing."""
+    before = env.unwrapped.get_state()
+    with pytest.raises(ValueError) as error:
+        env.step(action)
+    assert message in str(error.value) and "\n" not in str(error.value)
+    assert env.unwrapped.get_state() == before, "no draw, no motion"
+
+
 def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, steps: int, terms: list[str],
                       compare_action: bool = True, compare_spaces: bool = True) -> bool:
     """sarad's `env_id` and highway-env's, made with `config` and reset with `seed` (the same

@@ -19,7 +19,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, cases, random_action
+from live import assert_same_step, assert_step_refused, cases, random_action
 
 CASES = cases(2)
 
@@ -128,11 +128,7 @@ def test_the_continuous_ego_is_driven_by_its_command():
 def test_a_bad_continuous_action_is_refused_and_nothing_steps(action, message):
     env = sarad.make("highway-v0", config={"vehicles_count": 3, "action": {"type": "ContinuousAction"}})
     env.reset(seed=0)
-    before = env.unwrapped.get_state()
-    with pytest.raises(ValueError) as error:
-        env.step(action)
-    assert message in str(error.value) and "\n" not in str(error.value)
-    assert env.unwrapped.get_state() == before
+    assert_step_refused(env, action, message)
 
 
 def test_a_bad_discrete_action_is_refused():

@@ -19,7 +19,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import cases, random_action
+from live import assert_step_refused, cases, random_action
 
 CASES = cases(20)
 ATTRIBUTES = ["state", "derivative", "reference_state"]
@@ -128,11 +128,7 @@ def test_the_spaces_are_highway_envs():
 def test_a_bad_action_is_refused_and_nothing_steps(action, message):
     env = sarad.make("lane-keeping-v0")
     env.reset(seed=4)
-    before = env.unwrapped.get_state()
-    with pytest.raises(ValueError) as error:
-        env.step(action)
-    assert message in str(error.value) and "\n" not in str(error.value)
-    assert env.unwrapped.get_state() == before, "no draw, no motion"
+    assert_step_refused(env, action, message)
 
 
 @pytest.mark.parametrize("config, message", [

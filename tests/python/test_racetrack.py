@@ -17,7 +17,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, cases, random_action
+from live import assert_same_step, assert_step_refused, cases, random_action
 
 CASES = cases(2)
 IDS = ["racetrack-v0", "racetrack-v1", "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
@@ -158,8 +158,4 @@ def test_the_oval_refuses_its_unseeded_draws_and_bad_sizes(config, words):
 def test_a_bad_steering_action_is_refused_and_nothing_steps(env_id, action, message):
     env = sarad.make(env_id, config={"other_vehicles": 4})
     env.reset(seed=0)
-    before = env.unwrapped.get_state()
-    with pytest.raises(ValueError) as error:
-        env.step(action)
-    assert message in str(error.value) and "\n" not in str(error.value)
-    assert env.unwrapped.get_state() == before
+    assert_step_refused(env, action, message)
