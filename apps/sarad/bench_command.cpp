@@ -32,7 +32,7 @@ struct BenchSimOptions {
   uint64_t seed = 0;
 };
 
-// Uniform actions: ids of a discrete type, ContinuousAction's values in [-1, 1].
+// Uniform actions: ids of a discrete type (MultiAgentAction: one per agent), ContinuousAction's values in [-1, 1].
 double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::HighwayEnv env(config);
   std::mt19937_64 rng(o.seed);
@@ -41,11 +41,15 @@ double bench_single(const sim::EnvConfig& config, const BenchSimOptions& o) {
   std::uniform_real_distribution<double> value(-1.0, 1.0);
   sim::ContinuousValues values;
   values.size = sim::continuous_size(config.action);
+  std::vector<int> agent_actions(env.action_agents());
   const auto start = std::chrono::steady_clock::now();
   env.reset(o.seed);
   for (int64_t t = 0; t < o.steps; ++t) {
     const sim::StepResult* r = nullptr;
-    if (count) {
+    if (config.multi_agent_action) {
+      for (int& a : agent_actions) a = action(rng);
+      r = &env.step(agent_actions);
+    } else if (count) {
       r = &env.step(action(rng));
     } else {
       for (int k = 0; k < values.size; ++k) values.values[k] = value(rng);
@@ -60,7 +64,7 @@ double bench_vector(const sim::EnvConfig& config, const BenchSimOptions& o) {
   sim::VecEnv envs(config, o.envs, o.seed, o.threads);
   std::mt19937_64 rng(o.seed);
   std::uniform_int_distribution<int> action(0, sim::discrete_action_count(config.action) - 1);
-  std::vector<int> actions(o.envs);
+  std::vector<int> actions(static_cast<size_t>(o.envs) * envs.action_agents());  // MultiAgentAction: ids per agent
   const int64_t batches = (o.steps + o.envs - 1) / o.envs;
   const auto start = std::chrono::steady_clock::now();
   envs.reset();

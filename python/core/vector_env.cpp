@@ -21,7 +21,13 @@ class VectorEnv {
         same_step_(same_step),
         shape_(vec_.env(0).observation_shape()),
         size_(static_cast<size_t>(vec_.observation_size())),
-        as_uint8_(sim::observation_is_uint8(vec_.env(0).config().observation)) {}
+        as_uint8_(sim::observation_is_uint8(vec_.env(0).config().observation)) {
+    const sim::EnvConfig& config = vec_.env(0).config();
+    if (config.multi_agent_action || config.multi_agent_observation)
+      throw InputError("HighwayVectorEnv batches one observation array and one action id per env, not a multi-agent "
+                       "env's tuples: gymnasium.make_vec(\"sarad/intersection-multi-agent-v0\") gives Gymnasium's "
+                       "SyncVectorEnv of them");
+  }
 
   int num_envs() const { return vec_.size(); }
 
@@ -103,8 +109,8 @@ class VectorEnv {
   py::array batch(const sim::VecStep& r, bool final, int env = -1) const {
     const size_t at = env < 0 ? 0 : static_cast<size_t>(env) * size_;
     const int count = env < 0 ? num_envs() : 0;
-    if (!r.goal_observation.empty())
-      return observation_array((final ? r.final_goal_observation : r.goal_observation).data() + at, shape_, count);
+    if (!r.float64_observation.empty())
+      return observation_array((final ? r.final_float64_observation : r.float64_observation).data() + at, shape_, count);
     return observation_array((final ? r.final_observation : r.observation).data() + at, shape_, as_uint8_, count);
   }
   static py::array_t<bool> flags(const std::vector<uint8_t>& v) {

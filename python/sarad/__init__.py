@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twenty-seven Gymnasium ids::
+Importing the package registers thirty-one Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,9 +13,14 @@ Importing the package registers twenty-seven Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/intersection-multi-agent-v0  intersection-v0 with two egos: tuples of observations and actions
+    sarad/intersection-multi-agent-v1, sarad/intersection-multi-agent-v2
+                            the same registered with the MultiAgentWrapper as highway-env's are (tuple
+                            rewards and terminated; -v2 with the connected-lane neighbour search)
     sarad/racetrack-v0      highway-env's racetrack-v0 (continuous steering round a two-lane track)
     sarad/racetrack-large-v0  highway-env's racetrack-large-v0 (a longer three-lane track)
     sarad/racetrack-oval-v0   highway-env's racetrack-oval-v0 (an oval of configurable lanes and length)
+    sarad/lane-keeping-v0   highway-env's lane-keeping-v0 (steering a bicycle model along a sine lane)
     sarad/parking-v0        highway-env's parking-v0 (a GoalEnv: park in a goal spot, continuous control)
     sarad/parking-ActionRepeat-v0  parking-v0 with one action a second for 20 s
     sarad/parking-parked-v0 parking-v0 with 10 parked vehicles
@@ -41,8 +46,9 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, GoalEnv, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, MergeEnv, MergeGenericEnv,
-    MergeGenericV1Env, MergeV1Env, ParkingActionRepeatEnv, ParkingEnv, ParkingParkedEnv,
+    ConnectedLaneMultiAgentIntersectionEnv, ExitEnv, ExitV1Env, GoalEnv, HighwayEnv, HighwayFastEnv, IntersectionEnv,
+    IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env, MultiAgentIntersectionEnv,
+    MultiAgentWrapper, ParkingActionRepeatEnv, ParkingEnv, ParkingParkedEnv,
     RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
@@ -70,28 +76,41 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
     "sarad/intersection-v2": IntersectionV2Env,
+    "sarad/intersection-multi-agent-v0": MultiAgentIntersectionEnv,
+    "sarad/intersection-multi-agent-v1": MultiAgentIntersectionEnv,
+    "sarad/intersection-multi-agent-v2": ConnectedLaneMultiAgentIntersectionEnv,
     "sarad/racetrack-v0": RacetrackEnv,
     "sarad/racetrack-v1": RacetrackV1Env,
     "sarad/racetrack-large-v0": RacetrackLargeEnv,
     "sarad/racetrack-large-v1": RacetrackLargeV1Env,
     "sarad/racetrack-oval-v0": RacetrackOvalEnv,
     "sarad/racetrack-oval-v1": RacetrackOvalV1Env,
+    "sarad/lane-keeping-v0": LaneKeepingEnv,
     "sarad/parking-v0": ParkingEnv,
     "sarad/parking-ActionRepeat-v0": ParkingActionRepeatEnv,
     "sarad/parking-parked-v0": ParkingParkedEnv,
 }
 
+#: The ids whose default config has MultiAgentObservation and MultiAgentAction (Tuple spaces).
+MULTI_AGENT_IDS = ("sarad/intersection-multi-agent-v0", "sarad/intersection-multi-agent-v1",
+                   "sarad/intersection-multi-agent-v2")
+#: Those registered with highway-env's MultiAgentWrapper (additional_wrappers), as highway-env registers them.
+MULTI_AGENT_WRAPPER_IDS = MULTI_AGENT_IDS[1:]
+
 
 def _register() -> None:
-    from sarad.vector import HighwayVectorEnv
+    from sarad.vector import HighwayVectorEnv, sync_vector_env
 
     for env_id, env_class in ENV_IDS.items():
         if env_id in gymnasium.registry:
             continue
+        vector = HighwayVectorEnv if env_class.THREADED_VECTOR_ENV else sync_vector_env
+        wrappers = (MultiAgentWrapper.wrapper_spec(),) if env_id in MULTI_AGENT_WRAPPER_IDS else ()
         gymnasium.register(
             id=env_id,
             entry_point=f"{env_class.__module__}:{env_class.__name__}",
-            vector_entry_point=functools.partial(HighwayVectorEnv, env_id),
+            additional_wrappers=wrappers,
+            vector_entry_point=functools.partial(vector, env_id),
         )
 
 
@@ -112,9 +131,10 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "GoalEnv", "HighwayEnv", "HighwayFastEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
-    "MergeV1Env", "ParkingActionRepeatEnv", "ParkingEnv", "ParkingParkedEnv", "RacetrackEnv", "RacetrackLargeEnv",
-    "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
+    "ConnectedLaneMultiAgentIntersectionEnv", "ENV_IDS", "ExitEnv", "ExitV1Env", "GoalEnv", "HighwayEnv", "HighwayFastEnv",
+    "LaneKeepingEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "MergeV1Env", "MultiAgentIntersectionEnv", "MultiAgentWrapper", "ParkingActionRepeatEnv", "ParkingEnv",
+    "ParkingParkedEnv", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
     "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

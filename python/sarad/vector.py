@@ -23,7 +23,8 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
 
     A ``gymnasium.vector.VectorEnv`` as Gymnasium 1.0 defines it: observations
     (num_envs, rows, columns) float32 (a GoalEnv's: a dict of (num_envs, features) float64
-    arrays), actions ids or ContinuousAction rows (num_envs, size), rewards float64, terminations and truncations bool,
+    arrays, the env class's ``_observation`` of the batch), actions ids or ContinuousAction rows
+    (num_envs, size), rewards float64, terminations and truncations bool,
     infos as a dict of arrays each with its ``"_key"`` mask (``speed``, ``crashed``,
     ``rewards``). ``reset(seed=s)`` seeds env i with ``s + i``; without a seed every env
     continues its own generator.
@@ -61,6 +62,9 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
         elif not isinstance(threads, (int, np.integer)) or threads < 1:
             raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         env_class = ENV_IDS[env_id]
+        if not env_class.THREADED_VECTOR_ENV:
+            raise ValueError(f"{env_id}'s observations and info are not HighwayVectorEnv's arrays; "
+                             f"use gymnasium.make_vec({env_id!r}, ...) (a SyncVectorEnv)")
         full_config = env_class.default_config()
         if config:
             if not isinstance(config, dict):
@@ -111,3 +115,19 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
                 if final[i] is not None:
                     final[i] = self._observation(final[i])
         return self._observation(obs), rewards, terminations, truncations, infos
+
+
+def sync_vector_env(env_id: str, num_envs: int, config: dict | None = None, **kwargs: Any) -> gymnasium.vector.SyncVectorEnv:
+    """``num_envs`` envs of an id HighwayVectorEnv does not step (its class's THREADED_VECTOR_ENV false:
+    lane-keeping-v0's empty info, the multi-agent ids' tuples) in Gymnasium's ``SyncVectorEnv`` (next-step autoreset; ``reset(seed=s)`` seeds env i with
+    ``s + i``). What ``gymnasium.make_vec(env_id, vectorization_mode="vector_entry_point")`` makes for
+    such an id; ``kwargs`` go to SyncVectorEnv."""
+    from sarad import ENV_IDS
+
+    if env_id not in ENV_IDS:
+        raise gymnasium.error.NameNotFound(f"sarad has no env {env_id!r}; ids: {', '.join(ENV_IDS)}")
+    if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) or num_envs < 1:
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    env_class = ENV_IDS[env_id]
+    return gymnasium.vector.SyncVectorEnv([lambda: env_class(config=copy.deepcopy(config)) for _ in range(int(num_envs))],
+                                          **kwargs)

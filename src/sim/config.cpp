@@ -93,6 +93,30 @@ bool is_goal_feature(Feature f) {
          f == Feature::kCosH || f == Feature::kSinH;
 }
 
+const std::vector<std::pair<Attribute, const char*>>& attribute_table() {
+  static const std::vector<std::pair<Attribute, const char*>> table = {
+      {Attribute::kState, "state"}, {Attribute::kDerivative, "derivative"}, {Attribute::kReferenceState, "reference_state"}};
+  return table;
+}
+
+// AttributesObservation's attributes: a non-empty list of distinct names of attribute_table.
+std::vector<Attribute> attributes_of(const Reader& r, const json& v) {
+  if (!v.is_array() || v.empty()) r.fail("attributes", "expected a non-empty list of names, got " + v.dump());
+  std::vector<std::string> names;
+  for (const auto& [_, n] : attribute_table()) names.push_back(n);
+  std::vector<Attribute> out;
+  for (const auto& e : v) {
+    const std::string name = r.string("attributes", e);
+    const auto& table = attribute_table();
+    const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+    if (it == table.end()) r.fail("attributes", "unknown attribute '" + name + "'" + did_you_mean(name, names));
+    if (std::find(out.begin(), out.end(), it->first) != out.end())
+      r.fail("attributes", "'" + name + "' is listed twice (the observation is a Dict of them)");
+    out.push_back(it->first);
+  }
+  return out;
+}
+
 // A feature name of feature_table; on_road only where `on_road_allowed` (an OccupancyGrid layer).
 Feature feature_of(const Reader& r, const std::string& key, const std::string& name, bool on_road_allowed) {
   std::vector<std::string> names;
@@ -167,8 +191,9 @@ void apply_occupancy_grid(ObservationConfig* obs, const json& object, const Read
   });
 }
 
-void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
-  const Reader r(source, "observation.");
+void apply_observation(ObservationConfig* obs, const json& object, std::string_view source,
+                       const std::string& prefix = "observation.") {
+  const Reader r(source, prefix);
   // the type first: it decides which keys are read
   if (object.is_object() && object.contains("type")) {
     const std::string type = r.string("type", object["type"]);
@@ -178,7 +203,16 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
     else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit) and \"KinematicsGoal\" (parking) are supported, got \"" + type + "\"");
+    else if (type == "AttributesObservation") obs->type = ObservationType::kAttributes;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit), \"KinematicsGoal\" (parking), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
+  }
+  if (obs->type == ObservationType::kAttributes) {  // AttributesObservation's one key (docs/spec/lane-keeping.md s.4)
+    if (!object.contains("attributes")) r.fail("attributes", "AttributesObservation needs its list of attributes");
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"attributes", [&](const json& v) { obs->attributes = attributes_of(r, v); }},
+    });
+    return;
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -254,8 +288,9 @@ std::array<double, 2> range_of(const Reader& r, const std::string& key, const js
 
 // The action sub-config: DiscreteMetaAction's keys, or ContinuousAction's and
 // DiscreteAction's (each type reads its own; docs/spec/continuous-actions.md s.1).
-void apply_action(EnvConfig* config, const json& object, std::string_view source) {
-  const Reader r(source, "action.");
+void apply_action(EnvConfig* config, const json& object, std::string_view source,
+                  const std::string& prefix = "action.") {
+  const Reader r(source, prefix);
   ActionConfig& a = config->action;
   a = ActionConfig{};
   if (object.is_object() && object.contains("type")) {
@@ -263,7 +298,7 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     if (type == "DiscreteMetaAction") a.type = ActionType::kDiscreteMeta;
     else if (type == "ContinuousAction") a.type = ActionType::kContinuous;
     else if (type == "DiscreteAction") a.type = ActionType::kDiscrete;
-    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\" and \"DiscreteAction\" are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\", \"DiscreteAction\" and \"MultiAgentAction\" (of one of them) are supported, got \"" + type + "\"");
   }
   std::map<std::string, std::function<void(const json&)>> setters = {
       {"type", [](const json&) {}},  // read above
@@ -288,9 +323,7 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     setters["acceleration_range"] = range_setter("acceleration_range", a.acceleration_range);
     setters["steering_range"] = range_setter("steering_range", a.steering_range);
     setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
-    setters["dynamical"] = [&](const json& v) {
-      if (r.boolean("dynamical", v)) r.fail("dynamical", "true (a BicycleVehicle ego) is not supported on this road");
-    };
+    setters["dynamical"] = [&](const json& v) { a.dynamical = r.boolean("dynamical", v); };
     if (is_racetrack(config->scenario)) {  // in racetrack's default action config; the plain Vehicle ego never reads it
       setters["target_speeds"] = [&](const json& v) { config->target_speeds = r.numbers("target_speeds", v, 0); };
     }
@@ -309,12 +342,45 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
                                                           : "longitudinal and lateral are both false: at least one axis must be enabled");
 }
 
+// Why `type` (MultiAgentObservation, MultiAgentAction) is refused on c's road.
+std::string several_agents_problem(const EnvConfig& c, const char* type) {
+  return std::string("\"") + type + "\": sarad runs several agents on intersection only, not on " + c.preset + "'s road";
+}
+
+// MultiAgentObservation's and MultiAgentAction's dicts: {"type": `type`,
+// `inner_key`: the sub-config every agent's type is built from}. Returns the
+// sub-config when `object` is one (its other keys refused), null otherwise.
+const json* multi_agent_config(const EnvConfig& c, const json& object, const char* type, const char* inner_key,
+                               std::string_view source, const std::string& prefix) {
+  if (!object.is_object() || !object.contains("type") || object["type"] != type) return nullptr;
+  const Reader r(source, prefix);
+  if (c.scenario != Scenario::kIntersection) r.fail("type", several_agents_problem(c, type));
+  for (const auto& [key, _] : object.items()) {
+    if (key != "type" && key != inner_key) r.fail(key, std::string("not read by ") + type + " (keys: type, " + inner_key + ")");
+  }
+  if (!object.contains(inner_key) || !object[inner_key].is_object())
+    r.fail(inner_key, std::string("required: the ") + (std::string(inner_key) == "action_config" ? "action" : "observation") +
+                          " config of every agent, a JSON object");
+  if (!object[inner_key].contains("type"))
+    r.fail(std::string(inner_key) + ".type", "required (highway-env's factory reads it)");
+  return &object[inner_key];
+}
+
 // Whether the env class of `scenario` reads the top-level `key`: the keys
 // below only some do, every other key all (docs/spec/merge.md s.1,
 // docs/spec/two-way.md s.1, docs/spec/roundabout.md s.1, docs/spec/exit.md s.1; the generic
 // variants read their parent's keys and their own, s.11 of merge.md and roundabout.md).
 bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
+  // LaneKeepingEnv: AbstractEnv's keys and its own two (docs/spec/lane-keeping.md s.1)
+  static const std::vector<std::string> lane_keeping_keys = {
+      "observation", "action", "simulation_frequency", "policy_frequency", "other_vehicles_type",
+      "screen_width", "screen_height", "centering_position", "scaling", "show_trajectories", "render_agent",
+      "offscreen_rendering", "manual_control", "real_time_rendering", "neighbour_vehicles_connected_lanes",
+      "render_mode", "state_noise", "derivative_noise"};
+  if (scenario == S::kLaneKeeping)
+    return std::find(lane_keeping_keys.begin(), lane_keeping_keys.end(), key) != lane_keeping_keys.end();
+  if (key == "state_noise" || key == "derivative_noise") return false;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
       {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric, S::kParking}},
@@ -377,10 +443,17 @@ std::string action_problem(const EnvConfig& c) {
   const ActionConfig& a = c.action;
   if (a.type == ActionType::kDiscreteMeta && c.scenario == Scenario::kParking)
     return "action.type \"DiscreteMetaAction\": parking's ego is a plain Vehicle here (ContinuousAction or DiscreteAction)";
+  if (c.scenario == Scenario::kLaneKeeping && (a.type == ActionType::kDiscreteMeta || !a.dynamical))
+    return std::string("action: lane-keeping's observation and reward read the ego's BicycleVehicle state, "
+                       "which needs a ContinuousAction or DiscreteAction with dynamical true (highway-env raises "
+                       "AttributeError otherwise), got ") + action_type_name(a.type) +
+           (a.type == ActionType::kDiscreteMeta ? "" : " with dynamical false");
   if (a.type == ActionType::kDiscreteMeta && is_racetrack(c.scenario))
     return "action.type \"DiscreteMetaAction\": " + c.preset + " makes its ego with vehicle_class.make_on_lane, which "
            "DiscreteMetaAction's MDPVehicle partial lacks (highway-env raises AttributeError); use ContinuousAction or DiscreteAction";
   if (a.type == ActionType::kDiscreteMeta) return "";
+  if (a.dynamical && c.scenario != Scenario::kLaneKeeping)
+    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 only, not on " + c.preset;
   const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
   if (c.observation.type == ObservationType::kTimeToCollision)
     return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
@@ -407,14 +480,23 @@ const char* feature_name(Feature f) {
   return "?";
 }
 
+const char* attribute_name(Attribute a) {
+  for (const auto& [attribute, name] : attribute_table()) {
+    if (attribute == a) return name;
+  }
+  return "?";
+}
+
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
                                                  "roundabout-generic-v1", "intersection-v0", "intersection-v2",
-                                                 "racetrack-v0", "racetrack-v1", "racetrack-large-v0",
-                                                 "racetrack-large-v1", "racetrack-oval-v0", "racetrack-oval-v1",
-                                                 "parking-v0", "parking-ActionRepeat-v0", "parking-parked-v0"};
+                                                 "intersection-multi-agent-v0", "intersection-multi-agent-v1",
+                                                 "intersection-multi-agent-v2", "racetrack-v0", "racetrack-v1",
+                                                 "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
+                                                 "racetrack-oval-v1", "lane-keeping-v0", "parking-v0",
+                                                 "parking-ActionRepeat-v0", "parking-parked-v0"};
   return names;
 }
 
@@ -429,10 +511,21 @@ EnvConfig make_preset(std::string_view name) {
       return c;
     }
   }
-  if (name == "intersection-v2") {  // ConnectedLaneIntersectionEnv
-    EnvConfig c = make_preset("intersection-v0");
+  if (name == "intersection-v2" || name == "intersection-multi-agent-v2") {  // the ConnectedLane classes
+    EnvConfig c = make_preset(name == "intersection-v2" ? "intersection-v0" : "intersection-multi-agent-v1");
     c.preset = std::string(name);
     c.neighbour_vehicles_connected_lanes = true;
+    return c;
+  }
+  // MultiAgentIntersectionEnv (docs/spec/intersection.md s.1): two egos, a tuple of observations and of
+  // actions; -v1 (and -v2) registered with the MultiAgentWrapper
+  if (name == "intersection-multi-agent-v0" || name == "intersection-multi-agent-v1") {
+    EnvConfig c = make_preset("intersection-v0");
+    c.preset = std::string(name);
+    c.multi_agent_observation = true;
+    c.multi_agent_action = true;
+    c.controlled_vehicles = 2;
+    c.agents_wrapper = name == "intersection-multi-agent-v1";
     return c;
   }
   EnvConfig c;
@@ -626,6 +719,28 @@ EnvConfig make_preset(std::string_view name) {
     c.force_decision = false;
     return c;
   }
+  if (name == "lane-keeping-v0") {  // LaneKeepingEnv.default_config and its registration (docs/spec/lane-keeping.md s.1)
+    constexpr double kPi = 3.14159265358979323846;
+    c.scenario = Scenario::kLaneKeeping;
+    c.observation.type = ObservationType::kAttributes;
+    c.action.type = ActionType::kContinuous;
+    c.action.steering_range[0] = -kPi / 3;
+    c.action.steering_range[1] = kPi / 3;
+    c.action.longitudinal = false;
+    c.action.lateral = true;
+    c.action.dynamical = true;
+    c.simulation_frequency = 10;
+    c.policy_frequency = 10;
+    c.state_noise = 0.05;
+    c.derivative_noise = 0.05;
+    c.screen_width = 600;
+    c.screen_height = 250;
+    c.scaling = 7;
+    c.centering_position[0] = 0.4;
+    c.centering_position[1] = 0.5;
+    c.max_episode_steps = 200;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -647,6 +762,11 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
   auto ignored_bool = [&](const char* key) {
     return [&r, key](const json& v) { r.boolean(key, v); };
   };
+  auto noise = [&](const char* key, const json& v) {  // a uniform's half-width
+    const double x = r.number(key, v);
+    if (!(x >= 0) || !std::isfinite(x)) r.fail(key, "must be a finite number >= 0, got " + v.dump());
+    return x;
+  };
   if (object.is_object()) {
     for (const auto& [key, _] : object.items()) {
       if (!key_read_by(c.scenario, key)) r.fail(key, "not read by " + c.preset);
@@ -657,7 +777,9 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"policy_frequency", [&](const json& v) { c.policy_frequency = r.integer("policy_frequency", v, 1, 1000); }},
       {"lanes_count", [&](const json& v) { c.lanes_count = r.integer("lanes_count", v, 1, 100); }},
       {"vehicles_count", [&](const json& v) { c.vehicles_count = r.integer("vehicles_count", v, 0, 10000); }},
-      {"controlled_vehicles", [&](const json& v) { c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, 1); }},
+      {"controlled_vehicles", [&](const json& v) {  // several egos: intersection only
+         c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, c.scenario == Scenario::kIntersection ? kMaxControlledVehicles : 1);
+       }},
       {"destination", [&](const json& v) {
          if (v.is_null() || (v.is_string() && v.get<std::string>().empty())) {
            c.destination.clear();
@@ -676,6 +798,8 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          if (!std::isfinite(c.spawn_probability)) r.fail("spawn_probability", "must be finite, got " + v.dump());
        }},
       {"arrived_reward", [&](const json& v) { c.arrived_reward = r.number("arrived_reward", v); }},
+      {"state_noise", [&](const json& v) { c.state_noise = noise("state_noise", v); }},
+      {"derivative_noise", [&](const json& v) { c.derivative_noise = noise("derivative_noise", v); }},
       {"duration", [&](const json& v) { c.duration = r.positive("duration", v); }},
       {"ego_spacing", [&](const json& v) { c.ego_spacing = r.positive("ego_spacing", v); }},
       {"vehicles_density", [&](const json& v) { c.vehicles_density = r.positive("vehicles_density", v); }},
@@ -752,12 +876,18 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"observation", [&](const json& v) {
          // highway-env's configure() replaces the whole sub-config
          c.observation = ObservationConfig{};
-         apply_observation(&c.observation, v, source);
+         const json* agents = multi_agent_config(c, v, "MultiAgentObservation", "observation_config", source, "observation.");
+         c.multi_agent_observation = agents != nullptr;
+         if (agents) apply_observation(&c.observation, *agents, source, "observation.observation_config.");
+         else apply_observation(&c.observation, v, source);
        }},
       {"action", [&](const json& v) {
          // configure() replaces the whole sub-config: without target_speeds, MDPVehicle's default
          c.target_speeds = EnvConfig{}.target_speeds;
-         apply_action(&c, v, source);
+         const json* agents = multi_agent_config(c, v, "MultiAgentAction", "action_config", source, "action.");
+         c.multi_agent_action = agents != nullptr;
+         if (agents) apply_action(&c, *agents, source, "action.action_config.");
+         else apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
          const std::optional<DriverClass> driver = driver_class_from_path(r.string("other_vehicles_type", v));
@@ -807,6 +937,9 @@ void validate(const EnvConfig& c) {
                          : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.observation.type == ObservationType::kAttributes && c.scenario != Scenario::kLaneKeeping)
+    throw InputError("observation.type: \"AttributesObservation\" reads LaneKeepingEnv's state, derivative and "
+                     "reference_state, which " + c.preset + " lacks");
   if (c.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(c.observation);
     if (grid.x_cells < 1 || grid.y_cells < 1 || static_cast<double>(grid.x_cells) * grid.y_cells * grid.layers > 1e7)
@@ -826,6 +959,10 @@ void validate(const EnvConfig& c) {
   if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
     throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
+  if (c.multi_agent_observation && c.scenario != Scenario::kIntersection)
+    throw InputError("observation.type: " + several_agents_problem(c, "MultiAgentObservation"));
+  if (c.multi_agent_action && c.scenario != Scenario::kIntersection)
+    throw InputError("action.type: " + several_agents_problem(c, "MultiAgentAction"));
   if (const std::string problem = action_problem(c); !problem.empty()) throw InputError(problem);
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
@@ -849,7 +986,7 @@ json action_json(const EnvConfig& c) {
               {"steering_range", {a.steering_range[0], a.steering_range[1]}},
               {"longitudinal", a.longitudinal},
               {"lateral", a.lateral},
-              {"dynamical", false},
+              {"dynamical", a.dynamical},
               {"clip", a.clip}};
   if (a.type == ActionType::kContinuous)
     out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
@@ -892,6 +1029,10 @@ std::string config_to_json(const EnvConfig& c) {
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {
     observation = {{"type", "TimeToCollision"}, {"horizon", oc.horizon}};
+  } else if (oc.type == ObservationType::kAttributes) {
+    json attributes = json::array();
+    for (Attribute a : oc.attributes) attributes.push_back(attribute_name(a));
+    observation = {{"type", "AttributesObservation"}, {"attributes", attributes}};
   } else if (oc.type == ObservationType::kLidar) {
     observation = {{"type", "LidarObservation"}, {"cells", oc.cells}, {"maximum_range", oc.maximum_range},
                    {"normalize", oc.normalize}};
@@ -922,7 +1063,7 @@ std::string config_to_json(const EnvConfig& c) {
   }
   json out = {
       {"observation", observation},
-      {"action", action_json(c)},
+      {"action", c.multi_agent_action ? json{{"type", "MultiAgentAction"}, {"action_config", action_json(c)}} : action_json(c)},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
       {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
@@ -930,13 +1071,20 @@ std::string config_to_json(const EnvConfig& c) {
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},
       {"scaling", c.scaling},
-      {"collision_reward", c.collision_reward},
-      {"high_speed_reward", c.high_speed_reward},
   };
+  if (c.scenario == Scenario::kLaneKeeping) {
+    out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+                {"state_noise", c.state_noise},
+                {"derivative_noise", c.derivative_noise}});
+    return out.dump();
+  }
+  out.update({{"collision_reward", c.collision_reward}, {"high_speed_reward", c.high_speed_reward}});
   if (c.scenario == Scenario::kIntersection) {
     json ranges = json::object();
     for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
     if (!c.observation.features_range.empty()) out["observation"]["features_range"] = ranges;
+    if (c.multi_agent_observation)
+      out["observation"] = {{"type", "MultiAgentObservation"}, {"observation_config", out["observation"]}};
     out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
                 {"duration", c.duration},
                 {"destination", c.destination.empty() ? json(nullptr) : json(c.destination)},

@@ -20,10 +20,16 @@ namespace sarad::sim {
 // The observation type (highway-env's observation "type"): Kinematics
 // (spec s.9), TimeToCollision (docs/spec/road-network.md s.12), exit's
 // ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
-// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18) or
+// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18),
 // parking's KinematicsGoal (docs/spec/parking.md s.4: the ego's features and
-// its goal's, each over its scale).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kKinematicsGoal };
+// its goal's, each over its scale) or lane-keeping's AttributesObservation
+// (docs/spec/lane-keeping.md s.4).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kKinematicsGoal, kAttributes };
+
+// AttributesObservation's attributes: LaneKeepingEnv's properties of those
+// names, each a (4, 1) float64 array.
+enum class Attribute { kState, kDerivative, kReferenceState };
+const char* attribute_name(Attribute a);
 
 // Vehicle features (Vehicle.to_dict; spec s.9), and OccupancyGrid's on-road
 // layer (no vehicle feature: only OccupancyGrid's features may name it).
@@ -67,6 +73,8 @@ struct ObservationConfig {
   // LidarObservation (with normalize above: distances and speeds / maximum_range)
   int cells = 16;             // rays, evenly spaced from angle 0
   double maximum_range = 60;  // [m]
+  // AttributesObservation: the attributes in the observation's (the Dict's) order, distinct
+  std::vector<Attribute> attributes = {Attribute::kState, Attribute::kDerivative, Attribute::kReferenceState};
 
   bool operator==(const ObservationConfig&) const = default;
 };
@@ -74,14 +82,17 @@ struct ObservationConfig {
 // The highway-env scenario an env runs: its road, scene creation, reward
 // and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv,
 // MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv, RacetrackEnv,
-// RacetrackEnvLarge, RacetrackEnvOval, ParkingEnv).
+// RacetrackEnvLarge, RacetrackEnvOval, LaneKeepingEnv, ParkingEnv).
 enum class Scenario {
   kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection,
-  kRacetrack, kRacetrackLarge, kRacetrackOval, kParking
+  kRacetrack, kRacetrackLarge, kRacetrackOval, kLaneKeeping, kParking
 };
 inline bool is_racetrack(Scenario s) {
   return s == Scenario::kRacetrack || s == Scenario::kRacetrackLarge || s == Scenario::kRacetrackOval;
 }
+
+// The most egos an intersection config may ask for (controlled_vehicles).
+inline constexpr int kMaxControlledVehicles = 16;
 
 struct EnvConfig {
   std::string preset = "highway-v0";
@@ -137,7 +148,7 @@ struct EnvConfig {
   std::string destination = "o1";
   int initial_vehicle_count = 10;
   double spawn_probability = 0.6;
-  int controlled_vehicles = 1;
+  int controlled_vehicles = 1;  // 1 but on intersection (1..kMaxControlledVehicles there)
   // racetrack (docs/spec/racetrack.md s.1): the reward's weights and the
   // lane centring cost, the other vehicles (at most this many; 0: none, not
   // even the front vehicle), the large track's speed limit [m/s] (the
@@ -153,6 +164,10 @@ struct EnvConfig {
   int oval_lanes = 3;        // "no_lanes"
   bool block_lane = false;      // 8 obstacles on the middle lane
   bool force_decision = false;  // 4 obstacles on the first and third lanes
+  // lane-keeping: the half-widths of the uniform noise on the state and
+  // derivative attributes (>= 0)
+  double state_noise = 0.05;
+  double derivative_noise = 0.05;
   // Road.neighbour_vehicles also searches the next and previous connected
   // lanes (the -v1 ids' ConnectedLaneNeighboursMixin; docs/spec/road-network.md s.4)
   bool neighbour_vehicles_connected_lanes = false;
@@ -164,6 +179,16 @@ struct EnvConfig {
   // the action type and its keys (DiscreteMetaAction's longitudinal and
   // lateral options too: which meta actions it has; not both false)
   ActionConfig action;
+  // MultiAgentObservation: `observation` is its observation_config, observed
+  // by every controlled vehicle (HighwayEnv::observation_agents blocks).
+  // MultiAgentAction: `action` is its action_config, one action per
+  // controlled vehicle (HighwayEnv::step of a vector of actions).
+  bool multi_agent_observation = false;
+  bool multi_agent_action = false;
+  // The MultiAgentWrapper gym.make adds (intersection-multi-agent-v1, -v2):
+  // the step's reward and terminated are agents_rewards and
+  // agents_terminated. Set by the preset, not a highway-env config key.
+  bool agents_wrapper = false;
   // rendering keys kept so a highway-env config round-trips (used by renderers)
   int screen_width = 600;
   int screen_height = 150;

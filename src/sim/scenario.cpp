@@ -3,6 +3,7 @@
 #include "sim/exit.h"
 #include "sim/highway.h"
 #include "sim/intersection.h"
+#include "sim/lane_keeping.h"
 #include "sim/merge.h"
 #include "sim/parking.h"
 #include "sim/racetrack.h"
@@ -26,6 +27,7 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kRacetrack:
     case Scenario::kRacetrackLarge:
     case Scenario::kRacetrackOval: return make_racetrack_rules(config);
+    case Scenario::kLaneKeeping: return make_lane_keeping_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

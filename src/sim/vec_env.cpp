@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 
 #include "base/error.h"
@@ -23,13 +24,15 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   if (num_envs < 1) throw std::invalid_argument("VecEnv needs at least one env");
   for (int i = 0; i < num_envs; ++i) envs_.push_back(std::make_unique<HighwayEnv>(config));
   pool_ = std::make_unique<ThreadPool>(std::clamp(threads, 1, num_envs));
-  obs_size_ = envs_[0]->observation_rows() * envs_[0]->observation_columns();
+  obs_size_ = static_cast<int>(envs_[0]->observation().size());
+  agents_ = envs_[0]->action_agents();
+  multi_agent_action_ = config.multi_agent_action;
   const size_t n = static_cast<size_t>(num_envs);
   result_.observation.assign(n * obs_size_, 0.0f);
   result_.final_observation.assign(n * obs_size_, 0.0f);
-  if (!envs_[0]->goal_observation().empty()) {
-    result_.goal_observation.assign(n * obs_size_, 0.0);
-    result_.final_goal_observation.assign(n * obs_size_, 0.0);
+  if (!envs_[0]->float64_observation().empty()) {
+    result_.float64_observation.assign(n * obs_size_, 0.0);
+    result_.final_float64_observation.assign(n * obs_size_, 0.0);
   }
   result_.reward.assign(n, 0.0);
   result_.terminated.assign(n, 0);
@@ -59,8 +62,9 @@ void VecEnv::store_observation(int i, bool final) {
   const size_t at = static_cast<size_t>(i) * obs_size_;
   const Observation& obs = envs_[i]->observation();
   std::copy(obs.begin(), obs.end(), (final ? result_.final_observation : result_.observation).begin() + at);
-  const std::vector<double>& goal = envs_[i]->goal_observation();
-  std::copy(goal.begin(), goal.end(), (final ? result_.final_goal_observation : result_.goal_observation).begin() + at);
+  const std::vector<double>& values = envs_[i]->float64_observation();
+  std::copy(values.begin(), values.end(),
+            (final ? result_.final_float64_observation : result_.float64_observation).begin() + at);
 }
 
 void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) {
@@ -94,7 +98,16 @@ const VecStep& VecEnv::step(const std::vector<int>& actions) {
   // refused before anything steps (an exception must not leave a worker thread)
   if (envs_[0]->config().action.type == ActionType::kContinuous)
     throw InputError("a ContinuousAction env takes its actions as values in [-1, 1], not ids");
-  return step_each(actions);
+  if (!multi_agent_action_) return step_each(actions);
+  // MultiAgentAction: each env's action_agents() consecutive ids, one HighwayEnv::step of them
+  const size_t agents = static_cast<size_t>(agents_);
+  if (actions.empty() || actions.size() > envs_.size() * agents || actions.size() % agents != 0)
+    throw std::invalid_argument("VecEnv::step: 1 to size() envs' actions of action_agents() ids each");
+  agent_actions_.resize(actions.size() / agents);
+  for (size_t i = 0; i < agent_actions_.size(); ++i)
+    agent_actions_[i].assign(actions.begin() + static_cast<ptrdiff_t>(i * agents),
+                             actions.begin() + static_cast<ptrdiff_t>((i + 1) * agents));
+  return step_each(agent_actions_);
 }
 
 const VecStep& VecEnv::step(const std::vector<ContinuousValues>& actions) {

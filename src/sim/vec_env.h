@@ -33,9 +33,9 @@ enum class Autoreset { kSameStep, kNextStep };
 struct VecStep {
   std::vector<float> observation;        // num_envs x obs_size, after any reset
   std::vector<float> final_observation;  // num_envs x obs_size, valid where done
-  // The same in double for KinematicsGoal (HighwayEnv::goal_observation);
-  // empty for the other observation types.
-  std::vector<double> goal_observation, final_goal_observation;
+  // The same in double for the float64 types (HighwayEnv::float64_observation:
+  // KinematicsGoal, AttributesObservation); empty for the other types.
+  std::vector<double> float64_observation, final_float64_observation;
   std::vector<double> reward;
   std::vector<uint8_t> terminated;
   std::vector<uint8_t> truncated;
@@ -56,12 +56,19 @@ struct VecStep {
 
 class VecEnv {
  public:
+  // A multi-agent config (intersection-multi-agent-*) steps too: an env's
+  // observation is its every agent's (HighwayEnv::observation), its action
+  // one id per agent, its reward and terminated the env's own (the mean
+  // and any crash or all arrived; agents_rewards have no place here).
   VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads,
          Autoreset autoreset = Autoreset::kSameStep);
   ~VecEnv();
 
   int size() const { return static_cast<int>(envs_.size()); }
+  // Floats of one env's observation: agents x rows x columns.
   int observation_size() const { return obs_size_; }
+  // Ids of one env's action: HighwayEnv::action_agents() (1 but with MultiAgentAction).
+  int action_agents() const { return agents_; }
   HighwayEnv& env(int i) { return *envs_[i]; }
   const HighwayEnv& env(int i) const { return *envs_[i]; }
 
@@ -77,6 +84,9 @@ class VecEnv {
   // REQUIRES: 1 <= actions.size() <= size(). Ids for a discrete action
   // type (REQUIRES: valid ids), values for ContinuousAction (InputError,
   // nothing stepped, when one is not in the space, or ids are given).
+  // MultiAgentAction: action_agents() consecutive ids per env, envs 0 ..
+  // actions.size() / action_agents() - 1 stepped (std::invalid_argument
+  // unless a whole number of envs' ids, 1 to size()).
   const VecStep& step(const std::vector<int>& actions);
   const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
@@ -92,7 +102,7 @@ class VecEnv {
   std::unique_ptr<ThreadPool> pool_;
   void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
   void reset_all(const std::function<const Observation&(int)>& reset_env);
-  // Copies env i's current observation (and goal observation) into row i of
+  // Copies env i's current observation (and its float64 values) into row i of
   // the result's observation, or of its final observation.
   void store_observation(int i, bool final);
   template <typename Action>
@@ -101,6 +111,9 @@ class VecEnv {
   uint64_t seed_;
   Autoreset autoreset_;
   int obs_size_;
+  int agents_;
+  bool multi_agent_action_;
+  std::vector<std::vector<int>> agent_actions_;  // [env]: its agents' ids of the step (MultiAgentAction)
   std::vector<uint8_t> needs_reset_;  // kNextStep: env i's episode ended
   VecStep result_;
 };

@@ -36,13 +36,14 @@ def run(env, actions, seed):
 
 # The checker's advice on an unbounded observation space, which highway-env's own space draws too:
 # an unclipped observation's (exit's), OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks'),
-# and KinematicsGoal's (parking's, never clipped).
+# KinematicsGoal's (parking's, never clipped) and AttributesObservation's (lane-keeping's).
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
 def is_unbounded_advice(env, message: str) -> bool:
     observation = env.unwrapped.config["observation"]
-    unbounded = observation["type"] in ("OccupancyGrid", "KinematicsGoal") or not observation.get("clip", True)
+    unbounded = (observation["type"] in ("OccupancyGrid", "KinematicsGoal", "AttributesObservation")
+                 or not observation.get("clip", True))
     return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 
@@ -69,6 +70,12 @@ def is_policy_advice(message: str) -> bool:
     return SB3_SHAPE_ADVICE in message or any(advice in message for advice in SB3_IMAGE_ADVICE)
 
 
+# SB3 takes no Tuple spaces, which the multi-agent ids have (highway-env's own MultiAgentObservation and
+# MultiAgentAction): its checker says so, as highway-env users see it, and checks the rest.
+SB3_TUPLE_STATEMENTS = ("The observation space is a Tuple, this is currently not supported by Stable Baselines3",
+                        "This type of action space is currently not supported by Stable Baselines 3")
+
+
 @pytest.mark.parametrize("env_id", IDS)
 def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
     checker = require("stable_baselines3.common.env_checker")
@@ -76,8 +83,29 @@ def test_stable_baselines3_env_checker_passes_without_warnings(env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         checker.check_env(env.unwrapped, warn=True)
-    assert [str(w.message) for w in caught
-            if not is_policy_advice(str(w.message)) and not is_unbounded_advice(env, str(w.message))] == []
+    messages = [str(w.message) for w in caught]
+    tuples = isinstance(env.observation_space, gymnasium.spaces.Tuple)
+    for statement in SB3_TUPLE_STATEMENTS:
+        assert any(statement in m for m in messages) == tuples, statement
+    assert [m for m in messages if not is_policy_advice(m) and not is_unbounded_advice(env, m)
+            and not any(statement in m for statement in SB3_TUPLE_STATEMENTS)] == []
+
+
+@pytest.mark.parametrize("env_id", sarad.MULTI_AGENT_IDS)
+def test_stable_baselines3_env_checker_passes_on_the_single_agent_view(env_id):
+    """What SB3 can check of a multi-agent id (above, it refuses the Tuple spaces): the same env with one ego
+    and its agents' own observation and action configs in place of MultiAgentObservation and MultiAgentAction."""
+    checker = require("stable_baselines3.common.env_checker")
+    config = sarad.make(env_id).unwrapped.config
+    single = {"controlled_vehicles": 1, "observation": config["observation"]["observation_config"],
+              "action": config["action"]["action_config"]}
+    env = gymnasium.make(env_id, config=single)
+    assert isinstance(env.observation_space, gymnasium.spaces.Box)
+    assert isinstance(env.action_space, gymnasium.spaces.Discrete)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        checker.check_env(env.unwrapped, warn=True)
+    assert [str(w.message) for w in caught if not is_policy_advice(str(w.message))] == []
 
 
 def test_observation_bounds_hold_and_are_finite_where_the_config_bounds_them():
@@ -139,9 +167,14 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 
 def test_unsupported_types_name_what_is_supported():
-    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", "ExitObservation" \(exit\) and "KinematicsGoal" \(parking\) are supported'):
+    with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", '
+                                         r'"ExitObservation" \(exit\), "KinematicsGoal" \(parking\), '
+                                         r'"AttributesObservation" \(lane-keeping\) and '
+                                         r'"MultiAgentObservation" \(of one of them\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
-    with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction" and "DiscreteAction" are supported'):
+    with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction", "DiscreteAction" and "MultiAgentAction"'):
+        sarad.make("highway-v0", config={"action": {"type": "TupleAction"}})
+    with pytest.raises(ValueError, match='action.type: "MultiAgentAction": sarad runs several agents on intersection only'):
         sarad.make("highway-v0", config={"action": {"type": "MultiAgentAction"}})
 
 
@@ -168,10 +201,13 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
         ego = (255, 100, 100) if crashed else (50, 200, 0)
         assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
+        # IDLE of every agent with MultiAgentAction (the MultiAgentWrapper's terminated is a tuple per agent)
+        if isinstance(env.action_space, gymnasium.spaces.Tuple):
+            idle = (1,) * len(env.action_space)
         _, _, terminated, truncated, info = env.step(idle)
-        if terminated or truncated:
+        if np.any(terminated) or truncated:
             break
-        crashed = info["crashed"]
+        crashed = info.get("crashed", False)  # lane-keeping's info is {}: it has nothing to crash into
 
 
 def test_scene_text_is_the_versioned_text_of_the_llm_expert():

@@ -308,6 +308,74 @@ TEST(EpisodeTest, AvailableActionsFollowLaneAndSpeed) {
   EXPECT_EQ(std::vector<int>(a.begin(), a.end()), (std::vector<int>{kIdle, kLaneRight, kSlower}));
 }
 
+// MultiAgentAction and MultiAgentObservation (intersection-multi-agent-v0): each agent observed from
+// its own ego, one action per ego; a wrong count or id is refused with nothing stepped.
+TEST(MultiAgentTest, EachEgoObservesItselfFirstAndBadActionTuplesStepNothing) {
+  EnvConfig config = make_preset("intersection-multi-agent-v0");
+  apply_config_json(&config, R"({"controlled_vehicles": 3})", "test");
+  HighwayEnv env(config);
+  env.reset(4);
+  ASSERT_EQ(env.observation_agents(), 3);
+  ASSERT_EQ(env.action_agents(), 3);
+  const size_t block = static_cast<size_t>(env.observation_rows()) * env.observation_columns();
+  ASSERT_EQ(env.observation().size(), 3 * block);
+  for (int agent = 0; agent < 3; ++agent) {
+    const Vehicle& ego = env.state().vehicles[env.state().ego_index(agent)];
+    // row 0 of the agent's block: presence 1, x / 100, y / 100 (absolute)
+    EXPECT_FLOAT_EQ(env.observation()[agent * block + 1], static_cast<float>(ego.x / 100)) << agent;
+    EXPECT_FLOAT_EQ(env.observation()[agent * block + 2], static_cast<float>(ego.y / 100)) << agent;
+  }
+  const EnvState before = env.snapshot();
+  EXPECT_THROW(env.step(std::vector<int>{1, 1}), InputError);
+  EXPECT_THROW(env.step(std::vector<int>{1, 1, 3}), InputError);
+  EXPECT_THROW(env.step(1), InputError);
+  EXPECT_EQ(env.state().time, before.time);
+  EXPECT_TRUE(env.state().rng.state().state == before.rng.state().state);
+  EXPECT_EQ(env.state().vehicles.size(), before.vehicles.size());
+  EXPECT_EQ(env.state().vehicles[0].x, before.vehicles[0].x);
+  const StepResult& r = env.step(std::vector<int>{2, 0, 1});
+  EXPECT_EQ(r.agents_rewards.size(), 3u);
+  EXPECT_EQ(env.state().vehicles[env.state().ego_index(0)].target_speed, 9);  // FASTER holds the top speed
+  EXPECT_EQ(env.state().vehicles[env.state().ego_index(1)].speed_index, 1);   // SLOWER from index 2
+  HighwayEnv single(make_preset("intersection-v0"));
+  single.reset(0);
+  EXPECT_THROW(single.step(std::vector<int>{1}), InputError);
+}
+
+// A multi-agent env in a VecEnv: env i steps as a HighwayEnv of seed + i fed the same ids per agent,
+// through its episode's end and the reset after it.
+TEST(VecEnvTest, StepsMultiAgentEnvsWithOneIdPerAgent) {
+  EnvConfig config = make_preset("intersection-multi-agent-v0");
+  apply_config_json(&config, R"({"controlled_vehicles": 3})", "test");
+  VecEnv vec(config, 2, 20, 2);
+  ASSERT_EQ(vec.action_agents(), 3);
+  HighwayEnv single(config);
+  const Observation& first = single.reset(21);
+  ASSERT_EQ(vec.observation_size(), static_cast<int>(first.size()));
+  ASSERT_EQ(first.size(), 3u * single.observation_rows() * single.observation_columns());
+  const std::vector<float> reset = vec.reset();
+  EXPECT_TRUE(std::equal(first.begin(), first.end(), reset.begin() + vec.observation_size()));
+  std::mt19937 rng(5);
+  int ends = 0;
+  for (int t = 0; t < 40; ++t) {
+    std::vector<int> actions(6);
+    for (int& a : actions) a = static_cast<int>(rng() % 3);
+    const VecStep& r = vec.step(actions);
+    const StepResult& want = single.step(std::vector<int>(actions.begin() + 3, actions.end()));
+    ASSERT_EQ(r.reward[1], want.reward) << t;
+    ASSERT_EQ(r.terminated[1], want.terminated) << t;
+    const float* got = r.next_observation(1, vec.observation_size());
+    ASSERT_TRUE(std::equal(want.observation->begin(), want.observation->end(), got)) << t;
+    if (want.terminated || want.truncated) {
+      ++ends;
+      single.reset();  // the VecEnv's same-step reset continues the env's generator
+    }
+  }
+  EXPECT_GT(ends, 0);
+  EXPECT_THROW(vec.step(std::vector<int>(5, 1)), std::invalid_argument);  // not a whole env's ids
+  EXPECT_THROW(vec.step(std::vector<int>(9, 1)), std::invalid_argument);  // more than two envs'
+}
+
 TEST(VecEnvTest, EnvIIsSeededWithSeedPlusI) {
   VecEnv vec(sarad_config(), 3, 100, 2);
   const std::vector<float>& obs = vec.reset();

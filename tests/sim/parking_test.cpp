@@ -8,15 +8,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "base/error.h"
+#include "sim/collision.h"
 #include "sim/config.h"
 #include "sim/highway_env.h"
 #include "sim/parking.h"
 #include "sim/recording.h"
+#include "sim/state_io.h"
 
 namespace sarad::sim {
 namespace {
@@ -204,6 +209,70 @@ TEST(ParkingTest, AConfiguredGoalObservationScalesEachFeature) {
   EXPECT_EQ(obs[3], 0.5f);
   EXPECT_EQ(obs[7], static_cast<float>(goal.x / 10));
   EXPECT_EQ(obs[8], static_cast<float>(goal.y / 10));
+}
+
+// State v10 carries each vehicle's is_landmark, length and width (the goal a
+// landmark, the walls 70 x 1 and 42 x 1 m): a restored lot steps as the
+// original. A v9 stream (lane-keeping's fields, no sizes) still reads: its
+// vehicles 5 x 2 m, its road objects 2 x 2 m.
+TEST(ParkingTest, StateVersion10CarriesSizesAndV9StatesStillRead) {
+  HighwayEnv env(make_preset("parking-v0"));
+  env.reset(2);
+  ContinuousValues action;
+  action.values = {0.4, -0.3};
+  action.size = 2;
+  env.step(action);
+  std::ostringstream out;
+  write_state(out, env.state());
+  const std::string v10 = out.str();
+  uint32_t version = 0;
+  std::memcpy(&version, v10.data(), sizeof version);
+  EXPECT_EQ(version, 10u);
+  std::istringstream in(v10);
+  const EnvState back = read_state(in);
+  check_state(back, env.config(), env.road());
+  ASSERT_EQ(back.vehicles.size(), env.state().vehicles.size());
+  for (size_t k = 0; k < back.vehicles.size(); ++k) {
+    const Vehicle& v = env.state().vehicles[k];
+    EXPECT_EQ(back.vehicles[k].is_landmark, v.is_landmark) << k;
+    EXPECT_EQ(back.vehicles[k].length, v.length) << k;
+    EXPECT_EQ(back.vehicles[k].width, v.width) << k;
+  }
+  EXPECT_EQ(back.vehicles.back().length, 42.0f) << "a wall";
+  HighwayEnv restored(make_preset("parking-v0"));
+  restored.restore(back);
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(restored.step(action).reward, env.step(action).reward) << "step " << k;
+    EXPECT_EQ(restored.float64_observation(), env.float64_observation()) << "step " << k;
+  }
+
+  // the same stream as v9 wrote it: each vehicle's 17 bytes of sizes cut
+  // (after its 124 bytes of v7's fields; routes empty, IDM drivers here)
+  std::string v9 = v10.substr(0, 12);
+  const uint32_t nine = 9;
+  std::memcpy(v9.data(), &nine, sizeof nine);
+  size_t at = 12;
+  for (const Vehicle& v : env.state().vehicles) {
+    ASSERT_TRUE(v.route.empty() && v.driver == DriverClass::kIdm);
+    v9 += v10.substr(at, 124);
+    at += 124 + 17;
+    v9 += v10.substr(at, 4 + 1);  // the route's length (0), the driver class
+    at += 4 + 1;
+  }
+  v9 += v10.substr(at);
+  std::istringstream old(v9);
+  const EnvState read = read_state(old);
+  ASSERT_EQ(read.vehicles.size(), back.vehicles.size());
+  for (size_t k = 0; k < read.vehicles.size(); ++k) {
+    const Vehicle& v = read.vehicles[k];
+    EXPECT_EQ(v.x, back.vehicles[k].x) << k;
+    EXPECT_FALSE(v.is_landmark) << k;
+    EXPECT_EQ(v.length, v.is_obstacle ? kObstacleSize : 5.0f) << k;
+    EXPECT_EQ(v.width, v.is_obstacle ? kObstacleSize : 2.0f) << k;
+  }
+  EXPECT_EQ(read.time, back.time);
+  EXPECT_EQ(read.steps, back.steps);
+  EXPECT_EQ(read.reference_lane, back.reference_lane);
 }
 
 }  // namespace
