@@ -67,6 +67,7 @@ IDS = [
     "lane-keeping-v0",
     "racetrack-v0", "racetrack-v1", "racetrack-large-v0", "racetrack-large-v1",
     "racetrack-oval-v0", "racetrack-oval-v1",
+    "parking-v0", "parking-ActionRepeat-v0", "parking-parked-v0",
 ]
 MAX_STEPS = 100  # safety cap for envs without truncation (merge, two-way's own env)
 

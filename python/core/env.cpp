@@ -75,23 +75,19 @@ py::array observation_array(const float* data, const std::vector<int>& shape, bo
   return out;
 }
 
+py::array observation_array(const double* data, const std::vector<int>& shape, int batch) {
+  std::vector<py::ssize_t> dims(shape.begin(), shape.end());
+  if (batch > 0) dims.insert(dims.begin(), batch);
+  py::array_t<double> out(dims);
+  std::copy(data, data + out.size(), out.mutable_data());
+  return out;
+}
+
 py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms) {
   py::dict d;
   for (const sim::RewardTermName& t : names) d[t.name] = terms.*t.term;
   return d;
 }
-
-namespace {
-
-// reset's info["rewards"], AbstractEnv._info's terms of the sampled `action`
-// (an id or ContinuousValues); none for an env without _rewards (lane-keeping).
-template <typename Action>
-void add_reset_rewards(const sim::HighwayEnv& env, const Action& action, py::dict* info) {
-  if (env.reward_term_names().empty()) return;
-  (*info)["rewards"] = rewards_dict(env.reward_term_names(), env.reward_terms(action));
-}
-
-}  // namespace
 
 Env::Env(const std::string& preset, const std::string& config_json)
     : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
@@ -118,10 +114,19 @@ py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::o
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
-  info["rewards"] = rewards_dict(env.reward_term_names(), r->rewards);
+  if (!env.reward_term_names().empty()) info["rewards"] = rewards_dict(env.reward_term_names(), r->rewards);
   if (r->is_success) info["is_success"] = *r->is_success;
   add_agents_info(r->agents_rewards, r->agents_terminated, &info);
   return py::make_tuple(observation, r->reward, r->terminated, r->truncated, info);
+}
+
+// Reset info's terms of the reported action: "rewards" (the envs with
+// _rewards; none for lane-keeping) and "is_success" (the envs whose _info
+// adds it, parking).
+void add_reset_terms(const sim::HighwayEnv& env, const sim::RewardTerms& terms, py::dict* info) {
+  if (!env.reward_term_names().empty()) (*info)["rewards"] = rewards_dict(env.reward_term_names(), terms);
+  if (env.rules().success_in_reset_info())
+    (*info)["is_success"] = *env.rules().outcome(env.state(), env.config(), terms).is_success;
 }
 
 // `values` as an action of `config`'s space; InputError when it is not one.
@@ -192,12 +197,9 @@ int Env::continuous_size() const {
 }
 
 py::object Env::observation() const {
-  if (env_->config().observation.type == sim::ObservationType::kAttributes) {  // float64, (attributes, 4, 1)
-    const std::vector<int>& shape = env_->observation_shape();
-    py::array_t<double> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
-    std::copy(env_->attribute_observation().begin(), env_->attribute_observation().end(), out.mutable_data());
-    return std::move(out);
-  }
+  // the float64 types (KinematicsGoal, AttributesObservation)
+  if (const std::vector<double>& values = env_->float64_observation(); !values.empty())
+    return observation_array(values.data(), env_->observation_shape());
   const bool as_uint8 = sim::observation_is_uint8(env_->config().observation);
   if (!env_->config().multi_agent_observation)
     return observation_array(env_->observation().data(), env_->observation_shape(), as_uint8);
@@ -258,7 +260,7 @@ py::dict Env::reset_info(int64_t action) const {
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
   info["action"] = action;
-  add_reset_rewards(*env_, checked_action(action, *env_), &info);
+  add_reset_terms(*env_, env_->reward_terms(checked_action(action, *env_)), &info);
   const sim::StepOutcome outcome = env_->outcome();
   add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
@@ -270,7 +272,7 @@ py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  add_reset_rewards(*env_, action, &info);
+  add_reset_terms(*env_, env_->reward_terms(action), &info);
   return info;
 }
 

@@ -41,7 +41,9 @@ class VectorEnv {
       vec_.reset_unseeded();
     }
     const sim::VecStep& r = last();
-    return py::make_tuple(batch(r.observation), infos());
+    py::dict info = infos();
+    add_is_success(r, [](int) { return true; }, &info);  // where the reset info has it (parking)
+    return py::make_tuple(batch(r, false), info);
   }
 
   py::tuple step(py::array_t<int64_t, py::array::c_style | py::array::forcecast> actions) {
@@ -86,7 +88,7 @@ class VectorEnv {
     // is_success where the info is a step's (not where same-step autoreset began a new episode)
     add_is_success(r, [&](int i) { return !(same_step_ && r.done(i)); }, &info);
     if (same_step_) add_final(r, &info);
-    return py::make_tuple(batch(r.observation), py::array_t<double>(r.reward.size(), r.reward.data()),
+    return py::make_tuple(batch(r, false), py::array_t<double>(r.reward.size(), r.reward.data()),
                           flags(r.terminated), flags(r.truncated), info);
   }
 
@@ -103,8 +105,13 @@ class VectorEnv {
   // The reset results live in the same buffers as a step's.
   const sim::VecStep& last() const { return vec_.last(); }
 
-  py::array batch(const std::vector<float>& data) const {
-    return observation_array(data.data(), shape_, as_uint8_, num_envs());
+  // The step's (or its final) observations: all envs' (env < 0), or env's alone.
+  py::array batch(const sim::VecStep& r, bool final, int env = -1) const {
+    const size_t at = env < 0 ? 0 : static_cast<size_t>(env) * size_;
+    const int count = env < 0 ? num_envs() : 0;
+    if (!r.float64_observation.empty())
+      return observation_array((final ? r.final_float64_observation : r.float64_observation).data() + at, shape_, count);
+    return observation_array((final ? r.final_observation : r.observation).data() + at, shape_, as_uint8_, count);
   }
   static py::array_t<bool> flags(const std::vector<uint8_t>& v) {
     py::array_t<bool> out(static_cast<py::ssize_t>(v.size()));
@@ -135,8 +142,10 @@ class VectorEnv {
     d["_crashed"] = all_true();
     terms_.resize(static_cast<size_t>(num_envs()));
     for (int i = 0; i < num_envs(); ++i) terms_[i] = vec_.env(i).reward_terms();
-    d["rewards"] = rewards_of(terms_, all_true(), [](int) { return true; });
-    d["_rewards"] = all_true();
+    if (!vec_.env(0).reward_term_names().empty()) {  // the envs with _rewards
+      d["rewards"] = rewards_of(terms_, all_true(), [](int) { return true; });
+      d["_rewards"] = all_true();
+    }
     if (!vec_.env(0).outcome().agents_rewards.empty()) add_agents(&d);
     return d;
   }
@@ -197,15 +206,17 @@ class VectorEnv {
     py::array_t<bool> crashed = column<bool>([&](int i) { return m[i] && r.crashed[i]; });
     for (int i = 0; i < num_envs(); ++i) {
       py::object value = py::none();
-      if (m[i]) value = observation_array(r.final_observation.data() + i * size_, shape_, as_uint8_);
+      if (m[i]) value = batch(r, true, i);
       final_obs.attr("__setitem__")(i, value);
     }
     final_info["speed"] = speed;
     final_info["_speed"] = mask;
     final_info["crashed"] = crashed;
     final_info["_crashed"] = mask;
-    final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
-    final_info["_rewards"] = mask;
+    if (!vec_.env(0).reward_term_names().empty()) {
+      final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
+      final_info["_rewards"] = mask;
+    }
     add_is_success(r, [&](int i) { return m[i]; }, &final_info);
     (*info)["final_obs"] = final_obs;
     (*info)["_final_obs"] = mask;

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twenty-eight Gymnasium ids::
+Importing the package registers thirty-one Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -21,6 +21,9 @@ Importing the package registers twenty-eight Gymnasium ids::
     sarad/racetrack-large-v0  highway-env's racetrack-large-v0 (a longer three-lane track)
     sarad/racetrack-oval-v0   highway-env's racetrack-oval-v0 (an oval of configurable lanes and length)
     sarad/lane-keeping-v0   highway-env's lane-keeping-v0 (steering a bicycle model along a sine lane)
+    sarad/parking-v0        highway-env's parking-v0 (a GoalEnv: park in a goal spot, continuous control)
+    sarad/parking-ActionRepeat-v0  parking-v0 with one action a second for 20 s
+    sarad/parking-parked-v0 parking-v0 with 10 parked vehicles
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2,
     sarad/racetrack-v1, sarad/racetrack-large-v1, sarad/racetrack-oval-v1
@@ -43,8 +46,9 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
-    ConnectedLaneMultiAgentIntersectionEnv, MultiAgentIntersectionEnv, MultiAgentWrapper,
+    ConnectedLaneMultiAgentIntersectionEnv, ExitEnv, ExitV1Env, GoalEnv, HighwayEnv, HighwayFastEnv, IntersectionEnv,
+    IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env, MultiAgentIntersectionEnv,
+    MultiAgentWrapper, ParkingActionRepeatEnv, ParkingEnv, ParkingParkedEnv,
     RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
@@ -82,6 +86,9 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/racetrack-oval-v0": RacetrackOvalEnv,
     "sarad/racetrack-oval-v1": RacetrackOvalV1Env,
     "sarad/lane-keeping-v0": LaneKeepingEnv,
+    "sarad/parking-v0": ParkingEnv,
+    "sarad/parking-ActionRepeat-v0": ParkingActionRepeatEnv,
+    "sarad/parking-parked-v0": ParkingParkedEnv,
 }
 
 #: The ids whose default config has MultiAgentObservation and MultiAgentAction (Tuple spaces).
@@ -124,9 +131,10 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "LaneKeepingEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
-    "ConnectedLaneMultiAgentIntersectionEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MultiAgentIntersectionEnv", "MultiAgentWrapper",
-    "MergeV1Env", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
+    "ConnectedLaneMultiAgentIntersectionEnv", "ENV_IDS", "ExitEnv", "ExitV1Env", "GoalEnv", "HighwayEnv", "HighwayFastEnv",
+    "LaneKeepingEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "MergeV1Env", "MultiAgentIntersectionEnv", "MultiAgentWrapper", "ParkingActionRepeatEnv", "ParkingEnv",
+    "ParkingParkedEnv", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
     "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

@@ -53,8 +53,9 @@ class HighwayEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
     #: The simulator preset this class starts from.
     PRESET = "highway-v0"
-    #: Whether sarad's threaded vector env (sarad.vector.HighwayVectorEnv, float32 observation arrays and
-    #: AbstractEnv's info) steps this id; else its make_vec is Gymnasium's SyncVectorEnv of single envs.
+    #: Whether sarad's threaded vector env (sarad.vector.HighwayVectorEnv: one array of the envs'
+    #: observations, which ``_observation`` turns into the class's type, and AbstractEnv's info) steps
+    #: this id; else its make_vec is Gymnasium's SyncVectorEnv of single envs.
     THREADED_VECTOR_ENV = True
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
@@ -136,6 +137,11 @@ class HighwayEnv(gymnasium.Env):
             info = self._core.reset_info(int(sample))
         return obs, info
 
+    def _observation(self, obs: np.ndarray) -> Any:
+        """The observation as highway-env's type has it, from the simulator's array (one env's, or
+        a vector env's batch of them)."""
+        return obs
+
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
         if self._needs_reset:
@@ -160,10 +166,6 @@ class HighwayEnv(gymnasium.Env):
             raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
         obs, reward, terminated, truncated, info = self._core.step(index)
         return self._observation(obs), reward, terminated, truncated, info
-
-    def _observation(self, values: np.ndarray) -> Any:
-        """The observation as highway-env returns it, from the simulator's array (the same by default)."""
-        return values
 
     def _step_agents(self, action: Any) -> tuple:
         """MultiAgentAction: a tuple (or list) of one action per agent, each in its agent's space."""
@@ -450,6 +452,81 @@ class MultiAgentWrapper(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs
         return obs, info["agents_rewards"], info["agents_terminated"], truncated, info
 
 
+class GoalEnv(gymnasium.Env):
+    """highway-env's GoalEnv interface (what SB3's HER needs): a dict observation of
+    ``observation``, ``achieved_goal`` and ``desired_goal``, and ``compute_reward``."""
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> Any:
+        """The reward of reaching ``achieved_goal`` when ``desired_goal`` was asked for."""
+        raise NotImplementedError
+
+
+class ParkingEnv(HighwayEnv, GoalEnv):
+    """highway-env's ``parking-v0``: park in a goal spot of a walled lot, by continuous control.
+
+    The action is ContinuousAction's [acceleration, steering] in [-1, 1] (highway-env's default;
+    DiscreteAction too). The observation is highway-env's KinematicsGoal, a dict of three float64
+    arrays of the features [x, y, vx, vy, cos_h, sin_h] over their ``scales`` [100, 100, 5, 5, 1, 1]:
+    ``observation`` and ``achieved_goal`` (the ego's), ``desired_goal`` (the goal's, at rest).
+    ``compute_reward(achieved_goal, desired_goal, info)`` is highway-env's,
+    ``-(|achieved - desired| . reward_weights) ** 0.5``, on one goal or on batches (rows), so
+    SB3's ``HerReplayBuffer`` works. The step's reward adds ``collision_reward`` (-5) on a
+    crash (walls and parked vehicles are solid, the goal is not); ``info`` has ``speed``,
+    ``crashed``, ``action`` and ``is_success`` (compute_reward above ``-success_goal_reward``), no
+    ``rewards``. An episode ends by a crash or success and is truncated after ``duration``
+    (100 s). The config keys are ParkingEnv's (``reward_weights``, ``success_goal_reward``,
+    ``collision_reward``, ``steering_range``, which ParkingEnv never reads, ``duration``,
+    ``controlled_vehicles`` (1 only), ``vehicles_count``, ``add_walls`` and AbstractEnv's).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    PRESET = "parking-v0"
+
+    #: The rows of the simulator's observation, in order.
+    GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+    def _adopt_core_config(self) -> None:
+        super()._adopt_core_config()
+        # highway-env's: Box(-inf, inf, (features,), float64) each (gymnasium's Dict sorts the keys)
+        size = len(self.config["observation"]["features"])
+        self.observation_space = spaces.Dict({
+            key: spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64) for key in self.GOAL_KEYS
+        })
+
+    def _observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """The dict of the simulator's rows (..., 3, features): one env's, or a vector env's batch."""
+        return {key: obs[..., row, :].copy() for row, key in enumerate(self.GOAL_KEYS)}
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, p: float = 0.5) -> Any:
+        """-(sum_i w_i |achieved_i - desired_i|) ** p over the last axis (w: ``reward_weights``):
+        a float for one goal, an array for a batch of rows; ``info`` is not read.
+
+        The sum runs over i in order, as the simulator's step reward and highway-env's np.dot on one
+        goal do, so a batch row's reward is bit for bit its goal's alone (SB3's env checker asks
+        that; highway-env's np.dot on a batch may sum in another order, within 1e-15)."""
+        terms = np.abs(np.asarray(achieved_goal) - np.asarray(desired_goal)) * np.asarray(
+            self.config["reward_weights"], dtype=np.float64)
+        total = terms[..., 0]
+        for i in range(1, terms.shape[-1]):
+            total = total + terms[..., i]
+        return -np.power(total, p)
+
+
+class ParkingActionRepeatEnv(ParkingEnv):
+    """highway-env's ``parking-ActionRepeat-v0`` (ParkingEnvActionRepeat): parking-v0 with one
+    action a second (``policy_frequency`` 1) for 20 s."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    PRESET = "parking-ActionRepeat-v0"
+
+
+class ParkingParkedEnv(ParkingEnv):
+    """highway-env's ``parking-parked-v0``: parking-v0 with 10 parked vehicles in drawn free spots
+    (``vehicles_count``)."""
+
+    PRESET = "parking-parked-v0"
+
+
 class RacetrackEnv(HighwayEnv):
     """highway-env's ``racetrack-v0``: a two-lane closed track of straights and arcs (10 m/s), on the
     same engine; continuous steering, the speed held.
@@ -504,6 +581,8 @@ class RacetrackOvalV1Env(RacetrackOvalEnv):
     connected-lane neighbour search."""
 
     PRESET = "racetrack-oval-v1"
+
+
 class LaneKeepingEnv(HighwayEnv):
     """highway-env's ``lane-keeping-v0``: steering a dynamical bicycle model (BicycleVehicle: lateral slip
     and yaw rate) along a sine lane, alone, on the same engine.

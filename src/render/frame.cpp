@@ -90,10 +90,10 @@ std::array<Point, 4> vehicle_rectangle(const Camera& camera, const VehiclePose& 
 
 void draw_vehicle(const Camera& camera, const VehiclePose& v, Image* image) {
   const double border = 1 / camera.scaling;  // one pixel of outline, in metres
-  if (v.obstacle) {  // RoadObjectGraphics: a filled square with a dark outline, no lights
-    const double half = kObstacleSize / 2;
-    fill_convex(vehicle_rectangle(camera, v, -half, half, -half, half), kOutline, image);
-    fill_convex(vehicle_rectangle(camera, v, -half + border, half - border, -half + border, half - border),
+  if (v.obstacle) {  // RoadObjectGraphics: a filled rectangle with a dark outline, no lights
+    const double half_l = v.length / 2, half_w = v.width / 2;
+    fill_convex(vehicle_rectangle(camera, v, -half_l, half_l, -half_w, half_w), kOutline, image);
+    fill_convex(vehicle_rectangle(camera, v, -half_l + border, half_l - border, -half_w + border, half_w - border),
                 v.crashed ? kCrashed : kObstacle, image);
     return;
   }
@@ -180,7 +180,7 @@ Frame frame_of(const sim::EnvState& state) {
   frame.vehicles.reserve(state.vehicles.size());
   for (const sim::Vehicle& v : state.vehicles) {
     frame.vehicles.push_back({static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.heading), v.is_ego,
-                              v.crashed, v.is_obstacle, v.driver != sim::DriverClass::kIdm});
+                              v.crashed, v.is_obstacle, v.driver != sim::DriverClass::kIdm, v.length, v.width});
   }
   return frame;
 }

@@ -30,8 +30,9 @@ struct VehiclePose {
   float heading = 0;    // [rad]
   bool ego = false;
   bool crashed = false;
-  bool obstacle = false;  // a static road object: a yellow 2 x 2 m square, red once hit
+  bool obstacle = false;  // a static road object: a yellow rectangle (2 x 2 m but parking's walls), red once hit
   bool linear = false;    // a LinearVehicle (or subclass): yellow, not blue (graphics.py get_color)
+  float length = kObstacleSize, width = kObstacleSize;  // [m] a road object's rectangle (vehicles: 5 x 2 m)
 };
 
 struct Frame {

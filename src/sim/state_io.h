@@ -16,7 +16,8 @@ void write_state(std::ostream& out, const EnvState& state);
 // when there is none. The one rule for a state given
 // from outside (a scene file, a restored state): numbers are finite, speeds
 // and target speeds within [kMinSpeed, kMaxSpeed], lanes on the road, the
-// position on it (on_lane of its closest lane) unless `off_road_allowed`.
+// position on it (on_lane of its closest lane) unless `off_road_allowed`
+// (parking's lot, lane-keeping), sizes finite and > 0, a landmark a road object.
 std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_road_allowed = false);
 // Throws CorruptData on a malformed stream.
 EnvState read_state(std::istream& in);

@@ -354,6 +354,7 @@ Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double spee
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position) {
   Vehicle v = make_vehicle(road, position, 0, 0);
   v.is_obstacle = true;
+  v.length = v.width = 2;  // RoadObject.LENGTH, WIDTH
   return v;
 }
 
@@ -363,7 +364,7 @@ void make_ego(const std::vector<double>& target_speeds, Vehicle* v) {
   v->target_speed = target_speeds[v->speed_index];
 }
 
-void make_plain_ego(Vehicle* v) {
+void make_plain_vehicle(Vehicle* v) {
   v->controlled = false;
   v->route.clear();
   v->target_speed = 0;
@@ -703,8 +704,8 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
   for (int k = 0; k < n; ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
+    if (!v.controlled) continue;  // Vehicle.act(None): the command its action set (or none: 0, 0) stays
     if (v.is_ego) {
-      if (!v.controlled) continue;  // Vehicle.act(None): the command its action set stays
       follow_road(road, &v);
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);

@@ -51,13 +51,17 @@ struct alignas(32) Vehicle {
   // RoadOrder::locate (after every sub-step, reset and restore)
   LaneCoordinates coordinates;
   double target_speed = 0;  // [m/s]
-  int speed_index = 0;      // ego only: index into the target speeds
+  // The rectangle [m] (RoadObject.LENGTH, WIDTH): a vehicle's 5 x 2, an
+  // object's 2 x 2 unless its scenario sizes it (parking's walls). Floats,
+  // so that sizeof stays 192: every size a scenario sets is whole metres, exact.
+  float length = 5, width = 2;
   // the planned route (ControlledVehicle.route), consumed by follow_road; empty: none
   Route route;
   // collisions
   bool crashed = false;
   bool check_collisions = true;
   bool has_impact = false;  // push applied (and crash set) at the next step
+  int speed_index = 0;      // ego only: index into the target speeds
   double impact_x = 0, impact_y = 0;  // [m]
   // IDM / MOBIL parameters and state (other vehicles only)
   double delta = 4;  // IDM acceleration exponent
@@ -68,7 +72,7 @@ struct alignas(32) Vehicle {
   std::shared_ptr<const LinearParameters> linear;
   DriverClass driver = DriverClass::kIdm;
   bool is_ego = false;
-  // A static road object (highway-env's Obstacle, in road.objects): 2 x 2 m,
+  // A static road object (highway-env's Obstacle or Landmark, in road.objects):
   // speed 0; it never acts or moves. Objects follow every vehicle in the list.
   bool is_obstacle = false;
   // MOBIL runs (IDMVehicle.enable_lane_change; two-way's vehicles: false)
@@ -79,8 +83,12 @@ struct alignas(32) Vehicle {
   // A ControlledVehicle (the MDPVehicle ego, IDM vehicles): it steers to
   // target_lane and tracks target_speed. False: the plain Vehicle ego of
   // ContinuousAction and DiscreteAction, driven by steering and acceleration
-  // as its action set them; no route, target_speed 0, target_lane unused.
+  // as its action set them; no route, target_speed 0, target_lane unused;
+  // also parking's parked cars (no action: steering and acceleration 0).
   bool controlled = true;
+  // A road object that is not solid (highway-env's Landmark: parking's goal):
+  // it takes part in no collision (upstream it only sets its own `hit` flag)
+  bool is_landmark = false;
 
   Vec2 position() const { return {x, y}; }
   // highway-env's `target_lane_index if isinstance(v, ControlledVehicle) else lane_index`

@@ -27,7 +27,7 @@ def assert_same(got, want, where="obs", ordered=True):
     elif isinstance(want, tuple):
         assert isinstance(got, tuple) and len(got) == len(want), where
         for i, (g, w) in enumerate(zip(got, want)):
-            assert_same(g, w, f"{where}[{i}]")
+            assert_same(g, w, f"{where}[{i}]", ordered)
     else:
         np.testing.assert_array_equal(got, want, err_msg=where)
 

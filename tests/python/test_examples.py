@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import pathlib
 import subprocess
@@ -35,3 +36,12 @@ def test_vector_loop():
 def test_shielded_agent(predictor: pathlib.Path):
     out = run_example("shielded_agent.py", str(predictor), "--episodes", "2")
     assert "random agent + shield" in out and "interventions in" in out
+
+
+def test_sb3_her_parking():
+    require("stable_baselines3")
+    # past the first 500 steps, so that HER relabels goals with the env's compute_reward
+    out = run_example("sb3_her_parking.py", "--steps", "520", "--episodes", "1")
+    result = json.loads(out.strip().splitlines()[-1])
+    assert result["env"] == "sarad/parking-v0" and result["steps"] == 520 and result["episodes"] == 1
+    assert 0 <= result["success_rate"] <= 1 and result["train_s"] > 0
