@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
+import itertools
 import json
+from collections import OrderedDict
 from typing import Any
 
 import gymnasium
@@ -54,6 +56,10 @@ class HighwayEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
     #: The simulator preset this class starts from.
     PRESET = "highway-v0"
+    #: Whether sarad's threaded vector env (sarad.vector.HighwayVectorEnv: one array of the envs'
+    #: observations, which ``_observation`` turns into the class's type, and AbstractEnv's info) steps
+    #: this id; else its make_vec is Gymnasium's SyncVectorEnv of single envs.
+    THREADED_VECTOR_ENV = True
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -92,14 +98,20 @@ class HighwayEnv(gymnasium.Env):
         self.config = json.loads(self._core.config_json())
         self._built_config = copy.deepcopy(self.config)
         low, high = self._core.observation_bounds()
-        self.observation_space = spaces.Box(low=low, high=high, dtype=low.dtype)
+        # MultiAgentObservation, MultiAgentAction: highway-env's Tuple of every agent's space
+        self._observation_agents = self._core.observation_agents() if self._multi_agent("observation") else 0
+        self._action_agents = self._core.action_agents() if self._multi_agent("action") else 0
+        agent_observation = spaces.Box(low=low, high=high, dtype=low.dtype)
+        self.observation_space = (spaces.Tuple([agent_observation] * self._observation_agents)
+                                  if self._observation_agents else agent_observation)
         # DiscreteMetaAction's ids (ACTIONS_ALL, or 3 of them without longitudinal or lateral actions),
         # DiscreteAction's, or ContinuousAction.space()
         discrete = self._core.discrete_actions()
         if discrete:
-            self.action_space = spaces.Discrete(discrete)
+            agent_action = spaces.Discrete(discrete)
         else:
-            self.action_space = spaces.Box(-1.0, 1.0, shape=(self._core.continuous_size(),), dtype=np.float32)
+            agent_action = spaces.Box(-1.0, 1.0, shape=(self._core.continuous_size(),), dtype=np.float32)
+        self.action_space = spaces.Tuple([agent_action] * self._action_agents) if self._action_agents else agent_action
         # highway-env's update_metadata: two frames a policy step
         self.metadata = {**type(self).metadata, "render_fps": 2 * self.config["policy_frequency"]}
 
@@ -114,21 +126,31 @@ class HighwayEnv(gymnasium.Env):
             self.configure(options["config"])
         if self.config != self._built_config:
             self._build()
-        obs = self._core.reset(seed)
+        obs = self._observation(self._core.reset(seed))
         self._needs_reset = False
         # highway-env reports a sampled action (and its reward terms) at reset
         sample = self.action_space.sample()
-        if isinstance(self.action_space, spaces.Box):
+        if self._action_agents:  # the first agent's action is the one the terms read (none does on intersection)
+            info = self._core.reset_info(int(sample[0]))
+            info["action"] = sample
+        elif isinstance(self.action_space, spaces.Box):
             info = self._core.reset_info_continuous(sample.astype(np.float64).tolist())
             info["action"] = sample
         else:
             info = self._core.reset_info(int(sample))
         return obs, info
 
+    def _observation(self, obs: np.ndarray) -> Any:
+        """The observation as highway-env's type has it, from the simulator's array (one env's, or
+        a vector env's batch of them)."""
+        return obs
+
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Runs one policy step (``policy_frequency``) of highway-env's dynamics."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call env.step() before calling env.reset()")
+        if self._action_agents:
+            return self._step_agents(action)
         if isinstance(self.action_space, spaces.Box):
             size = self.action_space.shape[0]
             try:
@@ -137,14 +159,34 @@ class HighwayEnv(gymnasium.Env):
                 raise ValueError(f"action must be {size} numbers in [-1, 1], got {action!r}") from None
             if values.shape != (size,):
                 raise ValueError(f"action must have shape ({size},), got {values.shape}: {action!r}")
-            result = self._core.step_continuous(values.tolist())
-            result[4]["action"] = action  # highway-env's info holds the action as given
-            return result
+            obs, reward, terminated, truncated, info = self._core.step_continuous(values.tolist())
+            if info:  # highway-env's info holds the action as given (lane-keeping's step builds an empty one)
+                info["action"] = action
+            return self._observation(obs), reward, terminated, truncated, info
         try:
             index = int(action)
         except (TypeError, ValueError):
             raise ValueError(f"action must be an integer 0..{self.action_space.n - 1}, got {action!r}") from None
-        return self._core.step(index)
+        obs, reward, terminated, truncated, info = self._core.step(index)
+        return self._observation(obs), reward, terminated, truncated, info
+
+    def _step_agents(self, action: Any) -> tuple:
+        """MultiAgentAction: a tuple (or list) of one action per agent, each in its agent's space."""
+        n = self._action_agents
+        agent_space = self.action_space.spaces[0]
+        if not isinstance(action, (tuple, list, np.ndarray)) or len(action) != n:
+            raise ValueError(f"action must be a tuple of {n} actions, one per agent, got {action!r}")
+        ids = []  # the agents' action_config is DiscreteMetaAction (the only one intersection takes)
+        for k, a in enumerate(action):
+            try:
+                if isinstance(a, (bool, np.bool_)) or int(a) != a:
+                    raise TypeError
+                ids.append(int(a))
+            except (TypeError, ValueError):
+                raise ValueError(f"action of agent {k} must be an integer 0..{agent_space.n - 1}, got {a!r}") from None
+        result = self._core.step_agents(ids)
+        result[4]["action"] = action  # highway-env's info holds the action as given
+        return result
 
     def render(self) -> np.ndarray | None:
         """An (H, W, 3) uint8 frame in highway-env's look (``render_mode="rgb_array"``)."""
@@ -156,9 +198,18 @@ class HighwayEnv(gymnasium.Env):
     def get_available_actions(self) -> list[int]:
         """The actions highway-env reports as available, in its order (DiscreteMetaAction only: the other
         action types raise NotImplementedError, as highway-env's do)."""
-        if self.config["action"]["type"] != "DiscreteMetaAction":
-            raise NotImplementedError(f"{self.config['action']['type']} has no available actions")
+        action = self.config["action"]
+        if self._action_agents:  # MultiAgentAction's: the product of every agent's, as tuples
+            if action["action_config"]["type"] != "DiscreteMetaAction":
+                raise NotImplementedError(f"{action['action_config']['type']} has no available actions")
+            return list(itertools.product(*(self._core.agent_available_actions(k) for k in range(self._action_agents))))
+        if action["type"] != "DiscreteMetaAction":
+            raise NotImplementedError(f"{action['type']} has no available actions")
         return self._core.available_actions()
+
+    def _multi_agent(self, kind: str) -> bool:
+        """Whether the config's observation (or action) is highway-env's MultiAgentObservation (MultiAgentAction)."""
+        return self.config[kind]["type"] == ("MultiAgentObservation" if kind == "observation" else "MultiAgentAction")
 
     def scene_text(self) -> str:
         """The versioned scene text sarad's LLM expert sees (for prompting your own LLM)."""
@@ -364,6 +415,121 @@ class IntersectionV2Env(IntersectionEnv):
     PRESET = "intersection-v2"
 
 
+class MultiAgentIntersectionEnv(IntersectionEnv):
+    """highway-env's ``intersection-multi-agent-v0`` (MultiAgentIntersectionEnv): intersection-v0 with
+    ``controlled_vehicles`` egos (2), ego k entering from corner k mod 4, each observing (a
+    ``MultiAgentObservation``: a tuple of one Kinematics array per agent, its own row first) and acting
+    (a ``MultiAgentAction``: a tuple of one action per agent, a ``Tuple`` of ``Discrete(3)``; a tuple of
+    another length raises ``ValueError``, nothing stepped). Reward: the mean of the agents' rewards;
+    terminated: any ego crashed or all arrived; ``info`` adds ``agents_rewards`` and ``agents_terminated``.
+    ``get_available_actions()`` is the product of every agent's, as tuples. ``gymnasium.make_vec`` gives
+    Gymnasium's ``SyncVectorEnv`` of these envs (sarad's threaded vector env steps one action per env).
+    ``sarad/intersection-multi-agent-v1`` is this env under :class:`MultiAgentWrapper`, as highway-env
+    registers it.
+    """
+
+    PRESET = "intersection-multi-agent-v0"
+    THREADED_VECTOR_ENV = False
+
+
+class ConnectedLaneMultiAgentIntersectionEnv(MultiAgentIntersectionEnv):
+    """highway-env's ConnectedLaneMultiAgentIntersectionEnv: intersection-multi-agent-v0 with the
+    connected-lane neighbour search; ``sarad/intersection-multi-agent-v2`` is it under
+    :class:`MultiAgentWrapper`."""
+
+    PRESET = "intersection-multi-agent-v2"
+
+
+class MultiAgentWrapper(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
+    """highway-env's MultiAgentWrapper (envs/common/abstract.py), which gymnasium.make adds to
+    ``intersection-multi-agent-v1`` and ``-v2``: ``step`` returns ``info["agents_rewards"]`` as the reward
+    and ``info["agents_terminated"]`` as terminated (tuples, one entry per agent); truncated stays a bool.
+    Like every registered wrapper it rules out ``make_vec(..., vectorization_mode="vector_entry_point")``."""
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        gymnasium.Wrapper.__init__(self, env)
+        gymnasium.utils.RecordConstructorArgs.__init__(self)
+
+    def step(self, action: Any) -> tuple:
+        obs, _, _, truncated, info = super().step(action)
+        return obs, info["agents_rewards"], info["agents_terminated"], truncated, info
+
+
+class GoalEnv(gymnasium.Env):
+    """highway-env's GoalEnv interface (what SB3's HER needs): a dict observation of
+    ``observation``, ``achieved_goal`` and ``desired_goal``, and ``compute_reward``."""
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> Any:
+        """The reward of reaching ``achieved_goal`` when ``desired_goal`` was asked for."""
+        raise NotImplementedError
+
+
+class ParkingEnv(HighwayEnv, GoalEnv):
+    """highway-env's ``parking-v0``: park in a goal spot of a walled lot, by continuous control.
+
+    The action is ContinuousAction's [acceleration, steering] in [-1, 1] (highway-env's default;
+    DiscreteAction too). The observation is highway-env's KinematicsGoal, a dict of three float64
+    arrays of the features [x, y, vx, vy, cos_h, sin_h] over their ``scales`` [100, 100, 5, 5, 1, 1]:
+    ``observation`` and ``achieved_goal`` (the ego's), ``desired_goal`` (the goal's, at rest).
+    ``compute_reward(achieved_goal, desired_goal, info)`` is highway-env's,
+    ``-(|achieved - desired| . reward_weights) ** 0.5``, on one goal or on batches (rows), so
+    SB3's ``HerReplayBuffer`` works. The step's reward adds ``collision_reward`` (-5) on a
+    crash (walls and parked vehicles are solid, the goal is not); ``info`` has ``speed``,
+    ``crashed``, ``action`` and ``is_success`` (compute_reward above ``-success_goal_reward``), no
+    ``rewards``. An episode ends by a crash or success and is truncated after ``duration``
+    (100 s). The config keys are ParkingEnv's (``reward_weights``, ``success_goal_reward``,
+    ``collision_reward``, ``steering_range``, which ParkingEnv never reads, ``duration``,
+    ``controlled_vehicles`` (1 only), ``vehicles_count``, ``add_walls`` and AbstractEnv's).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    PRESET = "parking-v0"
+
+    #: The rows of the simulator's observation, in order.
+    GOAL_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+    def _adopt_core_config(self) -> None:
+        super()._adopt_core_config()
+        # highway-env's: Box(-inf, inf, (features,), float64) each (gymnasium's Dict sorts the keys)
+        size = len(self.config["observation"]["features"])
+        self.observation_space = spaces.Dict({
+            key: spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64) for key in self.GOAL_KEYS
+        })
+
+    def _observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """The dict of the simulator's rows (..., 3, features): one env's, or a vector env's batch."""
+        return {key: obs[..., row, :].copy() for row, key in enumerate(self.GOAL_KEYS)}
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any, p: float = 0.5) -> Any:
+        """-(sum_i w_i |achieved_i - desired_i|) ** p over the last axis (w: ``reward_weights``):
+        a float for one goal, an array for a batch of rows; ``info`` is not read.
+
+        The sum runs over i in order, as the simulator's step reward and highway-env's np.dot on one
+        goal do, so a batch row's reward is bit for bit its goal's alone (SB3's env checker asks
+        that; highway-env's np.dot on a batch may sum in another order, within 1e-15)."""
+        terms = np.abs(np.asarray(achieved_goal) - np.asarray(desired_goal)) * np.asarray(
+            self.config["reward_weights"], dtype=np.float64)
+        total = terms[..., 0]
+        for i in range(1, terms.shape[-1]):
+            total = total + terms[..., i]
+        return -np.power(total, p)
+
+
+class ParkingActionRepeatEnv(ParkingEnv):
+    """highway-env's ``parking-ActionRepeat-v0`` (ParkingEnvActionRepeat): parking-v0 with one
+    action a second (``policy_frequency`` 1) for 20 s."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+    PRESET = "parking-ActionRepeat-v0"
+
+
+class ParkingParkedEnv(ParkingEnv):
+    """highway-env's ``parking-parked-v0``: parking-v0 with 10 parked vehicles in drawn free spots
+    (``vehicles_count``)."""
+
+    PRESET = "parking-parked-v0"
+
+
 class RacetrackEnv(HighwayEnv):
     """highway-env's ``racetrack-v0``: a two-lane closed track of straights and arcs (10 m/s), on the
     same engine; continuous steering, the speed held.
@@ -418,3 +584,41 @@ class RacetrackOvalV1Env(RacetrackOvalEnv):
     connected-lane neighbour search."""
 
     PRESET = "racetrack-oval-v1"
+
+
+class LaneKeepingEnv(HighwayEnv):
+    """highway-env's ``lane-keeping-v0``: steering a dynamical bicycle model (BicycleVehicle: lateral slip
+    and yaw rate) along a sine lane, alone, on the same engine.
+
+    The observation is highway-env's AttributesObservation: an ``OrderedDict`` of float64 (4, 1) arrays
+    in the order of ``observation["attributes"]`` (``state``: y, heading, lateral speed, yaw rate;
+    ``derivative``: their rates; ``reference_state``: the reference lane's y and heading), ``state``
+    and ``derivative`` with uniform noise of ``state_noise`` and ``derivative_noise`` (>= 0) drawn
+    from the env's generator at every observation. The action is a ContinuousAction of the steering
+    alone (``Box(-1, 1, (1,))`` onto [-pi/3, pi/3]) with ``dynamical: true``; a DiscreteAction or
+    both axes can be configured, but not a kinematic ego (highway-env raises there). The reward is
+    1 - (lat / 10)^2 on the reference lane; episodes are never terminated and are truncated after 200
+    steps (the TimeLimit highway-env registers the id with, built in). The config keys are
+    AbstractEnv's and ``state_noise``, ``derivative_noise``; any other raises ``ValueError``. A step's
+    info is ``{}`` and reset's has no ``rewards``, as in highway-env. Its ``gymnasium.make_vec`` is
+    Gymnasium's SyncVectorEnv (sarad's threaded vector env batches float32 arrays and AbstractEnv's
+    info). Not yet: ``scene_text()``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    PRESET = "lane-keeping-v0"
+    THREADED_VECTOR_ENV = False
+
+    def _adopt_core_config(self) -> None:
+        super()._adopt_core_config()
+        observation = self.config["observation"]
+        if observation["type"] == "AttributesObservation":
+            self.observation_space = spaces.Dict(
+                {name: spaces.Box(-np.inf, np.inf, shape=(4, 1), dtype=np.float64) for name in observation["attributes"]}
+            )
+
+    def _observation(self, values: np.ndarray) -> Any:
+        observation = self._built_config["observation"]
+        if observation["type"] != "AttributesObservation":
+            return values
+        return OrderedDict((name, values[k]) for k, name in enumerate(observation["attributes"]))

@@ -10,15 +10,16 @@
 
 namespace sarad::sim {
 
-// RoadObject.LENGTH = WIDTH [m]: a road object is a 2 m square.
+// RoadObject.LENGTH = WIDTH [m]: a road object is a 2 m square unless its
+// scenario sizes it (parking's walls).
 inline constexpr double kObstacleSize = 2;
 
-// utils.rect_corners of a vehicle's (5 x 2 m) or road object's rectangle at
-// its heading: rear-right, rear-left, front-left, front-right in the
+// utils.rect_corners of a vehicle's or road object's rectangle (its length x
+// width) at its heading: rear-right, rear-left, front-left, front-right in the
 // vehicle's frame (y to its right), rotated and moved as upstream does it.
 [[gnu::always_inline]] inline std::array<Vec2, 4> rectangle_corners(const Vehicle& v) {
-  const double hl = (v.is_obstacle ? kObstacleSize : Road::kVehicleLength) / 2;
-  const double hw = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
+  const double hl = static_cast<double>(v.length) / 2;
+  const double hw = static_cast<double>(v.width) / 2;
   const double c = v.cos_heading, s = v.sin_heading;
   const Vec2 local[4] = {{-hl, -hw}, {-hl, +hw}, {+hl, +hw}, {+hl, -hw}};
   std::array<Vec2, 4> out;

@@ -86,6 +86,37 @@ class Reader {
   std::string prefix_;
 };
 
+// The features RoadObject.to_dict has (a KinematicsGoal observation reads
+// each one of the goal too).
+bool is_goal_feature(Feature f) {
+  return f == Feature::kPresence || f == Feature::kX || f == Feature::kY || f == Feature::kVx || f == Feature::kVy ||
+         f == Feature::kCosH || f == Feature::kSinH;
+}
+
+const std::vector<std::pair<Attribute, const char*>>& attribute_table() {
+  static const std::vector<std::pair<Attribute, const char*>> table = {
+      {Attribute::kState, "state"}, {Attribute::kDerivative, "derivative"}, {Attribute::kReferenceState, "reference_state"}};
+  return table;
+}
+
+// AttributesObservation's attributes: a non-empty list of distinct names of attribute_table.
+std::vector<Attribute> attributes_of(const Reader& r, const json& v) {
+  if (!v.is_array() || v.empty()) r.fail("attributes", "expected a non-empty list of names, got " + v.dump());
+  std::vector<std::string> names;
+  for (const auto& [_, n] : attribute_table()) names.push_back(n);
+  std::vector<Attribute> out;
+  for (const auto& e : v) {
+    const std::string name = r.string("attributes", e);
+    const auto& table = attribute_table();
+    const auto it = std::find_if(table.begin(), table.end(), [&](const auto& p) { return name == p.second; });
+    if (it == table.end()) r.fail("attributes", "unknown attribute '" + name + "'" + did_you_mean(name, names));
+    if (std::find(out.begin(), out.end(), it->first) != out.end())
+      r.fail("attributes", "'" + name + "' is listed twice (the observation is a Dict of them)");
+    out.push_back(it->first);
+  }
+  return out;
+}
+
 // A feature name of feature_table; on_road only where `on_road_allowed` (an OccupancyGrid layer).
 Feature feature_of(const Reader& r, const std::string& key, const std::string& name, bool on_road_allowed) {
   std::vector<std::string> names;
@@ -199,8 +230,9 @@ void apply_grayscale(ObservationConfig* obs, const json& object, const Reader& r
   if (missing) r.fail(missing, "GrayscaleObservation needs it (highway-env has no default), e.g. \"observation_shape\": [128, 64], \"stack_size\": 4, \"weights\": [0.2989, 0.587, 0.114]");
 }
 
-void apply_observation(ObservationConfig* obs, const json& object, std::string_view source) {
-  const Reader r(source, "observation.");
+void apply_observation(ObservationConfig* obs, const json& object, std::string_view source,
+                       const std::string& prefix = "observation.") {
+  const Reader r(source, prefix);
   // the type first: it decides which keys are read
   if (object.is_object() && object.contains("type")) {
     const std::string type = r.string("type", object["type"]);
@@ -210,7 +242,17 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
     else if (type == "GrayscaleObservation") obs->type = ObservationType::kGrayscale;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"GrayscaleObservation\" and \"ExitObservation\" (exit) are supported, got \"" + type + "\"");
+    else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
+    else if (type == "AttributesObservation") obs->type = ObservationType::kAttributes;
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"GrayscaleObservation\", \"ExitObservation\" (exit), \"KinematicsGoal\" (parking), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
+  }
+  if (obs->type == ObservationType::kAttributes) {  // AttributesObservation's one key (docs/spec/lane-keeping.md s.4)
+    if (!object.contains("attributes")) r.fail("attributes", "AttributesObservation needs its list of attributes");
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"attributes", [&](const json& v) { obs->attributes = attributes_of(r, v); }},
+    });
+    return;
   }
   if (obs->type == ObservationType::kTimeToCollision) {
     for (const auto& [key, _] : object.items()) {
@@ -234,6 +276,32 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
         {"maximum_range", [&](const json& v) { obs->maximum_range = r.positive("maximum_range", v); }},
         {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
     });
+    return;
+  }
+  if (obs->type == ObservationType::kKinematicsGoal) {  // docs/spec/parking.md s.4
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"features", [&](const json& v) {
+           obs->features = features_of(r, v, false);
+           for (Feature f : obs->features) {
+             if (!is_goal_feature(f))
+               r.fail("features", std::string("'") + feature_name(f) +
+                                      "' is not a feature of the goal (RoadObject.to_dict): KinematicsGoal reads "
+                                      "presence, x, y, vx, vy, cos_h, sin_h");
+           }
+         }},
+        {"scales", [&](const json& v) {
+           obs->scales = r.numbers("scales", v, 0);
+           for (double x : obs->scales) {
+             if (!(x != 0) || !std::isfinite(x)) r.fail("scales", "every scale must be finite and non-zero, got " + v.dump());
+           }
+         }},
+        {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},  // kept, never read
+    });
+    if (!object.contains("scales")) r.fail("scales", "KinematicsGoal needs one scale per feature");
+    if (obs->scales.size() != obs->features.size())
+      r.fail("scales", "needs one scale per feature (" + std::to_string(obs->features.size()) + "), got " +
+                           std::to_string(obs->scales.size()));
     return;
   }
   r.apply(object, {
@@ -264,8 +332,9 @@ std::array<double, 2> range_of(const Reader& r, const std::string& key, const js
 
 // The action sub-config: DiscreteMetaAction's keys, or ContinuousAction's and
 // DiscreteAction's (each type reads its own; docs/spec/continuous-actions.md s.1).
-void apply_action(EnvConfig* config, const json& object, std::string_view source) {
-  const Reader r(source, "action.");
+void apply_action(EnvConfig* config, const json& object, std::string_view source,
+                  const std::string& prefix = "action.") {
+  const Reader r(source, prefix);
   ActionConfig& a = config->action;
   a = ActionConfig{};
   if (object.is_object() && object.contains("type")) {
@@ -273,7 +342,7 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     if (type == "DiscreteMetaAction") a.type = ActionType::kDiscreteMeta;
     else if (type == "ContinuousAction") a.type = ActionType::kContinuous;
     else if (type == "DiscreteAction") a.type = ActionType::kDiscrete;
-    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\" and \"DiscreteAction\" are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"DiscreteMetaAction\", \"ContinuousAction\", \"DiscreteAction\" and \"MultiAgentAction\" (of one of them) are supported, got \"" + type + "\"");
   }
   std::map<std::string, std::function<void(const json&)>> setters = {
       {"type", [](const json&) {}},  // read above
@@ -298,9 +367,7 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     setters["acceleration_range"] = range_setter("acceleration_range", a.acceleration_range);
     setters["steering_range"] = range_setter("steering_range", a.steering_range);
     setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
-    setters["dynamical"] = [&](const json& v) {
-      if (r.boolean("dynamical", v)) r.fail("dynamical", "true (a BicycleVehicle ego) is not supported on this road");
-    };
+    setters["dynamical"] = [&](const json& v) { a.dynamical = r.boolean("dynamical", v); };
     if (is_racetrack(config->scenario)) {  // in racetrack's default action config; the plain Vehicle ego never reads it
       setters["target_speeds"] = [&](const json& v) { config->target_speeds = r.numbers("target_speeds", v, 0); };
     }
@@ -319,20 +386,58 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
                                                           : "longitudinal and lateral are both false: at least one axis must be enabled");
 }
 
+// Why `type` (MultiAgentObservation, MultiAgentAction) is refused on c's road.
+std::string several_agents_problem(const EnvConfig& c, const char* type) {
+  return std::string("\"") + type + "\": sarad runs several agents on intersection only, not on " + c.preset + "'s road";
+}
+
+// MultiAgentObservation's and MultiAgentAction's dicts: {"type": `type`,
+// `inner_key`: the sub-config every agent's type is built from}. Returns the
+// sub-config when `object` is one (its other keys refused), null otherwise.
+const json* multi_agent_config(const EnvConfig& c, const json& object, const char* type, const char* inner_key,
+                               std::string_view source, const std::string& prefix) {
+  if (!object.is_object() || !object.contains("type") || object["type"] != type) return nullptr;
+  const Reader r(source, prefix);
+  if (c.scenario != Scenario::kIntersection) r.fail("type", several_agents_problem(c, type));
+  for (const auto& [key, _] : object.items()) {
+    if (key != "type" && key != inner_key) r.fail(key, std::string("not read by ") + type + " (keys: type, " + inner_key + ")");
+  }
+  if (!object.contains(inner_key) || !object[inner_key].is_object())
+    r.fail(inner_key, std::string("required: the ") + (std::string(inner_key) == "action_config" ? "action" : "observation") +
+                          " config of every agent, a JSON object");
+  if (!object[inner_key].contains("type"))
+    r.fail(std::string(inner_key) + ".type", "required (highway-env's factory reads it)");
+  return &object[inner_key];
+}
+
 // Whether the env class of `scenario` reads the top-level `key`: the keys
 // below only some do, every other key all (docs/spec/merge.md s.1,
 // docs/spec/two-way.md s.1, docs/spec/roundabout.md s.1, docs/spec/exit.md s.1; the generic
 // variants read their parent's keys and their own, s.11 of merge.md and roundabout.md).
 bool key_read_by(Scenario scenario, const std::string& key) {
   using S = Scenario;
+  // LaneKeepingEnv: AbstractEnv's keys and its own two (docs/spec/lane-keeping.md s.1)
+  static const std::vector<std::string> lane_keeping_keys = {
+      "observation", "action", "simulation_frequency", "policy_frequency", "other_vehicles_type",
+      "screen_width", "screen_height", "centering_position", "scaling", "show_trajectories", "render_agent",
+      "offscreen_rendering", "manual_control", "real_time_rendering", "neighbour_vehicles_connected_lanes",
+      "render_mode", "state_noise", "derivative_noise"};
+  if (scenario == S::kLaneKeeping)
+    return std::find(lane_keeping_keys.begin(), lane_keeping_keys.end(), key) != lane_keeping_keys.end();
+  if (key == "state_noise" || key == "derivative_noise") return false;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
-      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
-      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection,
+      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric, S::kParking}},
+      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kParking, S::kRacetrack, S::kRacetrackLarge,
+                               S::kRacetrackOval}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection, S::kParking,
                     S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
       {"high_speed_reward", {S::kHighway, S::kMerge, S::kTwoWay, S::kUTurn, S::kRoundabout, S::kExit, S::kMergeGeneric,
                              S::kRoundaboutGeneric, S::kIntersection}},
+      {"reward_weights", {S::kParking}},
+      {"success_goal_reward", {S::kParking}},
+      {"steering_range", {S::kParking}},  // accepted, never read (ContinuousAction has its own)
+      {"add_walls", {S::kParking}},
       // racetrack (docs/spec/racetrack.md s.1); speed_limit: only the large track reads it
       {"lane_centering_cost", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
       {"lane_centering_reward", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
@@ -380,10 +485,19 @@ bool key_read_by(Scenario scenario, const std::string& key) {
 // DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
 std::string action_problem(const EnvConfig& c) {
   const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta && c.scenario == Scenario::kParking)
+    return "action.type \"DiscreteMetaAction\": parking's ego is a plain Vehicle here (ContinuousAction or DiscreteAction)";
+  if (c.scenario == Scenario::kLaneKeeping && (a.type == ActionType::kDiscreteMeta || !a.dynamical))
+    return std::string("action: lane-keeping's observation and reward read the ego's BicycleVehicle state, "
+                       "which needs a ContinuousAction or DiscreteAction with dynamical true (highway-env raises "
+                       "AttributeError otherwise), got ") + action_type_name(a.type) +
+           (a.type == ActionType::kDiscreteMeta ? "" : " with dynamical false");
   if (a.type == ActionType::kDiscreteMeta && is_racetrack(c.scenario))
     return "action.type \"DiscreteMetaAction\": " + c.preset + " makes its ego with vehicle_class.make_on_lane, which "
            "DiscreteMetaAction's MDPVehicle partial lacks (highway-env raises AttributeError); use ContinuousAction or DiscreteAction";
   if (a.type == ActionType::kDiscreteMeta) return "";
+  if (a.dynamical && c.scenario != Scenario::kLaneKeeping)
+    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 only, not on " + c.preset;
   const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
   if (c.observation.type == ObservationType::kTimeToCollision)
     return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
@@ -410,13 +524,23 @@ const char* feature_name(Feature f) {
   return "?";
 }
 
+const char* attribute_name(Attribute a) {
+  for (const auto& [attribute, name] : attribute_table()) {
+    if (attribute == a) return name;
+  }
+  return "?";
+}
+
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
                                                  "roundabout-generic-v1", "intersection-v0", "intersection-v2",
-                                                 "racetrack-v0", "racetrack-v1", "racetrack-large-v0",
-                                                 "racetrack-large-v1", "racetrack-oval-v0", "racetrack-oval-v1"};
+                                                 "intersection-multi-agent-v0", "intersection-multi-agent-v1",
+                                                 "intersection-multi-agent-v2", "racetrack-v0", "racetrack-v1",
+                                                 "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
+                                                 "racetrack-oval-v1", "lane-keeping-v0", "parking-v0",
+                                                 "parking-ActionRepeat-v0", "parking-parked-v0"};
   return names;
 }
 
@@ -431,10 +555,21 @@ EnvConfig make_preset(std::string_view name) {
       return c;
     }
   }
-  if (name == "intersection-v2") {  // ConnectedLaneIntersectionEnv
-    EnvConfig c = make_preset("intersection-v0");
+  if (name == "intersection-v2" || name == "intersection-multi-agent-v2") {  // the ConnectedLane classes
+    EnvConfig c = make_preset(name == "intersection-v2" ? "intersection-v0" : "intersection-multi-agent-v1");
     c.preset = std::string(name);
     c.neighbour_vehicles_connected_lanes = true;
+    return c;
+  }
+  // MultiAgentIntersectionEnv (docs/spec/intersection.md s.1): two egos, a tuple of observations and of
+  // actions; -v1 (and -v2) registered with the MultiAgentWrapper
+  if (name == "intersection-multi-agent-v0" || name == "intersection-multi-agent-v1") {
+    EnvConfig c = make_preset("intersection-v0");
+    c.preset = std::string(name);
+    c.multi_agent_observation = true;
+    c.multi_agent_action = true;
+    c.controlled_vehicles = 2;
+    c.agents_wrapper = name == "intersection-multi-agent-v1";
     return c;
   }
   EnvConfig c;
@@ -536,6 +671,32 @@ EnvConfig make_preset(std::string_view name) {
     c.scaling = 5;
     return c;
   }
+  if (name == "parking-v0" || name == "parking-ActionRepeat-v0" || name == "parking-parked-v0") {
+    // ParkingEnv.default_config and its two subclasses' (docs/spec/parking.md s.1)
+    c.scenario = Scenario::kParking;
+    c.observation = ObservationConfig{};
+    c.observation.type = ObservationType::kKinematicsGoal;
+    c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy, Feature::kCosH, Feature::kSinH};
+    c.observation.scales = {100, 100, 5, 5, 1, 1};
+    c.observation.normalize = false;
+    c.action.type = ActionType::kContinuous;
+    c.collision_reward = -5;
+    c.simulation_frequency = 15;
+    c.policy_frequency = 5;
+    c.duration = 100;
+    c.screen_width = 600;
+    c.screen_height = 300;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.5;
+    c.scaling = 7;
+    c.vehicles_count = 0;
+    if (name == "parking-ActionRepeat-v0") {
+      c.policy_frequency = 1;
+      c.duration = 20;
+    }
+    if (name == "parking-parked-v0") c.vehicles_count = 10;
+    return c;
+  }
   if (name == "intersection-v0") {  // IntersectionEnv.default_config (docs/spec/intersection.md s.1)
     c.scenario = Scenario::kIntersection;
     c.observation.vehicles_count = 15;
@@ -602,6 +763,28 @@ EnvConfig make_preset(std::string_view name) {
     c.force_decision = false;
     return c;
   }
+  if (name == "lane-keeping-v0") {  // LaneKeepingEnv.default_config and its registration (docs/spec/lane-keeping.md s.1)
+    constexpr double kPi = 3.14159265358979323846;
+    c.scenario = Scenario::kLaneKeeping;
+    c.observation.type = ObservationType::kAttributes;
+    c.action.type = ActionType::kContinuous;
+    c.action.steering_range[0] = -kPi / 3;
+    c.action.steering_range[1] = kPi / 3;
+    c.action.longitudinal = false;
+    c.action.lateral = true;
+    c.action.dynamical = true;
+    c.simulation_frequency = 10;
+    c.policy_frequency = 10;
+    c.state_noise = 0.05;
+    c.derivative_noise = 0.05;
+    c.screen_width = 600;
+    c.screen_height = 250;
+    c.scaling = 7;
+    c.centering_position[0] = 0.4;
+    c.centering_position[1] = 0.5;
+    c.max_episode_steps = 200;
+    return c;
+  }
   std::string presets;
   for (const std::string& p : preset_names()) presets += (presets.empty() ? "" : ", ") + p;
   throw InputError("unknown env preset '" + std::string(name) + "'" + did_you_mean(name, preset_names()) +
@@ -623,6 +806,11 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
   auto ignored_bool = [&](const char* key) {
     return [&r, key](const json& v) { r.boolean(key, v); };
   };
+  auto noise = [&](const char* key, const json& v) {  // a uniform's half-width
+    const double x = r.number(key, v);
+    if (!(x >= 0) || !std::isfinite(x)) r.fail(key, "must be a finite number >= 0, got " + v.dump());
+    return x;
+  };
   if (object.is_object()) {
     for (const auto& [key, _] : object.items()) {
       if (!key_read_by(c.scenario, key)) r.fail(key, "not read by " + c.preset);
@@ -633,7 +821,9 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"policy_frequency", [&](const json& v) { c.policy_frequency = r.integer("policy_frequency", v, 1, 1000); }},
       {"lanes_count", [&](const json& v) { c.lanes_count = r.integer("lanes_count", v, 1, 100); }},
       {"vehicles_count", [&](const json& v) { c.vehicles_count = r.integer("vehicles_count", v, 0, 10000); }},
-      {"controlled_vehicles", [&](const json& v) { c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, 1); }},
+      {"controlled_vehicles", [&](const json& v) {  // several egos: intersection only
+         c.controlled_vehicles = r.integer("controlled_vehicles", v, 1, c.scenario == Scenario::kIntersection ? kMaxControlledVehicles : 1);
+       }},
       {"destination", [&](const json& v) {
          if (v.is_null() || (v.is_string() && v.get<std::string>().empty())) {
            c.destination.clear();
@@ -652,6 +842,8 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
          if (!std::isfinite(c.spawn_probability)) r.fail("spawn_probability", "must be finite, got " + v.dump());
        }},
       {"arrived_reward", [&](const json& v) { c.arrived_reward = r.number("arrived_reward", v); }},
+      {"state_noise", [&](const json& v) { c.state_noise = noise("state_noise", v); }},
+      {"derivative_noise", [&](const json& v) { c.derivative_noise = noise("derivative_noise", v); }},
       {"duration", [&](const json& v) { c.duration = r.positive("duration", v); }},
       {"ego_spacing", [&](const json& v) { c.ego_spacing = r.positive("ego_spacing", v); }},
       {"vehicles_density", [&](const json& v) { c.vehicles_density = r.positive("vehicles_density", v); }},
@@ -668,6 +860,12 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"left_lane_reward", [&](const json& v) { c.left_lane_reward = r.number("left_lane_reward", v); }},
       {"left_lane_constraint", [&](const json& v) { c.left_lane_constraint = r.number("left_lane_constraint", v); }},
       {"goal_reward", [&](const json& v) { c.goal_reward = r.number("goal_reward", v); }},
+      {"reward_weights", [&](const json& v) {
+         c.reward_weights = r.numbers("reward_weights", v, 6);  // one per PARKING_OBS feature
+       }},
+      {"success_goal_reward", [&](const json& v) { c.success_goal_reward = r.number("success_goal_reward", v); }},
+      {"steering_range", [&](const json& v) { r.number("steering_range", v); }},
+      {"add_walls", [&](const json& v) { c.add_walls = r.boolean("add_walls", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -722,12 +920,18 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"observation", [&](const json& v) {
          // highway-env's configure() replaces the whole sub-config
          c.observation = ObservationConfig{};
-         apply_observation(&c.observation, v, source);
+         const json* agents = multi_agent_config(c, v, "MultiAgentObservation", "observation_config", source, "observation.");
+         c.multi_agent_observation = agents != nullptr;
+         if (agents) apply_observation(&c.observation, *agents, source, "observation.observation_config.");
+         else apply_observation(&c.observation, v, source);
        }},
       {"action", [&](const json& v) {
          // configure() replaces the whole sub-config: without target_speeds, MDPVehicle's default
          c.target_speeds = EnvConfig{}.target_speeds;
-         apply_action(&c, v, source);
+         const json* agents = multi_agent_config(c, v, "MultiAgentAction", "action_config", source, "action.");
+         c.multi_agent_action = agents != nullptr;
+         if (agents) apply_action(&c, *agents, source, "action.action_config.");
+         else apply_action(&c, v, source);
        }},
       {"other_vehicles_type", [&](const json& v) {
          const std::optional<DriverClass> driver = driver_class_from_path(r.string("other_vehicles_type", v));
@@ -771,6 +975,10 @@ void validate(const EnvConfig& c) {
     throw InputError("observation.horizon (" + std::to_string(c.observation.horizon) +
                      " s) holds no time bin of 1/policy_frequency (" + std::to_string(c.policy_frequency) + " Hz)");
   }
+  if ((c.observation.type == ObservationType::kKinematicsGoal) != (c.scenario == Scenario::kParking))
+    throw InputError(c.scenario == Scenario::kParking
+                         ? "observation.type: parking observes with \"KinematicsGoal\" only (its goal's features)"
+                         : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kGrayscale &&
@@ -778,6 +986,9 @@ void validate(const EnvConfig& c) {
     throw InputError("observation.observation_shape / stack_size: " + std::to_string(c.observation.stack_size) + " x " +
                      std::to_string(c.observation.image_width) + " x " + std::to_string(c.observation.image_height) +
                      " pixels; the stack holds at most 10^8");
+  if (c.observation.type == ObservationType::kAttributes && c.scenario != Scenario::kLaneKeeping)
+    throw InputError("observation.type: \"AttributesObservation\" reads LaneKeepingEnv's state, derivative and "
+                     "reference_state, which " + c.preset + " lacks");
   if (c.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(c.observation);
     if (grid.x_cells < 1 || grid.y_cells < 1 || static_cast<double>(grid.x_cells) * grid.y_cells * grid.layers > 1e7)
@@ -797,6 +1008,13 @@ void validate(const EnvConfig& c) {
   if (c.scenario == Scenario::kIntersection && c.simulation_frequency < 2)
     throw InputError("simulation_frequency " + std::to_string(c.simulation_frequency) +
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
+  if (c.multi_agent_observation && c.scenario != Scenario::kIntersection)
+    throw InputError("observation.type: " + several_agents_problem(c, "MultiAgentObservation"));
+  if (c.multi_agent_observation && c.observation.type == ObservationType::kGrayscale)
+    throw InputError("observation.observation_config.type: \"GrayscaleObservation\" under MultiAgentObservation "
+                     "(a frame stack per agent) is not supported; observe the first ego's view without it");
+  if (c.multi_agent_action && c.scenario != Scenario::kIntersection)
+    throw InputError("action.type: " + several_agents_problem(c, "MultiAgentAction"));
   if (const std::string problem = action_problem(c); !problem.empty()) throw InputError(problem);
   if (c.initial_lane_id && *c.initial_lane_id >= c.lanes_count) {
     throw InputError("initial_lane_id " + std::to_string(*c.initial_lane_id) + " is not a lane of a " +
@@ -820,7 +1038,7 @@ json action_json(const EnvConfig& c) {
               {"steering_range", {a.steering_range[0], a.steering_range[1]}},
               {"longitudinal", a.longitudinal},
               {"lateral", a.lateral},
-              {"dynamical", false},
+              {"dynamical", a.dynamical},
               {"clip", a.clip}};
   if (a.type == ActionType::kContinuous)
     out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
@@ -835,6 +1053,30 @@ json action_json(const EnvConfig& c) {
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
   for (Feature f : c.observation.features) features.push_back(feature_name(f));
+  if (c.scenario == Scenario::kParking) {
+    return json{
+        {"observation",
+         {{"type", "KinematicsGoal"}, {"features", features}, {"scales", c.observation.scales},
+          {"normalize", c.observation.normalize}}},
+        {"action", action_json(c)},
+        {"simulation_frequency", c.simulation_frequency},
+        {"policy_frequency", c.policy_frequency},
+        {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
+        {"screen_width", c.screen_width},
+        {"screen_height", c.screen_height},
+        {"centering_position", {c.centering_position[0], c.centering_position[1]}},
+        {"scaling", c.scaling},
+        {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+        {"reward_weights", c.reward_weights},
+        {"success_goal_reward", c.success_goal_reward},
+        {"collision_reward", c.collision_reward},
+        {"steering_range", 0.7853981633974483},  // np.deg2rad(45), never read
+        {"duration", c.duration},
+        {"controlled_vehicles", 1},
+        {"vehicles_count", c.vehicles_count},
+        {"add_walls", c.add_walls},
+    }.dump();
+  }
   const ObservationConfig& oc = c.observation;
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {
@@ -846,6 +1088,10 @@ std::string config_to_json(const EnvConfig& c) {
                    {"weights", *oc.weights},
                    {"scaling", oc.image_scaling ? json(*oc.image_scaling) : json(nullptr)},
                    {"centering_position", oc.image_centering ? json(*oc.image_centering) : json(nullptr)}};
+  } else if (oc.type == ObservationType::kAttributes) {
+    json attributes = json::array();
+    for (Attribute a : oc.attributes) attributes.push_back(attribute_name(a));
+    observation = {{"type", "AttributesObservation"}, {"attributes", attributes}};
   } else if (oc.type == ObservationType::kLidar) {
     observation = {{"type", "LidarObservation"}, {"cells", oc.cells}, {"maximum_range", oc.maximum_range},
                    {"normalize", oc.normalize}};
@@ -876,7 +1122,7 @@ std::string config_to_json(const EnvConfig& c) {
   }
   json out = {
       {"observation", observation},
-      {"action", action_json(c)},
+      {"action", c.multi_agent_action ? json{{"type", "MultiAgentAction"}, {"action_config", action_json(c)}} : action_json(c)},
       {"simulation_frequency", c.simulation_frequency},
       {"policy_frequency", c.policy_frequency},
       {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
@@ -884,13 +1130,20 @@ std::string config_to_json(const EnvConfig& c) {
       {"screen_height", c.screen_height},
       {"centering_position", {c.centering_position[0], c.centering_position[1]}},
       {"scaling", c.scaling},
-      {"collision_reward", c.collision_reward},
-      {"high_speed_reward", c.high_speed_reward},
   };
+  if (c.scenario == Scenario::kLaneKeeping) {
+    out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+                {"state_noise", c.state_noise},
+                {"derivative_noise", c.derivative_noise}});
+    return out.dump();
+  }
+  out.update({{"collision_reward", c.collision_reward}, {"high_speed_reward", c.high_speed_reward}});
   if (c.scenario == Scenario::kIntersection) {
     json ranges = json::object();
     for (const FeatureScale& f : c.observation.features_range) ranges[feature_name(f.feature)] = {f.low, f.high};
     if (!c.observation.features_range.empty()) out["observation"]["features_range"] = ranges;
+    if (c.multi_agent_observation)
+      out["observation"] = {{"type", "MultiAgentObservation"}, {"observation_config", out["observation"]}};
     out.update({{"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
                 {"duration", c.duration},
                 {"destination", c.destination.empty() ? json(nullptr) : json(c.destination)},

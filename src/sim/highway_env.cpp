@@ -47,11 +47,20 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {oc.stack_size, oc.image_width, oc.image_height};
     observation_rows_ = oc.stack_size * oc.image_width;
     observation_columns_ = oc.image_height;
+  } else if (config_.observation.type == ObservationType::kAttributes) {
+    const int attributes = static_cast<int>(config_.observation.attributes.size());
+    observation_shape_ = {attributes, kAttributeRows, 1};
+    observation_rows_ = attributes * kAttributeRows;
+    observation_columns_ = 1;
   } else if (config_.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(config_.observation);
     observation_shape_ = {grid.layers, grid.x_cells, grid.y_cells};
     observation_rows_ = grid.layers * grid.x_cells;
     observation_columns_ = grid.y_cells;
+  } else if (config_.observation.type == ObservationType::kKinematicsGoal) {
+    observation_rows_ = kGoalObservationRows;
+    observation_columns_ = static_cast<int>(config_.observation.features.size());
+    observation_shape_ = {observation_rows_, observation_columns_};
   } else {
     observation_rows_ = config_.observation.vehicles_count;
     observation_columns_ = static_cast<int>(config_.observation.features.size());
@@ -62,7 +71,9 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
   }
   if (config_.action.speed_range) ego_speeds_ = {(*config_.action.speed_range)[0], (*config_.action.speed_range)[1]};
-  observation_.assign(static_cast<size_t>(observation_rows()) * observation_columns(), 0.0f);
+  observation_agents_ = config_.multi_agent_observation ? config_.controlled_vehicles : 1;
+  observation_.assign(static_cast<size_t>(observation_agents_) * observation_rows() * observation_columns(), 0.0f);
+  if (observation_is_float64(config_.observation)) float64_observation_.assign(observation_.size(), 0.0);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
   reset();
@@ -74,45 +85,64 @@ const Observation& HighwayEnv::reset(uint64_t seed) {
 }
 
 const Observation& HighwayEnv::reset() {
+  // AbstractEnv.reset's two define_spaces() before its observation: each
+  // observes (AttributesObservation.space()), drawing its noise
+  if (config_.observation.type == ObservationType::kAttributes) {
+    for (int k = 0; k < 2 * attribute_draws(config_.observation); ++k) state_.rng.random();
+  }
   state_.vehicles = rules_->make_scene(config_, &state_.rng);
   if (warm_up_substeps_ > 0) {
     road_order_.locate(*road_, &state_.vehicles);
     const double dt = 1.0 / config_.simulation_frequency;
     for (int k = 1; k <= warm_up_substeps_; ++k) substep(dt, k);
-    rules_->finish_scene(config_, &state_);
   }
+  rules_->finish_scene(config_, &state_);
   start_episode();
   return observation_;
 }
 
 void HighwayEnv::start_episode() {
-  // the scenario made an MDPVehicle ego; action_type.vehicle_class is a plain Vehicle for the others
-  if (config_.action.type != ActionType::kDiscreteMeta) make_plain_ego(&state_.ego());
+  // the scenario made MDPVehicle egos; action_type.vehicle_class is a plain Vehicle for the others
+  if (config_.action.type != ActionType::kDiscreteMeta) {
+    for (Vehicle& v : state_.vehicles) {
+      if (v.is_ego) make_plain_vehicle(&v);
+    }
+  }
   road_order_.locate(*road_, &state_.vehicles);
   state_.time = 0;
   state_.steps = 0;
+  state_.bicycle = {};
   state_.frames.clear();  // a fresh frame stack (highway-env makes a new observation at reset)
   result_.action = kIdle;
   result_.action_norm = 0;
   result_.is_success.reset();
   set_column_scales();
+  take_observation();
+}
+
+void HighwayEnv::take_observation() {
+  if (config_.observation.type == ObservationType::kAttributes) observe_attributes(config_, &state_);
   observe();
 }
 
 void HighwayEnv::set_column_scales() {
   const ObservationConfig& oc = config_.observation;
-  column_scales_.assign(oc.features.size(), ColumnScale{});
-  for (size_t col = 0; col < oc.features.size(); ++col) {
+  const size_t columns = oc.features.size();
+  column_scales_.assign(observation_agents_ * columns, ColumnScale{});
+  for (size_t k = 0; k < column_scales_.size(); ++k) {
+    const size_t col = k % columns;
     const Feature f = oc.features[col];
-    ColumnScale& scale = column_scales_[col];
+    ColumnScale& scale = column_scales_[k];
     if (!oc.features_range.empty()) {
       for (const FeatureScale& given : oc.features_range) {
         if (given.feature == f) scale = {true, given.low, given.high};
       }
       continue;
     }
-    // highway-env's default, from the ego's road at the first observation
-    const double y_range = Road::kLaneWidth * road_->lanes_on_road(state_.ego().lane);
+    // highway-env's default, from the observer's road at the first observation
+    const Vehicle& observer = state_.vehicles[observation_agents_ > 1 ? state_.ego_index(static_cast<int>(k / columns))
+                                                                      : state_.ego_index()];
+    const double y_range = Road::kLaneWidth * road_->lanes_on_road(observer.lane);
     switch (f) {
       case Feature::kX: scale = {true, -kPerceptionDistance, kPerceptionDistance}; break;
       case Feature::kY: scale = {true, -y_range, y_range}; break;
@@ -177,14 +207,16 @@ const StepResult& HighwayEnv::run_step(const TakenAction& action, const Act& act
   const int frames = config_.frames_per_action();
   const double dt = 1.0 / config_.simulation_frequency;
   state_.time += 1.0 / config_.policy_frequency;
-  const int ego = state_.ego_index();
+  rules_->before_action(config_, &state_);
+  act();
+  const bool observe_first = rules_->observes_before_moving();
+  if (observe_first) take_observation();
   for (int frame = 0; frame < frames; ++frame) {
-    if (frame == 0) act(&state_.vehicles[ego]);
     substep(dt, warm_up_substeps_ + state_.steps + 1);
     ++state_.steps;
     if (frame_observer_) frame_observer_(state_);
   }
-  observe();
+  if (!observe_first) take_observation();
   result_.action = action.id;
   result_.action_norm = action.norm;
   evaluate_step_outcome();
@@ -196,41 +228,88 @@ void HighwayEnv::substep(double dt, int64_t road_step) {
   const RoadNetwork& road = *road_;
   act_all(road, &state_.vehicles, road_order_, config_.neighbour_vehicles_connected_lanes, idm_constants_);
   rules_->before_move(config_, road_step, &state_);
-  integrate_all(dt, ego_speeds_, &state_.vehicles);
+  integrate_all(dt, ego_speeds_, config_.action.dynamical ? &state_.bicycle : nullptr, &state_.vehicles);
   road_order_.locate(road, &state_.vehicles);
   resolve_collisions(dt, &state_.vehicles, &road_order_, &collision_pairs_);
 }
 
-const StepResult& HighwayEnv::step(int action) {
-  if (config_.action.type == ActionType::kDiscreteMeta) {
-    if (action < 0 || action >= actions_.count)
-      throw std::out_of_range("action must be in 0.." + std::to_string(actions_.count - 1));
-    return run_step(taken_action(action), [&](Vehicle* ego) { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
-  }
+void HighwayEnv::check_action_id(int action, int agent) const {
+  auto who = [agent] { return agent < 0 ? std::string("action") : "action of agent " + std::to_string(agent); };
   if (config_.action.type == ActionType::kContinuous)
-    throw InputError("a ContinuousAction env takes its action as values in [-1, 1], not the id " +
+    throw InputError("a ContinuousAction env takes its " + who() + " as values in [-1, 1], not the id " +
                      std::to_string(action));
-  const int count = discrete_action_count(config_.action);
-  if (action < 0 || action >= count)
-    throw std::out_of_range("action must be in 0.." + std::to_string(count - 1));
-  return step_command(taken_action(action), discrete_action_values(config_.action, action));
+  const int count = config_.action.type == ActionType::kDiscreteMeta ? actions_.count : discrete_action_count(config_.action);
+  if (action < 0 || action >= count) {
+    const std::string range = who() + " must be in 0.." + std::to_string(count - 1) + ", got " + std::to_string(action);
+    if (agent < 0) throw std::out_of_range(range);
+    throw InputError(range);
+  }
+}
+
+void HighwayEnv::check_action_values(const ContinuousValues& action, int agent) const {
+  if (config_.action.type != ActionType::kContinuous)
+    throw InputError(std::string("a ") + action_type_name(config_.action.type) + " env takes " +
+                     (agent < 0 ? "an action id" : "action ids") + ", not continuous values");
+  if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
+    throw InputError(agent < 0 ? problem : "action of agent " + std::to_string(agent) + ": " + problem);
+}
+
+void HighwayEnv::refuse_multi_agent_action() const {
+  if (config_.multi_agent_action)
+    throw InputError("a MultiAgentAction env takes one action per agent (" + std::to_string(action_agents()) +
+                     "), not a single action");
+}
+
+const StepResult& HighwayEnv::step(int action) {
+  refuse_multi_agent_action();
+  check_action_id(action, -1);
+  Vehicle* ego = &state_.ego();
+  if (config_.action.type == ActionType::kDiscreteMeta)
+    return run_step(taken_action(action), [&] { apply_meta_action(*road_, config_.target_speeds, actions_.meta[action], ego); });
+  const ContinuousValues values = discrete_action_values(config_.action, action);
+  return run_step(taken_action(action), [&] { apply_command(values, ego); });
 }
 
 const StepResult& HighwayEnv::step(const ContinuousValues& action) {
-  if (config_.action.type != ActionType::kContinuous)
-    throw InputError(std::string("a ") + action_type_name(config_.action.type) +
-                     " env takes an action id, not continuous values");
-  if (const std::string problem = continuous_action_problem(config_.action, action); !problem.empty())
-    throw InputError(problem);
-  return step_command(taken_action(action), action);
+  refuse_multi_agent_action();
+  check_action_values(action, -1);
+  Vehicle* ego = &state_.ego();
+  return run_step(taken_action(action), [&] { apply_command(action, ego); });
 }
 
-const StepResult& HighwayEnv::step_command(const TakenAction& action, const ContinuousValues& values) {
-  const Command command = continuous_command(config_.action, values);
-  return run_step(action, [&](Vehicle* ego) {  // Vehicle.act(action): the command held until the next
-    ego->acceleration = command.acceleration;
-    ego->steering = command.steering;
+namespace {
+
+// The action count a MultiAgentAction step needs.
+void check_agent_count(size_t given, int agents) {
+  if (given != static_cast<size_t>(agents))
+    throw InputError("a MultiAgentAction step takes one action per agent: " + std::to_string(agents) + " actions, got " +
+                     std::to_string(given));
+}
+
+}  // namespace
+
+const StepResult& HighwayEnv::step(const std::vector<int>& actions) {
+  if (!config_.multi_agent_action) throw InputError("one action per agent is for a MultiAgentAction env");
+  check_agent_count(actions.size(), action_agents());
+  for (size_t k = 0; k < actions.size(); ++k) check_action_id(actions[k], static_cast<int>(k));
+  // MultiAgentAction.act: each agent's action type acts on its vehicle, in order; the reward terms' action
+  // the first agent's (intersection's terms read none)
+  return run_step(taken_action(actions[0]), [&] {
+    for (int k = 0; k < static_cast<int>(actions.size()); ++k) {
+      Vehicle* ego = &state_.vehicles[state_.ego_index(k)];
+      if (config_.action.type == ActionType::kDiscreteMeta)
+        apply_meta_action(*road_, config_.target_speeds, actions_.meta[actions[k]], ego);
+      else
+        apply_command(discrete_action_values(config_.action, actions[k]), ego);
+    }
   });
+}
+
+// Vehicle.act(action): the command held until the next.
+void HighwayEnv::apply_command(const ContinuousValues& values, Vehicle* ego) const {
+  const Command command = continuous_command(config_.action, values);
+  ego->acceleration = command.acceleration;
+  ego->steering = command.steering;
 }
 
 // DiscreteMetaAction ids stand for the meta actions of action_set(); the other
@@ -254,8 +333,13 @@ void HighwayEnv::evaluate_step_outcome() {
   result_.crashed = ego.crashed;
 }
 
-AvailableActions HighwayEnv::available_actions() const {
-  const Vehicle& ego = state_.ego();
+AvailableActions HighwayEnv::available_actions() const { return available_actions_of(state_.ego()); }
+
+AvailableActions HighwayEnv::available_actions(int agent) const {
+  return available_actions_of(state_.vehicles[state_.ego_index(agent)]);
+}
+
+AvailableActions HighwayEnv::available_actions_of(const Vehicle& ego) const {
   AvailableActions out;
   if (config_.action.type != ActionType::kDiscreteMeta) return out;
   auto add = [&](int meta) {
@@ -273,9 +357,9 @@ AvailableActions HighwayEnv::available_actions() const {
   return out;
 }
 
-void close_vehicles(const EnvState& state, bool see_behind, bool include_obstacles, std::vector<int>* out) {
+void close_vehicles(const EnvState& state, int observer, bool see_behind, bool include_obstacles,
+                    std::vector<int>* out) {
   const std::vector<Vehicle>& vehicles = state.vehicles;
-  const int observer = state.ego_index();
   const Vehicle& ego = vehicles[observer];
   const RoadNetwork& road = *state.road;
   // |lane distance| of each candidate, the sort key, computed once
@@ -333,35 +417,57 @@ FeatureRange feature_range(Feature f, const ObservationConfig& oc) {
   return {-kInf, kInf};
 }
 
-// KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
-// only, the ego row's x its s on ego_x_lane_), or TimeToCollision.
+// MultiAgentObservation: each agent's observation, agent after agent; else the first ego's.
 void HighwayEnv::observe() {
+  if (observation_agents_ == 1) {
+    observe_one(0, state_.ego_index(), observation_.data());
+    return;
+  }
+  const size_t block = static_cast<size_t>(observation_rows_) * observation_columns_;
+  for (int agent = 0; agent < observation_agents_; ++agent)
+    observe_one(agent, state_.ego_index(agent), observation_.data() + agent * block);
+}
+
+// KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
+// only, the ego row's x its s on ego_x_lane_), TimeToCollision, OccupancyGrid,
+// Lidar, AttributesObservation, KinematicsGoal or Grayscale (state.ego()'s view:
+// never under MultiAgentObservation), for the observer_vehicle `observer`.
+void HighwayEnv::observe_one(int agent, int observer, float* out) {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
-    observe_time_to_collision(state_, config_, &grid_, observation_.data());
+    observe_time_to_collision(state_, observer, config_, &grid_, out);
     return;
   }
   if (oc.type == ObservationType::kOccupancyGrid) {
-    observe_occupancy_grid(state_, oc, &grid_, observation_.data());
+    observe_occupancy_grid(state_, observer, oc, &grid_, out);
     return;
   }
   if (oc.type == ObservationType::kLidar) {
-    observe_lidar(state_, oc, observation_.data());
+    observe_lidar(state_, observer, oc, out);
+    return;
+  }
+  if (observation_is_float64(oc)) {  // float64_observation_, then `out` its float32 copy
+    if (oc.type == ObservationType::kAttributes)  // taken by take_observation, kept in the state
+      std::copy_n(state_.attribute_observation.begin(), float64_observation_.size(), float64_observation_.begin());
+    else
+      observe_kinematics_goal(state_, oc, float64_observation_.data());
+    std::copy(float64_observation_.begin(), float64_observation_.end(), out);
     return;
   }
   if (oc.type == ObservationType::kGrayscale) {
     observe_grayscale(config_, &state_, &picture_);
-    std::copy(state_.frames.begin(), state_.frames.end(), observation_.begin());
+    std::copy(state_.frames.begin(), state_.frames.end(), out);
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;
-  const Vehicle& ego = state_.ego();
+  const Vehicle& ego = vehicles[observer];
   const int columns = observation_columns();
+  const ColumnScale* scales = column_scales_.data() + static_cast<size_t>(agent) * columns;
   const bool exit = oc.type == ObservationType::kExit;
-  close_vehicles(state_, oc.see_behind, oc.include_obstacles && !exit, &scratch_);
+  close_vehicles(state_, observer, oc.see_behind, oc.include_obstacles && !exit, &scratch_);
   const int rows = std::min<int>(oc.vehicles_count, 1 + static_cast<int>(scratch_.size()));
 
-  std::fill(observation_.begin(), observation_.end(), 0.0f);
+  std::fill(out, out + static_cast<size_t>(observation_rows_) * columns, 0.0f);
   for (int row = 0; row < rows; ++row) {
     const Vehicle& v = row == 0 ? ego : vehicles[scratch_[row - 1]];
     const bool relative = row > 0 && !oc.absolute;
@@ -371,11 +477,11 @@ void HighwayEnv::observe() {
         value = road_->lane(ego_x_lane_).local_coordinates(ego.position()).s;
       // Obstacle.to_dict has no heading or lane offsets: pandas fills NaN
       if (v.is_obstacle && is_vehicle_only(oc.features[col])) value = std::numeric_limits<double>::quiet_NaN();
-      if (oc.normalize && column_scales_[col].active) {
-        value = lmap(value, column_scales_[col].low, column_scales_[col].high, -1, 1);
+      if (oc.normalize && scales[col].active) {
+        value = lmap(value, scales[col].low, scales[col].high, -1, 1);
         if (oc.clip) value = std::min(std::max(value, -1.0), 1.0);
       }
-      observation_[static_cast<size_t>(row) * columns + col] = static_cast<float>(value);
+      out[static_cast<size_t>(row) * columns + col] = static_cast<float>(value);
     }
   }
 }

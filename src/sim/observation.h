@@ -1,9 +1,11 @@
 // Observation types other than Kinematics (HighwayEnv::observe holds that
 // one): highway-env's TimeToCollisionObservation
 // (envs/common/observation.py, envs/common/finite_mdp.py: compute_ttc_grid;
-// docs/spec/road-network.md s.12), OccupancyGridObservation (s.17) and
-// LidarObservation (s.18) and GrayscaleObservation (s.19), on any road; and the vehicle features (Vehicle.to_dict) they share with
-// Kinematics.
+// docs/spec/road-network.md s.12), OccupancyGridObservation (s.17),
+// LidarObservation (s.18) and GrayscaleObservation (s.19), on any road,
+// parking's KinematicsGoalObservation and lane-keeping's AttributesObservation
+// (docs/spec/lane-keeping.md s.4); and the vehicle features (Vehicle.to_dict)
+// they share with Kinematics.
 #pragma once
 
 #include <limits>
@@ -24,7 +26,8 @@ int ttc_time_bins(const EnvConfig& config);
 // itself, + 1 on its road; 1 beyond the road) x ttc_time_bins(config).
 inline constexpr int kTtcSpeeds = 3, kTtcLanes = 3;
 
-// TimeToCollisionObservation.observe for the ego (state.vehicles[0]): for
+// TimeToCollisionObservation.observe for vehicle `observer` (an ego, the
+// observer_vehicle; state.ego_index() but with MultiAgentObservation): for
 // each of those speeds and lanes, the cost in {0, 0.5, 1} of meeting a
 // vehicle in each time bin of 1 / policy_frequency s: 1 for its centre,
 // 0.5 for its ends (+-5 m), at constant speeds along the ego's lane, for
@@ -32,8 +35,8 @@ inline constexpr int kTtcSpeeds = 3, kTtcLanes = 3;
 // road with another lane count: every lane). Road objects are not counted.
 // Writes kTtcSpeeds x kTtcLanes x ttc_time_bins floats, row-major, to `out`.
 // `grid` is scratch storage.
-void observe_time_to_collision(const EnvState& state, const EnvConfig& config, std::vector<double>* grid,
-                               float* out);
+void observe_time_to_collision(const EnvState& state, int observer, const EnvConfig& config,
+                               std::vector<double>* grid, float* out);
 
 // Vehicle.to_dict(ego)[f] of `v` (a road object's x .. sin_h alike), before any
 // normalisation: x, y, vx, vy relative to the ego when `relative`; heading
@@ -63,6 +66,11 @@ inline bool observation_is_uint8(const ObservationConfig& observation) {
   return (observation.type == ObservationType::kOccupancyGrid && observation.as_image) ||
          observation.type == ObservationType::kGrayscale;
 }
+// Whether highway-env's values are float64 (HighwayEnv::float64_observation
+// holds them): KinematicsGoal's and AttributesObservation's.
+inline bool observation_is_float64(const ObservationConfig& observation) {
+  return observation.type == ObservationType::kKinematicsGoal || observation.type == ObservationType::kAttributes;
+}
 
 // OccupancyGrid's shape: a layer per feature x floor((x max - x min) / x
 // step) cells along x x floor((y max - y min) / y step) along y.
@@ -71,7 +79,7 @@ struct GridShape {
 };
 GridShape occupancy_grid_shape(const ObservationConfig& observation);
 
-// OccupancyGridObservation.observe for the ego (state.vehicles[0]): every
+// OccupancyGridObservation.observe for vehicle `observer` (the ego): every
 // vehicle (the ego included, road objects not) fills the cell its relative
 // position falls in (the grid's axes the ego's when align_to_vehicle_axes)
 // with its features, normalised by features_range (empty: vx and vy over
@@ -81,10 +89,10 @@ GridShape occupancy_grid_shape(const ObservationConfig& observation);
 // clipped to [-1, 1] if clip, empty cells 0, and as_image maps [-1, 1] onto
 // 0..255 (uint8 truncation; empty cells 0). Writes layers x x_cells x
 // y_cells floats, row-major, to `out`. `grid` is scratch storage.
-void observe_occupancy_grid(const EnvState& state, const ObservationConfig& observation, std::vector<double>* grid,
-                            float* out);
+void observe_occupancy_grid(const EnvState& state, int observer, const ObservationConfig& observation,
+                            std::vector<double>* grid, float* out);
 
-// LidarObservation.observe for the ego: `cells` rays from its centre at
+// LidarObservation.observe for vehicle `observer` (the ego): `cells` rays from its centre at
 // angles k 2 pi / cells; for each, the distance [m] to the nearest other
 // vehicle or road object (maximum_range when none) and that one's speed
 // relative to the ego along the ray [m/s], both divided by maximum_range
@@ -93,7 +101,36 @@ void observe_occupancy_grid(const EnvState& state, const ObservationConfig& obse
 // and on every ray of the sector its corners span at the ray's distance to
 // its rectangle. float32 as upstream: the distances kept and compared as
 // floats. Writes cells x 2 floats, row-major, to `out`.
-void observe_lidar(const EnvState& state, const ObservationConfig& observation, float* out);
+void observe_lidar(const EnvState& state, int observer, const ObservationConfig& observation, float* out);
+
+// AttributesObservation of lane-keeping: per attribute of
+// `config.observation.attributes`, in that order, kAttributeRows float64
+// values (highway-env's (4, 1) arrays), of the ego (a BicycleVehicle):
+// - state: [y, heading, lateral_speed, yaw_rate] + the attribute's noise;
+// - derivative: bicycle_derivative of the state and the ego's command as its
+//   action set it, [dy, dheading, dlateral_speed, dyaw_rate], + its noise;
+// - reference_state: [y - lat, heading_at(s) of the reference lane, 0, 0],
+//   (s, lat) the ego's coordinates on state.reference_lane.
+// Each noise is 4 uniform(-n, n) draws from state->rng, n the config's
+// state_noise or derivative_noise, drawn attribute by attribute in the
+// observation's order (as every observe() of highway-env's draws them).
+// Writes attributes x kAttributeRows doubles to state->attribute_observation
+// (the rest zero).
+void observe_attributes(const EnvConfig& config, EnvState* state);
+// The uniform draws one AttributesObservation takes: 4 per state or
+// derivative attribute.
+int attribute_draws(const ObservationConfig& observation);
+
+// KinematicsGoalObservation.observe (docs/spec/parking.md s.4) as
+// kGoalObservationRows rows of the configured features: observation and
+// achieved_goal (both the ego's features over `scales`), then desired_goal
+// (its goal landmark's: RoadObject.to_dict, vx = vy = 0 as its speed is 0).
+// Writes 3 x features floats, row-major, to `out`.
+// In double, as highway-env's float64 arrays: HER's compute_reward on them
+// gives the step's reward exactly.
+// REQUIRES: state.vehicles holds a landmark (parking's goal).
+inline constexpr int kGoalObservationRows = 3;
+void observe_kinematics_goal(const EnvState& state, const ObservationConfig& observation, double* out);
 
 // GrayscaleObservation's view (its EnvViewer): observation_shape pixels,
 // its scaling and centering_position or else the env's, the ego always at

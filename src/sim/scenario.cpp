@@ -3,7 +3,9 @@
 #include "sim/exit.h"
 #include "sim/highway.h"
 #include "sim/intersection.h"
+#include "sim/lane_keeping.h"
 #include "sim/merge.h"
+#include "sim/parking.h"
 #include "sim/racetrack.h"
 #include "sim/roundabout.h"
 #include "sim/two_way.h"
@@ -21,9 +23,11 @@ std::unique_ptr<const ScenarioRules> make_scenario_rules(const EnvConfig& config
     case Scenario::kRoundaboutGeneric: return make_roundabout_rules(config);
     case Scenario::kExit: return make_exit_rules(config);
     case Scenario::kIntersection: return make_intersection_rules(config);
+    case Scenario::kParking: return make_parking_rules(config);
     case Scenario::kRacetrack:
     case Scenario::kRacetrackLarge:
     case Scenario::kRacetrackOval: return make_racetrack_rules(config);
+    case Scenario::kLaneKeeping: return make_lane_keeping_rules(config);
     case Scenario::kHighway: break;
   }
   return make_highway_rules(config);

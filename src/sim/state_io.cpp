@@ -4,9 +4,11 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "base/binary_io.h"
+#include "sim/collision.h"
 
 namespace sarad::sim {
 namespace {
@@ -15,13 +17,17 @@ namespace {
 // equal states are equal bytes (v1 wrote the structs with their padding,
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
 // v5 enable_lane_change, v6 is_yielding, v7 controlled, v8 each vehicle's
-// driver class (and a LinearVehicle's parameters), v9 GrayscaleObservation's
-// frame stack.
-constexpr uint32_t kStateVersion = 9;
-constexpr uint32_t kFramesStateVersion = 9;  // the first with the frame stack
+// driver class (and a LinearVehicle's parameters), v9 the ego's bicycle
+// state, the AttributesObservation and the reference lane (lane-keeping),
+// v10 is_landmark and each vehicle's length and width (before: 2 x 2 m
+// objects, 5 x 2 m vehicles), v11 GrayscaleObservation's frame stack.
+constexpr uint32_t kStateVersion = 11;
+constexpr uint32_t kBicycleStateVersion = 9;  // the first with the bicycle state
+constexpr uint32_t kFramesStateVersion = 11;  // the first with the frame stack
 constexpr uint64_t kMaxFrameBytes = 100'000'000;  // the largest stack a config allows
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kDriverClassStateVersion = 8;  // the first with driver classes
+constexpr uint32_t kObjectSizeStateVersion = 10;  // the first with sizes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
@@ -29,7 +35,7 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 8; the route follows them, from v4, then the
+// as of state `version` (2 to 11; the route follows them, from v4, then the
 // driver class, from v8).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
@@ -45,6 +51,8 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   if (version >= 5) bools(v.enable_lane_change);
   if (version >= 6) bools(v.is_yielding);
   if (version >= 7) bools(v.controlled);
+  // length and width: floats, written as doubles
+  if (version >= kObjectSizeStateVersion) bools(v.is_landmark), doubles(v.length), doubles(v.width);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -105,6 +113,10 @@ void write_state(std::ostream& out, const EnvState& state) {
   write_pod(out, rng.inc);
   write_pod<uint8_t>(out, rng.has_uint32);
   write_pod(out, rng.uinteger);
+  write_pod(out, state.bicycle.lateral_speed);
+  write_pod(out, state.bicycle.yaw_rate);
+  for (const double x : state.attribute_observation) write_pod(out, x);
+  write_pod<int32_t>(out, state.reference_lane);
   write_vector(out, state.frames);
 }
 
@@ -117,8 +129,9 @@ EnvState read_state(std::istream& in) {
     state.vehicles.resize(count);
     for (Vehicle& v : state.vehicles) {
       each_field(
-          v, version, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
-          [&](bool& x) { x = read_flag(in); });
+          v, version, [&](auto& x) { x = static_cast<std::remove_reference_t<decltype(x)>>(read_pod<double>(in)); },
+          [&](int& x) { x = read_pod<int32_t>(in); }, [&](bool& x) { x = read_flag(in); });
+      if (version < kObjectSizeStateVersion && v.is_obstacle) v.length = v.width = kObstacleSize;
       if (version < kRoutesStateVersion) continue;
       const auto steps = read_pod<uint32_t>(in);
       if (steps > kMaxRouteSteps) throw CorruptData("implausible route length " + std::to_string(steps));
@@ -157,11 +170,17 @@ EnvState read_state(std::istream& in) {
     rng.uinteger = read_pod<uint32_t>(in);
     state.rng.set_state(rng);
   }
+  if (version >= kBicycleStateVersion) {
+    state.bicycle.lateral_speed = read_pod<double>(in);
+    state.bicycle.yaw_rate = read_pod<double>(in);
+    for (double& x : state.attribute_observation) x = read_pod<double>(in);
+    state.reference_lane = read_pod<int32_t>(in);
+  }
   if (version >= kFramesStateVersion) state.frames = read_vector<uint8_t>(in, kMaxFrameBytes);
   return state;
 }
 
-std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
+std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_road_allowed) {
   const std::pair<const char*, double> numbers[] = {
       {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
       {"cos_heading", v.cos_heading}, {"sin_heading", v.sin_heading}, {"steering", v.steering},
@@ -170,6 +189,9 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
   for (const auto& [field, value] : numbers) {
     if (!std::isfinite(value)) return std::string(field) + " is not a finite number";
   }
+  if (!(v.length > 0 && v.width > 0 && std::isfinite(v.length) && std::isfinite(v.width)))
+    return "length and width are not finite sizes > 0";
+  if (v.is_landmark && !v.is_obstacle) return "is a landmark but not a road object";
   if ((v.driver != DriverClass::kIdm) != (v.linear != nullptr))
     return std::string(driver_class_path(v.driver)) + (v.linear ? " has" : " lacks") + " linear parameters";
   if (v.linear) {
@@ -193,7 +215,7 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
       return std::string(field) + " " + std::to_string(value) + " is not on a " + std::to_string(road.lane_count()) +
              "-lane road";
   }
-  if (!road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
+  if (!off_road_allowed && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
     return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
   for (size_t k = 0; k < v.route.size(); ++k) {
     const LaneIndex& step = v.route[k];
@@ -212,23 +234,40 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road) {
 
 void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwork& road) {
   if (!std::isfinite(state.time) || state.time < 0) throw CorruptData("env state: time is not a finite time");
+  if (!std::isfinite(state.bicycle.lateral_speed) || !std::isfinite(state.bicycle.yaw_rate))
+    throw CorruptData("env state: the bicycle state is not finite");
+  if ((state.bicycle != BicycleState{}) && !config.action.dynamical)
+    throw CorruptData("env state: a bicycle state without a dynamical ego");
+  for (const double x : state.attribute_observation) {
+    if (!std::isfinite(x)) throw CorruptData("env state: an attribute observation is not finite");
+  }
+  if ((config.scenario == Scenario::kLaneKeeping) != (state.reference_lane >= 0) ||
+      state.reference_lane >= road.lane_count())
+    throw CorruptData("env state: reference lane " + std::to_string(state.reference_lane) + " is not one of " +
+                      config.preset + "'s");
   if (state.steps < 0) throw CorruptData("env state: negative step count");
   const int speeds = static_cast<int>(config.target_speeds.size());
   // the egos: vehicles[0] alone, but in intersection (controlled_vehicles of them, after other vehicles)
   const bool ego_first = config.scenario != Scenario::kIntersection;
+  // off the road: parking's lot (off its spots); lane-keeping, where nothing keeps the ego on the road
+  const bool off_road_allowed = config.scenario == Scenario::kParking || config.scenario == Scenario::kLaneKeeping;
   int egos = 0;
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    if (const std::string problem = vehicle_problem(v, road); !problem.empty())
+    if (const std::string problem = vehicle_problem(v, road, off_road_allowed); !problem.empty())
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
     if (v.is_obstacle && (v.is_ego || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
     if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
       throw CorruptData(name + "follows a road object");
-    if (v.controlled != (!v.is_ego || config.action.type == ActionType::kDiscreteMeta))
-      throw CorruptData(name + (v.controlled ? "is an MDPVehicle under a continuous action type"
-                                             : "is a plain Vehicle, which only the ego of a continuous action type is"));
+    // plain Vehicles: the ego of a continuous action type, parking's parked cars
+    const bool parked = config.scenario == Scenario::kParking && !v.is_ego && !v.is_obstacle;
+    if (v.controlled != (v.is_ego ? config.action.type == ActionType::kDiscreteMeta : !parked))
+      throw CorruptData(name + (v.controlled ? v.is_ego ? "is an MDPVehicle under a continuous action type"
+                                                        : "is a driven vehicle in parking's lot, where only the ego drives"
+                                             : "is a plain Vehicle, which only the ego of a continuous action type "
+                                               "and parking's parked cars are"));
     if (v.is_ego && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
     egos += v.is_ego ? 1 : 0;

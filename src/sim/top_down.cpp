@@ -127,14 +127,16 @@ Sprite sprite_of(const Camera& camera, const VehiclePose& v, int size) {
 // WIDTH in a surface LENGTH + 2 tyre lengths square; the two headlights
 // lightened; a one-pixel dark outline; a plain Vehicle (no class colour:
 // the default yellow) with its four tyres (drawn straight, whatever its steering).
-// RoadObjectGraphics.display: an Obstacle's filled square with its outline.
+// RoadObjectGraphics.display: a road object's filled LENGTH x WIDTH rectangle
+// with its outline, across the middle of a LENGTH-square surface (2 x 2 m but
+// parking's walls).
 void draw_vehicle(const Camera& camera, const VehiclePose& v, Image* image) {
   const double s = camera.scaling;
   if (v.obstacle) {
-    const int side = pix(kObstacleSize, s);
+    const int side = pix(v.length, s), y = pix(v.length / 2 - v.width / 2, s), h = pix(v.width, s);
     const Sprite sprite = sprite_of(camera, v, side);
-    sprite.fill(0, 0, side, side, kOutline, image);
-    sprite.fill(1, 1, side - 2, side - 2, v.crashed ? kCrashed : kObstacle, image);
+    sprite.fill(0, y, side, h, kOutline, image);
+    sprite.fill(1, y + 1, side - 2, h - 2, v.crashed ? kCrashed : kObstacle, image);
     return;
   }
   constexpr double kTyreLength = 1, kTyreWidth = 0.3;  // [m]
@@ -233,7 +235,7 @@ Frame frame_of(const sim::EnvState& state) {
   for (const sim::Vehicle& v : state.vehicles) {
     frame.vehicles.push_back({static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.heading), v.is_ego,
                               v.crashed, v.is_obstacle, v.driver != sim::DriverClass::kIdm,
-                              v.is_ego && !v.controlled});
+                              v.is_ego && !v.controlled, v.length, v.width});
   }
   return frame;
 }

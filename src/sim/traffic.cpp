@@ -1,6 +1,7 @@
 #include "sim/traffic.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -284,11 +285,8 @@ void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std
   }
 }
 
-// Vehicle.step(dt).
-// Inline: Vehicle's own bounds are then constants.
-[[gnu::always_inline]] inline void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
-  if (!v->is_ego) v->timer += dt;
-  // clip_actions
+// Vehicle.clip_actions: a crashed vehicle brakes to a stop, the speed held within `speeds`.
+[[gnu::always_inline]] inline void clip_actions(SpeedBounds speeds, Vehicle* v) {
   if (v->crashed) {
     v->steering = 0;
     v->acceleration = -1.0 * v->speed;
@@ -298,6 +296,13 @@ void act_other_of_class(const RoadNetwork& road, const RoadOrder& occupancy, std
   } else if (v->speed < speeds.min) {
     v->acceleration = std::max(v->acceleration, 1.0 * (speeds.min - v->speed));
   }
+}
+
+// Vehicle.step(dt).
+// Inline: Vehicle's own bounds are then constants.
+[[gnu::always_inline]] inline void integrate(double dt, SpeedBounds speeds, Vehicle* v) {
+  if (!v->is_ego) v->timer += dt;
+  clip_actions(speeds, v);
   if (v->steering == 0) {
     // beta = 0 exactly: cos/sin(heading + beta) are the cached ones, heading is unchanged
     v->x += v->speed * v->cos_heading * dt;
@@ -349,6 +354,7 @@ Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double spee
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position) {
   Vehicle v = make_vehicle(road, position, 0, 0);
   v.is_obstacle = true;
+  v.length = v.width = 2;  // RoadObject.LENGTH, WIDTH
   return v;
 }
 
@@ -358,7 +364,7 @@ void make_ego(const std::vector<double>& target_speeds, Vehicle* v) {
   v->target_speed = target_speeds[v->speed_index];
 }
 
-void make_plain_ego(Vehicle* v) {
+void make_plain_vehicle(Vehicle* v) {
   v->controlled = false;
   v->route.clear();
   v->target_speed = 0;
@@ -604,7 +610,8 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     if (slot > 0 && before(list[slot], list[slot - 1])) tally.sorted = false;
     return slot;
   };
-  const RoadNetwork::SoleStretches& stretches = road.sole_stretches();
+  const RoadNetwork::LaneStretches& stretches = road.lane_stretches();
+  const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
   // Vehicles in x order: on lanes along +x (the highway's) the lists come
   // out sorted by s already and only the others need the insertion sort below.
   for (const int k : order_) {
@@ -615,53 +622,58 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     const LaneId before_move = v.lane;
     const Lane& home_lane = road.lane(before_move);
     const LaneCoordinates home = home_lane.local_coordinates(v.position());
+    const bool within_home = 0 <= home.s && home.s <= home_lane.length();
     // Alone on its lane: the home lane stays the closest and holds it (on_lane
     // with the margin), no other lane does.
-    if (std::fabs(home.r) < road.sole_lane_radius(before_move) && 0 <= home.s && home.s <= home_lane.length()) {
+    if (std::fabs(home.r) < road.sole_lane_radius(before_move) && within_home) {
       v.coordinates = home;
       home_slot_[k] = append(before_move, home.s, k);
       continue;
     }
-    const double home_distance = home_lane.distance_with_heading(home, v.heading);
-    // Alone on this stretch of its lane: the same.
-    if (0 <= home.s && home.s <= home_lane.length()) {
-      const RoadNetwork::SoleStretch* sole = stretches.find(before_move, home.s);
-      if (sole != nullptr && std::fabs(home.r) < sole->radius && home_distance < sole->distance) {
-        v.coordinates = home;
-        home_slot_[k] = append(before_move, home.s, k);
-        continue;
-      }
-    }
     const Vec2 p = v.position();
-    const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
-    const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
-    const double reach = std::max(home_distance, on_lane_reach) + std::fabs(home.r);
-    // a lane farther than this is neither closer than home nor holds the
-    // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
-    const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
-    double closest = std::numeric_limits<double>::infinity();
+    const double home_distance = home_lane.distance_with_heading(home, v.heading);
+    // home first: the first minimum in graph order, as RoadNetwork::closest_lane
+    double closest = home_distance;
     LaneId closest_id = before_move;
     LaneCoordinates closest_coordinates = home;
-    home_slot_[k] = -1;  // until a lane holding it is the closest
-    for (const RoadNetwork::NearbyLane& near : nearby) {
-      if (near.gap > reach) break;
-      // lanes not parallel to home (gap 0): bounded by their disks
-      if (near.gap == 0 && near.id != before_move && road.distance_lower_bound(near.id, p) > distance_reach) continue;
-      const Lane& lane = road.lane(near.id);
+    home_slot_[k] = home_lane.on_lane(home, RoadNetwork::kNeighbourMargin) ? append(before_move, home.s, k) : -1;
+    // lane `id` (not home): listed if it holds the vehicle, the closest if it is
+    auto consider = [&](LaneId id) {
+      const Lane& lane = road.lane(id);
       // a circular lane's |r| (a lower bound of its distance) beyond on_lane's reach and the closest so far
-      if (near.id != before_move && lane.shape() == Lane::Shape::kCircular) {
+      if (lane.shape() == Lane::Shape::kCircular) {
         const double offset = lane.circular_offset(p);
-        if (offset > on_lane_reach && offset > closest) continue;
+        if (offset > on_lane_reach && offset > closest) return;
       }
-      const LaneCoordinates c = near.id == before_move ? home : lane.local_coordinates(p);
-      const double d = near.id == before_move ? home_distance : lane.distance_with_heading(c, v.heading);
-      const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(near.id, c.s, k) : -1;
-      // the first minimum in graph order, as RoadNetwork::closest_lane
-      if (d < closest || (d == closest && near.id < closest_id)) {
+      const LaneCoordinates c = lane.local_coordinates(p);
+      const double d = lane.distance_with_heading(c, v.heading);
+      const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(id, c.s, k) : -1;
+      if (d < closest || (d == closest && id < closest_id)) {
         closest = d;
-        closest_id = near.id;
+        closest_id = id;
         closest_coordinates = c;
         home_slot_[k] = slot;
+      }
+    };
+    const RoadNetwork::StretchLane *near_begin, *near_end;
+    const double abs_r = std::fabs(home.r);
+    if (within_home && stretches.near(before_move, home.s, abs_r, &near_begin, &near_end)) {
+      // near its lane's centre line: the lanes near this stretch that may matter
+      for (const RoadNetwork::StretchLane* near = near_begin; near != near_end; ++near) {
+        if (near->may_matter(abs_r, home_distance)) consider(near->id);
+      }
+    } else {
+      const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
+      const double reach = std::max(home_distance, on_lane_reach) + abs_r;
+      // a lane farther than this is neither closer than home nor holds the
+      // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
+      const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
+      for (size_t i = 1; i < nearby.size(); ++i) {
+        const RoadNetwork::NearbyLane& near = nearby[i];
+        if (near.gap > reach) break;
+        // lanes not parallel to home (gap 0): bounded by their disks
+        if (near.gap == 0 && road.distance_lower_bound(near.id, p) > distance_reach) continue;
+        consider(near.id);
       }
     }
     v.lane = closest_id;
@@ -692,8 +704,8 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
   for (int k = 0; k < n; ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
+    if (!v.controlled) continue;  // Vehicle.act(None): the command its action set (or none: 0, 0) stays
     if (v.is_ego) {
-      if (!v.controlled) continue;  // Vehicle.act(None): the command its action set stays
       follow_road(road, &v);
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
@@ -724,23 +736,82 @@ namespace {
 
 // kEgoBounds: the ego has speed bounds of its own (a template argument, so
 // that the usual case pays nothing for them).
-template <bool kEgoBounds>
-void integrate_all_with(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
+template <bool kEgoOwnRules>
+void integrate_all_with(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles) {
   const size_t n = vehicles->size();
   for (size_t k = 0; k < n; ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never move
-    integrate(dt, kEgoBounds && v.is_ego ? ego_speeds : SpeedBounds{}, &v);
+    if (kEgoOwnRules && v.is_ego && bicycle) {
+      bicycle_step(dt, ego_speeds, &v, bicycle);
+    } else {
+      integrate(dt, kEgoOwnRules && v.is_ego ? ego_speeds : SpeedBounds{}, &v);
+    }
   }
 }
 
 }  // namespace
 
-void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles) {
-  if (ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {
-    integrate_all_with<false>(dt, ego_speeds, vehicles);
+BicycleDerivative bicycle_derivative(double heading, double speed, const BicycleState& bicycle, double steering,
+                                     double acceleration) {
+  // BicycleVehicle's constants, as the class computes them
+  constexpr double kMass = 1;                                      // [kg]
+  constexpr double kLengthA = 5.0 / 2, kLengthB = 5.0 / 2;         // [m] Vehicle.LENGTH / 2
+  constexpr double kInertiaZ = 1.0 / 12 * kMass * (5.0 * 5.0 + 2.0 * 2.0);  // [kg m^2]
+  constexpr double kFrictionFront = 15.0 * kMass, kFrictionRear = 15.0 * kMass;  // [N]
+  const double lateral_speed = bicycle.lateral_speed, yaw_rate = bicycle.yaw_rate;
+  const double delta_f = steering, delta_r = 0;
+  const double theta_vf = std::atan2(lateral_speed + kLengthA * yaw_rate, speed);
+  const double theta_vr = std::atan2(lateral_speed - kLengthB * yaw_rate, speed);
+  double f_yf = 2 * kFrictionFront * (delta_f - theta_vf);
+  double f_yr = 2 * kFrictionRear * (delta_r - theta_vr);
+  if (std::fabs(speed) < 1) {  // low speed: damping of the lateral speed and yaw rate
+    f_yf = -kMass * lateral_speed - kInertiaZ / kLengthA * yaw_rate;
+    f_yr = -kMass * lateral_speed + kInertiaZ / kLengthA * yaw_rate;
+  }
+  const double d_lateral_speed = 1 / kMass * (f_yf + f_yr) - yaw_rate * speed;
+  const double d_yaw_rate = 1 / kInertiaZ * (kLengthA * f_yf - kLengthB * f_yr);
+  const double c = std::cos(heading), s = std::sin(heading);
+  return {std::fma(c, speed, -s * lateral_speed), std::fma(s, speed, c * lateral_speed), yaw_rate, acceleration,
+          d_lateral_speed, d_yaw_rate};
+}
+
+void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicycle) {
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kMaxAngularSpeed = 2 * kPi;  // [rad/s]
+  // clip_actions: Vehicle's, then the linearisation's bounds
+  clip_actions(speeds, v);
+  v->steering = std::min(std::max(v->steering, -kPi / 2), kPi / 2);
+  bicycle->yaw_rate = std::min(std::max(bicycle->yaw_rate, -kMaxAngularSpeed), kMaxAngularSpeed);
+  // rk4 over the state column [x, y, heading, speed, lateral_speed, yaw_rate], numpy's elementwise order
+  using State = std::array<double, 6>;
+  const State s0 = {v->x, v->y, v->heading, v->speed, bicycle->lateral_speed, bicycle->yaw_rate};
+  auto f = [&](const State& s) {
+    const BicycleDerivative d = bicycle_derivative(s[2], s[3], {s[4], s[5]}, v->steering, v->acceleration);
+    return State{d.x, d.y, d.heading, d.speed, d.lateral_speed, d.yaw_rate};
+  };
+  auto along = [&](const State& d, double h) {  // state + d * h
+    State out;
+    for (int i = 0; i < 6; ++i) out[i] = s0[i] + d[i] * h;
+    return out;
+  };
+  const State f1 = f(s0);
+  const State f2 = f(along(f1, dt / 2));
+  const State f3 = f(along(f2, dt / 2));
+  const State f4 = f(along(f3, dt));
+  State s1;
+  for (int i = 0; i < 6; ++i) s1[i] = s0[i] + dt / 6 * (f1[i] + 2 * f2[i] + 2 * f3[i] + f4[i]);
+  v->x = s1[0], v->y = s1[1], v->heading = s1[2], v->speed = s1[3];
+  bicycle->lateral_speed = s1[4], bicycle->yaw_rate = s1[5];
+  v->cos_heading = std::cos(v->heading);
+  v->sin_heading = std::sin(v->heading);
+}
+
+void integrate_all(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles) {
+  if (!bicycle && ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {
+    integrate_all_with<false>(dt, ego_speeds, bicycle, vehicles);
   } else {
-    integrate_all_with<true>(dt, ego_speeds, vehicles);
+    integrate_all_with<true>(dt, ego_speeds, bicycle, vehicles);
   }
 }
 

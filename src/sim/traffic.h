@@ -103,16 +103,17 @@ Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, dou
 // `s` [m] along `lane`, heading as the lane there, at `speed` [m/s], with
 // its initial timer. Its lane is its closest lane, not necessarily `lane`.
 Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double speed);
-// Obstacle construction (docs/spec/road-network.md s.9): a road object at
-// `position`, heading 0, speed 0, on its closest lane.
+// Obstacle construction (docs/spec/road-network.md s.9): a road object of
+// 2 x 2 m at `position`, heading 0, speed 0, on its closest lane.
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
 // MDPVehicle construction from such a vehicle: the ego, its target speed
 // snapped to the nearest of `target_speeds` (speed_to_index).
 void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
-// The ego of ContinuousAction and DiscreteAction (Vehicle::controlled false),
-// from the ego a scene was made with: the same position, heading and speed;
-// no route, target speed 0 (what IDM's getattr(v, "target_speed", 0) reads).
-void make_plain_ego(Vehicle* v);
+// highway-env's plain Vehicle (Vehicle::controlled false): the ego of
+// ContinuousAction and DiscreteAction, from the ego a scene was made with, or
+// parking's parked cars: the same position, heading and speed; no route,
+// target speed 0 (what IDM's getattr(v, "target_speed", 0) reads), command 0.
+void make_plain_vehicle(Vehicle* v);
 // Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
 // the lane's speed limit when empty), placed `spacing`-scaled ahead of the
 // foremost of `vehicles` (along the lane) with one uniform draw
@@ -228,8 +229,9 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 }
 
 // road.act(): every vehicle computes its command from the current state
-// (road objects and a plain ego, Vehicle::controlled false, do not act);
-// `connected_lanes`: IDM and MOBIL find their neighbours with
+// (road objects and plain Vehicles, Vehicle::controlled false: a
+// ContinuousAction or DiscreteAction ego, parking's parked cars, do not
+// act); `connected_lanes`: IDM and MOBIL find their neighbours with
 // neighbour_vehicles_connected_lanes; `constants`: the IDM constants of the
 // other vehicles.
 // REQUIRES: `order` located for the current positions.
@@ -242,9 +244,37 @@ struct SpeedBounds {
   double min = kMinSpeed, max = kMaxSpeed;
 };
 
+// BicycleVehicle (vehicle/dynamics.py): the ego of an action type with
+// `dynamical`, its state [x, y, heading, speed, lateral_speed, yaw_rate]
+// (Vehicle's x .. speed and BicycleState), a single-track model with tyre
+// slip (Rajamani, Vehicle Dynamics and Control, ch. 2): mass 1 kg, both axles
+// 2.5 m from the centre, yaw inertia (5^2 + 2^2) / 12 kg m^2, cornering
+// friction 15 N per axle; below |speed| 1 m/s the tyre forces only damp the
+// lateral speed and yaw rate.
+struct BicycleDerivative {
+  double x, y;           // [m/s] the world-frame velocity: R(heading) [speed, lateral_speed]
+  double heading;        // [rad/s] the yaw rate
+  double speed;          // [m/s^2] the command's acceleration
+  double lateral_speed;  // [m/s^2]
+  double yaw_rate;       // [rad/s^2]
+};
+// derivative_func at the state (x, y, heading, speed, `bicycle`) with the
+// front wheel steered by `steering` [rad] (the rear one straight) and
+// `acceleration` [m/s^2]. The world-frame velocity rounds as numpy's R @ v
+// (OpenBLAS's dgemv: each row fma(R[i][0], v0, R[i][1] v1)).
+BicycleDerivative bicycle_derivative(double heading, double speed, const BicycleState& bicycle, double steering,
+                                     double acceleration);
+// BicycleVehicle.step(dt): Vehicle.clip_actions within `speeds` (a crashed
+// one steers 0 and brakes by its speed), the steering clipped to +-pi/2 and
+// the yaw rate to +-2 pi rad/s, then one RK4 step of bicycle_derivative.
+// An impact is not applied (BicycleVehicle.step does not); the lane is left
+// to RoadOrder::locate.
+void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicycle);
+
 // Vehicle.step(dt) for every vehicle (timer first for the others; road
 // objects stay), the ego (Vehicle::is_ego) within `ego_speeds`, the others
-// within Vehicle's; then RoadOrder::locate updates their lanes.
-void integrate_all(double dt, SpeedBounds ego_speeds, std::vector<Vehicle>* vehicles);
+// within Vehicle's, the ego a BicycleVehicle (bicycle_step) when `bicycle`
+// is not null; then RoadOrder::locate updates their lanes.
+void integrate_all(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles);
 
 }  // namespace sarad::sim

@@ -7,6 +7,7 @@
 // lane i is centred on y = 4 i: spec/highway-env.md s.2).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -50,13 +51,17 @@ struct alignas(32) Vehicle {
   // RoadOrder::locate (after every sub-step, reset and restore)
   LaneCoordinates coordinates;
   double target_speed = 0;  // [m/s]
-  int speed_index = 0;      // ego only: index into the target speeds
+  // The rectangle [m] (RoadObject.LENGTH, WIDTH): a vehicle's 5 x 2, an
+  // object's 2 x 2 unless its scenario sizes it (parking's walls). Floats,
+  // so that sizeof stays 192: every size a scenario sets is whole metres, exact.
+  float length = 5, width = 2;
   // the planned route (ControlledVehicle.route), consumed by follow_road; empty: none
   Route route;
   // collisions
   bool crashed = false;
   bool check_collisions = true;
   bool has_impact = false;  // push applied (and crash set) at the next step
+  int speed_index = 0;      // ego only: index into the target speeds
   double impact_x = 0, impact_y = 0;  // [m]
   // IDM / MOBIL parameters and state (other vehicles only)
   double delta = 4;  // IDM acceleration exponent
@@ -67,7 +72,7 @@ struct alignas(32) Vehicle {
   std::shared_ptr<const LinearParameters> linear;
   DriverClass driver = DriverClass::kIdm;
   bool is_ego = false;
-  // A static road object (highway-env's Obstacle, in road.objects): 2 x 2 m,
+  // A static road object (highway-env's Obstacle or Landmark, in road.objects):
   // speed 0; it never acts or moves. Objects follow every vehicle in the list.
   bool is_obstacle = false;
   // MOBIL runs (IDMVehicle.enable_lane_change; two-way's vehicles: false)
@@ -78,8 +83,12 @@ struct alignas(32) Vehicle {
   // A ControlledVehicle (the MDPVehicle ego, IDM vehicles): it steers to
   // target_lane and tracks target_speed. False: the plain Vehicle ego of
   // ContinuousAction and DiscreteAction, driven by steering and acceleration
-  // as its action set them; no route, target_speed 0, target_lane unused.
+  // as its action set them; no route, target_speed 0, target_lane unused;
+  // also parking's parked cars (no action: steering and acceleration 0).
   bool controlled = true;
+  // A road object that is not solid (highway-env's Landmark: parking's goal):
+  // it takes part in no collision (upstream it only sets its own `hit` flag)
+  bool is_landmark = false;
 
   Vec2 position() const { return {x, y}; }
   // highway-env's `target_lane_index if isinstance(v, ControlledVehicle) else lane_index`
@@ -89,12 +98,32 @@ struct alignas(32) Vehicle {
 };
 static_assert(sizeof(Vehicle) == 192, "three cache lines: see above");
 
+// The state a BicycleVehicle (vehicle/dynamics.py) has beyond a Vehicle's:
+// the ego's under an action type with `dynamical` (ActionConfig::dynamical).
+struct BicycleState {
+  double lateral_speed = 0;  // [m/s] v_y, the body-frame speed along heading + pi/2
+  double yaw_rate = 0;       // [rad/s] r, the heading's rate
+  bool operator==(const BicycleState&) const = default;
+};
+
+// AttributesObservation's values (lane-keeping's; observation.h): 4 per
+// attribute, at most 3 attributes. Part of the state: they carry noise drawn
+// when they were taken, before the step moved the ego, so no later state
+// reproduces them.
+inline constexpr int kAttributeRows = 4;  // an attribute's (4, 1) entries
+using AttributeValues = std::array<double, 3 * kAttributeRows>;
+
 struct EnvState {
   std::shared_ptr<const RoadNetwork> road;  // the lanes the vehicles drive on (immutable, shared by copies)
   std::vector<Vehicle> vehicles;  // highway-env's road order (the ego first but in intersection), then road objects
   double time = 0;                // [s] policy time since reset
   int64_t steps = 0;              // simulation sub-steps since reset
   NumpyGenerator rng{0};          // the scene generator (env.np_random)
+  // the ego's BicycleVehicle state (ActionConfig::dynamical); zero otherwise
+  BicycleState bicycle;
+  AttributeValues attribute_observation{};  // the current AttributesObservation; zero for the other types
+  // LaneKeepingEnv.lane: the lane its reward and reference_state follow; -1 on the other roads
+  LaneId reference_lane = -1;
   // GrayscaleObservation's frame stack (sim/observation.h: observe_grayscale),
   // stack_size x W x H grey levels, the oldest first; empty for the other observation types.
   std::vector<uint8_t> frames;
@@ -109,6 +138,14 @@ struct EnvState {
   }
   const Vehicle& ego() const { return vehicles[ego_index()]; }
   Vehicle& ego() { return vehicles[ego_index()]; }
+  // The `agent`-th controlled vehicle (highway-env's controlled_vehicles[agent]):
+  // the egos keep their road order. REQUIRES: that many vehicles is_ego.
+  int ego_index(int agent) const {
+    int k = 0;
+    for (int seen = -1;; ++k) {
+      if (vehicles[k].is_ego && ++seen == agent) return k;
+    }
+  }
 };
 
 }  // namespace sarad::sim

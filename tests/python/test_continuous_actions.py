@@ -19,7 +19,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, cases
+from live import assert_same_step, assert_step_refused, cases, random_action
 
 CASES = cases(2)
 
@@ -59,10 +59,7 @@ def run_alongside(env_id: str, config: dict, seed: int, steps: int, action_seed:
     np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0, err_msg=where)
     rng = np.random.default_rng(action_seed)
     for step in range(steps):
-        if isinstance(ours.action_space, spaces.Box):
-            action = rng.uniform(-1, 1, ours.action_space.shape).astype(np.float32)
-        else:
-            action = int(rng.integers(ours.action_space.n))
+        action = random_action(ours.action_space, rng)
         got, want = ours.step(action), theirs.step(action)
         assert_same_step(got, want, f"{where} step {step} action {action!r}")
         if got[2] or got[3]:
@@ -131,11 +128,7 @@ def test_the_continuous_ego_is_driven_by_its_command():
 def test_a_bad_continuous_action_is_refused_and_nothing_steps(action, message):
     env = sarad.make("highway-v0", config={"vehicles_count": 3, "action": {"type": "ContinuousAction"}})
     env.reset(seed=0)
-    before = env.unwrapped.get_state()
-    with pytest.raises(ValueError) as error:
-        env.step(action)
-    assert message in str(error.value) and "\n" not in str(error.value)
-    assert env.unwrapped.get_state() == before
+    assert_step_refused(env, action, message)
 
 
 def test_a_bad_discrete_action_is_refused():

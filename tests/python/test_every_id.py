@@ -16,18 +16,25 @@ import sarad
 IDS = list(sarad.ENV_IDS)
 
 
-def assert_same(got, want, where="obs"):
-    """Equal observations or infos, element for element: arrays, numbers, and dicts or tuples of them."""
+def assert_same(got, want, where="obs", ordered=True):
+    """Equal observations or infos, element for element: arrays, numbers, and dicts or tuples of them;
+    dict keys in the same order when `ordered` (a vector env's Dict batches follow its space's sorted
+    keys, a single env's highway-env's order)."""
     if isinstance(want, dict):
-        assert list(got) == list(want), where
+        assert (list(got) == list(want)) if ordered else (sorted(got) == sorted(want)), where
         for key in want:
-            assert_same(got[key], want[key], f"{where}[{key!r}]")
+            assert_same(got[key], want[key], f"{where}[{key!r}]", ordered)
     elif isinstance(want, tuple):
         assert isinstance(got, tuple) and len(got) == len(want), where
         for i, (g, w) in enumerate(zip(got, want)):
-            assert_same(g, w, f"{where}[{i}]")
+            assert_same(g, w, f"{where}[{i}]", ordered)
     else:
         np.testing.assert_array_equal(got, want, err_msg=where)
+
+
+def ended(terminated, truncated) -> bool:
+    """A step's end flags (the MultiAgentWrapper's terminated: a tuple per agent, any of them)."""
+    return bool((any(terminated) if isinstance(terminated, tuple) else terminated) or truncated)
 
 
 def seeded_actions(space: gymnasium.Space, n: int, seed: int) -> list:
@@ -41,14 +48,14 @@ def test_snapshots_and_pickled_envs_continue_exactly(env_id):
     env.reset(seed=3)
     for action in seeded_actions(env.action_space, 2, seed=1):
         _, _, terminated, truncated, _ = env.step(action)
-        assert not (terminated or truncated), "a seed whose episode lasts past the snapshot"
+        assert not ended(terminated, truncated), "a seed whose episode lasts past the snapshot"
     state = env.get_state()
     copy = pickle.loads(pickle.dumps(env))
     actions = seeded_actions(env.action_space, 8, seed=2)
     want = []
     for action in actions:
         want.append(env.step(action))
-        if want[-1][2] or want[-1][3]:
+        if ended(*want[-1][2:4]):
             break
     for replay in (copy, env):
         if replay is env:
@@ -81,6 +88,12 @@ def assert_vector_info(infos: dict, i: int, info: dict, where="info", omits=VECT
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_make_vec_steps_the_same_episodes_as_single_envs(env_id):
+    if env_id in sarad.MULTI_AGENT_WRAPPER_IDS:
+        # registered with the MultiAgentWrapper, as highway-env's ids are: Gymnasium refuses (a tuple reward
+        # per agent is nothing a vector env holds either)
+        with pytest.raises(gymnasium.error.Error, match="additional_wrappers"):
+            gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+        return
     n = 3
     vec = gymnasium.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
     singles = [gymnasium.make(env_id) for _ in range(n)]
@@ -92,7 +105,7 @@ def test_make_vec_steps_the_same_episodes_as_single_envs(env_id):
     obs, infos = vec.reset(seed=7)
     for i, env in enumerate(singles):
         o, info = env.reset(seed=7 + i)
-        assert_same(each(obs)[i], o)
+        assert_same(each(obs)[i], o, ordered=False)
         assert_vector_info(infos, i, info, omits=VECTOR_RESET_INFO_OMITS)
     action_rows = seeded_actions(vec.single_action_space, 4 * n, seed=0)
     for step in range(4):
@@ -102,7 +115,7 @@ def test_make_vec_steps_the_same_episodes_as_single_envs(env_id):
         obs, reward, terminated, truncated, infos = vec.step(actions)
         for i, env in enumerate(singles):
             o, r, te, tr, info = env.step(rows[i])
-            assert_same(each(obs)[i], o)
+            assert_same(each(obs)[i], o, ordered=False)
             assert (reward[i], terminated[i], truncated[i]) == (r, te, tr)
             assert_vector_info(infos, i, info)
         if terminated.any() or truncated.any():

@@ -1,6 +1,6 @@
 """GrayscaleObservation beside highway-env's (pygame draws its frames): the space, the frame stack,
 the per-pixel difference of the frames on the same states (tools/grayscale_difference.py), pickles
-carrying the stack, and bad options refused."""
+carrying the stack, and bad options (and one stack per agent) refused."""
 
 from __future__ import annotations
 
@@ -126,3 +126,13 @@ def test_bad_options_are_refused(change, key):
         del observation["observation_shape"]
     with pytest.raises(ValueError, match=key):
         sarad.make("highway-v0", config={"observation": observation})
+
+
+def test_one_stack_per_agent_is_refused():
+    """Under MultiAgentObservation each agent would need its own frame stack: refused, nothing built."""
+    config = {"observation": {"type": "MultiAgentObservation", "observation_config": OBSERVATION}}
+    with pytest.raises(ValueError, match='"GrayscaleObservation" under MultiAgentObservation'):
+        sarad.make("intersection-multi-agent-v0", config=config)
+    env = sarad.make("intersection-v0", config={"observation": OBSERVATION})  # one ego's view works
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (OBSERVATION["stack_size"], *OBSERVATION["observation_shape"]) and obs.dtype == np.uint8

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "base/error.h"
 #include "base/files.h"
@@ -43,8 +44,8 @@ bool near_colour(const sim::Image& image, double px, double py, sim::Colour c, i
   return false;
 }
 
-// An episode of IDLE (a ContinuousAction env's: zero values) from
-// reset(seed=0): at most `steps` policy steps.
+// An episode of IDLE (a ContinuousAction env's: zero values; every agent's
+// with MultiAgentAction) from reset(seed=0): at most `steps` policy steps.
 Recording idle_episode(const std::string& preset, int steps) {
   sim::HighwayEnv env(sim::make_preset(preset));
   env.reset(0);
@@ -52,8 +53,11 @@ Recording idle_episode(const std::string& preset, int steps) {
   sim::ContinuousValues zero;
   zero.size = sim::continuous_size(env.config().action);
   const bool continuous = env.config().action.type == sim::ActionType::kContinuous;
+  const std::vector<int> idle(env.action_agents(), sim::kIdle);
   for (int k = 0; k < steps; ++k) {
-    const sim::StepResult& r = continuous ? env.step(zero) : env.step(sim::kIdle);
+    const sim::StepResult& r = env.config().multi_agent_action ? env.step(idle)
+                               : continuous                    ? env.step(zero)
+                                                               : env.step(sim::kIdle);
     recorder.end_step(StepNote{});
     if (r.terminated || r.truncated) break;
   }
@@ -72,8 +76,9 @@ TEST(Roads, EveryPresetDrawsItsRoadAtEveryStepInItsOwnView) {
       const std::string where = preset + " frame " + std::to_string(f);
       ASSERT_EQ(image.width, config.screen_width) << where;
       ASSERT_EQ(image.height, config.screen_height) << where;
-      const sim::VehiclePose& ego = r.frames[f].vehicles.front();
-      // (a plain Vehicle ego, ContinuousAction's on the racetracks, in highway-env's default yellow)
+      const sim::VehiclePose& ego = r.frames[f].ego();  // the camera's: the first ego
+      // (a plain Vehicle ego, ContinuousAction's on the racetracks, lane-keeping and parking, in highway-env's
+      // default yellow)
       const sim::Colour body = ego.crashed ? sim::kCrashed : ego.plain ? sim::kLinear : sim::kEgo;
       EXPECT_GT(count_colour(image, body), 40) << where << ": the ego is in view";
       EXPECT_GT(count_colour(image, sim::kMarking), 100) << where << ": lane markings";
@@ -225,6 +230,23 @@ TEST(Roads, CliRendersEveryRoadInItsEnvsView) {
                                    dir.file("m.gif"), "--width", "300"});
   ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
   EXPECT_GT(read_file(dir.file("m.gif")).size(), 1000u);
+}
+
+// A ContinuousAction trajectory and episode render too, each step labelled with its values.
+TEST(Roads, CliRendersContinuousActionEpisodes) {
+  TempDir dir;
+  const auto sim = run_sarad({"sim", "--env", "racetrack-oval-v0", "--actions", "0.1,0,-0.25", "--out",
+                              dir.file("t.jsonl"), "--render", dir.file("r.html")});
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  const std::string scripted = read_file(dir.file("r.html"));
+  EXPECT_NE(scripted.find(R"("action":"[0.1]")"), std::string::npos);
+  EXPECT_NE(scripted.find(R"("action":"[-0.25]")"), std::string::npos);
+  const auto episodes = run_sarad({"sim", "--env", "racetrack-v0", "--episodes", "2", "--out", dir.file("s.json"),
+                                   "--render", dir.file("r.png")});
+  ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
+  const sim::RgbImage png = read_png(dir.file("r.png"));
+  EXPECT_EQ(png.width, 600);
+  EXPECT_EQ(png.height, 600);
 }
 
 }  // namespace

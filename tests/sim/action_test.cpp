@@ -158,7 +158,7 @@ TEST(ContinuousEgoTest, WrongActionsStepNothing) {
 }
 
 // A VecEnv of ContinuousAction envs steps each as a single env would, and
-// refuses a bad action before anything steps.
+// refuses a bad action (or action ids) before anything steps.
 TEST(ContinuousEgoTest, VecEnvStepsContinuousValuesAsSingleEnvs) {
   const EnvConfig config = config_with("racetrack-v0", R"({"other_vehicles": 4})");
   VecEnv vec(config, 2, 5, 2);
@@ -178,6 +178,8 @@ TEST(ContinuousEgoTest, VecEnvStepsContinuousValuesAsSingleEnvs) {
   write_state(before, vec.env(0).state());
   EXPECT_EQ(input_error([&] { vec.step(std::vector<ContinuousValues>{values({0.5}), values({2})}); }),
             "env 1: action[0] 2 is outside [-1, 1]");
+  EXPECT_EQ(input_error([&] { vec.step(std::vector<int>{1, 1}); }),
+            "a ContinuousAction env takes its actions as values in [-1, 1], not ids");
   write_state(after, vec.env(0).state());
   EXPECT_EQ(before.str(), after.str());
 }
