@@ -58,11 +58,11 @@ class Env {
   // sim::feature_range per column, TimeToCollision's [0, 1], OccupancyGrid's
   // +-infinity (as_image: uint8 [0, 255]), Lidar's +-1 (+-maximum_range unnormalised)
   py::tuple observation_bounds() const;
-  // info of the current state as highway-env's reset gives it (without
-  // "action", which highway-env samples at random there)
-  // `action`: an id of a discrete type; reset_info_continuous: ContinuousAction's values.
+  // info of the current state as highway-env's reset gives it, for the action
+  // it samples at random there: `action`, an id of a discrete type, or
+  // reset_info_continuous's ContinuousAction `values`, reported as `reported`.
   py::dict reset_info(int64_t action) const;
-  py::dict reset_info_continuous(const std::vector<double>& values) const;
+  py::dict reset_info_continuous(const std::vector<double>& values, py::object reported) const;
   py::array_t<uint8_t> render() const;
   std::string scene_text() const;
   py::list available_actions() const;

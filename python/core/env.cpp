@@ -252,26 +252,31 @@ py::tuple Env::observation_bounds() const {
   return py::make_tuple(low, high);
 }
 
-py::dict Env::reset_info(int64_t action) const {
-  const sim::Vehicle& ego = env_->state().ego();
+namespace {
+
+// reset's info: AbstractEnv._info of the state after reset, `reported` its
+// action, its reward terms for `action` (the same action as the env reads it).
+template <typename Action>
+py::dict reset_info_of(const sim::HighwayEnv& env, py::object reported, const Action& action) {
+  const sim::Vehicle& ego = env.state().ego();
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["action"] = action;
-  add_reset_rewards(*env_, checked_action(action, *env_), &info);
-  const sim::StepOutcome outcome = env_->outcome();
+  info["action"] = std::move(reported);
+  add_reset_rewards(env, action, &info);
+  const sim::StepOutcome outcome = env.outcome();
   add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
 }
 
-py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
-  const sim::ContinuousValues action = continuous_values(env_->config().action, values);
-  const sim::Vehicle& ego = env_->state().ego();
-  py::dict info;
-  info["speed"] = ego.speed;
-  info["crashed"] = ego.crashed;
-  add_reset_rewards(*env_, action, &info);
-  return info;
+}  // namespace
+
+py::dict Env::reset_info(int64_t action) const {
+  return reset_info_of(*env_, py::int_(action), checked_action(action, *env_));
+}
+
+py::dict Env::reset_info_continuous(const std::vector<double>& values, py::object reported) const {
+  return reset_info_of(*env_, std::move(reported), continuous_values(env_->config().action, values));
 }
 
 py::array_t<uint8_t> Env::render() const {
@@ -357,8 +362,8 @@ void bind_env(py::module_& m) {
       .def("continuous_size", &Env::continuous_size, "Values of a ContinuousAction (and DiscreteAction's axes)")
       .def("observation", &Env::observation)
       .def("observation_bounds", &Env::observation_bounds, "(low, high) of every observation entry")
-      .def("reset_info_continuous", &Env::reset_info_continuous, py::arg("values"),
-           "reset_info for a ContinuousAction's sampled values (info without its action)")
+      .def("reset_info_continuous", &Env::reset_info_continuous, py::arg("values"), py::arg("reported"),
+           "reset_info for a ContinuousAction's sampled values, `reported` as its action (the sampled array)")
       .def("reset_info", &Env::reset_info, py::arg("action"),
            "info of the state after reset, its reward terms for `action` (the one reported)")
       .def("render", &Env::render, "An (H, W, 3) uint8 frame of the current state.")

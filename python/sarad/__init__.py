@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twenty-eight Gymnasium ids::
+Importing the package registers twenty-nine Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,6 +13,7 @@ Importing the package registers twenty-eight Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/intersection-v1   highway-env's intersection-v1 (the crossing under continuous control of a bicycle model)
     sarad/intersection-multi-agent-v0  intersection-v0 with two egos: tuples of observations and actions
     sarad/intersection-multi-agent-v1, sarad/intersection-multi-agent-v2
                             the same registered with the MultiAgentWrapper as highway-env's are (tuple
@@ -43,7 +44,7 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV1Env, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
     ConnectedLaneMultiAgentIntersectionEnv, MultiAgentIntersectionEnv, MultiAgentWrapper,
     RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
@@ -71,6 +72,7 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/merge-generic-v1": MergeGenericV1Env,
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
+    "sarad/intersection-v1": IntersectionV1Env,
     "sarad/intersection-v2": IntersectionV2Env,
     "sarad/intersection-multi-agent-v0": MultiAgentIntersectionEnv,
     "sarad/intersection-multi-agent-v1": MultiAgentIntersectionEnv,

@@ -130,8 +130,7 @@ class HighwayEnv(gymnasium.Env):
             info = self._core.reset_info(int(sample[0]))
             info["action"] = sample
         elif isinstance(self.action_space, spaces.Box):
-            info = self._core.reset_info_continuous(sample.astype(np.float64).tolist())
-            info["action"] = sample
+            info = self._core.reset_info_continuous(sample.astype(np.float64).tolist(), sample)
         else:
             info = self._core.reset_info(int(sample))
         return obs, info
@@ -408,6 +407,18 @@ class IntersectionV2Env(IntersectionEnv):
     connected-lane neighbour search (``neighbour_vehicles_connected_lanes``)."""
 
     PRESET = "intersection-v2"
+
+
+class IntersectionV1Env(IntersectionEnv):
+    """highway-env's ``intersection-v1`` (ContinuousIntersectionEnv): intersection-v0 driven by continuous
+    control, on the same engine. The ego is a BicycleVehicle (a dynamical bicycle model: lateral slip and
+    yaw rate) without a route, under a ContinuousAction of [acceleration, steering] (``Box(-1, 1, (2,))``
+    onto [-5, 5] m/s^2 and [-pi/3, pi/3] rad, ``dynamical: true``); it arrives wherever it ends up 25 m into
+    an exit. The observation is Kinematics of 5 vehicles x [presence, x, y, vx, vy, long_off, lat_off,
+    ang_off], absolute. Reward, ends and ``info`` as intersection-v0 (the reward reads no action term). A
+    kinematic ego (``dynamical: false``) and DiscreteAction can be configured; with one ego only."""
+
+    PRESET = "intersection-v1"
 
 
 class MultiAgentIntersectionEnv(IntersectionEnv):

@@ -290,7 +290,8 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     setters["steering_range"] = range_setter("steering_range", a.steering_range);
     setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
     setters["dynamical"] = [&](const json& v) { a.dynamical = r.boolean("dynamical", v); };
-    if (is_racetrack(config->scenario)) {  // in racetrack's default action config; the plain Vehicle ego never reads it
+    // in racetrack's and intersection-v1's default action configs; the plain Vehicle ego never reads it
+    if (is_racetrack(config->scenario) || config->scenario == Scenario::kIntersection) {
       setters["target_speeds"] = [&](const json& v) { config->target_speeds = r.numbers("target_speeds", v, 0); };
     }
     if (a.type == ActionType::kContinuous) {
@@ -411,14 +412,18 @@ std::string action_problem(const EnvConfig& c) {
     return "action.type \"DiscreteMetaAction\": " + c.preset + " makes its ego with vehicle_class.make_on_lane, which "
            "DiscreteMetaAction's MDPVehicle partial lacks (highway-env raises AttributeError); use ContinuousAction or DiscreteAction";
   if (a.type == ActionType::kDiscreteMeta) return "";
-  if (a.dynamical && c.scenario != Scenario::kLaneKeeping)
-    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 only, not on " + c.preset;
+  if (a.dynamical && c.scenario != Scenario::kLaneKeeping && c.scenario != Scenario::kIntersection)
+    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 and the intersection only, not on " +
+           c.preset;
   const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
   if (c.observation.type == ObservationType::kTimeToCollision)
     return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
            "'s Vehicle lacks (highway-env raises AttributeError); observe Kinematics instead";
-  if (c.scenario == Scenario::kIntersection)
-    return type + "the intersection's ego is an MDPVehicle on its route here (intersection-v1's continuous ego is not supported yet)";
+  if (c.scenario == Scenario::kIntersection && c.multi_agent_action)
+    return type + "MultiAgentAction's agents act by DiscreteMetaAction here (sarad runs one continuous ego only)";
+  if (c.scenario == Scenario::kIntersection && c.controlled_vehicles > 1)
+    return type + "sarad runs one continuous ego on the intersection, got controlled_vehicles " +
+           std::to_string(c.controlled_vehicles) + " (several egos: DiscreteMetaAction)";
   if (c.scenario == Scenario::kTwoWay)
     return type + c.preset + "'s rewards read the ego's speed_index and target lane, which a " +
            action_type_name(a.type) + "'s Vehicle lacks (highway-env raises AttributeError)";
@@ -450,7 +455,7 @@ const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2",
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v1", "intersection-v2",
                                                  "intersection-multi-agent-v0", "intersection-multi-agent-v1",
                                                  "intersection-multi-agent-v2", "racetrack-v0", "racetrack-v1",
                                                  "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
@@ -473,6 +478,21 @@ EnvConfig make_preset(std::string_view name) {
     EnvConfig c = make_preset(name == "intersection-v2" ? "intersection-v0" : "intersection-multi-agent-v1");
     c.preset = std::string(name);
     c.neighbour_vehicles_connected_lanes = true;
+    return c;
+  }
+  if (name == "intersection-v1") {  // ContinuousIntersectionEnv.default_config (docs/spec/intersection.md s.11)
+    constexpr double kPi = 3.14159265358979323846;
+    EnvConfig c = make_preset("intersection-v0");
+    c.preset = std::string(name);
+    c.observation.vehicles_count = 5;
+    c.observation.features = {Feature::kPresence, Feature::kX,      Feature::kY,      Feature::kVx,
+                              Feature::kVy,       Feature::kLongOff, Feature::kLatOff, Feature::kAngOff};
+    c.action.type = ActionType::kContinuous;
+    c.action.steering_range[0] = -kPi / 3;
+    c.action.steering_range[1] = kPi / 3;
+    c.action.longitudinal = true;
+    c.action.lateral = true;
+    c.action.dynamical = true;
     return c;
   }
   // MultiAgentIntersectionEnv (docs/spec/intersection.md s.1): two egos, a tuple of observations and of
@@ -914,7 +934,7 @@ json action_json(const EnvConfig& c) {
     out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
   else
     out["actions_per_axis"] = a.actions_per_axis;
-  if (is_racetrack(c.scenario)) out["target_speeds"] = c.target_speeds;
+  if (is_racetrack(c.scenario) || c.scenario == Scenario::kIntersection) out["target_speeds"] = c.target_speeds;
   return out;
 }
 

@@ -62,7 +62,7 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     const LaneId first = road_->lane_id("1", "2", 0);
     ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
   }
-  if (config_.action.speed_range) ego_speeds_ = {(*config_.action.speed_range)[0], (*config_.action.speed_range)[1]};
+  ego_speeds_ = ego_speed_bounds(config_.action);
   observation_agents_ = config_.multi_agent_observation ? config_.controlled_vehicles : 1;
   observation_.assign(static_cast<size_t>(observation_agents_) * observation_rows() * observation_columns(), 0.0f);
   result_.observation = &observation_;

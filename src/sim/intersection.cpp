@@ -126,7 +126,10 @@ class IntersectionRules final : public ScenarioRules {
   }
 
   void before_move(const EnvConfig& config, int64_t road_step, EnvState* state) const override {
-    if (regulation_due(road_step, config.simulation_frequency)) enforce_road_rules(*road(), &state->vehicles);
+    if (!regulation_due(road_step, config.simulation_frequency)) return;
+    // intersection-v1's BicycleVehicle (ContinuousAction's dynamical), or a kinematic plain ego
+    const PlainEgoMotion plain_ego{ego_speed_bounds(config.action), config.action.dynamical ? &state->bicycle : nullptr};
+    enforce_road_rules(*road(), plain_ego, &state->vehicles);
   }
 
   // _rewards: each term's mean over the egos.

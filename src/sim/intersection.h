@@ -1,9 +1,10 @@
-// highway-env's intersection-v0 / intersection-v2 (envs/intersection_env.py:
-// IntersectionEnv, ConnectedLaneIntersectionEnv; docs/spec/intersection.md):
-// a four-way crossing of one-lane roads (a RegulatedRoad: the horizontal
-// road has the right of way), traffic spawned at random during the episode
-// and cleared once it leaves, and egos that drive on after the other
-// vehicles in road order.
+// highway-env's intersection-v0 / intersection-v1 / intersection-v2
+// (envs/intersection_env.py: IntersectionEnv, ContinuousIntersectionEnv,
+// ConnectedLaneIntersectionEnv; docs/spec/intersection.md): a four-way
+// crossing of one-lane roads (a RegulatedRoad: the horizontal road has the
+// right of way), traffic spawned at random during the episode and cleared
+// once it leaves, and egos that drive on after the other vehicles in road
+// order (intersection-v1's: one BicycleVehicle under ContinuousAction, s.11).
 #pragma once
 
 #include <memory>

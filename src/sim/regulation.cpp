@@ -125,6 +125,21 @@ Pose predict_constant_speed(const RoadNetwork& road, const Vehicle& v, double t)
   return along_route(road, lanes, v.coordinates.s + v.speed * t);
 }
 
+void predict_plain_vehicle(const Vehicle& v, const PlainEgoMotion& motion, std::vector<Pose>* out) {
+  Vehicle copy = v;
+  copy.acceleration = 0;  // the steering held: v's, as its last command left it
+  BicycleState bicycle = motion.bicycle ? *motion.bicycle : BicycleState{};
+  out->clear();
+  for (int i = 1; i <= kPredictions; ++i) {
+    if (motion.bicycle) {
+      bicycle_step(kTimeStep, motion.speeds, &copy, &bicycle);
+    } else {
+      vehicle_step(kTimeStep, motion.speeds, &copy);
+    }
+    out->push_back({copy.position(), copy.heading});
+  }
+}
+
 bool conflict_possible(const std::vector<Pose>& a, const std::vector<Pose>& b) {
   for (size_t k = 0; k < a.size() && k < b.size(); ++k) {
     const double dx = b[k].position.x - a[k].position.x, dy = b[k].position.y - a[k].position.y;
@@ -137,7 +152,7 @@ bool conflict_possible(const std::vector<Pose>& a, const std::vector<Pose>& b) {
   return false;
 }
 
-void enforce_road_rules(const RoadNetwork& road, std::vector<Vehicle>* vehicles) {
+void enforce_road_rules(const RoadNetwork& road, const PlainEgoMotion& plain_ego, std::vector<Vehicle>* vehicles) {
   for (Vehicle& v : *vehicles) {
     if (!v.is_yielding) continue;
     v.target_speed = road.lane(v.lane).speed_limit();  // YIELD_DURATION 0: released at once
@@ -153,9 +168,13 @@ void enforce_road_rules(const RoadNetwork& road, std::vector<Vehicle>* vehicles)
   thread_local std::vector<LaneId> lanes;
   for (size_t k = 0; k < n; ++k) {
     const Vehicle& v = (*vehicles)[k];
-    RouteLanes route(road, v, &lanes);
-    predictions[k].clear();
-    for (int i = 1; i <= kPredictions; ++i) predictions[k].push_back(along_route(road, route, v.coordinates.s + v.speed * (i * kTimeStep)));
+    if (v.controlled) {
+      RouteLanes route(road, v, &lanes);
+      predictions[k].clear();
+      for (int i = 1; i <= kPredictions; ++i) predictions[k].push_back(along_route(road, route, v.coordinates.s + v.speed * (i * kTimeStep)));
+    } else {
+      predict_plain_vehicle(v, plain_ego, &predictions[k]);
+    }
     boxes[k] = bounding_box(predictions[k]);
   }
   static_assert(kPredictions * kTimeStep < kHorizon && (kPredictions + 1) * kTimeStep >= kHorizon);

@@ -806,6 +806,8 @@ void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicyc
   v->sin_heading = std::sin(v->heading);
 }
 
+void vehicle_step(double dt, SpeedBounds speeds, Vehicle* v) { integrate(dt, speeds, v); }
+
 void integrate_all(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles) {
   if (!bicycle && ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {
     integrate_all_with<false>(dt, ego_speeds, bicycle, vehicles);

@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "sim/action.h"
 #include "sim/road.h"
 #include "sim/road_network.h"
 #include "sim/vehicle.h"
@@ -241,6 +242,13 @@ void act_all(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const Road
 struct SpeedBounds {
   double min = kMinSpeed, max = kMaxSpeed;
 };
+// The ego's under action config `a`: ContinuousAction's speed_range, else Vehicle's.
+inline SpeedBounds ego_speed_bounds(const ActionConfig& a) {
+  return a.speed_range ? SpeedBounds{(*a.speed_range)[0], (*a.speed_range)[1]} : SpeedBounds{};
+}
+// Vehicle.step(dt) of one kinematic vehicle within `speeds` (integrate_all's): the
+// impact it took applied, the lane left to RoadOrder::locate.
+void vehicle_step(double dt, SpeedBounds speeds, Vehicle* v);
 
 // BicycleVehicle (vehicle/dynamics.py): the ego of an action type with
 // `dynamical`, its state [x, y, heading, speed, lateral_speed, yaw_rate]

@@ -53,6 +53,34 @@ def episode_alongside(env_id: str, config: dict, seed: int, rng: random.Random, 
     return step_alongside(ours, theirs, rng, steps, terms, f"{env_id} (seed {seed}, config {config})", compare_action)
 
 
+def drawn_episode_alongside(env_id: str, config: dict, seed: int, action_seed: int, steps: int,
+                            terms: list[str] | None = None, compare_spaces: bool = True) -> bool:
+    """sarad's `env_id` and highway-env's, made with `config` and reset with `seed` (the same action space,
+    the same observation space when `compare_spaces`, the same first observation and reset reward terms),
+    then stepped with the same random_action draws from numpy.random.default_rng(action_seed) (float32
+    values uniform in [-1, 1], or uniform ids) until the episode ends or `steps` steps pass, each step
+    agreeing as assert_same_step says (`terms`: None, highway-env's own). Returns whether the episode ended."""
+    require("highway_env")
+    ours = sarad.make(env_id, config=config)
+    theirs = gymnasium.make(env_id, config=config)
+    where = f"{env_id} (seed {seed}, config {config})"
+    assert ours.action_space == theirs.action_space, where
+    if compare_spaces:
+        assert ours.observation_space == theirs.observation_space, where
+    obs, info = ours.reset(seed=seed)
+    expected, expected_info = theirs.reset(seed=seed)
+    assert_same_observation(obs, expected, f"{where} reset")
+    assert list(info["rewards"]) == list(expected_info["rewards"]) == (terms or list(expected_info["rewards"])), where
+    rng = np.random.default_rng(action_seed)
+    for step in range(steps):
+        action = random_action(ours.action_space, rng)
+        got, want = ours.step(action), theirs.step(action)
+        assert_same_step(got, want, f"{where} step {step} action {action!r}", terms)
+        if got[2] or got[3]:
+            return True
+    return False
+
+
 def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str], where: str,
                    compare_action: bool = True) -> bool:
     """Steps both (just reset) envs with the same actions, IDLE 40 % of the time, else uniform over

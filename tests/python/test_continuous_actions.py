@@ -19,7 +19,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, assert_step_refused, cases, random_action
+from live import assert_step_refused, cases, drawn_episode_alongside
 
 CASES = cases(2)
 
@@ -43,30 +43,6 @@ def random_action_config(rng: random.Random, kind: str, axes: str = "any") -> di
     return config
 
 
-def run_alongside(env_id: str, config: dict, seed: int, steps: int, action_seed: int) -> bool:
-    """sarad's `env_id` and highway-env's, made with `config`, reset with `seed` and stepped with the
-    same random actions (uniform float32 values in [-1, 1], or uniform ids) until the episode ends or
-    `steps` steps pass. The action spaces are equal; every step's observation, reward, flags and info
-    (speed, crashed, action, every reward term, is_success) agree within 1e-6. Returns whether the
-    episode ended."""
-    require("highway_env")
-    ours = sarad.make(env_id, config=config)
-    theirs = gymnasium.make(env_id, config=config)
-    where = f"{env_id} (seed {seed}, config {config})"
-    assert ours.action_space == theirs.action_space, where
-    obs, _ = ours.reset(seed=seed)
-    expected, _ = theirs.reset(seed=seed)
-    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0, err_msg=where)
-    rng = np.random.default_rng(action_seed)
-    for step in range(steps):
-        action = random_action(ours.action_space, rng)
-        got, want = ours.step(action), theirs.step(action)
-        assert_same_step(got, want, f"{where} step {step} action {action!r}")
-        if got[2] or got[3]:
-            return True
-    return False
-
-
 # Each road with the action configs highway-env runs there, and a small scene so that highway-env
 # reaches the episode's end within the test's minute: the road's keys, the steps to the end.
 ROADS = {
@@ -88,7 +64,7 @@ def test_every_step_equals_highway_env(env_id, kind, case):
     road, axes, steps = ROADS[env_id]
     config = {**road, "action": random_action_config(rng, kind, axes)}
     seed = rng.randrange(10_000)
-    if not run_alongside(env_id, config, seed, steps, action_seed=seed + 1) and env_id != "merge-v0":
+    if not drawn_episode_alongside(env_id, config, seed, seed + 1, steps, compare_spaces=False) and env_id != "merge-v0":
         pytest.fail(f"{env_id}: the episode did not end in {steps} steps")
 
 

@@ -1,6 +1,7 @@
-"""intersection-v0, intersection-v2 and intersection-multi-agent-v0/-v1/-v2: sarad against highway-env
-1.12.1's IntersectionEnv, ConnectedLaneIntersectionEnv, MultiAgentIntersectionEnv (-v1 and -v2 under its
-MultiAgentWrapper) and ConnectedLaneMultiAgentIntersectionEnv themselves, live, plus their API and config
+"""intersection-v0, intersection-v1, intersection-v2 and intersection-multi-agent-v0/-v1/-v2: sarad against
+highway-env 1.12.1's IntersectionEnv, ContinuousIntersectionEnv (random continuous actions),
+ConnectedLaneIntersectionEnv, MultiAgentIntersectionEnv (-v1 and -v2 under its MultiAgentWrapper) and
+ConnectedLaneMultiAgentIntersectionEnv themselves, live, plus their API and config
 (test_env.py runs Gymnasium's and SB3's env checkers on every id, test_every_id.py snapshots and make_vec).
 SARAD_LIVE_SCALE multiplies the episodes per id (live.cases)."""
 
@@ -14,7 +15,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import cases, episode_alongside
+from live import assert_step_refused, cases, drawn_episode_alongside, episode_alongside
 
 CASES = cases(6)
 TERMS = ["collision_reward", "high_speed_reward", "arrived_reward", "on_road_reward"]
@@ -67,6 +68,38 @@ def random_config(rng: random.Random) -> dict:
     return config
 
 
+def random_continuous_config(rng: random.Random) -> dict:
+    """random_config's keys with intersection-v1's action and observation: its own (the default), or a
+    ContinuousAction or DiscreteAction drawn anew (a BicycleVehicle or a kinematic ego), or another Kinematics."""
+    config = {k: v for k, v in random_config(rng).items() if k not in ("action", "observation")}
+    config["offroad_terminal"] = rng.random() < 0.1  # true: the ego, leaving its lane in a step or two, ends it
+    if rng.random() < 0.5:
+        action: dict = {"type": rng.choice(["ContinuousAction", "ContinuousAction", "DiscreteAction"]),
+                        "dynamical": rng.random() < 0.7}
+        if rng.random() < 0.5:
+            action["longitudinal"], action["lateral"] = rng.choice([(True, False), (False, True), (True, True)])
+        if rng.random() < 0.4:
+            action["steering_range"] = rng.choice([[-np.pi / 3, np.pi / 3], [-0.3, 0.3], [-0.05, 0.1]])
+        if rng.random() < 0.4:
+            action["acceleration_range"] = rng.choice([[-3, 3], [-1, 4]])
+        if action["type"] == "ContinuousAction" and rng.random() < 0.3:
+            action["speed_range"] = rng.choice([[0, 9], [2, 12]])
+        if action["type"] == "DiscreteAction" and rng.random() < 0.5:
+            action["actions_per_axis"] = rng.choice([2, 5])
+        config["action"] = action
+    if rng.random() < 0.3:
+        config["observation"] = {
+            "type": "Kinematics",
+            "absolute": rng.choice([True, False]),
+            "vehicles_count": rng.choice([5, 15]),
+            "features": rng.choice([["presence", "x", "y", "vx", "vy", "long_off", "lat_off", "ang_off"],
+                                    ["presence", "x", "y", "heading", "cos_h", "sin_h"]]),
+            "features_range": {"x": [-100, 100], "y": [-100, 100], "vx": [-20, 20], "vy": [-20, 20]},
+            "see_behind": rng.choice([True, False]),
+        }
+    return config
+
+
 def random_multi_agent_config(rng: random.Random) -> dict:
     """random_config with 1 to 4 or 6 egos, its observation and action inside MultiAgentObservation and MultiAgentAction."""
     config = random_config(rng)
@@ -85,6 +118,17 @@ def test_every_step_equals_highway_env(env_id, case):
     rng = random.Random(2600 + case)
     config, seed = random_config(rng), rng.randrange(10_000)
     if not episode_alongside(env_id, config, seed, rng, 100, TERMS, compare_spaces=False):
+        pytest.fail("the episode never ended")
+
+
+@pytest.mark.parametrize("case", range(CASES))
+def test_every_continuous_step_equals_highway_env(case):
+    """intersection-v1: random float32 actions (or DiscreteAction ids) to the episode's end; the ego
+    mostly leaves its lane, meets the regulation's predictions and arrives off its lane."""
+    rng = random.Random(2800 + case)
+    config, seed = random_continuous_config(rng), rng.randrange(10_000)
+    if not drawn_episode_alongside("intersection-v1", config, seed, rng.randrange(10_000), 100, TERMS,
+                                   compare_spaces=False):
         pytest.fail("the episode never ended")
 
 
@@ -154,6 +198,56 @@ def test_reset_info_has_the_agent_keys():
     assert list(info["rewards"]) == TERMS
     assert info["speed"] == 10.0 and info["agents_rewards"] == (1.0,) and info["agents_terminated"] == (False,)
     assert env.action_space == gymnasium.spaces.Discrete(3)
+
+
+def test_intersection_v1_is_continuous_intersection_env():
+    """The spaces, default config and reset info of highway-env's ContinuousIntersectionEnv."""
+    env = sarad.make("intersection-v1")
+    _, info = env.reset(seed=0)
+    assert env.action_space == gymnasium.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+    assert env.observation_space.shape == (5, 8)
+    assert list(info) == ["speed", "crashed", "action", "rewards", "agents_rewards", "agents_terminated"]
+    with pytest.raises(NotImplementedError):
+        env.unwrapped.get_available_actions()
+    config = sarad.IntersectionV1Env.default_config()
+    assert config["action"] == {"type": "ContinuousAction", "acceleration_range": [-5.0, 5.0],
+                                "steering_range": [-np.pi / 3, np.pi / 3], "longitudinal": True, "lateral": True,
+                                "dynamical": True, "clip": True, "speed_range": None, "target_speeds": [0, 4.5, 9]}
+    v0 = sarad.IntersectionEnv.default_config()
+    assert {k: v for k, v in config.items() if k not in ("action", "observation")} == {
+        k: v for k, v in v0.items() if k not in ("action", "observation")}
+    highway_env = require("highway_env")
+    theirs = highway_env.envs.ContinuousIntersectionEnv.default_config()
+    assert {k: theirs["observation"][k] for k in ("vehicles_count", "features", "features_range", "absolute")} == {
+        k: config["observation"][k] for k in ("vehicles_count", "features", "features_range", "absolute")}
+    assert {k: v for k, v in theirs["action"].items()} == {k: config["action"][k] for k in theirs["action"]}
+
+
+@pytest.mark.parametrize("action, message", [
+    (np.array([np.nan, 0.0], dtype=np.float32), "action[0] is NaN"),
+    ([0.5, 1.5], "action[1] 1.5 is outside [-1, 1]"),
+    ([-1.0000001, 0.0], "action[0] -1.0000001 is outside [-1, 1]"),
+    ([0.5], "must have shape (2,)"),
+    (1, "must have shape (2,)"),
+])
+def test_a_bad_continuous_action_is_refused_and_nothing_steps(action, message):
+    env = sarad.make("intersection-v1")
+    env.reset(seed=0)
+    env.step([0.2, -0.1])
+    assert_step_refused(env, action, message)
+
+
+@pytest.mark.parametrize("config, message", [
+    ({"controlled_vehicles": 2}, "sarad runs one continuous ego on the intersection, got controlled_vehicles 2"),
+    ({"action": {"type": "MultiAgentAction", "action_config": {"type": "ContinuousAction"}}},
+     "MultiAgentAction's agents act by DiscreteMetaAction here"),
+    ({"action": {"type": "ContinuousAction", "dynamical": True}, "observation": {"type": "TimeToCollision"}},
+     "TimeToCollision"),
+])
+def test_what_intersection_v1_does_not_run_is_refused(config, message):
+    with pytest.raises(ValueError) as error:
+        sarad.make("intersection-v1", config=config)
+    assert message in str(error.value) and "\n" not in str(error.value)
 
 
 def test_default_config_holds_the_keys_intersection_env_reads():

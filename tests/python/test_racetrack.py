@@ -17,7 +17,7 @@ import pytest
 
 import sarad
 from conftest import require
-from live import assert_same_step, assert_step_refused, cases, random_action
+from live import assert_step_refused, cases, drawn_episode_alongside
 
 CASES = cases(2)
 IDS = ["racetrack-v0", "racetrack-v1", "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
@@ -76,37 +76,12 @@ def random_config(rng: random.Random, env_id: str) -> dict:
     return config
 
 
-def run_alongside(env_id: str, config: dict, seed: int, action_seed: int, steps: int = 300) -> bool:
-    """sarad's `env_id` and highway-env's, made with `config`, reset with `seed` and stepped with the same
-    random actions (float32 values uniform in [-1, 1], or uniform DiscreteAction ids) until the episode ends
-    or `steps` steps pass: the spaces are equal; every step's observation, reward, flags and info (speed,
-    crashed, action, the four reward terms) agree within 1e-6. Returns whether the episode ended."""
-    require("highway_env")
-    ours = sarad.make(env_id, config=config)
-    theirs = gymnasium.make(env_id, config=config)
-    where = f"{env_id} (seed {seed}, config {config})"
-    assert ours.observation_space == theirs.observation_space, where
-    assert ours.action_space == theirs.action_space, where
-    obs, info = ours.reset(seed=seed)
-    expected, expected_info = theirs.reset(seed=seed)
-    np.testing.assert_allclose(obs, expected, atol=1e-6, rtol=0, err_msg=where)
-    assert list(info["rewards"]) == list(expected_info["rewards"]) == TERMS, where
-    rng = np.random.default_rng(action_seed)
-    for step in range(steps):
-        action = random_action(ours.action_space, rng)
-        got, want = ours.step(action), theirs.step(action)
-        assert_same_step(got, want, f"{where} step {step} action {action!r}", TERMS)
-        if got[2] or got[3]:
-            return True
-    return False
-
-
 @pytest.mark.parametrize("env_id", IDS)
 @pytest.mark.parametrize("case", range(CASES))
 def test_every_step_equals_highway_env(env_id, case):
     rng = random.Random(f"{env_id} {case}")
     config, seed = random_config(rng, env_id), rng.randrange(10_000)
-    if not run_alongside(env_id, config, seed, action_seed=rng.randrange(10_000)):
+    if not drawn_episode_alongside(env_id, config, seed, rng.randrange(10_000), 300, TERMS):
         pytest.fail("the episode never ended")
 
 

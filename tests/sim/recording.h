@@ -76,8 +76,11 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     const std::string at = where + " vehicle " + std::to_string(k);
     const Vehicle& v = state.vehicles[k];
     const json& row = rows[k];
-    // first, but in intersection; a plain Vehicle under ContinuousAction and DiscreteAction
-    const bool ego = field(header, row, "kind") == "MDPVehicle" || field(header, row, "kind") == "Vehicle";
+    // first, but in intersection; a plain Vehicle under ContinuousAction and DiscreteAction, a
+    // BicycleVehicle with their `dynamical` (intersection-v1)
+    const json& kind = field(header, row, "kind");
+    const bool plain = kind == "Vehicle" || kind == "BicycleVehicle";
+    const bool ego = kind == "MDPVehicle" || plain;
     EXPECT_EQ(v.is_ego, ego) << at;
     EXPECT_FALSE(v.is_obstacle) << at;
     for (const auto& [name, value] : {std::pair{"x", v.x}, std::pair{"y", v.y}, std::pair{"vx", v.vx()},
@@ -86,8 +89,8 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
       expect_close(value, field(header, row, name).get<double>(), at + " " + name);
     }
     EXPECT_EQ(v.lane, lane_of(road, field(header, row, "lane"))) << at;
+    EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
     // a plain Vehicle (the ego of ContinuousAction, DiscreteAction) has no target lane, speed or speed index
-    const bool plain = field(header, row, "kind") == "Vehicle";
     EXPECT_EQ(v.controlled, !plain) << at;
     if (plain) {
       EXPECT_TRUE(field(header, row, "target_lane").is_null() && field(header, row, "target_speed").is_null()) << at;
@@ -97,7 +100,6 @@ inline void expect_vehicles(const json& header, const json& line, const EnvState
     }
     expect_close(v.target_speed, field(header, row, "target_speed").get<double>(), at + " target_speed");
     EXPECT_EQ(v.target_lane, lane_of(road, field(header, row, "target_lane"))) << at;
-    EXPECT_EQ(v.crashed, field(header, row, "crashed").get<bool>()) << at;
     EXPECT_EQ(v.route, route_of(road, field(header, row, "route"))) << at;
     if (ego) {
       EXPECT_EQ(v.speed_index, field(header, row, "speed_index").get<int>()) << at;

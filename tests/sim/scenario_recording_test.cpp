@@ -1,6 +1,6 @@
 // two-way-v0, u-turn-v0, roundabout-v0, u-turn-v1 and roundabout-v1 (the
 // connected-lane neighbour search), exit-v0 and exit-v1, merge-generic-v0, roundabout-generic-v0
-// and their -v1, intersection-v0, intersection-v2 and intersection-multi-agent-v0/-v1/-v2, and highway-v0, roundabout-v0, merge-v0 and u-turn-v0 with
+// and their -v1, intersection-v0, intersection-v1, intersection-v2 and intersection-multi-agent-v0/-v1/-v2, and highway-v0, roundabout-v0, merge-v0 and u-turn-v0 with
 // LinearVehicle, AggressiveVehicle or DefensiveVehicle traffic, against
 // highway-env 1.12.1's own recordings
 // (tests/data/highway-env/scn_<id>_seed*.jsonl; docs/spec/two-way.md,
@@ -93,6 +93,8 @@ INSTANTIATE_TEST_SUITE_P(Recordings, ScenarioRecordingTest,
                                            "scn_merge-generic-v1_seed0.jsonl",
                                            "scn_roundabout-generic-v1_seed0.jsonl",
                                            "scn_intersection-v0_seed0.jsonl", "scn_intersection-v2_seed0.jsonl",
+                                           // a BicycleVehicle ego under ContinuousAction, mostly off its lane
+                                           "scn_intersection-v1_seed0.jsonl",
                                            // two egos: MultiAgentObservation, MultiAgentAction, the wrapper's tuples
                                            "scn_intersection-multi-agent-v0_seed0.jsonl",
                                            "scn_intersection-multi-agent-v1_seed0.jsonl",
