@@ -451,6 +451,25 @@ const char* attribute_name(Attribute a) {
   return "?";
 }
 
+namespace {
+
+// lane-keeping-v0's and intersection-v1's default action: a ContinuousAction
+// steering a BicycleVehicle ego within +-pi/3 rad (`dynamical`), with an
+// acceleration axis when `longitudinal`.
+ActionConfig bicycle_action(bool longitudinal) {
+  constexpr double kPi = 3.14159265358979323846;
+  ActionConfig a;
+  a.type = ActionType::kContinuous;
+  a.steering_range[0] = -kPi / 3;
+  a.steering_range[1] = kPi / 3;
+  a.longitudinal = longitudinal;
+  a.lateral = true;
+  a.dynamical = true;
+  return a;
+}
+
+}  // namespace
+
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
@@ -481,18 +500,12 @@ EnvConfig make_preset(std::string_view name) {
     return c;
   }
   if (name == "intersection-v1") {  // ContinuousIntersectionEnv.default_config (docs/spec/intersection.md s.11)
-    constexpr double kPi = 3.14159265358979323846;
     EnvConfig c = make_preset("intersection-v0");
     c.preset = std::string(name);
     c.observation.vehicles_count = 5;
     c.observation.features = {Feature::kPresence, Feature::kX,      Feature::kY,      Feature::kVx,
                               Feature::kVy,       Feature::kLongOff, Feature::kLatOff, Feature::kAngOff};
-    c.action.type = ActionType::kContinuous;
-    c.action.steering_range[0] = -kPi / 3;
-    c.action.steering_range[1] = kPi / 3;
-    c.action.longitudinal = true;
-    c.action.lateral = true;
-    c.action.dynamical = true;
+    c.action = bicycle_action(true);
     return c;
   }
   // MultiAgentIntersectionEnv (docs/spec/intersection.md s.1): two egos, a tuple of observations and of
@@ -672,15 +685,9 @@ EnvConfig make_preset(std::string_view name) {
     return c;
   }
   if (name == "lane-keeping-v0") {  // LaneKeepingEnv.default_config and its registration (docs/spec/lane-keeping.md s.1)
-    constexpr double kPi = 3.14159265358979323846;
     c.scenario = Scenario::kLaneKeeping;
     c.observation.type = ObservationType::kAttributes;
-    c.action.type = ActionType::kContinuous;
-    c.action.steering_range[0] = -kPi / 3;
-    c.action.steering_range[1] = kPi / 3;
-    c.action.longitudinal = false;
-    c.action.lateral = true;
-    c.action.dynamical = true;
+    c.action = bicycle_action(false);
     c.simulation_frequency = 10;
     c.policy_frequency = 10;
     c.state_noise = 0.05;

@@ -238,8 +238,8 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    // lane-keeping: nothing keeps the ego on the road
-    if (const std::string problem = vehicle_problem(v, road, config.scenario == Scenario::kLaneKeeping);
+    // the plain ego of a continuous action type (lane-keeping's, intersection-v1's): nothing keeps it on the road
+    if (const std::string problem = vehicle_problem(v, road, v.is_ego && config.action.type != ActionType::kDiscreteMeta);
         !problem.empty())
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));

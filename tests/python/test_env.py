@@ -40,9 +40,13 @@ def run(env, actions, seed):
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
+UNBOUNDED_FEATURES = ("heading", "long_off", "lat_off")  # Kinematics columns nothing bounds (sim::feature_range)
+
+
 def is_unbounded_advice(env, message: str) -> bool:
     observation = env.unwrapped.config["observation"]
-    unbounded = observation["type"] in ("OccupancyGrid", "AttributesObservation") or not observation.get("clip", True)
+    unbounded = (observation["type"] in ("OccupancyGrid", "AttributesObservation") or not observation.get("clip", True)
+                 or any(f in UNBOUNDED_FEATURES for f in observation.get("features", ())))
     return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
 

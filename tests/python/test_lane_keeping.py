@@ -148,7 +148,8 @@ def test_keys_it_does_not_read_and_values_out_of_range_raise_value_error(config,
 
 
 def test_the_bicycle_and_its_observation_are_lane_keepings_alone():
-    with pytest.raises(ValueError, match="lane-keeping-v0 only"):
+    """(and the intersection's bicycle: intersection-v1)"""
+    with pytest.raises(ValueError, match="lane-keeping-v0 and the intersection only, not on highway-v0"):
         sarad.make("highway-v0", config={"action": {"type": "ContinuousAction", "dynamical": True}})
     with pytest.raises(ValueError, match="AttributesObservation"):
         sarad.make("highway-v0", config={"observation": {"type": "AttributesObservation", "attributes": ["state"]}})

@@ -78,6 +78,23 @@ TEST(SimCliTest, IntersectionRunsWithItsThreeActionsAndRefusesKeysItDoesNotRead)
   }
 }
 
+TEST(SimCliTest, ContinuousIntersectionTakesAccelerationAndSteering) {
+  const auto trajectory = testing::run_sarad({"sim", "--env", "intersection-v1", "--seed", "0", "--actions", "0.5:-0.1,1:0.2"});
+  ASSERT_EQ(trajectory.exit_code, 0) << trajectory.err;
+  EXPECT_NE(trajectory.out.find(R"("action":[1.0,0.2])"), std::string::npos) << trajectory.out;
+  EXPECT_NE(trajectory.out.find(R"("dynamical":true)"), std::string::npos) << trajectory.out;
+  expect_input_error({"sim", "--env", "intersection-v1", "--actions", "0.5:nan"}, "--actions: step 1 '0.5:nan': action[1] is NaN");
+  expect_input_error({"sim", "--env", "intersection-v1", "--actions", "1.5:0"}, "action[0] 1.5 is outside [-1, 1]");
+  expect_input_error({"sim", "--env", "intersection-v1", "--actions", "IDLE"}, "'IDLE' is not a number");
+  expect_input_error({"sim", "--env", "intersection-v1", "--config", R"({"controlled_vehicles": 2})", "--actions", "0:0"},
+                     "sarad runs one continuous ego on the intersection, got controlled_vehicles 2");
+  const auto episodes = testing::run_sarad({"sim", "--env", "intersection-v1", "--episodes", "2"});
+  ASSERT_EQ(episodes.exit_code, 0) << episodes.err;
+  const auto bench = testing::run_sarad({"bench", "sim", "--env", "intersection-v1", "--steps", "50"});
+  ASSERT_EQ(bench.exit_code, 0) << bench.err;
+  EXPECT_NE(bench.out.find(R"("env":"intersection-v1")"), std::string::npos) << bench.out;
+}
+
 TEST(SimCliTest, MultiAgentIntersectionTakesOneActionPerAgentJoinedBySlashes) {
   for (const std::string env : {"intersection-multi-agent-v0", "intersection-multi-agent-v1", "intersection-multi-agent-v2"}) {
     const auto trajectory = testing::run_sarad({"sim", "--env", env, "--seed", "0", "--actions", "FASTER/IDLE,0/2"});
