@@ -1,5 +1,6 @@
 #include "sim/state_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -168,7 +169,7 @@ EnvState read_state(std::istream& in) {
   return state;
 }
 
-std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_road_allowed) {
+std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, const VehicleLimits& limits) {
   const std::pair<const char*, double> numbers[] = {
       {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
       {"cos_heading", v.cos_heading}, {"sin_heading", v.sin_heading}, {"steering", v.steering},
@@ -191,16 +192,16 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_
     return out.str();
   };
   for (const auto& [field, value] : {std::pair{"speed", v.speed}, std::pair{"target_speed", v.target_speed}}) {
-    if (value < kMinSpeed || value > kMaxSpeed)
+    if (value < limits.speeds.min || value > limits.speeds.max)
       return std::string(field) + " " + number(value) + " m/s is outside highway-env's vehicle limits [" +
-             number(kMinSpeed) + ", " + number(kMaxSpeed) + "]";
+             number(limits.speeds.min) + ", " + number(limits.speeds.max) + "]";
   }
   for (const auto& [field, value] : {std::pair{"lane", v.lane}, std::pair{"target_lane", v.target_lane}}) {
     if (value < 0 || value >= road.lane_count())
       return std::string(field) + " " + std::to_string(value) + " is not on a " + std::to_string(road.lane_count()) +
              "-lane road";
   }
-  if (!off_road_allowed && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
+  if (!limits.off_road && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
     return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
   for (size_t k = 0; k < v.route.size(); ++k) {
     const LaneIndex& step = v.route[k];
@@ -216,6 +217,21 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_
   }
   return "";
 }
+
+namespace {
+
+// The plain ego of a continuous action type (lane-keeping's, intersection-v1's):
+// nothing keeps it on the road, and Vehicle.clip_actions only brakes it back
+// once past its speed bounds, so one frame of its largest acceleration (and
+// a rounding) can take it beyond them; it starts within Vehicle's.
+VehicleLimits plain_ego_limits(const EnvConfig& c) {
+  const double a = std::max(std::fabs(c.action.acceleration_range[0]), std::fabs(c.action.acceleration_range[1]));
+  const double overshoot = a / c.simulation_frequency + 1e-9;  // [m/s]
+  const SpeedBounds bounds = ego_speed_bounds(c.action);
+  return {true, {std::min(bounds.min - overshoot, kMinSpeed), std::max(bounds.max + overshoot, kMaxSpeed)}};
+}
+
+}  // namespace
 
 void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwork& road) {
   if (!std::isfinite(state.time) || state.time < 0) throw CorruptData("env state: time is not a finite time");
@@ -238,8 +254,8 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    // the plain ego of a continuous action type (lane-keeping's, intersection-v1's): nothing keeps it on the road
-    if (const std::string problem = vehicle_problem(v, road, v.is_ego && config.action.type != ActionType::kDiscreteMeta);
+    const bool plain_ego = v.is_ego && config.action.type != ActionType::kDiscreteMeta;
+    if (const std::string problem = vehicle_problem(v, road, plain_ego ? plain_ego_limits(config) : VehicleLimits{});
         !problem.empty())
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));

@@ -157,6 +157,22 @@ def test_get_state_continues_a_continuous_episode_exactly():
         np.testing.assert_array_equal(a, b)
 
 
+def test_a_state_one_frame_past_the_speed_bound_is_restored():
+    """Full throttle takes the ego a frame past MAX_SPEED (40 m/s), from where clip_actions brakes it back:
+    a state a step made, so set_state takes it."""
+    env = sarad.make("highway-v0", config={"vehicles_count": 0, "action": {"type": "ContinuousAction"}}).unwrapped
+    env.reset(seed=0)
+    for _ in range(5):
+        _, _, _, _, info = env.step([1.0, 0.0])
+    assert info["speed"] > 40
+    saved = env.get_state()
+    after = env.step([1.0, 0.0])
+    env.set_state(saved)
+    again = env.step([1.0, 0.0])
+    np.testing.assert_array_equal(again[0], after[0])
+    assert again[4]["speed"] == after[4]["speed"]
+
+
 @pytest.mark.parametrize("kind", ["ContinuousAction", "DiscreteAction"])
 def test_gymnasium_and_sb3_env_checkers_pass(kind):
     env = gymnasium.make("sarad/highway-v0", config={"vehicles_count": 5, "action": {"type": kind}})
