@@ -76,10 +76,18 @@ def sarad_binary() -> pathlib.Path:
     return pathlib.Path(path)
 
 
+def training_binary() -> pathlib.Path:
+    """sarad_binary() for the commands beyond sim and bench (collect, eval, fit-predictor): a build
+    configured with -DSARAD_WITH_TORCH=OFF has none, and the tests that need them skip there."""
+    if os.environ.get("SARAD_WITH_TORCH") == "OFF":
+        pytest.skip("this build has the simulator commands only (-DSARAD_WITH_TORCH=OFF)")
+    return sarad_binary()
+
+
 @pytest.fixture(scope="session")
 def predictor(tmp_path_factory) -> pathlib.Path:
     """A GBDT+LR predictor for the sarad preset, fitted by the CLI on a small collection."""
-    binary = sarad_binary()
+    binary = training_binary()
     work = tmp_path_factory.mktemp("predictor")
     subprocess.run([binary, "collect", "--env", "sarad", "--policy", "mixed", "--per-class", "400", "--seed", "3",
                     "--out", work / "data"], check=True, capture_output=True)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import sarad
-from conftest import sarad_binary
+from conftest import training_binary
 from sarad.expert import RuleExpert
 from sarad.safety import Shield, ShieldWrapper
 
@@ -18,7 +18,7 @@ EPISODES, SEED = 4, 1_000_000
 
 
 def cli_eval(predictor: pathlib.Path, threshold: float) -> dict:
-    out = subprocess.run([sarad_binary(), "eval", "--policy", "rule", "--lookahead", "2", "--env", "sarad",
+    out = subprocess.run([training_binary(), "eval", "--policy", "rule", "--lookahead", "2", "--env", "sarad",
                           "--shield", "all", "--predictor", predictor, "--threshold", str(threshold),
                           "--episodes", str(EPISODES), "--seed", str(SEED)], check=True, capture_output=True, text=True)
     return json.loads(out.stdout)
@@ -86,7 +86,7 @@ def test_missing_corrupt_and_mismatched_predictors_raise(predictor, tmp_path):
 
 def test_the_neural_predictor_is_refused_naming_libtorch(predictor):
     neural = predictor.parent / "models" / "neural.bin"  # in a folder fit-predictor creates
-    subprocess.run([sarad_binary(), "fit-predictor", "--kind", "neural", "--epochs", "1", "--data",
+    subprocess.run([training_binary(), "fit-predictor", "--kind", "neural", "--epochs", "1", "--data",
                     predictor.parent / "data", "--out", neural], check=True, capture_output=True)
     with pytest.raises(ValueError, match="neural collision predictor needs LibTorch"):
         Shield.load(neural)
@@ -99,7 +99,7 @@ def test_a_run_directory_without_config_is_refused(tmp_path):
 
 def test_the_rule_expert_decides_as_sarad_eval_does():
     """RuleExpert is the library's policy: its default lookahead and decisions are `sarad eval --policy rule`'s."""
-    out = subprocess.run([sarad_binary(), "eval", "--policy", "rule", "--env", "sarad", "--episodes", "2",
+    out = subprocess.run([training_binary(), "eval", "--policy", "rule", "--env", "sarad", "--episodes", "2",
                           "--seed", str(SEED)], check=True, capture_output=True, text=True)
     expected = json.loads(out.stdout)
     expert = RuleExpert()
