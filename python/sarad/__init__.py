@@ -134,7 +134,7 @@ _register()
 
 __all__ = [
     "ConnectedLaneMultiAgentIntersectionEnv", "ENV_IDS", "ExitEnv", "ExitV1Env", "GoalEnv", "HighwayEnv", "HighwayFastEnv",
-    "LaneKeepingEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "IntersectionEnv", "IntersectionV1Env", "IntersectionV2Env", "LaneKeepingEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
     "MergeV1Env", "MultiAgentIntersectionEnv", "MultiAgentWrapper", "ParkingActionRepeatEnv", "ParkingEnv",
     "ParkingParkedEnv", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
     "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",

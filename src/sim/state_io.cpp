@@ -32,10 +32,10 @@ constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
 constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
-// Every field of Vehicle in declaration order, for writing (V = const
-// Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 10; the route follows them, from v4, then the
-// driver class, from v8).
+// Every field of Vehicle in the stream's order (v2's fields, then each
+// version's additions), for writing (V = const Vehicle) and reading
+// (V = Vehicle): the one list both directions share, as of state `version`
+// (2 to 10; the route follows them, from v4, then the driver class, from v8).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -231,7 +231,7 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, const Veh
 
 namespace {
 
-// The plain ego of a continuous action type (lane-keeping's, intersection-v1's):
+// The plain ego of a continuous action type (on every road):
 // nothing keeps it on the road, and Vehicle.clip_actions only brakes it back
 // once past its speed bounds, so one frame of its largest acceleration (and
 // a rounding) can take it beyond them; it starts within Vehicle's.
@@ -261,9 +261,10 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   const int speeds = static_cast<int>(config.target_speeds.size());
   // the egos: vehicles[0] alone, but in intersection (controlled_vehicles of them, after other vehicles)
   const bool ego_first = config.scenario != Scenario::kIntersection;
-  // off the road: parking's lot (off its spots); lane-keeping, where nothing keeps the ego on the road
-  const bool off_road_allowed = config.scenario == Scenario::kParking || config.scenario == Scenario::kLaneKeeping;
+  // off the road, beside a plain ego (plain_ego_limits): anything in parking's lot (off its spots)
+  const bool off_road_allowed = config.scenario == Scenario::kParking;
   int egos = 0;
+  int landmarks = 0;
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
@@ -286,7 +287,13 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
     if (v.is_ego && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
     egos += v.is_ego ? 1 : 0;
+    landmarks += v.is_landmark ? 1 : 0;
   }
+  // parking's goal: its one landmark (parking_goal); no other scenario has one
+  if (landmarks != (config.scenario == Scenario::kParking ? 1 : 0))
+    throw CorruptData("env state: " + config.preset + " has " +
+                      (config.scenario == Scenario::kParking ? "one goal landmark" : "no goal landmark") +
+                      ", the state " + std::to_string(landmarks));
   if (egos != config.controlled_vehicles)
     throw CorruptData("env state: " + std::to_string(egos) + " egos, the config controls " +
                       std::to_string(config.controlled_vehicles));

@@ -79,7 +79,7 @@ def sarad_binary() -> pathlib.Path:
 def training_binary() -> pathlib.Path:
     """sarad_binary() for the commands beyond sim and bench (collect, eval, fit-predictor): a build
     configured with -DSARAD_WITH_TORCH=OFF has none, and the tests that need them skip there."""
-    if os.environ.get("SARAD_WITH_TORCH") == "OFF":
+    if os.environ.get("SARAD_WITH_TORCH") == "0":  # tests/CMakeLists.txt: $<BOOL:${SARAD_WITH_TORCH}>
         pytest.skip("this build has the simulator commands only (-DSARAD_WITH_TORCH=OFF)")
     return sarad_binary()
 

@@ -291,6 +291,18 @@ def test_corrupt_state_bytes_raise_value_error():
         env.set_state(state.replace(b"sarad-env-state-v1", b"sarad-env-state-v9"))
 
 
+def test_a_state_restores_into_an_env_of_its_own_id_only():
+    """A parking state (a dict observation) in a highway env, or the reverse, is refused by name."""
+    parking, highway = sarad.make("parking-v0").unwrapped, sarad.make("highway-v0").unwrapped
+    parking.reset(seed=1)
+    highway.reset(seed=1)
+    with pytest.raises(ValueError, match="the state is of preset parking-v0, this env's is highway-v0"):
+        highway.set_state(parking.get_state())
+    with pytest.raises(ValueError, match="the state is of preset highway-v0, this env's is parking-v0"):
+        parking.set_state(highway.get_state())
+    highway.set_state(highway.get_state())  # its own id's state restores
+
+
 def test_a_state_with_impossible_values_is_refused_with_the_vehicle_and_field():
     env = sarad.make("highway-v0").unwrapped
     env.reset(seed=5)

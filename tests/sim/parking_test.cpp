@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "base/binary_io.h"
 #include "base/error.h"
 #include "sim/collision.h"
 #include "sim/config.h"
@@ -273,6 +274,34 @@ TEST(ParkingTest, StateVersion10CarriesSizesAndV9StatesStillRead) {
   EXPECT_EQ(read.time, back.time);
   EXPECT_EQ(read.steps, back.steps);
   EXPECT_EQ(read.reference_lane, back.reference_lane);
+}
+
+// The goal is the lot's one landmark: a state without it, or a landmark on
+// another road, is refused before anything reads it.
+TEST(ParkingTest, AStateWithoutItsOneGoalLandmarkIsRefused) {
+  HighwayEnv env(make_preset("parking-v0"));
+  env.reset(4);
+  EnvState state = env.state();
+  check_state(state, env.config(), env.road());
+  for (Vehicle& v : state.vehicles) v.is_landmark = false;
+  try {
+    check_state(state, env.config(), env.road());
+    FAIL() << "a lot without its goal was accepted";
+  } catch (const CorruptData& e) {
+    EXPECT_STREQ(e.what(), "env state: parking-v0 has one goal landmark, the state 0");
+  }
+  HighwayEnv highway(make_preset("highway-v0"));
+  highway.reset(4);
+  EnvState with_goal = highway.state();
+  Vehicle goal = make_obstacle(highway.road(), with_goal.ego().position());
+  goal.is_landmark = true;
+  with_goal.vehicles.push_back(goal);
+  try {
+    check_state(with_goal, highway.config(), highway.road());
+    FAIL() << "a landmark on the highway was accepted";
+  } catch (const CorruptData& e) {
+    EXPECT_STREQ(e.what(), "env state: highway-v0 has no goal landmark, the state 1");
+  }
 }
 
 }  // namespace
