@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "sim/highway_env.h"
+#include "sim/regulation.h"
 #include "sim/roundabout.h"
 #include "sim/traffic.h"
 
@@ -231,6 +232,45 @@ TEST(CollisionTest, FastEnvIgnoresNpcPairs) {
   checked.reset(s);
   checked.step(kIdle);
   EXPECT_TRUE(checked.state().vehicles[1].crashed);
+}
+
+// Vehicle.predict_trajectory_constant_speed of a plain ego: 11 steps of 0.25 s of
+// a copy at acceleration 0 with its steering; a pending impact moves the copy and
+// makes it brake; the BicycleVehicle's copy is the same RK4 step as its own.
+TEST(RegulationTest, PlainEgoPredictsACopyOfItself) {
+  const RoadNetwork road = RoadNetwork::straight_road(4);
+  Vehicle ego = make_vehicle(road, {100, 4}, 0, 10);
+  ego.is_ego = true;
+  make_plain_ego(&ego);
+  ego.acceleration = 3;  // not held: the prediction runs at acceleration 0
+  std::vector<Pose> out;
+  predict_plain_vehicle(ego, PlainEgoMotion{}, &out);
+  ASSERT_EQ(out.size(), 11u);
+  double x = 100;
+  for (const Pose& p : out) {
+    x += 10 * 1.0 * 0.25;
+    EXPECT_EQ(p.position.x, x);
+    EXPECT_EQ(p.position.y, 4);
+    EXPECT_EQ(p.heading, 0);
+  }
+  ego.has_impact = true;  // taken by the copy's first step, which then brakes by its speed
+  ego.impact_x = 1;
+  predict_plain_vehicle(ego, PlainEgoMotion{}, &out);
+  EXPECT_EQ(out[0].position.x, 100 + 2.5 + 1);
+  EXPECT_EQ(out[1].position.x, 100 + 2.5 + 1 + 2.5);  // moved, then braked to 10 - 10 * 0.25
+  EXPECT_EQ(out[2].position.x, 100 + 2.5 + 1 + 2.5 + 7.5 * 0.25);
+  ego.has_impact = false;
+  ego.steering = 0.2;
+  const BicycleState bicycle{0.5, 0.1};
+  predict_plain_vehicle(ego, PlainEgoMotion{{}, &bicycle}, &out);
+  Vehicle copy = ego;
+  copy.acceleration = 0;
+  BicycleState state = bicycle;
+  bicycle_step(0.25, {}, &copy, &state);
+  EXPECT_EQ(out[0].position.x, copy.x);
+  EXPECT_EQ(out[0].position.y, copy.y);
+  EXPECT_EQ(out[0].heading, copy.heading);
+  EXPECT_NE(out[0].heading, 0);
 }
 
 TEST(RoadTest, ClosestLaneTiesGoToTheLowerId) {
