@@ -92,6 +92,8 @@ uint64_t checked_seed(int64_t seed);
 // float32, or uint8 when `as_uint8` (sim::observation_is_uint8); a leading
 // axis of `batch` observations when batch > 0.
 py::array observation_array(const float* data, const std::vector<int>& shape, bool as_uint8, int batch = 0);
+// The same of a float64 observation (sim::HighwayEnv::float64_observation).
+py::array observation_array(const double* data, const std::vector<int>& shape, int batch = 0);
 // info["rewards"] as highway-env names its terms.
 py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms);
 

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twenty-nine Gymnasium ids::
+Importing the package registers thirty-two Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -22,6 +22,9 @@ Importing the package registers twenty-nine Gymnasium ids::
     sarad/racetrack-large-v0  highway-env's racetrack-large-v0 (a longer three-lane track)
     sarad/racetrack-oval-v0   highway-env's racetrack-oval-v0 (an oval of configurable lanes and length)
     sarad/lane-keeping-v0   highway-env's lane-keeping-v0 (steering a bicycle model along a sine lane)
+    sarad/parking-v0        highway-env's parking-v0 (a GoalEnv: park in a goal spot, continuous control)
+    sarad/parking-ActionRepeat-v0  parking-v0 with one action a second for 20 s
+    sarad/parking-parked-v0 parking-v0 with 10 parked vehicles
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2,
     sarad/racetrack-v1, sarad/racetrack-large-v1, sarad/racetrack-oval-v1
@@ -44,8 +47,9 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV1Env, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
-    ConnectedLaneMultiAgentIntersectionEnv, MultiAgentIntersectionEnv, MultiAgentWrapper,
+    ConnectedLaneMultiAgentIntersectionEnv, ExitEnv, ExitV1Env, GoalEnv, HighwayEnv, HighwayFastEnv, IntersectionEnv,
+    IntersectionV1Env, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    MultiAgentIntersectionEnv, MultiAgentWrapper, ParkingActionRepeatEnv, ParkingEnv, ParkingParkedEnv,
     RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
@@ -84,6 +88,9 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/racetrack-oval-v0": RacetrackOvalEnv,
     "sarad/racetrack-oval-v1": RacetrackOvalV1Env,
     "sarad/lane-keeping-v0": LaneKeepingEnv,
+    "sarad/parking-v0": ParkingEnv,
+    "sarad/parking-ActionRepeat-v0": ParkingActionRepeatEnv,
+    "sarad/parking-parked-v0": ParkingParkedEnv,
 }
 
 #: The ids whose default config has MultiAgentObservation and MultiAgentAction (Tuple spaces).
@@ -126,9 +133,10 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "LaneKeepingEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
-    "ConnectedLaneMultiAgentIntersectionEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MultiAgentIntersectionEnv", "MultiAgentWrapper",
-    "MergeV1Env", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
+    "ConnectedLaneMultiAgentIntersectionEnv", "ENV_IDS", "ExitEnv", "ExitV1Env", "GoalEnv", "HighwayEnv", "HighwayFastEnv",
+    "LaneKeepingEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "MergeV1Env", "MultiAgentIntersectionEnv", "MultiAgentWrapper", "ParkingActionRepeatEnv", "ParkingEnv",
+    "ParkingParkedEnv", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
     "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

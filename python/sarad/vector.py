@@ -22,7 +22,9 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
     """``num_envs`` sarad envs of one id, stepped together with the GIL released.
 
     A ``gymnasium.vector.VectorEnv`` as Gymnasium 1.0 defines it: observations
-    (num_envs, rows, columns) float32, rewards float64, terminations and truncations bool,
+    (num_envs, rows, columns) float32 (a GoalEnv's: a dict of (num_envs, features) float64
+    arrays, the env class's ``_observation`` of the batch), actions ids or ContinuousAction rows
+    (num_envs, size), rewards float64, terminations and truncations bool,
     infos as a dict of arrays each with its ``"_key"`` mask (``speed``, ``crashed``,
     ``rewards``). ``reset(seed=s)`` seeds env i with ``s + i``; without a seed every env
     continues its own generator.
@@ -80,6 +82,7 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
         self.metadata = {**type(self).metadata, "autoreset_mode": autoreset_mode}
         # the single env's spaces, from its resolved config
         single = env_class(config=config)
+        self._observation = single._observation  # the single env's observation layout, batched alike
         self.config = single.config
         self.single_observation_space = single.observation_space
         self.single_action_space = single.action_space
@@ -95,20 +98,28 @@ class HighwayVectorEnv(gymnasium.vector.VectorEnv):
             raise ValueError(f"seed must be an integer (env i gets seed + i), got {seed!r}")
         obs, infos = self._core.reset(None if seed is None else int(seed))
         self._needs_reset = False
-        return obs, infos
+        return self._observation(obs), infos
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Steps every env with its action; one call into C++ for all of them."""
         if self._needs_reset:
             raise gymnasium.error.ResetNeeded("Cannot call step() before calling reset()")
-        if isinstance(self.single_action_space, gymnasium.spaces.Box):  # ContinuousAction
-            return self._core.step_continuous(np.asarray(actions, dtype=np.float64))
-        return self._core.step(np.asarray(actions))
+        if isinstance(self.single_action_space, spaces.Box):  # ContinuousAction
+            obs, rewards, terminations, truncations, infos = self._core.step_continuous(
+                np.asarray(actions, dtype=np.float64))
+        else:
+            obs, rewards, terminations, truncations, infos = self._core.step(np.asarray(actions))
+        if "final_obs" in infos:
+            final = infos["final_obs"]
+            for i in range(self.num_envs):
+                if final[i] is not None:
+                    final[i] = self._observation(final[i])
+        return self._observation(obs), rewards, terminations, truncations, infos
 
 
 def sync_vector_env(env_id: str, num_envs: int, config: dict | None = None, **kwargs: Any) -> gymnasium.vector.SyncVectorEnv:
-    """``num_envs`` envs of an id HighwayVectorEnv does not step (lane-keeping-v0's Dict observation and
-    empty info) in Gymnasium's ``SyncVectorEnv`` (next-step autoreset; ``reset(seed=s)`` seeds env i with
+    """``num_envs`` envs of an id HighwayVectorEnv does not step (its class's THREADED_VECTOR_ENV false:
+    lane-keeping-v0's empty info, the multi-agent ids' tuples) in Gymnasium's ``SyncVectorEnv`` (next-step autoreset; ``reset(seed=s)`` seeds env i with
     ``s + i``). What ``gymnasium.make_vec(env_id, vectorization_mode="vector_entry_point")`` makes for
     such an id; ``kwargs`` go to SyncVectorEnv."""
     from sarad import ENV_IDS

@@ -86,6 +86,13 @@ class Reader {
   std::string prefix_;
 };
 
+// The features RoadObject.to_dict has (a KinematicsGoal observation reads
+// each one of the goal too).
+bool is_goal_feature(Feature f) {
+  return f == Feature::kPresence || f == Feature::kX || f == Feature::kY || f == Feature::kVx || f == Feature::kVy ||
+         f == Feature::kCosH || f == Feature::kSinH;
+}
+
 const std::vector<std::pair<Attribute, const char*>>& attribute_table() {
   static const std::vector<std::pair<Attribute, const char*>> table = {
       {Attribute::kState, "state"}, {Attribute::kDerivative, "derivative"}, {Attribute::kReferenceState, "reference_state"}};
@@ -195,8 +202,9 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
+    else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
     else if (type == "AttributesObservation") obs->type = ObservationType::kAttributes;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit), \"KinematicsGoal\" (parking), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kAttributes) {  // AttributesObservation's one key (docs/spec/lane-keeping.md s.4)
     if (!object.contains("attributes")) r.fail("attributes", "AttributesObservation needs its list of attributes");
@@ -224,6 +232,32 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
         {"maximum_range", [&](const json& v) { obs->maximum_range = r.positive("maximum_range", v); }},
         {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
     });
+    return;
+  }
+  if (obs->type == ObservationType::kKinematicsGoal) {  // docs/spec/parking.md s.4
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"features", [&](const json& v) {
+           obs->features = features_of(r, v, false);
+           for (Feature f : obs->features) {
+             if (!is_goal_feature(f))
+               r.fail("features", std::string("'") + feature_name(f) +
+                                      "' is not a feature of the goal (RoadObject.to_dict): KinematicsGoal reads "
+                                      "presence, x, y, vx, vy, cos_h, sin_h");
+           }
+         }},
+        {"scales", [&](const json& v) {
+           obs->scales = r.numbers("scales", v, 0);
+           for (double x : obs->scales) {
+             if (!(x != 0) || !std::isfinite(x)) r.fail("scales", "every scale must be finite and non-zero, got " + v.dump());
+           }
+         }},
+        {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},  // kept, never read
+    });
+    if (!object.contains("scales")) r.fail("scales", "KinematicsGoal needs one scale per feature");
+    if (obs->scales.size() != obs->features.size())
+      r.fail("scales", "needs one scale per feature (" + std::to_string(obs->features.size()) + "), got " +
+                           std::to_string(obs->scales.size()));
     return;
   }
   r.apply(object, {
@@ -350,12 +384,17 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   if (key == "state_noise" || key == "derivative_noise") return false;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
-      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
-      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection,
+      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric, S::kParking}},
+      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kParking, S::kRacetrack, S::kRacetrackLarge,
+                               S::kRacetrackOval}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection, S::kParking,
                     S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
       {"high_speed_reward", {S::kHighway, S::kMerge, S::kTwoWay, S::kUTurn, S::kRoundabout, S::kExit, S::kMergeGeneric,
                              S::kRoundaboutGeneric, S::kIntersection}},
+      {"reward_weights", {S::kParking}},
+      {"success_goal_reward", {S::kParking}},
+      {"steering_range", {S::kParking}},  // accepted, never read (ContinuousAction has its own)
+      {"add_walls", {S::kParking}},
       // racetrack (docs/spec/racetrack.md s.1); speed_limit: only the large track reads it
       {"lane_centering_cost", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
       {"lane_centering_reward", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
@@ -403,6 +442,8 @@ bool key_read_by(Scenario scenario, const std::string& key) {
 // DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
 std::string action_problem(const EnvConfig& c) {
   const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta && c.scenario == Scenario::kParking)
+    return "action.type \"DiscreteMetaAction\": parking's ego is a plain Vehicle here (ContinuousAction or DiscreteAction)";
   if (c.scenario == Scenario::kLaneKeeping && (a.type == ActionType::kDiscreteMeta || !a.dynamical))
     return std::string("action: lane-keeping's observation and reward read the ego's BicycleVehicle state, "
                        "which needs a ContinuousAction or DiscreteAction with dynamical true (highway-env raises "
@@ -478,7 +519,8 @@ const std::vector<std::string>& preset_names() {
                                                  "intersection-multi-agent-v0", "intersection-multi-agent-v1",
                                                  "intersection-multi-agent-v2", "racetrack-v0", "racetrack-v1",
                                                  "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
-                                                 "racetrack-oval-v1", "lane-keeping-v0"};
+                                                 "racetrack-oval-v1", "lane-keeping-v0", "parking-v0",
+                                                 "parking-ActionRepeat-v0", "parking-parked-v0"};
   return names;
 }
 
@@ -616,6 +658,32 @@ EnvConfig make_preset(std::string_view name) {
     c.duration = 18;
     c.simulation_frequency = 5;
     c.scaling = 5;
+    return c;
+  }
+  if (name == "parking-v0" || name == "parking-ActionRepeat-v0" || name == "parking-parked-v0") {
+    // ParkingEnv.default_config and its two subclasses' (docs/spec/parking.md s.1)
+    c.scenario = Scenario::kParking;
+    c.observation = ObservationConfig{};
+    c.observation.type = ObservationType::kKinematicsGoal;
+    c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy, Feature::kCosH, Feature::kSinH};
+    c.observation.scales = {100, 100, 5, 5, 1, 1};
+    c.observation.normalize = false;
+    c.action.type = ActionType::kContinuous;
+    c.collision_reward = -5;
+    c.simulation_frequency = 15;
+    c.policy_frequency = 5;
+    c.duration = 100;
+    c.screen_width = 600;
+    c.screen_height = 300;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.5;
+    c.scaling = 7;
+    c.vehicles_count = 0;
+    if (name == "parking-ActionRepeat-v0") {
+      c.policy_frequency = 1;
+      c.duration = 20;
+    }
+    if (name == "parking-parked-v0") c.vehicles_count = 10;
     return c;
   }
   if (name == "intersection-v0") {  // IntersectionEnv.default_config (docs/spec/intersection.md s.1)
@@ -775,6 +843,12 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"left_lane_reward", [&](const json& v) { c.left_lane_reward = r.number("left_lane_reward", v); }},
       {"left_lane_constraint", [&](const json& v) { c.left_lane_constraint = r.number("left_lane_constraint", v); }},
       {"goal_reward", [&](const json& v) { c.goal_reward = r.number("goal_reward", v); }},
+      {"reward_weights", [&](const json& v) {
+         c.reward_weights = r.numbers("reward_weights", v, 6);  // one per PARKING_OBS feature
+       }},
+      {"success_goal_reward", [&](const json& v) { c.success_goal_reward = r.number("success_goal_reward", v); }},
+      {"steering_range", [&](const json& v) { r.number("steering_range", v); }},
+      {"add_walls", [&](const json& v) { c.add_walls = r.boolean("add_walls", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -884,6 +958,10 @@ void validate(const EnvConfig& c) {
     throw InputError("observation.horizon (" + std::to_string(c.observation.horizon) +
                      " s) holds no time bin of 1/policy_frequency (" + std::to_string(c.policy_frequency) + " Hz)");
   }
+  if ((c.observation.type == ObservationType::kKinematicsGoal) != (c.scenario == Scenario::kParking))
+    throw InputError(c.scenario == Scenario::kParking
+                         ? "observation.type: parking observes with \"KinematicsGoal\" only (its goal's features)"
+                         : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kAttributes && c.scenario != Scenario::kLaneKeeping)
@@ -950,6 +1028,30 @@ json action_json(const EnvConfig& c) {
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
   for (Feature f : c.observation.features) features.push_back(feature_name(f));
+  if (c.scenario == Scenario::kParking) {
+    return json{
+        {"observation",
+         {{"type", "KinematicsGoal"}, {"features", features}, {"scales", c.observation.scales},
+          {"normalize", c.observation.normalize}}},
+        {"action", action_json(c)},
+        {"simulation_frequency", c.simulation_frequency},
+        {"policy_frequency", c.policy_frequency},
+        {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
+        {"screen_width", c.screen_width},
+        {"screen_height", c.screen_height},
+        {"centering_position", {c.centering_position[0], c.centering_position[1]}},
+        {"scaling", c.scaling},
+        {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+        {"reward_weights", c.reward_weights},
+        {"success_goal_reward", c.success_goal_reward},
+        {"collision_reward", c.collision_reward},
+        {"steering_range", 0.7853981633974483},  // np.deg2rad(45), never read
+        {"duration", c.duration},
+        {"controlled_vehicles", 1},
+        {"vehicles_count", c.vehicles_count},
+        {"add_walls", c.add_walls},
+    }.dump();
+  }
   const ObservationConfig& oc = c.observation;
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {

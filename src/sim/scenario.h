@@ -4,7 +4,7 @@
 // observations, actions) is the one engine every scenario shares
 // (HighwayEnv). Each scenario implements ScenarioRules in its own file
 // (highway.cpp, merge.cpp, two_way.cpp, u_turn.cpp, roundabout.cpp, exit.cpp,
-// intersection.cpp, racetrack.cpp, lane_keeping.cpp);
+// intersection.cpp, racetrack.cpp, lane_keeping.cpp, parking.cpp);
 // make_scenario_rules picks one by EnvConfig::scenario.
 #pragma once
 
@@ -45,6 +45,9 @@ struct RewardTerms {
   double goal = 0;
   // intersection: 1 if the ego is 25 m or more along an exit lane (il*, o*), any exit
   double arrived = 0;
+  // parking: compute_reward of the ego (achieved) and its goal (desired),
+  // -(sum_i reward_weights_i |achieved_i - desired_i|)^0.5 (not in info)
+  double goal_proximity = 0;
   // racetrack: 1 / (1 + lane_centering_cost r^2), r [m] the ego's lateral
   // coordinate on its lane
   double lane_centering = 0;
@@ -63,7 +66,7 @@ struct StepOutcome {
   double reward = 0;
   bool terminated = false;
   bool truncated = false;
-  // info["is_success"] of the envs whose step() adds it (exit); empty: no such key
+  // info["is_success"] of the envs whose step() adds it (exit, parking); empty: no such key
   std::optional<bool> is_success;
   // info["agents_rewards"] and info["agents_terminated"] (intersection): per
   // ego in road order, _agent_reward and _agent_is_terminal; empty: no such keys
@@ -120,6 +123,9 @@ class ScenarioRules {
   // DiscreteMetaAction; IDLE after a reset).
   virtual RewardTerms reward_terms(const EnvState& state, const EnvConfig& config, const TakenAction& action) const = 0;
   virtual StepOutcome outcome(const EnvState& state, const EnvConfig& config, const RewardTerms& terms) const = 0;
+  // Whether reset's info has is_success too (the envs whose _info adds it,
+  // as parking's; exit's step() adds it, so its reset info has none).
+  virtual bool success_in_reset_info() const { return false; }
   // After one policy step's observation and outcome (clearing and spawning
   // vehicles; the returned observation and info never show them); returns
   // whether it added or removed vehicles (the env then locates them again).

@@ -22,7 +22,8 @@ struct VehicleLimits {
 // when there is none. The one rule for a state given
 // from outside (a scene file, a restored state): numbers are finite, speeds
 // and target speeds within `limits`, lanes on the road, the position on it
-// (on_lane of its closest lane) unless `limits.off_road`.
+// (on_lane of its closest lane) unless `limits.off_road`, sizes finite and
+// > 0, a landmark a road object.
 std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, const VehicleLimits& limits = {});
 // Throws CorruptData on a malformed stream.
 EnvState read_state(std::istream& in);

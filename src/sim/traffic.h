@@ -104,16 +104,17 @@ Vehicle make_vehicle(const RoadNetwork& road, Vec2 position, double heading, dou
 // `s` [m] along `lane`, heading as the lane there, at `speed` [m/s], with
 // its initial timer. Its lane is its closest lane, not necessarily `lane`.
 Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double speed);
-// Obstacle construction (docs/spec/road-network.md s.9): a road object at
-// `position`, heading 0, speed 0, on its closest lane.
+// Obstacle construction (docs/spec/road-network.md s.9): a road object of
+// 2 x 2 m at `position`, heading 0, speed 0, on its closest lane.
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position);
 // MDPVehicle construction from such a vehicle: the ego, its target speed
 // snapped to the nearest of `target_speeds` (speed_to_index).
 void make_ego(const std::vector<double>& target_speeds, Vehicle* v);
-// The ego of ContinuousAction and DiscreteAction (Vehicle::controlled false),
-// from the ego a scene was made with: the same position, heading and speed;
-// no route, target speed 0 (what IDM's getattr(v, "target_speed", 0) reads).
-void make_plain_ego(Vehicle* v);
+// highway-env's plain Vehicle (Vehicle::controlled false): the ego of
+// ContinuousAction and DiscreteAction, from the ego a scene was made with, or
+// parking's parked cars: the same position, heading and speed; no route,
+// target speed 0 (what IDM's getattr(v, "target_speed", 0) reads), command 0.
+void make_plain_vehicle(Vehicle* v);
 // Vehicle.create_random on the road `lane` belongs to: `speed` (drawn from
 // the lane's speed limit when empty), placed `spacing`-scaled ahead of the
 // foremost of `vehicles` (along the lane) with one uniform draw
@@ -229,8 +230,9 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
 }
 
 // road.act(): every vehicle computes its command from the current state
-// (road objects and a plain ego, Vehicle::controlled false, do not act);
-// `connected_lanes`: IDM and MOBIL find their neighbours with
+// (road objects and plain Vehicles, Vehicle::controlled false: a
+// ContinuousAction or DiscreteAction ego, parking's parked cars, do not
+// act); `connected_lanes`: IDM and MOBIL find their neighbours with
 // neighbour_vehicles_connected_lanes; `constants`: the IDM constants of the
 // other vehicles.
 // REQUIRES: `order` located for the current positions.

@@ -33,6 +33,9 @@ enum class Autoreset { kSameStep, kNextStep };
 struct VecStep {
   std::vector<float> observation;        // num_envs x obs_size, after any reset
   std::vector<float> final_observation;  // num_envs x obs_size, valid where done
+  // The same in double for the float64 types (HighwayEnv::float64_observation:
+  // KinematicsGoal, AttributesObservation); empty for the other types.
+  std::vector<double> float64_observation, final_float64_observation;
   std::vector<double> reward;
   std::vector<uint8_t> terminated;
   std::vector<uint8_t> truncated;
@@ -42,7 +45,7 @@ struct VecStep {
   std::vector<double> forward_speed;  // [m/s] the ego's v cos(heading)
   std::vector<int> lane;              // the ego's lane index
   std::vector<RewardTerms> rewards;   // info["rewards"]
-  // info["is_success"] (exit): 1 or 0; -1 where the info has none (a reset, another scenario)
+  // info["is_success"] (exit, parking): 1 or 0; -1 where the info has none (exit's reset, another scenario)
   std::vector<int8_t> is_success;
   bool done(int i) const { return terminated[i] || truncated[i]; }
   // The observation the step of env i ended in: final_observation where done.
@@ -80,10 +83,10 @@ class VecEnv {
   // their entries in the result, stay as they are).
   // REQUIRES: 1 <= actions.size() <= size(). Ids for a discrete action
   // type (REQUIRES: valid ids), values for ContinuousAction (InputError,
-  // nothing stepped, when one is not in the space). MultiAgentAction:
-  // action_agents() consecutive ids per env, envs 0 .. actions.size() /
-  // action_agents() - 1 stepped (std::invalid_argument unless a whole
-  // number of envs' ids, 1 to size()).
+  // nothing stepped, when one is not in the space, or ids are given).
+  // MultiAgentAction: action_agents() consecutive ids per env, envs 0 ..
+  // actions.size() / action_agents() - 1 stepped (std::invalid_argument
+  // unless a whole number of envs' ids, 1 to size()).
   const VecStep& step(const std::vector<int>& actions);
   const VecStep& step(const std::vector<ContinuousValues>& actions);
   // Runs work(i, env(i)) for every env on the pool, for drivers whose envs
@@ -99,6 +102,9 @@ class VecEnv {
   std::unique_ptr<ThreadPool> pool_;
   void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
   void reset_all(const std::function<const Observation&(int)>& reset_env);
+  // Copies env i's current observation (and its float64 values) into row i of
+  // the result's observation, or of its final observation.
+  void store_observation(int i, bool final);
   template <typename Action>
   const VecStep& step_each(const std::vector<Action>& actions);
 

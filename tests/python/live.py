@@ -107,7 +107,13 @@ def step_alongside(ours, theirs, rng: random.Random, steps: int, terms: list[str
 
 
 def assert_same_observation(got, want, at: str) -> None:
-    """Equal observations within 1e-6 (shape, dtype, values): arrays, or tuples of them (MultiAgentObservation)."""
+    """Equal observations within 1e-6 (shape, dtype, values): arrays, dicts of them (GoalEnv's: the
+    same keys in the same order) or tuples of them (MultiAgentObservation)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and list(got) == list(want), at
+        for key in want:
+            assert_same_observation(got[key], want[key], f"{at} {key}")
+        return
     if isinstance(want, tuple):
         assert isinstance(got, tuple) and len(got) == len(want), at
         for k, (g, w) in enumerate(zip(got, want)):
@@ -119,7 +125,7 @@ def assert_same_observation(got, want, at: str) -> None:
 
 def assert_same_step(got: tuple, want: tuple, at: str, terms: list[str] | None = None,
                      compare_action: bool = True) -> None:
-    """One step's results agree: the observation (shape, dtype, values), reward, flags and info
+    """One step's results agree: the observation (assert_same_observation), reward, flags and info
     (speed, crashed, is_success, agents_rewards and agents_terminated where highway-env has them,
     the action when `compare_action`, the reward `terms` in order, or highway-env's own when None)
     within 1e-6."""
@@ -141,6 +147,9 @@ def assert_same_step(got: tuple, want: tuple, at: str, terms: list[str] | None =
                                        atol=1e-6, rtol=0, err_msg=f"{at} {key}")
     if compare_action:
         assert np.array_equal(np.asarray(info["action"]), np.asarray(expected["action"])), at
+    if "rewards" not in expected:  # envs without _rewards (parking)
+        assert "rewards" not in info and not terms, at
+        return
     if terms is None:
         terms = list(expected["rewards"])
     assert list(info["rewards"]) == list(expected["rewards"]) == terms, at

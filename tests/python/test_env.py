@@ -36,7 +36,7 @@ def run(env, actions, seed):
 
 # The checker's advice on an unbounded observation space, which highway-env's own space draws too:
 # an unclipped observation's (exit's), OccupancyGrid's, Box(-inf, inf) clipped or not (the racetracks'),
-# and AttributesObservation's (lane-keeping's).
+# KinematicsGoal's (parking's, never clipped) and AttributesObservation's (lane-keeping's).
 UNBOUNDED_ADVICE = ("observation space minimum value is -infinity", "observation space maximum value is infinity")
 
 
@@ -45,7 +45,8 @@ UNBOUNDED_FEATURES = ("heading", "long_off", "lat_off")  # Kinematics columns no
 
 def is_unbounded_advice(env, message: str) -> bool:
     observation = env.unwrapped.config["observation"]
-    unbounded = (observation["type"] in ("OccupancyGrid", "AttributesObservation") or not observation.get("clip", True)
+    unbounded = (observation["type"] in ("OccupancyGrid", "KinematicsGoal", "AttributesObservation")
+                 or not observation.get("clip", True)
                  or any(f in UNBOUNDED_FEATURES for f in observation.get("features", ())))
     return unbounded and any(advice in message for advice in UNBOUNDED_ADVICE)
 
@@ -171,7 +172,8 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 def test_unsupported_types_name_what_is_supported():
     with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", '
-                                         r'"ExitObservation" \(exit\), "AttributesObservation" \(lane-keeping\) and '
+                                         r'"ExitObservation" \(exit\), "KinematicsGoal" \(parking\), '
+                                         r'"AttributesObservation" \(lane-keeping\) and '
                                          r'"MultiAgentObservation" \(of one of them\) are supported'):
         sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction", "DiscreteAction" and "MultiAgentAction"'):
