@@ -241,7 +241,7 @@ TEST(RegulationTest, PlainEgoPredictsACopyOfItself) {
   const RoadNetwork road = RoadNetwork::straight_road(4);
   Vehicle ego = make_vehicle(road, {100, 4}, 0, 10);
   ego.is_ego = true;
-  make_plain_ego(&ego);
+  make_plain_vehicle(&ego);
   ego.acceleration = 3;  // not held: the prediction runs at acceleration 0
   std::vector<Pose> out;
   predict_plain_vehicle(ego, PlainEgoMotion{}, &out);
