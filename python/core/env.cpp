@@ -326,33 +326,27 @@ py::bytes Env::get_state() const {
 }
 
 void Env::set_state(const std::string& bytes) {
-  const auto corrupt = [](const std::exception& e) {
-    return CorruptData(std::string("set_state: corrupt state bytes (") + e.what() + ")");
-  };
   std::istringstream in(bytes);
   std::string preset;
+  std::unique_ptr<sim::HighwayEnv> env;
   try {
     if (read_string(in, 64) != kStateMagic) throw CorruptData("not a sarad env state");
     preset = read_string(in, 64);
+    const std::string config_json = read_string(in, 1 << 20);
+    env = std::make_unique<sim::HighwayEnv>(config_of(preset, config_json));
+    const sim::EnvState state = sim::read_state(in);
+    sim::check_state(state, env->config(), env->road());
+    env->restore(state);
   } catch (const CorruptData& e) {
-    throw corrupt(e);
+    throw CorruptData(std::string("set_state: corrupt state bytes (") + e.what() + ")");
+  } catch (const InputError& e) {
+    throw CorruptData(std::string("set_state: corrupt state bytes (") + e.what() + ")");
   }
   // an env class has one observation and action form: a state restores into its own id's env only
   if (preset != preset_)
     throw InputError("set_state: the state is of preset " + preset + ", this env's is " + preset_ +
                      " (restore it into an env of " + preset + ")");
-  try {
-    const std::string config_json = read_string(in, 1 << 20);
-    auto env = std::make_unique<sim::HighwayEnv>(config_of(preset, config_json));
-    const sim::EnvState state = sim::read_state(in);
-    sim::check_state(state, env->config(), env->road());
-    env->restore(state);
-    env_ = std::move(env);
-  } catch (const CorruptData& e) {
-    throw corrupt(e);
-  } catch (const InputError& e) {
-    throw corrupt(e);
-  }
+  env_ = std::move(env);
 }
 
 void bind_env(py::module_& m) {
