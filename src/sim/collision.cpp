@@ -91,17 +91,22 @@ Contact polygons_intersecting(const Polygon& a, const Polygon& b, Point displace
   return out;
 }
 
-// RoadObject.handle_collisions(other, dt) for vehicle a against b (a vehicle
-// or a road object).
-void handle_collision(double dt, Vehicle* a, Vehicle* b) {
-  const double dx = b->x - a->x, dy = b->y - a->y;
-  const double reach = b->is_obstacle ? (kDiagonal + kObstacleDiagonal) / 2 : kDiagonal;
-  if (std::sqrt(dx * dx + dy * dy) > reach + a->speed * dt) return;
+// RoadObject.handle_collisions(other, dt)'s pre-check for vehicle a against
+// b (a vehicle or a road object): false when they are too far apart to
+// touch within dt. Inline: most pairs the sweep finds end here.
+[[gnu::always_inline]] inline bool may_collide(double dt, const Vehicle& a, const Vehicle& b) {
+  const double dx = b.x - a.x, dy = b.y - a.y;
+  const double reach = b.is_obstacle ? (kDiagonal + kObstacleDiagonal) / 2 : kDiagonal;
+  if (std::sqrt(dx * dx + dy * dy) > reach + a.speed * dt) return false;
   // Both aligned with the road (heading exactly 0, so no lateral motion) and
   // more than a car width apart sideways (every object is 2 m wide): the
   // SAT's y axis separates the rectangles and their sweeps, so it reports
   // nothing. Exact shortcut.
-  if (a->heading == 0 && b->heading == 0 && std::fabs(dy) > Road::kVehicleWidth + 1e-6) return;
+  return !(a.heading == 0 && b.heading == 0 && std::fabs(dy) > Road::kVehicleWidth + 1e-6);
+}
+
+// The rest of handle_collisions, for a pair may_collide let through.
+[[gnu::noinline]] void handle_collision(double dt, Vehicle* a, Vehicle* b) {
   const Contact c = polygons_intersecting(polygon_of(*a), polygon_of(*b), {a->vx() * dt, a->vy() * dt},
                                           {b->vx() * dt, b->vy() * dt});
   if (c.will_intersect && b->is_obstacle) {  // the vehicle takes the whole translation
@@ -146,11 +151,14 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
       }
     }
   } else {
-    // sweep over the vehicles sorted by x
-    const std::vector<int>& order = road_order->order();
-    for (int k = 0; k < n; ++k) {
+    // sweep over the vehicles sorted by x (x_i + reach rounds, but no more
+    // than the 1 m of reach to spare)
+    const int* order = road_order->order().data();
+    for (int k = 0; k + 1 < n; ++k) {
       const int i = order[k];
-      for (int m = k + 1; m < n && v[order[m]].x - v[i].x <= reach; ++m) {
+      const double limit = v[i].x + reach;
+      if (!(v[order[k + 1]].x <= limit)) continue;  // most vehicles: the next is out of reach
+      for (int m = k + 1; m < n && v[order[m]].x <= limit; ++m) {
         const int j = order[m];
         if (!v[i].check_collisions && !v[j].check_collisions) continue;
         if (v[i].is_obstacle && v[j].is_obstacle) continue;
@@ -159,7 +167,9 @@ void resolve_collisions(double dt, std::vector<Vehicle>* vehicles, RoadOrder* ro
     }
   }
   std::sort(pairs->begin(), pairs->end());
-  for (const auto& [i, j] : *pairs) handle_collision(dt, &v[i], &v[j]);
+  for (const auto& [i, j] : *pairs) {
+    if (may_collide(dt, v[i], v[j])) handle_collision(dt, &v[i], &v[j]);
+  }
 }
 
 }  // namespace sarad::sim

@@ -144,17 +144,14 @@ class DriverView {
 
   const RoadNetwork& road() const { return road_; }
   const Vehicle& me() const { return me_; }
-  const Neighbours& neighbours(LaneId lane) {
+  Neighbours neighbours(LaneId lane) {
     const int slot = lane - me_.lane + 1;  // lanes lane-1, lane, lane+1 are cached
-    if (slot < 0 || slot > 2) {
-      extra_ = search(lane);
-      return extra_;
-    }
+    if (slot < 0 || slot > 2) return search(lane);
     if (!known_[slot]) {
-      cache_[slot] = search(lane);
+      cache_[slot].value = search(lane);
       known_[slot] = true;
     }
-    return cache_[slot];
+    return cache_[slot].value;
   }
   // class_acceleration<K>(road, me, &me, front)
   double own_acceleration(const Vehicle* front) const {
@@ -174,9 +171,14 @@ class DriverView {
   }
 
   const double free_term_;
-  Neighbours cache_[3];
+  // cache_[slot] is set once known_[slot] (left uninitialised until then:
+  // every NPC makes a view at every sub-step and asks one or two lanes)
+  union CachedNeighbours {
+    CachedNeighbours() {}
+    Neighbours value;
+  };
+  CachedNeighbours cache_[3];
   bool known_[3] = {false, false, false};
-  Neighbours extra_;
 };
 
 // IDMVehicle.mobil: does moving to `lane` gain enough without hurting the new follower?
@@ -566,31 +568,21 @@ Neighbours RoadOrder::connected_neighbours(const RoadNetwork& road, const std::v
 }
 
 void RoadOrder::sort(const std::vector<Vehicle>& vehicles) {
-  const int n = static_cast<int>(vehicles.size());
-  if (static_cast<int>(order_.size()) != n) {
-    order_.resize(n);
-    for (int k = 0; k < n; ++k) order_[k] = k;
-  }
   auto before = [&](int a, int b) { return vehicles[a].x < vehicles[b].x || (vehicles[a].x == vehicles[b].x && a < b); };
-  // x_last: the x of order_[k - 1], the largest so far (in a register: the
-  // order rarely changes, so most vehicles only compare with their predecessor)
-  double x_last = n > 0 ? vehicles[order_[0]].x : 0;
-  for (int k = 1; k < n; ++k) {
+  for (int k = 1; k < static_cast<int>(order_.size()); ++k) {
     const int item = order_[k];
-    const double x = vehicles[item].x;
-    if (!(x < x_last || (x == x_last && item < order_[k - 1]))) {
-      x_last = x;
-      continue;
-    }
     int at = k;
     for (; at > 0 && before(item, order_[at - 1]); --at) order_[at] = order_[at - 1];
-    order_[at] = item;  // order_[k] is now the former order_[k - 1]: x_last holds
+    order_[at] = item;
   }
 }
 
 void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) {
-  sort(*vehicles);
   const int n = static_cast<int>(vehicles->size());
+  if (static_cast<int>(order_.size()) != n) {
+    order_.resize(n);
+    for (int k = 0; k < n; ++k) order_[k] = k;
+  }
   const int lanes = road.lane_count();
   if (capacity_ < n || static_cast<int>(lane_tally_.size()) != lanes) {
     capacity_ = n;
@@ -611,10 +603,18 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
   };
   const RoadNetwork::LaneStretches& stretches = road.lane_stretches();
   const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
-  // Vehicles in x order: on lanes along +x (the highway's) the lists come
-  // out sorted by s already and only the others need the insertion sort below.
+  // Vehicles in the last pass's x order, which barely changes: on lanes
+  // along +x (the highway's) the lists come out sorted by s already and only
+  // the others need the insertion sort below, and order_ needs sorting only
+  // when this pass finds it out of order.
+  bool in_order = true;
+  double x_last = -std::numeric_limits<double>::infinity();
+  int k_last = -1;
   for (const int k : order_) {
     Vehicle& v = (*vehicles)[k];
+    if (v.x < x_last || (v.x == x_last && k < k_last)) in_order = false;
+    x_last = v.x;
+    k_last = k;
     // The lane before the move is usually still the closest: its distance
     // bounds the search, which stops at the lanes provably farther away than
     // it and out of on_lane's reach (|r| <= width/2 + 1).
@@ -692,6 +692,7 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
       if ((*vehicles)[list[k].id].lane == id) home_slot_[list[k].id] = k;
     }
   }
+  if (!in_order) sort(*vehicles);
 }
 
 namespace {

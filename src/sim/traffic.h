@@ -164,8 +164,6 @@ Neighbours neighbour_vehicles(const RoadNetwork& road, const std::vector<Vehicle
 // positions change.
 class RoadOrder {
  public:
-  // Re-sorts by x (all the collision sweep needs).
-  void sort(const std::vector<Vehicle>& vehicles);
   // Re-sorts, sets every vehicle's lane to its closest lane (Vehicle.on_state_update)
   // and indexes the lanes for neighbour queries: one pass over (vehicle, lane).
   void locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles);
@@ -178,6 +176,8 @@ class RoadOrder {
                                   LaneId lane) const;
 
  private:
+  // Insertion sort of order_ by (x, road order).
+  void sort(const std::vector<Vehicle>& vehicles);
   struct Entry {
     double s;  // [m] on the lane
     int id;    // vehicle
@@ -200,13 +200,21 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
   const Vehicle& me = vehicles[self];
   const double s = me.lane == lane ? me.coordinates.s : road.lane(lane).longitudinal(me.position());
   Neighbours n;
-  // at: the first entry with s_v >= s, found from self's own entry on its own lane
+  // at: the first entry with s_v >= s, found from self's own entry on its
+  // own lane; ahead: the first such entry after any of self's
   int at = lane == me.lane ? home_slot_[self] : -1;
-  if (at >= 0) {
-    while (at > 0 && list[at - 1].s >= s) --at;
+  int ahead;
+  if (at >= 0 && (at == 0 || list[at - 1].s < s)) {
+    ahead = at + 1;  // the usual case: self's entry is the first, and tied with none before it
   } else {
-    at = static_cast<int>(
-        std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
+    if (at >= 0) {
+      while (at > 0 && list[at - 1].s >= s) --at;
+    } else {
+      at = static_cast<int>(
+          std::lower_bound(list, list + size, s, [](const Entry& e, double value) { return e.s < value; }) - list);
+    }
+    ahead = at;
+    while (ahead < size && list[ahead].id == self) ++ahead;
   }
   // rear: the largest s_v < s, the earliest in road order among equals
   if (at > 0) {
@@ -215,11 +223,10 @@ inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vect
     n.rear = &vehicles[list[r].id];
   }
   // front: the smallest s_v >= s (self excluded), the latest in road order among equals
-  while (at < size && list[at].id == self) ++at;
-  if (at < size) {
-    const double s_front = list[at].s;
-    int f = at;
-    for (int k = at + 1; k < size && list[k].s == s_front; ++k) {
+  if (ahead < size) {
+    const double s_front = list[ahead].s;
+    int f = ahead;
+    for (int k = ahead + 1; k < size && list[k].s == s_front; ++k) {
       if (list[k].id != self) f = k;
     }
     n.front = &vehicles[list[f].id];

@@ -267,6 +267,48 @@ TEST(NeighbourTest, IndexedSearchMatchesScan) {
   }
 }
 
+// One RoadOrder kept across moves, as the step keeps it: its x order (the
+// collision sweep's) is re-sorted whenever the vehicles overtake, and its
+// lane lists still agree with the plain scan, ties and lane changes included.
+TEST(NeighbourTest, IndexedSearchFollowsMovingVehicles) {
+  NumpyGenerator g(13);
+  const RoadNetwork road = RoadNetwork::straight_road(4);
+  std::vector<Vehicle> vs(12);
+  for (auto& v : vs) {
+    v.x = std::floor(g.uniform(0, 60));
+    v.y = g.choice(4) * 4.0;
+    v.lane = road.closest_lane(v.position(), 0);
+  }
+  RoadOrder order;
+  int reordered = 0;
+  for (int move = 0; move < 300; ++move) {
+    const std::vector<int> last_order = order.order();
+    for (auto& v : vs) {
+      v.x += std::floor(g.uniform(0, 3));  // whole metres: overtakes and exact ties
+      if (g.random() < 0.1) v.y += g.uniform(-1.5, 1.5);
+    }
+    order.locate(road, &vs);
+    reordered += order.order() != last_order;
+    const std::vector<int>& by_x = order.order();
+    ASSERT_EQ(by_x.size(), vs.size());
+    for (size_t k = 1; k < by_x.size(); ++k) {
+      const Vehicle &a = vs[by_x[k - 1]], &b = vs[by_x[k]];
+      ASSERT_TRUE(a.x < b.x || (a.x == b.x && by_x[k - 1] < by_x[k])) << move << " " << k;
+    }
+    for (int self = 0; self < 12; ++self) {
+      ASSERT_EQ(vs[self].lane, road.closest_lane(vs[self].position(), 0)) << move << " " << self;
+      for (int lane = 0; lane < 4; ++lane) {
+        const Neighbours want = neighbour_vehicles(road, vs, self, lane);
+        const Neighbours got = order.neighbours(road, vs, self, lane);
+        ASSERT_EQ(want.front, got.front) << move << " " << self << " " << lane;
+        ASSERT_EQ(want.rear, got.rear) << move << " " << self << " " << lane;
+      }
+    }
+  }
+  EXPECT_GT(reordered, 10);  // the overtakes the test is about
+  EXPECT_LT(reordered, 300);
+}
+
 // A chain of roads a -> b -> c -> d with 2, 3 and 2 lanes, 50, 30 and 50 m
 // long: lane 2 of (b, c) continues on lane 0 of (c, d) in the connected search.
 RoadNetwork chain_road() {
