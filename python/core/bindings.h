@@ -58,11 +58,11 @@ class Env {
   // sim::feature_range per column, TimeToCollision's [0, 1], OccupancyGrid's
   // +-infinity (as_image: uint8 [0, 255]), Lidar's +-1 (+-maximum_range unnormalised)
   py::tuple observation_bounds() const;
-  // info of the current state as highway-env's reset gives it (without
-  // "action", which highway-env samples at random there)
-  // `action`: an id of a discrete type; reset_info_continuous: ContinuousAction's values.
+  // info of the current state as highway-env's reset gives it, for the action
+  // it samples at random there: `action`, an id of a discrete type, or
+  // reset_info_continuous's ContinuousAction `values`, reported as `reported`.
   py::dict reset_info(int64_t action) const;
-  py::dict reset_info_continuous(const std::vector<double>& values) const;
+  py::dict reset_info_continuous(const std::vector<double>& values, py::object reported) const;
   py::array_t<uint8_t> render() const;
   std::string scene_text() const;
   py::list available_actions() const;
@@ -92,6 +92,8 @@ uint64_t checked_seed(int64_t seed);
 // float32, or uint8 when `as_uint8` (sim::observation_is_uint8); a leading
 // axis of `batch` observations when batch > 0.
 py::array observation_array(const float* data, const std::vector<int>& shape, bool as_uint8, int batch = 0);
+// The same of a float64 observation (sim::HighwayEnv::float64_observation).
+py::array observation_array(const double* data, const std::vector<int>& shape, int batch = 0);
 // info["rewards"] as highway-env names its terms.
 py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms);
 

@@ -75,23 +75,19 @@ py::array observation_array(const float* data, const std::vector<int>& shape, bo
   return out;
 }
 
+py::array observation_array(const double* data, const std::vector<int>& shape, int batch) {
+  std::vector<py::ssize_t> dims(shape.begin(), shape.end());
+  if (batch > 0) dims.insert(dims.begin(), batch);
+  py::array_t<double> out(dims);
+  std::copy(data, data + out.size(), out.mutable_data());
+  return out;
+}
+
 py::dict rewards_dict(const std::vector<sim::RewardTermName>& names, const sim::RewardTerms& terms) {
   py::dict d;
   for (const sim::RewardTermName& t : names) d[t.name] = terms.*t.term;
   return d;
 }
-
-namespace {
-
-// reset's info["rewards"], AbstractEnv._info's terms of the sampled `action`
-// (an id or ContinuousValues); none for an env without _rewards (lane-keeping).
-template <typename Action>
-void add_reset_rewards(const sim::HighwayEnv& env, const Action& action, py::dict* info) {
-  if (env.reward_term_names().empty()) return;
-  (*info)["rewards"] = rewards_dict(env.reward_term_names(), env.reward_terms(action));
-}
-
-}  // namespace
 
 Env::Env(const std::string& preset, const std::string& config_json)
     : preset_(preset), env_(std::make_unique<sim::HighwayEnv>(config_of(preset, config_json))) {}
@@ -118,10 +114,19 @@ py::tuple step_tuple(const sim::HighwayEnv& env, const sim::StepResult* r, py::o
   info["speed"] = r->speed;
   info["crashed"] = r->crashed;
   info["action"] = r->action;
-  info["rewards"] = rewards_dict(env.reward_term_names(), r->rewards);
+  if (!env.reward_term_names().empty()) info["rewards"] = rewards_dict(env.reward_term_names(), r->rewards);
   if (r->is_success) info["is_success"] = *r->is_success;
   add_agents_info(r->agents_rewards, r->agents_terminated, &info);
   return py::make_tuple(observation, r->reward, r->terminated, r->truncated, info);
+}
+
+// Reset info's terms of the reported action: "rewards" (the envs with
+// _rewards; none for lane-keeping) and "is_success" (the envs whose _info
+// adds it, parking).
+void add_reset_terms(const sim::HighwayEnv& env, const sim::RewardTerms& terms, py::dict* info) {
+  if (!env.reward_term_names().empty()) (*info)["rewards"] = rewards_dict(env.reward_term_names(), terms);
+  if (env.rules().success_in_reset_info())
+    (*info)["is_success"] = *env.rules().outcome(env.state(), env.config(), terms).is_success;
 }
 
 // `values` as an action of `config`'s space; InputError when it is not one.
@@ -192,12 +197,9 @@ int Env::continuous_size() const {
 }
 
 py::object Env::observation() const {
-  if (env_->config().observation.type == sim::ObservationType::kAttributes) {  // float64, (attributes, 4, 1)
-    const std::vector<int>& shape = env_->observation_shape();
-    py::array_t<double> out(std::vector<py::ssize_t>(shape.begin(), shape.end()));
-    std::copy(env_->attribute_observation().begin(), env_->attribute_observation().end(), out.mutable_data());
-    return std::move(out);
-  }
+  // the float64 types (KinematicsGoal, AttributesObservation)
+  if (const std::vector<double>& values = env_->float64_observation(); !values.empty())
+    return observation_array(values.data(), env_->observation_shape());
   const bool as_uint8 = sim::observation_is_uint8(env_->config().observation);
   if (!env_->config().multi_agent_observation)
     return observation_array(env_->observation().data(), env_->observation_shape(), as_uint8);
@@ -252,26 +254,31 @@ py::tuple Env::observation_bounds() const {
   return py::make_tuple(low, high);
 }
 
-py::dict Env::reset_info(int64_t action) const {
-  const sim::Vehicle& ego = env_->state().ego();
+namespace {
+
+// reset's info: AbstractEnv._info of the state after reset, `reported` its
+// action, its reward terms for `action` (the same action as the env reads it).
+template <typename Action>
+py::dict reset_info_of(const sim::HighwayEnv& env, py::object reported, const Action& action) {
+  const sim::Vehicle& ego = env.state().ego();
   py::dict info;
   info["speed"] = ego.speed;
   info["crashed"] = ego.crashed;
-  info["action"] = action;
-  add_reset_rewards(*env_, checked_action(action, *env_), &info);
-  const sim::StepOutcome outcome = env_->outcome();
+  info["action"] = std::move(reported);
+  add_reset_terms(env, env.reward_terms(action), &info);
+  const sim::StepOutcome outcome = env.outcome();
   add_agents_info(outcome.agents_rewards, outcome.agents_terminated, &info);
   return info;
 }
 
-py::dict Env::reset_info_continuous(const std::vector<double>& values) const {
-  const sim::ContinuousValues action = continuous_values(env_->config().action, values);
-  const sim::Vehicle& ego = env_->state().ego();
-  py::dict info;
-  info["speed"] = ego.speed;
-  info["crashed"] = ego.crashed;
-  add_reset_rewards(*env_, action, &info);
-  return info;
+}  // namespace
+
+py::dict Env::reset_info(int64_t action) const {
+  return reset_info_of(*env_, py::int_(action), checked_action(action, *env_));
+}
+
+py::dict Env::reset_info_continuous(const std::vector<double>& values, py::object reported) const {
+  return reset_info_of(*env_, std::move(reported), continuous_values(env_->config().action, values));
 }
 
 py::array_t<uint8_t> Env::render() const {
@@ -357,8 +364,8 @@ void bind_env(py::module_& m) {
       .def("continuous_size", &Env::continuous_size, "Values of a ContinuousAction (and DiscreteAction's axes)")
       .def("observation", &Env::observation)
       .def("observation_bounds", &Env::observation_bounds, "(low, high) of every observation entry")
-      .def("reset_info_continuous", &Env::reset_info_continuous, py::arg("values"),
-           "reset_info for a ContinuousAction's sampled values (info without its action)")
+      .def("reset_info_continuous", &Env::reset_info_continuous, py::arg("values"), py::arg("reported"),
+           "reset_info for a ContinuousAction's sampled values, `reported` as its action (the sampled array)")
       .def("reset_info", &Env::reset_info, py::arg("action"),
            "info of the state after reset, its reward terms for `action` (the one reported)")
       .def("render", &Env::render, "An (H, W, 3) uint8 frame of the current state.")

@@ -1,6 +1,6 @@
 """sarad for Python: highway-env's highway driving, step for step and thousands of times faster.
 
-Importing the package registers twenty-eight Gymnasium ids::
+Importing the package registers thirty-two Gymnasium ids::
 
     sarad/highway-v0        highway-env's highway-v0
     sarad/highway-fast-v0   highway-env's highway-fast-v0
@@ -13,6 +13,7 @@ Importing the package registers twenty-eight Gymnasium ids::
     sarad/merge-generic-v0  highway-env's merge-generic-v0 (merge-v0 with lanes, traffic and lengths configurable)
     sarad/roundabout-generic-v0  highway-env's roundabout-generic-v0 (radius, lanes and traffic configurable)
     sarad/intersection-v0   highway-env's intersection-v0 (a four-way crossing with right of way)
+    sarad/intersection-v1   highway-env's intersection-v1 (the crossing under continuous control of a bicycle model)
     sarad/intersection-multi-agent-v0  intersection-v0 with two egos: tuples of observations and actions
     sarad/intersection-multi-agent-v1, sarad/intersection-multi-agent-v2
                             the same registered with the MultiAgentWrapper as highway-env's are (tuple
@@ -21,6 +22,9 @@ Importing the package registers twenty-eight Gymnasium ids::
     sarad/racetrack-large-v0  highway-env's racetrack-large-v0 (a longer three-lane track)
     sarad/racetrack-oval-v0   highway-env's racetrack-oval-v0 (an oval of configurable lanes and length)
     sarad/lane-keeping-v0   highway-env's lane-keeping-v0 (steering a bicycle model along a sine lane)
+    sarad/parking-v0        highway-env's parking-v0 (a GoalEnv: park in a goal spot, continuous control)
+    sarad/parking-ActionRepeat-v0  parking-v0 with one action a second for 20 s
+    sarad/parking-parked-v0 parking-v0 with 10 parked vehicles
     sarad/merge-v1, sarad/u-turn-v1, sarad/roundabout-v1, sarad/exit-v1,
     sarad/merge-generic-v1, sarad/roundabout-generic-v1, sarad/intersection-v2,
     sarad/racetrack-v1, sarad/racetrack-large-v1, sarad/racetrack-oval-v1
@@ -43,8 +47,9 @@ from typing import Any
 import gymnasium
 
 from sarad.env import (
-    ExitEnv, ExitV1Env, HighwayEnv, HighwayFastEnv, IntersectionEnv, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
-    ConnectedLaneMultiAgentIntersectionEnv, MultiAgentIntersectionEnv, MultiAgentWrapper,
+    ConnectedLaneMultiAgentIntersectionEnv, ExitEnv, ExitV1Env, GoalEnv, HighwayEnv, HighwayFastEnv, IntersectionEnv,
+    IntersectionV1Env, IntersectionV2Env, LaneKeepingEnv, MergeEnv, MergeGenericEnv, MergeGenericV1Env, MergeV1Env,
+    MultiAgentIntersectionEnv, MultiAgentWrapper, ParkingActionRepeatEnv, ParkingEnv, ParkingParkedEnv,
     RacetrackEnv, RacetrackLargeEnv, RacetrackLargeV1Env, RacetrackOvalEnv, RacetrackOvalV1Env, RacetrackV1Env,
     RoundaboutEnv, RoundaboutGenericEnv, RoundaboutGenericV1Env, RoundaboutV1Env, SaradEnv, TwoWayEnv, UTurnEnv,
     UTurnV1Env,
@@ -71,6 +76,7 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/merge-generic-v1": MergeGenericV1Env,
     "sarad/roundabout-generic-v1": RoundaboutGenericV1Env,
     "sarad/intersection-v0": IntersectionEnv,
+    "sarad/intersection-v1": IntersectionV1Env,
     "sarad/intersection-v2": IntersectionV2Env,
     "sarad/intersection-multi-agent-v0": MultiAgentIntersectionEnv,
     "sarad/intersection-multi-agent-v1": MultiAgentIntersectionEnv,
@@ -82,6 +88,9 @@ ENV_IDS: dict[str, type[HighwayEnv]] = {
     "sarad/racetrack-oval-v0": RacetrackOvalEnv,
     "sarad/racetrack-oval-v1": RacetrackOvalV1Env,
     "sarad/lane-keeping-v0": LaneKeepingEnv,
+    "sarad/parking-v0": ParkingEnv,
+    "sarad/parking-ActionRepeat-v0": ParkingActionRepeatEnv,
+    "sarad/parking-parked-v0": ParkingParkedEnv,
 }
 
 #: The ids whose default config has MultiAgentObservation and MultiAgentAction (Tuple spaces).
@@ -124,9 +133,10 @@ def make(env_id: str, **kwargs: Any) -> gymnasium.Env:
 _register()
 
 __all__ = [
-    "ENV_IDS", "ExitEnv", "ExitV1Env", "HighwayEnv", "HighwayFastEnv", "LaneKeepingEnv", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
-    "ConnectedLaneMultiAgentIntersectionEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MultiAgentIntersectionEnv", "MultiAgentWrapper",
-    "MergeV1Env", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
+    "ConnectedLaneMultiAgentIntersectionEnv", "ENV_IDS", "ExitEnv", "ExitV1Env", "GoalEnv", "HighwayEnv", "HighwayFastEnv",
+    "LaneKeepingEnv", "MULTI_AGENT_IDS", "MULTI_AGENT_WRAPPER_IDS", "MergeEnv", "MergeGenericEnv", "MergeGenericV1Env",
+    "MergeV1Env", "MultiAgentIntersectionEnv", "MultiAgentWrapper", "ParkingActionRepeatEnv", "ParkingEnv",
+    "ParkingParkedEnv", "RacetrackEnv", "RacetrackLargeEnv", "RacetrackLargeV1Env", "RacetrackOvalEnv", "RacetrackOvalV1Env",
     "RacetrackV1Env", "RoundaboutEnv", "RoundaboutGenericEnv", "RoundaboutGenericV1Env", "RoundaboutV1Env", "SaradEnv",
     "TwoWayEnv", "UTurnEnv", "UTurnV1Env", "make", "__version__",
 ]

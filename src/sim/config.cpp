@@ -86,6 +86,13 @@ class Reader {
   std::string prefix_;
 };
 
+// The features RoadObject.to_dict has (a KinematicsGoal observation reads
+// each one of the goal too).
+bool is_goal_feature(Feature f) {
+  return f == Feature::kPresence || f == Feature::kX || f == Feature::kY || f == Feature::kVx || f == Feature::kVy ||
+         f == Feature::kCosH || f == Feature::kSinH;
+}
+
 const std::vector<std::pair<Attribute, const char*>>& attribute_table() {
   static const std::vector<std::pair<Attribute, const char*>> table = {
       {Attribute::kState, "state"}, {Attribute::kDerivative, "derivative"}, {Attribute::kReferenceState, "reference_state"}};
@@ -195,8 +202,9 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
+    else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
     else if (type == "AttributesObservation") obs->type = ObservationType::kAttributes;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit), \"KinematicsGoal\" (parking), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kAttributes) {  // AttributesObservation's one key (docs/spec/lane-keeping.md s.4)
     if (!object.contains("attributes")) r.fail("attributes", "AttributesObservation needs its list of attributes");
@@ -224,6 +232,32 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
         {"maximum_range", [&](const json& v) { obs->maximum_range = r.positive("maximum_range", v); }},
         {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},
     });
+    return;
+  }
+  if (obs->type == ObservationType::kKinematicsGoal) {  // docs/spec/parking.md s.4
+    r.apply(object, {
+        {"type", [](const json&) {}},  // read above
+        {"features", [&](const json& v) {
+           obs->features = features_of(r, v, false);
+           for (Feature f : obs->features) {
+             if (!is_goal_feature(f))
+               r.fail("features", std::string("'") + feature_name(f) +
+                                      "' is not a feature of the goal (RoadObject.to_dict): KinematicsGoal reads "
+                                      "presence, x, y, vx, vy, cos_h, sin_h");
+           }
+         }},
+        {"scales", [&](const json& v) {
+           obs->scales = r.numbers("scales", v, 0);
+           for (double x : obs->scales) {
+             if (!(x != 0) || !std::isfinite(x)) r.fail("scales", "every scale must be finite and non-zero, got " + v.dump());
+           }
+         }},
+        {"normalize", [&](const json& v) { obs->normalize = r.boolean("normalize", v); }},  // kept, never read
+    });
+    if (!object.contains("scales")) r.fail("scales", "KinematicsGoal needs one scale per feature");
+    if (obs->scales.size() != obs->features.size())
+      r.fail("scales", "needs one scale per feature (" + std::to_string(obs->features.size()) + "), got " +
+                           std::to_string(obs->scales.size()));
     return;
   }
   r.apply(object, {
@@ -290,7 +324,8 @@ void apply_action(EnvConfig* config, const json& object, std::string_view source
     setters["steering_range"] = range_setter("steering_range", a.steering_range);
     setters["clip"] = [&](const json& v) { a.clip = r.boolean("clip", v); };
     setters["dynamical"] = [&](const json& v) { a.dynamical = r.boolean("dynamical", v); };
-    if (is_racetrack(config->scenario)) {  // in racetrack's default action config; the plain Vehicle ego never reads it
+    // in racetrack's and intersection-v1's default action configs; the plain Vehicle ego never reads it
+    if (is_racetrack(config->scenario) || config->scenario == Scenario::kIntersection) {
       setters["target_speeds"] = [&](const json& v) { config->target_speeds = r.numbers("target_speeds", v, 0); };
     }
     if (a.type == ActionType::kContinuous) {
@@ -349,12 +384,17 @@ bool key_read_by(Scenario scenario, const std::string& key) {
   if (key == "state_noise" || key == "derivative_noise") return false;
   static const std::map<std::string, std::vector<Scenario>> readers = {
       {"lanes_count", {S::kHighway, S::kExit, S::kMergeGeneric}},
-      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric}},
-      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
-      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection,
+      {"vehicles_count", {S::kHighway, S::kExit, S::kMergeGeneric, S::kRoundaboutGeneric, S::kParking}},
+      {"controlled_vehicles", {S::kHighway, S::kExit, S::kIntersection, S::kParking, S::kRacetrack, S::kRacetrackLarge,
+                               S::kRacetrackOval}},
+      {"duration", {S::kHighway, S::kUTurn, S::kRoundabout, S::kExit, S::kRoundaboutGeneric, S::kIntersection, S::kParking,
                     S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
       {"high_speed_reward", {S::kHighway, S::kMerge, S::kTwoWay, S::kUTurn, S::kRoundabout, S::kExit, S::kMergeGeneric,
                              S::kRoundaboutGeneric, S::kIntersection}},
+      {"reward_weights", {S::kParking}},
+      {"success_goal_reward", {S::kParking}},
+      {"steering_range", {S::kParking}},  // accepted, never read (ContinuousAction has its own)
+      {"add_walls", {S::kParking}},
       // racetrack (docs/spec/racetrack.md s.1); speed_limit: only the large track reads it
       {"lane_centering_cost", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
       {"lane_centering_reward", {S::kRacetrack, S::kRacetrackLarge, S::kRacetrackOval}},
@@ -402,6 +442,8 @@ bool key_read_by(Scenario scenario, const std::string& key) {
 // DiscreteAction lacks, or `action in [0, 2]` meets a two-value array.
 std::string action_problem(const EnvConfig& c) {
   const ActionConfig& a = c.action;
+  if (a.type == ActionType::kDiscreteMeta && c.scenario == Scenario::kParking)
+    return "action.type \"DiscreteMetaAction\": parking's ego is a plain Vehicle here (ContinuousAction or DiscreteAction)";
   if (c.scenario == Scenario::kLaneKeeping && (a.type == ActionType::kDiscreteMeta || !a.dynamical))
     return std::string("action: lane-keeping's observation and reward read the ego's BicycleVehicle state, "
                        "which needs a ContinuousAction or DiscreteAction with dynamical true (highway-env raises "
@@ -411,14 +453,18 @@ std::string action_problem(const EnvConfig& c) {
     return "action.type \"DiscreteMetaAction\": " + c.preset + " makes its ego with vehicle_class.make_on_lane, which "
            "DiscreteMetaAction's MDPVehicle partial lacks (highway-env raises AttributeError); use ContinuousAction or DiscreteAction";
   if (a.type == ActionType::kDiscreteMeta) return "";
-  if (a.dynamical && c.scenario != Scenario::kLaneKeeping)
-    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 only, not on " + c.preset;
+  if (a.dynamical && c.scenario != Scenario::kLaneKeeping && c.scenario != Scenario::kIntersection)
+    return "action.dynamical: true (a BicycleVehicle ego) is supported on lane-keeping-v0 and the intersection only, not on " +
+           c.preset;
   const std::string type = std::string("action.type \"") + action_type_name(a.type) + "\": ";
   if (c.observation.type == ObservationType::kTimeToCollision)
     return type + "the TimeToCollision observation reads the ego's speed_index, which a " + action_type_name(a.type) +
            "'s Vehicle lacks (highway-env raises AttributeError); observe Kinematics instead";
-  if (c.scenario == Scenario::kIntersection)
-    return type + "the intersection's ego is an MDPVehicle on its route here (intersection-v1's continuous ego is not supported yet)";
+  if (c.scenario == Scenario::kIntersection && c.multi_agent_action)
+    return type + "MultiAgentAction's agents act by DiscreteMetaAction here (sarad runs one continuous ego only)";
+  if (c.scenario == Scenario::kIntersection && c.controlled_vehicles > 1)
+    return type + "sarad runs one continuous ego on the intersection, got controlled_vehicles " +
+           std::to_string(c.controlled_vehicles) + " (several egos: DiscreteMetaAction)";
   if (c.scenario == Scenario::kTwoWay)
     return type + c.preset + "'s rewards read the ego's speed_index and target lane, which a " +
            action_type_name(a.type) + "'s Vehicle lacks (highway-env raises AttributeError)";
@@ -446,15 +492,35 @@ const char* attribute_name(Attribute a) {
   return "?";
 }
 
+namespace {
+
+// lane-keeping-v0's and intersection-v1's default action: a ContinuousAction
+// steering a BicycleVehicle ego within +-pi/3 rad (`dynamical`), with an
+// acceleration axis when `longitudinal`.
+ActionConfig bicycle_action(bool longitudinal) {
+  constexpr double kPi = 3.14159265358979323846;
+  ActionConfig a;
+  a.type = ActionType::kContinuous;
+  a.steering_range[0] = -kPi / 3;
+  a.steering_range[1] = kPi / 3;
+  a.longitudinal = longitudinal;
+  a.lateral = true;
+  a.dynamical = true;
+  return a;
+}
+
+}  // namespace
+
 const std::vector<std::string>& preset_names() {
   static const std::vector<std::string> names = {"highway-v0", "highway-fast-v0", "sarad", "merge-v0", "two-way-v0", "u-turn-v0", "roundabout-v0",
                                                  "merge-v1",   "u-turn-v1",  "roundabout-v1", "exit-v0", "exit-v1",
                                                  "merge-generic-v0", "roundabout-generic-v0", "merge-generic-v1",
-                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v2",
+                                                 "roundabout-generic-v1", "intersection-v0", "intersection-v1", "intersection-v2",
                                                  "intersection-multi-agent-v0", "intersection-multi-agent-v1",
                                                  "intersection-multi-agent-v2", "racetrack-v0", "racetrack-v1",
                                                  "racetrack-large-v0", "racetrack-large-v1", "racetrack-oval-v0",
-                                                 "racetrack-oval-v1", "lane-keeping-v0"};
+                                                 "racetrack-oval-v1", "lane-keeping-v0", "parking-v0",
+                                                 "parking-ActionRepeat-v0", "parking-parked-v0"};
   return names;
 }
 
@@ -473,6 +539,15 @@ EnvConfig make_preset(std::string_view name) {
     EnvConfig c = make_preset(name == "intersection-v2" ? "intersection-v0" : "intersection-multi-agent-v1");
     c.preset = std::string(name);
     c.neighbour_vehicles_connected_lanes = true;
+    return c;
+  }
+  if (name == "intersection-v1") {  // ContinuousIntersectionEnv.default_config (docs/spec/intersection.md s.11)
+    EnvConfig c = make_preset("intersection-v0");
+    c.preset = std::string(name);
+    c.observation.vehicles_count = 5;
+    c.observation.features = {Feature::kPresence, Feature::kX,      Feature::kY,      Feature::kVx,
+                              Feature::kVy,       Feature::kLongOff, Feature::kLatOff, Feature::kAngOff};
+    c.action = bicycle_action(true);
     return c;
   }
   // MultiAgentIntersectionEnv (docs/spec/intersection.md s.1): two egos, a tuple of observations and of
@@ -585,6 +660,32 @@ EnvConfig make_preset(std::string_view name) {
     c.scaling = 5;
     return c;
   }
+  if (name == "parking-v0" || name == "parking-ActionRepeat-v0" || name == "parking-parked-v0") {
+    // ParkingEnv.default_config and its two subclasses' (docs/spec/parking.md s.1)
+    c.scenario = Scenario::kParking;
+    c.observation = ObservationConfig{};
+    c.observation.type = ObservationType::kKinematicsGoal;
+    c.observation.features = {Feature::kX, Feature::kY, Feature::kVx, Feature::kVy, Feature::kCosH, Feature::kSinH};
+    c.observation.scales = {100, 100, 5, 5, 1, 1};
+    c.observation.normalize = false;
+    c.action.type = ActionType::kContinuous;
+    c.collision_reward = -5;
+    c.simulation_frequency = 15;
+    c.policy_frequency = 5;
+    c.duration = 100;
+    c.screen_width = 600;
+    c.screen_height = 300;
+    c.centering_position[0] = 0.5;
+    c.centering_position[1] = 0.5;
+    c.scaling = 7;
+    c.vehicles_count = 0;
+    if (name == "parking-ActionRepeat-v0") {
+      c.policy_frequency = 1;
+      c.duration = 20;
+    }
+    if (name == "parking-parked-v0") c.vehicles_count = 10;
+    return c;
+  }
   if (name == "intersection-v0") {  // IntersectionEnv.default_config (docs/spec/intersection.md s.1)
     c.scenario = Scenario::kIntersection;
     c.observation.vehicles_count = 15;
@@ -652,15 +753,9 @@ EnvConfig make_preset(std::string_view name) {
     return c;
   }
   if (name == "lane-keeping-v0") {  // LaneKeepingEnv.default_config and its registration (docs/spec/lane-keeping.md s.1)
-    constexpr double kPi = 3.14159265358979323846;
     c.scenario = Scenario::kLaneKeeping;
     c.observation.type = ObservationType::kAttributes;
-    c.action.type = ActionType::kContinuous;
-    c.action.steering_range[0] = -kPi / 3;
-    c.action.steering_range[1] = kPi / 3;
-    c.action.longitudinal = false;
-    c.action.lateral = true;
-    c.action.dynamical = true;
+    c.action = bicycle_action(false);
     c.simulation_frequency = 10;
     c.policy_frequency = 10;
     c.state_noise = 0.05;
@@ -748,6 +843,12 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
       {"left_lane_reward", [&](const json& v) { c.left_lane_reward = r.number("left_lane_reward", v); }},
       {"left_lane_constraint", [&](const json& v) { c.left_lane_constraint = r.number("left_lane_constraint", v); }},
       {"goal_reward", [&](const json& v) { c.goal_reward = r.number("goal_reward", v); }},
+      {"reward_weights", [&](const json& v) {
+         c.reward_weights = r.numbers("reward_weights", v, 6);  // one per PARKING_OBS feature
+       }},
+      {"success_goal_reward", [&](const json& v) { c.success_goal_reward = r.number("success_goal_reward", v); }},
+      {"steering_range", [&](const json& v) { r.number("steering_range", v); }},
+      {"add_walls", [&](const json& v) { c.add_walls = r.boolean("add_walls", v); }},
       {"reward_speed_range", [&](const json& v) {
          const auto range = r.numbers("reward_speed_range", v, 2);
          if (!(range[0] < range[1])) r.fail("reward_speed_range", "needs min < max, got " + v.dump());
@@ -857,6 +958,10 @@ void validate(const EnvConfig& c) {
     throw InputError("observation.horizon (" + std::to_string(c.observation.horizon) +
                      " s) holds no time bin of 1/policy_frequency (" + std::to_string(c.policy_frequency) + " Hz)");
   }
+  if ((c.observation.type == ObservationType::kKinematicsGoal) != (c.scenario == Scenario::kParking))
+    throw InputError(c.scenario == Scenario::kParking
+                         ? "observation.type: parking observes with \"KinematicsGoal\" only (its goal's features)"
+                         : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kAttributes && c.scenario != Scenario::kLaneKeeping)
@@ -914,7 +1019,7 @@ json action_json(const EnvConfig& c) {
     out["speed_range"] = a.speed_range ? json{(*a.speed_range)[0], (*a.speed_range)[1]} : json(nullptr);
   else
     out["actions_per_axis"] = a.actions_per_axis;
-  if (is_racetrack(c.scenario)) out["target_speeds"] = c.target_speeds;
+  if (is_racetrack(c.scenario) || c.scenario == Scenario::kIntersection) out["target_speeds"] = c.target_speeds;
   return out;
 }
 
@@ -923,6 +1028,30 @@ json action_json(const EnvConfig& c) {
 std::string config_to_json(const EnvConfig& c) {
   json features = json::array();
   for (Feature f : c.observation.features) features.push_back(feature_name(f));
+  if (c.scenario == Scenario::kParking) {
+    return json{
+        {"observation",
+         {{"type", "KinematicsGoal"}, {"features", features}, {"scales", c.observation.scales},
+          {"normalize", c.observation.normalize}}},
+        {"action", action_json(c)},
+        {"simulation_frequency", c.simulation_frequency},
+        {"policy_frequency", c.policy_frequency},
+        {"other_vehicles_type", driver_class_path(c.other_vehicles_type)},
+        {"screen_width", c.screen_width},
+        {"screen_height", c.screen_height},
+        {"centering_position", {c.centering_position[0], c.centering_position[1]}},
+        {"scaling", c.scaling},
+        {"neighbour_vehicles_connected_lanes", c.neighbour_vehicles_connected_lanes},
+        {"reward_weights", c.reward_weights},
+        {"success_goal_reward", c.success_goal_reward},
+        {"collision_reward", c.collision_reward},
+        {"steering_range", 0.7853981633974483},  // np.deg2rad(45), never read
+        {"duration", c.duration},
+        {"controlled_vehicles", 1},
+        {"vehicles_count", c.vehicles_count},
+        {"add_walls", c.add_walls},
+    }.dump();
+  }
   const ObservationConfig& oc = c.observation;
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {

@@ -20,9 +20,11 @@ namespace sarad::sim {
 // The observation type (highway-env's observation "type"): Kinematics
 // (spec s.9), TimeToCollision (docs/spec/road-network.md s.12), exit's
 // ExitObservation (Kinematics with the ego row's x its s on the exit lane, s.11)
-// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18) or
-// lane-keeping's AttributesObservation (docs/spec/lane-keeping.md s.4).
-enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kAttributes };
+// OccupancyGrid (docs/spec/road-network.md s.17), LidarObservation (s.18),
+// parking's KinematicsGoal (docs/spec/parking.md s.4: the ego's features and
+// its goal's, each over its scale) or lane-keeping's AttributesObservation
+// (docs/spec/lane-keeping.md s.4).
+enum class ObservationType { kKinematics, kTimeToCollision, kExit, kOccupancyGrid, kLidar, kKinematicsGoal, kAttributes };
 
 // AttributesObservation's attributes: LaneKeepingEnv's properties of those
 // names, each a (4, 1) float64 array.
@@ -58,6 +60,9 @@ struct ObservationConfig {
   bool clip = true;         // clip normalised features to [-1, 1]
   bool see_behind = false;  // when false, only vehicles with dx > -10 m
   bool include_obstacles = true;  // road objects as rows (always only those with dx > -10 m)
+  // KinematicsGoal: each feature is divided by its scale (one per feature;
+  // features and scales are the only keys it reads)
+  std::vector<double> scales;
   // OccupancyGrid (with features, features_range, absolute = false and clip
   // above; its features default to presence, vx, vy, on_road and an empty
   // features_range means vx and vy +-80 m/s)
@@ -77,10 +82,10 @@ struct ObservationConfig {
 // The highway-env scenario an env runs: its road, scene creation, reward
 // and termination (HighwayEnv, MergeEnv, TwoWayEnv, UTurnEnv, RoundaboutEnv, ExitEnv,
 // MergeGenericEnv, RoundaboutGenericEnv, IntersectionEnv, RacetrackEnv,
-// RacetrackEnvLarge, RacetrackEnvOval, LaneKeepingEnv).
+// RacetrackEnvLarge, RacetrackEnvOval, LaneKeepingEnv, ParkingEnv).
 enum class Scenario {
   kHighway, kMerge, kTwoWay, kUTurn, kRoundabout, kExit, kMergeGeneric, kRoundaboutGeneric, kIntersection,
-  kRacetrack, kRacetrackLarge, kRacetrackOval, kLaneKeeping
+  kRacetrack, kRacetrackLarge, kRacetrackOval, kLaneKeeping, kParking
 };
 inline bool is_racetrack(Scenario s) {
   return s == Scenario::kRacetrack || s == Scenario::kRacetrackLarge || s == Scenario::kRacetrackOval;
@@ -114,6 +119,12 @@ struct EnvConfig {
   double left_lane_constraint = 1;     // two-way: accepted for compatibility, never used
   double goal_reward = 1;              // exit only
   double arrived_reward = 1;           // intersection only: the reward once arrived
+  // parking (docs/spec/parking.md s.1): compute_reward's weights of x, y,
+  // vx, vy, cos_h, sin_h; success while compute_reward > -success_goal_reward;
+  // the four walls
+  std::vector<double> reward_weights = {1, 0.3, 0, 0, 0.02, 0.02};
+  double success_goal_reward = 0.12;
+  bool add_walls = true;
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
   bool normalize_reward = true;   // highway, u-turn, roundabout, exit, intersection (merge always normalises)

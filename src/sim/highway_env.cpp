@@ -47,12 +47,15 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {attributes, kAttributeRows, 1};
     observation_rows_ = attributes * kAttributeRows;
     observation_columns_ = 1;
-    attribute_values_.assign(static_cast<size_t>(observation_rows_), 0.0);
   } else if (config_.observation.type == ObservationType::kOccupancyGrid) {
     const GridShape grid = occupancy_grid_shape(config_.observation);
     observation_shape_ = {grid.layers, grid.x_cells, grid.y_cells};
     observation_rows_ = grid.layers * grid.x_cells;
     observation_columns_ = grid.y_cells;
+  } else if (config_.observation.type == ObservationType::kKinematicsGoal) {
+    observation_rows_ = kGoalObservationRows;
+    observation_columns_ = static_cast<int>(config_.observation.features.size());
+    observation_shape_ = {observation_rows_, observation_columns_};
   } else {
     observation_rows_ = config_.observation.vehicles_count;
     observation_columns_ = static_cast<int>(config_.observation.features.size());
@@ -62,9 +65,10 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     const LaneId first = road_->lane_id("1", "2", 0);
     ego_x_lane_ = first + road_->lanes_on_road(first) - 1;
   }
-  if (config_.action.speed_range) ego_speeds_ = {(*config_.action.speed_range)[0], (*config_.action.speed_range)[1]};
+  ego_speeds_ = ego_speed_bounds(config_.action);
   observation_agents_ = config_.multi_agent_observation ? config_.controlled_vehicles : 1;
   observation_.assign(static_cast<size_t>(observation_agents_) * observation_rows() * observation_columns(), 0.0f);
+  if (observation_is_float64(config_.observation)) float64_observation_.assign(observation_.size(), 0.0);
   result_.observation = &observation_;
   state_.rng = NumpyGenerator::from_entropy();
   reset();
@@ -96,7 +100,7 @@ void HighwayEnv::start_episode() {
   // the scenario made MDPVehicle egos; action_type.vehicle_class is a plain Vehicle for the others
   if (config_.action.type != ActionType::kDiscreteMeta) {
     for (Vehicle& v : state_.vehicles) {
-      if (v.is_ego) make_plain_ego(&v);
+      if (v.is_ego) make_plain_vehicle(&v);
     }
   }
   road_order_.locate(*road_, &state_.vehicles);
@@ -413,8 +417,8 @@ void HighwayEnv::observe() {
 }
 
 // KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
-// only, the ego row's x its s on ego_x_lane_), or TimeToCollision, for the
-// observer_vehicle `observer`.
+// only, the ego row's x its s on ego_x_lane_), TimeToCollision, OccupancyGrid,
+// Lidar, AttributesObservation or KinematicsGoal, for the observer_vehicle `observer`.
 void HighwayEnv::observe_one(int agent, int observer, float* out) {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
@@ -429,9 +433,12 @@ void HighwayEnv::observe_one(int agent, int observer, float* out) {
     observe_lidar(state_, observer, oc, out);
     return;
   }
-  if (oc.type == ObservationType::kAttributes) {  // taken by take_observation, kept in the state
-    std::copy_n(state_.attribute_observation.begin(), attribute_values_.size(), attribute_values_.begin());
-    std::copy(attribute_values_.begin(), attribute_values_.end(), out);
+  if (observation_is_float64(oc)) {  // float64_observation_, then `out` its float32 copy
+    if (oc.type == ObservationType::kAttributes)  // taken by take_observation, kept in the state
+      std::copy_n(state_.attribute_observation.begin(), float64_observation_.size(), float64_observation_.begin());
+    else
+      observe_kinematics_goal(state_, oc, float64_observation_.data());
+    std::copy(float64_observation_.begin(), float64_observation_.end(), out);
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;

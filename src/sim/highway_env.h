@@ -129,9 +129,10 @@ class HighwayEnv {
   // step's, or reset's for its info).
   StepOutcome outcome() const { return rules_->outcome(state_, config_, reward_terms()); }
   const Observation& observation() const { return observation_; }
-  // AttributesObservation's float64 values (observation() holds them as
+  // The observation in double for the types highway-env gives float64 values
+  // (KinematicsGoal, AttributesObservation; observation() holds them as
   // float32), observation_shape() of them; empty for the other types.
-  const std::vector<double>& attribute_observation() const { return attribute_values_; }
+  const std::vector<double>& float64_observation() const { return float64_observation_; }
   const StepResult& last_step() const { return result_; }
 
   EnvState snapshot() const { return state_; }
@@ -148,7 +149,8 @@ class HighwayEnv {
   // The observation as a rows x columns matrix: Kinematics' vehicles x
   // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
   // (layers x x cells) x y cells; Lidar's cells x [distance, speed];
-  // AttributesObservation's (attributes x 4) x 1.
+  // AttributesObservation's (attributes x 4) x 1; KinematicsGoal's 3
+  // (observation, achieved_goal, desired_goal) x features.
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes): one agent's.
@@ -203,7 +205,7 @@ class HighwayEnv {
   std::vector<ColumnScale> column_scales_;
   EnvState state_;
   Observation observation_;
-  std::vector<double> attribute_values_;  // AttributesObservation's values
+  std::vector<double> float64_observation_;  // KinematicsGoal's and AttributesObservation's values
   StepResult result_;
   FrameObserver frame_observer_;
   std::vector<int> scratch_;  // observation candidate indices

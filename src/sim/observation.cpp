@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "sim/collision.h"
+#include "sim/parking.h"
 #include "sim/scenario.h"
 #include "sim/traffic.h"
 
@@ -72,6 +73,16 @@ void observe_time_to_collision(const EnvState& state, int observer, const EnvCon
       float* row = out + (static_cast<size_t>(i) * kTtcLanes + l) * bins;
       for (int b = 0; b < bins; ++b) row[b] = on_road ? static_cast<float>(cell(k, lane, b)) : 1.0f;
     }
+  }
+}
+
+void observe_kinematics_goal(const EnvState& state, const ObservationConfig& oc, double* out) {
+  const Vehicle& ego = state.vehicles.front();
+  const Vehicle& goal = parking_goal(state.vehicles);
+  const size_t n = oc.features.size();
+  for (size_t col = 0; col < n; ++col) {
+    out[col] = out[n + col] = vehicle_feature(oc.features[col], ego, ego, false, *state.road) / oc.scales[col];
+    out[2 * n + col] = vehicle_feature(oc.features[col], goal, ego, false, *state.road) / oc.scales[col];
   }
 }
 
@@ -263,7 +274,7 @@ void observe_lidar(const EnvState& state, int observer, const ObservationConfig&
     const double dx = v.x - origin.x, dy = v.y - origin.y;
     const double center_distance = std::sqrt(dx * dx + dy * dy);
     if (center_distance > range) continue;
-    const double half_width = (v.is_obstacle ? kObstacleSize : Road::kVehicleWidth) / 2;
+    const double half_width = static_cast<double>(v.width) / 2;  // obstacle.WIDTH / 2
     hit(index_of(angle_of(v.x, v.y)), center_distance - half_width, v);
     // the sector the corners span
     const std::array<Vec2, 4> corners = rectangle_corners(v);

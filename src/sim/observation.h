@@ -2,9 +2,9 @@
 // one): highway-env's TimeToCollisionObservation
 // (envs/common/observation.py, envs/common/finite_mdp.py: compute_ttc_grid;
 // docs/spec/road-network.md s.12), OccupancyGridObservation (s.17) and
-// LidarObservation (s.18), on any road, and lane-keeping's
-// AttributesObservation (docs/spec/lane-keeping.md s.4); and the vehicle
-// features (Vehicle.to_dict) they share with Kinematics.
+// LidarObservation (s.18), on any road, parking's KinematicsGoalObservation and
+// lane-keeping's AttributesObservation (docs/spec/lane-keeping.md s.4); and the
+// vehicle features (Vehicle.to_dict) they share with Kinematics.
 #pragma once
 
 #include <limits>
@@ -62,6 +62,11 @@ inline double vehicle_feature(Feature f, const Vehicle& v, const Vehicle& ego, b
 inline bool observation_is_uint8(const ObservationConfig& observation) {
   return observation.type == ObservationType::kOccupancyGrid && observation.as_image;
 }
+// Whether highway-env's values are float64 (HighwayEnv::float64_observation
+// holds them): KinematicsGoal's and AttributesObservation's.
+inline bool observation_is_float64(const ObservationConfig& observation) {
+  return observation.type == ObservationType::kKinematicsGoal || observation.type == ObservationType::kAttributes;
+}
 
 // OccupancyGrid's shape: a layer per feature x floor((x max - x min) / x
 // step) cells along x x floor((y max - y min) / y step) along y.
@@ -111,5 +116,16 @@ void observe_attributes(const EnvConfig& config, EnvState* state);
 // The uniform draws one AttributesObservation takes: 4 per state or
 // derivative attribute.
 int attribute_draws(const ObservationConfig& observation);
+
+// KinematicsGoalObservation.observe (docs/spec/parking.md s.4) as
+// kGoalObservationRows rows of the configured features: observation and
+// achieved_goal (both the ego's features over `scales`), then desired_goal
+// (its goal landmark's: RoadObject.to_dict, vx = vy = 0 as its speed is 0).
+// Writes 3 x features floats, row-major, to `out`.
+// In double, as highway-env's float64 arrays: HER's compute_reward on them
+// gives the step's reward exactly.
+// REQUIRES: state.vehicles holds a landmark (parking's goal).
+inline constexpr int kGoalObservationRows = 3;
+void observe_kinematics_goal(const EnvState& state, const ObservationConfig& observation, double* out);
 
 }  // namespace sarad::sim

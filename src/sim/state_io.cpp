@@ -1,12 +1,15 @@
 #include "sim/state_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "base/binary_io.h"
+#include "sim/collision.h"
 
 namespace sarad::sim {
 namespace {
@@ -16,11 +19,14 @@ namespace {
 // whatever the padding held); v3 adds is_obstacle, v4 each vehicle's route,
 // v5 enable_lane_change, v6 is_yielding, v7 controlled, v8 each vehicle's
 // driver class (and a LinearVehicle's parameters), v9 the ego's bicycle
-// state, the AttributesObservation and the reference lane (lane-keeping).
-constexpr uint32_t kStateVersion = 9;
+// state, the AttributesObservation and the reference lane (lane-keeping),
+// v10 is_landmark and each vehicle's length and width (before: 2 x 2 m
+// objects, 5 x 2 m vehicles).
+constexpr uint32_t kStateVersion = 10;
 constexpr uint32_t kBicycleStateVersion = 9;  // the first with the bicycle state
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kDriverClassStateVersion = 8;  // the first with driver classes
+constexpr uint32_t kObjectSizeStateVersion = 10;  // the first with sizes
 constexpr uint32_t kNoObjectsStateVersion = 2;
 constexpr uint32_t kStructStateVersion = 1;
 constexpr uint64_t kMaxVehicles = 1 << 20;
@@ -28,7 +34,7 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 
 // Every field of Vehicle in declaration order, for writing (V = const
 // Vehicle) and reading (V = Vehicle): the one list both directions share,
-// as of state `version` (2 to 8; the route follows them, from v4, then the
+// as of state `version` (2 to 10; the route follows them, from v4, then the
 // driver class, from v8).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
@@ -44,6 +50,8 @@ void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& 
   if (version >= 5) bools(v.enable_lane_change);
   if (version >= 6) bools(v.is_yielding);
   if (version >= 7) bools(v.controlled);
+  // length and width: floats, written as doubles
+  if (version >= kObjectSizeStateVersion) bools(v.is_landmark), doubles(v.length), doubles(v.width);
 }
 
 // Vehicle as v1 wrote it: the struct of then, before Vehicle held its lane
@@ -119,8 +127,9 @@ EnvState read_state(std::istream& in) {
     state.vehicles.resize(count);
     for (Vehicle& v : state.vehicles) {
       each_field(
-          v, version, [&](double& x) { x = read_pod<double>(in); }, [&](int& x) { x = read_pod<int32_t>(in); },
-          [&](bool& x) { x = read_flag(in); });
+          v, version, [&](auto& x) { x = static_cast<std::remove_reference_t<decltype(x)>>(read_pod<double>(in)); },
+          [&](int& x) { x = read_pod<int32_t>(in); }, [&](bool& x) { x = read_flag(in); });
+      if (version < kObjectSizeStateVersion && v.is_obstacle) v.length = v.width = kObstacleSize;
       if (version < kRoutesStateVersion) continue;
       const auto steps = read_pod<uint32_t>(in);
       if (steps > kMaxRouteSteps) throw CorruptData("implausible route length " + std::to_string(steps));
@@ -168,7 +177,7 @@ EnvState read_state(std::istream& in) {
   return state;
 }
 
-std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_road_allowed) {
+std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, const VehicleLimits& limits) {
   const std::pair<const char*, double> numbers[] = {
       {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
       {"cos_heading", v.cos_heading}, {"sin_heading", v.sin_heading}, {"steering", v.steering},
@@ -177,6 +186,9 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_
   for (const auto& [field, value] : numbers) {
     if (!std::isfinite(value)) return std::string(field) + " is not a finite number";
   }
+  if (!(v.length > 0 && v.width > 0 && std::isfinite(v.length) && std::isfinite(v.width)))
+    return "length and width are not finite sizes > 0";
+  if (v.is_landmark && !v.is_obstacle) return "is a landmark but not a road object";
   if ((v.driver != DriverClass::kIdm) != (v.linear != nullptr))
     return std::string(driver_class_path(v.driver)) + (v.linear ? " has" : " lacks") + " linear parameters";
   if (v.linear) {
@@ -191,16 +203,16 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_
     return out.str();
   };
   for (const auto& [field, value] : {std::pair{"speed", v.speed}, std::pair{"target_speed", v.target_speed}}) {
-    if (value < kMinSpeed || value > kMaxSpeed)
+    if (value < limits.speeds.min || value > limits.speeds.max)
       return std::string(field) + " " + number(value) + " m/s is outside highway-env's vehicle limits [" +
-             number(kMinSpeed) + ", " + number(kMaxSpeed) + "]";
+             number(limits.speeds.min) + ", " + number(limits.speeds.max) + "]";
   }
   for (const auto& [field, value] : {std::pair{"lane", v.lane}, std::pair{"target_lane", v.target_lane}}) {
     if (value < 0 || value >= road.lane_count())
       return std::string(field) + " " + std::to_string(value) + " is not on a " + std::to_string(road.lane_count()) +
              "-lane road";
   }
-  if (!off_road_allowed && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
+  if (!limits.off_road && !road.lane(road.closest_lane(v.position(), v.heading)).on_lane(v.position()))
     return "position (" + number(v.x) + ", " + number(v.y) + ") m is off the road";
   for (size_t k = 0; k < v.route.size(); ++k) {
     const LaneIndex& step = v.route[k];
@@ -216,6 +228,21 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, bool off_
   }
   return "";
 }
+
+namespace {
+
+// The plain ego of a continuous action type (lane-keeping's, intersection-v1's):
+// nothing keeps it on the road, and Vehicle.clip_actions only brakes it back
+// once past its speed bounds, so one frame of its largest acceleration (and
+// a rounding) can take it beyond them; it starts within Vehicle's.
+VehicleLimits plain_ego_limits(const EnvConfig& c) {
+  const double a = std::max(std::fabs(c.action.acceleration_range[0]), std::fabs(c.action.acceleration_range[1]));
+  const double overshoot = a / c.simulation_frequency + 1e-9;  // [m/s]
+  const SpeedBounds bounds = ego_speed_bounds(c.action);
+  return {true, {std::min(bounds.min - overshoot, kMinSpeed), std::max(bounds.max + overshoot, kMaxSpeed)}};
+}
+
+}  // namespace
 
 void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwork& road) {
   if (!std::isfinite(state.time) || state.time < 0) throw CorruptData("env state: time is not a finite time");
@@ -234,21 +261,28 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   const int speeds = static_cast<int>(config.target_speeds.size());
   // the egos: vehicles[0] alone, but in intersection (controlled_vehicles of them, after other vehicles)
   const bool ego_first = config.scenario != Scenario::kIntersection;
+  // off the road: parking's lot (off its spots); lane-keeping, where nothing keeps the ego on the road
+  const bool off_road_allowed = config.scenario == Scenario::kParking || config.scenario == Scenario::kLaneKeeping;
   int egos = 0;
   for (size_t k = 0; k < state.vehicles.size(); ++k) {
     const Vehicle& v = state.vehicles[k];
     const std::string name = "env state: vehicle " + std::to_string(k) + " ";
-    // lane-keeping: nothing keeps the ego on the road
-    if (const std::string problem = vehicle_problem(v, road, config.scenario == Scenario::kLaneKeeping);
-        !problem.empty())
+    const bool plain_ego = v.is_ego && config.action.type != ActionType::kDiscreteMeta;
+    VehicleLimits limits = plain_ego ? plain_ego_limits(config) : VehicleLimits{};
+    limits.off_road = limits.off_road || off_road_allowed;
+    if (const std::string problem = vehicle_problem(v, road, limits); !problem.empty())
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
     if (v.is_obstacle && (v.is_ego || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
     if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
       throw CorruptData(name + "follows a road object");
-    if (v.controlled != (!v.is_ego || config.action.type == ActionType::kDiscreteMeta))
-      throw CorruptData(name + (v.controlled ? "is an MDPVehicle under a continuous action type"
-                                             : "is a plain Vehicle, which only the ego of a continuous action type is"));
+    // plain Vehicles: the ego of a continuous action type, parking's parked cars
+    const bool parked = config.scenario == Scenario::kParking && !v.is_ego && !v.is_obstacle;
+    if (v.controlled != (v.is_ego ? config.action.type == ActionType::kDiscreteMeta : !parked))
+      throw CorruptData(name + (v.controlled ? v.is_ego ? "is an MDPVehicle under a continuous action type"
+                                                        : "is a driven vehicle in parking's lot, where only the ego drives"
+                                             : "is a plain Vehicle, which only the ego of a continuous action type "
+                                               "and parking's parked cars are"));
     if (v.is_ego && (v.speed_index < 0 || v.speed_index >= speeds))
       throw CorruptData(name + "has a target speed index out of range");
     egos += v.is_ego ? 1 : 0;

@@ -356,6 +356,7 @@ Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double spee
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position) {
   Vehicle v = make_vehicle(road, position, 0, 0);
   v.is_obstacle = true;
+  v.length = v.width = 2;  // RoadObject.LENGTH, WIDTH
   return v;
 }
 
@@ -365,7 +366,7 @@ void make_ego(const std::vector<double>& target_speeds, Vehicle* v) {
   v->target_speed = target_speeds[v->speed_index];
 }
 
-void make_plain_ego(Vehicle* v) {
+void make_plain_vehicle(Vehicle* v) {
   v->controlled = false;
   v->route.clear();
   v->target_speed = 0;
@@ -704,8 +705,8 @@ void act_all_with(const RoadNetwork& road, std::vector<Vehicle>* vehicles, const
   for (int k = 0; k < n; ++k) {
     Vehicle& v = (*vehicles)[k];
     if (v.is_obstacle) break;  // objects come last and never act
+    if (!v.controlled) continue;  // Vehicle.act(None): the command its action set (or none: 0, 0) stays
     if (v.is_ego) {
-      if (!v.controlled) continue;  // Vehicle.act(None): the command its action set stays
       follow_road(road, &v);
       v.steering = clip(steering_control(road, v, v.target_lane), -kMaxSteering, kMaxSteering);
       v.acceleration = speed_control(v);
@@ -806,6 +807,8 @@ void bicycle_step(double dt, SpeedBounds speeds, Vehicle* v, BicycleState* bicyc
   v->cos_heading = std::cos(v->heading);
   v->sin_heading = std::sin(v->heading);
 }
+
+void vehicle_step(double dt, SpeedBounds speeds, Vehicle* v) { integrate(dt, speeds, v); }
 
 void integrate_all(double dt, SpeedBounds ego_speeds, BicycleState* bicycle, std::vector<Vehicle>* vehicles) {
   if (!bicycle && ego_speeds.min == kMinSpeed && ego_speeds.max == kMaxSpeed) {

@@ -39,7 +39,7 @@ void expect_recorded(const json& header, const json& line, const HighwayEnv& env
   EXPECT_EQ(ego.steering, bicycle[2].get<double>()) << where << " steering";
   EXPECT_EQ(ego.acceleration, bicycle[3].get<double>()) << where << " acceleration";
   EXPECT_EQ(state.reference_lane, lane_of(*state.road, line["reference_lane"])) << where;
-  const std::vector<double>& obs = env.attribute_observation();
+  const std::vector<double>& obs = env.float64_observation();
   const std::vector<Attribute>& attributes = env.config().observation.attributes;
   ASSERT_EQ(obs.size(), attributes.size() * kAttributeRows) << where;
   ASSERT_EQ(line["obs"].size(), attributes.size()) << where;
@@ -94,21 +94,21 @@ TEST(LaneKeepingTest, ARestoredSnapshotContinuesExactlyAndDrawsNothing) {
   ContinuousValues action{{0.3, 0}, 1};
   for (int k = 0; k < 30; ++k) env.step(action);
   const EnvState snapshot = env.snapshot();
-  const std::vector<double> observation = env.attribute_observation();
+  const std::vector<double> observation = env.float64_observation();
   std::vector<std::vector<double>> want;
   for (int k = 0; k < 20; ++k) {
     action.values[0] = -0.5 + 0.05 * k;
     env.step(action);
-    want.push_back(env.attribute_observation());
+    want.push_back(env.float64_observation());
   }
   HighwayEnv other(make_preset("lane-keeping-v0"));
   other.restore(snapshot);
-  EXPECT_EQ(other.attribute_observation(), observation) << "restore reproduces the noisy observation";
+  EXPECT_EQ(other.float64_observation(), observation) << "restore reproduces the noisy observation";
   EXPECT_TRUE(other.state().rng.state().state == snapshot.rng.state().state) << "and draws nothing";
   for (int k = 0; k < 20; ++k) {
     action.values[0] = -0.5 + 0.05 * k;
     other.step(action);
-    EXPECT_EQ(other.attribute_observation(), want[k]) << "step " << k;
+    EXPECT_EQ(other.float64_observation(), want[k]) << "step " << k;
   }
 }
 
