@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "sim/traffic.h"
 
@@ -27,12 +28,13 @@ class HighwayRules final : public ScenarioRules {
   std::vector<Vehicle> make_scene(const EnvConfig& config, NumpyGenerator* rng) const override {
     const RoadNetwork& net = *road();
     std::vector<Vehicle> vehicles;
+    vehicles.reserve(1 + config.vehicles_count);
     // the one road "0" -> "1": its lanes are LaneIds 0..lanes_count-1
     const LaneId ego_lane =
         config.initial_lane_id ? *config.initial_lane_id : static_cast<LaneId>(rng->choice(config.lanes_count));
     Vehicle ego = create_random(net, ego_lane, kInitialEgoSpeed, config.ego_spacing, vehicles, rng);
     make_ego(config.target_speeds, &ego);
-    vehicles.push_back(ego);
+    vehicles.push_back(std::move(ego));
     const double spacing = 1 / config.vehicles_density;
     for (int k = 0; k < config.vehicles_count; ++k) {
       const LaneId lane = static_cast<LaneId>(rng->choice(config.lanes_count));
@@ -40,7 +42,7 @@ class HighwayRules final : public ScenarioRules {
       randomize_behavior(config.other_vehicles_type, rng, &v);
       v.timer = initial_timer(v.position());
       v.check_collisions = config.npc_collisions;
-      vehicles.push_back(v);
+      vehicles.push_back(std::move(v));
     }
     return vehicles;
   }

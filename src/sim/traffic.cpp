@@ -578,6 +578,64 @@ void RoadOrder::sort(const std::vector<Vehicle>& vehicles) {
   }
 }
 
+void RoadOrder::locate_off_centre(const RoadNetwork& road, int k, LaneCoordinates home, Vehicle* v) {
+  // The lane before the move is usually still the closest: its distance
+  // bounds the search, which stops at the lanes provably farther away than
+  // it and out of on_lane's reach (|r| <= width/2 + 1).
+  const LaneId before_move = v->lane;
+  const Lane& home_lane = road.lane(before_move);
+  const bool within_home = 0 <= home.s && home.s <= home_lane.length();
+  const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
+  const Vec2 p = v->position();
+  const double home_distance = home_lane.distance_with_heading(home, v->heading);
+  // home first: the first minimum in graph order, as RoadNetwork::closest_lane
+  double closest = home_distance;
+  LaneId closest_id = before_move;
+  LaneCoordinates closest_coordinates = home;
+  home_slot_[k] = home_lane.on_lane(home, RoadNetwork::kNeighbourMargin) ? append(before_move, home.s, k) : -1;
+  // lane `id` (not home): listed if it holds the vehicle, the closest if it is
+  auto consider = [&](LaneId id) {
+    const Lane& lane = road.lane(id);
+    // a circular lane's |r| (a lower bound of its distance) beyond on_lane's reach and the closest so far
+    if (lane.shape() == Lane::Shape::kCircular) {
+      const double offset = lane.circular_offset(p);
+      if (offset > on_lane_reach && offset > closest) return;
+    }
+    const LaneCoordinates c = lane.local_coordinates(p);
+    const double d = lane.distance_with_heading(c, v->heading);
+    const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(id, c.s, k) : -1;
+    if (d < closest || (d == closest && id < closest_id)) {
+      closest = d;
+      closest_id = id;
+      closest_coordinates = c;
+      home_slot_[k] = slot;
+    }
+  };
+  const RoadNetwork::StretchLane *near_begin, *near_end;
+  const double abs_r = std::fabs(home.r);
+  if (within_home && road.lane_stretches().near(before_move, home.s, abs_r, &near_begin, &near_end)) {
+    // near its lane's centre line: the lanes near this stretch that may matter
+    for (const RoadNetwork::StretchLane* near = near_begin; near != near_end; ++near) {
+      if (near->may_matter(abs_r, home_distance)) consider(near->id);
+    }
+  } else {
+    const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
+    const double reach = std::max(home_distance, on_lane_reach) + abs_r;
+    // a lane farther than this is neither closer than home nor holds the
+    // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
+    const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
+    for (size_t i = 1; i < nearby.size(); ++i) {
+      const RoadNetwork::NearbyLane& near = nearby[i];
+      if (near.gap > reach) break;
+      // lanes not parallel to home (gap 0): bounded by their disks
+      if (near.gap == 0 && road.distance_lower_bound(near.id, p) > distance_reach) continue;
+      consider(near.id);
+    }
+  }
+  v->lane = closest_id;
+  v->coordinates = closest_coordinates;
+}
+
 void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) {
   const int n = static_cast<int>(vehicles->size());
   if (static_cast<int>(order_.size()) != n) {
@@ -592,18 +650,6 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
   }
   for (LaneTally& tally : lane_tally_) tally = LaneTally{};
   home_slot_.resize(n);  // every vehicle's is set below
-  auto before = [](const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); };
-  // appends vehicle k at s to the list of `lane`; returns its position there
-  auto append = [&](LaneId lane, double s, int k) {
-    Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
-    LaneTally& tally = lane_tally_[lane];
-    const int slot = tally.size++;
-    list[slot] = {s, k};
-    if (slot > 0 && before(list[slot], list[slot - 1])) tally.sorted = false;
-    return slot;
-  };
-  const RoadNetwork::LaneStretches& stretches = road.lane_stretches();
-  const double on_lane_reach = road.max_lane_width() / 2 + RoadNetwork::kNeighbourMargin;
   // Vehicles in the last pass's x order, which barely changes: on lanes
   // along +x (the highway's) the lists come out sorted by s already and only
   // the others need the insertion sort below, and order_ needs sorting only
@@ -616,68 +662,16 @@ void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) 
     if (v.x < x_last || (v.x == x_last && k < k_last)) in_order = false;
     x_last = v.x;
     k_last = k;
-    // The lane before the move is usually still the closest: its distance
-    // bounds the search, which stops at the lanes provably farther away than
-    // it and out of on_lane's reach (|r| <= width/2 + 1).
-    const LaneId before_move = v.lane;
-    const Lane& home_lane = road.lane(before_move);
+    const Lane& home_lane = road.lane(v.lane);
     const LaneCoordinates home = home_lane.local_coordinates(v.position());
-    const bool within_home = 0 <= home.s && home.s <= home_lane.length();
-    // Alone on its lane: the home lane stays the closest and holds it (on_lane
-    // with the margin), no other lane does.
-    if (std::fabs(home.r) < road.sole_lane_radius(before_move) && within_home) {
+    // Alone on its lane (the lane before the move): that lane stays the
+    // closest and holds it (on_lane with the margin), no other lane does.
+    if (std::fabs(home.r) < road.sole_lane_radius(v.lane) && 0 <= home.s && home.s <= home_lane.length()) {
       v.coordinates = home;
-      home_slot_[k] = append(before_move, home.s, k);
-      continue;
-    }
-    const Vec2 p = v.position();
-    const double home_distance = home_lane.distance_with_heading(home, v.heading);
-    // home first: the first minimum in graph order, as RoadNetwork::closest_lane
-    double closest = home_distance;
-    LaneId closest_id = before_move;
-    LaneCoordinates closest_coordinates = home;
-    home_slot_[k] = home_lane.on_lane(home, RoadNetwork::kNeighbourMargin) ? append(before_move, home.s, k) : -1;
-    // lane `id` (not home): listed if it holds the vehicle, the closest if it is
-    auto consider = [&](LaneId id) {
-      const Lane& lane = road.lane(id);
-      // a circular lane's |r| (a lower bound of its distance) beyond on_lane's reach and the closest so far
-      if (lane.shape() == Lane::Shape::kCircular) {
-        const double offset = lane.circular_offset(p);
-        if (offset > on_lane_reach && offset > closest) return;
-      }
-      const LaneCoordinates c = lane.local_coordinates(p);
-      const double d = lane.distance_with_heading(c, v.heading);
-      const int slot = lane.on_lane(c, RoadNetwork::kNeighbourMargin) ? append(id, c.s, k) : -1;
-      if (d < closest || (d == closest && id < closest_id)) {
-        closest = d;
-        closest_id = id;
-        closest_coordinates = c;
-        home_slot_[k] = slot;
-      }
-    };
-    const RoadNetwork::StretchLane *near_begin, *near_end;
-    const double abs_r = std::fabs(home.r);
-    if (within_home && stretches.near(before_move, home.s, abs_r, &near_begin, &near_end)) {
-      // near its lane's centre line: the lanes near this stretch that may matter
-      for (const RoadNetwork::StretchLane* near = near_begin; near != near_end; ++near) {
-        if (near->may_matter(abs_r, home_distance)) consider(near->id);
-      }
+      home_slot_[k] = append(v.lane, home.s, k);
     } else {
-      const std::vector<RoadNetwork::NearbyLane>& nearby = road.lanes_near(before_move);  // home first
-      const double reach = std::max(home_distance, on_lane_reach) + abs_r;
-      // a lane farther than this is neither closer than home nor holds the
-      // vehicle within on_lane's margin (|r| <= width/2 + 1, 5 m past either end)
-      const double distance_reach = std::max(home_distance, on_lane_reach + Lane::kVehicleLength);
-      for (size_t i = 1; i < nearby.size(); ++i) {
-        const RoadNetwork::NearbyLane& near = nearby[i];
-        if (near.gap > reach) break;
-        // lanes not parallel to home (gap 0): bounded by their disks
-        if (near.gap == 0 && road.distance_lower_bound(near.id, p) > distance_reach) continue;
-        consider(near.id);
-      }
+      locate_off_centre(road, k, home, &v);
     }
-    v.lane = closest_id;
-    v.coordinates = closest_coordinates;
   }
   for (LaneId id = 0; id < lanes; ++id) {
     const LaneTally& tally = lane_tally_[id];

@@ -184,6 +184,20 @@ class RoadOrder {
     double s;  // [m] on the lane
     int id;    // vehicle
   };
+  static bool before(const Entry& a, const Entry& b) { return a.s < b.s || (a.s == b.s && a.id < b.id); }
+  // Appends vehicle k at s to the list of `lane`; returns its position there.
+  int append(LaneId lane, double s, int k) {
+    Entry* list = &lane_list_[static_cast<size_t>(lane) * capacity_];
+    LaneTally& tally = lane_tally_[lane];
+    const int slot = tally.size++;
+    list[slot] = {s, k};
+    if (slot > 0 && before(list[slot], list[slot - 1])) tally.sorted = false;
+    return slot;
+  }
+  // locate's search for vehicle k, at `home` on its lane before the move but
+  // not alone there: its closest lane and the lists of the lanes that hold it.
+  // Out of line: few vehicles need it at a sub-step.
+  [[gnu::noinline]] void locate_off_centre(const RoadNetwork& road, int k, LaneCoordinates home, Vehicle* v);
   std::vector<int> order_;
   int capacity_ = 0;              // room per lane list
   struct LaneTally {
