@@ -191,6 +191,45 @@ void apply_occupancy_grid(ObservationConfig* obs, const json& object, const Read
   });
 }
 
+// GrayscaleObservation's keys (docs/spec/road-network.md s.19).
+void apply_grayscale(ObservationConfig* obs, const json& object, const Reader& r) {
+  r.apply(object, {
+      {"type", [](const json&) {}},  // read by the caller
+      {"observation_shape", [&](const json& v) {
+         if (!v.is_array() || v.size() != 2) r.fail("observation_shape", "expected [width, height] in pixels, got " + v.dump());
+         obs->image_width = r.integer("observation_shape", v[0], 1, 4096);
+         obs->image_height = r.integer("observation_shape", v[1], 1, 4096);
+       }},
+      {"stack_size", [&](const json& v) { obs->stack_size = r.integer("stack_size", v, 1, 64); }},
+      {"weights", [&](const json& v) {
+         const auto w = r.numbers("weights", v, 3);
+         for (double x : w) {
+           if (!std::isfinite(x)) r.fail("weights", "needs 3 finite numbers (r, g, b), got " + v.dump());
+         }
+         obs->weights = {w[0], w[1], w[2]};
+       }},
+      // highway-env: `scaling or env's`, `centering_position or env's`
+      {"scaling", [&](const json& v) {
+         if (v.is_null()) obs->image_scaling.reset();
+         else obs->image_scaling = r.positive("scaling", v);
+       }},
+      {"centering_position", [&](const json& v) {
+         if (v.is_null()) {
+           obs->image_centering.reset();
+           return;
+         }
+         const auto c = r.numbers("centering_position", v, 2);
+         if (!std::isfinite(c[0]) || !std::isfinite(c[1])) r.fail("centering_position", "needs 2 finite numbers, got " + v.dump());
+         obs->image_centering = std::array<double, 2>{c[0], c[1]};
+       }},
+  });
+  const char* missing = obs->image_width == 0 ? "observation_shape"
+                        : obs->stack_size == 0 ? "stack_size"
+                        : !obs->weights ? "weights"
+                                        : nullptr;
+  if (missing) r.fail(missing, "GrayscaleObservation needs it (highway-env has no default), e.g. \"observation_shape\": [128, 64], \"stack_size\": 4, \"weights\": [0.2989, 0.587, 0.114]");
+}
+
 void apply_observation(ObservationConfig* obs, const json& object, std::string_view source,
                        const std::string& prefix = "observation.") {
   const Reader r(source, prefix);
@@ -202,9 +241,10 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
     else if (type == "ExitObservation") obs->type = ObservationType::kExit;
     else if (type == "OccupancyGrid") obs->type = ObservationType::kOccupancyGrid;
     else if (type == "LidarObservation") obs->type = ObservationType::kLidar;
+    else if (type == "GrayscaleObservation") obs->type = ObservationType::kGrayscale;
     else if (type == "KinematicsGoal") obs->type = ObservationType::kKinematicsGoal;
     else if (type == "AttributesObservation") obs->type = ObservationType::kAttributes;
-    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"ExitObservation\" (exit), \"KinematicsGoal\" (parking), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
+    else r.fail("type", "only \"Kinematics\", \"TimeToCollision\", \"OccupancyGrid\", \"LidarObservation\", \"GrayscaleObservation\", \"ExitObservation\" (exit), \"KinematicsGoal\" (parking), \"AttributesObservation\" (lane-keeping) and \"MultiAgentObservation\" (of one of them) are supported, got \"" + type + "\"");
   }
   if (obs->type == ObservationType::kAttributes) {  // AttributesObservation's one key (docs/spec/lane-keeping.md s.4)
     if (!object.contains("attributes")) r.fail("attributes", "AttributesObservation needs its list of attributes");
@@ -223,6 +263,10 @@ void apply_observation(ObservationConfig* obs, const json& object, std::string_v
   }
   if (obs->type == ObservationType::kOccupancyGrid) {
     apply_occupancy_grid(obs, object, r);
+    return;
+  }
+  if (obs->type == ObservationType::kGrayscale) {
+    apply_grayscale(obs, object, r);
     return;
   }
   if (obs->type == ObservationType::kLidar) {  // LidarObservation's keys (docs/spec/road-network.md s.18)
@@ -964,6 +1008,11 @@ void validate(const EnvConfig& c) {
                          : "observation.type: \"KinematicsGoal\" observes parking's goal, not " + c.preset + "'s");
   if (c.observation.type == ObservationType::kExit && c.scenario != Scenario::kExit)
     throw InputError("observation.type: \"ExitObservation\" observes exit's road, not " + c.preset + "'s");
+  if (c.observation.type == ObservationType::kGrayscale &&
+      static_cast<double>(c.observation.stack_size) * c.observation.image_width * c.observation.image_height > 1e8)
+    throw InputError("observation.observation_shape / stack_size: " + std::to_string(c.observation.stack_size) + " x " +
+                     std::to_string(c.observation.image_width) + " x " + std::to_string(c.observation.image_height) +
+                     " pixels; the stack holds at most 10^8");
   if (c.observation.type == ObservationType::kAttributes && c.scenario != Scenario::kLaneKeeping)
     throw InputError("observation.type: \"AttributesObservation\" reads LaneKeepingEnv's state, derivative and "
                      "reference_state, which " + c.preset + " lacks");
@@ -988,6 +1037,9 @@ void validate(const EnvConfig& c) {
                      ": intersection's regulation runs every int(simulation_frequency / 2) sub-steps, which needs 2 or more");
   if (c.multi_agent_observation && c.scenario != Scenario::kIntersection)
     throw InputError("observation.type: " + several_agents_problem(c, "MultiAgentObservation"));
+  if (c.multi_agent_observation && c.observation.type == ObservationType::kGrayscale)
+    throw InputError("observation.observation_config.type: \"GrayscaleObservation\" under MultiAgentObservation "
+                     "(a frame stack per agent) is not supported; observe the first ego's view without it");
   if (c.multi_agent_action && c.scenario != Scenario::kIntersection)
     throw InputError("action.type: " + several_agents_problem(c, "MultiAgentAction"));
   if (const std::string problem = action_problem(c); !problem.empty()) throw InputError(problem);
@@ -1056,6 +1108,13 @@ std::string config_to_json(const EnvConfig& c) {
   json observation;
   if (oc.type == ObservationType::kTimeToCollision) {
     observation = {{"type", "TimeToCollision"}, {"horizon", oc.horizon}};
+  } else if (oc.type == ObservationType::kGrayscale) {
+    observation = {{"type", "GrayscaleObservation"},
+                   {"observation_shape", {oc.image_width, oc.image_height}},
+                   {"stack_size", oc.stack_size},
+                   {"weights", *oc.weights},
+                   {"scaling", oc.image_scaling ? json(*oc.image_scaling) : json(nullptr)},
+                   {"centering_position", oc.image_centering ? json(*oc.image_centering) : json(nullptr)}};
   } else if (oc.type == ObservationType::kAttributes) {
     json attributes = json::array();
     for (Attribute a : oc.attributes) attributes.push_back(attribute_name(a));

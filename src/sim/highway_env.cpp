@@ -42,6 +42,11 @@ HighwayEnv::HighwayEnv(EnvConfig config) : config_(std::move(config)) {
     observation_shape_ = {config_.observation.cells, 2};
     observation_rows_ = config_.observation.cells;
     observation_columns_ = 2;
+  } else if (config_.observation.type == ObservationType::kGrayscale) {
+    const ObservationConfig& oc = config_.observation;
+    observation_shape_ = {oc.stack_size, oc.image_width, oc.image_height};
+    observation_rows_ = oc.stack_size * oc.image_width;
+    observation_columns_ = oc.image_height;
   } else if (config_.observation.type == ObservationType::kAttributes) {
     const int attributes = static_cast<int>(config_.observation.attributes.size());
     observation_shape_ = {attributes, kAttributeRows, 1};
@@ -107,6 +112,7 @@ void HighwayEnv::start_episode() {
   state_.time = 0;
   state_.steps = 0;
   state_.bicycle = {};
+  state_.frames.clear();  // a fresh frame stack (highway-env makes a new observation at reset)
   result_.action = kIdle;
   result_.action_norm = 0;
   result_.is_success.reset();
@@ -185,7 +191,13 @@ void HighwayEnv::restore(const EnvState& state) {
   state_ = state;
   state_.road = road_;
   road_order_.locate(*road_, &state_.vehicles);
-  observe();
+  const ObservationConfig& oc = config_.observation;
+  if (oc.type == ObservationType::kGrayscale &&
+      state_.frames.size() == static_cast<size_t>(oc.stack_size) * oc.image_width * oc.image_height) {
+    std::copy(state_.frames.begin(), state_.frames.end(), observation_.begin());  // the stack as it was
+    return;
+  }
+  observe();  // (a state without this env's stack starts a fresh one)
 }
 
 
@@ -418,7 +430,8 @@ void HighwayEnv::observe() {
 
 // KinematicObservation.observe (spec s.9), ExitObservation's (vehicles
 // only, the ego row's x its s on ego_x_lane_), TimeToCollision, OccupancyGrid,
-// Lidar, AttributesObservation or KinematicsGoal, for the observer_vehicle `observer`.
+// Lidar, AttributesObservation, KinematicsGoal or Grayscale (state.ego()'s view:
+// never under MultiAgentObservation), for the observer_vehicle `observer`.
 void HighwayEnv::observe_one(int agent, int observer, float* out) {
   const ObservationConfig& oc = config_.observation;
   if (oc.type == ObservationType::kTimeToCollision) {
@@ -439,6 +452,11 @@ void HighwayEnv::observe_one(int agent, int observer, float* out) {
     else
       observe_kinematics_goal(state_, oc, float64_observation_.data());
     std::copy(float64_observation_.begin(), float64_observation_.end(), out);
+    return;
+  }
+  if (oc.type == ObservationType::kGrayscale) {
+    observe_grayscale(config_, &state_, &picture_);
+    std::copy(state_.frames.begin(), state_.frames.end(), out);
     return;
   }
   const std::vector<Vehicle>& vehicles = state_.vehicles;

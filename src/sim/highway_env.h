@@ -22,6 +22,7 @@
 #include "sim/action.h"
 #include "sim/collision.h"
 #include "sim/config.h"
+#include "sim/image.h"
 #include "sim/scenario.h"
 #include "sim/scene.h"
 #include "sim/traffic.h"
@@ -149,8 +150,8 @@ class HighwayEnv {
   // The observation as a rows x columns matrix: Kinematics' vehicles x
   // features; TimeToCollision's (speeds x lanes) x time bins; OccupancyGrid's
   // (layers x x cells) x y cells; Lidar's cells x [distance, speed];
-  // AttributesObservation's (attributes x 4) x 1; KinematicsGoal's 3
-  // (observation, achieved_goal, desired_goal) x features.
+  // Grayscale's (stack x W) x H; AttributesObservation's (attributes x 4) x 1;
+  // KinematicsGoal's 3 (observation, achieved_goal, desired_goal) x features.
   int observation_rows() const { return observation_rows_; }
   int observation_columns() const { return observation_columns_; }
   // Its shape as highway-env's observation space has it (2 or 3 axes): one agent's.
@@ -201,6 +202,7 @@ class HighwayEnv {
   int observation_rows_ = 0, observation_columns_ = 0, observation_agents_ = 1;
   std::vector<int> observation_shape_;
   std::vector<double> grid_;  // TimeToCollision's and OccupancyGrid's scratch
+  Image picture_;             // GrayscaleObservation's scratch
   // [agent * columns + column], set at the first observation (KinematicObservation)
   std::vector<ColumnScale> column_scales_;
   EnvState state_;

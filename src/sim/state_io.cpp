@@ -21,9 +21,11 @@ namespace {
 // driver class (and a LinearVehicle's parameters), v9 the ego's bicycle
 // state, the AttributesObservation and the reference lane (lane-keeping),
 // v10 is_landmark and each vehicle's length and width (before: 2 x 2 m
-// objects, 5 x 2 m vehicles).
-constexpr uint32_t kStateVersion = 10;
+// objects, 5 x 2 m vehicles), v11 GrayscaleObservation's frame stack.
+constexpr uint32_t kStateVersion = 11;
 constexpr uint32_t kBicycleStateVersion = 9;  // the first with the bicycle state
+constexpr uint32_t kFramesStateVersion = 11;  // the first with the frame stack
+constexpr uint64_t kMaxFrameBytes = 100'000'000;  // the largest stack a config allows
 constexpr uint32_t kRoutesStateVersion = 4;  // the first with routes
 constexpr uint32_t kDriverClassStateVersion = 8;  // the first with driver classes
 constexpr uint32_t kObjectSizeStateVersion = 10;  // the first with sizes
@@ -35,7 +37,7 @@ constexpr uint32_t kMaxRouteSteps = 1 << 16;
 // Every field of Vehicle in the stream's order (v2's fields, then each
 // version's additions), for writing (V = const Vehicle) and reading
 // (V = Vehicle): the one list both directions share, as of state `version`
-// (2 to 10; the route follows them, from v4, then the driver class, from v8).
+// (2 to 11; the route follows them, from v4, then the driver class, from v8).
 template <typename V, typename Doubles, typename Ints, typename Bools>
 void each_field(V& v, uint32_t version, Doubles&& doubles, Ints&& ints, Bools&& bools) {
   doubles(v.x), doubles(v.y), doubles(v.heading), doubles(v.speed), doubles(v.cos_heading), doubles(v.sin_heading);
@@ -116,6 +118,7 @@ void write_state(std::ostream& out, const EnvState& state) {
   write_pod(out, state.bicycle.yaw_rate);
   for (const double x : state.attribute_observation) write_pod(out, x);
   write_pod<int32_t>(out, state.reference_lane);
+  write_vector(out, state.frames);
 }
 
 EnvState read_state(std::istream& in) {
@@ -174,6 +177,7 @@ EnvState read_state(std::istream& in) {
     for (double& x : state.attribute_observation) x = read_pod<double>(in);
     state.reference_lane = read_pod<int32_t>(in);
   }
+  if (version >= kFramesStateVersion) state.frames = read_vector<uint8_t>(in, kMaxFrameBytes);
   return state;
 }
 
@@ -297,6 +301,11 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
   if (egos != config.controlled_vehicles)
     throw CorruptData("env state: " + std::to_string(egos) + " egos, the config controls " +
                       std::to_string(config.controlled_vehicles));
+  const ObservationConfig& oc = config.observation;
+  const size_t stack = static_cast<size_t>(oc.stack_size) * oc.image_width * oc.image_height;
+  if (oc.type == ObservationType::kGrayscale && !state.frames.empty() && state.frames.size() != stack)
+    throw CorruptData("env state: a frame stack of " + std::to_string(state.frames.size()) +
+                      " pixels; the env's GrayscaleObservation stacks " + std::to_string(stack));
 }
 
 }  // namespace sarad::sim

@@ -124,6 +124,9 @@ struct EnvState {
   AttributeValues attribute_observation{};  // the current AttributesObservation; zero for the other types
   // LaneKeepingEnv.lane: the lane its reward and reference_state follow; -1 on the other roads
   LaneId reference_lane = -1;
+  // GrayscaleObservation's frame stack (sim/observation.h: observe_grayscale),
+  // stack_size x W x H grey levels, the oldest first; empty for the other observation types.
+  std::vector<uint8_t> frames;
 
   // The first controlled vehicle (the observer, highway-env's env.vehicle):
   // vehicles[0], except in intersection, where the egos follow the other

@@ -172,10 +172,10 @@ def test_configure_and_reset_options_take_effect_at_reset():
 
 def test_unsupported_types_name_what_is_supported():
     with pytest.raises(ValueError, match=r'only "Kinematics", "TimeToCollision", "OccupancyGrid", "LidarObservation", '
-                                         r'"ExitObservation" \(exit\), "KinematicsGoal" \(parking\), '
+                                         r'"GrayscaleObservation", "ExitObservation" \(exit\), "KinematicsGoal" \(parking\), '
                                          r'"AttributesObservation" \(lane-keeping\) and '
                                          r'"MultiAgentObservation" \(of one of them\) are supported'):
-        sarad.make("highway-v0", config={"observation": {"type": "GrayscaleObservation"}})
+        sarad.make("highway-v0", config={"observation": {"type": "TupleObservation"}})
     with pytest.raises(ValueError, match='only "DiscreteMetaAction", "ContinuousAction", "DiscreteAction" and "MultiAgentAction"'):
         sarad.make("highway-v0", config={"action": {"type": "TupleAction"}})
     with pytest.raises(ValueError, match='action.type: "MultiAgentAction": sarad runs several agents on intersection only'):
@@ -203,8 +203,10 @@ def test_every_road_renders_in_its_own_screen_size(env_id):
         frame = env.render()
         assert frame.shape == (config["screen_height"], config["screen_width"], 3)
         assert (frame == 255).all(axis=2).sum() > 100, "white lane markings"
-        ego = (255, 100, 100) if crashed else (50, 200, 0)
-        assert (frame == ego).all(axis=2).sum() > 40, "the ego, green (red once crashed)"
+        # a plain Vehicle ego (ContinuousAction's) in highway-env's default yellow
+        plain = isinstance(env.action_space, gymnasium.spaces.Box)
+        ego = (255, 100, 100) if crashed else (200, 200, 0) if plain else (50, 200, 0)
+        assert (frame == ego).all(axis=2).sum() > 40, "the ego, green or yellow (red once crashed)"
         # IDLE of every agent with MultiAgentAction (the MultiAgentWrapper's terminated is a tuple per agent)
         if isinstance(env.action_space, gymnasium.spaces.Tuple):
             idle = (1,) * len(env.action_space)

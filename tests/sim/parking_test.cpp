@@ -212,11 +212,11 @@ TEST(ParkingTest, AConfiguredGoalObservationScalesEachFeature) {
   EXPECT_EQ(obs[8], static_cast<float>(goal.y / 10));
 }
 
-// State v10 carries each vehicle's is_landmark, length and width (the goal a
-// landmark, the walls 70 x 1 and 42 x 1 m): a restored lot steps as the
+// The state carries each vehicle's is_landmark, length and width from v10 (the
+// goal a landmark, the walls 70 x 1 and 42 x 1 m): a restored lot steps as the
 // original. A v9 stream (lane-keeping's fields, no sizes) still reads: its
 // vehicles 5 x 2 m, its road objects 2 x 2 m.
-TEST(ParkingTest, StateVersion10CarriesSizesAndV9StatesStillRead) {
+TEST(ParkingTest, StateCarriesSizesFromVersion10AndV9StatesStillRead) {
   HighwayEnv env(make_preset("parking-v0"));
   env.reset(2);
   ContinuousValues action;
@@ -225,11 +225,11 @@ TEST(ParkingTest, StateVersion10CarriesSizesAndV9StatesStillRead) {
   env.step(action);
   std::ostringstream out;
   write_state(out, env.state());
-  const std::string v10 = out.str();
+  const std::string latest = out.str();
   uint32_t version = 0;
-  std::memcpy(&version, v10.data(), sizeof version);
-  EXPECT_EQ(version, 10u);
-  std::istringstream in(v10);
+  std::memcpy(&version, latest.data(), sizeof version);
+  EXPECT_EQ(version, 11u);
+  std::istringstream in(latest);
   const EnvState back = read_state(in);
   check_state(back, env.config(), env.road());
   ASSERT_EQ(back.vehicles.size(), env.state().vehicles.size());
@@ -248,21 +248,23 @@ TEST(ParkingTest, StateVersion10CarriesSizesAndV9StatesStillRead) {
   }
 
   // the same stream as v9 wrote it: each vehicle's 17 bytes of sizes cut
-  // (after its 124 bytes of v7's fields; routes empty, IDM drivers here)
-  std::string v9 = v10.substr(0, 12);
+  // (after its 124 bytes of v7's fields; routes empty, IDM drivers here), and
+  // v11's frame stack at the end (empty: its 8-byte length)
+  std::string v9 = latest.substr(0, 12);
   const uint32_t nine = 9;
   std::memcpy(v9.data(), &nine, sizeof nine);
   size_t at = 12;
   for (const Vehicle& v : env.state().vehicles) {
     ASSERT_TRUE(v.route.empty() && v.driver == DriverClass::kIdm);
-    v9 += v10.substr(at, 124);
+    v9 += latest.substr(at, 124);
     at += 124 + 17;
-    v9 += v10.substr(at, 4 + 1);  // the route's length (0), the driver class
+    v9 += latest.substr(at, 4 + 1);  // the route's length (0), the driver class
     at += 4 + 1;
   }
-  v9 += v10.substr(at);
+  v9 += latest.substr(at, latest.size() - at - 8);
   std::istringstream old(v9);
   const EnvState read = read_state(old);
+  EXPECT_EQ(old.peek(), std::char_traits<char>::eof()) << "every byte of v9's layout read";
   ASSERT_EQ(read.vehicles.size(), back.vehicles.size());
   for (size_t k = 0; k < read.vehicles.size(); ++k) {
     const Vehicle& v = read.vehicles[k];
