@@ -342,10 +342,6 @@ void Env::set_state(const std::string& bytes) {
   } catch (const InputError& e) {
     throw CorruptData(std::string("set_state: corrupt state bytes (") + e.what() + ")");
   }
-  // a name no preset has is a corrupt state, not another env's
-  const std::vector<std::string>& presets = sim::preset_names();
-  if (std::find(presets.begin(), presets.end(), preset) == presets.end())
-    throw corrupt(CorruptData("unknown env preset"));
   // an env class has one observation and action form: a state restores into its own id's env only
   if (preset != preset_)
     throw InputError("set_state: the state is of preset " + preset + ", this env's is " + preset_ +
