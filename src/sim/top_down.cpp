@@ -136,7 +136,7 @@ void draw_vehicle(const Camera& camera, const VehiclePose& v, Image* image) {
     const int side = pix(v.length, s), y = pix(v.length / 2 - v.width / 2, s), h = pix(v.width, s);
     const Sprite sprite = sprite_of(camera, v, side);
     sprite.fill(0, y, side, h, kOutline, image);
-    sprite.fill(1, y + 1, side - 2, h - 2, v.crashed ? kCrashed : kObstacle, image);
+    sprite.fill(1, y + 1, side - 2, h - 2, v.crashed ? kCrashed : v.landmark ? kOther : kObstacle, image);
     return;
   }
   constexpr double kTyreLength = 1, kTyreWidth = 0.3;  // [m]
@@ -235,7 +235,7 @@ Frame frame_of(const sim::EnvState& state) {
   for (const sim::Vehicle& v : state.vehicles) {
     frame.vehicles.push_back({static_cast<float>(v.x), static_cast<float>(v.y), static_cast<float>(v.heading), v.is_ego,
                               v.crashed, v.is_obstacle, v.driver != sim::DriverClass::kIdm,
-                              v.is_ego && !v.controlled, v.length, v.width});
+                              v.is_ego && !v.controlled, v.length, v.width, v.is_landmark});
   }
   return frame;
 }

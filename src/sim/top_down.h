@@ -37,6 +37,8 @@ struct VehiclePose {
   bool linear = false;    // a LinearVehicle (or subclass): yellow, not blue (graphics.py get_color)
   bool plain = false;     // a plain Vehicle (ContinuousAction's ego): highway-env's default yellow, with tyres
   float length = kObstacleSize, width = kObstacleSize;  // [m] a road object's rectangle (vehicles: 5 x 2 m)
+  bool landmark = false;  // a road object that is parking's goal: highway-env's Landmark, blue (never the
+                         // green of a hit one: sarad keeps no hit flag)
 };
 
 struct Frame {

@@ -151,6 +151,21 @@ TEST(Roads, RoadObjectsAreYellowSquares) {
   EXPECT_GT(count_colour(image, sim::kCrashed), side * side - 2 * side);
 }
 
+// Parking's goal is a Landmark: blue as highway-env draws it, not an
+// obstacle's yellow.
+TEST(Roads, ParkingsGoalLandmarkIsBlue) {
+  sim::HighwayEnv env(sim::make_preset("parking-v0"));  // no parked cars: nothing else is blue
+  env.reset(3);
+  const sim::Frame frame = sim::frame_of(env.state());
+  sim::Image image;
+  render_frame(env.road(), frame, sim::view_of(env.config()), &image);
+  EXPECT_GT(count_colour(image, sim::kOther), 0) << "the goal";
+  sim::Frame without_goal = frame;
+  for (sim::VehiclePose& v : without_goal.vehicles) v.landmark = false;
+  render_frame(env.road(), without_goal, sim::view_of(env.config()), &image);
+  EXPECT_EQ(count_colour(image, sim::kOther), 0) << "drawn as an obstacle";
+}
+
 // `sarad sim --render` draws highway-v0 exactly as the references (this
 // renderer's pictures since it follows pygame's pixel rules for
 // GrayscaleObservation: docs/render.md; regenerate them only for a change of
