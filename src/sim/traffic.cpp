@@ -579,6 +579,7 @@ void RoadOrder::sort(const std::vector<Vehicle>& vehicles) {
 }
 
 void RoadOrder::locate_off_centre(const RoadNetwork& road, int k, LaneCoordinates home, Vehicle* v) {
+  if (v->is_obstacle && replay_object(k, v)) return;
   // The lane before the move is usually still the closest: its distance
   // bounds the search, which stops at the lanes provably farther away than
   // it and out of on_lane's reach (|r| <= width/2 + 1).
@@ -634,6 +635,37 @@ void RoadOrder::locate_off_centre(const RoadNetwork& road, int k, LaneCoordinate
   }
   v->lane = closest_id;
   v->coordinates = closest_coordinates;
+  if (v->is_obstacle) remember_object(k, *v);
+}
+
+bool RoadOrder::replay_object(int k, Vehicle* v) {
+  if (k >= static_cast<int>(placed_.size())) return false;
+  const PlacedObject& placed = placed_[k];
+  if (placed.lane != v->lane || placed.x != v->x || placed.y != v->y || placed.heading != v->heading) return false;
+  v->coordinates = placed.coordinates;
+  home_slot_[k] = -1;
+  for (const PlacedObject::Held& held : placed.held) {
+    const int slot = append(held.lane, held.s, k);
+    if (held.lane == v->lane) home_slot_[k] = slot;
+  }
+  return true;
+}
+
+void RoadOrder::remember_object(int k, const Vehicle& v) {
+  if (k >= static_cast<int>(placed_.size())) placed_.resize(k + 1);
+  PlacedObject& placed = placed_[k];
+  placed.x = v.x;
+  placed.y = v.y;
+  placed.heading = v.heading;
+  placed.lane = v.lane;
+  placed.coordinates = v.coordinates;
+  placed.held.clear();
+  for (LaneId id = 0; id < static_cast<LaneId>(lane_tally_.size()); ++id) {
+    const Entry* list = &lane_list_[static_cast<size_t>(id) * capacity_];
+    for (int i = 0; i < lane_tally_[id].size; ++i) {
+      if (list[i].id == k) placed.held.push_back({id, list[i].s});
+    }
+  }
 }
 
 void RoadOrder::locate(const RoadNetwork& road, std::vector<Vehicle>* vehicles) {

@@ -198,6 +198,22 @@ class RoadOrder {
   // not alone there: its closest lane and the lists of the lanes that hold it.
   // Out of line: few vehicles need it at a sub-step.
   [[gnu::noinline]] void locate_off_centre(const RoadNetwork& road, int k, LaneCoordinates home, Vehicle* v);
+  // A road object never moves, so locate_off_centre finds it where it found
+  // it last (parking's walls, which no lane holds alone, cost a search of
+  // every lane): replays that answer for object k when its pose and lane are
+  // still the ones found (false: search, then remember_object).
+  bool replay_object(int k, Vehicle* v);
+  void remember_object(int k, const Vehicle& v);
+  struct PlacedObject {
+    double x = 0, y = 0, heading = 0;  // the pose it was found at
+    LaneId lane = -1;                  // and what was found: its closest lane,
+    LaneCoordinates coordinates;       // its coordinates there
+    struct Held {
+      LaneId lane;
+      double s;  // [m] on that lane
+    };
+    std::vector<Held> held;  // the lanes whose lists hold it
+  };
   std::vector<int> order_;
   int capacity_ = 0;              // room per lane list
   struct LaneTally {
@@ -207,6 +223,7 @@ class RoadOrder {
   std::vector<LaneTally> lane_tally_;  // [lane]
   std::vector<Entry> lane_list_;       // [lane * capacity_ + k]: by (s, road order)
   std::vector<int> home_slot_;    // [vehicle]: its position in the list of its own lane, -1 when not on it
+  std::vector<PlacedObject> placed_;  // [vehicle]: the objects' last answers (unused for vehicles)
 };
 
 inline Neighbours RoadOrder::neighbours(const RoadNetwork& road, const std::vector<Vehicle>& vehicles, int self,
