@@ -221,7 +221,7 @@ py::tuple Env::observation_bounds() const {
     std::fill(high.mutable_data(), high.mutable_data() + high.size(), uint8_t{255});
     return py::make_tuple(low, high);
   }
-  if (oc.type == sim::ObservationType::kAttributes) {  // highway-env declares +-infinity, float64
+  if (sim::observation_is_float64(oc)) {  // KinematicsGoal, AttributesObservation: highway-env declares +-infinity
     py::array_t<double> low(shape), high(shape);
     std::fill(low.mutable_data(), low.mutable_data() + low.size(), -std::numeric_limits<double>::infinity());
     std::fill(high.mutable_data(), high.mutable_data() + high.size(), std::numeric_limits<double>::infinity());

@@ -42,7 +42,7 @@ class VectorEnv {
     }
     const sim::VecStep& r = last();
     py::dict info = infos();
-    add_is_success(r, [](int) { return true; }, &info);  // where the reset info has it (parking)
+    add_is_success([&](int i) { return r.is_success[i]; }, &info);  // where the reset info has it (parking)
     return py::make_tuple(batch(r, false), info);
   }
 
@@ -85,8 +85,9 @@ class VectorEnv {
   // A step's batch: observations, rewards, flags, infos.
   py::tuple results(const sim::VecStep& r) {
     py::dict info = infos();
-    // is_success where the info is a step's (not where same-step autoreset began a new episode)
-    add_is_success(r, [&](int i) { return !(same_step_ && r.done(i)); }, &info);
+    // is_success of the step's info, or where same-step autoreset began a new
+    // episode of its reset's (Gymnasium 1.1's info there is the reset's)
+    add_is_success([&](int i) { return same_step_ && r.done(i) ? r.reset_is_success[i] : r.is_success[i]; }, &info);
     if (same_step_) add_final(r, &info);
     return py::make_tuple(batch(r, false), py::array_t<double>(r.reward.size(), r.reward.data()),
                           flags(r.terminated), flags(r.truncated), info);
@@ -181,13 +182,14 @@ class VectorEnv {
     return rewards;
   }
 
-  // info["is_success"] and its mask where the step has one and `wanted`; no key when none has
-  template <typename Wanted>
-  void add_is_success(const sim::VecStep& r, Wanted wanted, py::dict* info) const {
-    py::array_t<bool> mask = column<bool>([&](int i) { return wanted(i) && r.is_success[i] >= 0; });
+  // info["is_success"] and its mask from each env's code(i) (1, 0, or -1
+  // where its info has none); no key when none has
+  template <typename Code>
+  void add_is_success(Code code, py::dict* info) const {
+    py::array_t<bool> mask = column<bool>([&](int i) { return code(i) >= 0; });
     const bool* m = mask.data();
     if (std::none_of(m, m + num_envs(), [](bool b) { return b; })) return;
-    (*info)["is_success"] = column<bool>([&](int i) { return m[i] && r.is_success[i] == 1; });
+    (*info)["is_success"] = column<bool>([&](int i) { return code(i) == 1; });
     (*info)["_is_success"] = mask;
   }
 
@@ -217,7 +219,7 @@ class VectorEnv {
       final_info["rewards"] = rewards_of(r.rewards, mask, [&](int i) { return m[i]; });
       final_info["_rewards"] = mask;
     }
-    add_is_success(r, [&](int i) { return m[i]; }, &final_info);
+    add_is_success([&](int i) { return m[i] ? r.is_success[i] : int8_t{-1}; }, &final_info);
     (*info)["final_obs"] = final_obs;
     (*info)["_final_obs"] = mask;
     (*info)["final_info"] = final_info;

@@ -501,10 +501,11 @@ class ParkingEnv(HighwayEnv, GoalEnv):
 
     def _adopt_core_config(self) -> None:
         super()._adopt_core_config()
-        # highway-env's: Box(-inf, inf, (features,), float64) each (gymnasium's Dict sorts the keys)
-        size = len(self.config["observation"]["features"])
+        # a row of the simulator's bounds each, highway-env's Box(-inf, inf, (features,), float64)
+        # (gymnasium's Dict sorts the keys)
+        low, high = self._core.observation_bounds()
         self.observation_space = spaces.Dict({
-            key: spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64) for key in self.GOAL_KEYS
+            key: spaces.Box(low[row], high[row], dtype=low.dtype) for row, key in enumerate(self.GOAL_KEYS)
         })
 
     def _observation(self, obs: np.ndarray) -> dict[str, np.ndarray]:

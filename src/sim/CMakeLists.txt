@@ -2,6 +2,6 @@
 # privately for config and scene files.
 sarad_library(sarad_sim
   numpy_random.cpp lane.cpp road_network.cpp action.cpp scenario.cpp highway.cpp merge.cpp roundabout.cpp racetrack.cpp two_way.cpp
-  u_turn.cpp exit.cpp intersection.cpp lane_keeping.cpp regulation.cpp parking.cpp observation.cpp image.cpp top_down.cpp config.cpp driver_class.cpp traffic.cpp traffic_view.cpp collision.cpp scene.cpp highway_env.cpp vec_env.cpp
+  u_turn.cpp exit.cpp intersection.cpp lane_keeping.cpp regulation.cpp parking.cpp observation.cpp image.cpp top_down.cpp config.cpp presets.cpp driver_class.cpp traffic.cpp traffic_view.cpp collision.cpp scene.cpp highway_env.cpp vec_env.cpp
   state_io.cpp)
 target_link_libraries(sarad_sim PUBLIC sarad_base PRIVATE nlohmann_json::nlohmann_json)

@@ -10,10 +10,6 @@
 
 namespace sarad::sim {
 
-// RoadObject.LENGTH = WIDTH [m]: a road object is a 2 m square unless its
-// scenario sizes it (parking's walls).
-inline constexpr double kObstacleSize = 2;
-
 // utils.rect_corners of a vehicle's or road object's rectangle (its length x
 // width) at its heading: rear-right, rear-left, front-left, front-right in the
 // vehicle's frame (y to its right), rotated and moved as upstream does it.

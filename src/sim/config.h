@@ -135,6 +135,7 @@ struct EnvConfig {
   std::vector<double> reward_weights = {1, 0.3, 0, 0, 0.02, 0.02};
   double success_goal_reward = 0.12;
   bool add_walls = true;
+  double parking_steering_range = 0.7853981633974483;  // [rad] its top-level steering_range (np.deg2rad(45)): kept, never read
   double reward_speed_min = 20;   // reward_speed_range[0] [m/s]
   double reward_speed_max = 30;   // reward_speed_range[1] [m/s]
   bool normalize_reward = true;   // highway, u-turn, roundabout, exit, intersection (merge always normalises)

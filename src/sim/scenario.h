@@ -63,6 +63,10 @@ struct RewardTermName {
 
 // _reward, _is_terminated and _is_truncated of one step.
 struct StepOutcome {
+  StepOutcome() = default;
+  // A step's reward and flags, the info keys empty (each scenario's usual outcome).
+  StepOutcome(double reward, bool terminated, bool truncated)
+      : reward(reward), terminated(terminated), truncated(truncated) {}
   double reward = 0;
   bool terminated = false;
   bool truncated = false;

@@ -181,6 +181,17 @@ EnvState read_state(std::istream& in) {
   return state;
 }
 
+namespace {
+
+// value in the shortest form a stream gives (5, 0.5, 1e+09), for messages
+std::string number(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
 std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, const VehicleLimits& limits) {
   const std::pair<const char*, double> numbers[] = {
       {"x", v.x},           {"y", v.y},           {"heading", v.heading},         {"speed", v.speed},
@@ -201,11 +212,6 @@ std::string vehicle_problem(const Vehicle& v, const RoadNetwork& road, const Veh
       if (!std::isfinite(x)) return "a linear parameter is not a finite number";
     }
   }
-  const auto number = [](double value) {
-    std::ostringstream out;
-    out << value;
-    return out.str();
-  };
   for (const auto& [field, value] : {std::pair{"speed", v.speed}, std::pair{"target_speed", v.target_speed}}) {
     if (value < limits.speeds.min || value > limits.speeds.max)
       return std::string(field) + " " + number(value) + " m/s is outside highway-env's vehicle limits [" +
@@ -279,6 +285,15 @@ void check_state(const EnvState& state, const EnvConfig& config, const RoadNetwo
       throw CorruptData(name + problem);
     if (ego_first && v.is_ego != (k == 0)) throw CorruptData(name + (k == 0 ? "is not the ego" : "claims to be the ego"));
     if (v.is_obstacle && (v.is_ego || v.speed != 0)) throw CorruptData(name + "is an obstacle that moves or drives");
+    // sizes: collisions bound a vehicle by its 5 x 2 m and an object by its
+    // own, which only parking's walls change
+    const bool sized = v.is_obstacle && !v.is_landmark && config.scenario == Scenario::kParking;
+    const double length = v.is_obstacle ? kObstacleSize : Road::kVehicleLength;
+    const double width = v.is_obstacle ? kObstacleSize : Road::kVehicleWidth;
+    if (!sized && (v.length != length || v.width != width))
+      throw CorruptData(name + "is " + number(v.length) + " x " + number(v.width) + " m, not " +
+                        (v.is_obstacle ? "a road object's " : "a vehicle's ") + number(length) + " x " + number(width) +
+                        " m");
     if (k > 0 && state.vehicles[k - 1].is_obstacle && !v.is_obstacle)
       throw CorruptData(name + "follows a road object");
     // plain Vehicles: the ego of a continuous action type, parking's parked cars

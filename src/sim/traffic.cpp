@@ -356,7 +356,7 @@ Vehicle make_on_lane(const RoadNetwork& road, LaneId lane, double s, double spee
 Vehicle make_obstacle(const RoadNetwork& road, Vec2 position) {
   Vehicle v = make_vehicle(road, position, 0, 0);
   v.is_obstacle = true;
-  v.length = v.width = 2;  // RoadObject.LENGTH, WIDTH
+  v.length = v.width = kObstacleSize;
   return v;
 }
 

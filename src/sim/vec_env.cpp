@@ -17,6 +17,8 @@ std::optional<bool> reset_success(const HighwayEnv& env) {
   return env.outcome().is_success;
 }
 
+int8_t success_code(std::optional<bool> is_success) { return is_success ? static_cast<int8_t>(*is_success) : -1; }
+
 }  // namespace
 
 VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads, Autoreset autoreset)
@@ -43,6 +45,7 @@ VecEnv::VecEnv(const EnvConfig& config, int num_envs, uint64_t seed, int threads
   result_.lane.assign(n, 0);
   result_.rewards.assign(n, RewardTerms{});
   result_.is_success.assign(n, -1);
+  result_.reset_is_success.assign(n, -1);
   needs_reset_.assign(n, 0);
 }
 
@@ -55,7 +58,7 @@ void VecEnv::record_info(int i, const RewardTerms& rewards, std::optional<bool> 
   result_.forward_speed[i] = ego.speed * std::cos(ego.heading);
   result_.lane[i] = ego.lane;
   result_.rewards[i] = rewards;
-  result_.is_success[i] = is_success ? static_cast<int8_t>(*is_success) : int8_t{-1};
+  result_.is_success[i] = success_code(is_success);
 }
 
 void VecEnv::store_observation(int i, bool final) {
@@ -67,7 +70,7 @@ void VecEnv::store_observation(int i, bool final) {
             (final ? result_.final_float64_observation : result_.float64_observation).begin() + at);
 }
 
-void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) {
+void VecEnv::reset_all(const std::function<void(int)>& reset_env) {
   pool_->run(size(), [&](int i) {
     reset_env(i);
     store_observation(i, false);
@@ -81,12 +84,12 @@ void VecEnv::reset_all(const std::function<const Observation&(int)>& reset_env) 
 const std::vector<float>& VecEnv::reset() { return reset(seed_); }
 
 const std::vector<float>& VecEnv::reset(uint64_t seed) {
-  reset_all([&](int i) -> const Observation& { return envs_[i]->reset(seed + static_cast<uint64_t>(i)); });
+  reset_all([&](int i) { envs_[i]->reset(seed + static_cast<uint64_t>(i)); });
   return result_.observation;
 }
 
 const std::vector<float>& VecEnv::reset_unseeded() {
-  reset_all([&](int i) -> const Observation& { return envs_[i]->reset(); });
+  reset_all([&](int i) { envs_[i]->reset(); });
   return result_.observation;
 }
 
@@ -143,6 +146,7 @@ const VecStep& VecEnv::step_each(const std::vector<Action>& actions) {
         if (autoreset_ == Autoreset::kSameStep) {
           store_observation(i, true);
           env.reset();
+          result_.reset_is_success[i] = success_code(reset_success(env));
         } else {
           needs_reset_[i] = 1;
         }

@@ -47,6 +47,9 @@ struct VecStep {
   std::vector<RewardTerms> rewards;   // info["rewards"]
   // info["is_success"] (exit, parking): 1 or 0; -1 where the info has none (exit's reset, another scenario)
   std::vector<int8_t> is_success;
+  // Where same-step autoreset began env i's next episode: is_success of that
+  // reset's info (parking's has one; -1: none); not kept elsewhere.
+  std::vector<int8_t> reset_is_success;
   bool done(int i) const { return terminated[i] || truncated[i]; }
   // The observation the step of env i ended in: final_observation where done.
   const float* next_observation(int i, int obs_size) const {
@@ -101,7 +104,7 @@ class VecEnv {
   std::vector<std::unique_ptr<HighwayEnv>> envs_;
   std::unique_ptr<ThreadPool> pool_;
   void record_info(int i, const RewardTerms& rewards, std::optional<bool> is_success);
-  void reset_all(const std::function<const Observation&(int)>& reset_env);
+  void reset_all(const std::function<void(int)>& reset_env);
   // Copies env i's current observation (and its float64 values) into row i of
   // the result's observation, or of its final observation.
   void store_observation(int i, bool final);

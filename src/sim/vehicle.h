@@ -14,9 +14,14 @@
 
 #include "sim/driver_class.h"
 #include "sim/numpy_random.h"
+#include "sim/road.h"
 #include "sim/road_network.h"
 
 namespace sarad::sim {
+
+// RoadObject.LENGTH = WIDTH [m]: a road object is a 2 m square unless its
+// scenario sizes it (parking's walls).
+inline constexpr double kObstacleSize = 2;
 
 // highway-env's Vehicle.MAX_SPEED and MIN_SPEED: the controllers never drive
 // past them, so no state a step produced holds a speed outside (but the
@@ -54,7 +59,7 @@ struct alignas(32) Vehicle {
   // The rectangle [m] (RoadObject.LENGTH, WIDTH): a vehicle's 5 x 2, an
   // object's 2 x 2 unless its scenario sizes it (parking's walls). Floats,
   // so that sizeof stays 192: every size a scenario sets is whole metres, exact.
-  float length = 5, width = 2;
+  float length = Road::kVehicleLength, width = Road::kVehicleWidth;
   // the planned route (ControlledVehicle.route), consumed by follow_road; empty: none
   Route route;
   // collisions

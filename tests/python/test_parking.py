@@ -123,6 +123,20 @@ def test_every_step_reward_is_compute_reward_of_its_observation(env_id):
                 break
 
 
+def test_the_config_holds_highway_envs_keys_and_the_values_given():
+    """env.config has every key of ParkingEnv's config with its value, the given ones too (steering_range
+    included, which upstream keeps but never reads)."""
+    require("highway_env")
+    given = {"steering_range": 0.5, "vehicles_count": 3, "success_goal_reward": 0.2, "add_walls": False}
+    ours = sarad.ParkingEnv(config=given).config
+    theirs = gymnasium.make("parking-v0", config=given).unwrapped.config
+    for key in ["steering_range", "vehicles_count", "success_goal_reward", "add_walls", "reward_weights",
+                "collision_reward", "duration", "controlled_vehicles", "policy_frequency", "simulation_frequency"]:
+        assert ours[key] == theirs[key], key
+    assert ours["observation"]["type"] == "KinematicsGoal" and ours["observation"]["scales"] == [100, 100, 5, 5, 1, 1]
+    assert ours["action"]["type"] == "ContinuousAction"
+
+
 def test_the_config_names_what_parking_does_not_read():
     with pytest.raises(ValueError, match="lanes_count: not read by parking-v0"):
         sarad.ParkingEnv(config={"lanes_count": 2})

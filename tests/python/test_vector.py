@@ -75,6 +75,34 @@ def test_same_step_autoreset_returns_final_obs_and_info(threads):
     assert finals >= n
 
 
+def test_same_step_autoreset_gives_the_resets_is_success_and_the_final_steps_in_final_info():
+    # parking's reset info has is_success: where an episode ended, the info is
+    # the new episode's reset info (Gymnasium 1.1), final_info the last step's
+    n, config = 3, {"duration": 4}
+    vec = HighwayVectorEnv("sarad/parking-ActionRepeat-v0", n, config=config, autoreset_mode="same_step")
+    singles = [sarad.make("parking-ActionRepeat-v0", config=config) for _ in range(n)]
+    _, infos = vec.reset(seed=11)
+    for i, env in enumerate(singles):
+        _, info = env.reset(seed=11 + i)
+        assert infos["_is_success"][i] and infos["is_success"][i] == info["is_success"]
+    rng = np.random.default_rng(3)
+    finals = 0
+    for _ in range(9):
+        actions = rng.uniform(-1, 1, size=(n, 2))
+        obs, _, terminated, truncated, infos = vec.step(actions)
+        for i, env in enumerate(singles):
+            o, _, te, tr, info = env.step(actions[i])
+            assert (terminated[i], truncated[i]) == (te, tr)
+            if te or tr:
+                finals += 1
+                assert infos["final_info"]["_is_success"][i]
+                assert infos["final_info"]["is_success"][i] == info["is_success"]
+                o, info = env.reset()
+            assert infos["_is_success"][i] and infos["is_success"][i] == info["is_success"]
+            np.testing.assert_array_equal(obs["observation"][i], o["observation"])
+    assert finals >= 2 * n
+
+
 def test_results_do_not_depend_on_the_thread_count():
     runs = []
     for threads in (1, 2):

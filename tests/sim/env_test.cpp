@@ -193,6 +193,48 @@ TEST(SnapshotTest, DriverClassesAndLinearParametersRoundTripAndAreChecked) {
   }
 }
 
+// Collisions bound a vehicle by 5 x 2 m and an object by its own size, which
+// only parking's walls change: a state with any other size is refused.
+TEST(SnapshotTest, SizesOtherThanTheEnginesAreRefused) {
+  auto refusal = [](const EnvState& state, const HighwayEnv& env) -> std::string {
+    try {
+      check_state(state, env.config(), env.road());
+    } catch (const CorruptData& e) {
+      return e.what();
+    }
+    return "";
+  };
+  HighwayEnv merge(make_preset("merge-v0"));
+  merge.reset(3);
+  ASSERT_TRUE(merge.state().vehicles.back().is_obstacle);
+  EXPECT_EQ(refusal(merge.state(), merge), "");
+  EnvState long_car = merge.state();
+  long_car.vehicles[1].length = 10;
+  EXPECT_EQ(refusal(long_car, merge), "env state: vehicle 1 is 10 x 2 m, not a vehicle's 5 x 2 m");
+  EnvState wide_obstacle = merge.state();
+  wide_obstacle.vehicles.back().width = 3;
+  EXPECT_EQ(refusal(wide_obstacle, merge),
+            "env state: vehicle " + std::to_string(wide_obstacle.vehicles.size() - 1) +
+                " is 2 x 3 m, not a road object's 2 x 2 m");
+  HighwayEnv parking(make_preset("parking-v0"));
+  parking.reset(3);
+  EnvState longer_walls = parking.state();
+  int walls = 0;
+  for (Vehicle& v : longer_walls.vehicles) {
+    if (v.is_obstacle && !v.is_landmark) {
+      v.length += 10;
+      ++walls;
+    }
+  }
+  EXPECT_EQ(walls, 4);
+  EXPECT_EQ(refusal(longer_walls, parking), "");  // parking's walls have their sizes
+  EnvState big_goal = parking.state();
+  for (Vehicle& v : big_goal.vehicles) {
+    if (v.is_landmark) v.length = 4;
+  }
+  EXPECT_NE(refusal(big_goal, parking).find("is 4 x 2 m, not a road object's 2 x 2 m"), std::string::npos);
+}
+
 TEST(SceneTest, ScenesRoundTripThroughJson) {
   HighwayEnv env(sarad_config());
   env.reset(4);
@@ -415,7 +457,9 @@ TEST(VecEnvTest, NextStepAutoresetResetsAtTheFollowingStepIgnoringItsAction) {
     const Observation& want = resets ? single.reset() : single.step(kFaster).observation[0];
     ASSERT_TRUE(std::equal(want.begin(), want.end(), r.observation.begin())) << "step " << t;
     EXPECT_EQ(r.truncated[0], t % 4 == 2) << "step " << t;
-    if (resets) EXPECT_EQ(r.reward[0], 0) << "step " << t;
+    if (resets) {
+      EXPECT_EQ(r.reward[0], 0) << "step " << t;
+    }
   }
 }
 

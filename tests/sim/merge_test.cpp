@@ -182,7 +182,9 @@ TEST(MergeGenericSceneTest, PlacesTheVehiclesApartAlongTheirLanes) {
   for (size_t i = 0; i + 2 < vehicles.size(); ++i) {
     EXPECT_LE(vehicles[i].x, 210);
     for (size_t j = 0; j < i; ++j) {
-      if (vehicles[i].y == vehicles[j].y) EXPECT_GT(std::fabs(vehicles[i].x - vehicles[j].x), 15) << i << " " << j;
+      if (vehicles[i].y == vehicles[j].y) {
+        EXPECT_GT(std::fabs(vehicles[i].x - vehicles[j].x), 15) << i << " " << j;
+      }
     }
   }
 }

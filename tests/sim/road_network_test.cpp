@@ -387,7 +387,9 @@ TEST(LaneStretchTest, LeaveOutOnlyLanesThatCannotMatter) {
     }
     // highway's 10 km lanes have no stretches; the crossing's, the ring's and
     // the half turn's have, and leave most lanes out
-    if (name == "highway") EXPECT_EQ(tested, 0);
+    if (name == "highway") {
+      EXPECT_EQ(tested, 0);
+    }
     if (name == "intersection" || name.starts_with("roundabout") || name == "u-turn") {
       EXPECT_GT(tested, 1000) << name;
       EXPECT_GT(left_out, tested * (road.lane_count() - 1) / 2) << name;

@@ -58,7 +58,9 @@ TEST(RoundaboutEnvTest, RewardIsTheNormalisedSpeedIndexOnTheRoad) {
   EXPECT_EQ(r.rewards.on_road, 1.0);
   EXPECT_NEAR(r.reward, (0.2 + 1) / 1.2, 1e-15);
   const StepResult& left = env.step(kLaneLeft);
-  if (!left.crashed) EXPECT_NEAR(left.reward, (0.2 * left.rewards.high_speed - 0.05 + 1) / 1.2, 1e-15);
+  if (!left.crashed) {
+    EXPECT_NEAR(left.reward, (0.2 * left.rewards.high_speed - 0.05 + 1) / 1.2, 1e-15);
+  }
 }
 
 // A snapshot carries the routes: the restored env drives on as the original.
