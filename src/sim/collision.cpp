@@ -108,12 +108,12 @@ Contact polygons_intersecting(const Polygon& a, const Polygon& b, Point displace
     // An object (parking's 70 m walls, which every point of the lot is
     // within reach of): its own axes are among the SAT's, and a vehicle's
     // corners lie within half its diagonal of its centre. So a clear of b's
-    // rectangle by that, its motion within dt and a rounding allowance along
-    // either of b's axes separates both rectangles and the sweep: nothing is
-    // reported. Exact shortcut.
+    // rectangle by that, its motion within dt (forwards or in reverse) and a
+    // rounding allowance along either of b's axes separates both rectangles
+    // and the sweep: nothing is reported. Exact shortcut.
     const double along = dx * b.cos_heading + dy * b.sin_heading;
     const double across = dy * b.cos_heading - dx * b.sin_heading;
-    const double a_reach = kDiagonal / 2 + a.speed * dt + 1e-6;
+    const double a_reach = kDiagonal / 2 + std::fabs(a.speed) * dt + 1e-6;
     if (std::fabs(along) > b.length / 2 + a_reach || std::fabs(across) > b.width / 2 + a_reach) return false;
   }
   // Both aligned with the road (heading exactly 0, so no lateral motion) and
