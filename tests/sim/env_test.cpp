@@ -135,6 +135,37 @@ TEST(SnapshotTest, EqualStatesWriteEqualBytes) {
   EXPECT_EQ(restored.state().vehicles.size(), state.vehicles.size());
 }
 
+// locate remembers where it found each road object and replays that while
+// the object's pose holds: an env that has stepped (its obstacle's answer
+// remembered) finds the obstacle anew where a restored state moved it, and
+// goes on exactly as a fresh env restored from that state.
+TEST(SnapshotTest, AnObjectMovedByARestoreIsLocatedWhereItIsNow) {
+  HighwayEnv stepped(make_preset("merge-v0"));
+  stepped.reset(3);
+  for (int k = 0; k < 3; ++k) stepped.step(kIdle);
+  EnvState moved = stepped.state();
+  Vehicle& obstacle = moved.vehicles.back();
+  ASSERT_TRUE(obstacle.is_obstacle);
+  const LaneId before = obstacle.lane;
+  const Lane& first = stepped.road().lane(0);
+  const Vec2 p = first.position(first.length() / 2, 0);
+  ASSERT_NE(stepped.road().closest_lane(p, obstacle.heading), before);
+  obstacle.x = p.x;
+  obstacle.y = p.y;  // its lane left as it was: the restore finds the closest
+  stepped.restore(moved);
+  EXPECT_EQ(stepped.state().vehicles.back().lane, stepped.road().closest_lane(p, obstacle.heading));
+  HighwayEnv fresh(make_preset("merge-v0"));
+  fresh.restore(moved);
+  for (int k = 0; k < 15; ++k) {
+    const double reward = stepped.step(kFaster).reward;
+    EXPECT_EQ(reward, fresh.step(kFaster).reward) << "step " << k;
+  }
+  std::ostringstream a, b;
+  write_state(a, stepped.state());
+  write_state(b, fresh.state());
+  EXPECT_EQ(a.str(), b.str());
+}
+
 // A vehicle's route is part of the state: written, read back and checked
 // against the road (a step off the network is corrupt data).
 TEST(SnapshotTest, RoutesRoundTripAndAreChecked) {
