@@ -672,7 +672,7 @@ void apply_config_json(EnvConfig* config, std::string_view json_text, std::strin
        }},
       {"action", [&](const json& v) {
          // configure() replaces the whole sub-config: without target_speeds, MDPVehicle's default
-         c.target_speeds = EnvConfig{}.target_speeds;
+         c.target_speeds = kMdpTargetSpeeds;
          const json* agents = multi_agent_config(c, v, "MultiAgentAction", "action_config", source, "action.");
          c.multi_agent_action = agents != nullptr;
          if (agents) apply_action(&c, *agents, source, "action.action_config.");

@@ -104,6 +104,9 @@ inline bool is_racetrack(Scenario s) {
 // The most egos an intersection config may ask for (controlled_vehicles).
 inline constexpr int kMaxControlledVehicles = 16;
 
+// MDPVehicle.DEFAULT_TARGET_SPEEDS [m/s]: an action config without target_speeds gets them.
+inline const std::vector<double> kMdpTargetSpeeds = {20, 25, 30};
+
 struct EnvConfig {
   std::string preset = "highway-v0";
   Scenario scenario = Scenario::kHighway;  // set by the preset
@@ -186,7 +189,7 @@ struct EnvConfig {
   DriverClass other_vehicles_type = DriverClass::kIdm;
   // observation and action
   ObservationConfig observation;
-  std::vector<double> target_speeds = {20, 25, 30};  // DiscreteMetaAction speeds [m/s]
+  std::vector<double> target_speeds = kMdpTargetSpeeds;  // DiscreteMetaAction speeds [m/s]
   // the action type and its keys (DiscreteMetaAction's longitudinal and
   // lateral options too: which meta actions it has; not both false)
   ActionConfig action;
