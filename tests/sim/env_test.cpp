@@ -135,6 +135,37 @@ TEST(SnapshotTest, EqualStatesWriteEqualBytes) {
   EXPECT_EQ(restored.state().vehicles.size(), state.vehicles.size());
 }
 
+// locate remembers where it found each road object and replays that while
+// the object's pose holds: an env that has stepped (its obstacle's answer
+// remembered) finds the obstacle anew where a restored state moved it, and
+// goes on exactly as a fresh env restored from that state.
+TEST(SnapshotTest, AnObjectMovedByARestoreIsLocatedWhereItIsNow) {
+  HighwayEnv stepped(make_preset("merge-v0"));
+  stepped.reset(3);
+  for (int k = 0; k < 3; ++k) stepped.step(kIdle);
+  EnvState moved = stepped.state();
+  Vehicle& obstacle = moved.vehicles.back();
+  ASSERT_TRUE(obstacle.is_obstacle);
+  const LaneId before = obstacle.lane;
+  const Lane& first = stepped.road().lane(0);
+  const Vec2 p = first.position(first.length() / 2, 0);
+  ASSERT_NE(stepped.road().closest_lane(p, obstacle.heading), before);
+  obstacle.x = p.x;
+  obstacle.y = p.y;  // its lane left as it was: the restore finds the closest
+  stepped.restore(moved);
+  EXPECT_EQ(stepped.state().vehicles.back().lane, stepped.road().closest_lane(p, obstacle.heading));
+  HighwayEnv fresh(make_preset("merge-v0"));
+  fresh.restore(moved);
+  for (int k = 0; k < 15; ++k) {
+    const double reward = stepped.step(kFaster).reward;
+    EXPECT_EQ(reward, fresh.step(kFaster).reward) << "step " << k;
+  }
+  std::ostringstream a, b;
+  write_state(a, stepped.state());
+  write_state(b, fresh.state());
+  EXPECT_EQ(a.str(), b.str());
+}
+
 // A vehicle's route is part of the state: written, read back and checked
 // against the road (a step off the network is corrupt data).
 TEST(SnapshotTest, RoutesRoundTripAndAreChecked) {
@@ -191,6 +222,48 @@ TEST(SnapshotTest, DriverClassesAndLinearParametersRoundTripAndAreChecked) {
               std::string::npos)
         << e.what();
   }
+}
+
+// Collisions bound a vehicle by 5 x 2 m and an object by its own size, which
+// only parking's walls change: a state with any other size is refused.
+TEST(SnapshotTest, SizesOtherThanTheEnginesAreRefused) {
+  auto refusal = [](const EnvState& state, const HighwayEnv& env) -> std::string {
+    try {
+      check_state(state, env.config(), env.road());
+    } catch (const CorruptData& e) {
+      return e.what();
+    }
+    return "";
+  };
+  HighwayEnv merge(make_preset("merge-v0"));
+  merge.reset(3);
+  ASSERT_TRUE(merge.state().vehicles.back().is_obstacle);
+  EXPECT_EQ(refusal(merge.state(), merge), "");
+  EnvState long_car = merge.state();
+  long_car.vehicles[1].length = 10;
+  EXPECT_EQ(refusal(long_car, merge), "env state: vehicle 1 is 10 x 2 m, not a vehicle's 5 x 2 m");
+  EnvState wide_obstacle = merge.state();
+  wide_obstacle.vehicles.back().width = 3;
+  EXPECT_EQ(refusal(wide_obstacle, merge),
+            "env state: vehicle " + std::to_string(wide_obstacle.vehicles.size() - 1) +
+                " is 2 x 3 m, not a road object's 2 x 2 m");
+  HighwayEnv parking(make_preset("parking-v0"));
+  parking.reset(3);
+  EnvState longer_walls = parking.state();
+  int walls = 0;
+  for (Vehicle& v : longer_walls.vehicles) {
+    if (v.is_obstacle && !v.is_landmark) {
+      v.length += 10;
+      ++walls;
+    }
+  }
+  EXPECT_EQ(walls, 4);
+  EXPECT_EQ(refusal(longer_walls, parking), "");  // parking's walls have their sizes
+  EnvState big_goal = parking.state();
+  for (Vehicle& v : big_goal.vehicles) {
+    if (v.is_landmark) v.length = 4;
+  }
+  EXPECT_NE(refusal(big_goal, parking).find("is 4 x 2 m, not a road object's 2 x 2 m"), std::string::npos);
 }
 
 TEST(SceneTest, ScenesRoundTripThroughJson) {
@@ -415,7 +488,9 @@ TEST(VecEnvTest, NextStepAutoresetResetsAtTheFollowingStepIgnoringItsAction) {
     const Observation& want = resets ? single.reset() : single.step(kFaster).observation[0];
     ASSERT_TRUE(std::equal(want.begin(), want.end(), r.observation.begin())) << "step " << t;
     EXPECT_EQ(r.truncated[0], t % 4 == 2) << "step " << t;
-    if (resets) EXPECT_EQ(r.reward[0], 0) << "step " << t;
+    if (resets) {
+      EXPECT_EQ(r.reward[0], 0) << "step " << t;
+    }
   }
 }
 
