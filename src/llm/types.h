@@ -17,6 +17,10 @@ struct Message {
 };
 
 struct ChatRequest {
+  ChatRequest() = default;
+  ChatRequest(std::vector<Message> messages, std::optional<int> max_tokens = std::nullopt, int top_logprobs = 0,
+              std::string model = "")
+      : messages(std::move(messages)), max_tokens(max_tokens), top_logprobs(top_logprobs), model(std::move(model)) {}
   std::vector<Message> messages;
   std::optional<int> max_tokens;  // unset: the settings' max_tokens
   int top_logprobs = 0;           // > 0: ask for logprobs with this many alternatives

@@ -170,7 +170,7 @@ class RoadNetwork {
   const std::vector<ConnectedLane>& connected_lanes(LaneId id) const { return connected_lanes_[id]; }
   // The lanes beside `id` on its road, left (id - 1) first (side_lanes); count 0..2.
   struct SideLanes {
-    LaneId ids[2];
+    LaneId ids[2] = {-1, -1};  // the first `count` hold lanes
     int count = 0;
   };
   SideLanes side_lanes(LaneId id) const {

@@ -235,7 +235,9 @@ TEST(EpsilonExpertTest, ExpertDecidesOnlyWhenEpsilonSaysSo) {
                                  "agent.expert_final_eps=0"}),
                dir.file("c"));
   for (const auto& r : train::read_episodes_csv(dir.file("c") + "/episodes.csv")) {
-    if (r.first_step > 500) EXPECT_EQ(r.actions_by_source[1], 0) << "episode " << r.episode;
+    if (r.first_step > 500) {
+      EXPECT_EQ(r.actions_by_source[1], 0) << "episode " << r.episode;
+    }
   }
   EXPECT_GT(source_totals(dir.file("c"))[2], 0);
 }
@@ -293,7 +295,9 @@ TEST_P(LeverResumeTest, ARunResumesExactly) {
   const Sections split = read_sections(split_path, "SARADCKPT"), straight = read_sections(straight_path, "SARADCKPT");
   for (const char* section : {"replay.v2", "prioritized.v1", "nstep.v1.0"}) {
     EXPECT_EQ(split.count(section), straight.count(section)) << section;
-    if (split.count(section)) EXPECT_TRUE(split.at(section) == straight.at(section)) << section << " differs";
+    if (split.count(section)) {
+      EXPECT_TRUE(split.at(section) == straight.at(section)) << section << " differs";
+    }
   }
   const train::TrainConfig config = expert_run(900, sets);
   const auto split_agent = train::load_checkpoint_agent(split_path, config);
