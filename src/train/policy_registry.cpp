@@ -35,9 +35,12 @@ struct GuidedRule {
   std::unique_ptr<expert::Expert> expert;
 };
 
-std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const MemoryConfig& m) {
-  expert::RuleExpertOptions options;
-  options.lookahead_steps = o.lookahead;
+// The rule expert of `run` (its [expert] keys) when one is given, else the
+// default one; --lookahead overrides either's lookahead.
+std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const TrainConfig* run) {
+  expert::RuleExpertOptions options = run ? run->expert.rule : expert::RuleExpertOptions{};
+  if (o.lookahead) options.lookahead_steps = *o.lookahead;
+  const MemoryConfig m = run ? run->memory : MemoryConfig{};
   if (o.memory.empty()) return std::make_shared<expert::RuleExpert>(options);
   if (!fs::exists(o.memory)) throw InputError("--memory " + o.memory + ": no such file");
   auto g = std::make_shared<GuidedRule>();
@@ -135,7 +138,7 @@ struct Entry {
 };
 
 std::unique_ptr<policy::Policy> make_rule(const Source& s, std::mt19937_64*) {
-  return std::make_unique<expert::ExpertPolicy>(rule_expert(s.options, s.run ? s.run->memory : MemoryConfig{}));
+  return std::make_unique<expert::ExpertPolicy>(rule_expert(s.options, s.run ? &*s.run : nullptr));
 }
 
 const std::vector<Entry>& registry() {
@@ -145,7 +148,7 @@ const std::vector<Entry>& registry() {
          if (!s.run) throw InputError("--policy greedy needs --run DIR (the trained agent)");
          return std::make_unique<GreedyPolicy>(load_checkpoint_learner(s.checkpoint(), *s.run));
        }},
-      {{"rule", "the embedded rule expert (--lookahead, --memory)"}, make_rule},
+      {{"rule", "the embedded rule expert, the run's [expert] with --run (--lookahead, --memory)"}, make_rule},
       {{"mixed", "per step 40 % a uniform random action, 20 % IDLE, else the rule expert"},
        [](const Source& s, std::mt19937_64* rng) -> std::unique_ptr<policy::Policy> {
          if (rng) return std::make_unique<policy::MixedPolicy>(make_rule(s, rng), rng, 0.4, 0.6);
@@ -155,7 +158,7 @@ const std::vector<Entry>& registry() {
        [](const Source& s, std::mt19937_64*) -> std::unique_ptr<policy::Policy> {
          if (s.options.llm.empty()) throw InputError("--policy llm needs --llm FILE (configs/llm/*.toml)");
          expert::RuleExpertOptions fallback;
-         fallback.lookahead_steps = s.options.lookahead;
+         if (s.options.lookahead) fallback.lookahead_steps = *s.options.lookahead;
          expert::LlmExpertOptions options;
          options.reask = s.options.reask;
          return std::make_unique<LlmPolicy>(

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -29,7 +30,9 @@ struct PolicyOptions {
   std::string env = "sarad";      // preset when no run is given
   uint64_t seed = 1000000;        // random: its generator's seed (when it has none of its caller's)
   double epsilon = 0;             // greedy in policy_factory: the rate of uniform random actions
-  int lookahead = expert::RuleExpertOptions{}.lookahead_steps;  // rule, mixed, llm's fallback: simulator lookahead [policy steps]
+  // rule, mixed, llm's fallback: simulator lookahead [policy steps]; unset:
+  // the run's [expert] lookahead_steps (with --run), else RuleExpertOptions'.
+  std::optional<int> lookahead;
   std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
   std::string llm;            // llm: the [llm] config of its server (the rule expert, `lookahead`, its fallback)
   bool reask = true;          // llm: one bounded re-ask after an unusable answer

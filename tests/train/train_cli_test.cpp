@@ -377,7 +377,9 @@ TEST(TrainCliTest, SaradDlhWithoutAnLlmPredictorIsNamedSaradDnh) {
     const json summary = json::parse(testing::read_text(run + "/summary.json"));
     EXPECT_EQ(summary["variant"], "sarad-dnh");
     EXPECT_NE(summary["variant_note"].get<std::string>().find("neural predictor"), std::string::npos) << summary["variant_note"];
-    if (session == 0) ASSERT_EQ(run_sarad({"train", "--resume", run, "--steps", "400"}).exit_code, 0);
+    if (session == 0) {
+      ASSERT_EQ(run_sarad({"train", "--resume", run, "--steps", "400"}).exit_code, 0);
+    }
   }
   // the paper's variants keep their names, without a note
   const auto dqn = run_sarad({"train", "--steps", "300", "--out", dir.file("dqn")});
@@ -426,6 +428,29 @@ TEST(EvalCliTest, ThePlannerIsTheCeilingAndReportsItsCost) {
   EXPECT_GT(cost["steps_simulated_per_decision"].get<double>(), 5);  // more than the root's children
   EXPECT_LE(cost["steps_simulated_per_decision"].get<double>(), 40 * 5);
   EXPECT_EQ(run_sarad({"eval", "--policy", "planner", "--budget", "0"}).exit_code, 2);
+}
+
+// `--policy rule --run DIR` drives the run's teacher: the [expert] keys of
+// its config, --lookahead overriding its lookahead_steps.
+TEST(EvalCliTest, TheRulePolicyOfARunIsItsConfiguredTeacher) {
+  testing::TempDir dir;
+  const auto run_with = [&](const std::string& name, const std::string& expert_keys) {
+    std::filesystem::create_directories(dir.file(name));
+    std::ofstream(dir.file(name + "/config.toml")) << "[expert]\n" << expert_keys;
+    return dir.file(name);
+  };
+  const std::string plain = run_with("plain", "lookahead_steps = 0\n");
+  const std::string bold = run_with("bold", "lookahead_steps = 0\ntime_gap = 0.5\nttc_brake = 2.0\nside_gap_behind = 5.0\n");
+  const auto eval = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), {"eval", "--policy", "rule", "--episodes", "20", "--seed", "7400"});
+    const auto r = run_sarad(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    nlohmann::json j = nlohmann::json::parse(r.out);
+    return j["mean_forward_speed"]["mean"].get<double>() + 1000 * j["collision_rate"]["mean"].get<double>();
+  };
+  EXPECT_EQ(eval({"--run", plain}), eval({"--lookahead", "0"}));
+  EXPECT_EQ(eval({"--run", plain, "--lookahead", "2"}), eval({}));
+  EXPECT_NE(eval({"--run", bold}), eval({"--run", plain}));  // a shorter headway drives another way
 }
 
 TEST(BenchCliTest, TrainBenchPrintsOneJsonLine) {
