@@ -19,8 +19,8 @@ void add_policy_options(CLI::App* cmd, train::PolicyOptions* o) {
   cmd->add_option("--margin", o->planner.margin, "planner: a step ending nearer than this to another vehicle ends its path as a crash [m]")
       ->capture_default_str();
   cmd->add_option("--lookahead", o->lookahead,
-                  "rule: policy steps its simulator lookahead checks (0: the rules alone; default: the run's [expert] "
-                  "lookahead_steps with --run, else " + std::to_string(expert::RuleExpertOptions{}.lookahead_steps) + ")");
+                  "rule: policy steps its simulator lookahead checks (0: the rules alone; default: " +
+                      std::to_string(expert::RuleExpertOptions{}.lookahead_steps) + ", the teacher's: its run's lookahead_steps)");
   cmd->add_option("--memory", o->memory, "rule: a memory file (scene embedder) whose reflections override the rules");
   cmd->add_option_function<std::string>(
          "--shield",

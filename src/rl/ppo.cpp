@@ -206,7 +206,9 @@ void PpoLearner::train(int64_t step) {
   const double progress_remaining = 1.0 - static_cast<double>(step) / static_cast<double>(std::max<int64_t>(total_timesteps_, 1));
   const double lr = o.linear_schedule ? o.learning_rate * std::max(0.0, progress_remaining) : o.learning_rate;
   for (auto& group : impl_->optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-  const double bc_coef = o.bc_linear_schedule ? o.bc_coef * std::max(0.0, progress_remaining) : o.bc_coef;
+  const double bc_coef =
+      o.bc_linear_schedule ? o.bc_coef_final + (o.bc_coef - o.bc_coef_final) * std::max(0.0, progress_remaining) : o.bc_coef;
+  const double bc_scale = o.bc_coef > 0 ? bc_coef / o.bc_coef : 0.0;  // the schedule's factor, for bc_label_coef
   const bool cloning = o.bc_coef > 0;
 
   const int64_t rows = rollout_.size();
@@ -231,10 +233,18 @@ void PpoLearner::train(int64_t step) {
       const torch::Tensor entropy = -(log_all.exp() * log_all).sum(1);
       const LossTensors t = loss_terms(log_prob, old_log_prob.index_select(0, idx), advantage.index_select(0, idx), value,
                                        old_value.index_select(0, idx), returns.index_select(0, idx), entropy, o);
-      const torch::Tensor bc =
-          cloning ? -log_all.gather(1, labels.index_select(0, idx)).mean() : torch::zeros({}, torch::kFloat32);
+      const torch::Tensor bc_rows = cloning ? -log_all.gather(1, labels.index_select(0, idx)) : torch::Tensor();
+      const torch::Tensor bc = cloning ? bc_rows.mean() : torch::zeros({}, torch::kFloat32);
       impl_->optimizer.zero_grad();
-      (cloning ? t.total + bc_coef * bc : t.total).backward();
+      if (!cloning) {
+        t.total.backward();
+      } else if (!o.bc_label) {
+        (t.total + bc_coef * bc).backward();
+      } else {  // per row: bc_label_coef where the label is bc_label, else bc_coef
+        const torch::Tensor marked = labels.index_select(0, idx).eq(*o.bc_label).to(torch::kFloat32);
+        const torch::Tensor weight = (bc_coef + (o.bc_label_coef * bc_scale - bc_coef) * marked);
+        (t.total + (weight * bc_rows).mean()).backward();
+      }
       torch::nn::utils::clip_grad_norm_(net.parameters(), o.max_grad_norm);
       impl_->optimizer.step();
       const torch::Tensor terms = torch::stack({t.policy, t.value, t.entropy, t.clip_fraction, t.approx_kl, bc}).detach();

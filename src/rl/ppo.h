@@ -14,8 +14,9 @@
 // the surrogate, as in DAPG or "PPO + BC" of Rajeswaran et al. 2018 and
 // Nair et al. 2018): each round asks the caller for the teacher's label of
 // every observation (Choice::label, as DAgger does), and each minibatch adds
-// bc_coef times the cross-entropy between the policy and those labels,
-// bc_coef falling linearly to 0 over the run with the linear schedule.
+// bc_coef times the cross-entropy between the policy and those labels
+// (bc_label_coef for the rows labelled bc_label); the linear schedule takes
+// bc_coef to bc_coef_final over the run, and bc_label_coef in proportion.
 // LibTorch stays behind this header.
 #pragma once
 
@@ -56,7 +57,14 @@ struct PpoOptions {
   // Weight of the cross-entropy between the policy and the teacher's label
   // of each rollout state (0: plain PPO, no teacher asked).
   double bc_coef = 0.0;
-  bool bc_linear_schedule = false;  // bc_coef falls linearly to 0 over the run; false: constant
+  bool bc_linear_schedule = false;  // bc_coef falls linearly to bc_coef_final over the run; false: constant
+  double bc_coef_final = 0.0;       // the linear schedule's end
+  // Rows whose teacher label is bc_label weigh bc_label_coef instead of
+  // bc_coef (e.g. the teacher's braking, DiscreteMetaAction's SLOWER = 4,
+  // kept strong while the rest is loosened); unset: every row bc_coef. The
+  // schedule scales both by the same factor.
+  std::optional<int64_t> bc_label;
+  double bc_label_coef = 0.0;
 };
 
 // The options' [algorithm] keys (stable-baselines3's names).
@@ -83,7 +91,13 @@ inline const KeyTable<PpoOptions>& ppo_keys() {
       real_key<P>("bc_coef", [](auto& p) -> auto& { return p.bc_coef; }, Range::kNonNegative, "1.0",
                   "PPO: weight of the cross-entropy between the policy and the teacher's label of each rollout state (needs [expert] kind = \"rule\" or \"planner\"; 0: no teacher)"),
       named_key<P>("bc_coef_schedule", [](auto& p) -> auto& { return p.bc_linear_schedule; }, Names<bool>{{"constant", false}, {"linear", true}}, "'linear'",
-                   "PPO: \"constant\", or \"linear\": bc_coef falls to 0 over run.total_timesteps"),
+                   "PPO: \"constant\", or \"linear\": bc_coef falls to bc_coef_final over run.total_timesteps"),
+      real_key<P>("bc_coef_final", [](auto& p) -> auto& { return p.bc_coef_final; }, Range::kNonNegative, "0.5",
+                  "PPO: where the linear schedule leaves bc_coef at the run's end"),
+      whole_key<P>("bc_label", [](auto& p) -> auto& { return p.bc_label; }, 0, kKeyMaxInt, "4",
+                   "PPO: rows whose teacher label is this action weigh bc_label_coef instead of bc_coef (4: DiscreteMetaAction's SLOWER); unset: none"),
+      real_key<P>("bc_label_coef", [](auto& p) -> auto& { return p.bc_label_coef; }, Range::kNonNegative, "1.0",
+                  "PPO: the cross-entropy weight of the rows labelled bc_label"),
   };
   return keys;
 }

@@ -12,6 +12,7 @@
 #include "base/files.h"
 #include "base/suggest.h"
 #include "safety/predictor.h"
+#include "sim/action.h"
 #include "train/key_toml.h"
 
 namespace sarad::train {
@@ -242,6 +243,13 @@ void check_algorithm(const toml::table& root, const TrainConfig& c, const std::s
     TableReader(source, "expert").fail("kind", "\"planner\" teaches DAgger or PPO's bc_coef only ([algorithm] name = \"dagger\", or \"ppo\" with bc_coef > 0)");
   if (cloning && c.expert.kind == ExpertKind::kLlm)
     algorithm.fail("bc_coef", "PPO asks its teacher at every step: [expert] kind = \"rule\" or \"planner\", not \"llm\"");
+  if (c.algorithm.ppo.bc_coef_final > 0 && !c.algorithm.ppo.bc_linear_schedule)
+    algorithm.fail("bc_coef_final", "the linear schedule's end, but bc_coef_schedule = \"constant\"");
+  if (const std::optional<int64_t> label = c.algorithm.ppo.bc_label; label && c.algorithm.name == AlgorithmName::kPpo) {
+    if (!cloning) algorithm.fail("bc_label", "weighs the teacher's labels, but bc_coef = 0 asks no teacher");
+    const int actions = sim::discrete_action_count(c.env.action);
+    if (*label >= actions) algorithm.fail("bc_label", "action " + std::to_string(*label) + ", but the env has " + std::to_string(actions) + " actions");
+  }
   if (c.algorithm.name == AlgorithmName::kDqn) {
     if (const auto* t = root["algorithm"].as_table()) {
       for (const auto& [key, _] : *t) {

@@ -35,12 +35,9 @@ struct GuidedRule {
   std::unique_ptr<expert::Expert> expert;
 };
 
-// The rule expert of `run` (its [expert] keys) when one is given, else the
-// default one; --lookahead overrides either's lookahead.
-std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, const TrainConfig* run) {
-  expert::RuleExpertOptions options = run ? run->expert.rule : expert::RuleExpertOptions{};
+// A rule expert of these options, --lookahead overriding their lookahead.
+std::shared_ptr<expert::Expert> rule_expert(const PolicyOptions& o, expert::RuleExpertOptions options, const MemoryConfig& m) {
   if (o.lookahead) options.lookahead_steps = *o.lookahead;
-  const MemoryConfig m = run ? run->memory : MemoryConfig{};
   if (o.memory.empty()) return std::make_shared<expert::RuleExpert>(options);
   if (!fs::exists(o.memory)) throw InputError("--memory " + o.memory + ": no such file");
   auto g = std::make_shared<GuidedRule>();
@@ -138,7 +135,16 @@ struct Entry {
 };
 
 std::unique_ptr<policy::Policy> make_rule(const Source& s, std::mt19937_64*) {
-  return std::make_unique<expert::ExpertPolicy>(rule_expert(s.options, s.run ? &*s.run : nullptr));
+  return std::make_unique<expert::ExpertPolicy>(rule_expert(s.options, {}, s.run ? s.run->memory : MemoryConfig{}));
+}
+
+// The run's [expert] as it taught the run: the rule expert of its keys, or its planner.
+std::unique_ptr<policy::Policy> make_teacher(const Source& s, std::mt19937_64*) {
+  if (!s.run) throw InputError("--policy teacher needs --run DIR (the run whose [expert] drives)");
+  const ExpertConfig& e = s.run->expert;
+  if (e.kind == ExpertKind::kPlanner) return std::make_unique<PlannerPolicy>(std::make_shared<expert::Planner>(e.planner), e.planner);
+  if (e.kind == ExpertKind::kLlm) throw InputError("--policy teacher: the run's teacher is its LLM; --policy llm --llm FILE drives one");
+  return std::make_unique<expert::ExpertPolicy>(rule_expert(s.options, e.rule, s.run->memory));
 }
 
 const std::vector<Entry>& registry() {
@@ -148,7 +154,8 @@ const std::vector<Entry>& registry() {
          if (!s.run) throw InputError("--policy greedy needs --run DIR (the trained agent)");
          return std::make_unique<GreedyPolicy>(load_checkpoint_learner(s.checkpoint(), *s.run));
        }},
-      {{"rule", "the embedded rule expert, the run's [expert] with --run (--lookahead, --memory)"}, make_rule},
+      {{"rule", "the embedded rule expert (--lookahead, --memory)"}, make_rule},
+      {{"teacher", "the run's [expert] as it taught the run (--run; a rule expert's lookahead: its lookahead_steps, or --lookahead)"}, make_teacher},
       {{"mixed", "per step 40 % a uniform random action, 20 % IDLE, else the rule expert"},
        [](const Source& s, std::mt19937_64* rng) -> std::unique_ptr<policy::Policy> {
          if (rng) return std::make_unique<policy::MixedPolicy>(make_rule(s, rng), rng, 0.4, 0.6);
@@ -205,8 +212,8 @@ Source source_of(const PolicyOptions& o) {
   if (!o.run.empty()) s.run = load_run_config(o.run);
   if (!o.llm.empty() && o.policy != "llm") throw InputError("--llm: only the llm policy asks a server");
   if (!o.reask && o.policy != "llm") throw InputError("--no-reask: only the llm policy re-asks");
-  if (!o.memory.empty() && o.policy != "rule")
-    throw InputError("--memory: only the rule policy consults a memory");
+  if (!o.memory.empty() && o.policy != "rule" && o.policy != "teacher")
+    throw InputError("--memory: only the rule and teacher policies consult a memory");
   return s;
 }
 

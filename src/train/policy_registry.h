@@ -30,8 +30,8 @@ struct PolicyOptions {
   std::string env = "sarad";      // preset when no run is given
   uint64_t seed = 1000000;        // random: its generator's seed (when it has none of its caller's)
   double epsilon = 0;             // greedy in policy_factory: the rate of uniform random actions
-  // rule, mixed, llm's fallback: simulator lookahead [policy steps]; unset:
-  // the run's [expert] lookahead_steps (with --run), else RuleExpertOptions'.
+  // rule, mixed, llm's fallback, teacher: simulator lookahead [policy steps];
+  // unset: RuleExpertOptions' (the teacher: its run's lookahead_steps).
   std::optional<int> lookahead;
   std::string memory;         // rule: a retrieval memory whose reflections override it (scene embedder)
   std::string llm;            // llm: the [llm] config of its server (the rule expert, `lookahead`, its fallback)
@@ -46,7 +46,7 @@ struct PolicyName {
   const char* name;
   const char* doc;  // one line for help texts
 };
-// The registry's names, in order: greedy, rule, mixed, llm, planner, random, idle.
+// The registry's names, in order: greedy, rule, teacher, mixed, llm, planner, random, idle.
 const std::vector<PolicyName>& policy_names();
 // "greedy, rule, ..." for help texts and errors.
 std::string policy_names_text();

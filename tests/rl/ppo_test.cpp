@@ -225,7 +225,26 @@ TEST(PpoLearnerTest, TheTeachersLabelsOutweighTheRewardWithALargeBcCoef) {
   EXPECT_EQ(taught.stats().bc_coef, 5.0);
 }
 
-TEST(PpoLearnerTest, TheLinearBcScheduleFallsToZeroOverTheRun) {
+// bc_label_coef replaces bc_coef on the rows labelled bc_label only: the
+// same large bc_coef teaches nothing when the label's rows weigh 0, and a
+// tiny bc_coef teaches the label when its rows weigh 5.
+TEST(PpoLearnerTest, TheLabelsOwnCoefWeighsOnlyTheRowsOfThatLabel) {
+  const float obs[4] = {1, 0, 1, 0};
+  const auto greedy_after_teaching = [&](double bc_coef, double label_coef) {
+    PpoOptions o = cloning_ppo();
+    o.bc_coef = bc_coef;
+    o.bc_label = 4;
+    o.bc_label_coef = label_coef;
+    PpoLearner ppo(o, 2, 5, 2, 4000, 0, 1);
+    int64_t step = 0;
+    play_rounds(&ppo, 400, &step, /*teacher=*/4);
+    return ppo.greedy_action(obs);
+  };
+  EXPECT_EQ(greedy_after_teaching(5, 0), 2);  // the rewarded action, as plain PPO
+  EXPECT_EQ(greedy_after_teaching(0.01, 5), 4);
+}
+
+TEST(PpoLearnerTest, TheLinearBcScheduleFallsToItsFinalValueOverTheRun) {
   PpoOptions o = cloning_ppo();
   o.bc_linear_schedule = true;
   PpoLearner ppo(o, 2, 5, 2, /*total_timesteps=*/400, 0, 1);
@@ -234,6 +253,13 @@ TEST(PpoLearnerTest, TheLinearBcScheduleFallsToZeroOverTheRun) {
   EXPECT_EQ(ppo.stats().bc_coef, 5.0 * (1 - 200.0 / 400));  // its last update at step 200
   play_rounds(&ppo, 150, &step, /*teacher=*/4);
   EXPECT_EQ(ppo.stats().bc_coef, 0.0);  // at step 500, past the schedule's end
+  o.bc_coef_final = 1;  // to 1 instead
+  PpoLearner floored(o, 2, 5, 2, /*total_timesteps=*/400, 0, 1);
+  step = 0;
+  play_rounds(&floored, 100, &step, /*teacher=*/4);
+  EXPECT_EQ(floored.stats().bc_coef, 1.0 + 4.0 * (1 - 200.0 / 400));
+  play_rounds(&floored, 150, &step, /*teacher=*/4);
+  EXPECT_EQ(floored.stats().bc_coef, 1.0);
 }
 
 TEST(PpoLearnerTest, ACheckpointKeepsTheTeachersLabels) {

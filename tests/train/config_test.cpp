@@ -189,6 +189,11 @@ TEST(TrainConfigTest, PpoConfigErrorsNameTheKey) {
             "test.toml: [algorithm] bc_coef: PPO asks its teacher at every step: [expert] kind = \"rule\" or \"planner\", not \"llm\"");
   EXPECT_EQ(error_of(ppo + "bc_coef = -1.0\n"), "test.toml: [algorithm] bc_coef: must be >= 0, got -1.000000");
   EXPECT_TRUE(parse(ppo + "bc_coef = 0.5\n[expert]\nkind = \"planner\"\n").asks_expert());
+  EXPECT_EQ(error_of(ppo + "bc_label = 4\n"), "test.toml: [algorithm] bc_label: weighs the teacher's labels, but bc_coef = 0 asks no teacher");
+  EXPECT_EQ(error_of(ppo + "bc_coef = 1.0\nbc_label = 5\n"), "test.toml: [algorithm] bc_label: action 5, but the env has 5 actions");
+  EXPECT_EQ(parse(ppo + "bc_coef = 1.0\nbc_label = 4\nbc_label_coef = 2.0\n").algorithm.ppo.bc_label_coef, 2.0);
+  EXPECT_EQ(error_of(ppo + "bc_coef = 1.0\nbc_coef_final = 0.5\n"),
+            "test.toml: [algorithm] bc_coef_final: the linear schedule's end, but bc_coef_schedule = \"constant\"");
   // the env: Kinematics rows and discrete actions for the learners, the five meta-actions for an expert
   EXPECT_EQ(error_of(ppo + "[env]\npreset = \"two-way-v0\"\n"),
             "test.toml: [env.observation] type: the learners read Kinematics rows: \"Kinematics\" or \"ExitObservation\"");

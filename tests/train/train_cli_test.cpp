@@ -430,9 +430,10 @@ TEST(EvalCliTest, ThePlannerIsTheCeilingAndReportsItsCost) {
   EXPECT_EQ(run_sarad({"eval", "--policy", "planner", "--budget", "0"}).exit_code, 2);
 }
 
-// `--policy rule --run DIR` drives the run's teacher: the [expert] keys of
-// its config, --lookahead overriding its lookahead_steps.
-TEST(EvalCliTest, TheRulePolicyOfARunIsItsConfiguredTeacher) {
+// `--policy teacher --run DIR` drives the run's teacher: the [expert] keys
+// of its config, --lookahead overriding its lookahead_steps; `--policy rule`
+// stays the default rule expert, run or not.
+TEST(EvalCliTest, TheTeacherPolicyIsTheRunsConfiguredExpert) {
   testing::TempDir dir;
   const auto run_with = [&](const std::string& name, const std::string& expert_keys) {
     std::filesystem::create_directories(dir.file(name));
@@ -442,15 +443,20 @@ TEST(EvalCliTest, TheRulePolicyOfARunIsItsConfiguredTeacher) {
   const std::string plain = run_with("plain", "lookahead_steps = 0\n");
   const std::string bold = run_with("bold", "lookahead_steps = 0\ntime_gap = 0.5\nttc_brake = 2.0\nside_gap_behind = 5.0\n");
   const auto eval = [&](std::vector<std::string> args) {
-    args.insert(args.begin(), {"eval", "--policy", "rule", "--episodes", "20", "--seed", "7400"});
+    args.insert(args.begin(), {"eval", "--episodes", "20", "--seed", "7400"});
     const auto r = run_sarad(args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     nlohmann::json j = nlohmann::json::parse(r.out);
     return j["mean_forward_speed"]["mean"].get<double>() + 1000 * j["collision_rate"]["mean"].get<double>();
   };
-  EXPECT_EQ(eval({"--run", plain}), eval({"--lookahead", "0"}));
-  EXPECT_EQ(eval({"--run", plain, "--lookahead", "2"}), eval({}));
-  EXPECT_NE(eval({"--run", bold}), eval({"--run", plain}));  // a shorter headway drives another way
+  EXPECT_EQ(eval({"--policy", "teacher", "--run", plain}), eval({"--policy", "rule", "--lookahead", "0"}));
+  EXPECT_EQ(eval({"--policy", "teacher", "--run", plain, "--lookahead", "2"}), eval({"--policy", "rule"}));
+  const double bold_teacher = eval({"--policy", "teacher", "--run", bold});
+  EXPECT_NE(bold_teacher, eval({"--policy", "teacher", "--run", plain}));  // a shorter headway drives another way
+  EXPECT_EQ(eval({"--policy", "rule", "--run", bold, "--lookahead", "0"}), eval({"--policy", "rule", "--lookahead", "0"}));
+  testing::expect_input_error({"eval", "--policy", "teacher"}, "--policy teacher needs --run DIR");
+  const std::string llm = run_with("llm", "kind = \"llm\"\n[llm]\nmodel = \"m\"\n");
+  testing::expect_input_error({"eval", "--policy", "teacher", "--run", llm}, "the run's teacher is its LLM");
 }
 
 TEST(BenchCliTest, TrainBenchPrintsOneJsonLine) {
