@@ -212,8 +212,8 @@ Source source_of(const PolicyOptions& o) {
   if (!o.run.empty()) s.run = load_run_config(o.run);
   if (!o.llm.empty() && o.policy != "llm") throw InputError("--llm: only the llm policy asks a server");
   if (!o.reask && o.policy != "llm") throw InputError("--no-reask: only the llm policy re-asks");
-  if (!o.memory.empty() && o.policy != "rule" && o.policy != "teacher")
-    throw InputError("--memory: only the rule and teacher policies consult a memory");
+  if (!o.memory.empty() && o.policy != "rule")
+    throw InputError("--memory: only the rule policy consults a memory");
   return s;
 }
 

@@ -27,9 +27,9 @@ TEST(PolicyRegistry, AnUnknownNameIsAnErrorListingEveryRegisteredPolicy) {
   o.policy = "greedyy";
   const std::string error = error_of(o);
   EXPECT_NE(error.find("unknown policy 'greedyy'"), std::string::npos) << error;
-  ASSERT_EQ(policy_names().size(), 7u);
+  ASSERT_EQ(policy_names().size(), 8u);
   for (const PolicyName& n : policy_names()) EXPECT_NE(error.find(n.name), std::string::npos) << n.name;
-  EXPECT_EQ(policy_names_text(), "greedy, rule, mixed, llm, planner, random, idle");
+  EXPECT_EQ(policy_names_text(), "greedy, rule, teacher, mixed, llm, planner, random, idle");
 }
 
 TEST(PolicyRegistry, OptionsAPolicyDoesNotReadAreRefused) {
